@@ -1,0 +1,49 @@
+"""One exception hierarchy for ocgp; each error is also a built-in so callers can catch either."""
+
+from __future__ import annotations
+
+
+class OcgpError(Exception):
+    """Base class of every error raised by ocgp."""
+
+
+class InvalidInputError(OcgpError, ValueError):
+    """An argument has the wrong shape, type or value; the message names it and shows what came."""
+
+
+class InvalidPoseError(InvalidInputError):
+    """A pose or quaternion is malformed: wrong shape, zero norm, NaN or inf."""
+
+
+class NumericalError(OcgpError, ArithmeticError):
+    """A numerical routine failed; the message says what to change."""
+
+
+class ConfigError(InvalidInputError):
+    """A configuration file or override is wrong; the message names the file, key and value."""
+
+
+class LogFormatError(InvalidInputError):
+    """A robot log is malformed; the message names the row and column."""
+
+
+class SimulationError(OcgpError, RuntimeError):
+    """The simulator reached a state it cannot continue from (e.g. the physics diverged)."""
+
+
+class RenderUnavailableError(OcgpError, RuntimeError):
+    """No OpenGL context could be made for offscreen rendering."""
+
+
+def describe(value: object, limit: int = 80) -> str:
+    """A short repr of ``value`` for error messages, with arrays shown by shape and content."""
+    try:
+        import numpy as np
+
+        if isinstance(value, np.ndarray):
+            text = np.array2string(value, threshold=8, precision=4)
+            return f"array of shape {value.shape}: {text}"[: limit * 2]
+    except ImportError:  # pragma: no cover - numpy is a hard dependency
+        pass
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
