@@ -1,0 +1,203 @@
+"""Poses, world <-> object frame transforms, and object-centric feature maps.
+
+A pose is ``[x, y, z, qx, qy, qz, qw]`` (quaternion scalar-last, as in the paper's Eq. for R and
+in :class:`scipy.spatial.transform.Rotation`). Batches are ``(..., 7)``. Transforms are named by
+their frames: ``T_world_object`` maps object coordinates to world coordinates, so the robot pose
+in the object frame is ``T_object_world @ T_world_robot`` (the paper's Sec. IV transform
+equations).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ocgp.errors import InvalidPoseError, describe
+
+__all__ = [
+    "FEATURE_DIMS",
+    "check_pose",
+    "features",
+    "feature_dim",
+    "from_object_frame",
+    "pose_from_xy_yaw",
+    "tip_angle",
+    "to_object_frame",
+    "yaw_of",
+]
+
+_NORM_EPS = 1e-12
+
+
+def check_pose(pose: object, name: str = "pose") -> np.ndarray:
+    """Validate a pose or batch of poses and return float64 ``(..., 7)`` with unit quaternions.
+
+    Raises :class:`InvalidPoseError` naming ``name`` for a wrong shape, non-finite values or a
+    zero-norm quaternion.
+    """
+    try:
+        arr = np.asarray(pose, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidPoseError(
+            f"{name} is not numeric ({describe(pose)}); expected (..., 7) as "
+            "[x, y, z, qx, qy, qz, qw]"
+        ) from exc
+    if arr.ndim == 0 or arr.shape[-1] != 7:
+        raise InvalidPoseError(
+            f"{name} has shape {arr.shape}; expected (..., 7) as [x, y, z, qx, qy, qz, qw]"
+        )
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        raise InvalidPoseError(
+            f"{name} has a non-finite value at index {tuple(int(i) for i in bad)}: "
+            f"{describe(arr)}"
+        )
+    norms = np.linalg.norm(arr[..., 3:], axis=-1, keepdims=True)
+    if np.any(norms < _NORM_EPS):
+        bad = np.argwhere(norms[..., 0] < _NORM_EPS)[0]
+        raise InvalidPoseError(
+            f"{name} has a zero-norm quaternion at batch index {tuple(int(i) for i in bad)}: "
+            f"{describe(arr)}"
+        )
+    out = arr.copy()
+    out[..., 3:] /= norms
+    return out
+
+
+def _rotation(quat: np.ndarray) -> Rotation:
+    """A (possibly batched) Rotation from a ``(..., 4)`` scalar-last quaternion array."""
+    return Rotation.from_quat(quat.reshape(-1, 4))
+
+
+def _compose(pose_a: np.ndarray, pose_b: np.ndarray, invert_a: bool) -> np.ndarray:
+    """``T_a @ T_b`` (or ``T_a^-1 @ T_b``) for broadcastable ``(..., 7)`` pose arrays."""
+    shape = np.broadcast_shapes(pose_a.shape[:-1], pose_b.shape[:-1])
+    a = np.array(np.broadcast_to(pose_a, (*shape, 7))).reshape(-1, 7)
+    b = np.array(np.broadcast_to(pose_b, (*shape, 7))).reshape(-1, 7)
+    rot_a = _rotation(a[:, 3:])
+    rot_b = _rotation(b[:, 3:])
+    if invert_a:
+        rot_a_inv = rot_a.inv()
+        position = rot_a_inv.apply(b[:, :3] - a[:, :3])
+        rot = rot_a_inv * rot_b
+    else:
+        position = rot_a.apply(b[:, :3]) + a[:, :3]
+        rot = rot_a * rot_b
+    out = np.concatenate([position, rot.as_quat()], axis=-1)
+    return out.reshape(*shape, 7)
+
+
+def to_object_frame(robot_pose: object, object_pose: object) -> np.ndarray:
+    """The robot pose expressed in the object's frame: ``T_object_world @ T_world_robot``.
+
+    Args:
+        robot_pose: ``(..., 7)`` robot (end-effector) pose(s) in the world frame.
+        object_pose: ``(..., 7)`` object pose(s) in the world frame; broadcasts with robot_pose.
+
+    Returns:
+        ``(..., 7)`` robot pose(s) in the object frame, unit quaternions.
+    """
+    robot = check_pose(robot_pose, "robot_pose")
+    obj = check_pose(object_pose, "object_pose")
+    return _compose(obj, robot, invert_a=True)
+
+
+def from_object_frame(robot_pose_in_object: object, object_pose: object) -> np.ndarray:
+    """Inverse of :func:`to_object_frame`: ``T_world_object @ T_object_robot``."""
+    robot = check_pose(robot_pose_in_object, "robot_pose_in_object")
+    obj = check_pose(object_pose, "object_pose")
+    return _compose(obj, robot, invert_a=False)
+
+
+def pose_from_xy_yaw(x: object, y: object, z: object = 0.0, yaw: object = 0.0) -> np.ndarray:
+    """Poses at ``(x, y, z)`` rotated by ``yaw`` radians about world z; broadcasts, ``(..., 7)``."""
+    x, y, z, yaw = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (x, y, z, yaw)))
+    half = 0.5 * yaw
+    zeros = np.zeros_like(half)
+    return np.stack([x, y, z, zeros, zeros, np.sin(half), np.cos(half)], axis=-1)
+
+
+def tip_angle(pose: object) -> np.ndarray:
+    """Angle (radians) between the body's z axis and the world z axis, for ``(..., 7)`` poses."""
+    arr = check_pose(pose, "pose")
+    qx, qy = arr[..., 3], arr[..., 4]
+    # z component of R @ e_z is 1 - 2(qx^2 + qy^2) (paper's Eq. for R, last row/column).
+    cos_angle = np.clip(1.0 - 2.0 * (qx**2 + qy**2), -1.0, 1.0)
+    return np.arccos(cos_angle)
+
+
+def yaw_of(pose: object) -> np.ndarray:
+    """Heading (radians) of the body's x axis projected on the world x-y plane, ``(...)``."""
+    arr = check_pose(pose, "pose")
+    x_axis = _rotation(arr[..., 3:]).apply(np.array([1.0, 0.0, 0.0]))
+    return np.arctan2(x_axis[:, 1], x_axis[:, 0]).reshape(arr.shape[:-1])
+
+
+def _canonical_quat(quat: np.ndarray) -> np.ndarray:
+    """Sign-canonicalise quaternions so q and -q give the same array (qw >= 0, ties broken)."""
+    out = quat.copy()
+    # Choose the sign that makes the first non-negligible component, scanning w, x, y, z, positive.
+    order = [3, 0, 1, 2]
+    decided = np.zeros(out.shape[:-1], dtype=bool)
+    sign = np.ones(out.shape[:-1])
+    for idx in order:
+        component = out[..., idx]
+        take = ~decided & (np.abs(component) > 1e-12)
+        sign = np.where(take & (component < 0), -1.0, sign)
+        decided |= take
+    return out * sign[..., None]
+
+
+def _feat_xy(p: np.ndarray) -> np.ndarray:
+    return p[..., :2].copy()
+
+
+def _feat_xyz(p: np.ndarray) -> np.ndarray:
+    return p[..., :3].copy()
+
+
+def _feat_pose(p: np.ndarray) -> np.ndarray:
+    return np.concatenate([p[..., :3], _canonical_quat(p[..., 3:])], axis=-1)
+
+
+def _feat_axisymmetric(p: np.ndarray) -> np.ndarray:
+    radial = np.hypot(p[..., 0], p[..., 1])
+    return np.stack([radial, p[..., 2]], axis=-1)
+
+
+_FEATURES: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "xy": _feat_xy,
+    "xyz": _feat_xyz,
+    "pose": _feat_pose,
+    "axisymmetric": _feat_axisymmetric,
+}
+
+FEATURE_DIMS: dict[str, int] = {"xy": 2, "xyz": 3, "pose": 7, "axisymmetric": 2}
+"""GP input dimension of each named feature map."""
+
+
+def feature_dim(kind: str) -> int:
+    """Input dimension of the feature map ``kind``."""
+    _check_kind(kind)
+    return FEATURE_DIMS[kind]
+
+
+def _check_kind(kind: str) -> None:
+    if kind not in _FEATURES:
+        raise InvalidPoseError(
+            f"features={kind!r} is not a feature map; expected one of {sorted(_FEATURES)}"
+        )
+
+
+def features(pose_in_object: object, kind: str = "xy") -> np.ndarray:
+    """Map ``(..., 7)`` robot poses in an object's frame to ``(..., d)`` GP inputs.
+
+    ``"xy"`` and ``"xyz"``: the position components; ``"pose"``: position and the
+    sign-canonicalised quaternion (q and -q give one feature); ``"axisymmetric"``: (radial distance
+    from the object's z axis, height along it), for bodies symmetric about their own z axis.
+    """
+    _check_kind(kind)
+    pose = check_pose(pose_in_object, "pose_in_object")
+    return _FEATURES[kind](pose)
