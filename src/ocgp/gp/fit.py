@@ -1,0 +1,112 @@
+"""Log marginal likelihood, its gradient in log hyperparameters, and maximum-likelihood fitting.
+
+Follows Rasmussen & Williams, Alg. 2.1 and Eq. 5.9: with ``alpha = K_y^{-1} r``,
+``d log p / d theta_j = 0.5 tr((alpha alpha^T - K_y^{-1}) dK_y / d theta_j)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.linalg import LinAlgError, cho_solve, cholesky
+from scipy.optimize import minimize
+
+from ocgp.errors import InvalidInputError
+from ocgp.gp.kernels import RBF
+
+if TYPE_CHECKING:
+    from ocgp.gp.online import OnlineGP
+
+__all__ = ["FitResult", "fit_hyperparameters", "log_marginal_likelihood"]
+
+_LOG_2PI = float(np.log(2.0 * np.pi))
+
+
+def log_marginal_likelihood(
+    kernel: RBF,
+    X: np.ndarray,
+    resid: np.ndarray,
+    theta: np.ndarray,
+    jitter: np.ndarray | None = None,
+) -> tuple[float, np.ndarray]:
+    """Value and gradient of ``log p(y | X, theta)`` for residuals ``r = y - m(X)``.
+
+    ``theta = [kernel.theta..., log noise_variance]``. Returns ``(-inf, zeros)`` when the
+    covariance is not positive definite at ``theta``, so optimisers step away.
+    """
+    theta = np.asarray(theta, dtype=np.float64)
+    k = kernel.clone_with_theta(theta[:-1])
+    noise = float(np.exp(theta[-1]))
+    n = X.shape[0]
+    if n == 0:
+        return 0.0, np.zeros(theta.size)
+    K = k(X)
+    Ky = K + noise * np.eye(n)
+    if jitter is not None:
+        Ky[np.diag_indices(n)] += jitter
+    try:
+        L = cholesky(Ky, lower=True, check_finite=False)
+    except LinAlgError:
+        return -np.inf, np.zeros(theta.size)
+    alpha = cho_solve((L, True), resid, check_finite=False)
+    value = -0.5 * resid @ alpha - np.sum(np.log(np.diag(L))) - 0.5 * n * _LOG_2PI
+    Ky_inv = cho_solve((L, True), np.eye(n), check_finite=False)
+    outer = np.outer(alpha, alpha) - Ky_inv
+    dK = k.gradient(X)  # (n, n, p)
+    grad_kernel = 0.5 * np.einsum("ij,jik->k", outer, dK)
+    grad_noise = 0.5 * noise * np.trace(outer)  # dK_y/dlog noise = noise * I
+    return float(value), np.concatenate([grad_kernel, [grad_noise]])
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Outcome of :func:`fit_hyperparameters`."""
+
+    theta: np.ndarray
+    log_marginal_likelihood: float
+    n_starts: int
+    converged: bool
+
+
+def fit_hyperparameters(
+    gp: OnlineGP,
+    n_restarts: int = 0,
+    rng: np.random.Generator | int | None = None,
+    fit_noise: bool = True,
+) -> FitResult:
+    """Maximise the LML of ``gp`` over its log hyperparameters with L-BFGS-B, then refactor."""
+    if n_restarts < 0:
+        raise InvalidInputError(f"n_restarts must be >= 0; got {n_restarts}")
+    if gp.n == 0:
+        raise InvalidInputError("cannot fit hyperparameters of a GP with no data; add points first")
+    rng = np.random.default_rng(rng)
+    bounds = gp.bounds
+    theta0 = np.clip(gp.theta, bounds[:, 0], bounds[:, 1])
+    free = np.ones(theta0.size, dtype=bool)
+    if not fit_noise:
+        free[-1] = False
+    X, resid, jitter = gp._X[: gp.n], gp._resid[: gp.n], gp._jitter[: gp.n]
+
+    def objective(free_theta: np.ndarray) -> tuple[float, np.ndarray]:
+        theta = theta0.copy()
+        theta[free] = free_theta
+        value, grad = log_marginal_likelihood(gp.kernel, X, resid, theta, jitter)
+        if not np.isfinite(value):
+            return 1e25, np.zeros(free_theta.size)
+        return -value, -grad[free]
+
+    starts = [theta0[free]]
+    for _ in range(n_restarts):
+        starts.append(rng.uniform(bounds[free, 0], bounds[free, 1]))
+    best = None
+    for start in starts:
+        res = minimize(objective, start, jac=True, method="L-BFGS-B", bounds=bounds[free])
+        if best is None or res.fun < best.fun:
+            best = res
+    assert best is not None
+    theta = theta0.copy()
+    theta[free] = best.x
+    gp.set_theta(theta)
+    return FitResult(theta, float(-best.fun), len(starts), bool(best.success))

@@ -1,0 +1,180 @@
+"""The RBF kernel of the paper (Sec. III), with one or per-dimension (ARD) lengthscales.
+
+Hyperparameters live in log space, ``theta = log([variance, lengthscale_1, ..., lengthscale_p])``,
+each with bounds, so that optimisers work on an unconstrained-looking, well-scaled vector.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.distance import cdist
+
+from ocgp.errors import InvalidInputError, describe
+
+__all__ = ["RBF"]
+
+Bounds = tuple[float, float]
+
+
+def _positive_array(value: object, name: str) -> np.ndarray:
+    """``value`` as a 1-D float64 array of finite positive numbers, or an error naming it."""
+    try:
+        arr = np.atleast_1d(np.asarray(value, dtype=np.float64))
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name} must be a positive number; got {describe(value)}") from exc
+    if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise InvalidInputError(
+            f"{name} must be a positive finite number or 1-D array of them; got {describe(value)}"
+        )
+    return arr
+
+
+def _check_bounds(bounds: Bounds, name: str, value: np.ndarray) -> Bounds:
+    lo, hi = (float(b) for b in bounds)
+    if not (0 < lo <= hi and np.isfinite(hi)):
+        raise InvalidInputError(f"{name} bounds must satisfy 0 < low <= high; got {bounds}")
+    if np.any(value < lo) or np.any(value > hi):
+        raise InvalidInputError(
+            f"{name}={describe(value)} lies outside its bounds [{lo:g}, {hi:g}]"
+        )
+    return lo, hi
+
+
+class RBF:
+    """Squared-exponential kernel ``k(x, z) = variance * exp(-0.5 |(x - z) / lengthscale|^2)``.
+
+    This is the paper's kernel (alpha = variance, l = lengthscale). A 1-D ``lengthscale`` of
+    length d gives automatic relevance determination over d input dimensions.
+
+    Args:
+        lengthscale: positive scalar or ``(d,)`` array, in the input's units.
+        variance: positive signal variance (output units squared).
+        lengthscale_bounds, variance_bounds: ``(low, high)`` used by hyperparameter fitting.
+    """
+
+    def __init__(
+        self,
+        lengthscale: float | np.ndarray = 1.0,
+        variance: float = 1.0,
+        lengthscale_bounds: Bounds = (1e-3, 1e3),
+        variance_bounds: Bounds = (1e-6, 1e3),
+    ) -> None:
+        ls = _positive_array(lengthscale, "lengthscale")
+        var = _positive_array(variance, "variance")
+        if var.size != 1:
+            raise InvalidInputError(f"variance must be a scalar; got {describe(variance)}")
+        self.lengthscale_bounds = _check_bounds(lengthscale_bounds, "lengthscale", ls)
+        self.variance_bounds = _check_bounds(variance_bounds, "variance", var)
+        self._log_variance = float(np.log(var[0]))
+        self._log_lengthscale = np.log(ls)
+
+    # ----------------------------------------------------------------- parameters
+    @property
+    def lengthscale(self) -> np.ndarray:
+        """``(p,)`` lengthscales, p = 1 (isotropic) or d (ARD)."""
+        return np.exp(self._log_lengthscale)
+
+    @property
+    def variance(self) -> float:
+        return float(np.exp(self._log_variance))
+
+    @property
+    def ard(self) -> bool:
+        return self._log_lengthscale.size > 1
+
+    @property
+    def n_params(self) -> int:
+        return 1 + self._log_lengthscale.size
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Log hyperparameters ``[log variance, log lengthscale...]``, ``(n_params,)``."""
+        return np.concatenate([[self._log_variance], self._log_lengthscale])
+
+    @theta.setter
+    def theta(self, value: np.ndarray) -> None:
+        value = np.asarray(value, dtype=np.float64)
+        if value.shape != (self.n_params,) or not np.all(np.isfinite(value)):
+            raise InvalidInputError(
+                f"theta must be a finite array of shape ({self.n_params},); got {describe(value)}"
+            )
+        self._log_variance = float(value[0])
+        self._log_lengthscale = value[1:].copy()
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """``(n_params, 2)`` bounds of :attr:`theta` (log space)."""
+        rows = [np.log(self.variance_bounds)] + [np.log(self.lengthscale_bounds)] * (
+            self.n_params - 1
+        )
+        return np.array(rows)
+
+    def clone_with_theta(self, theta: np.ndarray) -> RBF:
+        """A copy of this kernel with log hyperparameters ``theta``."""
+        new = RBF(
+            np.exp(np.asarray(theta)[1:]),
+            float(np.exp(theta[0])),
+            lengthscale_bounds=self.lengthscale_bounds,
+            variance_bounds=self.variance_bounds,
+        )
+        return new
+
+    def to_dict(self) -> dict[str, np.ndarray]:
+        """Plain arrays that :meth:`from_dict` restores (used by ``OnlineGP.save``)."""
+        return {
+            "lengthscale": self.lengthscale,
+            "variance": np.array(self.variance),
+            "lengthscale_bounds": np.array(self.lengthscale_bounds),
+            "variance_bounds": np.array(self.variance_bounds),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, np.ndarray]) -> RBF:
+        return cls(
+            data["lengthscale"],
+            float(data["variance"]),
+            lengthscale_bounds=tuple(data["lengthscale_bounds"]),
+            variance_bounds=tuple(data["variance_bounds"]),
+        )
+
+    def __repr__(self) -> str:
+        ls = self.lengthscale
+        ls_text = f"{ls[0]:.4g}" if ls.size == 1 else np.array2string(ls, precision=4)
+        return f"RBF(lengthscale={ls_text}, variance={self.variance:.4g})"
+
+    # ----------------------------------------------------------------- evaluation
+    def check_input_dim(self, d: int) -> None:
+        """Raise if ARD lengthscales do not match an input dimension of ``d``."""
+        if self.ard and self._log_lengthscale.size != d:
+            raise InvalidInputError(
+                f"inputs have {d} dimensions but the kernel has "
+                f"{self._log_lengthscale.size} ARD lengthscales"
+            )
+
+    def _scaled(self, X: np.ndarray) -> np.ndarray:
+        return X / self.lengthscale
+
+    def __call__(self, X: np.ndarray, Z: np.ndarray | None = None) -> np.ndarray:
+        """Gram matrix ``(n, m)`` between ``X (n, d)`` and ``Z (m, d)`` (``Z = X`` if None)."""
+        Xs = self._scaled(X)
+        Zs = Xs if Z is None else self._scaled(Z)
+        sq = cdist(Xs, Zs, "sqeuclidean")
+        return self.variance * np.exp(-0.5 * sq)
+
+    def diag(self, X: np.ndarray) -> np.ndarray:
+        """``k(x_i, x_i)`` for each row of ``X (n, d)``: ``(n,)``."""
+        return np.full(X.shape[0], self.variance)
+
+    def gradient(self, X: np.ndarray) -> np.ndarray:
+        """``dK/dtheta`` for ``X (n, d)``: ``(n, n, n_params)``, derivatives in log space."""
+        K = self(X)
+        grads = [K]  # d/d log variance
+        ls = self.lengthscale
+        if self.ard:
+            for j in range(ls.size):
+                diff = (X[:, j, None] - X[None, :, j]) / ls[j]
+                grads.append(K * diff**2)
+        else:
+            sq = cdist(X / ls[0], X / ls[0], "sqeuclidean")
+            grads.append(K * sq)
+        return np.stack(grads, axis=-1)
