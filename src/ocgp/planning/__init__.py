@@ -1,0 +1,32 @@
+"""Planners that read a tipping model through ``predict`` and return the next end-effector target.
+
+:class:`SafePlanner` keeps to the model's safe set (upper bound below a threshold along every
+moved segment), exploits a safe path to the goal when one exists and otherwise explores the
+safe set's frontier; :class:`StraightLinePlanner` and :class:`FullStateSafePlanner` are the
+baselines of the planning experiment. See ``docs/planning.md``.
+"""
+
+from __future__ import annotations
+
+from ocgp.planning.base import MODES, Decision, Planner, TippingModel
+from ocgp.planning.baselines import FullStateSafePlanner, StraightLinePlanner
+from ocgp.planning.grid import PlanningGrid
+from ocgp.planning.regions import DiscGoal, GoalRegion, HalfPlaneGoal, Workspace
+from ocgp.planning.safe import GridMaps, SafePlanner, SafePlannerConfig
+
+__all__ = [
+    "MODES",
+    "Decision",
+    "DiscGoal",
+    "FullStateSafePlanner",
+    "GoalRegion",
+    "GridMaps",
+    "HalfPlaneGoal",
+    "Planner",
+    "PlanningGrid",
+    "SafePlanner",
+    "SafePlannerConfig",
+    "StraightLinePlanner",
+    "TippingModel",
+    "Workspace",
+]

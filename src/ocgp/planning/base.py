@@ -1,0 +1,142 @@
+"""What every planner shares: the model protocol it reads, the decision it returns, checks."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from ocgp.errors import InvalidInputError, describe
+from ocgp.geometry import check_pose, pose_from_xy_yaw
+
+__all__ = ["MODES", "Decision", "Planner", "TippingModel", "check_object_poses", "check_tip_angles"]
+
+MODES = ("exploit", "explore", "retreat", "stuck", "done")
+"""Decision modes: follow a safe path to the goal; learn at the safe set's frontier; back off
+after a near-threshold observation; no safe progress possible; already in the goal."""
+
+
+@runtime_checkable
+class TippingModel(Protocol):
+    """The model protocol of architecture.md section 7, as far as planners use it."""
+
+    noise_variance: float
+
+    def predict(self, robot_poses: np.ndarray, object_poses: np.ndarray) -> Sequence[Any]:
+        """``robot_poses (m, 7)``, ``object_poses (N, 7)`` -> ``(mean (m,), var (m,), ...)``."""
+        ...
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One planning decision.
+
+    Attributes:
+        target_xy: ``(2,)`` where the end effector should go next (metres).
+        target_pose: ``(7,)`` the same as a pose at the planner's end-effector height.
+        mode: one of :data:`MODES`.
+        reason: a sentence saying why (always set for ``stuck`` and ``retreat``).
+        step: 1-based index of this decision since the last ``reset``.
+        path_xy: ``(k, 2)`` the planned polyline from the current position (for plots).
+        expander_xy: ``(2,)`` safe frontier cell chosen to learn at (``explore`` only).
+        frontier_xy: ``(2,)`` the uncertain neighbour it probes toward (``explore`` only).
+        segment_max_upper: largest upper bound (rad) sampled on the segment to the target;
+            NaN if the segment was not checked.
+        n_safe: grid cells whose upper bound is below the threshold.
+        n_reachable: safe cells reachable from the current position through safe cells.
+        n_queried: points sent to ``model.predict`` for this decision.
+        elapsed_s: wall time of the decision, seconds.
+        info: further diagnostics (free-form, JSON-friendly values).
+    """
+
+    target_xy: np.ndarray
+    target_pose: np.ndarray
+    mode: str
+    reason: str = ""
+    step: int = 0
+    path_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    expander_xy: np.ndarray | None = None
+    frontier_xy: np.ndarray | None = None
+    segment_max_upper: float = float("nan")
+    n_safe: int = 0
+    n_reachable: int = 0
+    n_queried: int = 0
+    elapsed_s: float = 0.0
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def finished(self) -> bool:
+        """True for ``done`` and ``stuck``: the episode should end."""
+        return self.mode in ("done", "stuck")
+
+
+class Planner(Protocol):
+    """The interface the experiment loop drives."""
+
+    name: str
+
+    def reset(self) -> None:
+        """Forget the episode's memory (history, probe counts, step count)."""
+        ...
+
+    def decide(
+        self,
+        ee_xy: np.ndarray,
+        object_poses: np.ndarray,
+        last_tip_angles: np.ndarray | None = None,
+    ) -> Decision:
+        """The next target from the end-effector xy, objects' poses and last observed angles."""
+        ...
+
+
+def make_decision(ee_height: float, target_xy: np.ndarray, mode: str, **kwargs: Any) -> Decision:
+    """A :class:`Decision` with ``target_pose`` filled in from ``target_xy``."""
+    target = np.asarray(target_xy, dtype=np.float64).copy()
+    pose = pose_from_xy_yaw(target[0], target[1], z=ee_height)
+    return Decision(target_xy=target, target_pose=pose, mode=mode, **kwargs)
+
+
+def check_object_poses(object_poses: object) -> np.ndarray:
+    """Validate ``(N, 7)`` object poses (``N`` may be 0)."""
+    try:
+        arr = np.asarray(object_poses, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(
+            f"object_poses is not numeric ({describe(object_poses)}); expected (N, 7)"
+        ) from exc
+    if arr.shape == (0, 7):
+        return arr.copy()
+    poses = check_pose(arr, "object_poses")
+    if poses.ndim != 2:
+        raise InvalidInputError(f"object_poses has shape {poses.shape}; expected (N, 7)")
+    return poses
+
+
+def check_tip_angles(tip_angles: object, n_objects: int) -> np.ndarray | None:
+    """Validate ``(N,)`` observed tip angles (radians) or pass ``None`` through."""
+    if tip_angles is None:
+        return None
+    try:
+        arr = np.asarray(tip_angles, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(
+            f"last_tip_angles is not numeric ({describe(tip_angles)}); expected ({n_objects},)"
+        ) from exc
+    if arr.shape != (n_objects,):
+        raise InvalidInputError(
+            f"last_tip_angles has shape {arr.shape}; expected ({n_objects},), one per object"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"last_tip_angles is not finite: {describe(arr)}")
+    return arr
+
+
+def check_model(model: object) -> None:
+    """Fail early, naming what is missing, if ``model`` cannot serve as a tipping model."""
+    if not callable(getattr(model, "predict", None)):
+        raise InvalidInputError(
+            "model must have predict(robot_poses (m, 7), object_poses (N, 7)); "
+            f"got {describe(model)}"
+        )
