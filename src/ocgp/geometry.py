@@ -23,6 +23,7 @@ __all__ = [
     "feature_dim",
     "from_object_frame",
     "pose_from_xy_yaw",
+    "rest_pose",
     "tip_angle",
     "to_object_frame",
     "yaw_of",
@@ -126,6 +127,44 @@ def tip_angle(pose: object) -> np.ndarray:
     # z component of R @ e_z is 1 - 2(qx^2 + qy^2) (paper's Eq. for R, last row/column).
     cos_angle = np.clip(1.0 - 2.0 * (qx**2 + qy**2), -1.0, 1.0)
     return np.arccos(cos_angle)
+
+
+def rest_pose(object_pose: object, radius: float, base_offset: float = 0.0) -> np.ndarray:
+    """The upright pose a tilted cylinder-like object would stand in, ``(..., 7)``.
+
+    A bottle pushed at its side tips about the lowest point of its base rim (the pivot). Undoing
+    the tilt about that pivot gives the pose it stood in before tipping, and returns to when
+    released. Expressing the robot in this *rest frame* keeps the learnt map a function of where
+    the robot is relative to where the object stands; the tilted frame itself would map every
+    tip angle to the same contact point on the object's side.
+
+    Args:
+        object_pose: ``(..., 7)`` object pose(s) in the world frame.
+        radius: base radius of the object (m): where on the rim the pivot lies.
+        base_offset: distance (m) from the body origin down its z axis to the base plane.
+    """
+    pose = check_pose(object_pose, "object_pose")
+    flat = pose.reshape(-1, 7)
+    rot = _rotation(flat[:, 3:])
+    axis_z = rot.apply(np.array([0.0, 0.0, 1.0]))  # body z axis in world, (k, 3)
+    base = flat[:, :3] - base_offset * axis_z
+    world_z = np.array([0.0, 0.0, 1.0])
+    # Minimal rotation taking the body axis back to world z: axis u x e_z, angle = tilt.
+    cross = np.cross(axis_z, world_z)
+    sin_tilt = np.linalg.norm(cross, axis=1)
+    tilt = np.arctan2(sin_tilt, axis_z[:, 2])
+    safe = sin_tilt > 1e-12
+    rotvec = np.zeros_like(cross)
+    rotvec[safe] = cross[safe] / sin_tilt[safe, None] * tilt[safe, None]
+    undo = Rotation.from_rotvec(rotvec)
+    # Lowest rim point: from the base centre, the in-plane direction pointing most downward.
+    down = -(world_z - axis_z[:, 2:3] * axis_z)
+    down_norm = np.linalg.norm(down, axis=1, keepdims=True)
+    down = np.where(down_norm > 1e-12, down / np.maximum(down_norm, 1e-300), 0.0)
+    pivot = base + radius * down
+    position = pivot + undo.apply(flat[:, :3] - pivot)
+    quat = (undo * rot).as_quat()
+    return np.concatenate([position, quat], axis=-1).reshape(pose.shape)
 
 
 def yaw_of(pose: object) -> np.ndarray:

@@ -10,7 +10,7 @@ row-packed (so that the solve in ``add`` runs on a contiguous slice, with no cop
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +30,7 @@ _JITTER_START = 1e-10  # relative to the kernel variance
 _JITTER_MAX = 1e-4
 _PREDICT_CHUNK_ELEMENTS = 4_000_000  # n * chunk bound for the (n, chunk) cross-covariance
 _SMALL_BATCH = 4  # up to this many right-hand sides, solve with the packed factor
+_FORMAT = "ocgp.OnlineGP/1"
 
 
 class NumericalWarning(RuntimeWarning):
@@ -426,8 +427,8 @@ class OnlineGP:
         return fit_hyperparameters(self, n_restarts=n_restarts, rng=rng, fit_noise=fit_noise)
 
     # ----------------------------------------------------------------- persistence
-    def save(self, path: str | Path) -> None:
-        """Write data, hyperparameters and factor to an ``.npz`` file (no pickle)."""
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """Data, hyperparameters and factor as plain arrays (no objects), for ``.npz`` files."""
         n = self._n
         if isinstance(self.prior_mean, ZeroMean):
             mean_kind, mean_value = "zero", 0.0
@@ -436,15 +437,14 @@ class OnlineGP:
         else:
             mean_kind, mean_value = "custom", 0.0
         kernel = {f"kernel_{k}": v for k, v in self.kernel.to_dict().items()}
-        np.savez_compressed(
-            path,
-            format=np.array("ocgp.OnlineGP/1"),
-            X=self._X[:n],
-            y=self._y[:n],
-            resid=self._resid[:n],
-            z=self._z[:n],
-            jitter=self._jitter[:n],
-            packed=self._packed[: n * (n + 1) // 2],
+        return dict(
+            format=np.array(_FORMAT),
+            X=self._X[:n].copy(),
+            y=self._y[:n].copy(),
+            resid=self._resid[:n].copy(),
+            z=self._z[:n].copy(),
+            jitter=self._jitter[:n].copy(),
+            packed=self._packed[: n * (n + 1) // 2].copy(),
             noise_variance=np.array(self.noise_variance),
             noise_variance_bounds=np.array(self.noise_variance_bounds),
             input_dim=np.array(-1 if self._d is None else self._d),
@@ -455,44 +455,58 @@ class OnlineGP:
         )
 
     @classmethod
+    def from_arrays(
+        cls,
+        data: Mapping[str, np.ndarray],
+        prior_mean: PriorMean | None = None,
+        source: str = "arrays",
+    ) -> OnlineGP:
+        """Rebuild a GP from :meth:`to_arrays`; a custom prior mean must be passed again."""
+        if "format" not in data or str(data["format"]) != _FORMAT:
+            raise InvalidInputError(f"{source} is not an OnlineGP record (no '{_FORMAT}' format)")
+        kind = str(data["prior_mean_kind"])
+        if kind == "custom" and prior_mean is None:
+            raise InvalidInputError(
+                f"{source} was saved with a custom prior_mean; pass prior_mean=... to load()"
+            )
+        if prior_mean is None and kind == "constant":
+            prior_mean = ConstantMean(float(data["prior_mean_value"]))
+        kernel = RBF.from_dict(
+            {k[len("kernel_"):]: data[k] for k in data if k.startswith("kernel_")}
+        )
+        d = int(data["input_dim"])
+        gp = cls(
+            kernel,
+            float(data["noise_variance"]),
+            prior_mean,
+            noise_variance_bounds=tuple(data["noise_variance_bounds"]),
+            input_dim=None if d < 0 else d,
+        )
+        packed = np.asarray(data["packed"])
+        n = np.asarray(data["X"]).shape[0]
+        gp._allocate(0, max(16, n))
+        gp._X[:n] = data["X"]
+        gp._y[:n] = data["y"]
+        gp._resid[:n] = data["resid"]
+        gp._z[:n] = data["z"]
+        gp._jitter[:n] = data["jitter"]
+        gp._packed[: n * (n + 1) // 2] = packed
+        for row in range(n):
+            start = row * (row + 1) // 2
+            gp._L[row, : row + 1] = packed[start : start + row + 1]
+        gp._n = n
+        gp.jitter_events = int(data["jitter_events"])
+        return gp
+
+    def save(self, path: str | Path) -> None:
+        """Write data, hyperparameters and factor to an ``.npz`` file (no pickle)."""
+        np.savez_compressed(path, **self.to_arrays())
+
+    @classmethod
     def load(cls, path: str | Path, prior_mean: PriorMean | None = None) -> OnlineGP:
         """Restore a GP written by :meth:`save`; a custom prior mean must be passed again."""
         with np.load(path, allow_pickle=False) as data:
-            if "format" not in data or str(data["format"]) != "ocgp.OnlineGP/1":
-                raise InvalidInputError(f"{path} is not an OnlineGP file (no 'format' key)")
-            kind = str(data["prior_mean_kind"])
-            if kind == "custom" and prior_mean is None:
-                raise InvalidInputError(
-                    f"{path} was saved with a custom prior_mean; pass prior_mean=... to load()"
-                )
-            if prior_mean is None:
-                prior_mean = (
-                    ConstantMean(float(data["prior_mean_value"])) if kind == "constant" else None
-                )
-            kernel = RBF.from_dict({k[len("kernel_"):]: data[k] for k in data
-                                    if k.startswith("kernel_")})
-            d = int(data["input_dim"])
-            gp = cls(
-                kernel,
-                float(data["noise_variance"]),
-                prior_mean,
-                noise_variance_bounds=tuple(data["noise_variance_bounds"]),
-                input_dim=None if d < 0 else d,
-            )
-            n = data["X"].shape[0]
-            gp._allocate(0, max(16, n))
-            gp._X[:n] = data["X"]
-            gp._y[:n] = data["y"]
-            gp._resid[:n] = data["resid"]
-            gp._z[:n] = data["z"]
-            gp._jitter[:n] = data["jitter"]
-            gp._packed[: n * (n + 1) // 2] = data["packed"]
-            for row in range(n):
-                start = row * (row + 1) // 2
-                gp._L[row, : row + 1] = data["packed"][start : start + row + 1]
-            gp._n = n
-            gp.jitter_events = int(data["jitter_events"])
-        return gp
+            return cls.from_arrays(data, prior_mean, source=str(path))
 
     def __repr__(self) -> str:
         return (
