@@ -1,0 +1,218 @@
+"""Episode animations as GIFs, drawn with matplotlib (no OpenGL needed).
+
+:func:`topview_frames` turns an episode's arrays (end-effector track, object tracks and tip
+angles) into top-view frames; :func:`write_animation` writes frames (pixel arrays, or
+callables that draw onto a figure) as a GIF. Writing an animation is a nice-to-have for a
+run: if it fails, a warning says why and the run goes on.
+"""
+
+from __future__ import annotations
+
+import io
+import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.cm import ScalarMappable
+from matplotlib.figure import Figure
+
+from ocgp.errors import InvalidInputError, describe
+from ocgp.viz.common import TIP_CMAP, Bounds, check_bounds, figure_to_rgb, new_figure, style_xy_axes
+from ocgp.viz.maps import PathSnapshot, draw_topview, tip_norm_for, topview_limits
+
+__all__ = ["render_frames", "topview_frames", "write_animation"]
+
+FrameDrawer = Callable[[Figure], Any]
+
+
+def render_frames(
+    drawers: Sequence[FrameDrawer], figsize: tuple[float, float] = (4.0, 4.0), dpi: int = 80
+) -> list[np.ndarray]:
+    """Render each ``draw(fig)`` callable onto a fresh figure of ``figsize`` inches and
+    return the frames as ``(H, W, 3)`` uint8 arrays, all of one size."""
+    frames = []
+    for draw in drawers:
+        fig = Figure(figsize=figsize, dpi=dpi)
+        draw(fig)
+        frames.append(figure_to_rgb(fig))
+    return frames
+
+
+def _check_frames(frames: Sequence[Any]) -> list[np.ndarray]:
+    out: list[np.ndarray] = []
+    for i, frame in enumerate(frames):
+        arr = np.asarray(frame)
+        if arr.ndim != 3 or arr.shape[2] not in (3, 4):
+            raise InvalidInputError(
+                f"frames[{i}] has shape {arr.shape}; expected (H, W, 3) RGB or (H, W, 4) RGBA"
+            )
+        if arr.dtype != np.uint8:
+            if np.issubdtype(arr.dtype, np.floating) and arr.size and arr.max() <= 1.0:
+                arr = np.round(arr * 255.0)
+            arr = np.clip(arr, 0, 255).astype(np.uint8)
+        arr = arr[..., :3]
+        if out and arr.shape != out[0].shape:
+            raise InvalidInputError(
+                f"frames[{i}] has shape {arr.shape}; expected every frame like frames[0] "
+                f"{out[0].shape}"
+            )
+        out.append(np.ascontiguousarray(arr))
+    return out
+
+
+def write_animation(
+    frames: Sequence[np.ndarray] | Sequence[FrameDrawer],
+    path: str | Path,
+    fps: float = 10.0,
+    *,
+    figsize: tuple[float, float] = (4.0, 4.0),
+    dpi: int = 80,
+) -> Path | None:
+    """Write ``frames`` as a looping GIF at ``fps`` frames per second.
+
+    ``frames`` are ``(H, W, 3)`` uint8 RGB arrays (RGBA and floats in [0, 1] are accepted)
+    or callables ``draw(fig)`` rendered with :func:`render_frames`. The file is written
+    atomically. Returns the path, or ``None`` with a :class:`RuntimeWarning` naming the
+    reason if the GIF could not be written (bad input is still an error).
+    """
+    if not isinstance(frames, Sequence) or len(frames) == 0:
+        raise InvalidInputError(f"frames is {describe(frames)}; expected a non-empty list")
+    if not (np.isfinite(fps) and fps > 0):
+        raise InvalidInputError(f"fps is {fps!r}; expected a positive number")
+    if all(callable(f) for f in frames):
+        frames = render_frames(frames, figsize=figsize, dpi=dpi)  # type: ignore[arg-type]
+    pixels = _check_frames(frames)
+    target = Path(path)
+    if target.suffix.lower() != ".gif":
+        raise InvalidInputError(f"animation path {str(path)!r} must end in .gif")
+    duration_ms = 1000.0 / fps
+    try:
+        data = _encode_gif(pixels, duration_ms)
+        from ocgp.rundir import atomic_write_bytes
+
+        return atomic_write_bytes(target, data)
+    except Exception as exc:  # encoder missing or failing: the run must go on
+        warnings.warn(
+            f"could not write animation {target}: {type(exc).__name__}: {exc}; "
+            "the run's other files are unaffected",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+        return None
+
+
+def _encode_gif(pixels: list[np.ndarray], duration_ms: float) -> bytes:
+    """GIF bytes via imageio (pillow plugin), falling back to pillow directly."""
+    buffer = io.BytesIO()
+    try:
+        import imageio.v3 as iio
+
+        iio.imwrite(buffer, np.stack(pixels), extension=".gif", duration=duration_ms, loop=0)
+        return buffer.getvalue()
+    except ImportError:
+        pass
+    from PIL import Image
+
+    images = [Image.fromarray(p) for p in pixels]
+    images[0].save(
+        buffer,
+        format="GIF",
+        save_all=True,
+        append_images=images[1:],
+        duration=duration_ms,
+        loop=0,
+    )
+    return buffer.getvalue()
+
+
+def topview_frames(
+    ee_xy: Any,
+    object_xy: Any,
+    object_radius: Any,
+    object_tip: Any = None,
+    *,
+    workspace: Bounds | None = None,
+    goal: Bounds | None = None,
+    threshold_deg: float | None = None,
+    dt: float | None = None,
+    max_frames: int = 100,
+    figsize: tuple[float, float] = (4.0, 4.0),
+    dpi: int = 80,
+) -> list[np.ndarray]:
+    """Top-view frames of an episode: the path up to step t, the objects at step t.
+
+    Args:
+        ee_xy: ``(T, 2)`` end-effector x-y per step in m.
+        object_xy: ``(T, N, 2)`` object x-y per step in m.
+        object_radius: ``(N,)`` or one number, object radii in m.
+        object_tip: ``(T, N)`` tip angles in rad (colours the objects), optional.
+        workspace, goal: ``(xmin, xmax, ymin, ymax)`` in m.
+        threshold_deg: tip limit; objects beyond it get a red ring.
+        dt: seconds per step, for the frame titles (else titles count steps).
+        max_frames: at most this many frames, evenly spaced, always including the last step.
+    Returns:
+        ``(H, W, 3)`` uint8 frames for :func:`write_animation`.
+    """
+    ee = np.asarray(ee_xy, dtype=np.float64)
+    if ee.ndim != 2 or ee.shape[1] != 2 or ee.shape[0] == 0:
+        raise InvalidInputError(f"ee_xy has shape {ee.shape}; expected (T, 2) with T >= 1")
+    T = ee.shape[0]
+    oxy = np.asarray(object_xy, dtype=np.float64)
+    if oxy.ndim == 2 and oxy.shape[1] == 2:
+        oxy = np.broadcast_to(oxy, (T, *oxy.shape))  # objects that never move
+    if oxy.ndim != 3 or oxy.shape[0] != T or oxy.shape[2] != 2:
+        raise InvalidInputError(
+            f"object_xy has shape {oxy.shape}; expected ({T}, N, 2) to match ee_xy's {T} steps"
+        )
+    tips = None
+    if object_tip is not None:
+        tips = np.asarray(object_tip, dtype=np.float64)
+        if tips.shape != oxy.shape[:2]:
+            raise InvalidInputError(
+                f"object_tip has shape {tips.shape}; expected {oxy.shape[:2]} angles in rad"
+            )
+    if max_frames < 1:
+        raise InvalidInputError(f"max_frames is {max_frames}; expected >= 1")
+    steps = np.unique(np.round(np.linspace(0, T - 1, min(T, max_frames))).astype(int))
+    work_b, goal_b = check_bounds(workspace, "workspace"), check_bounds(goal, "goal")
+    snaps = [
+        PathSnapshot(
+            path=ee[: t + 1],
+            objects=(oxy[t], object_radius, None if tips is None else tips[t]),
+            title=f"t = {t * dt:.2f} s" if dt else f"step {t}",
+        )
+        for t in steps
+    ]
+    limits = topview_limits(snaps, work_b, goal_b)
+    norm = tip_norm_for(snaps, threshold_deg)
+    initial = PathSnapshot(path=ee[:1], objects=(oxy[0], object_radius)).objects
+
+    from ocgp.viz.common import ObjectCircles
+
+    initial_objs = ObjectCircles.coerce(initial)
+    frames = []
+    for snap in snaps:
+        fig = new_figure(*figsize, dpi=dpi)
+        ax = fig.subplots()
+        draw_topview(
+            ax,
+            snap,
+            workspace=work_b,
+            goal=goal_b,
+            tip_norm=norm,
+            threshold_deg=threshold_deg,
+            initial_objects=initial_objs,
+            limits=limits,
+        )
+        style_xy_axes(ax, xlabel=True, ylabel=True)
+        if tips is not None:
+            bar = fig.colorbar(
+                ScalarMappable(norm=norm, cmap=colormaps[TIP_CMAP]), ax=ax, shrink=0.8, pad=0.02
+            )
+            bar.set_label("tip angle [deg]", fontsize=7)
+            bar.ax.tick_params(labelsize=6)
+        frames.append(figure_to_rgb(fig))
+    return frames

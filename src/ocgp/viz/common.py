@@ -1,0 +1,284 @@
+"""Shared pieces of the figures: input checks, object circles, path drawing, figure saving.
+
+Figures are made with :class:`matplotlib.figure.Figure` on an Agg canvas, never through
+pyplot, so they need no display, are never held by pyplot's registry (nothing to close,
+nothing leaks) and can be drawn from any thread. Inputs are world x-y in metres and angles
+in radians; conversion to degrees happens here, at the plotting edge.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from ocgp.errors import InvalidInputError, describe
+
+__all__ = [
+    "Bounds",
+    "ObjectCircles",
+    "check_bounds",
+    "check_grid",
+    "check_xy",
+    "new_figure",
+    "save_figure",
+]
+
+#: ``(xmin, xmax, ymin, ymax)`` of an axis-aligned rectangle in world metres.
+Bounds = tuple[float, float, float, float]
+
+MEAN_CMAP = "viridis"
+STD_CMAP = "magma"
+TIP_CMAP = "RdYlGn_r"
+PATH_COLOR = "white"
+EE_COLOR = "#ff2a2a"
+GOAL_COLOR = "#2ca02c"
+WORKSPACE_COLOR = "#33ccff"
+
+
+def check_xy(value: Any, name: str, allow_empty: bool = True) -> np.ndarray:
+    """Validate points and return float64 ``(k, 2)``; a single point ``(2,)`` becomes
+    ``(1, 2)``."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name} is not numeric ({describe(value)})") from exc
+    if arr.ndim == 1 and arr.shape == (2,):
+        arr = arr[None, :]
+    if arr.size == 0 and allow_empty:
+        return np.zeros((0, 2))
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise InvalidInputError(f"{name} has shape {arr.shape}; expected (k, 2) world x, y in m")
+    if not allow_empty and arr.shape[0] == 0:
+        raise InvalidInputError(f"{name} is empty; expected at least one (x, y) point")
+    return arr
+
+
+def check_grid(X: Any, Y: Any, name: str = "grid") -> tuple[np.ndarray, np.ndarray]:
+    """Validate a meshgrid pair and return float64 ``(gy, gx)`` arrays ``X``, ``Y``."""
+    Xa = np.asarray(X, dtype=np.float64)
+    Ya = np.asarray(Y, dtype=np.float64)
+    if Xa.ndim != 2 or Xa.shape != Ya.shape or min(Xa.shape) < 2:
+        raise InvalidInputError(
+            f"{name} X has shape {Xa.shape} and Y {Ya.shape}; expected two equal (gy, gx) "
+            "arrays with gy, gx >= 2 (as from numpy.meshgrid)"
+        )
+    return Xa, Ya
+
+
+def check_field(value: Any, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """Validate a value grid of the grid's ``shape`` (NaN allowed: drawn blank)."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != shape:
+        raise InvalidInputError(f"{name} has shape {arr.shape}; expected the grid shape {shape}")
+    return arr
+
+
+def check_bounds(value: Any, name: str) -> Bounds | None:
+    """Validate ``(xmin, xmax, ymin, ymax)`` with ``xmin < xmax`` and ``ymin < ymax``."""
+    if value is None:
+        return None
+    arr = np.asarray(value, dtype=np.float64).ravel()
+    if arr.shape != (4,) or not np.all(np.isfinite(arr)) or arr[0] >= arr[1] or arr[2] >= arr[3]:
+        raise InvalidInputError(
+            f"{name} is {describe(value)}; expected (xmin, xmax, ymin, ymax) in m with "
+            "xmin < xmax and ymin < ymax"
+        )
+    return (float(arr[0]), float(arr[1]), float(arr[2]), float(arr[3]))
+
+
+@dataclass(frozen=True)
+class ObjectCircles:
+    """Objects seen from above: centres ``xy (N, 2)`` in m, radii ``radius (N,)`` in m, and
+    optionally their tipping angles ``tip (N,)`` in radians (colours the circles)."""
+
+    xy: np.ndarray
+    radius: np.ndarray
+    tip: np.ndarray | None = None
+
+    @classmethod
+    def coerce(cls, value: Any, name: str = "objects") -> ObjectCircles:
+        """Accept an ``ObjectCircles``, a mapping with keys ``xy``, ``radius`` (and ``tip``),
+        a tuple ``(xy, radius[, tip])``, or None (no objects); radius may be one number."""
+        if value is None:
+            return cls(np.zeros((0, 2)), np.zeros(0))
+        if isinstance(value, ObjectCircles):
+            xy, radius, tip = value.xy, value.radius, value.tip
+        elif isinstance(value, Mapping):
+            if "xy" not in value or "radius" not in value:
+                raise InvalidInputError(
+                    f"{name} has keys {sorted(value)}; expected 'xy', 'radius' and optional 'tip'"
+                )
+            xy, radius, tip = value["xy"], value["radius"], value.get("tip")
+        elif isinstance(value, Sequence) and len(value) in (2, 3):
+            xy, radius = value[0], value[1]
+            tip = value[2] if len(value) == 3 else None
+        else:
+            raise InvalidInputError(
+                f"{name} is {describe(value)}; expected ObjectCircles, a dict with 'xy', "
+                "'radius' (and 'tip'), or a tuple (xy, radius[, tip])"
+            )
+        xy_a = check_xy(xy, f"{name} xy")
+        n = xy_a.shape[0]
+        r = np.asarray(radius, dtype=np.float64)
+        r = np.full(n, float(r)) if r.ndim == 0 else r.ravel()
+        if r.shape != (n,) or np.any(~np.isfinite(r)) or np.any(r <= 0):
+            raise InvalidInputError(
+                f"{name} radius is {describe(radius)}; expected one positive number or ({n},)"
+            )
+        tip_a = None
+        if tip is not None:
+            tip_a = np.asarray(tip, dtype=np.float64).ravel()
+            if tip_a.shape != (n,):
+                raise InvalidInputError(
+                    f"{name} tip has shape {tip_a.shape}; expected ({n},) angles in rad"
+                )
+        return cls(xy_a, r, tip_a)
+
+    def __len__(self) -> int:
+        return int(self.xy.shape[0])
+
+
+def new_figure(width: float, height: float, dpi: int = 100) -> Figure:
+    """A constrained-layout figure on an Agg canvas (no display, not held by pyplot)."""
+    fig = Figure(figsize=(width, height), dpi=dpi, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
+    """Save ``fig`` to ``path`` atomically (format from the suffix) and return the path."""
+    from ocgp.rundir import atomic_open
+
+    target = Path(path)
+    fmt = target.suffix.lstrip(".").lower() or "png"
+    with atomic_open(target, "wb") as fh:
+        fig.savefig(fh, format=fmt, dpi=dpi)
+    return target
+
+
+def figure_to_rgb(fig: Figure) -> np.ndarray:
+    """Render ``fig`` and return its pixels as ``(H, W, 3)`` uint8."""
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def draw_objects(
+    ax: Any,
+    objects: ObjectCircles,
+    *,
+    cmap: Any = None,
+    norm: Any = None,
+    fill: bool = True,
+    edgecolor: str = "black",
+    label: str | None = "object",
+    numbers: bool = True,
+) -> None:
+    """Draw each object as a circle; filled by the colour of its tip angle (in degrees,
+    through ``cmap``/``norm``) when ``fill`` and tips are known, outlined otherwise."""
+    import matplotlib.patheffects as pe
+    from matplotlib.patches import Circle
+
+    contrast = "black" if edgecolor != "black" else "white"
+    outline = [pe.Stroke(linewidth=2.6, foreground=contrast), pe.Normal()]
+    for i in range(len(objects)):
+        face: Any = "none"
+        if fill and objects.tip is not None and cmap is not None and norm is not None:
+            face = cmap(norm(np.degrees(objects.tip[i])))
+        elif fill:
+            face = (1, 1, 1, 0.35)
+        ax.add_patch(
+            Circle(
+                tuple(objects.xy[i]),
+                objects.radius[i],
+                facecolor=face,
+                edgecolor=edgecolor,
+                linewidth=1.2,
+                zorder=4,
+                label=label if i == 0 else None,
+                path_effects=outline,
+            )
+        )
+        if numbers and len(objects) > 1:
+            ax.annotate(
+                str(i),
+                tuple(objects.xy[i]),
+                ha="center",
+                va="center",
+                fontsize=7,
+                color=edgecolor,
+                zorder=5,
+                path_effects=[pe.withStroke(linewidth=1.5, foreground=contrast)],
+            )
+
+
+def draw_path(ax: Any, path: np.ndarray, ee: np.ndarray | None, *, color: str = PATH_COLOR) -> None:
+    """Draw the end-effector path ``(k, 2)`` as a polyline with a dark outline so it reads on
+    any colour map, and the current end-effector position ``ee (2,)`` as a red cross."""
+    import matplotlib.patheffects as pe
+
+    outline = [pe.Stroke(linewidth=2.6, foreground="black"), pe.Normal()]
+    if path.shape[0] >= 2:
+        ax.plot(
+            path[:, 0],
+            path[:, 1],
+            color=color,
+            lw=1.3,
+            zorder=6,
+            path_effects=outline,
+            label="EE path",
+        )
+    if ee is not None:
+        ax.plot(
+            [ee[0]],
+            [ee[1]],
+            marker="X",
+            markersize=8,
+            color=EE_COLOR,
+            markeredgecolor="black",
+            linestyle="none",
+            zorder=7,
+            label="end effector",
+        )
+
+
+def draw_rectangle(ax: Any, bounds: Bounds, *, fill: bool, color: str, label: str) -> None:
+    """Draw the rectangle ``(xmin, xmax, ymin, ymax)``: shaded (goal) or outlined (workspace)."""
+    from matplotlib.patches import Rectangle
+
+    x0, x1, y0, y1 = bounds
+    ax.add_patch(
+        Rectangle(
+            (x0, y0),
+            x1 - x0,
+            y1 - y0,
+            facecolor=(*_rgb(color), 0.25) if fill else "none",
+            edgecolor=color,
+            linestyle="-" if fill else "--",
+            linewidth=1.3,
+            zorder=3 if fill else 2,
+            label=label,
+        )
+    )
+
+
+def _rgb(color: str) -> tuple[float, float, float]:
+    from matplotlib.colors import to_rgb
+
+    return to_rgb(color)
+
+
+def style_xy_axes(ax: Any, *, xlabel: bool, ylabel: bool) -> None:
+    """Equal aspect, metre labels only on outer axes, small ticks."""
+    ax.set_aspect("equal")
+    ax.tick_params(labelsize=7)
+    if xlabel:
+        ax.set_xlabel("x [m]", fontsize=8)
+    if ylabel:
+        ax.set_ylabel("y [m]", fontsize=8)
