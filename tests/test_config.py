@@ -223,12 +223,12 @@ def test_out_of_range(tmp_path: Path) -> None:
 
 def test_wrong_type(tmp_path: Path) -> None:
     message = error_of(ExpCfg, overrides=["seed=abc"])
-    assert message == '--set: key \'seed\' = "abc" has the wrong type (expected an integer)'
+    assert message == "--set: key 'seed' = \"abc\" has the wrong type (expected an integer)"
     assert "expected an integer" in error_of(ExpCfg, overrides=["seed=1.5"])
     assert "expected an integer" in error_of(ExpCfg, overrides=["seed=true"])
     assert "expected a number" in error_of(ExpCfg, overrides=["planner.beta=high"])
     assert "expected true or false" in error_of(ExpCfg, overrides=["verbose=1"])
-    message = error_of(ExpCfg, write(tmp_path, 'name = 3\n'))
+    message = error_of(ExpCfg, write(tmp_path, "name = 3\n"))
     assert message.startswith("config.toml: key 'name' = 3 has the wrong type")
     message = error_of(ExpCfg, overrides=["planner.goal=[1, 2, 3]"])
     assert "'planner.goal' = [1, 2, 3] has 3 items" in message
@@ -242,7 +242,7 @@ def test_wrong_type(tmp_path: Path) -> None:
 
 def test_literal_and_enum_choices() -> None:
     message = error_of(ExpCfg, overrides=["planner.kind=greedy"])
-    assert message == "--set: key 'planner.kind' = \"greedy\" is not one of \"safe\", \"straight\""
+    assert message == '--set: key \'planner.kind\' = "greedy" is not one of "safe", "straight"'
     message = error_of(ExpCfg, overrides=["objects.0.shape=sphere"])
     assert "'objects.0.shape' = \"sphere\"" in message and '"cylinder", "box"' in message
 
