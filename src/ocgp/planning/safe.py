@@ -60,13 +60,20 @@ class SafePlannerConfig:
     Attributes:
         beta: confidence multiplier of the upper bound ``u = mu + beta * sigma``.
         threshold_deg: tip angle (degrees) the upper bound must stay below.
-        step_size: largest move per decision (m).
+        step_size: largest move per decision (m), through known space.
+        probe_step: largest move (m) on a segment that is not known, i.e. that reaches where
+            ``beta * sigma >= known_sigma_fraction * threshold``: how far the planner steps into
+            uncertain space before observing again.
+        known_sigma_fraction: share of the threshold the uncertainty term may use for a
+            segment to count as known.
         grid_resolution: requested grid spacing (m); coarsened if the grid would exceed
             ``max_grid_points``.
         max_grid_points: cap on grid nodes queried per decision (bounds the predict cost).
         segment_spacing: spacing (m) of the upper-bound checks along every moved segment.
         retreat_margin_deg: retreat when an observed tip angle exceeds
             ``threshold_deg - retreat_margin_deg``.
+        caution_tip_deg: while any observed tip angle exceeds this (the end effector is pushing
+            something), every move is limited to ``probe_step``.
         retreat_distance: how far back along the recent path a retreat goes (m);
             ``None`` means ``step_size``.
         max_retreat_steps: consecutive retreats before a persisting tilt is accepted as the
@@ -86,10 +93,13 @@ class SafePlannerConfig:
     beta: float = 2.0
     threshold_deg: float = 10.0
     step_size: float = 0.02
+    probe_step: float = 0.005
+    known_sigma_fraction: float = 0.5
     grid_resolution: float = 0.015
     max_grid_points: int = 3000
     segment_spacing: float = 0.003
     retreat_margin_deg: float = 2.0
+    caution_tip_deg: float = 1.0
     retreat_distance: float | None = None
     max_retreat_steps: int = 5
     max_steps: int = 2000
@@ -103,9 +113,12 @@ class SafePlannerConfig:
         _positive(self, "beta")
         _positive(self, "threshold_deg")
         _positive(self, "step_size")
+        _positive(self, "probe_step")
+        _positive(self, "known_sigma_fraction")
         _positive(self, "grid_resolution")
         _positive(self, "segment_spacing")
         _nonnegative(self, "retreat_margin_deg")
+        _nonnegative(self, "caution_tip_deg")
         _nonnegative(self, "explore_min_sigma_deg")
         _nonnegative(self, "explore_risk_weight")
         _nonnegative(self, "explore_sigma_weight")
@@ -123,6 +136,16 @@ class SafePlannerConfig:
             raise InvalidInputError(
                 f"SafePlannerConfig.retreat_margin_deg must be below threshold_deg "
                 f"({self.threshold_deg}); got {self.retreat_margin_deg}"
+            )
+        if self.known_sigma_fraction > 1.0:
+            raise InvalidInputError(
+                f"SafePlannerConfig.known_sigma_fraction must be in (0, 1]; "
+                f"got {self.known_sigma_fraction}"
+            )
+        if self.probe_step > self.step_size:
+            raise InvalidInputError(
+                f"SafePlannerConfig.probe_step must not exceed step_size ({self.step_size}); "
+                f"got {self.probe_step}"
             )
         if self.segment_spacing > self.step_size:
             raise InvalidInputError(
@@ -379,6 +402,7 @@ class SafePlanner:
         mean, std = self._predict(np.vstack([grid.points, ee[None], conn_pts]), objs)
         upper = mean + cfg.beta * std
         h = cfg.threshold
+        caution = math.radians(cfg.caution_tip_deg)
         mu_g, sd_g, u_g = mean[:n], std[:n], upper[:n]
         u_ee = float(upper[n])
         self.last_maps = self._maps(mu_g, sd_g)
@@ -420,14 +444,15 @@ class SafePlanner:
             self._probes.clear()
 
         goal_hit = reach & self._goal_cells
-        info: dict[str, Any] = {"upper_at_ee_deg": math.degrees(u_ee)}
+        cautious = tips is not None and bool(np.max(tips, initial=-np.inf) > caution)
+        info: dict[str, Any] = {"upper_at_ee_deg": math.degrees(u_ee), "cautious": cautious}
         if goal_hit.any():
             k = int(np.argmin(np.where(goal_hit, dist, np.inf)))
             cells = _path(pred, k, n)
             poly = np.vstack(
                 [ee, grid.points[cells], self.goal.inner_point(grid.points[k], self._goal_depth)]
             )
-            target, seg_u = self._advance(ee, poly, objs)
+            target, seg_u = self._advance(ee, poly, objs, cautious)
             if target is None:
                 return self._stall_or(
                     finish,
@@ -467,7 +492,7 @@ class SafePlanner:
             "frontier_xy": grid.points[z].copy(),
             "info": info,
         }
-        target, seg_u = self._advance(ee, poly, objs)
+        target, seg_u = self._advance(ee, poly, objs, cautious)
         if target is None:
             return self._stall_or(
                 finish, ee, "explore", "probe blocked at the frontier; observing in place", **kw
@@ -548,12 +573,15 @@ class SafePlanner:
         return int(xs[i]), int(zs[i]), float(score[i])
 
     def _advance(
-        self, ee: np.ndarray, poly: np.ndarray, objs: np.ndarray
+        self, ee: np.ndarray, poly: np.ndarray, objs: np.ndarray, cautious: bool
     ) -> tuple[np.ndarray | None, float]:
         """Farthest point along ``poly`` within ``step_size`` whose segment from ``ee`` is safe.
 
         Candidates are spread along the polyline (and at its vertices); all their segments are
-        checked in one model query. Returns ``(None, min max-u)`` if none is safe.
+        checked in one model query. A candidate farther than ``probe_step`` also needs its
+        segment known (``beta * sigma < known_sigma_fraction * threshold`` throughout);
+        ``cautious`` (something is being pushed) limits every move to ``probe_step``.
+        Returns ``(None, min max-u)`` if no candidate qualifies.
         """
         cfg = self.config
         seg = np.diff(poly, axis=0)
@@ -563,17 +591,21 @@ class SafePlanner:
             return None, float("nan")
         starts, seg, lengths = poly[:-1][keep], seg[keep], lengths[keep]
         cum = np.concatenate([[0.0], np.cumsum(lengths)])
-        s_max = min(cfg.step_size, float(cum[-1]))
+        s_max = min(cfg.probe_step if cautious else cfg.step_size, float(cum[-1]))
         count = max(1, math.ceil(s_max / max(cfg.segment_spacing, cfg.step_size / 10)))
-        s = np.unique(
-            np.concatenate([s_max * np.arange(1, count + 1) / count, cum[1:][cum[1:] < s_max]])
-        )
+        s = np.concatenate([s_max * np.arange(1, count + 1) / count, cum[1:][cum[1:] < s_max]])
+        s = np.unique(np.append(s, min(cfg.probe_step, s_max)))
         i = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(lengths) - 1)
         frac = np.clip((s - cum[i]) / lengths[i], 0.0, 1.0)
         cand = self.workspace.clip(starts[i] + frac[:, None] * seg[i])
         pts, off = sample_segments(ee, cand, cfg.segment_spacing)
-        seg_u = segment_max(self._upper(pts, objs), off)
-        ok = np.flatnonzero(seg_u < cfg.threshold)
+        mean, std = self._predict(pts, objs)
+        seg_u = segment_max(mean + cfg.beta * std, off)
+        # Beyond probe_step only through known space: uncertainty below its share of threshold.
+        seg_sigma = segment_max(std, off)
+        known = cfg.beta * seg_sigma < cfg.known_sigma_fraction * cfg.threshold
+        length = np.linalg.norm(cand - ee, axis=-1)
+        ok = np.flatnonzero((seg_u < cfg.threshold) & (known | (length <= cfg.probe_step + 1e-12)))
         if ok.size == 0:
             return None, float(seg_u.min())
         j = int(ok[-1])
