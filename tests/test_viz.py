@@ -18,6 +18,7 @@ from ocgp.viz import (
     ObjectCircles,
     PathSnapshot,
     format_value,
+    grid_xy,
     plot_paths_over_time,
     plot_tip_maps,
     plot_worst_case_maps,
@@ -344,3 +345,14 @@ def test_format_value() -> None:
     assert format_value([1, 2.5]) == "[1, 2.5]"
     assert format_value(list(range(10))) == "[0, 1, 2, ...] (10 values)"
     assert format_value(True) == "yes"
+
+
+def test_grid_xy() -> None:
+    X, Y, points = grid_xy((0.0, 1.0, -0.25, 0.25), 11)
+    assert X.shape == Y.shape == (6, 11) and points.shape == (66, 2)
+    np.testing.assert_allclose(points[:, 0].reshape(X.shape), X)
+    np.testing.assert_allclose(points[:, 1].reshape(X.shape), Y)
+    assert (X.min(), X.max(), Y.min(), Y.max()) == (0.0, 1.0, -0.25, 0.25)
+    assert grid_xy((0, 1, 0, 1), (3, 4))[0].shape == (4, 3)
+    with pytest.raises(InvalidInputError, match="bounds"):
+        grid_xy((1, 0, 0, 1))

@@ -12,6 +12,7 @@ from ocgp.viz.common import ObjectCircles, save_figure
 from ocgp.viz.maps import (
     MapMoment,
     PathSnapshot,
+    grid_xy,
     plot_paths_over_time,
     plot_tip_maps,
     plot_worst_case_maps,
@@ -23,6 +24,7 @@ __all__ = [
     "ObjectCircles",
     "PathSnapshot",
     "format_value",
+    "grid_xy",
     "plot_paths_over_time",
     "plot_tip_maps",
     "plot_worst_case_maps",

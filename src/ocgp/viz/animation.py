@@ -193,26 +193,47 @@ def topview_frames(
     from ocgp.viz.common import ObjectCircles
 
     initial_objs = ObjectCircles.coerce(initial)
+    # One figure for all frames, blitted: the static parts (axes, ticks, workspace, goal,
+    # starting positions, colour bar) are rendered once; each frame restores that background,
+    # draws only the moving parts and the title, and grabs the pixels. Every frame thus has
+    # the same size, and a frame costs a fraction of a full draw.
+    fig = new_figure(*figsize, dpi=dpi)
+    ax = fig.subplots()
+    draw_topview(
+        ax,
+        PathSnapshot(path=None, title=snaps[-1].title),
+        workspace=work_b,
+        goal=goal_b,
+        tip_norm=norm,
+        threshold_deg=None,
+        initial_objects=initial_objs,
+        limits=limits,
+    )
+    style_xy_axes(ax, xlabel=True, ylabel=True)
+    if tips is not None:
+        bar = fig.colorbar(
+            ScalarMappable(norm=norm, cmap=colormaps[TIP_CMAP]), ax=ax, shrink=0.8, pad=0.02
+        )
+        bar.set_label("tip angle [deg]", fontsize=7)
+        bar.ax.tick_params(labelsize=6)
+    canvas = fig.canvas
+    canvas.draw()  # lays the figure out with a title in place
+    fig.set_layout_engine("none")
+    ax.set_title("")
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
     frames = []
     for snap in snaps:
-        fig = new_figure(*figsize, dpi=dpi)
-        ax = fig.subplots()
+        before = set(ax.get_children())
         draw_topview(
-            ax,
-            snap,
-            workspace=work_b,
-            goal=goal_b,
-            tip_norm=norm,
-            threshold_deg=threshold_deg,
-            initial_objects=initial_objs,
-            limits=limits,
+            ax, snap, workspace=None, goal=None, tip_norm=norm, threshold_deg=threshold_deg
         )
-        style_xy_axes(ax, xlabel=True, ylabel=True)
-        if tips is not None:
-            bar = fig.colorbar(
-                ScalarMappable(norm=norm, cmap=colormaps[TIP_CMAP]), ax=ax, shrink=0.8, pad=0.02
-            )
-            bar.set_label("tip angle [deg]", fontsize=7)
-            bar.ax.tick_params(labelsize=6)
-        frames.append(figure_to_rgb(fig))
+        moving = sorted(set(ax.get_children()) - before, key=lambda a: a.get_zorder())
+        canvas.restore_region(background)
+        for artist in moving:
+            ax.draw_artist(artist)
+        ax.draw_artist(ax.title)
+        frames.append(np.asarray(canvas.buffer_rgba())[..., :3].copy())
+        for artist in moving:
+            artist.remove()
     return frames

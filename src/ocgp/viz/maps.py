@@ -46,6 +46,7 @@ from ocgp.viz.common import (
 
 __all__ = [
     "MapMoment",
+    "grid_xy",
     "PathSnapshot",
     "draw_topview",
     "plot_paths_over_time",
@@ -88,6 +89,36 @@ class PathSnapshot:
     title: str = ""
     ee_xy: Any = None
     extra: dict[str, Any] = field(default_factory=dict)
+
+
+def grid_xy(
+    bounds: Bounds, resolution: float | tuple[int, int] = 60
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A world x-y grid of end-effector positions over ``bounds = (xmin, xmax, ymin, ymax)``.
+
+    ``resolution`` is the number of points along the longer side (the other side keeps the
+    spacing about square) or an explicit ``(gx, gy)``. Returns ``X, Y`` of shape
+    ``(gy, gx)`` (for the maps) and ``points (gy * gx, 2)`` in the same order, to evaluate a
+    model on: ``mean.reshape(X.shape)`` puts the result back on the grid.
+    """
+    b = check_bounds(bounds, "bounds")
+    if b is None:
+        raise InvalidInputError("bounds is None; expected (xmin, xmax, ymin, ymax) in m")
+    if isinstance(resolution, Sequence):
+        if len(resolution) != 2 or min(int(r) for r in resolution) < 2:
+            raise InvalidInputError(f"resolution is {describe(resolution)}; expected (gx, gy) >= 2")
+        gx, gy = (int(r) for r in resolution)
+    else:
+        n = int(resolution)
+        if n < 2:
+            raise InvalidInputError(f"resolution is {resolution!r}; expected >= 2 points")
+        width, height = b[1] - b[0], b[3] - b[2]
+        if width >= height:
+            gx, gy = n, max(2, round(n * height / width))
+        else:
+            gx, gy = max(2, round(n * width / height)), n
+    X, Y = np.meshgrid(np.linspace(b[0], b[1], gx), np.linspace(b[2], b[3], gy))
+    return X, Y, np.column_stack([X.ravel(), Y.ravel()])
 
 
 def _as_moment(value: Any, index: int) -> MapMoment:
