@@ -569,7 +569,7 @@ def _check_range(value: Any, shown: Any, key: str, meta: Mapping[str, Any], ctx:
     """Apply the ``min``/``max``/``gt``/``lt`` metadata bounds to a number or every item of a
     list of numbers (NaN is always out of range when a bound is set); ``shown`` is the value
     as it was written, for the message."""
-    bounds = [(name, meta[name]) for name in ("min", "max", "gt", "lt") if name in meta]
+    bounds = [(name, meta[name]) for name in ("min", "gt", "max", "lt") if name in meta]
     if not bounds or value is None:
         return
     if _is_number(value):
@@ -751,7 +751,7 @@ def _help_rows(cls: type, prefix: str) -> list[tuple[str, Any, str, str]]:
             continue
         meta = f.metadata
         text = str(meta.get("help", ""))
-        symbols = {"min": ">=", "max": "<=", "gt": ">", "lt": "<"}
+        symbols = {"min": ">=", "gt": ">", "max": "<=", "lt": "<"}
         bounds = [f"{symbols[n]} {_fmt(meta[n])}" for n in symbols if n in meta]
         if get_origin(tp) is Literal:
             bounds.append("one of " + ", ".join(_fmt(a) for a in get_args(tp)))
