@@ -1,0 +1,143 @@
+"""Offscreen RGB frames of the tabletop from the ``top`` and ``oblique`` cameras.
+
+Rendering needs an OpenGL context; headless machines get one through EGL (``MUJOCO_GL=egl``, the
+default set here when nothing else is chosen) or OSMesa. Where none can be made,
+:class:`ocgp.errors.RenderUnavailableError` is raised with the reason; callers catch it and go on
+(the command line prints one line and exits 0).
+
+Command line: ``python -m ocgp.sim.render --out frame.png`` writes a frame of a 5-bottle scene with
+the two views side by side.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ocgp.errors import InvalidInputError, RenderUnavailableError
+
+__all__ = ["CAMERAS", "FrameRenderer", "render_views", "main"]
+
+CAMERAS = ("top", "oblique")
+"""Names of the scene's cameras."""
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+class FrameRenderer:
+    """A reusable offscreen renderer for one model.
+
+    Args:
+        model: the :class:`mujoco.MjModel` to draw.
+        height, width: frame size in pixels (at most 1200 x 1600, the scene's offscreen buffer).
+
+    Raises:
+        RenderUnavailableError: no OpenGL context could be made.
+    """
+
+    def __init__(self, model: object, height: int = 480, width: int = 640) -> None:
+        import mujoco
+
+        if height > model.vis.global_.offheight or width > model.vis.global_.offwidth:
+            raise InvalidInputError(
+                f"frame size {height}x{width} exceeds the scene's offscreen buffer "
+                f"{model.vis.global_.offheight}x{model.vis.global_.offwidth}"
+            )
+        self.model = model
+        try:
+            self._renderer = mujoco.Renderer(model, height=height, width=width)
+        except Exception as exc:  # mujoco raises several types depending on the GL backend
+            backend = os.environ.get("MUJOCO_GL", "(unset)")
+            raise RenderUnavailableError(
+                f"no OpenGL context for offscreen rendering (MUJOCO_GL={backend}): {exc}; "
+                "install EGL or OSMesa drivers, or set MUJOCO_GL=osmesa"
+            ) from exc
+
+    def render(self, data: object, camera: str = "oblique") -> np.ndarray:
+        """``(H, W, 3)`` uint8 RGB frame of ``data`` seen from ``camera``."""
+        if camera not in CAMERAS:
+            raise InvalidInputError(f"camera={camera!r} is not a scene camera; expected {CAMERAS}")
+        self._renderer.update_scene(data, camera=camera)
+        return self._renderer.render().copy()
+
+    def close(self) -> None:
+        """Free the GL context."""
+        renderer = getattr(self, "_renderer", None)
+        if renderer is not None:
+            renderer.close()
+            self._renderer = None
+
+
+def render_views(
+    model: object,
+    data: object,
+    cameras: Sequence[str] = CAMERAS,
+    height: int = 480,
+    width: int = 640,
+) -> dict[str, np.ndarray]:
+    """Frames ``{camera: (H, W, 3) uint8}`` of one scene state from several cameras."""
+    renderer = FrameRenderer(model, height=height, width=width)
+    try:
+        return {camera: renderer.render(data, camera) for camera in cameras}
+    finally:
+        renderer.close()
+
+
+def _demo_env(n_objects: int, seed: int):  # type: ignore[no-untyped-def]
+    from ocgp.sim.objects import ObjectSpec
+    from ocgp.sim.tabletop import TabletopPushEnv
+
+    xs = np.linspace(-0.12, 0.12, n_objects) if n_objects > 1 else np.zeros(1)
+    rng = np.random.default_rng(seed)
+    specs = []
+    for i, x in enumerate(xs):
+        y = 0.06 * (-1) ** i
+        if i == 0:
+            specs.append(ObjectSpec.tipping(x=float(x), y=y, name="tipping"))
+        elif i == 1:
+            specs.append(ObjectSpec.pushing(x=float(x), y=y, name="pushing"))
+        else:
+            specs.append(ObjectSpec.random(rng, x=float(x), y=y, name=f"random{i}"))
+    env = TabletopPushEnv(objects=specs, seed=seed, obs_noise_std=0.0)
+    env.reset(options={"ee_xy": (-0.25, 0.06)})
+    # Push into the first (tipping) bottle so the frame shows a tilted one.
+    for _ in range(5):
+        env.step(np.array([0.02, 0.0]))
+    return env
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Write a frame of a 5-bottle scene (top and oblique views side by side) to ``--out``."""
+    parser = argparse.ArgumentParser(prog="python -m ocgp.sim.render", description=main.__doc__)
+    parser.add_argument("--out", default="frame.png", help="output PNG path")
+    parser.add_argument("--objects", type=int, default=5, help="number of bottles")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--height", type=int, default=480)
+    parser.add_argument("--width", type=int, default=640)
+    args = parser.parse_args(argv)
+
+    env = _demo_env(args.objects, args.seed)
+    try:
+        frames = render_views(env.model, env.data, height=args.height, width=args.width)
+    except RenderUnavailableError as exc:
+        print(f"ocgp.sim.render: rendering unavailable, no frame written: {exc}", file=sys.stderr)
+        return 0
+    finally:
+        env.close()
+    import imageio.v3 as iio
+
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    iio.imwrite(out, np.concatenate([frames[c] for c in CAMERAS], axis=1))
+    angles = np.degrees(env.physics.tip_angles())
+    print(f"wrote {out} ({', '.join(CAMERAS)}); tip angles (deg): {np.round(angles, 1).tolist()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
