@@ -1,0 +1,125 @@
+"""Paper Fig. 3: an open-loop path through several bottles, some of which it pushes away.
+
+``N`` bottles stand in a row along y at x = 0, 13 cm apart, alternately the tipping and the
+pushing preset (from the first), each with mass, centre-of-mass height and friction scaled by a
+factor drawn per seed in [0.9, 1.1], and placed within 5 mm of its spot. The probe path (world
+x-y, 1 cm waypoints) visits every bottle twice, moving between them along x = -0.15:
+
+* pass 1, in row order, through each axis: a tipping bottle is pushed to x = -0.02 (about 15
+  degrees) and released; a pushing bottle to x = +0.04 (it slides about 9 cm);
+* pass 2, in reverse order, 1.5 cm to the side of each axis: tipping bottles to x = -0.025,
+  pushing bottles to x = +0.10.
+
+The tidy-up between probe and re-probe is one random rigid motion of the whole arrangement
+(rotation within +/- 25 degrees about the row's centre, shift within +/- 10 cm in x and +/- 6 cm
+in y) that moves every bottle by at least 6 cm, so every bottle keeps its neighbours where they
+were relative to it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ocgp.experiments.open_loop import (
+    OpenLoopConfig,
+    OpenLoopResult,
+    OpenLoopRunner,
+    Scene,
+    rotate_xy,
+    stroke,
+)
+
+__all__ = ["MultiObjectConfig", "multi_scene", "run_multi"]
+
+SPACING = 0.13
+X_START = -0.15
+MIN_MOVE = 0.06
+
+
+@dataclass
+class MultiObjectConfig(OpenLoopConfig):
+    """``ocgp experiment multi``: a row of bottles probed, moved and re-probed."""
+
+    objects: int = field(default=3, metadata={
+        "min": 2, "max": 6, "help": "number of bottles in the row"})
+
+
+def _row_y(n: int) -> np.ndarray:
+    return (np.arange(n) - 0.5 * (n - 1)) * SPACING
+
+
+def multi_probe(kinds: list[str], step: float) -> np.ndarray:
+    """The documented probe path for bottles of ``kinds`` in a row, ``(k, 2)``."""
+    ys = _row_y(len(kinds))
+    parts = [np.array([[X_START, ys[0]]])]
+    order = list(range(len(kinds)))
+    for pass_, offset in ((order, 0.0), (order[::-1], 0.015)):
+        for i in pass_:
+            y = ys[i] + offset
+            first = offset == 0.0
+            depth = {"tipping": -0.02 if first else -0.025,
+                     "pushing": 0.04 if first else 0.10}[kinds[i]]
+            parts.append(stroke(parts[-1][-1], (X_START, y), step, back=False))
+            parts.append(stroke((X_START, y), (depth, y), step))
+    return np.vstack(parts)
+
+
+def _rigid_tidy_up(rng: np.random.Generator, env: Any) -> list[tuple[float, float, float]]:
+    """One random rigid motion of every object's current (x, y, yaw), kept on the workspace."""
+    poses = env.physics.object_poses()
+    from ocgp.geometry import yaw_of
+
+    xy = poses[:, :2]
+    yaw = yaw_of(poses)
+    ws = env.workspace
+    centre = np.array([0.0, 0.0])
+    for _ in range(1000):
+        angle = rng.uniform(-math.radians(25), math.radians(25))
+        shift = rng.uniform([-0.1, -0.06], [0.1, 0.06])
+        new = rotate_xy(xy - centre, -angle) + centre + shift
+        inside = ((new[:, 0] > ws.x_min + 0.13) & (new[:, 0] < ws.x_max - 0.1)
+                  & (new[:, 1] > ws.y_min + 0.05) & (new[:, 1] < ws.y_max - 0.05))
+        moved = np.hypot(*(new - xy).T) >= MIN_MOVE
+        if inside.all() and moved.all():
+            return [(float(p[0]), float(p[1]), float(a + angle)) for p, a in zip(new, yaw,
+                                                                                 strict=True)]
+    raise RuntimeError("no rigid tidy-up keeps the objects on the workspace")
+
+
+def multi_scene(cfg: MultiObjectConfig) -> Scene:
+    """Scene, probe path and tidy-up of the multi-object experiment."""
+    from ocgp.sim import ObjectSpec
+
+    rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 3]))
+    kinds = ["tipping" if i % 2 == 0 else "pushing" for i in range(cfg.objects)]
+    specs = []
+    for i, (kind, y) in enumerate(zip(kinds, _row_y(cfg.objects), strict=True)):
+        base = getattr(ObjectSpec, kind)()
+        scale = rng.uniform(0.9, 1.1, 3)
+        jitter = rng.uniform(-0.005, 0.005, 2)
+        specs.append(base.replace(
+            mass=base.mass * scale[0], com_height=base.com_height * scale[1],
+            friction=base.friction * scale[2], x=float(jitter[0]), y=float(y + jitter[1]),
+            yaw=float(rng.uniform(-math.pi, math.pi)), name=f"{kind}{i}",
+        ))
+    half_y = max(0.25, 0.5 * SPACING * (cfg.objects - 1) + 0.12)
+    return Scene(
+        name="multi", specs=specs, probe=multi_probe(kinds, cfg.step),
+        workspace=(-0.35, 0.35, -half_y, half_y), relocate=_rigid_tidy_up,
+        description=(f"{cfg.objects} bottles ({', '.join(kinds)}): probe, "
+                     f"{'rigid tidy-up, ' if cfg.relocate else ''}re-probe (seed {cfg.seed})"),
+    )
+
+
+def run_multi(cfg: MultiObjectConfig, out: str | Path, overwrite: bool = False,
+              progress: bool = True) -> OpenLoopResult:
+    """Run the multi-object experiment and write its run directory under ``out``."""
+    runner = OpenLoopRunner(cfg, multi_scene(cfg), out,
+                            title=f"Multi-object experiment: {cfg.objects} bottles",
+                            overwrite=overwrite, progress=progress)
+    return runner.run()

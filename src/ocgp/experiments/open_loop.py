@@ -1,0 +1,526 @@
+"""The paper's open-loop experiments (Figs. 2 and 3), and the measured form of their claim.
+
+A run has three phases:
+
+1. **Probe**: the robot follows a documented open-loop path that contacts the object(s). Both
+   models, the object-centric composite and the full-state GP, predict every observation
+   before they learn it (the *prequential* scores).
+2. **Relocation**: the objects end up in new poses, moved by the probe's pushes and, with
+   ``relocate = true``, by a random rigid motion on the table, as a person tidying up would.
+3. **Re-probe**: for each object, the part of the probe path that came within ``near_radius``
+   of it is replayed in the object's *new* frame, step by step (each target is the recorded
+   object-frame position mapped through the object's current frame). Both models again predict
+   each observation before learning it: the object-centric model should carry its probe data
+   over, the full-state one cannot.
+
+The same :class:`OpenLoopRunner` drives the single- and multi-object experiments; they differ
+in scene, path and relocation only (:mod:`ocgp.experiments.single_object`,
+:mod:`ocgp.experiments.multi_object`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from tqdm import tqdm
+
+from ocgp.errors import RenderUnavailableError
+from ocgp.experiments.metrics import predictive_scores
+from ocgp.geometry import from_object_frame, pose_from_xy_yaw, rest_pose, to_object_frame
+from ocgp.models import (
+    FullStateModel,
+    GPDefaults,
+    MultiObjectModel,
+    initial_robot_poses,
+)
+from ocgp.rundir import RunDir
+
+__all__ = [
+    "ModelConfig",
+    "OpenLoopConfig",
+    "OpenLoopResult",
+    "OpenLoopRunner",
+    "Scene",
+]
+
+Features = Literal["xy", "xyz", "pose", "axisymmetric"]
+
+
+@dataclass
+class ModelConfig:
+    """Hyperparameters and options of both models (object-centric and full-state)."""
+
+    lengthscale: float = field(default=0.02, metadata={
+        "gt": 0, "unit": "m", "help": "RBF lengthscale of every input dimension"})
+    signal_std_deg: float = field(default=17.0, metadata={
+        "gt": 0, "unit": "deg", "help": "prior standard deviation of an unseen tip angle"})
+    noise_std_deg: float = field(default=0.6, metadata={
+        "gt": 0, "unit": "deg", "help": "observation noise the GPs assume"})
+    beta: float = field(default=2.0, metadata={
+        "min": 0, "help": "upper-bound multiplier in the composition mu + beta * sigma"})
+    features: Features = field(default="xy", metadata={
+        "help": "object-centric feature map: xy | xyz | pose | axisymmetric"})
+    frame: Literal["rest", "pose"] = field(default="rest", metadata={
+        "help": "object frame: rest (tilt undone about the base pivot) or pose (paper literal)"})
+    interaction_radius: float | None = field(default=0.10, metadata={
+        "gt": 0, "unit": "m", "help": "beyond it an object is taken as unaffected (none: off)"})
+    full_state_objects: Literal["xy", "xyz", "pose"] = field(default="xy", metadata={
+        "help": "object state in the full-state GP's input"})
+    init_samples: int = field(default=30, metadata={
+        "min": 0, "help": "zero-angle samples in the empty region around the start"})
+    init_half_extent: tuple[float, float] = field(default=(0.03, 0.08), metadata={
+        "gt": 0, "unit": "m", "help": "half size (x, y) of that empty region"})
+    fit_hyperparameters: bool = field(default=False, metadata={
+        "help": "refit GP hyperparameters by maximum likelihood after the probe"})
+
+    def gp_defaults(self) -> GPDefaults:
+        return GPDefaults(lengthscale=self.lengthscale,
+                          signal_std=math.radians(self.signal_std_deg),
+                          noise_std=math.radians(self.noise_std_deg))
+
+
+@dataclass
+class OpenLoopConfig:
+    """Options shared by ``ocgp experiment single`` and ``ocgp experiment multi``."""
+
+    seed: int = field(default=0, metadata={"min": 0, "help": "seed of every random draw"})
+    relocate: bool = field(default=True, metadata={
+        "help": "move the objects by a random rigid motion between probe and re-probe"})
+    obs_noise_deg: float = field(default=0.57, metadata={
+        "min": 0, "unit": "deg", "help": "std of the simulated tip-angle sensor noise"})
+    step: float = field(default=0.01, metadata={
+        "gt": 0, "max": 0.02, "unit": "m", "help": "spacing of the probe path's waypoints"})
+    near_radius: float = field(default=0.12, metadata={
+        "gt": 0, "unit": "m", "help": "probe points this close to an object are re-probed"})
+    moments: int = field(default=4, metadata={
+        "min": 1, "max": 12, "help": "moments of the probe shown in the map figure"})
+    grid_step: float = field(default=0.01, metadata={
+        "gt": 0, "unit": "m", "help": "resolution of the map figures' end-effector grid"})
+    render: bool = field(default=True, metadata={
+        "help": "render MuJoCo frames at the moments (skipped with a note without GL)"})
+    model: ModelConfig = field(default_factory=ModelConfig)
+
+
+@dataclass
+class Scene:
+    """What an open-loop experiment runs on: bottles, their probe, and how they are moved.
+
+    ``probe`` is the ``(k, 2)`` world x-y path of the end effector; ``relocate(rng, env)``
+    returns one new ``(x, y, yaw)`` per object for the tidy-up between probe and re-probe.
+    """
+
+    name: str
+    specs: list[Any]
+    probe: np.ndarray
+    workspace: tuple[float, float, float, float]
+    relocate: Callable[[np.random.Generator, Any], list[tuple[float, float, float]]]
+    description: str = ""
+
+
+@dataclass
+class OpenLoopResult:
+    """What :meth:`OpenLoopRunner.run` returns: the metrics and where the run was written."""
+
+    metrics: dict[str, Any]
+    run_dir: Path
+
+
+class _Recorder:
+    """Per-step records of one run, saved as ``data.npz``."""
+
+    def __init__(self) -> None:
+        self.rows: dict[str, list[Any]] = {}
+
+    def add(self, **values: Any) -> None:
+        for key, value in values.items():
+            self.rows.setdefault(key, []).append(np.asarray(value))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.stack(v) for k, v in self.rows.items()}
+
+    def __len__(self) -> int:
+        return len(next(iter(self.rows.values()), []))
+
+
+PHASES = {"init": -1, "probe": 0, "reprobe": 1}
+
+
+class OpenLoopRunner:
+    """Runs probe, relocation and re-probe on a :class:`Scene` and writes the run directory."""
+
+    def __init__(self, cfg: OpenLoopConfig, scene: Scene, out: str | Path,
+                 title: str, overwrite: bool = False, progress: bool = True) -> None:
+        from ocgp.sim import TabletopPushEnv
+
+        self.cfg = cfg
+        self.scene = scene
+        self.title = title
+        self.progress = progress
+        self.rundir = RunDir(out, overwrite=overwrite)
+        self.rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 7]))
+        self.env = TabletopPushEnv(
+            objects=scene.specs, seed=cfg.seed, workspace=scene.workspace,
+            obs_noise_std=math.radians(cfg.obs_noise_deg),
+        )
+        self.n = self.env.n_objects
+        self.radii = np.array([s.radius for s in scene.specs])
+        mc = cfg.model
+        self.oc = MultiObjectModel.build(
+            self.n, self.radii, mc.gp_defaults(), features=mc.features, frame=mc.frame,
+            interaction_radius=mc.interaction_radius, beta=mc.beta,
+        )
+        self.fs = FullStateModel(self.n, mc.gp_defaults().make_gp(
+            2 + self.n * {"xy": 2, "xyz": 3, "pose": 7}[mc.full_state_objects]),
+            object_state=mc.full_state_objects)
+        self.record = _Recorder()
+        self.moments: list[dict[str, Any]] = []
+        self.frames: list[tuple[str, np.ndarray]] = []
+        self.render_note: str | None = None
+        self.skipped_runs = 0
+
+    # ------------------------------------------------------------------ the loop
+    def _interact(self, action: np.ndarray, phase: str, target: int = -1) -> None:
+        """One environment step: predict with both models, then let both learn."""
+        pre = self.obs["object_poses"].copy()
+        self.obs, _, _, _, self.info = self.env.step(action)
+        robot = self.obs["ee_pose"]
+        y_obs = self.obs["tip_angles"]
+        oc = self.oc.predict(robot[None], pre)
+        fs = self.fs.predict(robot[None], pre)
+        self.record.add(
+            phase=PHASES[phase], target=target, ee=robot, pre_poses=pre,
+            post_poses=self.obs["object_poses"], y_obs=y_obs,
+            y_true=self.info["tip_angles_true"], contacts=self.info["contacts"],
+            fallen=self.info["fallen"],
+            oc_mean=oc.mean[0], oc_var=oc.var[0], oc_source=oc.source[0],
+            fs_mean=fs[0][0], fs_var=fs[1][0],
+        )
+        self.oc.observe(robot, pre, y_obs)
+        self.fs.observe(robot, pre, y_obs)
+
+    def _follow(self, path: np.ndarray, phase: str, bar: tqdm | None,
+                on_step: Callable[[int], None] | None = None) -> None:
+        for k, waypoint in enumerate(path[1:]):
+            self._interact(waypoint - self.obs["ee_pose"][:2], phase)
+            if on_step is not None:
+                on_step(k)
+            if bar is not None:
+                bar.update(1)
+
+    def _initialise(self) -> None:
+        mc = self.cfg.model
+        start = self.scene.probe[0]
+        poses = initial_robot_poses(self.rng, start, mc.init_half_extent, mc.init_samples,
+                                    self.env.ee_height)
+        objects = self.obs["object_poses"]
+        radii = self.radii[:, None]
+        clear = np.all(np.hypot(poses[None, :, 0] - objects[:, None, 0],
+                                poses[None, :, 1] - objects[:, None, 1]) > radii + 0.05, axis=0)
+        poses = poses[clear]
+        self.oc.initialise(poses, objects)
+        self.fs.initialise(poses, objects)
+        self.n_init = int(poses.shape[0])
+
+    # ------------------------------------------------------------------ figures' data
+    def _grid(self) -> tuple[np.ndarray, np.ndarray]:
+        ws = self.env.workspace
+        xs = np.arange(ws.x_min, ws.x_max + 1e-9, self.cfg.grid_step)
+        ys = np.arange(ws.y_min, ws.y_max + 1e-9, self.cfg.grid_step)
+        return np.meshgrid(xs, ys)
+
+    def _capture(self, title: str) -> None:
+        """Mean/std maps of both models and a rendered frame, for the objects as they are now."""
+        X, Y = self._grid()
+        robots = pose_from_xy_yaw(X.ravel(), Y.ravel(), self.env.ee_height)
+        objects = self.obs["object_poses"]
+        oc = self.oc.predict(robots, objects)
+        fs_mean, fs_var = self.fs.predict(robots, objects)
+        shape = X.shape
+        ee_rows = self.record.rows.get("ee", [])
+        path = np.array([e[:2] for e in ee_rows]) if ee_rows else np.zeros((0, 2))
+        self.moments.append({
+            "X": X, "Y": Y, "title": title, "path": path,
+            "ee_xy": self.obs["ee_pose"][:2].copy(),
+            "objects": {"xy": objects[:, :2].copy(), "radius": self.radii,
+                        "tip": self.obs["tip_angles"].copy()},
+            "predictions": {
+                "object-centric": (oc.mean.reshape(shape), np.sqrt(oc.var).reshape(shape)),
+                "full-state": (fs_mean.reshape(shape), np.sqrt(fs_var).reshape(shape)),
+            },
+        })
+        if self.cfg.render and self.render_note is None:
+            try:
+                self.frames.append((title, self.env.render_camera("oblique")))
+            except RenderUnavailableError as exc:
+                self.render_note = f"rendered frames skipped: {exc}"
+
+    # ------------------------------------------------------------------ phases
+    def _probe(self) -> None:
+        path = self.scene.probe
+        k_total = len(path) - 1
+        marks = {int(round(k_total * (j + 1) / self.cfg.moments)) - 1: j
+                 for j in range(self.cfg.moments)}
+
+        def on_step(k: int) -> None:
+            if k in marks:
+                self._capture(f"probe, step {k + 1}")
+
+        with tqdm(total=k_total, desc=f"{self.scene.name}: probe", disable=not self.progress,
+                  unit="step", leave=False) as bar:
+            self._follow(path, "probe", bar, on_step)
+
+    def _relocate(self) -> None:
+        if not self.cfg.relocate:
+            return
+        targets = self.scene.relocate(self.rng, self.env)
+        # Park the end effector in a corner, out of the way of the tidy-up.
+        ws = self.env.workspace
+        self.obs, self.info = self.env.place_ee(ws.x_min + 0.01, ws.y_min + 0.01)
+        pending = list(range(self.n))
+        for _ in range(self.n):  # a spot may still be taken by an object placed later
+            blocked = []
+            for i in pending:
+                try:
+                    self.obs, self.info = self.env.place_object(i, *targets[i])
+                except ValueError:
+                    blocked.append(i)
+            if not blocked:
+                return
+            pending = blocked
+        raise RuntimeError(f"could not relocate objects {pending}: their new spots overlap")
+
+    def _object_runs(self, i: int) -> list[np.ndarray]:
+        """Contiguous runs of probe steps near object ``i``, as robot poses in its rest frame."""
+        data = self.record.arrays()
+        probe = data["phase"] == PHASES["probe"]
+        frames = rest_pose(data["pre_poses"][probe, i], self.radii[i])
+        local = to_object_frame(data["ee"][probe], frames)
+        near = np.hypot(local[:, 0], local[:, 1]) <= self.cfg.near_radius
+        runs, start = [], None
+        for k, flag in enumerate(np.append(near, False)):
+            if flag and start is None:
+                start = k
+            elif not flag and start is not None:
+                if k - start >= 2:
+                    runs.append(local[start:k])
+                start = None
+        return runs
+
+    def _target_xy(self, i: int, local_pose: np.ndarray) -> np.ndarray:
+        frame = rest_pose(self.obs["object_poses"][i], self.radii[i])
+        return from_object_frame(local_pose, frame)[:2]
+
+    def _reprobe(self) -> None:
+        runs = {i: self._object_runs(i) for i in range(self.n)}
+        total = sum(len(r) for rs in runs.values() for r in rs)
+        with tqdm(total=total, desc=f"{self.scene.name}: re-probe", disable=not self.progress,
+                  unit="step", leave=False) as bar:
+            for i, object_runs in runs.items():
+                for run in object_runs:
+                    start = self._target_xy(i, run[0])
+                    try:
+                        self.obs, self.info = self.env.place_ee(*start)
+                    except ValueError:
+                        self.skipped_runs += 1  # the start is blocked by another object
+                        bar.update(len(run))
+                        continue
+                    for local_pose in run[1:]:
+                        target = self._target_xy(i, local_pose)
+                        self._interact(target - self.obs["ee_pose"][:2], "reprobe", i)
+                        bar.update(1)
+                    bar.update(1)
+
+    # ------------------------------------------------------------------ results
+    def _metrics(self) -> dict[str, Any]:
+        data = self.record.arrays()
+        y = data["y_obs"].max(axis=1)
+        contact = data["y_true"].max(axis=1) > math.radians(1.0)
+        masks = {
+            "reprobe": data["phase"] == PHASES["reprobe"],
+            "reprobe_contact": (data["phase"] == PHASES["reprobe"]) & contact,
+            "prequential": data["phase"] == PHASES["probe"],
+        }
+        out: dict[str, Any] = {}
+        for key, prefix, noise in (("object_centric", "oc", self.oc.noise_variance),
+                                   ("full_state", "fs", self.fs.noise_variance)):
+            out[key] = {
+                name: predictive_scores(y[m], data[f"{prefix}_mean"][m], data[f"{prefix}_var"][m],
+                                        noise)
+                for name, m in masks.items()
+            }
+        probe = data["phase"] == PHASES["probe"]
+        start = data["pre_poses"][probe][0]
+        end = data["post_poses"][probe][-1]
+        out["scene"] = {
+            "name": self.scene.name,
+            "objects": [s.name for s in self.scene.specs],
+            "probe_steps": int(probe.sum()),
+            "reprobe_steps": int(masks["reprobe"].sum()),
+            "reprobe_runs_skipped": self.skipped_runs,
+            "init_samples": self.n_init,
+            "probe_displacement_m": np.hypot(*(end[:, :2] - start[:, :2]).T).round(4).tolist(),
+            "probe_max_tip_deg": np.rad2deg(data["y_true"][probe].max(axis=0)).round(2).tolist(),
+            "fallen": data["fallen"][-1].tolist(),
+            "relocated": self.cfg.relocate,
+        }
+        return out
+
+    def _figures(self, metrics: dict[str, Any]) -> list[tuple[str, Any, str]]:
+        from ocgp.viz.maps import plot_tip_maps
+
+        sections: list[tuple[str, Any, str]] = []
+        fig = plot_tip_maps(self.moments, models=["object-centric", "full-state"],
+                            title=self.scene.description or self.title)
+        self.rundir.save_figure(fig, "maps.png")
+        sections.append((
+            "Predicted tip angle over end-effector positions",
+            "maps.png",
+            "Each column is a moment of the run; rows show each model's predicted mean and "
+            "standard deviation of the tip angle (deg) if the end effector stood at that "
+            "world x-y, given the objects' poses then; the white line is the path so far. "
+            "After the relocation (last column) the object-centric map moves with the objects, "
+            "the full-state map stays where the data were taken.",
+        ))
+        if self.frames:
+            self.rundir.save_figure(_frames_figure(self.frames), "frames.png")
+            sections.append(("Rendered scene at the same moments", "frames.png",
+                             "MuJoCo's oblique camera at each moment of the map figure."))
+        sections.append(("Predict-then-observe error along the run", self._error_figure(),
+                         "Absolute error of each model's prediction of every observation "
+                         "before learning it (deg), probe then re-probe; the shaded band is "
+                         "the re-probe, where the object-centric model keeps its accuracy."))
+        return sections
+
+    def _error_figure(self) -> str:
+        from matplotlib.figure import Figure
+
+        data = self.record.arrays()
+        y = np.rad2deg(data["y_obs"].max(axis=1))
+        fig = Figure(figsize=(9, 3.2))
+        ax = fig.add_subplot(1, 1, 1)
+        steps = np.arange(y.size)
+        for prefix, label, color in (("oc", "object-centric", "tab:blue"),
+                                     ("fs", "full-state", "tab:orange")):
+            ax.plot(steps, np.abs(np.rad2deg(data[f"{prefix}_mean"]) - y), lw=1.0,
+                    label=label, color=color)
+        ax.plot(steps, y, color="0.3", lw=0.8, ls=":", label="observed angle")
+        re = np.flatnonzero(data["phase"] == PHASES["reprobe"])
+        if re.size:
+            ax.axvspan(re[0], re[-1], color="0.9", zorder=0, label="re-probe")
+        ax.set_xlabel("observation")
+        ax.set_ylabel("|error| (deg)")
+        ax.legend(loc="upper left", fontsize=8, ncol=4)
+        fig.tight_layout()
+        self.rundir.save_figure(fig, "errors.png")
+        return "errors.png"
+
+    def run(self) -> OpenLoopResult:
+        started = time.perf_counter()
+        self.rundir.write_config(self.cfg)
+        self.obs, self.info = self.env.reset(seed=self.cfg.seed,
+                                             options={"ee_xy": tuple(self.scene.probe[0])})
+        self._initialise()
+        try:
+            self._probe()
+            if self.cfg.model.fit_hyperparameters:
+                self.oc.fit_hyperparameters(rng=self.cfg.seed)
+                self.fs.fit_hyperparameters(rng=self.cfg.seed)
+            self._relocate()
+            self._capture("after relocation" if self.cfg.relocate else "after probe")
+            self._reprobe()
+        finally:
+            if len(self.record):
+                self.rundir.save_arrays("data.npz", **self.record.arrays(),
+                                        radii=self.radii)
+        metrics = self._metrics()
+        metrics["wall_s"] = round(time.perf_counter() - started, 2)
+        self.rundir.write_metrics(metrics)
+        sections = self._figures(metrics)
+        self.rundir.save_figure(_topview(self), "path.png")
+        sections.insert(0, ("The probe path", "path.png",
+                            "Top view: the end-effector path of the probe (grey) and of the "
+                            "re-probe (blue), the objects where they started (dashed) and "
+                            "where they are at the end (filled)."))
+        info = {"objects": ", ".join(s.name for s in self.scene.specs)}
+        if self.render_note:
+            info["note"] = self.render_note
+        self.rundir.write_report(self.title, metrics=_report_metrics(metrics),
+                                 sections=sections, seed=self.cfg.seed,
+                                 run_time_s=time.perf_counter() - started, info=info,
+                                 summary=self.scene.description)
+        return OpenLoopResult(metrics, self.rundir.path)
+
+
+def _report_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
+    """Metrics arranged for the report: one table per subset, models side by side."""
+    table: dict[str, Any] = {}
+    for subset in ("reprobe", "reprobe_contact", "prequential"):
+        table[subset] = {model: metrics[model][subset]
+                         for model in ("object_centric", "full_state")}
+    table["scene"] = metrics["scene"]
+    return table
+
+
+def _frames_figure(frames: Sequence[tuple[str, np.ndarray]]):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(3.2 * len(frames), 2.6))
+    for k, (title, image) in enumerate(frames):
+        ax = fig.add_subplot(1, len(frames), k + 1)
+        ax.imshow(image)
+        ax.set_title(title, fontsize=9)
+        ax.axis("off")
+    fig.tight_layout()
+    return fig
+
+
+def _topview(runner: OpenLoopRunner):
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle, Rectangle
+
+    data = runner.record.arrays()
+    fig = Figure(figsize=(6, 4.6))
+    ax = fig.add_subplot(1, 1, 1)
+    ws = runner.env.workspace
+    ax.add_patch(Rectangle((ws.x_min, ws.y_min), ws.x_max - ws.x_min, ws.y_max - ws.y_min,
+                           fill=False, ls="--", color="0.5", label="workspace"))
+    for phase, color, label in (("probe", "0.45", "probe"), ("reprobe", "tab:blue", "re-probe")):
+        m = data["phase"] == PHASES[phase]
+        if m.any():
+            ee = data["ee"][m]
+            ax.plot(ee[:, 0], ee[:, 1], ".", ms=2, color=color, label=label)
+    first, last = data["pre_poses"][0], data["post_poses"][-1]
+    for i, r in enumerate(runner.radii):
+        ax.add_patch(Circle(first[i, :2], r, fill=False, ls="--", color="tab:red"))
+        ax.add_patch(Circle(last[i, :2], r, color="tab:red", alpha=0.5))
+        ax.annotate(str(i), last[i, :2], ha="center", va="center", fontsize=8)
+    ax.set_aspect("equal")
+    ax.set_xlim(ws.x_min - 0.05, ws.x_max + 0.05)
+    ax.set_ylim(ws.y_min - 0.05, ws.y_max + 0.05)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def stroke(start: Sequence[float], end: Sequence[float], step: float,
+           back: bool = True) -> np.ndarray:
+    """Waypoints from ``start`` to ``end`` every ``step`` m, and back again when ``back``."""
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    n = max(1, int(math.ceil(np.hypot(*(end - start)) / step)))
+    out = start + (end - start) * (np.arange(1, n + 1) / n)[:, None]
+    if back:
+        out = np.vstack([out, out[-2::-1], start[None]])
+    return out
+
+
+def rotate_xy(points: np.ndarray, angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return points @ np.array([[c, s], [-s, c]])
