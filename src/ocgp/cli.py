@@ -38,7 +38,7 @@ def _add_run_options(parser: argparse.ArgumentParser) -> None:
 
     add_config_arguments(parser)
     parser.add_argument("--seed", type=int, default=None,
-                        help="seed of every random draw (same as --set seed=S; default from config: 0)")
+                        help="seed of every random draw (= --set seed=S; default from config: 0)")
     parser.add_argument("--out", type=Path, default=None, metavar="DIR",
                         help="run directory to write (default: runs/<experiment>-<time>)")
     parser.add_argument("--overwrite", action="store_true",
