@@ -26,8 +26,6 @@ __all__ = ["CAMERAS", "FrameRenderer", "render_views", "main"]
 CAMERAS = ("top", "oblique")
 """Names of the scene's cameras."""
 
-os.environ.setdefault("MUJOCO_GL", "egl")
-
 
 class FrameRenderer:
     """A reusable offscreen renderer for one model.
@@ -49,6 +47,13 @@ class FrameRenderer:
                 f"{model.vis.global_.offheight}x{model.vis.global_.offwidth}"
             )
         self.model = model
+        from ocgp.sim import GL_IMPORT_ERROR
+
+        if GL_IMPORT_ERROR is not None:
+            raise RenderUnavailableError(
+                f"no OpenGL backend for offscreen rendering ({GL_IMPORT_ERROR}); install EGL or "
+                "OSMesa drivers and set MUJOCO_GL=egl or MUJOCO_GL=osmesa"
+            )
         try:
             self._renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception as exc:  # mujoco raises several types depending on the GL backend

@@ -298,6 +298,32 @@ class TabletopPhysics:
         self._check_finite()
         return StepResult(done, calm >= 2)
 
+    def _gaps(self, pts: np.ndarray) -> np.ndarray:
+        """``(N, k)`` distances from EE centres ``pts (k, 3)`` to each object's axis segment,
+        minus the object's radius and the EE radius (negative: the EE would overlap it)."""
+        q0 = self.data.xpos[self._obj_body]  # (N, 3) base centres
+        axis = self.data.xmat[self._obj_body][:, [2, 5, 8]] * self._heights[:, None]  # (N, 3)
+        rel = pts[None, :, :] - q0[:, None, :]  # (N, k, 3)
+        t = np.clip(np.einsum("nkd,nd->nk", rel, axis) / self._heights[:, None] ** 2, 0.0, 1.0)
+        dist = np.linalg.norm(rel - t[..., None] * axis[:, None, :], axis=-1)
+        return dist - self._reach[:, None]
+
+    def clearance(self, xy: np.ndarray) -> np.ndarray:
+        """``(N,)`` gap (m) between an EE at ``xy`` and each object (each bounded by the capsule
+        of its radius around its axis); negative where they would overlap."""
+        pts = np.array([[xy[0], xy[1], self.config.ee_height]])
+        if self.n_objects == 0:
+            return np.zeros(0)
+        return self._gaps(pts)[:, 0]
+
+    def teleport_ee(self, xy: np.ndarray) -> StepResult:
+        """Put the EE at ``xy`` at rest (as if lifted and set down there), then settle."""
+        self.data.qpos[self._ee_qadr] = xy
+        self.data.qvel[self._ee_dadr] = 0.0
+        self.data.ctrl[:2] = xy
+        mujoco.mj_forward(self.model, self.data)
+        return self.settle()
+
     def clear_fraction(self, start: np.ndarray, target: np.ndarray, margin: float) -> float:
         """Fraction in [0, 1] of the straight EE path ``start -> target`` that stays ``margin``
         away from every object (each bounded by a capsule of its radius around its axis).
@@ -313,12 +339,7 @@ class TabletopPhysics:
         pts = np.empty((k, 3))
         pts[:, :2] = start + s[:, None] * delta
         pts[:, 2] = self.config.ee_height
-        q0 = self.data.xpos[self._obj_body]  # (N, 3) base centres
-        axis = self.data.xmat[self._obj_body][:, [2, 5, 8]] * self._heights[:, None]  # (N, 3)
-        rel = pts[None, :, :] - q0[:, None, :]  # (N, k, 3)
-        t = np.clip(np.einsum("nkd,nd->nk", rel, axis) / self._heights[:, None] ** 2, 0.0, 1.0)
-        gap = np.linalg.norm(rel - t[..., None] * axis[:, None, :], axis=-1)  # (N, k)
-        blocked = np.any(gap < self._reach[:, None] + margin, axis=0)
+        blocked = np.any(self._gaps(pts) < margin, axis=0)
         if not blocked.any():
             return 1.0
         first = int(np.argmax(blocked))
@@ -787,27 +808,49 @@ class TabletopPushEnv(gymnasium.Env):
             raise InvalidInputError(
                 f"place_object({i}, x={x}, y={y}) is off the table {self.config.table.as_tuple()}"
             )
-        poses = self.physics.object_poses()
-        angles = self.physics.tip_angles()
+        data = self.physics.data
+        bodies = self.physics._obj_body
+        base = np.array([x, y, 0.0])
+        top = np.array([x, y, spec.height])
         for j, other in enumerate(self.object_specs):
             if j == i:
                 continue
-            gap = math.hypot(poses[j, 0] - x, poses[j, 1] - y)
-            reach = other.radius if angles[j] < 0.25 * math.pi else other.height
-            if gap < spec.radius + reach:
+            q0 = data.xpos[bodies[j]]
+            q1 = q0 + other.height * data.xmat[bodies[j]][[2, 5, 8]]
+            if _segment_distance(base, top, q0, q1) < spec.radius + other.radius:
                 raise InvalidInputError(
                     f"place_object({i}, x={x}, y={y}) overlaps objects[{j}] at "
-                    f"({poses[j, 0]:.4f}, {poses[j, 1]:.4f})"
+                    f"({q0[0]:.4f}, {q0[1]:.4f})"
                 )
-        ee = self.physics.ee_xy
-        if math.hypot(ee[0] - x, ee[1] - y) < spec.radius + self.config.ee_radius:
+        ee = self.physics.ee_pose()[:3]
+        if _segment_distance(base, top, ee, ee) < spec.radius + self.config.ee_radius:
             raise InvalidInputError(
                 f"place_object({i}, x={x}, y={y}) overlaps the end effector at "
-                f"({ee[0]:.4f}, {ee[1]:.4f})"
+                f"({ee[0]:.4f}, {ee[1]:.4f}); move it away first (place_ee)"
             )
         self._fallen[i] = False
         self.physics.place(int(i), x, y, yaw)
         self._last_result = self.physics.settle()
+        return self._observe()
+
+    def place_ee(self, x: float, y: float) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Put the end effector at ``(x, y)`` directly (lifted over the objects), let it settle.
+
+        Raises :class:`InvalidInputError` if the spot is outside the workspace or would put the
+        end effector inside an object. Returns a fresh ``(observation, info)``.
+        """
+        xy = self._check_xy([self._number("x", x), self._number("y", y)], "place_ee (x, y)")
+        if not self._ready:
+            self.reset()
+        gaps = self.physics.clearance(xy)
+        if gaps.size and gaps.min() < 0.0:
+            i = int(np.argmin(gaps))
+            pose = self.physics.object_poses()[i]
+            raise InvalidInputError(
+                f"place_ee(x={xy[0]}, y={xy[1]}) puts the end effector inside objects[{i}] at "
+                f"({pose[0]:.4f}, {pose[1]:.4f}) (overlap {-gaps[i]:.4f} m)"
+            )
+        self._last_result = self.physics.teleport_ee(xy)
         return self._observe()
 
     # ------------------------------------------------------------------ rendering
