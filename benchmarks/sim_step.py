@@ -47,6 +47,7 @@ def bench(n_objects: int, n_steps: int, timestep: float | None) -> dict[str, flo
     actions = _sweep_actions(n_steps, 0.02, rng)
     times = np.empty(n_steps)
     contact = np.zeros(n_steps, dtype=bool)
+    converged = np.zeros(n_steps, dtype=bool)
     ys = [0.05, -0.05, 0.0]
     sim_time = 0.0
     k = 0
@@ -60,6 +61,7 @@ def bench(n_objects: int, n_steps: int, timestep: float | None) -> dict[str, flo
             _, _, _, _, info = env.step(actions[k])
             times[k] = time.perf_counter() - t0
             contact[k] = bool(info["contacts"].any() or info["substeps"] > 40)
+            converged[k] = info["converged"]
             k += 1
         sim_time += env.data.time - t_start
     wall = float(times.sum())
@@ -69,6 +71,7 @@ def bench(n_objects: int, n_steps: int, timestep: float | None) -> dict[str, flo
         "contact_median_ms": float(np.median(times[contact]) * 1e3) if contact.any() else np.nan,
         "free_median_ms": float(np.median(times[~contact]) * 1e3) if (~contact).any() else np.nan,
         "contact_share": float(contact.mean()),
+        "converged_share": float(converged.mean()),
         "steps_per_s": n_steps / wall,
         "real_time_factor": sim_time / wall,
         "timestep": float(env.model.opt.timestep),
@@ -87,7 +90,8 @@ def main() -> None:
             f"  {n} object(s): {r['steps_per_s']:7.0f} steps/s | median {r['median_ms']:.2f} ms "
             f"(p90 {r['p90_ms']:.2f}; pushing {r['contact_median_ms']:.2f}, free "
             f"{r['free_median_ms']:.2f}; {100 * r['contact_share']:.0f}% pushing) | "
-            f"real-time factor {r['real_time_factor']:.0f}x | timestep {r['timestep']} s"
+            f"real-time factor {r['real_time_factor']:.0f}x | "
+            f"{100 * r['converged_share']:.0f}% at rest | timestep {r['timestep']} s"
         )
         if n == 5:
             verdict = "meets" if r["median_ms"] < 5.0 else "MISSES"

@@ -9,11 +9,15 @@ One environment step (the paper assumes quasi-static interaction):
 
 1. the action ``(dx, dy)`` is checked (shape ``(2,)``, finite) and clipped to length ``max_step``;
 2. the end-effector target goes from the current position to ``position + (dx, dy)`` (clipped to the
-   workspace) along a smooth ``3s^2 - 2s^3`` profile at average speed ``ee_speed``, updated at
-   every physics substep, so the motion is a continuous push that starts and ends at rest;
+   workspace) along a smooth ``3s^2 - 2s^3`` profile, updated at every physics substep, so the
+   motion is a continuous push that starts and ends at rest. The part of the path that stays 1 cm
+   clear of every object runs at ``ee_free_speed``; the rest, the push, at ``ee_speed`` (slow
+   enough that a leaning bottle follows the end effector instead of being flung past it);
 3. the physics then runs until the scene is quasi-static again, i.e. every end-effector and object
    velocity is below ``settle_lin_tol`` (m/s) and ``settle_ang_tol`` (rad/s) at two consecutive
-   checks, or until ``max_substeps`` substeps in all (``info["converged"]`` says which).
+   checks, or until ``max_substeps`` substeps in all (``info["converged"]`` says which). Objects
+   lying on their side (tip angle past :data:`LYING_ANGLE`) are left out of this test and get
+   rolling resistance so that they come to rest where they fell.
 
 Tipping angle: the angle between an object's z axis and the world z axis
 (:func:`ocgp.geometry.tip_angle`). An object has *fallen* once its angle passes ``fall_angle`` or
@@ -104,10 +108,12 @@ class TabletopPhysics:
     Args:
         objects: the bottles.
         config: the rest of the scene.
-        ee_speed: average end-effector speed (m/s) during a move.
+        ee_speed: average end-effector speed (m/s) of a move that comes near an object.
+        ee_free_speed: average end-effector speed (m/s) of a move (or part) clear of objects.
         max_substeps: cap on physics substeps per move (or settle).
         settle_lin_tol: linear speed (m/s) below which a body counts as at rest.
         settle_ang_tol: angular speed (rad/s) below which a body counts as at rest.
+        check_every: substeps between two rest tests.
     """
 
     def __init__(
@@ -164,6 +170,7 @@ class TabletopPhysics:
         # Feed-forward lead that cancels the actuator damping's lag: kp (u - x) = kv v.
         self._lead = config.ee_kv / config.ee_kp
         self.substeps_total = 0
+        self._bad_qacc = 0
 
     # ------------------------------------------------------------------ state
     def get_state(self) -> np.ndarray:
@@ -270,7 +277,9 @@ class TabletopPhysics:
             raise SimulationError(
                 "the physics diverged (non-finite state); lower the timestep or ee_force_limit"
             )
-        if self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number:
+        bad = int(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+        if bad != self._bad_qacc:
+            self._bad_qacc = bad
             raise SimulationError(
                 f"MuJoCo reset the simulation after a bad acceleration at t={self.data.time:.3f} "
                 "s; lower the timestep or ee_force_limit"
@@ -456,7 +465,9 @@ class TabletopPushEnv(gymnasium.Env):
             lower-x edge).
         ee_radius, ee_force_limit, ee_kp, ee_friction, table_margin, timestep: see
             :class:`SceneConfig`.
-        ee_speed: average end-effector speed (m/s) within a step.
+        ee_speed: average end-effector speed (m/s) while pushing (within 1 cm of an object);
+            0.05 m/s keeps the tip angles within 0.3 deg of a 2.5 times slower push.
+        ee_free_speed: average end-effector speed (m/s) clear of every object.
         max_substeps: cap on physics substeps per step.
         settle_lin_tol, settle_ang_tol: rest tolerances (m/s, rad/s) that end a step.
         terminate_on_fall: report ``terminated=True`` once any object has fallen.
@@ -466,7 +477,11 @@ class TabletopPushEnv(gymnasium.Env):
     Observation (dict, float64): ``ee_pose (7,)``, ``object_poses (N, 7)``, ``tip_angles (N,)``
     (noisy). ``info``: ``tip_angles_true (N,)``, ``fallen (N,)`` bool, ``contacts (N,)`` bool
     (touching the end effector), ``object_contacts (N, N)`` bool, ``off_table (N,)`` bool,
-    ``ee_target (2,)``, ``substeps``, ``converged``, ``sim_time``.
+    ``ee_target (2,)``, ``substeps``, ``converged``, ``sim_time``, ``steps``.
+
+    Experiment helpers: :meth:`state` / :meth:`restore` (bitwise-identical continuation),
+    :meth:`place_object`, :meth:`place_ee`, :meth:`render_camera`; physics queries through
+    :attr:`physics` (:class:`TabletopPhysics`).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
