@@ -223,3 +223,20 @@ def test_object_frame_input_is_the_paper_transform():
     robot = pose_from_xy_yaw(0.3, 0.25, EE_Z)
     model = ObjectCentricModel(frame="pose")
     np.testing.assert_allclose(model.local_poses(robot, obj)[0], to_object_frame(robot, obj))
+
+
+def test_boundary_samples_open_the_interaction_circle_from_outside():
+    """With the ring of known zeros, uncertainty grows smoothly inward from the radius."""
+    obj = pose_from_xy_yaw(0.3, 0.1, 0.0, 0.7)
+    model = ObjectCentricModel(interaction_radius=0.1)
+    added = model.initialise_boundary(EE_Z, spacing=0.01)
+    assert added == 63
+    radii = np.array([0.099, 0.09, 0.07, 0.04])
+    local = pose_from_xy_yaw(-radii, 0.0, EE_Z)
+    _, var = model.predict(from_object_frame(local, obj), obj)
+    sigma = np.sqrt(var)
+    assert np.all(np.diff(sigma) > 0)  # more uncertain the deeper inside
+    assert sigma[0] < 0.1 * GPDefaults().signal_std
+    assert sigma[-1] > 0.9 * GPDefaults().signal_std
+    with pytest.raises(InvalidInputError, match="interaction_radius"):
+        ObjectCentricModel().initialise_boundary(EE_Z)

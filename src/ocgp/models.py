@@ -198,6 +198,27 @@ class ObjectCentricModel:
         local = self.local_poses(robot_poses, object_pose)
         return int(np.sum(self.observe_many(robot_poses, object_pose, np.zeros(local.shape[0]))))
 
+    def initialise_boundary(self, ee_height: float, spacing: float = 0.01) -> int:
+        """Zero-angle samples on the interaction-radius circle, in the object's own frame.
+
+        Beyond the radius the object is known to be unaffected; these samples carry that
+        knowledge into the GP, so that its uncertainty shrinks smoothly towards the boundary
+        and a safe explorer can enter the circle from outside (otherwise the known region ends
+        in a wall of prior uncertainty). They move with the object. Returns how many were added.
+        """
+        if self.interaction_radius is None:
+            raise InvalidInputError("initialise_boundary needs an interaction_radius")
+        if not spacing > 0:
+            raise InvalidInputError(f"spacing must be > 0 m; got {spacing!r}")
+        r = self.interaction_radius
+        count = max(8, int(np.ceil(2 * np.pi * r / spacing)))
+        angle = np.arange(count) * (2 * np.pi / count)
+        local = np.zeros((count, 7))
+        local[:, 0], local[:, 1], local[:, 2], local[:, 6] = (r * np.cos(angle),
+                                                              r * np.sin(angle), ee_height, 1.0)
+        self.gp.add(features(local, self.features), np.zeros(count))
+        return count
+
     def predict(self, robot_poses: object, object_pose: object) -> tuple[np.ndarray, np.ndarray]:
         """Mean and latent variance ``(m,)`` of the tip angle for robot poses ``(m, 7)``."""
         local = self.local_poses(robot_poses, object_pose)
@@ -355,6 +376,10 @@ class MultiObjectModel:
         objects = _object_batch(object_poses, self.n_objects)
         return np.array([m.initialise(robot_poses, objects[i])
                          for i, m in enumerate(self.models)])
+
+    def initialise_boundary(self, ee_height: float, spacing: float = 0.01) -> np.ndarray:
+        """:meth:`ObjectCentricModel.initialise_boundary` for every object; counts added."""
+        return np.array([m.initialise_boundary(ee_height, spacing) for m in self.models])
 
     def predict_each(self, robot_poses: object, object_poses: object) -> tuple[np.ndarray,
                                                                               np.ndarray]:

@@ -70,6 +70,9 @@ class ModelConfig:
         "help": "object frame: rest (tilt undone about the base pivot) or pose (paper literal)"})
     interaction_radius: float | None = field(default=0.10, metadata={
         "gt": 0, "unit": "m", "help": "beyond it an object is taken as unaffected (none: off)"})
+    boundary_spacing: float | None = field(default=0.01, metadata={
+        "gt": 0, "unit": "m", "help": "spacing of known-zero samples on the interaction circle "
+                                      "(none: no such samples)"})
     full_state_objects: Literal["xy", "xyz", "pose"] = field(default="xy", metadata={
         "help": "object state in the full-state GP's input"})
     init_samples: int = field(default=30, metadata={
@@ -223,6 +226,8 @@ class OpenLoopRunner:
         clear = np.all(np.hypot(poses[None, :, 0] - objects[:, None, 0],
                                 poses[None, :, 1] - objects[:, None, 1]) > radii + 0.05, axis=0)
         poses = poses[clear]
+        if mc.interaction_radius is not None and mc.boundary_spacing is not None:
+            self.oc.initialise_boundary(self.env.ee_height, mc.boundary_spacing)
         self.oc.initialise(poses, objects)
         self.fs.initialise(poses, objects)
         self.n_init = int(poses.shape[0])
