@@ -97,7 +97,7 @@ def _demo_env(n_objects: int, seed: int):  # type: ignore[no-untyped-def]
     from ocgp.sim.objects import ObjectSpec
     from ocgp.sim.tabletop import TabletopPushEnv
 
-    xs = np.linspace(-0.12, 0.12, n_objects) if n_objects > 1 else np.zeros(1)
+    xs = np.linspace(-0.12, 0.12, n_objects) if n_objects > 1 else np.zeros(max(n_objects, 0))
     rng = np.random.default_rng(seed)
     specs = []
     for i, x in enumerate(xs):

@@ -575,8 +575,9 @@ class TabletopPushEnv(gymnasium.Env):
             low=-self.max_step, high=self.max_step, shape=(2,), dtype=np.float64
         )
         z = self.config.ee_height
-        ee_low = np.array([ws.x_min, ws.y_min, z, -1.0, -1.0, -1.0, -1.0])
-        ee_high = np.array([ws.x_max, ws.y_max, z, 1.0, 1.0, 1.0, 1.0])
+        # The joint limits are soft (MuJoCo constraints): allow a centimetre of give.
+        ee_low = np.array([ws.x_min - 0.01, ws.y_min - 0.01, z, -1.0, -1.0, -1.0, -1.0])
+        ee_high = np.array([ws.x_max + 0.01, ws.y_max + 0.01, z, 1.0, 1.0, 1.0, 1.0])
         pose_low = np.tile([-OBS_POSITION_BOUND] * 3 + [-1.0] * 4, (n, 1))
         self.observation_space = spaces.Dict(
             {
