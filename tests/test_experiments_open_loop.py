@@ -1,0 +1,123 @@
+"""End-to-end runs of ``ocgp experiment single|multi`` at a small size, through the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ocgp.cli import main
+from ocgp.experiments.metrics import METRIC_KEYS, predictive_scores
+
+SMALL = ["--set", "moments=2", "--set", "grid_step=0.04", "--set", "render=false", "--quiet"]
+
+
+def run(args, capsys):
+    code = main(args)
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def check_metrics_contract(path):
+    metrics = json.loads(path.read_text())
+    for model in ("object_centric", "full_state"):
+        for subset in ("reprobe", "reprobe_contact", "prequential"):
+            assert set(METRIC_KEYS) <= set(metrics[model][subset])
+    return metrics
+
+
+def test_single_tipping_end_to_end_and_reproducible(tmp_path, capsys):
+    out = tmp_path / "tip"
+    code, stdout, _ = run(["experiment", "single", "--object", "tipping", "--seed", "3",
+                           "--out", str(out), *SMALL], capsys)
+    assert code == 0
+    assert "reprobe_contact" in stdout and str(out) in stdout
+    for name in ("config.toml", "data.npz", "metrics.json", "maps.png", "errors.png",
+                 "path.png", "report.html"):
+        assert (out / name).is_file(), name
+    metrics = check_metrics_contract(out / "metrics.json")
+    scene = metrics["scene"]
+    assert not any(scene["fallen"])
+    assert 5.0 < scene["probe_max_tip_deg"][0] < 30.0  # tips, and recovers (not fallen)
+    oc, fs = metrics["object_centric"], metrics["full_state"]
+    assert oc["reprobe_contact"]["n"] > 0
+    assert oc["reprobe"]["nlpd"] < fs["reprobe"]["nlpd"]
+    with np.load(out / "data.npz") as data:
+        assert data["ee"].shape[1] == 7 and data["y_obs"].shape[1] == 1
+        assert set(np.unique(data["phase"])) == {0, 1}
+        assert np.rad2deg(data["y_true"][-1, 0]) < 2.0  # released: back upright
+    report = (out / "report.html").read_text()
+    assert "data:image/png;base64" in report and "reprobe_contact" in report
+
+    again = tmp_path / "again"
+    code, _, _ = run(["experiment", "single", "--config", str(out / "config.toml"),
+                      "--out", str(again), "--quiet"], capsys)
+    assert code == 0
+    first = json.loads((out / "metrics.json").read_text())
+    second = json.loads((again / "metrics.json").read_text())
+    first.pop("wall_s"), second.pop("wall_s")
+    assert first == second
+
+
+def test_single_pushing_moves_the_bottle(tmp_path, capsys):
+    out = tmp_path / "push"
+    code, _, _ = run(["experiment", "single", "--object", "pushing", "--no-relocate",
+                      "--out", str(out), *SMALL], capsys)
+    assert code == 0
+    metrics = check_metrics_contract(out / "metrics.json")
+    assert metrics["scene"]["probe_displacement_m"][0] >= 0.10
+    assert metrics["scene"]["probe_max_tip_deg"][0] < 3.0
+    assert metrics["scene"]["relocated"] is False
+
+
+def test_multi_end_to_end(tmp_path, capsys):
+    out = tmp_path / "multi"
+    code, _, _ = run(["experiment", "multi", "--objects", "2", "--out", str(out), *SMALL],
+                     capsys)
+    assert code == 0
+    metrics = check_metrics_contract(out / "metrics.json")
+    assert len(metrics["scene"]["objects"]) == 2
+    assert metrics["scene"]["probe_displacement_m"][1] > 0.05  # the pushing bottle moved
+    assert metrics["object_centric"]["reprobe"]["n"] > 0
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["--set", "moment=3"], "unknown key 'moment'"),
+        (["--set", "moments=many"], "moments"),
+        (["--set", "step=0.5"], "step"),
+        (["--config", "no/such/file.toml"], "no/such/file.toml"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, fragment):
+    out = tmp_path / "bad"
+    code, stdout, stderr = run(["experiment", "single", "--out", str(out), *args], capsys)
+    assert code == 2
+    assert fragment in stderr
+    assert len(stderr.strip().splitlines()) == 1
+    assert not out.exists()  # nothing half-written
+
+
+def test_existing_run_directory_is_not_overwritten(tmp_path, capsys):
+    out = tmp_path / "keep"
+    out.mkdir()
+    (out / "precious.txt").write_text("data")
+    code, _, stderr = run(["experiment", "single", "--out", str(out), *SMALL], capsys)
+    assert code == 2 and "keep" in stderr
+    assert (out / "precious.txt").read_text() == "data"
+
+
+def test_predictive_scores_match_hand_computation():
+    y = np.array([0.1, 0.0, 0.3])
+    mean = np.array([0.1, 0.05, 0.0])
+    var = np.array([0.0, 0.01, 0.0])  # last: |err| = 0.3 > 2 * 0.1, not covered
+    scores = predictive_scores(y, mean, var, 0.01)
+    s2 = var + 0.01
+    nlpd = np.mean(0.5 * np.log(2 * np.pi * s2) + 0.5 * (y - mean) ** 2 / s2)
+    assert scores["nlpd"] == pytest.approx(nlpd)
+    assert scores["rmse_deg"] == pytest.approx(np.rad2deg(np.sqrt(np.mean((y - mean) ** 2))))
+    assert scores["coverage_2sigma"] == pytest.approx(2 / 3)
+    assert scores["n"] == 3
+    assert predictive_scores(y[:0], mean[:0], var[:0], 0.01)["rmse_deg"] is None
