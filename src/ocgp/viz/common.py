@@ -179,9 +179,14 @@ def draw_objects(
     edgecolor: str = "black",
     label: str | None = "object",
     numbers: bool = True,
+    fill_fraction: float = 1.0,
 ) -> None:
     """Draw each object as a circle; filled by the colour of its tip angle (in degrees,
-    through ``cmap``/``norm``) when ``fill`` and tips are known, outlined otherwise."""
+    through ``cmap``/``norm``) when ``fill`` and tips are known, outlined otherwise.
+
+    With ``fill_fraction < 1`` only a central disc of that fraction of the radius is filled,
+    so that a map drawn underneath stays visible inside the object's footprint (where the
+    end effector's centre sits when it pushes the object)."""
     import matplotlib.patheffects as pe
     from matplotlib.patches import Circle
 
@@ -193,6 +198,10 @@ def draw_objects(
             face = cmap(norm(np.degrees(objects.tip[i])))
         elif fill:
             face = (1, 1, 1, 0.35)
+        if fill_fraction < 1.0 and not (isinstance(face, str) and face == "none"):
+            ax.add_patch(Circle(tuple(objects.xy[i]), fill_fraction * objects.radius[i],
+                                facecolor=face, edgecolor=edgecolor, linewidth=0.6, zorder=4))
+            face = "none"
         ax.add_patch(
             Circle(
                 tuple(objects.xy[i]),

@@ -201,7 +201,8 @@ def _legend_handles(has_path: bool, has_objects: bool, extra: Sequence[Any] = ()
         )
     if has_objects:
         handles.append(
-            Patch(facecolor=(0.8, 0.8, 0.8), edgecolor="white", label="object (fill: observed tip)")
+            Patch(facecolor=(0.8, 0.8, 0.8), edgecolor="white",
+                  label="object (centre dot: observed tip)")
         )
     handles.extend(extra)
     return handles
@@ -315,6 +316,8 @@ def plot_tip_maps(
                     norm=mean_norm,
                     fill=(q == 0),
                     edgecolor="white",
+                    fill_fraction=0.35,
+                    numbers=False,
                 )
                 draw_path(ax, *paths[k])
                 ax.set_xlim(float(X.min()), float(X.max()))
