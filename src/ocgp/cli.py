@@ -234,12 +234,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_parsers(sub: Any) -> None:
-    """``demo``, ``fit``, ``predict`` and ``report`` live in :mod:`ocgp.cli_data`."""
+    """``fit``, ``predict`` and ``report`` (own-robot data) live in :mod:`ocgp.cli_data`."""
     try:
         from ocgp import cli_data
-    except ImportError:  # pragma: no cover
+    except ImportError:  # pragma: no cover - part of the package
         return
-    cli_data.register(sub, _Formatter, _add_run_options, _config, _default_out)
+    cli_data.register(sub, _Formatter)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
