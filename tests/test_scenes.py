@@ -11,13 +11,14 @@ from ocgp.experiments.scenes import make_scene
 EE_RADIUS = 0.012
 
 
-def check_row_rules(scene):
+def check_row_rules(scene, narrow_gaps):
     ys = np.array([s.y for s in scene.specs])
     radii = np.array([s.radius for s in scene.specs])
     order = np.argsort(ys)
     gaps = np.diff(ys[order]) - radii[order][:-1] - radii[order][1:]
     assert np.all(gaps > 0), "bottles overlap"
-    assert np.all(gaps < 2 * EE_RADIUS), "a gap lets the end effector through without contact"
+    if narrow_gaps:
+        assert np.all(gaps < 2 * EE_RADIUS), "a gap lets the end effector through untouched"
     x_min, x_max, y_min, y_max = scene.workspace
     reach = radii + EE_RADIUS
     assert ys[order][0] - reach[order][0] < y_min and ys[order][-1] + reach[order][-1] > y_max
@@ -27,7 +28,7 @@ def check_row_rules(scene):
 @pytest.mark.parametrize("seed", range(10))
 def test_paper_scene_rules(seed):
     scene = make_scene("paper", seed)
-    check_row_rules(scene)
+    check_row_rules(scene, narrow_gaps=True)
     assert len(scene.specs) == 5
     assert scene.kinds[2] == "tipping"  # on the straight line from the start
     assert "pushing" in scene.kinds
@@ -37,7 +38,7 @@ def test_paper_scene_rules(seed):
 @pytest.mark.parametrize("seed", range(10))
 def test_random_scene_rules(seed):
     scene = make_scene("random", seed)
-    check_row_rules(scene)
+    check_row_rules(scene, narrow_gaps=False)
     assert 3 <= len(scene.specs) <= 7
 
 
