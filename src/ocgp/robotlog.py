@@ -1,0 +1,683 @@
+"""Own-robot data: a log of end-effector poses, object poses and measured attribute values.
+
+A :class:`RobotLog` holds ``T`` time-stamped rows: the end-effector pose, one pose per object and
+one measured value per object (the tipping angle, or any scalar interaction attribute). It reads
+and writes CSV and NPZ (:func:`read_log`, :func:`write_log`; the format is in
+``docs/robot_logs.md``), and rejects malformed logs with the row and column named, repairing only
+what is unambiguous (non-unit quaternions are normalised, with a :class:`LogRepairWarning`).
+
+Data convention of the models: an observation pairs the end-effector pose at the end of a move
+with the value it produced and the object poses *before* that move. In a log, each row's object
+poses are what the robot saw before the move to that row's end-effector pose, so the training
+pairs are ``(ee_poses[k], object_poses[k - 1], values[k])`` for ``k >= 1``
+(:meth:`RobotLog.pairs`); ``same_row=True`` pairs each row with its own object poses instead.
+
+Example::
+
+    log = read_log("episode.csv")
+    model = fit_model(log, interaction_radius=0.10)
+    mean, var, source = model.predict(robot_poses, log.object_poses[-1])
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ocgp.errors import InvalidInputError, LogFormatError, describe
+from ocgp.models import FullStateModel, GPDefaults, MultiObjectModel, ObjectCentricModel
+
+__all__ = [
+    "DEFAULT_GP",
+    "LogRepairWarning",
+    "POSE_SUFFIXES",
+    "RobotLog",
+    "fit_full_state",
+    "fit_model",
+    "log_columns",
+    "observe_log",
+    "read_log",
+    "write_log",
+]
+
+POSE_SUFFIXES = ("x", "y", "z", "qx", "qy", "qz", "qw")
+"""Column suffixes of a pose group: position (m) and scalar-last quaternion."""
+
+EE_COLUMNS = tuple(f"ee_{s}" for s in POSE_SUFFIXES)
+RADIUS_SUFFIX = "radius"
+DEFAULT_ATTRIBUTE = "tip_angle"
+
+UNIT_TOLERANCE = 1e-4
+"""Quaternions whose norm differs from 1 by more than this are normalised with a warning;
+smaller rounding errors are normalised silently."""
+
+ZERO_NORM = 1e-8
+"""A quaternion with a norm below this has no direction: an error, not a repair."""
+
+DEFAULT_GP = GPDefaults(lengthscale=0.02, signal_std=math.radians(17.0),
+                        noise_std=math.radians(0.6))
+"""GP hyperparameters of :func:`fit_model` and ``ocgp fit`` (2 cm, 17 deg, 0.6 deg)."""
+
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+_RESERVED = {"t", "ee"}
+
+
+class LogRepairWarning(UserWarning):
+    """A log was repaired where the fix is unambiguous (e.g. quaternions normalised)."""
+
+
+def _is_angle(attribute: str) -> bool:
+    return attribute.endswith("angle")
+
+
+def log_columns(object_names: Sequence[str], attribute: str = DEFAULT_ATTRIBUTE,
+                radii: bool = False) -> list[str]:
+    """The CSV header of a log with these objects: ``t``, ``ee_x`` .. ``ee_qw``, then per object
+    ``<name>_x`` .. ``<name>_qw``, ``<name>_<attribute>`` (and ``<name>_radius``)."""
+    cols = ["t", *EE_COLUMNS]
+    for name in object_names:
+        cols += [f"{name}_{s}" for s in POSE_SUFFIXES] + [f"{name}_{attribute}"]
+        if radii:
+            cols.append(f"{name}_{RADIUS_SUFFIX}")
+    return cols
+
+
+@dataclass
+class RobotLog:
+    """``T`` time-stamped rows of end-effector poses, object poses and measured values.
+
+    Attributes:
+        t: ``(T,)`` time in seconds, strictly increasing.
+        ee_poses: ``(T, 7)`` end-effector poses ``[x, y, z, qx, qy, qz, qw]`` (m, world frame).
+        object_poses: ``(T, N, 7)`` object poses (m, world frame); row k holds what the robot
+            saw before the move to ``ee_poses[k]``.
+        values: ``(T, N)`` the attribute measured for each object after that move (finite).
+        object_names: ``N`` names, the CSV column-group prefixes.
+        attribute: what ``values`` measure; a name ending in ``angle`` is an angle in radians
+            (shown in degrees), any other is used in its own units.
+        object_radii: optional ``(N,)`` base radii (m), the pivot of the rest frame.
+        source: where the log came from (named in error messages).
+
+    Construction validates everything (shapes, finite values, zero quaternions, strictly
+    increasing time; :class:`~ocgp.errors.LogFormatError` naming row and column) and
+    normalises non-unit quaternions with a :class:`LogRepairWarning`. Rows in messages are
+    1-based data rows (the header is not counted).
+    """
+
+    t: Any
+    ee_poses: Any
+    object_poses: Any
+    values: Any
+    object_names: Sequence[str]
+    attribute: str = DEFAULT_ATTRIBUTE
+    object_radii: Any = None
+    source: str = field(default="RobotLog", compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        src = self.source
+        self.t = _array(self.t, "t", src)
+        T = self.t.shape[0] if self.t.ndim == 1 else -1
+        if self.t.ndim != 1 or T < 1:
+            raise LogFormatError(f"{src}: t has shape {self.t.shape}; expected (T,) with T >= 1 "
+                                 "rows of seconds")
+        self.ee_poses = _array(self.ee_poses, "ee_poses", src)
+        if self.ee_poses.shape != (T, 7):
+            raise LogFormatError(f"{src}: ee_poses has shape {self.ee_poses.shape}; expected "
+                                 f"({T}, 7) as [x, y, z, qx, qy, qz, qw] per row")
+        self.object_poses = _array(self.object_poses, "object_poses", src)
+        obj = self.object_poses
+        if obj.ndim != 3 or obj.shape[0] != T or obj.shape[2] != 7 or obj.shape[1] < 1:
+            raise LogFormatError(f"{src}: object_poses has shape {obj.shape}; expected "
+                                 f"({T}, N, 7) with N >= 1 objects")
+        n = obj.shape[1]
+        self.values = _array(self.values, "values", src)
+        if self.values.shape != (T, n):
+            raise LogFormatError(f"{src}: values has shape {self.values.shape}; expected "
+                                 f"({T}, {n}): one {self.attribute} per row and object")
+        names = [self.object_names] if isinstance(self.object_names, str) else self.object_names
+        names = tuple(str(v) for v in np.asarray(names, dtype=object).reshape(-1))
+        if len(names) != n:
+            raise LogFormatError(f"{src}: object_names has {len(names)} names; object_poses "
+                                 f"has {n} objects")
+        for name in names:
+            if not _NAME.match(name) or name in _RESERVED:
+                raise LogFormatError(
+                    f"{src}: object name {name!r} is not allowed; use letters, digits, '_', "
+                    "'.', '-' (not 't' or 'ee'), starting with a letter or digit")
+        if len(set(names)) != n:
+            dup = next(v for v in names if names.count(v) > 1)
+            raise LogFormatError(f"{src}: object name {dup!r} appears twice")
+        self.object_names = names
+        self.attribute = str(self.attribute)
+        if not _NAME.match(self.attribute):
+            raise LogFormatError(f"{src}: attribute {self.attribute!r} is not a valid column "
+                                 "suffix; use letters, digits, '_', '.', '-'")
+        if self.object_radii is not None:
+            radii = _array(self.object_radii, "object_radii", src).reshape(-1)
+            if radii.shape != (n,) or not np.all(np.isfinite(radii)) or np.any(radii <= 0):
+                raise LogFormatError(f"{src}: object_radii is {describe(radii)}; expected {n} "
+                                     "positive radii in m")
+            self.object_radii = radii
+        self._check_cells()
+
+    # ------------------------------------------------------------------ validation
+    def _check_cells(self, lines: Sequence[int] | None = None) -> None:
+        src = self.source
+        cols = log_columns(self.object_names, self.attribute)
+        table = self.table()
+        bad = ~np.isfinite(table)
+        if bad.any():
+            r, c = (int(v) for v in np.argwhere(bad)[0])
+            raise LogFormatError(f"{src}: {_where(r, lines)}, column {cols[c]} is "
+                                 f"{table[r, c]!r}; expected a finite number")
+        quats = [("ee", self.ee_poses[:, 3:], "end-effector group")]
+        quats += [(name, self.object_poses[:, i, 3:], f"object group '{name}'")
+                  for i, name in enumerate(self.object_names)]
+        repaired_rows = np.zeros(self.t.shape[0], dtype=bool)
+        count, worst = 0, (0.0, 0, "")
+        for prefix, q, group in quats:
+            norms = np.linalg.norm(q, axis=1)
+            zero = norms < ZERO_NORM
+            if zero.any():
+                r = int(np.argmax(zero))
+                raise LogFormatError(
+                    f"{src}: {_where(r, lines)}: quaternion {prefix}_qx..{prefix}_qw ({group}) "
+                    f"is zero; a pose needs a rotation (identity: 0, 0, 0, 1)")
+            dev = np.abs(norms - 1.0)
+            off = dev > UNIT_TOLERANCE
+            if off.any():
+                count += int(off.sum())
+                repaired_rows |= off
+                r = int(np.argmax(dev))
+                if dev[r] > worst[0]:
+                    worst = (float(dev[r]), r, f"{prefix}_qx..{prefix}_qw")
+            fix = dev > 1e-12  # leave exact-enough rows bit for bit (round trips stay exact)
+            q[fix] /= norms[fix, None]
+        if count:
+            warnings.warn(
+                f"{src}: normalised {count} non-unit quaternion(s) in {int(repaired_rows.sum())} "
+                f"row(s) (largest |norm - 1| = {worst[0]:.3g} at {_where(worst[1], lines)}, "
+                f"{worst[2]})", LogRepairWarning, stacklevel=4)
+        steps = np.diff(self.t)
+        if np.any(steps <= 0):
+            r = int(np.argmax(steps <= 0)) + 1
+            raise LogFormatError(
+                f"{src}: {_where(r, lines)}, column t = {self.t[r]!r} is not after "
+                f"{_where(r - 1, lines)}'s t = {self.t[r - 1]!r}; time must be strictly "
+                "increasing")
+
+    # ------------------------------------------------------------------ views
+    @property
+    def n_rows(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def n_objects(self) -> int:
+        return int(self.object_poses.shape[1])
+
+    @property
+    def is_angle(self) -> bool:
+        """Whether the attribute is an angle in radians (its name ends in ``angle``)."""
+        return _is_angle(self.attribute)
+
+    @property
+    def units(self) -> str:
+        """``"rad"`` for an angle attribute, else ``""`` (the log's own units)."""
+        return "rad" if self.is_angle else ""
+
+    @property
+    def ee_height(self) -> float:
+        """Median end-effector height (m) over the log."""
+        return float(np.median(self.ee_poses[:, 2]))
+
+    def columns(self) -> list[str]:
+        """The CSV header of this log."""
+        return log_columns(self.object_names, self.attribute, self.object_radii is not None)
+
+    def table(self) -> np.ndarray:
+        """``(T, C)`` values in the order of :func:`log_columns` (without radii)."""
+        per_object = np.concatenate([self.object_poses, self.values[:, :, None]], axis=2)
+        return np.hstack([self.t[:, None], self.ee_poses,
+                          per_object.reshape(self.n_rows, -1)])
+
+    def pairs(self, same_row: bool = False, stride: int = 1
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Training pairs ``robot (K, 7)``, ``objects (K, N, 7)``, ``values (K, N)``.
+
+        By default ``(ee_poses[k], object_poses[k - 1], values[k])`` for ``k >= 1``: each row's
+        object poses are what the robot saw before the move to that row's end-effector pose.
+        ``same_row=True`` pairs every row with its own object poses. ``stride`` keeps every
+        ``stride``-th pair (for logs recorded faster than the robot moves).
+        """
+        if isinstance(stride, bool) or not isinstance(stride, int | np.integer) or stride < 1:
+            raise InvalidInputError(f"stride must be an integer >= 1; got {describe(stride)}")
+        if same_row:
+            robot, objects, values = self.ee_poses, self.object_poses, self.values
+        else:
+            if self.n_rows < 2:
+                raise LogFormatError(
+                    f"{self.source}: has 1 row; pairing each row with the previous row's object "
+                    "poses needs at least 2 (or use same_row=True / --same-row)")
+            robot, objects, values = self.ee_poses[1:], self.object_poses[:-1], self.values[1:]
+        return robot[::stride].copy(), objects[::stride].copy(), values[::stride].copy()
+
+    def row(self, k: int) -> int:
+        """The 0-based index of 1-based data row ``k`` (negative counts from the end)."""
+        if isinstance(k, bool) or not isinstance(k, int | np.integer):
+            raise InvalidInputError(f"row must be an integer; got {describe(k)}")
+        if 1 <= k <= self.n_rows:
+            return int(k) - 1
+        if -self.n_rows <= k <= -1:
+            return self.n_rows + int(k)
+        raise InvalidInputError(f"row {k} is out of range; {self.source} has {self.n_rows} rows "
+                                f"(1..{self.n_rows}, or -1 for the last)")
+
+
+def _where(r: int, lines: Sequence[int] | None) -> str:
+    return f"row {r + 1}" + (f" (line {lines[r]})" if lines is not None else "")
+
+
+def _array(value: Any, name: str, source: str) -> np.ndarray:
+    try:
+        return np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise LogFormatError(f"{source}: {name} is not numeric ({describe(value)})") from exc
+
+
+# ---------------------------------------------------------------------------- reading
+def read_log(path: str | Path, attribute: str | None = None) -> RobotLog:
+    """Read a ``.csv`` or ``.npz`` log (format: ``docs/robot_logs.md``).
+
+    ``attribute`` picks the value column suffix when a CSV has several per object (default:
+    the one every object has, ``tip_angle`` if there are several). Raises
+    :class:`~ocgp.errors.LogFormatError` naming the row and column of what is wrong, and
+    :class:`~ocgp.errors.InvalidInputError` for a missing file or an unknown suffix.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"log file {path} does not exist")
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        return _read_csv(path, attribute)
+    if suffix == ".npz":
+        return _read_npz(path, attribute)
+    raise InvalidInputError(f"log file {path}: unknown format {path.suffix or '(no suffix)'!r}; "
+                            "expected .csv or .npz")
+
+
+@dataclass
+class _Layout:
+    t: int
+    ee: list[int]
+    poses: list[list[int]]
+    values: list[int]
+    radii: list[int] | None
+    names: list[str]
+    attribute: str
+    ignored: list[str]
+
+
+def _layout(header: list[str], attribute: str | None, src: str) -> _Layout:
+    index: dict[str, int] = {}
+    for i, col in enumerate(header):
+        if not col:
+            raise LogFormatError(f"{src}: header column {i + 1} has no name")
+        if col in index:
+            raise LogFormatError(f"{src}: column {col} appears twice in the header (columns "
+                                 f"{index[col] + 1} and {i + 1})")
+        index[col] = i
+    missing = [c for c in ("t", *EE_COLUMNS) if c not in index]
+    if missing:
+        group = "time" if missing == ["t"] else "end-effector group ee_x..ee_qw"
+        raise LogFormatError(f"{src}: missing column(s) {', '.join(missing)} ({group})")
+    names = [c[:-3] for c in header if c.endswith("_qw") and c != "ee_qw"]
+    if not names:
+        raise LogFormatError(
+            f"{src}: no object column group found; expected per object <name>_x, <name>_y, "
+            f"<name>_z, <name>_qx, <name>_qy, <name>_qz, <name>_qw and <name>_{DEFAULT_ATTRIBUTE}")
+    for name in names:
+        absent = [f"{name}_{s}" for s in POSE_SUFFIXES if f"{name}_{s}" not in index]
+        if absent:
+            raise LogFormatError(f"{src}: missing column(s) {', '.join(absent)} (object group "
+                                 f"'{name}')")
+    used = {"t", *EE_COLUMNS} | {f"{n}_{s}" for n in names for s in POSE_SUFFIXES}
+    extra: dict[str, dict[str, str]] = {n: {} for n in names}
+    unowned = []
+    for col in header:
+        if col in used:
+            continue
+        owners = [n for n in names if col.startswith(n + "_")]
+        if not owners:
+            unowned.append(col)
+            continue
+        owner = max(owners, key=len)
+        extra[owner][col[len(owner) + 1:]] = col
+    suffixes = [set(extra[n]) - {RADIUS_SUFFIX} for n in names]
+    if attribute is None:
+        common = set.intersection(*suffixes)
+        if len(common) == 1:
+            attribute = common.pop()
+        elif DEFAULT_ATTRIBUTE in common:
+            attribute = DEFAULT_ATTRIBUTE
+        elif common:
+            raise LogFormatError(
+                f"{src}: every object has several value columns ({', '.join(sorted(common))}); "
+                "choose one with attribute=... (CLI: --attribute NAME)")
+        else:
+            counts: dict[str, int] = {}
+            for s in suffixes:
+                for v in s:
+                    counts[v] = counts.get(v, 0) + 1
+            attribute = max(sorted(counts), key=counts.get) if counts else DEFAULT_ATTRIBUTE
+    for name in names:
+        if attribute not in extra[name]:
+            raise LogFormatError(
+                f"{src}: missing column {name}_{attribute} (object group '{name}': its measured "
+                f"{attribute})")
+    has_radius = [RADIUS_SUFFIX in extra[n] for n in names]
+    if any(has_radius) and not all(has_radius):
+        lacking = names[has_radius.index(False)]
+        raise LogFormatError(
+            f"{src}: missing column {lacking}_{RADIUS_SUFFIX} (object group '{lacking}'); give "
+            "a radius column for every object or for none")
+    ignored = unowned + [col for n in names for s, col in extra[n].items()
+                         if s not in (attribute, RADIUS_SUFFIX)]
+    return _Layout(
+        t=index["t"], ee=[index[c] for c in EE_COLUMNS],
+        poses=[[index[f"{n}_{s}"] for s in POSE_SUFFIXES] for n in names],
+        values=[index[extra[n][attribute]] for n in names],
+        radii=[index[extra[n][RADIUS_SUFFIX]] for n in names] if all(has_radius) else None,
+        names=names, attribute=attribute, ignored=ignored)
+
+
+def _read_csv(path: Path, attribute: str | None) -> RobotLog:
+    src = str(path)
+    header: list[str] | None = None
+    rows: list[list[str]] = []
+    lines: list[int] = []
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:
+            reader = csv.reader(fh)
+            for cells in reader:
+                if not cells or all(not c.strip() for c in cells):
+                    continue
+                if cells[0].lstrip().startswith("#"):
+                    continue
+                if header is None:
+                    header = [c.strip() for c in cells]
+                    continue
+                if len(cells) != len(header):
+                    raise LogFormatError(
+                        f"{src}: row {len(rows) + 1} (line {reader.line_num}) has {len(cells)} "
+                        f"cells; the header has {len(header)} columns")
+                rows.append(cells)
+                lines.append(reader.line_num)
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise LogFormatError(f"{src}: not a readable CSV text file ({exc})") from exc
+    if header is None:
+        raise LogFormatError(f"{src}: empty file; expected a header row "
+                             f"({', '.join(log_columns(['bottle1'])[:3])}, ...) and data rows")
+    layout = _layout(header, attribute, src)
+    if not rows:
+        raise LogFormatError(f"{src}: has a header but no data rows")
+    if layout.ignored:
+        warnings.warn(f"{src}: ignored column(s) {', '.join(layout.ignored)}", LogRepairWarning,
+                      stacklevel=3)
+    order = [layout.t, *layout.ee]
+    for pose, value in zip(layout.poses, layout.values, strict=True):
+        order += [*pose, value]
+    if layout.radii is not None:
+        order += layout.radii
+    table = _numbers(rows, order, header, lines, src)
+    n = len(layout.names)
+    body = table[:, 8:8 + 8 * n].reshape(-1, n, 8)
+    radii = None
+    if layout.radii is not None:
+        r_table = table[:, 8 + 8 * n:]
+        for i, name in enumerate(layout.names):
+            col = r_table[:, i]
+            changed = np.flatnonzero(col != col[0])
+            if changed.size:
+                r = int(changed[0])
+                raise LogFormatError(
+                    f"{src}: {_where(r, lines)}, column {name}_{RADIUS_SUFFIX} = {col[r]!r} "
+                    f"differs from row 1's {col[0]!r}; an object's radius is constant")
+            if not col[0] > 0:
+                raise LogFormatError(f"{src}: row 1 (line {lines[0]}), column {name}_"
+                                     f"{RADIUS_SUFFIX} = {col[0]!r}; expected a radius > 0 m")
+        radii = r_table[0]
+    log = RobotLog.__new__(RobotLog)
+    log.t, log.ee_poses = table[:, 0].copy(), table[:, 1:8].copy()
+    log.object_poses, log.values = body[:, :, :7].copy(), body[:, :, 7].copy()
+    log.object_names, log.attribute = tuple(layout.names), layout.attribute
+    log.object_radii, log.source = radii, src
+    for name in layout.names:
+        if not _NAME.match(name) or name in _RESERVED:
+            raise LogFormatError(f"{src}: object column group '{name}' has a name that is not "
+                                 "allowed; use letters, digits, '_', '.', '-' (not 't' or 'ee')")
+    log._check_cells(lines)
+    return log
+
+
+def _numbers(rows: list[list[str]], order: list[int], header: list[str], lines: list[int],
+             src: str) -> np.ndarray:
+    """The cells of columns ``order`` as floats; the first non-number is named."""
+    picked = [[row[i] for i in order] for row in rows]
+    try:
+        table = np.array(picked, dtype=np.float64)
+    except ValueError:
+        for r, cells in enumerate(picked):
+            for c, cell in enumerate(cells):
+                try:
+                    float(cell)
+                except ValueError:
+                    what = "is empty" if not cell.strip() else f"is {cell!r}, not a number"
+                    raise LogFormatError(f"{src}: {_where(r, lines)}, column "
+                                         f"{header[order[c]]} {what}") from None
+        raise
+    # Finite checks (nan, inf) happen in RobotLog._check_cells, in the canonical column order;
+    # report them by the header's names.
+    return table
+
+
+_NPZ_REQUIRED = ("t", "ee_poses", "object_poses", "values", "object_names")
+
+
+def _read_npz(path: Path, attribute: str | None) -> RobotLog:
+    src = str(path)
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            data = {k: npz[k] for k in npz.files}
+    except ValueError as exc:
+        raise LogFormatError(f"{src}: not a plain .npz log ({str(exc).splitlines()[0]}); "
+                             "arrays must not need pickle") from exc
+    except (OSError, EOFError) as exc:
+        raise LogFormatError(f"{src}: not a readable .npz file ({exc})") from exc
+    missing = [k for k in _NPZ_REQUIRED if k not in data]
+    if missing:
+        raise LogFormatError(f"{src}: missing array(s) {', '.join(missing)}; expected "
+                             f"{', '.join(_NPZ_REQUIRED)} (and optional attribute, object_radii)")
+    known = set(_NPZ_REQUIRED) | {"attribute", "object_radii"}
+    ignored = sorted(set(data) - known)
+    if ignored:
+        warnings.warn(f"{src}: ignored array(s) {', '.join(ignored)}", LogRepairWarning,
+                      stacklevel=3)
+    stored = str(data["attribute"]) if "attribute" in data else DEFAULT_ATTRIBUTE
+    if attribute is not None and attribute != stored:
+        raise LogFormatError(f"{src}: holds attribute {stored!r}, not {attribute!r}")
+    radii = data.get("object_radii")
+    if radii is not None and radii.size and np.all(np.isnan(radii)):
+        radii = None
+    return RobotLog(data["t"], data["ee_poses"], data["object_poses"], data["values"],
+                    [str(v) for v in np.asarray(data["object_names"]).reshape(-1)],
+                    attribute=stored, object_radii=radii, source=src)
+
+
+# ---------------------------------------------------------------------------- writing
+def write_log(log: RobotLog, path: str | Path) -> Path:
+    """Write ``log`` to ``.csv`` or ``.npz`` (by suffix), atomically; returns the path.
+
+    CSV numbers are written with full precision (``repr``), so reading gives back the same
+    arrays bit for bit.
+    """
+    from ocgp.rundir import atomic_open
+
+    if not isinstance(log, RobotLog):
+        raise InvalidInputError(f"log must be a RobotLog; got {describe(log)}")
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".csv", ".npz"):
+        raise InvalidInputError(f"log file {path}: unknown format {path.suffix or '(no suffix)'!r}"
+                                "; expected .csv or .npz")
+    if not path.parent.is_dir():
+        raise InvalidInputError(f"directory {path.parent} of log file {path.name} does not exist")
+    if suffix == ".npz":
+        arrays: dict[str, np.ndarray] = dict(
+            t=log.t, ee_poses=log.ee_poses, object_poses=log.object_poses, values=log.values,
+            object_names=np.array(log.object_names, dtype=str), attribute=np.array(log.attribute))
+        if log.object_radii is not None:
+            arrays["object_radii"] = log.object_radii
+        with atomic_open(path, "wb") as fh:
+            np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
+        return path
+    table = log.table()
+    if log.object_radii is not None:
+        n = log.n_objects
+        blocks = [table[:, :8]]
+        for i in range(n):
+            blocks += [table[:, 8 + 8 * i: 16 + 8 * i],
+                       np.full((log.n_rows, 1), log.object_radii[i])]
+        table = np.hstack(blocks)
+    with atomic_open(path, "w") as fh:
+        fh.write(",".join(log.columns()) + "\n")
+        for row in table.tolist():
+            fh.write(",".join(map(repr, row)) + "\n")
+    return path
+
+
+# ---------------------------------------------------------------------------- fitting
+def observe_log(model: Any, log: RobotLog, same_row: bool = False, stride: int = 1
+                ) -> np.ndarray:
+    """Feed every training pair of ``log`` (:meth:`RobotLog.pairs`) to ``model``.
+
+    Works for :class:`MultiObjectModel` (each object's GP learns its own column, in one batch
+    per object unless the model gates updates by ``update_radius``), :class:`FullStateModel`
+    (one batch of the scene's largest value) and :class:`ObjectCentricModel` (one object).
+    Returns the points added per object ``(N,)`` (full-state: ``(1,)``).
+    """
+    robot, objects, values = log.pairs(same_row, stride)
+    if isinstance(model, MultiObjectModel):
+        if model.n_objects != log.n_objects:
+            raise InvalidInputError(f"model has {model.n_objects} objects; {log.source} has "
+                                    f"{log.n_objects}")
+        if model.update_radius is not None:
+            added = np.zeros(log.n_objects, dtype=np.int64)
+            for k in range(robot.shape[0]):
+                added += model.observe(robot[k], objects[k], values[k])
+            return added
+        return np.array([int(np.sum(m.observe_many(robot, objects[:, i], values[:, i])))
+                         for i, m in enumerate(model.models)])
+    if isinstance(model, ObjectCentricModel):
+        if log.n_objects != 1:
+            raise InvalidInputError(f"an ObjectCentricModel learns one object; {log.source} has "
+                                    f"{log.n_objects} (use MultiObjectModel)")
+        return np.array([int(np.sum(model.observe_many(robot, objects[:, 0], values[:, 0])))])
+    if isinstance(model, FullStateModel):
+        if model.n_objects != log.n_objects:
+            raise InvalidInputError(f"model has {model.n_objects} objects; {log.source} has "
+                                    f"{log.n_objects}")
+        if robot.shape[0] == 0:
+            return np.zeros(1, dtype=np.int64)
+        X = np.vstack([model.inputs(robot[k], objects[k]) for k in range(robot.shape[0])])
+        model.gp.add(X, np.max(values, axis=1))
+        return np.array([robot.shape[0]])
+    raise InvalidInputError(f"model is {describe(model)}; expected a MultiObjectModel, "
+                            "ObjectCentricModel or FullStateModel")
+
+
+def _radii(log: RobotLog, object_radii: Any) -> np.ndarray:
+    if object_radii is None:
+        return log.object_radii if log.object_radii is not None else np.full(log.n_objects, 0.04)
+    radii = np.atleast_1d(np.asarray(object_radii, dtype=np.float64)).reshape(-1)
+    if radii.size == 1:
+        radii = np.full(log.n_objects, float(radii[0]))
+    if radii.shape != (log.n_objects,) or not np.all(np.isfinite(radii)) or np.any(radii <= 0):
+        raise InvalidInputError(f"object_radii is {describe(object_radii)}; expected one radius "
+                                f"> 0 m or {log.n_objects} (one per object)")
+    return radii
+
+
+def fit_model(
+    log: RobotLog,
+    *,
+    defaults: GPDefaults | None = None,
+    features: str = "xy",
+    frame: str = "rest",
+    interaction_radius: float | None = 0.10,
+    boundary_spacing: float | None = 0.01,
+    object_radii: Any = None,
+    beta: float = 2.0,
+    same_row: bool = False,
+    stride: int = 1,
+    fit_hyperparameters: bool = False,
+    n_restarts: int = 0,
+    rng: Any = None,
+) -> MultiObjectModel:
+    """One object-centric GP per object of ``log``, composed by the largest upper bound.
+
+    Args:
+        log: the data.
+        defaults: GP hyperparameters (default :data:`DEFAULT_GP`).
+        features, frame: see :class:`ObjectCentricModel`.
+        interaction_radius: beyond it (m) an object is taken as unaffected; None: off.
+        boundary_spacing: spacing (m) of known-zero samples on the interaction circle, added
+            before the data (None: none); needs an interaction radius.
+        object_radii: one radius (m) or one per object; default the log's, else 0.04 m.
+        beta: upper-bound multiplier of the composition.
+        same_row, stride: how rows become training pairs (:meth:`RobotLog.pairs`).
+        fit_hyperparameters: maximum-likelihood hyperparameters per object after learning.
+        n_restarts, rng: restarts of that fit and their random starts.
+    """
+    radii = _radii(log, object_radii)
+    model = MultiObjectModel.build(log.n_objects, radii, defaults or DEFAULT_GP,
+                                   features=features, frame=frame,  # type: ignore[arg-type]
+                                   interaction_radius=interaction_radius, beta=beta)
+    if interaction_radius is not None and boundary_spacing is not None:
+        robot, objects, _ = log.pairs(same_row, stride)
+        for i, m in enumerate(model.models):
+            # Boundary samples sit at the end effector's usual height in the object's frame.
+            height = float(np.median(m.local_poses(robot, objects[:, i])[:, 2]))
+            m.initialise_boundary(height, boundary_spacing)
+    observe_log(model, log, same_row, stride)
+    if fit_hyperparameters:
+        model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+    return model
+
+
+def fit_full_state(
+    log: RobotLog,
+    *,
+    defaults: GPDefaults | None = None,
+    object_state: str = "xy",
+    same_row: bool = False,
+    stride: int = 1,
+    fit_hyperparameters: bool = False,
+    n_restarts: int = 0,
+    rng: Any = None,
+) -> FullStateModel:
+    """The paper's baseline on ``log``: one GP on the robot's and all objects' world states,
+    learning the largest value of each row."""
+    model = FullStateModel(log.n_objects, object_state=object_state)  # type: ignore[arg-type]
+    model.gp = (defaults or DEFAULT_GP).make_gp(model.input_dim)
+    observe_log(model, log, same_row, stride)
+    if fit_hyperparameters and model.gp.n:
+        model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+    return model
