@@ -43,8 +43,10 @@ __all__ = [
     "fit_full_state",
     "fit_model",
     "log_columns",
+    "model_metadata",
     "observe_log",
     "read_log",
+    "save_model",
     "write_log",
 ]
 
@@ -681,3 +683,59 @@ def fit_full_state(
     if fit_hyperparameters and model.gp.n:
         model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
     return model
+
+
+# ---------------------------------------------------------------------------- model files
+META = "meta/"
+"""Prefix of the log's metadata stored next to a model's arrays by :func:`save_model`."""
+
+
+def save_model(model: Any, path: str | Path, log: RobotLog | None = None,
+               same_row: bool = False) -> Path:
+    """Save ``model`` like its ``save`` method (one ``.npz``, no pickle), atomically, with
+    the log's metadata: object names and radii, attribute, end-effector height, the last
+    row's object poses and values and the end-effector path (``meta/...`` arrays, which
+    :func:`ocgp.models.load_model` ignores; :func:`model_metadata` reads them back). The
+    CLI's ``predict`` and ``report`` use them to name objects and to default the scene.
+    """
+    from ocgp.rundir import atomic_open
+
+    path = Path(path)
+    if not hasattr(model, "to_arrays"):
+        raise InvalidInputError(f"model is {describe(model)}; expected an ocgp model")
+    arrays = dict(model.to_arrays())
+    if log is not None:
+        stride = max(1, log.n_rows // 5000)
+        radii = _radii(log, None)
+        if isinstance(model, MultiObjectModel):
+            radii = np.array([m.object_radius for m in model.models])
+        arrays.update({
+            f"{META}object_names": np.array(log.object_names, dtype=str),
+            f"{META}attribute": np.array(log.attribute),
+            f"{META}ee_height": np.array(log.ee_height),
+            f"{META}object_radii": radii,
+            f"{META}object_poses": log.object_poses[-1],
+            f"{META}values": log.values[-1],
+            f"{META}ee_path": log.ee_poses[::stride, :2],
+            f"{META}log": np.array(log.source),
+            f"{META}pairing": np.array("same-row" if same_row else "previous-row"),
+        })
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_open(path, "wb") as fh:
+        np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
+    return path
+
+
+def model_metadata(path: str | Path) -> dict[str, Any]:
+    """The ``meta/...`` arrays :func:`save_model` stored with a model (``{}`` if none)."""
+    with np.load(Path(path), allow_pickle=False) as npz:
+        meta = {k[len(META):]: npz[k] for k in npz.files if k.startswith(META)}
+    out: dict[str, Any] = {}
+    for key, value in meta.items():
+        if value.dtype.kind == "U":
+            out[key] = str(value) if value.ndim == 0 else [str(v) for v in value]
+        elif value.ndim == 0:
+            out[key] = float(value)
+        else:
+            out[key] = value
+    return out
