@@ -176,6 +176,9 @@ def _load(path: Path) -> tuple[Any, dict[str, Any]]:
     from ocgp.models import load_model
     from ocgp.robotlog import model_metadata
 
+    if path.is_file() and not zipfile.is_zipfile(path):
+        raise InvalidInputError(f"{path} is not an ocgp model file (expected the .npz written "
+                                "by ocgp fit)")
     try:
         return load_model(path), model_metadata(path)
     except (ValueError, OSError, EOFError, KeyError, zipfile.BadZipFile) as exc:
@@ -333,9 +336,11 @@ def _fit_parser(sub: Any, fmt: type) -> None:
             (no pickle). The log format (time, end-effector pose, per object its pose and
             measured attribute, e.g. tip_angle in rad) is in docs/robot_logs.md.
 
-            Training pairs: each row's object poses are what the robot saw before the move
-            to that row's end-effector pose, so row k's EE pose and value are paired with
-            row k-1's object poses (k >= 2); --same-row pairs each row with its own.
+            Training pairs: each row is a snapshot (EE pose, object poses, values at time
+            t). The move that ended at row k's EE pose was made from the scene of row k-1,
+            so row k's EE pose and value are paired with row k-1's object poses (k >= 2).
+            --same-row pairs each row with its own object poses, for logs whose rows already
+            hold the poses from before the move.
             Malformed logs are rejected with the row and column named; non-unit quaternions
             are normalised with a warning.
 

@@ -6,11 +6,12 @@ and writes CSV and NPZ (:func:`read_log`, :func:`write_log`; the format is in
 ``docs/robot_logs.md``), and rejects malformed logs with the row and column named, repairing only
 what is unambiguous (non-unit quaternions are normalised, with a :class:`LogRepairWarning`).
 
-Data convention of the models: an observation pairs the end-effector pose at the end of a move
-with the value it produced and the object poses *before* that move. In a log, each row's object
-poses are what the robot saw before the move to that row's end-effector pose, so the training
-pairs are ``(ee_poses[k], object_poses[k - 1], values[k])`` for ``k >= 1``
-(:meth:`RobotLog.pairs`); ``same_row=True`` pairs each row with its own object poses instead.
+Data convention: each row is a snapshot at time ``t[k]``: the end-effector pose, the object
+poses and the values measured then. The models pair the end-effector pose at the end of a move
+with the value it produced and the object poses *before* that move (what the robot saw when it
+chose the move), so the training pairs are ``(ee_poses[k], object_poses[k - 1], values[k])`` for
+``k >= 1`` (:meth:`RobotLog.pairs`). For logs whose rows already hold the pre-move object poses,
+``same_row=True`` pairs each row with its own object poses instead.
 
 Example::
 
@@ -99,9 +100,8 @@ class RobotLog:
     Attributes:
         t: ``(T,)`` time in seconds, strictly increasing.
         ee_poses: ``(T, 7)`` end-effector poses ``[x, y, z, qx, qy, qz, qw]`` (m, world frame).
-        object_poses: ``(T, N, 7)`` object poses (m, world frame); row k holds what the robot
-            saw before the move to ``ee_poses[k]``.
-        values: ``(T, N)`` the attribute measured for each object after that move (finite).
+        object_poses: ``(T, N, 7)`` object poses (m, world frame) at ``t``.
+        values: ``(T, N)`` the attribute measured for each object at ``t`` (finite).
         object_names: ``N`` names, the CSV column-group prefixes.
         attribute: what ``values`` measure; a name ending in ``angle`` is an angle in radians
             (shown in degrees), any other is used in its own units.
@@ -179,7 +179,7 @@ class RobotLog:
         if bad.any():
             r, c = (int(v) for v in np.argwhere(bad)[0])
             raise LogFormatError(f"{src}: {_where(r, lines)}, column {cols[c]} is "
-                                 f"{table[r, c]!r}; expected a finite number")
+                                 f"{float(table[r, c])!r}; expected a finite number")
         quats = [("ee", self.ee_poses[:, 3:], "end-effector group")]
         quats += [(name, self.object_poses[:, i, 3:], f"object group '{name}'")
                   for i, name in enumerate(self.object_names)]
@@ -204,16 +204,18 @@ class RobotLog:
             fix = dev > 1e-12  # leave exact-enough rows bit for bit (round trips stay exact)
             q[fix] /= norms[fix, None]
         if count:
+            rows = np.flatnonzero(repaired_rows) + 1
+            listed = ", ".join(str(r) for r in rows[:5]) + (", ..." if rows.size > 5 else "")
             warnings.warn(
-                f"{src}: normalised {count} non-unit quaternion(s) in {int(repaired_rows.sum())} "
-                f"row(s) (largest |norm - 1| = {worst[0]:.3g} at {_where(worst[1], lines)}, "
+                f"{src}: normalised {count} non-unit quaternion(s) in {rows.size} row(s) "
+                f"({listed}; largest |norm - 1| = {worst[0]:.3g} at {_where(worst[1], lines)}, "
                 f"{worst[2]})", LogRepairWarning, stacklevel=4)
         steps = np.diff(self.t)
         if np.any(steps <= 0):
             r = int(np.argmax(steps <= 0)) + 1
             raise LogFormatError(
-                f"{src}: {_where(r, lines)}, column t = {self.t[r]!r} is not after "
-                f"{_where(r - 1, lines)}'s t = {self.t[r - 1]!r}; time must be strictly "
+                f"{src}: {_where(r, lines)}, column t = {float(self.t[r])!r} is not after "
+                f"{_where(r - 1, lines)}'s t = {float(self.t[r - 1])!r}; time must be strictly "
                 "increasing")
 
     # ------------------------------------------------------------------ views
@@ -254,9 +256,10 @@ class RobotLog:
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Training pairs ``robot (K, 7)``, ``objects (K, N, 7)``, ``values (K, N)``.
 
-        By default ``(ee_poses[k], object_poses[k - 1], values[k])`` for ``k >= 1``: each row's
-        object poses are what the robot saw before the move to that row's end-effector pose.
-        ``same_row=True`` pairs every row with its own object poses. ``stride`` keeps every
+        By default ``(ee_poses[k], object_poses[k - 1], values[k])`` for ``k >= 1``: the move
+        that ended at row k's end-effector pose was made from the scene of row k - 1.
+        ``same_row=True`` pairs every row with its own object poses (for logs whose rows
+        already hold the object poses from before the move). ``stride`` keeps every
         ``stride``-th pair (for logs recorded faster than the robot moves).
         """
         if isinstance(stride, bool) or not isinstance(stride, int | np.integer) or stride < 1:
@@ -450,11 +453,13 @@ def _read_csv(path: Path, attribute: str | None) -> RobotLog:
             if changed.size:
                 r = int(changed[0])
                 raise LogFormatError(
-                    f"{src}: {_where(r, lines)}, column {name}_{RADIUS_SUFFIX} = {col[r]!r} "
-                    f"differs from row 1's {col[0]!r}; an object's radius is constant")
+                    f"{src}: {_where(r, lines)}, column {name}_{RADIUS_SUFFIX} = "
+                    f"{float(col[r])!r} differs from row 1's {float(col[0])!r}; an object's "
+                    "radius is constant")
             if not col[0] > 0:
-                raise LogFormatError(f"{src}: row 1 (line {lines[0]}), column {name}_"
-                                     f"{RADIUS_SUFFIX} = {col[0]!r}; expected a radius > 0 m")
+                raise LogFormatError(
+                    f"{src}: row 1 (line {lines[0]}), column {name}_{RADIUS_SUFFIX} = "
+                    f"{float(col[0])!r}; expected a radius > 0 m")
         radii = r_table[0]
     log = RobotLog.__new__(RobotLog)
     log.t, log.ee_poses = table[:, 0].copy(), table[:, 1:8].copy()
