@@ -12,7 +12,7 @@ contact point on the bottle's side, so the rest frame is what keeps the input a 
 
 Interaction radius: when set, the object is taken as unaffected by the robot beyond that
 distance of its axis (the paper's assumption that the robot, not other objects, causes what is
-measured): points beyond it are not learnt, and predictions there are the prior mean with zero
+measured): points beyond it are not learnt, and predictions there are angle 0 with zero
 variance. ``interaction_radius=None`` keeps the paper's plain behaviour.
 """
 
@@ -156,16 +156,30 @@ class ObjectCentricModel:
         self.base_offset = float(base_offset)
         self.interaction_radius = None if interaction_radius is None else float(interaction_radius)
         self.n_skipped = 0
+        self._frame_key: bytes | None = None
+        self._frame_value = np.zeros(7)
 
     @property
     def noise_variance(self) -> float:
         return self.gp.noise_variance
 
     def object_frame(self, object_pose: object) -> np.ndarray:
-        """The frame (``(..., 7)`` pose) the robot is expressed in for ``object_pose``."""
+        """The frame (``(..., 7)`` pose) the robot is expressed in for ``object_pose``.
+
+        The last single-pose answer is cached: a planner asks about the same object pose many
+        times per decision.
+        """
+        pose = check_pose(object_pose, "object_pose")
+        key = pose.tobytes() if pose.ndim == 1 else None
+        if key is not None and key == self._frame_key:
+            return self._frame_value
         if self.frame == "rest":
-            return rest_pose(object_pose, self.object_radius, self.base_offset)
-        return check_pose(object_pose, "object_pose")
+            frame = rest_pose(pose, self.object_radius, self.base_offset)
+        else:
+            frame = pose
+        if key is not None:
+            self._frame_key, self._frame_value = key, frame
+        return frame
 
     def local_poses(self, robot_poses: object, object_pose: object) -> np.ndarray:
         """Robot poses ``(m, 7)`` in the object's frame (object pose broadcast or ``(m, 7)``)."""
@@ -220,17 +234,28 @@ class ObjectCentricModel:
         return count
 
     def predict(self, robot_poses: object, object_pose: object) -> tuple[np.ndarray, np.ndarray]:
-        """Mean and latent variance ``(m,)`` of the tip angle for robot poses ``(m, 7)``."""
-        local = self.local_poses(robot_poses, object_pose)
-        inside = self._in_range(local)
-        mean = np.zeros(local.shape[0])
-        var = np.zeros(local.shape[0])
-        X = features(local, self.features)
+        """Mean and latent variance ``(m,)`` of the tip angle for robot poses ``(m, 7)``.
+
+        Beyond the interaction radius the answer is angle 0 with variance 0 (unaffected).
+        """
+        robots = _robot_batch(robot_poses)
+        frame = self.object_frame(object_pose)
+        if self.interaction_radius is not None and self.frame == "rest" and frame.ndim == 1:
+            # The rest frame's z axis is the world's: local and world horizontal distances
+            # agree, so only the points near the object need transforming.
+            inside = (np.hypot(robots[:, 0] - frame[0], robots[:, 1] - frame[1])
+                      <= self.interaction_radius)
+            local = to_object_frame(robots[inside], frame)
+        else:
+            local = to_object_frame(robots, frame)
+            inside = self._in_range(local)
+            local = local[inside]
         if np.all(inside):
-            return self.gp.predict(X)
-        mean[:] = self.gp._prior(X)
-        if np.any(inside):
-            mean[inside], var[inside] = self.gp.predict(X[inside])
+            return self.gp.predict(features(local, self.features))
+        mean = np.zeros(robots.shape[0])
+        var = np.zeros(robots.shape[0])
+        if local.shape[0]:
+            mean[inside], var[inside] = self.gp.predict(features(local, self.features))
         return mean, var
 
     def fit_hyperparameters(self, n_restarts: int = 0, rng: object = None):

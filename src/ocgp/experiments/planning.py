@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import math
+import multiprocessing
 import os
 import time
 from collections import Counter
@@ -433,6 +434,8 @@ def _sweep_job(args: tuple[PlanConfig, str, str | None]) -> dict[str, Any]:
     return {"pair": pair, "seed": cfg.seed, **result.metrics}
 
 
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
 COLUMNS = ("pair", "seed", "success", "reached_goal", "fallen", "max_tip_deg", "violations",
            "steps", "observations", "planner_ms_median", "wall_s", "end")
 
@@ -449,14 +452,27 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
             for seed in seeds for pair in cfg.pairs]
     workers = cfg.jobs or os.cpu_count() or 1
     rows: list[dict[str, Any]] = []
-    with ProcessPoolExecutor(max_workers=workers) as pool, \
-            tqdm(total=len(jobs), desc="plan-sweep", unit="episode",
-                 disable=not progress) as bar:
-        futures = [pool.submit(_sweep_job, job) for job in jobs]
-        for future in as_completed(futures):
-            rows.append(future.result())
-            bar.update(1)
-            _write_rows(rundir, rows)  # keep what is done if a later episode fails
+    # One BLAS thread per worker: the workers already use every core, and oversubscribed BLAS
+    # threads would inflate the planning times the sweep reports. Spawned workers read these
+    # variables when they import numpy.
+    saved = {k: os.environ.get(k) for k in _THREAD_VARS}
+    os.environ.update({k: "1" for k in _THREAD_VARS})
+    try:
+        with ProcessPoolExecutor(max_workers=workers,
+                                 mp_context=multiprocessing.get_context("spawn")) as pool, \
+                tqdm(total=len(jobs), desc="plan-sweep", unit="episode",
+                     disable=not progress) as bar:
+            futures = [pool.submit(_sweep_job, job) for job in jobs]
+            for future in as_completed(futures):
+                rows.append(future.result())
+                bar.update(1)
+                _write_rows(rundir, rows)  # keep what is done if a later episode fails
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
     rows.sort(key=lambda r: (cfg.pairs.index(r["pair"]), r["seed"]))
     _write_rows(rundir, rows)
     summary = summarise(rows, cfg.pairs)
