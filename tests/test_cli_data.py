@@ -260,3 +260,16 @@ def test_quaternion_repair_is_one_warning_line_and_the_fit_goes_on(episode, tmp_
     assert stderr.startswith("ocgp: warning:") and len(stderr.strip().splitlines()) == 1
     assert "normalised 1 non-unit quaternion(s) in 1 row(s) (3;" in stderr
     assert (tmp_path / "m.npz").is_file()
+
+
+def test_the_documented_python_example_runs(episode, tmp_path, monkeypatch, capsys):
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "robot_logs.md").read_text()
+    code = doc.split("```python\n", 1)[1].split("```", 1)[0]
+    path, _ = episode
+    (tmp_path / "episode.csv").write_bytes(path.read_bytes())
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "docs/robot_logs.md", "exec"), {})
+    assert "bottle1" in capsys.readouterr().out
+    assert isinstance(load_model(tmp_path / "model.npz"), MultiObjectModel)
