@@ -273,3 +273,52 @@ def test_the_documented_python_example_runs(episode, tmp_path, monkeypatch, caps
     exec(compile(code, "docs/robot_logs.md", "exec"), {})
     assert "bottle1" in capsys.readouterr().out
     assert isinstance(load_model(tmp_path / "model.npz"), MultiObjectModel)
+
+
+def make_log(T, names, radii=None, attribute="tip_angle"):
+    """A synthetic log: the EE moves along x past objects at (0, 0) and (0.18, 0.05)."""
+    from ocgp.geometry import pose_from_xy_yaw
+
+    rng = np.random.default_rng(1)
+    ee = pose_from_xy_yaw(np.linspace(-0.1, 0.02, T), 0.0, 0.12)
+    centres = np.array([[0.0, 0.0], [0.18, 0.05]])[: len(names)]
+    objects = np.repeat(pose_from_xy_yaw(centres[:, 0], centres[:, 1])[None], T, axis=0)
+    values = np.abs(rng.normal(0.0, 0.1, (T, len(names))))
+    return RobotLog(np.arange(T) * 0.1, ee, objects, values, list(names), attribute=attribute,
+                    object_radii=radii)
+
+
+def test_two_objects_and_an_attribute_that_is_not_an_angle(tmp_path, capsys):
+    log = make_log(T=30, names=("cup", "can"), radii=[0.04, 0.03])
+    path = write_log(log, tmp_path / "two.csv")
+    out = tmp_path / "two.npz"
+    code, stdout, stderr = run(["fit", path, "--out", out, "--fit-hyperparameters"], capsys)
+    assert code == 0, stderr
+    can = next(ln for ln in stdout.splitlines() if ln.startswith("can")).split()
+    assert can[2] == "0" and can[5:] == ["0.02", "17", "0.6"]  # no data: defaults kept
+    code, stdout, _ = run(["predict", out, "--robot", "-0.02,0", "--robot", "0.16,0.05",
+                           "--each", "--json"], capsys)
+    assert code == 0
+    doc = json.loads(stdout)
+    model = load_model(out)
+    robots = np.array([[-0.02, 0, log.ee_height, 0, 0, 0, 1], [0.16, 0.05, log.ee_height,
+                                                                 0, 0, 0, 1]])
+    means, _ = model.predict_each(robots, log.object_poses[-1])
+    for j, p in enumerate(doc["predictions"]):
+        assert [p["each"][n]["mean"] for n in ("cup", "can")] == pytest.approx(means[:, j])
+    assert [p["object"] for p in doc["predictions"]] == ["cup", "can"]
+    code, _, stderr = run(["report", out, "--grid-step", "0.02"], capsys)
+    assert code == 0, stderr
+    assert (tmp_path / "two-report" / "objects.png").is_file()
+
+    disp = make_log(T=20, names=("box",), attribute="displacement")
+    path = write_log(disp, tmp_path / "disp.npz")
+    code, stdout, _ = run(["fit", path, "--out", tmp_path / "d.npz", "--signal-std", "0.05",
+                           "--noise-std", "0.005"], capsys)
+    assert code == 0 and "attribute displacement\n" in stdout
+    assert next(ln for ln in stdout.splitlines() if ln.startswith("box")).split()[-2:] == [
+        "0.05", "0.005"]
+    code, stdout, _ = run(["predict", tmp_path / "d.npz", "--robot", "-0.02,0", "--json"],
+                          capsys)
+    doc = json.loads(stdout)
+    assert doc["units"] == "" and "mean_deg" not in doc["predictions"][0]

@@ -392,7 +392,8 @@ def _fit_parser(sub: Any, fmt: type) -> None:
                         "(default: %(default)s)")
     p.add_argument("--fit-hyperparameters", action="store_true",
                    help="maximum-likelihood hyperparameters per object after learning "
-                        "(objects with >= 10 points; default: keep the given ones)")
+                        "(objects with >= 10 logged points within the interaction radius; "
+                        "default: keep the given ones)")
     p.add_argument("--restarts", type=_int_at_least(0), default=0, metavar="N",
                    help="random restarts of that fit (default: %(default)s)")
     p.add_argument("--seed", type=_int_at_least(0), default=0,

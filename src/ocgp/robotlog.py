@@ -69,6 +69,9 @@ DEFAULT_GP = GPDefaults(lengthscale=0.02, signal_std=math.radians(17.0),
                         noise_std=math.radians(0.6))
 """GP hyperparameters of :func:`fit_model` and ``ocgp fit`` (2 cm, 17 deg, 0.6 deg)."""
 
+MIN_FIT_POINTS = 10
+"""Hyperparameters are fitted only for objects with at least this many logged points."""
+
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 _RESERVED = {"t", "ee"}
 
@@ -650,7 +653,8 @@ def fit_model(
         object_radii: one radius (m) or one per object; default the log's, else 0.04 m.
         beta: upper-bound multiplier of the composition.
         same_row, stride: how rows become training pairs (:meth:`RobotLog.pairs`).
-        fit_hyperparameters: maximum-likelihood hyperparameters per object after learning.
+        fit_hyperparameters: maximum-likelihood hyperparameters after learning, for each
+            object with at least :data:`MIN_FIT_POINTS` logged points in range.
         n_restarts, rng: restarts of that fit and their random starts.
     """
     radii = _radii(log, object_radii)
@@ -663,9 +667,14 @@ def fit_model(
             # Boundary samples sit at the end effector's usual height in the object's frame.
             height = float(np.median(m.local_poses(robot, objects[:, i])[:, 2]))
             m.initialise_boundary(height, boundary_spacing)
-    observe_log(model, log, same_row, stride)
+    added = observe_log(model, log, same_row, stride)
     if fit_hyperparameters:
-        model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+        rng = np.random.default_rng(rng)
+        for m, n_data in zip(model.models, added, strict=True):
+            # Fit on real data only: an object seen only through its boundary samples (all
+            # zero) would drive the signal variance to its bound.
+            if n_data >= MIN_FIT_POINTS:
+                m.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
     return model
 
 
@@ -685,7 +694,7 @@ def fit_full_state(
     model = FullStateModel(log.n_objects, object_state=object_state)  # type: ignore[arg-type]
     model.gp = (defaults or DEFAULT_GP).make_gp(model.input_dim)
     observe_log(model, log, same_row, stride)
-    if fit_hyperparameters and model.gp.n:
+    if fit_hyperparameters and model.gp.n >= MIN_FIT_POINTS:
         model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
     return model
 
