@@ -180,6 +180,36 @@ def _planning_parsers(kinds: Any) -> None:
     register_cli(kinds, _add_run_options, _config, _default_out, _Formatter, _options_epilog)
 
 
+# ---------------------------------------------------------------------------- demo
+def _run_demo(args: argparse.Namespace) -> int:
+    from ocgp.experiments.planning import PlanConfig, print_episode, run_episode
+
+    cfg = _config(PlanConfig, args, {"scene": "paper", "planner": "safe", "model": "oc"})
+    out = args.out or _default_out(f"demo-paper-s{cfg.seed}")
+    print(f"ocgp demo: the object-centric safe planner crosses the paper's row of five "
+          f"bottles (seed {cfg.seed}); writing {out}", flush=True)
+    print_episode(run_episode(cfg, out, overwrite=args.overwrite, progress=not args.quiet))
+    return 0
+
+
+def _demo_parser(sub: Any) -> None:
+    from ocgp.experiments.planning import PlanConfig
+
+    demo = sub.add_parser(
+        "demo", help="the paper's planning scene with the object-centric safe planner",
+        description=textwrap.dedent("""\
+            Run the paper's planning scene (five bottles of unknown dynamics in a row) with
+            the object-centric safe planner, show progress, and print the run directory and
+            a three-line summary (success, max tip angle, steps). Open the run's report.html
+            in a browser to see the figures and the animation.
+
+            example:
+              ocgp demo --seed 3"""),
+        epilog=_options_epilog(PlanConfig), formatter_class=_Formatter)
+    _add_run_options(demo)
+    demo.set_defaults(func=_run_demo)
+
+
 # ---------------------------------------------------------------------------- bench
 def _run_bench(args: argparse.Namespace) -> int:
     import runpy
@@ -220,6 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser.add_argument("--version", action="version", version=f"ocgp {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    _demo_parser(sub)
     _experiment_parsers(sub)
     _extra_parsers(sub)
 
