@@ -101,8 +101,7 @@ class StraightLinePlanner:
 
 
 class FullStateSafePlanner(SafePlanner):
-    """The safe planner on the full-state GP (baseline); same algorithm, named ``safe_full_state``.
-    """
+    """The safe planner run on the full-state GP (baseline), named ``safe_full_state``."""
 
     def __init__(
         self,

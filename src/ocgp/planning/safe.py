@@ -51,6 +51,19 @@ from ocgp.planning.regions import GoalRegion, Workspace, check_xy
 __all__ = ["GridMaps", "SafePlanner", "SafePlannerConfig"]
 
 _MOVE_EPS = 1e-4  # metres; a target closer than this to the current position is "no move"
+_LAZY_ROUNDS = 5  # edge-check rounds per decision before the last path is taken as it is
+
+
+@dataclass(frozen=True)
+class _Optimistic:
+    """Per-decision optimistic map: possibly-safe cells and cost-to-go to the goal."""
+
+    possible: np.ndarray
+    edge_ok: np.ndarray
+    weights: np.ndarray
+    to_goal: np.ndarray
+    sd: np.ndarray
+    goal_open: bool
 
 
 @dataclass(frozen=True)
@@ -280,6 +293,10 @@ class SafePlanner:
             )
         self._goal_depth = 0.25 * min(res, config.step_size)
         self._connect_radius = 1.5 * res
+        self._edge_id = {
+            (int(min(a, b)), int(max(a, b))): i
+            for i, (a, b) in enumerate(zip(self.grid.edge_a, self.grid.edge_b, strict=True))
+        }
         self.last_maps: GridMaps | None = None
         self.reset()
 
@@ -289,6 +306,7 @@ class SafePlanner:
         self._step = 0
         self._history: deque[np.ndarray] = deque(maxlen=512)
         self._probes: dict[int, int] = {}
+        self._blocked: set[int] = set()
         self._best_frontier = math.inf
         self._retreats = 0
         self._stall = 0
@@ -433,22 +451,50 @@ class SafePlanner:
             starts,
             np.linalg.norm(grid.points[starts] - ee, axis=-1),
         )
-        graph = grid.graph(grid.edge_mask(safe), grid.edge_len, extra)
-        dist, pred = dijkstra(graph, directed=False, indices=n, return_predecessors=True)
-        dist = dist[:n]
-        reach = np.isfinite(dist)
+        cautious = tips is not None and bool(np.max(tips, initial=-np.inf) > caution)
+        info: dict[str, Any] = {"upper_at_ee_deg": math.degrees(u_ee), "cautious": cautious}
+        edge_ok = grid.edge_mask(safe)
+        self._recheck_blocked(ee, edge_ok, objs)
+        if self._blocked:
+            edge_ok[np.fromiter(self._blocked, dtype=np.intp)] = False
+        optimistic: _Optimistic | None = None
+        # Lazy edge checks (as in Lazy PRM): the grid only tells that both ends of an edge are
+        # safe; the edges of the chosen path near the end effector are sampled at
+        # segment_spacing, failing ones removed, and the search repeated. Failed edges are
+        # remembered for the episode and re-checked once they are near again.
+        for attempt in range(_LAZY_ROUNDS + 1):
+            graph = grid.graph(edge_ok, grid.edge_len, extra)
+            dist, pred = dijkstra(graph, directed=False, indices=n, return_predecessors=True)
+            dist = dist[:n]
+            reach = np.isfinite(dist)
+            goal_hit = reach & self._goal_cells
+            if goal_hit.any():
+                k = int(np.argmin(np.where(goal_hit, dist, np.inf)))
+                choice: tuple[int, int, float] | str | None = None
+            else:
+                if optimistic is None:
+                    optimistic = self._optimistic(mu_g, sd_g, safe)
+                choice = self._pick_expander(optimistic, reach, dist)
+                if isinstance(choice, str):
+                    break
+                k = choice[0]
+            cells = _path(pred, k, n)
+            if attempt == _LAZY_ROUNDS:
+                break
+            ids = self._path_edges(ee, cells)
+            bad = [e for e, f in zip(ids, self._edges_fail(ids, objs), strict=True) if f]
+            if not bad:
+                break
+            edge_ok[bad] = False
+            self._blocked.update(bad)
+        info["lazy_rounds"] = attempt
         common["n_reachable"] = int(reach.sum())
-        frontier = float(self._goal_dist[reach].min())
+        frontier = float(self._goal_dist[reach].min()) if reach.any() else math.inf
         if frontier < self._best_frontier - 0.5 * grid.resolution:
             self._best_frontier = frontier
             self._probes.clear()
 
-        goal_hit = reach & self._goal_cells
-        cautious = tips is not None and bool(np.max(tips, initial=-np.inf) > caution)
-        info: dict[str, Any] = {"upper_at_ee_deg": math.degrees(u_ee), "cautious": cautious}
-        if goal_hit.any():
-            k = int(np.argmin(np.where(goal_hit, dist, np.inf)))
-            cells = _path(pred, k, n)
+        if choice is None:
             poly = np.vstack(
                 [ee, grid.points[cells], self.goal.inner_point(grid.points[k], self._goal_depth)]
             )
@@ -472,12 +518,10 @@ class SafePlanner:
                 info=info,
             )
 
-        # Explore: choose an expander on the reachable safe set's frontier.
-        choice = self._choose_expander(mu_g, sd_g, safe, reach, dist)
+        # Explore: walk to the expander on the reachable safe set's frontier, probe beyond it.
         if isinstance(choice, str):
             return finish(ee, "stuck", reason=choice, info=info)
         x, z, score = choice
-        cells = _path(pred, x, n)
         poly = np.vstack([ee, grid.points[cells], grid.points[z]])
         if np.linalg.norm(grid.points[x] - ee) <= cfg.step_size:
             self._probes[x] = self._probes.get(x, 0) + 1
@@ -506,6 +550,54 @@ class SafePlanner:
             **kw,
         )
 
+    def _horizon(self) -> float:
+        return max(3.0 * self.config.step_size, 4.0 * self.grid.resolution)
+
+    def _path_edges(self, ee: np.ndarray, cells: np.ndarray) -> list[int]:
+        """Ids of the edges of the path ``cells`` that start within the lazy horizon."""
+        pts = self.grid.points[cells]
+        along = np.linalg.norm(pts[0] - ee) + np.concatenate(
+            [[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=-1))]
+        )
+        m = min(int(np.searchsorted(along, self._horizon(), side="right")), len(cells) - 1)
+        return [
+            self._edge_id[(int(min(a, b)), int(max(a, b)))]
+            for a, b in zip(cells[:m], cells[1 : m + 1], strict=True)
+        ]
+
+    def _edges_fail(self, ids: list[int], objs: np.ndarray) -> np.ndarray:
+        """``(len(ids),)`` bool: the edge's interior, sampled at segment_spacing, is not safe."""
+        grid = self.grid
+        ids_arr = np.asarray(ids, dtype=np.intp)
+        if ids_arr.size == 0:
+            return np.zeros(0, dtype=bool)
+        a, b = grid.points[grid.edge_a[ids_arr]], grid.points[grid.edge_b[ids_arr]]
+        counts = np.ceil(grid.edge_len[ids_arr] / self.config.segment_spacing).astype(np.intp)
+        inner = np.maximum(counts - 1, 0)  # the ends are grid nodes, already known safe
+        owner = np.repeat(np.arange(ids_arr.size), inner)
+        bad = np.zeros(ids_arr.size, dtype=bool)
+        if owner.size == 0:
+            return bad
+        offsets = np.concatenate([[0], np.cumsum(inner)])
+        j = np.arange(owner.size) - offsets[owner] + 1
+        t = (j / counts[owner])[:, None]
+        upper = self._upper(a[owner] + t * (b[owner] - a[owner]), objs)
+        np.logical_or.at(bad, owner, upper >= self.config.threshold)
+        return bad
+
+    def _recheck_blocked(self, ee: np.ndarray, edge_ok: np.ndarray, objs: np.ndarray) -> None:
+        """Forget blocked edges that are now moot; re-check those near the end effector."""
+        if not self._blocked:
+            return
+        ids = np.fromiter(self._blocked, dtype=np.intp)
+        ids = ids[edge_ok[ids]]  # an edge with an unsafe end is excluded by the grid anyway
+        mid = 0.5 * (
+            self.grid.points[self.grid.edge_a[ids]] + self.grid.points[self.grid.edge_b[ids]]
+        )
+        near = np.linalg.norm(mid - ee, axis=-1) <= self._horizon() + self.grid.resolution
+        fails = self._edges_fail(ids[near].tolist(), objs)
+        self._blocked = set(ids[~near].tolist()) | set(ids[near][fails].tolist())
+
     def _stall_or(
         self, finish: Any, target: np.ndarray, mode: str, reason: str, **kw: Any
     ) -> Decision:
@@ -521,35 +613,40 @@ class SafePlanner:
             )
         return finish(target, mode, reason=reason, **kw)
 
-    def _choose_expander(
-        self,
-        mu: np.ndarray,
-        sd: np.ndarray,
-        safe: np.ndarray,
-        reach: np.ndarray,
-        dist: np.ndarray,
-    ) -> tuple[int, int, float] | str:
-        """``(x, z, score)`` of the best expander pair, or the reason there is none."""
+    def _optimistic(self, mu: np.ndarray, sd: np.ndarray, safe: np.ndarray) -> _Optimistic:
+        """Cells learning could make safe, and the optimistic cost-to-go to the goal."""
         cfg = self.config
         grid = self.grid
         h, beta, s_min = cfg.threshold, cfg.beta, cfg.explore_min_sigma
-        # Cells learning could make safe: uncertain enough, and safe once sigma shrinks.
+        # Uncertain enough to change, and safe once sigma has shrunk (SafeOpt's expander test
+        # with the mean in place of the optimistic lower bound).
         possible = ~safe & (sd > s_min) & (mu + beta * s_min < h)
-        optimistic = safe | possible
-        edge_ok = grid.edge_mask(optimistic)
+        edge_ok = grid.edge_mask(safe | possible)
         # Risk of a cell: -log P(f < h) under the GP marginal N(mu, sigma^2).
         risk = -log_ndtr((h - mu) / np.maximum(sd, 1e-12))
         a, b = grid.edge_a, grid.edge_b
         weights = grid.edge_len * (1.0 + cfg.explore_risk_weight * 0.5 * (risk[a] + risk[b]))
-        sources = np.flatnonzero(self._goal_cells & optimistic)
+        sources = np.flatnonzero(self._goal_cells & (safe | possible))
         if sources.size == 0:
+            to_goal = np.full(grid.n, np.inf)
+        else:
+            to_goal = dijkstra(
+                grid.graph(edge_ok, weights), directed=False, indices=sources, min_only=True
+            )[: grid.n]
+        return _Optimistic(possible, edge_ok, weights, to_goal, sd, sources.size > 0)
+
+    def _pick_expander(
+        self, opt: _Optimistic, reach: np.ndarray, dist: np.ndarray
+    ) -> tuple[int, int, float] | str:
+        """``(x, z, score)`` of the best expander pair, or the reason there is none."""
+        cfg = self.config
+        grid = self.grid
+        if not opt.goal_open:
             return "every goal cell is known unsafe: nothing left to learn that could open the goal"
-        to_goal = dijkstra(
-            grid.graph(edge_ok, weights), directed=False, indices=sources, min_only=True
-        )[: grid.n]
-        ea, eb, ew = a[edge_ok], b[edge_ok], weights[edge_ok]
-        fwd = reach[ea] & possible[eb]
-        bwd = reach[eb] & possible[ea]
+        ea, eb = grid.edge_a[opt.edge_ok], grid.edge_b[opt.edge_ok]
+        ew = opt.weights[opt.edge_ok]
+        fwd = reach[ea] & opt.possible[eb]
+        bwd = reach[eb] & opt.possible[ea]
         xs = np.concatenate([ea[fwd], eb[bwd]])
         zs = np.concatenate([eb[fwd], ea[bwd]])
         ws = np.concatenate([ew[fwd], ew[bwd]])
@@ -558,7 +655,7 @@ class SafePlanner:
                 "the reachable safe set has no frontier left to learn at (every neighbour is "
                 f"known unsafe or has sigma below {cfg.explore_min_sigma_deg} deg)"
             )
-        routed = np.isfinite(to_goal[zs])
+        routed = np.isfinite(opt.to_goal[zs])
         if not routed.any():
             return "the goal is cut off: no route from the safe frontier avoids known-unsafe cells"
         counts = np.array([self._probes.get(int(x), 0) for x in xs])
@@ -568,7 +665,8 @@ class SafePlanner:
                 f"every frontier cell on a route to the goal was probed {cfg.max_probes_per_cell}"
                 " times without the safe set getting closer to the goal"
             )
-        score = dist[xs] + ws + to_goal[zs] - cfg.explore_sigma_weight * sd[zs]
+        # Route cost through the expander minus the SafeOpt-style bonus for uncertainty.
+        score = dist[xs] + ws + opt.to_goal[zs] - cfg.explore_sigma_weight * opt.sd[zs]
         i = int(np.argmin(np.where(valid, score, np.inf)))
         return int(xs[i]), int(zs[i]), float(score[i])
 

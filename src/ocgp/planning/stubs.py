@@ -108,14 +108,16 @@ class KernelCostModel:
         self.lengthscale = lengthscale
         self.variance = variance
         self.beta = beta
-        self.support = [rng.uniform(-0.3, 0.0, size=(n_support, 2)) for _ in range(n_objects)]
+        # Support points behind each object (offsets y < 0 in its frame), where the start is.
+        lo, hi = np.array([-0.35, -0.3]), np.array([0.35, -0.06])
+        self.support = [rng.uniform(lo, hi, size=(n_support, 2)) for _ in range(n_objects)]
         self.alpha = []
         self.chol = []
         for x in self.support:
             k = self._k(x, x) + noise_variance * np.eye(n_support)
             chol = np.linalg.cholesky(k)
             self.chol.append(chol)
-            self.alpha.append(np.linalg.solve(k, rng.normal(0.0, 0.01, n_support)))
+            self.alpha.append(np.linalg.solve(k, rng.normal(0.0, 0.002, n_support)))
 
     def _k(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         d2 = np.sum(a * a, 1)[:, None] + np.sum(b * b, 1)[None, :] - 2.0 * a @ b.T
