@@ -37,8 +37,10 @@ import argparse
 import dataclasses
 import difflib
 import enum
+import inspect
 import json
 import math
+import re
 import tomllib
 import types
 import typing
@@ -739,7 +741,10 @@ def _help_rows(cls: type, prefix: str) -> list[tuple[str, Any, str, str]]:
         tp = hints.get(f.name)
         default = _field_default(f)
         if dataclasses.is_dataclass(tp):
-            rows.extend(_help_rows(tp, key + "."))  # type: ignore[arg-type]
+            if dataclasses.is_dataclass(default) and not isinstance(default, type):
+                rows.extend(_instance_help_rows(default, key + "."))  # factory's own values
+            else:
+                rows.extend(_help_rows(tp, key + "."))  # type: ignore[arg-type]
             continue
         if (
             isinstance(default, (list, tuple))
@@ -750,7 +755,7 @@ def _help_rows(cls: type, prefix: str) -> list[tuple[str, Any, str, str]]:
                 rows.extend(_instance_help_rows(item, f"{key}.{i}."))
             continue
         meta = f.metadata
-        text = str(meta.get("help", ""))
+        text = str(meta.get("help", "")) or _docstring_help(cls).get(f.name, "")
         symbols = {"min": ">=", "gt": ">", "max": "<=", "lt": "<"}
         bounds = [f"{symbols[n]} {_fmt(meta[n])}" for n in symbols if n in meta]
         if get_origin(tp) is Literal:
@@ -761,6 +766,37 @@ def _help_rows(cls: type, prefix: str) -> list[tuple[str, Any, str, str]]:
             default = list(default)
         rows.append((key, default, str(meta.get("unit", "")), text))
     return rows
+
+
+def _docstring_help(cls: type) -> dict[str, str]:
+    """Field descriptions from an ``Attributes:`` section of the class docstring (Google
+    style), for dataclasses whose fields carry no ``help`` metadata; first sentence only."""
+    doc = inspect.getdoc(cls) or ""
+    out: dict[str, str] = {}
+    in_section, name, parts = False, None, []
+    for line in doc.splitlines():
+        stripped = line.strip()
+        if stripped == "Attributes:":
+            in_section = True
+            continue
+        if not in_section:
+            continue
+        if stripped and not line.startswith(" "):
+            break  # the next section
+        head = re.match(r"^\s{2,8}(\w+(?:, \w+)*): (.*)$", line)
+        if head and len(line) - len(line.lstrip()) <= 8:
+            if name:
+                for n in name.split(", "):
+                    out[n] = " ".join(parts)
+            name, parts = head.group(1), [head.group(2).strip()]
+        elif name and stripped:
+            parts.append(stripped)
+    if name:
+        for n in name.split(", "):
+            out[n] = " ".join(parts)
+    first = {k: re.split(r"(?<!i\.e\.)(?<!e\.g\.)(?<=[.;:])\s", v, maxsplit=1)[0]
+             for k, v in out.items()}
+    return {k: re.sub(r"``(.*?)``", r"\1", v).rstrip(".;:") for k, v in first.items()}
 
 
 def _instance_help_rows(obj: Any, prefix: str) -> list[tuple[str, Any, str, str]]:
