@@ -175,6 +175,11 @@ class _Episode:
                              tips_true=self.info["tip_angles_true"],
                              tips_obs=self.obs["tip_angles"], mode=decision.mode)
                 bar.update(1)
+                if self.progress:
+                    to_goal = float(self.goal.distance(self.obs["ee_pose"][:2]))
+                    worst = float(np.rad2deg(self.info["tip_angles_true"].max()))
+                    bar.set_postfix_str(f"{decision.mode}, {to_goal:.2f} m to goal, "
+                                        f"largest tip now {worst:.1f} deg", refresh=False)
                 if on_step is not None:
                     on_step(self)
             else:
