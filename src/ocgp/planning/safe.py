@@ -107,7 +107,7 @@ class SafePlannerConfig:
     threshold_deg: float = 10.0
     step_size: float = 0.02
     probe_step: float = 0.005
-    known_sigma_fraction: float = 0.5
+    known_sigma_fraction: float = 0.3
     grid_resolution: float = 0.015
     max_grid_points: int = 3000
     segment_spacing: float = 0.003
