@@ -470,3 +470,24 @@ def test_queries_per_decision_are_bounded():
         assert d.elapsed_s >= 0.0
     calls_per_decision = model.n_calls / len(decisions)
     assert calls_per_decision <= 4
+
+
+def test_stuck_when_patience_runs_out():
+    model = FieldModel(const(0.0), lambda xy, o: np.where(xy[:, 1] > 0.2, 0.15, LOW_SIGMA))
+    cfg = SafePlannerConfig(threshold_deg=10.0, patience_steps=4, max_probes_per_cell=100)
+    decisions = run(SafePlanner(model, WS, GOAL, cfg), [0.0, 0.05], steps=50)
+    assert [d.mode for _, d in decisions][-1] == "stuck"
+    assert len(decisions) == 6
+    assert "patience_steps" in decisions[-1][1].reason
+
+
+def test_caution_ignores_tilts_within_the_observation_noise():
+    model = FieldModel(const(0.0), const(LOW_SIGMA), noise_variance=math.radians(1.0) ** 2)
+    planner = SafePlanner(model, WS, GOAL, CFG)
+    objs = pose_from_xy_yaw(0.0, 0.3)[None]
+    ee = np.array([0.0, 0.05])
+    calm = planner.decide(ee, objs, np.array([math.radians(2.0)]))
+    assert not calm.info["cautious"]
+    assert np.linalg.norm(calm.target_xy - ee) == pytest.approx(CFG.step_size)
+    pushing = planner.decide(calm.target_xy, objs, np.array([math.radians(4.0)]))
+    assert pushing.info["cautious"]

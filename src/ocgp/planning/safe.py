@@ -86,13 +86,16 @@ class SafePlannerConfig:
         retreat_margin_deg: retreat when an observed tip angle exceeds
             ``threshold_deg - retreat_margin_deg``.
         caution_tip_deg: while any observed tip angle exceeds this (the end effector is pushing
-            something), every move is limited to ``probe_step``.
+            something), every move is limited to ``probe_step``. Raised to three observation
+            noise std (``model.noise_variance``) so that noise alone does not trigger it.
         retreat_distance: how far back along the recent path a retreat goes (m);
             ``None`` means ``step_size``.
         max_retreat_steps: consecutive retreats before a persisting tilt is accepted as the
             object's new rest state (it triggers again only if it grows by the margin).
         max_steps: decision budget per episode; beyond it the planner reports ``stuck``.
         max_stall_steps: consecutive decisions without movement before reporting ``stuck``.
+        patience_steps: decisions without the reachable safe set getting closer to the goal
+            before reporting ``stuck``.
         explore_min_sigma_deg: uncertainty (degrees) below which learning is not expected to
             change a cell; frontier cells need more, and ``mu + beta * this`` below threshold.
         explore_risk_weight: weight of the risk ``-log P(f < threshold)`` per metre of an
@@ -117,6 +120,7 @@ class SafePlannerConfig:
     max_retreat_steps: int = 5
     max_steps: int = 2000
     max_stall_steps: int = 10
+    patience_steps: int = 400
     explore_min_sigma_deg: float = 0.5
     explore_risk_weight: float = 2.0
     explore_sigma_weight: float = 0.1
@@ -142,6 +146,7 @@ class SafePlannerConfig:
             ("max_retreat_steps", 0),
             ("max_steps", 1),
             ("max_stall_steps", 1),
+            ("patience_steps", 1),
             ("max_probes_per_cell", 1),
         ):
             _integer(self, name, low)
@@ -293,6 +298,8 @@ class SafePlanner:
             )
         self._goal_depth = 0.25 * min(res, config.step_size)
         self._connect_radius = 1.5 * res
+        noise = float(getattr(model, "noise_variance", 0.0) or 0.0)
+        self._noise_std = math.sqrt(noise) if math.isfinite(noise) and noise > 0 else 0.0
         self._edge_id = {
             (int(min(a, b)), int(max(a, b))): i
             for i, (a, b) in enumerate(zip(self.grid.edge_a, self.grid.edge_b, strict=True))
@@ -308,6 +315,7 @@ class SafePlanner:
         self._probes: dict[int, int] = {}
         self._blocked: set[int] = set()
         self._best_frontier = math.inf
+        self._best_step = 0
         self._retreats = 0
         self._stall = 0
         self._ack: np.ndarray | None = None
@@ -420,7 +428,7 @@ class SafePlanner:
         mean, std = self._predict(np.vstack([grid.points, ee[None], conn_pts]), objs)
         upper = mean + cfg.beta * std
         h = cfg.threshold
-        caution = math.radians(cfg.caution_tip_deg)
+        caution = max(math.radians(cfg.caution_tip_deg), 3.0 * self._noise_std)
         mu_g, sd_g, u_g = mean[:n], std[:n], upper[:n]
         u_ee = float(upper[n])
         self.last_maps = self._maps(mu_g, sd_g)
@@ -492,7 +500,16 @@ class SafePlanner:
         frontier = float(self._goal_dist[reach].min()) if reach.any() else math.inf
         if frontier < self._best_frontier - 0.5 * grid.resolution:
             self._best_frontier = frontier
+            self._best_step = self._step
             self._probes.clear()
+        elif self._step - self._best_step > cfg.patience_steps:
+            return finish(
+                ee,
+                "stuck",
+                reason=f"no progress toward the goal in {cfg.patience_steps} decisions "
+                f"(patience_steps); the safe set stays {frontier:.3f} m from it",
+                info=info,
+            )
 
         if choice is None:
             poly = np.vstack(
