@@ -103,7 +103,8 @@ class SafePlannerConfig:
         explore_sigma_weight: metres of route cost traded per radian of frontier sigma
             (SafeOpt-style preference for the most uncertain expander).
         max_probes_per_cell: probes at one frontier cell before it counts as exhausted (counts
-            are cleared whenever the safe set gets closer to the goal).
+            are cleared whenever the safe set gets closer to the goal or grows past its
+            largest size so far).
     """
 
     beta: float = 2.0
@@ -316,6 +317,7 @@ class SafePlanner:
         self._blocked: set[int] = set()
         self._best_frontier = math.inf
         self._best_step = 0
+        self._best_reach = 0
         self._retreats = 0
         self._stall = 0
         self._ack: np.ndarray | None = None
@@ -498,6 +500,11 @@ class SafePlanner:
         info["lazy_rounds"] = attempt
         common["n_reachable"] = int(reach.sum())
         frontier = float(self._goal_dist[reach].min()) if reach.any() else math.inf
+        n_reach = int(reach.sum())
+        if n_reach > self._best_reach + max(3, 0.02 * self._best_reach):
+            # The safe set grew past its largest size: learning works, probes are worth it.
+            self._best_reach = n_reach
+            self._probes.clear()
         if frontier < self._best_frontier - 0.5 * grid.resolution:
             self._best_frontier = frontier
             self._best_step = self._step
