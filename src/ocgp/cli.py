@@ -127,8 +127,16 @@ def _experiment_parsers(sub: Any) -> None:
 
     exp = sub.add_parser(
         "experiment", help="run one of the paper's experiments",
-        description="Run one of the paper's experiments; each writes a run directory with "
-                    "config.toml, data.npz, metrics.json, figures and report.html.",
+        description=textwrap.dedent("""\
+            Run one of the paper's experiments; each writes a run directory with config.toml,
+            data.npz, metrics.json, figures and report.html, and takes --config FILE.toml and
+            --set key=value (see each experiment's --help for its keys, defaults and units).
+
+            examples:
+              ocgp experiment single --object tipping
+              ocgp experiment multi --objects 3 --no-relocate
+              ocgp experiment plan --scene paper --seed 0 --planner safe --model oc
+              ocgp experiment plan-sweep --scene paper --seeds 0-19"""),
         formatter_class=_Formatter)
     kinds = exp.add_subparsers(dest="experiment", metavar="EXPERIMENT", required=True)
 
@@ -285,6 +293,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"ocgp: error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:  # output piped into head and the like: not an error
+        sys.stderr.close()
+        return 0
     except KeyboardInterrupt:
         print("ocgp: interrupted; files already written are kept", file=sys.stderr)
         return 130

@@ -73,6 +73,11 @@ class ModelConfig:
     boundary_spacing: float | None = field(default=0.01, metadata={
         "gt": 0, "unit": "m", "help": "spacing of known-zero samples on the interaction circle "
                                       "(none: no such samples)"})
+    update_radius: float | None = field(default=None, metadata={
+        "gt": 0, "unit": "m", "help": "only objects this close to the end effector learn a "
+                                      "new point (none: every object)"})
+    far_keep_every: int = field(default=0, metadata={
+        "min": 0, "help": "farther objects still learn 1 in this many zero-angle samples"})
     full_state_objects: Literal["xy", "xyz", "pose"] = field(default="xy", metadata={
         "help": "object state in the full-state GP's input"})
     init_samples: int = field(default=30, metadata={
@@ -81,6 +86,23 @@ class ModelConfig:
         "gt": 0, "unit": "m", "help": "half size (x, y) of that empty region"})
     fit_hyperparameters: bool = field(default=False, metadata={
         "help": "refit GP hyperparameters by maximum likelihood after the probe"})
+
+    def build_object_centric(self, radii: np.ndarray, ee_height: float) -> MultiObjectModel:
+        """One object-centric GP per object, composed by the largest upper bound, with the
+        known-zero samples on each interaction circle when a radius is set."""
+        model = MultiObjectModel.build(
+            len(radii), radii, self.gp_defaults(), features=self.features, frame=self.frame,
+            interaction_radius=self.interaction_radius, beta=self.beta,
+            update_radius=self.update_radius, far_keep_every=self.far_keep_every)
+        if self.interaction_radius is not None and self.boundary_spacing is not None:
+            model.initialise_boundary(ee_height, self.boundary_spacing)
+        return model
+
+    def build_full_state(self, n_objects: int) -> FullStateModel:
+        """The full-state baseline on the robot's and every object's world state."""
+        dims = {"xy": 2, "xyz": 3, "pose": 7}[self.full_state_objects]
+        return FullStateModel(n_objects, self.gp_defaults().make_gp(2 + n_objects * dims),
+                              object_state=self.full_state_objects)
 
     def gp_defaults(self) -> GPDefaults:
         return GPDefaults(lengthscale=self.lengthscale,
@@ -173,14 +195,8 @@ class OpenLoopRunner:
         )
         self.n = self.env.n_objects
         self.radii = np.array([s.radius for s in scene.specs])
-        mc = cfg.model
-        self.oc = MultiObjectModel.build(
-            self.n, self.radii, mc.gp_defaults(), features=mc.features, frame=mc.frame,
-            interaction_radius=mc.interaction_radius, beta=mc.beta,
-        )
-        self.fs = FullStateModel(self.n, mc.gp_defaults().make_gp(
-            2 + self.n * {"xy": 2, "xyz": 3, "pose": 7}[mc.full_state_objects]),
-            object_state=mc.full_state_objects)
+        self.oc = cfg.model.build_object_centric(self.radii, self.env.ee_height)
+        self.fs = cfg.model.build_full_state(self.n)
         self.record = _Recorder()
         self.moments: list[dict[str, Any]] = []
         self.frames: list[tuple[str, np.ndarray]] = []
@@ -226,8 +242,6 @@ class OpenLoopRunner:
         clear = np.all(np.hypot(poses[None, :, 0] - objects[:, None, 0],
                                 poses[None, :, 1] - objects[:, None, 1]) > radii + 0.05, axis=0)
         poses = poses[clear]
-        if mc.interaction_radius is not None and mc.boundary_spacing is not None:
-            self.oc.initialise_boundary(self.env.ee_height, mc.boundary_spacing)
         self.oc.initialise(poses, objects)
         self.fs.initialise(poses, objects)
         self.n_init = int(poses.shape[0])

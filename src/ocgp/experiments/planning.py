@@ -94,15 +94,10 @@ def _build_model(cfg: PlanConfig, scene: PlanningScene, env: Any, obs: dict[str,
     n = env.n_objects
     radii = np.array([s.radius for s in scene.specs])
     if cfg.model == "oc":
-        model: MultiObjectModel | FullStateModel = MultiObjectModel.build(
-            n, radii, mc.gp_defaults(), features=mc.features, frame=mc.frame,
-            interaction_radius=mc.interaction_radius, beta=mc.beta)
-        if mc.interaction_radius is not None and mc.boundary_spacing is not None:
-            model.initialise_boundary(env.ee_height, mc.boundary_spacing)
+        model: MultiObjectModel | FullStateModel = mc.build_object_centric(radii,
+                                                                           env.ee_height)
     else:
-        dims = {"xy": 2, "xyz": 3, "pose": 7}[mc.full_state_objects]
-        model = FullStateModel(n, mc.gp_defaults().make_gp(2 + n * dims),
-                               object_state=mc.full_state_objects)
+        model = mc.build_full_state(n)
     poses = initial_robot_poses(rng, scene.start_xy, mc.init_half_extent, mc.init_samples,
                                 env.ee_height)
     model.initialise(poses, obs["object_poses"])
