@@ -150,7 +150,7 @@ def episode(seed: int, sliding: int | None, max_steps: int = 500):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("seed", "sliding"), [(0, 0), (2, 2)])
+@pytest.mark.parametrize(("seed", "sliding"), [(2, 2), (4, 4), (8, 3)])
 def test_learns_its_way_through_the_row_without_tipping_a_bottle(seed, sliding):
     decision, worst_deg, modes = episode(seed, sliding)
     assert decision.mode == "done", decision.reason

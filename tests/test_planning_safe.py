@@ -365,7 +365,22 @@ def test_stuck_when_enclosed():
     planner = SafePlanner(FieldModel(mean, const(LOW_SIGMA)), WS, GOAL, CFG)
     d = planner.decide(np.array([0.0, 0.1]), NO_OBJECTS)
     assert d.mode == "stuck"
-    assert "no safe grid cell" in d.reason
+    assert "no safe move" in d.reason
+
+
+def test_steps_out_of_a_pocket_smaller_than_the_grid():
+    center = np.array([0.0075, 0.0975])  # at least 1 cm from every grid node
+
+    def mean(xy, objs):
+        return np.where(np.linalg.norm(xy - center, axis=1) < 0.009, 0.0, 0.5)
+
+    model = FieldModel(mean, const(LOW_SIGMA))
+    planner = SafePlanner(model, WS, GOAL, CFG)
+    ee = center + np.array([-0.004, 0.0])
+    d = planner.decide(ee, NO_OBJECTS)
+    assert d.mode == "explore" and "safest point nearby" in d.reason
+    assert np.linalg.norm(d.target_xy - ee) == pytest.approx(CFG.probe_step)
+    assert upper_on_segment(model, ee, d.target_xy) < H
 
 
 def test_stuck_after_probing_a_frontier_that_never_opens():

@@ -103,8 +103,8 @@ class SafePlannerConfig:
         explore_sigma_weight: metres of route cost traded per radian of frontier sigma
             (SafeOpt-style preference for the most uncertain expander).
         max_probes_per_cell: probes at one frontier cell before it counts as exhausted (counts
-            are cleared whenever the safe set gets closer to the goal or grows past its
-            largest size so far).
+            are cleared whenever the safe set gets closer to the goal or the reachable safe set
+            changes by more than 2 % from one decision to the next or grows past its record).
     """
 
     beta: float = 2.0
@@ -125,7 +125,7 @@ class SafePlannerConfig:
     explore_min_sigma_deg: float = 0.5
     explore_risk_weight: float = 2.0
     explore_sigma_weight: float = 0.1
-    max_probes_per_cell: int = 3
+    max_probes_per_cell: int = 5
 
     def __post_init__(self) -> None:
         _positive(self, "beta")
@@ -317,6 +317,7 @@ class SafePlanner:
         self._blocked: set[int] = set()
         self._best_frontier = math.inf
         self._best_step = 0
+        self._last_reach = 0
         self._best_reach = 0
         self._retreats = 0
         self._stall = 0
@@ -449,12 +450,23 @@ class SafePlanner:
         ok = safe[near] & (conn_u < h)
         starts = near[ok]
         if starts.size == 0:
+            # A pocket smaller than the grid: step to the safest nearby point, if any is safe.
+            target, seg_u = self._escape(ee, objs)
+            where = f"({ee[0]:.3f}, {ee[1]:.3f})"
+            if target is None:
+                return finish(
+                    ee,
+                    "stuck",
+                    reason=f"no safe move from {where}: no grid cell is reachable in a checked "
+                    f"segment and no probe_step move is safe (upper bound here "
+                    f"{math.degrees(u_ee):.2f} deg)",
+                )
             return self._stall_or(
                 finish,
-                ee,
-                "stuck",
-                "no safe grid cell is reachable in a checked straight segment from "
-                f"({ee[0]:.3f}, {ee[1]:.3f}); upper bound here {math.degrees(u_ee):.2f} deg",
+                target,
+                "explore",
+                f"no grid cell reachable from {where}; stepping to the safest point nearby",
+                segment_max_upper=seg_u,
             )
         extra = (
             np.full(starts.size, n),
@@ -477,6 +489,8 @@ class SafePlanner:
             dist, pred = dijkstra(graph, directed=False, indices=n, return_predecessors=True)
             dist = dist[:n]
             reach = np.isfinite(dist)
+            if attempt == 0:
+                frontier, patience_out = self._bookkeeping(reach)
             goal_hit = reach & self._goal_cells
             if goal_hit.any():
                 k = int(np.argmin(np.where(goal_hit, dist, np.inf)))
@@ -499,17 +513,7 @@ class SafePlanner:
             self._blocked.update(bad)
         info["lazy_rounds"] = attempt
         common["n_reachable"] = int(reach.sum())
-        frontier = float(self._goal_dist[reach].min()) if reach.any() else math.inf
-        n_reach = int(reach.sum())
-        if n_reach > self._best_reach + max(3, 0.02 * self._best_reach):
-            # The safe set grew past its largest size: learning works, probes are worth it.
-            self._best_reach = n_reach
-            self._probes.clear()
-        if frontier < self._best_frontier - 0.5 * grid.resolution:
-            self._best_frontier = frontier
-            self._best_step = self._step
-            self._probes.clear()
-        elif self._step - self._best_step > cfg.patience_steps:
+        if patience_out:
             return finish(
                 ee,
                 "stuck",
@@ -573,6 +577,30 @@ class SafePlanner:
             segment_max_upper=seg_u,
             **kw,
         )
+
+    def _bookkeeping(self, reach: np.ndarray) -> tuple[float, bool]:
+        """Update the progress record and probe counts; ``(frontier, patience ran out)``.
+
+        ``frontier`` is the reachable safe set's distance to the goal. Probe counts go stale,
+        and are cleared, when the frontier gets closer to the goal, or the reachable set
+        changes by more than 2 % since the last decision or grows past its record.
+        """
+        cfg = self.config
+        frontier = float(self._goal_dist[reach].min()) if reach.any() else math.inf
+        n_reach = int(reach.sum())
+        changed = abs(n_reach - self._last_reach) > max(3, 0.02 * self._last_reach)
+        record = n_reach > self._best_reach + max(3, 0.02 * self._best_reach)
+        if changed or record:
+            self._probes.clear()
+        self._last_reach = n_reach
+        if record:
+            self._best_reach = n_reach
+        if frontier < self._best_frontier - 0.5 * self.grid.resolution:
+            self._best_frontier = frontier
+            self._best_step = self._step
+            self._probes.clear()
+            return frontier, False
+        return frontier, self._step - self._best_step > cfg.patience_steps
 
     def _horizon(self) -> float:
         return max(3.0 * self.config.step_size, 4.0 * self.grid.resolution)
@@ -760,6 +788,20 @@ class SafePlanner:
                 f"{math.degrees(u_ee):.2f} deg >= {cfg.threshold_deg} deg)"
             )
         return reason
+
+    def _escape(self, ee: np.ndarray, objs: np.ndarray) -> tuple[np.ndarray | None, float]:
+        """The ``probe_step`` move (16 directions) with the lowest upper bound, if it is safe."""
+        cfg = self.config
+        angles = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+        ring = ee + cfg.probe_step * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        ring = self.workspace.clip(ring)
+        ring = ring[np.linalg.norm(ring - ee, axis=-1) > _MOVE_EPS]
+        pts, off = sample_segments(ee, ring, cfg.segment_spacing)
+        seg_u = segment_max(self._upper(pts, objs), off)
+        j = int(np.argmin(seg_u))
+        if seg_u[j] >= cfg.threshold:
+            return None, float(seg_u[j])
+        return ring[j], float(seg_u[j])
 
     def _retreat(self, ee: np.ndarray, objs: np.ndarray) -> tuple[np.ndarray, float]:
         """Back along the recent path by ``retreat_distance``; else the least unsafe way out."""
