@@ -2,8 +2,11 @@
 
 Two stubs: an analytic field (the model costs ~nothing, so this is the planner's own overhead:
 grid graph, Dijkstra, expander choice, segment checks) and a stand-in with the arithmetic of five
-exact GP predictions on ``n_support`` points each. The figure that counts is measured by the
-planning experiment on the real scene with the real models; this one tracks the planner.
+exact GP predictions on ``n_support`` points each -- only for queries within an interaction
+radius of the object, as the object-centric model does, or for every query (the worst case).
+The figure that counts is measured by the planning experiment on the real scene with the real
+models (``ocgp experiment plan-sweep`` reports ``planner ms (median)``); this one tracks the
+planner.
 
 Run: ``.venv/bin/python benchmarks/planner_decision.py``
 """
@@ -40,13 +43,13 @@ class Timed:
         return out
 
 
-def time_decisions(raw_model: object, n: int, label: str) -> None:
+def time_decisions(raw_model: object, n: int, label: str, y_range=(0.04, 0.12)) -> None:
     model = Timed(raw_model)
     planner = SafePlanner(model, WORKSPACE, GOAL, SafePlannerConfig(), ee_height=0.12)  # type: ignore[arg-type]
     rng = np.random.default_rng(0)
     times, queried, modes = [], [], {}
     for _ in range(n):
-        ee = np.array([rng.uniform(-0.05, 0.05), rng.uniform(0.04, 0.12)])
+        ee = np.array([rng.uniform(-0.05, 0.05), rng.uniform(*y_range)])
         t0 = time.perf_counter()
         d = planner.decide(ee, OBJECTS, np.zeros(5))
         times.append(time.perf_counter() - t0)
@@ -67,8 +70,11 @@ def main() -> None:
     field = bottle_row_field(peak=0.5, known_center=(0.0, 0.08), known_radius=0.08)
     time_decisions(field, 60, "analytic stub (planner overhead)")
     for n_support in (300, 1000):
-        model = KernelCostModel(n_objects=5, n_support=n_support)
-        time_decisions(model, 30, f"GP-cost stub, 5 x {n_support} support points")
+        model = KernelCostModel(n_objects=5, n_support=n_support, interaction_radius=0.1)
+        label = f"GP-cost stub, 5 x {n_support} pts, radius 0.1 m"
+        time_decisions(model, 30, label, y_range=(0.22, 0.24))
+    model = KernelCostModel(n_objects=5, n_support=300)
+    time_decisions(model, 10, "GP-cost stub, 5 x 300 pts, every query")
 
 
 if __name__ == "__main__":

@@ -90,7 +90,10 @@ class KernelCostModel:
     For each object it moves the queries into the object's frame (xy offset), evaluates an RBF
     cross-covariance against ``n_support`` support points, and forms mean and variance with a
     precomputed Cholesky factor, as an exact GP predict does (Rasmussen & Williams, Alg. 2.1,
-    lines 4-6); the composite takes the max upper bound over objects. Used by the benchmark.
+    lines 4-6); the composite takes the max upper bound over objects. With
+    ``interaction_radius``, only queries within that distance of an object go through its GP
+    (the others get angle 0 and variance 0), as the object-centric model does. Used by the
+    benchmark.
     """
 
     def __init__(
@@ -102,14 +105,17 @@ class KernelCostModel:
         noise_variance: float = 1e-4,
         beta: float = 2.0,
         seed: int = 0,
+        interaction_radius: float | None = None,
     ) -> None:
         rng = np.random.default_rng(seed)
+        self.interaction_radius = interaction_radius
         self.noise_variance = noise_variance
         self.lengthscale = lengthscale
         self.variance = variance
         self.beta = beta
         # Support points behind each object (offsets y < 0 in its frame), where the start is.
-        lo, hi = np.array([-0.35, -0.3]), np.array([0.35, -0.06])
+        reach = 0.3 if interaction_radius is None else interaction_radius
+        lo, hi = np.array([-reach, -reach]), np.array([reach, -0.05])
         self.support = [rng.uniform(lo, hi, size=(n_support, 2)) for _ in range(n_objects)]
         self.alpha = []
         self.chol = []
@@ -133,10 +139,19 @@ class KernelCostModel:
         best_m = np.zeros(len(xy))
         best_v = np.zeros(len(xy))
         for i, obj in enumerate(np.asarray(object_poses)):
-            ks = self._k(xy - obj[:2], self.support[i])
-            m = ks @ self.alpha[i]
-            w = solve_triangular(self.chol[i], ks.T, lower=True)
-            v = np.maximum(self.variance - np.sum(w * w, axis=0), 0.0)
+            offset = xy - obj[:2]
+            m = np.zeros(len(xy))
+            v = np.full(len(xy), self.variance)
+            near = np.ones(len(xy), dtype=bool)
+            if self.interaction_radius is not None:
+                # Beyond the radius the object is unaffected: angle 0, variance 0.
+                near = np.linalg.norm(offset, axis=1) <= self.interaction_radius
+                v[~near] = 0.0
+            if near.any():
+                ks = self._k(offset[near], self.support[i])
+                m[near] = ks @ self.alpha[i]
+                w = solve_triangular(self.chol[i], ks.T, lower=True)
+                v[near] = np.maximum(self.variance - np.sum(w * w, axis=0), 0.0)
             u = m + self.beta * np.sqrt(v)
             take = u > best_u
             best_u = np.where(take, u, best_u)
