@@ -12,7 +12,8 @@ Sec. on composing object-centric GPs). The safe set is ``S = {x : u(x) < thresho
   ``cost_safe(ee -> x) + len(x, z) + H(z) - kappa * sigma(z)`` where ``H`` is the optimistic
   cost-to-go from ``z`` to the goal through safe and uncertain cells, uncertain cells weighted by
   their risk ``-log P(f < threshold)``. Walk to ``x`` through S and probe toward ``z`` as far as
-  the upper bound allows; the observation there shrinks sigma and grows S.
+  the upper bound allows (at most ``probe_step`` into space that is not yet known); the
+  observation there shrinks sigma and grows S.
 * retreat: an observed tip angle within ``retreat_margin`` of the threshold (or the current
   position predicted unsafe) sends the end effector back along its recent path.
 * stuck / done: no safe progress possible (with the reason) / already in the goal.
@@ -20,7 +21,7 @@ Sec. on composing object-centric GPs). The safe set is ``S = {x : u(x) < thresho
 Every move is a straight segment from the current position whose upper bound is checked at
 ``segment_spacing``; only ``retreat`` may move on a segment that fails the check (it then takes
 the least unsafe way back). Objects move when pushed, so nothing is cached between decisions
-except the episode memory (path history, probe counts, progress record).
+except the episode memory (path history, probe counts, failed edges, progress record).
 """
 
 from __future__ import annotations
