@@ -15,7 +15,7 @@ CONTRACT = ("success", "reached_goal", "fallen", "max_tip_deg", "violations", "s
 
 def test_safe_object_centric_episode_reaches_the_goal_safely(tmp_path, capsys):
     out = tmp_path / "plan"
-    # Seed 1 of the paper scene is one of the short episodes (about 60 steps).
+    # A real episode: MuJoCo, five object-centric GPs and the safe planner on paper seed 1.
     code = main(["experiment", "plan", "--scene", "paper", "--seed", "1", "--planner", "safe",
                  "--model", "oc", "--out", str(out), "--quiet"])
     stdout = capsys.readouterr().out
