@@ -566,8 +566,8 @@ def _run_report(args: argparse.Namespace) -> int:
     X, Y, grid = grid_xy(bounds, points)
     robots = pose_from_xy_yaw(grid[:, 0], grid[:, 1], float(height))
     pred = _predict(model, robots, objects)
-    # The maps label degrees: attributes that are not angles are passed so that the numbers
-    # shown are in the attribute's own units.
+    # The maps convert with np.degrees: attributes that are not angles are passed scaled by
+    # pi/180 so that the numbers shown are in the attribute's own units (and labelled so).
     to_map = 1.0 if unit else math.pi / 180.0
     mean = pred["mean"].reshape(X.shape) * to_map
     std = np.sqrt(np.maximum(pred["var"], 0.0)).reshape(X.shape) * to_map
@@ -580,7 +580,8 @@ def _run_report(args: argparse.Namespace) -> int:
         label = f"{attribute} [{unit}]" if unit else f"{attribute} (own units)"
         fig = plot_worst_case_maps(
             (X, Y), mean, std, circles, path, args.threshold_deg, beta=beta,
-            title=f"{args.model.name}: worst-case {label}, objects {what}")
+            title=f"{args.model.name}: worst-case {label}, objects {what}",
+            quantity=attribute, unit=unit or "own units")
         worst = run.save_figure(fig, "worst_case.png")
         sections = [("Worst-case maps", worst.name,
                      f"Composite mean (left) and latent std (right) of the {attribute} over "
@@ -595,7 +596,8 @@ def _run_report(args: argparse.Namespace) -> int:
             fig = plot_tip_maps([{"X": X, "Y": Y, "predictions": each, "objects": circles,
                                   "path": path, "title": what}],
                                 threshold_deg=args.threshold_deg,
-                                title=f"{args.model.name}: each object's {label}")
+                                title=f"{args.model.name}: each object's {label}",
+                                quantity=attribute, unit=unit or "own units")
             per = run.save_figure(fig, "objects.png")
             sections.append(("Each object", per.name,
                              "Mean and std rows per object: each object's own GP, before the "

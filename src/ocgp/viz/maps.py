@@ -225,6 +225,8 @@ def plot_tip_maps(
     panel_size: float = 2.4,
     out: str | Path | None = None,
     dpi: int = 120,
+    quantity: str = "tip angle",
+    unit: str = "deg",
 ) -> Figure:
     """The paper's Fig. 2/3 layout: predicted tip-angle mean and std maps over time.
 
@@ -243,6 +245,8 @@ def plot_tip_maps(
         mean_range_deg, std_range_deg: fixed colour ranges (deg); default from the data.
         title: figure title.
         out: save the figure here too (format from the suffix).
+        quantity, unit: label text (default: tip angle in deg), as for
+            :func:`plot_worst_case_maps`.
     Returns:
         The figure, ``2 * len(models)`` rows by K columns of maps.
     """
@@ -332,10 +336,11 @@ def plot_tip_maps(
                 ax=list(axes[row, :]),
                 shrink=0.9,
                 pad=0.02,
-            ).set_label(f"{label} tip angle [deg]", fontsize=8)
+            ).set_label(f"{label} {quantity} [{unit}]", fontsize=8)
     extra = []
     if threshold_deg is not None:
-        extra.append(Line2D([], [], color="white", ls="--", label=f"mean = {threshold_deg:g} deg"))
+        extra.append(Line2D([], [], color="white", ls="--",
+                            label=f"mean = {threshold_deg:g} {unit}"))
     handles = _legend_handles(
         any(p[0].shape[0] or p[1] is not None for p in paths), any(len(o) for o in objs), extra
     )
@@ -397,6 +402,8 @@ def plot_worst_case_maps(
     panel_size: float = 3.4,
     out: str | Path | None = None,
     dpi: int = 120,
+    quantity: str = "tip angle",
+    unit: str = "deg",
 ) -> Figure:
     """Worst-case tip-angle mean and std over end-effector positions, with the safe set.
 
@@ -415,6 +422,9 @@ def plot_worst_case_maps(
         threshold_deg: tip-angle limit in degrees.
         goal, workspace: ``(xmin, xmax, ymin, ymax)`` in m, optional.
         beta: confidence scale of the upper bound.
+        quantity, unit: what the maps show, for the labels (default: tip angle in deg; the
+            values are converted with ``np.degrees`` either way, so pass another attribute
+            scaled by pi/180 to see it in its own units).
     """
     if not isinstance(grid, Sequence) or len(grid) != 2:
         raise InvalidInputError(f"grid is {describe(grid)}; expected (X, Y) meshgrid arrays")
@@ -437,8 +447,8 @@ def plot_worst_case_maps(
     mean_norm = Normalize(*_range([mean_deg], None, threshold_deg, "mean"))
     std_norm = Normalize(0.0, _range([std_deg], None, 0.0, "std")[1])
     panels = (
-        (axes[0], mean_deg, MEAN_CMAP, mean_norm, "worst-case mean tip angle [deg]"),
-        (axes[1], std_deg, STD_CMAP, std_norm, "worst-case std tip angle [deg]"),
+        (axes[0], mean_deg, MEAN_CMAP, mean_norm, f"worst-case mean {quantity} [{unit}]"),
+        (axes[1], std_deg, STD_CMAP, std_norm, f"worst-case std {quantity} [{unit}]"),
     )
     for i, (ax, values, cmap, norm, label) in enumerate(panels):
         image = ax.pcolormesh(X, Y, values, cmap=cmap, norm=norm, shading="auto", rasterized=True)
@@ -467,9 +477,9 @@ def plot_worst_case_maps(
             [],
             color="#ff3030",
             lw=1.8,
-            label=f"safe-set boundary: mean + {beta:g} std = {threshold_deg:g} deg",
+            label=f"safe-set boundary: mean + {beta:g} std = {threshold_deg:g} {unit}",
         ),
-        Line2D([], [], color="white", ls="--", label=f"mean = {threshold_deg:g} deg"),
+        Line2D([], [], color="white", ls="--", label=f"mean = {threshold_deg:g} {unit}"),
     ]
     if goal_b is not None:
         extra.append(
