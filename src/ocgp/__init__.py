@@ -27,13 +27,27 @@ from ocgp.geometry import (
     to_object_frame,
 )
 from ocgp.gp import RBF, ConstantMean, NumericalWarning, OnlineGP
+from ocgp.models import (
+    CompositePrediction,
+    FullStateModel,
+    GPDefaults,
+    MultiObjectModel,
+    ObjectCentricModel,
+    load_model,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
     "RBF",
+    "CompositePrediction",
     "ConfigError",
     "ConstantMean",
+    "FullStateModel",
+    "GPDefaults",
+    "MultiObjectModel",
+    "ObjectCentricModel",
+    "load_model",
     "InvalidInputError",
     "InvalidPoseError",
     "LogFormatError",
