@@ -121,3 +121,24 @@ def test_predictive_scores_match_hand_computation():
     assert scores["coverage_2sigma"] == pytest.approx(2 / 3)
     assert scores["n"] == 3
     assert predictive_scores(y[:0], mean[:0], var[:0], 0.01)["rmse_deg"] is None
+
+
+def test_rigid_tidy_up_keeps_every_bottle_where_its_neighbours_were():
+    """The multi-object relocation is one rigid motion: relative poses are unchanged."""
+    from ocgp.experiments.multi_object import MultiObjectConfig, _rigid_tidy_up, multi_scene
+    from ocgp.geometry import pose_from_xy_yaw, to_object_frame
+    from ocgp.sim import TabletopPushEnv
+
+    scene = multi_scene(MultiObjectConfig(objects=3, seed=5))
+    env = TabletopPushEnv(objects=scene.specs, seed=5, workspace=scene.workspace)
+    env.reset(seed=5)
+    before = env.physics.object_poses()
+    after = np.array([pose_from_xy_yaw(x, y, 0.0, yaw)
+                      for x, y, yaw in _rigid_tidy_up(np.random.default_rng(1), env)])
+    assert np.all(np.hypot(*(after[:, :2] - before[:, :2]).T) >= 0.06)
+    for i in range(3):
+        for j in range(3):
+            rel_before = to_object_frame(before[j], before[i])
+            rel_after = to_object_frame(after[j], after[i])
+            np.testing.assert_allclose(rel_after[:2], rel_before[:2], atol=1e-6)
+            assert abs(np.dot(rel_after[3:], rel_before[3:])) == pytest.approx(1.0, abs=1e-6)

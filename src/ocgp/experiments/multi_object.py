@@ -81,7 +81,7 @@ def _rigid_tidy_up(rng: np.random.Generator, env: Any) -> list[tuple[float, floa
     for _ in range(1000):
         angle = rng.uniform(-math.radians(25), math.radians(25))
         shift = rng.uniform([-0.1, -0.06], [0.1, 0.06])
-        new = rotate_xy(xy - centre, -angle) + centre + shift
+        new = rotate_xy(xy - centre, angle) + centre + shift
         inside = ((new[:, 0] > ws.x_min + 0.13) & (new[:, 0] < ws.x_max - 0.1)
                   & (new[:, 1] > ws.y_min + 0.05) & (new[:, 1] < ws.y_max - 0.05))
         moved = np.hypot(*(new - xy).T) >= MIN_MOVE

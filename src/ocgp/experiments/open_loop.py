@@ -541,5 +541,6 @@ def stroke(start: Sequence[float], end: Sequence[float], step: float,
 
 
 def rotate_xy(points: np.ndarray, angle: float) -> np.ndarray:
+    """Rows of ``points (k, 2)`` rotated by ``angle`` radians counter-clockwise."""
     c, s = math.cos(angle), math.sin(angle)
     return points @ np.array([[c, s], [-s, c]])
