@@ -257,3 +257,56 @@ def test_bad_input_errors_name_the_argument(call, fragment):
 def test_bad_construction_is_rejected(make, fragment):
     with pytest.raises(InvalidInputError, match=fragment):
         make()
+
+
+def test_add_never_refactorises(rng, monkeypatch):
+    """Every Cholesky the update computes is of the new b x b block, never of the n x n one."""
+    import ocgp.gp.online as online
+
+    sizes = []
+    real = online.cholesky
+
+    def spy(a, *args, **kwargs):
+        sizes.append(np.asarray(a).shape[0])
+        return real(a, *args, **kwargs)
+
+    monkeypatch.setattr(online, "cholesky", spy)
+    X, y = toy_data(rng, 120, 2)
+    gp = OnlineGP(RBF(lengthscale=0.4), noise_variance=1e-3)
+    gp.add(X[:100], y[:100])
+    sizes.clear()
+    for i in range(100, 110):
+        gp.add(X[i], y[i])
+    gp.add(X[110:], y[110:])
+    assert sizes == [1] * 10 + [10]
+
+
+def test_changed_hyperparameters_or_prior_never_leave_a_stale_factor(rng):
+    X, y = toy_data(rng, 40, 2)
+    kernel = RBF(lengthscale=0.5, variance=1.0)
+    a = OnlineGP(kernel, noise_variance=1e-2)
+    b = OnlineGP(kernel, noise_variance=1e-2)  # the same kernel object: each keeps a copy
+    a.add(X, y)
+    b.add(X, y)
+    a.fit_hyperparameters(rng=0)
+    Xs = rng.uniform(-1, 1, (20, 2))
+    ref_b = sklearn_reference(X, y, 0.5, 1.0, 1e-2)
+    np.testing.assert_allclose(b.predict(Xs)[0], ref_b.predict(Xs), atol=1e-8)
+    # Direct changes are noticed at the next call and refactorised once.
+    b.kernel.theta = np.log([2.0, 0.3])
+    b.noise_variance = 5e-3
+    ref = sklearn_reference(X, y, 0.3, 2.0, 5e-3)
+    np.testing.assert_allclose(b.predict(Xs)[0], ref.predict(Xs), atol=1e-8)
+    assert b.log_marginal_likelihood() == pytest.approx(ref.log_marginal_likelihood_value_,
+                                                        abs=1e-8)
+    b.prior_mean = ConstantMean(0.5)
+    ref = sklearn_reference(X, y - 0.5, 0.3, 2.0, 5e-3)
+    np.testing.assert_allclose(b.predict(Xs)[0], ref.predict(Xs) + 0.5, atol=1e-8)
+
+
+def test_empty_batch_is_a_no_op(rng):
+    X, y = toy_data(rng, 5, 2)
+    gp = OnlineGP(RBF(), noise_variance=1e-2)
+    gp.add(X, y)
+    gp.add(np.zeros((0, 2)), np.zeros(0))
+    assert gp.n == 5

@@ -81,6 +81,7 @@ def fit_hyperparameters(
         raise InvalidInputError(f"n_restarts must be >= 0; got {n_restarts}")
     if gp.n == 0:
         raise InvalidInputError("cannot fit hyperparameters of a GP with no data; add points first")
+    gp._sync()
     rng = np.random.default_rng(rng)
     bounds = gp.bounds
     theta0 = np.clip(gp.theta, bounds[:, 0], bounds[:, 1])

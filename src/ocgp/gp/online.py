@@ -2,9 +2,14 @@
 
 The posterior is the paper's Eqs. for mu* and sigma* (Rasmussen & Williams, Alg. 2.1), kept
 in the form ``K_y = L L^T`` and ``z = L^{-1} (y - m(X))``. Appending b points borders ``L``
-with one triangular solve, ``O(n^2 b)``, and never refactorises. ``L`` is stored twice:
-row-packed (so that the solve in ``add`` runs on a contiguous slice, with no copy) and dense
-(for multi-right-hand-side solves in ``predict``).
+with one triangular solve, ``O(n^2 b)``, and never refactorises. ``L`` is stored row-packed,
+so that the solve in ``add`` runs on a contiguous slice with no copy; a dense copy for
+multi-right-hand-side solves in ``predict`` is built on demand and extended, not rebuilt,
+after each ``add``.
+
+The GP keeps its own copy of the kernel. Changing ``kernel`` hyperparameters,
+``noise_variance`` or ``prior_mean`` afterwards is noticed at the next call, which
+refactorises once, so the factor never goes stale.
 """
 
 from __future__ import annotations
@@ -88,7 +93,7 @@ class OnlineGP:
     ) -> None:
         if not isinstance(kernel, RBF):
             raise InvalidInputError(f"kernel must be an RBF; got {describe(kernel)}")
-        self.kernel = kernel
+        kernel = kernel.clone_with_theta(kernel.theta)  # our own copy: no shared state
         self.noise_variance = _check_noise(noise_variance)
         lo, hi = (float(b) for b in noise_variance_bounds)
         if not 0 < lo <= hi:
@@ -101,6 +106,7 @@ class OnlineGP:
                 f"prior_mean must be callable (n, d) -> (n,) or None; got {describe(prior_mean)}"
             )
         self.prior_mean: PriorMean = ZeroMean() if prior_mean is None else prior_mean
+        self.kernel = kernel
         self.jitter_events = 0
         self._d = input_dim
         if input_dim is not None:
@@ -117,7 +123,7 @@ class OnlineGP:
         resid = np.zeros(capacity)
         z = np.zeros(capacity)
         jitter = np.zeros(capacity)
-        L = np.zeros((capacity, capacity))
+        diag = np.zeros(capacity)
         packed = np.zeros(capacity * (capacity + 1) // 2)
         if old is not None and n > 0:
             X[:n] = self._X[:n]
@@ -125,13 +131,24 @@ class OnlineGP:
             resid[:n] = self._resid[:n]
             z[:n] = self._z[:n]
             jitter[:n] = self._jitter[:n]
-            L[:n, :n] = self._L[:n, :n]
+            diag[:n] = self._diag[:n]
             packed[: n * (n + 1) // 2] = self._packed[: n * (n + 1) // 2]
+        else:
+            self._dense_cache: np.ndarray | None = None
+            self._key = self._factor_key()
         self._X, self._y, self._resid, self._z, self._jitter = X, y, resid, z, jitter
-        self._L, self._packed = L, packed
+        self._diag, self._packed = diag, packed
         self._n = n
-        self._dense_cache: np.ndarray | None = None
         self._alpha_cache: np.ndarray | None = None
+
+    def _factor_key(self) -> tuple[bytes, float, int]:
+        """What the factor depends on besides the data: hyperparameters and prior mean."""
+        return (self.kernel.theta.tobytes(), float(self.noise_variance), id(self.prior_mean))
+
+    def _sync(self) -> None:
+        """Refactorise once if hyperparameters or the prior mean changed since the factor."""
+        if self._key != self._factor_key():
+            self.refactor()
 
     def _reserve(self, extra: int) -> None:
         need = self._n + extra
@@ -164,15 +181,29 @@ class OnlineGP:
         return self._jitter[: self._n].copy()
 
     def _dense_factor(self) -> np.ndarray:
-        """Contiguous lower Cholesky factor ``L (n, n)`` of ``K + noise I``, cached until add."""
-        if self._dense_cache is None:
-            self._dense_cache = np.ascontiguousarray(self._L[: self._n, : self._n])
-        return self._dense_cache
+        """Contiguous lower Cholesky factor ``L (n, n)`` of ``K + noise I``.
+
+        Cached; after ``add`` the cached block is kept and only the new rows are unpacked.
+        """
+        n = self._n
+        cache = self._dense_cache
+        if cache is not None and cache.shape[0] == n:
+            return cache
+        L = np.zeros((n, n))
+        first = 0
+        if cache is not None and cache.shape[0] < n:
+            first = cache.shape[0]
+            L[:first, :first] = cache
+        for row in range(first, n):
+            start = row * (row + 1) // 2
+            L[row, : row + 1] = self._packed[start : start + row + 1]
+        self._dense_cache = L
+        return L
 
     def _solve_lower(self, B: np.ndarray) -> np.ndarray:
         """``L^{-1} B`` for ``B (n, k)``: packed solves for few columns, else a dense trsm."""
         n = self._n
-        if self._dense_cache is None and B.shape[1] <= _SMALL_BATCH:
+        if B.shape[1] <= _SMALL_BATCH:
             ap = self._packed[: n * (n + 1) // 2]
             # Row-packed lower L is column-packed upper L^T: solve L^T^T x = b (trans=1).
             cols = [dtpsv(n, ap, np.ascontiguousarray(B[:, j]), lower=0, trans=1)
@@ -229,6 +260,13 @@ class OnlineGP:
         if not np.all(np.isfinite(yb)):
             row = int(np.argwhere(~np.isfinite(yb))[0][0])
             raise InvalidInputError(f"y[{row}] is not finite: {yb[row]!r}")
+        if Xb.shape[0] == 0:
+            return
+        self._sync()
+        self._append(Xb, yb)
+
+    def _append(self, Xb: np.ndarray, yb: np.ndarray) -> None:
+        """The bordered update of :meth:`add` on checked, non-empty inputs."""
         if self._d is None:
             self.kernel.check_input_dim(Xb.shape[1])
             self._d = Xb.shape[1]
@@ -255,14 +293,13 @@ class OnlineGP:
         self._resid[rows] = resid_b
         self._z[rows] = z_b
         self._jitter[rows] = jitter
-        self._L[rows, :n] = W.T
-        self._L[rows, n : n + b] = L22
+        self._diag[rows] = np.diag(L22)
         for i in range(b):
             row = n + i
             start = row * (row + 1) // 2
-            self._packed[start : start + row + 1] = self._L[row, : row + 1]
+            self._packed[start : start + n] = W[:, i]
+            self._packed[start + n : start + row + 1] = L22[i, : i + 1]
         self._n = n + b
-        self._dense_cache = None
         self._alpha_cache = None
 
     def _safe_cholesky(self, S: np.ndarray, n: int) -> tuple[np.ndarray, float]:
@@ -285,7 +322,7 @@ class OnlineGP:
                         f"(noise_variance={self.noise_variance:.1e}). Consider a larger "
                         "noise_variance or thinning near-duplicate inputs.",
                         NumericalWarning,
-                        stacklevel=3,
+                        stacklevel=4,
                     )
                     return L, jitter
             except LinAlgError:
@@ -333,6 +370,7 @@ class OnlineGP:
         Xs = self._check_X(X)
         if self._d is None:
             self.kernel.check_input_dim(Xs.shape[1])
+        self._sync()
         prior = self._prior(Xs)
         noise = self.noise_variance if observation_noise else 0.0
         n = self._n
@@ -357,6 +395,7 @@ class OnlineGP:
     def predict_mean(self, X: object) -> np.ndarray:
         """Posterior mean only, ``O(n m)`` after a cached ``alpha = K_y^{-1} r``."""
         Xs = self._check_X(X)
+        self._sync()
         prior = self._prior(Xs)
         if self._n == 0:
             return prior
@@ -377,12 +416,13 @@ class OnlineGP:
         ``O(n)``. With ``theta = [kernel.theta..., log noise_variance]`` and/or
         ``eval_gradient``, a full ``O(n^3)`` evaluation (see :mod:`ocgp.gp.fit`).
         """
+        self._sync()
         if theta is None and not eval_gradient:
             n = self._n
             if n == 0:
                 return 0.0
             z = self._z[:n]
-            log_det_half = float(np.sum(np.log(np.diag(self._L[:n, :n]))))
+            log_det_half = float(np.sum(np.log(self._diag[:n])))
             return float(-0.5 * z @ z - log_det_half - 0.5 * n * _LOG_2PI)
         from ocgp.gp.fit import log_marginal_likelihood
 
@@ -429,6 +469,7 @@ class OnlineGP:
     # ----------------------------------------------------------------- persistence
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Data, hyperparameters and factor as plain arrays (no objects), for ``.npz`` files."""
+        self._sync()
         n = self._n
         if isinstance(self.prior_mean, ZeroMean):
             mean_kind, mean_value = "zero", 0.0
@@ -491,9 +532,8 @@ class OnlineGP:
         gp._z[:n] = data["z"]
         gp._jitter[:n] = data["jitter"]
         gp._packed[: n * (n + 1) // 2] = packed
-        for row in range(n):
-            start = row * (row + 1) // 2
-            gp._L[row, : row + 1] = packed[start : start + row + 1]
+        rows = np.arange(n)
+        gp._diag[:n] = packed[rows * (rows + 1) // 2 + rows]
         gp._n = n
         gp.jitter_events = int(data["jitter_events"])
         return gp
