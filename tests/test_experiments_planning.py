@@ -76,6 +76,8 @@ def test_config_of_a_run_reproduces_it(tmp_path, capsys):
         (["experiment", "plan", "--set", "safe.beta=-1"], "[safe] SafePlannerConfig.beta"),
         (["experiment", "plan", "--set", "gp.lenghtscale=0.1"], "gp.lengthscale"),
         (["experiment", "plan", "--set", "fall_angle_deg=\"steep\""], "fall_angle_deg"),
+        (["experiment", "plan", "--set", "gp.fit_hyperparameters=true"],
+         "gp.fit_hyperparameters"),
         (["experiment", "plan-sweep", "--seeds", "3-1"], "3-1"),
         (["experiment", "plan-sweep", "--seed", "3"], "--seeds"),
     ],
@@ -90,3 +92,15 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, args, fragment):
 def test_parse_seeds():
     assert parse_seeds("0-3,7") == [0, 1, 2, 3, 7]
     assert parse_seeds("5") == [5]
+
+
+def test_composition_uses_the_planners_beta():
+    """The composite must select objects by the same upper bound the planner checks."""
+    from dataclasses import replace
+
+    from ocgp.experiments.planning import PlanConfig, _Episode
+
+    cfg = PlanConfig(figures=False)
+    cfg = replace(cfg, safe=replace(cfg.safe, beta=3.0))
+    episode = _Episode(cfg, progress=False)
+    assert episode.model.beta == 3.0 == episode.planner.config.beta

@@ -240,3 +240,28 @@ def test_boundary_samples_open_the_interaction_circle_from_outside():
     assert sigma[-1] > 0.9 * GPDefaults().signal_std
     with pytest.raises(InvalidInputError, match="interaction_radius"):
         ObjectCentricModel().initialise_boundary(EE_Z)
+
+
+def test_frame_cache_follows_settings_and_is_not_shared():
+    tipped = np.array([0.01, 0.0, 0.005, 0.0, np.sin(0.15), 0.0, np.cos(0.15)])
+    model = ObjectCentricModel(frame="rest", object_radius=0.04)
+    first = model.object_frame(tipped)
+    first[0] += 1.0  # a caller's change must not leak into later answers
+    np.testing.assert_allclose(model.object_frame(tipped), rest_pose(tipped, 0.04))
+    model.object_radius = 0.03
+    np.testing.assert_allclose(model.object_frame(tipped), rest_pose(tipped, 0.03))
+    model.frame = "pose"
+    np.testing.assert_allclose(model.object_frame(tipped)[3:], tipped[3:] / np.linalg.norm(
+        tipped[3:]))
+
+
+def test_fitting_skips_objects_known_only_from_boundary_samples(rng):
+    objs = np.stack([pose_from_xy_yaw(0.0, 0.0), pose_from_xy_yaw(0.5, 0.0)])
+    multi = MultiObjectModel.build(2, interaction_radius=0.1)
+    multi.initialise_boundary(EE_Z)
+    for _ in range(12):
+        xy = rng.uniform([-0.08, -0.03], [-0.04, 0.03])
+        multi.observe(pose_from_xy_yaw(*xy, EE_Z), objs, [0.05, 0.0])
+    assert multi.models[1].n_observed == 0 and multi.models[1].gp.n > 10
+    results = multi.fit_hyperparameters()
+    assert results[0] is not None and results[1] is None

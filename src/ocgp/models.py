@@ -156,7 +156,8 @@ class ObjectCentricModel:
         self.base_offset = float(base_offset)
         self.interaction_radius = None if interaction_radius is None else float(interaction_radius)
         self.n_skipped = 0
-        self._frame_key: bytes | None = None
+        self.n_observed = 0
+        self._frame_key: tuple | None = None
         self._frame_value = np.zeros(7)
 
     @property
@@ -170,15 +171,17 @@ class ObjectCentricModel:
         times per decision.
         """
         pose = check_pose(object_pose, "object_pose")
-        key = pose.tobytes() if pose.ndim == 1 else None
-        if key is not None and key == self._frame_key:
-            return self._frame_value
+        key = None
+        if pose.ndim == 1:
+            key = (pose.tobytes(), self.frame, self.object_radius, self.base_offset)
+            if key == self._frame_key:
+                return self._frame_value.copy()
         if self.frame == "rest":
             frame = rest_pose(pose, self.object_radius, self.base_offset)
         else:
             frame = pose
         if key is not None:
-            self._frame_key, self._frame_value = key, frame
+            self._frame_key, self._frame_value = key, frame.copy()
         return frame
 
     def local_poses(self, robot_poses: object, object_pose: object) -> np.ndarray:
@@ -203,6 +206,7 @@ class ObjectCentricModel:
         ys = _angles(ys, local.shape[0], "y")
         keep = self._in_range(local)
         self.n_skipped += int(np.sum(~keep))
+        self.n_observed += int(np.sum(keep))
         if np.any(keep):
             self.gp.add(features(local[keep], self.features), ys[keep])
         return keep
@@ -273,6 +277,7 @@ class ObjectCentricModel:
             interaction_radius=np.array(
                 np.nan if self.interaction_radius is None else self.interaction_radius
             ),
+            counts=np.array([self.n_observed, self.n_skipped]),
         )
         return arrays
 
@@ -282,7 +287,7 @@ class ObjectCentricModel:
             {k[3:]: v for k, v in data.items() if k.startswith("gp/")}, source=source
         )
         radius = float(data["interaction_radius"])
-        return cls(
+        model = cls(
             gp,
             features=str(data["features"]),
             frame=str(data["frame"]),  # type: ignore[arg-type]
@@ -290,6 +295,9 @@ class ObjectCentricModel:
             base_offset=float(data["base_offset"]),
             interaction_radius=None if np.isnan(radius) else radius,
         )
+        if "counts" in data:
+            model.n_observed, model.n_skipped = (int(v) for v in data["counts"])
+        return model
 
     def save(self, path: str | Path) -> None:
         """Write the GP and the frame settings to one ``.npz`` (no pickle)."""
@@ -423,8 +431,9 @@ class MultiObjectModel:
         return CompositePrediction(means[source, cols], variances[source, cols], source)
 
     def fit_hyperparameters(self, n_restarts: int = 0, rng: object = None, min_points: int = 10):
-        """Fit each object's GP that has at least ``min_points`` points; returns the results."""
-        return [m.fit_hyperparameters(n_restarts, rng) if m.gp.n >= min_points else None
+        """Fit each object's GP that has at least ``min_points`` observed points (boundary
+        samples do not count: all zeros, they would make the fit degenerate)."""
+        return [m.fit_hyperparameters(n_restarts, rng) if m.n_observed >= min_points else None
                 for m in self.models]
 
     def to_arrays(self) -> dict[str, np.ndarray]:
@@ -436,6 +445,7 @@ class MultiObjectModel:
                                       else self.update_radius),
             "far_keep_every": np.array(self.far_keep_every),
             "zero_angle_tol": np.array(self.zero_angle_tol),
+            "far_counts": self._far_counts.copy(),
         }
         for i, model in enumerate(self.models):
             arrays.update({f"obj{i}/{k}": v for k, v in model.to_arrays().items()})
@@ -452,10 +462,13 @@ class MultiObjectModel:
             for i in range(n)
         ]
         radius = float(data["update_radius"])
-        return cls(models, beta=float(data["beta"]),
-                   update_radius=None if np.isnan(radius) else radius,
-                   far_keep_every=int(data["far_keep_every"]),
-                   zero_angle_tol=float(data["zero_angle_tol"]))
+        model = cls(models, beta=float(data["beta"]),
+                    update_radius=None if np.isnan(radius) else radius,
+                    far_keep_every=int(data["far_keep_every"]),
+                    zero_angle_tol=float(data["zero_angle_tol"]))
+        if "far_counts" in data:
+            model._far_counts = np.asarray(data["far_counts"], dtype=np.int64).copy()
+        return model
 
     def save(self, path: str | Path) -> None:
         """Write every object's GP and the composition settings to one ``.npz`` (no pickle)."""

@@ -63,7 +63,8 @@ class ModelConfig:
     noise_std_deg: float = field(default=0.6, metadata={
         "gt": 0, "unit": "deg", "help": "observation noise the GPs assume"})
     beta: float = field(default=2.0, metadata={
-        "min": 0, "help": "upper-bound multiplier in the composition mu + beta * sigma"})
+        "min": 0, "help": "upper-bound multiplier in the composition mu + beta * sigma "
+                   "(planning episodes use safe.beta instead)"})
     features: Features = field(default="xy", metadata={
         "help": "object-centric feature map: xy | xyz | pose | axisymmetric"})
     frame: Literal["rest", "pose"] = field(default="rest", metadata={
@@ -173,7 +174,7 @@ class _Recorder:
         return len(next(iter(self.rows.values()), []))
 
 
-PHASES = {"init": -1, "probe": 0, "reprobe": 1}
+PHASES = {"probe": 0, "reprobe": 1}
 
 
 class OpenLoopRunner:

@@ -33,6 +33,7 @@ from ocgp.experiments.scenes import PlanningScene, make_scene
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.models import FullStateModel, MultiObjectModel, initial_robot_poses
 from ocgp.planning import (
+    FullStateSafePlanner,
     HalfPlaneGoal,
     SafePlanner,
     SafePlannerConfig,
@@ -79,6 +80,12 @@ class PlanConfig:
     safe: SafePlannerConfig = field(default_factory=lambda: SafePlannerConfig(
         threshold_deg=10.0, max_steps=1500))
 
+    def validate(self) -> None:
+        if self.gp.fit_hyperparameters:
+            raise ValueError("gp.fit_hyperparameters = true is not supported in planning "
+                             "episodes (the defaults are used); fit a logged episode offline "
+                             "with: ocgp fit LOG --fit-hyperparameters")
+
 
 @dataclass
 class EpisodeResult:
@@ -90,7 +97,9 @@ class EpisodeResult:
 
 def _build_model(cfg: PlanConfig, scene: PlanningScene, env: Any, obs: dict[str, Any],
                  rng: np.random.Generator) -> MultiObjectModel | FullStateModel:
-    mc = cfg.gp
+    # The composition must pick, per query, the object with the largest bound the planner
+    # checks, so it uses the planner's beta (gp.beta is the open-loop experiments').
+    mc = replace(cfg.gp, beta=cfg.safe.beta)
     n = env.n_objects
     radii = np.array([s.radius for s in scene.specs])
     if cfg.model == "oc":
@@ -126,9 +135,12 @@ class _Episode:
         if cfg.planner == "safe":
             rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 17]))
             self.model = _build_model(cfg, self.scene, self.env, self.obs, rng)
-            self.planner: Any = SafePlanner(self.model, ws, self.goal, cfg.safe,
-                                            ee_height=self.env.ee_height,
-                                            name=f"safe_{cfg.model}")
+            if cfg.model == "oc":
+                self.planner: Any = SafePlanner(self.model, ws, self.goal, cfg.safe,
+                                                ee_height=self.env.ee_height, name="safe_oc")
+            else:
+                self.planner = FullStateSafePlanner(self.model, ws, self.goal, cfg.safe,
+                                                    ee_height=self.env.ee_height)
         else:
             self.planner = StraightLinePlanner(ws, self.goal, cfg.safe.step_size,
                                                ee_height=self.env.ee_height)
