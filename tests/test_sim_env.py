@@ -234,3 +234,19 @@ def test_constructor_options_are_exposed() -> None:
     assert env.workspace.as_tuple() == (-0.3, 0.3, -0.2, 0.2)
     with pytest.raises(InvalidInputError, match="max_step"):
         TabletopPushEnv(objects=_pair_scene(), max_step=-1.0)
+
+
+def test_reset_after_a_bad_acceleration_error_works():
+    """A SimulationError from MuJoCo's bad-acceleration reset must not poison the next reset."""
+    import mujoco
+
+    from ocgp.errors import SimulationError
+
+    env = TabletopPushEnv(objects=[ObjectSpec.tipping()], seed=0)
+    env.reset(seed=0)
+    env.physics.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number += 1  # as MuJoCo would
+    with pytest.raises(SimulationError, match="bad acceleration"):
+        env.step([0.01, 0.0])
+    obs, _ = env.reset(seed=0)
+    obs, *_ = env.step([0.01, 0.0])
+    assert np.all(np.isfinite(obs["ee_pose"]))

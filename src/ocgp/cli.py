@@ -178,11 +178,7 @@ def _experiment_parsers(sub: Any) -> None:
 
 
 def _planning_parsers(kinds: Any) -> None:
-    """``experiment plan`` and ``plan-sweep`` (paper Fig. 4), when the planner is installed."""
-    try:
-        from ocgp.experiments import planning as _planning  # noqa: F401
-    except ImportError:  # pragma: no cover - the planning experiment is part of the package
-        return
+    """``experiment plan`` and ``plan-sweep`` (paper Fig. 4)."""
     from ocgp.experiments.planning import register_cli
 
     register_cli(kinds, _add_run_options, _config, _default_out, _Formatter, _options_epilog)
@@ -274,10 +270,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _extra_parsers(sub: Any) -> None:
     """``fit``, ``predict`` and ``report`` (own-robot data) live in :mod:`ocgp.cli_data`."""
-    try:
-        from ocgp import cli_data
-    except ImportError:  # pragma: no cover - part of the package
-        return
+    from ocgp import cli_data
+
     cli_data.register(sub, _Formatter)
 
 
@@ -289,13 +283,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     func: Callable[[argparse.Namespace], int] = args.func
     try:
         return func(args)
-    except (OcgpError, FileNotFoundError) as exc:
-        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"ocgp: error: {message}", file=sys.stderr)
-        return EXIT_BAD_INPUT
     except BrokenPipeError:  # output piped into head and the like: not an error
         sys.stderr.close()
         return 0
+    except (OcgpError, OSError) as exc:
+        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"ocgp: error: {message}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("ocgp: interrupted; files already written are kept", file=sys.stderr)
         return 130

@@ -520,6 +520,8 @@ def _coerce(value: Any, tp: Any, key: str, ctx: _Context, root: type) -> Any:
         raise _wrong_type(value, tp, key, ctx)
     if tp is float:
         if _is_number(value):
+            if not math.isfinite(float(value)):
+                raise ctx.error(key, f"key '{key}' = {_fmt(value)} is not a finite number")
             return float(value)
         raise _wrong_type(value, tp, key, ctx)
     if tp is str:

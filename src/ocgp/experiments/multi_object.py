@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from ocgp.errors import SimulationError
 from ocgp.experiments.open_loop import (
     OpenLoopConfig,
     OpenLoopResult,
@@ -88,7 +89,8 @@ def _rigid_tidy_up(rng: np.random.Generator, env: Any) -> list[tuple[float, floa
         if inside.all() and moved.all():
             return [(float(p[0]), float(p[1]), float(a + angle)) for p, a in zip(new, yaw,
                                                                                  strict=True)]
-    raise RuntimeError("no rigid tidy-up keeps the objects on the workspace")
+    raise SimulationError("no rigid tidy-up keeps the objects on the workspace (try another "
+                          "--seed or --no-relocate)")
 
 
 def multi_scene(cfg: MultiObjectConfig) -> Scene:

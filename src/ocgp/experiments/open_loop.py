@@ -30,7 +30,7 @@ from typing import Any, Literal
 import numpy as np
 from tqdm import tqdm
 
-from ocgp.errors import RenderUnavailableError
+from ocgp.errors import RenderUnavailableError, SimulationError
 from ocgp.experiments.metrics import predictive_scores
 from ocgp.geometry import from_object_frame, pose_from_xy_yaw, rest_pose, to_object_frame
 from ocgp.models import (
@@ -72,8 +72,8 @@ class ModelConfig:
     interaction_radius: float | None = field(default=0.10, metadata={
         "gt": 0, "unit": "m", "help": "beyond it an object is taken as unaffected (none: off)"})
     boundary_spacing: float | None = field(default=0.01, metadata={
-        "gt": 0, "unit": "m", "help": "spacing of known-zero samples on the interaction circle "
-                                      "(none: no such samples)"})
+        "min": 0.002, "max": 0.1, "unit": "m",
+        "help": "spacing of known-zero samples on the interaction circle (none: no such samples)"})
     update_radius: float | None = field(default=None, metadata={
         "gt": 0, "unit": "m", "help": "only objects this close to the end effector learn a "
                                       "new point (none: every object)"})
@@ -127,7 +127,8 @@ class OpenLoopConfig:
     moments: int = field(default=4, metadata={
         "min": 1, "max": 12, "help": "moments of the probe shown in the map figure"})
     grid_step: float = field(default=0.01, metadata={
-        "gt": 0, "unit": "m", "help": "resolution of the map figures' end-effector grid"})
+        "min": 0.002, "max": 0.1, "unit": "m",
+        "help": "resolution of the map figures' end-effector grid"})
     render: bool = field(default=True, metadata={
         "help": "render MuJoCo frames at the moments (skipped with a note without GL)"})
     model: ModelConfig = field(default_factory=ModelConfig)
@@ -313,7 +314,8 @@ class OpenLoopRunner:
             if not blocked:
                 return
             pending = blocked
-        raise RuntimeError(f"could not relocate objects {pending}: their new spots overlap")
+        raise SimulationError(f"could not relocate objects {pending}: their new spots overlap "
+                              "(try another --seed)")
 
     def _object_runs(self, i: int) -> list[np.ndarray]:
         """Contiguous runs of probe steps near object ``i``, as robot poses in its rest frame."""
@@ -441,6 +443,11 @@ class OpenLoopRunner:
         return "errors.png"
 
     def run(self) -> OpenLoopResult:
+        """Probe, relocate, re-probe; write the run directory (``error.txt`` on failure)."""
+        with self.rundir:
+            return self._run()
+
+    def _run(self) -> OpenLoopResult:
         started = time.perf_counter()
         self.rundir.write_config(self.cfg)
         self.obs, self.info = self.env.reset(seed=self.cfg.seed,

@@ -7,12 +7,14 @@ learns the observed tip angles (the object poses *before* the move are the frame
 observation, see :mod:`ocgp.models`). The episode ends in the goal region, when the planner
 reports that no safe progress is possible, or at the step budget.
 
-``success`` means: the goal was reached and no object's *true* tip angle ever exceeded the
-threshold. A sweep (:func:`run_sweep`) runs planner/model pairs over many seeds in parallel.
+``success`` means: the goal was reached and no object's *true* tip angle exceeded the
+threshold at any step (read when the step has come to rest, as every observation is). A
+sweep (:func:`run_sweep`) runs planner/model pairs over many seeds in parallel.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import math
 import multiprocessing
@@ -227,8 +229,13 @@ class _Episode:
 def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False,
                 progress: bool = True) -> EpisodeResult:
     """Run one planning episode; with ``out``, write its run directory there."""
-    started = time.perf_counter()
     rundir = RunDir(out, overwrite=overwrite) if out is not None else None
+    with rundir if rundir is not None else contextlib.nullcontext():
+        return _run_episode(cfg, rundir, progress)
+
+
+def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool) -> EpisodeResult:
+    started = time.perf_counter()
     if rundir is not None:
         rundir.write_config(cfg)
     episode = _Episode(cfg, progress)
@@ -403,7 +410,8 @@ class SweepConfig:
     seeds: str = field(default="0-19", metadata={"help": "seeds, e.g. 0-19 or 0,3,5-7"})
     pairs: list[str] = field(default_factory=lambda: list(PAIRS), metadata={
         "help": "planner/model pairs: safe/oc, safe/fs, straight"})
-    jobs: int = field(default=0, metadata={"min": 0, "help": "worker processes (0: all cores)"})
+    jobs: int = field(default=0, metadata={"min": 0, "max": 64,
+                                           "help": "worker processes (0: all cores)"})
     episode: PlanConfig = field(default_factory=lambda: PlanConfig(figures=False))
 
     def validate(self) -> None:
@@ -440,9 +448,16 @@ def _pair_config(base: PlanConfig, pair: str, seed: int) -> PlanConfig:
 
 
 def _sweep_job(args: tuple[PlanConfig, str, str | None]) -> dict[str, Any]:
+    """One sweep episode; a failure becomes a row saying so instead of ending the sweep."""
     cfg, pair, out = args
     os.environ.setdefault("MUJOCO_GL", "egl")
-    result = run_episode(cfg, out, progress=False)
+    try:
+        result = run_episode(cfg, out, progress=False)
+    except Exception as exc:  # noqa: BLE001 - reported in the table, the sweep goes on
+        return {"pair": pair, "seed": cfg.seed, "success": False, "reached_goal": False,
+                "fallen": 0, "max_tip_deg": float("nan"), "violations": 0, "steps": 0,
+                "observations": 0, "planner_ms_median": None, "wall_s": 0.0,
+                "end": f"error: {type(exc).__name__}: {exc}", "error": True}
     return {"pair": pair, "seed": cfg.seed, **result.metrics}
 
 
@@ -524,6 +539,7 @@ def summarise(rows: list[dict[str, Any]], pairs: list[str]) -> dict[str, dict[st
         ms = [r["planner_ms_median"] for r in mine if r["planner_ms_median"] is not None]
         out[pair] = {
             "episodes": len(mine),
+            "errors": int(sum(bool(r.get("error")) for r in mine)),
             "success": int(sum(bool(r["success"]) for r in mine)),
             "reached_goal": int(sum(bool(r["reached_goal"]) for r in mine)),
             "violated": int(sum(r["violations"] > 0 for r in mine)),
@@ -533,7 +549,8 @@ def summarise(rows: list[dict[str, Any]], pairs: list[str]) -> dict[str, dict[st
             "steps_mean": round(float(steps.mean()), 1),
             "steps_min": int(steps.min()),
             "steps_max": int(steps.max()),
-            "max_tip_deg_max": round(max(r["max_tip_deg"] for r in mine), 2),
+            "max_tip_deg_max": round(float(np.nanmax([r["max_tip_deg"] for r in mine])), 2)
+            if any(np.isfinite(r["max_tip_deg"]) for r in mine) else None,
             "planner_ms_median": round(float(np.median(ms)), 2) if ms else None,
             "wall_s_mean": round(float(np.mean([r["wall_s"] for r in mine])), 1),
         }
@@ -552,6 +569,10 @@ def summary_markdown(summary: dict[str, dict[str, Any]], cfg: SweepConfig) -> st
         lines.append(f"| {pair} | {s['success']}/{n} | {s['reached_goal']}/{n} | "
                      f"{s['violated']}/{n} | {s['any_fallen']}/{n} | {s['steps_mean']:.0f} | "
                      f"{ms} | {s['wall_s_mean']:.1f} |")
+    failed = {pair: s["errors"] for pair, s in summary.items() if s.get("errors")}
+    if failed:
+        lines += ["", "Episodes that failed with an error (see results.csv, column end): "
+                  + ", ".join(f"{pair}: {k}" for pair, k in failed.items()) + "."]
     return "\n".join(lines) + "\n"
 
 

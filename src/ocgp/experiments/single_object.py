@@ -23,6 +23,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ocgp.errors import SimulationError
 from ocgp.experiments.open_loop import (
     OpenLoopConfig,
     OpenLoopResult,
@@ -77,7 +78,7 @@ def _relocate_anywhere(rng: np.random.Generator, env: Any) -> list[tuple[float, 
         x, y = rng.uniform(-0.12, 0.12), rng.uniform(-0.07, 0.07)
         if math.hypot(x - current[0], y - current[1]) >= 0.08:
             return [(float(x), float(y), float(rng.uniform(-math.pi, math.pi)))]
-    raise RuntimeError("no relocation spot found")  # pragma: no cover - geometry allows many
+    raise SimulationError("no relocation spot found")  # pragma: no cover - there are many
 
 
 def single_scene(cfg: SingleObjectConfig) -> Scene:

@@ -189,10 +189,16 @@ class TabletopPhysics:
             )
         mujoco.mj_setState(self.model, self.data, state, _STATE_SIG)
         mujoco.mj_forward(self.model, self.data)
+        self._bad_qacc = self._bad_qacc_count()
+
+    def _bad_qacc_count(self) -> int:
+        """MuJoCo's count of bad-acceleration resets so far (zeroed by ``mj_resetData``)."""
+        return int(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
 
     def reset(self, ee_xy: np.ndarray) -> StepResult:
         """Objects at their specs' placements, upright and at rest; the EE at ``ee_xy``; settle."""
         mujoco.mj_resetData(self.model, self.data)
+        self._bad_qacc = self._bad_qacc_count()
         self.set_lying(np.zeros(self.n_objects, dtype=bool))
         self.data.qpos[self._ee_qadr] = ee_xy
         self.data.ctrl[:] = ee_xy
@@ -277,7 +283,7 @@ class TabletopPhysics:
             raise SimulationError(
                 "the physics diverged (non-finite state); lower the timestep or ee_force_limit"
             )
-        bad = int(self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number)
+        bad = self._bad_qacc_count()
         if bad != self._bad_qacc:
             self._bad_qacc = bad
             raise SimulationError(
