@@ -216,7 +216,7 @@ def test_out_of_range(tmp_path: Path) -> None:
     message = error_of(ExpCfg, overrides=["planner.weights=[1, -2]"])
     assert "'planner.weights' = [1, -2]" in message and "every item >= 0" in message
     message = error_of(ExpCfg, overrides=["planner.beta=nan"])
-    assert "'planner.beta' = nan is out of range" in message
+    assert "'planner.beta' = nan is not a finite number" in message
     message = error_of(ExpCfg, overrides=["objects.1.mass=0"])
     assert "'objects.1.mass' = 0 is out of range (expected > 0)" in message
 
