@@ -7,7 +7,6 @@ import re
 import warnings
 from pathlib import Path
 
-import matplotlib
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
@@ -80,7 +79,6 @@ def test_backend_needs_no_display() -> None:
     # figures are drawn on Agg canvases; nothing here opens a window
     fig = plot_tip_maps(moments(np.meshgrid(np.linspace(0, 1, 4), np.linspace(0, 1, 3)), 1))
     assert type(fig.canvas).__name__ == "FigureCanvasAgg"
-    assert matplotlib.get_backend() is not None
 
 
 def test_plot_tip_maps_png(tmp_path: Path, grid) -> None:
