@@ -220,6 +220,7 @@ class OpenLoopRunner:
             y_true=self.info["tip_angles_true"], contacts=self.info["contacts"],
             fallen=self.info["fallen"],
             oc_mean=oc.mean[0], oc_var=oc.var[0], oc_source=oc.source[0],
+            oc_noise=self.oc.models[int(oc.source[0])].noise_variance,
             fs_mean=fs[0][0], fs_var=fs[1][0],
         )
         self.oc.observe(robot, pre, y_obs)
@@ -369,11 +370,13 @@ class OpenLoopRunner:
             "prequential": data["phase"] == PHASES["probe"],
         }
         out: dict[str, Any] = {}
-        for key, prefix, noise in (("object_centric", "oc", self.oc.noise_variance),
-                                   ("full_state", "fs", self.fs.noise_variance)):
+        # Predictive variance of an observation: latent plus the noise of the model that
+        # answered (per query, the object the composition chose).
+        for key, prefix, noise in (("object_centric", "oc", data["oc_noise"]),
+                                   ("full_state", "fs", np.full(len(y), self.fs.noise_variance))):
             out[key] = {
                 name: predictive_scores(y[m], data[f"{prefix}_mean"][m], data[f"{prefix}_var"][m],
-                                        noise)
+                                        noise[m])
                 for name, m in masks.items()
             }
         probe = data["phase"] == PHASES["probe"]
