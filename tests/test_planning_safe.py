@@ -506,3 +506,20 @@ def test_caution_ignores_tilts_within_the_observation_noise():
     assert np.linalg.norm(calm.target_xy - ee) == pytest.approx(CFG.step_size)
     pushing = planner.decide(calm.target_xy, objs, np.array([math.radians(4.0)]))
     assert pushing.info["cautious"]
+
+
+def test_unsafe_position_retreats_are_capped_then_stuck_is_reported():
+    """Where everything is predicted unsafe: max_retreat_steps retreats, then a stuck report."""
+    model = FieldModel(const(math.radians(20.0)), const(LOW_SIGMA))  # unsafe everywhere
+    cfg = SafePlannerConfig(threshold_deg=10.0, max_retreat_steps=2)
+    planner = SafePlanner(model, WS, GOAL, cfg)
+    objs = pose_from_xy_yaw(0.0, 0.3)[None]
+    ee = np.array([0.0, 0.05])
+    modes = []
+    for _ in range(8):
+        d = planner.decide(ee, objs)
+        modes.append(d.mode)
+        if d.finished:
+            break
+        ee = d.target_xy
+    assert modes == ["retreat", "retreat", "stuck"]

@@ -323,6 +323,7 @@ class SafePlanner:
         self._retreats = 0
         self._stall = 0
         self._ack: np.ndarray | None = None
+        self._unsafe_ack = False
         self._n_queried = 0
 
     @property
@@ -783,11 +784,18 @@ class SafePlanner:
                 else:
                     self._ack = np.where(over, tips, self._ack)
             self._ack = np.where(tips < level, -np.inf, self._ack)
-        if not reason and u_ee >= cfg.threshold and self._retreats < cfg.max_retreat_steps:
-            reason = (
-                f"the current position is predicted unsafe (upper bound "
-                f"{math.degrees(u_ee):.2f} deg >= {cfg.threshold_deg} deg)"
-            )
+        # Predicted unsafe where it stands: retreat up to max_retreat_steps times in a row,
+        # then accept it until the position is predicted safe again (no endless cycling).
+        if u_ee < cfg.threshold:
+            self._unsafe_ack = False
+        elif not reason and not self._unsafe_ack:
+            if self._retreats < cfg.max_retreat_steps:
+                reason = (
+                    f"the current position is predicted unsafe (upper bound "
+                    f"{math.degrees(u_ee):.2f} deg >= {cfg.threshold_deg} deg)"
+                )
+            else:
+                self._unsafe_ack = True
         return reason
 
     def _escape(self, ee: np.ndarray, objs: np.ndarray) -> tuple[np.ndarray | None, float]:
