@@ -396,7 +396,7 @@ class OpenLoopRunner:
         }
         return out
 
-    def _figures(self, metrics: dict[str, Any]) -> list[tuple[str, Any, str]]:
+    def _figures(self) -> list[tuple[str, Any, str]]:
         from ocgp.viz.maps import plot_tip_maps
 
         sections: list[tuple[str, Any, str]] = []
@@ -471,7 +471,7 @@ class OpenLoopRunner:
         metrics = self._metrics()
         metrics["wall_s"] = round(time.perf_counter() - started, 2)
         self.rundir.write_metrics(metrics)
-        sections = self._figures(metrics)
+        sections = self._figures()
         self.rundir.save_figure(_topview(self), "path.png")
         sections.insert(0, ("The probe path", "path.png",
                             "Top view: the end-effector path of the probe (grey) and of the "

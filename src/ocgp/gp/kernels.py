@@ -111,13 +111,12 @@ class RBF:
 
     def clone_with_theta(self, theta: np.ndarray) -> RBF:
         """A copy of this kernel with log hyperparameters ``theta``."""
-        new = RBF(
+        return RBF(
             np.exp(np.asarray(theta)[1:]),
             float(np.exp(theta[0])),
             lengthscale_bounds=self.lengthscale_bounds,
             variance_bounds=self.variance_bounds,
         )
-        return new
 
     def to_dict(self) -> dict[str, np.ndarray]:
         """Plain arrays that :meth:`from_dict` restores (used by ``OnlineGP.save``)."""
