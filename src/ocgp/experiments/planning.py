@@ -291,7 +291,7 @@ class _SnapshotTaker:
         if self.note:
             return
         try:
-            self.frames.append((step, self.episode.env.render_camera("oblique")))
+            self.frames.append((step, self.episode.env.render_camera("behind")))
         except RenderUnavailableError as exc:
             self.note = f"rendered frames skipped: {exc}"
 
@@ -341,7 +341,7 @@ def _figures(episode: _Episode, rundir: RunDir, snapshots: _SnapshotTaker,
         fig.tight_layout()
         rundir.save_figure(fig, "frames.png")
         sections.append(("Rendered scene", "frames.png",
-                         "MuJoCo's oblique camera during the episode."))
+                         "MuJoCo's camera behind the start during the episode."))
     if episode.model is not None:
         from ocgp.viz.maps import grid_xy
 

@@ -1,4 +1,4 @@
-"""Offscreen RGB frames of the tabletop from the ``top`` and ``oblique`` cameras.
+"""Offscreen RGB frames of the tabletop from the ``top``, ``oblique`` and ``behind`` cameras.
 
 Rendering needs an OpenGL context; headless machines get one through EGL (``MUJOCO_GL=egl``, the
 default set here when nothing else is chosen) or OSMesa. Where none can be made,
@@ -23,7 +23,8 @@ from ocgp.errors import InvalidInputError, RenderUnavailableError
 
 __all__ = ["CAMERAS", "FrameRenderer", "render_views", "main"]
 
-CAMERAS = ("top", "oblique")
+CAMERAS = ("top", "oblique", "behind")
+_CLI_VIEWS = ("top", "oblique")
 """Names of the scene's cameras."""
 
 
@@ -138,9 +139,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    iio.imwrite(out, np.concatenate([frames[c] for c in CAMERAS], axis=1))
+    iio.imwrite(out, np.concatenate([frames[c] for c in _CLI_VIEWS], axis=1))
     angles = np.degrees(env.physics.tip_angles())
-    print(f"wrote {out} ({', '.join(CAMERAS)}); tip angles (deg): {np.round(angles, 1).tolist()}")
+    print(f"wrote {out} ({', '.join(_CLI_VIEWS)}); "
+          f"tip angles (deg): {np.round(angles, 1).tolist()}")
     return 0
 
 

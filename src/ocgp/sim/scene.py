@@ -11,8 +11,8 @@ The scene holds:
 * the end effector ``ee``: a sphere at the fixed height ``ee_height`` on two slide joints
   ``ee_x``/``ee_y`` whose ranges are the workspace (hard limits: the end effector cannot leave it),
   driven by two position actuators with stiffness ``ee_kp``, critical damping and a force limit;
-* thin visual-only strips that show the workspace bounds, lights, and the cameras ``top`` and
-  ``oblique`` used by :mod:`ocgp.sim.render`.
+* thin visual-only strips that show the workspace bounds, lights, and the cameras ``top``,
+  ``oblique`` and ``behind`` used by :mod:`ocgp.sim.render`.
 
 Contact parameters: MuJoCo combines two geoms' frictions by taking the maximum unless one geom has
 a higher ``priority``. The table has friction 0, so a bottle-table contact uses exactly the bottle's
@@ -274,6 +274,11 @@ def build_mjcf(objects: object, config: SceneConfig | None = None) -> str:
     oblique_pos = np.array(
         [ws.centre[0] - 0.3 * span, ws.centre[1] - 1.9 * span, 0.9 * span + 0.25]
     )
+    # From behind the start (low x), a little to the side: a row of bottles across the
+    # workspace, as in the planning scenes, stays readable.
+    behind_pos = np.array(
+        [ws.centre[0] - 1.9 * span, ws.centre[1] - 0.7 * span, 0.9 * span + 0.25]
+    )
     tan_half_fov = math.tan(math.radians(22.5))
     top_height = 1.08 * max(half[1] / tan_half_fov, half[0] / (tan_half_fov * 4.0 / 3.0))
     ee_z = cfg.ee_height
@@ -311,6 +316,8 @@ def build_mjcf(objects: object, config: SceneConfig | None = None) -> str:
     <camera name="top" pos="{_f(ws.centre[0], ws.centre[1], top_height)}" xyaxes="1 0 0 0 1 0"
             fovy="45"/>
     <camera name="oblique" pos="{_f(*oblique_pos)}" xyaxes="{_look_at(oblique_pos, look)}"
+            fovy="45"/>
+    <camera name="behind" pos="{_f(*behind_pos)}" xyaxes="{_look_at(behind_pos, look)}"
             fovy="45"/>
     <body name="ee" pos="0 0 {_f(ee_z)}">
       <joint name="ee_x" type="slide" axis="1 0 0" range="{_f(ws.x_min, ws.x_max)}"

@@ -886,7 +886,7 @@ class TabletopPushEnv(gymnasium.Env):
         return self.render_camera("oblique")
 
     def render_camera(self, camera: str = "oblique") -> np.ndarray:
-        """An RGB frame from camera ``"top"`` or ``"oblique"`` (needs an OpenGL context)."""
+        """An RGB frame from camera ``"top"``, ``"oblique"`` or ``"behind"`` (needs OpenGL)."""
         from ocgp.sim.render import FrameRenderer
 
         if self._renderer is None:
