@@ -12,7 +12,7 @@ nothing needs closing) and, given ``out``, also saves it there atomically.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -121,32 +121,27 @@ def grid_xy(
     return X, Y, np.column_stack([X.ravel(), Y.ravel()])
 
 
-def _as_moment(value: Any, index: int) -> MapMoment:
-    if isinstance(value, MapMoment):
+def _as_record(cls: type, value: Any, where: str) -> Any:
+    """``value`` as a ``cls`` dataclass: itself, or built from a dict of its fields."""
+    if isinstance(value, cls):
         return value
     if isinstance(value, Mapping):
         try:
-            return MapMoment(**value)
+            return cls(**value)
         except TypeError as exc:
-            raise InvalidInputError(f"moments[{index}]: {exc}") from exc
+            raise InvalidInputError(f"{where}: {exc}") from exc
+    keys = ", ".join(f.name for f in fields(cls))
     raise InvalidInputError(
-        f"moments[{index}] is {describe(value)}; expected a MapMoment or a dict with keys "
-        "X, Y, predictions, objects, path, ee_xy, title"
+        f"{where} is {describe(value)}; expected a {cls.__name__} or a dict with keys {keys}"
     )
+
+
+def _as_moment(value: Any, index: int) -> MapMoment:
+    return _as_record(MapMoment, value, f"moments[{index}]")
 
 
 def _as_snapshot(value: Any, index: int) -> PathSnapshot:
-    if isinstance(value, PathSnapshot):
-        return value
-    if isinstance(value, Mapping):
-        try:
-            return PathSnapshot(**value)
-        except TypeError as exc:
-            raise InvalidInputError(f"snapshots[{index}]: {exc}") from exc
-    raise InvalidInputError(
-        f"snapshots[{index}] is {describe(value)}; expected a PathSnapshot or a dict with keys "
-        "path, objects, title, ee_xy"
-    )
+    return _as_record(PathSnapshot, value, f"snapshots[{index}]")
 
 
 def _path_and_ee(path: Any, ee_xy: Any, name: str) -> tuple[np.ndarray, np.ndarray | None]:
