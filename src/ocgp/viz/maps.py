@@ -182,18 +182,7 @@ def _legend_handles(has_path: bool, has_objects: bool, extra: Sequence[Any] = ()
         handles.append(
             Line2D([], [], color="white", lw=1.3, label="EE path", path_effects=_outline())
         )
-        handles.append(
-            Line2D(
-                [],
-                [],
-                marker="X",
-                color=EE_COLOR,
-                markeredgecolor="black",
-                linestyle="none",
-                markersize=8,
-                label="end effector now",
-            )
-        )
+        handles.append(_ee_handle())
     if has_objects:
         handles.append(
             Patch(facecolor=(0.8, 0.8, 0.8), edgecolor="white",
@@ -201,6 +190,12 @@ def _legend_handles(has_path: bool, has_objects: bool, extra: Sequence[Any] = ()
         )
     handles.extend(extra)
     return handles
+
+
+def _ee_handle() -> Line2D:
+    """Legend entry of the current end-effector marker."""
+    return Line2D([], [], marker="X", color=EE_COLOR, markeredgecolor="black",
+                  linestyle="none", markersize=8, label="end effector now")
 
 
 def _outline() -> list[Any]:
@@ -671,16 +666,7 @@ def plot_paths_over_time(
 
     handles = [
         Line2D([], [], color="#1f77b4", lw=1.3, label="EE path", path_effects=_outline()),
-        Line2D(
-            [],
-            [],
-            marker="X",
-            color=EE_COLOR,
-            markeredgecolor="black",
-            linestyle="none",
-            markersize=8,
-            label="end effector now",
-        ),
+        _ee_handle(),
         Line2D(
             [],
             [],
