@@ -242,7 +242,12 @@ class ObjectCentricModel:
 
         Beyond the interaction radius the answer is angle 0 with variance 0 (unaffected).
         """
-        robots = _robot_batch(robot_poses)
+        return self._predict_checked(_robot_batch(robot_poses), object_pose)
+
+    def _predict_checked(self, robots: np.ndarray, object_pose: object
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`predict` for robot poses ``(m, 7)`` already validated (by the composite,
+        which asks every object about the same batch)."""
         frame = self.object_frame(object_pose)
         if self.interaction_radius is not None and self.frame == "rest" and frame.ndim == 1:
             # The rest frame's z axis is the world's: local and world horizontal distances
@@ -419,7 +424,7 @@ class MultiObjectModel:
         """Per-object means and variances, each ``(N, m)``."""
         robots = _robot_batch(robot_poses)
         objects = _object_batch(object_poses, self.n_objects)
-        out = [m.predict(robots, objects[i]) for i, m in enumerate(self.models)]
+        out = [m._predict_checked(robots, objects[i]) for i, m in enumerate(self.models)]
         return np.stack([o[0] for o in out]), np.stack([o[1] for o in out])
 
     def predict(self, robot_poses: object, object_poses: object) -> CompositePrediction:
