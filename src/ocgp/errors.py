@@ -47,3 +47,13 @@ def describe(value: object, limit: int = 80) -> str:
         pass
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """A termination signal (SIGTERM, SIGHUP) turned into an exception, so that every exit
+    path, Ctrl-C's included, unwinds through the same handlers: run directories record
+    ``interrupted`` and the CLI prints one line. ``signum`` is the signal's number."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"terminated by signal {signum}")
+        self.signum = signum
