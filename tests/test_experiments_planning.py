@@ -7,7 +7,7 @@ import json
 import pytest
 
 from ocgp.cli import main
-from ocgp.experiments.planning import parse_seeds
+from ocgp.experiments.sweep import parse_seeds
 
 CONTRACT = ("success", "reached_goal", "fallen", "max_tip_deg", "violations", "steps",
             "observations", "planner_ms_median", "wall_s")

@@ -1,10 +1,14 @@
 """The run directory every experiment writes: config, data, metrics, figures, report.
 
-A run directory holds ``config.toml`` (the resolved config; ``--config`` of it reproduces
-the run), ``data.npz`` (all observations), ``metrics.json``, figures (``*.png``, ``*.gif``)
-and ``report.html``. Every file is written atomically (a temporary file in the same
-directory, then :func:`os.replace`), so a crash mid-write never leaves a half-written file
-and never touches what was already written; nothing here ever deletes a finished file.
+A run directory holds ``status.json`` (state, times, command, version and the files the run
+wrote; :mod:`ocgp.runstatus`), ``config.toml`` (the resolved config; ``--config`` of it
+reproduces the run), ``steps.jsonl`` (observations appended as the run goes,
+:mod:`ocgp.steplog`), ``data.npz`` (all observations), ``metrics.json``, figures (``*.png``,
+``*.gif``) and ``report.html``. Every file is written atomically (a temporary file in the same
+directory, then :func:`os.replace`), so a crash mid-write never leaves a half-written file and
+never touches what was already written. ``overwrite=True`` first removes the files that the
+previous run there wrote (named in its ``status.json``) and refuses a directory holding
+anything else.
 """
 
 from __future__ import annotations
@@ -24,6 +28,8 @@ from typing import IO, Any
 import numpy as np
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.runstatus import STATUS_FILE, is_live, new_status, now_iso, read_status
+from ocgp.steplog import StepLog
 
 __all__ = [
     "RunDir",
@@ -108,11 +114,15 @@ def to_jsonable(value: Any) -> Any:
 class RunDir:
     """A run directory: create it, then write its files atomically.
 
-    ``RunDir(path)`` creates ``path`` (and parents). It refuses an existing non-empty
-    directory unless ``overwrite=True`` -- and even then deletes nothing: files are replaced
-    one by one as the new run writes them. Used as a context manager, an exception escaping
-    the block is recorded in ``error.txt`` (and re-raised) so a failed run still explains
-    itself next to whatever it had written.
+    ``RunDir(path)`` creates ``path`` (and parents) and writes ``status.json`` with state
+    ``running``. It refuses an existing non-empty directory unless ``overwrite=True``, which
+    first removes the previous run's files (those its ``status.json`` names, nested run
+    directories included) and refuses, deleting nothing, if anything else is there or that run
+    is still going. ``resume=True`` continues a run directory in place (a sweep's ``--resume``).
+
+    Used as a context manager, leaving the block sets the state: ``complete``, ``failed`` (the
+    exception is also recorded in ``error.txt`` and re-raised) or ``interrupted`` (Ctrl-C or a
+    termination signal). :meth:`finish` does the same without a ``with`` block.
 
     Example::
 
@@ -123,7 +133,7 @@ class RunDir:
             run.write_metrics({"success": True, "max_tip_deg": 12.3})
     """
 
-    def __init__(self, path: str | Path, overwrite: bool = False) -> None:
+    def __init__(self, path: str | Path, overwrite: bool = False, resume: bool = False) -> None:
         self.path = Path(path)
         self.started = _dt.datetime.now().astimezone()
         if self.path.exists() and not self.path.is_dir():
@@ -131,11 +141,20 @@ class RunDir:
                 f"run directory '{self.path}' exists and is a file, not a directory; "
                 "choose another output path"
             )
-        if self.path.is_dir() and any(self.path.iterdir()) and not overwrite:
-            raise InvalidInputError(
-                f"run directory '{self.path}' already exists and is not empty; choose another "
-                "output path or pass overwrite=True (CLI: --overwrite) to replace its files"
-            )
+        previous = self._previous_status() if self.path.is_dir() else None
+        if resume:
+            if previous is None:
+                raise InvalidInputError(
+                    f"cannot resume '{self.path}': it holds no status.json of an ocgp run")
+            self._refuse_live(previous, "resume")
+        elif self.path.is_dir() and any(self.path.iterdir()):
+            if not overwrite:
+                raise InvalidInputError(
+                    f"run directory '{self.path}' already exists and is not empty; choose "
+                    "another output path or pass overwrite=True (CLI: --overwrite) to replace "
+                    "the previous run's files"
+                )
+            self._remove_previous_run()
         try:
             self.path.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -143,6 +162,68 @@ class RunDir:
                 f"cannot create run directory '{self.path}': {exc.strerror or exc}"
             ) from exc
         self._metrics: dict[str, Any] = {}
+        self.status = new_status()
+        if resume and previous is not None:
+            self.status["files"] = list(previous.get("files", []))
+            self.status["resumed"] = int(previous.get("resumed", 0)) + 1
+            self.status["first_started"] = previous.get("first_started",
+                                                      previous.get("started"))
+            metrics = self.path / "metrics.json"
+            if metrics.is_file():
+                with contextlib.suppress(ValueError, OSError):
+                    self._metrics = json.loads(metrics.read_text(encoding="utf-8"))
+        self._write_status()
+
+    # -- status ---------------------------------------------------------------------------
+
+    def _previous_status(self) -> dict[str, Any] | None:
+        try:
+            return read_status(self.path)
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"run directory '{self.path}': {exc}") from None
+
+    def _refuse_live(self, previous: dict[str, Any], what: str) -> None:
+        if previous["state"] == "running" and previous.get("pid") != os.getpid() \
+                and is_live(previous):
+            raise InvalidInputError(
+                f"cannot {what} '{self.path}': its run is still going (pid "
+                f"{previous.get('pid')} on {previous.get('host')}, started "
+                f"{previous.get('started')}); stop it first or choose another output path")
+
+    def _remove_previous_run(self) -> None:
+        """Delete the files the previous run wrote, after checking that nothing else is
+        there; a foreign file means the directory is not ours to empty."""
+        owned = _owned_files(self.path)
+        for rel in sorted(owned, key=lambda r: r.count("/"), reverse=True):
+            with contextlib.suppress(FileNotFoundError):
+                (self.path / rel).unlink()
+        for sub in sorted((p for p in self.path.rglob("*") if p.is_dir()),
+                          key=lambda p: len(p.parts), reverse=True):
+            with contextlib.suppress(OSError):
+                sub.rmdir()  # only empty folders go
+
+    def _write_status(self) -> None:
+        text = json.dumps(self.status, indent=2, ensure_ascii=False) + "\n"
+        atomic_write_text(self.path / STATUS_FILE, text)
+
+    def _register(self, name: str | Path) -> None:
+        rel = Path(name).as_posix()
+        if rel not in self.status["files"] and rel != STATUS_FILE:
+            self.status["files"].append(rel)
+            self._write_status()
+
+    def finish(self, state: str, error: str | None = None) -> None:
+        """Record how the run ended: ``complete``, ``failed`` or ``interrupted``."""
+        if state not in ("complete", "failed", "interrupted"):
+            raise InvalidInputError(f"state is {state!r}; expected complete, failed or "
+                                    "interrupted")
+        self.status.update(state=state, ended=now_iso(), error=error)
+        self._write_status()
+
+    @property
+    def state(self) -> str:
+        """The state this run has recorded so far."""
+        return str(self.status["state"])
 
     def __repr__(self) -> str:
         return f"RunDir({str(self.path)!r})"
@@ -156,10 +237,19 @@ class RunDir:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        if exc is not None and not isinstance(exc, (KeyboardInterrupt, SystemExit)):
-            with contextlib.suppress(Exception):
+        with contextlib.suppress(Exception):
+            if exc is None:
+                if self.state == "running":
+                    self.finish("complete")
+            elif isinstance(exc, KeyboardInterrupt):
+                self.finish("interrupted", f"{type(exc).__name__}: {exc}".rstrip(": "))
+            elif isinstance(exc, SystemExit):
+                self.finish("complete" if not exc.code else "failed", f"exit {exc.code}")
+            else:
                 text = "".join(traceback.format_exception(exc_type, exc, tb))
                 self.write_text("error.txt", f"run failed at {_now()}\n\n{text}")
+                line = str(exc).splitlines()[0] if str(exc) else ""
+                self.finish("failed", f"{type(exc).__name__}: {line}".rstrip(": "))
 
     # -- paths ----------------------------------------------------------------------------
 
@@ -187,11 +277,29 @@ class RunDir:
 
     def write_text(self, name: str | Path, text: str) -> Path:
         """Write UTF-8 text atomically; returns the file's path."""
-        return atomic_write_text(self.file(name), text)
+        target = self.file(name)
+        self._register(name)
+        return atomic_write_text(target, text)
 
     def write_bytes(self, name: str | Path, data: bytes) -> Path:
         """Write bytes atomically; returns the file's path."""
-        return atomic_write_bytes(self.file(name), data)
+        target = self.file(name)
+        self._register(name)
+        return atomic_write_bytes(target, data)
+
+    def stream(self, name: str = "steps.jsonl") -> StepLog:
+        """An append-only step log in the run directory (:class:`ocgp.steplog.StepLog`):
+        each step reaches disk as it is recorded, so a killed run keeps its observations."""
+        target = self.file(name)
+        self._register(name)
+        return StepLog(target)
+
+    def claim(self, name: str | Path) -> Path:
+        """The path of ``name``, recorded as written by this run: for files that a library
+        writes itself (an animation), so that ``--overwrite`` later knows them as ours."""
+        target = self.file(name)
+        self._register(name)
+        return target
 
     def write_config(self, cfg: Any, name: str = "config.toml") -> Path:
         """Write the resolved config: a dataclass instance (as TOML via
@@ -246,6 +354,7 @@ class RunDir:
         target = self.file(name)
         if target.suffix != ".npz":
             raise InvalidInputError(f"array file name {name!r} must end in .npz")
+        self._register(name)
         with atomic_open(target, "wb") as fh:
             np.savez_compressed(fh, **checked)  # type: ignore[arg-type]
         return target
@@ -255,6 +364,7 @@ class RunDir:
         ``close`` the figure is released from pyplot if pyplot holds it."""
         target = self.file(name)
         fmt = target.suffix.lstrip(".").lower() or "png"
+        self._register(name)
         try:
             with atomic_open(target, "wb") as fh:
                 fig.savefig(fh, format=fmt, dpi=dpi)
@@ -274,7 +384,65 @@ class RunDir:
         kwargs.setdefault("metrics", self._metrics)
         info = dict(kwargs.pop("info", None) or {})
         info.setdefault("started", self.started.strftime("%Y-%m-%d %H:%M:%S %Z"))
+        self._register(kwargs.get("name", "report.html"))
         return write_report(self.path, title, info=info, **kwargs)
+
+
+def _owned_files(root: Path) -> set[str]:
+    """Relative names of every file under ``root`` that ocgp runs wrote (per their
+    ``status.json``; nested run directories count with their own), with the temporary files
+    of interrupted atomic writes. Anything else makes it an error naming the file."""
+    owned: set[str] = set()
+
+    def visit(run: Path) -> None:
+        status = read_status(run)
+        rel_run = run.relative_to(root)
+        if status is None:
+            raise InvalidInputError(
+                f"--overwrite refused: '{run}' holds files but no status.json, so they were "
+                "not written by an ocgp run; nothing was deleted")
+        if status["state"] == "running" and status.get("pid") != os.getpid() \
+                and is_live(status):
+            raise InvalidInputError(
+                f"--overwrite refused: the run in '{run}' is still going (pid "
+                f"{status.get('pid')}); nothing was deleted")
+        names = set(status.get("files", [])) | {STATUS_FILE}
+        for path in sorted(run.rglob("*")):
+            if not path.is_file():
+                continue
+            rel = path.relative_to(run).as_posix()
+            if rel in names or _is_temp_of(path.name, names):
+                owned.add((rel_run / rel).as_posix())
+                continue
+            nested = _nested_run(run, path)
+            if nested is not None:
+                continue  # visited on its own
+            raise InvalidInputError(
+                f"--overwrite refused: '{path}' was not written by the run in '{run}' (its "
+                "status.json does not name it); move it away first; nothing was deleted")
+        for sub in sorted(p for p in run.rglob(STATUS_FILE) if p.parent != run):
+            if _nested_run(run, sub) == sub.parent:
+                visit(sub.parent)
+
+    visit(root)
+    return owned
+
+
+def _nested_run(run: Path, path: Path) -> Path | None:
+    """The innermost run directory below ``run`` (a folder with a status.json) holding
+    ``path``, if any."""
+    for parent in path.parents:
+        if parent == run:
+            return None
+        if (parent / STATUS_FILE).is_file():
+            return parent
+    return None
+
+
+def _is_temp_of(name: str, names: set[str]) -> bool:
+    """Whether ``name`` is the temporary file of an atomic write of one of ``names``."""
+    return name.startswith(".") and name.endswith(".tmp") and any(
+        name.startswith(f".{Path(n).name}.") for n in names)
 
 
 def _close_figure(fig: Any) -> None:

@@ -213,6 +213,7 @@ def write_report(
     run_time_s: float | None = None,
     info: Mapping[str, Any] | None = None,
     summary: str | None = None,
+    notices: Sequence[str] = (),
     name: str = "report.html",
 ) -> Path:
     """Write ``run_dir/report.html``, self-contained, and return its path.
@@ -227,6 +228,8 @@ def write_report(
             are embedded; a missing image is reported in place instead of failing.
         seed, run_time_s, info: shown in the header (``info`` as ``key: value`` items).
         summary: optional paragraph under the header.
+        notices: warnings shown in red under the header (an interrupted run, a figure that
+            could not be drawn), one item each.
     """
     run_path = Path(run_dir)
     if not run_path.is_dir():
@@ -262,6 +265,8 @@ def write_report(
         f"<h1>{html.escape(title)}</h1>",
         f'<div class="header">{header}</div>',
         f"<p>{html.escape(summary)}</p>" if summary else "",
+        ('<ul class="missing">' + "".join(f"<li>{html.escape(str(n))}</li>" for n in notices)
+         + "</ul>") if notices else "",
         "<h2>Metrics</h2>",
         _metrics_html(metrics),
         section_html,

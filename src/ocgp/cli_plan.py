@@ -1,0 +1,108 @@
+"""``ocgp experiment plan`` and ``ocgp experiment plan-sweep``: the parsers and their runs.
+
+The parsers get the shared pieces of :mod:`ocgp.cli` (run options, config resolution, the
+default run directory, the help formatter) passed in, so that this module does not import
+the CLI's entry point.
+"""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+from typing import Any
+
+from ocgp.errors import InvalidInputError
+
+__all__ = ["register"]
+
+
+def register(kinds: Any, add_run_options: Any, config: Any, default_out: Any,
+             formatter: Any, options_epilog: Any) -> None:
+    """Add ``plan`` and ``plan-sweep`` to the ``ocgp experiment`` sub-parsers ``kinds``."""
+    from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.sweep import SweepConfig
+
+    plan = kinds.add_parser(
+        "plan", help="paper Fig. 4: one planning episode through a row of bottles",
+        description=textwrap.dedent("""\
+            Paper Fig. 4. The end effector must reach the far side of the table through a
+            row of bottles of unknown dynamics without tipping any past the threshold
+            (safe.threshold_deg). metrics.json: success, reached_goal, fallen, max_tip_deg,
+            violations, steps, observations, planner_ms_median, wall_s.
+
+            example:
+              ocgp experiment plan --scene paper --seed 3 --planner safe --model oc"""),
+        epilog=options_epilog(PlanConfig), formatter_class=formatter)
+    plan.add_argument("--scene", choices=["paper", "random"], default=None,
+                      help="planning scene (default from config: paper)")
+    plan.add_argument("--planner", choices=["safe", "straight"], default=None,
+                      help="planner (default from config: safe)")
+    plan.add_argument("--model", choices=["oc", "fs"], default=None,
+                      help="model of the safe planner (default from config: oc)")
+    add_run_options(plan)
+
+    def run_plan(args: Any) -> int:
+        from ocgp.experiments.planning import print_episode, run_episode
+
+        cfg = config(PlanConfig, args, {"scene": args.scene, "planner": args.planner,
+                                        "model": args.model})
+        name = f"plan-{cfg.scene}-{cfg.planner}" + (f"-{cfg.model}" if cfg.planner == "safe"
+                                                     else "") + f"-s{cfg.seed}"
+        result = run_episode(cfg, args.out or default_out(name), overwrite=args.overwrite,
+                             progress=not args.quiet)
+        print_episode(result)
+        return 0
+
+    plan.set_defaults(func=run_plan)
+
+    sweep = kinds.add_parser(
+        "plan-sweep", help="every planner/model pair on many seeds, in parallel",
+        description=textwrap.dedent("""\
+            Run safe/oc, safe/fs and straight on every seed of a scene over the machine's
+            cores; writes results.csv, summary.md (the table), sweep.png and report.html.
+            Finished episodes are appended to rows.jsonl as they end: a sweep that was
+            stopped continues with --resume --out DIR, which keeps the complete episodes,
+            runs the rest, and uses DIR/config.toml unless --config is given.
+
+            examples:
+              ocgp experiment plan-sweep --scene paper --seeds 0-19
+              ocgp experiment plan-sweep --resume --out runs/sweep-paper"""),
+        epilog=options_epilog(SweepConfig), formatter_class=formatter)
+    sweep.add_argument("--scene", choices=["paper", "random"], default=None,
+                       help="planning scene (default from config: paper)")
+    sweep.add_argument("--seeds", default=None, help="seeds, e.g. 0-19 (default: 0-19)")
+    sweep.add_argument("--jobs", type=int, default=None,
+                       help="worker processes (default: all cores)")
+    sweep.add_argument("--figures", action="store_true",
+                       help="also write every episode's figures (slower)")
+    sweep.add_argument("--resume", action="store_true",
+                       help="continue the sweep in --out DIR: skip its complete episodes")
+    add_run_options(sweep)
+
+    def run_plan_sweep(args: Any) -> int:
+        from ocgp.experiments.sweep import run_sweep, summarise, summary_markdown
+
+        if args.seed is not None:
+            raise InvalidInputError("plan-sweep takes --seeds (e.g. --seeds 0-19), not --seed")
+        if args.resume:
+            if args.out is None:
+                raise InvalidInputError("--resume needs --out DIR, the sweep to continue")
+            if args.overwrite:
+                raise InvalidInputError("give --resume or --overwrite, not both")
+            stored = Path(args.out) / "config.toml"
+            if args.config is None:
+                if not stored.is_file():
+                    raise InvalidInputError(f"cannot resume '{args.out}': it has no "
+                                            "config.toml of a sweep")
+                args.config = stored
+        cfg = config(SweepConfig, args, {"episode.scene": args.scene, "seeds": args.seeds,
+                                         "jobs": args.jobs,
+                                         "episode.figures": True if args.figures else None})
+        out = args.out or default_out(f"sweep-{cfg.episode.scene}")
+        rows, path = run_sweep(cfg, out, overwrite=args.overwrite, progress=not args.quiet,
+                               resume=args.resume)
+        print(summary_markdown(summarise(rows, cfg.pairs), cfg))
+        print(f"run directory: {path}")
+        return 0
+
+    sweep.set_defaults(func=run_plan_sweep)

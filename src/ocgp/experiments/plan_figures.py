@@ -1,0 +1,94 @@
+"""The figures and report of a planning episode, written after its data and metrics.
+
+A figure can never lose or falsify a finished episode: :func:`write_episode_figures` draws
+each figure in turn and turns a failure into an entry of the returned error list (and a
+section saying so in the report) instead of an exception; the caller records the list as
+``figures_error`` in ``metrics.json`` and prints a warning line.
+"""
+
+from __future__ import annotations
+
+import traceback
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from ocgp.rundir import RunDir
+from ocgp.viz.episode import EpisodeTrace, plot_episode_paths, plot_frames, plot_tip_timeline
+
+__all__ = ["FigureResult", "MapData", "write_episode_figures"]
+
+MapData = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+"""``(X, Y, mean, std)`` of the final worst-case maps, all ``(H, W)``, radians."""
+
+Section = tuple[str, Any, str]
+FigureResult = tuple[list[Section], list[str]]
+
+
+def write_episode_figures(rundir: RunDir, trace: EpisodeTrace, *, moments: int,
+                          frames: Sequence[tuple[int, np.ndarray]] = (),
+                          maps: Callable[[], MapData] | None = None,
+                          tips_obs_last: np.ndarray | None = None, beta: float = 2.0,
+                          planner: str = "", gif: bool = True) -> FigureResult:
+    """Draw every figure of the episode into ``rundir``; returns the report's sections and
+    one ``"<file>: <error>"`` line per figure that failed."""
+    from ocgp.viz.animation import topview_frames, write_animation
+    from ocgp.viz.maps import plot_worst_case_maps
+
+    sections: list[Section] = []
+    errors: list[str] = []
+
+    def attempt(title: str, name: str, caption: str, draw: Callable[[], Any]) -> None:
+        try:
+            result = draw()
+            if result is None:
+                return
+            if name.endswith(".gif"):
+                if write_animation(result, rundir.claim(name), fps=10) is None:
+                    raise RuntimeError("the GIF encoder failed (see the warning above)")
+            else:
+                rundir.save_figure(result, name)
+        except Exception as exc:  # noqa: BLE001 - a figure never ends the run
+            last = traceback.extract_tb(exc.__traceback__)[-1]
+            where = f" at {last.filename.rsplit('/', 1)[-1]}:{last.lineno}" if last else ""
+            line = str(exc).splitlines()[0] if str(exc) else ""
+            errors.append(f"{name}: {type(exc).__name__}: {line}{where}")
+            sections.append((title, None, f"This figure could not be drawn: {errors[-1]}"))
+            return
+        sections.append((title, name, caption))
+
+    attempt("The episode at several moments", "paths.png",
+            "Top view at steps 0..T of the episode: the end-effector path so far, the bottles "
+            "then (colour: true tip angle; red ring: above the threshold), the goal region "
+            "shaded.", lambda: plot_episode_paths(trace, moments))
+    if frames:
+        attempt("Rendered scene", "frames.png",
+                "MuJoCo's camera behind the start during the episode.",
+                lambda: plot_frames(frames))
+    if maps is not None:
+        def draw_maps() -> Any:
+            X, Y, mean, std = maps()
+            last = trace.tips_true[-1] if tips_obs_last is None else tips_obs_last
+            return plot_worst_case_maps(
+                (X, Y), mean, std,
+                {"xy": trace.poses[-1][:, :2], "radius": trace.radii, "tip": last},
+                trace.ee, trace.threshold_deg, trace.goal, trace.workspace, beta=beta,
+                title=f"{planner}: worst-case tip angle at the last step")
+
+        attempt("Final worst-case maps", "maps.png",
+                "The model's mean and standard deviation of the worst tip angle over "
+                "end-effector positions, for the bottles' final poses; inside the solid red "
+                "line the upper bound is below the threshold (the safe set).", draw_maps)
+    attempt("Tip angles over the episode", "tips.png",
+            "True tip angle of every bottle at each step against the threshold (dashed); the "
+            "strip below shows the planner's mode at each step.",
+            lambda: plot_tip_timeline(trace))
+    if gif:
+        attempt("Animation", "episode.gif",
+                "The whole episode from above, one frame every few steps.",
+                lambda: topview_frames(trace.ee, trace.poses[:, :, :2], trace.radii,
+                                       trace.tips_true, workspace=trace.workspace,
+                                       goal=trace.goal, threshold_deg=trace.threshold_deg,
+                                       max_frames=80))
+    return sections, errors
