@@ -159,14 +159,18 @@ class OpenLoopResult:
 
 
 class _Recorder:
-    """Per-step records of one run, saved as ``data.npz``."""
+    """Per-step records of one run, saved as ``data.npz`` at the end and, with a step log,
+    appended to ``steps.jsonl`` as they come (a killed run keeps them)."""
 
     def __init__(self) -> None:
         self.rows: dict[str, list[Any]] = {}
+        self.log: Any = None
 
     def add(self, **values: Any) -> None:
         for key, value in values.items():
             self.rows.setdefault(key, []).append(np.asarray(value))
+        if self.log is not None:
+            self.log.append(**values)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.stack(v) for k, v in self.rows.items()}
@@ -455,6 +459,7 @@ class OpenLoopRunner:
         self.rundir.write_config(self.cfg)
         self.obs, self.info = self.env.reset(seed=self.cfg.seed,
                                              options={"ee_xy": tuple(self.scene.probe[0])})
+        self.record.log = self.rundir.stream("steps.jsonl")
         self._initialise()
         try:
             self._probe()
@@ -465,26 +470,54 @@ class OpenLoopRunner:
             self._capture("after relocation" if self.cfg.relocate else "after probe")
             self._reprobe()
         finally:
+            self.record.log.close()
             if len(self.record):
                 self.rundir.save_arrays("data.npz", **self.record.arrays(),
                                         radii=self.radii)
         metrics = self._metrics()
         metrics["wall_s"] = round(time.perf_counter() - started, 2)
+        metrics["figures"] = "pending"
         self.rundir.write_metrics(metrics)
-        sections = self._figures()
-        self.rundir.save_figure(_topview(self), "path.png")
-        sections.insert(0, ("The probe path", "path.png",
-                            "Top view: the end-effector path of the probe (grey) and of the "
-                            "re-probe (blue), the objects where they started (dashed) and "
-                            "where they are at the end (filled)."))
+        errors = self._write_figures(metrics, started)
+        metrics["figures"] = "failed" if errors else "written"
+        if errors:
+            metrics["figures_error"] = "; ".join(errors)
+        self.rundir.write_metrics(metrics)
+        return OpenLoopResult(metrics, self.rundir.path)
+
+    def _write_figures(self, metrics: dict[str, Any], started: float) -> list[str]:
+        """Figures and report after the data and metrics are on disk; a failure becomes a
+        warning line and an entry of the returned list, never an exception."""
+        import sys
+
+        errors: list[str] = []
+        sections: list[tuple[str, Any, str]] = []
+        try:
+            sections = self._figures()
+        except Exception as exc:  # noqa: BLE001 - figures never lose the run
+            errors.append(f"maps/frames/errors figures: {type(exc).__name__}: {exc}")
+        try:
+            self.rundir.save_figure(_topview(self), "path.png")
+            sections.insert(0, ("The probe path", "path.png",
+                                "Top view: the end-effector path of the probe (grey) and of "
+                                "the re-probe (blue), the objects where they started (dashed) "
+                                "and where they are at the end (filled)."))
+        except Exception as exc:  # noqa: BLE001
+            errors.append(f"path.png: {type(exc).__name__}: {exc}")
         info = {"objects": ", ".join(s.name for s in self.scene.specs)}
         if self.render_note:
             info["note"] = self.render_note
-        self.rundir.write_report(self.title, metrics=_report_metrics(metrics),
-                                 sections=sections, seed=self.cfg.seed,
-                                 run_time_s=time.perf_counter() - started, info=info,
-                                 summary=self.scene.description)
-        return OpenLoopResult(metrics, self.rundir.path)
+        try:
+            self.rundir.write_report(self.title, metrics=_report_metrics(metrics),
+                                     sections=sections, seed=self.cfg.seed,
+                                     run_time_s=time.perf_counter() - started, info=info,
+                                     summary=self.scene.description,
+                                     notices=[f"figure failed: {e}" for e in errors])
+        except Exception as exc:  # noqa: BLE001
+            errors.append(f"report.html: {type(exc).__name__}: {exc}")
+        for error in errors:
+            print(f"ocgp: warning: {self.rundir.path}: {error}", file=sys.stderr)
+        return errors
 
 
 def _report_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
