@@ -162,6 +162,7 @@ class RunDir:
                 f"cannot create run directory '{self.path}': {exc.strerror or exc}"
             ) from exc
         self._metrics: dict[str, Any] = {}
+        self._amending = False
         self.status = new_status()
         if resume and previous is not None:
             self.status["files"] = list(previous.get("files", []))
@@ -173,6 +174,24 @@ class RunDir:
                 with contextlib.suppress(ValueError, OSError):
                     self._metrics = json.loads(metrics.read_text(encoding="utf-8"))
         self._write_status()
+
+    @classmethod
+    def amend(cls, path: str | Path) -> RunDir:
+        """An existing run directory, to add files to without changing its recorded state
+        (``ocgp report RUN`` on an interrupted run keeps it ``interrupted``)."""
+        run = cls.__new__(cls)
+        run.path = Path(path)
+        previous = read_status(run.path)
+        if previous is None:
+            raise InvalidInputError(f"'{run.path}' holds no status.json of an ocgp run")
+        if previous.pop("stale", False):
+            previous["error"] = previous.get("error") or (
+                "the process ended without recording how (killed)")
+        run.status = previous
+        run.started = _dt.datetime.now().astimezone()
+        run._metrics = {}
+        run._amending = True
+        return run
 
     # -- status ---------------------------------------------------------------------------
 
@@ -237,6 +256,8 @@ class RunDir:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
+        if self._amending:
+            return
         with contextlib.suppress(Exception):
             if exc is None:
                 if self.state == "running":

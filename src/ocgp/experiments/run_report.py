@@ -1,0 +1,166 @@
+"""``ocgp report RUN``: (re)write the report of a run directory, finished or not.
+
+The report is rebuilt from what the run left on disk, with its ``status.json`` state at the
+top: a run that was interrupted (Ctrl-C, a termination signal, or a kill that left it saying
+``running``) or that failed is reported as such. For a planning episode whose figures were
+never drawn, the episode figures are drawn from ``steps.jsonl`` (or ``data.npz``) and the
+metrics that the steps allow are computed; figures already there are shown as they are.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ocgp.errors import InvalidInputError
+from ocgp.rundir import RunDir
+from ocgp.runstatus import read_status
+from ocgp.steplog import read_steps
+
+__all__ = ["RunReport", "report_run"]
+
+_FIGURES = (
+    ("The episode at several moments", "paths.png", "Top view of the run at several moments."),
+    ("The probe path", "path.png", "Top view of the probe and re-probe paths."),
+    ("Predicted tip angle over end-effector positions", "maps.png",
+     "Each model's predicted mean and standard deviation at moments of the run."),
+    ("Rendered scene", "frames.png", "MuJoCo's camera during the run."),
+    ("Prediction errors", "errors.png", "Each model's error before it learns each point."),
+    ("Tip angles over the episode", "tips.png", "True tip angle of every bottle at each step."),
+    ("Animation", "episode.gif", "The episode from above."),
+    ("Success, violations and steps per pair", "sweep.png", "The sweep's summary."),
+)
+
+
+class RunReport(dict[str, Any]):
+    """What :func:`report_run` did: ``report`` (path), ``state``, ``steps`` (or None),
+    ``drawn`` (figures drawn now), ``notices``."""
+
+
+def report_run(path: str | Path) -> RunReport:
+    """Write ``report.html`` in the run directory ``path`` and say what state the run is in."""
+    run = Path(path)
+    status = read_status(run)
+    if status is None:
+        raise InvalidInputError(f"{run} is not an ocgp run directory (no status.json); "
+                                "ocgp report takes a run directory or a model file")
+    state = status["state"]
+    notices: list[str] = []
+    if state != "complete":
+        how = ("killed without a chance to record it (the process is gone)"
+               if status.get("stale") else status.get("error") or "")
+        notices.append(f"This run is {state.upper()}: it did not finish"
+                       + (f" ({how})" if how else "") + "; what is shown is what it recorded.")
+    config_text = _read_text(run / "config.toml")
+    metrics = _read_json(run / "metrics.json")
+    steps = _steps(run)
+    drawn: list[str] = []
+    amend = RunDir.amend(run)
+    if steps and "planner" in config_text and "tips_true" in steps:
+        cfg = _plan_config(run)
+        if cfg is not None:
+            partial = _partial_metrics(cfg, steps)
+            if not metrics:
+                metrics = {**partial, "note": "computed from the recorded steps"}
+            drawn = _draw_missing(amend, cfg, steps, notices)
+    if steps and state != "complete":
+        notices.append(f"{len(next(iter(steps.values()))) - 1} step(s) recorded.")
+    sections = [(title, name, caption) for title, name, caption in _FIGURES
+                if (run / name).is_file()]
+    report = amend.write_report(f"Run {run.name} ({state})", metrics=metrics or {},
+                                sections=sections, config_text=config_text,
+                                info={"state": state, "command": status.get("command", ""),
+                                      "started": status.get("started", ""),
+                                      "ended": status.get("ended") or "-"},
+                                notices=notices)
+    return RunReport(report=report, state=state, drawn=drawn, notices=notices,
+                     steps=None if not steps else len(next(iter(steps.values()))) - 1)
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return ""
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _steps(run: Path) -> dict[str, np.ndarray]:
+    """The run's steps: ``steps.jsonl`` (written as it ran), else ``data.npz``."""
+    if (run / "steps.jsonl").is_file():
+        return read_steps(run / "steps.jsonl")
+    if (run / "data.npz").is_file():
+        try:
+            with np.load(run / "data.npz", allow_pickle=False) as data:
+                return {k: data[k] for k in data.files}
+        except (OSError, ValueError) as exc:
+            raise InvalidInputError(f"{run / 'data.npz'} is not readable: {exc}") from None
+    return {}
+
+
+def _plan_config(run: Path) -> Any:
+    from ocgp.errors import ConfigError
+    from ocgp.experiments.config import load_config
+    from ocgp.experiments.planning import PlanConfig
+
+    try:
+        return load_config(PlanConfig, run / "config.toml")
+    except ConfigError:
+        return None  # not a planning run
+
+
+def _partial_metrics(cfg: Any, steps: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The metrics of the steps recorded so far (no timing: those were not recorded)."""
+    from ocgp.experiments.scenes import make_scene
+
+    scene = make_scene(cfg.scene, cfg.seed)
+    tips = steps["tips_true"]
+    threshold = math.radians(cfg.safe.threshold_deg)
+    reached = bool(steps["ee"][-1][0] >= scene.goal_x)
+    violations = int(np.sum(tips.max(axis=1) > threshold))
+    return {
+        "success": reached and violations == 0,
+        "reached_goal": reached,
+        "fallen": int(np.sum(tips[-1] > math.radians(cfg.fall_angle_deg))),
+        "max_tip_deg": round(float(np.rad2deg(tips.max())), 3),
+        "violations": violations,
+        "steps": int(len(tips) - 1),
+        "scene": scene.name,
+        "threshold_deg": cfg.safe.threshold_deg,
+    }
+
+
+def _draw_missing(run: RunDir, cfg: Any, steps: dict[str, np.ndarray],
+                  notices: list[str]) -> list[str]:
+    """Draw the episode figures that the run did not write (no model, so no maps)."""
+    from ocgp.experiments.plan_figures import write_episode_figures
+    from ocgp.experiments.scenes import make_scene
+    from ocgp.viz.episode import EpisodeTrace
+
+    missing = [n for n in ("paths.png", "tips.png", "episode.gif") if not (run.path / n).is_file()]
+    if not missing:
+        return []
+    scene = make_scene(cfg.scene, cfg.seed)
+    ws = scene.workspace
+    trace = EpisodeTrace(ee=steps["ee"], poses=steps["poses"], tips_true=steps["tips_true"],
+                         mode=steps["mode"], radii=np.array([s.radius for s in scene.specs]),
+                         kinds=list(scene.kinds), workspace=ws,
+                         goal=(scene.goal_x, ws[1], ws[2], ws[3]),
+                         threshold_deg=cfg.safe.threshold_deg)
+    _, errors = write_episode_figures(run, trace, moments=cfg.moments,
+                                      gif="episode.gif" in missing)
+    notices.extend(f"figure failed: {e}" for e in errors)
+    notices.append("Figures drawn by ocgp report from the recorded steps: "
+                   + ", ".join(missing) + " (the model's maps need the live run).")
+    return missing
