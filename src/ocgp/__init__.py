@@ -3,9 +3,16 @@
 The public API: geometry of the object-centric representation (:mod:`ocgp.geometry`), the
 exact online GP (:mod:`ocgp.gp`), and, in subpackages, the models, the MuJoCo tabletop
 (:mod:`ocgp.sim`), planners (:mod:`ocgp.planning`) and experiments.
+
+The names below are imported on first use (PEP 562), so that ``import ocgp`` and the
+``ocgp`` command start without loading numpy and scipy; ``from ocgp import OnlineGP`` works
+as before.
 """
 
 from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 from ocgp.errors import (
     ConfigError,
@@ -17,24 +24,26 @@ from ocgp.errors import (
     RenderUnavailableError,
     SimulationError,
 )
-from ocgp.geometry import (
-    check_pose,
-    feature_dim,
-    features,
-    from_object_frame,
-    pose_from_xy_yaw,
-    tip_angle,
-    to_object_frame,
-)
-from ocgp.gp import RBF, ConstantMean, NumericalWarning, OnlineGP
-from ocgp.models import (
-    CompositePrediction,
-    FullStateModel,
-    GPDefaults,
-    MultiObjectModel,
-    ObjectCentricModel,
-    load_model,
-)
+
+if TYPE_CHECKING:
+    from ocgp.geometry import (
+        check_pose,
+        feature_dim,
+        features,
+        from_object_frame,
+        pose_from_xy_yaw,
+        tip_angle,
+        to_object_frame,
+    )
+    from ocgp.gp import RBF, ConstantMean, NumericalWarning, OnlineGP
+    from ocgp.models import (
+        CompositePrediction,
+        FullStateModel,
+        GPDefaults,
+        MultiObjectModel,
+        ObjectCentricModel,
+        load_model,
+    )
 
 __version__ = "0.1.0"
 
@@ -66,3 +75,31 @@ __all__ = [
     "tip_angle",
     "to_object_frame",
 ]
+
+# Public name -> the module that defines it (imported on first access).
+_LAZY = {
+    **dict.fromkeys(("check_pose", "feature_dim", "features", "from_object_frame",
+                     "pose_from_xy_yaw", "tip_angle", "to_object_frame"), "ocgp.geometry"),
+    **dict.fromkeys(("RBF", "ConstantMean", "NumericalWarning", "OnlineGP"), "ocgp.gp"),
+    **dict.fromkeys(("CompositePrediction", "FullStateModel", "GPDefaults", "MultiObjectModel",
+                     "ObjectCentricModel", "load_model"), "ocgp.models"),
+}
+
+# Sub-modules that ``import ocgp`` used to load as a side effect, still reachable as
+# attributes (``ocgp.geometry.tip_angle``) without an explicit import.
+_SUBMODULES = ("geometry", "gp", "models")
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is not None:
+        value = getattr(importlib.import_module(module), name)
+        globals()[name] = value  # later look-ups skip this function
+        return value
+    if name in _SUBMODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__) | set(_SUBMODULES))

@@ -2,7 +2,11 @@
 
 Every experiment takes ``--config FILE.toml`` and ``--set key=value`` overrides; its resolved
 config is written as ``config.toml`` in the run directory, and ``--config`` of that file
-reproduces the run. Bad input prints one line naming what is wrong and exits with status 2.
+reproduces the run. Bad input prints one line naming what is wrong and exits with status 2
+(argparse's own errors too: every parser is a :class:`~ocgp.cli_parser.OneLineParser`).
+Ctrl-C prints one line and exits with 130; SIGTERM and SIGHUP do the same with 128 + the
+signal's number (143 for SIGTERM), at any moment, start-up included: ``import ocgp.cli`` loads
+only the standard library, and everything else is imported inside :func:`main`'s handlers.
 """
 
 from __future__ import annotations
@@ -11,17 +15,23 @@ import argparse
 import datetime as _dt
 import json
 import os
+import re
+import signal
 import sys
 import textwrap
+import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from types import FrameType
 from typing import Any
 
-from ocgp.errors import OcgpError
+from ocgp.cli_parser import EXIT_USAGE, OneLineParser
+from ocgp.errors import ConfigError, OcgpError, RunInterrupted
 
-__all__ = ["main"]
+__all__ = ["build_parser", "main"]
 
-EXIT_BAD_INPUT = 2
+EXIT_BAD_INPUT = EXIT_USAGE
+EXIT_INTERRUPTED = 128 + signal.SIGINT  # 130, the shell's status for Ctrl-C
 
 
 class _Formatter(argparse.RawDescriptionHelpFormatter):
@@ -185,10 +195,39 @@ def _planning_parsers(kinds: Any) -> None:
 
 
 # ---------------------------------------------------------------------------- demo
-def _run_demo(args: argparse.Namespace) -> int:
-    from ocgp.experiments.planning import PlanConfig, print_episode, run_episode
+#: Keys the demo fixes: the paper's scene, the safe planner, the object-centric model.
+_DEMO_FIXED = {"scene": "paper", "planner": "safe", "model": "oc"}
 
-    cfg = _config(PlanConfig, args, {"scene": "paper", "planner": "safe", "model": "oc"})
+
+def _demo_config(args: argparse.Namespace) -> Any:
+    """The demo's PlanConfig: ``--config`` and every ``--set`` apply, except that a value of a
+    key the demo fixes (:data:`_DEMO_FIXED`) other than the demo's own is rejected by name,
+    pointing to ``ocgp experiment plan``, which takes it."""
+    from ocgp.experiments.config import parse_override
+    from ocgp.experiments.planning import PlanConfig
+
+    given = _config(PlanConfig, args, {})  # checks every key and value the user gave
+    for key, fixed in _DEMO_FIXED.items():
+        value = getattr(given, key)
+        if value == fixed:
+            continue
+        for item in reversed(args.overrides or []):
+            if parse_override(item)[0] == key:
+                raise ConfigError(
+                    f"--set {item.strip()}: the demo fixes {key} = {json.dumps(fixed)}; to "
+                    f"run {key} = {json.dumps(value)}, use: ocgp experiment plan --{key} {value}")
+        if args.config is not None:
+            raise ConfigError(
+                f"--config {args.config} sets {key} = {json.dumps(value)}, but the demo fixes "
+                f"{key} = {json.dumps(fixed)}; to run that config, use: ocgp experiment plan "
+                f"--config {args.config}")
+    return _config(PlanConfig, args, dict(_DEMO_FIXED))
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    from ocgp.experiments.planning import print_episode, run_episode
+
+    cfg = _demo_config(args)
     out = args.out or _default_out(f"demo-paper-s{cfg.seed}")
     print(f"ocgp demo: the object-centric safe planner crosses the paper's row of five "
           f"bottles (seed {cfg.seed}); writing {out}", flush=True)
@@ -207,6 +246,10 @@ def _demo_parser(sub: Any) -> None:
             a three-line summary (success, max tip angle, steps). Open the run's report.html
             in a browser to see the figures and the animation.
 
+            Every config key below can be set with --set or --config, except scene, planner
+            and model, which the demo fixes (paper, safe, oc): for other values use
+            ocgp experiment plan --scene ... --planner ... --model ...
+
             example:
               ocgp demo --seed 3"""),
         epilog=_options_epilog(PlanConfig), formatter_class=_Formatter)
@@ -215,16 +258,55 @@ def _demo_parser(sub: Any) -> None:
 
 
 # ---------------------------------------------------------------------------- bench
+_BENCH_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+
+
+def _benchmarks_dir() -> Path:
+    return Path(__file__).resolve().parents[2] / "benchmarks"
+
+
+def _benchmarks() -> dict[str, Path]:
+    """The project's benchmarks: name -> script, for every ``benchmarks/NAME.py`` whose NAME
+    is a plain identifier and that is a regular file in that directory (no links out)."""
+    root = _benchmarks_dir()
+    try:
+        scripts = sorted(root.glob("*.py"))
+        real_root = root.resolve()
+        return {p.stem: p for p in scripts if _BENCH_NAME.fullmatch(p.stem) and p.is_file()
+                and p.resolve().parent == real_root}
+    except OSError:
+        return {}
+
+
+def _bench_names_text(names: Sequence[str]) -> str:
+    if names:
+        return ", ".join(names)
+    return ("none found (benchmarks/ ships with the source checkout, not the installed "
+            "package)")
+
+
+def _bench_name(text: str) -> str:
+    """argparse type of ``ocgp bench NAME``: one of :func:`_benchmarks`' names, nothing else
+    (no paths, no ``.py``)."""
+    names = _benchmarks()
+    if _BENCH_NAME.fullmatch(text) and text in names:
+        return text
+    raise argparse.ArgumentTypeError(
+        f"unknown benchmark {text!r}; valid names: {_bench_names_text(sorted(names))}")
+
+
 def _run_bench(args: argparse.Namespace) -> int:
     import runpy
 
-    root = Path(__file__).resolve().parents[2] / "benchmarks"
-    names = args.which or ["gp_online", "sim_step", "planner_decision"]
+    found = _benchmarks()
+    names = args.which or sorted(found)
+    if not names:
+        raise OcgpError(f"no benchmarks to run: {_bench_names_text([])}")
     for name in names:
-        script = root / f"{name}.py"
-        if not script.is_file():
-            raise OcgpError(f"benchmark '{name}' not found at {script} (benchmarks ship with "
-                            "the source checkout, not the installed package)")
+        script = found.get(name)
+        if script is None:  # removed since the arguments were parsed
+            raise OcgpError(f"unknown benchmark {name!r}; valid names: "
+                            f"{_bench_names_text(sorted(found))}")
         print(f"== {name} ==", flush=True)
         saved = sys.argv
         sys.argv = [str(script)]
@@ -237,7 +319,7 @@ def _run_bench(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------------------- entry point
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="ocgp",
         description=textwrap.dedent("""\
             Interactive online learning of robot-object interactions with object-centric
@@ -262,8 +344,9 @@ def build_parser() -> argparse.ArgumentParser:
         "bench", help="run the benchmarks and print their figures",
         description="Run the benchmark scripts of benchmarks/ and print their tables.\n\n"
                     "example:\n  ocgp bench gp_online", formatter_class=_Formatter)
-    bench.add_argument("which", nargs="*", help="benchmarks to run (default: all): "
-                       "gp_online, sim_step, planner_decision")
+    bench.add_argument("which", nargs="*", type=_bench_name, metavar="NAME",
+                       help="benchmarks to run, by name (default: all): "
+                            f"{_bench_names_text(sorted(_benchmarks()))}")
     bench.set_defaults(func=_run_bench)
     return parser
 
@@ -275,8 +358,67 @@ def _extra_parsers(sub: Any) -> None:
     cli_data.register(sub, _Formatter)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``ocgp`` command; returns the exit status."""
+def _raise_interrupted(signum: int, frame: FrameType | None) -> None:
+    raise RunInterrupted(signum)
+
+
+#: Signals that end a run like Ctrl-C does (SIGHUP: the terminal went away).
+_TERMINATING = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP")
+                     if hasattr(signal, name))
+
+
+def _in_main_thread() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+def _install_handlers(saved: dict[int, Any]) -> None:
+    """Make SIGTERM and SIGHUP raise :class:`~ocgp.errors.RunInterrupted`; ``saved`` gets
+    each signal's previous handler (SIGINT's too, unchanged) before it is replaced, so that
+    :func:`_restore_handlers` undoes exactly what was done even if this is interrupted.
+    Signals can only be handled in the main thread: elsewhere this does nothing."""
+    if not _in_main_thread():
+        return
+    saved[signal.SIGINT] = signal.getsignal(signal.SIGINT)
+    for signum in _TERMINATING:
+        saved[signum] = signal.getsignal(signum)
+        signal.signal(signum, _raise_interrupted)
+
+
+def _restore_handlers(saved: dict[int, Any]) -> None:
+    for signum in sorted(saved, key=lambda s: s == signal.SIGINT):  # SIGINT last
+        handler = saved[signum]
+        signal.signal(signum, handler if handler is not None else signal.SIG_DFL)
+
+
+def _ignore_signals(saved: dict[int, Any]) -> None:
+    """While the last line is printed, a second Ctrl-C or SIGTERM must not interrupt it;
+    :func:`_restore_handlers` puts the handlers back right after."""
+    if _in_main_thread():
+        for signum in (signal.SIGINT, *_TERMINATING):
+            saved.setdefault(signum, signal.getsignal(signum))
+            signal.signal(signum, signal.SIG_IGN)
+
+
+def _say(line: str) -> None:
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError):  # stderr closed: the exit status still says it
+        pass
+
+
+def _interrupted(exc: KeyboardInterrupt) -> int:
+    if isinstance(exc, RunInterrupted):
+        try:
+            name = signal.Signals(exc.signum).name
+        except ValueError:
+            name = f"signal {exc.signum}"
+        _say(f"ocgp: terminated by {name}; files already written are kept")
+        return 128 + exc.signum
+    _say("ocgp: interrupted; files already written are kept")
+    return EXIT_INTERRUPTED
+
+
+def _run(argv: Sequence[str] | None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -288,11 +430,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     except (OcgpError, OSError) as exc:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"ocgp: error: {message}", file=sys.stderr)
+        _say(f"ocgp: error: {message}")
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("ocgp: interrupted; files already written are kept", file=sys.stderr)
-        return 130
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``ocgp`` command; returns the exit status (a command-line error exits through
+    ``SystemExit(2)``, as argparse does).
+
+    Everything, the parsers and the imports of the experiments included, runs inside the
+    handlers: Ctrl-C at any moment is one line and status 130, SIGTERM / SIGHUP one line and
+    128 + the signal's number; the SIGTERM / SIGHUP handlers in place before are restored on
+    return."""
+    saved: dict[int, Any] = {}
+    try:
+        try:
+            _install_handlers(saved)
+            return _run(argv)
+        except KeyboardInterrupt as exc:  # RunInterrupted too; also one raised while _run
+            _ignore_signals(saved)  # reports an error; a second one cannot cut this line short
+            return _interrupted(exc)
+    finally:
+        _restore_handlers(saved)
 
 
 if __name__ == "__main__":

@@ -28,41 +28,10 @@ from typing import Any
 
 import numpy as np
 
+from ocgp.cli_parser import OneLineParser
 from ocgp.errors import InvalidInputError
 
 __all__ = ["register"]
-
-# Options whose values may start with "-" (a negative coordinate): "--robot -0.1,0,0.12" is
-# joined to "--robot=-0.1,0,0.12" before parsing, so that argparse does not take the value for
-# an option.
-_VALUE_OPTIONS = ("--robot", "--objects", "--bounds")
-
-
-class _OneLineParser(argparse.ArgumentParser):
-    """A sub-command parser whose errors (including unknown options) are one line."""
-
-    def error(self, message: str) -> Any:  # type: ignore[override]
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
-
-    def parse_known_args(self, args: Sequence[str] | None = None,  # type: ignore[override]
-                         namespace: argparse.Namespace | None = None
-                         ) -> tuple[argparse.Namespace, list[str]]:
-        items = list(sys.argv[1:] if args is None else args)
-        joined: list[str] = []
-        i = 0
-        while i < len(items):
-            item = items[i]
-            if (item in _VALUE_OPTIONS and i + 1 < len(items)
-                    and items[i + 1][:1] == "-" and items[i + 1][1:2] in "0123456789."):
-                joined.append(f"{item}={items[i + 1]}")
-                i += 2
-                continue
-            joined.append(item)
-            i += 1
-        ns, extras = super().parse_known_args(joined, namespace)
-        if extras:
-            self.error(f"unrecognized argument(s): {' '.join(extras)}")
-        return ns, extras
 
 
 # ---------------------------------------------------------------------------- value types
@@ -536,6 +505,8 @@ def _run_report(args: argparse.Namespace) -> int:
     from ocgp.rundir import RunDir
     from ocgp.viz.maps import grid_xy, plot_tip_maps, plot_worst_case_maps
 
+    if args.model.is_dir():
+        return _run_report_of_run(args)
     model, meta = _load(args.model)
     if args.log is None and args.row != -1:
         raise InvalidInputError("--row needs --log LOG")
@@ -629,25 +600,51 @@ def _run_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_report_of_run(args: argparse.Namespace) -> int:
+    """``ocgp report RUN``: rewrite a run directory's report and say its state."""
+    from ocgp.experiments.run_report import report_run
+
+    given = [flag for flag, value in (("--log", args.log), ("--objects", args.objects),
+                                      ("--out", args.out), ("--bounds", args.bounds))
+             if value is not None]
+    if given:
+        raise InvalidInputError(f"{given[0]} applies to a model file; {args.model} is a run "
+                                "directory (ocgp report RUN takes no other options)")
+    done = report_run(args.model)
+    print(f"run {args.model}: {done['state']}"
+          + (f", {done['steps']} step(s) recorded" if done["steps"] is not None else ""))
+    for notice in done["notices"]:
+        print(f"  {notice}")
+    print(f"report: {done['report']}")
+    return 0
+
+
 def _report_parser(sub: Any, fmt: type) -> None:
     p = sub.add_parser(
-        "report", help="draw a model's worst-case mean and std maps and an HTML report",
+        "report", help="a model's worst-case maps and report, or a run directory's report",
         formatter_class=fmt,
         description=textwrap.dedent("""\
-            Draw the composite worst-case mean and std maps of a fitted model over an x-y
-            grid of end-effector positions around the objects (worst_case.png; with several
-            objects also each object's maps, objects.png), with the safe-set boundary
-            mean + beta*std = --threshold-deg, and write report.html and metrics.json into
-            a directory.
+            ocgp report RUN rewrites the report.html of a run directory (any experiment)
+            from what it recorded and says whether the run is complete, failed or
+            interrupted; for an interrupted planning episode it draws the episode's figures
+            from its steps.jsonl.
+
+            ocgp report MODEL draws the composite worst-case mean and std maps of a fitted
+            model over an x-y grid of end-effector positions around the objects
+            (worst_case.png; with several objects also each object's maps, objects.png),
+            with the safe-set boundary mean + beta*std = --threshold-deg, and writes
+            report.html and metrics.json into a directory.
 
             Object poses: --objects, or a row of --log (default its last), or else the last
             row of the log the model was fitted on.
 
             examples:
+              ocgp report runs/plan-paper-safe-oc-s0
               ocgp report model.npz
               ocgp report model.npz --log episode.csv --row 20 --out report-row20 \\
                   --threshold-deg 15"""))
-    p.add_argument("model", type=Path, metavar="MODEL", help="a model file written by ocgp fit")
+    p.add_argument("model", type=Path, metavar="MODEL|RUN",
+                   help="a model file written by ocgp fit, or a run directory")
     p.add_argument("--log", type=Path, default=None, metavar="LOG",
                    help="take the object poses (row --row) and EE path from this log")
     p.add_argument("--row", type=_row, default=-1, metavar="K",
@@ -682,5 +679,5 @@ def register(sub: Any, formatter_class: type) -> None:
         add(sub, formatter_class)
         for name in set(sub.choices) - before:
             parser = sub.choices[name]
-            if type(parser) is argparse.ArgumentParser:
-                parser.__class__ = _OneLineParser
+            if not isinstance(parser, OneLineParser):  # ``sub`` of a plain ArgumentParser
+                parser.__class__ = OneLineParser

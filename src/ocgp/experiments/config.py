@@ -18,14 +18,17 @@ Declaring options::
 
     cfg = load_config(PlanningConfig, "exp.toml", ["planner.beta=2.5", "seed=3"])
 
-Supported field types: ``int`` (an integral float such as ``1e3`` is accepted), ``float`` (an
-int is accepted), ``bool``, ``str``, ``pathlib.Path``, ``Literal[...]`` choices, enums,
-``X | None`` (written ``"none"`` in TOML, which has no null), ``list[X]``, ``tuple[X, ...]``,
-fixed-length ``tuple[X, Y]``, ``dict[str, X]``, nested dataclasses (TOML tables) and lists
-of dataclasses (TOML arrays of tables). Field metadata may hold ``min``/``max`` (inclusive),
-``gt``/``lt`` (exclusive) bounds, applied to every item of a list, plus ``help`` and ``unit``
-for :func:`config_help`. A dataclass may define ``validate(self)`` raising ``ValueError``
-for checks that involve several fields; it runs after the fields are checked.
+Supported field types: ``int`` (an integral float such as ``1e3`` is accepted; at most
+:data:`INT_LIMIT` in magnitude), ``float`` (an int is accepted; inf and nan never are),
+``bool``, ``str``, ``pathlib.Path``, ``Literal[...]`` choices, enums, ``X | None`` (written
+``"none"`` in TOML, which has no null), ``list[X]``, ``tuple[X, ...]``, fixed-length
+``tuple[X, Y]``, ``dict[str, X]``, nested dataclasses (TOML tables) and lists of dataclasses
+(TOML arrays of tables). Field metadata may hold ``min``/``max`` (inclusive), ``gt``/``lt``
+(exclusive) bounds, applied to every item of a list, plus ``help`` and ``unit`` for
+:func:`config_help`; the bounds are checked on the value as written, too (``1e300`` given to
+an ``int`` field with ``max`` 1000 is out of range, not a huge integer). A dataclass may
+define ``validate(self)`` raising ``ValueError`` for checks that involve several fields; it
+runs after the fields are checked.
 
 Every error is a :class:`~ocgp.errors.ConfigError` whose one-line message names where the
 value came from (the file, or ``--set``), the dotted key and the value.
@@ -66,6 +69,9 @@ T = TypeVar("T")
 
 #: Strings that mean "no value" for an ``X | None`` field (TOML has no null).
 NONE_WORDS = ("none", "null")
+#: Largest magnitude of an ``int`` field's value (64-bit, what numpy and the simulator take);
+#: a field's own ``max`` / ``min`` bounds are checked first and are usually much tighter.
+INT_LIMIT = 2**63 - 1
 _DEFAULTS_LABEL = "defaults"
 _OVERRIDE_LABEL = "--set"
 
@@ -86,6 +92,8 @@ def _fmt(value: object) -> str:
     if isinstance(value, float):
         return repr(value)
     if isinstance(value, int):
+        if value.bit_length() > 256:  # no thousand-digit numbers in a one-line message
+            return f"{'-' if value < 0 else ''}an integer of {_digits(value)} digits"
         return str(value)
     if isinstance(value, PurePath):
         return _fmt(str(value))
@@ -98,6 +106,15 @@ def _fmt(value: object) -> str:
         text = "{ " + ", ".join(f"{k} = {_fmt(v)}" for k, v in value.items()) + " }"
         return text if len(text) <= 80 else text[:77] + "..."
     return describe(value)
+
+
+def _digits(value: int) -> str:
+    """The number of decimal digits of ``value`` (approximate beyond ~4300 digits, where
+    Python refuses ``str(int)``)."""
+    try:
+        return str(len(str(abs(value))))
+    except ValueError:
+        return f"about {int(abs(value).bit_length() * math.log10(2)) + 1}"
 
 
 def _type_name(tp: Any) -> str:
@@ -288,6 +305,9 @@ def _read_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"{path}: not valid UTF-8 ({exc.reason})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    except ValueError:  # an integer literal beyond Python's int-from-text digit limit
+        raise ConfigError(f"{path}: not valid TOML: it holds an integer with thousands of "
+                          "digits (far beyond any option's range)") from None
 
 
 def parse_override(item: str) -> tuple[str, Any, str]:
@@ -313,6 +333,10 @@ def parse_override(item: str) -> tuple[str, Any, str]:
         value = tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         value = text
+    except ValueError:  # an integer literal beyond Python's int-from-text digit limit
+        raise ConfigError(
+            f"{_OVERRIDE_LABEL}: key '{key.strip()}' = {_fmt(text)}: an integer of "
+            f"{len(text)} digits is far beyond any option's range") from None
     return ".".join(p.strip() for p in parts), value, text
 
 
@@ -434,8 +458,11 @@ def _build(cls: type, data: Any, prefix: str, ctx: _Context, root: type) -> Any:
                 label = ctx.path if ctx.path is not None else ctx.overall_label()
                 raise ConfigError(f"{label}: missing required key '{key}'")
             continue
-        value = _coerce(data[name], hints[name], key, ctx, root)
-        _check_range(value, data[name], key, f.metadata, ctx)
+        raw = data[name]
+        if _finite_numbers(raw):  # the field's bounds first: 1e300 for an int field is out
+            _check_range(raw, raw, key, f.metadata, ctx)  # of its range, not a huge integer
+        value = _coerce(raw, hints[name], key, ctx, root)
+        _check_range(value, raw, key, f.metadata, ctx)
         kwargs[name] = value
     try:
         obj = cls(**kwargs)
@@ -463,6 +490,21 @@ def _wrong_type(value: Any, tp: Any, key: str, ctx: _Context) -> ConfigError:
 
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _finite_numbers(value: Any) -> bool:
+    """``value`` is a finite number or a non-empty list of them (ints are always finite)."""
+    items = value if isinstance(value, (list, tuple)) else [value]
+    return bool(items) and all(
+        _is_number(v) and (isinstance(v, int) or math.isfinite(v)) for v in items)
+
+
+def _shown(value: Any, key: str, ctx: _Context) -> str:
+    """``value`` as the user wrote it: the ``--set`` text when it came from there."""
+    text = ctx.raw_text.get(key)
+    if text is not None and ctx.label(key) == _OVERRIDE_LABEL and len(text) <= 80:
+        return text
+    return _fmt(value)
 
 
 def _coerce(value: Any, tp: Any, key: str, ctx: _Context, root: type) -> Any:
@@ -514,15 +556,25 @@ def _coerce(value: Any, tp: Any, key: str, ctx: _Context, root: type) -> Any:
         raise _wrong_type(value, tp, key, ctx)
     if tp is int:
         if isinstance(value, int) and not isinstance(value, bool):
-            return value
-        if isinstance(value, float) and math.isfinite(value) and value.is_integer():
-            return int(value)
-        raise _wrong_type(value, tp, key, ctx)
+            number = value
+        elif isinstance(value, float) and math.isfinite(value) and value.is_integer():
+            number = int(value)
+        else:
+            raise _wrong_type(value, tp, key, ctx)
+        if abs(number) > INT_LIMIT:
+            raise ctx.error(key, f"key '{key}' = {_shown(value, key, ctx)} is too large for an "
+                                 f"integer (at most {INT_LIMIT} in magnitude)")
+        return number
     if tp is float:
         if _is_number(value):
-            if not math.isfinite(float(value)):
-                raise ctx.error(key, f"key '{key}' = {_fmt(value)} is not a finite number")
-            return float(value)
+            try:
+                number = float(value)
+            except OverflowError:  # an integer beyond the float range
+                number = math.inf
+            if not math.isfinite(number):
+                raise ctx.error(key, f"key '{key}' = {_shown(value, key, ctx)} is not a finite "
+                                     "number")
+            return number
         raise _wrong_type(value, tp, key, ctx)
     if tp is str:
         if isinstance(value, str):
@@ -592,7 +644,9 @@ def _check_range(value: Any, shown: Any, key: str, meta: Mapping[str, Any], ctx:
         if not all(tests[name][0](v, bound) for name, bound in bounds):
             expected = " and ".join(f"{tests[name][1]} {_fmt(bound)}" for name, bound in bounds)
             raise ctx.error(
-                key, f"key '{key}' = {_fmt(shown)} is out of range (expected {every}{expected})"
+                key,
+                f"key '{key}' = {_shown(shown, key, ctx)} is out of range "
+                f"(expected {every}{expected})",
             )
 
 

@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -106,27 +106,35 @@ class SafePlannerConfig:
         max_probes_per_cell: probes at one frontier cell before it counts as exhausted (counts
             are cleared whenever the safe set gets closer to the goal or the reachable safe set
             changes by more than 2 % from one decision to the next or grows past its record).
+
+    Every number is bounded (field metadata, checked here and by the config engine, listed in
+    ``ocgp experiment plan --help``): angles below 90 deg, beta at most 10, lengths at most
+    0.5 m (more than half the table), step and point counts at most 100,000, weights at most
+    1000, and segment_spacing at least 0.1 mm (finer checks would only cost time).
     """
 
-    beta: float = 2.0
-    threshold_deg: float = 10.0
-    step_size: float = 0.02
-    probe_step: float = 0.005
-    known_sigma_fraction: float = 0.3
-    grid_resolution: float = 0.015
-    max_grid_points: int = 3000
-    segment_spacing: float = 0.003
-    retreat_margin_deg: float = 2.0
-    caution_tip_deg: float = 1.0
-    retreat_distance: float | None = None
-    max_retreat_steps: int = 5
-    max_steps: int = 2000
-    max_stall_steps: int = 10
-    patience_steps: int = 400
-    explore_min_sigma_deg: float = 0.5
-    explore_risk_weight: float = 2.0
-    explore_sigma_weight: float = 0.1
-    max_probes_per_cell: int = 5
+    beta: float = field(default=2.0, metadata={"gt": 0, "max": 10})
+    threshold_deg: float = field(default=10.0, metadata={"gt": 0, "lt": 90, "unit": "deg"})
+    step_size: float = field(default=0.02, metadata={"gt": 0, "max": 0.5, "unit": "m"})
+    probe_step: float = field(default=0.005, metadata={"gt": 0, "max": 0.5, "unit": "m"})
+    known_sigma_fraction: float = field(default=0.3, metadata={"gt": 0, "max": 1})
+    grid_resolution: float = field(default=0.015, metadata={"gt": 0, "max": 0.5, "unit": "m"})
+    max_grid_points: int = field(default=3000, metadata={"min": 4, "max": 100_000})
+    segment_spacing: float = field(default=0.003, metadata={
+        "min": 0.0001, "max": 0.5, "unit": "m"})
+    retreat_margin_deg: float = field(default=2.0, metadata={"min": 0, "lt": 90, "unit": "deg"})
+    caution_tip_deg: float = field(default=1.0, metadata={"min": 0, "lt": 90, "unit": "deg"})
+    retreat_distance: float | None = field(default=None, metadata={
+        "gt": 0, "max": 0.5, "unit": "m"})
+    max_retreat_steps: int = field(default=5, metadata={"min": 0, "max": 100_000})
+    max_steps: int = field(default=2000, metadata={"min": 1, "max": 100_000})
+    max_stall_steps: int = field(default=10, metadata={"min": 1, "max": 100_000})
+    patience_steps: int = field(default=400, metadata={"min": 1, "max": 100_000})
+    explore_min_sigma_deg: float = field(default=0.5, metadata={
+        "min": 0, "lt": 90, "unit": "deg"})
+    explore_risk_weight: float = field(default=2.0, metadata={"min": 0, "max": 1000})
+    explore_sigma_weight: float = field(default=0.1, metadata={"min": 0, "max": 1000})
+    max_probes_per_cell: int = field(default=5, metadata={"min": 1, "max": 100_000})
 
     def __post_init__(self) -> None:
         _positive(self, "beta")
@@ -172,6 +180,16 @@ class SafePlannerConfig:
                 f"SafePlannerConfig.segment_spacing must not exceed step_size "
                 f"({self.step_size}); got {self.segment_spacing}"
             )
+        tests = (("min", ">=", lambda v, b: v >= b), ("gt", ">", lambda v, b: v > b),
+                 ("max", "<=", lambda v, b: v <= b), ("lt", "<", lambda v, b: v < b))
+        for f in fields(self):  # the metadata bounds, the upper ones above all
+            value = getattr(self, f.name)
+            for name, symbol, ok in tests:
+                if value is not None and name in f.metadata and not ok(value, f.metadata[name]):
+                    raise InvalidInputError(
+                        f"SafePlannerConfig.{f.name} must be {symbol} {f.metadata[name]:g}; "
+                        f"got {value}"
+                    )
 
     @classmethod
     def from_dict(cls, values: dict[str, Any], source: str = "config") -> SafePlannerConfig:
