@@ -570,7 +570,8 @@ def _coerce(value: Any, tp: Any, key: str, ctx: _Context, root: type) -> Any:
             try:
                 number = float(value)
             except OverflowError:  # an integer beyond the float range
-                number = math.inf
+                raise ctx.error(key, f"key '{key}' = {_shown(value, key, ctx)} is too large "
+                                     "for a number (at most 1.8e308 in magnitude)") from None
             if not math.isfinite(number):
                 raise ctx.error(key, f"key '{key}' = {_shown(value, key, ctx)} is not a finite "
                                      "number")
