@@ -209,7 +209,17 @@ def test_handlers_are_installed_during_main_and_restored_after(tmp_path, monkeyp
 def test_interruptions_inside_a_command_are_one_line(body, status, message, tmp_path,
                                                      monkeypatch, capsys) -> None:
     _bench_dir(tmp_path, monkeypatch, {"stop.py": body + "\n"})
-    code, _, stderr = run(["bench", "stop"], capsys)
+
+    def unhandled(signum, frame):  # what the test process does if main installed nothing
+        raise AssertionError(f"main did not handle signal {signum}")
+
+    before = {s: signal.signal(s, unhandled) for s in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        code, _, stderr = run(["bench", "stop"], capsys)
+        assert all(signal.getsignal(s) is unhandled for s in before)  # restored
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, handler)
     assert code == status
     assert one_line(stderr) == message
 
@@ -219,6 +229,12 @@ def _mapped(pid: int, fragment: str) -> bool:
         return fragment in Path(f"/proc/{pid}/maps").read_text()
     except OSError:
         return False
+
+
+def _default_sigint() -> None:
+    """In the child before exec: a test run in the background (SIGINT ignored, which the
+    child would inherit and Python then respects) still gets a child that Ctrl-C stops."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 SIGNAL_CASES = {  # name: (signal, when, exit status, the one line)
@@ -250,7 +266,7 @@ def interrupted(tmp_path_factory: pytest.TempPathFactory
     procs = {name: subprocess.Popen(
         [sys.executable, "-m", "ocgp.cli", "experiment", "single", "--quiet", "--out",
          str(root / name)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env=env) for name in SIGNAL_CASES}
+        env=env, preexec_fn=_default_sigint) for name in SIGNAL_CASES}
     sent: dict[str, float] = {}
     try:
         deadline = time.monotonic() + 120
