@@ -28,15 +28,16 @@ class Cfg:
 
 
 def test_creates_directory_and_refuses_non_empty(tmp_path: Path) -> None:
+    (tmp_path / "empty").mkdir()
+    RunDir(tmp_path / "empty")  # an existing empty directory: fine
     run = RunDir(tmp_path / "a" / "run")
-    assert run.path.is_dir()
-    RunDir(run.path)  # empty: fine
+    assert run.path.is_dir() and (run.path / "status.json").is_file()
     run.write_text("x.txt", "x")
     with pytest.raises(InvalidInputError, match="already exists and is not empty") as info:
         RunDir(run.path)
     assert str(run.path) in str(info.value)
     again = RunDir(run.path, overwrite=True)
-    assert (again.path / "x.txt").read_text() == "x"  # overwrite deletes nothing
+    assert not (again.path / "x.txt").exists()  # the previous run's file is gone
     (tmp_path / "file").write_text("")
     with pytest.raises(InvalidInputError, match="is a file"):
         RunDir(tmp_path / "file")
