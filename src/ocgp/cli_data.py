@@ -21,7 +21,6 @@ import math
 import sys
 import textwrap
 import warnings
-import zipfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -45,24 +44,51 @@ def _number(text: str) -> float:
     return value
 
 
-def _positive(unit: str, allow_none: bool = False) -> Callable[[str], float | None]:
+def _positive(unit: str, allow_none: bool = False, bounds: tuple[float, float] | None = None
+              ) -> Callable[[str], float | None]:
+    """A type for a number > 0 in ``unit``, within ``bounds`` if given (a physically
+    sensible range, so that squares of it stay finite), or 'none' if ``allow_none``."""
     def convert(text: str) -> float | None:
         if allow_none and text.strip().lower() == "none":
             return None
         value = _number(text)
         if value <= 0:
             raise argparse.ArgumentTypeError(f"must be > 0 {unit}; got {text!r}".rstrip())
+        if bounds is not None:
+            _check_range(text, value, bounds, unit)
         return value
 
     convert.__name__ = "positive number"
     return convert
 
 
-def _non_negative(text: str) -> float:
-    value = _number(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0; got {text!r}")
-    return value
+def _bounded(low: float, high: float, unit: str = "") -> Callable[[str], float]:
+    """A type for a number in ``[low, high]`` (in ``unit``)."""
+    def convert(text: str) -> float:
+        value = _number(text)
+        _check_range(text, value, (low, high), unit)
+        return value
+
+    convert.__name__ = "number"
+    return convert
+
+
+def _check_range(text: str, value: float, bounds: tuple[float, float], unit: str) -> None:
+    low, high = bounds
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(
+            f"{text} is out of range; expected {low:g} to {high:g} {unit}".rstrip())
+
+
+# Physically sensible ranges of the fit options (units in the names). Squares of any of them
+# stay finite, and the GP layer refuses anything beyond POSITIVE_RANGE by itself.
+_LENGTHSCALE_M = (1e-4, 10.0)
+_STD_DEG = (1e-3, 180.0)
+_STD_OWN_UNITS = (1e-9, 1e9)
+_BETA = (0.0, 10.0)
+_INTERACTION_RADIUS_M = (1e-3, 10.0)
+_BOUNDARY_SPACING_M = (1e-4, 1.0)
+_OBJECT_RADIUS_M = (1e-3, 1.0)
 
 
 def _int_at_least(low: int) -> Callable[[str], int]:
@@ -103,6 +129,8 @@ def _radii(text: str) -> list[float]:
     values = [_number(p) for p in text.split(",")]
     if any(v <= 0 for v in values):
         raise argparse.ArgumentTypeError(f"radii must be > 0 m; got {text!r}")
+    for part, value in zip(text.split(","), values, strict=True):
+        _check_range(part.strip(), value, _OBJECT_RADIUS_M, "m")
     return values
 
 
@@ -141,21 +169,12 @@ def _read_log(path: Path, attribute: str | None = None) -> Any:
 
 
 def _load(path: Path) -> tuple[Any, dict[str, Any]]:
-    """The model at ``path`` and its metadata; any unreadable file is a one-line error."""
-    from ocgp.models import load_model
-    from ocgp.robotlog import model_metadata
+    """The model at ``path`` and its metadata, from one read in which every array is checked:
+    a missing, damaged or altered file is one InvalidInputError naming it and what is wrong
+    (:func:`ocgp.robotlog.load_model_file`)."""
+    from ocgp.robotlog import load_model_file
 
-    if path.is_file() and not zipfile.is_zipfile(path):
-        raise InvalidInputError(f"{path} is not an ocgp model file (expected the .npz written "
-                                "by ocgp fit)")
-    try:
-        return load_model(path), model_metadata(path)
-    except (ValueError, OSError, EOFError, KeyError, zipfile.BadZipFile) as exc:
-        if isinstance(exc, InvalidInputError):
-            raise
-        raise InvalidInputError(f"{path} is not a readable ocgp model file "
-                                f"({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
-                                ) from exc
+    return load_model_file(path)
 
 
 def _check_out(path: Path, overwrite: bool, flag: str) -> None:
@@ -232,7 +251,14 @@ def _hyper(gp: Any, unit_scale: float) -> tuple[str, float, float]:
 # ---------------------------------------------------------------------------- fit
 def _run_fit(args: argparse.Namespace) -> int:
     from ocgp.models import GPDefaults
-    from ocgp.robotlog import DEFAULT_GP, fit_full_state, fit_model, save_model
+    from ocgp.robotlog import (
+        DEFAULT_GP,
+        check_fit_size,
+        fit_full_state,
+        fit_model,
+        peek_rows,
+        save_model,
+    )
 
     out: Path = args.out
     _check_out(out, args.overwrite, "--out")
@@ -240,7 +266,17 @@ def _run_fit(args: argparse.Namespace) -> int:
         _check_out(args.full_state, args.overwrite, "--full-state")
         if args.full_state.resolve() == out.resolve():
             raise InvalidInputError("--full-state must differ from --out")
+    if args.boundary_spacing is not None and args.interaction_radius is None:
+        args.boundary_spacing = None  # boundary samples need an interaction circle
+    size = dict(same_row=args.same_row, stride=args.stride, cli=True,
+                interaction_radius=args.interaction_radius,
+                boundary_spacing=args.boundary_spacing,
+                fit_hyperparameters=args.fit_hyperparameters)
+    peeked = peek_rows(args.log)  # a log too large for the GP fails here, before parsing
+    if peeked is not None:
+        check_fit_size(str(args.log), peeked[0], estimated=not peeked[1], **size)
     log = _read_log(args.log, args.attribute)
+    check_fit_size(str(args.log), log.n_rows, **size)
     if args.object_radius is not None and len(args.object_radius) not in (1, log.n_objects):
         raise InvalidInputError(f"--object-radius has {len(args.object_radius)} values; "
                                 f"{args.log} has {log.n_objects} object(s)")
@@ -250,8 +286,6 @@ def _run_fit(args: argparse.Namespace) -> int:
     noise = args.noise_std if args.noise_std is not None else (
         math.radians(args.noise_std_deg) if angle else DEFAULT_GP.noise_std)
     defaults = GPDefaults(lengthscale=args.lengthscale, signal_std=signal, noise_std=noise)
-    if args.boundary_spacing is not None and args.interaction_radius is None:
-        args.boundary_spacing = None  # boundary samples need an interaction circle
     rng = np.random.default_rng(args.seed)
     model = fit_model(log, defaults=defaults, features=args.features, frame=args.frame,
                       interaction_radius=args.interaction_radius,
@@ -296,6 +330,8 @@ def _run_fit(args: argparse.Namespace) -> int:
 
 def _fit_parser(sub: Any, fmt: type) -> None:
     from ocgp.geometry import FEATURE_DIMS
+    from ocgp.gp.fit import MAX_FIT_POINTS
+    from ocgp.gp.online import MAX_POINTS
 
     p = sub.add_parser(
         "fit", help="learn per-object models from your robot's log (CSV or NPZ)",
@@ -329,35 +365,46 @@ def _fit_parser(sub: Any, fmt: type) -> None:
                    help="pair each row's EE pose with its own object poses (default: with the "
                         "previous row's)")
     p.add_argument("--stride", type=_int_at_least(1), default=1, metavar="N",
-                   help="use every N-th training pair (default: %(default)s)")
+                   help=f"use every N-th training pair; each object's GP holds at most "
+                        f"{MAX_POINTS} points ({MAX_FIT_POINTS} with --fit-hyperparameters), and "
+                        "a longer log is refused before it is read, with the N that fits "
+                        "(default: %(default)s)")
     p.add_argument("--features", choices=sorted(FEATURE_DIMS), default="xy",
                    help="object-centric feature map of the EE pose (default: %(default)s)")
     p.add_argument("--frame", choices=["rest", "pose"], default="rest",
                    help="object frame: rest (tilt undone about the base pivot) or pose (the "
                         "object's current pose) (default: %(default)s)")
-    p.add_argument("--interaction-radius", type=_positive("m", allow_none=True), default=0.10,
-                   metavar="M", help="beyond this distance from an object's axis it is taken as "
-                   "unaffected, in m, or 'none' (default: %(default)s m)")
-    p.add_argument("--boundary-spacing", type=_positive("m", allow_none=True), default=0.01,
-                   metavar="M", help="spacing of known-zero samples on the interaction circle, "
-                   "in m, or 'none' (default: %(default)s m)")
+    p.add_argument("--interaction-radius", default=0.10, metavar="M",
+                   type=_positive("m", allow_none=True, bounds=_INTERACTION_RADIUS_M),
+                   help="beyond this distance from an object's axis it is taken as "
+                   "unaffected, in m (0.001 to 10), or 'none' (default: %(default)s m)")
+    p.add_argument("--boundary-spacing", default=0.01, metavar="M",
+                   type=_positive("m", allow_none=True, bounds=_BOUNDARY_SPACING_M),
+                   help="spacing of known-zero samples on the interaction circle, in m "
+                   "(0.0001 to 1), or 'none' (default: %(default)s m)")
     p.add_argument("--object-radius", type=_radii, default=None, metavar="R[,R...]",
-                   help="base radius of the objects in m, one value or one per object "
-                        "(default: the log's <name>_radius columns, else 0.04 m)")
-    p.add_argument("--lengthscale", type=_positive("m"), default=0.02, metavar="M",
-                   help="RBF lengthscale in m (default: %(default)s m)")
-    p.add_argument("--signal-std-deg", type=_positive("deg"), default=17.0, metavar="DEG",
-                   help="prior std of an unseen angle in deg (default: %(default)s deg)")
-    p.add_argument("--noise-std-deg", type=_positive("deg"), default=0.6, metavar="DEG",
-                   help="observation noise std in deg (default: %(default)s deg)")
-    p.add_argument("--signal-std", type=_positive(""), default=None, metavar="S",
-                   help="prior std in the attribute's own units (rad for angles); overrides "
-                        "--signal-std-deg (default: 0.297 for attributes that are not angles)")
-    p.add_argument("--noise-std", type=_positive(""), default=None, metavar="S",
-                   help="noise std in the attribute's own units; overrides --noise-std-deg "
-                        "(default: 0.0105 for attributes that are not angles)")
-    p.add_argument("--beta", type=_non_negative, default=2.0,
-                   help="upper-bound multiplier of the composition mu + beta*sigma "
+                   help="base radius of the objects in m (0.001 to 1), one value or one per "
+                        "object (default: the log's <name>_radius columns, else 0.04 m)")
+    p.add_argument("--lengthscale", type=_positive("m", bounds=_LENGTHSCALE_M), default=0.02,
+                   metavar="M", help="RBF lengthscale in m (0.0001 to 10) (default: "
+                   "%(default)s m)")
+    p.add_argument("--signal-std-deg", type=_positive("deg", bounds=_STD_DEG), default=17.0,
+                   metavar="DEG", help="prior std of an unseen angle in deg (0.001 to 180) "
+                   "(default: %(default)s deg)")
+    p.add_argument("--noise-std-deg", type=_positive("deg", bounds=_STD_DEG), default=0.6,
+                   metavar="DEG", help="observation noise std in deg (0.001 to 180) (default: "
+                   "%(default)s deg)")
+    p.add_argument("--signal-std", type=_positive("", bounds=_STD_OWN_UNITS), default=None,
+                   metavar="S",
+                   help="prior std in the attribute's own units (rad for angles; 1e-9 to 1e9); "
+                        "overrides --signal-std-deg (default: 0.297 for attributes that are "
+                        "not angles)")
+    p.add_argument("--noise-std", type=_positive("", bounds=_STD_OWN_UNITS), default=None,
+                   metavar="S",
+                   help="noise std in the attribute's own units (1e-9 to 1e9); overrides "
+                        "--noise-std-deg (default: 0.0105 for attributes that are not angles)")
+    p.add_argument("--beta", type=_bounded(*_BETA), default=2.0,
+                   help="upper-bound multiplier of the composition mu + beta*sigma (0 to 10) "
                         "(default: %(default)s)")
     p.add_argument("--fit-hyperparameters", action="store_true",
                    help="maximum-likelihood hyperparameters per object after learning "

@@ -14,11 +14,16 @@ Interaction radius: when set, the object is taken as unaffected by the robot bey
 distance of its axis (the paper's assumption that the robot, not other objects, causes what is
 measured): points beyond it are not learnt, and predictions there are angle 0 with zero
 variance. ``interaction_radius=None`` keeps the paper's plain behaviour.
+
+Files: each model's ``save`` writes one ``.npz`` of plain arrays (no pickle) with a
+``format_version`` (:data:`FORMAT_VERSION`); :func:`load_model` checks everything it reads
+and refuses a damaged or altered file with one line naming it and what is wrong.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, NamedTuple
@@ -26,21 +31,41 @@ from typing import Literal, NamedTuple
 import numpy as np
 
 from ocgp.errors import InvalidInputError, describe
-from ocgp.geometry import check_pose, feature_dim, features, rest_pose, to_object_frame
+from ocgp.geometry import (
+    FEATURE_DIMS,
+    check_pose,
+    feature_dim,
+    features,
+    rest_pose,
+    to_object_frame,
+)
 from ocgp.gp import RBF, OnlineGP
+from ocgp.gp.kernels import POSITIVE_RANGE
+from ocgp.gp.online import Record, read_npz
 
 __all__ = [
+    "FORMAT_VERSION",
     "CompositePrediction",
     "FullStateModel",
     "GPDefaults",
     "MultiObjectModel",
     "ObjectCentricModel",
+    "boundary_count",
     "initial_robot_poses",
     "load_model",
+    "model_from_arrays",
+    "read_model_file",
 ]
 
 Frame = Literal["rest", "pose"]
 ObjectState = Literal["xy", "xyz", "pose"]
+
+FORMAT_VERSION = 1
+"""Version of the model file format, saved as ``format_version``. Files written before it
+existed have none; they load if they are otherwise valid. A newer version is refused."""
+
+_SCALE_RANGE = tuple(math.sqrt(v) for v in POSITIVE_RANGE)
+"""Range of a standard deviation or lengthscale: its square stays in the GP's range."""
 
 
 @dataclass(frozen=True)
@@ -56,15 +81,40 @@ class GPDefaults:
     signal_std: float = 0.3
     noise_std: float = float(np.deg2rad(0.5))
 
+    def __post_init__(self) -> None:
+        lo, hi = _SCALE_RANGE
+        for name in ("lengthscale", "signal_std", "noise_std"):
+            value = getattr(self, name)
+            try:
+                number = float(value)
+            except (TypeError, ValueError):
+                raise InvalidInputError(
+                    f"GPDefaults.{name} must be a number; got {describe(value)}") from None
+            if not lo <= number <= hi:  # also refuses NaN
+                raise InvalidInputError(
+                    f"GPDefaults.{name}={number!r} is out of range; expected {lo:g} to {hi:g} "
+                    "(so that its square stays finite)")
+
     def make_gp(self, input_dim: int) -> OnlineGP:
-        """A fresh zero-mean :class:`OnlineGP` with these hyperparameters."""
+        """A fresh zero-mean :class:`OnlineGP` with these hyperparameters.
+
+        Hyperparameter fitting searches lengthscales of 1 mm to 1 m, signal variances of
+        1e-4 to 4 and noise variances of 1e-8 to 0.1, each widened to include the value given.
+        """
+        ls, var, noise = float(self.lengthscale), self.signal_std**2, self.noise_std**2
         return OnlineGP(
-            RBF(lengthscale=self.lengthscale, variance=self.signal_std**2,
-                lengthscale_bounds=(1e-3, 1.0), variance_bounds=(1e-4, 4.0)),
-            noise_variance=self.noise_std**2,
-            noise_variance_bounds=(1e-8, 1e-1),
+            RBF(lengthscale=ls, variance=var, lengthscale_bounds=(min(1e-3, ls), max(1.0, ls)),
+                variance_bounds=(min(1e-4, var), max(4.0, var))),
+            noise_variance=noise,
+            noise_variance_bounds=(min(1e-8, noise), max(1e-1, noise)),
             input_dim=input_dim,
         )
+
+
+def boundary_count(interaction_radius: float, spacing: float) -> int:
+    """How many known-zero samples :meth:`ObjectCentricModel.initialise_boundary` puts on an
+    interaction circle of this radius (m) at this spacing (m): at least 8."""
+    return max(8, int(np.ceil(2 * np.pi * interaction_radius / spacing)))
 
 
 def _angles(value: object, n: int, name: str) -> np.ndarray:
@@ -229,7 +279,7 @@ class ObjectCentricModel:
         if not spacing > 0:
             raise InvalidInputError(f"spacing must be > 0 m; got {spacing!r}")
         r = self.interaction_radius
-        count = max(8, int(np.ceil(2 * np.pi * r / spacing)))
+        count = boundary_count(r, spacing)
         angle = np.arange(count) * (2 * np.pi / count)
         local = np.zeros((count, 7))
         local[:, 0], local[:, 1], local[:, 2], local[:, 6] = (r * np.cos(angle),
@@ -275,6 +325,7 @@ class ObjectCentricModel:
         arrays = {f"gp/{k}": v for k, v in self.gp.to_arrays().items()}
         arrays.update(
             kind=np.array("object_centric"),
+            format_version=np.array(FORMAT_VERSION),
             features=np.array(self.features),
             frame=np.array(self.frame),
             object_radius=np.array(self.object_radius),
@@ -287,21 +338,23 @@ class ObjectCentricModel:
         return arrays
 
     @classmethod
-    def from_arrays(cls, data: dict[str, np.ndarray], source: str = "arrays") -> ObjectCentricModel:
-        gp = OnlineGP.from_arrays(
-            {k[3:]: v for k, v in data.items() if k.startswith("gp/")}, source=source
-        )
-        radius = float(data["interaction_radius"])
-        model = cls(
-            gp,
-            features=str(data["features"]),
-            frame=str(data["frame"]),  # type: ignore[arg-type]
-            object_radius=float(data["object_radius"]),
-            base_offset=float(data["base_offset"]),
-            interaction_radius=None if np.isnan(radius) else radius,
-        )
-        if "counts" in data:
-            model.n_observed, model.n_skipped = (int(v) for v in data["counts"])
+    def from_arrays(cls, data: Mapping[str, np.ndarray], source: str = "arrays", *,
+                    prefix: str = "") -> ObjectCentricModel:
+        """Rebuild a model from :meth:`to_arrays`, checking every array (InvalidInputError
+        naming ``source`` and the key, ``prefix + key`` in the file)."""
+        rec = _model_record(data, source, prefix, "object_centric")
+        feats = rec.text("features", sorted(FEATURE_DIMS))
+        frame = rec.text("frame", ("rest", "pose"))
+        object_radius = rec.number("object_radius", positive=True)
+        base_offset = rec.number("base_offset")
+        radius = rec.number("interaction_radius", positive=True, allow_nan=True)
+        counts = rec.array("counts", (2,), integer=True, low=0) if "counts" in rec else None
+        gp = OnlineGP.from_arrays(_part(data, "gp/"), source=source, prefix=f"{prefix}gp/")
+        with rec.checking():
+            model = cls(gp, feats, frame, object_radius,  # type: ignore[arg-type]
+                        base_offset, None if math.isnan(radius) else radius)
+        if counts is not None:
+            model.n_observed, model.n_skipped = (int(v) for v in counts)
         return model
 
     def save(self, path: str | Path) -> None:
@@ -444,6 +497,7 @@ class MultiObjectModel:
     def to_arrays(self) -> dict[str, np.ndarray]:
         arrays: dict[str, np.ndarray] = {
             "kind": np.array("multi_object"),
+            "format_version": np.array(FORMAT_VERSION),
             "n_objects": np.array(self.n_objects),
             "beta": np.array(self.beta),
             "update_radius": np.array(np.nan if self.update_radius is None
@@ -457,22 +511,30 @@ class MultiObjectModel:
         return arrays
 
     @classmethod
-    def from_arrays(cls, data: dict[str, np.ndarray], source: str = "arrays") -> MultiObjectModel:
-        n = int(data["n_objects"])
-        models = [
-            ObjectCentricModel.from_arrays(
-                {k[len(f"obj{i}/"):]: v for k, v in data.items() if k.startswith(f"obj{i}/")},
-                source=f"{source} (object {i})",
-            )
-            for i in range(n)
-        ]
-        radius = float(data["update_radius"])
-        model = cls(models, beta=float(data["beta"]),
-                    update_radius=None if np.isnan(radius) else radius,
-                    far_keep_every=int(data["far_keep_every"]),
-                    zero_angle_tol=float(data["zero_angle_tol"]))
-        if "far_counts" in data:
-            model._far_counts = np.asarray(data["far_counts"], dtype=np.int64).copy()
+    def from_arrays(cls, data: Mapping[str, np.ndarray], source: str = "arrays", *,
+                    prefix: str = "") -> MultiObjectModel:
+        """Rebuild a model from :meth:`to_arrays`, checking every array (InvalidInputError
+        naming ``source`` and the key, ``prefix + key`` in the file)."""
+        rec = _model_record(data, source, prefix, "multi_object")
+        n = int(rec.number("n_objects", integer=True, low=1))
+        absent = next((i for i in range(min(n, len(data) + 1)) if f"obj{i}/kind" not in data),
+                      None)
+        if absent is not None:
+            rec.fail(f"{rec.name('n_objects')} is {n} but there are no arrays "
+                     f"{rec.name(f'obj{absent}/...')} for object {absent}")
+        beta = rec.number("beta", low=0.0)
+        radius = rec.number("update_radius", positive=True, allow_nan=True)
+        far_keep_every = int(rec.number("far_keep_every", integer=True, low=0))
+        zero_angle_tol = rec.number("zero_angle_tol", low=0.0)
+        far_counts = (rec.array("far_counts", (n,), integer=True, low=0)
+                      if "far_counts" in rec else None)
+        models = [ObjectCentricModel.from_arrays(_part(data, f"obj{i}/"), source,
+                                                 prefix=f"{prefix}obj{i}/") for i in range(n)]
+        with rec.checking():
+            model = cls(models, beta=beta, update_radius=None if math.isnan(radius) else radius,
+                        far_keep_every=far_keep_every, zero_angle_tol=zero_angle_tol)
+        if far_counts is not None:
+            model._far_counts = far_counts
         return model
 
     def save(self, path: str | Path) -> None:
@@ -551,33 +613,68 @@ class FullStateModel:
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         arrays = {f"gp/{k}": v for k, v in self.gp.to_arrays().items()}
-        arrays.update(kind=np.array("full_state"), n_objects=np.array(self.n_objects),
+        arrays.update(kind=np.array("full_state"), format_version=np.array(FORMAT_VERSION),
+                      n_objects=np.array(self.n_objects),
                       object_state=np.array(self.object_state),
                       robot_state=np.array(self.robot_state))
         return arrays
 
     @classmethod
-    def from_arrays(cls, data: dict[str, np.ndarray], source: str = "arrays") -> FullStateModel:
-        gp = OnlineGP.from_arrays(
-            {k[3:]: v for k, v in data.items() if k.startswith("gp/")}, source=source
-        )
-        return cls(int(data["n_objects"]), gp, str(data["object_state"]),  # type: ignore[arg-type]
-                   str(data["robot_state"]))  # type: ignore[arg-type]
+    def from_arrays(cls, data: Mapping[str, np.ndarray], source: str = "arrays", *,
+                    prefix: str = "") -> FullStateModel:
+        """Rebuild a model from :meth:`to_arrays`, checking every array (InvalidInputError
+        naming ``source`` and the key, ``prefix + key`` in the file)."""
+        rec = _model_record(data, source, prefix, "full_state")
+        n = int(rec.number("n_objects", integer=True, low=1))
+        object_state = rec.text("object_state", sorted(_STATE_DIMS))
+        robot_state = rec.text("robot_state", ("xy", "xyz"))
+        gp = OnlineGP.from_arrays(_part(data, "gp/"), source=source, prefix=f"{prefix}gp/")
+        with rec.checking():
+            return cls(n, gp, object_state, robot_state)  # type: ignore[arg-type]
 
     def save(self, path: str | Path) -> None:
         np.savez_compressed(path, **self.to_arrays())
 
 
-def load_model(path: str | Path) -> MultiObjectModel | FullStateModel | ObjectCentricModel:
-    """Load any model written by a ``save`` method (``.npz``, no pickle)."""
-    path = Path(path)
-    if not path.is_file():
-        raise InvalidInputError(f"model file {path} does not exist")
-    with np.load(path, allow_pickle=False) as npz:
-        data = {k: npz[k] for k in npz.files}
-    kind = str(data.get("kind", ""))
-    loaders = {"multi_object": MultiObjectModel, "full_state": FullStateModel,
-               "object_centric": ObjectCentricModel}
-    if kind not in loaders:
-        raise InvalidInputError(f"{path} is not an ocgp model file (kind={kind!r})")
-    return loaders[kind].from_arrays(data, source=str(path))
+Model = MultiObjectModel | FullStateModel | ObjectCentricModel
+_KINDS: dict[str, type[MultiObjectModel] | type[FullStateModel] | type[ObjectCentricModel]] = {
+    "multi_object": MultiObjectModel, "full_state": FullStateModel,
+    "object_centric": ObjectCentricModel}
+
+
+def _part(data: Mapping[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:
+    """The arrays of ``data`` under ``prefix``, with the prefix taken off their keys."""
+    return {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}
+
+
+def _model_record(data: Mapping[str, np.ndarray], source: str, prefix: str, kind: str) -> Record:
+    """A :class:`Record` of a saved model of ``kind``, its kind and format version checked."""
+    rec = Record(data, source, prefix)
+    rec.version(FORMAT_VERSION)
+    rec.text("kind", (kind,))
+    return rec
+
+
+def read_model_file(path: str | Path) -> dict[str, np.ndarray]:
+    """Every array of the model file at ``path``, read with the checks of
+    :func:`ocgp.gp.online.read_npz` (missing, not an archive, truncated, corrupt, pickled)."""
+    return read_npz(path, "an ocgp model file", "re-create it with ocgp fit")
+
+
+def model_from_arrays(data: Mapping[str, np.ndarray], source: str = "arrays") -> Model:
+    """The model saved in ``data`` (the arrays of a model file), of whichever kind it is."""
+    rec = Record(data, source)
+    if "kind" not in rec:
+        rec.fail("no array 'kind'; not an ocgp model file (expected the .npz written by "
+                 "ocgp fit or a model's save)")
+    return _KINDS[rec.text("kind", tuple(_KINDS))].from_arrays(data, source)
+
+
+def load_model(path: str | Path) -> Model:
+    """Load any model written by a ``save`` method (``.npz``, no pickle).
+
+    A missing, damaged or altered file raises one InvalidInputError naming it and what is
+    wrong: not an archive, truncated or corrupt, pickled, a missing key, a wrong dtype or
+    shape, NaN or inf, an unknown format version, or a GP whose factor does not fit its data.
+    """
+    return model_from_arrays(read_model_file(path), str(path))

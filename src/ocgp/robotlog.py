@@ -13,6 +13,10 @@ chose the move), so the training pairs are ``(ee_poses[k], object_poses[k - 1], 
 ``k >= 1`` (:meth:`RobotLog.pairs`). For logs whose rows already hold the pre-move object poses,
 ``same_row=True`` pairs each row with its own object poses instead.
 
+Size: each object's GP holds at most :data:`ocgp.gp.online.MAX_POINTS` points.
+:func:`check_fit_size` refuses a log that would give it more, from the row count alone, before
+anything is allocated; :func:`peek_rows` gives that count without parsing the file.
+
 Example::
 
     log = read_log("episode.csv")
@@ -25,7 +29,10 @@ from __future__ import annotations
 import csv
 import math
 import re
+import struct
 import warnings
+import zipfile
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,22 +41,42 @@ from typing import Any
 import numpy as np
 
 from ocgp.errors import InvalidInputError, LogFormatError, describe
-from ocgp.models import FullStateModel, GPDefaults, MultiObjectModel, ObjectCentricModel
+from ocgp.gp import fit as gp_fit
+from ocgp.gp import online as gp_online
+from ocgp.gp.online import Record, npz_shapes, read_npz
+from ocgp.models import (
+    FullStateModel,
+    GPDefaults,
+    Model,
+    MultiObjectModel,
+    ObjectCentricModel,
+    boundary_count,
+    model_from_arrays,
+    read_model_file,
+)
 
 __all__ = [
     "DEFAULT_GP",
+    "FORMAT_VERSION",
     "LogRepairWarning",
     "POSE_SUFFIXES",
     "RobotLog",
+    "check_fit_size",
     "fit_full_state",
     "fit_model",
+    "load_model_file",
     "log_columns",
     "model_metadata",
     "observe_log",
+    "peek_rows",
     "read_log",
     "save_model",
     "write_log",
 ]
+
+FORMAT_VERSION = 1
+"""Version of the log format: the ``format_version`` array of an NPZ log, or a CSV comment
+line ``# format_version: 1``. Logs without one read as version 1; newer ones are refused."""
 
 POSE_SUFFIXES = ("x", "y", "z", "qx", "qy", "qz", "qw")
 """Column suffixes of a pose group: position (m) and scalar-last quaternion."""
@@ -265,8 +292,7 @@ class RobotLog:
         already hold the object poses from before the move). ``stride`` keeps every
         ``stride``-th pair (for logs recorded faster than the robot moves).
         """
-        if isinstance(stride, bool) or not isinstance(stride, int | np.integer) or stride < 1:
-            raise InvalidInputError(f"stride must be an integer >= 1; got {describe(stride)}")
+        _check_stride(stride)
         if same_row:
             robot, objects, values = self.ee_poses, self.object_poses, self.values
         else:
@@ -287,6 +313,11 @@ class RobotLog:
             return self.n_rows + int(k)
         raise InvalidInputError(f"row {k} is out of range; {self.source} has {self.n_rows} rows "
                                 f"(1..{self.n_rows}, or -1 for the last)")
+
+
+def _check_stride(stride: object) -> None:
+    if isinstance(stride, bool) or not isinstance(stride, int | np.integer) or stride < 1:
+        raise InvalidInputError(f"stride must be an integer >= 1; got {describe(stride)}")
 
 
 def _where(r: int, lines: Sequence[int] | None) -> str:
@@ -418,14 +449,17 @@ def _read_csv(path: Path, attribute: str | None) -> RobotLog:
                 if not cells or all(not c.strip() for c in cells):
                     continue
                 if cells[0].lstrip().startswith("#"):
+                    _check_csv_version(",".join(cells), src, reader.line_num)
                     continue
                 if header is None:
                     header = [c.strip() for c in cells]
                     continue
                 if len(cells) != len(header):
+                    line = reader.line_num
+                    cut = " (the file ends there: was it cut short?)" if _at_end(reader) else ""
                     raise LogFormatError(
-                        f"{src}: row {len(rows) + 1} (line {reader.line_num}) has {len(cells)} "
-                        f"cells; the header has {len(header)} columns")
+                        f"{src}: row {len(rows) + 1} (line {line}) has {len(cells)} cells; the "
+                        f"header has {len(header)} columns{cut}")
                 rows.append(cells)
                 lines.append(reader.line_num)
     except (UnicodeDecodeError, csv.Error) as exc:
@@ -477,6 +511,32 @@ def _read_csv(path: Path, attribute: str | None) -> RobotLog:
     return log
 
 
+def _at_end(reader: Any) -> bool:
+    """Whether the CSV ``reader`` has no row left (a damaged rest counts as a row)."""
+    try:
+        return next(reader, None) is None
+    except (csv.Error, UnicodeDecodeError):
+        return False
+
+
+_VERSION_COMMENT = re.compile(r"^#\s*format_version\s*[:=]\s*(\S*)\s*$")
+
+
+def _check_csv_version(comment: str, src: str, line: int) -> None:
+    """Refuse a CSV log whose ``# format_version: N`` comment names a version this ocgp does
+    not read (other comments are skipped)."""
+    match = _VERSION_COMMENT.match(comment.strip())
+    if match is None:
+        return
+    text = match.group(1)
+    if not text.isdigit() or not 1 <= int(text) <= FORMAT_VERSION:
+        newer = text.isdigit() and int(text) > FORMAT_VERSION
+        raise LogFormatError(
+            f"{src}: line {line} gives format_version {text!r}; "
+            + (f"newer than this ocgp reads (up to {FORMAT_VERSION}); upgrade ocgp" if newer
+               else f"expected an integer 1 to {FORMAT_VERSION}"))
+
+
 def _numbers(rows: list[list[str]], order: list[int], header: list[str], lines: list[int],
              src: str) -> np.ndarray:
     """The cells of columns ``order`` as floats; the first non-number is named."""
@@ -502,33 +562,115 @@ _NPZ_REQUIRED = ("t", "ee_poses", "object_poses", "values", "object_names")
 
 
 def _read_npz(path: Path, attribute: str | None) -> RobotLog:
+    """An NPZ log: the archive checked by :func:`~ocgp.gp.online.read_npz` (truncated,
+    corrupt, pickled), each array's dtype and the format version here, shapes and values by
+    :class:`RobotLog` (with rows and columns named)."""
     src = str(path)
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            data = {k: npz[k] for k in npz.files}
-    except ValueError as exc:
-        raise LogFormatError(f"{src}: not a plain .npz log ({str(exc).splitlines()[0]}); "
-                             "arrays must not need pickle") from exc
-    except (OSError, EOFError) as exc:
-        raise LogFormatError(f"{src}: not a readable .npz file ({exc})") from exc
+    data = read_npz(path, "a robot log", "re-export the log", error=LogFormatError)
+    rec = Record(data, src, error=LogFormatError)
+    rec.version(FORMAT_VERSION)
     missing = [k for k in _NPZ_REQUIRED if k not in data]
     if missing:
         raise LogFormatError(f"{src}: missing array(s) {', '.join(missing)}; expected "
                              f"{', '.join(_NPZ_REQUIRED)} (and optional attribute, object_radii)")
-    known = set(_NPZ_REQUIRED) | {"attribute", "object_radii"}
+    known = set(_NPZ_REQUIRED) | {"attribute", "object_radii", "format_version"}
     ignored = sorted(set(data) - known)
     if ignored:
         warnings.warn(f"{src}: ignored array(s) {', '.join(ignored)}", LogRepairWarning,
                       stacklevel=3)
-    stored = str(data["attribute"]) if "attribute" in data else DEFAULT_ATTRIBUTE
+    stored = rec.text("attribute") if "attribute" in data else DEFAULT_ATTRIBUTE
     if attribute is not None and attribute != stored:
         raise LogFormatError(f"{src}: holds attribute {stored!r}, not {attribute!r}")
-    radii = data.get("object_radii")
+    names = rec.get("object_names")
+    if names.dtype.kind != "U":
+        rec.fail(f"array 'object_names' has dtype {names.dtype}; expected strings (one name "
+                 "per object)")
+    radii = rec.numeric("object_radii") if "object_radii" in data else None
     if radii is not None and radii.size and np.all(np.isnan(radii)):
         radii = None
-    return RobotLog(data["t"], data["ee_poses"], data["object_poses"], data["values"],
-                    [str(v) for v in np.asarray(data["object_names"]).reshape(-1)],
+    return RobotLog(*(rec.numeric(k) for k in ("t", "ee_poses", "object_poses", "values")),
+                    [str(v) for v in names.reshape(-1)],
                     attribute=stored, object_radii=radii, source=src)
+
+
+# ---------------------------------------------------------------------------- size
+_COUNT_BYTES = 256 * 2**20
+"""CSV logs up to this size have their lines counted; larger ones are estimated."""
+_PEEK_BYTES = 2**20
+
+
+def peek_rows(path: str | Path) -> tuple[int, bool] | None:
+    """How many data rows the log at ``path`` has, found without parsing it, and whether
+    that is a count (True) or an estimate (False). Fast for any size (a fraction of a second).
+
+    A CSV log of up to 256 MiB has its lines counted (an upper bound: comment and blank
+    lines count too); a larger one is estimated from the length of its first lines. An NPZ
+    log's rows are read from the header of its ``t`` array. None when the file cannot be
+    peeked at; reading it then says what is wrong.
+    """
+    path = Path(path)
+    try:
+        if path.suffix.lower() == ".npz":
+            shape = npz_shapes(path).get("t")
+            return (int(shape[0]), True) if shape is not None and len(shape) == 1 else None
+        size = path.stat().st_size
+        with open(path, "rb") as fh:
+            if size <= _COUNT_BYTES:
+                lines, last = 0, b"\n"
+                for chunk in iter(lambda: fh.read(2**23), b""):
+                    lines, last = lines + chunk.count(b"\n"), chunk[-1:]
+                return max(0, lines + (last != b"\n") - 1), True  # minus the header
+            head = fh.read(_PEEK_BYTES)
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error, struct.error):
+        return None
+    complete = head[: head.rfind(b"\n") + 1]
+    if complete.count(b"\n") < 2:
+        return None
+    return max(0, int(size * complete.count(b"\n") / len(complete)) - 1), False
+
+
+def check_fit_size(source: str, n_rows: int, *, same_row: bool = False, stride: int = 1,
+                   interaction_radius: float | None = None,
+                   boundary_spacing: float | None = None, fit_hyperparameters: bool = False,
+                   estimated: bool = False, cli: bool = False) -> None:
+    """Raise, before anything is allocated, if a log of ``n_rows`` rows would give one
+    object's GP more points than it may hold.
+
+    Each object's GP gets at most every training pair (:meth:`RobotLog.pairs` after
+    ``stride``; which pairs fall within the interaction radius is known only after reading)
+    plus the boundary samples on its interaction circle. The limit is
+    :data:`ocgp.gp.online.MAX_POINTS`, or :data:`ocgp.gp.fit.MAX_FIT_POINTS` when fitting
+    hyperparameters. The message says which stride would fit, as the CLI option if ``cli``;
+    ``estimated`` marks ``n_rows`` as an estimate (:func:`peek_rows`).
+    """
+    _check_stride(stride)
+    limit = gp_fit.MAX_FIT_POINTS if fit_hyperparameters else gp_online.MAX_POINTS
+    boundary = (boundary_count(interaction_radius, boundary_spacing)
+                if interaction_radius is not None and boundary_spacing is not None else 0)
+    pairs = max(0, n_rows - (0 if same_row else 1))
+    points = -(-pairs // stride) + boundary
+    if points <= limit:
+        return
+    flag = {"stride": "--stride ", "spacing": "--boundary-spacing ",
+            "fit": "--fit-hyperparameters"} if cli else {
+            "stride": "stride=", "spacing": "boundary_spacing=", "fit": "fit_hyperparameters"}
+    over = (f"over the limit of {limit:,} points per GP"
+            + (f" for {flag['fit']}" if fit_hyperparameters else ""))
+    if boundary * 2 > limit:
+        spacing = 2 * math.pi * float(interaction_radius or 0.0) / (limit // 2)
+        raise InvalidInputError(
+            f"{boundary:,} boundary samples on each interaction circle alone are {over}; use "
+            f"{flag['spacing']}{spacing:.2g} or more")
+    need = -(-pairs // (limit - boundary))
+    instead = (f" or leave out {flag['fit']}" if fit_hyperparameters
+               and points <= gp_online.MAX_POINTS else " or the bounded-cost GP once it exists")
+    what = f"{'about ' if estimated else ''}{n_rows:,} rows"
+    parts = f"{-(-pairs // stride):,} training pairs" + (
+        f" (one in {stride})" if stride > 1 else "") + (
+        f" + {boundary:,} boundary samples" if boundary else "")
+    raise InvalidInputError(
+        f"{source} has {what}: each object's GP would get up to {points:,} points ({parts}), "
+        f"{over}; use {flag['stride']}{need}{instead}")
 
 
 # ---------------------------------------------------------------------------- writing
@@ -552,7 +694,8 @@ def write_log(log: RobotLog, path: str | Path) -> Path:
     if suffix == ".npz":
         arrays: dict[str, np.ndarray] = dict(
             t=log.t, ee_poses=log.ee_poses, object_poses=log.object_poses, values=log.values,
-            object_names=np.array(log.object_names, dtype=str), attribute=np.array(log.attribute))
+            object_names=np.array(log.object_names, dtype=str), attribute=np.array(log.attribute),
+            format_version=np.array(FORMAT_VERSION))
         if log.object_radii is not None:
             arrays["object_radii"] = log.object_radii
         with atomic_open(path, "wb") as fh:
@@ -657,6 +800,9 @@ def fit_model(
             object with at least :data:`MIN_FIT_POINTS` logged points in range.
         n_restarts, rng: restarts of that fit and their random starts.
     """
+    check_fit_size(log.source, log.n_rows, same_row=same_row, stride=stride,
+                   interaction_radius=interaction_radius, boundary_spacing=boundary_spacing,
+                   fit_hyperparameters=fit_hyperparameters)
     radii = _radii(log, object_radii)
     model = MultiObjectModel.build(log.n_objects, radii, defaults or DEFAULT_GP,
                                    features=features, frame=frame,  # type: ignore[arg-type]
@@ -691,6 +837,8 @@ def fit_full_state(
 ) -> FullStateModel:
     """The paper's baseline on ``log``: one GP on the robot's and all objects' world states,
     learning the largest value of each row."""
+    check_fit_size(log.source, log.n_rows, same_row=same_row, stride=stride,
+                   fit_hyperparameters=fit_hyperparameters)
     model = FullStateModel(log.n_objects, object_state=object_state)  # type: ignore[arg-type]
     model.gp = (defaults or DEFAULT_GP).make_gp(model.input_dim)
     observe_log(model, log, same_row, stride)
@@ -741,15 +889,61 @@ def save_model(model: Any, path: str | Path, log: RobotLog | None = None,
 
 
 def model_metadata(path: str | Path) -> dict[str, Any]:
-    """The ``meta/...`` arrays :func:`save_model` stored with a model (``{}`` if none)."""
-    with np.load(Path(path), allow_pickle=False) as npz:
-        meta = {k[len(META):]: npz[k] for k in npz.files if k.startswith(META)}
+    """The ``meta/...`` arrays :func:`save_model` stored with a model (``{}`` if none),
+    checked like the model (:func:`load_model_file` reads both at once)."""
+    return _metadata(_meta_record(read_model_file(path), str(path)))
+
+
+def load_model_file(path: str | Path) -> tuple[Model, dict[str, Any]]:
+    """The model at ``path`` (:func:`ocgp.models.load_model`) and its metadata
+    (:func:`model_metadata`), from one read of the file; every array checked, and the
+    metadata's objects must be the model's."""
+    data = read_model_file(path)
+    model = model_from_arrays(data, str(path))
+    rec = _meta_record(data, str(path))
+    meta = _metadata(rec)
+    n = int(getattr(model, "n_objects", 1))
+    if "N" in rec.sizes and rec.sizes["N"][0] != n:
+        size, key = rec.sizes["N"]
+        rec.fail(f"array {rec.name(key)} describes {size} object(s) but the model has {n}")
+    return model, meta
+
+
+_META_KINDS: dict[str, tuple[str, tuple[int | str, ...]]] = {
+    "object_names": ("texts", ("N",)), "attribute": ("text", ()), "log": ("text", ()),
+    "pairing": ("text", ()), "ee_height": ("number", ()), "object_radii": ("array", ("N",)),
+    "object_poses": ("array", ("N", 7)), "values": ("array", ("N",)),
+    "ee_path": ("array", ("k", 2)),
+}
+"""What each metadata array of :func:`save_model` must be: accessor and shape."""
+
+
+def _meta_record(data: dict[str, np.ndarray], source: str) -> Record:
+    """A :class:`Record` of the ``meta/...`` arrays of a model file's ``data``."""
+    return Record({k[len(META):]: v for k, v in data.items() if k.startswith(META)}, source,
+                  META)
+
+
+def _metadata(rec: Record) -> dict[str, Any]:
+    """The metadata arrays of a model file (:func:`_meta_record`): strings as ``str`` or
+    lists of them, scalars as floats; the known ones checked (dtype, shape, finite values,
+    positive radii, object counts that agree)."""
     out: dict[str, Any] = {}
-    for key, value in meta.items():
-        if value.dtype.kind == "U":
-            out[key] = str(value) if value.ndim == 0 else [str(v) for v in value]
-        elif value.ndim == 0:
-            out[key] = float(value)
+    for key in sorted(rec.data):
+        kind, shape = _META_KINDS.get(key, ("", ()))
+        if kind == "texts":
+            out[key] = rec.texts(key, shape)
+        elif kind == "text":
+            out[key] = rec.text(key)
+        elif kind == "number":
+            out[key] = rec.number(key)
+        elif kind == "array":
+            out[key] = rec.array(key, shape)
+            if key == "object_radii" and np.any(out[key] <= 0):
+                rec.fail(f"array {rec.name(key)} is {describe(out[key])}; expected radii > 0 m")
         else:
-            out[key] = value
+            value = rec.get(key)
+            out[key] = (value.tolist() if value.dtype.kind == "U" and value.ndim else
+                        str(value) if value.dtype.kind == "U" else
+                        float(value) if value.ndim == 0 else value)
     return out

@@ -19,9 +19,26 @@ from ocgp.gp.kernels import RBF
 if TYPE_CHECKING:
     from ocgp.gp.online import OnlineGP
 
-__all__ = ["FitResult", "fit_hyperparameters", "log_marginal_likelihood"]
+__all__ = ["MAX_FIT_POINTS", "FitResult", "fit_hyperparameters", "log_marginal_likelihood"]
 
 _LOG_2PI = float(np.log(2.0 * np.pi))
+
+MAX_FIT_POINTS = 5_000
+"""Most points hyperparameters are fitted to. Each evaluation of the likelihood gradient
+holds about ``(5 + p) n^2`` doubles (p = number of kernel parameters: 1.6 GB at this size)
+and costs ``O(n^3)``; fit on a subsample beyond it."""
+
+
+def _check_fit_size(n: int, p: int) -> None:
+    """Raise before allocating if fitting to ``n`` points (``p`` kernel parameters) is over
+    :data:`MAX_FIT_POINTS`."""
+    if n > MAX_FIT_POINTS:
+        gb = (5 + p) * n * n * 8 / 1e9
+        raise InvalidInputError(
+            f"fitting hyperparameters to {n:,} points is over the limit of {MAX_FIT_POINTS:,} "
+            f"(each step would need about {gb:.1f} GB and O(n^3) time); fit on a subsample "
+            "(e.g. every k-th point: ocgp fit --stride) and keep those hyperparameters"
+        )
 
 
 def log_marginal_likelihood(
@@ -42,6 +59,7 @@ def log_marginal_likelihood(
     n = X.shape[0]
     if n == 0:
         return 0.0, np.zeros(theta.size)
+    _check_fit_size(n, k.n_params)
     K = k(X)
     Ky = K + noise * np.eye(n)
     if jitter is not None:
@@ -81,6 +99,7 @@ def fit_hyperparameters(
         raise InvalidInputError(f"n_restarts must be >= 0; got {n_restarts}")
     if gp.n == 0:
         raise InvalidInputError("cannot fit hyperparameters of a GP with no data; add points first")
+    _check_fit_size(gp.n, gp.kernel.n_params)
     gp._sync()
     rng = np.random.default_rng(rng)
     bounds = gp.bounds

@@ -11,13 +11,29 @@ from scipy.spatial.distance import cdist
 
 from ocgp.errors import InvalidInputError, describe
 
-__all__ = ["RBF"]
+__all__ = ["POSITIVE_RANGE", "RBF"]
 
 Bounds = tuple[float, float]
 
+POSITIVE_RANGE = (1e-30, 1e30)
+"""Range of every kernel variance and lengthscale and of the noise variance (and of their
+bounds). Far beyond any physical scale, yet the product or square of two such numbers stays
+finite and normal, so that no kernel or factor entry overflows to inf or underflows to 0."""
+
+
+def check_in_range(values: np.ndarray, name: str) -> None:
+    """Raise naming ``name`` unless every value lies in :data:`POSITIVE_RANGE`."""
+    lo, hi = POSITIVE_RANGE
+    if np.any(values < lo) or np.any(values > hi):
+        raise InvalidInputError(
+            f"{name}={describe(values if values.size > 1 else float(values[0]))} is out of "
+            f"range; expected {lo:g} to {hi:g}"
+        )
+
 
 def _positive_array(value: object, name: str) -> np.ndarray:
-    """``value`` as a 1-D float64 array of finite positive numbers, or an error naming it."""
+    """``value`` as a 1-D float64 array of finite positive numbers in :data:`POSITIVE_RANGE`,
+    or an error naming it."""
     try:
         arr = np.atleast_1d(np.asarray(value, dtype=np.float64))
     except (TypeError, ValueError) as exc:
@@ -26,6 +42,7 @@ def _positive_array(value: object, name: str) -> np.ndarray:
         raise InvalidInputError(
             f"{name} must be a positive finite number or 1-D array of them; got {describe(value)}"
         )
+    check_in_range(arr, name)
     return arr
 
 
@@ -33,6 +50,7 @@ def _check_bounds(bounds: Bounds, name: str, value: np.ndarray) -> Bounds:
     lo, hi = (float(b) for b in bounds)
     if not (0 < lo <= hi and np.isfinite(hi)):
         raise InvalidInputError(f"{name} bounds must satisfy 0 < low <= high; got {bounds}")
+    check_in_range(np.array([lo, hi]), f"{name} bounds")
     if np.any(value < lo) or np.any(value > hi):
         raise InvalidInputError(
             f"{name}={describe(value)} lies outside its bounds [{lo:g}, {hi:g}]"
@@ -97,6 +115,12 @@ class RBF:
         if value.shape != (self.n_params,) or not np.all(np.isfinite(value)):
             raise InvalidInputError(
                 f"theta must be a finite array of shape ({self.n_params},); got {describe(value)}"
+            )
+        lo, hi = np.log(POSITIVE_RANGE)
+        if np.any(value < lo) or np.any(value > hi):
+            raise InvalidInputError(
+                f"theta={describe(value)} is out of range; expected log values in "
+                f"[{lo:.4g}, {hi:.4g}]"
             )
         self._log_variance = float(value[0])
         self._log_lengthscale = value[1:].copy()
