@@ -146,3 +146,16 @@ def test_write_report_helper(tmp_path: Path) -> None:
     text = out.read_text()
     assert "0.75" in text and "seed = 0" in text and "started" in text
     assert "data:image/png;base64," in text
+
+
+def test_npz_bytes_depend_only_on_the_arrays(tmp_path: Path) -> None:
+    import time
+
+    arrays = {"ee": np.linspace(0, 1, 12).reshape(6, 2), "mode": np.array(["start", "explore"])}
+    first = RunDir(tmp_path / "a").save_arrays(**arrays).read_bytes()
+    time.sleep(2.1)  # zip timestamps have a 2 s resolution
+    second = RunDir(tmp_path / "b").save_arrays(**arrays).read_bytes()
+    assert first == second
+    with np.load(tmp_path / "a" / "data.npz") as data:
+        np.testing.assert_array_equal(data["ee"], arrays["ee"])
+        assert list(data["mode"]) == ["start", "explore"]

@@ -20,6 +20,7 @@ import math
 import os
 import tempfile
 import traceback
+import zipfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from types import TracebackType
@@ -37,6 +38,7 @@ __all__ = [
     "atomic_write_bytes",
     "atomic_write_text",
     "to_jsonable",
+    "write_npz",
 ]
 
 
@@ -358,9 +360,12 @@ class RunDir:
         return json.loads(json.dumps(self._metrics))
 
     def save_arrays(self, name: str = "data.npz", /, **arrays: Any) -> Path:
-        """Save named arrays with :func:`numpy.savez_compressed`, atomically.
+        """Save named arrays as a compressed ``.npz``, atomically and reproducibly.
 
-        Object arrays are refused (they would need pickle to read back)."""
+        The archive is what :func:`numpy.savez_compressed` writes, except that every entry
+        carries a fixed timestamp, so the same arrays give the same bytes (a run repeated
+        from its seed and config gives a byte-identical ``data.npz``). Object arrays are
+        refused (they would need pickle to read back)."""
         if not arrays:
             raise InvalidInputError("save_arrays needs at least one named array")
         checked: dict[str, np.ndarray] = {}
@@ -377,7 +382,7 @@ class RunDir:
             raise InvalidInputError(f"array file name {name!r} must end in .npz")
         self._register(name)
         with atomic_open(target, "wb") as fh:
-            np.savez_compressed(fh, **checked)  # type: ignore[arg-type]
+            write_npz(fh, checked)
         return target
 
     def save_figure(self, fig: Any, name: str, dpi: int = 120, close: bool = True) -> Path:
@@ -407,6 +412,23 @@ class RunDir:
         info.setdefault("started", self.started.strftime("%Y-%m-%d %H:%M:%S %Z"))
         self._register(kwargs.get("name", "report.html"))
         return write_report(self.path, title, info=info, **kwargs)
+
+
+_NPZ_TIME = (1980, 1, 1, 0, 0, 0)
+"""Timestamp of every entry of a written ``.npz`` (the earliest a zip file can hold)."""
+
+
+def write_npz(fh: IO[bytes], arrays: Mapping[str, np.ndarray]) -> None:
+    """Write ``arrays`` to the open binary file ``fh`` as a deflated ``.npz`` whose bytes
+    depend only on the arrays (``numpy.savez_compressed`` stamps entries with the time)."""
+    with zipfile.ZipFile(fh, mode="w", compression=zipfile.ZIP_DEFLATED,
+                         allowZip64=True) as archive:
+        for key, arr in arrays.items():
+            info = zipfile.ZipInfo(f"{key}.npy", date_time=_NPZ_TIME)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o600 << 16
+            with archive.open(info, "w", force_zip64=True) as entry:
+                np.lib.format.write_array(entry, np.asanyarray(arr), allow_pickle=False)
 
 
 def _owned_files(root: Path) -> set[str]:
