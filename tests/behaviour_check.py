@@ -1,0 +1,136 @@
+"""Behaviour must not change: record experiment runs, then check that the code gives the same.
+
+``record`` runs a fixed set of experiments (planning on the paper and random scenes, seeds
+0-9, both safe planners; the open-loop single (tipping, pushing) and multi experiments, seeds
+0-4), each in its own process with one BLAS thread, and writes for each run the SHA-256 of
+its ``data.npz`` and its ``metrics.json`` without the timing fields. ``check`` runs them
+again and compares: ``data.npz`` byte for byte, metrics for equality. It prints one line per
+run that differs and a total, and exits 1 if any does.
+
+    python tests/behaviour_check.py record tests/behaviour_baseline.json
+    python tests/behaviour_check.py check tests/behaviour_baseline.json
+
+Figures are off (they do not touch data or metrics); ``--jobs`` runs that many at once.
+Record and check on the same machine: BLAS and MuJoCo pick their kernels by CPU, so the last
+bits of a float, and with them the hash, may differ on another one. Not part of ``make
+test`` for that reason (and its 70 runs take minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+TIMING = {"wall_s", "planner_ms_median", "planner_ms_p90", "figures"}
+"""Metrics that measure time (or say whether figures were drawn), left out of the check."""
+
+
+def runs() -> dict[str, list[str]]:
+    """Name -> ``ocgp`` arguments of every recorded run."""
+    out: dict[str, list[str]] = {}
+    for scene in ("paper", "random"):
+        for model in ("oc", "fs"):
+            for seed in range(10):
+                out[f"plan-{scene}-{model}-s{seed}"] = [
+                    "experiment", "plan", "--scene", scene, "--planner", "safe", "--model",
+                    model, "--seed", str(seed), "--set", "figures=false"]
+    for seed in range(5):
+        for obj in ("tipping", "pushing"):
+            out[f"single-{obj}-s{seed}"] = ["experiment", "single", "--object", obj, "--seed",
+                                            str(seed), "--set", "figures=false"]
+        out[f"multi-3-s{seed}"] = ["experiment", "multi", "--seed", str(seed), "--set",
+                                   "figures=false"]
+    return out
+
+
+def _strip(metrics: Any) -> Any:
+    if isinstance(metrics, dict):
+        return {k: _strip(v) for k, v in metrics.items() if k not in TIMING}
+    return metrics
+
+
+def run_one(name: str, args: list[str], root: Path) -> dict[str, Any]:
+    """Run one experiment in a fresh process; its data hash and metrics."""
+    out = root / name
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+           "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    proc = subprocess.run([sys.executable, "-m", "ocgp.cli", *args, "--out", str(out),
+                           "--quiet"], env=env, capture_output=True, text=True)
+    if proc.returncode != 0:
+        return {"error": (proc.stderr.strip().splitlines() or ["?"])[-1]}
+    data = (out / "data.npz").read_bytes()
+    metrics = json.loads((out / "metrics.json").read_text())
+    return {"data_sha256": hashlib.sha256(data).hexdigest(), "metrics": _strip(metrics)}
+
+
+def run_all(jobs: int) -> dict[str, dict[str, Any]]:
+    table = runs()
+    results: dict[str, dict[str, Any]] = {}
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="ocgp-behaviour-") as tmp, \
+            ThreadPoolExecutor(max_workers=jobs) as pool:
+        futures = {name: pool.submit(run_one, name, args, Path(tmp))
+                   for name, args in table.items()}
+        for k, (name, future) in enumerate(futures.items(), 1):
+            results[name] = future.result()
+            print(f"[{k}/{len(table)}] {name}: "
+                  f"{results[name].get('error') or results[name]['data_sha256'][:12]}",
+                  flush=True)
+    print(f"{len(table)} runs in {time.perf_counter() - started:.0f} s")
+    return results
+
+
+def _diff(a: Any, b: Any, prefix: str = "") -> str | None:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in sorted(set(a) | set(b)):
+            found = _diff(a.get(key), b.get(key), f"{prefix}{key}.")
+            if found:
+                return found
+        return None
+    return None if a == b else f"{prefix.rstrip('.')}: {a!r} -> {b!r}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("mode", choices=["record", "check"])
+    parser.add_argument("baseline", type=Path)
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    args = parser.parse_args(argv)
+    results = run_all(args.jobs)
+    if args.mode == "record":
+        args.baseline.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
+        print(f"recorded {len(results)} runs in {args.baseline}")
+        return 0
+    baseline = json.loads(args.baseline.read_text())
+    bad = 0
+    for name in sorted(set(baseline) | set(results)):
+        before, now = baseline.get(name), results.get(name)
+        if before is None or now is None:
+            print(f"DIFF {name}: {'not in the baseline' if before is None else 'not run'}")
+            bad += 1
+            continue
+        if now.get("error") or before.get("error"):
+            print(f"DIFF {name}: error {now.get('error') or before.get('error')}")
+            bad += 1
+        elif before["data_sha256"] != now["data_sha256"]:
+            print(f"DIFF {name}: data.npz differs")
+            bad += 1
+        elif (found := _diff(before["metrics"], now["metrics"])) is not None:
+            print(f"DIFF {name}: metrics {found}")
+            bad += 1
+    print(f"behaviour check: {len(results) - bad} of {len(results)} runs identical "
+          "(data.npz bytes, metrics without timing)")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
