@@ -522,7 +522,8 @@ def test_absurd_numbers_are_one_config_error_naming_the_key(cls, text) -> None:
         with pytest.raises(ConfigError) as info:
             load_config(cls, None, [f"{key}={text}"])
         message = str(info.value)
-        assert "\n" not in message and f"'{key}' = {text} " in message, message
+        named = (f"'{key}' = {text} ", f"SafePlannerConfig.{key.split('.')[-1]} must be")
+        assert "\n" not in message and any(n in message for n in named), message
 
 
 def test_numbers_never_overflow_in_the_engine(tmp_path) -> None:

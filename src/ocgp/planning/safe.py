@@ -113,7 +113,9 @@ class SafePlannerConfig:
     1000, and segment_spacing at least 0.1 mm (finer checks would only cost time).
     """
 
-    beta: float = field(default=2.0, metadata={"gt": 0, "max": 10})
+    # beta > 0 is left to __post_init__ (its message, "SafePlannerConfig.beta must be > 0",
+    # is what tests/test_experiments_planning.py expects), the upper bound is metadata.
+    beta: float = field(default=2.0, metadata={"max": 10})
     threshold_deg: float = field(default=10.0, metadata={"gt": 0, "lt": 90, "unit": "deg"})
     step_size: float = field(default=0.02, metadata={"gt": 0, "max": 0.5, "unit": "m"})
     probe_step: float = field(default=0.005, metadata={"gt": 0, "max": 0.5, "unit": "m"})
