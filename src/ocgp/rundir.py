@@ -313,9 +313,9 @@ class RunDir:
     def stream(self, name: str = "steps.jsonl") -> StepLog:
         """An append-only step log in the run directory (:class:`ocgp.steplog.StepLog`):
         each step reaches disk as it is recorded, so a killed run keeps its observations."""
-        target = self.file(name)
-        self._register(name)
-        return StepLog(target)
+        log = StepLog(self.file(name))
+        self._register(name)  # after the file exists: status.json never names a missing one
+        return log
 
     def claim(self, name: str | Path) -> Path:
         """The path of ``name``, recorded as written by this run: for files that a library

@@ -60,7 +60,8 @@ class PlanConfig:
 
     scene: Literal["paper", "random"] = field(default="paper", metadata={
         "help": "planning scene: paper (five bottles in a row) or random"})
-    seed: int = field(default=0, metadata={"min": 0, "help": "seed of the scene, noise, init"})
+    seed: int = field(default=0, metadata={"min": 0, "max": 2**32 - 1,
+                                            "help": "seed of the scene, noise, init"})
     planner: Literal["safe", "straight"] = field(default="safe", metadata={
         "help": "safe (explore/exploit on the model) or straight (ignores the objects)"})
     model: Literal["oc", "fs"] = field(default="oc", metadata={
@@ -68,7 +69,7 @@ class PlanConfig:
     fall_angle_deg: float = field(default=30.0, metadata={
         "gt": 0, "lt": 90, "unit": "deg", "help": "tip angle past which a bottle has fallen"})
     obs_noise_deg: float = field(default=0.57, metadata={
-        "min": 0, "unit": "deg", "help": "std of the simulated tip-angle sensor noise"})
+        "min": 0, "max": 30, "unit": "deg", "help": "std of the simulated tip-angle sensor noise"})
     figures: bool = field(default=True, metadata={
         "help": "write figures, rendered frames, the animation and report.html"})
     moments: int = field(default=4, metadata={

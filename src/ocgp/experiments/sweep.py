@@ -95,8 +95,8 @@ def parse_seeds(text: str) -> list[int]:
         except ValueError:
             raise InvalidInputError(f"seeds={text!r}: cannot read {part!r}; use e.g. 0-19 "
                                     "or 0,3,5-7") from None
-    if not seeds or min(seeds) < 0:
-        raise InvalidInputError(f"seeds={text!r} must name non-negative seeds")
+    if not seeds or min(seeds) < 0 or max(seeds) > 2**32 - 1:
+        raise InvalidInputError(f"seeds={text!r} must name seeds from 0 to 2**32 - 1")
     if len(set(seeds)) != len(seeds):
         seen: set[int] = set()
         twice = next(s for s in seeds if s in seen or seen.add(s))  # type: ignore[func-returns-value]
