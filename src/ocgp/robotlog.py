@@ -656,7 +656,7 @@ def check_fit_size(source: str, n_rows: int, *, same_row: bool = False, stride: 
             "stride": "stride=", "spacing": "boundary_spacing=", "fit": "fit_hyperparameters"}
     over = (f"over the limit of {limit:,} points per GP"
             + (f" for {flag['fit']}" if fit_hyperparameters else ""))
-    if boundary * 2 > limit:
+    if boundary >= limit:  # no stride helps: thin the circle (to half the limit)
         spacing = 2 * math.pi * float(interaction_radius or 0.0) / (limit // 2)
         raise InvalidInputError(
             f"{boundary:,} boundary samples on each interaction circle alone are {over}; use "

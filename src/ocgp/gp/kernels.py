@@ -21,6 +21,9 @@ bounds). Far beyond any physical scale, yet the product or square of two such nu
 finite and normal, so that no kernel or factor entry overflows to inf or underflows to 0."""
 
 
+_BOUNDS_RTOL = 1e-12
+
+
 def check_in_range(values: np.ndarray, name: str) -> None:
     """Raise naming ``name`` unless every value lies in :data:`POSITIVE_RANGE`."""
     lo, hi = POSITIVE_RANGE
@@ -51,7 +54,8 @@ def _check_bounds(bounds: Bounds, name: str, value: np.ndarray) -> Bounds:
     if not (0 < lo <= hi and np.isfinite(hi)):
         raise InvalidInputError(f"{name} bounds must satisfy 0 < low <= high; got {bounds}")
     check_in_range(np.array([lo, hi]), f"{name} bounds")
-    if np.any(value < lo) or np.any(value > hi):
+    # A relative slack for values that went through log and exp (theta at a bound).
+    if np.any(value < lo * (1 - _BOUNDS_RTOL)) or np.any(value > hi * (1 + _BOUNDS_RTOL)):
         raise InvalidInputError(
             f"{name}={describe(value)} lies outside its bounds [{lo:g}, {hi:g}]"
         )

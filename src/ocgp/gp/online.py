@@ -231,9 +231,9 @@ def _read_member(archive: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, ke
                     f"never loads; {remedy}")
     nbytes = math.prod(shape) * dtype.itemsize
     if nbytes > MAX_ARRAY_BYTES:
-        raise error(f"{path}: array '{key}' of shape {shape} would take {nbytes / 1e9:.1f} GB; "
-                    f"ocgp reads at most {MAX_ARRAY_BYTES / 1e9:.1f} GB per array (the factor "
-                    f"of a GP of {MAX_POINTS:,} points)")
+        raise error(f"{path}: array '{key}' of shape {shape} would take {_size(nbytes)}; ocgp "
+                    f"reads at most {_size(MAX_ARRAY_BYTES)} per array (the factor of a GP of "
+                    f"{MAX_POINTS:,} points)")
     if header_bytes + nbytes != info.file_size:
         raise ValueError(f"'{info.filename}' declares {shape} {dtype} but holds "
                          f"{info.file_size - header_bytes} bytes of data")
@@ -242,6 +242,14 @@ def _read_member(archive: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, ke
         if fh.read(1):  # also reads to the end, where zipfile checks the CRC
             raise ValueError(f"'{info.filename}' has data after its array")
     return arr
+
+
+def _size(nbytes: int) -> str:
+    """``nbytes`` for people: ``"1.6 GB"``, ``"6.6 kB"``."""
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.1f} {unit}"
+    return f"{nbytes} bytes"
 
 
 def _damage(exc: BaseException, member: str | None) -> str:

@@ -1,0 +1,638 @@
+"""Every loader refuses a bad file with one line naming it and what is wrong, and nothing
+loads that would later predict NaN (issue 9): saved GPs (``OnlineGP.load``), model files
+(``load_model``, ``ocgp predict``), robot logs (``read_log`` CSV and NPZ, ``ocgp fit``).
+Also: hyperparameters out of range, and logs too large for the GP, refused before anything
+is allocated."""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+import time
+import warnings
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ocgp.cli import main
+from ocgp.errors import InvalidInputError, LogFormatError, NumericalError
+from ocgp.geometry import pose_from_xy_yaw
+from ocgp.gp import RBF, ConstantMean, OnlineGP
+from ocgp.gp import fit as gp_fit
+from ocgp.gp import online as gp_online
+from ocgp.models import FullStateModel, GPDefaults, MultiObjectModel, load_model
+from ocgp.robotlog import (
+    RobotLog,
+    check_fit_size,
+    fit_model,
+    load_model_file,
+    peek_rows,
+    read_log,
+    save_model,
+    write_log,
+)
+
+EE_Z = 0.12
+
+
+def make_log(T: int = 40) -> RobotLog:
+    """The EE moves along x past a bottle at the origin; tip angles are small noise."""
+    rng = np.random.default_rng(1)
+    ee = pose_from_xy_yaw(np.linspace(-0.1, 0.02, T), 0.0, EE_Z)
+    objects = np.repeat(pose_from_xy_yaw(np.array([0.0]), np.array([0.0]))[None], T, axis=0)
+    values = np.abs(rng.normal(0.0, 0.1, (T, 1)))
+    return RobotLog(np.arange(T) * 0.1, ee, objects, values, ["bottle1"])
+
+
+def run(args, capsys):
+    """``main(args)``; argparse-level errors exit through SystemExit, others return."""
+    try:
+        code = main([str(a) for a in args])
+    except SystemExit as exc:
+        code = exc.code
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def assert_one_line_error(code, stdout, stderr, path):
+    assert code == 2, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1, stderr
+    assert lines[0].startswith("ocgp: error:"), stderr
+    assert str(path) in lines[0]
+    assert stdout == ""
+
+
+# ---------------------------------------------------------------------------- good files
+@pytest.fixture(scope="module")
+def good(tmp_path_factory):
+    """A saved GP, a model file written by save_model (with metadata), and a log as CSV and
+    NPZ, all valid."""
+    root = tmp_path_factory.mktemp("good")
+    rng = np.random.default_rng(0)
+    gp = OnlineGP(RBF(lengthscale=[0.3, 0.7], variance=1.2), noise_variance=2e-3,
+                  prior_mean=ConstantMean(0.1))
+    gp.add(rng.uniform(-1, 1, (40, 2)), rng.normal(size=40))
+    gp.save(root / "gp.npz")
+    log = make_log()
+    model = fit_model(log)
+    save_model(model, root / "model.npz", log)
+    return {"gp": root / "gp.npz", "model": root / "model.npz",
+            "csv": write_log(log, root / "log.csv"), "npz": write_log(log, root / "log.npz")}
+
+
+# ---------------------------------------------------------------------------- damage
+def truncated(raw: bytes) -> bytes:
+    return raw[: len(raw) // 2]
+
+
+def bit_flipped(raw: bytes) -> bytes:
+    """Eight bytes inverted in the middle of the compressed data of the largest entry."""
+    with zipfile.ZipFile(io.BytesIO(raw)) as archive:
+        info = max(archive.infolist(), key=lambda i: i.compress_size)
+    local = raw[info.header_offset:]
+    start = (info.header_offset + 30 + int.from_bytes(local[26:28], "little")
+             + int.from_bytes(local[28:30], "little"))
+    mid = start + info.compress_size // 2
+    out = bytearray(raw)
+    out[mid:mid + 8] = bytes(b ^ 0xFF for b in out[mid:mid + 8])
+    return bytes(out)
+
+
+def not_a_zip(raw: bytes) -> bytes:
+    return b"t,ee_x,ee_y\nthis is plain text, not an archive\n" * 4
+
+
+BYTE_DAMAGE = {
+    "truncated": (truncated, "is truncated or corrupt (no archive directory at its end: it "
+                             "was cut short); "),
+    "bit_flipped": (bit_flipped, "is truncated or corrupt ("),
+    "not_a_zip": (not_a_zip, "(not an .npz archive; it starts with b't,ee_x,e')"),
+}
+
+
+def _nan_at(key, index):
+    def edit(arrays):
+        arr = arrays[key].astype(np.float64)
+        arr[index] = np.nan
+        arrays[key] = arr
+    return edit
+
+
+def _set(key, value):
+    def edit(arrays):
+        arrays[key] = value(arrays[key]) if callable(value) else value
+    return edit
+
+
+def _drop(key):
+    def edit(arrays):
+        del arrays[key]
+    return edit
+
+
+def gp_cases(p: str, n: int) -> dict:
+    """Damage to the arrays of a saved GP of ``n`` points stored under key prefix ``p``: edit
+    and the message fragment it must give."""
+    def inf_packed(arrays):
+        arrays[p + "packed"] = arrays[p + "packed"].copy()
+        arrays[p + "packed"][7] = np.inf
+    return {
+        "missing_key": (_drop(p + "packed"), f"missing array(s) '{p}packed'"),
+        "wrong_shape": (_set(p + "X", lambda a: np.zeros((a.shape[0], 3))),
+                        f"array '{p}X' has shape ({n}, 3); expected (n, 2)"),
+        "nan": (_nan_at(p + "X", (3, 1)), f"array '{p}X' holds nan at [3, 1]; expected finite"),
+        "inf": (inf_packed, f"array '{p}packed' holds inf at [7]; expected finite"),
+        "object_array": (_set(p + "y", lambda a: a.astype(object)),
+                         f"array '{p}y' holds pickled Python objects"),
+        "wrong_dtype": (_set(p + "y", lambda a: a.astype(str)),
+                        f"array '{p}y' has dtype <U32; expected numbers"),
+        "nan_hyperparameter": (_set(p + "noise_variance", np.array(np.nan)),
+                               f"array '{p}noise_variance' is nan; expected a finite number"),
+        "altered_factor": (_set(p + "packed", lambda a: a * np.linspace(1.0, 1.001, a.size)),
+                           f"array '{p}packed' does not match the kernel"),
+        "altered_hyperparameter": (_set(p + "kernel_lengthscale", lambda a: 1.5 * a),
+                                   f"array '{p}packed' is not the Cholesky factor"),
+        "altered_z": (_set(p + "z", lambda a: a + 0.01), f"array '{p}z' does not solve L z"),
+    }
+
+
+GP_CASES = {
+    **gp_cases("", 40),
+    "wrong_version": (_set("format", np.array("ocgp.OnlineGP/2")),
+                      "format ocgp.OnlineGP/2 is newer than this ocgp reads (ocgp.OnlineGP/1); "
+                      "upgrade ocgp"),
+}
+MODEL_CASES = {
+    **gp_cases("obj0/gp/", 102),  # 39 logged pairs + 63 boundary samples
+    "wrong_version": (_set("format_version", np.array(2)),
+                      "'format_version' is 2, newer than this ocgp reads (up to 1)"),
+    "nan_setting": (_set("beta", np.array(np.nan)), "array 'beta' is nan"),
+    "bad_metadata": (_nan_at("meta/object_poses", (0, 0)),
+                     "array 'meta/object_poses' holds nan at [0, 0]"),
+    "missing_object": (_set("n_objects", np.array(2)),
+                       "'n_objects' is 2 but there are no arrays 'obj1/...' for object 1"),
+}
+LOG_CASES = {
+    "missing_key": (_drop("values"), "missing array(s) values"),
+    "wrong_shape": (_set("ee_poses", lambda a: a[:, :6]),
+                    "ee_poses has shape (40, 6); expected (40, 7)"),
+    "nan": (_nan_at("values", (4, 0)), "row 5, column bottle1_tip_angle is nan; expected a "
+                                       "finite number"),
+    "inf": (_set("t", lambda a: np.where(np.arange(a.size) == 2, np.inf, a)),
+            "row 3, column t is inf"),
+    "wrong_version": (_set("format_version", np.array(2)),
+                      "'format_version' is 2, newer than this ocgp reads (up to 1)"),
+    "object_array": (_set("object_names", lambda a: a.astype(object)),
+                     "array 'object_names' holds pickled Python objects"),
+    "wrong_dtype": (_set("t", lambda a: a.astype(str)), "array 't' has dtype <U32; expected "
+                                                        "numbers"),
+}
+
+
+def damaged(good_path: Path, out: Path, case: str, cases: dict) -> tuple[Path, str]:
+    """A copy of ``good_path`` at ``out`` with ``case`` done to it, and the fragment its
+    error must contain."""
+    if case in BYTE_DAMAGE:
+        damage, fragment = BYTE_DAMAGE[case]
+        out.write_bytes(damage(good_path.read_bytes()))
+        return out, fragment
+    edit, fragment = cases[case]
+    with np.load(good_path) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    edit(arrays)
+    np.savez_compressed(out, **arrays)  # object arrays are pickled on save
+    return out, fragment
+
+
+def assert_refused(call, path, fragment, error=InvalidInputError, remedy=None):
+    """``call()`` raises ``error``: one line naming ``path``, containing ``fragment`` (and
+    ending with ``remedy`` if given)."""
+    with pytest.raises(error) as info:
+        call()
+    message = str(info.value)
+    assert len(message.splitlines()) == 1, message
+    assert str(path) in message
+    assert fragment in message, message
+    if remedy is not None:
+        assert message.endswith(remedy), message
+
+
+# ---------------------------------------------------------------------------- OnlineGP.load
+@pytest.mark.parametrize("case", [*BYTE_DAMAGE, *GP_CASES])
+def test_gp_load_refuses_a_bad_file(good, tmp_path, case):
+    path, fragment = damaged(good["gp"], tmp_path / "gp.npz", case, GP_CASES)
+    remedy = "; re-create it with OnlineGP.save" if case in ("truncated", "bit_flipped") else None
+    assert_refused(lambda: OnlineGP.load(path), path, fragment, remedy=remedy)
+
+
+def test_gp_load_refuses_a_factor_that_would_divide_by_almost_zero(good, tmp_path):
+    with np.load(good["gp"]) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    arrays["packed"][2] = 1e-300  # the second diagonal entry
+    np.savez_compressed(tmp_path / "gp.npz", **arrays)
+    assert_refused(lambda: OnlineGP.load(tmp_path / "gp.npz"), tmp_path / "gp.npz",
+                   "diagonal entry 1 is 1e-300, below sqrt(noise_variance)")
+
+
+def test_gp_load_refuses_another_prior_mean_than_the_one_saved(good):
+    assert_refused(lambda: OnlineGP.load(good["gp"], prior_mean=ConstantMean(0.5)),
+                   good["gp"], "array 'resid' is not y - prior_mean(X)")
+
+
+def test_gp_load_names_a_missing_file_and_an_empty_one(tmp_path):
+    assert_refused(lambda: OnlineGP.load(tmp_path / "none.npz"), tmp_path / "none.npz",
+                   "OnlineGP file")
+    (tmp_path / "empty.npz").write_bytes(b"")
+    assert_refused(lambda: OnlineGP.load(tmp_path / "empty.npz"), tmp_path / "empty.npz",
+                   "is empty")
+
+
+def test_an_array_too_large_is_refused_before_it_is_read(good, monkeypatch):
+    monkeypatch.setattr(gp_online, "MAX_ARRAY_BYTES", 1000)
+    assert_refused(lambda: OnlineGP.load(good["gp"]), good["gp"],
+                   "array 'packed' of shape (820,) would take 6.6 kB; ocgp reads at most "
+                   "1.0 kB per array")
+
+
+# ---------------------------------------------------------------------------- load_model
+@pytest.mark.parametrize("case", [*BYTE_DAMAGE, *MODEL_CASES])
+def test_load_model_refuses_a_bad_file(good, tmp_path, case):
+    path, fragment = damaged(good["model"], tmp_path / "model.npz", case, MODEL_CASES)
+    remedy = "; re-create it with ocgp fit" if case in ("truncated", "bit_flipped") else None
+    call = load_model_file if case == "bad_metadata" else load_model
+    assert_refused(lambda: call(path), path, fragment, remedy=remedy)
+
+
+def test_crc_failure_is_named_with_the_entry(good, tmp_path):
+    """The data intact but its recorded CRC-32 changed (in the central directory, which
+    zipfile checks against): the entry is named."""
+    raw = bytearray(good["model"].read_bytes())
+    name = b"obj0/gp/packed.npy"
+    entry = raw.find(name, raw.find(b"PK\x01\x02")) - 46  # its central directory record
+    assert raw[entry:entry + 4] == b"PK\x01\x02"
+    raw[entry + 16] ^= 0x01  # the CRC-32 field
+    (tmp_path / "crc.npz").write_bytes(bytes(raw))
+    assert_refused(lambda: load_model(tmp_path / "crc.npz"), tmp_path / "crc.npz",
+                   "is truncated or corrupt (CRC check failed in 'obj0/gp/packed.npy'); "
+                   "re-create it with ocgp fit")
+
+
+def test_load_model_refuses_a_gp_file_and_a_single_npy(good, tmp_path):
+    assert_refused(lambda: load_model(good["gp"]), good["gp"],
+                   "no array 'kind'; not an ocgp model file")
+    np.save(tmp_path / "one.npy", np.zeros(3))
+    (tmp_path / "one.npz").write_bytes((tmp_path / "one.npy").read_bytes())
+    assert_refused(lambda: load_model(tmp_path / "one.npz"), tmp_path / "one.npz",
+                   "is a single .npy array, not an ocgp model file")
+
+
+def test_full_state_model_with_a_mismatched_gp_is_refused(tmp_path):
+    model = FullStateModel(n_objects=2)
+    objs = np.stack([pose_from_xy_yaw(0.0, 0.0), pose_from_xy_yaw(0.3, 0.0)])
+    model.observe(pose_from_xy_yaw(0.1, 0.0, EE_Z), objs, [0.1, 0.0])
+    arrays = model.to_arrays()
+    arrays["n_objects"] = np.array(3)
+    np.savez_compressed(tmp_path / "fs.npz", **arrays)
+    assert_refused(lambda: load_model(tmp_path / "fs.npz"), tmp_path / "fs.npz",
+                   "gp has input_dim=6; expected 8")
+
+
+# ---------------------------------------------------------------------------- read_log NPZ
+@pytest.mark.parametrize("case", [*BYTE_DAMAGE, *LOG_CASES])
+def test_read_log_npz_refuses_a_bad_file(good, tmp_path, case):
+    path, fragment = damaged(good["npz"], tmp_path / "log.npz", case, LOG_CASES)
+    if case == "not_a_zip":
+        fragment = "is not a robot log " + fragment
+    remedy = "; re-export the log" if case in ("truncated", "bit_flipped") else None
+    assert_refused(lambda: read_log(path), path, fragment, LogFormatError, remedy)
+
+
+# ---------------------------------------------------------------------------- read_log CSV
+def _csv_lines(good):
+    return good["csv"].read_text().splitlines()
+
+
+def _cell(lines, row, column, value):
+    header = lines[0].split(",")
+    cells = lines[row].split(",")
+    cells[header.index(column)] = value
+    lines[row] = ",".join(cells)
+    return lines
+
+
+CSV_CASES = {
+    "truncated": (lambda good: cut_in_half(good["csv"].read_text()),
+                  "row 20 (line 21) has 5 cells; the header has 16 columns (the file ends "
+                  "there: was it cut short?)"),
+    "bit_flipped": (lambda good: bit_flipped_text(good["csv"].read_bytes()),
+                    "not a readable CSV text file"),
+    "not_text": (lambda good: good["npz"].read_bytes(), "not a readable CSV text file"),
+    "missing_column": (lambda good: "\n".join(
+        ",".join(c for i, c in enumerate(line.split(",")) if i != 12) for line in
+        _csv_lines(good)), "missing column(s) bottle1_qy (object group 'bottle1')"),
+    "wrong_shape": (lambda good: "\n".join(_csv_lines(good)[:5] + [_csv_lines(good)[5] + ",1"]
+                                           + _csv_lines(good)[6:]),
+                    "row 5 (line 6) has 17 cells; the header has 16 columns"),
+    "nan": (lambda good: "\n".join(_cell(_csv_lines(good), 4, "bottle1_x", "nan")),
+            "row 4 (line 5), column bottle1_x is nan; expected a finite number"),
+    "inf": (lambda good: "\n".join(_cell(_csv_lines(good), 3, "ee_y", "-inf")),
+            "row 3 (line 4), column ee_y is -inf; expected a finite number"),
+    "not_a_number": (lambda good: "\n".join(_cell(_csv_lines(good), 3, "ee_y", "0x1")),
+                     "row 3 (line 4), column ee_y is '0x1', not a number"),
+    "wrong_version": (lambda good: "# format_version: 2\n" + good["csv"].read_text(),
+                      "line 1 gives format_version '2'; newer than this ocgp reads (up to 1)"),
+}
+
+
+def cut_in_half(text: str) -> str:
+    """The first half of the lines and five cells of the next, with no line end."""
+    lines = text.splitlines()
+    half = len(lines) // 2
+    return "\n".join(lines[:half] + [",".join(lines[half].split(",")[:5])])
+
+
+def bit_flipped_text(raw: bytes) -> bytes:
+    out = bytearray(raw)
+    mid = len(out) // 2
+    out[mid:mid + 8] = bytes(b ^ 0xFF for b in out[mid:mid + 8])
+    return bytes(out)
+
+
+def damaged_csv(good, out: Path, case: str) -> tuple[Path, str]:
+    make, fragment = CSV_CASES[case]
+    content = make(good)
+    if isinstance(content, bytes):
+        out.write_bytes(content)
+    else:
+        out.write_text(content + ("" if case == "truncated" else "\n"))
+    return out, fragment
+
+
+@pytest.mark.parametrize("case", list(CSV_CASES))
+def test_read_log_csv_refuses_a_bad_file(good, tmp_path, case):
+    path, fragment = damaged_csv(good, tmp_path / "log.csv", case)
+    assert_refused(lambda: read_log(path), path, fragment, LogFormatError)
+
+
+def test_csv_with_the_current_format_version_reads(good, tmp_path):
+    path = tmp_path / "v1.csv"
+    path.write_text("# format_version: 1\n" + good["csv"].read_text())
+    np.testing.assert_array_equal(read_log(path).values, read_log(good["csv"]).values)
+
+
+# ---------------------------------------------------------------------------- the CLI
+@pytest.mark.parametrize("case", [*BYTE_DAMAGE, *MODEL_CASES])
+def test_predict_on_a_bad_model_is_one_line_and_exit_2(good, tmp_path, capsys, case):
+    path, fragment = damaged(good["model"], tmp_path / "model.npz", case, MODEL_CASES)
+    code, stdout, stderr = run(["predict", path, "--robot", "0,0,0.12"], capsys)
+    assert_one_line_error(code, stdout, stderr, path)
+    assert fragment in stderr
+
+
+@pytest.mark.parametrize("case", [*BYTE_DAMAGE, *LOG_CASES])
+def test_fit_on_a_bad_npz_log_is_one_line_and_exit_2(good, tmp_path, capsys, case):
+    path, fragment = damaged(good["npz"], tmp_path / "log.npz", case, LOG_CASES)
+    code, stdout, stderr = run(["fit", path, "--out", tmp_path / "m.npz"], capsys)
+    assert_one_line_error(code, stdout, stderr, path)
+    assert fragment in stderr
+    assert not (tmp_path / "m.npz").exists()
+
+
+@pytest.mark.parametrize("case", list(CSV_CASES))
+def test_fit_on_a_bad_csv_log_is_one_line_and_exit_2(good, tmp_path, capsys, case):
+    path, fragment = damaged_csv(good, tmp_path / "log.csv", case)
+    code, stdout, stderr = run(["fit", path, "--out", tmp_path / "m.npz"], capsys)
+    assert_one_line_error(code, stdout, stderr, path)
+    assert fragment in stderr
+    assert not (tmp_path / "m.npz").exists()
+
+
+def test_report_on_a_truncated_model_is_one_line(good, tmp_path, capsys):
+    path, _ = damaged(good["model"], tmp_path / "model.npz", "truncated", MODEL_CASES)
+    code, stdout, stderr = run(["report", path, "--out", tmp_path / "r"], capsys)
+    assert_one_line_error(code, stdout, stderr, path)
+    assert not (tmp_path / "r").exists()
+
+
+# ---------------------------------------------------------------------------- numbers in range
+@pytest.mark.parametrize("option", ["--signal-std-deg", "--noise-std-deg", "--lengthscale",
+                                    "--signal-std", "--noise-std", "--beta",
+                                    "--interaction-radius", "--boundary-spacing",
+                                    "--object-radius"])
+@pytest.mark.parametrize("value", ["1e300", "1e-300"])
+def test_fit_options_out_of_range_are_one_line_naming_the_option(good, tmp_path, capsys,
+                                                                 option, value):
+    if option == "--beta" and value == "1e-300":
+        value = "-1e300"
+    code, stdout, stderr = run(["fit", good["csv"], "--out", tmp_path / "m.npz",
+                                f"{option}={value}"], capsys)
+    assert code == 2 and stdout == ""
+    assert len(stderr.strip().splitlines()) == 1, stderr
+    assert f"argument {option}: {value} is out of range; expected " in stderr
+    assert "Traceback" not in stderr and not (tmp_path / "m.npz").exists()
+
+
+def test_fit_options_at_the_edges_of_their_ranges_fit(good, tmp_path, capsys):
+    code, _, stderr = run(["fit", good["csv"], "--out", tmp_path / "m.npz", "--signal-std-deg",
+                           "180", "--noise-std-deg", "20", "--lengthscale", "2",
+                           "--beta", "10"], capsys)
+    assert code == 0, stderr
+    gp = load_model(tmp_path / "m.npz").models[0].gp
+    assert math.sqrt(gp.kernel.variance) == pytest.approx(math.pi)
+    assert np.all(np.isfinite(gp.predict(np.zeros((3, 2)))[1]))
+
+
+@pytest.mark.parametrize(
+    ("make", "fragment"),
+    [
+        (lambda: GPDefaults(signal_std=1e300), "GPDefaults.signal_std=1e+300 is out of range"),
+        (lambda: GPDefaults(noise_std=float("nan")), "GPDefaults.noise_std=nan is out of range"),
+        (lambda: GPDefaults(lengthscale=1e-300), "GPDefaults.lengthscale=1e-300 is out of"),
+        (lambda: GPDefaults(signal_std="big"), "GPDefaults.signal_std must be a number"),
+        (lambda: RBF(variance=1e300), "variance=1e+300 is out of range; expected 1e-30 to"),
+        (lambda: RBF(lengthscale=[1.0, 1e-40]), "lengthscale=array"),
+        (lambda: RBF(variance_bounds=(1e-6, 1e300)), "variance bounds="),
+        (lambda: OnlineGP(RBF(), noise_variance=1e300), "noise_variance=1e+300 is out of"),
+        (lambda: OnlineGP(RBF(), noise_variance_bounds=(1e-8, np.inf)), "0 < low <= high"),
+    ],
+)
+def test_the_gp_layer_refuses_hyperparameters_whose_squares_overflow(make, fragment):
+    with pytest.raises(InvalidInputError) as info:
+        make()
+    assert fragment in str(info.value)
+
+
+def test_theta_out_of_range_is_refused_and_the_gp_is_kept():
+    gp = OnlineGP(RBF(), noise_variance=1e-2)
+    gp.add([[0.0, 0.0]], [0.5])
+    with pytest.raises(InvalidInputError, match="out of range"):
+        gp.kernel.theta = np.array([1000.0, 0.0])
+    with pytest.raises(InvalidInputError, match="noise_variance must be positive and finite; "
+                                                "got inf"):
+        gp.set_theta(np.array([0.0, 0.0, 1000.0]))
+    with pytest.raises(InvalidInputError, match=r"shape \(3,\)"):
+        gp.set_theta(np.array([0.0, np.nan, 0.0]))
+    assert np.all(np.isfinite(gp.predict([[0.1, 0.0]])[0]))
+
+
+def test_targets_so_large_the_factor_overflows_are_refused_whole():
+    gp = OnlineGP(RBF(), noise_variance=1e-4)
+    gp.add([[0.0, 0.0]], [0.5])
+    with pytest.raises(NumericalError, match="non-finite factor"):
+        gp.add([[1.0, 0.0], [1.001, 0.0]], [1e308, -1e308])
+    assert gp.n == 1
+    assert np.all(np.isfinite(gp.predict([[0.1, 0.0], [1.0, 0.0]])[1]))
+
+
+def test_make_gp_widens_the_fit_bounds_to_include_the_values_given():
+    gp = GPDefaults(lengthscale=2.0, signal_std=10.0, noise_std=1.0).make_gp(2)
+    assert gp.kernel.variance == pytest.approx(100.0) and gp.noise_variance == 1.0
+    assert gp.kernel.variance_bounds[1] >= 100.0 and gp.kernel.lengthscale_bounds[1] >= 2.0
+
+
+# ---------------------------------------------------------------------------- size limits
+def test_a_huge_log_fails_in_well_under_a_second_with_the_stride_to_use(good, tmp_path,
+                                                                      capsys):
+    path = tmp_path / "huge.csv"
+    path.write_bytes(good["csv"].read_bytes())
+    with open(path, "r+b") as fh:
+        fh.truncate(300 * 2**20)  # sparse: 300 MiB on paper, nothing on disk
+    run(["fit", tmp_path / "missing.csv", "--out", tmp_path / "m.npz"], capsys)  # warm up
+    start = time.perf_counter()
+    code, stdout, stderr = run(["fit", path, "--out", tmp_path / "m.npz"], capsys)
+    elapsed = time.perf_counter() - start
+    assert_one_line_error(code, stdout, stderr, path)
+    assert elapsed < 0.5, elapsed
+    assert re.search(r"has about [\d,]+ rows: each object's GP would get up to [\d,]+ points "
+                     r"\([\d,]+ training pairs \+ 63 boundary samples\), over the limit of "
+                     r"20,000 points per GP; use --stride \d+ or the bounded-cost GP once it "
+                     r"exists", stderr), stderr
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".npz"])
+def test_the_stride_suggested_fits(tmp_path, capsys, monkeypatch, suffix):
+    monkeypatch.setattr(gp_online, "MAX_POINTS", 100)
+    path = write_log(make_log(300), tmp_path / f"long{suffix}")
+    assert peek_rows(path) == (300, True)
+    code, stdout, stderr = run(["fit", path, "--out", tmp_path / "m.npz"], capsys)
+    assert_one_line_error(code, stdout, stderr, path)
+    assert ("has 300 rows: each object's GP would get up to 362 points (299 training pairs + "
+            "63 boundary samples), over the limit of 100 points per GP; use --stride 9 or the "
+            "bounded-cost GP once it exists") in stderr
+    code, _, stderr = run(["fit", path, "--out", tmp_path / "m.npz", "--stride", "9"], capsys)
+    assert code == 0, stderr
+    assert load_model(tmp_path / "m.npz").models[0].gp.n <= 100
+
+
+def test_fitting_hyperparameters_has_its_own_limit(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(gp_fit, "MAX_FIT_POINTS", 80)
+    path = write_log(make_log(100), tmp_path / "log.csv")
+    code, stdout, stderr = run(["fit", path, "--out", tmp_path / "m.npz",
+                                "--fit-hyperparameters", "--boundary-spacing", "none"], capsys)
+    assert_one_line_error(code, stdout, stderr, path)
+    assert ("up to 99 points (99 training pairs), over the limit of 80 points per GP for "
+            "--fit-hyperparameters; use --stride 2 or leave out --fit-hyperparameters") in stderr
+    gp = OnlineGP(RBF(), noise_variance=1e-2)
+    gp.add(np.random.default_rng(0).uniform(-1, 1, (81, 2)), np.zeros(81))
+    with pytest.raises(InvalidInputError, match="fitting hyperparameters to 81 points is over"):
+        gp.fit_hyperparameters()
+
+
+def test_boundary_samples_alone_over_the_limit_name_the_spacing(good, tmp_path, capsys):
+    code, stdout, stderr = run(["fit", good["csv"], "--out", tmp_path / "m.npz",
+                                "--interaction-radius", "10", "--boundary-spacing", "0.0001"],
+                               capsys)
+    assert code == 2 and stdout == "" and len(stderr.strip().splitlines()) == 1
+    assert ("628,319 boundary samples on each interaction circle alone are over the limit of "
+            "20,000 points per GP; use --boundary-spacing 0.0063 or more") in stderr
+
+
+def test_library_limits_apply_before_allocating(monkeypatch):
+    monkeypatch.setattr(gp_online, "MAX_POINTS", 50)
+    gp = OnlineGP(RBF(), noise_variance=1e-2)
+    gp.add(np.zeros((30, 2)) + np.arange(30)[:, None], np.zeros(30))
+    with pytest.raises(InvalidInputError, match="adding 21 point.* would give 51, over its "
+                                                "limit of 50"):
+        gp.add(np.ones((21, 2)), np.zeros(21))
+    assert gp.n == 30
+    with pytest.raises(InvalidInputError, match=r"use stride=2 or the bounded-cost GP"):
+        fit_model(make_log(60), boundary_spacing=None)
+    with pytest.raises(InvalidInputError, match="stride must be an integer >= 1"):
+        check_fit_size("log", 10, stride=0)
+
+
+def test_a_batch_larger_than_a_block_equals_the_same_points_added_in_pieces(rng,
+                                                                           monkeypatch):
+    monkeypatch.setattr(gp_online, "_ADD_BLOCK", 16)
+    X = rng.uniform(-1, 1, (100, 2))
+    y = np.sin(3 * X[:, 0])
+    whole = OnlineGP(RBF(lengthscale=0.5), noise_variance=1e-2)
+    whole.add(X, y)  # in 7 blocks
+    pieces = OnlineGP(RBF(lengthscale=0.5), noise_variance=1e-2)
+    pieces.add(X[:10], y[:10])
+    pieces.add(X[10:], y[10:])
+    Xs = rng.uniform(-1, 1, (20, 2))
+    for a, b in zip(whole.predict(Xs), pieces.predict(Xs), strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-10)
+
+
+# ---------------------------------------------------------------------------- round trips
+def test_valid_files_still_load_and_predict_identically(good, tmp_path):
+    rng = np.random.default_rng(3)
+    gp = OnlineGP.load(good["gp"])
+    Xs = rng.uniform(-1, 1, (30, 2))
+    gp.save(tmp_path / "again.npz")
+    for a, b in zip(gp.predict(Xs), OnlineGP.load(tmp_path / "again.npz").predict(Xs),
+                    strict=True):
+        np.testing.assert_array_equal(a, b)
+    empty = OnlineGP(RBF(), noise_variance=1e-2)
+    empty.save(tmp_path / "empty.npz")
+    assert OnlineGP.load(tmp_path / "empty.npz").n == 0
+
+    log = read_log(good["csv"])
+    model, meta = load_model_file(good["model"])
+    assert isinstance(model, MultiObjectModel) and meta["object_names"] == ["bottle1"]
+    robots = pose_from_xy_yaw(rng.uniform(-0.1, 0.1, 25), rng.uniform(-0.1, 0.1, 25), EE_Z)
+    want = fit_model(log).predict(robots, log.object_poses[-1])
+    got = load_model(good["model"]).predict(robots, log.object_poses[-1])
+    for a, b in zip(want, got, strict=True):
+        np.testing.assert_array_equal(a, b)
+    for suffix in ("csv", "npz"):
+        back = read_log(good[suffix])
+        np.testing.assert_array_equal(back.table(), log.table())
+
+
+def test_files_from_before_format_versions_still_load(good, tmp_path):
+    """Model and log files written before ``format_version`` existed (no such arrays)."""
+    with np.load(good["model"]) as npz:
+        old = {k: npz[k] for k in npz.files if not k.endswith("format_version")}
+    assert "format_version" not in old and "obj0/format_version" not in old
+    np.savez_compressed(tmp_path / "old.npz", **old)
+    log = read_log(good["csv"])
+    robots = pose_from_xy_yaw(np.linspace(-0.1, 0.1, 9), 0.0, EE_Z)
+    for a, b in zip(load_model(tmp_path / "old.npz").predict(robots, log.object_poses[-1]),
+                    load_model(good["model"]).predict(robots, log.object_poses[-1]),
+                    strict=True):
+        np.testing.assert_array_equal(a, b)
+    with np.load(good["npz"]) as npz:
+        old = {k: npz[k] for k in npz.files if k != "format_version"}
+    np.savez_compressed(tmp_path / "old_log.npz", **old)
+    np.testing.assert_array_equal(read_log(tmp_path / "old_log.npz").table(), log.table())
+
+
+def test_a_gp_that_needed_jitter_round_trips(tmp_path):
+    gp = OnlineGP(RBF(lengthscale=1.0), noise_variance=1e-15, noise_variance_bounds=(1e-16, 1.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", gp_online.NumericalWarning)
+        for i in range(60):
+            gp.add(np.array([0.3, -0.2]) + 1e-12 * i, 1.0)
+    assert gp.jitter_events > 0
+    gp.save(tmp_path / "jitter.npz")
+    back = OnlineGP.load(tmp_path / "jitter.npz")
+    Xs = np.array([[0.3, -0.2], [0.0, 0.0]])
+    for a, b in zip(gp.predict(Xs), back.predict(Xs), strict=True):
+        np.testing.assert_array_equal(a, b)
