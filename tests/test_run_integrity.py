@@ -328,3 +328,25 @@ def test_wrong_values_are_refused_by_name(tmp_path, capsys, args, fragment):
                 if "--resume" not in args else [*args, "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1 and fragment in err[0], err
+
+
+def test_ctrl_c_stops_a_sweep_and_its_workers_with_one_line(tmp_path):
+    out = tmp_path / "sweep"
+    proc = subprocess.Popen([sys.executable, "-m", "ocgp.cli", *SWEEP, "--out", str(out)],
+                            env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True, preexec_fn=lambda: signal.signal(signal.SIGINT,
+                                                                        signal.SIG_DFL))
+    end = time.monotonic() + 60
+    while not (workers := [w for w in _children(proc.pid) if _alive(w)])[1:]:
+        assert proc.poll() is None and time.monotonic() < end
+        time.sleep(0.05)
+    time.sleep(1.0)  # the workers are inside their first episodes
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert len(err.strip().splitlines()) == 1, err  # no traceback, no leak warnings
+    assert _status(out)["state"] == "interrupted"
+    deadline = time.monotonic() + 10
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_alive(w) for w in workers)

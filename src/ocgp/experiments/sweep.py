@@ -127,6 +127,10 @@ def _worker_init(parent: int) -> None:
     watchdog ends the worker if the parent dies without doing so."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ.setdefault("MUJOCO_GL", "egl")
+    # tqdm's default lock is a multiprocessing semaphore, registered with the parent's
+    # resource tracker; a worker stopped mid-episode could not unregister it, and the tracker
+    # would print a leak warning. A thread lock serves a worker that shows no bars.
+    tqdm.set_lock(threading.RLock())
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
                      name="ocgp-parent-watch").start()
 
