@@ -466,6 +466,25 @@ def test_the_gp_layer_refuses_hyperparameters_whose_squares_overflow(make, fragm
     assert fragment in str(info.value)
 
 
+@pytest.mark.parametrize(
+    ("make", "fragment"),
+    [
+        (lambda: MultiObjectModel.build(1, interaction_radius=np.inf),
+         "interaction_radius must be a finite number > 0 m or None; got inf"),
+        (lambda: MultiObjectModel.build(1, object_radii=np.nan), "object_radius must be a finite"),
+        (lambda: MultiObjectModel.build(1, beta=np.inf), "beta must be a finite number >= 0"),
+        (lambda: MultiObjectModel.build(1, update_radius=np.inf), "update_radius must be a"),
+        (lambda: MultiObjectModel.build(1, interaction_radius=0.1).initialise_boundary(
+            EE_Z, spacing=1e-9), "628,318,531 boundary samples (interaction radius 0.1 m, "
+                                 "spacing 1e-09 m) would take the GP over its limit"),
+    ],
+)
+def test_the_model_layer_refuses_numbers_that_would_become_inf_or_nan(make, fragment):
+    with pytest.raises(InvalidInputError) as info:
+        make()
+    assert fragment in str(info.value)
+
+
 def test_theta_out_of_range_is_refused_and_the_gp_is_kept():
     gp = OnlineGP(RBF(), noise_variance=1e-2)
     gp.add([[0.0, 0.0]], [0.5])

@@ -40,6 +40,7 @@ from ocgp.geometry import (
     to_object_frame,
 )
 from ocgp.gp import RBF, OnlineGP
+from ocgp.gp import online as gp_online
 from ocgp.gp.kernels import POSITIVE_RANGE
 from ocgp.gp.online import Record, read_npz
 
@@ -117,6 +118,20 @@ def boundary_count(interaction_radius: float, spacing: float) -> int:
     return max(8, int(np.ceil(2 * np.pi * interaction_radius / spacing)))
 
 
+def _finite_at_least(value: object, name: str, low: float, unit: str = "",
+                     strict: bool = False) -> None:
+    """Raise naming ``name`` unless ``value`` is a finite number ``>= low`` (``> low`` if
+    ``strict``): an inf radius or beta would turn into inf or NaN further on."""
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        number = math.nan
+    if not (math.isfinite(number) and (number > low if strict else number >= low)):
+        bound = "" if low == -math.inf else f" {'>' if strict else '>='} {low:g}"
+        raise InvalidInputError(
+            f"{name} must be a finite number{bound} {unit}".rstrip() + f"; got {describe(value)}")
+
+
 def _angles(value: object, n: int, name: str) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(value, dtype=np.float64)).reshape(-1)
     if arr.shape != (n,) or not np.all(np.isfinite(arr)):
@@ -189,12 +204,11 @@ class ObjectCentricModel:
         dim = feature_dim(features)
         if frame not in ("rest", "pose"):
             raise InvalidInputError(f"frame must be 'rest' or 'pose'; got {frame!r}")
-        if not object_radius > 0:
-            raise InvalidInputError(f"object_radius must be > 0 m; got {object_radius!r}")
-        if interaction_radius is not None and not interaction_radius > 0:
-            raise InvalidInputError(
-                f"interaction_radius must be > 0 m or None; got {interaction_radius!r}"
-            )
+        _finite_at_least(object_radius, "object_radius", 0.0, "m", strict=True)
+        _finite_at_least(base_offset, "base_offset", -math.inf, "m")
+        if interaction_radius is not None:
+            _finite_at_least(interaction_radius, "interaction_radius", 0.0, "m or None",
+                             strict=True)
         self.gp = GPDefaults().make_gp(dim) if gp is None else gp
         if self.gp.input_dim not in (None, dim):
             raise InvalidInputError(
@@ -276,10 +290,15 @@ class ObjectCentricModel:
         """
         if self.interaction_radius is None:
             raise InvalidInputError("initialise_boundary needs an interaction_radius")
-        if not spacing > 0:
-            raise InvalidInputError(f"spacing must be > 0 m; got {spacing!r}")
+        _finite_at_least(spacing, "spacing", 0.0, "m", strict=True)
         r = self.interaction_radius
         count = boundary_count(r, spacing)
+        if self.gp.n + count > gp_online.MAX_POINTS:  # before allocating the samples
+            raise InvalidInputError(
+                f"{count:,} boundary samples (interaction radius {r:g} m, spacing {spacing:g} m) "
+                f"would take the GP over its limit of {gp_online.MAX_POINTS:,} points; use a "
+                "larger spacing"
+            )
         angle = np.arange(count) * (2 * np.pi / count)
         local = np.zeros((count, 7))
         local[:, 0], local[:, 1], local[:, 2], local[:, 6] = (r * np.cos(angle),
@@ -396,10 +415,10 @@ class MultiObjectModel:
     ) -> None:
         if len(models) == 0:
             raise InvalidInputError("MultiObjectModel needs at least one object model")
-        if not beta >= 0:
-            raise InvalidInputError(f"beta must be >= 0; got {beta!r}")
-        if update_radius is not None and not update_radius > 0:
-            raise InvalidInputError(f"update_radius must be > 0 m or None; got {update_radius!r}")
+        _finite_at_least(beta, "beta", 0.0)
+        if update_radius is not None:
+            _finite_at_least(update_radius, "update_radius", 0.0, "m or None", strict=True)
+        _finite_at_least(zero_angle_tol, "zero_angle_tol", 0.0, "rad")
         if far_keep_every < 0:
             raise InvalidInputError(f"far_keep_every must be >= 0; got {far_keep_every!r}")
         self.models = list(models)

@@ -186,7 +186,7 @@ def read_npz(
             arrays = {}
             for info in archive.infolist():
                 member = info.filename
-                key = member[: -len(".npy")] if member.endswith(".npy") else member
+                key = _key(member)
                 arrays[key] = _read_member(archive, info, path, key, remedy, error)
     except InvalidInputError:  # already says what is wrong (and is a ValueError)
         raise
@@ -202,10 +202,14 @@ def npz_shapes(path: str | Path) -> dict[str, tuple[int, ...]]:
     with zipfile.ZipFile(path) as archive:
         shapes = {}
         for info in archive.infolist():
-            key = info.filename[: -len(".npy")] if info.filename.endswith(".npy") else info.filename
             with archive.open(info) as fh:
-                shapes[key] = _npy_header(fh)[0]
+                shapes[_key(info.filename)] = _npy_header(fh)[0]
     return shapes
+
+
+def _key(member: str) -> str:
+    """The array name of archive entry ``member`` (``"X.npy"`` holds ``"X"``, as np.load)."""
+    return member[: -len(".npy")] if member.endswith(".npy") else member
 
 
 def _npy_header(fh: object) -> tuple[tuple[int, ...], np.dtype, int]:
