@@ -464,6 +464,8 @@ def _read_csv(path: Path, attribute: str | None) -> RobotLog:
                 lines.append(reader.line_num)
     except (UnicodeDecodeError, csv.Error) as exc:
         raise LogFormatError(f"{src}: not a readable CSV text file ({exc})") from exc
+    except OSError as exc:
+        raise LogFormatError(f"{src} cannot be read ({exc.strerror or exc})") from exc
     if header is None:
         raise LogFormatError(f"{src}: empty file; expected a header row "
                              f"({', '.join(log_columns(['bottle1'])[:3])}, ...) and data rows")

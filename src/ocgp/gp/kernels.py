@@ -11,7 +11,7 @@ from scipy.spatial.distance import cdist
 
 from ocgp.errors import InvalidInputError, describe
 
-__all__ = ["POSITIVE_RANGE", "RBF"]
+__all__ = ["POSITIVE_RANGE", "RBF", "check_in_range"]
 
 Bounds = tuple[float, float]
 

@@ -172,8 +172,11 @@ def read_npz(
         raise error(f"{noun} {path} does not exist")
     if path.is_dir():
         raise error(f"{path} is a directory; expected {kind} (.npz)")
-    with open(path, "rb") as fh:
-        head = fh.read(8)
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(8)
+    except OSError as exc:
+        raise error(f"{path} cannot be read ({exc.strerror or exc})") from exc
     if not head:
         raise error(f"{path} is empty; expected {kind} (.npz); {remedy}")
     if head.startswith(_NPY_MAGIC):
