@@ -104,6 +104,19 @@ def _int_at_least(low: int) -> Callable[[str], int]:
     return convert
 
 
+def _int_range(low: int, high: int) -> Callable[[str], int]:
+    """A type for an integer in ``[low, high]``."""
+    at_least = _int_at_least(low)
+
+    def convert(text: str) -> int:
+        value = at_least(text)
+        if value > high:
+            raise argparse.ArgumentTypeError(f"must be <= {high}; got {text!r}")
+        return value
+
+    return convert
+
+
 def _row(text: str) -> int:
     try:
         value = int(text)
@@ -410,8 +423,8 @@ def _fit_parser(sub: Any, fmt: type) -> None:
                    help="maximum-likelihood hyperparameters per object after learning "
                         "(objects with >= 10 logged points within the interaction radius; "
                         "default: keep the given ones)")
-    p.add_argument("--restarts", type=_int_at_least(0), default=0, metavar="N",
-                   help="random restarts of that fit (default: %(default)s)")
+    p.add_argument("--restarts", type=_int_range(0, 100), default=0, metavar="N",
+                   help="random restarts of that fit, 0 to 100 (default: %(default)s)")
     p.add_argument("--seed", type=_int_at_least(0), default=0,
                    help="seed of the restarts' random starts (default: %(default)s)")
     p.add_argument("--full-state", type=Path, default=None, metavar="FS.npz",
@@ -703,17 +716,20 @@ def _report_parser(sub: Any, fmt: type) -> None:
                    help="report directory (default: <MODEL stem>-report next to MODEL)")
     p.add_argument("--overwrite", action="store_true",
                    help="allow writing into a non-empty report directory (default: refuse)")
-    p.add_argument("--threshold-deg", type=_positive("deg"), default=20.0, metavar="DEG",
+    p.add_argument("--threshold-deg", type=_positive("deg", bounds=(1e-6, 1e6)), default=20.0,
+                   metavar="DEG",
                    help="safe-set threshold in deg (own units for attributes that are not "
                         "angles) (default: %(default)s)")
-    p.add_argument("--grid-step", type=_positive("m"), default=0.005, metavar="M",
+    p.add_argument("--grid-step", type=_positive("m", bounds=(1e-5, 10.0)), default=0.005,
+                   metavar="M",
                    help="map resolution in m (at most 400 points a side) (default: %(default)s m)")
-    p.add_argument("--margin", type=_positive("m"), default=None, metavar="M",
+    p.add_argument("--margin", type=_positive("m", bounds=(1e-5, 10.0)), default=None,
+                   metavar="M",
                    help="map extent beyond the objects in m (default: interaction radius + "
                         "0.03 m, else 0.15 m)")
     p.add_argument("--bounds", type=_bounds, default=None, metavar="XMIN,XMAX,YMIN,YMAX",
                    help="map extent in m (overrides --margin)")
-    p.add_argument("--ee-height", type=_number, default=None, metavar="Z",
+    p.add_argument("--ee-height", type=_bounded(-10.0, 10.0, "m"), default=None, metavar="Z",
                    help="end-effector height of the map in m (default: the log's median)")
     p.set_defaults(func=_run_report)
 

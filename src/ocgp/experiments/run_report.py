@@ -101,11 +101,9 @@ def _steps(run: Path) -> dict[str, np.ndarray]:
     if (run / "steps.jsonl").is_file():
         return read_steps(run / "steps.jsonl")
     if (run / "data.npz").is_file():
-        try:
-            with np.load(run / "data.npz", allow_pickle=False) as data:
-                return {k: data[k] for k in data.files}
-        except (OSError, ValueError) as exc:
-            raise InvalidInputError(f"{run / 'data.npz'} is not readable: {exc}") from None
+        from ocgp.gp.online import read_npz
+
+        return read_npz(run / "data.npz", "the data of an ocgp run", "run the experiment again")
     return {}
 
 
