@@ -10,7 +10,8 @@ run that differs and a total, and exits 1 if any does.
     python tests/behaviour_check.py record tests/behaviour_baseline.json
     python tests/behaviour_check.py check tests/behaviour_baseline.json
 
-Figures are off (they do not touch data or metrics); ``--jobs`` runs that many at once.
+Planning figures are off (they do not touch data or metrics; the open-loop experiments always
+draw theirs); ``--jobs`` runs that many at once.
 Record and check on the same machine: BLAS and MuJoCo pick their kernels by CPU, so the last
 bits of a float, and with them the hash, may differ on another one. Not part of ``make
 test`` for that reason (and its 70 runs take minutes).
@@ -46,9 +47,8 @@ def runs() -> dict[str, list[str]]:
     for seed in range(5):
         for obj in ("tipping", "pushing"):
             out[f"single-{obj}-s{seed}"] = ["experiment", "single", "--object", obj, "--seed",
-                                            str(seed), "--set", "figures=false"]
-        out[f"multi-3-s{seed}"] = ["experiment", "multi", "--seed", str(seed), "--set",
-                                   "figures=false"]
+                                            str(seed)]
+        out[f"multi-3-s{seed}"] = ["experiment", "multi", "--seed", str(seed)]
     return out
 
 
