@@ -26,9 +26,9 @@ from typing import Any, Literal, Union, get_args, get_origin
 
 import pytest
 
-from ocgp import cli
+import ocgp.cli.app as cli
 from ocgp.cli import main
-from ocgp.cli_parser import OneLineParser
+from ocgp.cli.parser import OneLineParser
 from ocgp.errors import ConfigError
 from ocgp.experiments import planning
 from ocgp.experiments.config import INT_LIMIT, load_config
@@ -38,7 +38,7 @@ from ocgp.experiments.planning import PlanConfig
 from ocgp.experiments.single_object import SingleObjectConfig
 from ocgp.planning.safe import SafePlannerConfig
 
-BENCHMARKS = sorted(p.stem for p in (Path(cli.__file__).resolve().parents[2] / "benchmarks")
+BENCHMARKS = sorted(p.stem for p in (Path(cli.__file__).resolve().parents[3] / "benchmarks")
                     .glob("*.py"))
 
 

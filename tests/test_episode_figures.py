@@ -15,7 +15,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ocgp.experiments.plan_figures import write_episode_figures
-from ocgp.rundir import RunDir
+from ocgp.io.rundir import RunDir
 from ocgp.viz.episode import EpisodeTrace, moments, pick_frames
 
 FRAME_EVERY = 25

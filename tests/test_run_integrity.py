@@ -20,9 +20,9 @@ import pytest
 
 from ocgp.cli import main
 from ocgp.errors import InvalidInputError, RunInterrupted
-from ocgp.rundir import RunDir
-from ocgp.runstatus import read_status
-from ocgp.steplog import StepLog, read_records, read_steps
+from ocgp.io.rundir import RunDir
+from ocgp.io.status import read_status
+from ocgp.io.steplog import StepLog, read_records, read_steps
 
 ENV = {**os.environ, "MUJOCO_GL": "egl", "OPENBLAS_NUM_THREADS": "1"}
 

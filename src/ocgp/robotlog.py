@@ -682,7 +682,7 @@ def write_log(log: RobotLog, path: str | Path) -> Path:
     CSV numbers are written with full precision (``repr``), so reading gives back the same
     arrays bit for bit.
     """
-    from ocgp.rundir import atomic_open
+    from ocgp.io.rundir import atomic_open
 
     if not isinstance(log, RobotLog):
         raise InvalidInputError(f"log must be a RobotLog; got {describe(log)}")
@@ -862,7 +862,7 @@ def save_model(model: Any, path: str | Path, log: RobotLog | None = None,
     :func:`ocgp.models.load_model` ignores; :func:`model_metadata` reads them back). The
     CLI's ``predict`` and ``report`` use them to name objects and to default the scene.
     """
-    from ocgp.rundir import atomic_open
+    from ocgp.io.rundir import atomic_open
 
     path = Path(path)
     if not hasattr(model, "to_arrays"):

@@ -33,13 +33,13 @@ from tqdm import tqdm
 from ocgp.errors import RenderUnavailableError, SimulationError
 from ocgp.experiments.metrics import predictive_scores
 from ocgp.geometry import from_object_frame, pose_from_xy_yaw, rest_pose, to_object_frame
+from ocgp.io.rundir import RunDir
 from ocgp.models import (
     FullStateModel,
     GPDefaults,
     MultiObjectModel,
     initial_robot_poses,
 )
-from ocgp.rundir import RunDir
 
 __all__ = [
     "ModelConfig",

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ocgp.rundir import RunDir
+from ocgp.io.rundir import RunDir
 from ocgp.viz.episode import EpisodeTrace, plot_episode_paths, plot_frames, plot_tip_timeline
 
 __all__ = ["FigureResult", "MapData", "write_episode_figures"]

@@ -29,6 +29,7 @@ from ocgp.errors import RenderUnavailableError
 from ocgp.experiments.open_loop import ModelConfig
 from ocgp.experiments.scenes import PlanningScene, make_scene
 from ocgp.geometry import pose_from_xy_yaw
+from ocgp.io.rundir import RunDir
 from ocgp.models import FullStateModel, MultiObjectModel, initial_robot_poses
 from ocgp.planning import (
     FullStateSafePlanner,
@@ -37,7 +38,6 @@ from ocgp.planning import (
     SafePlannerConfig,
     StraightLinePlanner,
 )
-from ocgp.rundir import RunDir
 from ocgp.viz.episode import EpisodeTrace
 
 __all__ = [
@@ -368,8 +368,8 @@ class _SnapshotTaker:
 # ---------------------------------------------------------------------------- CLI
 def register_cli(kinds: Any, add_run_options: Any, config: Any, default_out: Any,
                  formatter: Any, options_epilog: Any) -> None:
-    """Add ``experiment plan`` and ``experiment plan-sweep`` (:mod:`ocgp.cli_plan`)."""
-    from ocgp.cli_plan import register
+    """Add ``experiment plan`` and ``experiment plan-sweep`` (:mod:`ocgp.cli.plan`)."""
+    from ocgp.cli.plan import register
 
     register(kinds, add_run_options, config, default_out, formatter, options_epilog)
 

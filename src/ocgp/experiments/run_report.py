@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from ocgp.errors import InvalidInputError
-from ocgp.rundir import RunDir
-from ocgp.runstatus import read_status
-from ocgp.steplog import read_steps
+from ocgp.io.rundir import RunDir
+from ocgp.io.status import read_status
+from ocgp.io.steplog import read_steps
 
 __all__ = ["RunReport", "report_run"]
 

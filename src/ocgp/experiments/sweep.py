@@ -32,9 +32,9 @@ from tqdm import tqdm
 
 from ocgp.errors import ConfigError, InvalidInputError
 from ocgp.experiments.planning import PAIRS, PlanConfig, run_episode
-from ocgp.rundir import RunDir
-from ocgp.runstatus import read_status
-from ocgp.steplog import StepLog, read_records
+from ocgp.io.rundir import RunDir
+from ocgp.io.status import read_status
+from ocgp.io.steplog import StepLog, read_records
 
 __all__ = [
     "COLUMNS",

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from ocgp.cli_parser import OneLineParser
+from ocgp.cli.parser import OneLineParser
 from ocgp.errors import InvalidInputError
 
 __all__ = ["register"]
@@ -561,8 +561,8 @@ def _predict_parser(sub: Any, fmt: type) -> None:
 # ---------------------------------------------------------------------------- report
 def _run_report(args: argparse.Namespace) -> int:
     from ocgp.geometry import pose_from_xy_yaw
+    from ocgp.io.rundir import RunDir
     from ocgp.models import MultiObjectModel, ObjectCentricModel
-    from ocgp.rundir import RunDir
     from ocgp.viz.maps import grid_xy, plot_tip_maps, plot_worst_case_maps
 
     if args.model.is_dir():

@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 
 from ocgp.errors import InvalidInputError
 from ocgp.experiments.config import load_config
-from ocgp.rundir import RunDir, atomic_open, atomic_write_text, to_jsonable
+from ocgp.io.rundir import RunDir, atomic_open, atomic_write_text, to_jsonable
 
 
 @dataclass

@@ -3,7 +3,7 @@
 Every experiment takes ``--config FILE.toml`` and ``--set key=value`` overrides; its resolved
 config is written as ``config.toml`` in the run directory, and ``--config`` of that file
 reproduces the run. Bad input prints one line naming what is wrong and exits with status 2
-(argparse's own errors too: every parser is a :class:`~ocgp.cli_parser.OneLineParser`).
+(argparse's own errors too: every parser is a :class:`~ocgp.cli.parser.OneLineParser`).
 Ctrl-C prints one line and exits with 130; SIGTERM and SIGHUP do the same with 128 + the
 signal's number (143 for SIGTERM), at any moment, start-up included: ``import ocgp.cli`` loads
 only the standard library, and everything else is imported inside :func:`main`'s handlers.
@@ -25,7 +25,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
-from ocgp.cli_parser import EXIT_USAGE, OneLineParser
+from ocgp.cli.parser import EXIT_USAGE, OneLineParser
 from ocgp.errors import ConfigError, OcgpError, RunInterrupted
 
 __all__ = ["build_parser", "main"]
@@ -262,7 +262,7 @@ _BENCH_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 
 
 def _benchmarks_dir() -> Path:
-    return Path(__file__).resolve().parents[2] / "benchmarks"
+    return Path(__file__).resolve().parents[3] / "benchmarks"
 
 
 def _benchmarks() -> dict[str, Path]:
@@ -352,8 +352,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _extra_parsers(sub: Any) -> None:
-    """``fit``, ``predict`` and ``report`` (own-robot data) live in :mod:`ocgp.cli_data`."""
-    from ocgp import cli_data
+    """``fit``, ``predict`` and ``report`` (own-robot data) live in :mod:`ocgp.cli.data`."""
+    from ocgp.cli import data as cli_data
 
     cli_data.register(sub, _Formatter)
 
@@ -454,5 +454,5 @@ def main(argv: Sequence[str] | None = None) -> int:
         _restore_handlers(saved)
 
 
-if __name__ == "__main__":
+if __name__ == "__main__":  # pragma: no cover - python -m ocgp.cli.app
     sys.exit(main())

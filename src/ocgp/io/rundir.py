@@ -1,9 +1,9 @@
 """The run directory every experiment writes: config, data, metrics, figures, report.
 
 A run directory holds ``status.json`` (state, times, command, version and the files the run
-wrote; :mod:`ocgp.runstatus`), ``config.toml`` (the resolved config; ``--config`` of it
+wrote; :mod:`ocgp.io.status`), ``config.toml`` (the resolved config; ``--config`` of it
 reproduces the run), ``steps.jsonl`` (observations appended as the run goes,
-:mod:`ocgp.steplog`), ``data.npz`` (all observations), ``metrics.json``, figures (``*.png``,
+:mod:`ocgp.io.steplog`), ``data.npz`` (all observations), ``metrics.json``, figures (``*.png``,
 ``*.gif``) and ``report.html``. Every file is written atomically (a temporary file in the same
 directory, then :func:`os.replace`), so a crash mid-write never leaves a half-written file and
 never touches what was already written. ``overwrite=True`` first removes the files that the
@@ -29,8 +29,8 @@ from typing import IO, Any
 import numpy as np
 
 from ocgp.errors import InvalidInputError, describe
-from ocgp.runstatus import STATUS_FILE, is_live, new_status, now_iso, read_status
-from ocgp.steplog import StepLog
+from ocgp.io.status import STATUS_FILE, is_live, new_status, now_iso, read_status
+from ocgp.io.steplog import StepLog
 
 __all__ = [
     "RunDir",
@@ -311,7 +311,7 @@ class RunDir:
         return atomic_write_bytes(target, data)
 
     def stream(self, name: str = "steps.jsonl") -> StepLog:
-        """An append-only step log in the run directory (:class:`ocgp.steplog.StepLog`):
+        """An append-only step log in the run directory (:class:`ocgp.io.steplog.StepLog`):
         each step reaches disk as it is recorded, so a killed run keeps its observations."""
         log = StepLog(self.file(name))
         self._register(name)  # after the file exists: status.json never names a missing one

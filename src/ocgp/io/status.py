@@ -1,7 +1,7 @@
 """``status.json``: what state a run directory is in, and which files its run wrote.
 
 Every run directory holds ``status.json``, written when the run starts and again on every
-exit path (:class:`ocgp.rundir.RunDir` does this)::
+exit path (:class:`ocgp.io.rundir.RunDir` does this)::
 
     {"state": "running" | "complete" | "failed" | "interrupted",
      "started": "2026-12-14T23:50:01+00:00", "ended": null,

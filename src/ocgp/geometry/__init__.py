@@ -1,0 +1,36 @@
+"""Geometry of the object-centric representation: poses and frame transforms
+(:mod:`ocgp.geometry.poses`) and the table's rectangle (:mod:`ocgp.geometry.workspace`).
+
+This layer sits just above :mod:`ocgp.errors` and :mod:`ocgp.io`; the simulator and the
+planners both build on it, and neither knows the other.
+"""
+
+from __future__ import annotations
+
+from ocgp.geometry.poses import (
+    FEATURE_DIMS,
+    check_pose,
+    feature_dim,
+    features,
+    from_object_frame,
+    pose_from_xy_yaw,
+    rest_pose,
+    tip_angle,
+    to_object_frame,
+    yaw_of,
+)
+from ocgp.geometry.workspace import Workspace
+
+__all__ = [
+    "FEATURE_DIMS",
+    "Workspace",
+    "check_pose",
+    "feature_dim",
+    "features",
+    "from_object_frame",
+    "pose_from_xy_yaw",
+    "rest_pose",
+    "tip_angle",
+    "to_object_frame",
+    "yaw_of",
+]
