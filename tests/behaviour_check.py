@@ -20,6 +20,7 @@ test`` for that reason (and its 70 runs take minutes).
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import hashlib
 import json
 import os
@@ -72,8 +73,8 @@ def run_one(name: str, args: list[str], root: Path) -> dict[str, Any]:
     return {"data_sha256": hashlib.sha256(data).hexdigest(), "metrics": _strip(metrics)}
 
 
-def run_all(jobs: int) -> dict[str, dict[str, Any]]:
-    table = runs()
+def run_all(jobs: int, only: str = "*") -> dict[str, dict[str, Any]]:
+    table = {k: v for k, v in runs().items() if fnmatch.fnmatch(k, only)}
     results: dict[str, dict[str, Any]] = {}
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="ocgp-behaviour-") as tmp, \
@@ -104,14 +105,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("mode", choices=["record", "check"])
     parser.add_argument("baseline", type=Path)
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--only", default="*", metavar="GLOB",
+                        help="check only the runs whose name matches, e.g. 'plan-paper-*'")
     args = parser.parse_args(argv)
-    results = run_all(args.jobs)
+    if args.mode == "record" and args.only != "*":
+        parser.error("record writes the whole baseline; --only is for check")
+    results = run_all(args.jobs, args.only)
     if args.mode == "record":
         args.baseline.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
         print(f"recorded {len(results)} runs in {args.baseline}")
         return 0
     baseline = json.loads(args.baseline.read_text())
     bad = 0
+    baseline = {k: v for k, v in baseline.items() if fnmatch.fnmatch(k, args.only)}
     for name in sorted(set(baseline) | set(results)):
         before, now = baseline.get(name), results.get(name)
         if before is None or now is None:
