@@ -189,9 +189,9 @@ def _experiment_parsers(sub: Any) -> None:
 
 def _planning_parsers(kinds: Any) -> None:
     """``experiment plan`` and ``plan-sweep`` (paper Fig. 4)."""
-    from ocgp.experiments.planning import register_cli
+    from ocgp.cli.plan import register
 
-    register_cli(kinds, _add_run_options, _config, _default_out, _Formatter, _options_epilog)
+    register(kinds, _add_run_options, _config, _default_out, _Formatter, _options_epilog)
 
 
 # ---------------------------------------------------------------------------- demo

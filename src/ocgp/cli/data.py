@@ -560,6 +560,7 @@ def _predict_parser(sub: Any, fmt: type) -> None:
 
 # ---------------------------------------------------------------------------- report
 def _run_report(args: argparse.Namespace) -> int:
+    from ocgp.experiments.runfiles import write_report as write_run_report
     from ocgp.geometry import pose_from_xy_yaw
     from ocgp.io.rundir import RunDir
     from ocgp.models import MultiObjectModel, ObjectCentricModel
@@ -653,7 +654,7 @@ def _run_report(args: argparse.Namespace) -> int:
             "# ocgp report settings", f'model = "{args.model}"', f'objects = "{what}"',
             f"threshold_deg = {args.threshold_deg!r}", f"grid_step = {args.grid_step!r}",
             f"bounds = {list(bounds)!r}", f"ee_height = {float(height)!r}", ""])
-        report = run.write_report(f"ocgp report: {args.model.name}", sections=sections,
+        report = write_run_report(run, f"ocgp report: {args.model.name}", sections=sections,
                                   config_text=settings)
     print(f"maps: {worst}")
     print(f"report: {report}")

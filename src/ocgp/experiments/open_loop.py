@@ -32,6 +32,7 @@ from tqdm import tqdm
 
 from ocgp.errors import RenderUnavailableError, SimulationError
 from ocgp.experiments.metrics import predictive_scores
+from ocgp.experiments.runfiles import write_config, write_report
 from ocgp.geometry import from_object_frame, pose_from_xy_yaw, rest_pose, to_object_frame
 from ocgp.io.rundir import RunDir
 from ocgp.models import (
@@ -474,7 +475,7 @@ class OpenLoopRunner:
 
     def _run(self) -> OpenLoopResult:
         started = time.perf_counter()
-        self.rundir.write_config(self.cfg)
+        write_config(self.rundir, self.cfg)
         self.obs, self.info = self.env.reset(seed=self.cfg.seed,
                                              options={"ee_xy": tuple(self.scene.probe[0])})
         self.record.log = self.rundir.stream("steps.jsonl")
@@ -526,7 +527,7 @@ class OpenLoopRunner:
         if self.render_note:
             info["note"] = self.render_note
         try:
-            self.rundir.write_report(self.title, metrics=_report_metrics(metrics),
+            write_report(self.rundir, self.title, metrics=_report_metrics(metrics),
                                      sections=sections, seed=self.cfg.seed,
                                      run_time_s=time.perf_counter() - started, info=info,
                                      summary=self.scene.description,

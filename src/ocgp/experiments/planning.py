@@ -27,6 +27,7 @@ from tqdm import tqdm
 
 from ocgp.errors import RenderUnavailableError
 from ocgp.experiments.open_loop import ModelConfig
+from ocgp.experiments.runfiles import write_config, write_report
 from ocgp.experiments.scenes import PlanningScene, make_scene
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.io.rundir import RunDir
@@ -45,7 +46,6 @@ __all__ = [
     "EpisodeResult",
     "PlanConfig",
     "print_episode",
-    "register_cli",
     "run_episode",
 ]
 
@@ -267,7 +267,7 @@ def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False
 def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool) -> EpisodeResult:
     started = time.perf_counter()
     if rundir is not None:
-        rundir.write_config(cfg)
+        write_config(rundir, cfg)
     episode = _Episode(cfg, progress)
     snapshots = _SnapshotTaker(episode) if (rundir is not None and cfg.figures) else None
     steps = rundir.stream("steps.jsonl") if rundir is not None else None
@@ -318,7 +318,8 @@ def _write_figures(episode: _Episode, rundir: RunDir, snapshots: _SnapshotTaker,
     if snapshots.note:
         notices.append(snapshots.note)
     try:
-        rundir.write_report(
+        write_report(
+            rundir,
             f"Planning episode: {episode.scene.name}, {episode.planner.name}",
             metrics={**metrics, **({"figures_error": "; ".join(errors)} if errors else {})},
             sections=sections, seed=cfg.seed, run_time_s=time.perf_counter() - started,
@@ -363,15 +364,6 @@ class _SnapshotTaker:
 
     def final(self) -> None:
         self._render(len(self.episode.rows["ee"]) - 1)
-
-
-# ---------------------------------------------------------------------------- CLI
-def register_cli(kinds: Any, add_run_options: Any, config: Any, default_out: Any,
-                 formatter: Any, options_epilog: Any) -> None:
-    """Add ``experiment plan`` and ``experiment plan-sweep`` (:mod:`ocgp.cli.plan`)."""
-    from ocgp.cli.plan import register
-
-    register(kinds, add_run_options, config, default_out, formatter, options_epilog)
 
 
 def print_episode(result: EpisodeResult) -> None:

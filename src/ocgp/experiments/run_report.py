@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ocgp.errors import InvalidInputError
+from ocgp.experiments.runfiles import write_report
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import read_status
 from ocgp.io.steplog import read_steps
@@ -71,7 +72,7 @@ def report_run(path: str | Path) -> RunReport:
         notices.append(f"{len(next(iter(steps.values()))) - 1} step(s) recorded.")
     sections = [(title, name, caption) for title, name, caption in _FIGURES
                 if (run / name).is_file()]
-    report = amend.write_report(f"Run {run.name} ({state})", metrics=metrics or {},
+    report = write_report(amend, f"Run {run.name} ({state})", metrics=metrics or {},
                                 sections=sections, config_text=config_text,
                                 info={"state": state, "command": status.get("command", ""),
                                       "started": status.get("started", ""),

@@ -32,6 +32,7 @@ from tqdm import tqdm
 
 from ocgp.errors import ConfigError, InvalidInputError
 from ocgp.experiments.planning import PAIRS, PlanConfig, run_episode
+from ocgp.experiments.runfiles import write_config, write_report
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import read_status
 from ocgp.io.steplog import StepLog, read_records
@@ -208,7 +209,7 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
     if resume:
         _check_same_config(cfg, Path(out))
     with RunDir(out, overwrite=overwrite, resume=resume) as rundir:
-        rundir.write_config(cfg)
+        write_config(rundir, cfg)
         rows = _completed_rows(rundir, cfg) if resume else []
         done = {(r["pair"], r["seed"]) for r in rows}
         wanted = [(pair, seed) for seed in seeds for pair in cfg.pairs]
@@ -314,7 +315,8 @@ def _write_summary(rundir: RunDir, rows: list[dict[str, Any]], cfg: SweepConfig,
     from ocgp.viz.sweep import plot_sweep_summary
 
     rundir.save_figure(plot_sweep_summary(summary), "sweep.png")
-    rundir.write_report(
+    write_report(
+        rundir,
         f"Planning sweep: {cfg.episode.scene}, seeds {cfg.seeds}", metrics={"pairs": summary},
         sections=[("Success, violations and steps per pair", "sweep.png",
                    "Bars: share of seeds with success (goal reached, no angle above the "

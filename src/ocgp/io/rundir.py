@@ -129,7 +129,7 @@ class RunDir:
     Example::
 
         with RunDir("runs/planning-seed0") as run:
-            run.write_config(cfg)
+            run.write_config(toml_text)
             run.save_arrays(ee_xy=ee_xy, tips=tips)
             run.save_figure(fig, "maps.png")
             run.write_metrics({"success": True, "max_tip_deg": 12.3})
@@ -324,19 +324,11 @@ class RunDir:
         self._register(name)
         return target
 
-    def write_config(self, cfg: Any, name: str = "config.toml") -> Path:
-        """Write the resolved config: a dataclass instance (as TOML via
-        :func:`ocgp.experiments.config.config_to_toml`) or ready TOML text."""
-        if isinstance(cfg, str):
-            text = cfg
-        else:
-            from ocgp.experiments.config import config_to_toml
-
-            text = config_to_toml(
-                cfg,
-                header=f"resolved config of {type(cfg).__name__}, written {_now()}\n"
-                "reproduce the run with: --config this-file",
-            )
+    def write_config(self, text: str, name: str = "config.toml") -> Path:
+        """Write the resolved config, as TOML text (the experiments render it, see
+        :mod:`ocgp.experiments.runfiles`)."""
+        if not isinstance(text, str):
+            raise InvalidInputError(f"write_config takes TOML text; got {describe(text)}")
         return self.write_text(name, text)
 
     def write_metrics(
@@ -399,19 +391,6 @@ class RunDir:
                 _close_figure(fig)
         return target
 
-    def write_report(self, title: str, **kwargs: Any) -> Path:
-        """:func:`ocgp.viz.report.write_report` into this directory, with the run's start
-        time in the header and ``config.toml`` as the config text if it was written."""
-        from ocgp.viz.report import write_report
-
-        if "config_text" not in kwargs:
-            cfg = self.path / "config.toml"
-            kwargs["config_text"] = cfg.read_text(encoding="utf-8") if cfg.exists() else ""
-        kwargs.setdefault("metrics", self._metrics)
-        info = dict(kwargs.pop("info", None) or {})
-        info.setdefault("started", self.started.strftime("%Y-%m-%d %H:%M:%S %Z"))
-        self._register(kwargs.get("name", "report.html"))
-        return write_report(self.path, title, info=info, **kwargs)
 
 
 _NPZ_TIME = (1980, 1, 1, 0, 0, 0)

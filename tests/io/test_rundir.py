@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -12,19 +11,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from ocgp.errors import InvalidInputError
-from ocgp.experiments.config import load_config
 from ocgp.io.rundir import RunDir, atomic_open, atomic_write_text, to_jsonable
-
-
-@dataclass
-class Sub:
-    beta: float = 2.0
-
-
-@dataclass
-class Cfg:
-    seed: int = 0
-    sub: Sub = field(default_factory=Sub)
 
 
 def test_creates_directory_and_refuses_non_empty(tmp_path: Path) -> None:
@@ -41,15 +28,6 @@ def test_creates_directory_and_refuses_non_empty(tmp_path: Path) -> None:
     (tmp_path / "file").write_text("")
     with pytest.raises(InvalidInputError, match="is a file"):
         RunDir(tmp_path / "file")
-
-
-def test_config_round_trip(tmp_path: Path) -> None:
-    cfg = load_config(Cfg, overrides=["seed=4", "sub.beta=0.5"])
-    run = RunDir(tmp_path / "run")
-    path = run.write_config(cfg)
-    assert path.name == "config.toml"
-    assert load_config(Cfg, path) == cfg  # --config of the run's file reproduces the run
-    assert path.read_text().startswith("# resolved config of Cfg")
 
 
 def test_metrics_json_nan_to_null_and_merge(tmp_path: Path) -> None:
@@ -133,19 +111,6 @@ def test_permissions_follow_umask(tmp_path: Path) -> None:
     mask = os.umask(0)
     os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~mask
-
-
-def test_write_report_helper(tmp_path: Path) -> None:
-    run = RunDir(tmp_path / "run")
-    run.write_config(Cfg())
-    run.write_metrics({"score": 0.75})
-    fig = Figure(figsize=(1, 1))
-    fig.subplots().plot([0, 1])
-    run.save_figure(fig, "fig.png")
-    out = run.write_report("Run", sections=[("Figure", "fig.png", "How to read it.")], seed=0)
-    text = out.read_text()
-    assert "0.75" in text and "seed = 0" in text and "started" in text
-    assert "data:image/png;base64," in text
 
 
 def test_npz_bytes_depend_only_on_the_arrays(tmp_path: Path) -> None:

@@ -1,0 +1,39 @@
+"""The two run-directory files that need more than the io layer: the resolved config (TOML
+from the config engine) and ``report.html`` (drawn by :mod:`ocgp.viz.report`).
+
+:class:`ocgp.io.rundir.RunDir` writes bytes and text; it knows neither the config classes nor
+the report's layout, so the experiments combine them here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from ocgp.experiments.config import config_to_toml
+from ocgp.io.rundir import RunDir
+from ocgp.io.status import now_iso
+from ocgp.viz.report import write_report as _write_html
+
+__all__ = ["write_config", "write_report"]
+
+
+def write_config(rundir: RunDir, cfg: Any, name: str = "config.toml") -> Path:
+    """Write ``cfg`` (a config instance) as the run's resolved ``config.toml``: ``--config`` of
+    it reproduces the run."""
+    text = config_to_toml(cfg, header=f"resolved config of {type(cfg).__name__}, written "
+                          f"{now_iso()}\nreproduce the run with: --config this-file")
+    return rundir.write_config(text, name)
+
+
+def write_report(rundir: RunDir, title: str, **kwargs: Any) -> Path:
+    """:func:`ocgp.viz.report.write_report` into ``rundir``, with the run's start time in the
+    header, its ``config.toml`` as the config text and its metrics unless given."""
+    if "config_text" not in kwargs:
+        cfg = rundir.path / "config.toml"
+        kwargs["config_text"] = cfg.read_text(encoding="utf-8") if cfg.exists() else ""
+    kwargs.setdefault("metrics", rundir.metrics)
+    info = dict(kwargs.pop("info", None) or {})
+    info.setdefault("started", rundir.started.strftime("%Y-%m-%d %H:%M:%S %Z"))
+    rundir.claim(kwargs.get("name", "report.html"))
+    return _write_html(rundir.path, title, info=info, **kwargs)

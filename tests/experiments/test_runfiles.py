@@ -1,0 +1,45 @@
+"""experiments.runfiles: the resolved config and the report of a run directory."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from matplotlib.figure import Figure
+
+from ocgp.experiments.config import load_config
+from ocgp.experiments.runfiles import write_config, write_report
+from ocgp.io.rundir import RunDir
+
+
+@dataclass
+class Sub:
+    beta: float = 2.0
+
+
+@dataclass
+class Cfg:
+    seed: int = 0
+    sub: Sub = field(default_factory=Sub)
+
+
+def test_config_round_trip(tmp_path: Path) -> None:
+    cfg = load_config(Cfg, overrides=["seed=4", "sub.beta=0.5"])
+    run = RunDir(tmp_path / "run")
+    path = write_config(run, cfg)
+    assert path.name == "config.toml"
+    assert load_config(Cfg, path) == cfg  # --config of the run's file reproduces the run
+    assert path.read_text().startswith("# resolved config of Cfg")
+
+
+def test_write_report_helper(tmp_path: Path) -> None:
+    run = RunDir(tmp_path / "run")
+    write_config(run, Cfg())
+    run.write_metrics({"score": 0.75})
+    fig = Figure(figsize=(1, 1))
+    fig.subplots().plot([0, 1])
+    run.save_figure(fig, "fig.png")
+    out = write_report(run, "Run", sections=[("Figure", "fig.png", "How to read it.")], seed=0)
+    text = out.read_text()
+    assert "0.75" in text and "seed = 0" in text and "started" in text
+    assert "data:image/png;base64," in text
