@@ -9,15 +9,10 @@ from __future__ import annotations
 
 from ocgp.viz.animation import render_frames, topview_frames, write_animation
 from ocgp.viz.common import ObjectCircles, save_figure
-from ocgp.viz.maps import (
-    MapMoment,
-    PathSnapshot,
-    grid_xy,
-    plot_paths_over_time,
-    plot_tip_maps,
-    plot_worst_case_maps,
-)
+from ocgp.viz.map_inputs import MapMoment, PathSnapshot, grid_xy
+from ocgp.viz.maps import plot_tip_maps, plot_worst_case_maps
 from ocgp.viz.report import format_value, write_report
+from ocgp.viz.topview import plot_paths_over_time
 
 __all__ = [
     "MapMoment",

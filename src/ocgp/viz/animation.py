@@ -21,7 +21,8 @@ from matplotlib.figure import Figure
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.viz.common import TIP_CMAP, Bounds, check_bounds, figure_to_rgb, new_figure, style_xy_axes
-from ocgp.viz.maps import PathSnapshot, draw_topview, tip_norm_for, topview_limits
+from ocgp.viz.map_inputs import PathSnapshot
+from ocgp.viz.topview import draw_topview, tip_norm_for, topview_limits
 
 __all__ = ["render_frames", "topview_frames", "write_animation"]
 

@@ -18,7 +18,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from ocgp.errors import InvalidInputError
-from ocgp.viz.maps import PathSnapshot, plot_paths_over_time
+from ocgp.viz.map_inputs import PathSnapshot
+from ocgp.viz.topview import plot_paths_over_time
 
 __all__ = [
     "MODE_COLORS",

@@ -1,4 +1,4 @@
-"""Tip-angle maps (paper Figs. 2-3), worst-case safe-set maps and top-view paths (Fig. 4).
+"""Tip-angle maps (paper Figs. 2-3) and worst-case safe-set maps.
 
 All maps are over end-effector positions on a world x-y grid, evaluated for the object
 poses *at that moment*: a model's predicted mean and standard deviation of the tipping
@@ -12,7 +12,6 @@ nothing needs closing) and, given ``out``, also saves it there atomically.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -24,18 +23,15 @@ from matplotlib.lines import Line2D
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.viz.common import (
-    EE_COLOR,
     GOAL_COLOR,
     MEAN_CMAP,
     STD_CMAP,
-    TIP_CMAP,
     WORKSPACE_COLOR,
     Bounds,
     ObjectCircles,
     check_bounds,
     check_field,
     check_grid,
-    check_xy,
     draw_objects,
     draw_path,
     draw_rectangle,
@@ -43,165 +39,24 @@ from ocgp.viz.common import (
     save_figure,
     style_xy_axes,
 )
+from ocgp.viz.map_inputs import (
+    MapMoment,
+    PathSnapshot,
+    _as_moment,
+    _legend_handles,
+    _path_and_ee,
+    _range,
+    _to_rgb,
+    grid_xy,
+)
 
 __all__ = [
     "MapMoment",
-    "grid_xy",
     "PathSnapshot",
-    "draw_topview",
-    "plot_paths_over_time",
+    "grid_xy",
     "plot_tip_maps",
     "plot_worst_case_maps",
 ]
-
-
-@dataclass
-class MapMoment:
-    """One column of :func:`plot_tip_maps`: the models' predictions at one moment.
-
-    Attributes:
-        X, Y: ``(gy, gx)`` world x and y of the end-effector grid in m (``numpy.meshgrid``).
-        predictions: model name -> ``(mean, std)``, each ``(gy, gx)`` tip angle in rad,
-            predicted for the object poses at this moment.
-        objects: the objects at this moment (see :meth:`ObjectCircles.coerce`); their
-            observed tip angles, if given, colour them on the mean maps.
-        path: ``(k, 2)`` end-effector x-y so far in m.
-        ee_xy: ``(2,)`` current end-effector x-y; defaults to the path's last point.
-        title: column title, e.g. ``"t = 120 steps"``.
-    """
-
-    X: Any
-    Y: Any
-    predictions: Mapping[str, tuple[Any, Any]]
-    objects: Any = None
-    path: Any = None
-    ee_xy: Any = None
-    title: str = ""
-
-
-@dataclass
-class PathSnapshot:
-    """One panel of :func:`plot_paths_over_time` / one animation frame: the path up to a
-    moment (``path (k, 2)`` in m), the objects then (with tip angles in rad), a title."""
-
-    path: Any
-    objects: Any = None
-    title: str = ""
-    ee_xy: Any = None
-    extra: dict[str, Any] = field(default_factory=dict)
-
-
-def grid_xy(
-    bounds: Bounds, resolution: float | tuple[int, int] = 60
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A world x-y grid of end-effector positions over ``bounds = (xmin, xmax, ymin, ymax)``.
-
-    ``resolution`` is the number of points along the longer side (the other side keeps the
-    spacing about square) or an explicit ``(gx, gy)``. Returns ``X, Y`` of shape
-    ``(gy, gx)`` (for the maps) and ``points (gy * gx, 2)`` in the same order, to evaluate a
-    model on: ``mean.reshape(X.shape)`` puts the result back on the grid.
-    """
-    b = check_bounds(bounds, "bounds")
-    if b is None:
-        raise InvalidInputError("bounds is None; expected (xmin, xmax, ymin, ymax) in m")
-    if isinstance(resolution, Sequence):
-        if len(resolution) != 2 or min(int(r) for r in resolution) < 2:
-            raise InvalidInputError(f"resolution is {describe(resolution)}; expected (gx, gy) >= 2")
-        gx, gy = (int(r) for r in resolution)
-    else:
-        n = int(resolution)
-        if n < 2:
-            raise InvalidInputError(f"resolution is {resolution!r}; expected >= 2 points")
-        width, height = b[1] - b[0], b[3] - b[2]
-        if width >= height:
-            gx, gy = n, max(2, round(n * height / width))
-        else:
-            gx, gy = max(2, round(n * width / height)), n
-    X, Y = np.meshgrid(np.linspace(b[0], b[1], gx), np.linspace(b[2], b[3], gy))
-    return X, Y, np.column_stack([X.ravel(), Y.ravel()])
-
-
-def _as_record(cls: type, value: Any, where: str) -> Any:
-    """``value`` as a ``cls`` dataclass: itself, or built from a dict of its fields."""
-    if isinstance(value, cls):
-        return value
-    if isinstance(value, Mapping):
-        try:
-            return cls(**value)
-        except TypeError as exc:
-            raise InvalidInputError(f"{where}: {exc}") from exc
-    keys = ", ".join(f.name for f in fields(cls))
-    raise InvalidInputError(
-        f"{where} is {describe(value)}; expected a {cls.__name__} or a dict with keys {keys}"
-    )
-
-
-def _as_moment(value: Any, index: int) -> MapMoment:
-    return _as_record(MapMoment, value, f"moments[{index}]")
-
-
-def _as_snapshot(value: Any, index: int) -> PathSnapshot:
-    return _as_record(PathSnapshot, value, f"snapshots[{index}]")
-
-
-def _path_and_ee(path: Any, ee_xy: Any, name: str) -> tuple[np.ndarray, np.ndarray | None]:
-    p = check_xy(path if path is not None else np.zeros((0, 2)), f"{name} path")
-    if ee_xy is not None:
-        ee = check_xy(ee_xy, f"{name} ee_xy")
-        if ee.shape[0] != 1:
-            raise InvalidInputError(f"{name} ee_xy has shape {ee.shape}; expected (2,)")
-        return p, ee[0]
-    return p, (p[-1] if p.shape[0] else None)
-
-
-def _range(values: list[np.ndarray], given: Any, floor: float, name: str) -> tuple[float, float]:
-    """Colour range in degrees: ``given`` if set, else [min(0, data), max(data, floor)]."""
-    if given is not None:
-        lo, hi = (float(v) for v in given)
-        if not lo < hi:
-            raise InvalidInputError(
-                f"{name} is {describe(given)}; expected (low, high), low < high"
-            )
-        return lo, hi
-    finite = [v[np.isfinite(v)] for v in values]
-    finite = [v for v in finite if v.size]
-    if not finite:
-        return 0.0, max(floor, 1.0)
-    lo = min(0.0, min(float(v.min()) for v in finite))
-    hi = max(floor, max(float(v.max()) for v in finite))
-    if hi - lo < 1e-9:
-        hi = lo + 1.0
-    return lo, hi
-
-
-def _legend_handles(has_path: bool, has_objects: bool, extra: Sequence[Any] = ()) -> list[Any]:
-    from matplotlib.patches import Patch
-
-    handles: list[Any] = []
-    if has_path:
-        handles.append(
-            Line2D([], [], color="white", lw=1.3, label="EE path", path_effects=_outline())
-        )
-        handles.append(_ee_handle())
-    if has_objects:
-        handles.append(
-            Patch(facecolor=(0.8, 0.8, 0.8), edgecolor="white",
-                  label="object (centre dot: observed tip)")
-        )
-    handles.extend(extra)
-    return handles
-
-
-def _ee_handle() -> Line2D:
-    """Legend entry of the current end-effector marker."""
-    return Line2D([], [], marker="X", color=EE_COLOR, markeredgecolor="black",
-                  linestyle="none", markersize=8, label="end effector now")
-
-
-def _outline() -> list[Any]:
-    import matplotlib.patheffects as pe
-
-    return [pe.Stroke(linewidth=2.6, foreground="black"), pe.Normal()]
 
 
 def plot_tip_maps(
@@ -486,211 +341,6 @@ def plot_worst_case_maps(
     )
     for text in leg.get_texts():
         text.set_color("white")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    if out is not None:
-        save_figure(fig, out, dpi=dpi)
-    return fig
-
-
-def _to_rgb(color: str) -> tuple[float, float, float]:
-    from matplotlib.colors import to_rgb
-
-    return to_rgb(color)
-
-
-def draw_topview(
-    ax: Any,
-    snapshot: PathSnapshot,
-    *,
-    workspace: Bounds | None,
-    goal: Bounds | None,
-    tip_norm: Normalize,
-    threshold_deg: float | None,
-    initial_objects: ObjectCircles | None = None,
-    limits: Bounds | None = None,
-) -> None:
-    """Draw one top view: workspace, goal, objects coloured by tip angle (red edge when
-    beyond ``threshold_deg``), where they started (dotted), and the path so far."""
-    cmap = colormaps[TIP_CMAP]
-    if workspace is not None:
-        draw_rectangle(ax, workspace, fill=False, color="0.3", label="workspace")
-    if goal is not None:
-        draw_rectangle(ax, goal, fill=True, color=GOAL_COLOR, label="goal")
-    if initial_objects is not None and len(initial_objects):
-        from matplotlib.patches import Circle
-
-        for i in range(len(initial_objects)):
-            ax.add_patch(
-                Circle(
-                    tuple(initial_objects.xy[i]),
-                    initial_objects.radius[i],
-                    facecolor="none",
-                    edgecolor="0.5",
-                    linestyle=":",
-                    zorder=3,
-                )
-            )
-    objs = ObjectCircles.coerce(snapshot.objects)
-    draw_objects(ax, objs, cmap=cmap, norm=tip_norm, fill=True, edgecolor="black")
-    if threshold_deg is not None and objs.tip is not None:
-        from matplotlib.patches import Circle
-
-        for i in np.flatnonzero(np.degrees(objs.tip) > threshold_deg):
-            ax.add_patch(
-                Circle(
-                    tuple(objs.xy[i]),
-                    objs.radius[i] * 1.15,
-                    facecolor="none",
-                    edgecolor="red",
-                    linewidth=2.0,
-                    zorder=5,
-                )
-            )
-    p, ee = _path_and_ee(snapshot.path, snapshot.ee_xy, "snapshot")
-    draw_path(ax, p, ee, color="#1f77b4")
-    if limits is not None:
-        ax.set_xlim(limits[0], limits[1])
-        ax.set_ylim(limits[2], limits[3])
-    ax.set_facecolor("#f4f1ea")
-    if snapshot.title:
-        ax.set_title(snapshot.title, fontsize=9)
-
-
-def topview_limits(
-    snapshots: Sequence[PathSnapshot],
-    workspace: Bounds | None,
-    goal: Bounds | None,
-    margin: float = 0.05,
-) -> Bounds:
-    """Axis limits covering the workspace, goal, every path point and object circle."""
-    xs: list[float] = []
-    ys: list[float] = []
-    for b in (workspace, goal):
-        if b is not None:
-            xs += [b[0], b[1]]
-            ys += [b[2], b[3]]
-    for s in snapshots:
-        p = check_xy(s.path if s.path is not None else np.zeros((0, 2)), "snapshot path")
-        xs += list(p[:, 0])
-        ys += list(p[:, 1])
-        o = ObjectCircles.coerce(s.objects)
-        xs += list(o.xy[:, 0] - o.radius) + list(o.xy[:, 0] + o.radius)
-        ys += list(o.xy[:, 1] - o.radius) + list(o.xy[:, 1] + o.radius)
-    if not xs:
-        return (-1.0, 1.0, -1.0, 1.0)
-    x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
-    return (x0 - margin, x1 + margin, y0 - margin, y1 + margin)
-
-
-def tip_norm_for(snapshots: Sequence[PathSnapshot], threshold_deg: float | None) -> Normalize:
-    """Tip-angle colour scale in degrees: 0 to the threshold (or the largest tip seen), so
-    green is upright and red is at (or past) the limit."""
-    if threshold_deg is not None and threshold_deg > 0:
-        return Normalize(0.0, float(threshold_deg))
-    tips = [
-        np.degrees(ObjectCircles.coerce(s.objects).tip)
-        for s in snapshots
-        if ObjectCircles.coerce(s.objects).tip is not None
-    ]
-    hi = max((float(np.nanmax(t)) for t in tips if t.size), default=0.0)
-    return Normalize(0.0, max(hi, 1.0))
-
-
-def plot_paths_over_time(
-    snapshots: Sequence[PathSnapshot | Mapping[str, Any]],
-    *,
-    workspace: Bounds | None = None,
-    goal: Bounds | None = None,
-    threshold_deg: float | None = None,
-    show_initial: bool = True,
-    ncols: int | None = None,
-    title: str | None = None,
-    panel_size: float = 2.6,
-    out: str | Path | None = None,
-    dpi: int = 120,
-) -> Figure:
-    """Paper Fig. 4 (left): top views of the end-effector path at several moments.
-
-    Each panel shows the path up to that moment (blue line, red cross = end effector now),
-    the objects at that moment coloured by their tip angle (green upright to red at
-    ``threshold_deg``; a red ring marks an object beyond it), their starting positions as
-    dotted circles, the workspace (grey dashed) and the goal region (green).
-
-    Args:
-        snapshots: :class:`PathSnapshot` per panel (or dicts of its fields).
-        workspace, goal: ``(xmin, xmax, ymin, ymax)`` in m.
-        threshold_deg: the tip-angle limit; also the top of the colour scale.
-        ncols: panels per row (default: all in one row up to 6).
-    """
-    if not isinstance(snapshots, Sequence) or len(snapshots) == 0:
-        raise InvalidInputError(f"snapshots is {describe(snapshots)}; expected a non-empty list")
-    snaps = [_as_snapshot(s, i) for i, s in enumerate(snapshots)]
-    work_b, goal_b = check_bounds(workspace, "workspace"), check_bounds(goal, "goal")
-    limits = topview_limits(snaps, work_b, goal_b)
-    norm = tip_norm_for(snaps, threshold_deg)
-    initial = ObjectCircles.coerce(snaps[0].objects) if show_initial else None
-
-    n = len(snaps)
-    cols = ncols or min(n, 6)
-    rows = -(-n // cols)
-    aspect = (limits[3] - limits[2]) / (limits[1] - limits[0])
-    fig = new_figure(
-        panel_size * cols + 1.2, panel_size * aspect * rows + 0.9 + (0.3 if title else 0), dpi=100
-    )
-    axes = fig.subplots(rows, cols, squeeze=False)
-    for i, ax in enumerate(axes.ravel()):
-        if i >= n:
-            ax.set_visible(False)
-            continue
-        draw_topview(
-            ax,
-            snaps[i],
-            workspace=work_b,
-            goal=goal_b,
-            tip_norm=norm,
-            threshold_deg=threshold_deg,
-            initial_objects=initial,
-            limits=limits,
-        )
-        style_xy_axes(ax, xlabel=(i // cols == rows - 1), ylabel=(i % cols == 0))
-    from matplotlib.cm import ScalarMappable
-
-    fig.colorbar(
-        ScalarMappable(norm=norm, cmap=colormaps[TIP_CMAP]),
-        ax=list(axes.ravel()),
-        shrink=0.85,
-        pad=0.02,
-    ).set_label("object tip angle [deg]", fontsize=8)
-    from matplotlib.patches import Patch
-
-    handles = [
-        Line2D([], [], color="#1f77b4", lw=1.3, label="EE path", path_effects=_outline()),
-        _ee_handle(),
-        Line2D(
-            [],
-            [],
-            marker="o",
-            color="0.5",
-            markerfacecolor="none",
-            linestyle=":",
-            label="object start",
-        )
-        if show_initial
-        else None,
-        Patch(facecolor=(*_to_rgb(GOAL_COLOR), 0.25), edgecolor=GOAL_COLOR, label="goal")
-        if goal_b is not None
-        else None,
-        Patch(facecolor="none", edgecolor="red", lw=2, label=f"tip > {threshold_deg:g} deg")
-        if threshold_deg is not None
-        else None,
-    ]
-    fig.legend(
-        handles=[h for h in handles if h is not None],
-        loc="outside lower center",
-        ncol=5,
-        fontsize=7,
-    )
     if title:
         fig.suptitle(title, fontsize=10)
     if out is not None:
