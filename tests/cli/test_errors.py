@@ -33,7 +33,7 @@ from ocgp.errors import ConfigError
 from ocgp.experiments import planning
 from ocgp.experiments.config import INT_LIMIT, load_config
 from ocgp.experiments.multi_object import MultiObjectConfig
-from ocgp.experiments.open_loop import ModelConfig, OpenLoopConfig
+from ocgp.experiments.open_loop_config import ModelConfig, OpenLoopConfig
 from ocgp.experiments.planning import PlanConfig
 from ocgp.experiments.single_object import SingleObjectConfig
 from ocgp.planning.safe import SafePlannerConfig

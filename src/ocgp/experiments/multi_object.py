@@ -26,14 +26,9 @@ from typing import Any
 import numpy as np
 
 from ocgp.errors import SimulationError
-from ocgp.experiments.open_loop import (
-    OpenLoopConfig,
-    OpenLoopResult,
-    OpenLoopRunner,
-    Scene,
-    rotate_xy,
-    stroke,
-)
+from ocgp.experiments.open_loop import OpenLoopResult, OpenLoopRunner, Scene
+from ocgp.experiments.open_loop_config import OpenLoopConfig
+from ocgp.experiments.probe_paths import rotate_xy, stroke
 
 __all__ = ["MultiObjectConfig", "multi_scene", "run_multi"]
 

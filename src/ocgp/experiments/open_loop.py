@@ -22,135 +22,28 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from tqdm import tqdm
 
 from ocgp.errors import RenderUnavailableError, SimulationError
 from ocgp.experiments.metrics import predictive_scores
+from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.runfiles import write_config, write_report
 from ocgp.geometry import from_object_frame, pose_from_xy_yaw, rest_pose, to_object_frame
 from ocgp.io.rundir import RunDir
-from ocgp.models import (
-    FullStateModel,
-    GPDefaults,
-    MultiObjectModel,
-    initial_robot_poses,
-)
+from ocgp.models import initial_robot_poses
 
 __all__ = [
-    "ModelConfig",
-    "OpenLoopConfig",
     "OpenLoopResult",
     "OpenLoopRunner",
     "Scene",
 ]
 
-Features = Literal["xy", "xyz", "pose", "axisymmetric"]
-
-
-@dataclass
-class ModelConfig:
-    """Hyperparameters and options of both models (object-centric and full-state).
-
-    Every number has an upper bound, so that an absurd value is a one-line error naming its
-    key rather than an overflow deep in a run: angle std below 90 deg (a bottle lies flat at
-    90), lengths at most 1 m (more than the whole table, 0.9 m x 0.7 m), beta at most 10,
-    counts at most 100,000 (init_samples 1,000: each is a GP point). The lengthscale and
-    signal std bounds are the GP's own (lengthscale 1 mm to 1 m, signal std >= 0.01 rad).
-    """
-
-    lengthscale: float = field(default=0.02, metadata={
-        "min": 0.001, "max": 1.0, "unit": "m", "help": "RBF lengthscale of every input dimension"})
-    signal_std_deg: float = field(default=17.0, metadata={
-        "min": 0.573, "lt": 90, "unit": "deg",
-        "help": "prior standard deviation of an unseen tip angle"})
-    noise_std_deg: float = field(default=0.6, metadata={
-        "gt": 0, "lt": 90, "unit": "deg", "help": "observation noise the GPs assume"})
-    beta: float = field(default=2.0, metadata={
-        "min": 0, "max": 10, "help": "upper-bound multiplier in the composition mu + beta * sigma "
-                   "(planning episodes use safe.beta instead)"})
-    features: Features = field(default="xy", metadata={
-        "help": "object-centric feature map: xy | xyz | pose | axisymmetric"})
-    frame: Literal["rest", "pose"] = field(default="rest", metadata={
-        "help": "object frame: rest (tilt undone about the base pivot) or pose (paper literal)"})
-    interaction_radius: float | None = field(default=0.10, metadata={
-        "gt": 0, "max": 1.0, "unit": "m",
-        "help": "beyond it an object is taken as unaffected (none: off)"})
-    boundary_spacing: float | None = field(default=0.01, metadata={
-        "min": 0.002, "max": 0.1, "unit": "m",
-        "help": "spacing of known-zero samples on the interaction circle (none: no such samples)"})
-    update_radius: float | None = field(default=None, metadata={
-        "gt": 0, "max": 1.0, "unit": "m",
-        "help": "only objects this close to the end effector learn a new point (none: every "
-                "object)"})
-    far_keep_every: int = field(default=0, metadata={
-        "min": 0, "max": 100_000,
-        "help": "farther objects still learn 1 in this many zero-angle samples"})
-    full_state_objects: Literal["xy", "xyz", "pose"] = field(default="xy", metadata={
-        "help": "object state in the full-state GP's input"})
-    init_samples: int = field(default=30, metadata={
-        "min": 0, "max": 1000,
-        "help": "zero-angle samples in the empty region around the start"})
-    init_half_extent: tuple[float, float] = field(default=(0.03, 0.08), metadata={
-        "gt": 0, "max": 0.5, "unit": "m", "help": "half size (x, y) of that empty region"})
-    fit_hyperparameters: bool = field(default=False, metadata={
-        "help": "refit GP hyperparameters by maximum likelihood after the probe"})
-
-    def build_object_centric(self, radii: np.ndarray, ee_height: float) -> MultiObjectModel:
-        """One object-centric GP per object, composed by the largest upper bound, with the
-        known-zero samples on each interaction circle when a radius is set."""
-        model = MultiObjectModel.build(
-            len(radii), radii, self.gp_defaults(), features=self.features, frame=self.frame,
-            interaction_radius=self.interaction_radius, beta=self.beta,
-            update_radius=self.update_radius, far_keep_every=self.far_keep_every)
-        if self.interaction_radius is not None and self.boundary_spacing is not None:
-            model.initialise_boundary(ee_height, self.boundary_spacing)
-        return model
-
-    def build_full_state(self, n_objects: int) -> FullStateModel:
-        """The full-state baseline on the robot's and every object's world state."""
-        dims = {"xy": 2, "xyz": 3, "pose": 7}[self.full_state_objects]
-        return FullStateModel(n_objects, self.gp_defaults().make_gp(2 + n_objects * dims),
-                              object_state=self.full_state_objects)
-
-    def gp_defaults(self) -> GPDefaults:
-        return GPDefaults(lengthscale=self.lengthscale,
-                          signal_std=math.radians(self.signal_std_deg),
-                          noise_std=math.radians(self.noise_std_deg))
-
-
-@dataclass
-class OpenLoopConfig:
-    """Options shared by ``ocgp experiment single`` and ``ocgp experiment multi``.
-
-    Upper bounds as in :class:`ModelConfig`: seeds fit 32 bits, noise std below 90 deg,
-    radii at most 1 m.
-    """
-
-    seed: int = field(default=0, metadata={
-        "min": 0, "max": 2**32 - 1, "help": "seed of every random draw"})
-    relocate: bool = field(default=True, metadata={
-        "help": "move the objects by a random rigid motion between probe and re-probe"})
-    obs_noise_deg: float = field(default=0.57, metadata={
-        "min": 0, "lt": 90, "unit": "deg", "help": "std of the simulated tip-angle sensor noise"})
-    step: float = field(default=0.01, metadata={
-        "gt": 0, "max": 0.02, "unit": "m", "help": "spacing of the probe path's waypoints"})
-    near_radius: float = field(default=0.12, metadata={
-        "gt": 0, "max": 1.0, "unit": "m",
-        "help": "probe points this close to an object are re-probed"})
-    moments: int = field(default=4, metadata={
-        "min": 1, "max": 12, "help": "moments of the probe shown in the map figure"})
-    grid_step: float = field(default=0.01, metadata={
-        "min": 0.002, "max": 0.1, "unit": "m",
-        "help": "resolution of the map figures' end-effector grid"})
-    render: bool = field(default=True, metadata={
-        "help": "render MuJoCo frames at the moments (skipped with a note without GL)"})
-    model: ModelConfig = field(default_factory=ModelConfig)
 
 
 @dataclass
@@ -421,6 +314,7 @@ class OpenLoopRunner:
 
     def _figures(self) -> list[tuple[str, Any, str]]:
         from ocgp.viz.maps import plot_tip_maps
+        from ocgp.viz.open_loop import plot_frame_strip
 
         sections: list[tuple[str, Any, str]] = []
         fig = plot_tip_maps(self.moments, models=["object-centric", "full-state"],
@@ -436,7 +330,7 @@ class OpenLoopRunner:
             "the full-state map stays where the data were taken.",
         ))
         if self.frames:
-            self.rundir.save_figure(_frames_figure(self.frames), "frames.png")
+            self.rundir.save_figure(plot_frame_strip(self.frames), "frames.png")
             sections.append(("Rendered scene at the same moments", "frames.png",
                              "MuJoCo's oblique camera at each moment of the map figure."))
         sections.append(("Predict-then-observe error along the run", self._error_figure(),
@@ -446,27 +340,25 @@ class OpenLoopRunner:
         return sections
 
     def _error_figure(self) -> str:
-        from matplotlib.figure import Figure
+        from ocgp.viz.open_loop import plot_prediction_errors
 
         data = self.record.arrays()
         y = np.rad2deg(data["y_obs"].max(axis=1))
-        fig = Figure(figsize=(9, 3.2))
-        ax = fig.add_subplot(1, 1, 1)
-        steps = np.arange(y.size)
-        for prefix, label, color in (("oc", "object-centric", "tab:blue"),
-                                     ("fs", "full-state", "tab:orange")):
-            ax.plot(steps, np.abs(np.rad2deg(data[f"{prefix}_mean"]) - y), lw=1.0,
-                    label=label, color=color)
-        ax.plot(steps, y, color="0.3", lw=0.8, ls=":", label="observed angle")
-        re = np.flatnonzero(data["phase"] == PHASES["reprobe"])
-        if re.size:
-            ax.axvspan(re[0], re[-1], color="0.9", zorder=0, label="re-probe")
-        ax.set_xlabel("observation")
-        ax.set_ylabel("|error| (deg)")
-        ax.legend(loc="upper left", fontsize=8, ncol=4)
-        fig.tight_layout()
+        errors = {label: np.abs(np.rad2deg(data[f"{prefix}_mean"]) - y)
+                  for prefix, label in (("oc", "object-centric"), ("fs", "full-state"))}
+        fig = plot_prediction_errors(y, errors, data["phase"] == PHASES["reprobe"])
         self.rundir.save_figure(fig, "errors.png")
         return "errors.png"
+
+    def _topview(self) -> Any:
+        from ocgp.geometry import Workspace
+        from ocgp.viz.open_loop import plot_probe_topview
+
+        data = self.record.arrays()
+        ws = self.env.workspace
+        return plot_probe_topview(data["ee"][:, :2], data["phase"] == PHASES["reprobe"],
+                                  data["pre_poses"][0][:, :2], data["post_poses"][-1][:, :2],
+                                  self.radii, Workspace(ws.x_min, ws.x_max, ws.y_min, ws.y_max))
 
     def run(self) -> OpenLoopResult:
         """Probe, relocate, re-probe; write the run directory (``error.txt`` on failure)."""
@@ -516,7 +408,7 @@ class OpenLoopRunner:
         except Exception as exc:  # noqa: BLE001 - figures never lose the run
             errors.append(f"maps/frames/errors figures: {type(exc).__name__}: {exc}")
         try:
-            self.rundir.save_figure(_topview(self), "path.png")
+            self.rundir.save_figure(self._topview(), "path.png")
             sections.insert(0, ("The probe path", "path.png",
                                 "Top view: the end-effector path of the probe (grey) and of "
                                 "the re-probe (blue), the objects where they started (dashed) "
@@ -547,63 +439,3 @@ def _report_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
                          for model in ("object_centric", "full_state")}
     table["scene"] = metrics["scene"]
     return table
-
-
-def _frames_figure(frames: Sequence[tuple[str, np.ndarray]]):
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(3.2 * len(frames), 2.6))
-    for k, (title, image) in enumerate(frames):
-        ax = fig.add_subplot(1, len(frames), k + 1)
-        ax.imshow(image)
-        ax.set_title(title, fontsize=9)
-        ax.axis("off")
-    fig.tight_layout()
-    return fig
-
-
-def _topview(runner: OpenLoopRunner):
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Circle, Rectangle
-
-    data = runner.record.arrays()
-    fig = Figure(figsize=(6, 4.6))
-    ax = fig.add_subplot(1, 1, 1)
-    ws = runner.env.workspace
-    ax.add_patch(Rectangle((ws.x_min, ws.y_min), ws.x_max - ws.x_min, ws.y_max - ws.y_min,
-                           fill=False, ls="--", color="0.5", label="workspace"))
-    for phase, color, label in (("probe", "0.45", "probe"), ("reprobe", "tab:blue", "re-probe")):
-        m = data["phase"] == PHASES[phase]
-        if m.any():
-            ee = data["ee"][m]
-            ax.plot(ee[:, 0], ee[:, 1], ".", ms=2, color=color, label=label)
-    first, last = data["pre_poses"][0], data["post_poses"][-1]
-    for i, r in enumerate(runner.radii):
-        ax.add_patch(Circle(first[i, :2], r, fill=False, ls="--", color="tab:red"))
-        ax.add_patch(Circle(last[i, :2], r, color="tab:red", alpha=0.5))
-        ax.annotate(str(i), last[i, :2], ha="center", va="center", fontsize=8)
-    ax.set_aspect("equal")
-    ax.set_xlim(ws.x_min - 0.05, ws.x_max + 0.05)
-    ax.set_ylim(ws.y_min - 0.05, ws.y_max + 0.05)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    return fig
-
-
-def stroke(start: Sequence[float], end: Sequence[float], step: float,
-           back: bool = True) -> np.ndarray:
-    """Waypoints from ``start`` to ``end`` every ``step`` m, and back again when ``back``."""
-    start, end = np.asarray(start, float), np.asarray(end, float)
-    n = max(1, int(math.ceil(np.hypot(*(end - start)) / step)))
-    out = start + (end - start) * (np.arange(1, n + 1) / n)[:, None]
-    if back:
-        out = np.vstack([out, out[-2::-1], start[None]])
-    return out
-
-
-def rotate_xy(points: np.ndarray, angle: float) -> np.ndarray:
-    """Rows of ``points (k, 2)`` rotated by ``angle`` radians counter-clockwise."""
-    c, s = math.cos(angle), math.sin(angle)
-    return points @ np.array([[c, s], [-s, c]])

@@ -26,7 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ocgp.errors import RenderUnavailableError
-from ocgp.experiments.open_loop import ModelConfig
+from ocgp.experiments.open_loop_config import ModelConfig
 from ocgp.experiments.runfiles import write_config, write_report
 from ocgp.experiments.scenes import PlanningScene, make_scene
 from ocgp.geometry import pose_from_xy_yaw

@@ -24,13 +24,9 @@ from typing import Any, Literal
 import numpy as np
 
 from ocgp.errors import SimulationError
-from ocgp.experiments.open_loop import (
-    OpenLoopConfig,
-    OpenLoopResult,
-    OpenLoopRunner,
-    Scene,
-    stroke,
-)
+from ocgp.experiments.open_loop import OpenLoopResult, OpenLoopRunner, Scene
+from ocgp.experiments.open_loop_config import OpenLoopConfig
+from ocgp.experiments.probe_paths import stroke
 
 __all__ = ["SingleObjectConfig", "run_single", "single_scene"]
 

@@ -1,0 +1,117 @@
+"""Configs of the open-loop experiments (paper Figs. 2 and 3): the two models' hyperparameters
+and options (:class:`ModelConfig`, shared with the planning episodes) and the run's own
+settings (:class:`OpenLoopConfig`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ocgp.models import FullStateModel, GPDefaults, MultiObjectModel
+
+__all__ = ["Features", "ModelConfig", "OpenLoopConfig"]
+
+Features = Literal["xy", "xyz", "pose", "axisymmetric"]
+
+
+@dataclass
+class ModelConfig:
+    """Hyperparameters and options of both models (object-centric and full-state).
+
+    Every number has an upper bound, so that an absurd value is a one-line error naming its
+    key rather than an overflow deep in a run: angle std below 90 deg (a bottle lies flat at
+    90), lengths at most 1 m (more than the whole table, 0.9 m x 0.7 m), beta at most 10,
+    counts at most 100,000 (init_samples 1,000: each is a GP point). The lengthscale and
+    signal std bounds are the GP's own (lengthscale 1 mm to 1 m, signal std >= 0.01 rad).
+    """
+
+    lengthscale: float = field(default=0.02, metadata={
+        "min": 0.001, "max": 1.0, "unit": "m", "help": "RBF lengthscale of every input dimension"})
+    signal_std_deg: float = field(default=17.0, metadata={
+        "min": 0.573, "lt": 90, "unit": "deg",
+        "help": "prior standard deviation of an unseen tip angle"})
+    noise_std_deg: float = field(default=0.6, metadata={
+        "gt": 0, "lt": 90, "unit": "deg", "help": "observation noise the GPs assume"})
+    beta: float = field(default=2.0, metadata={
+        "min": 0, "max": 10, "help": "upper-bound multiplier in the composition mu + beta * sigma "
+                   "(planning episodes use safe.beta instead)"})
+    features: Features = field(default="xy", metadata={
+        "help": "object-centric feature map: xy | xyz | pose | axisymmetric"})
+    frame: Literal["rest", "pose"] = field(default="rest", metadata={
+        "help": "object frame: rest (tilt undone about the base pivot) or pose (paper literal)"})
+    interaction_radius: float | None = field(default=0.10, metadata={
+        "gt": 0, "max": 1.0, "unit": "m",
+        "help": "beyond it an object is taken as unaffected (none: off)"})
+    boundary_spacing: float | None = field(default=0.01, metadata={
+        "min": 0.002, "max": 0.1, "unit": "m",
+        "help": "spacing of known-zero samples on the interaction circle (none: no such samples)"})
+    update_radius: float | None = field(default=None, metadata={
+        "gt": 0, "max": 1.0, "unit": "m",
+        "help": "only objects this close to the end effector learn a new point (none: every "
+                "object)"})
+    far_keep_every: int = field(default=0, metadata={
+        "min": 0, "max": 100_000,
+        "help": "farther objects still learn 1 in this many zero-angle samples"})
+    full_state_objects: Literal["xy", "xyz", "pose"] = field(default="xy", metadata={
+        "help": "object state in the full-state GP's input"})
+    init_samples: int = field(default=30, metadata={
+        "min": 0, "max": 1000,
+        "help": "zero-angle samples in the empty region around the start"})
+    init_half_extent: tuple[float, float] = field(default=(0.03, 0.08), metadata={
+        "gt": 0, "max": 0.5, "unit": "m", "help": "half size (x, y) of that empty region"})
+    fit_hyperparameters: bool = field(default=False, metadata={
+        "help": "refit GP hyperparameters by maximum likelihood after the probe"})
+
+    def build_object_centric(self, radii: np.ndarray, ee_height: float) -> MultiObjectModel:
+        """One object-centric GP per object, composed by the largest upper bound, with the
+        known-zero samples on each interaction circle when a radius is set."""
+        model = MultiObjectModel.build(
+            len(radii), radii, self.gp_defaults(), features=self.features, frame=self.frame,
+            interaction_radius=self.interaction_radius, beta=self.beta,
+            update_radius=self.update_radius, far_keep_every=self.far_keep_every)
+        if self.interaction_radius is not None and self.boundary_spacing is not None:
+            model.initialise_boundary(ee_height, self.boundary_spacing)
+        return model
+
+    def build_full_state(self, n_objects: int) -> FullStateModel:
+        """The full-state baseline on the robot's and every object's world state."""
+        dims = {"xy": 2, "xyz": 3, "pose": 7}[self.full_state_objects]
+        return FullStateModel(n_objects, self.gp_defaults().make_gp(2 + n_objects * dims),
+                              object_state=self.full_state_objects)
+
+    def gp_defaults(self) -> GPDefaults:
+        return GPDefaults(lengthscale=self.lengthscale,
+                          signal_std=math.radians(self.signal_std_deg),
+                          noise_std=math.radians(self.noise_std_deg))
+
+
+@dataclass
+class OpenLoopConfig:
+    """Options shared by ``ocgp experiment single`` and ``ocgp experiment multi``.
+
+    Upper bounds as in :class:`ModelConfig`: seeds fit 32 bits, noise std below 90 deg,
+    radii at most 1 m.
+    """
+
+    seed: int = field(default=0, metadata={
+        "min": 0, "max": 2**32 - 1, "help": "seed of every random draw"})
+    relocate: bool = field(default=True, metadata={
+        "help": "move the objects by a random rigid motion between probe and re-probe"})
+    obs_noise_deg: float = field(default=0.57, metadata={
+        "min": 0, "lt": 90, "unit": "deg", "help": "std of the simulated tip-angle sensor noise"})
+    step: float = field(default=0.01, metadata={
+        "gt": 0, "max": 0.02, "unit": "m", "help": "spacing of the probe path's waypoints"})
+    near_radius: float = field(default=0.12, metadata={
+        "gt": 0, "max": 1.0, "unit": "m",
+        "help": "probe points this close to an object are re-probed"})
+    moments: int = field(default=4, metadata={
+        "min": 1, "max": 12, "help": "moments of the probe shown in the map figure"})
+    grid_step: float = field(default=0.01, metadata={
+        "min": 0.002, "max": 0.1, "unit": "m",
+        "help": "resolution of the map figures' end-effector grid"})
+    render: bool = field(default=True, metadata={
+        "help": "render MuJoCo frames at the moments (skipped with a note without GL)"})
+    model: ModelConfig = field(default_factory=ModelConfig)
