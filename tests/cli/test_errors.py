@@ -26,8 +26,9 @@ from typing import Any, Literal, Union, get_args, get_origin
 
 import pytest
 
-import ocgp.cli.app as cli
-from ocgp.cli import main
+import ocgp.cli.bench as cli_bench
+import ocgp.cli.demo as cli_demo
+from ocgp.cli import build_parser, main
 from ocgp.cli.parser import OneLineParser
 from ocgp.errors import ConfigError
 from ocgp.experiments import planning
@@ -38,7 +39,7 @@ from ocgp.experiments.planning import PlanConfig
 from ocgp.experiments.single_object import SingleObjectConfig
 from ocgp.planning.safe import SafePlannerConfig
 
-BENCHMARKS = sorted(p.stem for p in (Path(cli.__file__).resolve().parents[3] / "benchmarks")
+BENCHMARKS = sorted(p.stem for p in (Path(cli_bench.__file__).resolve().parents[3] / "benchmarks")
                     .glob("*.py"))
 
 
@@ -71,7 +72,7 @@ def _parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
 
 
 def test_every_parser_is_a_one_line_parser() -> None:
-    parsers = _parsers(cli.build_parser())
+    parsers = _parsers(build_parser())
     progs = {p.prog for p in parsers}
     assert progs == {"ocgp", "ocgp demo", "ocgp experiment", "ocgp experiment single",
                      "ocgp experiment multi", "ocgp experiment plan",
@@ -169,7 +170,7 @@ def _bench_dir(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, scripts: dict[st
     root.mkdir()
     for name, text in scripts.items():
         (root / name).write_text(text)
-    monkeypatch.setattr(cli, "_benchmarks_dir", lambda: root)
+    monkeypatch.setattr(cli_bench, "_benchmarks_dir", lambda: root)
     return root
 
 
@@ -424,7 +425,7 @@ def test_every_other_demo_key_takes_effect_or_is_rejected_by_name(demo_runs, cap
                                                                    tmp_path) -> None:
     taken, rejected = [], []
     for key, tp, default, meta in _leaves(PlanConfig, PlanConfig()):
-        if key in cli._DEMO_FIXED:
+        if key in cli_demo.DEMO_FIXED:
             continue
         value = _other(tp, default, meta)
         assert value != default, key
@@ -465,7 +466,7 @@ def test_bench_discovers_the_scripts_it_finds(tmp_path, monkeypatch, capsys) -> 
         "notes.txt": "print('txt ran')\n"})
     (root / "link.py").symlink_to(outside)
     (root / "sub.py").mkdir()
-    assert sorted(cli._benchmarks()) == ["alpha", "beta_2"]
+    assert sorted(cli_bench.benchmarks()) == ["alpha", "beta_2"]
     code, stdout, _ = run(["bench"], capsys)
     assert code == 0
     assert stdout.splitlines() == ["== alpha ==", "alpha ran", "== beta_2 ==", "beta ran"]
@@ -476,7 +477,7 @@ def test_bench_discovers_the_scripts_it_finds(tmp_path, monkeypatch, capsys) -> 
 
 
 def test_bench_without_benchmarks_says_so(tmp_path, monkeypatch, capsys) -> None:
-    monkeypatch.setattr(cli, "_benchmarks_dir", lambda: tmp_path / "none")
+    monkeypatch.setattr(cli_bench, "_benchmarks_dir", lambda: tmp_path / "none")
     code, _, stderr = run(["bench"], capsys)
     assert code == 2
     assert "no benchmarks to run: none found" in one_line(stderr)

@@ -1,8 +1,7 @@
 """``ocgp experiment plan`` and ``ocgp experiment plan-sweep``: the parsers and their runs.
 
-The parsers get the shared pieces of :mod:`ocgp.cli` (run options, config resolution, the
-default run directory, the help formatter) passed in, so that this module does not import
-the CLI's entry point.
+The shared run options, config resolution, default run directory and help formatter come
+from :mod:`ocgp.cli.common`.
 """
 
 from __future__ import annotations
@@ -11,13 +10,13 @@ import textwrap
 from pathlib import Path
 from typing import Any
 
+from ocgp.cli.common import Formatter, add_run_options, config, default_out, options_epilog
 from ocgp.errors import InvalidInputError
 
 __all__ = ["register"]
 
 
-def register(kinds: Any, add_run_options: Any, config: Any, default_out: Any,
-             formatter: Any, options_epilog: Any) -> None:
+def register(kinds: Any) -> None:
     """Add ``plan`` and ``plan-sweep`` to the ``ocgp experiment`` sub-parsers ``kinds``."""
     from ocgp.experiments.planning import PlanConfig
     from ocgp.experiments.sweep import SweepConfig
@@ -32,7 +31,7 @@ def register(kinds: Any, add_run_options: Any, config: Any, default_out: Any,
 
             example:
               ocgp experiment plan --scene paper --seed 3 --planner safe --model oc"""),
-        epilog=options_epilog(PlanConfig), formatter_class=formatter)
+        epilog=options_epilog(PlanConfig), formatter_class=Formatter)
     plan.add_argument("--scene", choices=["paper", "random"], default=None,
                       help="planning scene (default from config: paper)")
     plan.add_argument("--planner", choices=["safe", "straight"], default=None,
@@ -67,7 +66,7 @@ def register(kinds: Any, add_run_options: Any, config: Any, default_out: Any,
             examples:
               ocgp experiment plan-sweep --scene paper --seeds 0-19
               ocgp experiment plan-sweep --resume --out runs/sweep-paper"""),
-        epilog=options_epilog(SweepConfig), formatter_class=formatter)
+        epilog=options_epilog(SweepConfig), formatter_class=Formatter)
     sweep.add_argument("--scene", choices=["paper", "random"], default=None,
                        help="planning scene (default from config: paper)")
     sweep.add_argument("--seeds", default=None, help="seeds, e.g. 0-19 (default: 0-19)")

@@ -1,0 +1,76 @@
+"""``ocgp demo``: the paper's planning scene with the object-centric safe planner."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import textwrap
+from typing import Any
+
+from ocgp.cli.common import Formatter, add_run_options, config, default_out, options_epilog
+from ocgp.errors import ConfigError
+
+__all__ = ["DEMO_FIXED", "register"]
+
+
+#: Keys the demo fixes: the paper's scene, the safe planner, the object-centric model.
+DEMO_FIXED = {"scene": "paper", "planner": "safe", "model": "oc"}
+
+
+def _demo_config(args: argparse.Namespace) -> Any:
+    """The demo's PlanConfig: ``--config`` and every ``--set`` apply, except that a value of a
+    key the demo fixes (:data:`DEMO_FIXED`) other than the demo's own is rejected by name,
+    pointing to ``ocgp experiment plan``, which takes it."""
+    from ocgp.experiments.config import parse_override
+    from ocgp.experiments.planning import PlanConfig
+
+    given = config(PlanConfig, args, {})  # checks every key and value the user gave
+    for key, fixed in DEMO_FIXED.items():
+        value = getattr(given, key)
+        if value == fixed:
+            continue
+        for item in reversed(args.overrides or []):
+            if parse_override(item)[0] == key:
+                raise ConfigError(
+                    f"--set {item.strip()}: the demo fixes {key} = {json.dumps(fixed)}; to "
+                    f"run {key} = {json.dumps(value)}, use: ocgp experiment plan --{key} {value}")
+        if args.config is not None:
+            raise ConfigError(
+                f"--config {args.config} sets {key} = {json.dumps(value)}, but the demo fixes "
+                f"{key} = {json.dumps(fixed)}; to run that config, use: ocgp experiment plan "
+                f"--config {args.config}")
+    return config(PlanConfig, args, dict(DEMO_FIXED))
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    from ocgp.experiments.planning import print_episode, run_episode
+
+    cfg = _demo_config(args)
+    out = args.out or default_out(f"demo-paper-s{cfg.seed}")
+    print(f"ocgp demo: the object-centric safe planner crosses the paper's row of five "
+          f"bottles (seed {cfg.seed}); writing {out}", flush=True)
+    print_episode(run_episode(cfg, out, overwrite=args.overwrite, progress=not args.quiet))
+    return 0
+
+
+def register(sub: Any) -> None:
+    """Add ``demo`` to the ``ocgp`` sub-parsers ``sub``."""
+    from ocgp.experiments.planning import PlanConfig
+
+    demo = sub.add_parser(
+        "demo", help="the paper's planning scene with the object-centric safe planner",
+        description=textwrap.dedent("""\
+            Run the paper's planning scene (five bottles of unknown dynamics in a row) with
+            the object-centric safe planner, show progress, and print the run directory and
+            a three-line summary (success, max tip angle, steps). Open the run's report.html
+            in a browser to see the figures and the animation.
+
+            Every config key below can be set with --set or --config, except scene, planner
+            and model, which the demo fixes (paper, safe, oc): for other values use
+            ocgp experiment plan --scene ... --planner ... --model ...
+
+            example:
+              ocgp demo --seed 3"""),
+        epilog=options_epilog(PlanConfig), formatter_class=Formatter)
+    add_run_options(demo)
+    demo.set_defaults(func=_run_demo)

@@ -1,0 +1,121 @@
+"""``ocgp experiment single | multi | plan | plan-sweep``: the paper's experiments."""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+from pathlib import Path
+from typing import Any
+
+from ocgp.cli.common import Formatter, add_run_options, config, default_out, options_epilog
+
+__all__ = ["register"]
+
+
+def _print_open_loop(result: Any) -> None:
+    m = result.metrics
+    print(f"run directory: {result.run_dir}")
+    print(f"{'subset':<16} {'model':<15} {'rmse_deg':>9} {'nlpd':>8} {'cover2s':>8} "
+          f"{'sigma_deg':>9} {'n':>5}")
+    for subset in ("reprobe", "reprobe_contact", "prequential"):
+        for model in ("object_centric", "full_state"):
+            s = m[model][subset]
+            cells = [_cell(s[k]) for k in ("rmse_deg", "nlpd", "coverage_2sigma",
+                                           "mean_sigma_deg")]
+            print(f"{subset:<16} {model:<15} {cells[0]:>9} {cells[1]:>8} {cells[2]:>8} "
+                  f"{cells[3]:>9} {s['n']:>5}")
+    print(f"report: {Path(result.run_dir) / 'report.html'}")
+
+
+def _cell(value: float | None) -> str:
+    return "-" if value is None else f"{value:.3f}"
+
+
+def _run_single(args: argparse.Namespace) -> int:
+    from ocgp.experiments.single_object import SingleObjectConfig, run_single
+
+    cfg = config(SingleObjectConfig, args, {"object": args.object, "relocate": args.relocate})
+    out = args.out or default_out(f"single-{cfg.object}-s{cfg.seed}")
+    _print_open_loop(run_single(cfg, out, overwrite=args.overwrite, progress=not args.quiet))
+    return 0
+
+
+def _run_multi(args: argparse.Namespace) -> int:
+    from ocgp.experiments.multi_object import MultiObjectConfig, run_multi
+
+    cfg = config(MultiObjectConfig, args, {"objects": args.objects, "relocate": args.relocate})
+    out = args.out or default_out(f"multi-{cfg.objects}-s{cfg.seed}")
+    _print_open_loop(run_multi(cfg, out, overwrite=args.overwrite, progress=not args.quiet))
+    return 0
+
+
+def _add_relocate(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--relocate", dest="relocate", action="store_true", default=None,
+                        help="move the objects by a random rigid motion before the re-probe "
+                             "(default from config: true)")
+    parser.add_argument("--no-relocate", dest="relocate", action="store_false",
+                        help="re-probe the objects where the probe left them")
+
+
+def register(sub: Any) -> None:
+    """Add ``experiment`` and its kinds to the ``ocgp`` sub-parsers ``sub``."""
+    from ocgp.experiments.multi_object import MultiObjectConfig
+    from ocgp.experiments.single_object import SingleObjectConfig
+
+    exp = sub.add_parser(
+        "experiment", help="run one of the paper's experiments",
+        description=textwrap.dedent("""\
+            Run one of the paper's experiments; each writes a run directory with config.toml,
+            data.npz, metrics.json, figures and report.html, and takes --config FILE.toml and
+            --set key=value (see each experiment's --help for its keys, defaults and units).
+
+            examples:
+              ocgp experiment single --object tipping
+              ocgp experiment multi --objects 3 --no-relocate
+              ocgp experiment plan --scene paper --seed 0 --planner safe --model oc
+              ocgp experiment plan-sweep --scene paper --seeds 0-19"""),
+        formatter_class=Formatter)
+    kinds = exp.add_subparsers(dest="experiment", metavar="EXPERIMENT", required=True)
+
+    single = kinds.add_parser(
+        "single", help="paper Fig. 2: probe one bottle, relocate it, re-probe it",
+        description=textwrap.dedent("""\
+            Paper Fig. 2. The robot probes one bottle along a documented open-loop path,
+            the bottle is relocated, and the probe is replayed in its new frame. The
+            object-centric and the full-state GP predict every observation before learning
+            it; metrics.json scores both (RMSE in deg, NLPD, 2-sigma coverage, mean sigma).
+
+            example:
+              ocgp experiment single --object pushing --seed 1 --out runs/push1"""),
+        epilog=options_epilog(SingleObjectConfig), formatter_class=Formatter)
+    single.add_argument("--object", choices=["tipping", "pushing"], default=None,
+                        help="which preset bottle (default from config: tipping)")
+    _add_relocate(single)
+    add_run_options(single)
+    single.set_defaults(func=_run_single)
+
+    multi = kinds.add_parser(
+        "multi", help="paper Fig. 3: an open-loop path through several bottles",
+        description=textwrap.dedent("""\
+            Paper Fig. 3. A row of bottles (tipping and pushing alternately) is probed along
+            one open-loop path, moved by one random rigid motion, and re-probed. One
+            object-centric GP per bottle, composed by the largest upper bound, against the
+            full-state GP on all objects' world positions.
+
+            example:
+              ocgp experiment multi --objects 4 --seed 2"""),
+        epilog=options_epilog(MultiObjectConfig), formatter_class=Formatter)
+    multi.add_argument("--objects", type=int, default=None,
+                       help="number of bottles (default from config: 3)")
+    _add_relocate(multi)
+    add_run_options(multi)
+    multi.set_defaults(func=_run_multi)
+
+    _planning_parsers(kinds)
+
+
+def _planning_parsers(kinds: Any) -> None:
+    """``experiment plan`` and ``plan-sweep`` (paper Fig. 4)."""
+    from ocgp.cli.plan import register as register_plan
+
+    register_plan(kinds)
