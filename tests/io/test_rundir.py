@@ -11,7 +11,8 @@ import pytest
 from matplotlib.figure import Figure
 
 from ocgp.errors import InvalidInputError
-from ocgp.io.rundir import RunDir, atomic_open, atomic_write_text, to_jsonable
+from ocgp.io.atomic import atomic_open, atomic_write_text, to_jsonable
+from ocgp.io.rundir import RunDir
 
 
 def test_creates_directory_and_refuses_non_empty(tmp_path: Path) -> None:

@@ -775,7 +775,7 @@ def dump_config(cfg: Any, path: str | Path, header: str | None = None) -> Path:
 
     ``load_config(type(cfg), path) == cfg`` holds for every config this module can load.
     """
-    from ocgp.io.rundir import atomic_write_text
+    from ocgp.io.atomic import atomic_write_text
 
     return atomic_write_text(Path(path), config_to_toml(cfg, header=header))
 

@@ -16,101 +16,28 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import json
-import math
 import os
-import tempfile
 import traceback
-import zipfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.io.atomic import (
+    atomic_open,
+    atomic_write_bytes,
+    atomic_write_text,
+    to_jsonable,
+    write_npz,
+)
+from ocgp.io.ownership import owned_files
 from ocgp.io.status import STATUS_FILE, is_live, new_status, now_iso, read_status
 from ocgp.io.steplog import StepLog
 
-__all__ = [
-    "RunDir",
-    "atomic_open",
-    "atomic_write_bytes",
-    "atomic_write_text",
-    "to_jsonable",
-    "write_npz",
-]
-
-
-def _current_umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-_UMASK = _current_umask()
-
-
-@contextlib.contextmanager
-def atomic_open(path: str | Path, mode: str = "wb") -> Iterator[IO[Any]]:
-    """Open a temporary file next to ``path``; on success it replaces ``path`` atomically.
-
-    If the body raises, the temporary file is removed and ``path`` (if it existed) is left
-    untouched. ``mode`` is ``"wb"`` or ``"w"`` (UTF-8 text).
-    """
-    if mode not in ("wb", "w"):
-        raise InvalidInputError(f"mode is {mode!r}; expected 'wb' or 'w'")
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, mode, **({"encoding": "utf-8"} if mode == "w" else {})) as fh:
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the usual permissions
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
-def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically and return the path."""
-    with atomic_open(path, "wb") as fh:
-        fh.write(data)
-    return Path(path)
-
-
-def atomic_write_text(path: str | Path, text: str) -> Path:
-    """Write UTF-8 ``text`` to ``path`` atomically and return the path."""
-    with atomic_open(path, "w") as fh:
-        fh.write(text)
-    return Path(path)
-
-
-def to_jsonable(value: Any) -> Any:
-    """Plain JSON data from metrics: numpy scalars/arrays to Python numbers/lists, tuples to
-    lists, paths to strings, and NaN/inf to ``None`` (JSON has no NaN; ``null`` reads as
-    "not available")."""
-    if isinstance(value, Mapping):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        return to_jsonable(value.item())
-    if isinstance(value, bool) or value is None or isinstance(value, (int, str)):
-        return value
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, os.PathLike):
-        return os.fspath(value)
-    raise InvalidInputError(
-        f"metric value {describe(value)} cannot be written to JSON; "
-        "expected numbers, strings, bools, None, lists or dicts"
-    )
+__all__ = ["RunDir"]
 
 
 class RunDir:
@@ -214,7 +141,7 @@ class RunDir:
     def _remove_previous_run(self) -> None:
         """Delete the files the previous run wrote, after checking that nothing else is
         there; a foreign file means the directory is not ours to empty."""
-        owned = _owned_files(self.path)
+        owned = owned_files(self.path)
         for rel in sorted(owned, key=lambda r: r.count("/"), reverse=True):
             with contextlib.suppress(FileNotFoundError):
                 (self.path / rel).unlink()
@@ -391,80 +318,6 @@ class RunDir:
                 _close_figure(fig)
         return target
 
-
-
-_NPZ_TIME = (1980, 1, 1, 0, 0, 0)
-"""Timestamp of every entry of a written ``.npz`` (the earliest a zip file can hold)."""
-
-
-def write_npz(fh: IO[bytes], arrays: Mapping[str, np.ndarray]) -> None:
-    """Write ``arrays`` to the open binary file ``fh`` as a deflated ``.npz`` whose bytes
-    depend only on the arrays (``numpy.savez_compressed`` stamps entries with the time)."""
-    with zipfile.ZipFile(fh, mode="w", compression=zipfile.ZIP_DEFLATED,
-                         allowZip64=True) as archive:
-        for key, arr in arrays.items():
-            info = zipfile.ZipInfo(f"{key}.npy", date_time=_NPZ_TIME)
-            info.compress_type = zipfile.ZIP_DEFLATED
-            info.external_attr = 0o600 << 16
-            with archive.open(info, "w", force_zip64=True) as entry:
-                np.lib.format.write_array(entry, np.asanyarray(arr), allow_pickle=False)
-
-
-def _owned_files(root: Path) -> set[str]:
-    """Relative names of every file under ``root`` that ocgp runs wrote (per their
-    ``status.json``; nested run directories count with their own), with the temporary files
-    of interrupted atomic writes. Anything else makes it an error naming the file."""
-    owned: set[str] = set()
-
-    def visit(run: Path) -> None:
-        status = read_status(run)
-        rel_run = run.relative_to(root)
-        if status is None:
-            raise InvalidInputError(
-                f"--overwrite refused: '{run}' holds files but no status.json, so they were "
-                "not written by an ocgp run; nothing was deleted")
-        if status["state"] == "running" and status.get("pid") != os.getpid() \
-                and is_live(status):
-            raise InvalidInputError(
-                f"--overwrite refused: the run in '{run}' is still going (pid "
-                f"{status.get('pid')}); nothing was deleted")
-        names = set(status.get("files", [])) | {STATUS_FILE}
-        for path in sorted(run.rglob("*")):
-            if not path.is_file():
-                continue
-            rel = path.relative_to(run).as_posix()
-            if rel in names or _is_temp_of(path.name, names):
-                owned.add((rel_run / rel).as_posix())
-                continue
-            nested = _nested_run(run, path)
-            if nested is not None:
-                continue  # visited on its own
-            raise InvalidInputError(
-                f"--overwrite refused: '{path}' was not written by the run in '{run}' (its "
-                "status.json does not name it); move it away first; nothing was deleted")
-        for sub in sorted(p for p in run.rglob(STATUS_FILE) if p.parent != run):
-            if _nested_run(run, sub) == sub.parent:
-                visit(sub.parent)
-
-    visit(root)
-    return owned
-
-
-def _nested_run(run: Path, path: Path) -> Path | None:
-    """The innermost run directory below ``run`` (a folder with a status.json) holding
-    ``path``, if any."""
-    for parent in path.parents:
-        if parent == run:
-            return None
-        if (parent / STATUS_FILE).is_file():
-            return parent
-    return None
-
-
-def _is_temp_of(name: str, names: set[str]) -> bool:
-    """Whether ``name`` is the temporary file of an atomic write of one of ``names``."""
-    return name.startswith(".") and name.endswith(".tmp") and any(
-        name.startswith(f".{Path(n).name}.") for n in names)
 
 
 def _close_figure(fig: Any) -> None:

@@ -92,7 +92,7 @@ def write_animation(
     duration_ms = 1000.0 / fps
     try:
         data = _encode_gif(pixels, duration_ms)
-        from ocgp.io.rundir import atomic_write_bytes
+        from ocgp.io.atomic import atomic_write_bytes
 
         return atomic_write_bytes(target, data)
     except Exception as exc:  # encoder missing or failing: the run must go on

@@ -153,7 +153,7 @@ def new_figure(width: float, height: float, dpi: int = 100) -> Figure:
 
 def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
     """Save ``fig`` to ``path`` atomically (format from the suffix) and return the path."""
-    from ocgp.io.rundir import atomic_open
+    from ocgp.io.atomic import atomic_open
 
     target = Path(path)
     fmt = target.suffix.lstrip(".").lower() or "png"

@@ -277,6 +277,6 @@ def write_report(
         f'<h2>Files</h2><p class="files">{file_links}</p>' if files else "",
         "</body></html>",
     ]
-    from ocgp.io.rundir import atomic_write_text
+    from ocgp.io.atomic import atomic_write_text
 
     return atomic_write_text(run_path / name, "\n".join(p for p in parts if p) + "\n")
