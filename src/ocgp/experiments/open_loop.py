@@ -118,6 +118,8 @@ class OpenLoopRunner:
         self.record = _Recorder()
         self.moments: list[dict[str, Any]] = []
         self.frames: list[tuple[str, np.ndarray]] = []
+        self.obs: dict[str, Any] = {}
+        self.info: dict[str, Any] = {}
         self.render_note: str | None = None
         self.skipped_runs = 0
 

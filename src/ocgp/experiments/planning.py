@@ -25,7 +25,7 @@ from typing import Any, Literal
 import numpy as np
 from tqdm import tqdm
 
-from ocgp.errors import RenderUnavailableError
+from ocgp.errors import InvalidInputError, RenderUnavailableError
 from ocgp.experiments.open_loop_config import ModelConfig
 from ocgp.experiments.runfiles import write_config, write_report
 from ocgp.experiments.scenes import PlanningScene, make_scene
@@ -175,6 +175,8 @@ class _Episode:
 
         X, Y, points = grid_xy(self.scene.workspace, 61)
         robots = pose_from_xy_yaw(points[:, 0], points[:, 1], self.env.ee_height)
+        if self.model is None:
+            raise InvalidInputError("the straight-line planner has no model to map")
         pred = self.model.predict(robots, self.rows["poses"][-1])
         return X, Y, pred[0].reshape(X.shape), np.sqrt(pred[1]).reshape(X.shape)
 

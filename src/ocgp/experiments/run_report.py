@@ -102,7 +102,7 @@ def _steps(run: Path) -> dict[str, np.ndarray]:
     if (run / "steps.jsonl").is_file():
         return read_steps(run / "steps.jsonl")
     if (run / "data.npz").is_file():
-        from ocgp.gp.online import read_npz
+        from ocgp.io.npz import read_npz
 
         return read_npz(run / "data.npz", "the data of an ocgp run", "run the experiment again")
     return {}

@@ -101,10 +101,10 @@ def random_scene(seed: int) -> PlanningScene:
     n = int(rng.integers(RANDOM_COUNT[0], RANDOM_COUNT[1] + 1))
     drafts = [ObjectSpec.random(rng) for _ in range(n)]
     gaps = rng.uniform(0.005, 0.03, n - 1)
-    ys = [0.0]
+    row = [0.0]
     for k in range(1, n):
-        ys.append(ys[-1] + drafts[k - 1].radius + gaps[k - 1] + drafts[k].radius)
-    ys = np.array(ys) - 0.5 * (ys[0] + ys[-1])
+        row.append(row[-1] + drafts[k - 1].radius + gaps[k - 1] + drafts[k].radius)
+    ys = np.array(row) - 0.5 * (row[0] + row[-1])
     specs = tuple(
         spec.replace(x=float(rng.uniform(-0.03, 0.03)), y=float(y), name=f"random{i}")
         for i, (spec, y) in enumerate(zip(drafts, ys, strict=True))

@@ -25,7 +25,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from io import StringIO
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, cast
 
 import numpy as np
 from tqdm import tqdm
@@ -107,7 +107,8 @@ def parse_seeds(text: str) -> list[int]:
 
 def _pair_config(base: PlanConfig, pair: str, seed: int) -> PlanConfig:
     planner, _, model = pair.partition("/")
-    return replace(base, seed=seed, planner=planner, model=model or base.model)
+    return replace(base, seed=seed, planner=cast(Literal["safe", "straight"], planner),
+                   model=cast(Literal["oc", "fs"], model or base.model))
 
 
 def _episode_dir(rundir: RunDir, pair: str, seed: int) -> Path:

@@ -217,7 +217,7 @@ def topview_frames(
         )
         bar.set_label("tip angle [deg]", fontsize=7)
         bar.ax.tick_params(labelsize=6)
-    canvas = fig.canvas
+    canvas: Any = fig.canvas  # Agg: copy_from_bbox, restore_region, buffer_rgba
     canvas.draw()  # lays the figure out with a title in place
     fig.set_layout_engine("none")
     ax.set_title("")

@@ -176,6 +176,7 @@ def plot_tip_maps(
                     ax.set_ylabel(f"{name}: {label}\ny [m]", fontsize=8)
                 if row == 0:
                     ax.set_title(ms[k].title, fontsize=9)
+            assert image is not None  # K >= 1 columns
             fig.colorbar(
                 image,
                 ax=list(axes[row, :]),
@@ -316,7 +317,7 @@ def plot_worst_case_maps(
     axes[1].set_title("standard deviation", fontsize=9)
     from matplotlib.patches import Patch
 
-    extra = [
+    extra: list[Any] = [
         Line2D(
             [],
             [],

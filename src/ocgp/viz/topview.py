@@ -77,7 +77,7 @@ def draw_topview(
     if threshold_deg is not None and objs.tip is not None:
         from matplotlib.patches import Circle
 
-        for i in np.flatnonzero(np.degrees(objs.tip) > threshold_deg):
+        for i in (int(k) for k in np.flatnonzero(np.degrees(objs.tip) > threshold_deg)):
             ax.add_patch(
                 Circle(
                     tuple(objs.xy[i]),
@@ -129,10 +129,11 @@ def tip_norm_for(snapshots: Sequence[PathSnapshot], threshold_deg: float | None)
     green is upright and red is at (or past) the limit."""
     if threshold_deg is not None and threshold_deg > 0:
         return Normalize(0.0, float(threshold_deg))
+    circles = [ObjectCircles.coerce(s.objects) for s in snapshots]
     tips = [
-        np.degrees(ObjectCircles.coerce(s.objects).tip)
-        for s in snapshots
-        if ObjectCircles.coerce(s.objects).tip is not None
+        np.degrees(c.tip)
+        for c in circles
+        if c.tip is not None
     ]
     hi = max((float(np.nanmax(t)) for t in tips if t.size), default=0.0)
     return Normalize(0.0, max(hi, 1.0))
