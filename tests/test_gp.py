@@ -13,6 +13,7 @@ from sklearn.gaussian_process.kernels import RBF as SkRBF
 from sklearn.gaussian_process.kernels import ConstantKernel
 
 from ocgp import RBF, ConstantMean, InvalidInputError, NumericalError, NumericalWarning, OnlineGP
+from ocgp.gp.factor import safe_cholesky
 
 
 def sklearn_reference(X, y, lengthscale, variance, noise):
@@ -178,7 +179,7 @@ def test_unrecoverable_failure_says_what_to_change(monkeypatch):
     gp.add([0.0, 0.0], 0.0)
     # A Schur complement that no admissible jitter can make positive definite.
     with pytest.raises(NumericalError, match="raise noise_variance"):
-        gp._safe_cholesky(np.array([[-1.0]]), 1)
+        safe_cholesky(np.array([[-1.0]]), 1, gp.kernel.variance, gp.noise_variance)
 
 
 def test_remove_and_refactor_equal_fresh_fit(rng):
@@ -261,7 +262,7 @@ def test_bad_construction_is_rejected(make, fragment):
 
 def test_add_never_refactorises(rng, monkeypatch):
     """Every Cholesky the update computes is of the new b x b block, never of the n x n one."""
-    import ocgp.gp.online as online
+    import ocgp.gp.factor as online
 
     sizes = []
     real = online.cholesky

@@ -23,6 +23,7 @@ from ocgp.geometry import pose_from_xy_yaw
 from ocgp.gp import RBF, ConstantMean, OnlineGP
 from ocgp.gp import fit as gp_fit
 from ocgp.gp import online as gp_online
+from ocgp.io import npz
 from ocgp.models import FullStateModel, GPDefaults, MultiObjectModel, load_model
 from ocgp.robotlog import (
     RobotLog,
@@ -252,7 +253,7 @@ def test_gp_load_names_a_missing_file_and_an_empty_one(tmp_path):
 
 
 def test_an_array_too_large_is_refused_before_it_is_read(good, monkeypatch):
-    monkeypatch.setattr(gp_online, "MAX_ARRAY_BYTES", 1000)
+    monkeypatch.setattr(npz, "MAX_ARRAY_BYTES", 1000)
     assert_refused(lambda: OnlineGP.load(good["gp"]), good["gp"],
                    "array 'packed' of shape (820,) would take 6.6 kB; ocgp reads at most "
                    "1.0 kB per array")

@@ -2,22 +2,22 @@
 
 Follows Rasmussen & Williams, Alg. 2.1 and Eq. 5.9: with ``alpha = K_y^{-1} r``,
 ``d log p / d theta_j = 0.5 tr((alpha alpha^T - K_y^{-1}) dK_y / d theta_j)``.
+
+Both functions work on plain arrays (a kernel, inputs, residuals ``r = y - m(X)``, noise), not
+on a GP: :meth:`ocgp.gp.OnlineGP.fit_hyperparameters` passes its data and sets the result.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.linalg import LinAlgError, cho_solve, cholesky
 from scipy.optimize import minimize
 
 from ocgp.errors import InvalidInputError
 from ocgp.gp.kernels import RBF
-
-if TYPE_CHECKING:
-    from ocgp.gp.online import OnlineGP
 
 __all__ = ["MAX_FIT_POINTS", "FitResult", "fit_hyperparameters", "log_marginal_likelihood"]
 
@@ -43,15 +43,17 @@ def _check_fit_size(n: int, p: int) -> None:
 
 def log_marginal_likelihood(
     kernel: RBF,
-    X: np.ndarray,
-    resid: np.ndarray,
-    theta: np.ndarray,
-    jitter: np.ndarray | None = None,
-) -> tuple[float, np.ndarray]:
+    X: NDArray[np.float64],
+    resid: NDArray[np.float64],
+    theta: NDArray[np.float64],
+    jitter: NDArray[np.float64] | None = None,
+) -> tuple[float, NDArray[np.float64]]:
     """Value and gradient of ``log p(y | X, theta)`` for residuals ``r = y - m(X)``.
 
-    ``theta = [kernel.theta..., log noise_variance]``. Returns ``(-inf, zeros)`` when the
-    covariance is not positive definite at ``theta``, so optimisers step away.
+    ``X (n, d)``, ``resid (n,)``, ``theta = [kernel.theta..., log noise_variance]``;
+    ``jitter (n,)`` is extra diagonal per point (what the GP's safeguard added). Returns
+    ``(value, gradient (len(theta),))``, or ``(-inf, zeros)`` when the covariance is not
+    positive definite at ``theta``, so that optimisers step away.
     """
     theta = np.asarray(theta, dtype=np.float64)
     k = kernel.clone_with_theta(theta[:-1])
@@ -82,44 +84,58 @@ def log_marginal_likelihood(
 class FitResult:
     """Outcome of :func:`fit_hyperparameters`."""
 
-    theta: np.ndarray
+    theta: NDArray[np.float64]
+    """The best log hyperparameters ``[kernel.theta..., log noise_variance]``."""
     log_marginal_likelihood: float
     n_starts: int
     converged: bool
 
 
 def fit_hyperparameters(
-    gp: OnlineGP,
+    kernel: RBF,
+    X: NDArray[np.float64],
+    resid: NDArray[np.float64],
+    noise_variance: float,
+    noise_variance_bounds: tuple[float, float],
+    *,
+    jitter: NDArray[np.float64] | None = None,
     n_restarts: int = 0,
     rng: np.random.Generator | int | None = None,
     fit_noise: bool = True,
 ) -> FitResult:
-    """Maximise the LML of ``gp`` over its log hyperparameters with L-BFGS-B, then refactor."""
+    """Maximise the log marginal likelihood over the log hyperparameters with L-BFGS-B.
+
+    Starts from the current ``[kernel.theta, log noise_variance]`` (clipped to the bounds:
+    the kernel's and ``noise_variance_bounds``) plus ``n_restarts`` uniform draws in them,
+    and returns the best (:class:`FitResult`); the noise stays fixed unless ``fit_noise``.
+    ``X (n, d)``, ``resid (n,)`` and ``jitter (n,)`` as in :func:`log_marginal_likelihood`.
+    Nothing is changed: the caller sets the result (``OnlineGP.set_theta``).
+    """
     if n_restarts < 0:
         raise InvalidInputError(f"n_restarts must be >= 0; got {n_restarts}")
-    if gp.n == 0:
+    n = X.shape[0]
+    if n == 0:
         raise InvalidInputError("cannot fit hyperparameters of a GP with no data; add points first")
-    _check_fit_size(gp.n, gp.kernel.n_params)
-    gp._sync()
-    rng = np.random.default_rng(rng)
-    bounds = gp.bounds
-    theta0 = np.clip(gp.theta, bounds[:, 0], bounds[:, 1])
+    _check_fit_size(n, kernel.n_params)
+    generator = np.random.default_rng(rng)
+    bounds = np.vstack([kernel.bounds, np.log(noise_variance_bounds)])
+    theta0 = np.clip(np.concatenate([kernel.theta, [np.log(noise_variance)]]),
+                     bounds[:, 0], bounds[:, 1])
     free = np.ones(theta0.size, dtype=bool)
     if not fit_noise:
         free[-1] = False
-    X, resid, jitter = gp._X[: gp.n], gp._resid[: gp.n], gp._jitter[: gp.n]
 
-    def objective(free_theta: np.ndarray) -> tuple[float, np.ndarray]:
+    def objective(free_theta: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
         theta = theta0.copy()
         theta[free] = free_theta
-        value, grad = log_marginal_likelihood(gp.kernel, X, resid, theta, jitter)
+        value, grad = log_marginal_likelihood(kernel, X, resid, theta, jitter)
         if not np.isfinite(value):
             return 1e25, np.zeros(free_theta.size)
         return -value, -grad[free]
 
     starts = [theta0[free]]
     for _ in range(n_restarts):
-        starts.append(rng.uniform(bounds[free, 0], bounds[free, 1]))
+        starts.append(generator.uniform(bounds[free, 0], bounds[free, 1]))
     best = None
     for start in starts:
         res = minimize(objective, start, jac=True, method="L-BFGS-B", bounds=bounds[free])
@@ -128,5 +144,4 @@ def fit_hyperparameters(
     assert best is not None
     theta = theta0.copy()
     theta[free] = best.x
-    gp.set_theta(theta)
     return FitResult(theta, float(-best.fun), len(starts), bool(best.success))

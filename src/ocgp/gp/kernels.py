@@ -6,7 +6,10 @@ each with bounds, so that optimisers work on an unconstrained-looking, well-scal
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.distance import cdist
 
 from ocgp.errors import InvalidInputError, describe
@@ -14,6 +17,7 @@ from ocgp.errors import InvalidInputError, describe
 __all__ = ["POSITIVE_RANGE", "RBF", "check_in_range"]
 
 Bounds = tuple[float, float]
+Float = NDArray[np.float64]
 
 POSITIVE_RANGE = (1e-30, 1e30)
 """Range of every kernel variance and lengthscale and of the noise variance (and of their
@@ -24,7 +28,7 @@ finite and normal, so that no kernel or factor entry overflows to inf or underfl
 _BOUNDS_RTOL = 1e-12
 
 
-def check_in_range(values: np.ndarray, name: str) -> None:
+def check_in_range(values: Float, name: str) -> None:
     """Raise naming ``name`` unless every value lies in :data:`POSITIVE_RANGE`."""
     lo, hi = POSITIVE_RANGE
     if np.any(values < lo) or np.any(values > hi):
@@ -34,7 +38,7 @@ def check_in_range(values: np.ndarray, name: str) -> None:
         )
 
 
-def _positive_array(value: object, name: str) -> np.ndarray:
+def _positive_array(value: ArrayLike, name: str) -> Float:
     """``value`` as a 1-D float64 array of finite positive numbers in :data:`POSITIVE_RANGE`,
     or an error naming it."""
     try:
@@ -49,7 +53,7 @@ def _positive_array(value: object, name: str) -> np.ndarray:
     return arr
 
 
-def _check_bounds(bounds: Bounds, name: str, value: np.ndarray) -> Bounds:
+def _check_bounds(bounds: Bounds, name: str, value: Float) -> Bounds:
     lo, hi = (float(b) for b in bounds)
     if not (0 < lo <= hi and np.isfinite(hi)):
         raise InvalidInputError(f"{name} bounds must satisfy 0 < low <= high; got {bounds}")
@@ -76,7 +80,7 @@ class RBF:
 
     def __init__(
         self,
-        lengthscale: float | np.ndarray = 1.0,
+        lengthscale: ArrayLike = 1.0,
         variance: float = 1.0,
         lengthscale_bounds: Bounds = (1e-3, 1e3),
         variance_bounds: Bounds = (1e-6, 1e3),
@@ -88,13 +92,14 @@ class RBF:
         self.lengthscale_bounds = _check_bounds(lengthscale_bounds, "lengthscale", ls)
         self.variance_bounds = _check_bounds(variance_bounds, "variance", var)
         self._log_variance = float(np.log(var[0]))
-        self._log_lengthscale = np.log(ls)
+        self._log_lengthscale: Float = np.log(ls)
 
     # ----------------------------------------------------------------- parameters
     @property
-    def lengthscale(self) -> np.ndarray:
+    def lengthscale(self) -> Float:
         """``(p,)`` lengthscales, p = 1 (isotropic) or d (ARD)."""
-        return np.exp(self._log_lengthscale)
+        out: Float = np.exp(self._log_lengthscale)
+        return out
 
     @property
     def variance(self) -> float:
@@ -102,19 +107,21 @@ class RBF:
 
     @property
     def ard(self) -> bool:
-        return self._log_lengthscale.size > 1
+        """Whether there is one lengthscale per input dimension."""
+        return bool(self._log_lengthscale.size > 1)
 
     @property
     def n_params(self) -> int:
-        return 1 + self._log_lengthscale.size
+        """Length of :attr:`theta`: the variance and every lengthscale."""
+        return 1 + int(self._log_lengthscale.size)
 
     @property
-    def theta(self) -> np.ndarray:
+    def theta(self) -> Float:
         """Log hyperparameters ``[log variance, log lengthscale...]``, ``(n_params,)``."""
         return np.concatenate([[self._log_variance], self._log_lengthscale])
 
     @theta.setter
-    def theta(self, value: np.ndarray) -> None:
+    def theta(self, value: ArrayLike) -> None:
         value = np.asarray(value, dtype=np.float64)
         if value.shape != (self.n_params,) or not np.all(np.isfinite(value)):
             raise InvalidInputError(
@@ -130,23 +137,24 @@ class RBF:
         self._log_lengthscale = value[1:].copy()
 
     @property
-    def bounds(self) -> np.ndarray:
+    def bounds(self) -> Float:
         """``(n_params, 2)`` bounds of :attr:`theta` (log space)."""
         rows = [np.log(self.variance_bounds)] + [np.log(self.lengthscale_bounds)] * (
             self.n_params - 1
         )
         return np.array(rows)
 
-    def clone_with_theta(self, theta: np.ndarray) -> RBF:
+    def clone_with_theta(self, theta: ArrayLike) -> RBF:
         """A copy of this kernel with log hyperparameters ``theta``."""
+        theta = np.asarray(theta, dtype=np.float64)
         return RBF(
-            np.exp(np.asarray(theta)[1:]),
+            np.exp(theta[1:]),
             float(np.exp(theta[0])),
             lengthscale_bounds=self.lengthscale_bounds,
             variance_bounds=self.variance_bounds,
         )
 
-    def to_dict(self) -> dict[str, np.ndarray]:
+    def to_dict(self) -> dict[str, Float]:
         """Plain arrays that :meth:`from_dict` restores (used by ``OnlineGP.save``)."""
         return {
             "lengthscale": self.lengthscale,
@@ -156,12 +164,15 @@ class RBF:
         }
 
     @classmethod
-    def from_dict(cls, data: dict[str, np.ndarray]) -> RBF:
+    def from_dict(cls, data: Mapping[str, ArrayLike]) -> RBF:
+        """The kernel :meth:`to_dict` describes."""
+        ls_lo, ls_hi = np.asarray(data["lengthscale_bounds"], dtype=np.float64)
+        var_lo, var_hi = np.asarray(data["variance_bounds"], dtype=np.float64)
         return cls(
             data["lengthscale"],
-            float(data["variance"]),
-            lengthscale_bounds=tuple(data["lengthscale_bounds"]),
-            variance_bounds=tuple(data["variance_bounds"]),
+            float(np.asarray(data["variance"], dtype=np.float64)),
+            lengthscale_bounds=(float(ls_lo), float(ls_hi)),
+            variance_bounds=(float(var_lo), float(var_hi)),
         )
 
     def __repr__(self) -> str:
@@ -178,21 +189,22 @@ class RBF:
                 f"{self._log_lengthscale.size} ARD lengthscales"
             )
 
-    def _scaled(self, X: np.ndarray) -> np.ndarray:
+    def _scaled(self, X: Float) -> Float:
         return X / self.lengthscale
 
-    def __call__(self, X: np.ndarray, Z: np.ndarray | None = None) -> np.ndarray:
+    def __call__(self, X: Float, Z: Float | None = None) -> Float:
         """Gram matrix ``(n, m)`` between ``X (n, d)`` and ``Z (m, d)`` (``Z = X`` if None)."""
         Xs = self._scaled(X)
         Zs = Xs if Z is None else self._scaled(Z)
         sq = cdist(Xs, Zs, "sqeuclidean")
-        return self.variance * np.exp(-0.5 * sq)
+        out: Float = self.variance * np.exp(-0.5 * sq)
+        return out
 
-    def diag(self, X: np.ndarray) -> np.ndarray:
+    def diag(self, X: Float) -> Float:
         """``k(x_i, x_i)`` for each row of ``X (n, d)``: ``(n,)``."""
         return np.full(X.shape[0], self.variance)
 
-    def gradient(self, X: np.ndarray) -> np.ndarray:
+    def gradient(self, X: Float) -> Float:
         """``dK/dtheta`` for ``X (n, d)``: ``(n, n, n_params)``, derivatives in log space."""
         K = self(X)
         grads = [K]  # d/d log variance

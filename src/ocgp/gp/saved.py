@@ -1,0 +1,221 @@
+"""The saved-GP format (``"ocgp.OnlineGP/1"``): the arrays a GP is written as, and the checks
+a record passes before a GP is rebuilt from it.
+
+A record is plain arrays (no pickle): data, hyperparameters, the row-packed factor and
+``z = L^{-1} (y - m(X))``. :func:`read_saved` checks every array's dtype, shape and
+finiteness, the format version, the hyperparameters' ranges and the size limit;
+:func:`check_factor` then checks, in ``O(n^2)``, that the stored factor, ``z`` and residuals
+are those of the stored data, so that nothing loads that would later predict NaN.
+:meth:`ocgp.gp.OnlineGP.from_arrays` runs both.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ocgp.gp.factor import PackedCholesky
+from ocgp.gp.kernels import RBF
+from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
+from ocgp.gp.noise import check_noise_bounds, check_noise_variance
+from ocgp.io.npz import Record
+
+__all__ = ["FORMAT", "FORMAT_VERSION", "SavedGP", "check_factor", "read_saved"]
+
+Float = NDArray[np.float64]
+
+FORMAT_NAME = "ocgp.OnlineGP"
+FORMAT_VERSION = 1
+"""Version of the saved-GP format (the ``format`` array, ``"ocgp.OnlineGP/1"``)."""
+FORMAT = f"{FORMAT_NAME}/{FORMAT_VERSION}"
+
+_FACTOR_RTOL = 1e-6  # relative mismatch of a loaded factor beyond which it is refused
+_CHUNK_ELEMENTS = 4_000_000  # bound on the (chunk, n) kernel blocks of the check
+
+RECORD_KEYS = (
+    "X", "y", "resid", "z", "jitter", "packed", "noise_variance", "noise_variance_bounds",
+    "input_dim", "prior_mean_kind", "prior_mean_value", "jitter_events", "kernel_lengthscale",
+    "kernel_variance", "kernel_lengthscale_bounds", "kernel_variance_bounds",
+)
+"""Arrays of a saved OnlineGP besides ``format``."""
+
+
+@dataclass(frozen=True)
+class SavedGP:
+    """What a saved GP holds: settings, data ``(n, d)`` and ``(n,)``, and its factor.
+
+    ``prior_mean`` is None for the zero mean; ``input_dim`` None for a GP that has seen no
+    data; ``packed`` the row-packed factor, ``(n (n + 1) / 2,)``.
+    """
+
+    kernel: RBF
+    noise_variance: float
+    noise_variance_bounds: tuple[float, float]
+    prior_mean: PriorMean | None
+    input_dim: int | None
+    X: Float
+    y: Float
+    resid: Float
+    z: Float
+    jitter: Float
+    packed: Float
+    jitter_events: int
+
+    def to_arrays(self) -> dict[str, NDArray[np.generic]]:
+        """The record as plain arrays, for ``.npz`` files (the keys in a fixed order)."""
+        if self.prior_mean is None or isinstance(self.prior_mean, ZeroMean):
+            mean_kind, mean_value = "zero", 0.0
+        elif isinstance(self.prior_mean, ConstantMean):
+            mean_kind, mean_value = "constant", float(self.prior_mean.value)
+        else:
+            mean_kind, mean_value = "custom", 0.0
+        kernel = {f"kernel_{k}": v for k, v in self.kernel.to_dict().items()}
+        return dict(
+            format=np.array(FORMAT),
+            X=self.X,
+            y=self.y,
+            resid=self.resid,
+            z=self.z,
+            jitter=self.jitter,
+            packed=self.packed,
+            noise_variance=np.array(self.noise_variance),
+            noise_variance_bounds=np.array(self.noise_variance_bounds),
+            input_dim=np.array(-1 if self.input_dim is None else self.input_dim),
+            prior_mean_kind=np.array(mean_kind),
+            prior_mean_value=np.array(mean_value),
+            jitter_events=np.array(self.jitter_events),
+            **kernel,
+        )
+
+
+def _pair(values: Float) -> tuple[float, float]:
+    return float(values[0]), float(values[1])
+
+
+def read_saved(data: Mapping[str, ArrayLike], source: str, prefix: str = "",
+               prior_mean: PriorMean | None = None,
+               max_points: int | None = None) -> tuple[Record, SavedGP]:
+    """The checked contents of the GP record ``data`` and the :class:`Record` that read it.
+
+    Checks the format and its version, every array's dtype, shape and finiteness, the
+    hyperparameters' ranges and at most ``max_points`` points; each failure is one
+    InvalidInputError naming ``source`` and the key (``prefix + key`` in the file). A GP
+    saved with a custom prior mean needs it passed again as ``prior_mean``.
+    """
+    rec = Record(data, source, prefix)
+    if "format" not in rec:
+        rec.fail(f"no array {rec.name('format')}; not an OnlineGP record "
+                 f"(expected format {FORMAT!r})")
+    fmt = rec.text("format")
+    name, _, version = fmt.partition("/")
+    if name != FORMAT_NAME or not version.isdigit() or int(version) < 1:
+        rec.fail(f"array {rec.name('format')} is {fmt!r}; expected {FORMAT!r}")
+    if int(version) > FORMAT_VERSION:
+        rec.fail(f"format {fmt} is newer than this ocgp reads ({FORMAT}); upgrade ocgp")
+    rec.require(RECORD_KEYS, "an OnlineGP record")
+    kind = rec.text("prior_mean_kind", ("zero", "constant", "custom"))
+    mean_value = rec.number("prior_mean_value")
+    if kind == "custom" and prior_mean is None:
+        rec.fail("was saved with a custom prior_mean; pass prior_mean=... to load()")
+    if prior_mean is None and kind == "constant":
+        prior_mean = ConstantMean(mean_value)
+    d = int(rec.number("input_dim", integer=True, low=-1))
+    if d == 0:
+        rec.fail(f"array {rec.name('input_dim')} is 0; expected -1 (no data yet) or >= 1")
+    with rec.checking():
+        kernel = RBF(
+            rec.array("kernel_lengthscale", ("p",)),
+            rec.number("kernel_variance"),
+            lengthscale_bounds=_pair(rec.array("kernel_lengthscale_bounds", (2,))),
+            variance_bounds=_pair(rec.array("kernel_variance_bounds", (2,))),
+        )
+        noise = check_noise_variance(rec.number("noise_variance"))
+        noise_bounds = check_noise_bounds(_pair(rec.array("noise_variance_bounds", (2,))))
+        if d > 0:
+            kernel.check_input_dim(d)
+    X = rec.array("X", ("n", max(d, 1)))
+    n = X.shape[0]
+    if d < 0 and n:
+        rec.fail(f"array {rec.name('X')} has {n} rows but {rec.name('input_dim')} is -1 "
+                 "(a GP with no data)")
+    if max_points is not None and n > max_points:
+        rec.fail(f"holds a GP of {n:,} points, over the limit of {max_points:,} per GP")
+    arrays = {key: rec.array(key, ("n",)) for key in ("y", "resid", "z")}
+    jitter = rec.array("jitter", ("n",), low=0.0)
+    packed = rec.array("packed", (n * (n + 1) // 2,),
+                       why=f"(n (n + 1) / 2 for the n = {n} rows of {rec.name('X')})")
+    jitter_events = int(rec.number("jitter_events", integer=True, low=0))
+    return rec, SavedGP(kernel, noise, noise_bounds, prior_mean, None if d < 0 else d, X,
+                        arrays["y"], arrays["resid"], arrays["z"], jitter, packed,
+                        jitter_events)
+
+
+def check_factor(rec: Record, saved: SavedGP, kernel: RBF, factor: PackedCholesky,
+                 prior: Float) -> None:
+    """Refuse a record whose factor would not predict what was saved, in ``O(n^2)``.
+
+    ``factor`` holds ``saved.packed``; ``kernel`` is the GP's; ``prior`` is the prior mean
+    at ``saved.X``, ``(n,)``. The factor must be the Cholesky factor ``L`` of ``K_y = K(X, X)
+    + noise_variance I + diag(jitter)``: every diagonal entry at least ``1e-3
+    sqrt(noise_variance)`` (the exact factor's are at least ``sqrt(noise_variance)``), every
+    row's squared norm equal to ``K_y``'s diagonal, and ``L L^T v = K_y v`` for a random sign
+    vector ``v``, all within a relative :data:`_FACTOR_RTOL`. ``L z`` must equal ``resid``,
+    and ``resid`` must equal ``y - prior``.
+    """
+    n = factor.n
+    if n == 0:
+        return
+    diag = factor.diag
+    noise, jitter = saved.noise_variance, saved.jitter
+    low = diag < 1e-3 * math.sqrt(noise)
+    if low.any():
+        i = int(np.argmax(low))
+        rec.fail(f"array {rec.name('packed')} is not a Cholesky factor of this GP: "
+                 f"diagonal entry {i} is {diag[i]:.3g}, below sqrt(noise_variance) = "
+                 f"{math.sqrt(noise):.3g}")
+    expected = kernel.variance + noise + jitter
+    off = np.abs(factor.row_norms_squared() - expected) / expected
+    if off.max() > _FACTOR_RTOL:
+        i = int(np.argmax(off))
+        rec.fail(f"array {rec.name('packed')} does not match the kernel: row {i} of the "
+                 f"factor is off by a relative {off[i]:.2g} (its squared norm must be "
+                 "variance + noise_variance + jitter)")
+    v = np.random.default_rng(0).choice([-1.0, 1.0], n)
+    Kv, scale = _kernel_times(kernel, saved.X, noise + jitter, v)
+    off = np.abs(factor.matvec(factor.rmatvec(v)) - Kv) / scale
+    if off.max() > _FACTOR_RTOL:
+        i = int(np.argmax(off))
+        rec.fail(f"array {rec.name('packed')} is not the Cholesky factor of "
+                 f"K({rec.name('X')}) + noise_variance I (row {i} of L L^T is off by a "
+                 f"relative {off[i]:.2g})")
+    z, resid = saved.z, saved.resid
+    scale = np.sqrt(expected) * np.linalg.norm(z) + np.abs(resid) + 1e-300
+    off = np.abs(factor.matvec(z) - resid) / scale
+    if off.max() > _FACTOR_RTOL:
+        i = int(np.argmax(off))
+        rec.fail(f"array {rec.name('z')} does not solve L z = resid (row {i} is off by a "
+                 f"relative {off[i]:.2g})")
+    y = saved.y
+    off = np.abs(resid - (y - prior)) / (np.abs(y) + np.abs(prior) + 1e-300)
+    if off.max() > 1e-9:
+        i = int(np.argmax(off))
+        rec.fail(f"array {rec.name('resid')} is not y - prior_mean(X) (row {i}: "
+                 f"{resid[i]:.6g}, but y - prior_mean = {y[i] - prior[i]:.6g}); pass the "
+                 "prior_mean the GP was saved with")
+
+
+def _kernel_times(kernel: RBF, X: Float, extra: Float, v: Float) -> tuple[Float, Float]:
+    """``K_y v`` for ``K_y = K(X, X) + diag(extra)`` and the row sums of ``|K_y|`` (the scale
+    of each entry's rounding error), computed in row chunks: no ``(n, n)`` matrix."""
+    n = X.shape[0]
+    Kv, sums = np.empty(n), np.empty(n)
+    chunk = max(1, _CHUNK_ELEMENTS // n)
+    for start in range(0, n, chunk):
+        K = kernel(X[start : start + chunk], X)
+        Kv[start : start + chunk] = K @ v
+        sums[start : start + chunk] = K.sum(axis=1)  # RBF entries are positive
+    return Kv + extra * v, sums + extra

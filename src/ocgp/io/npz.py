@@ -1,0 +1,331 @@
+"""The checked ``.npz`` reader of every ocgp loader, and checked access to what it read.
+
+:func:`read_npz` reads each array of an archive with numpy's ``.npy`` reader, after checking
+what a damaged or hostile file could do: a missing or empty file, one that is not an archive,
+a truncated or corrupt one (cut short, a failed CRC check, bad compressed data), pickled
+Python objects, and a header asking for more than :data:`MAX_ARRAY_BYTES`. :class:`Record`
+then checks each array's dtype, shape and values, so that every loader (saved GPs, model
+files, robot logs, run data) reports a bad entry the same way: one line naming the file and
+the key, what was expected and what came.
+
+This module is I/O only: it imports :mod:`ocgp.errors` and libraries, nothing of the GP.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+import zipfile
+import zlib
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO, Any, NoReturn
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ocgp.errors import InvalidInputError, describe
+
+__all__ = ["MAX_ARRAY_BYTES", "Record", "npz_shapes", "read_npz"]
+
+_LARGEST_GP = 20_000
+"""The most points one :class:`ocgp.gp.OnlineGP` holds (``ocgp.gp.online.MAX_POINTS``; this
+layer cannot import it, and a test keeps the two equal)."""
+
+MAX_ARRAY_BYTES = 8 * _LARGEST_GP * (_LARGEST_GP + 1) // 2
+"""Largest array :func:`read_npz` decompresses: the row-packed Cholesky factor of the largest
+GP (1.6 GB). Anything larger is refused before it is allocated."""
+
+_ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
+_NPY_MAGIC = b"\x93NUMPY"
+_READ_ERRORS = (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, struct.error,
+                NotImplementedError, OverflowError)
+"""What reading a damaged archive raises: zipfile, zlib and numpy each have their own."""
+
+Shape = tuple[int | str, ...]
+"""An expected shape: sizes and names, ``("n", 2)``; a name binds to the first size seen."""
+
+
+def read_npz(
+    path: str | Path,
+    kind: str,
+    remedy: str,
+    error: type[InvalidInputError] = InvalidInputError,
+) -> dict[str, NDArray[Any]]:
+    """Every array of the ``.npz`` archive at ``path``, each checked as it is read.
+
+    ``kind`` says what the file should be, with its article (``"an ocgp model file"``), and
+    ``remedy`` how to get a good one (``"re-create it with ocgp fit"``). A missing or empty
+    file, one that is not an archive, a truncated or corrupt archive (cut short, a failed CRC
+    check, bad compressed data), an array of pickled Python objects and an array larger than
+    :data:`MAX_ARRAY_BYTES` each raise one ``error`` naming the file and what is wrong.
+    numpy's ``.npy`` reader reads the arrays; each array's header is first checked against the
+    size the archive records, so that a damaged header cannot ask for a huge allocation.
+    """
+    path = Path(path)
+    noun = kind.split(" ", 1)[-1]
+    if not path.exists():
+        raise error(f"{noun} {path} does not exist")
+    if path.is_dir():
+        raise error(f"{path} is a directory; expected {kind} (.npz)")
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(8)
+    except OSError as exc:
+        raise error(f"{path} cannot be read ({exc.strerror or exc})") from exc
+    if not head:
+        raise error(f"{path} is empty; expected {kind} (.npz); {remedy}")
+    if head.startswith(_NPY_MAGIC):
+        raise error(f"{path} is a single .npy array, not {kind} (an .npz archive)")
+    if not head.startswith(_ZIP_MAGIC):
+        raise error(f"{path} is not {kind} (not an .npz archive; it starts with {head!r})")
+    member = None
+    try:
+        with zipfile.ZipFile(path) as archive:
+            arrays = {}
+            for info in archive.infolist():
+                member = info.filename
+                key = _key(member)
+                arrays[key] = _read_member(archive, info, path, key, remedy, error)
+    except InvalidInputError:  # already says what is wrong (and is a ValueError)
+        raise
+    except _READ_ERRORS as exc:
+        raise error(f"{path} is truncated or corrupt ({_damage(exc, member)}); {remedy}") from exc
+    return arrays
+
+
+def npz_shapes(path: str | Path) -> dict[str, tuple[int, ...]]:
+    """The shape of every array in the ``.npz`` archive at ``path``, read from the arrays'
+    headers only (cheap for any size). Raises what zipfile and numpy raise on a damaged file;
+    :func:`read_npz` is the checked reader."""
+    with zipfile.ZipFile(path) as archive:
+        shapes = {}
+        for info in archive.infolist():
+            with archive.open(info) as fh:
+                shapes[_key(info.filename)] = _npy_header(fh)[0]
+    return shapes
+
+
+def _key(member: str) -> str:
+    """The array name of archive entry ``member`` (``"X.npy"`` holds ``"X"``, as np.load)."""
+    return member[: -len(".npy")] if member.endswith(".npy") else member
+
+
+def _npy_header(fh: IO[bytes]) -> tuple[tuple[int, ...], np.dtype[Any], int]:
+    """Shape, dtype and header length of the ``.npy`` stream ``fh``, read up to its data."""
+    fmt = np.lib.format
+    version = fmt.read_magic(fh)
+    if version == (1, 0):
+        shape, _, dtype = fmt.read_array_header_1_0(fh)
+    elif version == (2, 0):
+        shape, _, dtype = fmt.read_array_header_2_0(fh)
+    else:
+        raise ValueError(f"unsupported .npy version {version}")
+    return shape, dtype, fh.tell()
+
+
+def _read_member(archive: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, key: str,
+                 remedy: str, error: type[InvalidInputError]) -> NDArray[Any]:
+    """One ``.npy`` member of ``archive``, its header checked before its data is allocated."""
+    with archive.open(info) as fh:
+        shape, dtype, header_bytes = _npy_header(fh)
+    if dtype.hasobject:
+        raise error(f"{path}: array '{key}' holds pickled Python objects ({dtype}), which ocgp "
+                    f"never loads; {remedy}")
+    nbytes = math.prod(shape) * dtype.itemsize
+    if nbytes > MAX_ARRAY_BYTES:
+        raise error(f"{path}: array '{key}' of shape {shape} would take {_size(nbytes)}; ocgp "
+                    f"reads at most {_size(MAX_ARRAY_BYTES)} per array (the factor of a GP of "
+                    f"{_LARGEST_GP:,} points)")
+    if header_bytes + nbytes != info.file_size:
+        raise ValueError(f"'{info.filename}' declares {shape} {dtype} but holds "
+                         f"{info.file_size - header_bytes} bytes of data")
+    with archive.open(info) as fh:
+        arr: NDArray[Any] = np.lib.format.read_array(fh, allow_pickle=False)
+        if fh.read(1):  # also reads to the end, where zipfile checks the CRC
+            raise ValueError(f"'{info.filename}' has data after its array")
+    return arr
+
+
+def _size(nbytes: int) -> str:
+    """``nbytes`` for people: ``"1.6 GB"``, ``"6.6 kB"``."""
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.1f} {unit}"
+    return f"{nbytes} bytes"
+
+
+def _damage(exc: BaseException, member: str | None) -> str:
+    """What ``exc``, raised while reading an archive (``member``: the entry), says is wrong."""
+    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    where = f" in '{member}'" if member else ""
+    if isinstance(exc, zipfile.BadZipFile) and "CRC" in text:
+        return f"CRC check failed{where}"
+    if isinstance(exc, zlib.error):
+        return f"bad compressed data{where}"
+    if isinstance(exc, EOFError):
+        return f"data ends early{where}"
+    if member is None and text == "File is not a zip file":
+        return "no archive directory at its end: it was cut short"
+    return f"{text}{where}"
+
+
+class Record:
+    """Checked access to the arrays of one saved record: an ``.npz`` archive, or the part of
+    one under a key ``prefix``. Every loader reports a bad entry the same way, in one line
+    naming the source and the key, what was expected and what came.
+
+    A shape is a tuple of sizes and names: ``("n", 2)``. The first array that uses a name
+    binds it, and later arrays must agree (``y`` must have as many rows as ``X``).
+
+    Args:
+        data: the arrays (or array-likes) by key, as :func:`read_npz` returns them.
+        source: what to name in messages, usually the file's path.
+        prefix: the keys' prefix in the file, for messages (``"obj0/gp/"``).
+        error: the error raised (:class:`~ocgp.errors.InvalidInputError` or a subclass).
+    """
+
+    def __init__(self, data: Mapping[str, ArrayLike], source: str, prefix: str = "",
+                 error: type[InvalidInputError] = InvalidInputError) -> None:
+        self.data, self.source, self.prefix, self.error = data, source, prefix, error
+        self.sizes: dict[str, tuple[int, str]] = {}
+
+    def fail(self, message: str) -> NoReturn:
+        """Raise the record's error: ``"<source>: <message>"``."""
+        raise self.error(f"{self.source}: {message}")
+
+    def name(self, key: str) -> str:
+        """``key`` as it is named in the file, quoted."""
+        return f"'{self.prefix}{key}'"
+
+    def __contains__(self, key: str) -> bool:
+        return key in self.data
+
+    def require(self, keys: Sequence[str], what: str) -> None:
+        """Raise naming every key of ``keys`` that is missing from a record of ``what``."""
+        missing = [self.name(k) for k in keys if k not in self.data]
+        if missing:
+            self.fail(f"missing array(s) {', '.join(missing)} of {what}")
+
+    def get(self, key: str) -> NDArray[Any]:
+        """The array at ``key`` as it is, or a failure naming it if it is missing."""
+        if key not in self.data:
+            self.fail(f"missing array {self.name(key)}")
+        return np.asarray(self.data[key])
+
+    @contextmanager
+    def checking(self) -> Iterator[None]:
+        """Re-raise an InvalidInputError of a constructor fed this record's values with the
+        source named (constructors name the argument, not the file)."""
+        try:
+            yield
+        except InvalidInputError as exc:
+            if str(exc).startswith(self.source):
+                raise
+            raise self.error(f"{self.source}: {exc}") from exc
+
+    def text(self, key: str, choices: Sequence[str] | None = None) -> str:
+        """A string scalar, optionally one of ``choices``."""
+        arr = self.get(key)
+        if arr.dtype.kind != "U" or arr.shape != ():
+            self.fail(f"array {self.name(key)} is {describe(arr)}; expected one string")
+        value = str(arr)
+        if choices is not None and value not in choices:
+            self.fail(f"array {self.name(key)} is {value!r}; expected one of "
+                      f"{', '.join(map(repr, choices))}")
+        return value
+
+    def texts(self, key: str, shape: Shape) -> list[str]:
+        """A 1-D array of strings of ``shape``."""
+        arr = self.get(key)
+        if arr.dtype.kind != "U":
+            self.fail(f"array {self.name(key)} has dtype {arr.dtype}; expected strings")
+        self._check_shape(key, arr, shape, "")
+        return [str(v) for v in arr]
+
+    def array(self, key: str, shape: Shape, *, integer: bool = False,
+              low: float | None = None, why: str = "") -> NDArray[Any]:
+        """A numeric array of ``shape`` as float64 (int64 if ``integer``), all finite and at
+        least ``low`` if given; ``why`` explains an unusual expected shape."""
+        arr = self.get(key)
+        if arr.dtype.kind not in ("iu" if integer else "fiu"):
+            self.fail(f"array {self.name(key)} has dtype {arr.dtype}; expected "
+                      f"{'integers' if integer else 'numbers'}")
+        self._check_shape(key, arr, shape, why)
+        out = arr.astype(np.int64 if integer else np.float64)
+        bad = ~np.isfinite(out)
+        if bad.any():
+            self.fail(f"array {self.name(key)} holds {self._first(out, bad)}; expected finite "
+                      "numbers")
+        if low is not None and np.any(out < low):
+            self.fail(f"array {self.name(key)} holds {self._first(out, out < low)}; expected "
+                      f"values >= {low:g}")
+        return out
+
+    def numeric(self, key: str) -> NDArray[np.float64]:
+        """A numeric array of any shape as float64, its values unchecked: for callers that
+        check shapes and values themselves, with better names (a log's rows and columns)."""
+        arr = self.get(key)
+        if arr.dtype.kind not in "fiu":
+            self.fail(f"array {self.name(key)} has dtype {arr.dtype}; expected numbers")
+        return arr.astype(np.float64)
+
+    def number(self, key: str, *, integer: bool = False, low: float | None = None,
+               positive: bool = False, allow_nan: bool = False) -> float:
+        """A numeric scalar: finite (or NaN where ``allow_nan``: how a saved None is written),
+        ``> 0`` if ``positive``, ``>= low`` if given. Returns an int if ``integer``."""
+        arr = self.get(key)
+        if arr.dtype.kind not in ("iu" if integer else "fiu") or arr.shape != ():
+            self.fail(f"array {self.name(key)} is {describe(arr)}; expected one "
+                      f"{'integer' if integer else 'number'}")
+        value = arr.item()
+        if allow_nan and math.isnan(value):
+            return float(value)
+        if not math.isfinite(value):
+            self.fail(f"array {self.name(key)} is {value!r}; expected a finite number")
+        if positive and not value > 0:
+            self.fail(f"array {self.name(key)} is {value!r}; expected a number > 0")
+        if low is not None and value < low:
+            self.fail(f"array {self.name(key)} is {value!r}; expected a number >= {low:g}")
+        return int(value) if integer else float(value)
+
+    def version(self, current: int, key: str = "format_version") -> int:
+        """The record's integer format version; files from before versions existed have
+        none and read as ``current``. A newer version than ``current`` is refused by name."""
+        if key not in self.data:
+            return current
+        value = int(self.number(key, integer=True))
+        if value > current:
+            self.fail(f"{self.name(key)} is {value}, newer than this ocgp reads (up to "
+                      f"{current}); upgrade ocgp")
+        if value < 1:
+            self.fail(f"{self.name(key)} is {value}; expected 1 to {current}")
+        return value
+
+    def _check_shape(self, key: str, arr: NDArray[Any], shape: Shape, why: str) -> None:
+        ok = arr.ndim == len(shape)
+        bound: dict[str, int] = {}
+        for size, want in zip(arr.shape, shape, strict=False):
+            if isinstance(want, str):
+                known = self.sizes[want][0] if want in self.sizes else bound.get(want)
+                ok = ok and (known is None or size == known)
+                bound.setdefault(want, size)
+            else:
+                ok = ok and size == want
+        if not ok:
+            text = "(" + ", ".join(map(str, shape)) + ("," if len(shape) == 1 else "") + ")"
+            names = [f"{w} = {self.sizes[w][0]} like {self.name(self.sizes[w][1])}"
+                     for w in dict.fromkeys(shape) if isinstance(w, str) and w in self.sizes]
+            detail = why or (f"with {', '.join(names)}" if names else "")
+            self.fail(f"array {self.name(key)} has shape {arr.shape}; expected {text}"
+                      + (f" {detail}" if detail else ""))
+        for want, size in bound.items():
+            self.sizes.setdefault(want, (size, key))
+
+    @staticmethod
+    def _first(arr: NDArray[Any], mask: NDArray[np.bool_]) -> str:
+        """The first value of ``arr`` where ``mask`` holds, with its index."""
+        idx = tuple(int(i) for i in np.argwhere(mask)[0])
+        where = f" at {list(idx)}" if idx else ""
+        return f"{arr[idx].item()!r}{where}"
