@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocgp.geometry import pose_from_xy_yaw
-from ocgp.planning import HalfPlaneGoal, SafePlanner, SafePlannerConfig, Workspace
+from ocgp.planning import HalfPlaneGoal, SafePlanner, SafePlannerConfig, TippingModel, Workspace
 from ocgp.planning.stubs import KernelCostModel, bottle_row_field
 
 WORKSPACE = Workspace(-0.25, 0.25, 0.0, 0.6)
@@ -31,23 +33,27 @@ OBJECTS = pose_from_xy_yaw(XS, np.full(5, 0.3), 0.0)
 class Timed:
     """Wraps a model and adds up the wall time spent in its predict."""
 
-    def __init__(self, model: object) -> None:
+    def __init__(self, model: TippingModel) -> None:
         self.model = model
-        self.noise_variance = model.noise_variance  # type: ignore[attr-defined]
+        self.noise_variance = model.noise_variance
         self.seconds = 0.0
 
-    def predict(self, robot_poses: np.ndarray, object_poses: np.ndarray) -> tuple:
+    def predict(self, robot_poses: np.ndarray, object_poses: np.ndarray) -> Sequence[ArrayLike]:
         t0 = time.perf_counter()
-        out = self.model.predict(robot_poses, object_poses)  # type: ignore[attr-defined]
+        out = self.model.predict(robot_poses, object_poses)
         self.seconds += time.perf_counter() - t0
         return out
 
 
-def time_decisions(raw_model: object, n: int, label: str, y_range=(0.04, 0.12)) -> None:
+def time_decisions(
+    raw_model: TippingModel, n: int, label: str, y_range: tuple[float, float] = (0.04, 0.12)
+) -> None:
     model = Timed(raw_model)
-    planner = SafePlanner(model, WORKSPACE, GOAL, SafePlannerConfig(), ee_height=0.12)  # type: ignore[arg-type]
+    planner = SafePlanner(model, WORKSPACE, GOAL, SafePlannerConfig(), ee_height=0.12)
     rng = np.random.default_rng(0)
-    times, queried, modes = [], [], {}
+    times: list[float] = []
+    queried: list[int] = []
+    modes: dict[str, int] = {}
     for _ in range(n):
         ee = np.array([rng.uniform(-0.05, 0.05), rng.uniform(*y_range)])
         t0 = time.perf_counter()

@@ -3,16 +3,21 @@
 :class:`SafePlanner` keeps to the model's safe set (upper bound below a threshold along every
 moved segment), exploits a safe path to the goal when one exists and otherwise explores the
 safe set's frontier; :class:`StraightLinePlanner` and :class:`FullStateSafePlanner` are the
-baselines of the planning experiment. See ``docs/planning.md``.
+baselines of the planning experiment. ``Workspace`` is :class:`ocgp.geometry.Workspace`, the
+one rectangle type of the package. See ``docs/planning.md`` for the algorithm and the layout of
+this package.
 """
 
 from __future__ import annotations
 
+from ocgp.geometry import Workspace
 from ocgp.planning.base import MODES, Decision, Planner, TippingModel
 from ocgp.planning.baselines import FullStateSafePlanner, StraightLinePlanner
+from ocgp.planning.config import SafePlannerConfig
 from ocgp.planning.grid import PlanningGrid
-from ocgp.planning.regions import DiscGoal, GoalRegion, HalfPlaneGoal, Workspace
-from ocgp.planning.safe import GridMaps, SafePlanner, SafePlannerConfig
+from ocgp.planning.query import GridMaps
+from ocgp.planning.regions import DiscGoal, GoalRegion, HalfPlaneGoal
+from ocgp.planning.safe import SafePlanner
 
 __all__ = [
     "MODES",

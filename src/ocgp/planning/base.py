@@ -4,14 +4,32 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, TypeAlias, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry import check_pose, pose_from_xy_yaw
 
-__all__ = ["MODES", "Decision", "Planner", "TippingModel", "check_object_poses", "check_tip_angles"]
+__all__ = [
+    "MODES",
+    "BoolArray",
+    "Decision",
+    "FloatArray",
+    "IndexArray",
+    "Planner",
+    "TippingModel",
+    "check_object_poses",
+    "check_tip_angles",
+]
+
+FloatArray: TypeAlias = NDArray[np.float64]
+"""A float64 array (positions in metres, angles in radians)."""
+BoolArray: TypeAlias = NDArray[np.bool_]
+"""A boolean mask, e.g. ``(n,)`` over the grid's cells."""
+IndexArray: TypeAlias = NDArray[np.intp]
+"""Indices into the grid's cells or edges."""
 
 MODES = ("exploit", "explore", "retreat", "stuck", "done")
 """Decision modes: follow a safe path to the goal; learn at the safe set's frontier; back off
@@ -22,9 +40,14 @@ after a near-threshold observation; no safe progress possible; already in the go
 class TippingModel(Protocol):
     """The model protocol of architecture.md section 7, as far as planners use it."""
 
-    noise_variance: float
+    @property
+    def noise_variance(self) -> float:
+        """Observation noise variance, rad^2."""
+        ...
 
-    def predict(self, robot_poses: np.ndarray, object_poses: np.ndarray) -> Sequence[Any]:
+    def predict(
+        self, robot_poses: FloatArray, object_poses: FloatArray
+    ) -> Sequence[ArrayLike]:
         """``robot_poses (m, 7)``, ``object_poses (N, 7)`` -> ``(mean (m,), var (m,), ...)``."""
         ...
 
@@ -51,14 +74,14 @@ class Decision:
         info: further diagnostics (free-form, JSON-friendly values).
     """
 
-    target_xy: np.ndarray
-    target_pose: np.ndarray
+    target_xy: FloatArray
+    target_pose: FloatArray
     mode: str
     reason: str = ""
     step: int = 0
-    path_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    expander_xy: np.ndarray | None = None
-    frontier_xy: np.ndarray | None = None
+    path_xy: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
+    expander_xy: FloatArray | None = None
+    frontier_xy: FloatArray | None = None
     segment_max_upper: float = float("nan")
     n_safe: int = 0
     n_reachable: int = 0
@@ -83,22 +106,23 @@ class Planner(Protocol):
 
     def decide(
         self,
-        ee_xy: np.ndarray,
-        object_poses: np.ndarray,
-        last_tip_angles: np.ndarray | None = None,
+        ee_xy: ArrayLike,
+        object_poses: ArrayLike,
+        last_tip_angles: ArrayLike | None = None,
     ) -> Decision:
         """The next target from the end-effector xy, objects' poses and last observed angles."""
         ...
 
 
-def make_decision(ee_height: float, target_xy: np.ndarray, mode: str, **kwargs: Any) -> Decision:
-    """A :class:`Decision` with ``target_pose`` filled in from ``target_xy``."""
+def make_decision(ee_height: float, target_xy: ArrayLike, mode: str, **kwargs: Any) -> Decision:
+    """A :class:`Decision` with ``target_pose`` filled in from ``target_xy``; ``kwargs`` are the
+    other :class:`Decision` fields."""
     target = np.asarray(target_xy, dtype=np.float64).copy()
     pose = pose_from_xy_yaw(target[0], target[1], z=ee_height)
     return Decision(target_xy=target, target_pose=pose, mode=mode, **kwargs)
 
 
-def check_object_poses(object_poses: object) -> np.ndarray:
+def check_object_poses(object_poses: ArrayLike) -> FloatArray:
     """Validate ``(N, 7)`` object poses (``N`` may be 0)."""
     try:
         arr = np.asarray(object_poses, dtype=np.float64)
@@ -114,7 +138,7 @@ def check_object_poses(object_poses: object) -> np.ndarray:
     return poses
 
 
-def check_tip_angles(tip_angles: object, n_objects: int) -> np.ndarray | None:
+def check_tip_angles(tip_angles: ArrayLike | None, n_objects: int) -> FloatArray | None:
     """Validate ``(N,)`` observed tip angles (radians) or pass ``None`` through."""
     if tip_angles is None:
         return None
@@ -134,7 +158,10 @@ def check_tip_angles(tip_angles: object, n_objects: int) -> np.ndarray | None:
 
 
 def check_model(model: object) -> None:
-    """Fail early, naming what is missing, if ``model`` cannot serve as a tipping model."""
+    """Fail early, naming what is missing, if ``model`` cannot serve as a tipping model.
+
+    ``model`` is typed ``object`` on purpose: this is the check that anything passed in has
+    the protocol's ``predict``."""
     if not callable(getattr(model, "predict", None)):
         raise InvalidInputError(
             "model must have predict(robot_poses (m, 7), object_poses (N, 7)); "

@@ -11,13 +11,24 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocgp.errors import InvalidInputError
-from ocgp.planning.base import Decision, check_object_poses, check_tip_angles, make_decision
-from ocgp.planning.regions import GoalRegion, Workspace, check_xy
-from ocgp.planning.safe import SafePlanner, SafePlannerConfig
+from ocgp.geometry import Workspace
+from ocgp.planning.base import (
+    Decision,
+    FloatArray,
+    TippingModel,
+    check_object_poses,
+    check_tip_angles,
+    make_decision,
+)
+from ocgp.planning.config import SafePlannerConfig
+from ocgp.planning.regions import GoalRegion, check_xy
+from ocgp.planning.safe import SafePlanner
 
 __all__ = ["FullStateSafePlanner", "StraightLinePlanner"]
 
@@ -26,7 +37,7 @@ class StraightLinePlanner:
     """Steps ``step_size`` metres straight toward the goal's nearest inner point, every step.
 
     Args:
-        workspace: :class:`Workspace` or ``(xmin, xmax, ymin, ymax)``.
+        workspace: :class:`~ocgp.geometry.Workspace` or ``(x_min, x_max, y_min, y_max)`` (m).
         goal: a :class:`GoalRegion`.
         step_size: metres per decision (> 0).
         ee_height: end-effector height (m) of the returned target poses.
@@ -35,7 +46,7 @@ class StraightLinePlanner:
 
     def __init__(
         self,
-        workspace: Workspace | tuple[float, float, float, float],
+        workspace: Workspace | Sequence[float],
         goal: GoalRegion,
         step_size: float = 0.02,
         ee_height: float = 0.0,
@@ -64,9 +75,9 @@ class StraightLinePlanner:
 
     def decide(
         self,
-        ee_xy: np.ndarray,
-        object_poses: np.ndarray | None = None,
-        last_tip_angles: np.ndarray | None = None,
+        ee_xy: ArrayLike,
+        object_poses: ArrayLike | None = None,
+        last_tip_angles: ArrayLike | None = None,
     ) -> Decision:
         """Next target straight toward the goal; the objects and angles are only validated."""
         t0 = time.perf_counter()
@@ -76,7 +87,7 @@ class StraightLinePlanner:
             check_tip_angles(last_tip_angles, len(objs))
         self._step += 1
 
-        def out(target: np.ndarray, mode: str, reason: str) -> Decision:
+        def out(target: FloatArray, mode: str, reason: str) -> Decision:
             return make_decision(
                 self.ee_height,
                 target,
@@ -105,10 +116,10 @@ class FullStateSafePlanner(SafePlanner):
 
     def __init__(
         self,
-        model: object,
-        workspace: Workspace | tuple[float, float, float, float],
+        model: TippingModel,
+        workspace: Workspace | Sequence[float],
         goal: GoalRegion,
         config: SafePlannerConfig | None = None,
         ee_height: float = 0.0,
     ) -> None:
-        super().__init__(model, workspace, goal, config, ee_height, name="safe_full_state")  # type: ignore[arg-type]
+        super().__init__(model, workspace, goal, config, ee_height, name="safe_full_state")

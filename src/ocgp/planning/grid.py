@@ -9,10 +9,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.sparse import csr_matrix
 
 from ocgp.errors import InvalidInputError
-from ocgp.planning.regions import Workspace
+from ocgp.geometry import Workspace
+from ocgp.planning.base import BoolArray, FloatArray, IndexArray
 
 __all__ = ["PlanningGrid", "segment_max", "sample_segments"]
 
@@ -30,6 +32,7 @@ class PlanningGrid:
         edge_len: ``(e,)`` edge lengths in metres.
         corner_a, corner_b: ``(e,)`` for a diagonal edge the two cells it cuts between, ``-1``
             for axis-aligned edges. A diagonal edge is usable only if both corners are.
+        edge_index: ``{(a, b): edge id}`` for the node pair ``a < b`` of every edge.
     """
 
     def __init__(self, workspace: Workspace, resolution: float, max_points: int) -> None:
@@ -45,20 +48,24 @@ class PlanningGrid:
             res *= 1.05
         self.workspace = workspace
         self.nx, self.ny = nx, ny
-        self.xs = np.linspace(workspace.xmin, workspace.xmax, nx)
-        self.ys = np.linspace(workspace.ymin, workspace.ymax, ny)
+        self.xs: FloatArray = np.linspace(workspace.x_min, workspace.x_max, nx)
+        self.ys: FloatArray = np.linspace(workspace.y_min, workspace.y_max, ny)
         self.dx = float(self.xs[1] - self.xs[0])
         self.dy = float(self.ys[1] - self.ys[0])
         self.resolution = max(self.dx, self.dy)
         gx, gy = np.meshgrid(self.xs, self.ys)  # (ny, nx)
-        self.points = np.stack([gx.ravel(), gy.ravel()], axis=-1)
+        self.points: FloatArray = np.stack([gx.ravel(), gy.ravel()], axis=-1)
         self.n = nx * ny
         self._build_edges()
 
     def _build_edges(self) -> None:
+        """The 8-neighbour edge list, each edge's corner cells, lengths and index by node pair."""
         nx, ny = self.nx, self.ny
         idx = np.arange(self.n).reshape(ny, nx)
-        a_parts, b_parts, ca_parts, cb_parts = [], [], [], []
+        a_parts: list[IndexArray] = []
+        b_parts: list[IndexArray] = []
+        ca_parts: list[IndexArray] = []
+        cb_parts: list[IndexArray] = []
         # Offsets (dy, dx): right, up, up-right, up-left; together every 8-neighbour pair once.
         for oy, ox in ((0, 1), (1, 0), (1, 1), (1, -1)):
             ys = slice(0, ny - oy)
@@ -74,26 +81,33 @@ class PlanningGrid:
             else:
                 ca_parts.append(np.full(a.size, -1))
                 cb_parts.append(np.full(a.size, -1))
-        self.edge_a = np.concatenate(a_parts)
-        self.edge_b = np.concatenate(b_parts)
-        self.corner_a = np.concatenate(ca_parts)
-        self.corner_b = np.concatenate(cb_parts)
-        self.edge_len = np.linalg.norm(self.points[self.edge_a] - self.points[self.edge_b], axis=-1)
+        self.edge_a: IndexArray = np.concatenate(a_parts)
+        self.edge_b: IndexArray = np.concatenate(b_parts)
+        self.corner_a: IndexArray = np.concatenate(ca_parts)
+        self.corner_b: IndexArray = np.concatenate(cb_parts)
+        self.edge_len: FloatArray = np.linalg.norm(
+            self.points[self.edge_a] - self.points[self.edge_b], axis=-1
+        )
         self._diag = self.corner_a >= 0
+        self.edge_index: dict[tuple[int, int], int] = {
+            (int(min(a, b)), int(max(a, b))): i
+            for i, (a, b) in enumerate(zip(self.edge_a, self.edge_b, strict=True))
+        }
 
-    def edge_mask(self, node_ok: np.ndarray) -> np.ndarray:
+    def edge_mask(self, node_ok: BoolArray) -> BoolArray:
         """``(e,)`` bool: both ends usable and, for a diagonal, both corner cells too."""
         ok = node_ok[self.edge_a] & node_ok[self.edge_b]
         corners = np.ones_like(ok)
         d = self._diag
         corners[d] = node_ok[self.corner_a[d]] & node_ok[self.corner_b[d]]
-        return ok & corners
+        mask: BoolArray = ok & corners
+        return mask
 
     def graph(
         self,
-        edge_ok: np.ndarray,
-        weights: np.ndarray,
-        extra: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+        edge_ok: BoolArray,
+        weights: FloatArray,
+        extra: tuple[IndexArray, IndexArray, FloatArray] | None = None,
     ) -> csr_matrix:
         """Sparse ``(n + 1, n + 1)`` graph of the usable edges (node ``n`` is a virtual node).
 
@@ -110,28 +124,29 @@ class PlanningGrid:
         size = self.n + 1
         return csr_matrix((w, (a, b)), shape=(size, size))
 
-    def cells_within(self, xy: np.ndarray, radius: float) -> np.ndarray:
+    def cells_within(self, xy: FloatArray, radius: float) -> IndexArray:
         """Indices of the nodes within ``radius`` of ``xy`` (searched in the local window only)."""
         ws = self.workspace
-        ix0 = int(max(0, math.floor((xy[0] - radius - ws.xmin) / self.dx)))
-        ix1 = int(min(self.nx - 1, math.ceil((xy[0] + radius - ws.xmin) / self.dx)))
-        iy0 = int(max(0, math.floor((xy[1] - radius - ws.ymin) / self.dy)))
-        iy1 = int(min(self.ny - 1, math.ceil((xy[1] + radius - ws.ymin) / self.dy)))
+        ix0 = int(max(0, math.floor((xy[0] - radius - ws.x_min) / self.dx)))
+        ix1 = int(min(self.nx - 1, math.ceil((xy[0] + radius - ws.x_min) / self.dx)))
+        iy0 = int(max(0, math.floor((xy[1] - radius - ws.y_min) / self.dy)))
+        iy1 = int(min(self.ny - 1, math.ceil((xy[1] + radius - ws.y_min) / self.dy)))
         if ix0 > ix1 or iy0 > iy1:
             return np.zeros(0, dtype=np.intp)
         iy, ix = np.meshgrid(np.arange(iy0, iy1 + 1), np.arange(ix0, ix1 + 1), indexing="ij")
         cand = (iy * self.nx + ix).ravel()
         d = np.linalg.norm(self.points[cand] - xy, axis=-1)
-        return cand[d <= radius]
+        within: IndexArray = cand[d <= radius]
+        return within
 
-    def reshape(self, values: np.ndarray) -> np.ndarray:
-        """``(n,)`` node values as a ``(ny, nx)`` image (row = y index)."""
+    def reshape(self, values: ArrayLike) -> np.ndarray:
+        """``(n,)`` node values as a ``(ny, nx)`` image (row = y index); the dtype is kept."""
         return np.asarray(values).reshape(self.ny, self.nx)
 
 
 def sample_segments(
-    start: np.ndarray, ends: np.ndarray, spacing: float
-) -> tuple[np.ndarray, np.ndarray]:
+    start: FloatArray, ends: ArrayLike, spacing: float
+) -> tuple[FloatArray, IndexArray]:
     """Points along the straight segments ``start -> ends[k]`` at most ``spacing`` apart.
 
     The start itself is excluded (the end effector is already there) and every end is included.
@@ -140,20 +155,21 @@ def sample_segments(
         points ``(M, 2)`` and ``offsets (k + 1,)``: segment ``k`` owns
         ``points[offsets[k]:offsets[k + 1]]``, always at least one point.
     """
-    ends = np.asarray(ends, dtype=np.float64).reshape(-1, 2)
-    lengths = np.linalg.norm(ends - start, axis=-1)
+    tips = np.asarray(ends, dtype=np.float64).reshape(-1, 2)
+    lengths = np.linalg.norm(tips - start, axis=-1)
     counts = np.maximum(1, np.ceil(lengths / spacing - 1e-9).astype(np.intp))
-    offsets = np.concatenate([[0], np.cumsum(counts)])
-    seg = np.repeat(np.arange(len(ends)), counts)
+    offsets: IndexArray = np.concatenate([[0], np.cumsum(counts)])
+    seg = np.repeat(np.arange(len(tips)), counts)
     # t = j / count for j = 1..count within each segment.
     j = np.arange(offsets[-1]) - offsets[seg] + 1
     t = j / counts[seg]
-    points = start + t[:, None] * (ends[seg] - start)
+    points: FloatArray = start + t[:, None] * (tips[seg] - start)
     return points, offsets
 
 
-def segment_max(values: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+def segment_max(values: FloatArray, offsets: IndexArray) -> FloatArray:
     """``(k,)`` maximum of ``values`` over each segment's points (see :func:`sample_segments`)."""
     if len(offsets) <= 1:
         return np.zeros(0)
-    return np.maximum.reduceat(values, offsets[:-1])
+    out: FloatArray = np.maximum.reduceat(values, offsets[:-1])
+    return out

@@ -1,4 +1,7 @@
-"""The planar workspace and goal regions the planners move in (end-effector x-y, metres).
+"""The goal regions the planners steer to (end-effector x-y, metres).
+
+The workspace they move in is the one :class:`ocgp.geometry.Workspace` (re-exported as
+``ocgp.planning.Workspace``).
 
 A goal region answers three questions for ``(..., 2)`` points: ``contains`` (is the point in the
 goal), ``distance`` (Euclidean distance to the region, 0 inside) and ``inner_point`` (the nearest
@@ -9,18 +12,19 @@ end effector ends strictly inside rather than on the boundary).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.planning.base import BoolArray, FloatArray
 
-__all__ = ["DiscGoal", "GoalRegion", "HalfPlaneGoal", "Workspace", "check_xy"]
+__all__ = ["DiscGoal", "GoalRegion", "HalfPlaneGoal", "check_xy"]
 
 
-def check_xy(value: object, name: str) -> np.ndarray:
+def check_xy(value: ArrayLike, name: str) -> FloatArray:
     """Validate one planar point and return it as a float64 ``(2,)`` array."""
     try:
         arr = np.asarray(value, dtype=np.float64)
@@ -36,6 +40,7 @@ def check_xy(value: object, name: str) -> np.ndarray:
 
 
 def _finite(value: object, name: str) -> float:
+    """``value`` as a finite float; ``object`` because it checks whatever a caller passed."""
     try:
         out = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError) as exc:
@@ -45,81 +50,19 @@ def _finite(value: object, name: str) -> float:
     return out
 
 
-@dataclass(frozen=True)
-class Workspace:
-    """Axis-aligned rectangle ``[xmin, xmax] x [ymin, ymax]`` (metres) the end effector stays in."""
-
-    xmin: float
-    xmax: float
-    ymin: float
-    ymax: float
-
-    def __post_init__(self) -> None:
-        for field in ("xmin", "xmax", "ymin", "ymax"):
-            object.__setattr__(self, field, _finite(getattr(self, field), f"workspace.{field}"))
-        if not self.xmin < self.xmax:
-            raise InvalidInputError(
-                f"workspace needs xmin < xmax; got xmin={self.xmin}, xmax={self.xmax}"
-            )
-        if not self.ymin < self.ymax:
-            raise InvalidInputError(
-                f"workspace needs ymin < ymax; got ymin={self.ymin}, ymax={self.ymax}"
-            )
-
-    @classmethod
-    def coerce(cls, value: Workspace | Sequence[float]) -> Workspace:
-        """A :class:`Workspace` from itself or a 4-sequence ``(xmin, xmax, ymin, ymax)``."""
-        if isinstance(value, Workspace):
-            return value
-        try:
-            items = [float(v) for v in value]  # type: ignore[union-attr]
-        except (TypeError, ValueError) as exc:
-            raise InvalidInputError(
-                f"workspace must be (xmin, xmax, ymin, ymax); got {describe(value)}"
-            ) from exc
-        if len(items) != 4:
-            raise InvalidInputError(
-                f"workspace must have 4 numbers (xmin, xmax, ymin, ymax); got {len(items)}"
-            )
-        return cls(*items)
-
-    @property
-    def size(self) -> tuple[float, float]:
-        """``(width, height)`` in metres."""
-        return self.xmax - self.xmin, self.ymax - self.ymin
-
-    def contains(self, xy: np.ndarray, tol: float = 0.0) -> np.ndarray:
-        """``(...)`` bool: the ``(..., 2)`` points lie in the rectangle (grown by ``tol``)."""
-        xy = np.asarray(xy, dtype=np.float64)
-        x, y = xy[..., 0], xy[..., 1]
-        return (
-            (x >= self.xmin - tol)
-            & (x <= self.xmax + tol)
-            & (y >= self.ymin - tol)
-            & (y <= self.ymax + tol)
-        )
-
-    def clip(self, xy: np.ndarray) -> np.ndarray:
-        """The ``(..., 2)`` points clipped into the rectangle."""
-        xy = np.asarray(xy, dtype=np.float64)
-        lo = np.array([self.xmin, self.ymin])
-        hi = np.array([self.xmax, self.ymax])
-        return np.clip(xy, lo, hi)
-
-
 @runtime_checkable
 class GoalRegion(Protocol):
     """What the planners need to know about a goal: membership, distance and an inner point."""
 
-    def contains(self, xy: np.ndarray) -> np.ndarray:
+    def contains(self, xy: ArrayLike) -> BoolArray:
         """``(...)`` bool for ``(..., 2)`` points."""
         ...
 
-    def distance(self, xy: np.ndarray) -> np.ndarray:
+    def distance(self, xy: ArrayLike) -> FloatArray:
         """``(...)`` distance (metres) from ``(..., 2)`` points to the region; 0 inside."""
         ...
 
-    def inner_point(self, xy: np.ndarray, depth: float) -> np.ndarray:
+    def inner_point(self, xy: ArrayLike, depth: float) -> FloatArray:
         """``(..., 2)``: the nearest point at least ``depth`` inside the region (itself if so)."""
         ...
 
@@ -147,20 +90,23 @@ class HalfPlaneGoal:
         """The goal ``y >= y_goal``."""
         return cls(normal=(0.0, 1.0), offset=y_goal)
 
-    def _signed(self, xy: np.ndarray) -> np.ndarray:
-        xy = np.asarray(xy, dtype=np.float64)
-        return xy @ np.asarray(self.normal) - self.offset
+    def _signed(self, xy: ArrayLike) -> FloatArray:
+        """``(...)`` signed distance to the boundary line, positive inside."""
+        pts = np.asarray(xy, dtype=np.float64)
+        normal: FloatArray = np.asarray(self.normal, dtype=np.float64)
+        signed: FloatArray = pts @ normal - self.offset
+        return signed
 
-    def contains(self, xy: np.ndarray) -> np.ndarray:
+    def contains(self, xy: ArrayLike) -> BoolArray:
         return self._signed(xy) >= 0.0
 
-    def distance(self, xy: np.ndarray) -> np.ndarray:
+    def distance(self, xy: ArrayLike) -> FloatArray:
         return np.maximum(-self._signed(xy), 0.0)
 
-    def inner_point(self, xy: np.ndarray, depth: float) -> np.ndarray:
-        xy = np.asarray(xy, dtype=np.float64)
-        short = np.maximum(depth - self._signed(xy), 0.0)
-        return xy + short[..., None] * np.asarray(self.normal)
+    def inner_point(self, xy: ArrayLike, depth: float) -> FloatArray:
+        pts = np.asarray(xy, dtype=np.float64)
+        short: FloatArray = np.maximum(depth - self._signed(pts), 0.0)
+        return pts + short[..., None] * np.asarray(self.normal, dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -178,18 +124,20 @@ class DiscGoal:
             raise InvalidInputError(f"DiscGoal.radius must be > 0; got {r}")
         object.__setattr__(self, "radius", r)
 
-    def _offset(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        d = np.asarray(xy, dtype=np.float64) - np.asarray(self.center)
-        return d, np.linalg.norm(d, axis=-1)
+    def _offset(self, xy: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """``(..., 2)`` offsets from the centre and ``(...)`` their lengths."""
+        d = np.asarray(xy, dtype=np.float64) - np.asarray(self.center, dtype=np.float64)
+        r: FloatArray = np.linalg.norm(d, axis=-1)
+        return d, r
 
-    def contains(self, xy: np.ndarray) -> np.ndarray:
+    def contains(self, xy: ArrayLike) -> BoolArray:
         return self._offset(xy)[1] <= self.radius
 
-    def distance(self, xy: np.ndarray) -> np.ndarray:
+    def distance(self, xy: ArrayLike) -> FloatArray:
         return np.maximum(self._offset(xy)[1] - self.radius, 0.0)
 
-    def inner_point(self, xy: np.ndarray, depth: float) -> np.ndarray:
+    def inner_point(self, xy: ArrayLike, depth: float) -> FloatArray:
         d, r = self._offset(xy)
         limit = max(self.radius - depth, 0.0)
         scale = np.where(r > limit, limit / np.maximum(r, 1e-300), 1.0)
-        return np.asarray(self.center) + d * scale[..., None]
+        return np.asarray(self.center, dtype=np.float64) + d * scale[..., None]

@@ -8,15 +8,19 @@ against fields whose safe set is known exactly.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import solve_triangular
 
 from ocgp.errors import InvalidInputError
+from ocgp.planning.base import FloatArray
 
-__all__ = ["FieldModel", "KernelCostModel", "bottle_row_field"]
+__all__ = ["Field", "FieldModel", "KernelCostModel", "bottle_row_field"]
 
-Field = Callable[[np.ndarray, np.ndarray], np.ndarray]
-"""``f(xy (m, 2), object_poses (N, 7)) -> (m,)``."""
+Field = Callable[[FloatArray, FloatArray], ArrayLike]
+"""``f(xy (m, 2), object_poses (N, 7)) -> (m,)`` (or a scalar, broadcast)."""
 
 
 class FieldModel:
@@ -32,24 +36,27 @@ class FieldModel:
         self.noise_variance = float(noise_variance)
         self.n_calls = 0
         self.n_points = 0
-        self.observations: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.observations: list[tuple[ArrayLike, ArrayLike, ArrayLike]] = []
 
     def predict(
-        self, robot_poses: np.ndarray, object_poses: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        robot_poses = np.asarray(robot_poses, dtype=np.float64)
-        if robot_poses.ndim != 2 or robot_poses.shape[1] != 7:
-            raise InvalidInputError(f"robot_poses has shape {robot_poses.shape}; expected (m, 7)")
+        self, robot_poses: ArrayLike, object_poses: ArrayLike
+    ) -> tuple[FloatArray, FloatArray]:
+        """``(mean (m,), var (m,))`` of the fields at the ``(m, 7)`` poses' xy."""
+        poses = np.asarray(robot_poses, dtype=np.float64)
+        if poses.ndim != 2 or poses.shape[1] != 7:
+            raise InvalidInputError(f"robot_poses has shape {poses.shape}; expected (m, 7)")
+        objs = np.asarray(object_poses, dtype=np.float64)
         self.n_calls += 1
-        self.n_points += len(robot_poses)
-        xy = robot_poses[:, :2]
-        mean = np.broadcast_to(np.asarray(self.mean_fn(xy, object_poses), float), (len(xy),))
-        std = np.broadcast_to(np.asarray(self.std_fn(xy, object_poses), float), (len(xy),))
+        self.n_points += len(poses)
+        xy = poses[:, :2]
+        mean = np.broadcast_to(np.asarray(self.mean_fn(xy, objs), float), (len(xy),))
+        std = np.broadcast_to(np.asarray(self.std_fn(xy, objs), float), (len(xy),))
         return mean.copy(), np.square(std)
 
     def observe(
-        self, robot_pose: np.ndarray, object_poses: np.ndarray, tip_angles: np.ndarray
+        self, robot_pose: ArrayLike, object_poses: ArrayLike, tip_angles: ArrayLike
     ) -> None:
+        """Record the arguments; the fields stay as they are."""
         self.observations.append((robot_pose, object_poses, tip_angles))
 
 
@@ -69,17 +76,19 @@ def bottle_row_field(
     peaks = np.atleast_1d(np.asarray(peak, dtype=np.float64))
     center = np.asarray(known_center, dtype=np.float64)
 
-    def mean(xy: np.ndarray, objs: np.ndarray) -> np.ndarray:
+    def mean(xy: FloatArray, objs: FloatArray) -> FloatArray:
         if len(objs) == 0:
             return np.zeros(len(xy))
         p = np.broadcast_to(peaks, (len(objs),))
         d2 = np.sum((xy[:, None, :] - objs[None, :, :2]) ** 2, axis=-1)
-        return np.max(p * np.exp(-0.5 * d2 / width**2), axis=1)
+        out: FloatArray = np.max(p * np.exp(-0.5 * d2 / width**2), axis=1)
+        return out
 
-    def std(xy: np.ndarray, objs: np.ndarray) -> np.ndarray:
+    def std(xy: FloatArray, objs: FloatArray) -> FloatArray:
         r = np.linalg.norm(xy - center, axis=-1)
         ramp = np.clip((r - known_radius) / known_radius, 0.0, 1.0)
-        return sigma_near + (sigma_far - sigma_near) * ramp
+        out: FloatArray = sigma_near + (sigma_far - sigma_near) * ramp
+        return out
 
     return FieldModel(mean, std)
 
@@ -117,23 +126,24 @@ class KernelCostModel:
         reach = 0.3 if interaction_radius is None else interaction_radius
         lo, hi = np.array([-reach, -reach]), np.array([reach, -0.05])
         self.support = [rng.uniform(lo, hi, size=(n_support, 2)) for _ in range(n_objects)]
-        self.alpha = []
-        self.chol = []
+        self.alpha: list[NDArray[np.floating[Any]]] = []
+        self.chol: list[NDArray[np.floating[Any]]] = []
         for x in self.support:
             k = self._k(x, x) + noise_variance * np.eye(n_support)
             chol = np.linalg.cholesky(k)
             self.chol.append(chol)
             self.alpha.append(np.linalg.solve(k, rng.normal(0.0, 0.002, n_support)))
 
-    def _k(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    def _k(self, a: FloatArray, b: FloatArray) -> FloatArray:
+        """RBF covariance ``(len(a), len(b))`` between two sets of xy offsets."""
         d2 = np.sum(a * a, 1)[:, None] + np.sum(b * b, 1)[None, :] - 2.0 * a @ b.T
-        return self.variance * np.exp(-0.5 * np.maximum(d2, 0.0) / self.lengthscale**2)
+        k: FloatArray = self.variance * np.exp(-0.5 * np.maximum(d2, 0.0) / self.lengthscale**2)
+        return k
 
     def predict(
-        self, robot_poses: np.ndarray, object_poses: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        from scipy.linalg import solve_triangular
-
+        self, robot_poses: ArrayLike, object_poses: ArrayLike
+    ) -> tuple[FloatArray, FloatArray]:
+        """``(mean (m,), var (m,))`` of the object of highest upper bound at each pose."""
         xy = np.asarray(robot_poses)[:, :2]
         best_u = np.full(len(xy), -np.inf)
         best_m = np.zeros(len(xy))

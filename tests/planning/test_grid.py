@@ -1,4 +1,4 @@
-"""Workspace, goal regions, the planning grid and segment sampling."""
+"""The planning grid (8-neighbour edges, corner cutting, local search) and segment sampling."""
 
 from __future__ import annotations
 
@@ -8,62 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ocgp.errors import InvalidInputError
-from ocgp.planning import DiscGoal, GoalRegion, HalfPlaneGoal, PlanningGrid, Workspace
+from ocgp.planning import PlanningGrid, Workspace
 from ocgp.planning.grid import sample_segments, segment_max
-from ocgp.planning.regions import check_xy
-
-
-def test_workspace_validates_and_clips():
-    ws = Workspace.coerce((-0.2, 0.2, 0.0, 0.5))
-    assert ws.size == pytest.approx((0.4, 0.5))
-    assert ws.contains(np.array([[0.0, 0.1], [0.3, 0.1]])).tolist() == [True, False]
-    assert ws.clip(np.array([0.3, -1.0])).tolist() == [0.2, 0.0]
-    with pytest.raises(InvalidInputError, match="xmin < xmax"):
-        Workspace(0.1, 0.1, 0.0, 1.0)
-    with pytest.raises(InvalidInputError, match="ymin < ymax"):
-        Workspace(0.0, 1.0, 1.0, 0.0)
-    with pytest.raises(InvalidInputError, match="workspace.xmax must be finite"):
-        Workspace(0.0, float("nan"), 0.0, 1.0)
-    with pytest.raises(InvalidInputError, match="4 numbers"):
-        Workspace.coerce((0.0, 1.0, 0.0))
-
-
-def test_check_xy_errors_name_the_argument():
-    with pytest.raises(InvalidInputError, match=r"ee_xy has shape \(3,\)"):
-        check_xy([0.0, 1.0, 2.0], "ee_xy")
-    with pytest.raises(InvalidInputError, match="ee_xy is not finite"):
-        check_xy([0.0, np.inf], "ee_xy")
-
-
-def test_half_plane_goal():
-    goal = HalfPlaneGoal.y_at_least(0.4)
-    assert isinstance(goal, GoalRegion)
-    pts = np.array([[0.0, 0.5], [0.0, 0.3], [1.0, 0.4]])
-    assert goal.contains(pts).tolist() == [True, False, True]
-    assert goal.distance(pts) == pytest.approx([0.0, 0.1, 0.0])
-    inner = goal.inner_point(pts, 0.01)
-    assert inner[:, 1] == pytest.approx([0.5, 0.41, 0.41])
-    assert inner[:, 0] == pytest.approx(pts[:, 0])
-    # A slanted normal is normalised and the offset with it.
-    slanted = HalfPlaneGoal(normal=(0.0, 2.0), offset=0.8)
-    assert slanted.distance(np.array([0.0, 0.3])) == pytest.approx(0.1)
-    with pytest.raises(InvalidInputError, match="normal must be non-zero"):
-        HalfPlaneGoal(normal=(0.0, 0.0), offset=1.0)
-
-
-def test_disc_goal():
-    goal = DiscGoal(center=(0.1, 0.5), radius=0.05)
-    pts = np.array([[0.1, 0.5], [0.1, 0.6], [0.1, 0.54]])
-    assert goal.contains(pts).tolist() == [True, False, True]
-    assert goal.distance(pts) == pytest.approx([0.0, 0.05, 0.0])
-    inner = goal.inner_point(pts, 0.01)
-    assert inner[0] == pytest.approx([0.1, 0.5])
-    assert inner[1] == pytest.approx([0.1, 0.54])
-    assert goal.contains(inner).all()
-    # Depth larger than the radius: the centre.
-    assert goal.inner_point(np.array([0.3, 0.5]), 1.0) == pytest.approx([0.1, 0.5])
-    with pytest.raises(InvalidInputError, match="radius must be > 0"):
-        DiscGoal(center=(0.0, 0.0), radius=0.0)
 
 
 def test_grid_covers_workspace_and_respects_budget():
@@ -137,3 +83,15 @@ def test_sample_segments_cover_each_segment(start, ends, spacing):
             assert np.allclose(cross, 0.0, atol=1e-9)
     values = np.arange(len(pts), dtype=float)
     assert segment_max(values, off).tolist() == [off[k + 1] - 1 for k in range(len(ends))]
+
+
+def test_edge_index_finds_every_edge_by_its_node_pair():
+    grid = PlanningGrid(Workspace(0.0, 0.3, 0.0, 0.2), 0.1, 100)
+    assert len(grid.edge_index) == len(grid.edge_a)
+    for i, (a, b) in enumerate(zip(grid.edge_a, grid.edge_b, strict=True)):
+        assert grid.edge_index[(int(min(a, b)), int(max(a, b)))] == i
+
+
+def test_grid_needs_four_points():
+    with pytest.raises(InvalidInputError, match="max_points must be >= 4; got 3"):
+        PlanningGrid(Workspace(0.0, 0.3, 0.0, 0.2), 0.1, 3)

@@ -1,0 +1,97 @@
+"""The planner's one door to the model: end-effector xy in, mean and std of the tip angle out.
+
+:class:`ModelQuery` holds the objects' poses of one decision, builds the end-effector poses at
+the planner's height, checks what the model returns and counts the points sent (the decision's
+cost); :func:`grid_maps` turns the grid's values into the images of :class:`GridMaps` for plots.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ocgp.errors import InvalidInputError, describe
+from ocgp.geometry import pose_from_xy_yaw
+from ocgp.planning.base import BoolArray, FloatArray, TippingModel
+from ocgp.planning.grid import PlanningGrid
+
+__all__ = ["GridMaps", "ModelQuery", "grid_maps"]
+
+
+class ModelQuery:
+    """Mean and std (radians) of ``model`` at end-effector positions, at fixed object poses.
+
+    Args:
+        model: a tipping model (``predict(robot_poses (m, 7), object_poses (N, 7))`` whose
+            first two items are mean and latent variance, radians and rad^2).
+        object_poses: ``(N, 7)`` the objects' current poses, world frame.
+        ee_height: end-effector height (m) of the queried poses.
+        beta: confidence multiplier of the upper bound ``mean + beta * std``.
+
+    Attributes:
+        n_points: positions sent to ``model.predict`` so far.
+    """
+
+    def __init__(
+        self, model: TippingModel, object_poses: FloatArray, ee_height: float, beta: float
+    ) -> None:
+        self.model = model
+        self.object_poses = object_poses
+        self.ee_height = ee_height
+        self.beta = beta
+        self.n_points = 0
+
+    def predict(self, xy: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``(mean (m,), std (m,))`` at the ``(m, 2)`` positions ``xy`` (m)."""
+        m = len(xy)
+        poses = pose_from_xy_yaw(xy[:, 0], xy[:, 1], z=self.ee_height)
+        out = self.model.predict(poses, self.object_poses)
+        mean = np.asarray(out[0], dtype=np.float64)
+        var = np.asarray(out[1], dtype=np.float64)
+        if mean.shape != (m,) or var.shape != (m,):
+            raise InvalidInputError(
+                f"model.predict returned mean {mean.shape} and var {var.shape} for {m} poses; "
+                f"expected ({m},) each"
+            )
+        if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(var))):
+            raise InvalidInputError(
+                f"model.predict returned non-finite values: mean {describe(mean)}, "
+                f"var {describe(var)}"
+            )
+        self.n_points += m
+        return mean, np.sqrt(np.maximum(var, 0.0))
+
+    def upper(self, xy: FloatArray) -> FloatArray:
+        """``(m,)`` upper bound ``mean + beta * std`` (radians) at the ``(m, 2)`` positions."""
+        mean, std = self.predict(xy)
+        return mean + self.beta * std
+
+
+@dataclass(frozen=True)
+class GridMaps:
+    """The model's maps on the planning grid, ``(ny, nx)`` each (row = y), radians."""
+
+    xs: FloatArray
+    ys: FloatArray
+    mean: FloatArray
+    std: FloatArray
+    upper: FloatArray
+    safe: BoolArray
+
+
+def grid_maps(
+    grid: PlanningGrid, mean: FloatArray, std: FloatArray, beta: float, threshold: float
+) -> GridMaps:
+    """The ``(n,)`` grid values ``mean`` and ``std`` as images, with the upper bound and the safe
+    set ``upper < threshold``."""
+    upper = mean + beta * std
+    r = grid.reshape
+    return GridMaps(
+        xs=grid.xs,
+        ys=grid.ys,
+        mean=r(mean),
+        std=r(std),
+        upper=r(upper),
+        safe=r(upper < threshold),
+    )
