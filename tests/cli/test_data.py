@@ -265,7 +265,7 @@ def test_quaternion_repair_is_one_warning_line_and_the_fit_goes_on(episode, tmp_
 def test_the_documented_python_example_runs(episode, tmp_path, monkeypatch, capsys):
     from pathlib import Path
 
-    doc = (Path(__file__).resolve().parents[1] / "docs" / "robot_logs.md").read_text()
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "robot_logs.md").read_text()
     code = doc.split("```python\n", 1)[1].split("```", 1)[0]
     path, _ = episode
     (tmp_path / "episode.csv").write_bytes(path.read_bytes())

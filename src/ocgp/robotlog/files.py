@@ -1,0 +1,51 @@
+"""Read and write a robot log by its file suffix: ``.csv`` (:mod:`~ocgp.robotlog.csvlog`)
+or ``.npz`` (:mod:`~ocgp.robotlog.npzlog`); the format is in ``docs/robot_logs.md``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ocgp.errors import InvalidInputError, describe
+from ocgp.robotlog.csvlog import read_csv, write_csv
+from ocgp.robotlog.npzlog import read_npz_log, write_npz_log
+from ocgp.robotlog.schema import RobotLog
+
+__all__ = ["read_log", "write_log"]
+
+
+def read_log(path: str | Path, attribute: str | None = None) -> RobotLog:
+    """Read a ``.csv`` or ``.npz`` log (format: ``docs/robot_logs.md``).
+
+    ``attribute`` picks the value column suffix when a CSV has several per object (default:
+    the one every object has, ``tip_angle`` if there are several). Raises
+    :class:`~ocgp.errors.LogFormatError` naming the row and column of what is wrong, and
+    :class:`~ocgp.errors.InvalidInputError` for a missing file or an unknown suffix.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"log file {path} does not exist")
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        return read_csv(path, attribute)
+    if suffix == ".npz":
+        return read_npz_log(path, attribute)
+    raise InvalidInputError(f"log file {path}: unknown format {path.suffix or '(no suffix)'!r}; "
+                            "expected .csv or .npz")
+
+
+def write_log(log: RobotLog, path: str | Path) -> Path:
+    """Write ``log`` to ``.csv`` or ``.npz`` (by suffix), atomically; returns the path.
+
+    CSV numbers are written with full precision (``repr``), so reading gives back the same
+    arrays bit for bit.
+    """
+    if not isinstance(log, RobotLog):
+        raise InvalidInputError(f"log must be a RobotLog; got {describe(log)}")
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".csv", ".npz"):
+        raise InvalidInputError(f"log file {path}: unknown format {path.suffix or '(no suffix)'!r}"
+                                "; expected .csv or .npz")
+    if not path.parent.is_dir():
+        raise InvalidInputError(f"directory {path.parent} of log file {path.name} does not exist")
+    return write_npz_log(log, path) if suffix == ".npz" else write_csv(log, path)

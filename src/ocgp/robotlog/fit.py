@@ -1,0 +1,177 @@
+"""Models learnt from a robot log: one object-centric GP per object, or the full-state
+baseline, each fed the log's training pairs (:meth:`~ocgp.robotlog.RobotLog.pairs`).
+
+Example::
+
+    log = read_log("episode.csv")
+    model = fit_model(log, interaction_radius=0.10)
+    mean, var, source = model.predict(robot_poses, log.object_poses[-1])
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ocgp.errors import InvalidInputError, describe
+from ocgp.models import FullStateModel, GPDefaults, Model, MultiObjectModel, ObjectCentricModel
+from ocgp.robotlog.schema import Floats, RobotLog
+from ocgp.robotlog.size import check_fit_size
+
+__all__ = [
+    "DEFAULT_GP",
+    "DEFAULT_OBJECT_RADIUS",
+    "MIN_FIT_POINTS",
+    "fit_full_state",
+    "fit_model",
+    "object_radii_of",
+    "observe_log",
+]
+
+DEFAULT_GP = GPDefaults(lengthscale=0.02, signal_std=math.radians(17.0),
+                        noise_std=math.radians(0.6))
+"""GP hyperparameters of :func:`fit_model` and ``ocgp fit`` (2 cm, 17 deg, 0.6 deg)."""
+
+MIN_FIT_POINTS = 10
+"""Hyperparameters are fitted only for objects with at least this many logged points."""
+
+DEFAULT_OBJECT_RADIUS = 0.04
+"""Base radius (m) of an object whose log gives none."""
+
+Seed = np.random.Generator | int | None
+
+
+def observe_log(model: Model, log: RobotLog, same_row: bool = False, stride: int = 1
+                ) -> NDArray[np.int64]:
+    """Feed every training pair of ``log`` (:meth:`RobotLog.pairs`) to ``model``.
+
+    Works for :class:`MultiObjectModel` (each object's GP learns its own column, in one batch
+    per object unless the model gates updates by ``update_radius``), :class:`FullStateModel`
+    (one batch of the scene's largest value) and :class:`ObjectCentricModel` (one object).
+    Returns the points added per object ``(N,)`` (full-state: ``(1,)``).
+    """
+    robot, objects, values = log.pairs(same_row, stride)
+    if isinstance(model, MultiObjectModel):
+        if model.n_objects != log.n_objects:
+            raise InvalidInputError(f"model has {model.n_objects} objects; {log.source} has "
+                                    f"{log.n_objects}")
+        if model.update_radius is not None:
+            added = np.zeros(log.n_objects, dtype=np.int64)
+            for k in range(robot.shape[0]):
+                added += model.observe(robot[k], objects[k], values[k])
+            return added
+        return np.array([int(np.sum(m.observe_many(robot, objects[:, i], values[:, i])))
+                         for i, m in enumerate(model.models)])
+    if isinstance(model, ObjectCentricModel):
+        if log.n_objects != 1:
+            raise InvalidInputError(f"an ObjectCentricModel learns one object; {log.source} has "
+                                    f"{log.n_objects} (use MultiObjectModel)")
+        return np.array([int(np.sum(model.observe_many(robot, objects[:, 0], values[:, 0])))])
+    if isinstance(model, FullStateModel):
+        if model.n_objects != log.n_objects:
+            raise InvalidInputError(f"model has {model.n_objects} objects; {log.source} has "
+                                    f"{log.n_objects}")
+        if robot.shape[0] == 0:
+            return np.zeros(1, dtype=np.int64)
+        X = np.vstack([model.inputs(robot[k], objects[k]) for k in range(robot.shape[0])])
+        model.gp.add(X, np.max(values, axis=1))
+        return np.array([robot.shape[0]])
+    raise InvalidInputError(f"model is {describe(model)}; expected a MultiObjectModel, "
+                            "ObjectCentricModel or FullStateModel")
+
+
+def object_radii_of(log: RobotLog, object_radii: ArrayLike | None = None) -> Floats:
+    """The ``(N,)`` base radii (m) of the log's objects: ``object_radii`` (one for all, or one
+    per object) if given, else the log's own, else :data:`DEFAULT_OBJECT_RADIUS`."""
+    if object_radii is None:
+        return (log.object_radii if log.object_radii is not None
+                else np.full(log.n_objects, DEFAULT_OBJECT_RADIUS))
+    radii = np.atleast_1d(np.asarray(object_radii, dtype=np.float64)).reshape(-1)
+    if radii.size == 1:
+        radii = np.full(log.n_objects, float(radii[0]))
+    if radii.shape != (log.n_objects,) or not np.all(np.isfinite(radii)) or np.any(radii <= 0):
+        raise InvalidInputError(f"object_radii is {describe(object_radii)}; expected one radius "
+                                f"> 0 m or {log.n_objects} (one per object)")
+    return radii
+
+
+def fit_model(
+    log: RobotLog,
+    *,
+    defaults: GPDefaults | None = None,
+    features: str = "xy",
+    frame: Literal["rest", "pose"] = "rest",
+    interaction_radius: float | None = 0.10,
+    boundary_spacing: float | None = 0.01,
+    object_radii: ArrayLike | None = None,
+    beta: float = 2.0,
+    same_row: bool = False,
+    stride: int = 1,
+    fit_hyperparameters: bool = False,
+    n_restarts: int = 0,
+    rng: Seed = None,
+) -> MultiObjectModel:
+    """One object-centric GP per object of ``log``, composed by the largest upper bound.
+
+    Args:
+        log: the data.
+        defaults: GP hyperparameters (default :data:`DEFAULT_GP`).
+        features, frame: see :class:`ObjectCentricModel`.
+        interaction_radius: beyond it (m) an object is taken as unaffected; None: off.
+        boundary_spacing: spacing (m) of known-zero samples on the interaction circle, added
+            before the data (None: none); needs an interaction radius.
+        object_radii: one radius (m) or one per object; default the log's, else 0.04 m.
+        beta: upper-bound multiplier of the composition.
+        same_row, stride: how rows become training pairs (:meth:`RobotLog.pairs`).
+        fit_hyperparameters: maximum-likelihood hyperparameters after learning, for each
+            object with at least :data:`MIN_FIT_POINTS` logged points in range.
+        n_restarts, rng: restarts of that fit and their random starts (a generator or seed).
+    """
+    check_fit_size(log.source, log.n_rows, same_row=same_row, stride=stride,
+                   interaction_radius=interaction_radius, boundary_spacing=boundary_spacing,
+                   fit_hyperparameters=fit_hyperparameters)
+    radii = object_radii_of(log, object_radii)
+    model = MultiObjectModel.build(log.n_objects, radii.tolist(), defaults or DEFAULT_GP,
+                                   features=features, frame=frame,
+                                   interaction_radius=interaction_radius, beta=beta)
+    if interaction_radius is not None and boundary_spacing is not None:
+        robot, objects, _ = log.pairs(same_row, stride)
+        for i, m in enumerate(model.models):
+            # Boundary samples sit at the end effector's usual height in the object's frame.
+            height = float(np.median(m.local_poses(robot, objects[:, i])[:, 2]))
+            m.initialise_boundary(height, boundary_spacing)
+    added = observe_log(model, log, same_row, stride)
+    if fit_hyperparameters:
+        generator = np.random.default_rng(rng)
+        for m, n_data in zip(model.models, added, strict=True):
+            # Fit on real data only: an object seen only through its boundary samples (all
+            # zero) would drive the signal variance to its bound.
+            if n_data >= MIN_FIT_POINTS:
+                m.fit_hyperparameters(n_restarts=n_restarts, rng=generator)
+    return model
+
+
+def fit_full_state(
+    log: RobotLog,
+    *,
+    defaults: GPDefaults | None = None,
+    object_state: Literal["xy", "xyz", "pose"] = "xy",
+    same_row: bool = False,
+    stride: int = 1,
+    fit_hyperparameters: bool = False,
+    n_restarts: int = 0,
+    rng: Seed = None,
+) -> FullStateModel:
+    """The paper's baseline on ``log``: one GP on the robot's and all objects' world states,
+    learning the largest value of each row."""
+    check_fit_size(log.source, log.n_rows, same_row=same_row, stride=stride,
+                   fit_hyperparameters=fit_hyperparameters)
+    model = FullStateModel(log.n_objects, object_state=object_state)
+    model.gp = (defaults or DEFAULT_GP).make_gp(model.input_dim)
+    observe_log(model, log, same_row, stride)
+    if fit_hyperparameters and model.gp.n >= MIN_FIT_POINTS:
+        model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+    return model

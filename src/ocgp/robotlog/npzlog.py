@@ -1,0 +1,68 @@
+"""NPZ robot logs: arrays named like the :class:`~ocgp.robotlog.RobotLog` fields.
+
+``t (T,)``, ``ee_poses (T, 7)``, ``object_poses (T, N, 7)``, ``values (T, N)``,
+``object_names (N,)`` (strings); optional ``attribute``, ``object_radii (N,)`` and
+``format_version``. Read without pickle, every array checked (``docs/robot_logs.md``).
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ocgp.errors import LogFormatError
+from ocgp.io.npz import Record, read_npz
+from ocgp.io.rundir import atomic_open
+from ocgp.robotlog.schema import DEFAULT_ATTRIBUTE, FORMAT_VERSION, LogRepairWarning, RobotLog
+
+__all__ = ["read_npz_log", "write_npz_log"]
+
+_REQUIRED = ("t", "ee_poses", "object_poses", "values", "object_names")
+
+
+def read_npz_log(path: Path, attribute: str | None) -> RobotLog:
+    """An NPZ log: the archive checked by :func:`ocgp.io.npz.read_npz` (truncated, corrupt,
+    pickled), each array's dtype and the format version here, shapes and values by
+    :class:`RobotLog` (with rows and columns named)."""
+    src = str(path)
+    data = read_npz(path, "a robot log", "re-export the log", error=LogFormatError)
+    rec = Record(data, src, error=LogFormatError)
+    rec.version(FORMAT_VERSION)
+    missing = [k for k in _REQUIRED if k not in data]
+    if missing:
+        raise LogFormatError(f"{src}: missing array(s) {', '.join(missing)}; expected "
+                             f"{', '.join(_REQUIRED)} (and optional attribute, object_radii)")
+    known = set(_REQUIRED) | {"attribute", "object_radii", "format_version"}
+    ignored = sorted(set(data) - known)
+    if ignored:
+        warnings.warn(f"{src}: ignored array(s) {', '.join(ignored)}", LogRepairWarning,
+                      stacklevel=3)
+    stored = rec.text("attribute") if "attribute" in data else DEFAULT_ATTRIBUTE
+    if attribute is not None and attribute != stored:
+        raise LogFormatError(f"{src}: holds attribute {stored!r}, not {attribute!r}")
+    names = rec.get("object_names")
+    if names.dtype.kind != "U":
+        rec.fail(f"array 'object_names' has dtype {names.dtype}; expected strings (one name "
+                 "per object)")
+    radii = rec.numeric("object_radii") if "object_radii" in data else None
+    if radii is not None and radii.size and np.all(np.isnan(radii)):
+        radii = None
+    t, ee, objects, values = (rec.numeric(k) for k in ("t", "ee_poses", "object_poses",
+                                                       "values"))
+    return RobotLog(t, ee, objects, values, [str(v) for v in names.reshape(-1)],
+                    attribute=stored, object_radii=radii, source=src)
+
+
+def write_npz_log(log: RobotLog, path: Path) -> Path:
+    """Write ``log`` as a compressed NPZ at ``path``, atomically, with its format version."""
+    arrays: dict[str, np.ndarray] = dict(
+        t=log.t, ee_poses=log.ee_poses, object_poses=log.object_poses, values=log.values,
+        object_names=np.array(log.object_names, dtype=str), attribute=np.array(log.attribute),
+        format_version=np.array(FORMAT_VERSION))
+    if log.object_radii is not None:
+        arrays["object_radii"] = log.object_radii
+    with atomic_open(path, "wb") as fh:
+        np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
+    return path
