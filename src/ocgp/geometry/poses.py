@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from ocgp.errors import InvalidPoseError, describe
@@ -31,8 +32,10 @@ __all__ = [
 
 _NORM_EPS = 1e-12
 
+Float = NDArray[np.float64]
 
-def check_pose(pose: object, name: str = "pose") -> np.ndarray:
+
+def check_pose(pose: ArrayLike, name: str = "pose") -> Float:
     """Validate a pose or batch of poses and return float64 ``(..., 7)`` with unit quaternions.
 
     Raises :class:`InvalidPoseError` naming ``name`` for a wrong shape, non-finite values or a
@@ -67,12 +70,12 @@ def check_pose(pose: object, name: str = "pose") -> np.ndarray:
     return out
 
 
-def _rotation(quat: np.ndarray) -> Rotation:
+def _rotation(quat: Float) -> Rotation:
     """A (possibly batched) Rotation from a ``(..., 4)`` scalar-last quaternion array."""
     return Rotation.from_quat(quat.reshape(-1, 4))
 
 
-def _compose(pose_a: np.ndarray, pose_b: np.ndarray, invert_a: bool) -> np.ndarray:
+def _compose(pose_a: Float, pose_b: Float, invert_a: bool) -> Float:
     """``T_a @ T_b`` (or ``T_a^-1 @ T_b``) for broadcastable ``(..., 7)`` pose arrays."""
     shape = np.broadcast_shapes(pose_a.shape[:-1], pose_b.shape[:-1])
     a = np.array(np.broadcast_to(pose_a, (*shape, 7))).reshape(-1, 7)
@@ -86,11 +89,11 @@ def _compose(pose_a: np.ndarray, pose_b: np.ndarray, invert_a: bool) -> np.ndarr
     else:
         position = rot_a.apply(b[:, :3]) + a[:, :3]
         rot = rot_a * rot_b
-    out = np.concatenate([position, rot.as_quat()], axis=-1)
+    out: Float = np.concatenate([position, rot.as_quat()], axis=-1)
     return out.reshape(*shape, 7)
 
 
-def to_object_frame(robot_pose: object, object_pose: object) -> np.ndarray:
+def to_object_frame(robot_pose: ArrayLike, object_pose: ArrayLike) -> Float:
     """The robot pose expressed in the object's frame: ``T_object_world @ T_world_robot``.
 
     Args:
@@ -105,31 +108,35 @@ def to_object_frame(robot_pose: object, object_pose: object) -> np.ndarray:
     return _compose(obj, robot, invert_a=True)
 
 
-def from_object_frame(robot_pose_in_object: object, object_pose: object) -> np.ndarray:
+def from_object_frame(robot_pose_in_object: ArrayLike, object_pose: ArrayLike) -> Float:
     """Inverse of :func:`to_object_frame`: ``T_world_object @ T_object_robot``."""
     robot = check_pose(robot_pose_in_object, "robot_pose_in_object")
     obj = check_pose(object_pose, "object_pose")
     return _compose(obj, robot, invert_a=False)
 
 
-def pose_from_xy_yaw(x: object, y: object, z: object = 0.0, yaw: object = 0.0) -> np.ndarray:
+def pose_from_xy_yaw(x: ArrayLike, y: ArrayLike, z: ArrayLike = 0.0,
+                     yaw: ArrayLike = 0.0) -> Float:
     """Poses at ``(x, y, z)`` rotated by ``yaw`` radians about world z; broadcasts, ``(..., 7)``."""
-    x, y, z, yaw = np.broadcast_arrays(*(np.asarray(v, dtype=np.float64) for v in (x, y, z, yaw)))
-    half = 0.5 * yaw
+    xs, ys, zs, yaws = np.broadcast_arrays(
+        *(np.asarray(v, dtype=np.float64) for v in (x, y, z, yaw)))
+    half = 0.5 * yaws
     zeros = np.zeros_like(half)
-    return np.stack([x, y, z, zeros, zeros, np.sin(half), np.cos(half)], axis=-1)
+    out: Float = np.stack([xs, ys, zs, zeros, zeros, np.sin(half), np.cos(half)], axis=-1)
+    return out
 
 
-def tip_angle(pose: object) -> np.ndarray:
+def tip_angle(pose: ArrayLike) -> Float:
     """Angle (radians) between the body's z axis and the world z axis, for ``(..., 7)`` poses."""
     arr = check_pose(pose, "pose")
     qx, qy = arr[..., 3], arr[..., 4]
     # z component of R @ e_z is 1 - 2(qx^2 + qy^2) (paper's Eq. for R, last row/column).
     cos_angle = np.clip(1.0 - 2.0 * (qx**2 + qy**2), -1.0, 1.0)
-    return np.arccos(cos_angle)
+    out: Float = np.arccos(cos_angle)
+    return out
 
 
-def rest_pose(object_pose: object, radius: float, base_offset: float = 0.0) -> np.ndarray:
+def rest_pose(object_pose: ArrayLike, radius: float, base_offset: float = 0.0) -> Float:
     """The upright pose a tilted cylinder-like object would stand in, ``(..., 7)``.
 
     A bottle pushed at its side tips about the lowest point of its base rim (the pivot). Undoing
@@ -164,49 +171,44 @@ def rest_pose(object_pose: object, radius: float, base_offset: float = 0.0) -> n
     pivot = base + radius * down
     position = pivot + undo.apply(flat[:, :3] - pivot)
     quat = (undo * rot).as_quat()
-    return np.concatenate([position, quat], axis=-1).reshape(pose.shape)
+    out: Float = np.concatenate([position, quat], axis=-1).reshape(pose.shape)
+    return out
 
 
-def yaw_of(pose: object) -> np.ndarray:
+def yaw_of(pose: ArrayLike) -> Float:
     """Heading (radians) of the body's x axis projected on the world x-y plane, ``(...)``."""
     arr = check_pose(pose, "pose")
     x_axis = _rotation(arr[..., 3:]).apply(np.array([1.0, 0.0, 0.0]))
-    return np.arctan2(x_axis[:, 1], x_axis[:, 0]).reshape(arr.shape[:-1])
+    out: Float = np.arctan2(x_axis[:, 1], x_axis[:, 0]).reshape(arr.shape[:-1])
+    return out
 
 
-def _canonical_quat(quat: np.ndarray) -> np.ndarray:
-    """Sign-canonicalise quaternions so q and -q give the same array (qw >= 0, ties broken)."""
-    out = quat.copy()
-    # Choose the sign that makes the first non-negligible component, scanning w, x, y, z, positive.
-    order = [3, 0, 1, 2]
-    decided = np.zeros(out.shape[:-1], dtype=bool)
-    sign = np.ones(out.shape[:-1])
-    for idx in order:
-        component = out[..., idx]
-        take = ~decided & (np.abs(component) > 1e-12)
-        sign = np.where(take & (component < 0), -1.0, sign)
-        decided |= take
-    return out * sign[..., None]
-
-
-def _feat_xy(p: np.ndarray) -> np.ndarray:
+def _feat_xy(p: Float) -> Float:
     return p[..., :2].copy()
 
 
-def _feat_xyz(p: np.ndarray) -> np.ndarray:
+def _feat_xyz(p: Float) -> Float:
     return p[..., :3].copy()
 
 
-def _feat_pose(p: np.ndarray) -> np.ndarray:
-    return np.concatenate([p[..., :3], _canonical_quat(p[..., 3:])], axis=-1)
+def _feat_pose(p: Float) -> Float:
+    # The sign scipy's canonical form picks (w >= 0, then the first non-zero of x, y, z
+    # positive), so that q and -q, one rotation, give one feature; applied to the checked
+    # quaternion itself, whose values scipy would renormalise in their last bit.
+    quat = p[..., 3:]
+    canonical = _rotation(quat).as_quat(canonical=True).reshape(quat.shape)
+    sign = np.where(np.sum(canonical * quat, axis=-1) < 0, -1.0, 1.0)
+    out: Float = np.concatenate([p[..., :3], quat * sign[..., None]], axis=-1)
+    return out
 
 
-def _feat_axisymmetric(p: np.ndarray) -> np.ndarray:
+def _feat_axisymmetric(p: Float) -> Float:
     radial = np.hypot(p[..., 0], p[..., 1])
-    return np.stack([radial, p[..., 2]], axis=-1)
+    out: Float = np.stack([radial, p[..., 2]], axis=-1)
+    return out
 
 
-_FEATURES: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+_FEATURES: dict[str, Callable[[Float], Float]] = {
     "xy": _feat_xy,
     "xyz": _feat_xyz,
     "pose": _feat_pose,
@@ -230,7 +232,7 @@ def _check_kind(kind: str) -> None:
         )
 
 
-def features(pose_in_object: object, kind: str = "xy") -> np.ndarray:
+def features(pose_in_object: ArrayLike, kind: str = "xy") -> Float:
     """Map ``(..., 7)`` robot poses in an object's frame to ``(..., d)`` GP inputs.
 
     ``"xy"`` and ``"xyz"``: the position components; ``"pose"``: position and the

@@ -13,6 +13,11 @@ refactorises once, so the factor never goes stale.
 A GP holds at most :data:`MAX_POINTS` points; :meth:`OnlineGP.add` refuses more before
 allocating anything. Saved GPs are checked when loaded (:mod:`ocgp.gp.saved`), so that
 nothing loads that would later predict NaN.
+
+Why this file is near 500 lines: :class:`OnlineGP` is one class whose state (data buffers,
+factor, ``z``, caches) its update, prediction, fitting and persistence all share. Each part
+with a job of its own lives beside it: :mod:`~ocgp.gp.factor`, :mod:`~ocgp.gp.inputs`,
+:mod:`~ocgp.gp.fit` and :mod:`~ocgp.gp.saved`.
 """
 
 from __future__ import annotations
@@ -29,13 +34,14 @@ from scipy.linalg import solve_triangular
 from ocgp.errors import InvalidInputError, NumericalError, describe
 from ocgp.gp.factor import NumericalWarning, PackedCholesky, safe_cholesky
 from ocgp.gp.fit import FitResult, fit_hyperparameters, log_marginal_likelihood
+from ocgp.gp.inputs import check_inputs, check_targets, prior_values
 from ocgp.gp.kernels import RBF
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
 from ocgp.gp.saved import FORMAT_VERSION, SavedGP, check_factor, read_saved
 from ocgp.io.npz import Record as Record  # re-exported for old callers; use ocgp.io.npz
 from ocgp.io.npz import npz_shapes as npz_shapes
-from ocgp.io.npz import read_npz
+from ocgp.io.npz import read_npz, write_npz
 
 __all__ = [
     "FORMAT_VERSION",
@@ -171,38 +177,6 @@ class OnlineGP:
         """Extra diagonal added per point by the jitter safeguard ``(n,)``; zeros normally."""
         return self._jitter[: self.n].copy()
 
-    # ----------------------------------------------------------------- checks
-    def _check_X(self, X: ArrayLike, name: str = "X") -> Float:
-        try:
-            arr = np.asarray(X, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"{name} is not numeric: {describe(X)}") from exc
-        if arr.ndim == 1:
-            if self._d is None or arr.shape[0] == self._d:
-                arr = arr[None, :]
-            elif self._d == 1:
-                arr = arr[:, None]
-        if arr.ndim != 2 or arr.shape[1] == 0:
-            expected = "(n, d)" if self._d is None else f"(n, {self._d})"
-            raise InvalidInputError(f"{name} has shape {arr.shape}; expected {expected}")
-        if self._d is not None and arr.shape[1] != self._d:
-            raise InvalidInputError(
-                f"{name} has shape {arr.shape}; expected (n, {self._d}) like the training inputs"
-            )
-        if not np.all(np.isfinite(arr)):
-            row = int(np.argwhere(~np.isfinite(arr))[0][0])
-            raise InvalidInputError(f"{name} row {row} is not finite: {arr[row]}")
-        return arr
-
-    def _prior(self, X: Float) -> Float:
-        m = np.asarray(self.prior_mean(X), dtype=np.float64).reshape(-1)
-        if m.shape != (X.shape[0],) or not np.all(np.isfinite(m)):
-            raise InvalidInputError(
-                f"prior_mean returned {describe(m)}; expected a finite array of shape "
-                f"({X.shape[0]},)"
-            )
-        return m
-
     # ----------------------------------------------------------------- update
     def add(self, X: ArrayLike, y: ArrayLike) -> None:
         """Append one point (``X (d,)``, ``y`` scalar) or a batch (``X (b, d)``, ``y (b,)``).
@@ -213,15 +187,8 @@ class OnlineGP:
         in blocks of a few thousand points, so that temporaries stay ``O(n)`` per point. A
         batch is added whole or not at all, and never beyond :data:`MAX_POINTS` points.
         """
-        Xb = self._check_X(X)
-        yb = np.atleast_1d(np.asarray(y, dtype=np.float64)).reshape(-1)
-        if yb.shape[0] != Xb.shape[0]:
-            raise InvalidInputError(
-                f"y has {yb.shape[0]} values but X has {Xb.shape[0]} rows; they must match"
-            )
-        if not np.all(np.isfinite(yb)):
-            row = int(np.argwhere(~np.isfinite(yb))[0][0])
-            raise InvalidInputError(f"y[{row}] is not finite: {yb[row]!r}")
+        Xb = check_inputs(X, self._d)
+        yb = check_targets(y, Xb.shape[0])
         if Xb.shape[0] == 0:
             return
         self._check_room(Xb.shape[0])
@@ -258,7 +225,7 @@ class OnlineGP:
         """The bordered update of :meth:`add` on checked, non-empty inputs, room reserved."""
         b = Xb.shape[0]
         n = self.n
-        resid_b = yb - self._prior(Xb)
+        resid_b = yb - prior_values(self.prior_mean, Xb)
         K22 = self.kernel(Xb) + self.noise_variance * np.eye(b)
         if n > 0:
             W = self._factor.solve(self.kernel(self._X[:n], Xb))
@@ -324,11 +291,11 @@ class OnlineGP:
         ``(mean, cov (m, m))`` when ``return_cov``. ``observation_noise`` adds ``noise_variance``
         (the predictive variance of a new y).
         """
-        Xs = self._check_X(X)
+        Xs = check_inputs(X, self._d)
         if self._d is None:
             self.kernel.check_input_dim(Xs.shape[1])
         self._sync()
-        prior = self._prior(Xs)
+        prior = prior_values(self.prior_mean, Xs)
         noise = self.noise_variance if observation_noise else 0.0
         n = self.n
         if return_cov:
@@ -351,9 +318,9 @@ class OnlineGP:
 
     def predict_mean(self, X: ArrayLike) -> Float:
         """Posterior mean only, ``O(n m)`` after a cached ``alpha = K_y^{-1} r``."""
-        Xs = self._check_X(X)
+        Xs = check_inputs(X, self._d)
         self._sync()
-        prior = self._prior(Xs)
+        prior = prior_values(self.prior_mean, Xs)
         n = self.n
         if n == 0:
             return prior
@@ -499,7 +466,7 @@ class OnlineGP:
         gp.jitter_events = saved.jitter_events
         if n == 0:
             return gp
-        check_factor(rec, saved, gp.kernel, gp._factor, gp._prior(saved.X))
+        check_factor(rec, saved, gp.kernel, gp._factor, prior_values(gp.prior_mean, saved.X))
         try:
             gp.predict(saved.X[np.unique(np.linspace(0, n - 1, _CHECK_POINTS).astype(int))])
         except NumericalError as exc:
@@ -508,7 +475,7 @@ class OnlineGP:
 
     def save(self, path: str | Path) -> None:
         """Write data, hyperparameters and factor to an ``.npz`` file (no pickle)."""
-        np.savez_compressed(path, allow_pickle=False, **self.to_arrays())
+        write_npz(path, self.to_arrays())
 
     @classmethod
     def load(cls, path: str | Path, prior_mean: PriorMean | None = None) -> OnlineGP:

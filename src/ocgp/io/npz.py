@@ -1,4 +1,5 @@
-"""The checked ``.npz`` reader of every ocgp loader, and checked access to what it read.
+"""The checked ``.npz`` reader of every ocgp loader, checked access to what it read, and the
+writer that goes with it.
 
 :func:`read_npz` reads each array of an archive with numpy's ``.npy`` reader, after checking
 what a damaged or hostile file could do: a missing or empty file, one that is not an archive,
@@ -17,7 +18,7 @@ import math
 import struct
 import zipfile
 import zlib
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any, NoReturn
@@ -27,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
 
-__all__ = ["MAX_ARRAY_BYTES", "Record", "npz_shapes", "read_npz"]
+__all__ = ["MAX_ARRAY_BYTES", "Record", "npz_shapes", "read_npz", "write_npz"]
 
 _LARGEST_GP = 20_000
 """The most points one :class:`ocgp.gp.OnlineGP` holds (``ocgp.gp.online.MAX_POINTS``; this
@@ -93,6 +94,17 @@ def read_npz(
     except _READ_ERRORS as exc:
         raise error(f"{path} is truncated or corrupt ({_damage(exc, member)}); {remedy}") from exc
     return arrays
+
+
+_savez: Callable[..., None] = np.savez_compressed
+"""numpy's writer, typed loosely: its stubs reserve the keyword ``allow_pickle``, which a
+``**arrays`` could hold (ours never does; older numpy has no such keyword at all)."""
+
+
+def write_npz(path: str | Path, arrays: Mapping[str, ArrayLike]) -> None:
+    """Write ``arrays`` to one compressed ``.npz`` at ``path``, each under its key; the
+    counterpart of :func:`read_npz` (object arrays are never written by ocgp)."""
+    _savez(path, **arrays)
 
 
 def npz_shapes(path: str | Path) -> dict[str, tuple[int, ...]]:

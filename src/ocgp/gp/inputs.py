@@ -1,0 +1,65 @@
+"""Checks of what callers hand a GP: inputs ``X (n, d)``, targets ``y (n,)`` and what a prior
+mean returns. Each returns float64 arrays or raises an InvalidInputError naming the argument,
+what was expected and what came."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ocgp.errors import InvalidInputError, describe
+from ocgp.gp.means import PriorMean
+
+__all__ = ["check_inputs", "check_targets", "prior_values"]
+
+Float = NDArray[np.float64]
+
+
+def check_inputs(X: ArrayLike, d: int | None, name: str = "X") -> Float:
+    """``X`` as finite float64 ``(n, d)``; ``d`` is the GP's input dimension (None before its
+    first point). A 1-D ``X`` is one point, or ``n`` points when ``d`` is 1."""
+    try:
+        arr = np.asarray(X, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name} is not numeric: {describe(X)}") from exc
+    if arr.ndim == 1:
+        if d is None or arr.shape[0] == d:
+            arr = arr[None, :]
+        elif d == 1:
+            arr = arr[:, None]
+    if arr.ndim != 2 or arr.shape[1] == 0:
+        expected = "(n, d)" if d is None else f"(n, {d})"
+        raise InvalidInputError(f"{name} has shape {arr.shape}; expected {expected}")
+    if d is not None and arr.shape[1] != d:
+        raise InvalidInputError(
+            f"{name} has shape {arr.shape}; expected (n, {d}) like the training inputs"
+        )
+    if not np.all(np.isfinite(arr)):
+        row = int(np.argwhere(~np.isfinite(arr))[0][0])
+        raise InvalidInputError(f"{name} row {row} is not finite: {arr[row]}")
+    return arr
+
+
+def check_targets(y: ArrayLike, n: int) -> Float:
+    """``y`` as finite float64 ``(n,)``, one target per row of the inputs."""
+    arr = np.atleast_1d(np.asarray(y, dtype=np.float64)).reshape(-1)
+    if arr.shape[0] != n:
+        raise InvalidInputError(
+            f"y has {arr.shape[0]} values but X has {n} rows; they must match"
+        )
+    if not np.all(np.isfinite(arr)):
+        row = int(np.argwhere(~np.isfinite(arr))[0][0])
+        raise InvalidInputError(f"y[{row}] is not finite: {arr[row]!r}")
+    return arr
+
+
+def prior_values(prior_mean: PriorMean, X: Float) -> Float:
+    """``prior_mean(X)`` as finite float64 ``(n,)`` for ``X (n, d)``, or an error saying what
+    it returned instead."""
+    m = np.asarray(prior_mean(X), dtype=np.float64).reshape(-1)
+    if m.shape != (X.shape[0],) or not np.all(np.isfinite(m)):
+        raise InvalidInputError(
+            f"prior_mean returned {describe(m)}; expected a finite array of shape "
+            f"({X.shape[0]},)"
+        )
+    return m

@@ -1,0 +1,227 @@
+"""The paper's composition of per-object models: each query takes the prediction of the object
+whose upper bound ``mu + beta * sigma`` is largest (the worst case a safe planner must avoid).
+
+:class:`MultiObjectModel` holds one :class:`~ocgp.models.object_centric.ObjectCentricModel`
+per object, feeds each its own observed angle (optionally only objects near the end
+effector), and answers with a :class:`CompositePrediction`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ocgp.errors import InvalidInputError
+from ocgp.geometry import feature_dim
+from ocgp.gp import FitResult
+from ocgp.io.npz import write_npz
+from ocgp.models.defaults import DEFAULT_GP, GPDefaults
+from ocgp.models.format import FORMAT_VERSION, model_record, part
+from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
+from ocgp.models.object_centric import Frame, ObjectCentricModel
+
+__all__ = ["ZERO_ANGLE_TOL", "CompositePrediction", "MultiObjectModel"]
+
+Float = NDArray[np.float64]
+
+ZERO_ANGLE_TOL = float(np.deg2rad(1.0))
+"""Angles below this (rad, 1 deg) count as zero when far objects' samples are thinned."""
+
+
+class CompositePrediction(NamedTuple):
+    """The paper's composition: per query, the prediction of the object with the highest UCB."""
+
+    mean: Float
+    """``(m,)`` mean tip angle (rad) of the selected object."""
+    var: Float
+    """``(m,)`` latent variance (rad^2) of the selected object."""
+    source: NDArray[np.intp]
+    """``(m,)`` index of the object whose ``mu + beta * sigma`` was largest."""
+
+
+class MultiObjectModel:
+    """One :class:`ObjectCentricModel` per object, composed by the largest upper bound.
+
+    Args:
+        models: one model per object, in the environment's object order.
+        beta: confidence multiplier of the upper bound ``mu + beta * sigma``.
+        update_radius: only objects within this horizontal distance (m) of the end effector
+            learn a new point; None to update every object.
+        far_keep_every: objects beyond ``update_radius`` still learn one in this many of their
+            zero-angle samples (0: none), so that far regions also become known.
+        zero_angle_tol: angles below this (rad) count as zero for that thinning.
+    """
+
+    def __init__(
+        self,
+        models: Sequence[ObjectCentricModel],
+        beta: float = 2.0,
+        update_radius: float | None = None,
+        far_keep_every: int = 0,
+        zero_angle_tol: float = ZERO_ANGLE_TOL,
+    ) -> None:
+        if len(models) == 0:
+            raise InvalidInputError("MultiObjectModel needs at least one object model")
+        check_at_least(beta, "beta", 0.0)
+        if update_radius is not None:
+            check_at_least(update_radius, "update_radius", 0.0, "m or None", strict=True)
+        check_at_least(zero_angle_tol, "zero_angle_tol", 0.0, "rad")
+        if far_keep_every < 0:
+            raise InvalidInputError(f"far_keep_every must be >= 0; got {far_keep_every!r}")
+        self.models = list(models)
+        self.beta = float(beta)
+        self.update_radius = update_radius
+        self.far_keep_every = int(far_keep_every)
+        self.zero_angle_tol = float(zero_angle_tol)
+        self._far_counts = np.zeros(len(self.models), dtype=np.int64)
+
+    @classmethod
+    def build(
+        cls,
+        n_objects: int,
+        object_radii: Sequence[float] | float = 0.04,
+        defaults: GPDefaults | None = None,
+        features: str = "xy",
+        frame: Frame = "rest",
+        interaction_radius: float | None = None,
+        *,
+        beta: float = 2.0,
+        update_radius: float | None = None,
+        far_keep_every: int = 0,
+        zero_angle_tol: float = ZERO_ANGLE_TOL,
+    ) -> MultiObjectModel:
+        """``n_objects`` fresh object-centric models sharing ``defaults`` (:data:`DEFAULT_GP`
+        when None); the keywords are those of the constructor."""
+        defaults = defaults or DEFAULT_GP
+        radii = np.broadcast_to(np.asarray(object_radii, dtype=np.float64), (n_objects,))
+        models = [
+            ObjectCentricModel(defaults.make_gp(feature_dim(features)), features, frame,
+                               float(radii[i]), interaction_radius=interaction_radius)
+            for i in range(n_objects)
+        ]
+        return cls(models, beta=beta, update_radius=update_radius,
+                   far_keep_every=far_keep_every, zero_angle_tol=zero_angle_tol)
+
+    @property
+    def n_objects(self) -> int:
+        """How many objects (and object models) there are."""
+        return len(self.models)
+
+    @property
+    def noise_variance(self) -> float:
+        """The largest observation noise variance of the objects' GPs (rad^2)."""
+        return max(m.noise_variance for m in self.models)
+
+    def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
+                tip_angles: ArrayLike) -> NDArray[np.bool_]:
+        """Feed each object's model with its own angle, gated by proximity; ``(N,)`` mask added."""
+        robot = robot_batch(robot_pose)
+        if robot.shape[0] != 1:
+            raise InvalidInputError(f"robot_pose must be one pose (7,); got {robot.shape}")
+        objects = object_batch(object_poses, self.n_objects)
+        angles = check_angles(tip_angles, self.n_objects, "tip_angles")
+        added = np.zeros(self.n_objects, dtype=bool)
+        for i, model in enumerate(self.models):
+            if not self._gate(i, robot[0], objects[i], angles[i]):
+                continue
+            added[i] = model.observe(robot, objects[i], angles[i])
+        return added
+
+    def _gate(self, i: int, robot: Float, obj: Float, angle: float) -> bool:
+        if self.update_radius is None:
+            return True
+        if np.hypot(*(robot[:2] - obj[:2])) <= self.update_radius:
+            return True
+        if self.far_keep_every == 0 or abs(angle) >= self.zero_angle_tol:
+            return False
+        self._far_counts[i] += 1
+        return bool(self._far_counts[i] % self.far_keep_every == 0)
+
+    def initialise(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> NDArray[np.int64]:
+        """Zero-angle samples for every object at robot poses in a known empty region;
+        ``(N,)`` counts added."""
+        objects = object_batch(object_poses, self.n_objects)
+        return np.array([m.initialise(robot_poses, objects[i])
+                         for i, m in enumerate(self.models)])
+
+    def initialise_boundary(self, ee_height: float, spacing: float = 0.01) -> NDArray[np.int64]:
+        """:meth:`ObjectCentricModel.initialise_boundary` for every object; counts added."""
+        return np.array([m.initialise_boundary(ee_height, spacing) for m in self.models])
+
+    def predict_each(self, robot_poses: ArrayLike,
+                     object_poses: ArrayLike) -> tuple[Float, Float]:
+        """Per-object means and variances, each ``(N, m)``."""
+        robots = robot_batch(robot_poses)
+        objects = object_batch(object_poses, self.n_objects)
+        out = [m.predict_checked(robots, objects[i]) for i, m in enumerate(self.models)]
+        return np.stack([o[0] for o in out]), np.stack([o[1] for o in out])
+
+    def predict(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> CompositePrediction:
+        """For each query, ``(mu_i, sigma_i^2)`` of ``i = argmax_i mu_i + beta sigma_i``."""
+        means, variances = self.predict_each(robot_poses, object_poses)
+        upper = means + self.beta * np.sqrt(variances)
+        source = np.argmax(upper, axis=0)
+        cols = np.arange(means.shape[1])
+        return CompositePrediction(means[source, cols], variances[source, cols], source)
+
+    def fit_hyperparameters(self, n_restarts: int = 0,
+                            rng: np.random.Generator | int | None = None,
+                            min_points: int = 10) -> list[FitResult | None]:
+        """Fit each object's GP that has at least ``min_points`` observed points (boundary
+        samples do not count: all zeros, they would make the fit degenerate); None for the
+        others."""
+        return [m.fit_hyperparameters(n_restarts, rng) if m.n_observed >= min_points else None
+                for m in self.models]
+
+    def to_arrays(self) -> dict[str, NDArray[np.generic]]:
+        """The settings as plain arrays, each object's model under ``obj<i>/``."""
+        arrays: dict[str, NDArray[np.generic]] = {
+            "kind": np.array("multi_object"),
+            "format_version": np.array(FORMAT_VERSION),
+            "n_objects": np.array(self.n_objects),
+            "beta": np.array(self.beta),
+            "update_radius": np.array(np.nan if self.update_radius is None
+                                      else self.update_radius),
+            "far_keep_every": np.array(self.far_keep_every),
+            "zero_angle_tol": np.array(self.zero_angle_tol),
+            "far_counts": self._far_counts.copy(),
+        }
+        for i, model in enumerate(self.models):
+            arrays.update({f"obj{i}/{k}": v for k, v in model.to_arrays().items()})
+        return arrays
+
+    @classmethod
+    def from_arrays(cls, data: Mapping[str, ArrayLike], source: str = "arrays", *,
+                    prefix: str = "") -> MultiObjectModel:
+        """Rebuild a model from :meth:`to_arrays`, checking every array (InvalidInputError
+        naming ``source`` and the key, ``prefix + key`` in the file)."""
+        rec = model_record(data, source, prefix, "multi_object")
+        n = int(rec.number("n_objects", integer=True, low=1))
+        absent = next((i for i in range(min(n, len(data) + 1)) if f"obj{i}/kind" not in data),
+                      None)
+        if absent is not None:
+            rec.fail(f"{rec.name('n_objects')} is {n} but there are no arrays "
+                     f"{rec.name(f'obj{absent}/...')} for object {absent}")
+        beta = rec.number("beta", low=0.0)
+        radius = rec.number("update_radius", positive=True, allow_nan=True)
+        far_keep_every = int(rec.number("far_keep_every", integer=True, low=0))
+        zero_angle_tol = rec.number("zero_angle_tol", low=0.0)
+        far_counts = (rec.array("far_counts", (n,), integer=True, low=0)
+                      if "far_counts" in rec else None)
+        models = [ObjectCentricModel.from_arrays(part(data, f"obj{i}/"), source,
+                                                 prefix=f"{prefix}obj{i}/") for i in range(n)]
+        with rec.checking():
+            model = cls(models, beta=beta, update_radius=None if math.isnan(radius) else radius,
+                        far_keep_every=far_keep_every, zero_angle_tol=zero_angle_tol)
+        if far_counts is not None:
+            model._far_counts = far_counts
+        return model
+
+    def save(self, path: str | Path) -> None:
+        """Write every object's GP and the composition settings to one ``.npz`` (no pickle)."""
+        write_npz(path, self.to_arrays())

@@ -1,0 +1,262 @@
+"""One object's tipping model: its GP on the robot pose in the object's own frame (the
+paper's object-centric representation).
+
+Data convention (quasi-static, paper Sec. IV): an observation pairs the end-effector pose at the
+end of a move with the tip angle it produced, and the object's pose *before* that move (the
+frame the move was made in). Predictions ask "if the end effector goes to x, given the object's
+current pose, what angle results?", so both sides use the same frame.
+
+Object-centric frame: by default the object's *rest frame* (:func:`ocgp.geometry.rest_pose`):
+its pose with any tilt undone about the base pivot. The paper's literal choice, the object's
+full current pose, is ``frame="pose"``; for a bottle held tipped it maps every angle to the same
+contact point on the bottle's side, so the rest frame is what keeps the input a function.
+
+Interaction radius: when set, the object is taken as unaffected by the robot beyond that
+distance of its axis (the paper's assumption that the robot, not other objects, causes what is
+measured): points beyond it are not learnt, and predictions there are angle 0 with zero
+variance. ``interaction_radius=None`` keeps the paper's plain behaviour.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Literal, cast
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ocgp.errors import InvalidInputError
+from ocgp.geometry import (
+    FEATURE_DIMS,
+    check_pose,
+    feature_dim,
+    features,
+    rest_pose,
+    to_object_frame,
+)
+from ocgp.gp import FitResult, OnlineGP
+from ocgp.gp import online as gp_online
+from ocgp.io.npz import write_npz
+from ocgp.models.defaults import DEFAULT_GP
+from ocgp.models.format import FORMAT_VERSION, model_record, part
+from ocgp.models.inputs import check_angles, check_at_least, robot_batch
+
+__all__ = ["Frame", "ObjectCentricModel", "boundary_count"]
+
+Float = NDArray[np.float64]
+Frame = Literal["rest", "pose"]
+
+
+def boundary_count(interaction_radius: float, spacing: float) -> int:
+    """How many known-zero samples :meth:`ObjectCentricModel.initialise_boundary` puts on an
+    interaction circle of this radius (m) at this spacing (m): at least 8."""
+    return max(8, int(np.ceil(2 * np.pi * interaction_radius / spacing)))
+
+
+class ObjectCentricModel:
+    """One object's GP on the robot pose expressed in that object's frame (the paper's method).
+
+    Args:
+        gp: the GP to learn into; a fresh one with :data:`DEFAULT_GP` when None.
+        features: the feature map of :func:`ocgp.geometry.features`.
+        frame: ``"rest"`` (tilt undone about the base pivot) or ``"pose"`` (the paper's
+            literal current pose).
+        object_radius: base radius (m), for the rest frame's pivot.
+        base_offset: body origin height above its base along its axis (m).
+        interaction_radius: beyond this horizontal distance from the object's axis (m) the
+            object is taken as unaffected; None for no radius.
+    """
+
+    def __init__(
+        self,
+        gp: OnlineGP | None = None,
+        features: str = "xy",
+        frame: Frame = "rest",
+        object_radius: float = 0.04,
+        base_offset: float = 0.0,
+        interaction_radius: float | None = None,
+    ) -> None:
+        dim = feature_dim(features)
+        if frame not in ("rest", "pose"):
+            raise InvalidInputError(f"frame must be 'rest' or 'pose'; got {frame!r}")
+        check_at_least(object_radius, "object_radius", 0.0, "m", strict=True)
+        check_at_least(base_offset, "base_offset", -math.inf, "m")
+        if interaction_radius is not None:
+            check_at_least(interaction_radius, "interaction_radius", 0.0, "m or None",
+                           strict=True)
+        self.gp = DEFAULT_GP.make_gp(dim) if gp is None else gp
+        if self.gp.input_dim not in (None, dim):
+            raise InvalidInputError(
+                f"gp has input_dim={self.gp.input_dim} but features={features!r} gives {dim}"
+            )
+        self.features = features
+        self.frame = frame
+        self.object_radius = float(object_radius)
+        self.base_offset = float(base_offset)
+        self.interaction_radius = None if interaction_radius is None else float(interaction_radius)
+        self.n_skipped = 0
+        self.n_observed = 0
+        self._frame_key: tuple[bytes, str, float, float] | None = None
+        self._frame_value: Float = np.zeros(7)
+
+    @property
+    def noise_variance(self) -> float:
+        """Observation noise variance of the GP (rad^2)."""
+        return self.gp.noise_variance
+
+    def object_frame(self, object_pose: ArrayLike) -> Float:
+        """The frame (``(..., 7)`` pose) the robot is expressed in for ``object_pose``.
+
+        The last single-pose answer is cached: a planner asks about the same object pose many
+        times per decision.
+        """
+        pose = check_pose(object_pose, "object_pose")
+        key = None
+        if pose.ndim == 1:
+            key = (pose.tobytes(), self.frame, self.object_radius, self.base_offset)
+            if key == self._frame_key:
+                return self._frame_value.copy()
+        if self.frame == "rest":
+            frame = rest_pose(pose, self.object_radius, self.base_offset)
+        else:
+            frame = pose
+        if key is not None:
+            self._frame_key, self._frame_value = key, frame.copy()
+        return frame
+
+    def local_poses(self, robot_poses: ArrayLike, object_pose: ArrayLike) -> Float:
+        """Robot poses ``(m, 7)`` in the object's frame (object pose broadcast or ``(m, 7)``)."""
+        return to_object_frame(robot_batch(robot_poses), self.object_frame(object_pose))
+
+    def _in_range(self, local: Float) -> NDArray[np.bool_]:
+        if self.interaction_radius is None:
+            return np.ones(local.shape[0], dtype=bool)
+        return np.hypot(local[:, 0], local[:, 1]) <= self.interaction_radius
+
+    def observe(self, robot_pose: ArrayLike, object_pose: ArrayLike, y: ArrayLike) -> bool:
+        """Learn that the robot at ``robot_pose`` made this object tip by ``y`` (rad).
+
+        Returns whether the point was added (False beyond the interaction radius).
+        """
+        return bool(self.observe_many(robot_pose, object_pose, y)[0])
+
+    def observe_many(self, robot_poses: ArrayLike, object_poses: ArrayLike,
+                     ys: ArrayLike) -> NDArray[np.bool_]:
+        """Batch of :meth:`observe`; ``object_poses`` is one pose or one per robot pose.
+        Returns which of the ``(m,)`` points were added."""
+        local = self.local_poses(robot_poses, object_poses)
+        angles = check_angles(ys, local.shape[0], "y")
+        keep = self._in_range(local)
+        self.n_skipped += int(np.sum(~keep))
+        self.n_observed += int(np.sum(keep))
+        if np.any(keep):
+            self.gp.add(features(local[keep], self.features), angles[keep])
+        return keep
+
+    def initialise(self, robot_poses: ArrayLike, object_pose: ArrayLike) -> int:
+        """Add zero-angle samples at robot poses known to leave the object untouched."""
+        local = self.local_poses(robot_poses, object_pose)
+        return int(np.sum(self.observe_many(robot_poses, object_pose, np.zeros(local.shape[0]))))
+
+    def initialise_boundary(self, ee_height: float, spacing: float = 0.01) -> int:
+        """Zero-angle samples on the interaction-radius circle, in the object's own frame.
+
+        Beyond the radius the object is known to be unaffected; these samples carry that
+        knowledge into the GP, so that its uncertainty shrinks smoothly towards the boundary
+        and a safe explorer can enter the circle from outside (otherwise the known region ends
+        in a wall of prior uncertainty). They move with the object. Returns how many were added.
+        """
+        if self.interaction_radius is None:
+            raise InvalidInputError("initialise_boundary needs an interaction_radius")
+        check_at_least(spacing, "spacing", 0.0, "m", strict=True)
+        r = self.interaction_radius
+        count = boundary_count(r, spacing)
+        limit = gp_online.MAX_POINTS  # read at call time: tests lower it
+        if self.gp.n + count > limit:  # before allocating the samples
+            raise InvalidInputError(
+                f"{count:,} boundary samples (interaction radius {r:g} m, spacing {spacing:g} m) "
+                f"would take the GP over its limit of {limit:,} points; use a larger spacing"
+            )
+        angle = np.arange(count) * (2 * np.pi / count)
+        local = np.zeros((count, 7))
+        local[:, 0], local[:, 1], local[:, 2], local[:, 6] = (r * np.cos(angle),
+                                                              r * np.sin(angle), ee_height, 1.0)
+        self.gp.add(features(local, self.features), np.zeros(count))
+        return count
+
+    def predict(self, robot_poses: ArrayLike, object_pose: ArrayLike) -> tuple[Float, Float]:
+        """Mean and latent variance ``(m,)`` of the tip angle for robot poses ``(m, 7)``.
+
+        Beyond the interaction radius the answer is angle 0 with variance 0 (unaffected).
+        """
+        return self.predict_checked(robot_batch(robot_poses), object_pose)
+
+    def predict_checked(self, robots: Float, object_pose: ArrayLike) -> tuple[Float, Float]:
+        """:meth:`predict` for robot poses ``(m, 7)`` already validated (by the composite,
+        which asks every object about the same batch)."""
+        frame = self.object_frame(object_pose)
+        if self.interaction_radius is not None and self.frame == "rest" and frame.ndim == 1:
+            # The rest frame's z axis is the world's: local and world horizontal distances
+            # agree, so only the points near the object need transforming.
+            inside = (np.hypot(robots[:, 0] - frame[0], robots[:, 1] - frame[1])
+                      <= self.interaction_radius)
+            local = to_object_frame(robots[inside], frame)
+        else:
+            local = to_object_frame(robots, frame)
+            inside = self._in_range(local)
+            local = local[inside]
+        if np.all(inside):
+            return self.gp.predict(features(local, self.features))
+        mean = np.zeros(robots.shape[0])
+        var = np.zeros(robots.shape[0])
+        if local.shape[0]:
+            mean[inside], var[inside] = self.gp.predict(features(local, self.features))
+        return mean, var
+
+    def fit_hyperparameters(self, n_restarts: int = 0,
+                            rng: np.random.Generator | int | None = None) -> FitResult:
+        """Maximum-likelihood hyperparameters from the data gathered so far."""
+        return self.gp.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+
+    def to_arrays(self) -> dict[str, NDArray[np.generic]]:
+        """The model as plain arrays (its GP under ``gp/``), for a model file."""
+        arrays = {f"gp/{k}": v for k, v in self.gp.to_arrays().items()}
+        arrays.update(
+            kind=np.array("object_centric"),
+            format_version=np.array(FORMAT_VERSION),
+            features=np.array(self.features),
+            frame=np.array(self.frame),
+            object_radius=np.array(self.object_radius),
+            base_offset=np.array(self.base_offset),
+            interaction_radius=np.array(
+                np.nan if self.interaction_radius is None else self.interaction_radius
+            ),
+            counts=np.array([self.n_observed, self.n_skipped]),
+        )
+        return arrays
+
+    @classmethod
+    def from_arrays(cls, data: Mapping[str, ArrayLike], source: str = "arrays", *,
+                    prefix: str = "") -> ObjectCentricModel:
+        """Rebuild a model from :meth:`to_arrays`, checking every array (InvalidInputError
+        naming ``source`` and the key, ``prefix + key`` in the file)."""
+        rec = model_record(data, source, prefix, "object_centric")
+        feats = rec.text("features", sorted(FEATURE_DIMS))
+        frame = cast(Frame, rec.text("frame", ("rest", "pose")))
+        object_radius = rec.number("object_radius", positive=True)
+        base_offset = rec.number("base_offset")
+        radius = rec.number("interaction_radius", positive=True, allow_nan=True)
+        counts = rec.array("counts", (2,), integer=True, low=0) if "counts" in rec else None
+        gp = OnlineGP.from_arrays(part(data, "gp/"), source=source, prefix=f"{prefix}gp/")
+        with rec.checking():
+            model = cls(gp, feats, frame, object_radius, base_offset,
+                        None if math.isnan(radius) else radius)
+        if counts is not None:
+            model.n_observed, model.n_skipped = (int(v) for v in counts)
+        return model
+
+    def save(self, path: str | Path) -> None:
+        """Write the GP and the frame settings to one ``.npz`` (no pickle)."""
+        write_npz(path, self.to_arrays())
