@@ -47,7 +47,7 @@ def test_report_writes_figures_metrics_and_html(tmp_path):
                               model_path=tmp_path / "model.npz", object_names=log.object_names,
                               ee_height=0.12, values=log.values[-1],
                               ee_path=log.ee_poses[:, :2], scene="as at the end",
-                              grid_step=0.01)
+                              grid_step=0.02)
     assert done.worst_case.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert done.objects is not None and done.objects.is_file()
     html = done.report.read_text()

@@ -27,9 +27,8 @@ def run(args: argparse.Namespace) -> int:
     """Fit, save and summarise (the ``fit`` sub-command)."""
     import numpy as np
 
-    from ocgp.models import GPDefaults
+    from ocgp.models import DEFAULT_GP, GPDefaults
     from ocgp.robotlog import (
-        DEFAULT_GP,
         check_fit_size,
         fit_full_state,
         fit_model,
@@ -129,7 +128,13 @@ def add_parser(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
     from ocgp.geometry import FEATURE_DIMS
     from ocgp.gp.fit import MAX_FIT_POINTS
     from ocgp.gp.online import MAX_POINTS
-    from ocgp.robotlog import DEFAULT_GP, MIN_FIT_POINTS
+    from ocgp.models import DEFAULT_GP
+    from ocgp.robotlog import (
+        DEFAULT_BOUNDARY_SPACING,
+        DEFAULT_INTERACTION_RADIUS,
+        DEFAULT_OBJECT_RADIUS,
+        MIN_FIT_POINTS,
+    )
 
     signal_deg, noise_deg = (math.degrees(DEFAULT_GP.signal_std),
                              math.degrees(DEFAULT_GP.noise_std))
@@ -174,17 +179,18 @@ def add_parser(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
     p.add_argument("--frame", choices=["rest", "pose"], default="rest",
                    help="object frame: rest (tilt undone about the base pivot) or pose (the "
                         "object's current pose) (default: %(default)s)")
-    p.add_argument("--interaction-radius", default=0.10, metavar="M",
+    p.add_argument("--interaction-radius", default=DEFAULT_INTERACTION_RADIUS, metavar="M",
                    type=opt.positive("m", allow_none=True, bounds=opt.INTERACTION_RADIUS_M),
                    help="beyond this distance from an object's axis it is taken as "
                    "unaffected, in m (0.001 to 10), or 'none' (default: %(default)s m)")
-    p.add_argument("--boundary-spacing", default=0.01, metavar="M",
+    p.add_argument("--boundary-spacing", default=DEFAULT_BOUNDARY_SPACING, metavar="M",
                    type=opt.positive("m", allow_none=True, bounds=opt.BOUNDARY_SPACING_M),
                    help="spacing of known-zero samples on the interaction circle, in m "
                    "(0.0001 to 1), or 'none' (default: %(default)s m)")
     p.add_argument("--object-radius", type=opt.radii, default=None, metavar="R[,R...]",
                    help="base radius of the objects in m (0.001 to 1), one value or one per "
-                        "object (default: the log's <name>_radius columns, else 0.04 m)")
+                        "object (default: the log's <name>_radius columns, else "
+                        f"{DEFAULT_OBJECT_RADIUS:g} m)")
     p.add_argument("--lengthscale", type=opt.positive("m", bounds=opt.LENGTHSCALE_M),
                    default=DEFAULT_GP.lengthscale, metavar="M",
                    help="RBF lengthscale in m (0.0001 to 10) (default: %(default)s m)")

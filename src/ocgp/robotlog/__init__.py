@@ -42,7 +42,9 @@ from __future__ import annotations
 
 from ocgp.robotlog.files import read_log, write_log
 from ocgp.robotlog.fit import (
+    DEFAULT_BOUNDARY_SPACING,
     DEFAULT_GP,
+    DEFAULT_INTERACTION_RADIUS,
     DEFAULT_OBJECT_RADIUS,
     MIN_FIT_POINTS,
     fit_full_state,
@@ -68,7 +70,9 @@ from ocgp.robotlog.size import check_fit_size, peek_rows
 
 __all__ = [
     "DEFAULT_ATTRIBUTE",
+    "DEFAULT_BOUNDARY_SPACING",
     "DEFAULT_GP",
+    "DEFAULT_INTERACTION_RADIUS",
     "DEFAULT_OBJECT_RADIUS",
     "EE_COLUMNS",
     "FORMAT_VERSION",

@@ -1,6 +1,9 @@
 """Models learnt from a robot log: one object-centric GP per object, or the full-state
 baseline, each fed the log's training pairs (:meth:`~ocgp.robotlog.RobotLog.pairs`).
 
+Their GP hyperparameters default to :data:`ocgp.models.DEFAULT_GP` (re-exported here as
+``DEFAULT_GP``), the one source the experiments and ``ocgp fit`` read too.
+
 Example::
 
     log = read_log("episode.csv")
@@ -10,19 +13,27 @@ Example::
 
 from __future__ import annotations
 
-import math
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
-from ocgp.models import FullStateModel, GPDefaults, Model, MultiObjectModel, ObjectCentricModel
+from ocgp.models import (
+    DEFAULT_GP,
+    FullStateModel,
+    GPDefaults,
+    Model,
+    MultiObjectModel,
+    ObjectCentricModel,
+)
 from ocgp.robotlog.schema import Floats, RobotLog
 from ocgp.robotlog.size import check_fit_size
 
 __all__ = [
+    "DEFAULT_BOUNDARY_SPACING",
     "DEFAULT_GP",
+    "DEFAULT_INTERACTION_RADIUS",
     "DEFAULT_OBJECT_RADIUS",
     "MIN_FIT_POINTS",
     "fit_full_state",
@@ -31,15 +42,19 @@ __all__ = [
     "observe_log",
 ]
 
-DEFAULT_GP = GPDefaults(lengthscale=0.02, signal_std=math.radians(17.0),
-                        noise_std=math.radians(0.6))
-"""GP hyperparameters of :func:`fit_model` and ``ocgp fit`` (2 cm, 17 deg, 0.6 deg)."""
-
 MIN_FIT_POINTS = 10
 """Hyperparameters are fitted only for objects with at least this many logged points."""
 
 DEFAULT_OBJECT_RADIUS = 0.04
 """Base radius (m) of an object whose log gives none."""
+
+DEFAULT_INTERACTION_RADIUS = 0.10
+"""Beyond this distance (m) from its axis an object is taken as unaffected (``fit_model``,
+``ocgp fit``)."""
+
+DEFAULT_BOUNDARY_SPACING = 0.01
+"""Spacing (m) of the known-zero samples on the interaction circle (``fit_model``,
+``ocgp fit``)."""
 
 Seed = np.random.Generator | int | None
 
@@ -104,8 +119,8 @@ def fit_model(
     defaults: GPDefaults | None = None,
     features: str = "xy",
     frame: Literal["rest", "pose"] = "rest",
-    interaction_radius: float | None = 0.10,
-    boundary_spacing: float | None = 0.01,
+    interaction_radius: float | None = DEFAULT_INTERACTION_RADIUS,
+    boundary_spacing: float | None = DEFAULT_BOUNDARY_SPACING,
     object_radii: ArrayLike | None = None,
     beta: float = 2.0,
     same_row: bool = False,
@@ -118,7 +133,8 @@ def fit_model(
 
     Args:
         log: the data.
-        defaults: GP hyperparameters (default :data:`DEFAULT_GP`).
+        defaults: GP hyperparameters (default :data:`ocgp.models.DEFAULT_GP`: 2 cm, 17 deg,
+            0.6 deg).
         features, frame: see :class:`ObjectCentricModel`.
         interaction_radius: beyond it (m) an object is taken as unaffected; None: off.
         boundary_spacing: spacing (m) of known-zero samples on the interaction circle, added
