@@ -33,7 +33,8 @@ from tqdm import tqdm
 from ocgp.errors import RenderUnavailableError, SimulationError
 from ocgp.experiments.metrics import predictive_scores
 from ocgp.experiments.open_loop_config import OpenLoopConfig
-from ocgp.experiments.runfiles import write_config, write_report
+from ocgp.experiments.open_loop_figures import write_open_loop_figures
+from ocgp.experiments.runfiles import write_config
 from ocgp.geometry import from_object_frame, pose_from_xy_yaw, rest_pose, to_object_frame
 from ocgp.io.rundir import RunDir
 from ocgp.models import initial_robot_poses
@@ -314,54 +315,6 @@ class OpenLoopRunner:
         }
         return out
 
-    def _figures(self) -> list[tuple[str, Any, str]]:
-        from ocgp.viz.maps import plot_tip_maps
-        from ocgp.viz.open_loop import plot_frame_strip
-
-        sections: list[tuple[str, Any, str]] = []
-        fig = plot_tip_maps(self.moments, models=["object-centric", "full-state"],
-                            title=self.scene.description or self.title)
-        self.rundir.save_figure(fig, "maps.png")
-        sections.append((
-            "Predicted tip angle over end-effector positions",
-            "maps.png",
-            "Each column is a moment of the run; rows show each model's predicted mean and "
-            "standard deviation of the tip angle (deg) if the end effector stood at that "
-            "world x-y, given the objects' poses then; the white line is the path so far. "
-            "After the relocation (last column) the object-centric map moves with the objects, "
-            "the full-state map stays where the data were taken.",
-        ))
-        if self.frames:
-            self.rundir.save_figure(plot_frame_strip(self.frames), "frames.png")
-            sections.append(("Rendered scene at the same moments", "frames.png",
-                             "MuJoCo's oblique camera at each moment of the map figure."))
-        sections.append(("Predict-then-observe error along the run", self._error_figure(),
-                         "Absolute error of each model's prediction of every observation "
-                         "before learning it (deg), probe then re-probe; the shaded band is "
-                         "the re-probe, where the object-centric model keeps its accuracy."))
-        return sections
-
-    def _error_figure(self) -> str:
-        from ocgp.viz.open_loop import plot_prediction_errors
-
-        data = self.record.arrays()
-        y = np.rad2deg(data["y_obs"].max(axis=1))
-        errors = {label: np.abs(np.rad2deg(data[f"{prefix}_mean"]) - y)
-                  for prefix, label in (("oc", "object-centric"), ("fs", "full-state"))}
-        fig = plot_prediction_errors(y, errors, data["phase"] == PHASES["reprobe"])
-        self.rundir.save_figure(fig, "errors.png")
-        return "errors.png"
-
-    def _topview(self) -> Any:
-        from ocgp.geometry import Workspace
-        from ocgp.viz.open_loop import plot_probe_topview
-
-        data = self.record.arrays()
-        ws = self.env.workspace
-        return plot_probe_topview(data["ee"][:, :2], data["phase"] == PHASES["reprobe"],
-                                  data["pre_poses"][0][:, :2], data["post_poses"][-1][:, :2],
-                                  self.radii, Workspace(ws.x_min, ws.x_max, ws.y_min, ws.y_max))
-
     def run(self) -> OpenLoopResult:
         """Probe, relocate, re-probe; write the run directory (``error.txt`` on failure)."""
         with self.rundir:
@@ -391,53 +344,9 @@ class OpenLoopRunner:
         metrics["wall_s"] = round(time.perf_counter() - started, 2)
         metrics["figures"] = "pending"
         self.rundir.write_metrics(metrics)
-        errors = self._write_figures(metrics, started)
+        errors = write_open_loop_figures(self, metrics, started)
         metrics["figures"] = "failed" if errors else "written"
         if errors:
             metrics["figures_error"] = "; ".join(errors)
         self.rundir.write_metrics(metrics)
         return OpenLoopResult(metrics, self.rundir.path)
-
-    def _write_figures(self, metrics: dict[str, Any], started: float) -> list[str]:
-        """Figures and report after the data and metrics are on disk; a failure becomes a
-        warning line and an entry of the returned list, never an exception."""
-        import sys
-
-        errors: list[str] = []
-        sections: list[tuple[str, Any, str]] = []
-        try:
-            sections = self._figures()
-        except Exception as exc:  # noqa: BLE001 - figures never lose the run
-            errors.append(f"maps/frames/errors figures: {type(exc).__name__}: {exc}")
-        try:
-            self.rundir.save_figure(self._topview(), "path.png")
-            sections.insert(0, ("The probe path", "path.png",
-                                "Top view: the end-effector path of the probe (grey) and of "
-                                "the re-probe (blue), the objects where they started (dashed) "
-                                "and where they are at the end (filled)."))
-        except Exception as exc:  # noqa: BLE001
-            errors.append(f"path.png: {type(exc).__name__}: {exc}")
-        info = {"objects": ", ".join(s.name for s in self.scene.specs)}
-        if self.render_note:
-            info["note"] = self.render_note
-        try:
-            write_report(self.rundir, self.title, metrics=_report_metrics(metrics),
-                                     sections=sections, seed=self.cfg.seed,
-                                     run_time_s=time.perf_counter() - started, info=info,
-                                     summary=self.scene.description,
-                                     notices=[f"figure failed: {e}" for e in errors])
-        except Exception as exc:  # noqa: BLE001
-            errors.append(f"report.html: {type(exc).__name__}: {exc}")
-        for error in errors:
-            print(f"ocgp: warning: {self.rundir.path}: {error}", file=sys.stderr)
-        return errors
-
-
-def _report_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
-    """Metrics arranged for the report: one table per subset, models side by side."""
-    table: dict[str, Any] = {}
-    for subset in ("reprobe", "reprobe_contact", "prequential"):
-        table[subset] = {model: metrics[model][subset]
-                         for model in ("object_centric", "full_state")}
-    table["scene"] = metrics["scene"]
-    return table

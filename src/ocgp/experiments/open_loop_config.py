@@ -69,7 +69,8 @@ class ModelConfig:
         """One object-centric GP per object, composed by the largest upper bound, with the
         known-zero samples on each interaction circle when a radius is set."""
         model = MultiObjectModel.build(
-            len(radii), radii, self.gp_defaults(), features=self.features, frame=self.frame,
+            len(radii), [float(r) for r in radii], self.gp_defaults(), features=self.features,
+            frame=self.frame,
             interaction_radius=self.interaction_radius, beta=self.beta,
             update_radius=self.update_radius, far_keep_every=self.far_keep_every)
         if self.interaction_radius is not None and self.boundary_spacing is not None:
