@@ -1,9 +1,20 @@
 """MuJoCo tabletop: an end effector at a fixed height pushes bottles whose tip angles are read.
 
 * :mod:`ocgp.sim.objects`: :class:`ObjectSpec` and its presets ``tipping``, ``pushing``, ``random``.
-* :mod:`ocgp.sim.scene`: the MJCF scene built from specs (:class:`SceneConfig`, :class:`Workspace`).
-* :mod:`ocgp.sim.tabletop`: :class:`TabletopPushEnv` (gymnasium) on :class:`TabletopPhysics`.
-* :mod:`ocgp.sim.render`: offscreen frames (imported lazily; it needs OpenGL only when called).
+* :mod:`ocgp.sim.scene`: :class:`SceneConfig`, the scene description (bottles, workspace, end
+  effector, physics settings) with one default for each.
+* :mod:`ocgp.sim.builder`: the MuJoCo model: ``assets/table.xml`` plus bottles and end effector
+  added with ``mujoco.MjSpec``.
+* :mod:`ocgp.sim.controller`: :class:`MotionConfig` and the end effector's target profile.
+* :mod:`ocgp.sim.collision`: end-effector/bottle distances (capsules, segments).
+* :mod:`ocgp.sim.physics`: :class:`TabletopPhysics`: poses, contacts, tip angles, quasi-static
+  moves.
+* :mod:`ocgp.sim.task`: :class:`TaskConfig` and :class:`PushTask`: action limit, noise, falls.
+* :mod:`ocgp.sim.env`: :class:`TabletopPushEnv`, the gymnasium environment on physics and task.
+* :mod:`ocgp.sim.render`: offscreen frames from a model and its data (needs OpenGL when called).
+* :mod:`ocgp.sim.validation`: pydantic checks with one-line errors, shared by the descriptions.
+
+:class:`Workspace` is :class:`ocgp.geometry.Workspace`, re-exported.
 
 See ``docs/sim.md`` for parameters, ranges and measured speed.
 """
@@ -40,26 +51,30 @@ def _import_mujoco() -> None:
 
 _import_mujoco()
 
+from ocgp.geometry import Workspace  # noqa: E402
+from ocgp.sim.builder import build_mjcf, build_model, build_spec  # noqa: E402
+from ocgp.sim.controller import MotionConfig  # noqa: E402
+from ocgp.sim.env import TabletopPushEnv, TabletopState  # noqa: E402
 from ocgp.sim.objects import RANDOM_RANGES, ObjectSpec, random_objects  # noqa: E402
-from ocgp.sim.scene import SceneConfig, Workspace, build_mjcf, build_model  # noqa: E402
-from ocgp.sim.tabletop import (  # noqa: E402
-    StepResult,
-    TabletopPhysics,
-    TabletopPushEnv,
-    TabletopState,
-)
+from ocgp.sim.physics import StepResult, TabletopPhysics  # noqa: E402
+from ocgp.sim.scene import DEFAULT_WORKSPACE, SceneConfig  # noqa: E402
+from ocgp.sim.task import TaskConfig  # noqa: E402
 
 __all__ = [
+    "DEFAULT_WORKSPACE",
     "GL_IMPORT_ERROR",
     "RANDOM_RANGES",
+    "MotionConfig",
     "ObjectSpec",
     "SceneConfig",
     "StepResult",
     "TabletopPhysics",
     "TabletopPushEnv",
     "TabletopState",
+    "TaskConfig",
     "Workspace",
     "build_mjcf",
     "build_model",
+    "build_spec",
     "random_objects",
 ]

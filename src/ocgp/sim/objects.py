@@ -16,12 +16,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import Field, model_validator
+from pydantic.dataclasses import dataclass
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.sim.validation import CONFIG, Real, bounded, validated
 
 __all__ = ["ObjectSpec", "RANDOM_RANGES", "random_objects"]
 
@@ -43,10 +45,9 @@ inside the friction range, so random bottles include both tipping and sliding on
 angles ``atan(radius / com_height)`` range from about 14 to 64 degrees.
 """
 
-_FLOAT_FIELDS = ("radius", "height", "mass", "com_height", "friction", "x", "y", "yaw")
 
-
-@dataclass(frozen=True)
+@validated
+@dataclass(frozen=True, config=CONFIG)
 class ObjectSpec:
     """One bottle: a solid cylinder with a free joint.
 
@@ -61,45 +62,26 @@ class ObjectSpec:
         name: a label, used for the MuJoCo body name (made unique by the scene) and in plots.
     """
 
-    radius: float = 0.04
-    height: float = 0.20
-    mass: float = 0.5
-    com_height: float = 0.06
-    friction: float = 0.9
-    x: float = 0.0
-    y: float = 0.0
-    yaw: float = 0.0
-    name: str = "bottle"
+    radius: Annotated[Real, bounded("cylinder radius (m)", gt=0.0)] = 0.04
+    height: Annotated[Real, bounded("cylinder height (m)", gt=0.0)] = 0.20
+    mass: Annotated[Real, bounded("mass (kg)", gt=0.0)] = 0.5
+    com_height: Annotated[
+        Real, bounded("centre-of-mass height above the base (m), below height", gt=0.0)
+    ] = 0.06
+    friction: Annotated[Real, bounded("sliding friction against the table", ge=0.0)] = 0.9
+    x: Annotated[Real, bounded("initial x of the base centre (m)")] = 0.0
+    y: Annotated[Real, bounded("initial y of the base centre (m)")] = 0.0
+    yaw: Annotated[Real, bounded("initial heading about world z (rad)")] = 0.0
+    name: Annotated[str, Field(min_length=1, strict=True, description="label")] = "bottle"
 
-    def __post_init__(self) -> None:
-        for field in _FLOAT_FIELDS:
-            value = getattr(self, field)
-            if isinstance(value, bool) or not isinstance(
-                value, int | float | np.floating | np.integer
-            ):
-                raise InvalidInputError(
-                    f"ObjectSpec.{field} must be a real number; got {describe(value)}"
-                )
-            value = float(value)
-            if not math.isfinite(value):
-                raise InvalidInputError(f"ObjectSpec.{field} must be finite; got {value!r}")
-            object.__setattr__(self, field, value)
-        for field in ("radius", "height", "mass"):
-            if getattr(self, field) <= 0.0:
-                raise InvalidInputError(
-                    f"ObjectSpec.{field} must be > 0; got {getattr(self, field)!r}"
-                )
-        if not 0.0 < self.com_height < self.height:
+    @model_validator(mode="after")
+    def _com_inside(self) -> ObjectSpec:
+        if not self.com_height < self.height:
             raise InvalidInputError(
                 f"ObjectSpec.com_height must lie inside the body, in (0, height={self.height!r}); "
                 f"got {self.com_height!r}"
             )
-        if self.friction < 0.0:
-            raise InvalidInputError(f"ObjectSpec.friction must be >= 0; got {self.friction!r}")
-        if not isinstance(self.name, str) or not self.name:
-            raise InvalidInputError(
-                f"ObjectSpec.name must be a non-empty string; got {describe(self.name)}"
-            )
+        return self
 
     # ------------------------------------------------------------------ derived quantities
     @property
@@ -123,7 +105,6 @@ class ObjectSpec:
 
     def replace(self, **overrides: Any) -> ObjectSpec:
         """A copy with some fields replaced (validated); unknown field names are an error."""
-        _check_overrides(overrides)
         return dataclasses.replace(self, **overrides)
 
     def at(self, x: float, y: float, yaw: float | None = None) -> ObjectSpec:
@@ -167,8 +148,9 @@ class ObjectSpec:
                 f"rng must be a numpy.random.Generator (np.random.default_rng(seed)); "
                 f"got {describe(rng)}"
             )
-        _check_overrides(overrides)
-        draws = {key: float(rng.uniform(lo, hi)) for key, (lo, hi) in RANDOM_RANGES.items()}
+        draws: dict[str, Any] = {
+            key: float(rng.uniform(lo, hi)) for key, (lo, hi) in RANDOM_RANGES.items()
+        }
         fraction = draws.pop("com_fraction")
         draws["com_height"] = fraction * draws["height"]
         if "height" in overrides and "com_height" not in overrides:
@@ -176,15 +158,6 @@ class ObjectSpec:
         draws["name"] = "random"
         draws.update(overrides)
         return cls(**draws)
-
-
-def _check_overrides(overrides: dict[str, Any]) -> None:
-    names = {f.name for f in dataclasses.fields(ObjectSpec)}
-    unknown = sorted(set(overrides) - names)
-    if unknown:
-        raise InvalidInputError(
-            f"ObjectSpec has no field {unknown[0]!r}; expected some of {sorted(names)}"
-        )
 
 
 def random_objects(

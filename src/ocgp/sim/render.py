@@ -17,9 +17,14 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+import mujoco
 import numpy as np
+from numpy.typing import NDArray
 
 from ocgp.errors import InvalidInputError, RenderUnavailableError
+from ocgp.sim.objects import ObjectSpec
+from ocgp.sim.physics import TabletopPhysics
+from ocgp.sim.scene import SceneConfig
 
 __all__ = ["CAMERAS", "FrameRenderer", "render_views", "main"]
 
@@ -39,9 +44,7 @@ class FrameRenderer:
         RenderUnavailableError: no OpenGL context could be made.
     """
 
-    def __init__(self, model: object, height: int = 480, width: int = 640) -> None:
-        import mujoco
-
+    def __init__(self, model: mujoco.MjModel, height: int = 480, width: int = 640) -> None:
         if height > model.vis.global_.offheight or width > model.vis.global_.offwidth:
             raise InvalidInputError(
                 f"frame size {height}x{width} exceeds the scene's offscreen buffer "
@@ -64,12 +67,13 @@ class FrameRenderer:
                 "install EGL or OSMesa drivers, or set MUJOCO_GL=osmesa"
             ) from exc
 
-    def render(self, data: object, camera: str = "oblique") -> np.ndarray:
+    def render(self, data: mujoco.MjData, camera: str = "oblique") -> NDArray[np.uint8]:
         """``(H, W, 3)`` uint8 RGB frame of ``data`` seen from ``camera``."""
         if camera not in CAMERAS:
             raise InvalidInputError(f"camera={camera!r} is not a scene camera; expected {CAMERAS}")
         self._renderer.update_scene(data, camera=camera)
-        return self._renderer.render().copy()
+        frame: NDArray[np.uint8] = self._renderer.render().copy()
+        return frame
 
     def close(self) -> None:
         """Free the GL context."""
@@ -80,12 +84,12 @@ class FrameRenderer:
 
 
 def render_views(
-    model: object,
-    data: object,
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
     cameras: Sequence[str] = CAMERAS,
     height: int = 480,
     width: int = 640,
-) -> dict[str, np.ndarray]:
+) -> dict[str, NDArray[np.uint8]]:
     """Frames ``{camera: (H, W, 3) uint8}`` of one scene state from several cameras."""
     renderer = FrameRenderer(model, height=height, width=width)
     try:
@@ -94,10 +98,8 @@ def render_views(
         renderer.close()
 
 
-def _demo_env(n_objects: int, seed: int):  # type: ignore[no-untyped-def]
-    from ocgp.sim.objects import ObjectSpec
-    from ocgp.sim.tabletop import TabletopPushEnv
-
+def _demo_physics(n_objects: int, seed: int) -> TabletopPhysics:
+    """A row of bottles (tipping, pushing, then random ones), the first pushed to a tilt."""
     xs = np.linspace(-0.12, 0.12, n_objects) if n_objects > 1 else np.zeros(max(n_objects, 0))
     rng = np.random.default_rng(seed)
     specs = []
@@ -109,12 +111,13 @@ def _demo_env(n_objects: int, seed: int):  # type: ignore[no-untyped-def]
             specs.append(ObjectSpec.pushing(x=float(x), y=y, name="pushing"))
         else:
             specs.append(ObjectSpec.random(rng, x=float(x), y=y, name=f"random{i}"))
-    env = TabletopPushEnv(objects=specs, seed=seed, obs_noise_std=0.0)
-    env.reset(options={"ee_xy": (-0.25, 0.06)})
+    scene = SceneConfig(objects=specs)
+    physics = TabletopPhysics(scene)
+    physics.reset(np.array([-0.25, 0.06]))
     # Push into the first (tipping) bottle so the frame shows a tilted one.
     for _ in range(5):
-        env.step(np.array([0.02, 0.0]))
-    return env
+        physics.move_ee(scene.workspace.clip(physics.ee_xy + np.array([0.02, 0.0])))
+    return physics
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -127,20 +130,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--width", type=int, default=640)
     args = parser.parse_args(argv)
 
-    env = _demo_env(args.objects, args.seed)
+    physics = _demo_physics(args.objects, args.seed)
     try:
-        frames = render_views(env.model, env.data, height=args.height, width=args.width)
+        frames = render_views(physics.model, physics.data, height=args.height, width=args.width)
     except RenderUnavailableError as exc:
         print(f"ocgp.sim.render: rendering unavailable, no frame written: {exc}", file=sys.stderr)
         return 0
-    finally:
-        env.close()
     import imageio.v3 as iio
 
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     iio.imwrite(out, np.concatenate([frames[c] for c in _CLI_VIEWS], axis=1))
-    angles = np.degrees(env.physics.tip_angles())
+    angles = np.degrees(physics.tip_angles())
     print(f"wrote {out} ({', '.join(_CLI_VIEWS)}); "
           f"tip angles (deg): {np.round(angles, 1).tolist()}")
     return 0

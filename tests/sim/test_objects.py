@@ -1,15 +1,17 @@
-"""ObjectSpec validation, presets and random draws; the MJCF built from them."""
+"""ObjectSpec: declarative validation with one-line errors, presets, random draws."""
 
 from __future__ import annotations
 
 import math
 
-import mujoco
+import dataclasses
+import pickle
+
 import numpy as np
 import pytest
 
 from ocgp.errors import InvalidInputError
-from ocgp.sim import RANDOM_RANGES, ObjectSpec, SceneConfig, Workspace, build_mjcf, build_model
+from ocgp.sim import RANDOM_RANGES, ObjectSpec
 from ocgp.sim.objects import random_objects
 
 
@@ -29,8 +31,43 @@ from ocgp.sim.objects import random_objects
 def test_invalid_fields_name_field_and_value(field: str, value: object, needle: str) -> None:
     with pytest.raises(InvalidInputError, match=needle) as err:
         ObjectSpec.tipping(**{field: value})
+    message = str(err.value)
+    assert message.startswith(f"ObjectSpec.{field} ") and "\n" not in message
     if isinstance(value, float) and math.isfinite(value):
-        assert repr(value) in str(err.value)
+        assert repr(value) in message
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"mass": -1.0}, "ObjectSpec.mass must be > 0; got -1.0"),
+        ({"friction": -0.1}, "ObjectSpec.friction must be >= 0; got -0.1"),
+        ({"x": float("inf")}, "ObjectSpec.x must be finite; got inf"),
+        ({"yaw": "north"}, "ObjectSpec.yaw must be a real number; got 'north'"),
+        ({"radius": True}, "ObjectSpec.radius must be a real number; got True"),
+        ({"name": ""}, "ObjectSpec.name must be a non-empty string; got ''"),
+        (
+            {"com_height": 0.3},
+            "ObjectSpec.com_height must lie inside the body, in (0, height=0.2); got 0.3",
+        ),
+    ],
+)
+def test_errors_read_as_one_line(kwargs: dict[str, object], message: str) -> None:
+    with pytest.raises(InvalidInputError) as err:
+        ObjectSpec(**kwargs)  # type: ignore[arg-type]
+    assert str(err.value) == message
+
+
+def test_positional_constructor_numpy_numbers_and_copies() -> None:
+    with pytest.raises(InvalidInputError, match="ObjectSpec.com_height must be > 0"):
+        ObjectSpec(0.03, 0.18, 0.25, np.int64(0))  # type: ignore[arg-type]
+    spec = ObjectSpec(0.03, 0.18, np.float32(0.25), 0.05, np.float64(0.5))  # type: ignore[arg-type]
+    assert type(spec.mass) is float and spec.mass == pytest.approx(0.25)
+    assert pickle.loads(pickle.dumps(spec)) == spec and hash(spec) == hash(spec.replace())
+    with pytest.raises(InvalidInputError, match="ObjectSpec.mass must be > 0"):
+        spec.replace(mass=0.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        spec.mass = 1.0  # type: ignore[misc]
 
 
 def test_unknown_override_is_named() -> None:
@@ -79,30 +116,3 @@ def test_random_objects_do_not_overlap() -> None:
     for i, a in enumerate(specs):
         for b in specs[:i]:
             assert math.hypot(a.x - b.x, a.y - b.y) >= a.radius + b.radius
-
-
-def test_mjcf_sets_mass_and_com_through_the_inertial_element() -> None:
-    spec = ObjectSpec.tipping(mass=0.7, com_height=0.05, x=0.1)
-    model = build_model([spec, ObjectSpec.pushing(x=-0.1)])
-    body = model.body("obj0")
-    assert model.body_mass[body.id] == pytest.approx(0.7)
-    assert model.body_ipos[body.id][2] == pytest.approx(0.05)
-    geom = model.geom("obj0_geom")
-    assert model.geom_friction[geom.id][0] == pytest.approx(spec.friction)
-    assert model.geom_friction[model.geom("table").id][0] == 0.0  # so the bottle's value rules
-    assert model.actuator_forcelimited.all()
-    # The EE's slide joints are limited to the workspace.
-    ws = SceneConfig().workspace
-    assert tuple(model.jnt_range[model.joint("ee_x").id]) == (ws.x_min, ws.x_max)
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    assert data.xpos[model.body("ee").id][2] == pytest.approx(SceneConfig().ee_height)
-    assert "<inertial" in build_mjcf([spec])
-
-
-def test_workspace_validation() -> None:
-    with pytest.raises(InvalidInputError, match="x_min < x_max"):
-        Workspace(0.3, -0.3, -0.2, 0.2)
-    with pytest.raises(InvalidInputError, match="workspace"):
-        Workspace.coerce((0.0, 1.0, 2.0))
-    assert Workspace.coerce((-0.3, 0.3, -0.2, 0.2)).as_tuple() == (-0.3, 0.3, -0.2, 0.2)

@@ -1,0 +1,456 @@
+"""The gymnasium environment: an end effector at a fixed height pushes bottles on a table.
+
+:class:`TabletopPushEnv` joins a :class:`~ocgp.sim.physics.TabletopPhysics` (MuJoCo, queries,
+quasi-static moves) and a :class:`~ocgp.sim.task.PushTask` (noise, falls) behind the gymnasium API:
+it declares the spaces, checks actions and reset options, seeds the noise, and offers the
+experiments' helpers (snapshots, placing objects and the end effector, frames).
+
+One step: the action ``(dx, dy)`` is checked (shape ``(2,)``, finite), scaled down to length
+``max_step`` and the target clipped to the workspace; the physics moves the end effector there and
+waits for rest (see :mod:`ocgp.sim.physics`); the task then reads the observation.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from typing import Any, Literal, TypedDict, Unpack
+
+import gymnasium
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import ArrayLike, NDArray
+
+from ocgp.errors import InvalidInputError, describe
+from ocgp.geometry import Workspace
+from ocgp.sim.collision import segment_distance
+from ocgp.sim.controller import MotionConfig
+from ocgp.sim.objects import ObjectSpec, random_objects
+from ocgp.sim.physics import StepResult, TabletopPhysics
+from ocgp.sim.scene import SceneConfig, check_in_workspace
+from ocgp.sim.task import PushTask, TaskConfig
+
+__all__ = ["OBS_POSITION_BOUND", "Overrides", "TabletopPushEnv", "TabletopState"]
+
+OBS_POSITION_BOUND = 10.0
+"""Bound (m) of object positions in the observation space (the table is a few decimetres)."""
+
+Obs = dict[str, NDArray[np.float64]]
+Info = dict[str, Any]
+
+
+class Overrides(TypedDict, total=False):
+    """Keywords of :class:`TabletopPushEnv` that replace a field of its scene, task or motion."""
+
+    workspace: Workspace | Sequence[float]
+    ee_start: ArrayLike | None
+    ee_height: float
+    ee_radius: float
+    ee_mass: float
+    ee_kp: float
+    ee_force_limit: float
+    ee_friction: float
+    table_margin: float
+    timestep: float
+    max_step: float
+    fall_angle: float
+    obs_noise_std: float
+    terminate_on_fall: bool
+    ee_speed: float
+    ee_free_speed: float
+    max_substeps: int
+    settle_lin_tol: float
+    settle_ang_tol: float
+    check_every: int
+
+
+def _split(overrides: dict[str, Any]) -> dict[type, dict[str, Any]]:
+    """The keyword overrides grouped by the config class that declares them."""
+    groups: dict[type, dict[str, Any]] = {SceneConfig: {}, TaskConfig: {}, MotionConfig: {}}
+    owner = {f.name: cls for cls in groups for f in fields(cls)}
+    owner.pop("objects")
+    for key, value in overrides.items():
+        if key not in owner:
+            raise InvalidInputError(
+                f"TabletopPushEnv got an unexpected keyword {key!r}; expected objects, seed, "
+                f"scene, task, motion, render_mode, render_size or one of {sorted(owner)}"
+            )
+        groups[owner[key]][key] = value
+    return groups
+
+
+@dataclass(frozen=True)
+class TabletopState:
+    """A snapshot of a :class:`TabletopPushEnv`, for :meth:`TabletopPushEnv.restore`."""
+
+    physics: NDArray[np.float64]
+    lying: NDArray[np.bool_]
+    fallen: NDArray[np.bool_]
+    rng_state: dict[str, Any]
+    steps: int
+
+
+class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
+    """An end effector at a fixed height pushes bottles on a table (gymnasium API).
+
+    Args:
+        scene: the bottles, workspace, end effector and physics settings (default
+            :class:`SceneConfig`: one tipping bottle at the origin).
+        seed: seeds the observation noise (and random bottles); the same seed, scene and actions
+            give bitwise-identical trajectories.
+        task: action limit, noise and falls (default :class:`TaskConfig`).
+        motion: end-effector speeds and the rest test (default :class:`MotionConfig`).
+        objects: replaces the scene's bottles: a sequence of :class:`ObjectSpec`, or an int ``n``
+            for ``n`` random non-overlapping bottles drawn from ``seed``.
+        render_mode: ``None`` or ``"rgb_array"`` (the oblique camera).
+        render_size: ``(height, width)`` of rendered frames.
+        **overrides: any field of :class:`SceneConfig`, :class:`TaskConfig` or
+            :class:`MotionConfig` by name (``workspace=``, ``max_step=``, ...), replacing the
+            one in ``scene``, ``task`` or ``motion``.
+
+    Observation (dict, float64): ``ee_pose (7,)``, ``object_poses (N, 7)``, ``tip_angles (N,)``
+    (noisy). ``info``: ``tip_angles_true (N,)``, ``fallen (N,)`` bool, ``contacts (N,)`` bool
+    (touching the end effector), ``object_contacts (N, N)`` bool, ``off_table (N,)`` bool,
+    ``ee_target (2,)``, ``substeps``, ``converged``, ``sim_time``, ``steps``.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        scene: SceneConfig | None = None,
+        seed: int | None = None,
+        *,
+        task: TaskConfig | None = None,
+        motion: MotionConfig | None = None,
+        objects: Sequence[ObjectSpec] | ObjectSpec | int | None = None,
+        render_mode: Literal["rgb_array"] | None = None,
+        render_size: tuple[int, int] = (480, 640),
+        **overrides: Unpack[Overrides],
+    ) -> None:
+        super().__init__()
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)):
+            raise InvalidInputError(f"seed must be an int or None; got {describe(seed)}")
+        for name, value, cls in (
+            ("scene", scene, SceneConfig),
+            ("task", task, TaskConfig),
+            ("motion", motion, MotionConfig),
+        ):
+            if value is not None and not isinstance(value, cls):
+                raise InvalidInputError(
+                    f"{name} must be a {cls.__name__} or None; got {describe(value)}"
+                )
+        groups = _split(dict(overrides))
+        scene_fields = groups[SceneConfig]
+        if isinstance(objects, int | np.integer) and not isinstance(objects, bool):
+            seq = np.random.SeedSequence(seed)
+            scene_fields["objects"] = random_objects(
+                np.random.default_rng(seq.spawn(1)[0]), int(objects)
+            )
+        elif objects is not None:
+            scene_fields["objects"] = objects
+        base = SceneConfig() if scene is None else scene
+        self.scene: SceneConfig = base.replace(**scene_fields) if scene_fields else base
+        base_task = TaskConfig() if task is None else task
+        self.task = PushTask(base_task.replace(**groups[TaskConfig]), len(self.scene.objects))
+        base_motion = MotionConfig() if motion is None else motion
+        self.motion: MotionConfig = base_motion.replace(**groups[MotionConfig])
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InvalidInputError(
+                f"render_mode={render_mode!r} is not supported; expected None or 'rgb_array'"
+            )
+        self.render_mode = render_mode
+        self.render_size = (int(render_size[0]), int(render_size[1]))
+        self.physics = TabletopPhysics(self.scene, self.motion)
+        self.ee_start = self.scene.start_xy
+        self.action_space = spaces.Box(
+            low=-self.max_step, high=self.max_step, shape=(2,), dtype=np.float64
+        )
+        self.observation_space = self._observation_space()
+        if seed is not None:
+            self._np_random, self._np_random_seed = gymnasium.utils.seeding.np_random(int(seed))
+        self._steps = 0
+        self._renderer: Any = None
+        self._last_result = StepResult(0, True)
+        self._ready = False
+
+    def _observation_space(self) -> spaces.Dict:
+        n, ws, z = self.n_objects, self.workspace, self.ee_height
+        # The joint limits are soft (MuJoCo constraints): allow a centimetre of give.
+        ee_low = np.array([ws.x_min - 0.01, ws.y_min - 0.01, z, -1.0, -1.0, -1.0, -1.0])
+        ee_high = np.array([ws.x_max + 0.01, ws.y_max + 0.01, z, 1.0, 1.0, 1.0, 1.0])
+        pose_low = np.tile([-OBS_POSITION_BOUND] * 3 + [-1.0] * 4, (n, 1))
+        return spaces.Dict(
+            {
+                "ee_pose": spaces.Box(ee_low, ee_high, dtype=np.float64),
+                "object_poses": spaces.Box(pose_low, -pose_low, dtype=np.float64),
+                "tip_angles": spaces.Box(-math.pi, 2.0 * math.pi, shape=(n,), dtype=np.float64),
+            }
+        )
+
+    # ------------------------------------------------------------------ the description
+    @property
+    def object_specs(self) -> tuple[ObjectSpec, ...]:
+        """The bottles, in environment order."""
+        return tuple(self.scene.objects)
+
+    @property
+    def n_objects(self) -> int:
+        """Number of bottles."""
+        return len(self.scene.objects)
+
+    @property
+    def workspace(self) -> Workspace:
+        """End-effector bounds."""
+        return self.scene.workspace
+
+    @property
+    def ee_height(self) -> float:
+        """Fixed end-effector height (m)."""
+        return self.scene.ee_height
+
+    @property
+    def max_step(self) -> float:
+        """Longest end-effector displacement (m) per step."""
+        return self.task.config.max_step
+
+    @property
+    def fall_angle(self) -> float:
+        """Tip angle (rad) past which an object counts as fallen."""
+        return self.task.config.fall_angle
+
+    @property
+    def obs_noise_std(self) -> float:
+        """Standard deviation (rad) of the noise on observed tip angles."""
+        return self.task.config.obs_noise_std
+
+    @property
+    def fallen(self) -> NDArray[np.bool_]:
+        """``(N,)`` bool: which objects have fallen since the last reset."""
+        return self.task.fallen.copy()
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The MuJoCo model (read it; do not edit it)."""
+        return self.physics.model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The MuJoCo data (read it; change it only through the environment)."""
+        return self.physics.data
+
+    # ------------------------------------------------------------------ checks
+    def _check_xy(self, value: ArrayLike, name: str) -> NDArray[np.float64]:
+        try:
+            xy = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(f"{name} must be (x, y); got {describe(value)}") from exc
+        if xy.shape != (2,):
+            raise InvalidInputError(f"{name} must have shape (2,) as (x, y); got shape {xy.shape}")
+        if not np.all(np.isfinite(xy)):
+            raise InvalidInputError(f"{name} must be finite; got {describe(xy)}")
+        return check_in_workspace(self.workspace, xy, name)
+
+    @staticmethod
+    def _check_action(action: ArrayLike) -> NDArray[np.float64]:
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(
+                f"action must be a (dx, dy) displacement in metres; got {describe(action)}"
+            ) from exc
+        if a.shape != (2,):
+            raise InvalidInputError(
+                f"action has shape {a.shape}; expected (2,) as (dx, dy) in metres: "
+                f"{describe(action)}"
+            )
+        if not np.all(np.isfinite(a)):
+            raise InvalidInputError(f"action must be finite; got {describe(a)}")
+        return a
+
+    @staticmethod
+    def _number(name: str, value: float) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+            raise InvalidInputError(f"{name} must be a number; got {describe(value)}")
+        out = float(value)
+        if not math.isfinite(out):
+            raise InvalidInputError(f"{name} must be finite; got {out!r}")
+        return out
+
+    # ------------------------------------------------------------------ gymnasium API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[
+        Obs, Info
+    ]:
+        """Objects back at their specs' placements, EE at ``options["ee_xy"]`` or ``ee_start``."""
+        options = {} if options is None else dict(options)
+        unknown = sorted(set(options) - {"ee_xy"})
+        if unknown:
+            raise InvalidInputError(
+                f"reset options has unknown key {unknown[0]!r}; expected only 'ee_xy'"
+            )
+        ee_xy = (
+            self._check_xy(options["ee_xy"], 'options["ee_xy"]')
+            if options.get("ee_xy") is not None
+            else self.ee_start
+        )
+        reach = self.scene.ee_radius
+        for i, spec in enumerate(self.object_specs):
+            gap = math.hypot(spec.x - ee_xy[0], spec.y - ee_xy[1])
+            if gap < spec.radius + reach:
+                raise InvalidInputError(
+                    f"ee_xy={tuple(float(v) for v in ee_xy)} puts the end effector inside "
+                    f"objects[{i}] at ({spec.x}, {spec.y}); keep it at least "
+                    f"{spec.radius + reach:.4f} m from the object's axis"
+                )
+        super().reset(seed=seed)
+        self.task.reset()
+        self._last_result = self.physics.reset(ee_xy)
+        self._steps = 0
+        self._ready = True
+        return self._observe()
+
+    def step(self, action: ArrayLike) -> tuple[Obs, float, bool, bool, Info]:
+        """Push the EE by ``action = (dx, dy)`` (m, clipped to ``max_step``) and wait for rest."""
+        a = self._check_action(action)
+        if not self._ready:
+            self.reset()
+        a = self.task.clip_action(a)
+        physics = self.physics
+        target = self.workspace.clip(physics.ee_xy + a)
+        self._last_result = physics.move_ee(target)
+        self._steps += 1
+        obs, info = self._observe()
+        return obs, 0.0, self.task.terminated, False, info
+
+    def _observe(self) -> tuple[Obs, Info]:
+        obs, info = self.task.observe(self.physics, self.np_random)
+        info.update(
+            ee_target=self.physics.ee_target,
+            substeps=self._last_result.substeps,
+            converged=self._last_result.converged,
+            sim_time=float(self.physics.data.time),
+            steps=self._steps,
+        )
+        return obs, info
+
+    # ------------------------------------------------------------------ experiment helpers
+    def state(self) -> TabletopState:
+        """A snapshot of the episode (physics, fallen flags, noise rng, step count)."""
+        if not self._ready:
+            self.reset()
+        return TabletopState(
+            physics=self.physics.get_state(),
+            lying=self.physics.lying.copy(),
+            fallen=self.task.fallen.copy(),
+            rng_state=dict(self.np_random.bit_generator.state),
+            steps=self._steps,
+        )
+
+    def restore(self, state: TabletopState) -> None:
+        """Return to a :meth:`state` snapshot; the continuation is bitwise identical."""
+        if not isinstance(state, TabletopState):
+            raise InvalidInputError(
+                f"state must be a TabletopState from env.state(); got {describe(state)}"
+            )
+        if state.fallen.shape != (self.n_objects,):
+            raise InvalidInputError(
+                f"state is for {state.fallen.shape[0]} objects; this environment has "
+                f"{self.n_objects}"
+            )
+        self.task.fallen = state.fallen.copy()
+        self.physics.set_lying(state.lying)
+        self.physics.set_state(state.physics)
+        self.np_random.bit_generator.state = state.rng_state
+        self._steps = state.steps
+        self._ready = True
+
+    def place_object(self, i: int, x: float, y: float, yaw: float = 0.0) -> tuple[Obs, Info]:
+        """Move object ``i`` upright and at rest to ``(x, y, yaw)``, let the scene settle.
+
+        Clears the object's ``fallen`` flag. Raises :class:`InvalidInputError` if the spot is off
+        the table or overlaps another standing object or the end effector. Returns a fresh
+        ``(observation, info)``.
+        """
+        n = self.n_objects
+        if isinstance(i, bool) or not isinstance(i, int | np.integer) or not 0 <= i < n:
+            raise InvalidInputError(
+                f"object index i must be an int in [0, {n}); got {describe(i)}"
+            )
+        x, y, yaw = self._number("x", x), self._number("y", y), self._number("yaw", yaw)
+        if not self._ready:
+            self.reset()
+        spec = self.object_specs[i]
+        table = self.scene.table
+        if not table.contains(np.array([x, y])):
+            raise InvalidInputError(
+                f"place_object({i}, x={x}, y={y}) is off the table {table.as_tuple()}"
+            )
+        base = np.array([x, y, 0.0])
+        top = np.array([x, y, spec.height])
+        bases, tops = self.physics.axes()
+        for j, other in enumerate(self.object_specs):
+            if j != i and segment_distance(base, top, bases[j], tops[j]) < (
+                spec.radius + other.radius
+            ):
+                raise InvalidInputError(
+                    f"place_object({i}, x={x}, y={y}) overlaps objects[{j}] at "
+                    f"({bases[j][0]:.4f}, {bases[j][1]:.4f})"
+                )
+        ee = self.physics.ee_pose()[:3]
+        if segment_distance(base, top, ee, ee) < spec.radius + self.scene.ee_radius:
+            raise InvalidInputError(
+                f"place_object({i}, x={x}, y={y}) overlaps the end effector at "
+                f"({ee[0]:.4f}, {ee[1]:.4f}); move it away first (place_ee)"
+            )
+        self.task.fallen[i] = False
+        self.physics.place(int(i), x, y, yaw)
+        self._last_result = self.physics.settle()
+        return self._observe()
+
+    def place_ee(self, x: float, y: float) -> tuple[Obs, Info]:
+        """Put the end effector at ``(x, y)`` directly (lifted over the objects), let it settle.
+
+        Raises :class:`InvalidInputError` if the spot is outside the workspace or would put the
+        end effector inside an object. Returns a fresh ``(observation, info)``.
+        """
+        xy = self._check_xy([self._number("x", x), self._number("y", y)], "place_ee (x, y)")
+        if not self._ready:
+            self.reset()
+        gaps = self.physics.clearance(xy)
+        if gaps.size and gaps.min() < 0.0:
+            i = int(np.argmin(gaps))
+            pose = self.physics.object_poses()[i]
+            raise InvalidInputError(
+                f"place_ee(x={xy[0]}, y={xy[1]}) puts the end effector inside objects[{i}] at "
+                f"({pose[0]:.4f}, {pose[1]:.4f}) (overlap {-gaps[i]:.4f} m)"
+            )
+        self._last_result = self.physics.teleport_ee(xy)
+        return self._observe()
+
+    # ------------------------------------------------------------------ rendering
+    def render(self) -> NDArray[np.uint8] | None:
+        """An RGB frame ``(H, W, 3)`` uint8 from the oblique camera when ``render_mode`` is set.
+
+        Raises :class:`ocgp.errors.RenderUnavailableError` when no OpenGL context can be made.
+        """
+        if self.render_mode is None:
+            return None
+        return self.render_camera("oblique")
+
+    def render_camera(self, camera: str = "oblique") -> NDArray[np.uint8]:
+        """An RGB frame from camera ``"top"``, ``"oblique"`` or ``"behind"`` (needs OpenGL)."""
+        from ocgp.sim.render import FrameRenderer
+
+        if self._renderer is None:
+            height, width = self.render_size
+            self._renderer = FrameRenderer(self.model, height=height, width=width)
+        frame: NDArray[np.uint8] = self._renderer.render(self.data, camera)
+        return frame
+
+    def close(self) -> None:
+        """Release the renderer, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
