@@ -1,8 +1,11 @@
-"""Every loader refuses a bad file with one line naming it and what is wrong, and nothing
-loads that would later predict NaN (issue 9): saved GPs (``OnlineGP.load``), model files
-(``load_model``, ``ocgp predict``), robot logs (``read_log`` CSV and NPZ, ``ocgp fit``).
-Also: hyperparameters out of range, and logs too large for the GP, refused before anything
-is allocated."""
+"""Robot logs and the commands that read files refuse a bad one with one line naming it and
+what is wrong (issue 9): robot logs (``read_log`` CSV and NPZ, ``ocgp fit``), model files with
+a log's metadata (``load_model_file``, ``ocgp predict``, ``ocgp report``); options out of
+range; logs too large for the GP, refused before anything is allocated.
+
+The loaders' own checks are tested where they live: the archive reader in
+tests/io/test_npz.py, saved GPs in tests/gp/test_saved.py, model files in
+tests/models/test_files.py."""
 
 from __future__ import annotations
 
@@ -10,7 +13,6 @@ import io
 import math
 import re
 import time
-import warnings
 import zipfile
 from pathlib import Path
 
@@ -18,13 +20,11 @@ import numpy as np
 import pytest
 
 from ocgp.cli import main
-from ocgp.errors import InvalidInputError, LogFormatError, NumericalError
+from ocgp.errors import InvalidInputError, LogFormatError
 from ocgp.geometry import pose_from_xy_yaw
-from ocgp.gp import RBF, ConstantMean, OnlineGP
 from ocgp.gp import fit as gp_fit
 from ocgp.gp import online as gp_online
-from ocgp.io import npz
-from ocgp.models import FullStateModel, GPDefaults, MultiObjectModel, load_model
+from ocgp.models import MultiObjectModel, load_model
 from ocgp.robotlog import (
     RobotLog,
     check_fit_size,
@@ -39,7 +39,7 @@ from ocgp.robotlog import (
 EE_Z = 0.12
 
 
-def make_log(T: int = 40) -> RobotLog:
+def bottle_log(T: int = 40) -> RobotLog:
     """The EE moves along x past a bottle at the origin; tip angles are small noise."""
     rng = np.random.default_rng(1)
     ee = pose_from_xy_yaw(np.linspace(-0.1, 0.02, T), 0.0, EE_Z)
@@ -70,18 +70,13 @@ def assert_one_line_error(code, stdout, stderr, path):
 # ---------------------------------------------------------------------------- good files
 @pytest.fixture(scope="module")
 def good(tmp_path_factory):
-    """A saved GP, a model file written by save_model (with metadata), and a log as CSV and
-    NPZ, all valid."""
+    """A model file written by save_model (with metadata), and a log as CSV and NPZ, all
+    valid."""
     root = tmp_path_factory.mktemp("good")
-    rng = np.random.default_rng(0)
-    gp = OnlineGP(RBF(lengthscale=[0.3, 0.7], variance=1.2), noise_variance=2e-3,
-                  prior_mean=ConstantMean(0.1))
-    gp.add(rng.uniform(-1, 1, (40, 2)), rng.normal(size=40))
-    gp.save(root / "gp.npz")
-    log = make_log()
+    log = bottle_log()
     model = fit_model(log)
     save_model(model, root / "model.npz", log)
-    return {"gp": root / "gp.npz", "model": root / "model.npz",
+    return {"model": root / "model.npz",
             "csv": write_log(log, root / "log.csv"), "npz": write_log(log, root / "log.npz")}
 
 
@@ -161,12 +156,6 @@ def gp_cases(p: str, n: int) -> dict:
     }
 
 
-GP_CASES = {
-    **gp_cases("", 40),
-    "wrong_version": (_set("format", np.array("ocgp.OnlineGP/2")),
-                      "format ocgp.OnlineGP/2 is newer than this ocgp reads (ocgp.OnlineGP/1); "
-                      "upgrade ocgp"),
-}
 MODEL_CASES = {
     **gp_cases("obj0/gp/", 102),  # 39 logged pairs + 63 boundary samples
     "wrong_version": (_set("format_version", np.array(2)),
@@ -223,83 +212,12 @@ def assert_refused(call, path, fragment, error=InvalidInputError, remedy=None):
 
 
 # ---------------------------------------------------------------------------- OnlineGP.load
-@pytest.mark.parametrize("case", [*BYTE_DAMAGE, *GP_CASES])
-def test_gp_load_refuses_a_bad_file(good, tmp_path, case):
-    path, fragment = damaged(good["gp"], tmp_path / "gp.npz", case, GP_CASES)
-    remedy = "; re-create it with OnlineGP.save" if case in ("truncated", "bit_flipped") else None
-    assert_refused(lambda: OnlineGP.load(path), path, fragment, remedy=remedy)
-
-
-def test_gp_load_refuses_a_factor_that_would_divide_by_almost_zero(good, tmp_path):
-    with np.load(good["gp"]) as npz:
-        arrays = {k: npz[k] for k in npz.files}
-    arrays["packed"][2] = 1e-300  # the second diagonal entry
-    np.savez_compressed(tmp_path / "gp.npz", **arrays)
-    assert_refused(lambda: OnlineGP.load(tmp_path / "gp.npz"), tmp_path / "gp.npz",
-                   "diagonal entry 1 is 1e-300, below sqrt(noise_variance)")
-
-
-def test_gp_load_refuses_another_prior_mean_than_the_one_saved(good):
-    assert_refused(lambda: OnlineGP.load(good["gp"], prior_mean=ConstantMean(0.5)),
-                   good["gp"], "array 'resid' is not y - prior_mean(X)")
-
-
-def test_gp_load_names_a_missing_file_and_an_empty_one(tmp_path):
-    assert_refused(lambda: OnlineGP.load(tmp_path / "none.npz"), tmp_path / "none.npz",
-                   "OnlineGP file")
-    (tmp_path / "empty.npz").write_bytes(b"")
-    assert_refused(lambda: OnlineGP.load(tmp_path / "empty.npz"), tmp_path / "empty.npz",
-                   "is empty")
-
-
-def test_an_array_too_large_is_refused_before_it_is_read(good, monkeypatch):
-    monkeypatch.setattr(npz, "MAX_ARRAY_BYTES", 1000)
-    assert_refused(lambda: OnlineGP.load(good["gp"]), good["gp"],
-                   "array 'packed' of shape (820,) would take 6.6 kB; ocgp reads at most "
-                   "1.0 kB per array")
 
 
 # ---------------------------------------------------------------------------- load_model
-@pytest.mark.parametrize("case", [*BYTE_DAMAGE, *MODEL_CASES])
-def test_load_model_refuses_a_bad_file(good, tmp_path, case):
-    path, fragment = damaged(good["model"], tmp_path / "model.npz", case, MODEL_CASES)
-    remedy = "; re-create it with ocgp fit" if case in ("truncated", "bit_flipped") else None
-    call = load_model_file if case == "bad_metadata" else load_model
-    assert_refused(lambda: call(path), path, fragment, remedy=remedy)
-
-
-def test_crc_failure_is_named_with_the_entry(good, tmp_path):
-    """The data intact but its recorded CRC-32 changed (in the central directory, which
-    zipfile checks against): the entry is named."""
-    raw = bytearray(good["model"].read_bytes())
-    name = b"obj0/gp/packed.npy"
-    entry = raw.find(name, raw.find(b"PK\x01\x02")) - 46  # its central directory record
-    assert raw[entry:entry + 4] == b"PK\x01\x02"
-    raw[entry + 16] ^= 0x01  # the CRC-32 field
-    (tmp_path / "crc.npz").write_bytes(bytes(raw))
-    assert_refused(lambda: load_model(tmp_path / "crc.npz"), tmp_path / "crc.npz",
-                   "is truncated or corrupt (CRC check failed in 'obj0/gp/packed.npy'); "
-                   "re-create it with ocgp fit")
-
-
-def test_load_model_refuses_a_gp_file_and_a_single_npy(good, tmp_path):
-    assert_refused(lambda: load_model(good["gp"]), good["gp"],
-                   "no array 'kind'; not an ocgp model file")
-    np.save(tmp_path / "one.npy", np.zeros(3))
-    (tmp_path / "one.npz").write_bytes((tmp_path / "one.npy").read_bytes())
-    assert_refused(lambda: load_model(tmp_path / "one.npz"), tmp_path / "one.npz",
-                   "is a single .npy array, not an ocgp model file")
-
-
-def test_full_state_model_with_a_mismatched_gp_is_refused(tmp_path):
-    model = FullStateModel(n_objects=2)
-    objs = np.stack([pose_from_xy_yaw(0.0, 0.0), pose_from_xy_yaw(0.3, 0.0)])
-    model.observe(pose_from_xy_yaw(0.1, 0.0, EE_Z), objs, [0.1, 0.0])
-    arrays = model.to_arrays()
-    arrays["n_objects"] = np.array(3)
-    np.savez_compressed(tmp_path / "fs.npz", **arrays)
-    assert_refused(lambda: load_model(tmp_path / "fs.npz"), tmp_path / "fs.npz",
-                   "gp has input_dim=6; expected 8")
+def test_load_model_file_refuses_bad_metadata(good, tmp_path):
+    path, fragment = damaged(good["model"], tmp_path / "model.npz", "bad_metadata", MODEL_CASES)
+    assert_refused(lambda: load_model_file(path), path, fragment)
 
 
 # ---------------------------------------------------------------------------- read_log NPZ
@@ -447,73 +365,6 @@ def test_fit_options_at_the_edges_of_their_ranges_fit(good, tmp_path, capsys):
     assert np.all(np.isfinite(gp.predict(np.zeros((3, 2)))[1]))
 
 
-@pytest.mark.parametrize(
-    ("make", "fragment"),
-    [
-        (lambda: GPDefaults(signal_std=1e300), "GPDefaults.signal_std=1e+300 is out of range"),
-        (lambda: GPDefaults(noise_std=float("nan")), "GPDefaults.noise_std=nan is out of range"),
-        (lambda: GPDefaults(lengthscale=1e-300), "GPDefaults.lengthscale=1e-300 is out of"),
-        (lambda: GPDefaults(signal_std="big"), "GPDefaults.signal_std must be a number"),
-        (lambda: RBF(variance=1e300), "variance=1e+300 is out of range; expected 1e-30 to"),
-        (lambda: RBF(lengthscale=[1.0, 1e-40]), "lengthscale=array"),
-        (lambda: RBF(variance_bounds=(1e-6, 1e300)), "variance bounds="),
-        (lambda: OnlineGP(RBF(), noise_variance=1e300), "noise_variance=1e+300 is out of"),
-        (lambda: OnlineGP(RBF(), noise_variance_bounds=(1e-8, np.inf)), "0 < low <= high"),
-    ],
-)
-def test_the_gp_layer_refuses_hyperparameters_whose_squares_overflow(make, fragment):
-    with pytest.raises(InvalidInputError) as info:
-        make()
-    assert fragment in str(info.value)
-
-
-@pytest.mark.parametrize(
-    ("make", "fragment"),
-    [
-        (lambda: MultiObjectModel.build(1, interaction_radius=np.inf),
-         "interaction_radius must be a finite number > 0 m or None; got inf"),
-        (lambda: MultiObjectModel.build(1, object_radii=np.nan), "object_radius must be a finite"),
-        (lambda: MultiObjectModel.build(1, beta=np.inf), "beta must be a finite number >= 0"),
-        (lambda: MultiObjectModel.build(1, update_radius=np.inf), "update_radius must be a"),
-        (lambda: MultiObjectModel.build(1, interaction_radius=0.1).initialise_boundary(
-            EE_Z, spacing=1e-9), "628,318,531 boundary samples (interaction radius 0.1 m, "
-                                 "spacing 1e-09 m) would take the GP over its limit"),
-    ],
-)
-def test_the_model_layer_refuses_numbers_that_would_become_inf_or_nan(make, fragment):
-    with pytest.raises(InvalidInputError) as info:
-        make()
-    assert fragment in str(info.value)
-
-
-def test_theta_out_of_range_is_refused_and_the_gp_is_kept():
-    gp = OnlineGP(RBF(), noise_variance=1e-2)
-    gp.add([[0.0, 0.0]], [0.5])
-    with pytest.raises(InvalidInputError, match="out of range"):
-        gp.kernel.theta = np.array([1000.0, 0.0])
-    with pytest.raises(InvalidInputError, match="noise_variance must be positive and finite; "
-                                                "got inf"):
-        gp.set_theta(np.array([0.0, 0.0, 1000.0]))
-    with pytest.raises(InvalidInputError, match=r"shape \(3,\)"):
-        gp.set_theta(np.array([0.0, np.nan, 0.0]))
-    assert np.all(np.isfinite(gp.predict([[0.1, 0.0]])[0]))
-
-
-def test_targets_so_large_the_factor_overflows_are_refused_whole():
-    gp = OnlineGP(RBF(), noise_variance=1e-4)
-    gp.add([[0.0, 0.0]], [0.5])
-    with pytest.raises(NumericalError, match="non-finite factor"):
-        gp.add([[1.0, 0.0], [1.001, 0.0]], [1e308, -1e308])
-    assert gp.n == 1
-    assert np.all(np.isfinite(gp.predict([[0.1, 0.0], [1.0, 0.0]])[1]))
-
-
-def test_make_gp_widens_the_fit_bounds_to_include_the_values_given():
-    gp = GPDefaults(lengthscale=2.0, signal_std=10.0, noise_std=1.0).make_gp(2)
-    assert gp.kernel.variance == pytest.approx(100.0) and gp.noise_variance == 1.0
-    assert gp.kernel.variance_bounds[1] >= 100.0 and gp.kernel.lengthscale_bounds[1] >= 2.0
-
-
 # ---------------------------------------------------------------------------- size limits
 def test_a_huge_log_fails_in_well_under_a_second_with_the_stride_to_use(good, tmp_path,
                                                                       capsys):
@@ -536,7 +387,7 @@ def test_a_huge_log_fails_in_well_under_a_second_with_the_stride_to_use(good, tm
 @pytest.mark.parametrize("suffix", [".csv", ".npz"])
 def test_the_stride_suggested_fits(tmp_path, capsys, monkeypatch, suffix):
     monkeypatch.setattr(gp_online, "MAX_POINTS", 100)
-    path = write_log(make_log(300), tmp_path / f"long{suffix}")
+    path = write_log(bottle_log(300), tmp_path / f"long{suffix}")
     assert peek_rows(path) == (300, True)
     code, stdout, stderr = run(["fit", path, "--out", tmp_path / "m.npz"], capsys)
     assert_one_line_error(code, stdout, stderr, path)
@@ -550,16 +401,12 @@ def test_the_stride_suggested_fits(tmp_path, capsys, monkeypatch, suffix):
 
 def test_fitting_hyperparameters_has_its_own_limit(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(gp_fit, "MAX_FIT_POINTS", 80)
-    path = write_log(make_log(100), tmp_path / "log.csv")
+    path = write_log(bottle_log(100), tmp_path / "log.csv")
     code, stdout, stderr = run(["fit", path, "--out", tmp_path / "m.npz",
                                 "--fit-hyperparameters", "--boundary-spacing", "none"], capsys)
     assert_one_line_error(code, stdout, stderr, path)
     assert ("up to 99 points (99 training pairs), over the limit of 80 points per GP for "
             "--fit-hyperparameters; use --stride 2 or leave out --fit-hyperparameters") in stderr
-    gp = OnlineGP(RBF(), noise_variance=1e-2)
-    gp.add(np.random.default_rng(0).uniform(-1, 1, (81, 2)), np.zeros(81))
-    with pytest.raises(InvalidInputError, match="fitting hyperparameters to 81 points is over"):
-        gp.fit_hyperparameters()
 
 
 def test_boundary_samples_alone_over_the_limit_name_the_spacing(good, tmp_path, capsys):
@@ -573,46 +420,15 @@ def test_boundary_samples_alone_over_the_limit_name_the_spacing(good, tmp_path, 
 
 def test_library_limits_apply_before_allocating(monkeypatch):
     monkeypatch.setattr(gp_online, "MAX_POINTS", 50)
-    gp = OnlineGP(RBF(), noise_variance=1e-2)
-    gp.add(np.zeros((30, 2)) + np.arange(30)[:, None], np.zeros(30))
-    with pytest.raises(InvalidInputError, match="adding 21 point.* would give 51, over its "
-                                                "limit of 50"):
-        gp.add(np.ones((21, 2)), np.zeros(21))
-    assert gp.n == 30
     with pytest.raises(InvalidInputError, match=r"use stride=2 or the bounded-cost GP"):
-        fit_model(make_log(60), boundary_spacing=None)
+        fit_model(bottle_log(60), boundary_spacing=None)
     with pytest.raises(InvalidInputError, match="stride must be an integer >= 1"):
         check_fit_size("log", 10, stride=0)
 
 
-def test_a_batch_larger_than_a_block_equals_the_same_points_added_in_pieces(rng,
-                                                                           monkeypatch):
-    monkeypatch.setattr(gp_online, "_ADD_BLOCK", 16)
-    X = rng.uniform(-1, 1, (100, 2))
-    y = np.sin(3 * X[:, 0])
-    whole = OnlineGP(RBF(lengthscale=0.5), noise_variance=1e-2)
-    whole.add(X, y)  # in 7 blocks
-    pieces = OnlineGP(RBF(lengthscale=0.5), noise_variance=1e-2)
-    pieces.add(X[:10], y[:10])
-    pieces.add(X[10:], y[10:])
-    Xs = rng.uniform(-1, 1, (20, 2))
-    for a, b in zip(whole.predict(Xs), pieces.predict(Xs), strict=True):
-        np.testing.assert_allclose(a, b, atol=1e-10)
-
-
 # ---------------------------------------------------------------------------- round trips
-def test_valid_files_still_load_and_predict_identically(good, tmp_path):
+def test_valid_files_still_load_and_predict_identically(good):
     rng = np.random.default_rng(3)
-    gp = OnlineGP.load(good["gp"])
-    Xs = rng.uniform(-1, 1, (30, 2))
-    gp.save(tmp_path / "again.npz")
-    for a, b in zip(gp.predict(Xs), OnlineGP.load(tmp_path / "again.npz").predict(Xs),
-                    strict=True):
-        np.testing.assert_array_equal(a, b)
-    empty = OnlineGP(RBF(), noise_variance=1e-2)
-    empty.save(tmp_path / "empty.npz")
-    assert OnlineGP.load(tmp_path / "empty.npz").n == 0
-
     log = read_log(good["csv"])
     model, meta = load_model_file(good["model"])
     assert isinstance(model, MultiObjectModel) and meta["object_names"] == ["bottle1"]
@@ -626,33 +442,12 @@ def test_valid_files_still_load_and_predict_identically(good, tmp_path):
         np.testing.assert_array_equal(back.table(), log.table())
 
 
-def test_files_from_before_format_versions_still_load(good, tmp_path):
-    """Model and log files written before ``format_version`` existed (no such arrays)."""
-    with np.load(good["model"]) as npz:
-        old = {k: npz[k] for k in npz.files if not k.endswith("format_version")}
-    assert "format_version" not in old and "obj0/format_version" not in old
-    np.savez_compressed(tmp_path / "old.npz", **old)
+def test_log_files_from_before_format_versions_still_load(good, tmp_path):
+    """Log files written before ``format_version`` existed (no such array)."""
     log = read_log(good["csv"])
-    robots = pose_from_xy_yaw(np.linspace(-0.1, 0.1, 9), 0.0, EE_Z)
-    for a, b in zip(load_model(tmp_path / "old.npz").predict(robots, log.object_poses[-1]),
-                    load_model(good["model"]).predict(robots, log.object_poses[-1]),
-                    strict=True):
-        np.testing.assert_array_equal(a, b)
     with np.load(good["npz"]) as npz:
         old = {k: npz[k] for k in npz.files if k != "format_version"}
     np.savez_compressed(tmp_path / "old_log.npz", **old)
     np.testing.assert_array_equal(read_log(tmp_path / "old_log.npz").table(), log.table())
 
 
-def test_a_gp_that_needed_jitter_round_trips(tmp_path):
-    gp = OnlineGP(RBF(lengthscale=1.0), noise_variance=1e-15, noise_variance_bounds=(1e-16, 1.0))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", gp_online.NumericalWarning)
-        for i in range(60):
-            gp.add(np.array([0.3, -0.2]) + 1e-12 * i, 1.0)
-    assert gp.jitter_events > 0
-    gp.save(tmp_path / "jitter.npz")
-    back = OnlineGP.load(tmp_path / "jitter.npz")
-    Xs = np.array([[0.3, -0.2], [0.0, 0.0]])
-    for a, b in zip(gp.predict(Xs), back.predict(Xs), strict=True):
-        np.testing.assert_array_equal(a, b)

@@ -1,4 +1,4 @@
-"""Property tests of the object-centric representation (paper Sec. IV)."""
+"""Property tests of poses, frame transforms and feature maps (paper Sec. IV)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis.extra.numpy import arrays
 from scipy.spatial.transform import Rotation
 
 from ocgp import InvalidPoseError, check_pose, features, from_object_frame, to_object_frame
-from ocgp.geometry import pose_from_xy_yaw, tip_angle, yaw_of
+from ocgp.geometry import pose_from_xy_yaw, rest_pose, tip_angle, yaw_of
 
 finite = st.floats(-5.0, 5.0, allow_nan=False)
 quat_component = st.floats(-1.0, 1.0, allow_nan=False)
@@ -81,6 +81,19 @@ def test_pose_feature_is_sign_invariant(pose):
     np.testing.assert_allclose(features(pose, "pose"), features(flipped, "pose"), atol=1e-12)
 
 
+def test_pose_feature_takes_scipys_canonical_sign_of_the_checked_quaternion():
+    """w >= 0; for w = 0 the first non-zero of x, y, z is positive; the values themselves are
+    those of check_pose (only their sign changes)."""
+    quats = np.array([[0.1, -0.2, 0.3, -0.9], [-0.6, 0.8, 0.0, 0.0], [0.0, -0.6, 0.8, 0.0],
+                      [0.0, 0.0, -1.0, 0.0], [0.5, 0.5, 0.5, 0.5]])
+    pose = np.concatenate([np.zeros((5, 3)), quats], axis=1)
+    checked = check_pose(pose)
+    feature = features(pose, "pose")[:, 3:]
+    np.testing.assert_array_equal(np.abs(feature), np.abs(checked[:, 3:]))
+    np.testing.assert_allclose(feature, Rotation.from_quat(quats).as_quat(canonical=True),
+                               atol=1e-15)
+
+
 @settings(max_examples=200, deadline=None)
 @given(poses(), poses(), st.floats(-np.pi, np.pi))
 def test_axisymmetric_invariant_to_rotation_about_object_axis(robot, obj, angle):
@@ -133,3 +146,18 @@ def test_tip_angle_and_yaw():
     pose = np.concatenate([[0, 0, 0], tilt])
     assert tip_angle(pose) == pytest.approx(0.3)
     assert yaw_of(pose_from_xy_yaw(0, 0, 0, 0.7)) == pytest.approx(0.7)
+
+
+def test_rest_frame_undoes_tilt_about_the_base_pivot():
+    upright = pose_from_xy_yaw(0.3, -0.1, 0.0, 1.1)
+    radius = 0.035
+    for direction, angle in [(0.0, 0.3), (2.0, 0.6), (-1.3, 0.05)]:
+        pivot = upright[:3] + radius * np.array([np.cos(direction), np.sin(direction), 0.0])
+        axis = np.cross([0.0, 0.0, 1.0], [np.cos(direction), np.sin(direction), 0.0])
+        tilt = Rotation.from_rotvec(axis * angle)
+        tipped = np.concatenate([pivot + tilt.apply(upright[:3] - pivot),
+                                 (tilt * Rotation.from_quat(upright[3:])).as_quat()])
+        assert tip_angle(tipped) == pytest.approx(angle)
+        rest = rest_pose(tipped, radius)
+        np.testing.assert_allclose(rest[:3], upright[:3], atol=1e-12)
+        assert abs(np.dot(rest[3:], upright[3:])) == pytest.approx(1.0, abs=1e-12)

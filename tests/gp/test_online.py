@@ -1,4 +1,5 @@
-"""The online GP against scikit-learn, against its own batch fit, and its numerical safeguards."""
+"""The online GP against scikit-learn, against its own batch fit, its numerical safeguards and
+its size limit."""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ from sklearn.gaussian_process.kernels import RBF as SkRBF
 from sklearn.gaussian_process.kernels import ConstantKernel
 
 from ocgp import RBF, ConstantMean, InvalidInputError, NumericalError, NumericalWarning, OnlineGP
-from ocgp.gp.factor import safe_cholesky
+from ocgp.gp import online as gp_online
+from ocgp.io import npz
 
 
 def sklearn_reference(X, y, lengthscale, variance, noise):
@@ -74,38 +76,6 @@ def test_mixed_batch_sizes_and_mean_only_path(rng):
     Xs = rng.uniform(-1, 1, (50, 3))
     np.testing.assert_allclose(gp.predict(Xs)[0], ref.predict(Xs), atol=1e-8, rtol=0)
     np.testing.assert_allclose(gp.predict_mean(Xs), ref.predict(Xs), atol=1e-8, rtol=0)
-
-
-def test_lml_gradient_matches_finite_differences(rng):
-    X, y = toy_data(rng, 40, 2)
-    gp = OnlineGP(RBF(lengthscale=[0.5, 0.8], variance=1.3), noise_variance=5e-3)
-    gp.add(X, y)
-    theta = gp.theta
-    value, grad = gp.log_marginal_likelihood(theta, eval_gradient=True)
-    assert value == pytest.approx(gp.log_marginal_likelihood(), abs=1e-9)
-    eps = 1e-6
-    for j in range(theta.size):
-        step = np.zeros_like(theta)
-        step[j] = eps
-        numeric = (gp.log_marginal_likelihood(theta + step)
-                   - gp.log_marginal_likelihood(theta - step)) / (2 * eps)
-        assert grad[j] == pytest.approx(numeric, rel=1e-5, abs=1e-6)
-
-
-def test_fit_hyperparameters_improves_lml_and_matches_sklearn_optimum(rng):
-    X, y = toy_data(rng, 60, 2)
-    gp = OnlineGP(RBF(lengthscale=2.0, variance=0.2), noise_variance=0.1)
-    gp.add(X, y)
-    before = gp.log_marginal_likelihood()
-    result = gp.fit_hyperparameters(n_restarts=2, rng=0)
-    after = gp.log_marginal_likelihood()
-    assert after > before
-    assert after == pytest.approx(result.log_marginal_likelihood, abs=1e-6)
-    # The factor was rebuilt: predictions agree with a fresh GP at the fitted hyperparameters.
-    fresh = OnlineGP(RBF(gp.kernel.lengthscale, gp.kernel.variance), gp.noise_variance)
-    fresh.add(X, y)
-    Xs = rng.uniform(-1, 1, (20, 2))
-    np.testing.assert_allclose(gp.predict(Xs)[0], fresh.predict(Xs)[0], atol=1e-8)
 
 
 def test_training_points_are_interpolated_and_std_is_sqrt_diag_cov(rng):
@@ -174,14 +144,6 @@ def test_near_duplicate_inputs_get_reported_jitter_not_a_crash():
     assert mean[0] == pytest.approx(1.0, abs=1e-3)
 
 
-def test_unrecoverable_failure_says_what_to_change(monkeypatch):
-    gp = OnlineGP(RBF(lengthscale=1.0), noise_variance=1e-3)
-    gp.add([0.0, 0.0], 0.0)
-    # A Schur complement that no admissible jitter can make positive definite.
-    with pytest.raises(NumericalError, match="raise noise_variance"):
-        safe_cholesky(np.array([[-1.0]]), 1, gp.kernel.variance, gp.noise_variance)
-
-
 def test_remove_and_refactor_equal_fresh_fit(rng):
     X, y = toy_data(rng, 30, 2)
     gp = OnlineGP(RBF(lengthscale=0.5), noise_variance=1e-2)
@@ -193,35 +155,6 @@ def test_remove_and_refactor_equal_fresh_fit(rng):
     np.testing.assert_allclose(gp.predict(Xs)[0], ref.predict(Xs), atol=1e-8)
     gp.refactor()
     np.testing.assert_allclose(gp.predict(Xs)[0], ref.predict(Xs), atol=1e-8)
-
-
-def test_save_load_round_trip(tmp_path, rng):
-    X, y = toy_data(rng, 50, 2)
-    gp = OnlineGP(RBF(lengthscale=[0.3, 0.7], variance=1.2), noise_variance=2e-3,
-                  prior_mean=ConstantMean(0.1))
-    gp.add(X, y)
-    path = tmp_path / "gp.npz"
-    gp.save(path)
-    loaded = OnlineGP.load(path)
-    Xs = rng.uniform(-1, 1, (40, 2))
-    for a, b in zip(gp.predict(Xs), loaded.predict(Xs), strict=True):
-        np.testing.assert_array_equal(a, b)
-    assert loaded.log_marginal_likelihood() == gp.log_marginal_likelihood()
-    loaded.add(X[0] + 0.01, 0.3)  # still updatable
-    gp.add(X[0] + 0.01, 0.3)
-    np.testing.assert_allclose(loaded.predict(Xs)[1], gp.predict(Xs)[1], atol=1e-12)
-    # No pickle anywhere in the file.
-    with np.load(path, allow_pickle=False) as data:
-        assert all(data[k].dtype != object for k in data)
-
-
-def test_custom_prior_mean_must_be_passed_to_load(tmp_path):
-    gp = OnlineGP(RBF(), noise_variance=1e-2, prior_mean=lambda Z: Z[:, 0])
-    gp.add([[0.0, 1.0]], [1.0])
-    gp.save(tmp_path / "gp.npz")
-    with pytest.raises(InvalidInputError, match="custom prior_mean"):
-        OnlineGP.load(tmp_path / "gp.npz")
-    OnlineGP.load(tmp_path / "gp.npz", prior_mean=lambda Z: Z[:, 0])
 
 
 @pytest.mark.parametrize(
@@ -246,9 +179,6 @@ def test_bad_input_errors_name_the_argument(call, fragment):
 @pytest.mark.parametrize(
     ("make", "fragment"),
     [
-        (lambda: RBF(lengthscale=-1.0), "lengthscale"),
-        (lambda: RBF(variance=0.0), "variance"),
-        (lambda: RBF(lengthscale=1e5), "outside its bounds"),
         (lambda: OnlineGP(RBF(), noise_variance=0.0), "noise_variance"),
         (lambda: OnlineGP(RBF(), noise_variance=1e-2, prior_mean=3.0), "prior_mean"),
         (lambda: OnlineGP(RBF(lengthscale=[1.0, 2.0]), noise_variance=1e-2, input_dim=3),
@@ -258,28 +188,6 @@ def test_bad_input_errors_name_the_argument(call, fragment):
 def test_bad_construction_is_rejected(make, fragment):
     with pytest.raises(InvalidInputError, match=fragment):
         make()
-
-
-def test_add_never_refactorises(rng, monkeypatch):
-    """Every Cholesky the update computes is of the new b x b block, never of the n x n one."""
-    import ocgp.gp.factor as online
-
-    sizes = []
-    real = online.cholesky
-
-    def spy(a, *args, **kwargs):
-        sizes.append(np.asarray(a).shape[0])
-        return real(a, *args, **kwargs)
-
-    monkeypatch.setattr(online, "cholesky", spy)
-    X, y = toy_data(rng, 120, 2)
-    gp = OnlineGP(RBF(lengthscale=0.4), noise_variance=1e-3)
-    gp.add(X[:100], y[:100])
-    sizes.clear()
-    for i in range(100, 110):
-        gp.add(X[i], y[i])
-    gp.add(X[110:], y[110:])
-    assert sizes == [1] * 10 + [10]
 
 
 def test_changed_hyperparameters_or_prior_never_leave_a_stale_factor(rng):
@@ -311,3 +219,56 @@ def test_empty_batch_is_a_no_op(rng):
     gp.add(X, y)
     gp.add(np.zeros((0, 2)), np.zeros(0))
     assert gp.n == 5
+
+
+def test_theta_out_of_range_is_refused_and_the_gp_is_kept():
+    gp = OnlineGP(RBF(), noise_variance=1e-2)
+    gp.add([[0.0, 0.0]], [0.5])
+    with pytest.raises(InvalidInputError, match="out of range"):
+        gp.kernel.theta = np.array([1000.0, 0.0])
+    with pytest.raises(InvalidInputError, match="noise_variance must be positive and finite; "
+                                                "got inf"):
+        gp.set_theta(np.array([0.0, 0.0, 1000.0]))
+    with pytest.raises(InvalidInputError, match=r"shape \(3,\)"):
+        gp.set_theta(np.array([0.0, np.nan, 0.0]))
+    assert np.all(np.isfinite(gp.predict([[0.1, 0.0]])[0]))
+
+
+def test_targets_so_large_the_factor_overflows_are_refused_whole():
+    gp = OnlineGP(RBF(), noise_variance=1e-4)
+    gp.add([[0.0, 0.0]], [0.5])
+    with pytest.raises(NumericalError, match="non-finite factor"):
+        gp.add([[1.0, 0.0], [1.001, 0.0]], [1e308, -1e308])
+    assert gp.n == 1
+    assert np.all(np.isfinite(gp.predict([[0.1, 0.0], [1.0, 0.0]])[1]))
+
+
+def test_the_size_limit_applies_before_allocating(monkeypatch):
+    monkeypatch.setattr(gp_online, "MAX_POINTS", 50)
+    gp = OnlineGP(RBF(), noise_variance=1e-2)
+    gp.add(np.zeros((30, 2)) + np.arange(30)[:, None], np.zeros(30))
+    with pytest.raises(InvalidInputError, match="adding 21 point.* would give 51, over its "
+                                                "limit of 50"):
+        gp.add(np.ones((21, 2)), np.zeros(21))
+    assert gp.n == 30
+
+
+def test_the_reader_reads_the_factor_of_the_largest_gp():
+    """ocgp.io.npz cannot import the GP; its limit must still fit a GP of MAX_POINTS."""
+    assert npz.MAX_ARRAY_BYTES == 8 * gp_online.MAX_POINTS * (gp_online.MAX_POINTS + 1) // 2
+    assert npz._LARGEST_GP == gp_online.MAX_POINTS
+
+
+def test_a_batch_larger_than_a_block_equals_the_same_points_added_in_pieces(rng,
+                                                                           monkeypatch):
+    monkeypatch.setattr(gp_online, "_ADD_BLOCK", 16)
+    X = rng.uniform(-1, 1, (100, 2))
+    y = np.sin(3 * X[:, 0])
+    whole = OnlineGP(RBF(lengthscale=0.5), noise_variance=1e-2)
+    whole.add(X, y)  # in 7 blocks
+    pieces = OnlineGP(RBF(lengthscale=0.5), noise_variance=1e-2)
+    pieces.add(X[:10], y[:10])
+    pieces.add(X[10:], y[10:])
+    Xs = rng.uniform(-1, 1, (20, 2))
+    for a, b in zip(whole.predict(Xs), pieces.predict(Xs), strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-10)
