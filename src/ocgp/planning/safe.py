@@ -64,7 +64,9 @@ from ocgp.planning.regions import GoalRegion, check_xy
 from ocgp.planning.router import Route, SafeRouter
 from ocgp.planning.safeset import Expander, safe_set
 
-__all__ = ["GridMaps", "SafePlanner", "SafePlannerConfig"]
+# SafePlannerConfig lives in ocgp.planning.config; it is exported here too because callers
+# outside this package import it from this module (tests/cli/test_errors.py).
+__all__ = ["SafePlanner", "SafePlannerConfig"]
 
 
 @dataclass
@@ -210,29 +212,30 @@ class SafePlanner:
         cautious = tips is not None and bool(np.max(tips, initial=-np.inf) > self._caution)
         info: dict[str, Any] = {"upper_at_ee_deg": math.degrees(scan.upper_at_ee),
                                 "cautious": cautious}
-        search = self._router.route(ctx.ee, scan.mean, scan.std, scan.safe, scan.starts,
-                                    scan.start_len, ctx.query.upper, self._step)
-        info["lazy_rounds"] = search.rounds
-        ctx.common["n_reachable"] = int(search.reach.sum())
-        if search.patience_out:
+        route = self._router.route(ctx.ee, scan.mean, scan.std, scan.safe, scan.starts,
+                                   scan.start_len, ctx.query.upper, self._step)
+        info["lazy_rounds"] = route.rounds
+        ctx.common["n_reachable"] = int(route.reach.sum())
+        if route.patience_out:
             return self._finish(
                 ctx,
                 ctx.ee,
                 "stuck",
                 reason=f"no progress toward the goal in {cfg.patience_steps} decisions "
-                f"(patience_steps); the safe set stays {search.frontier:.3f} m from it",
+                f"(patience_steps); the safe set stays {route.frontier:.3f} m from it",
                 info=info,
             )
-        if search.choice is None:
-            return self._exploit(ctx, search, cautious, info)
-        if isinstance(search.choice, str):
-            return self._finish(ctx, ctx.ee, "stuck", reason=search.choice, info=info)
-        return self._explore(ctx, scan, search, search.choice, cautious, info)
+        if route.choice is None:
+            return self._exploit(ctx, route, cautious, info)
+        if isinstance(route.choice, str):
+            return self._finish(ctx, ctx.ee, "stuck", reason=route.choice, info=info)
+        return self._explore(ctx, scan, route, route.choice, cautious, info)
 
     def _begin(
         self, ee_xy: ArrayLike, object_poses: ArrayLike, last_tip_angles: ArrayLike | None
     ) -> _Context:
         """Validate the inputs, count the step and extend the path history."""
+        t0 = time.perf_counter()
         raw = check_xy(ee_xy, "ee_xy")
         objs = check_object_poses(object_poses)
         tips = check_tip_angles(last_tip_angles, len(objs))
@@ -240,8 +243,7 @@ class SafePlanner:
         self._step += 1
         if not self._history or np.linalg.norm(self._history[-1] - ee) > 1e-9:
             self._history.append(ee.copy())
-        return _Context(raw, ee, self._query(objs), tips, time.perf_counter(),
-                        {"step": self._step})
+        return _Context(raw, ee, self._query(objs), tips, t0, {"step": self._step})
 
     def _finish(self, ctx: _Context, target: FloatArray, mode: str, **kw: Any) -> Decision:
         """The :class:`Decision` with the fields every outcome reports."""
@@ -329,12 +331,12 @@ class SafePlanner:
         )
 
     def _exploit(
-        self, ctx: _Context, search: Route, cautious: bool, info: dict[str, Any]
+        self, ctx: _Context, route: Route, cautious: bool, info: dict[str, Any]
     ) -> Decision:
         """Step along the safe path to the goal cell, ending inside the goal."""
         points, ee = self.grid.points, ctx.ee
-        inner = self.goal.inner_point(points[search.goal_cell], self._goal_depth)
-        poly = np.vstack([ee, points[search.cells], inner])
+        inner = self.goal.inner_point(points[route.goal_cell], self._goal_depth)
+        poly = np.vstack([ee, points[route.cells], inner])
         target, seg_u = advance(ctx.query.predict, ee, poly, self.config, self.workspace, cautious)
         if target is None:
             return self._stall_or(
@@ -350,7 +352,7 @@ class SafePlanner:
         self,
         ctx: _Context,
         scan: _Scan,
-        search: Route,
+        route: Route,
         expander: Expander,
         cautious: bool,
         info: dict[str, Any],
@@ -358,7 +360,7 @@ class SafePlanner:
         """Walk to the expander on the reachable safe set's frontier and probe beyond it."""
         points, ee = self.grid.points, ctx.ee
         x, z = expander.cell, expander.frontier
-        poly = np.vstack([ee, points[search.cells], points[z]])
+        poly = np.vstack([ee, points[route.cells], points[z]])
         probes = self._router.count_probe(x, ee)
         info.update(
             score=expander.score,
