@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from ocgp.sim import ObjectSpec, TabletopPushEnv
+from ocgp.sim import ObjectSpec, SceneConfig, TabletopPushEnv
 
 
 def _scene(n_objects: int) -> list[ObjectSpec]:
@@ -41,8 +41,8 @@ def _sweep_actions(n_steps: int, step: float, rng: np.random.Generator) -> np.nd
 
 
 def bench(n_objects: int, n_steps: int, timestep: float | None) -> dict[str, float]:
-    kwargs = {} if timestep is None else {"timestep": timestep}
-    env = TabletopPushEnv(objects=_scene(n_objects), seed=0, **kwargs)
+    scene = SceneConfig(objects=_scene(n_objects))
+    env = TabletopPushEnv(scene if timestep is None else scene.replace(timestep=timestep), seed=0)
     rng = np.random.default_rng(0)
     actions = _sweep_actions(n_steps, 0.02, rng)
     times = np.empty(n_steps)

@@ -10,7 +10,8 @@
 * :mod:`ocgp.sim.physics`: :class:`TabletopPhysics`: poses, contacts, tip angles, quasi-static
   moves.
 * :mod:`ocgp.sim.task`: :class:`TaskConfig` and :class:`PushTask`: action limit, noise, falls.
-* :mod:`ocgp.sim.env`: :class:`TabletopPushEnv`, the gymnasium environment on physics and task.
+* :mod:`ocgp.sim.env`: :class:`TabletopPushEnv`, the gymnasium environment on physics and task;
+  :mod:`ocgp.sim.keywords` maps its keyword form onto the three descriptions.
 * :mod:`ocgp.sim.render`: offscreen frames from a model and its data (needs OpenGL when called).
 * :mod:`ocgp.sim.validation`: pydantic checks with one-line errors, shared by the descriptions.
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
-from typing import Any, Literal, TypedDict, Unpack
+from dataclasses import dataclass
+from typing import Any, Literal, Unpack
 
 import gymnasium
 import mujoco
@@ -27,58 +27,19 @@ from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry import Workspace
 from ocgp.sim.collision import segment_distance
 from ocgp.sim.controller import MotionConfig
-from ocgp.sim.objects import ObjectSpec, random_objects
+from ocgp.sim.keywords import Overrides, resolve
+from ocgp.sim.objects import ObjectSpec
 from ocgp.sim.physics import StepResult, TabletopPhysics
 from ocgp.sim.scene import SceneConfig, check_in_workspace
 from ocgp.sim.task import PushTask, TaskConfig
 
-__all__ = ["OBS_POSITION_BOUND", "Overrides", "TabletopPushEnv", "TabletopState"]
+__all__ = ["OBS_POSITION_BOUND", "TabletopPushEnv", "TabletopState"]
 
 OBS_POSITION_BOUND = 10.0
 """Bound (m) of object positions in the observation space (the table is a few decimetres)."""
 
 Obs = dict[str, NDArray[np.float64]]
 Info = dict[str, Any]
-
-
-class Overrides(TypedDict, total=False):
-    """Keywords of :class:`TabletopPushEnv` that replace a field of its scene, task or motion."""
-
-    workspace: Workspace | Sequence[float]
-    ee_start: ArrayLike | None
-    ee_height: float
-    ee_radius: float
-    ee_mass: float
-    ee_kp: float
-    ee_force_limit: float
-    ee_friction: float
-    table_margin: float
-    timestep: float
-    max_step: float
-    fall_angle: float
-    obs_noise_std: float
-    terminate_on_fall: bool
-    ee_speed: float
-    ee_free_speed: float
-    max_substeps: int
-    settle_lin_tol: float
-    settle_ang_tol: float
-    check_every: int
-
-
-def _split(overrides: dict[str, Any]) -> dict[type, dict[str, Any]]:
-    """The keyword overrides grouped by the config class that declares them."""
-    groups: dict[type, dict[str, Any]] = {SceneConfig: {}, TaskConfig: {}, MotionConfig: {}}
-    owner = {f.name: cls for cls in groups for f in fields(cls)}
-    owner.pop("objects")
-    for key, value in overrides.items():
-        if key not in owner:
-            raise InvalidInputError(
-                f"TabletopPushEnv got an unexpected keyword {key!r}; expected objects, seed, "
-                f"scene, task, motion, render_mode, render_size or one of {sorted(owner)}"
-            )
-        groups[owner[key]][key] = value
-    return groups
 
 
 @dataclass(frozen=True)
@@ -133,30 +94,10 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         super().__init__()
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)):
             raise InvalidInputError(f"seed must be an int or None; got {describe(seed)}")
-        for name, value, cls in (
-            ("scene", scene, SceneConfig),
-            ("task", task, TaskConfig),
-            ("motion", motion, MotionConfig),
-        ):
-            if value is not None and not isinstance(value, cls):
-                raise InvalidInputError(
-                    f"{name} must be a {cls.__name__} or None; got {describe(value)}"
-                )
-        groups = _split(dict(overrides))
-        scene_fields = groups[SceneConfig]
-        if isinstance(objects, int | np.integer) and not isinstance(objects, bool):
-            seq = np.random.SeedSequence(seed)
-            scene_fields["objects"] = random_objects(
-                np.random.default_rng(seq.spawn(1)[0]), int(objects)
-            )
-        elif objects is not None:
-            scene_fields["objects"] = objects
-        base = SceneConfig() if scene is None else scene
-        self.scene: SceneConfig = base.replace(**scene_fields) if scene_fields else base
-        base_task = TaskConfig() if task is None else task
-        self.task = PushTask(base_task.replace(**groups[TaskConfig]), len(self.scene.objects))
-        base_motion = MotionConfig() if motion is None else motion
-        self.motion: MotionConfig = base_motion.replace(**groups[MotionConfig])
+        self.scene, task_config, self.motion = resolve(
+            scene, task, motion, objects, seed, dict(overrides)
+        )
+        self.task = PushTask(task_config, len(self.scene.objects))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise InvalidInputError(
                 f"render_mode={render_mode!r} is not supported; expected None or 'rgb_array'"

@@ -67,7 +67,9 @@ class TabletopPhysics:
         motion: the end-effector speeds and the rest test (default :class:`MotionConfig`).
     """
 
-    def __init__(self, scene: SceneConfig | None = None, motion: MotionConfig | None = None):
+    def __init__(
+        self, scene: SceneConfig | None = None, motion: MotionConfig | None = None
+    ) -> None:
         self.scene = SceneConfig() if scene is None else scene
         self.motion = MotionConfig() if motion is None else motion
         self.model = build_model(self.scene)

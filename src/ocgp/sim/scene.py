@@ -14,7 +14,7 @@ from collections.abc import Iterable, Sequence
 from typing import Annotated, Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from pydantic import BeforeValidator, PlainValidator, model_validator
 from pydantic.dataclasses import dataclass
 
@@ -50,8 +50,9 @@ def _objects(value: object) -> object:
     )
 
 
-def _workspace(value: object) -> Workspace:
-    return Workspace.coerce(value, "SceneConfig.workspace")  # type: ignore[arg-type]
+def _workspace(value: Workspace | ArrayLike) -> Workspace:
+    """A :class:`Workspace` from itself or ``(x_min, x_max, y_min, y_max)``."""
+    return Workspace.coerce(value, "SceneConfig.workspace")
 
 
 Objects = Annotated[Sequence[ObjectSpec], BeforeValidator(_objects)]
