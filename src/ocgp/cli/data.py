@@ -27,7 +27,8 @@ from ocgp.cli.parser import OneLineParser
 __all__ = ["register"]
 
 
-def register(sub: Any, formatter_class: type[argparse.HelpFormatter]) -> None:
+def register(sub: argparse._SubParsersAction[Any],
+             formatter_class: type[argparse.HelpFormatter]) -> None:
     """Add ``fit``, ``predict`` and ``report`` to the ``ocgp`` sub-command parsers ``sub``."""
     for add in (fit.add_parser, predict.add_parser, report.add_parser):
         before = set(sub.choices)

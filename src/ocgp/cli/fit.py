@@ -123,7 +123,7 @@ def _hyper(gp: OnlineGP, unit_scale: float) -> tuple[str, float, float]:
     return ls, math.sqrt(gp.kernel.variance) * unit_scale, math.sqrt(gp.noise_variance) * unit_scale
 
 
-def add_parser(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
+def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpFormatter]) -> None:
     """Add ``fit`` to the sub-command parsers ``sub``."""
     from ocgp.geometry import FEATURE_DIMS
     from ocgp.gp.fit import MAX_FIT_POINTS

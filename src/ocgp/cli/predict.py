@@ -110,7 +110,7 @@ def _json_rows(robots: np.ndarray, pred: ScenePrediction, sigma: np.ndarray,
     return rows
 
 
-def add_parser(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
+def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpFormatter]) -> None:
     """Add ``predict`` to the sub-command parsers ``sub``."""
     p = sub.add_parser(
         "predict", help="print the mean and sigma a model predicts at end-effector poses",

@@ -62,7 +62,7 @@ def _report_of_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_parser(sub: Any, fmt: type[argparse.HelpFormatter]) -> None:
+def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpFormatter]) -> None:
     """Add ``report`` to the sub-command parsers ``sub``."""
     p = sub.add_parser(
         "report", help="a model's worst-case maps and report, or a run directory's report",
