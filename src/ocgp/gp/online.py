@@ -39,8 +39,6 @@ from ocgp.gp.kernels import RBF
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
 from ocgp.gp.saved import FORMAT_VERSION, SavedGP, check_factor, read_saved
-from ocgp.io.npz import Record as Record  # re-exported for old callers; use ocgp.io.npz
-from ocgp.io.npz import npz_shapes as npz_shapes
 from ocgp.io.npz import read_npz, write_npz
 
 __all__ = [
