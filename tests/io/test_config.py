@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import textwrap
 import tomllib
 from pathlib import Path
 from typing import Literal, Self
@@ -11,6 +12,7 @@ from typing import Literal, Self
 import pytest
 from pydantic import model_validator
 
+import ocgp.io.config
 from ocgp.errors import ConfigError
 from ocgp.io.config import (
     INT_LIMIT,
@@ -162,8 +164,9 @@ def test_direct_construction_errors_are_one_config_error_line() -> None:
     with pytest.raises(ConfigError) as info:
         PlannerCfg(beta=-1)
     assert str(info.value) == "PlannerCfg: key 'beta' = -1 is out of range (expected >= 0)"
-    with pytest.raises(ValueError, match=r"^Frozen: \[\] |Frozen.beta must be > 0; got -1.0$"):
+    with pytest.raises(ValueError) as error:  # a ConfigError is a ValueError
         Frozen(beta=-1)
+    assert str(error.value) == "Frozen: Frozen.beta must be > 0; got -1.0"
     with pytest.raises(ConfigError, match="^PlannerCfg: unknown key 'bta'"):
         PlannerCfg(bta=1)  # type: ignore[call-arg]
     with pytest.raises(ConfigError, match="^ExpCfg: key 'seed' = 1.5 has the wrong type"):
@@ -479,8 +482,7 @@ def test_config_help_rows() -> None:
     assert rows["seed"] == (0, "", "random seed (>= 0)")
     assert rows["planner.beta"] == (2.0, "", "confidence scale (>= 0)")
     assert rows["planner.threshold_deg"] == (20.0, "deg", "(> 0, < 90)")
-    assert rows["planner.kind"][2] == 'one of "safe", "straight"' or "one of" in rows[
-        "planner.kind"][2]
+    assert rows["planner.kind"] == ("safe", "", '(one of "safe", "straight")')
     assert rows["planner.goal"] == ([0.5, 0.2], "", "where to go (m)")
     assert rows["planner.weights"] == ([1.0, 2.0], "", "(>= 0)")
     assert rows["objects.1.mass"] == (0.2, "kg", "object mass (> 0)")
@@ -509,3 +511,16 @@ def test_configs_pickle_for_worker_processes() -> None:
     cfg = load_config(ExpCfg, overrides=["planner.beta=3", "objects.0.shape=box"])
     assert pickle.loads(pickle.dumps(cfg)) == cfg
     assert pickle.loads(pickle.dumps(Frozen(beta=4.0))) == Frozen(beta=4.0)
+
+
+def test_the_documented_example_runs(tmp_path: Path) -> None:
+    doc = ocgp.io.config.__doc__ or ""
+    code = doc.split("::\n", 1)[1].split("\nField types", 1)[0]
+    write(tmp_path, "seed = 1\n[planner]\nkind = \"straight\"\n", "exp.toml")
+    namespace: dict[str, object] = {}
+    exec(compile(textwrap.dedent(code), "example", "exec", dont_inherit=True), namespace)
+    cfg = namespace["cfg"]
+    assert (cfg.seed, cfg.planner.beta, cfg.planner.kind) == (3, 2.5, "straight")  # type: ignore[attr-defined]
+    with pytest.raises(ConfigError, match=r"^exp.toml \(with --set overrides\): \[planner\] "):
+        load_config(namespace["PlanningConfig"], Path("exp.toml"),  # type: ignore[arg-type]
+                    ["planner.horizon=3"])

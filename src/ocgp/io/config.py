@@ -6,8 +6,11 @@ from the defaults, then a TOML file, then ``--set key=value`` items, and pydanti
 value; :func:`dump_config` writes the resolved instance back so that ``--config`` of the file
 reproduces it::
 
+    from typing import Literal, Self
+
     from pydantic import model_validator
-    from ocgp.io.config import config_class, setting
+
+    from ocgp.io.config import config_class, load_config, setting
 
     @config_class(frozen=True)
     class PlannerConfig:

@@ -6,9 +6,10 @@ be a number: this walk over the raw data and the field types turns ``"none"`` in
 ``--set`` text back into a string for ``str`` and ``Literal`` fields (``--set name=007``),
 an enum member's name into its value, and refuses what pydantic's lax mode would take but a
 user never means (``true`` or ``"3"`` as a number, ``1`` as a boolean). Numbers are checked
-against their bounds as written, first (``1e300`` for an ``int`` field of at most 1000 is out
-of range, not a huge integer); numbers no bound limits must still fit 64 bits (integers) or
-a float. Everything else (types, bounds, unknown and missing keys, a class's own checks) is
+against their bounds as written (``1e300`` for an ``int`` field of at most 1000 is out of
+range, not a huge integer), and those no bound limits must still fit 64 bits (integers) or a
+float. Each section refuses an unknown key before it looks at its values, so that the
+nearest-key hint comes first. Types, bounds, missing keys and a class's own checks are then
 pydantic's.
 """
 
@@ -49,8 +50,7 @@ _TESTS = {">=": lambda v, b: v >= b, ">": lambda v, b: v > b,
 
 def prepare(cls: type, data: Any, sources: Sources) -> Any:
     """``data`` (raw, TOML-shaped) for config class ``cls``, spellings turned into values;
-    raises :class:`~ocgp.errors.ConfigError` for what must not reach pydantic. As before
-    pydantic, each section refuses an unknown key before it looks at its values."""
+    raises :class:`~ocgp.errors.ConfigError` for what must not reach pydantic."""
     return _Walk(cls, sources).section(cls, data, "")
 
 

@@ -45,7 +45,6 @@ _TABLE_ERRORS = {"dataclass_type", "dataclass_exact_type", "dataclass_args_type"
 _UNKNOWN_ERRORS = {"unexpected_keyword_argument", "extra_forbidden"}
 
 
-
 class _Place:
     """Where a pydantic error ``loc`` points: the dotted key as far as it names real keys,
     the annotation there, the bounds that apply, and the list/tuple field an item is of."""
@@ -148,15 +147,14 @@ def _one(err: ErrorDetails, root: type, data: Any, sources: Sources) -> ConfigEr
         return not_a_table(sources, key, value, place.base)
     if kind in ("value_error", "assertion_error"):
         cause = ctx.get("error")
-        message = str(cause) if cause is not None else err["msg"]
+        message = " ".join(str(cause if cause is not None else err["msg"]).split())  # one line
         if is_config_class(place.base) and not place.rest:
             return invalid_section(sources, key, message)
         return sources.error(key, f"key '{key}' = {fmt(value)}: {message}")
     if kind.endswith(("_type", "_parsing", "_parsing_size")) or kind == "int_from_float":
         return wrong_type(sources, key, value, place.base)
     shown = "" if isinstance(value, ArgsKwargs) else f" = {fmt(value)}"
-    first_line = err["msg"].splitlines()[0] if err["msg"] else kind
-    return sources.error(key, f"key '{key}'{shown}: {first_line}")
+    return sources.error(key, f"key '{key}'{shown}: {' '.join(err['msg'].split()) or kind}")
 
 
 def construction_error(cls: type, exc: ValidationError) -> ConfigError:
