@@ -1,0 +1,92 @@
+"""Every command the README shows is run here: its Python blocks as written, its ``ocgp``
+commands parsed (each must be a valid command line today) and the cheap ones run for real.
+
+``make demo`` and ``make test`` are the CI itself; the sweeps over 20 seeds are run at a small
+size by tests/experiments/test_run_integrity.py with the same flags.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import shlex
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ocgp.cli import build_parser, main
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def _blocks(language: str) -> list[str]:
+    return re.findall(rf"```{language}\n(.*?)```", README.read_text(encoding="utf-8"), re.S)
+
+
+def _commands() -> list[list[str]]:
+    """The ``ocgp`` command lines of the README's bash blocks, comments cut."""
+    out = []
+    for block in _blocks("bash"):
+        for line in block.splitlines():
+            line = line.split("#", 1)[0].strip()
+            if line.startswith("ocgp "):
+                out.append(shlex.split(line)[1:])
+    return out
+
+
+@pytest.fixture(scope="module")
+def episode_csv(tmp_path_factory) -> Path:
+    """A short real episode as a robot log: the end effector pushes a tipping bottle."""
+    from ocgp.robotlog import RobotLog, write_log
+    from ocgp.sim import ObjectSpec, TabletopPushEnv
+
+    env = TabletopPushEnv(objects=[ObjectSpec.tipping(x=0.0, y=0.0)], seed=0,
+                          obs_noise_std=math.radians(0.5))
+    obs, info = env.reset(seed=0, options={"ee_xy": (-0.1, 0.0)})
+    rows = [(obs["ee_pose"], obs["object_poses"], obs["tip_angles"])]
+    for action in [(0.01, 0.0)] * 9 + [(-0.01, 0.0)] * 9:
+        obs, _, _, _, info = env.step(action)
+        rows.append((obs["ee_pose"], obs["object_poses"], obs["tip_angles"]))
+    env.close()
+    log = RobotLog(np.arange(len(rows)) * 0.1, np.array([r[0] for r in rows]),
+                   np.array([r[1] for r in rows]), np.array([r[2] for r in rows]),
+                   ["bottle1"], object_radii=[0.04])
+    return write_log(log, tmp_path_factory.mktemp("log") / "episode.csv")
+
+
+def test_the_readme_shows_python_and_ocgp_commands():
+    assert len(_blocks("python")) >= 4 and len(_commands()) >= 7
+
+
+@pytest.mark.parametrize("index", range(len(_blocks("python"))))
+def test_every_python_block_runs(index, episode_csv, tmp_path, monkeypatch, capsys):
+    (tmp_path / "episode.csv").write_bytes(episode_csv.read_bytes())
+    monkeypatch.chdir(tmp_path)
+    code = _blocks("python")[index]
+    exec(compile(code, f"README.md python block {index}", "exec"), {"__name__": "readme"})
+
+
+@pytest.mark.parametrize("argv", _commands(), ids=" ".join)
+def test_every_ocgp_command_is_valid(argv):
+    args = build_parser().parse_args(argv)
+    assert callable(args.func)
+
+
+def test_the_own_data_commands_run_as_written(episode_csv, tmp_path, monkeypatch, capsys):
+    (tmp_path / "episode.csv").write_bytes(episode_csv.read_bytes())
+    monkeypatch.chdir(tmp_path)
+    own = [c for c in _commands() if c[0] in ("fit", "predict", "report") and
+           not c[1].startswith("runs/")]
+    assert [c[0] for c in own] == ["fit", "predict", "report"]
+    for argv in own:
+        assert main(argv) == 0, argv
+    assert "bottle1" in capsys.readouterr().out
+
+
+def test_report_of_a_run_directory_runs(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["experiment", "plan", "--planner", "straight", "--set", "figures=false",
+                 "--out", str(out), "--quiet"]) == 0
+    assert main(["report", str(out)]) == 0
+    assert "complete" in capsys.readouterr().out
