@@ -32,11 +32,12 @@ from ocgp.cli import build_parser, main
 from ocgp.cli.parser import OneLineParser
 from ocgp.errors import ConfigError
 from ocgp.experiments import planning
-from ocgp.experiments.config import INT_LIMIT, load_config
 from ocgp.experiments.multi_object import MultiObjectConfig
 from ocgp.experiments.open_loop_config import ModelConfig, OpenLoopConfig
 from ocgp.experiments.planning import PlanConfig
 from ocgp.experiments.single_object import SingleObjectConfig
+from ocgp.io.config import INT_LIMIT, config_class, load_config
+from ocgp.io.config_schema import config_fields, field_bounds
 from ocgp.planning.safe import SafePlannerConfig
 
 BENCHMARKS = sorted(p.stem for p in (Path(cli_bench.__file__).resolve().parents[3] / "benchmarks")
@@ -375,8 +376,14 @@ def test_demo_config_file_is_taken_or_rejected_by_name(demo_runs, capsys, tmp_pa
         f'"safe"; to run that config, use: ocgp experiment plan --config {bad}')
 
 
+def _bounds(cls: type, name: str) -> dict[str, Any]:
+    """The declared bounds of field ``name`` of config class ``cls`` (of every item, for a
+    list or tuple), by symbol: ``{">=": 0, "<": 90}``."""
+    return dict(field_bounds(config_fields(cls)[name])[0])
+
+
 def _leaves(cls: type, obj: Any, prefix: str = "") -> list[tuple[str, Any, Any, Any]]:
-    """(dotted key, type, default, metadata) of every leaf of a config dataclass."""
+    """(dotted key, type, default, bounds) of every leaf of a config class."""
     hints = typing.get_type_hints(cls)
     out = []
     for f in dataclasses.fields(cls):
@@ -384,13 +391,13 @@ def _leaves(cls: type, obj: Any, prefix: str = "") -> list[tuple[str, Any, Any, 
         if dataclasses.is_dataclass(tp):
             out.extend(_leaves(tp, value, f"{prefix}{f.name}."))
         else:
-            out.append((prefix + f.name, tp, value, f.metadata))
+            out.append((prefix + f.name, tp, value, _bounds(cls, f.name)))
     return out
 
 
-def _in_bounds(value: float, meta: Any) -> bool:
-    return (value >= meta.get("min", -math.inf) and value > meta.get("gt", -math.inf)
-            and value <= meta.get("max", math.inf) and value < meta.get("lt", math.inf))
+def _in_bounds(value: float, bounds: dict[str, Any]) -> bool:
+    return (value >= bounds.get(">=", -math.inf) and value > bounds.get(">", -math.inf)
+            and value <= bounds.get("<=", math.inf) and value < bounds.get("<", math.inf))
 
 
 def _other(tp: Any, default: Any, meta: Any) -> Any:
@@ -500,15 +507,18 @@ def test_every_numeric_field_has_an_upper_bound(cls) -> None:
     numeric = [f for f in dataclasses.fields(cls) if _numeric(hints[f.name])]
     assert numeric or cls is SingleObjectConfig
     for f in numeric:
-        assert "max" in f.metadata or "lt" in f.metadata, f"{cls.__name__}.{f.name}"
-        bound = f.metadata.get("max", f.metadata.get("lt"))
+        bounds = _bounds(cls, f.name)
+        assert "<=" in bounds or "<" in bounds, f"{cls.__name__}.{f.name}"
+        bound = bounds.get("<=", bounds.get("<"))
         default = getattr(cls(), f.name)
         for value in default if isinstance(default, tuple) else [default]:
             assert value is None or value <= bound, f.name  # the defaults are inside
 
 
-def _numeric_keys(cls: type) -> list[str]:
-    return [key for key, tp, _, _ in _leaves(cls, cls()) if _numeric(tp)]
+def _numeric_keys(cls: type) -> list[tuple[str, bool]]:
+    """(dotted key, whether it is a list or tuple) of every numeric leaf of ``cls``."""
+    return [(key, get_origin(tp) in (tuple, list)) for key, tp, _, _ in _leaves(cls, cls())
+            if _numeric(tp)]
 
 
 @pytest.mark.parametrize("text", ["1e300", "1e30", str(10**30), "-1e300"])
@@ -517,14 +527,16 @@ def _numeric_keys(cls: type) -> list[str]:
 def test_absurd_numbers_are_one_config_error_naming_the_key(cls, text) -> None:
     keys = _numeric_keys(cls)
     if cls is PlanConfig:  # PlanConfig's own numbers are checked in the planning tests
-        keys = [k for k in keys if k.startswith(("gp.", "safe."))]
+        keys = [k for k in keys if k[0].startswith(("gp.", "safe."))]
     assert len(keys) >= 10
-    for key in keys:
+    for key, sequence in keys:
         with pytest.raises(ConfigError) as info:
             load_config(cls, None, [f"{key}={text}"])
         message = str(info.value)
-        named = (f"'{key}' = {text} ", f"SafePlannerConfig.{key.split('.')[-1]} must be")
-        assert "\n" not in message and any(n in message for n in named), message
+        # a number given to a list is the wrong type; one given to a number is out of range
+        expected = "has the wrong type" if sequence else f"{text} is out of range"
+        assert "\n" not in message and f"key '{key}' = " in message, message
+        assert expected in message, message
 
 
 def test_numbers_never_overflow_in_the_engine(tmp_path) -> None:
@@ -547,7 +559,7 @@ def test_numbers_never_overflow_in_the_engine(tmp_path) -> None:
 
 
 def test_int_fields_without_a_max_still_fit_64_bits() -> None:
-    @dataclasses.dataclass
+    @config_class
     class Free:
         n: int = 0
         x: float = 0.0
@@ -563,12 +575,17 @@ def test_int_fields_without_a_max_still_fit_64_bits() -> None:
 
 
 def test_safe_planner_config_checks_its_bounds_in_python_too() -> None:
-    for name, value, match in (("beta", 1e300, "beta must be <= 10"),
-                               ("max_steps", 10**9, "max_steps must be <= 100000"),
-                               ("threshold_deg", 90.0, "threshold_deg must be < 90"),
-                               ("segment_spacing", 1e-9, "segment_spacing must be >= 0.0001")):
-        with pytest.raises(ValueError, match=f"SafePlannerConfig.{match}"):
+    for name, value, expected in (("beta", 1e300, "1e+300 is out of range (expected > 0 and "
+                                                  "<= 10)"),
+                                  ("max_steps", 10**9, "1000000000 is out of range (expected "
+                                                       ">= 1 and <= 100000)"),
+                                  ("threshold_deg", 90.0, "90.0 is out of range (expected > 0 "
+                                                          "and < 90)"),
+                                  ("segment_spacing", 1e-9, "1e-09 is out of range (expected "
+                                                            ">= 0.0001 and <= 0.5)")):
+        with pytest.raises(ConfigError) as info:  # a ConfigError is a ValueError
             SafePlannerConfig(**{name: value})
+        assert str(info.value) == f"SafePlannerConfig: key '{name}' = {expected}"
 
 
 @pytest.mark.parametrize(

@@ -73,7 +73,10 @@ def test_config_of_a_run_reproduces_it(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("args", "fragment"),
     [
-        (["experiment", "plan", "--set", "safe.beta=-1"], "[safe] SafePlannerConfig.beta"),
+        (["experiment", "plan", "--set", "safe.beta=-1"],
+         "key 'safe.beta' = -1 is out of range (expected > 0 and <= 10)"),
+        (["experiment", "plan", "--set", "safe.retreat_margin_deg=12"],
+         "[safe] retreat_margin_deg = 12 must be below threshold_deg = 10"),
         (["experiment", "plan", "--set", "gp.lenghtscale=0.1"], "gp.lengthscale"),
         (["experiment", "plan", "--set", "fall_angle_deg=\"steep\""], "fall_angle_deg"),
         (["experiment", "plan", "--set", "gp.fit_hyperparameters=true"],

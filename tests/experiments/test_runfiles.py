@@ -2,25 +2,24 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from ocgp.experiments.config import load_config
 from ocgp.experiments.runfiles import write_config, write_report
+from ocgp.io.config import config_class, load_config, setting
 from ocgp.io.rundir import RunDir
 
 
-@dataclass
+@config_class
 class Sub:
     beta: float = 2.0
 
 
-@dataclass
+@config_class
 class Cfg:
     seed: int = 0
-    sub: Sub = field(default_factory=Sub)
+    sub: Sub = setting(default_factory=Sub)
 
 
 def test_config_round_trip(tmp_path: Path) -> None:

@@ -1,6 +1,10 @@
 """What every ``ocgp`` sub-command shares: the help formatter, the run options (``--config``,
 ``--set``, ``--seed``, ``--out``, ``--overwrite``, ``--quiet``), config resolution and the
-default run directory."""
+default run directory.
+
+Config resolution is :func:`ocgp.io.config.load_config`: the class's defaults, then the
+``--config`` file, then every ``--set`` in order, then the command's own flags.
+"""
 
 from __future__ import annotations
 
@@ -9,9 +13,19 @@ import datetime as _dt
 import json
 import textwrap
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
-__all__ = ["Formatter", "add_run_options", "config", "default_out", "options_epilog"]
+__all__ = [
+    "Formatter",
+    "add_config_arguments",
+    "add_run_options",
+    "config",
+    "default_out",
+    "options_epilog",
+    "toml_literal",
+]
+
+T = TypeVar("T")
 
 
 class Formatter(argparse.RawDescriptionHelpFormatter):
@@ -23,10 +37,21 @@ def default_out(name: str) -> Path:
     return Path("runs") / f"{name}-{stamp}"
 
 
-def add_run_options(parser: argparse.ArgumentParser) -> None:
-    from ocgp.experiments.config import add_config_arguments
+def add_config_arguments(parser: argparse.ArgumentParser, example: str) -> None:
+    """Add ``--config FILE.toml`` and the repeatable ``--set KEY=VALUE``; ``example`` is a
+    valid ``KEY=VALUE`` of the command's config class, shown in the help of ``--set``."""
+    parser.add_argument("--config", type=Path, default=None, metavar="FILE.toml",
+                        help="TOML config file (a run's config.toml reproduces that run)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="KEY=VALUE",
+                        help=f"override one config key (listed below), e.g. --set {example} "
+                             "(repeatable)")
 
-    add_config_arguments(parser)
+
+def add_run_options(parser: argparse.ArgumentParser, set_example: str) -> None:
+    """The options every experiment takes: :func:`add_config_arguments` (``set_example`` as
+    its example), ``--seed``, ``--out``, ``--overwrite`` and ``--quiet``."""
+    add_config_arguments(parser, set_example)
     parser.add_argument("--seed", type=int, default=None,
                         help="seed of every random draw (= --set seed=S; default from config: 0)")
     parser.add_argument("--out", type=Path, default=None, metavar="DIR",
@@ -36,9 +61,10 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
-def config(cls: type, args: argparse.Namespace, flags: dict[str, Any]) -> Any:
-    """Defaults < --config file < --set overrides < explicit flags."""
-    from ocgp.experiments.config import load_config
+def config(cls: type[T], args: argparse.Namespace, flags: dict[str, Any]) -> T:
+    """The ``cls`` instance of the command line: defaults < ``--config`` file < ``--set``
+    overrides < ``--seed`` < explicit ``flags`` (dotted key -> value; None: not given)."""
+    from ocgp.io.config import load_config
 
     overrides = list(args.overrides or [])
     if args.seed is not None:
@@ -59,7 +85,8 @@ def toml_literal(value: Any) -> str:
 
 
 def options_epilog(cls: type) -> str:
-    from ocgp.experiments.config import format_config_help
+    """The help's list of every config key of ``cls``, its default, unit, bounds and help."""
+    from ocgp.io.config import format_config_help
 
     return "config keys (for --set key=value or a TOML file):\n" + textwrap.indent(
         format_config_help(cls), "  ")

@@ -21,8 +21,8 @@ def _demo_config(args: argparse.Namespace) -> Any:
     """The demo's PlanConfig: ``--config`` and every ``--set`` apply, except that a value of a
     key the demo fixes (:data:`DEMO_FIXED`) other than the demo's own is rejected by name,
     pointing to ``ocgp experiment plan``, which takes it."""
-    from ocgp.experiments.config import parse_override
     from ocgp.experiments.planning import PlanConfig
+    from ocgp.io.config import parse_override
 
     given = config(PlanConfig, args, {})  # checks every key and value the user gave
     for key, fixed in DEMO_FIXED.items():
@@ -66,11 +66,12 @@ def register(sub: Any) -> None:
             in a browser to see the figures and the animation.
 
             Every config key below can be set with --set or --config, except scene, planner
-            and model, which the demo fixes (paper, safe, oc): for other values use
-            ocgp experiment plan --scene ... --planner ... --model ...
+            and model, which the demo fixes (paper, safe, oc): for other values use the
+            --scene, --planner and --model options of ocgp experiment plan.
 
-            example:
-              ocgp demo --seed 3"""),
+            examples:
+              ocgp demo --seed 3
+              ocgp demo --set safe.threshold_deg=15 --set figures=false"""),
         epilog=options_epilog(PlanConfig), formatter_class=Formatter)
-    add_run_options(demo)
+    add_run_options(demo, set_example="safe.beta=2.5")
     demo.set_defaults(func=_run_demo)

@@ -65,9 +65,10 @@ def register(sub: Any) -> None:
     exp = sub.add_parser(
         "experiment", help="run one of the paper's experiments",
         description=textwrap.dedent("""\
-            Run one of the paper's experiments; each writes a run directory with config.toml,
-            data.npz, metrics.json, figures and report.html, and takes --config FILE.toml and
-            --set key=value (see each experiment's --help for its keys, defaults and units).
+            Run one of the paper's experiments. Each writes a run directory (config.toml,
+            data.npz, metrics.json, figures, report.html) and takes a TOML file (--config
+            FILE.toml) and overrides (--set KEY=VALUE, repeatable); each experiment's --help
+            lists its keys, defaults and units.
 
             examples:
               ocgp experiment single --object tipping
@@ -91,7 +92,7 @@ def register(sub: Any) -> None:
     single.add_argument("--object", choices=["tipping", "pushing"], default=None,
                         help="which preset bottle (default from config: tipping)")
     _add_relocate(single)
-    add_run_options(single)
+    add_run_options(single, set_example="model.lengthscale=0.03")
     single.set_defaults(func=_run_single)
 
     multi = kinds.add_parser(
@@ -108,7 +109,7 @@ def register(sub: Any) -> None:
     multi.add_argument("--objects", type=int, default=None,
                        help="number of bottles (default from config: 3)")
     _add_relocate(multi)
-    add_run_options(multi)
+    add_run_options(multi, set_example="model.lengthscale=0.03")
     multi.set_defaults(func=_run_multi)
 
     _planning_parsers(kinds)

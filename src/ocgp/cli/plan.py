@@ -38,7 +38,7 @@ def register(kinds: Any) -> None:
                       help="planner (default from config: safe)")
     plan.add_argument("--model", choices=["oc", "fs"], default=None,
                       help="model of the safe planner (default from config: oc)")
-    add_run_options(plan)
+    add_run_options(plan, set_example="safe.beta=2.5")
 
     def run_plan(args: Any) -> int:
         from ocgp.experiments.planning import print_episode, run_episode
@@ -76,7 +76,7 @@ def register(kinds: Any) -> None:
                        help="also write every episode's figures (slower)")
     sweep.add_argument("--resume", action="store_true",
                        help="continue the sweep in --out DIR: skip its complete episodes")
-    add_run_options(sweep)
+    add_run_options(sweep, set_example="episode.safe.beta=2.5")
 
     def run_plan_sweep(args: Any) -> int:
         from ocgp.experiments.sweep import run_sweep, summarise, summary_markdown

@@ -19,7 +19,6 @@ were relative to it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +28,7 @@ from ocgp.errors import SimulationError
 from ocgp.experiments.open_loop import OpenLoopResult, OpenLoopRunner, Scene
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.probe_paths import rotate_xy, stroke
+from ocgp.io.config import config_class, setting
 
 __all__ = ["MultiObjectConfig", "multi_scene", "run_multi"]
 
@@ -37,12 +37,11 @@ X_START = -0.15
 MIN_MOVE = 0.06
 
 
-@dataclass
+@config_class
 class MultiObjectConfig(OpenLoopConfig):
     """``ocgp experiment multi``: a row of bottles probed, moved and re-probed."""
 
-    objects: int = field(default=3, metadata={
-        "min": 2, "max": 6, "help": "number of bottles in the row"})
+    objects: int = setting(default=3, ge=2, le=6, help="number of bottles in the row")
 
 
 def _row_y(n: int) -> np.ndarray:

@@ -5,11 +5,11 @@ settings (:class:`OpenLoopConfig`)."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
 
+from ocgp.io.config import config_class, setting
 from ocgp.models import FullStateModel, GPDefaults, MultiObjectModel
 
 __all__ = ["Features", "ModelConfig", "OpenLoopConfig"]
@@ -17,7 +17,7 @@ __all__ = ["Features", "ModelConfig", "OpenLoopConfig"]
 Features = Literal["xy", "xyz", "pose", "axisymmetric"]
 
 
-@dataclass
+@config_class
 class ModelConfig:
     """Hyperparameters and options of both models (object-centric and full-state).
 
@@ -28,42 +28,41 @@ class ModelConfig:
     signal std bounds are the GP's own (lengthscale 1 mm to 1 m, signal std >= 0.01 rad).
     """
 
-    lengthscale: float = field(default=0.02, metadata={
-        "min": 0.001, "max": 1.0, "unit": "m", "help": "RBF lengthscale of every input dimension"})
-    signal_std_deg: float = field(default=17.0, metadata={
-        "min": 0.573, "lt": 90, "unit": "deg",
-        "help": "prior standard deviation of an unseen tip angle"})
-    noise_std_deg: float = field(default=0.6, metadata={
-        "gt": 0, "lt": 90, "unit": "deg", "help": "observation noise the GPs assume"})
-    beta: float = field(default=2.0, metadata={
-        "min": 0, "max": 10, "help": "upper-bound multiplier in the composition mu + beta * sigma "
-                   "(planning episodes use safe.beta instead)"})
-    features: Features = field(default="xy", metadata={
-        "help": "object-centric feature map: xy | xyz | pose | axisymmetric"})
-    frame: Literal["rest", "pose"] = field(default="rest", metadata={
-        "help": "object frame: rest (tilt undone about the base pivot) or pose (paper literal)"})
-    interaction_radius: float | None = field(default=0.10, metadata={
-        "gt": 0, "max": 1.0, "unit": "m",
-        "help": "beyond it an object is taken as unaffected (none: off)"})
-    boundary_spacing: float | None = field(default=0.01, metadata={
-        "min": 0.002, "max": 0.1, "unit": "m",
-        "help": "spacing of known-zero samples on the interaction circle (none: no such samples)"})
-    update_radius: float | None = field(default=None, metadata={
-        "gt": 0, "max": 1.0, "unit": "m",
-        "help": "only objects this close to the end effector learn a new point (none: every "
-                "object)"})
-    far_keep_every: int = field(default=0, metadata={
-        "min": 0, "max": 100_000,
-        "help": "farther objects still learn 1 in this many zero-angle samples"})
-    full_state_objects: Literal["xy", "xyz", "pose"] = field(default="xy", metadata={
-        "help": "object state in the full-state GP's input"})
-    init_samples: int = field(default=30, metadata={
-        "min": 0, "max": 1000,
-        "help": "zero-angle samples in the empty region around the start"})
-    init_half_extent: tuple[float, float] = field(default=(0.03, 0.08), metadata={
-        "gt": 0, "max": 0.5, "unit": "m", "help": "half size (x, y) of that empty region"})
-    fit_hyperparameters: bool = field(default=False, metadata={
-        "help": "refit GP hyperparameters by maximum likelihood after the probe"})
+    lengthscale: float = setting(default=0.02, ge=0.001, le=1.0, unit="m",
+                                 help="RBF lengthscale of every input dimension")
+    signal_std_deg: float = setting(default=17.0, ge=0.573, lt=90, unit="deg",
+                                    help="prior standard deviation of an unseen tip angle")
+    noise_std_deg: float = setting(default=0.6, gt=0, lt=90, unit="deg",
+                                   help="observation noise the GPs assume")
+    beta: float = setting(default=2.0, ge=0, le=10,
+                          help="upper-bound multiplier in the composition mu + beta * sigma "
+                               "(planning episodes use safe.beta instead)")
+    features: Features = setting(
+        default="xy", help="object-centric feature map: xy | xyz | pose | axisymmetric")
+    frame: Literal["rest", "pose"] = setting(
+        default="rest",
+        help="object frame: rest (tilt undone about the base pivot) or pose (paper literal)")
+    interaction_radius: float | None = setting(
+        default=0.10, gt=0, le=1.0, unit="m",
+        help="beyond it an object is taken as unaffected (none: off)")
+    boundary_spacing: float | None = setting(
+        default=0.01, ge=0.002, le=0.1, unit="m",
+        help="spacing of known-zero samples on the interaction circle (none: no such samples)")
+    update_radius: float | None = setting(
+        default=None, gt=0, le=1.0, unit="m",
+        help="only objects this close to the end effector learn a new point (none: every "
+             "object)")
+    far_keep_every: int = setting(
+        default=0, ge=0, le=100_000,
+        help="farther objects still learn 1 in this many zero-angle samples")
+    full_state_objects: Literal["xy", "xyz", "pose"] = setting(
+        default="xy", help="object state in the full-state GP's input")
+    init_samples: int = setting(default=30, ge=0, le=1000,
+                                help="zero-angle samples in the empty region around the start")
+    init_half_extent: tuple[float, float] = setting(
+        default=(0.03, 0.08), gt=0, le=0.5, unit="m", help="half size (x, y) of that empty region")
+    fit_hyperparameters: bool = setting(
+        default=False, help="refit GP hyperparameters by maximum likelihood after the probe")
 
     def build_object_centric(self, radii: np.ndarray, ee_height: float) -> MultiObjectModel:
         """One object-centric GP per object, composed by the largest upper bound, with the
@@ -89,7 +88,7 @@ class ModelConfig:
                           noise_std=math.radians(self.noise_std_deg))
 
 
-@dataclass
+@config_class
 class OpenLoopConfig:
     """Options shared by ``ocgp experiment single`` and ``ocgp experiment multi``.
 
@@ -97,22 +96,19 @@ class OpenLoopConfig:
     radii at most 1 m.
     """
 
-    seed: int = field(default=0, metadata={
-        "min": 0, "max": 2**32 - 1, "help": "seed of every random draw"})
-    relocate: bool = field(default=True, metadata={
-        "help": "move the objects by a random rigid motion between probe and re-probe"})
-    obs_noise_deg: float = field(default=0.57, metadata={
-        "min": 0, "lt": 90, "unit": "deg", "help": "std of the simulated tip-angle sensor noise"})
-    step: float = field(default=0.01, metadata={
-        "gt": 0, "max": 0.02, "unit": "m", "help": "spacing of the probe path's waypoints"})
-    near_radius: float = field(default=0.12, metadata={
-        "gt": 0, "max": 1.0, "unit": "m",
-        "help": "probe points this close to an object are re-probed"})
-    moments: int = field(default=4, metadata={
-        "min": 1, "max": 12, "help": "moments of the probe shown in the map figure"})
-    grid_step: float = field(default=0.01, metadata={
-        "min": 0.002, "max": 0.1, "unit": "m",
-        "help": "resolution of the map figures' end-effector grid"})
-    render: bool = field(default=True, metadata={
-        "help": "render MuJoCo frames at the moments (skipped with a note without GL)"})
-    model: ModelConfig = field(default_factory=ModelConfig)
+    seed: int = setting(default=0, ge=0, le=2**32 - 1, help="seed of every random draw")
+    relocate: bool = setting(
+        default=True, help="move the objects by a random rigid motion between probe and re-probe")
+    obs_noise_deg: float = setting(default=0.57, ge=0, lt=90, unit="deg",
+                                   help="std of the simulated tip-angle sensor noise")
+    step: float = setting(default=0.01, gt=0, le=0.02, unit="m",
+                          help="spacing of the probe path's waypoints")
+    near_radius: float = setting(default=0.12, gt=0, le=1.0, unit="m",
+                                 help="probe points this close to an object are re-probed")
+    moments: int = setting(default=4, ge=1, le=12,
+                           help="moments of the probe shown in the map figure")
+    grid_step: float = setting(default=0.01, ge=0.002, le=0.1, unit="m",
+                               help="resolution of the map figures' end-effector grid")
+    render: bool = setting(
+        default=True, help="render MuJoCo frames at the moments (skipped with a note without GL)")
+    model: ModelConfig = setting(default_factory=ModelConfig)

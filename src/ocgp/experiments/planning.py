@@ -18,11 +18,12 @@ import contextlib
 import math
 import time
 from collections import Counter
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, Self
 
 import numpy as np
+from pydantic import model_validator
 from tqdm import tqdm
 
 from ocgp.errors import InvalidInputError, RenderUnavailableError
@@ -30,6 +31,7 @@ from ocgp.experiments.open_loop_config import ModelConfig
 from ocgp.experiments.runfiles import write_config, write_report
 from ocgp.experiments.scenes import PlanningScene, make_scene
 from ocgp.geometry import pose_from_xy_yaw
+from ocgp.io.config import config_class, setting
 from ocgp.io.rundir import RunDir
 from ocgp.models import FullStateModel, MultiObjectModel, initial_robot_poses
 from ocgp.planning import (
@@ -54,32 +56,36 @@ PAIRS = ("safe/oc", "safe/fs", "straight")
 full-state GP, and the straight-line baseline (which uses no model)."""
 
 
-@dataclass
+@config_class
 class PlanConfig:
     """``ocgp experiment plan``: one planning episode."""
 
-    scene: Literal["paper", "random"] = field(default="paper", metadata={
-        "help": "planning scene: paper (five bottles in a row) or random"})
-    seed: int = field(default=0, metadata={"min": 0, "max": 2**32 - 1,
-                                            "help": "seed of the scene, noise, init"})
-    planner: Literal["safe", "straight"] = field(default="safe", metadata={
-        "help": "safe (explore/exploit on the model) or straight (ignores the objects)"})
-    model: Literal["oc", "fs"] = field(default="oc", metadata={
-        "help": "oc: one object-centric GP per bottle; fs: the full-state GP baseline"})
-    fall_angle_deg: float = field(default=30.0, metadata={
-        "gt": 0, "lt": 90, "unit": "deg", "help": "tip angle past which a bottle has fallen"})
-    obs_noise_deg: float = field(default=0.57, metadata={
-        "min": 0, "max": 30, "unit": "deg", "help": "std of the simulated tip-angle sensor noise"})
-    figures: bool = field(default=True, metadata={
-        "help": "write figures, rendered frames, the animation and report.html"})
-    moments: int = field(default=4, metadata={
-        "min": 1, "max": 12, "help": "moments of the episode shown in the path figure"})
-    gp: ModelConfig = field(default_factory=lambda: ModelConfig(
+    scene: Literal["paper", "random"] = setting(
+        default="paper", help="planning scene: paper (five bottles in a row) or random")
+    seed: int = setting(default=0, ge=0, le=2**32 - 1, help="seed of the scene, noise, init")
+    planner: Literal["safe", "straight"] = setting(
+        default="safe",
+        help="safe (explore/exploit on the model) or straight (ignores the objects)")
+    model: Literal["oc", "fs"] = setting(
+        default="oc",
+        help="oc: one object-centric GP per bottle; fs: the full-state GP baseline")
+    fall_angle_deg: float = setting(default=30.0, gt=0, lt=90, unit="deg",
+                                    help="tip angle past which a bottle has fallen")
+    obs_noise_deg: float = setting(default=0.57, ge=0, le=30, unit="deg",
+                                   help="std of the simulated tip-angle sensor noise")
+    figures: bool = setting(
+        default=True, help="write figures, rendered frames, the animation and report.html")
+    moments: int = setting(default=4, ge=1, le=12,
+                           help="moments of the episode shown in the path figure")
+    gp: ModelConfig = setting(default_factory=lambda: ModelConfig(
         interaction_radius=0.10, init_half_extent=(0.04, 0.1)))
-    safe: SafePlannerConfig = field(default_factory=lambda: SafePlannerConfig(
+    safe: SafePlannerConfig = setting(default_factory=lambda: SafePlannerConfig(
         threshold_deg=10.0, max_steps=1500))
 
-    def validate(self) -> None:
+    @model_validator(mode="after")
+    def _check_fields_together(self) -> Self:
+        """The checks that relate the sections: the threshold below the fall angle, and the
+        GP's defaults (no refit) in an episode."""
         if self.safe.threshold_deg >= self.fall_angle_deg:
             raise ValueError(
                 f"safe.threshold_deg={self.safe.threshold_deg:g} must be below "
@@ -89,6 +95,7 @@ class PlanConfig:
             raise ValueError("gp.fit_hyperparameters = true is not supported in planning "
                              "episodes (the defaults are used); fit a logged episode offline "
                              "with: ocgp fit LOG --fit-hyperparameters")
+        return self
 
 
 @dataclass

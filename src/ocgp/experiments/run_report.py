@@ -110,8 +110,8 @@ def _steps(run: Path) -> dict[str, np.ndarray]:
 
 def _plan_config(run: Path) -> Any:
     from ocgp.errors import ConfigError
-    from ocgp.experiments.config import load_config
     from ocgp.experiments.planning import PlanConfig
+    from ocgp.io.config import load_config
 
     try:
         return load_config(PlanConfig, run / "config.toml")

@@ -8,19 +8,22 @@ the report's layout, so the experiments combine them here.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ocgp.experiments.config import config_to_toml
+from ocgp.io.config import config_to_toml
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import now_iso
 from ocgp.viz.report import write_report as _write_html
 
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
 __all__ = ["write_config", "write_report"]
 
 
-def write_config(rundir: RunDir, cfg: Any, name: str = "config.toml") -> Path:
-    """Write ``cfg`` (a config instance) as the run's resolved ``config.toml``: ``--config`` of
-    it reproduces the run."""
+def write_config(rundir: RunDir, cfg: DataclassInstance, name: str = "config.toml") -> Path:
+    """Write ``cfg`` (an instance of a config class, :mod:`ocgp.io.config`) as the run's
+    resolved ``config.toml``: ``--config`` of it reproduces the run."""
     text = config_to_toml(cfg, header=f"resolved config of {type(cfg).__name__}, written "
                           f"{now_iso()}\nreproduce the run with: --config this-file")
     return rundir.write_config(text, name)

@@ -17,7 +17,6 @@ frame.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -27,18 +26,20 @@ from ocgp.errors import SimulationError
 from ocgp.experiments.open_loop import OpenLoopResult, OpenLoopRunner, Scene
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.probe_paths import stroke
+from ocgp.io.config import config_class, setting
 
 __all__ = ["SingleObjectConfig", "run_single", "single_scene"]
 
 WORKSPACE = (-0.35, 0.35, -0.25, 0.25)
 
 
-@dataclass
+@config_class
 class SingleObjectConfig(OpenLoopConfig):
     """``ocgp experiment single``: one bottle, probed, relocated and re-probed."""
 
-    object: Literal["tipping", "pushing"] = field(default="tipping", metadata={
-        "help": "which preset bottle: tipping (tips on contact) or pushing (slides)"})
+    object: Literal["tipping", "pushing"] = setting(
+        default="tipping",
+        help="which preset bottle: tipping (tips on contact) or pushing (slides)")
 
 
 def tipping_probe(step: float) -> np.ndarray:

@@ -22,17 +22,19 @@ import time
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from contextlib import contextmanager
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from io import StringIO
 from pathlib import Path
-from typing import Any, Literal, cast
+from typing import Any, Literal, Self, cast
 
 import numpy as np
+from pydantic import model_validator
 from tqdm import tqdm
 
 from ocgp.errors import ConfigError, InvalidInputError
 from ocgp.experiments.planning import PAIRS, PlanConfig, run_episode
 from ocgp.experiments.runfiles import write_config, write_report
+from ocgp.io.config import config_class, config_to_dict, load_config, setting
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import read_status
 from ocgp.io.steplog import StepLog, read_records
@@ -53,18 +55,19 @@ COLUMNS = ("pair", "seed", "success", "reached_goal", "fallen", "max_tip_deg", "
 TIMING_COLUMNS = ("planner_ms_median", "wall_s")
 
 
-@dataclass
+@config_class
 class SweepConfig:
     """``ocgp experiment plan-sweep``: every planner/model pair on every seed."""
 
-    seeds: str = field(default="0-19", metadata={"help": "seeds, e.g. 0-19 or 0,3,5-7"})
-    pairs: list[str] = field(default_factory=lambda: list(PAIRS), metadata={
-        "help": "planner/model pairs: safe/oc, safe/fs, straight"})
-    jobs: int = field(default=0, metadata={"min": 0, "max": 64,
-                                           "help": "worker processes (0: all cores)"})
-    episode: PlanConfig = field(default_factory=lambda: PlanConfig(figures=False))
+    seeds: str = setting(default="0-19", help="seeds, e.g. 0-19 or 0,3,5-7")
+    pairs: list[str] = setting(default_factory=lambda: list(PAIRS),
+                               help="planner/model pairs: safe/oc, safe/fs, straight")
+    jobs: int = setting(default=0, ge=0, le=64, help="worker processes (0: all cores)")
+    episode: PlanConfig = setting(default_factory=lambda: PlanConfig(figures=False))
 
-    def validate(self) -> None:
+    @model_validator(mode="after")
+    def _check_pairs_and_seeds(self) -> Self:
+        """Every pair known and named once; the seeds readable (:func:`parse_seeds`)."""
         if not self.pairs:
             raise ValueError(f"pairs is empty; expected some of {list(PAIRS)}")
         bad = [p for p in self.pairs if p not in PAIRS]
@@ -74,6 +77,7 @@ class SweepConfig:
         if twice:
             raise ValueError(f"pairs names {twice[0]!r} twice; name each pair once")
         parse_seeds(self.seeds)
+        return self
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -239,8 +243,6 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
 def _check_same_config(cfg: SweepConfig, out: Path) -> None:
     """A resumed sweep must have the config it started with; name the first key that
     differs."""
-    from ocgp.experiments.config import config_to_dict, load_config
-
     stored = out / "config.toml"
     if not stored.is_file():
         raise InvalidInputError(f"cannot resume '{out}': it has no config.toml of a sweep")
