@@ -68,15 +68,14 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
         "report", help="a model's worst-case maps and report, or a run directory's report",
         formatter_class=fmt,
         description=textwrap.dedent("""\
-            ocgp report RUN rewrites the report.html of a run directory (any experiment)
-            from what it recorded and says whether the run is complete, failed or
-            interrupted; for an interrupted planning episode it draws the episode's figures
-            from its steps.jsonl.
+            Given a run directory (RUN, any experiment), rewrite its report.html from what
+            it recorded and say whether the run is complete, failed or interrupted; for an
+            interrupted planning episode, draw the episode's figures from its steps.jsonl.
 
-            ocgp report MODEL draws the composite worst-case mean and std maps of a fitted
-            model over an x-y grid of end-effector positions around the objects
+            Given a model file (MODEL), draw the composite worst-case mean and std maps of
+            the fitted model over an x-y grid of end-effector positions around the objects
             (worst_case.png; with several objects also each object's maps, objects.png),
-            with the safe-set boundary mean + beta*std = --threshold-deg, and writes
+            with the safe-set boundary mean + beta*std = --threshold-deg, and write
             report.html and metrics.json into a directory.
 
             Object poses: --objects, or a row of --log (default its last), or else the last
