@@ -228,7 +228,8 @@ def test_round_trip_of_defaults(tmp_path: Path) -> None:
 
 
 def test_toml_text_is_what_earlier_runs_wrote() -> None:
-    """The layout of config.toml as the engine in ocgp.experiments.config wrote it."""
+    """The layout of config.toml as the engine this one replaced (the hand-written
+    ocgp.experiments.config) wrote it; tests/io/test_old_configs.py checks real runs' files."""
     cfg = load_config(ExpCfg, overrides=["n_steps=none", "objects.0.shape=box"])
     assert config_to_toml(cfg, header="h") == (
         '# h\n\nseed = 0\nname = "demo"\nverbose = false\nn_steps = "none"\nobjects = [\n'
