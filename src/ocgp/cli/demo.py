@@ -5,10 +5,13 @@ from __future__ import annotations
 import argparse
 import json
 import textwrap
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ocgp.cli.common import Formatter, add_run_options, config, default_out, options_epilog
 from ocgp.errors import ConfigError
+
+if TYPE_CHECKING:  # the experiments are imported when a command runs, not at start-up
+    from ocgp.experiments.planning import PlanConfig
 
 __all__ = ["DEMO_FIXED", "register"]
 
@@ -17,7 +20,7 @@ __all__ = ["DEMO_FIXED", "register"]
 DEMO_FIXED = {"scene": "paper", "planner": "safe", "model": "oc"}
 
 
-def _demo_config(args: argparse.Namespace) -> Any:
+def _demo_config(args: argparse.Namespace) -> PlanConfig:
     """The demo's PlanConfig: ``--config`` and every ``--set`` apply, except that a value of a
     key the demo fixes (:data:`DEMO_FIXED`) other than the demo's own is rejected by name,
     pointing to ``ocgp experiment plan``, which takes it."""
