@@ -589,14 +589,21 @@ def test_safe_planner_config_checks_its_bounds_in_python_too() -> None:
 
 
 @pytest.mark.parametrize(
-    ("item", "suggestion"),
-    [("model.lenghtscale=0.1", "model.lengthscale"), ("lengthscale=0.1", "model.lengthscale"),
-     ("seeds=3", "seed"), ("modle.beta=1", "model.beta")],
+    ("command", "item", "suggestion"),
+    [("single", "model.lenghtscale=0.1", "model.lengthscale"),
+     ("single", "lengthscale=0.1", "model.lengthscale"), ("single", "seeds=3", "seed"),
+     ("single", "modle.beta=1", "model.beta"), ("multi", "object=4", "objects"),
+     ("plan", "safe.bta=2.5", "safe.beta"), ("plan", "sfe.max_steps=3", "safe.max_steps"),
+     ("plan", "gp.interaction_radious=none", "gp.interaction_radius"),
+     ("plan-sweep", "episode.safe.max_step=3", "episode.safe.max_steps"),
+     ("plan-sweep", "pair=[]", "pairs")],
 )
-def test_unknown_key_suggests_the_nearest(item, suggestion, capsys) -> None:
-    code, _, stderr = run(["experiment", "single", "--set", item], capsys)
+def test_unknown_key_suggests_the_nearest(command, item, suggestion, capsys) -> None:
+    code, _, stderr = run(["experiment", command, "--set", item], capsys)
     assert code == 2
-    assert f"(did you mean '{suggestion}'?)" in one_line(stderr)
+    line = one_line(stderr)
+    assert line.startswith(f"ocgp: error: --set: unknown key '{item.split('=')[0]}'"), line
+    assert line.endswith(f"(did you mean '{suggestion}'?)"), line
 
 
 def test_config_errors_through_the_cli_are_one_line(capsys, tmp_path) -> None:
