@@ -1,5 +1,5 @@
 """Experiments: each drives the sim -> model -> planner loop and writes a run directory.
 
-``ocgp.experiments.config`` holds the dataclass/TOML configuration machinery every
+``ocgp.io.config`` holds the dataclass/TOML configuration machinery every
 experiment shares; the experiment modules themselves import the layers they drive.
 """

@@ -105,13 +105,13 @@ def parse_override(item: str) -> tuple[str, Any, str]:
     """
     if not isinstance(item, str) or "=" not in item:
         raise ConfigError(f"{OVERRIDE_LABEL}: override {fmt(item)} is not of the form "
-                          "key=value (e.g. --set planner.beta=2.5)")
+                          "key=value (e.g. --set safe.beta=2.5)")
     key, text = item.split("=", 1)
     key, text = key.strip(), text.strip()
     parts = key.split(".")
     if not key or any(not p.strip() for p in parts):
         raise ConfigError(f"{OVERRIDE_LABEL}: override {fmt(item)} has an empty key part "
-                          "(use dotted keys like planner.beta)")
+                          "(use dotted keys like safe.beta)")
     try:
         value = tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
