@@ -59,7 +59,8 @@ def test_config_errors_name_the_field(field, value, message):
 def test_config_file_errors_name_source_and_key(tmp_path):
     path = tmp_path / "run.toml"
     path.write_text("bta = 2.0\n")
-    with pytest.raises(ConfigError, match=r"run\.toml: unknown key 'bta' \(did you mean 'beta'\?\)"):
+    unknown = r"run\.toml: unknown key 'bta' \(did you mean 'beta'\?\)"
+    with pytest.raises(ConfigError, match=unknown):
         load_config(SafePlannerConfig, path)
     path.write_text("beta = -1.0\n")
     with pytest.raises(ConfigError, match=r"run\.toml: key 'beta' = -1.0 is out of range"):
