@@ -10,7 +10,7 @@ from typing import Literal
 import numpy as np
 
 from ocgp.io.config import config_class, setting
-from ocgp.models import FullStateModel, GPDefaults, MultiObjectModel
+from ocgp.models import DEFAULT_GP, FullStateModel, GPDefaults, MultiObjectModel
 
 __all__ = ["Features", "ModelConfig", "OpenLoopConfig"]
 
@@ -28,12 +28,13 @@ class ModelConfig:
     signal std bounds are the GP's own (lengthscale 1 mm to 1 m, signal std >= 0.01 rad).
     """
 
-    lengthscale: float = setting(default=0.02, ge=0.001, le=1.0, unit="m",
+    lengthscale: float = setting(default=DEFAULT_GP.lengthscale, ge=0.001, le=1.0, unit="m",
                                  help="RBF lengthscale of every input dimension")
-    signal_std_deg: float = setting(default=17.0, ge=0.573, lt=90, unit="deg",
+    signal_std_deg: float = setting(default=math.degrees(DEFAULT_GP.signal_std), ge=0.573,
+                                    lt=90, unit="deg",
                                     help="prior standard deviation of an unseen tip angle")
-    noise_std_deg: float = setting(default=0.6, gt=0, lt=90, unit="deg",
-                                   help="observation noise the GPs assume")
+    noise_std_deg: float = setting(default=math.degrees(DEFAULT_GP.noise_std), gt=0, lt=90,
+                                   unit="deg", help="observation noise the GPs assume")
     beta: float = setting(default=2.0, ge=0, le=10,
                           help="upper-bound multiplier in the composition mu + beta * sigma "
                                "(planning episodes use safe.beta instead)")
