@@ -10,6 +10,7 @@ import warnings
 import numpy as np
 import pytest
 
+from file_damage import drop_array, nan_at, set_array
 from ocgp.errors import InvalidInputError
 from ocgp.gp import RBF, ConstantMean, NumericalWarning, OnlineGP
 
@@ -32,49 +33,29 @@ def good(tmp_path_factory):
     return path
 
 
-def _nan_at(key, index):
-    def edit(arrays):
-        arr = arrays[key].astype(np.float64)
-        arr[index] = np.nan
-        arrays[key] = arr
-    return edit
-
-
-def _set(key, value):
-    def edit(arrays):
-        arrays[key] = value(arrays[key]) if callable(value) else value
-    return edit
-
-
-def _drop(key):
-    def edit(arrays):
-        del arrays[key]
-    return edit
-
-
 def _inf_packed(arrays):
     arrays["packed"] = arrays["packed"].copy()
     arrays["packed"][7] = np.inf
 
 
 GP_CASES = {
-    "missing_key": (_drop("packed"), "missing array(s) 'packed'"),
-    "wrong_shape": (_set("X", lambda a: np.zeros((a.shape[0], 3))),
+    "missing_key": (drop_array("packed"), "missing array(s) 'packed'"),
+    "wrong_shape": (set_array("X", lambda a: np.zeros((a.shape[0], 3))),
                     "array 'X' has shape (40, 3); expected (n, 2)"),
-    "nan": (_nan_at("X", (3, 1)), "array 'X' holds nan at [3, 1]; expected finite"),
+    "nan": (nan_at("X", (3, 1)), "array 'X' holds nan at [3, 1]; expected finite"),
     "inf": (_inf_packed, "array 'packed' holds inf at [7]; expected finite"),
-    "object_array": (_set("y", lambda a: a.astype(object)),
+    "object_array": (set_array("y", lambda a: a.astype(object)),
                      "array 'y' holds pickled Python objects"),
-    "wrong_dtype": (_set("y", lambda a: a.astype(str)),
+    "wrong_dtype": (set_array("y", lambda a: a.astype(str)),
                     "array 'y' has dtype <U32; expected numbers"),
-    "nan_hyperparameter": (_set("noise_variance", np.array(np.nan)),
+    "nan_hyperparameter": (set_array("noise_variance", np.array(np.nan)),
                            "array 'noise_variance' is nan; expected a finite number"),
-    "altered_factor": (_set("packed", lambda a: a * np.linspace(1.0, 1.001, a.size)),
+    "altered_factor": (set_array("packed", lambda a: a * np.linspace(1.0, 1.001, a.size)),
                        "array 'packed' does not match the kernel"),
-    "altered_hyperparameter": (_set("kernel_lengthscale", lambda a: 1.5 * a),
+    "altered_hyperparameter": (set_array("kernel_lengthscale", lambda a: 1.5 * a),
                                "array 'packed' is not the Cholesky factor"),
-    "altered_z": (_set("z", lambda a: a + 0.01), "array 'z' does not solve L z"),
-    "wrong_version": (_set("format", np.array("ocgp.OnlineGP/2")),
+    "altered_z": (set_array("z", lambda a: a + 0.01), "array 'z' does not solve L z"),
+    "wrong_version": (set_array("format", np.array("ocgp.OnlineGP/2")),
                       "format ocgp.OnlineGP/2 is newer than this ocgp reads (ocgp.OnlineGP/1); "
                       "upgrade ocgp"),
 }

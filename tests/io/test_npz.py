@@ -10,6 +10,7 @@ import zipfile
 import numpy as np
 import pytest
 
+from file_damage import BYTE_DAMAGE
 from ocgp.errors import InvalidInputError, LogFormatError
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.gp import RBF, OnlineGP
@@ -28,35 +29,6 @@ def good(tmp_path_factory):
     write_npz(path, {"X": np.arange(600.0).reshape(200, 3), "name": np.array("bottle"),
                      "n": np.array(3)})
     return path
-
-
-def truncated(raw: bytes) -> bytes:
-    return raw[: len(raw) // 2]
-
-
-def bit_flipped(raw: bytes) -> bytes:
-    """Eight bytes inverted in the middle of the compressed data of the largest entry."""
-    with zipfile.ZipFile(io.BytesIO(raw)) as archive:
-        info = max(archive.infolist(), key=lambda i: i.compress_size)
-    local = raw[info.header_offset:]
-    start = (info.header_offset + 30 + int.from_bytes(local[26:28], "little")
-             + int.from_bytes(local[28:30], "little"))
-    mid = start + info.compress_size // 2
-    out = bytearray(raw)
-    out[mid:mid + 8] = bytes(b ^ 0xFF for b in out[mid:mid + 8])
-    return bytes(out)
-
-
-def not_a_zip(raw: bytes) -> bytes:
-    return b"t,ee_x,ee_y\nthis is plain text, not an archive\n" * 4
-
-
-BYTE_DAMAGE = {
-    "truncated": (truncated, "is truncated or corrupt (no archive directory at its end: it "
-                             "was cut short); "),
-    "bit_flipped": (bit_flipped, "is truncated or corrupt ("),
-    "not_a_zip": (not_a_zip, "(not an .npz archive; it starts with b't,ee_x,e')"),
-}
 
 
 def assert_refused(call, path, fragment, error=InvalidInputError, remedy=None):

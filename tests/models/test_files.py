@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from file_damage import nan_at, set_array
 from ocgp.errors import InvalidInputError
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.models import (
@@ -38,42 +39,28 @@ def good(tmp_path_factory):
     return path
 
 
-def _set(key, value):
-    def edit(arrays):
-        arrays[key] = value(arrays[key]) if callable(value) else value
-    return edit
-
-
-def _nan_at(key, index):
-    def edit(arrays):
-        arr = arrays[key].astype(np.float64)
-        arr[index] = np.nan
-        arrays[key] = arr
-    return edit
-
-
 P = "obj0/gp/"
 MODEL_CASES = {
     # The GP's own checks (tests/gp/test_saved.py), named with the object's key prefix.
     "missing_key": (lambda a: a.pop(P + "packed"), f"missing array(s) '{P}packed'"),
-    "wrong_shape": (_set(P + "X", lambda a: np.zeros((a.shape[0], 3))),
+    "wrong_shape": (set_array(P + "X", lambda a: np.zeros((a.shape[0], 3))),
                     f"array '{P}X' has shape (102, 3); expected (n, 2)"),
-    "nan": (_nan_at(P + "X", (3, 1)), f"array '{P}X' holds nan at [3, 1]; expected finite"),
-    "altered_factor": (_set(P + "packed", lambda a: a * np.linspace(1.0, 1.001, a.size)),
+    "nan": (nan_at(P + "X", (3, 1)), f"array '{P}X' holds nan at [3, 1]; expected finite"),
+    "altered_factor": (set_array(P + "packed", lambda a: a * np.linspace(1.0, 1.001, a.size)),
                        f"array '{P}packed' does not match the kernel"),
-    "altered_hyperparameter": (_set(P + "kernel_lengthscale", lambda a: 1.5 * a),
+    "altered_hyperparameter": (set_array(P + "kernel_lengthscale", lambda a: 1.5 * a),
                                f"array '{P}packed' is not the Cholesky factor"),
-    "altered_z": (_set(P + "z", lambda a: a + 0.01), f"array '{P}z' does not solve L z"),
+    "altered_z": (set_array(P + "z", lambda a: a + 0.01), f"array '{P}z' does not solve L z"),
     # The model's own.
-    "wrong_version": (_set("format_version", np.array(2)),
+    "wrong_version": (set_array("format_version", np.array(2)),
                       "'format_version' is 2, newer than this ocgp reads (up to 1)"),
-    "nan_setting": (_set("beta", np.array(np.nan)), "array 'beta' is nan"),
-    "missing_object": (_set("n_objects", np.array(2)),
+    "nan_setting": (set_array("beta", np.array(np.nan)), "array 'beta' is nan"),
+    "missing_object": (set_array("n_objects", np.array(2)),
                        "'n_objects' is 2 but there are no arrays 'obj1/...' for object 1"),
-    "wrong_kind": (_set("obj0/kind", np.array("full_state")),
+    "wrong_kind": (set_array("obj0/kind", np.array("full_state")),
                    "array 'obj0/kind' is 'full_state'; expected one of 'object_centric'"),
-    "bad_frame": (_set("obj0/frame", np.array("tilted")), "array 'obj0/frame' is 'tilted'"),
-    "bad_radius": (_set("obj0/object_radius", np.array(-1.0)),
+    "bad_frame": (set_array("obj0/frame", np.array("tilted")), "array 'obj0/frame' is 'tilted'"),
+    "bad_radius": (set_array("obj0/object_radius", np.array(-1.0)),
                    "array 'obj0/object_radius' is -1.0; expected a number > 0"),
 }
 

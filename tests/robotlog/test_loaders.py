@@ -9,16 +9,20 @@ tests/models/test_files.py."""
 
 from __future__ import annotations
 
-import io
 import math
 import re
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from file_damage import (
+    BYTE_DAMAGE,
+    drop_array,
+    nan_at,
+    set_array,
+)
 from ocgp.cli import main
 from ocgp.errors import InvalidInputError, LogFormatError
 from ocgp.geometry import pose_from_xy_yaw
@@ -81,55 +85,6 @@ def good(tmp_path_factory):
 
 
 # ---------------------------------------------------------------------------- damage
-def truncated(raw: bytes) -> bytes:
-    return raw[: len(raw) // 2]
-
-
-def bit_flipped(raw: bytes) -> bytes:
-    """Eight bytes inverted in the middle of the compressed data of the largest entry."""
-    with zipfile.ZipFile(io.BytesIO(raw)) as archive:
-        info = max(archive.infolist(), key=lambda i: i.compress_size)
-    local = raw[info.header_offset:]
-    start = (info.header_offset + 30 + int.from_bytes(local[26:28], "little")
-             + int.from_bytes(local[28:30], "little"))
-    mid = start + info.compress_size // 2
-    out = bytearray(raw)
-    out[mid:mid + 8] = bytes(b ^ 0xFF for b in out[mid:mid + 8])
-    return bytes(out)
-
-
-def not_a_zip(raw: bytes) -> bytes:
-    return b"t,ee_x,ee_y\nthis is plain text, not an archive\n" * 4
-
-
-BYTE_DAMAGE = {
-    "truncated": (truncated, "is truncated or corrupt (no archive directory at its end: it "
-                             "was cut short); "),
-    "bit_flipped": (bit_flipped, "is truncated or corrupt ("),
-    "not_a_zip": (not_a_zip, "(not an .npz archive; it starts with b't,ee_x,e')"),
-}
-
-
-def _nan_at(key, index):
-    def edit(arrays):
-        arr = arrays[key].astype(np.float64)
-        arr[index] = np.nan
-        arrays[key] = arr
-    return edit
-
-
-def _set(key, value):
-    def edit(arrays):
-        arrays[key] = value(arrays[key]) if callable(value) else value
-    return edit
-
-
-def _drop(key):
-    def edit(arrays):
-        del arrays[key]
-    return edit
-
-
 def gp_cases(p: str, n: int) -> dict:
     """Damage to the arrays of a saved GP of ``n`` points stored under key prefix ``p``: edit
     and the message fragment it must give."""
@@ -137,48 +92,48 @@ def gp_cases(p: str, n: int) -> dict:
         arrays[p + "packed"] = arrays[p + "packed"].copy()
         arrays[p + "packed"][7] = np.inf
     return {
-        "missing_key": (_drop(p + "packed"), f"missing array(s) '{p}packed'"),
-        "wrong_shape": (_set(p + "X", lambda a: np.zeros((a.shape[0], 3))),
+        "missing_key": (drop_array(p + "packed"), f"missing array(s) '{p}packed'"),
+        "wrong_shape": (set_array(p + "X", lambda a: np.zeros((a.shape[0], 3))),
                         f"array '{p}X' has shape ({n}, 3); expected (n, 2)"),
-        "nan": (_nan_at(p + "X", (3, 1)), f"array '{p}X' holds nan at [3, 1]; expected finite"),
+        "nan": (nan_at(p + "X", (3, 1)), f"array '{p}X' holds nan at [3, 1]; expected finite"),
         "inf": (inf_packed, f"array '{p}packed' holds inf at [7]; expected finite"),
-        "object_array": (_set(p + "y", lambda a: a.astype(object)),
+        "object_array": (set_array(p + "y", lambda a: a.astype(object)),
                          f"array '{p}y' holds pickled Python objects"),
-        "wrong_dtype": (_set(p + "y", lambda a: a.astype(str)),
+        "wrong_dtype": (set_array(p + "y", lambda a: a.astype(str)),
                         f"array '{p}y' has dtype <U32; expected numbers"),
-        "nan_hyperparameter": (_set(p + "noise_variance", np.array(np.nan)),
+        "nan_hyperparameter": (set_array(p + "noise_variance", np.array(np.nan)),
                                f"array '{p}noise_variance' is nan; expected a finite number"),
-        "altered_factor": (_set(p + "packed", lambda a: a * np.linspace(1.0, 1.001, a.size)),
+        "altered_factor": (set_array(p + "packed", lambda a: a * np.linspace(1.0, 1.001, a.size)),
                            f"array '{p}packed' does not match the kernel"),
-        "altered_hyperparameter": (_set(p + "kernel_lengthscale", lambda a: 1.5 * a),
+        "altered_hyperparameter": (set_array(p + "kernel_lengthscale", lambda a: 1.5 * a),
                                    f"array '{p}packed' is not the Cholesky factor"),
-        "altered_z": (_set(p + "z", lambda a: a + 0.01), f"array '{p}z' does not solve L z"),
+        "altered_z": (set_array(p + "z", lambda a: a + 0.01), f"array '{p}z' does not solve L z"),
     }
 
 
 MODEL_CASES = {
     **gp_cases("obj0/gp/", 102),  # 39 logged pairs + 63 boundary samples
-    "wrong_version": (_set("format_version", np.array(2)),
+    "wrong_version": (set_array("format_version", np.array(2)),
                       "'format_version' is 2, newer than this ocgp reads (up to 1)"),
-    "nan_setting": (_set("beta", np.array(np.nan)), "array 'beta' is nan"),
-    "bad_metadata": (_nan_at("meta/object_poses", (0, 0)),
+    "nan_setting": (set_array("beta", np.array(np.nan)), "array 'beta' is nan"),
+    "bad_metadata": (nan_at("meta/object_poses", (0, 0)),
                      "array 'meta/object_poses' holds nan at [0, 0]"),
-    "missing_object": (_set("n_objects", np.array(2)),
+    "missing_object": (set_array("n_objects", np.array(2)),
                        "'n_objects' is 2 but there are no arrays 'obj1/...' for object 1"),
 }
 LOG_CASES = {
-    "missing_key": (_drop("values"), "missing array(s) values"),
-    "wrong_shape": (_set("ee_poses", lambda a: a[:, :6]),
+    "missing_key": (drop_array("values"), "missing array(s) values"),
+    "wrong_shape": (set_array("ee_poses", lambda a: a[:, :6]),
                     "ee_poses has shape (40, 6); expected (40, 7)"),
-    "nan": (_nan_at("values", (4, 0)), "row 5, column bottle1_tip_angle is nan; expected a "
+    "nan": (nan_at("values", (4, 0)), "row 5, column bottle1_tip_angle is nan; expected a "
                                        "finite number"),
-    "inf": (_set("t", lambda a: np.where(np.arange(a.size) == 2, np.inf, a)),
+    "inf": (set_array("t", lambda a: np.where(np.arange(a.size) == 2, np.inf, a)),
             "row 3, column t is inf"),
-    "wrong_version": (_set("format_version", np.array(2)),
+    "wrong_version": (set_array("format_version", np.array(2)),
                       "'format_version' is 2, newer than this ocgp reads (up to 1)"),
-    "object_array": (_set("object_names", lambda a: a.astype(object)),
+    "object_array": (set_array("object_names", lambda a: a.astype(object)),
                      "array 'object_names' holds pickled Python objects"),
-    "wrong_dtype": (_set("t", lambda a: a.astype(str)), "array 't' has dtype <U32; expected "
+    "wrong_dtype": (set_array("t", lambda a: a.astype(str)), "array 't' has dtype <U32; expected "
                                                         "numbers"),
 }
 
