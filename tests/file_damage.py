@@ -2,7 +2,8 @@
 
 Byte damage works on a whole archive (``truncated``, ``bit_flipped``, ``not_a_zip``, with the
 message fragment each loader must give in :data:`BYTE_DAMAGE`); array edits change one entry
-of a loaded archive before it is written back (``nan_at``, ``set_array``, ``drop_array``).
+of a loaded archive before it is written back (``nan_at``, ``set_array``, ``drop_array``,
+``edited``); ``assert_refused`` checks the one-line error every loader must give.
 """
 
 from __future__ import annotations
@@ -10,9 +11,13 @@ from __future__ import annotations
 import io
 import zipfile
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
+
+from ocgp.errors import InvalidInputError
 
 Arrays = dict[str, Any]
 Edit = Callable[[Arrays], None]
@@ -71,3 +76,27 @@ def drop_array(key: str) -> Edit:
     def edit(arrays: Arrays) -> None:
         del arrays[key]
     return edit
+
+
+def edited(good: Path, out: Path, edit: Edit) -> Path:
+    """A copy of the archive ``good`` at ``out`` with ``edit`` done to its arrays (object
+    arrays are pickled on save, as a hand-made file might be)."""
+    with np.load(good) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    edit(arrays)
+    np.savez_compressed(out, **arrays)
+    return out
+
+
+def assert_refused(call: Callable[[], Any], path: Path, fragment: str,
+                   error: type[Exception] = InvalidInputError, remedy: str | None = None) -> None:
+    """``call()`` raises ``error``: one line naming ``path``, containing ``fragment`` (and
+    ending with ``remedy`` if given)."""
+    with pytest.raises(error) as info:
+        call()
+    message = str(info.value)
+    assert len(message.splitlines()) == 1, message
+    assert str(path) in message
+    assert fragment in message, message
+    if remedy is not None:
+        assert message.endswith(remedy), message

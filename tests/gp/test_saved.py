@@ -10,7 +10,7 @@ import warnings
 import numpy as np
 import pytest
 
-from file_damage import drop_array, nan_at, set_array
+from file_damage import assert_refused, drop_array, edited, nan_at, set_array
 from ocgp.errors import InvalidInputError
 from ocgp.gp import RBF, ConstantMean, NumericalWarning, OnlineGP
 
@@ -59,25 +59,6 @@ GP_CASES = {
                       "format ocgp.OnlineGP/2 is newer than this ocgp reads (ocgp.OnlineGP/1); "
                       "upgrade ocgp"),
 }
-
-
-def edited(good, out, edit):
-    """A copy of the saved GP ``good`` at ``out`` with ``edit`` done to its arrays."""
-    with np.load(good) as npz:
-        arrays = {k: npz[k] for k in npz.files}
-    edit(arrays)
-    np.savez_compressed(out, **arrays)  # object arrays are pickled on save
-    return out
-
-
-def assert_refused(call, path, fragment):
-    """``call()`` raises one line naming ``path`` and containing ``fragment``."""
-    with pytest.raises(InvalidInputError) as info:
-        call()
-    message = str(info.value)
-    assert len(message.splitlines()) == 1, message
-    assert str(path) in message
-    assert fragment in message, message
 
 
 @pytest.mark.parametrize("case", list(GP_CASES))

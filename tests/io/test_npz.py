@@ -10,7 +10,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from file_damage import BYTE_DAMAGE
+from file_damage import BYTE_DAMAGE, assert_refused
 from ocgp.errors import InvalidInputError, LogFormatError
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.gp import RBF, OnlineGP
@@ -29,19 +29,6 @@ def good(tmp_path_factory):
     write_npz(path, {"X": np.arange(600.0).reshape(200, 3), "name": np.array("bottle"),
                      "n": np.array(3)})
     return path
-
-
-def assert_refused(call, path, fragment, error=InvalidInputError, remedy=None):
-    """``call()`` raises ``error``: one line naming ``path``, containing ``fragment`` (and
-    ending with ``remedy`` if given)."""
-    with pytest.raises(error) as info:
-        call()
-    message = str(info.value)
-    assert len(message.splitlines()) == 1, message
-    assert str(path) in message
-    assert fragment in message, message
-    if remedy is not None:
-        assert message.endswith(remedy), message
 
 
 # ---------------------------------------------------------------------------- read_npz

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from file_damage import nan_at, set_array
+from file_damage import assert_refused, edited, nan_at, set_array
 from ocgp.errors import InvalidInputError
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.models import (
@@ -63,23 +63,6 @@ MODEL_CASES = {
     "bad_radius": (set_array("obj0/object_radius", np.array(-1.0)),
                    "array 'obj0/object_radius' is -1.0; expected a number > 0"),
 }
-
-
-def edited(good, out, edit):
-    with np.load(good) as npz:
-        arrays = {k: npz[k] for k in npz.files}
-    edit(arrays)
-    np.savez_compressed(out, **arrays)
-    return out
-
-
-def assert_refused(call, path, fragment):
-    with pytest.raises(InvalidInputError) as info:
-        call()
-    message = str(info.value)
-    assert len(message.splitlines()) == 1, message
-    assert str(path) in message
-    assert fragment in message, message
 
 
 @pytest.mark.parametrize("case", list(MODEL_CASES))

@@ -19,7 +19,9 @@ import pytest
 
 from file_damage import (
     BYTE_DAMAGE,
+    assert_refused,
     drop_array,
+    edited,
     nan_at,
     set_array,
 )
@@ -146,24 +148,7 @@ def damaged(good_path: Path, out: Path, case: str, cases: dict) -> tuple[Path, s
         out.write_bytes(damage(good_path.read_bytes()))
         return out, fragment
     edit, fragment = cases[case]
-    with np.load(good_path) as npz:
-        arrays = {k: npz[k] for k in npz.files}
-    edit(arrays)
-    np.savez_compressed(out, **arrays)  # object arrays are pickled on save
-    return out, fragment
-
-
-def assert_refused(call, path, fragment, error=InvalidInputError, remedy=None):
-    """``call()`` raises ``error``: one line naming ``path``, containing ``fragment`` (and
-    ending with ``remedy`` if given)."""
-    with pytest.raises(error) as info:
-        call()
-    message = str(info.value)
-    assert len(message.splitlines()) == 1, message
-    assert str(path) in message
-    assert fragment in message, message
-    if remedy is not None:
-        assert message.endswith(remedy), message
+    return edited(good_path, out, edit), fragment
 
 
 # ---------------------------------------------------------------------------- OnlineGP.load
