@@ -19,12 +19,13 @@ from ocgp.geometry.poses import (
     to_object_frame,
     yaw_of,
 )
-from ocgp.geometry.workspace import Workspace
+from ocgp.geometry.workspace import Workspace, check_xy
 
 __all__ = [
     "FEATURE_DIMS",
     "Workspace",
     "check_pose",
+    "check_xy",
     "feature_dim",
     "features",
     "from_object_frame",

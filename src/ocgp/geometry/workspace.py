@@ -12,9 +12,25 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
 
-__all__ = ["Workspace"]
+__all__ = ["Workspace", "check_xy"]
 
 _FIELDS = ("x_min", "x_max", "y_min", "y_max")
+
+
+def check_xy(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    """One planar point as a new float64 ``(2,)`` array; an error names ``name`` for a value
+    that is not numeric, not of shape ``(2,)`` or not finite."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(
+            f"{name} is not numeric ({describe(value)}); expected (2,) x, y"
+        ) from exc
+    if arr.shape != (2,):
+        raise InvalidInputError(f"{name} has shape {arr.shape}; expected (2,) as [x, y] in metres")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{name} is not finite: {describe(arr)}")
+    return arr.copy()
 
 
 @dataclass(frozen=True)

@@ -19,24 +19,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.geometry import check_xy
 from ocgp.planning.base import BoolArray, FloatArray
 
 __all__ = ["DiscGoal", "GoalRegion", "HalfPlaneGoal", "check_xy"]
-
-
-def check_xy(value: ArrayLike, name: str) -> FloatArray:
-    """Validate one planar point and return it as a float64 ``(2,)`` array."""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(
-            f"{name} is not numeric ({describe(value)}); expected (2,) x, y"
-        ) from exc
-    if arr.shape != (2,):
-        raise InvalidInputError(f"{name} has shape {arr.shape}; expected (2,) as [x, y] in metres")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"{name} is not finite: {describe(arr)}")
-    return arr.copy()
 
 
 def _finite(value: object, name: str) -> float:

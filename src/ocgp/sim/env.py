@@ -24,7 +24,7 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
-from ocgp.geometry import Workspace
+from ocgp.geometry import Workspace, check_xy
 from ocgp.sim.collision import segment_distance
 from ocgp.sim.controller import MotionConfig
 from ocgp.sim.keywords import Overrides, resolve
@@ -184,14 +184,7 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
 
     # ------------------------------------------------------------------ checks
     def _check_xy(self, value: ArrayLike, name: str) -> NDArray[np.float64]:
-        try:
-            xy = np.asarray(value, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"{name} must be (x, y); got {describe(value)}") from exc
-        if xy.shape != (2,):
-            raise InvalidInputError(f"{name} must have shape (2,) as (x, y); got shape {xy.shape}")
-        if not np.all(np.isfinite(xy)):
-            raise InvalidInputError(f"{name} must be finite; got {describe(xy)}")
+        xy = check_xy(value, name)
         return check_in_workspace(self.workspace, xy, name)
 
     @staticmethod
