@@ -169,12 +169,7 @@ class _Episode:
 
     def trace(self) -> EpisodeTrace:
         """The episode's records for the figures (plain arrays, no simulator)."""
-        data = self.arrays()
-        ws = self.scene.workspace
-        return EpisodeTrace(ee=data["ee"], poses=data["poses"], tips_true=data["tips_true"],
-                            mode=data["mode"], radii=self.radii, kinds=list(self.scene.kinds),
-                            workspace=ws, goal=(self.scene.goal_x, ws[1], ws[2], ws[3]),
-                            threshold_deg=self.cfg.safe.threshold_deg)
+        return episode_trace(self.scene, self.arrays(), self.cfg.safe.threshold_deg)
 
     def final_maps(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The model's worst-case mean and std over the table for the final object poses."""
@@ -232,18 +227,10 @@ class _Episode:
 
     def metrics(self, wall_s: float) -> dict[str, Any]:
         data = self.arrays()
-        tips = data["tips_true"]
-        reached = bool(self.goal.contains(data["ee"][-1]))
-        violations = int(np.sum(tips.max(axis=1) > self.threshold))
-        fallen = int(np.sum(self.info["fallen"]))
         modes = Counter(str(m) for m in data["mode"][1:])
         return {
-            "success": reached and violations == 0,
-            "reached_goal": reached,
-            "fallen": fallen,
-            "max_tip_deg": round(float(np.rad2deg(tips.max())), 3),
-            "violations": violations,
-            "steps": int(len(data["ee"]) - 1),
+            **episode_outcome(data["ee"], data["tips_true"], self.goal, self.threshold,
+                              int(np.sum(self.info["fallen"]))),
             "observations": int(len(data["ee"]) - 1) if self.model is not None else 0,
             "planner_ms_median": round(1e3 * float(np.median(self.decision_s)), 3)
             if self.decision_s else None,
@@ -257,6 +244,34 @@ class _Episode:
             "planner": self.planner.name,
             "threshold_deg": self.cfg.safe.threshold_deg,
         }
+
+
+def episode_outcome(ee: np.ndarray, tips_true: np.ndarray, goal: HalfPlaneGoal,
+                    threshold: float, fallen: int) -> dict[str, Any]:
+    """What an episode did, from its records: ``success`` (goal reached and no true tip angle
+    above ``threshold`` rad at any step), ``reached_goal``, ``fallen``, ``max_tip_deg``,
+    ``violations`` (steps with an angle above the threshold) and ``steps``."""
+    reached = bool(goal.contains(ee[-1]))
+    violations = int(np.sum(tips_true.max(axis=1) > threshold))
+    return {
+        "success": reached and violations == 0,
+        "reached_goal": reached,
+        "fallen": fallen,
+        "max_tip_deg": round(float(np.rad2deg(tips_true.max())), 3),
+        "violations": violations,
+        "steps": int(len(ee) - 1),
+    }
+
+
+def episode_trace(scene: PlanningScene, data: dict[str, np.ndarray],
+                  threshold_deg: float) -> EpisodeTrace:
+    """An episode's records (``ee``, ``poses``, ``tips_true``, ``mode``) with its scene's
+    geometry, for the figures."""
+    ws = scene.workspace
+    return EpisodeTrace(ee=data["ee"], poses=data["poses"], tips_true=data["tips_true"],
+                        mode=data["mode"], radii=np.array([s.radius for s in scene.specs]),
+                        kinds=list(scene.kinds), workspace=ws,
+                        goal=(scene.goal_x, ws[1], ws[2], ws[3]), threshold_deg=threshold_deg)
 
 
 def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False,

@@ -120,43 +120,32 @@ def _plan_config(run: Path) -> Any:
 
 
 def _partial_metrics(cfg: Any, steps: dict[str, np.ndarray]) -> dict[str, Any]:
-    """The metrics of the steps recorded so far (no timing: those were not recorded)."""
+    """The metrics of the steps recorded so far (no timing: those were not recorded); a
+    bottle counts as fallen if its last recorded angle is past the fall angle."""
+    from ocgp.experiments.planning import episode_outcome
     from ocgp.experiments.scenes import make_scene
+    from ocgp.planning import HalfPlaneGoal
 
     scene = make_scene(cfg.scene, cfg.seed)
     tips = steps["tips_true"]
-    threshold = math.radians(cfg.safe.threshold_deg)
-    reached = bool(steps["ee"][-1][0] >= scene.goal_x)
-    violations = int(np.sum(tips.max(axis=1) > threshold))
-    return {
-        "success": reached and violations == 0,
-        "reached_goal": reached,
-        "fallen": int(np.sum(tips[-1] > math.radians(cfg.fall_angle_deg))),
-        "max_tip_deg": round(float(np.rad2deg(tips.max())), 3),
-        "violations": violations,
-        "steps": int(len(tips) - 1),
-        "scene": scene.name,
-        "threshold_deg": cfg.safe.threshold_deg,
-    }
+    fallen = int(np.sum(tips[-1] > math.radians(cfg.fall_angle_deg)))
+    goal = HalfPlaneGoal(normal=(1.0, 0.0), offset=scene.goal_x)
+    return {**episode_outcome(steps["ee"], tips, goal, math.radians(cfg.safe.threshold_deg),
+                              fallen),
+            "scene": scene.name, "threshold_deg": cfg.safe.threshold_deg}
 
 
 def _draw_missing(run: RunDir, cfg: Any, steps: dict[str, np.ndarray],
                   notices: list[str]) -> list[str]:
     """Draw the episode figures that the run did not write (no model, so no maps)."""
     from ocgp.experiments.plan_figures import write_episode_figures
+    from ocgp.experiments.planning import episode_trace
     from ocgp.experiments.scenes import make_scene
-    from ocgp.viz.episode import EpisodeTrace
 
     missing = [n for n in ("paths.png", "tips.png", "episode.gif") if not (run.path / n).is_file()]
     if not missing:
         return []
-    scene = make_scene(cfg.scene, cfg.seed)
-    ws = scene.workspace
-    trace = EpisodeTrace(ee=steps["ee"], poses=steps["poses"], tips_true=steps["tips_true"],
-                         mode=steps["mode"], radii=np.array([s.radius for s in scene.specs]),
-                         kinds=list(scene.kinds), workspace=ws,
-                         goal=(scene.goal_x, ws[1], ws[2], ws[3]),
-                         threshold_deg=cfg.safe.threshold_deg)
+    trace = episode_trace(make_scene(cfg.scene, cfg.seed), steps, cfg.safe.threshold_deg)
     _, errors = write_episode_figures(run, trace, moments=cfg.moments,
                                       gif="episode.gif" in missing)
     notices.extend(f"figure failed: {e}" for e in errors)
