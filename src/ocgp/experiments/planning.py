@@ -20,7 +20,7 @@ import time
 from collections import Counter
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Literal, Self
+from typing import TYPE_CHECKING, Any, Literal, Self
 
 import numpy as np
 from pydantic import model_validator
@@ -41,7 +41,9 @@ from ocgp.planning import (
     SafePlannerConfig,
     StraightLinePlanner,
 )
-from ocgp.viz.episode import EpisodeTrace
+
+if TYPE_CHECKING:  # the figures' record type; matplotlib is imported only to draw
+    from ocgp.viz.episode import EpisodeTrace
 
 __all__ = [
     "PAIRS",
@@ -267,6 +269,8 @@ def episode_trace(scene: PlanningScene, data: dict[str, np.ndarray],
                   threshold_deg: float) -> EpisodeTrace:
     """An episode's records (``ee``, ``poses``, ``tips_true``, ``mode``) with its scene's
     geometry, for the figures."""
+    from ocgp.viz.episode import EpisodeTrace  # matplotlib is loaded only to draw
+
     ws = scene.workspace
     return EpisodeTrace(ee=data["ee"], poses=data["poses"], tips_true=data["tips_true"],
                         mode=data["mode"], radii=np.array([s.radius for s in scene.specs]),

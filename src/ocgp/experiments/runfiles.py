@@ -13,7 +13,6 @@ from typing import TYPE_CHECKING, Any
 from ocgp.io.config import config_to_toml
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import now_iso
-from ocgp.viz.report import write_report as _write_html
 
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
@@ -38,5 +37,7 @@ def write_report(rundir: RunDir, title: str, **kwargs: Any) -> Path:
     kwargs.setdefault("metrics", rundir.metrics)
     info = dict(kwargs.pop("info", None) or {})
     info.setdefault("started", rundir.started.strftime("%Y-%m-%d %H:%M:%S %Z"))
+    from ocgp.viz.report import write_report as _write_html  # matplotlib only when drawing
+
     rundir.claim(kwargs.get("name", "report.html"))
     return _write_html(rundir.path, title, info=info, **kwargs)
