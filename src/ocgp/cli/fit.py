@@ -119,7 +119,9 @@ def _hyper(gp: OnlineGP, unit_scale: float) -> tuple[str, float, float]:
     """Lengthscale(s) as text, signal and noise std in shown units."""
     import numpy as np
 
-    ls = ",".join(f"{v:.4g}" for v in np.atleast_1d(gp.kernel.lengthscale))
+    lengthscale = getattr(gp.kernel, "lengthscale", None)  # a sum or product has several
+    ls = ("-" if lengthscale is None
+          else ",".join(f"{v:.4g}" for v in np.atleast_1d(lengthscale)))
     return ls, math.sqrt(gp.kernel.variance) * unit_scale, math.sqrt(gp.noise_variance) * unit_scale
 
 

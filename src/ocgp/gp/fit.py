@@ -17,7 +17,7 @@ from scipy.linalg import LinAlgError, cho_solve, cholesky
 from scipy.optimize import minimize
 
 from ocgp.errors import InvalidInputError
-from ocgp.gp.kernels import RBF
+from ocgp.gp.kernels import Kernel
 
 __all__ = ["MAX_FIT_POINTS", "FitResult", "fit_hyperparameters", "log_marginal_likelihood"]
 
@@ -42,7 +42,7 @@ def _check_fit_size(n: int, p: int) -> None:
 
 
 def log_marginal_likelihood(
-    kernel: RBF,
+    kernel: Kernel,
     X: NDArray[np.float64],
     resid: NDArray[np.float64],
     theta: NDArray[np.float64],
@@ -92,7 +92,7 @@ class FitResult:
 
 
 def fit_hyperparameters(
-    kernel: RBF,
+    kernel: Kernel,
     X: NDArray[np.float64],
     resid: NDArray[np.float64],
     noise_variance: float,

@@ -6,6 +6,7 @@ each with bounds, so that optimisers work on an unconstrained-looking, well-scal
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Mapping
 
 import numpy as np
@@ -14,7 +15,7 @@ from scipy.spatial.distance import cdist
 
 from ocgp.errors import InvalidInputError, describe
 
-__all__ = ["POSITIVE_RANGE", "RBF", "check_in_range"]
+__all__ = ["POSITIVE_RANGE", "RBF", "Kernel", "check_in_range"]
 
 Bounds = tuple[float, float]
 Float = NDArray[np.float64]
@@ -66,7 +67,68 @@ def _check_bounds(bounds: Bounds, name: str, value: Float) -> Bounds:
     return lo, hi
 
 
-class RBF:
+class Kernel(ABC):
+    """What :class:`~ocgp.gp.online.OnlineGP`, fitting and saving need of a covariance function.
+
+    Hyperparameters are a log-space vector :attr:`theta` with :attr:`bounds`; ``variance`` is
+    the largest prior variance ``k(x, x)`` (it scales the factor's jitter and load checks).
+    """
+
+    @property
+    @abstractmethod
+    def variance(self) -> float:
+        """The prior variance ``max_x k(x, x)``."""
+
+    @property
+    @abstractmethod
+    def n_params(self) -> int:
+        """Length of :attr:`theta`."""
+
+    @property
+    @abstractmethod
+    def theta(self) -> Float:
+        """Log hyperparameters, ``(n_params,)``."""
+
+    @theta.setter
+    @abstractmethod
+    def theta(self, value: ArrayLike) -> None: ...
+
+    @property
+    @abstractmethod
+    def bounds(self) -> Float:
+        """``(n_params, 2)`` bounds of :attr:`theta` (log space)."""
+
+    @abstractmethod
+    def clone_with_theta(self, theta: ArrayLike) -> Kernel:
+        """A copy with log hyperparameters ``theta``."""
+
+    @abstractmethod
+    def to_dict(self) -> dict[str, Float]:
+        """Plain arrays that :meth:`from_dict` restores."""
+
+    @classmethod
+    @abstractmethod
+    def from_dict(cls, data: Mapping[str, ArrayLike]) -> Kernel:
+        """The kernel :meth:`to_dict` describes."""
+
+    @abstractmethod
+    def check_input_dim(self, d: int) -> None:
+        """Raise if the kernel cannot take inputs of dimension ``d``."""
+
+    @abstractmethod
+    def __call__(self, X: Float, Z: Float | None = None) -> Float:
+        """Gram matrix ``(n, m)`` between ``X (n, d)`` and ``Z (m, d)`` (``Z = X`` if None)."""
+
+    @abstractmethod
+    def diag(self, X: Float) -> Float:
+        """``k(x_i, x_i)`` for each row of ``X (n, d)``: ``(n,)``."""
+
+    @abstractmethod
+    def gradient(self, X: Float) -> Float:
+        """``dK/dtheta`` for ``X (n, d)``: ``(n, n, n_params)``, derivatives in log space."""
+
+
+class RBF(Kernel):
     """Squared-exponential kernel ``k(x, z) = variance * exp(-0.5 |(x - z) / lengthscale|^2)``.
 
     This is the paper's kernel (alpha = variance, l = lengthscale). A 1-D ``lengthscale`` of
@@ -103,6 +165,7 @@ class RBF:
 
     @property
     def variance(self) -> float:
+        """The signal variance."""
         return float(np.exp(self._log_variance))
 
     @property

@@ -35,7 +35,7 @@ from ocgp.errors import InvalidInputError, NumericalError, describe
 from ocgp.gp.factor import NumericalWarning, PackedCholesky, safe_cholesky
 from ocgp.gp.fit import FitResult, fit_hyperparameters, log_marginal_likelihood
 from ocgp.gp.inputs import check_inputs, check_targets, prior_values
-from ocgp.gp.kernels import RBF
+from ocgp.gp.kernels import Kernel
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
 from ocgp.gp.saved import FORMAT_VERSION, SavedGP, check_factor, read_saved
@@ -76,10 +76,10 @@ def _finite(values: Float, what: str) -> Float:
 
 
 class OnlineGP:
-    """Exact GP with an RBF kernel, updated point by point in ``O(n^2)``.
+    """Exact GP on a :class:`~ocgp.gp.kernels.Kernel` (the paper's RBF), updated in ``O(n^2)``.
 
     Args:
-        kernel: the covariance function (:class:`RBF`).
+        kernel: the covariance function (a :class:`~ocgp.gp.kernels.Kernel`).
         noise_variance: observation noise variance ``sigma_n^2`` (output units squared).
         prior_mean: callable ``(n, d) -> (n,)``, or None for zero (the paper's naive prior).
         noise_variance_bounds: bounds used when the noise is fitted.
@@ -88,14 +88,15 @@ class OnlineGP:
 
     def __init__(
         self,
-        kernel: RBF,
+        kernel: Kernel,
         noise_variance: float = 1e-4,
         prior_mean: PriorMean | None = None,
         noise_variance_bounds: tuple[float, float] = (1e-8, 1.0),
         input_dim: int | None = None,
     ) -> None:
-        if not isinstance(kernel, RBF):
-            raise InvalidInputError(f"kernel must be an RBF; got {describe(kernel)}")
+        if not isinstance(kernel, Kernel):
+            raise InvalidInputError(f"kernel must be an ocgp.gp.kernels.Kernel; got "
+                                    f"{describe(kernel)}")
         kernel = kernel.clone_with_theta(kernel.theta)  # our own copy: no shared state
         self.noise_variance = check_noise_variance(noise_variance)
         self.noise_variance_bounds = check_noise_bounds(noise_variance_bounds)

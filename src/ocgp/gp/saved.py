@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.gp.factor import PackedCholesky
-from ocgp.gp.kernels import RBF
+from ocgp.gp.kernels import RBF, Kernel
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
 from ocgp.io.npz import Record
@@ -52,7 +52,7 @@ class SavedGP:
     data; ``packed`` the row-packed factor, ``(n (n + 1) / 2,)``.
     """
 
-    kernel: RBF
+    kernel: Kernel
     noise_variance: float
     noise_variance_bounds: tuple[float, float]
     prior_mean: PriorMean | None
@@ -154,7 +154,7 @@ def read_saved(data: Mapping[str, ArrayLike], source: str, prefix: str = "",
                         jitter_events)
 
 
-def check_factor(rec: Record, saved: SavedGP, kernel: RBF, factor: PackedCholesky,
+def check_factor(rec: Record, saved: SavedGP, kernel: Kernel, factor: PackedCholesky,
                  prior: Float) -> None:
     """Refuse a record whose factor would not predict what was saved, in ``O(n^2)``.
 
@@ -208,7 +208,7 @@ def check_factor(rec: Record, saved: SavedGP, kernel: RBF, factor: PackedCholesk
                  "prior_mean the GP was saved with")
 
 
-def _kernel_times(kernel: RBF, X: Float, extra: Float, v: Float) -> tuple[Float, Float]:
+def _kernel_times(kernel: Kernel, X: Float, extra: Float, v: Float) -> tuple[Float, Float]:
     """``K_y v`` for ``K_y = K(X, X) + diag(extra)`` and the row sums of ``|K_y|`` (the scale
     of each entry's rounding error), computed in row chunks: no ``(n, n)`` matrix."""
     n = X.shape[0]
