@@ -118,5 +118,7 @@ def register(sub: Any) -> None:
 def _planning_parsers(kinds: Any) -> None:
     """``experiment plan`` and ``plan-sweep`` (paper Fig. 4)."""
     from ocgp.cli.plan import register as register_plan
+    from ocgp.cli.plan_sweep import register as register_plan_sweep
 
     register_plan(kinds)
+    register_plan_sweep(kinds)
