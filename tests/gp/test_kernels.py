@@ -7,6 +7,7 @@ import pytest
 
 from ocgp.errors import InvalidInputError
 from ocgp.gp import RBF
+from ocgp.gp.kernels import make_kernel
 
 
 @pytest.mark.parametrize(
@@ -49,3 +50,25 @@ def test_gradient_matches_finite_differences(rng):
         numeric = (kernel.clone_with_theta(kernel.theta + step)(X)
                    - kernel.clone_with_theta(kernel.theta - step)(X)) / (2 * eps)
         np.testing.assert_allclose(grad[..., j], numeric, atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["rbf", "matern32", "matern52"])
+def test_make_kernel_builds_each_named_kernel_and_its_gradient_is_right(name, rng):
+    kernel = make_kernel(name, lengthscale=[0.4, 0.8], variance=1.5)
+    assert kernel.kind == name and kernel.n_params == 3
+    X = rng.uniform(-1, 1, (7, 2))
+    grad = kernel.gradient(X)
+    eps = 1e-6
+    for j in range(kernel.n_params):
+        step = np.zeros(kernel.n_params)
+        step[j] = eps
+        numeric = (kernel.clone_with_theta(kernel.theta + step)(X)
+                   - kernel.clone_with_theta(kernel.theta - step)(X)) / (2 * eps)
+        np.testing.assert_allclose(grad[..., j], numeric, atol=1e-8)
+
+
+def test_make_kernel_refuses_an_unknown_name_naming_the_config_key():
+    with pytest.raises(InvalidInputError,
+                       match="gp.kernel='matern12' is not a kernel; expected one of 'rbf', "
+                             "'matern32', 'matern52'"):
+        make_kernel("matern12")
