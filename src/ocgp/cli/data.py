@@ -1,4 +1,4 @@
-"""``ocgp fit | predict | report``: the method on your own robot's logs.
+"""``ocgp fit | predict | report | export-log``: the method on your own robot's logs.
 
 * ``ocgp fit LOG --out MODEL.npz`` learns one object-centric GP per object of a log
   (:mod:`ocgp.robotlog`; optionally the full-state baseline too) and saves it (``.npz``, no
@@ -9,6 +9,9 @@
 * ``ocgp report MODEL`` draws the worst-case mean and std maps around the objects and writes
   a small HTML report (:mod:`ocgp.experiments.model_report`); ``ocgp report RUN`` rewrites a
   run directory's report: :mod:`ocgp.cli.report`.
+
+* ``ocgp export-log RUN --out episode.csv`` writes a simulated run directory as a robot log:
+  :mod:`ocgp.cli.export_log`.
 
 Their shared option types and helpers are in :mod:`ocgp.cli.data_options`. Bad input (an
 unknown option or choice, a value of the wrong type or out of range, a missing or malformed
@@ -21,7 +24,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ocgp.cli import fit, predict, report
+from ocgp.cli import export_log, fit, predict, report
 from ocgp.cli.parser import OneLineParser
 
 __all__ = ["register"]
@@ -29,8 +32,9 @@ __all__ = ["register"]
 
 def register(sub: argparse._SubParsersAction[Any],
              formatter_class: type[argparse.HelpFormatter]) -> None:
-    """Add ``fit``, ``predict`` and ``report`` to the ``ocgp`` sub-command parsers ``sub``."""
-    for add in (fit.add_parser, predict.add_parser, report.add_parser):
+    """Add ``fit``, ``predict``, ``report`` and ``export-log`` to the ``ocgp`` sub-command
+    parsers ``sub``."""
+    for add in (fit.add_parser, predict.add_parser, report.add_parser, export_log.add_parser):
         before = set(sub.choices)
         add(sub, formatter_class)
         for name in set(sub.choices) - before:

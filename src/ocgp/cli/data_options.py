@@ -186,13 +186,22 @@ def bounds(text: str) -> list[float]:
 
 # ---------------------------------------------------------------------------- shared work
 def read_log(path: Path, attribute: str | None = None) -> RobotLog:
-    """:func:`ocgp.robotlog.read_log`, printing repair warnings as ``ocgp: warning:`` lines."""
+    """:func:`ocgp.robotlog.read_log`, printing repair warnings as ``ocgp: warning:`` lines. A
+    simulated run directory (or its ``data.npz`` / ``steps.jsonl``) is read as the log
+    ``ocgp export-log`` would write (:func:`ocgp.robotlog.export.log_from_run`)."""
     from ocgp.robotlog import LogRepairWarning
     from ocgp.robotlog import read_log as read
+    from ocgp.robotlog.export import is_run_data, log_from_run
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LogRepairWarning)
-        log = read(path, attribute)
+        if is_run_data(path):
+            if attribute not in (None, "tip_angle"):
+                raise InvalidInputError(f"{path} is a run; its attribute is tip_angle, not "
+                                        f"{attribute!r}")
+            log = log_from_run(path)
+        else:
+            log = read(path, attribute)
     for w in caught:
         if issubclass(w.category, LogRepairWarning):
             print(f"ocgp: warning: {w.message}", file=sys.stderr)

@@ -53,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
     if peeked is not None:
         check_fit_size(str(args.log), peeked[0], estimated=not peeked[1], **size)
     log = opt.read_log(args.log, args.attribute)
+    same_row = log.same_row(True if args.same_row else None)  # the log may say same-row
+    size["same_row"] = same_row
     check_fit_size(str(args.log), log.n_rows, **size)
     if args.object_radius is not None and len(args.object_radius) not in (1, log.n_objects):
         raise InvalidInputError(f"--object-radius has {len(args.object_radius)} values; "
@@ -66,14 +68,14 @@ def run(args: argparse.Namespace) -> int:
     model = fit_model(log, defaults=defaults, features=args.features, frame=args.frame,
                       interaction_radius=args.interaction_radius,
                       boundary_spacing=args.boundary_spacing, object_radii=args.object_radius,
-                      beta=args.beta, same_row=args.same_row, stride=args.stride,
+                      beta=args.beta, same_row=same_row, stride=args.stride,
                       fit_hyperparameters=args.fit_hyperparameters, n_restarts=args.restarts,
                       rng=rng)
-    save_model(model, out, log, args.same_row)
+    save_model(model, out, log, same_row)
 
     scale, unit = display_units(log.attribute)
-    pairs = log.pairs(args.same_row, args.stride)[0].shape[0]
-    pairing = ("each row's EE pose with its own object poses" if args.same_row else
+    pairs = log.pairs(same_row, args.stride)[0].shape[0]
+    pairing = ("each row's EE pose with its own object poses" if same_row else
                "row k's EE pose with row k-1's object poses")
     print(f"log {args.log}: {log.n_rows} rows, {log.n_objects} object(s), attribute "
           f"{log.attribute}{f' [{log.units}]' if log.units else ''}")
@@ -93,10 +95,10 @@ def run(args: argparse.Namespace) -> int:
               "large on disk; try --stride", file=sys.stderr)
     if args.full_state is not None:
         fs = fit_full_state(log, defaults=defaults, object_state=args.full_state_objects,
-                            same_row=args.same_row, stride=args.stride,
+                            same_row=same_row, stride=args.stride,
                             fit_hyperparameters=args.fit_hyperparameters,
                             n_restarts=args.restarts, rng=rng)
-        save_model(fs, args.full_state, log, args.same_row)
+        save_model(fs, args.full_state, log, same_row)
         ls, sig, noi = _hyper(fs.gp, scale)
         print(f"full-state model: {args.full_state} ({fs.gp.n} points, input dim "
               f"{fs.input_dim}, lengthscale {ls} m, signal std {sig:.4g}{unit and ' ' + unit}, "

@@ -3,6 +3,8 @@
 The header names the columns (any order): ``t``, ``ee_x`` .. ``ee_qw`` and per object
 ``<name>_x`` .. ``<name>_qw``, ``<name>_<attribute>`` and optionally ``<name>_radius``
 (``docs/robot_logs.md``). Errors name the data row, its line in the file and the column.
+Comment lines may state ``# format_version: 1`` and ``# pairing: same-row`` (how rows become
+training pairs; the default is ``previous-row``).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from ocgp.robotlog.schema import (
     DEFAULT_ATTRIBUTE,
     EE_COLUMNS,
     FORMAT_VERSION,
+    PAIRINGS,
     POSE_SUFFIXES,
     RADIUS_SUFFIX,
     Floats,
@@ -133,6 +136,7 @@ def read_csv(path: Path, attribute: str | None) -> RobotLog:
     header: list[str] | None = None
     rows: list[list[str]] = []
     lines: list[int] = []
+    pairing = "previous-row"
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:
             reader = csv.reader(fh)
@@ -141,6 +145,7 @@ def read_csv(path: Path, attribute: str | None) -> RobotLog:
                     continue
                 if cells[0].lstrip().startswith("#"):
                     _check_version(",".join(cells), src, reader.line_num)
+                    pairing = _pairing(",".join(cells), src, reader.line_num) or pairing
                     continue
                 if header is None:
                     header = [c.strip() for c in cells]
@@ -183,7 +188,8 @@ def read_csv(path: Path, attribute: str | None) -> RobotLog:
     # stacklevel 4: a repair warning points at the caller of read_log (read_log -> read_csv).
     return RobotLog.from_checked_arrays(
         table[:, 0].copy(), table[:, 1:8].copy(), body[:, :, :7].copy(), body[:, :, 7].copy(),
-        tuple(layout.names), layout.attribute, radii, src, lines, stacklevel=4)
+        tuple(layout.names), layout.attribute, radii, src, lines, stacklevel=4,
+        pairing=pairing)
 
 
 def _radii(r_table: Floats, names: list[str], lines: list[int], src: str) -> Floats:
@@ -232,6 +238,21 @@ def _check_version(comment: str, src: str, line: int) -> None:
                else f"expected an integer 1 to {FORMAT_VERSION}"))
 
 
+_PAIRING_COMMENT = re.compile(r"^#\s*pairing\s*[:=]\s*(\S*)\s*$")
+
+
+def _pairing(comment: str, src: str, line: int) -> str | None:
+    """The pairing a ``# pairing: same-row`` comment states (None for other comments); an
+    unknown one is an error naming the line."""
+    match = _PAIRING_COMMENT.match(comment.strip())
+    if match is None:
+        return None
+    if match.group(1) not in PAIRINGS:
+        raise LogFormatError(f"{src}: line {line} gives pairing {match.group(1)!r}; expected "
+                             f"one of {', '.join(PAIRINGS)}")
+    return match.group(1)
+
+
 def _numbers(rows: list[list[str]], order: list[int], header: list[str], lines: list[int],
              src: str) -> Floats:
     """The cells of columns ``order`` as floats; the first non-number is named."""
@@ -264,6 +285,8 @@ def write_csv(log: RobotLog, path: Path) -> Path:
                        np.full((log.n_rows, 1), log.object_radii[i])]
         table = np.hstack(blocks)
     with atomic_open(path, "w") as fh:
+        if log.pairing != "previous-row":  # the default needs no line (files stay as before)
+            fh.write(f"# pairing: {log.pairing}\n")
         fh.write(",".join(log.columns()) + "\n")
         for row in table.tolist():
             fh.write(",".join(map(repr, row)) + "\n")

@@ -59,14 +59,15 @@ DEFAULT_BOUNDARY_SPACING = 0.01
 Seed = np.random.Generator | int | None
 
 
-def observe_log(model: Model, log: RobotLog, same_row: bool = False, stride: int = 1
+def observe_log(model: Model, log: RobotLog, same_row: bool | None = None, stride: int = 1
                 ) -> NDArray[np.int64]:
     """Feed every training pair of ``log`` (:meth:`RobotLog.pairs`) to ``model``.
 
     Works for :class:`MultiObjectModel` (each object's GP learns its own column, in one batch
     per object unless the model gates updates by ``update_radius``), :class:`FullStateModel`
     (one batch of the scene's largest value) and :class:`ObjectCentricModel` (one object).
-    Returns the points added per object ``(N,)`` (full-state: ``(1,)``).
+    Returns the points added per object ``(N,)`` (full-state: ``(1,)``). ``same_row=None``
+    follows the log's :attr:`~RobotLog.pairing`.
     """
     robot, objects, values = log.pairs(same_row, stride)
     if isinstance(model, MultiObjectModel):
@@ -123,7 +124,7 @@ def fit_model(
     boundary_spacing: float | None = DEFAULT_BOUNDARY_SPACING,
     object_radii: ArrayLike | None = None,
     beta: float = 2.0,
-    same_row: bool = False,
+    same_row: bool | None = None,
     stride: int = 1,
     fit_hyperparameters: bool = False,
     n_restarts: int = 0,
@@ -141,11 +142,13 @@ def fit_model(
             before the data (None: none); needs an interaction radius.
         object_radii: one radius (m) or one per object; default the log's, else 0.04 m.
         beta: upper-bound multiplier of the composition.
-        same_row, stride: how rows become training pairs (:meth:`RobotLog.pairs`).
+        same_row, stride: how rows become training pairs (:meth:`RobotLog.pairs`; None:
+            the log's own pairing).
         fit_hyperparameters: maximum-likelihood hyperparameters after learning, for each
             object with at least :data:`MIN_FIT_POINTS` logged points in range.
         n_restarts, rng: restarts of that fit and their random starts (a generator or seed).
     """
+    same_row = log.same_row(same_row)
     check_fit_size(log.source, log.n_rows, same_row=same_row, stride=stride,
                    interaction_radius=interaction_radius, boundary_spacing=boundary_spacing,
                    fit_hyperparameters=fit_hyperparameters)
@@ -175,7 +178,7 @@ def fit_full_state(
     *,
     defaults: GPDefaults | None = None,
     object_state: Literal["xy", "xyz", "pose"] = "xy",
-    same_row: bool = False,
+    same_row: bool | None = None,
     stride: int = 1,
     fit_hyperparameters: bool = False,
     n_restarts: int = 0,
@@ -183,6 +186,7 @@ def fit_full_state(
 ) -> FullStateModel:
     """The paper's baseline on ``log``: one GP on the robot's and all objects' world states,
     learning the largest value of each row."""
+    same_row = log.same_row(same_row)
     check_fit_size(log.source, log.n_rows, same_row=same_row, stride=stride,
                    fit_hyperparameters=fit_hyperparameters)
     model = FullStateModel(log.n_objects, object_state=object_state)

@@ -31,7 +31,7 @@ _PATH_POINTS = 5000
 
 
 def save_model(model: Model, path: str | Path, log: RobotLog | None = None,
-               same_row: bool = False) -> Path:
+               same_row: bool | None = None) -> Path:
     """Save ``model`` like its ``save`` method (one ``.npz``, no pickle), atomically, with
     the log's metadata: object names and radii, attribute, end-effector height, the last
     row's object poses and values and the end-effector path (``meta/...`` arrays, which
@@ -56,7 +56,8 @@ def save_model(model: Model, path: str | Path, log: RobotLog | None = None,
             f"{META}values": log.values[-1],
             f"{META}ee_path": log.ee_poses[::stride, :2],
             f"{META}log": np.array(log.source),
-            f"{META}pairing": np.array("same-row" if same_row else "previous-row"),
+            f"{META}pairing": np.array("same-row" if log.same_row(same_row)
+                                       else "previous-row"),
         })
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_open(path, "wb") as fh:

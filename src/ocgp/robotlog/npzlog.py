@@ -1,8 +1,9 @@
 """NPZ robot logs: arrays named like the :class:`~ocgp.robotlog.RobotLog` fields.
 
 ``t (T,)``, ``ee_poses (T, 7)``, ``object_poses (T, N, 7)``, ``values (T, N)``,
-``object_names (N,)`` (strings); optional ``attribute``, ``object_radii (N,)`` and
-``format_version``. Read without pickle, every array checked (``docs/robot_logs.md``).
+``object_names (N,)`` (strings); optional ``attribute``, ``object_radii (N,)``, ``pairing``
+(``previous-row`` or ``same-row``) and ``format_version``. Read without pickle, every array
+checked (``docs/robot_logs.md``).
 """
 
 from __future__ import annotations
@@ -15,7 +16,14 @@ import numpy as np
 from ocgp.errors import LogFormatError
 from ocgp.io.npz import Record, read_npz
 from ocgp.io.rundir import atomic_open
-from ocgp.robotlog.schema import DEFAULT_ATTRIBUTE, FORMAT_VERSION, LogRepairWarning, RobotLog
+from ocgp.robotlog.export import run_data_hint, run_kind
+from ocgp.robotlog.schema import (
+    DEFAULT_ATTRIBUTE,
+    FORMAT_VERSION,
+    PAIRINGS,
+    LogRepairWarning,
+    RobotLog,
+)
 
 __all__ = ["read_npz_log", "write_npz_log"]
 
@@ -31,15 +39,18 @@ def read_npz_log(path: Path, attribute: str | None) -> RobotLog:
     rec = Record(data, src, error=LogFormatError)
     rec.version(FORMAT_VERSION)
     missing = [k for k in _REQUIRED if k not in data]
+    if missing and run_kind(data) is not None:
+        raise LogFormatError(run_data_hint(src))
     if missing:
         raise LogFormatError(f"{src}: missing array(s) {', '.join(missing)}; expected "
                              f"{', '.join(_REQUIRED)} (and optional attribute, object_radii)")
-    known = set(_REQUIRED) | {"attribute", "object_radii", "format_version"}
+    known = set(_REQUIRED) | {"attribute", "object_radii", "format_version", "pairing"}
     ignored = sorted(set(data) - known)
     if ignored:
         warnings.warn(f"{src}: ignored array(s) {', '.join(ignored)}", LogRepairWarning,
                       stacklevel=3)
     stored = rec.text("attribute") if "attribute" in data else DEFAULT_ATTRIBUTE
+    pairing = rec.text("pairing", PAIRINGS) if "pairing" in data else "previous-row"
     if attribute is not None and attribute != stored:
         raise LogFormatError(f"{src}: holds attribute {stored!r}, not {attribute!r}")
     names = rec.get("object_names")
@@ -52,7 +63,7 @@ def read_npz_log(path: Path, attribute: str | None) -> RobotLog:
     t, ee, objects, values = (rec.numeric(k) for k in ("t", "ee_poses", "object_poses",
                                                        "values"))
     return RobotLog(t, ee, objects, values, [str(v) for v in names.reshape(-1)],
-                    attribute=stored, object_radii=radii, source=src)
+                    attribute=stored, object_radii=radii, source=src, pairing=pairing)
 
 
 def write_npz_log(log: RobotLog, path: Path) -> Path:
@@ -61,6 +72,8 @@ def write_npz_log(log: RobotLog, path: Path) -> Path:
         t=log.t, ee_poses=log.ee_poses, object_poses=log.object_poses, values=log.values,
         object_names=np.array(log.object_names, dtype=str), attribute=np.array(log.attribute),
         format_version=np.array(FORMAT_VERSION))
+    if log.pairing != "previous-row":
+        arrays["pairing"] = np.array(log.pairing)
     if log.object_radii is not None:
         arrays["object_radii"] = log.object_radii
     with atomic_open(path, "wb") as fh:

@@ -26,6 +26,7 @@ __all__ = [
     "RADIUS_SUFFIX",
     "UNIT_TOLERANCE",
     "ZERO_NORM",
+    "PAIRINGS",
     "LogRepairWarning",
     "RobotLog",
     "is_angle_attribute",
@@ -42,6 +43,12 @@ POSE_SUFFIXES = ("x", "y", "z", "qx", "qy", "qz", "qw")
 EE_COLUMNS = tuple(f"ee_{s}" for s in POSE_SUFFIXES)
 RADIUS_SUFFIX = "radius"
 DEFAULT_ATTRIBUTE = "tip_angle"
+
+PAIRINGS = ("previous-row", "same-row")
+"""How a log's rows become training pairs (:meth:`RobotLog.pairs`): row k's end effector
+and value with row k-1's object poses (snapshots, the default), or with row k's own (rows
+that already hold the object poses from before the move; a simulated open-loop run exported
+by ``ocgp export-log`` is one)."""
 
 UNIT_TOLERANCE = 1e-4
 """Quaternions whose norm differs from 1 by more than this are normalised with a warning;
@@ -96,6 +103,7 @@ class RobotLog:
             (shown in degrees), any other is used in its own units.
         object_radii: optional ``(N,)`` base radii (m), the pivot of the rest frame.
         source: where the log came from (named in error messages).
+        pairing: one of :data:`PAIRINGS`, how :meth:`pairs` pairs rows by default.
 
     Construction validates everything (shapes, finite values, zero quaternions, strictly
     increasing time; :class:`~ocgp.errors.LogFormatError` naming row and column) and
@@ -111,12 +119,14 @@ class RobotLog:
     attribute: str
     object_radii: Floats | None
     source: str = field(compare=False, repr=False)
+    pairing: str = "previous-row"
 
     def __init__(self, t: ArrayLike, ee_poses: ArrayLike, object_poses: ArrayLike,
                  values: ArrayLike, object_names: str | Sequence[str],
                  attribute: str = DEFAULT_ATTRIBUTE, object_radii: ArrayLike | None = None,
-                 source: str = "RobotLog") -> None:
+                 source: str = "RobotLog", pairing: str = "previous-row") -> None:
         self.source = src = source
+        self.pairing = check_pairing(pairing, src)
         self.t = _array(t, "t", src)
         T = self.t.shape[0] if self.t.ndim == 1 else -1
         if self.t.ndim != 1 or T < 1:
@@ -166,7 +176,7 @@ class RobotLog:
     def from_checked_arrays(cls, t: Floats, ee_poses: Floats, object_poses: Floats,
                             values: Floats, object_names: tuple[str, ...], attribute: str,
                             object_radii: Floats | None, source: str, lines: Sequence[int],
-                            stacklevel: int = 2) -> RobotLog:
+                            stacklevel: int = 2, pairing: str = "previous-row") -> RobotLog:
         """A log from arrays a file reader has already shaped, named and checked: float64
         ``(T,)``, ``(T, 7)``, ``(T, N, 7)``, ``(T, N)`` and radii ``(N,)`` or None, valid
         names. Only the cells are checked here (finite, quaternions, time), with each row
@@ -176,6 +186,7 @@ class RobotLog:
         log.t, log.ee_poses, log.object_poses, log.values = t, ee_poses, object_poses, values
         log.object_names, log.attribute = object_names, attribute
         log.object_radii, log.source = object_radii, source
+        log.pairing = check_pairing(pairing, source)
         log._check_cells(lines, stacklevel=stacklevel + 1)
         return log
 
@@ -264,17 +275,19 @@ class RobotLog:
         return np.hstack([self.t[:, None], self.ee_poses,
                           per_object.reshape(self.n_rows, -1)])
 
-    def pairs(self, same_row: bool = False, stride: int = 1) -> tuple[Floats, Floats, Floats]:
+    def pairs(self, same_row: bool | None = None, stride: int = 1
+              ) -> tuple[Floats, Floats, Floats]:
         """Training pairs ``robot (K, 7)``, ``objects (K, N, 7)``, ``values (K, N)``.
 
-        By default ``(ee_poses[k], object_poses[k - 1], values[k])`` for ``k >= 1``: the move
-        that ended at row k's end-effector pose was made from the scene of row k - 1.
-        ``same_row=True`` pairs every row with its own object poses (for logs whose rows
-        already hold the object poses from before the move). ``stride`` keeps every
-        ``stride``-th pair (for logs recorded faster than the robot moves).
+        Previous-row pairing gives ``(ee_poses[k], object_poses[k - 1], values[k])`` for
+        ``k >= 1``: the move that ended at row k's end-effector pose was made from the scene
+        of row k - 1. ``same_row=True`` pairs every row with its own object poses (for logs
+        whose rows already hold the object poses from before the move). ``stride`` keeps every
+        ``stride``-th pair (for logs recorded faster than the robot moves). ``same_row=None``
+        (the default) follows the log's own :attr:`pairing`.
         """
         check_stride(stride)
-        if same_row:
+        if self.same_row(same_row):
             robot, objects, values = self.ee_poses, self.object_poses, self.values
         else:
             if self.n_rows < 2:
@@ -283,6 +296,11 @@ class RobotLog:
                     "poses needs at least 2 (or use same_row=True / --same-row)")
             robot, objects, values = self.ee_poses[1:], self.object_poses[:-1], self.values[1:]
         return robot[::stride].copy(), objects[::stride].copy(), values[::stride].copy()
+
+    def same_row(self, same_row: bool | None = None) -> bool:
+        """Whether rows pair with their own object poses: ``same_row`` if given, else as the
+        log's :attr:`pairing` says."""
+        return self.pairing == "same-row" if same_row is None else bool(same_row)
 
     def row(self, k: int) -> int:
         """The 0-based index of 1-based data row ``k`` (negative counts from the end)."""
@@ -294,6 +312,14 @@ class RobotLog:
             return self.n_rows + int(k)
         raise InvalidInputError(f"row {k} is out of range; {self.source} has {self.n_rows} rows "
                                 f"(1..{self.n_rows}, or -1 for the last)")
+
+
+def check_pairing(pairing: str, source: str) -> str:
+    """``pairing`` if it is one of :data:`PAIRINGS`, else a LogFormatError naming it."""
+    if pairing not in PAIRINGS:
+        raise LogFormatError(f"{source}: pairing is {pairing!r}; expected one of "
+                             f"{', '.join(PAIRINGS)}")
+    return str(pairing)
 
 
 def check_stride(stride: int) -> None:
