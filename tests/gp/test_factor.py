@@ -63,7 +63,8 @@ def test_unrecoverable_failure_says_what_to_change():
 
 
 def test_add_never_refactorises(rng, monkeypatch):
-    """Every Cholesky the update computes is of the new b x b block, never of the n x n one."""
+    """Every Cholesky the update computes is of the new b x b block, never of the n x n one
+    (a single point's 1 x 1 block is a square root, no LAPACK call)."""
     sizes = []
     real = factor.cholesky
 
@@ -79,4 +80,4 @@ def test_add_never_refactorises(rng, monkeypatch):
     for i in range(100, 110):
         gp.add(X[i], y[i])
     gp.add(X[110:], y[110:])
-    assert sizes == [1] * 10 + [10]
+    assert sizes == [10]

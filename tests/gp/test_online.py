@@ -272,3 +272,24 @@ def test_a_batch_larger_than_a_block_equals_the_same_points_added_in_pieces(rng,
     Xs = rng.uniform(-1, 1, (20, 2))
     for a, b in zip(whole.predict(Xs), pieces.predict(Xs), strict=True):
         np.testing.assert_allclose(a, b, atol=1e-10)
+
+
+def test_predict_after_adds_equals_a_fresh_fit_with_the_dense_buffer_kept_in_place(rng):
+    """The dense factor buffer is written by every add (single points, batches, and across
+    a capacity growth); predictions after adds equal a GP built from scratch to 1e-8."""
+    X, y = toy_data(rng, 140, 2)
+    Xs = rng.uniform(-1, 1, (300, 2))  # many right-hand sides: the dense, blocked solve
+    gp = OnlineGP(RBF(lengthscale=0.4), noise_variance=1e-3)
+    gp.add(X[:10], y[:10])
+    gp.predict(Xs)  # builds the dense buffer at capacity 16
+    for i in range(10, 40):  # single adds, through growths to capacity 32 and 64
+        gp.add(X[i], y[i])
+        if i % 7 == 0:
+            gp.predict(Xs[:3])  # the packed path in between
+    gp.add(X[40:140], y[40:140])
+    fresh = OnlineGP(RBF(lengthscale=0.4), noise_variance=1e-3)
+    fresh.add(X, y)
+    for a, b in zip(gp.predict(Xs), fresh.predict(Xs), strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-8, rtol=0)
+    np.testing.assert_allclose(gp._factor.dense(), np.linalg.cholesky(
+        RBF(lengthscale=0.4)(X) + 1e-3 * np.eye(140)), atol=1e-10)

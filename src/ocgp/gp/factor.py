@@ -5,8 +5,14 @@ Row ``i`` of ``L`` is stored at ``packed[i (i + 1) / 2 : (i + 1) (i + 2) / 2]``.
 column-packed matrix, that is the upper factor ``L^T``, so that BLAS's packed routines
 (``dtpsv``, ``dtpmv``) solve and multiply with ``L`` on a contiguous slice, with no copy: a
 dense ``(n, n)`` view of a larger buffer would be copied by every LAPACK call, which costs
-more than the ``O(n^2)`` solve itself. A dense copy for multi-right-hand-side solves is built
-on demand and, after :meth:`PackedCholesky.border`, extended rather than rebuilt.
+more than the ``O(n^2)`` solve itself.
+
+For many right-hand sides (predictions) the factor is also kept dense, in a ``(capacity,
+capacity)`` row-major buffer built once on first use and then written in place by every
+:meth:`PackedCholesky.border` (``O(n b)``), so that a prediction right after an update costs
+what one before it does: no dense copy is ever rebuilt. The solves on its ``(n, n)`` view are
+blocked (:func:`_forward_blocked`): numpy's GEMM reads a view with a row stride without
+copying it, and only the small diagonal blocks go to LAPACK's ``trsm``.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ Float = NDArray[np.float64]
 _JITTER_START = 1e-10  # relative to max(kernel variance, noise variance)
 _JITTER_MAX = 1e-4
 _SMALL_BATCH = 4  # up to this many right-hand sides, solve with the packed factor
+_BLOCK = 256  # rows per block of the blocked dense solves
 _ROW_BLOCK_ELEMENTS = 4_000_000  # bound on the temporaries of row_norms_squared
 
 
@@ -53,20 +60,24 @@ class PackedCholesky:
         self._packed: Float = np.zeros(_packed_size(capacity))
         self._diag: Float = np.zeros(capacity)
         self._n = 0
-        self._dense: Float | None = None
+        self._dense: Float | None = None  # (capacity, capacity) buffer, rows < n valid
 
     def grow(self, capacity: int) -> None:
-        """Move the rows to buffers of ``capacity`` rows (the dense copy stays valid)."""
+        """Move the rows to buffers of ``capacity`` rows (the dense buffer too, if built)."""
         n = self._n
         packed, diag = np.zeros(_packed_size(capacity)), np.zeros(capacity)
         packed[: _packed_size(n)] = self._packed[: _packed_size(n)]
         diag[:n] = self._diag[:n]
         self._packed, self._diag = packed, diag
+        if self._dense is not None:
+            dense = np.zeros((capacity, capacity))
+            dense[:n, :n] = self._dense[:n, :n]
+            self._dense = dense
 
     def truncate(self, n: int) -> None:
-        """Keep only the first ``n`` rows (undo a failed :meth:`border`)."""
+        """Keep only the first ``n`` rows (undo a failed :meth:`border`). Rows beyond ``n`` of
+        the dense buffer are overwritten by the next border; its solves never read them."""
         self._n = n
-        self._dense = None
 
     @property
     def n(self) -> int:
@@ -97,7 +108,24 @@ class PackedCholesky:
             start = _packed_size(row)
             self._packed[start : start + n] = W[:, i]
             self._packed[start + n : start + row + 1] = L22[i, : i + 1]
+        if self._dense is not None:
+            self._dense[n : n + b, :n] = W.T
+            self._dense[n : n + b, n : n + b] = np.tril(L22)
         self._n = n + b
+
+    def border_one(self, w: Float, diag: float) -> None:
+        """Append one row ``[w^T, diag]`` (``w (n,)``): :meth:`border` for ``b = 1`` without
+        its loops and temporaries (the hot path of an online update)."""
+        n = self._n
+        start = _packed_size(n)
+        self._packed[start : start + n] = w
+        self._packed[start + n] = diag
+        self._diag[n] = diag
+        if self._dense is not None:
+            row = self._dense[n]
+            row[:n] = w
+            row[n] = diag
+        self._n = n + 1
 
     def load(self, packed: Float, n: int) -> None:
         """Replace every row by the ``n`` rows of the row-packed factor ``packed``
@@ -109,41 +137,41 @@ class PackedCholesky:
         self._dense = None
 
     def dense(self) -> Float:
-        """Contiguous lower factor ``L (n, n)``.
-
-        Cached; after :meth:`border` the cached block is kept and only the new rows are
-        unpacked.
-        """
+        """The lower factor ``L (n, n)``: a read-only view of the dense buffer (row stride
+        ``capacity``), which is built from the packed rows on first use and kept up to date
+        in place by :meth:`border` afterwards."""
         n = self._n
-        cache = self._dense
-        if cache is not None and cache.shape[0] == n:
-            return cache
-        L = np.zeros((n, n))
-        first = 0
-        if cache is not None and cache.shape[0] < n:
-            first = cache.shape[0]
-            L[:first, :first] = cache
-        for row in range(first, n):
-            start = _packed_size(row)
-            L[row, : row + 1] = self._packed[start : start + row + 1]
-        self._dense = L
-        return L
+        if self._dense is None:
+            cap = self.capacity
+            dense = np.zeros((cap, cap))
+            for row in range(n):
+                start = _packed_size(row)
+                dense[row, : row + 1] = self._packed[start : start + row + 1]
+            self._dense = dense
+        view = self._dense[:n, :n]
+        view.flags.writeable = False
+        return view
+
+    def solve_vector(self, b: Float) -> Float:
+        """``L^{-1} b`` for one ``b (n,)``: one packed ``dtpsv`` on the contiguous rows."""
+        # Row-packed lower L is column-packed upper L^T: solve (L^T)^T x = b (trans=1).
+        out: Float = dtpsv(self._n, self.packed, b, lower=0, trans=1)
+        return out
 
     def solve(self, B: Float) -> Float:
-        """``L^{-1} B`` for ``B (n, k)``: packed solves for few columns, else a dense trsm."""
+        """``L^{-1} B`` for ``B (n, k)``: packed solves for few columns, else a blocked solve
+        on the dense buffer (no copy of ``L``)."""
         n = self._n
         if B.shape[1] <= _SMALL_BATCH:
             ap = self.packed
-            # Row-packed lower L is column-packed upper L^T: solve L^T^T x = b (trans=1).
             cols = [dtpsv(n, ap, np.ascontiguousarray(B[:, j]), lower=0, trans=1)
                     for j in range(B.shape[1])]
             return np.stack(cols, axis=1)
-        out: Float = solve_triangular(self.dense(), B, lower=True, check_finite=False)
-        return out
+        return _forward_blocked(self.dense(), B)
 
     def solve_transposed(self, v: Float) -> Float:
-        """``L^{-T} v`` for ``v (n,)``."""
-        out: Float = solve_triangular(self.dense(), v, lower=True, trans="T", check_finite=False)
+        """``L^{-T} v`` for ``v (n,)`` (one packed ``dtpsv``)."""
+        out: Float = dtpsv(self._n, self.packed, np.ascontiguousarray(v), lower=0, trans=0)
         return out
 
     def matvec(self, v: Float) -> Float:
@@ -168,6 +196,23 @@ class PackedCholesky:
             seg = packed[starts[r0] : starts[r1]]
             out[r0:r1] = np.add.reduceat(seg * seg, starts[r0:r1] - starts[r0])
         return out
+
+
+def _forward_blocked(L: Float, B: Float) -> Float:
+    """``L^{-1} B`` for a lower ``L (n, n)`` that may be a strided view, ``B (n, k)``.
+
+    Block forward substitution: ``X_i = L_ii^{-1} (B_i - L_{i,<i} X_{<i})``. The GEMMs read
+    ``L`` in place; only each ``(_BLOCK, _BLOCK)`` diagonal block is copied for ``trsm``.
+    """
+    n = L.shape[0]
+    X = np.array(B, dtype=np.float64, order="C", copy=True)
+    for i0 in range(0, n, _BLOCK):
+        i1 = min(n, i0 + _BLOCK)
+        if i0 > 0:
+            X[i0:i1] -= L[i0:i1, :i0] @ X[:i0]
+        X[i0:i1] = solve_triangular(L[i0:i1, i0:i1], X[i0:i1], lower=True,
+                                    check_finite=False)
+    return X
 
 
 def safe_cholesky(S: Float, n: int, signal_variance: float,

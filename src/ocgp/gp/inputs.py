@@ -4,15 +4,26 @@ what was expected and what came."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.gp.means import PriorMean
 
-__all__ = ["check_inputs", "check_targets", "prior_values"]
+__all__ = ["all_finite", "check_inputs", "check_targets", "prior_values"]
 
 Float = NDArray[np.float64]
+
+
+def all_finite(arr: Float) -> bool:
+    """Whether every entry of ``arr`` is finite. A sum is NaN or inf whenever an entry is,
+    so the common case costs one reduction; only a sum that overflowed is checked per entry
+    (this check runs on every online update, where numpy's ``all(isfinite)`` is the cost)."""
+    if math.isfinite(float(arr.sum())):
+        return True
+    return bool(np.isfinite(arr).all())
 
 
 def check_inputs(X: ArrayLike, d: int | None, name: str = "X") -> Float:
@@ -34,7 +45,7 @@ def check_inputs(X: ArrayLike, d: int | None, name: str = "X") -> Float:
         raise InvalidInputError(
             f"{name} has shape {arr.shape}; expected (n, {d}) like the training inputs"
         )
-    if not np.all(np.isfinite(arr)):
+    if not all_finite(arr):
         row = int(np.argwhere(~np.isfinite(arr))[0][0])
         raise InvalidInputError(f"{name} row {row} is not finite: {arr[row]}")
     return arr
@@ -47,7 +58,7 @@ def check_targets(y: ArrayLike, n: int) -> Float:
         raise InvalidInputError(
             f"y has {arr.shape[0]} values but X has {n} rows; they must match"
         )
-    if not np.all(np.isfinite(arr)):
+    if not all_finite(arr):
         row = int(np.argwhere(~np.isfinite(arr))[0][0])
         raise InvalidInputError(f"y[{row}] is not finite: {arr[row]!r}")
     return arr
@@ -57,7 +68,7 @@ def prior_values(prior_mean: PriorMean, X: Float) -> Float:
     """``prior_mean(X)`` as finite float64 ``(n,)`` for ``X (n, d)``, or an error saying what
     it returned instead."""
     m = np.asarray(prior_mean(X), dtype=np.float64).reshape(-1)
-    if m.shape != (X.shape[0],) or not np.all(np.isfinite(m)):
+    if m.shape != (X.shape[0],) or not all_finite(m):
         raise InvalidInputError(
             f"prior_mean returned {describe(m)}; expected a finite array of shape "
             f"({X.shape[0]},)"

@@ -23,6 +23,7 @@ with a job of its own lives beside it: :mod:`~ocgp.gp.factor`, :mod:`~ocgp.gp.in
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Literal, overload
@@ -149,8 +150,8 @@ class OnlineGP:
     def _reserve(self, extra: int) -> None:
         need = self.n + extra
         capacity = self._X.shape[0]
-        if need > capacity:
-            self._allocate(self.n, max(need, 2 * capacity))
+        if need > capacity:  # doubling, but never beyond MAX_POINTS (the dense buffer is cap^2)
+            self._allocate(self.n, max(need, min(2 * capacity, MAX_POINTS)))
 
     @property
     def n(self) -> int:
@@ -223,6 +224,9 @@ class OnlineGP:
     def _append(self, Xb: Float, yb: Float) -> None:
         """The bordered update of :meth:`add` on checked, non-empty inputs, room reserved."""
         b = Xb.shape[0]
+        if b == 1:
+            self._append_one(Xb, yb)
+            return
         n = self.n
         resid_b = yb - prior_values(self.prior_mean, Xb)
         K22 = self.kernel(Xb) + self.noise_variance * np.eye(b)
@@ -253,6 +257,46 @@ class OnlineGP:
         self._z[rows] = z_b
         self._jitter[rows] = jitter
         self._factor.border(W, L22)
+        self._alpha_cache = None
+
+    def _append_one(self, x: Float, y: Float) -> None:
+        """:meth:`_append` for one point ``x (1, d)``: the same algebra on scalars, with one
+        packed triangular solve (``dtpsv``) and no LAPACK call for the ``1 x 1`` block, so that
+        an update costs little more than that solve (R&W Alg. 2.1 line 2, ``b = 1``)."""
+        n = self.n
+        resid = float(y[0] - prior_values(self.prior_mean, x)[0])
+        s = float(self.kernel.diag(x)[0]) + self.noise_variance
+        rhs = resid
+        ww = 0.0
+        if n > 0:
+            w = self._factor.solve_vector(self.kernel(self._X[:n], x)[:, 0])
+            ww = float(w @ w)  # finite iff every entry of w is (barring overflow: refused)
+            s -= ww
+            rhs -= float(w @ self._z[:n])
+        else:
+            w = np.zeros(0)
+        jitter = 0.0
+        if s > 0.0 and math.isfinite(s):
+            diag = math.sqrt(s)
+        else:
+            L22, jitter = safe_cholesky(np.array([[s]]), n, self.kernel.variance,
+                                        self.noise_variance)
+            diag = float(L22[0, 0])
+        if jitter > 0:
+            self.jitter_events += 1
+        z = rhs / diag
+        if not (math.isfinite(z) and math.isfinite(ww)):
+            raise NumericalError(
+                f"adding 1 point(s) at n={n} gave a non-finite factor (targets up to "
+                f"{abs(float(y[0])):.3g}, noise_variance {self.noise_variance:.3g}); "
+                "rescale the targets or raise noise_variance"
+            )
+        self._X[n] = x[0]
+        self._y[n] = y[0]
+        self._resid[n] = resid
+        self._z[n] = z
+        self._jitter[n] = jitter
+        self._factor.border_one(w, diag)
         self._alpha_cache = None
 
     def refactor(self) -> None:
