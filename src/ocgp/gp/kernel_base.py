@@ -23,7 +23,8 @@ from numpy.typing import ArrayLike, NDArray
 from ocgp.errors import InvalidInputError, describe
 from ocgp.gp.kernel_params import Bounds, check_bounds, check_theta, positive_scalar
 
-__all__ = ["Constant", "Kernel", "Product", "Sum", "kernel_from_dict", "kernel_kinds"]
+__all__ = ["Constant", "Kernel", "Product", "Sum", "kernel_class", "kernel_from_dict",
+           "kernel_kinds"]
 
 Float = NDArray[np.float64]
 KernelDict = dict[str, NDArray[Any]]
@@ -131,6 +132,11 @@ def _as_kernel(value: Kernel | float, op: str) -> Kernel:
 def kernel_kinds() -> tuple[str, ...]:
     """Names of every registered kernel kind (``"rbf"``, ``"sum"``, ...)."""
     return tuple(_KINDS)
+
+
+def kernel_class(kind: str) -> type[Kernel] | None:
+    """The class registered under ``kind``, or None."""
+    return _KINDS.get(kind)
 
 
 def kernel_from_dict(data: Mapping[str, ArrayLike]) -> Kernel:
@@ -269,7 +275,10 @@ class _Combination(Kernel):
             sub = {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}
             if "kind" not in sub:
                 raise InvalidInputError(f"part {i} of a {cls.kind} kernel has no 'kind'")
-            parts.append(kernel_from_dict(sub))
+            try:
+                parts.append(kernel_from_dict(sub))
+            except KeyError as exc:  # name the missing key as it is in ``data``
+                raise KeyError(f"{prefix}{exc.args[0]}") from exc
         return cls(*parts)
 
     def check_input_dim(self, d: int) -> None:

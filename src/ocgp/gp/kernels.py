@@ -12,7 +12,15 @@ from __future__ import annotations
 from numpy.typing import ArrayLike
 
 from ocgp.errors import InvalidInputError, describe
-from ocgp.gp.kernel_base import Constant, Kernel, Product, Sum, kernel_from_dict, kernel_kinds
+from ocgp.gp.kernel_base import (
+    Constant,
+    Kernel,
+    Product,
+    Sum,
+    kernel_class,
+    kernel_from_dict,
+    kernel_kinds,
+)
 from ocgp.gp.kernel_params import POSITIVE_RANGE, Bounds, check_in_range
 from ocgp.gp.stationary import RBF, Matern32, Matern52, Stationary
 
@@ -28,6 +36,7 @@ __all__ = [
     "Stationary",
     "Sum",
     "check_in_range",
+    "kernel_class",
     "kernel_from_dict",
     "kernel_kinds",
     "make_kernel",

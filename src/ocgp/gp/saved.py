@@ -1,11 +1,17 @@
-"""The saved-GP format (``"ocgp.OnlineGP/1"``): the arrays a GP is written as, and the checks
+"""The saved-GP format (``"ocgp.OnlineGP/2"``): the arrays a GP is written as, and the checks
 a record passes before a GP is rebuilt from it.
 
 A record is plain arrays (no pickle): data, hyperparameters, the row-packed factor and
-``z = L^{-1} (y - m(X))``. :func:`read_saved` checks every array's dtype, shape and
-finiteness, the format version, the hyperparameters' ranges and the size limit;
-:func:`check_factor` then checks, in ``O(n^2)``, that the stored factor, ``z`` and residuals
-are those of the stored data, so that nothing loads that would later predict NaN.
+``z = L^{-1} (y - m(X))``. The kernel is stored as ``kernel_`` + the keys of
+:meth:`~ocgp.gp.kernels.Kernel.to_dict`. Version 1 (a plain RBF: ``kernel_lengthscale``,
+``kernel_variance`` and their bounds) is still written for plain RBF kernels, so that such
+files stay as they were and older ocgp reads them; version 2 adds ``kernel_kind`` (and, for
+sums and products, each part's arrays under ``kernel_<i>/``) and holds any registered kernel.
+
+:func:`read_saved` checks every array's dtype, shape and finiteness, the format version, the
+hyperparameters' ranges and the size limit; :func:`check_factor` then checks, in ``O(n^2)``,
+that the stored factor, ``z`` and residuals are those of the stored data, so that nothing
+loads that would later predict NaN.
 :meth:`ocgp.gp.OnlineGP.from_arrays` runs both.
 """
 
@@ -18,8 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ocgp.errors import InvalidInputError
 from ocgp.gp.factor import PackedCholesky
-from ocgp.gp.kernels import RBF, Kernel
+from ocgp.gp.kernels import RBF, Kernel, kernel_class, kernel_from_dict, kernel_kinds
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
 from ocgp.io.npz import Record
@@ -29,19 +36,24 @@ __all__ = ["FORMAT", "FORMAT_VERSION", "SavedGP", "check_factor", "read_saved"]
 Float = NDArray[np.float64]
 
 FORMAT_NAME = "ocgp.OnlineGP"
-FORMAT_VERSION = 1
-"""Version of the saved-GP format (the ``format`` array, ``"ocgp.OnlineGP/1"``)."""
+FORMAT_VERSION = 2
+"""Newest version of the saved-GP format this ocgp reads and writes (the ``format`` array,
+``"ocgp.OnlineGP/2"``); a plain RBF GP is written as version 1, which it fits."""
 FORMAT = f"{FORMAT_NAME}/{FORMAT_VERSION}"
+_RBF_VERSION = 1
 
 _FACTOR_RTOL = 1e-6  # relative mismatch of a loaded factor beyond which it is refused
 _CHUNK_ELEMENTS = 4_000_000  # bound on the (chunk, n) kernel blocks of the check
 
 RECORD_KEYS = (
     "X", "y", "resid", "z", "jitter", "packed", "noise_variance", "noise_variance_bounds",
-    "input_dim", "prior_mean_kind", "prior_mean_value", "jitter_events", "kernel_lengthscale",
-    "kernel_variance", "kernel_lengthscale_bounds", "kernel_variance_bounds",
+    "input_dim", "prior_mean_kind", "prior_mean_value", "jitter_events",
 )
-"""Arrays of a saved OnlineGP besides ``format``."""
+"""Arrays of a saved OnlineGP besides ``format`` and the kernel's."""
+RBF_KEYS = ("kernel_lengthscale", "kernel_variance", "kernel_lengthscale_bounds",
+            "kernel_variance_bounds")
+"""The kernel's arrays in a version-1 record (a plain RBF)."""
+_KERNEL_PREFIX = "kernel_"
 
 
 @dataclass(frozen=True)
@@ -73,9 +85,15 @@ class SavedGP:
             mean_kind, mean_value = "constant", float(self.prior_mean.value)
         else:
             mean_kind, mean_value = "custom", 0.0
-        kernel = {f"kernel_{k}": v for k, v in self.kernel.to_dict().items()}
+        _check_saveable(self.kernel)
+        spec = self.kernel.to_dict()
+        version = FORMAT_VERSION
+        if type(self.kernel) is RBF:  # version 1 holds it: written as before kinds existed
+            version = _RBF_VERSION
+            del spec["kind"]
+        kernel = {f"{_KERNEL_PREFIX}{k}": v for k, v in spec.items()}
         return dict(
-            format=np.array(FORMAT),
+            format=np.array(f"{FORMAT_NAME}/{version}"),
             X=self.X,
             y=self.y,
             resid=self.resid,
@@ -94,6 +112,56 @@ class SavedGP:
 
 def _pair(values: Float) -> tuple[float, float]:
     return float(values[0]), float(values[1])
+
+
+def _check_saveable(kernel: Kernel) -> None:
+    """Raise unless ``kernel`` (and each part of a sum or product) is of the class registered
+    for its ``kind``, so that loading rebuilds the same kernel, not a base class of it."""
+    cls = type(kernel)
+    if kernel_class(kernel.kind) is not cls:
+        raise InvalidInputError(
+            f"kernel {kernel!r} of class {cls.__qualname__} cannot be saved: its kind "
+            f"{kernel.kind!r} loads as another class; give the class a kind of its own "
+            "(class attribute kind = '...') and a from_dict")
+    for part in getattr(kernel, "parts", ()):
+        _check_saveable(part)
+
+
+def _read_kernel(rec: Record, version: int) -> Kernel:
+    """The kernel of a record: a plain RBF in version 1, any registered kind in version 2."""
+    if version == _RBF_VERSION:
+        rec.require(RBF_KEYS, "an OnlineGP record of format version 1")
+        with rec.checking():
+            return RBF(
+                rec.array("kernel_lengthscale", ("p",)),
+                rec.number("kernel_variance"),
+                lengthscale_bounds=_pair(rec.array("kernel_lengthscale_bounds", (2,))),
+                variance_bounds=_pair(rec.array("kernel_variance_bounds", (2,))),
+            )
+    rec.require([f"{_KERNEL_PREFIX}kind"], "an OnlineGP record")
+    spec: dict[str, NDArray[np.generic]] = {}
+    for key in rec.data:
+        if not key.startswith(_KERNEL_PREFIX):
+            continue
+        sub = key[len(_KERNEL_PREFIX):]
+        if sub == "kind" or sub.endswith("/kind"):
+            spec[sub] = np.array(rec.text(key, kernel_kinds()))
+        else:
+            arr = rec.get(key)
+            if arr.dtype.kind not in "fiu":
+                rec.fail(f"array {rec.name(key)} has dtype {arr.dtype}; expected numbers")
+            spec[sub] = rec.array(key, tuple(f"{key}_{i}" for i in range(arr.ndim)))
+    with rec.checking():
+        try:
+            return kernel_from_dict(spec)
+        except KeyError as exc:
+            rec.fail(f"missing array {rec.name(_KERNEL_PREFIX + str(exc.args[0]))} of the "
+                     f"{spec['kind']} kernel")
+        except (TypeError, ValueError) as exc:
+            if isinstance(exc, InvalidInputError):
+                raise
+            rec.fail(f"the kernel's arrays ({', '.join(map(rec.name, sorted(spec)))}) do "
+                     f"not describe a {spec['kind']} kernel: {exc}")
 
 
 def read_saved(data: Mapping[str, ArrayLike], source: str, prefix: str = "",
@@ -117,6 +185,7 @@ def read_saved(data: Mapping[str, ArrayLike], source: str, prefix: str = "",
     if int(version) > FORMAT_VERSION:
         rec.fail(f"format {fmt} is newer than this ocgp reads ({FORMAT}); upgrade ocgp")
     rec.require(RECORD_KEYS, "an OnlineGP record")
+    kernel = _read_kernel(rec, int(version))
     kind = rec.text("prior_mean_kind", ("zero", "constant", "custom"))
     mean_value = rec.number("prior_mean_value")
     if kind == "custom" and prior_mean is None:
@@ -127,12 +196,6 @@ def read_saved(data: Mapping[str, ArrayLike], source: str, prefix: str = "",
     if d == 0:
         rec.fail(f"array {rec.name('input_dim')} is 0; expected -1 (no data yet) or >= 1")
     with rec.checking():
-        kernel = RBF(
-            rec.array("kernel_lengthscale", ("p",)),
-            rec.number("kernel_variance"),
-            lengthscale_bounds=_pair(rec.array("kernel_lengthscale_bounds", (2,))),
-            variance_bounds=_pair(rec.array("kernel_variance_bounds", (2,))),
-        )
         noise = check_noise_variance(rec.number("noise_variance"))
         noise_bounds = check_noise_bounds(_pair(rec.array("noise_variance_bounds", (2,))))
         if d > 0:
@@ -177,13 +240,13 @@ def check_factor(rec: Record, saved: SavedGP, kernel: Kernel, factor: PackedChol
         rec.fail(f"array {rec.name('packed')} is not a Cholesky factor of this GP: "
                  f"diagonal entry {i} is {diag[i]:.3g}, below sqrt(noise_variance) = "
                  f"{math.sqrt(noise):.3g}")
-    expected = kernel.variance + noise + jitter
+    expected = kernel.diag(saved.X) + noise + jitter
     off = np.abs(factor.row_norms_squared() - expected) / expected
     if off.max() > _FACTOR_RTOL:
         i = int(np.argmax(off))
         rec.fail(f"array {rec.name('packed')} does not match the kernel: row {i} of the "
                  f"factor is off by a relative {off[i]:.2g} (its squared norm must be "
-                 "variance + noise_variance + jitter)")
+                 "k(x, x) + noise_variance + jitter)")
     v = np.random.default_rng(0).choice([-1.0, 1.0], n)
     Kv, scale = _kernel_times(kernel, saved.X, noise + jitter, v)
     off = np.abs(factor.matvec(factor.rmatvec(v)) - Kv) / scale
@@ -217,5 +280,5 @@ def _kernel_times(kernel: Kernel, X: Float, extra: Float, v: Float) -> tuple[Flo
     for start in range(0, n, chunk):
         K = kernel(X[start : start + chunk], X)
         Kv[start : start + chunk] = K @ v
-        sums[start : start + chunk] = K.sum(axis=1)  # RBF entries are positive
+        sums[start : start + chunk] = np.abs(K).sum(axis=1)
     return Kv + extra * v, sums + extra
