@@ -5,6 +5,11 @@ in :class:`scipy.spatial.transform.Rotation`). Batches are ``(..., 7)``. Transfo
 their frames: ``T_world_object`` maps object coordinates to world coordinates, so the robot pose
 in the object frame is ``T_object_world @ T_world_robot`` (the paper's Sec. IV transform
 equations).
+
+The arithmetic is written out (:mod:`ocgp.geometry.quaternions`) rather than going through
+scipy's ``Rotation`` objects: the planner transforms its grid into every object's frame at
+every decision, and building ``Rotation`` objects cost more than the arithmetic. The results
+agree with scipy to rounding (1e-12, tested).
 """
 
 from __future__ import annotations
@@ -13,9 +18,16 @@ from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 from ocgp.errors import InvalidPoseError, describe
+from ocgp.geometry.quaternions import (
+    canonical_sign,
+    quat_conjugate,
+    quat_from_axis_angle,
+    quat_multiply,
+    rotate,
+    z_axis,
+)
 
 __all__ = [
     "FEATURE_DIMS",
@@ -25,6 +37,7 @@ __all__ = [
     "from_object_frame",
     "pose_from_xy_yaw",
     "rest_pose",
+    "rest_pose_checked",
     "tip_angle",
     "to_object_frame",
     "yaw_of",
@@ -70,39 +83,36 @@ def check_pose(pose: ArrayLike, name: str = "pose") -> Float:
     return out
 
 
-def _rotation(quat: Float) -> Rotation:
-    """A (possibly batched) Rotation from a ``(..., 4)`` scalar-last quaternion array."""
-    return Rotation.from_quat(quat.reshape(-1, 4))
-
-
 def _compose(pose_a: Float, pose_b: Float, invert_a: bool) -> Float:
-    """``T_a @ T_b`` (or ``T_a^-1 @ T_b``) for broadcastable ``(..., 7)`` pose arrays."""
+    """``T_a @ T_b`` (or ``T_a^-1 @ T_b``) for broadcastable ``(..., 7)`` unit-quaternion poses."""
     shape = np.broadcast_shapes(pose_a.shape[:-1], pose_b.shape[:-1])
-    a = np.array(np.broadcast_to(pose_a, (*shape, 7))).reshape(-1, 7)
-    b = np.array(np.broadcast_to(pose_b, (*shape, 7))).reshape(-1, 7)
-    rot_a = _rotation(a[:, 3:])
-    rot_b = _rotation(b[:, 3:])
+    qa, qb = pose_a[..., 3:], pose_b[..., 3:]
     if invert_a:
-        rot_a_inv = rot_a.inv()
-        position = rot_a_inv.apply(b[:, :3] - a[:, :3])
-        rot = rot_a_inv * rot_b
+        position = rotate(qa, pose_b[..., :3] - pose_a[..., :3], inverse=True)
+        quat = quat_multiply(quat_conjugate(qa), qb)
     else:
-        position = rot_a.apply(b[:, :3]) + a[:, :3]
-        rot = rot_a * rot_b
-    out: Float = np.concatenate([position, rot.as_quat()], axis=-1)
-    return out.reshape(*shape, 7)
+        position = rotate(qa, pose_b[..., :3]) + pose_a[..., :3]
+        quat = quat_multiply(qa, qb)
+    out: Float = np.concatenate([np.broadcast_to(position, (*shape, 3)),
+                                 np.broadcast_to(quat, (*shape, 4))], axis=-1)
+    return out
 
 
-def to_object_frame(robot_pose: ArrayLike, object_pose: ArrayLike) -> Float:
+def to_object_frame(robot_pose: ArrayLike, object_pose: ArrayLike, *,
+                    checked: bool = False) -> Float:
     """The robot pose expressed in the object's frame: ``T_object_world @ T_world_robot``.
 
     Args:
         robot_pose: ``(..., 7)`` robot (end-effector) pose(s) in the world frame.
         object_pose: ``(..., 7)`` object pose(s) in the world frame; broadcasts with robot_pose.
+        checked: both are float64 arrays from :func:`check_pose` already (unit quaternions):
+            skip the checks (the models' hot path, which validated them once).
 
     Returns:
         ``(..., 7)`` robot pose(s) in the object frame, unit quaternions.
     """
+    if checked:
+        return _compose(np.asarray(object_pose), np.asarray(robot_pose), invert_a=True)
     robot = check_pose(robot_pose, "robot_pose")
     obj = check_pose(object_pose, "object_pose")
     return _compose(obj, robot, invert_a=True)
@@ -151,35 +161,37 @@ def rest_pose(object_pose: ArrayLike, radius: float, base_offset: float = 0.0) -
         base_offset: distance (m) from the body origin down its z axis to the base plane.
     """
     pose = check_pose(object_pose, "object_pose")
-    flat = pose.reshape(-1, 7)
-    rot = _rotation(flat[:, 3:])
-    axis_z = rot.apply(np.array([0.0, 0.0, 1.0]))  # body z axis in world, (k, 3)
-    base = flat[:, :3] - base_offset * axis_z
-    world_z = np.array([0.0, 0.0, 1.0])
+    return rest_pose_checked(pose, radius, base_offset)
+
+
+def rest_pose_checked(pose: Float, radius: float, base_offset: float = 0.0) -> Float:
+    """:func:`rest_pose` of poses ``(..., 7)`` already checked by :func:`check_pose`."""
+    quat = pose[..., 3:]
+    axis_z = z_axis(quat)  # body z axis in world, (..., 3)
+    base = pose[..., :3] - base_offset * axis_z
     # Minimal rotation taking the body axis back to world z: axis u x e_z, angle = tilt.
-    cross = np.cross(axis_z, world_z)
-    sin_tilt = np.linalg.norm(cross, axis=1)
-    tilt = np.arctan2(sin_tilt, axis_z[:, 2])
+    cross = np.stack([axis_z[..., 1], -axis_z[..., 0], np.zeros_like(axis_z[..., 0])], axis=-1)
+    sin_tilt = np.hypot(axis_z[..., 0], axis_z[..., 1])
+    tilt = np.arctan2(sin_tilt, axis_z[..., 2])
     safe = sin_tilt > 1e-12
-    rotvec = np.zeros_like(cross)
-    rotvec[safe] = cross[safe] / sin_tilt[safe, None] * tilt[safe, None]
-    undo = Rotation.from_rotvec(rotvec)
+    unit = np.where(safe[..., None], cross / np.where(safe, sin_tilt, 1.0)[..., None], 0.0)
+    undo = quat_from_axis_angle(unit, np.where(safe, tilt, 0.0))
     # Lowest rim point: from the base centre, the in-plane direction pointing most downward.
-    down = -(world_z - axis_z[:, 2:3] * axis_z)
-    down_norm = np.linalg.norm(down, axis=1, keepdims=True)
+    down = axis_z[..., 2:3] * axis_z
+    down[..., 2] -= 1.0  # -(e_z - (u . e_z) u)
+    down_norm = np.linalg.norm(down, axis=-1, keepdims=True)
     down = np.where(down_norm > 1e-12, down / np.maximum(down_norm, 1e-300), 0.0)
     pivot = base + radius * down
-    position = pivot + undo.apply(flat[:, :3] - pivot)
-    quat = (undo * rot).as_quat()
-    out: Float = np.concatenate([position, quat], axis=-1).reshape(pose.shape)
+    position = pivot + rotate(undo, pose[..., :3] - pivot)
+    out: Float = np.concatenate([position, quat_multiply(undo, quat)], axis=-1)
     return out
 
 
 def yaw_of(pose: ArrayLike) -> Float:
     """Heading (radians) of the body's x axis projected on the world x-y plane, ``(...)``."""
     arr = check_pose(pose, "pose")
-    x_axis = _rotation(arr[..., 3:]).apply(np.array([1.0, 0.0, 0.0]))
-    out: Float = np.arctan2(x_axis[:, 1], x_axis[:, 0]).reshape(arr.shape[:-1])
+    x_axis = rotate(arr[..., 3:], np.array([1.0, 0.0, 0.0]))
+    out: Float = np.arctan2(x_axis[..., 1], x_axis[..., 0])
     return out
 
 
@@ -196,8 +208,7 @@ def _feat_pose(p: Float) -> Float:
     # positive), so that q and -q, one rotation, give one feature; applied to the checked
     # quaternion itself, whose values scipy would renormalise in their last bit.
     quat = p[..., 3:]
-    canonical = _rotation(quat).as_quat(canonical=True).reshape(quat.shape)
-    sign = np.where(np.sum(canonical * quat, axis=-1) < 0, -1.0, 1.0)
+    sign = canonical_sign(quat)
     out: Float = np.concatenate([p[..., :3], quat * sign[..., None]], axis=-1)
     return out
 
