@@ -7,9 +7,11 @@ strips, the key light and the cameras from the scene's workspace, and adds with 
 * one body ``obj{i}`` per bottle, with a free joint ``obj{i}_free``, its frame at the centre of the
   base, a cylinder geom ``obj{i}_geom`` and an explicit inertial (mass, centre-of-mass height and
   the inertia of a uniform cylinder; the geometry does not set them), plus a visual cap;
-* the end effector ``ee``: a sphere at ``ee_height`` on two slide joints ``ee_x``/``ee_y`` whose
+* with ``robot="floating"`` (the default), the end effector ``ee``: a sphere at ``ee_height`` on
+  two slide joints ``ee_x``/``ee_y`` whose
   ranges are the workspace (hard limits), driven by the position actuators ``act_x``/``act_y``
-  with stiffness ``ee_kp``, critical damping and a force limit.
+  with stiffness ``ee_kp``, critical damping and a force limit;
+* with ``robot="panda"``, the Franka arm with its pusher rod (:func:`ocgp.sim.panda.add_arm`).
 
 Contact parameters: MuJoCo combines two geoms' frictions by taking the maximum unless one geom has
 a higher ``priority``. The table has friction 0, so a bottle-table contact uses exactly the bottle's
@@ -209,7 +211,12 @@ def build_spec(scene: SceneConfig) -> mujoco.MjSpec:
     xml = resources.files("ocgp.sim").joinpath("assets", "table.xml").read_text(encoding="utf-8")
     spec = mujoco.MjSpec.from_string(xml)
     _size_table(spec, scene)
-    _add_end_effector(spec, scene)
+    if scene.robot == "panda":
+        from ocgp.sim.panda import add_arm, mount_pose
+
+        add_arm(spec, mount_pose(scene.start_xy), scene.ee_radius, scene.ee_friction)
+    else:
+        _add_end_effector(spec, scene)
     for i, bottle in enumerate(scene.objects):
         _add_bottle(spec, i, bottle)
     return spec

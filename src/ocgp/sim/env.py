@@ -21,6 +21,7 @@ import gymnasium
 import mujoco
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
@@ -51,6 +52,15 @@ class TabletopState:
     fallen: NDArray[np.bool_]
     rng_state: dict[str, Any]
     steps: int
+
+
+def _make_physics(scene: SceneConfig, motion: MotionConfig) -> TabletopPhysics:
+    """The physics of ``scene.robot``: the floating sphere's or the Panda arm's."""
+    if scene.robot == "panda":
+        from ocgp.sim.arm_physics import ArmPhysics
+
+        return ArmPhysics(scene, motion)
+    return TabletopPhysics(scene, motion)
 
 
 class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
@@ -104,24 +114,45 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
             )
         self.render_mode = render_mode
         self.render_size = (int(render_size[0]), int(render_size[1]))
-        self.physics = TabletopPhysics(self.scene, self.motion)
+        self.physics = _make_physics(self.scene, self.motion)
+        self._robot_workspace: Workspace | None = None
+        self._robot_workspace_note = ""
         self.ee_start = self.scene.start_xy
         self.action_space = spaces.Box(
             low=-self.max_step, high=self.max_step, shape=(2,), dtype=np.float64
         )
         self.observation_space = self._observation_space()
+        # A spec that rebuilds this environment (gymnasium.make(env.spec, render_mode=...)):
+        # the environment checker makes one per render mode from it.
+        self.spec = EnvSpec(
+            id="ocgp/TabletopPush-v0",
+            entry_point="ocgp.sim.env:TabletopPushEnv",
+            kwargs={
+                "scene": self.scene,
+                "seed": seed,
+                "task": task_config,
+                "motion": self.motion,
+                "render_size": self.render_size,
+            },
+        )
         if seed is not None:
             self._np_random, self._np_random_seed = gymnasium.utils.seeding.np_random(int(seed))
         self._steps = 0
         self._renderer: Any = None
         self._last_result = StepResult(0, True)
         self._ready = False
+        self._inside = True
 
     def _observation_space(self) -> spaces.Dict:
-        n, ws, z = self.n_objects, self.workspace, self.ee_height
-        # The joint limits are soft (MuJoCo constraints): allow a centimetre of give.
-        ee_low = np.array([ws.x_min - 0.01, ws.y_min - 0.01, z, -1.0, -1.0, -1.0, -1.0])
-        ee_high = np.array([ws.x_max + 0.01, ws.y_max + 0.01, z, 1.0, 1.0, 1.0, 1.0])
+        n, ws = self.n_objects, self.workspace
+        if self.robot == "floating":
+            # The joint limits are soft (MuJoCo constraints): allow a centimetre of give. The
+            # height is fixed, but a Box whose low equals its high is degenerate: allow [0, 2].
+            ee_low = np.array([ws.x_min - 0.01, ws.y_min - 0.01, 0.0, -1.0, -1.0, -1.0, -1.0])
+            ee_high = np.array([ws.x_max + 0.01, ws.y_max + 0.01, 2.0, 1.0, 1.0, 1.0, 1.0])
+        else:  # the arm's tip may miss targets: the same bound as the objects' positions
+            ee_low = np.array([-OBS_POSITION_BOUND] * 3 + [-1.0] * 4)
+            ee_high = -ee_low
         pose_low = np.tile([-OBS_POSITION_BOUND] * 3 + [-1.0] * 4, (n, 1))
         return spaces.Dict(
             {
@@ -146,6 +177,45 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
     def workspace(self) -> Workspace:
         """End-effector bounds."""
         return self.scene.workspace
+
+    @property
+    def robot(self) -> str:
+        """``"floating"`` or ``"panda"``."""
+        return self.scene.robot
+
+    @property
+    def robot_workspace(self) -> Workspace:
+        """Where the robot's tip can go: the workspace for the floating robot; for the arm, the
+        largest rectangle of the workspace it reaches at push height (IK checks on a grid,
+        :mod:`ocgp.sim.reach`, computed on first use and cached per geometry)."""
+        self._compute_reach()
+        assert self._robot_workspace is not None
+        return self._robot_workspace
+
+    @property
+    def robot_workspace_note(self) -> str:
+        """One sentence on :attr:`robot_workspace`, for reports."""
+        self._compute_reach()
+        return self._robot_workspace_note
+
+    def _compute_reach(self) -> None:
+        if self._robot_workspace is not None:
+            return
+        ws = self.workspace
+        if self.robot == "floating":
+            self._robot_workspace = ws
+            self._robot_workspace_note = (
+                f"Floating end effector: the whole workspace x in [{ws.x_min:.3f}, "
+                f"{ws.x_max:.3f}] m, y in [{ws.y_min:.3f}, {ws.y_max:.3f}] m."
+            )
+            return
+        from ocgp.sim.reach import reach_grid
+
+        reach = reach_grid(ws, self.ee_start, self.ee_height, self.scene.ee_radius)
+        self._robot_workspace_note = reach.note
+        # No reachable rectangle around the start: a millimetre square around it (the note says).
+        x, y = (float(v) for v in self.ee_start)
+        self._robot_workspace = reach.rectangle or Workspace(x - 1e-3, x + 1e-3, y - 1e-3, y + 1e-3)
 
     @property
     def ee_height(self) -> float:
@@ -241,6 +311,8 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         super().reset(seed=seed)
         self.task.reset()
         self._last_result = self.physics.reset(ee_xy)
+        self.physics.reset_peak()
+        self._inside = True
         self._steps = 0
         self._ready = True
         return self._observe()
@@ -252,20 +324,32 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
             self.reset()
         a = self.task.clip_action(a)
         physics = self.physics
-        target = self.workspace.clip(physics.ee_xy + a)
+        wanted = physics.ee_xy + a
+        target = self.workspace.clip(wanted)
+        self._inside = bool(self.workspace.contains(wanted))
+        physics.reset_peak()
         self._last_result = physics.move_ee(target)
         self._steps += 1
         obs, info = self._observe()
         return obs, 0.0, self.task.terminated, False, info
 
     def _observe(self) -> tuple[Obs, Info]:
-        obs, info = self.task.observe(self.physics, self.np_random)
+        physics = self.physics
+        obs, info = self.task.observe(physics, self.np_random)
+        tool, arm = physics.robot_contacts()
+        error = physics.tracking_error()
+        reachable = self._inside and physics.target_reachable()
         info.update(
-            ee_target=self.physics.ee_target,
+            ee_target=physics.ee_target,
             substeps=self._last_result.substeps,
             converged=self._last_result.converged,
-            sim_time=float(self.physics.data.time),
+            sim_time=float(physics.data.time),
             steps=self._steps,
+            ik_error_m=error,
+            reachable=bool(reachable),
+            tool_contacts=tool,
+            arm_contacts=arm,
+            tip_angles_peak=physics.peak_tip_angles(),
         )
         return obs, info
 
@@ -298,6 +382,7 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         self.physics.set_state(state.physics)
         self.np_random.bit_generator.state = state.rng_state
         self._steps = state.steps
+        self.physics.reset_peak()
         self._ready = True
 
     def place_object(self, i: int, x: float, y: float, yaw: float = 0.0) -> tuple[Obs, Info]:
@@ -340,6 +425,7 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
             )
         self.task.fallen[i] = False
         self.physics.place(int(i), x, y, yaw)
+        self.physics.reset_peak()
         self._last_result = self.physics.settle()
         return self._observe()
 
@@ -360,6 +446,8 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
                 f"place_ee(x={xy[0]}, y={xy[1]}) puts the end effector inside objects[{i}] at "
                 f"({pose[0]:.4f}, {pose[1]:.4f}) (overlap {-gaps[i]:.4f} m)"
             )
+        self.physics.reset_peak()
+        self._inside = True
         self._last_result = self.physics.teleport_ee(xy)
         return self._observe()
 

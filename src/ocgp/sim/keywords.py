@@ -38,6 +38,7 @@ class Overrides(TypedDict, total=False):
     ee_friction: float
     table_margin: float
     timestep: float
+    robot: str
     max_step: float
     fall_angle: float
     obs_noise_std: float

@@ -47,6 +47,9 @@ _COS_LYING = math.cos(LYING_ANGLE)
 _EE_OWNER = -2
 """Owner index of the end effector's geoms in ``TabletopPhysics._geom_owner`` (-1: the world)."""
 
+_ARM_OWNER = -3
+"""Owner index of the arm's geoms other than the pushing tool (the panda robot only)."""
+
 F64 = NDArray[np.float64]
 
 
@@ -77,29 +80,38 @@ class TabletopPhysics:
         m = self.model
         objects = self.scene.objects
         n = self.n_objects = len(objects)
-        ee_joints = [m.joint(name) for name in ("ee_x", "ee_y")]
-        self._ee_qadr = np.array([m.jnt_qposadr[j.id] for j in ee_joints], dtype=np.intp)
-        self._ee_dadr = np.array([m.jnt_dofadr[j.id] for j in ee_joints], dtype=np.intp)
-        self._ee_body = m.body("ee").id
         self._obj_body = np.array([m.body(f"obj{i}").id for i in range(n)], dtype=np.intp)
         free = [m.joint(f"obj{i}_free").id for i in range(n)]
         self._obj_qadr = np.array([m.jnt_qposadr[j] for j in free], dtype=np.intp)
         self._obj_dadr = np.array([m.jnt_dofadr[j] for j in free], dtype=np.intp)
+        # qpos indices of each object's (qx, qy), for the peak tip angles within a step.
+        self._qxy = (self._obj_qadr[:, None] + np.arange(4, 6)).ravel()
+        self._peak_s = np.zeros(n)
         self._heights = np.array([spec.height for spec in objects])
         self._reach = np.array([spec.radius for spec in objects]) + self.scene.ee_radius
         self._obj_geom = np.array([m.geom(f"obj{i}_geom").id for i in range(n)], dtype=np.intp)
         self._base_rolling = m.geom_friction[self._obj_geom, 2].copy()
         self.lying = np.zeros(n, dtype=bool)
-        # Map geom -> object index (or -1 for the world); the EE geoms -> _EE_OWNER.
+        # Map geom -> object index (or -1 for the world); the robot's geoms -> _EE_OWNER (the
+        # part that pushes) or _ARM_OWNER (any other link).
         body_to_obj = -np.ones(m.nbody, dtype=np.intp)
         body_to_obj[self._obj_body] = np.arange(n)
-        body_to_obj[self._ee_body] = _EE_OWNER
         self._geom_owner = body_to_obj[m.geom_bodyid]
+        self._init_robot()
         self._state_size = mujoco.mj_stateSize(m, _STATE_SIG)
-        # Feed-forward lead that cancels the actuator damping's lag: kp (u - x) = kv v.
-        self._lead = self.scene.ee_kv / self.scene.ee_kp
         self.substeps_total = 0
         self._bad_qacc = 0
+
+    def _init_robot(self) -> None:
+        """The floating end effector's joints and geoms (subclasses set up their robot)."""
+        m = self.model
+        ee_joints = [m.joint(name) for name in ("ee_x", "ee_y")]
+        self._ee_qadr = np.array([m.jnt_qposadr[j.id] for j in ee_joints], dtype=np.intp)
+        self._ee_dadr = np.array([m.jnt_dofadr[j.id] for j in ee_joints], dtype=np.intp)
+        self._ee_body = m.body("ee").id
+        self._geom_owner[m.geom_bodyid == self._ee_body] = _EE_OWNER
+        # Feed-forward lead that cancels the actuator damping's lag: kp (u - x) = kv v.
+        self._lead = self.scene.ee_kv / self.scene.ee_kp
 
     # ------------------------------------------------------------------ state
     def get_state(self) -> F64:
@@ -195,12 +207,58 @@ class TabletopPhysics:
             pairs[b[both], a[both]] = True
         return ee, pairs
 
+    def tracking_error(self) -> float:
+        """Distance (m) of the end effector from its commanded target."""
+        return float(np.hypot(*(self.ee_xy - self.ee_target)))
+
+    def target_reachable(self) -> bool:
+        """Whether the robot can reach its commanded target (the floating one always can: its
+        targets are clipped to the workspace, its joint ranges)."""
+        return True
+
+    def robot_contacts(self) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """``(N,)`` bool: the tool (or floating end effector) touches object i; ``(N,)`` bool: a
+        robot link other than the tool touches object i (always False for the floating robot)."""
+        n = self.n_objects
+        tool = np.zeros(n, dtype=bool)
+        arm = np.zeros(n, dtype=bool)
+        ncon = self.data.ncon
+        if ncon:
+            owners = self._geom_owner[self.data.contact.geom[:ncon]]
+            a, b = owners[:, 0], owners[:, 1]
+            for flags, code in ((tool, _EE_OWNER), (arm, _ARM_OWNER)):
+                flags[b[(a == code) & (b >= 0)]] = True
+                flags[a[(b == code) & (a >= 0)]] = True
+        return tool, arm
+
+    # ------------------------------------------------------------------ peak tip angles
+    def reset_peak(self) -> None:
+        """Start a new window for :meth:`peak_tip_angles` (at the current angles)."""
+        q = self.data.qpos[self._qxy]
+        self._peak_s = (q * q).reshape(-1, 2).sum(axis=1)
+
+    def _sample_peak(self) -> None:
+        """Fold the current tip angles into the window's peak (reads ``qpos`` only)."""
+        q = self.data.qpos[self._qxy]
+        np.maximum(self._peak_s, (q * q).reshape(-1, 2).sum(axis=1), out=self._peak_s)
+
+    def peak_tip_angles(self) -> F64:
+        """``(N,)`` largest true tip angle (rad) of each object at any physics substep since
+        :meth:`reset_peak`, and at rest now (``cos`` of the angle is ``1 - 2 (qx^2 + qy^2)``)."""
+        self._sample_peak()
+        peak = np.arccos(np.clip(1.0 - 2.0 * self._peak_s, -1.0, 1.0))
+        return np.maximum(peak, self.tip_angles())
+
+    def _robot_moving(self, lin_tol: float, ang_tol: float) -> bool:
+        """Whether the floating end effector moves faster than ``lin_tol`` (m/s)."""
+        return bool(np.max(np.abs(self.data.qvel[self._ee_dadr])) >= lin_tol)
+
     def at_rest(self) -> bool:
         """Whether the EE and every object not lying on its side move slower than the settle
         tolerances (updates which objects are lying first)."""
         qvel = self.data.qvel
         lin_tol, ang_tol = self.motion.settle_lin_tol, self.motion.settle_ang_tol
-        if np.max(np.abs(qvel[self._ee_dadr])) >= lin_tol:
+        if self._robot_moving(lin_tol, ang_tol):
             return False
         if self.n_objects == 0:
             return True
@@ -268,7 +326,9 @@ class TabletopPhysics:
         calm = 0
         while done < budget:
             k = min(every, budget - done)
-            mujoco.mj_step(m, d, k)
+            for _ in range(k):  # one substep at a time, as mj_step(m, d, k) does, to sample
+                mujoco.mj_step(m, d)
+                self._sample_peak()
             done += k
             if self.at_rest():
                 calm += 1
@@ -301,8 +361,13 @@ class TabletopPhysics:
         for target in ctrl:
             ctrl_all[:2] = target
             mujoco.mj_step(m, d)
+            self._sample_peak()
         d.ctrl[:2] = p1
         return len(ctrl)
+
+    def _hold(self, target: F64) -> None:
+        """Leave the actuators commanding ``target`` (the floating robot's x/y targets)."""
+        self.data.ctrl[:2] = target
 
     def move_ee(self, target: ArrayLike, speed: float | None = None) -> StepResult:
         """Move the EE to ``target`` (``(2,)``, inside the workspace) and wait for rest.
@@ -325,7 +390,7 @@ class TabletopPhysics:
                 mid = start + frac * (target - start)
                 n = self._drive(start, mid, free, budget)
                 n += self._drive(mid, target, self.motion.ee_speed, budget - n)
-        self.data.ctrl[:2] = target
+        self._hold(target)
         self.substeps_total += n
         rest = self.settle(budget - n)
         return StepResult(n + rest.substeps, rest.converged)

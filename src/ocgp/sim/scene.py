@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Iterable, Sequence
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -23,7 +23,13 @@ from ocgp.geometry import Workspace
 from ocgp.sim.objects import ObjectSpec
 from ocgp.sim.validation import CONFIG, XY, Real, bounded, validated
 
-__all__ = ["DEFAULT_WORKSPACE", "SceneConfig", "grown"]
+__all__ = ["DEFAULT_WORKSPACE", "ROBOTS", "Robot", "SceneConfig", "grown"]
+
+Robot = Literal["floating", "panda"]
+"""Which robot pushes: ``"floating"`` (a sphere at a fixed height on x/y slides) or ``"panda"``
+(a Franka Emika Panda with a pusher rod, :mod:`ocgp.sim.panda`)."""
+
+ROBOTS: tuple[str, ...] = ("floating", "panda")
 
 DEFAULT_WORKSPACE = Workspace(-0.35, 0.35, -0.25, 0.25)
 """End-effector bounds (m) when none is given: a 0.70 m x 0.50 m rectangle around the origin."""
@@ -79,6 +85,9 @@ class SceneConfig:
         ee_friction: friction coefficient of end-effector contacts.
         table_margin: the table extends this far (m) beyond the workspace on each side.
         timestep: physics timestep (s).
+        robot: ``"floating"`` (default: the sphere) or ``"panda"`` (the arm, whose rod tip is at
+            ``ee_height`` and has radius ``ee_radius``; ``ee_mass``, ``ee_kp`` and
+            ``ee_force_limit`` apply to the floating sphere only).
     """
 
     objects: Objects = (ObjectSpec.tipping(),)
@@ -92,6 +101,7 @@ class SceneConfig:
     ee_friction: Annotated[Real, bounded("end-effector contact friction", ge=0.0)] = 0.1
     table_margin: Annotated[Real, bounded("table beyond the workspace (m)", ge=0.0)] = 0.10
     timestep: Annotated[Real, bounded("physics timestep (s)", gt=0.0)] = 0.005
+    robot: Robot = "floating"
 
     @model_validator(mode="after")
     def _fits(self) -> SceneConfig:
@@ -143,13 +153,16 @@ class SceneConfig:
 
     def summary(self) -> dict[str, Any]:
         """A plain-dict description of the scene (for run directories and reports)."""
-        return {
+        out = {
             "objects": [dataclasses.asdict(spec) for spec in self.objects],
             "ee_height": self.ee_height,
             "workspace": self.workspace.as_tuple(),
             "table": self.table.as_tuple(),
             "timestep": self.timestep,
         }
+        if self.robot != "floating":  # floating runs keep the summary they always had
+            out["robot"] = self.robot
+        return out
 
 
 def check_in_workspace(

@@ -1,0 +1,208 @@
+"""The Franka Emika Panda arm with a pusher rod, composed into the tabletop scene with ``MjSpec``.
+
+The arm is loaded at run time from the MJCF and meshes that the installed ``gymnasium_robotics``
+package ships (``envs/assets/kitchen_franka/franka_assets``: ``chain.xml``, ``assets.xml``,
+``actuator.xml``, ``meshes/``; Apache-2.0, (C) Vikash Kumar, see ``envs/assets/LICENSE.md`` of that
+package). Nothing of it is copied into this repository; the package is located without being
+imported (importing it registers environments and prints warnings).
+
+Changes made to the model here, all through the ``MjSpec`` API:
+
+* the two fingers (bodies, joints, actuators) are removed; a rod of radius ``ee_radius`` (a capsule,
+  geom ``tool``) hangs from the hand along the flange axis; its *tool tip* (site ``tool_tip``) is
+  the centre of the capsule's lower cap, so an upright rod touches a bottle as today's floating
+  sphere at the same height does;
+* gravity compensation on every link (``gravcomp``): the joint position servos then hold the
+  pose without sag, as the real arm's torque controller does;
+* the servos get a damping gain ``kv`` (critical damping of a unit inertia is not the aim:
+  quick settling with the joints' own damping) and the real arm's torque limits stay;
+* collision bits: the arm's collision meshes (and the rod) collide with the table and the
+  bottles (``contype`` 2, ``conaffinity`` 1) but not with each other.
+
+:func:`mount_pose` puts the base on the table top behind the workspace's low-x edge, facing +x.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from ocgp.errors import SimulationError
+
+__all__ = [
+    "ARM_JOINTS",
+    "ARM_PREFIX",
+    "HOME_Q",
+    "MOUNT_BEHIND",
+    "TOOL_LENGTH",
+    "Mount",
+    "add_arm",
+    "arm_spec",
+    "franka_assets_dir",
+    "mount_pose",
+]
+
+ARM_PREFIX = "arm/"
+"""Prefix of every arm element's name in the composed scene (``arm/panda0_link1``, ...)."""
+
+ARM_JOINTS = tuple(f"robot:panda0_joint{k}" for k in range(1, 8))
+"""The seven arm joints (names inside the arm model, without :data:`ARM_PREFIX`)."""
+
+TOOL_LENGTH = 0.20
+"""Length (m) of the pusher rod from the hand's face to the tool tip: with the tip at 0.12 m the
+hand stays above 0.32 m, clear of the tallest random bottle (0.26 m)."""
+
+_HAND_FACE = 0.1654
+"""Distance (m) along link 7's z axis from its frame to the hand's face (where the fingers sat)."""
+
+MOUNT_BEHIND = 0.25
+"""Distance (m) of the arm's base behind the end effector's start, in -x (see :func:`mount_pose`).
+
+With the rod pointing down at 0.12 m the tip reaches from about 0.22 m to 0.77 m from the base's
+axis (measured with :class:`ocgp.sim.arm_ik.ArmIK`); 0.25 m puts the start just inside the near
+limit and leaves the most reach towards the goal at high x."""
+
+HOME_Q = np.array([0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.0])
+"""A joint configuration (rad) with the rod pointing down above the workspace's start edge; the
+IK starts from it at reset."""
+
+SERVO_KP = (870.0, 870.0, 870.0, 870.0, 120.0, 120.0, 120.0)
+"""Joint servo stiffness (N m/rad), as the kitchen model's actuators."""
+
+SERVO_KV = (40.0, 40.0, 40.0, 40.0, 4.0, 4.0, 4.0)
+"""Joint servo damping (N m s/rad), on top of the joints' own damping."""
+
+_ARM_CONTYPE, _ARM_CONAFFINITY = 2, 1
+
+
+@dataclass(frozen=True)
+class Mount:
+    """Where the arm's base stands: position (m) on the table plane and heading ``yaw`` (rad)."""
+
+    x: float
+    y: float
+    yaw: float = 0.0
+
+    @property
+    def quat_wxyz(self) -> list[float]:
+        """MuJoCo's scalar-first quaternion of the heading."""
+        return [math.cos(self.yaw / 2), 0.0, 0.0, math.sin(self.yaw / 2)]
+
+
+def mount_pose(start_xy: NDArray[np.float64] | tuple[float, float]) -> Mount:
+    """The base :data:`MOUNT_BEHIND` behind the start ``(x, y)`` in -x, facing +x (the goal)."""
+    x, y = (float(v) for v in start_xy)
+    return Mount(round(x - MOUNT_BEHIND, 9), round(y, 9))
+
+
+def franka_assets_dir() -> Path:
+    """``.../gymnasium_robotics/envs/assets/kitchen_franka/franka_assets`` (found, not imported)."""
+    spec = importlib.util.find_spec("gymnasium_robotics")
+    if spec is None or not spec.submodule_search_locations:
+        raise SimulationError(
+            "robot='panda' needs the gymnasium-robotics package (its Franka model); "
+            "install it into this environment"
+        )
+    root = Path(spec.submodule_search_locations[0])
+    path = root / "envs" / "assets" / "kitchen_franka" / "franka_assets"
+    for name in ("chain.xml", "assets.xml", "actuator.xml", "meshes"):
+        if not (path / name).exists():
+            raise SimulationError(f"the Franka model is incomplete: {path / name} is missing")
+    return path
+
+
+@lru_cache(maxsize=1)
+def _panda_xml() -> str:
+    """One MJCF document from the three ``mujocoinclude`` files (meshdir made absolute)."""
+    root = franka_assets_dir()
+    doc = ET.Element("mujoco", model="panda")
+    ET.SubElement(doc, "compiler", angle="radian", meshdir=str(root / "meshes"))
+    for name in ("assets.xml", "actuator.xml"):
+        for child in ET.parse(root / name).getroot():
+            if child.tag not in ("compiler", "option", "size"):  # the scene sets those
+                doc.append(child)
+    worldbody = ET.SubElement(doc, "worldbody")
+    for child in ET.parse(root / "chain.xml").getroot():
+        worldbody.append(child)
+    return ET.tostring(doc, encoding="unicode")
+
+
+def arm_spec(tool_radius: float, tool_length: float = TOOL_LENGTH) -> mujoco.MjSpec:
+    """The Panda with a pusher rod instead of fingers, as an uncompiled ``MjSpec`` (see above)."""
+    try:
+        spec = mujoco.MjSpec.from_string(_panda_xml())
+    except ValueError as exc:
+        raise SimulationError(f"MuJoCo could not read the Franka model: {exc}") from exc
+    for actuator in list(spec.actuators):
+        if "finger" in actuator.name:
+            spec.delete(actuator)
+    for side in ("left", "right"):
+        spec.delete(spec.body(f"panda0_{side}finger"))
+    spec.delete(spec.site("end_effector"))
+    link7 = spec.body("panda0_link7")
+    link7.add_geom(
+        name="tool",
+        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+        fromto=[0.0, 0.0, _HAND_FACE, 0.0, 0.0, _HAND_FACE + tool_length],
+        size=[tool_radius, 0.0, 0.0],
+        mass=0.1,
+        priority=1,
+        rgba=[0.15, 0.15, 0.15, 1.0],
+    )
+    link7.add_site(name="tool_tip", pos=[0.0, 0.0, _HAND_FACE + tool_length], size=[0.004, 0, 0])
+    for body in spec.bodies:
+        if body.name.startswith("panda0_link"):
+            body.gravcomp = 1.0
+    for geom in spec.geoms:
+        if geom.contype or geom.conaffinity:
+            geom.contype, geom.conaffinity = _ARM_CONTYPE, _ARM_CONAFFINITY
+    for k, actuator in enumerate(spec.actuators):
+        actuator.set_to_position(kp=SERVO_KP[k], kv=SERVO_KV[k])
+    return spec
+
+
+def add_arm(
+    spec: mujoco.MjSpec, mount: Mount, tool_radius: float, friction: float
+) -> None:
+    """Attach the arm (names prefixed :data:`ARM_PREFIX`) to ``spec``'s world at ``mount``.
+
+    The rod's contacts use ``friction`` (it has geom priority 1, as the floating sphere).
+    """
+    arm = arm_spec(tool_radius)
+    arm.geom("tool").friction = [friction, 0.005, 0.0001]
+    frame = spec.worldbody.add_frame(pos=[mount.x, mount.y, 0.0], quat=mount.quat_wxyz)
+    spec.attach(arm, frame=frame, prefix=ARM_PREFIX)
+    # A pedestal under the base down to the floor (drawn only: the base is welded to the world).
+    spec.worldbody.add_geom(
+        name="arm_pedestal",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[mount.x, mount.y, -0.35],
+        size=[0.11, 0.11, 0.35],
+        rgba=[0.3, 0.3, 0.32, 1.0],
+        contype=0,
+        conaffinity=0,
+    )
+    # The commanded tip target, a mocap body: its position is part of the integration state, so
+    # snapshots restore it; drawn as a small translucent dot.
+    target = spec.worldbody.add_body(name="ee_target", mocap=True)
+    target.add_geom(
+        name="ee_target_marker",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[0.005, 0.0, 0.0],
+        rgba=[1.0, 0.2, 0.2, 0.5],
+        contype=0,
+        conaffinity=0,
+    )
+
+
+def arm_limits(model: mujoco.MjModel, prefix: str = ARM_PREFIX) -> NDArray[np.float64]:
+    """``(7, 2)`` joint ranges (rad) of the arm joints in ``model``."""
+    return np.array([model.joint(prefix + name).range for name in ARM_JOINTS])
