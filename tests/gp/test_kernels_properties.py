@@ -1,0 +1,99 @@
+"""Property tests of every kernel kind and of sums and products: Gram matrices are symmetric
+and positive semi-definite, equal their own diagonal, ``variance`` bounds ``k(x, x)``, the
+log-space gradient matches central finite differences, and theta, to_dict and
+clone_with_theta round-trip (the class kept)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ocgp.gp.kernels import (
+    RBF,
+    Constant,
+    Kernel,
+    Matern32,
+    Matern52,
+    Product,
+    Sum,
+    kernel_from_dict,
+)
+
+D = 2
+_logs = st.floats(-1.5, 1.0)
+
+
+@st.composite
+def base_kernels(draw: st.DrawFn) -> Kernel:
+    cls = draw(st.sampled_from([RBF, Matern32, Matern52, Constant]))
+    variance = float(np.exp(draw(_logs)))
+    if cls is Constant:
+        return Constant(variance)
+    ard = draw(st.booleans())
+    ls = np.exp(draw(st.lists(_logs, min_size=D, max_size=D))) if ard else float(
+        np.exp(draw(_logs)))
+    return cls(ls, variance)
+
+
+@st.composite
+def kernels(draw: st.DrawFn) -> Kernel:
+    """A stationary or constant kernel, or a sum or product of two or three of them."""
+    shape = draw(st.sampled_from(["base", "sum", "product", "mixed"]))
+    if shape == "base":
+        return draw(base_kernels())
+    parts = [draw(base_kernels()) for _ in range(draw(st.integers(2, 3)))]
+    if shape == "sum":
+        return Sum(*parts)
+    if shape == "product":
+        return Product(*parts)
+    return parts[0] * parts[1] + draw(base_kernels())
+
+
+points = st.integers(1, 9).flatmap(
+    lambda n: st.lists(st.floats(-2.0, 2.0), min_size=n * D, max_size=n * D).map(
+        lambda v: np.array(v).reshape(n, D)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(kernel=kernels(), X=points)
+def test_gram_is_symmetric_psd_and_bounded_by_variance(kernel, X):
+    K = kernel(X)
+    np.testing.assert_array_equal(K, K.T)
+    np.testing.assert_allclose(np.diag(K), kernel.diag(X), rtol=1e-12)
+    assert np.all(kernel.diag(X) <= kernel.variance * (1 + 1e-12))
+    assert np.all(np.abs(K) <= kernel.variance * (1 + 1e-12))
+    eig = np.linalg.eigvalsh(K)
+    assert eig.min() >= -1e-10 * kernel.variance * X.shape[0]
+    np.testing.assert_allclose(kernel(X, X), K, rtol=1e-12, atol=1e-300)
+
+
+@settings(max_examples=40, deadline=None)
+@given(kernel=kernels(), X=points)
+def test_gradient_matches_central_finite_differences(kernel, X):
+    grad = kernel.gradient(X)
+    assert grad.shape == (X.shape[0], X.shape[0], kernel.n_params)
+    eps = 1e-6
+    theta = kernel.theta
+    for j in range(kernel.n_params):
+        step = np.zeros_like(theta)
+        step[j] = eps
+        numeric = (kernel.clone_with_theta(theta + step)(X)
+                   - kernel.clone_with_theta(theta - step)(X)) / (2 * eps)
+        np.testing.assert_allclose(grad[..., j], numeric, rtol=1e-5,
+                                   atol=1e-7 * kernel.variance)
+
+
+@settings(max_examples=40, deadline=None)
+@given(kernel=kernels(), shift=st.floats(-0.5, 0.5))
+def test_theta_clone_and_dict_round_trip_keep_the_class(kernel, shift):
+    original = kernel.theta
+    theta = original + shift
+    clone = kernel.clone_with_theta(theta)
+    assert type(clone) is type(kernel)
+    np.testing.assert_allclose(clone.theta, theta, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(kernel.theta, original)  # the original untouched
+    assert clone.bounds.shape == (kernel.n_params, 2)
+    back = kernel_from_dict(clone.to_dict())
+    assert type(back) is type(clone) and repr(back) == repr(clone)
+    np.testing.assert_allclose(back.theta, clone.theta, rtol=0, atol=1e-12)
