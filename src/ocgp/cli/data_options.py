@@ -14,7 +14,7 @@ import sys
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from ocgp.errors import InvalidInputError
 
@@ -24,20 +24,25 @@ if TYPE_CHECKING:
 
 __all__ = [
     "BETA",
+    "LogUnits",
     "BOUNDARY_SPACING_M",
     "INTERACTION_RADIUS_M",
     "LENGTHSCALE_M",
     "OBJECT_RADIUS_M",
     "STD_DEG",
     "STD_OWN_UNITS",
+    "add_unit_options",
     "bounded",
     "bounds",
     "check_out",
     "int_at_least",
     "int_range",
     "load_model",
+    "log_units",
     "objects",
+    "offset",
     "positive",
+    "prepare_log",
     "radii",
     "read_log",
     "robot",
@@ -185,10 +190,13 @@ def bounds(text: str) -> list[float]:
 
 
 # ---------------------------------------------------------------------------- shared work
-def read_log(path: Path, attribute: str | None = None) -> RobotLog:
+def read_log(path: Path, attribute: str | None = None, units: LogUnits | None = None
+             ) -> RobotLog:
     """:func:`ocgp.robotlog.read_log`, printing repair warnings as ``ocgp: warning:`` lines. A
     simulated run directory (or its ``data.npz`` / ``steps.jsonl``) is read as the log
-    ``ocgp export-log`` would write (:func:`ocgp.robotlog.export.log_from_run`)."""
+    ``ocgp export-log`` would write (:func:`ocgp.robotlog.export.log_from_run`). With
+    ``units``, the log is checked (:func:`prepare_log`) and brought to rad, m and the object
+    frame."""
     from ocgp.robotlog import LogRepairWarning
     from ocgp.robotlog import read_log as read
     from ocgp.robotlog.export import is_run_data, log_from_run
@@ -207,7 +215,64 @@ def read_log(path: Path, attribute: str | None = None) -> RobotLog:
             print(f"ocgp: warning: {w.message}", file=sys.stderr)
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    return log
+    return log if units is None else prepare_log(log, units)
+
+
+class LogUnits(NamedTuple):
+    """How a log is read: its angle and length units and the object frame's offset from the
+    logged pose (m, in that pose's frame; None: none)."""
+
+    angle_unit: str = "rad"
+    length_unit: str = "m"
+    object_offset: list[float] | None = None
+
+
+def log_units(args: argparse.Namespace, meta: dict[str, Any] | None = None) -> LogUnits:
+    """The units of ``--angle-unit``, ``--length-unit`` and ``--object-offset``; each one not
+    given comes from a model file's ``meta`` (how its log was read), else rad, m, none."""
+    meta = meta or {}
+    offset = getattr(args, "object_offset", None)
+    if offset is None and "object_offset" in meta:
+        offset = [float(v) for v in meta["object_offset"]]
+    return LogUnits(getattr(args, "angle_unit", None) or str(meta.get("angle_unit", "rad")),
+                    getattr(args, "length_unit", None) or str(meta.get("length_unit", "m")),
+                    offset)
+
+
+def prepare_log(log: RobotLog, units: LogUnits) -> RobotLog:
+    """``log`` checked for likely unit mistakes (one ``ocgp: warning:`` line each; an error
+    for values no unit makes plausible), converted to rad and m, and its object poses moved
+    to the object frame (:mod:`ocgp.robotlog.units`, :mod:`ocgp.robotlog.offset`)."""
+    from ocgp.robotlog.offset import apply_object_offset
+    from ocgp.robotlog.units import check_units, convert_units
+
+    for line in check_units(log, units.angle_unit, units.length_unit):
+        print(f"ocgp: warning: {line}", file=sys.stderr)
+    return apply_object_offset(convert_units(log, units.angle_unit, units.length_unit),
+                               units.object_offset)
+
+
+def offset(text: str) -> list[float]:
+    """A type for the object frame's offset ``x,y,z`` (m) from the logged pose."""
+    return _numbers(text, (3,), "x,y,z in m, in the logged pose's frame")
+
+
+def add_unit_options(p: argparse.ArgumentParser, from_model: bool) -> None:
+    """``--angle-unit``, ``--length-unit`` and ``--object-offset`` on parser ``p``; with
+    ``from_model`` their defaults are those the model file records."""
+    where = "the model's (as its log was read by ocgp fit)"
+    p.add_argument("--angle-unit", choices=["rad", "deg"], default=None if from_model else "rad",
+                   help="unit of the log's angle attribute; deg is converted to rad (default: "
+                        + (f"{where}, else rad)" if from_model else "%(default)s)"))
+    p.add_argument("--length-unit", choices=["m", "mm"], default=None if from_model else "m",
+                   help="unit of the log's positions and radii; mm is converted to m (default: "
+                        + (f"{where}, else m)" if from_model else "%(default)s)"))
+    p.add_argument("--object-offset", type=offset, default=None, metavar="X,Y,Z",
+                   help="where the object frame (the centre of the object's base) sits in each "
+                        "logged object pose's own frame, in m, e.g. 0,0,-0.2 for a marker on "
+                        "the cap of a 20 cm bottle; applied to every logged pose and to "
+                        "--objects (default: "
+                        + (f"{where}, else none)" if from_model else "none)"))
 
 
 def load_model(path: Path) -> tuple[Model, dict[str, Any]]:
@@ -232,7 +297,11 @@ def check_out(path: Path, overwrite: bool, flag: str) -> None:
 def scene_for(args: argparse.Namespace, model: Model, meta: dict[str, Any]) -> Scene:
     """The scene ``predict`` and ``report`` ask about: from ``--objects`` (with the path of
     ``--log`` if given), ``--objects-from LOG`` / ``--log LOG`` at ``--row K``, or the last
-    row the model file keeps; poses checked, one per object of the model."""
+    row the model file keeps; poses checked, one per object of the model. Logs and
+    ``--objects`` are read as the model's log was (:func:`log_units`): units converted, the
+    object offset applied; the model's own last row is stored that way already."""
+    from ocgp.geometry import check_pose
+    from ocgp.robotlog.offset import offset_poses
     from ocgp.robotlog.scene import (
         check_scene,
         model_object_names,
@@ -245,16 +314,19 @@ def scene_for(args: argparse.Namespace, model: Model, meta: dict[str, Any]) -> S
 
     n = n_objects_of(model)
     names = model_object_names(model, meta)
+    units = log_units(args, meta)
     objects_from = getattr(args, "objects_from", None)
     log_path = objects_from or getattr(args, "log", None)
     if args.objects is not None:
         if log_path is not None and objects_from is not None:
             raise InvalidInputError("give --objects or --objects-from, not both")
-        path = (read_log(args.log).ee_poses[:, :2] if getattr(args, "log", None) is not None
-                else None)
-        scene = scene_of_poses(with_identity_orientation(args.objects), "from --objects", path)
+        path = (read_log(args.log, units=units).ee_poses[:, :2]
+                if getattr(args, "log", None) is not None else None)
+        poses = offset_poses(check_pose(with_identity_orientation(args.objects), "--objects"),
+                             units.object_offset)
+        scene = scene_of_poses(poses, "from --objects", path)
     elif log_path is not None:
-        log = read_log(Path(log_path))
+        log = read_log(Path(log_path), units=units)
         k = log.row(args.row)
         if log.n_objects != n:
             raise InvalidInputError(f"{log_path} has {log.n_objects} object(s); the model has {n}")

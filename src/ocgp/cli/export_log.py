@@ -57,7 +57,7 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
 
             examples:
               ocgp export-log runs/plan-paper-safe-oc-s0 --out episode.csv
-              ocgp export-log runs/single-tipping/data.npz --out probe.npz --values true"""))
+              ocgp export-log runs/plan-paper-safe-oc-s0/data.npz --out true.npz --values true"""))
     p.add_argument("run", type=Path, metavar="RUN",
                    help="a run directory, or its data.npz or steps.jsonl")
     p.add_argument("--out", type=Path, required=True, metavar="LOG",

@@ -52,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
     peeked = peek_rows(args.log)  # a log too large for the GP fails here, before parsing
     if peeked is not None:
         check_fit_size(str(args.log), peeked[0], estimated=not peeked[1], **size)
-    log = opt.read_log(args.log, args.attribute)
+    units = opt.log_units(args)
+    log = opt.read_log(args.log, args.attribute, units)
     same_row = log.same_row(True if args.same_row else None)  # the log may say same-row
     size["same_row"] = same_row
     check_fit_size(str(args.log), log.n_rows, **size)
@@ -71,7 +72,10 @@ def run(args: argparse.Namespace) -> int:
                       beta=args.beta, same_row=same_row, stride=args.stride,
                       fit_hyperparameters=args.fit_hyperparameters, n_restarts=args.restarts,
                       rng=rng)
-    save_model(model, out, log, same_row)
+    saved_units: dict[str, Any] = dict(angle_unit=units.angle_unit,
+                                       length_unit=units.length_unit,
+                                       object_offset=units.object_offset)
+    save_model(model, out, log, same_row, **saved_units)
 
     scale, unit = display_units(log.attribute)
     pairs = log.pairs(same_row, args.stride)[0].shape[0]
@@ -90,6 +94,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"{name:<16} {m.gp.n:>7} {n_data:>6} {m.n_skipped:>8} {m.gp.n - n_data:>8} "
               f"{ls:>13} {sig:>14.4g} {noi:>13.4g}")
     print(f"model: {out}")
+    for name, m in zip(log.object_names, model.models, strict=True):
+        if pairs and pairs == m.n_skipped and args.interaction_radius is not None:
+            print(f"ocgp: warning: {name}: none of the {pairs} training pairs is within the "
+                  f"{args.interaction_radius:g} m interaction radius, so it learnt no data; if "
+                  "the robot did touch it, check the log's units (--length-unit) and where "
+                  "its pose is taken (--object-offset)", file=sys.stderr)
     if max(m.gp.n for m in model.models) > _SLOW_GP_POINTS:
         print(f"note: a GP with more than {_SLOW_GP_POINTS} points is slow to predict and "
               "large on disk; try --stride", file=sys.stderr)
@@ -98,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
                             same_row=same_row, stride=args.stride,
                             fit_hyperparameters=args.fit_hyperparameters,
                             n_restarts=args.restarts, rng=rng)
-        save_model(fs, args.full_state, log, same_row)
+        save_model(fs, args.full_state, log, same_row, **saved_units)
         ls, sig, noi = _hyper(fs.gp, scale)
         print(f"full-state model: {args.full_state} ({fs.gp.n} points, input dim "
               f"{fs.input_dim}, lengthscale {ls} m, signal std {sig:.4g}{unit and ' ' + unit}, "
@@ -156,7 +166,13 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
             --same-row pairs each row with its own object poses, for logs whose rows already
             hold the poses from before the move.
             Malformed logs are rejected with the row and column named; non-unit quaternions
-            are normalised with a warning.
+            are normalised with a warning. Tip angles above pi (degrees?) and positions
+            beyond 5 m (millimetres?) get a warning; --angle-unit deg and --length-unit mm
+            convert them. --object-offset says where the object frame (the centre of the
+            object's base) sits in each logged object pose; predict and report apply the
+            units and offset given here to the logs and poses they are given.
+
+            A simulated run directory (or its data.npz) is read as ocgp export-log writes it.
 
             examples:
               ocgp fit episode.csv --out model.npz
@@ -172,7 +188,8 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
                         "(default: the one every object has; tip_angle if several)")
     p.add_argument("--same-row", action="store_true",
                    help="pair each row's EE pose with its own object poses (default: with the "
-                        "previous row's)")
+                        "previous row's, unless the log says '# pairing: same-row')")
+    opt.add_unit_options(p, from_model=False)
     p.add_argument("--stride", type=opt.int_at_least(1), default=1, metavar="N",
                    help=f"use every N-th training pair; each object's GP holds at most "
                         f"{MAX_POINTS} points ({MAX_FIT_POINTS} with --fit-hyperparameters), and "

@@ -148,4 +148,5 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
     p.add_argument("--json", action="store_true",
                    help="print JSON (mean and sigma in the model's units, rad for angles, "
                         "plus *_deg)")
+    opt.add_unit_options(p, from_model=True)
     p.set_defaults(func=run)

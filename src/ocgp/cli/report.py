@@ -115,4 +115,5 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
                    help="map extent in m (overrides --margin)")
     p.add_argument("--ee-height", type=opt.bounded(-10.0, 10.0, "m"), default=None, metavar="Z",
                    help="end-effector height of the map in m (default: the log's median)")
+    opt.add_unit_options(p, from_model=True)
     p.set_defaults(func=run)

@@ -13,12 +13,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.io.npz import Record
 from ocgp.io.rundir import atomic_open
 from ocgp.models import Model, MultiObjectModel, model_from_arrays, read_model_file
 from ocgp.robotlog.fit import object_radii_of
+from ocgp.robotlog.offset import check_offset
 from ocgp.robotlog.schema import RobotLog
 
 __all__ = ["META", "load_model_file", "model_metadata", "save_model"]
@@ -31,17 +33,22 @@ _PATH_POINTS = 5000
 
 
 def save_model(model: Model, path: str | Path, log: RobotLog | None = None,
-               same_row: bool | None = None) -> Path:
+               same_row: bool | None = None, *, angle_unit: str = "rad",
+               length_unit: str = "m", object_offset: ArrayLike | None = None) -> Path:
     """Save ``model`` like its ``save`` method (one ``.npz``, no pickle), atomically, with
     the log's metadata: object names and radii, attribute, end-effector height, the last
     row's object poses and values and the end-effector path (``meta/...`` arrays, which
     :func:`ocgp.models.load_model` ignores; :func:`model_metadata` reads them back). The
     CLI's ``predict`` and ``report`` use them to name objects and to default the scene.
+    ``angle_unit``, ``length_unit`` and ``object_offset`` record how the log was read
+    (:mod:`ocgp.robotlog.units`, :mod:`ocgp.robotlog.offset`; the stored scene is already
+    converted), so that ``predict`` and ``report`` read other logs of that robot the same way.
     """
     path = Path(path)
     if not hasattr(model, "to_arrays"):
         raise InvalidInputError(f"model is {describe(model)}; expected an ocgp model")
     arrays = dict(model.to_arrays())
+    offset = check_offset(object_offset)
     if log is not None:
         stride = max(1, log.n_rows // _PATH_POINTS)
         radii = object_radii_of(log)
@@ -58,6 +65,9 @@ def save_model(model: Model, path: str | Path, log: RobotLog | None = None,
             f"{META}log": np.array(log.source),
             f"{META}pairing": np.array("same-row" if log.same_row(same_row)
                                        else "previous-row"),
+            f"{META}angle_unit": np.array(angle_unit),
+            f"{META}length_unit": np.array(length_unit),
+            f"{META}object_offset": np.zeros(3) if offset is None else offset,
         })
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_open(path, "wb") as fh:
@@ -91,6 +101,7 @@ _META_KINDS: dict[str, tuple[str, tuple[int | str, ...]]] = {
     "pairing": ("text", ()), "ee_height": ("number", ()), "object_radii": ("array", ("N",)),
     "object_poses": ("array", ("N", 7)), "values": ("array", ("N",)),
     "ee_path": ("array", ("k", 2)),
+    "angle_unit": ("text", ()), "length_unit": ("text", ()), "object_offset": ("array", (3,)),
 }
 """What each metadata array of :func:`save_model` must be: accessor and shape."""
 
