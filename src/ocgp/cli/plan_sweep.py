@@ -6,6 +6,7 @@ from :mod:`ocgp.cli.common`.
 
 from __future__ import annotations
 
+import json
 import textwrap
 from pathlib import Path
 from typing import Any
@@ -23,21 +24,42 @@ def register(kinds: Any) -> None:
     sweep = kinds.add_parser(
         "plan-sweep", help="every planner/model pair on many seeds, in parallel",
         description=textwrap.dedent("""\
-            Run safe/oc, safe/fs and straight on every seed of a scene over the machine's
-            cores; writes results.csv, summary.md (the table), sweep.png and report.html.
+            Run every planner/model pair on every seed (and every grid cell) over the
+            machine's cores, or on a Ray cluster; writes results.csv, summary.md (the table,
+            with 95% Wilson intervals of the success rates), sweep.png and report.html.
+            --grid key=v1,v2 sweeps any episode key (repeatable: their product is run).
             Finished episodes are appended to rows.jsonl as they end: a sweep that was
-            stopped continues with --resume --out DIR, which keeps the complete episodes,
-            runs the rest, and uses DIR/config.toml unless --config is given.
+            stopped continues with --resume --out DIR (either backend), which keeps the
+            complete episodes, runs the rest, and uses DIR/config.toml unless --config is
+            given.
+
+            On Ray (--backend ray): without --address a local cluster of --jobs CPUs is
+            started and stopped; with --address HOST:PORT the sweep joins a cluster started
+            by 'ray start --head --port=PORT' on one machine and 'ray start
+            --address=HOST:PORT' on the others (each with ocgp installed). Rows come back to
+            this machine; with --figures the episode directories are written where each
+            episode ran.
 
             examples:
               ocgp experiment plan-sweep --scene paper --seeds 0-19
+              ocgp experiment plan-sweep --seeds 0-9 --grid scene=paper,crowded \\
+                  --grid safe.threshold_deg=7,10
               ocgp experiment plan-sweep --resume --out runs/sweep-paper"""),
         epilog=options_epilog(SweepConfig), formatter_class=Formatter)
-    sweep.add_argument("--scene", choices=["paper", "random"], default=None,
-                       help="planning scene (default from config: paper)")
+    sweep.add_argument("--scene", default=None,
+                       help="planning scene (default from config: paper); see episode.scene")
     sweep.add_argument("--seeds", default=None, help="seeds, e.g. 0-19 (default: 0-19)")
     sweep.add_argument("--jobs", type=int, default=None,
-                       help="worker processes (default: all cores)")
+                       help="worker processes (default: all cores); ray: CPUs of the local "
+                            "cluster it starts")
+    sweep.add_argument("--backend", choices=["local", "ray"], default=None,
+                       help="local worker processes or Ray tasks (default from config: local)")
+    sweep.add_argument("--address", default=None, metavar="HOST:PORT",
+                       help="with --backend ray: join the Ray cluster there (started with "
+                            "'ray start --head'); without it a local cluster is started")
+    sweep.add_argument("--grid", action="append", default=None, metavar="KEY=V1,V2",
+                       help="sweep an episode key over values, e.g. --grid "
+                            "safe.threshold_deg=7,10 (repeatable; replaces the config's grid)")
     sweep.add_argument("--figures", action="store_true",
                        help="also write every episode's figures (slower)")
     sweep.add_argument("--resume", action="store_true",
@@ -45,7 +67,7 @@ def register(kinds: Any) -> None:
     add_run_options(sweep, set_example="episode.safe.beta=2.5")
 
     def run_plan_sweep(args: Any) -> int:
-        from ocgp.experiments.sweep import run_sweep, summarise, summary_markdown
+        from ocgp.experiments.sweep import run_sweep
 
         if args.seed is not None:
             raise InvalidInputError("plan-sweep takes --seeds (e.g. --seeds 0-19), not --seed")
@@ -60,13 +82,16 @@ def register(kinds: Any) -> None:
                     raise InvalidInputError(f"cannot resume '{args.out}': it has no "
                                             "config.toml of a sweep")
                 args.config = stored
+        if args.grid is not None:  # a list: as a TOML array (JSON's is one), after --set
+            args.overrides = [*(args.overrides or []), f"grid={json.dumps(args.grid)}"]
         cfg = config(SweepConfig, args, {"episode.scene": args.scene, "seeds": args.seeds,
-                                         "jobs": args.jobs,
+                                         "jobs": args.jobs, "backend": args.backend,
+                                         "address": args.address,
                                          "episode.figures": True if args.figures else None})
         out = args.out or default_out(f"sweep-{cfg.episode.scene}")
-        rows, path = run_sweep(cfg, out, overwrite=args.overwrite, progress=not args.quiet,
-                               resume=args.resume)
-        print(summary_markdown(summarise(rows, cfg.pairs), cfg))
+        _, path = run_sweep(cfg, out, overwrite=args.overwrite, progress=not args.quiet,
+                            resume=args.resume)
+        print((path / "summary.md").read_text(encoding="utf-8"), end="")
         print(f"run directory: {path}")
         return 0
 

@@ -1,0 +1,230 @@
+"""Where a sweep's episodes run: a local pool of worker processes, or a Ray cluster.
+
+Both backends take the same jobs (one episode each, :class:`SweepJob`), run each with
+:func:`sweep_job` (one BLAS thread, its row returned), and call ``on_row(row)`` in the parent
+as each episode ends, in the order they end; the sweep appends every row to ``rows.jsonl``
+there, so ``--resume`` works whichever backend ran the first attempt. One tqdm bar counts all
+episodes.
+
+* ``local``: spawned processes (:class:`~concurrent.futures.ProcessPoolExecutor`). Workers end
+  with their parent, whatever ends it: they ignore Ctrl-C (the parent stops them), and each
+  watches its parent's pid and exits when it is gone (SIGKILL included).
+* ``ray``: one Ray task per episode. With an ``address`` it joins a running cluster (``ray
+  start --head`` on one machine, ``ray start --address=HEAD:PORT`` on the others); without one
+  it starts a local cluster of ``workers`` CPUs and shuts it down at the end. Ray is imported
+  only here, only for this backend.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+import signal
+import threading
+import time
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from tqdm import tqdm
+
+from ocgp.errors import InvalidInputError
+from ocgp.experiments.planning import PlanConfig, run_episode
+
+__all__ = ["BACKENDS", "Backend", "SweepJob", "error_row", "run_jobs", "sweep_job"]
+
+Backend = Literal["local", "ray"]
+BACKENDS: tuple[Backend, ...] = ("local", "ray")
+
+OnRow = Callable[[dict[str, Any]], None]
+
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@dataclass(frozen=True)
+class SweepJob:
+    """One episode of a sweep: its config (seed, planner and model set), the fields its row
+    starts with (pair, cell, grid values) and its run directory (None: no figures)."""
+
+    cfg: PlanConfig
+    fields: dict[str, Any] = field(default_factory=dict)
+    out: str | None = None
+
+
+def error_row(job: SweepJob, message: str) -> dict[str, Any]:
+    """The row of an episode that failed: counted in the table, the sweep goes on."""
+    return {**job.fields, "seed": job.cfg.seed, "scene": job.cfg.scene, "success": False,
+            "reached_goal": False, "fallen": 0, "max_tip_deg": float("nan"), "violations": 0,
+            "steps": 0, "observations": 0, "planner_ms_median": None, "wall_s": 0.0,
+            "end": f"error: {message}", "error": True}
+
+
+def sweep_job(job: SweepJob) -> dict[str, Any]:
+    """Run one sweep episode with one BLAS thread; a failure becomes a row saying so
+    instead of ending the sweep."""
+    from threadpoolctl import threadpool_limits
+
+    try:
+        with threadpool_limits(limits=1):
+            result = run_episode(job.cfg, job.out, overwrite=True, progress=False)
+    except Exception as exc:  # noqa: BLE001 - reported in the table, the sweep goes on
+        return error_row(job, f"{type(exc).__name__}: {exc}")
+    return {**job.fields, "seed": job.cfg.seed, **result.metrics}
+
+
+def run_jobs(jobs: list[SweepJob], backend: Backend, workers: int, address: str | None,
+             on_row: OnRow, progress: bool, done: int, total: int) -> None:
+    """Run ``jobs`` on ``backend`` with ``workers`` processes (Ray: the CPUs of the local
+    cluster it starts; with ``address`` the cluster's own CPUs count), calling
+    ``on_row(row)`` as each ends; one bar shows ``done`` of ``total`` episodes and counts
+    on. On any exception (Ctrl-C and termination signals included) the running episodes are
+    stopped before it propagates."""
+    if backend not in BACKENDS:
+        raise InvalidInputError(f"backend={backend!r}; expected one of {list(BACKENDS)}")
+    if address is not None and backend != "ray":
+        raise InvalidInputError(f"address={address!r} is a Ray cluster's; it needs "
+                                "backend = \"ray\" (--backend ray)")
+    ray = _import_ray() if backend == "ray" else None  # a missing Ray fails before any work
+    if not jobs:
+        return
+    with tqdm(total=total, initial=done, desc="plan-sweep", unit="episode",
+              disable=not progress) as bar:
+        def counted(row: dict[str, Any]) -> None:
+            on_row(row)
+            bar.update(1)
+
+        if ray is None:
+            with _one_blas_thread():
+                _run_pool(jobs, workers, counted)
+        else:
+            _run_ray(ray, jobs, workers, address, counted)
+
+
+# ---------------------------------------------------------------------------- local pool
+def _watch_parent(parent: int) -> None:
+    """Exit this worker as soon as its parent is gone (re-parented: ``getppid`` changes)."""
+    while True:
+        time.sleep(0.2)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
+def _worker_init(parent: int) -> None:
+    """Worker start-up: Ctrl-C is the parent's to handle (it stops the workers), and a
+    watchdog ends the worker if the parent dies without doing so."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    # tqdm's default lock is a multiprocessing semaphore, registered with the parent's
+    # resource tracker; a worker stopped mid-episode could not unregister it, and the tracker
+    # would print a leak warning. A thread lock serves a worker that shows no bars.
+    tqdm.set_lock(threading.RLock())
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
+                     name="ocgp-parent-watch").start()
+
+
+@contextmanager
+def _one_blas_thread() -> Iterator[None]:
+    """One BLAS thread per worker: the workers already use every core, and oversubscribed
+    BLAS threads would inflate the planning times the sweep reports. Spawned workers read
+    these variables when they import numpy."""
+    saved = {k: os.environ.get(k) for k in _THREAD_VARS}
+    os.environ.update({k: "1" for k in _THREAD_VARS})
+    try:
+        yield
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def _run_pool(jobs: list[SweepJob], workers: int, on_row: OnRow) -> None:
+    """Run ``jobs`` on ``workers`` spawned processes, calling ``on_row(row)`` as each ends.
+    On any exception the workers are killed before it propagates."""
+    pool = ProcessPoolExecutor(max_workers=workers,
+                               mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_worker_init, initargs=(os.getpid(),))
+    clean = False
+    try:
+        pending: set[Future[dict[str, Any]]] = {pool.submit(sweep_job, j) for j in jobs}
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                on_row(future.result())
+        clean = True
+    finally:
+        if not clean:
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()  # the executor has no public way to stop running jobs
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+# ---------------------------------------------------------------------------- Ray
+def _import_ray() -> Any:
+    try:
+        import ray
+    except ImportError:
+        raise InvalidInputError("--backend ray needs Ray, which is not installed: "
+                                "pip install 'ocgp[ray]'") from None
+    return ray
+
+
+def _ray_env() -> dict[str, str]:
+    """The environment of every Ray worker of the sweep: one BLAS thread, and MuJoCo's
+    headless renderer for the figures."""
+    return {**{k: "1" for k in _THREAD_VARS}, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+
+
+def _ray_init(ray: Any, workers: int, address: str | None) -> None:
+    """Join the cluster at ``address``, or start a local one of ``workers`` CPUs (never
+    joining a cluster found by chance: ``address="local"``); logs at warning level only."""
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    common: dict[str, Any] = {"runtime_env": {"env_vars": _ray_env()},
+                              "logging_level": logging.WARNING, "log_to_driver": True}
+    try:
+        if address is None:
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, **common)
+        else:
+            ray.init(address=address, **common)
+    except (ConnectionError, ValueError, RuntimeError) as exc:
+        where = f"the Ray cluster at {address!r}" if address else "a local Ray cluster"
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InvalidInputError(f"--backend ray: cannot start or join {where}: "
+                                f"{first}") from None
+
+
+def _run_ray(ray: Any, jobs: list[SweepJob], workers: int, address: str | None,
+             on_row: OnRow) -> None:
+    """One Ray task per job, each row handed to ``on_row`` as its task ends; on any
+    exception the sweep's running tasks are cancelled. Ray is shut down at the end (which
+    stops the cluster only if this started it)."""
+    _ray_init(ray, workers, address)
+    try:
+        task = ray.remote(num_cpus=1)(sweep_job)
+        pending: dict[Any, SweepJob] = {task.remote(job): job for job in jobs}
+        try:
+            while pending:
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                first_ready = set(ready)
+                rest = [ref for ref in pending if ref not in first_ready]
+                if rest:  # every other task that has ended meanwhile
+                    more, _ = ray.wait(rest, num_returns=len(rest), timeout=0)
+                    ready = [*ready, *more]
+                for ref in ready:
+                    job = pending.pop(ref)
+                    try:
+                        row = ray.get(ref)
+                    except ray.exceptions.RayError as exc:  # the worker died, say
+                        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+                        row = error_row(job, f"{type(exc).__name__}: {first}")
+                    on_row(row)
+        except BaseException:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            raise
+    finally:
+        ray.shutdown()

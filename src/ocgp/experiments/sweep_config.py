@@ -1,0 +1,91 @@
+"""The config of ``plan-sweep`` (:class:`SweepConfig`) and its seed lists (:func:`parse_seeds`).
+
+The pairs' default and their check come from :data:`ocgp.experiments.planning.PAIRS` when the
+config is built, so a pair added there is swept without a change here; the grid's items are
+checked for form here and expanded against the episode config by
+:func:`ocgp.experiments.sweep_grid.expand_grid`.
+"""
+
+from __future__ import annotations
+
+from typing import Literal, Self
+
+from pydantic import model_validator
+
+from ocgp.errors import InvalidInputError
+from ocgp.experiments.planning import PAIRS, PlanConfig
+from ocgp.experiments.sweep_grid import parse_grid
+from ocgp.io.config import config_class, setting
+
+__all__ = ["SweepConfig", "parse_seeds"]
+
+
+@config_class
+class SweepConfig:
+    """``ocgp experiment plan-sweep``: every planner/model pair on every seed."""
+
+    seeds: str = setting(default="0-19", help="seeds, e.g. 0-19 or 0,3,5-7")
+    pairs: list[str] = setting(default_factory=lambda: list(PAIRS),
+                               help="planner/model pairs: " + ", ".join(PAIRS))
+    jobs: int = setting(default=0, ge=0, le=64,
+                        help="worker processes (0: all cores); ray: CPUs of the local cluster")
+    backend: Literal["local", "ray"] = setting(
+        default="local", help="local (worker processes) or ray (Ray tasks, local or a cluster)")
+    address: str | None = setting(
+        default=None, help="ray: address HOST:PORT of a running cluster to join (none: start "
+                           "a local one)")
+    grid: list[str] = setting(
+        default_factory=list,
+        help="episode keys swept as extra columns, each 'key=v1,v2' (e.g. "
+             "'safe.threshold_deg=7,10'); the sweep runs their product x pairs x seeds")
+    episode: PlanConfig = setting(default_factory=lambda: PlanConfig(figures=False))
+
+    @model_validator(mode="after")
+    def _check_pairs_and_seeds(self) -> Self:
+        """Every pair known and named once; the seeds readable (:func:`parse_seeds`); the
+        grid's items of the form key=v1,v2; an address only for Ray."""
+        if not self.pairs:
+            raise ValueError(f"pairs is empty; expected some of {list(PAIRS)}")
+        bad = [p for p in self.pairs if p not in PAIRS]
+        if bad:
+            raise ValueError(f"pairs has {bad[0]!r}; expected some of {list(PAIRS)}")
+        twice = sorted({p for p in self.pairs if self.pairs.count(p) > 1})
+        if twice:
+            raise ValueError(f"pairs names {twice[0]!r} twice; name each pair once")
+        parse_seeds(self.seeds)
+        parse_grid(self.grid)
+        if self.address is not None and self.backend != "ray":
+            raise ValueError(f"address={self.address!r} is a Ray cluster's; it needs "
+                             "backend = \"ray\" (--backend ray)")
+        return self
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"0-19"`` or ``"0,3,5-7"`` -> list of ints; an error names the bad part, and a seed
+    named twice is an error (it would run the same episode twice)."""
+    seeds: list[int] = []
+    for part in str(text).split(","):
+        part = part.strip()
+        try:
+            if "-" in part:
+                lo, hi = (int(v) for v in part.split("-", 1))
+                if hi < lo:
+                    raise ValueError
+                if hi - lo > 1_000_000:
+                    raise InvalidInputError(f"seeds={text!r}: {part!r} spans more than a "
+                                            "million seeds")
+                seeds.extend(range(lo, hi + 1))
+            else:
+                seeds.append(int(part))
+        except InvalidInputError:
+            raise
+        except ValueError:
+            raise InvalidInputError(f"seeds={text!r}: cannot read {part!r}; use e.g. 0-19 "
+                                    "or 0,3,5-7") from None
+    if not seeds or min(seeds) < 0 or max(seeds) > 2**32 - 1:
+        raise InvalidInputError(f"seeds={text!r} must name seeds from 0 to 2**32 - 1")
+    if len(set(seeds)) != len(seeds):
+        seen: set[int] = set()
+        twice = next(s for s in seeds if s in seen or seen.add(s))  # type: ignore[func-returns-value]
+        raise InvalidInputError(f"seeds={text!r} names seed {twice} twice; name each seed once")
+    return seeds
