@@ -1,11 +1,14 @@
-"""Exact online Gaussian processes, one ingredient per module.
+"""Online Gaussian processes, exact and bounded-cost, one ingredient per module.
 
-:mod:`~ocgp.gp.kernels` (the RBF kernel), :mod:`~ocgp.gp.means` (prior means),
+:mod:`~ocgp.gp.kernels` (RBF, Matern and their algebra), :mod:`~ocgp.gp.means` (prior means),
 :mod:`~ocgp.gp.noise` (the observation noise's checks), :mod:`~ocgp.gp.factor` (the packed
 Cholesky factor and its bordered growth), :mod:`~ocgp.gp.fit` (log marginal likelihood and
 maximum-likelihood fitting on plain arrays), :mod:`~ocgp.gp.saved` (the saved-GP format and
-its checks), and :mod:`~ocgp.gp.online` (:class:`OnlineGP`, which composes them). The GP knows
-nothing of objects or robots.
+its checks), :mod:`~ocgp.gp.local` (locality in batched prediction), :mod:`~ocgp.gp.online`
+(:class:`OnlineGP`, the exact GP, which composes them), and the bounded-cost GP:
+:mod:`~ocgp.gp.support` (a posterior summarised on a support set) and :mod:`~ocgp.gp.sparse`
+(:class:`SparseOnlineGP`, exact under its budget, bounded beyond it; its file format in
+:mod:`~ocgp.gp.sparse_saved`). The GP knows nothing of objects or robots.
 """
 
 from ocgp.gp.factor import NumericalWarning
@@ -13,8 +16,10 @@ from ocgp.gp.fit import FitResult, fit_hyperparameters, log_marginal_likelihood
 from ocgp.gp.kernels import RBF
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.online import MAX_POINTS, OnlineGP
+from ocgp.gp.sparse import DEFAULT_BUDGET, SparseOnlineGP, gp_from_arrays
 
 __all__ = [
+    "DEFAULT_BUDGET",
     "MAX_POINTS",
     "RBF",
     "ConstantMean",
@@ -22,7 +27,9 @@ __all__ = [
     "NumericalWarning",
     "OnlineGP",
     "PriorMean",
+    "SparseOnlineGP",
     "ZeroMean",
     "fit_hyperparameters",
+    "gp_from_arrays",
     "log_marginal_likelihood",
 ]

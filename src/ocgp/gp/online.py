@@ -37,6 +37,7 @@ from ocgp.gp.factor import NumericalWarning, PackedCholesky, safe_cholesky
 from ocgp.gp.fit import FitResult, fit_hyperparameters, log_marginal_likelihood
 from ocgp.gp.inputs import check_inputs, check_targets, prior_values
 from ocgp.gp.kernels import Kernel
+from ocgp.gp.local import NeighbourIndex, cutoff_radius, kernel_tolerance
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
 from ocgp.gp.saved import FORMAT_VERSION, SavedGP, check_factor, read_saved
@@ -56,6 +57,7 @@ Float = NDArray[np.float64]
 _LOG_2PI = float(np.log(2.0 * np.pi))
 _PREDICT_CHUNK_ELEMENTS = 4_000_000  # n * chunk bound for the (n, chunk) cross-covariance
 _CHECK_POINTS = 4  # training inputs predicted at when a GP is loaded
+_LOCAL_MIN_QUERIES = 256  # predictions of at least this many points use the locality index
 _ADD_BLOCK = 2048  # add() borders the factor this many points at a time (bounded temporaries)
 
 MAX_POINTS = 20_000
@@ -137,10 +139,15 @@ class OnlineGP:
         self._z: Float = z
         self._jitter: Float = jitter
         self._alpha_cache: Float | None = None
+        self._index_cache: tuple[tuple[object, int], NeighbourIndex | None] | None = None
 
     def _factor_key(self) -> tuple[bytes, float, int]:
         """What the factor depends on besides the data: hyperparameters and prior mean."""
         return (self.kernel.theta.tobytes(), float(self.noise_variance), id(self.prior_mean))
+
+    def _need_data(self, what: str) -> None:
+        """Raise if ``what`` cannot be done on this GP's state; the exact GP can always (a
+        bounded GP beyond its budget has summarised its data and overrides this)."""
 
     def _sync(self) -> None:
         """Refactorise once if hyperparameters or the prior mean changed since the factor."""
@@ -301,6 +308,7 @@ class OnlineGP:
 
     def refactor(self) -> None:
         """Rebuild the factor from the stored data with the current hyperparameters, ``O(n^3)``."""
+        self._need_data("refactor()")
         n = self.n
         if n == 0:
             return
@@ -310,6 +318,7 @@ class OnlineGP:
 
     def remove(self, indices: ArrayLike) -> None:
         """Drop the training points at ``indices`` and refactorise (``O(n^3)``)."""
+        self._need_data("remove()")
         n = self.n
         idx = np.atleast_1d(np.asarray(indices, dtype=np.int64))
         if idx.size and (idx.min() < -n or idx.max() >= n):
@@ -351,13 +360,30 @@ class OnlineGP:
         mean = prior.copy()
         var = self.kernel.diag(Xs).astype(np.float64)
         if n > 0:
+            # Locality: queries with no training point within the kernel's cut-off keep the
+            # prior (to ~1e-11); the others are predicted exactly (ocgp.gp.local).
+            index = self._neighbours() if Xs.shape[0] >= _LOCAL_MIN_QUERIES else None
+            rows = np.flatnonzero(index.near(Xs)) if index is not None else None
+            Xq = Xs if rows is None else Xs[rows]
             chunk = max(1, _PREDICT_CHUNK_ELEMENTS // n)
-            for start in range(0, Xs.shape[0], chunk):
+            for start in range(0, Xq.shape[0], chunk):
                 sl = slice(start, start + chunk)
-                V = self._factor.solve(self.kernel(self._X[:n], Xs[sl]))
-                mean[sl] += V.T @ self._z[:n]  # mu* = m(x*) + K(X, x*)^T K_y^{-1} r
-                var[sl] -= np.einsum("ij,ij->j", V, V)  # sigma* = k** - |L^{-1} k*|^2
+                at = sl if rows is None else rows[sl]
+                V = self._factor.solve(self.kernel(self._X[:n], Xq[sl]))
+                mean[at] += V.T @ self._z[:n]  # mu* = m(x*) + K(X, x*)^T K_y^{-1} r
+                var[at] -= np.einsum("ij,ij->j", V, V)  # sigma* = k** - |L^{-1} k*|^2
         return _finite(mean, "mean"), _finite(np.maximum(var, 0.0) + noise, "variance")
+
+    def _neighbours(self) -> NeighbourIndex | None:
+        """The KD-tree over the training inputs with the kernel's cut-off radius (None when
+        the kernel does not decay), rebuilt when the data or hyperparameters changed."""
+        key = (self._key, self.n)
+        if self._index_cache is None or self._index_cache[0] != key:
+            tol = kernel_tolerance(self.kernel, self.noise_variance, self.n)
+            radius = cutoff_radius(self.kernel, self._X.shape[1], tol)
+            index = None if radius is None else NeighbourIndex(self._X[: self.n], radius)
+            self._index_cache = (key, index)
+        return self._index_cache[1]
 
     def predict_mean(self, X: ArrayLike) -> Float:
         """Posterior mean only, ``O(n m)`` after a cached ``alpha = K_y^{-1} r``."""
@@ -395,6 +421,7 @@ class OnlineGP:
         (:func:`ocgp.gp.fit.log_marginal_likelihood`) that returns ``(value, gradient)`` when
         ``eval_gradient``.
         """
+        self._need_data("the log marginal likelihood")
         self._sync()
         n = self.n
         if theta is None and not eval_gradient:
@@ -444,6 +471,7 @@ class OnlineGP:
         bounds, keeps the best (:func:`ocgp.gp.fit.fit_hyperparameters`), and rebuilds the
         factor once. Returns a :class:`ocgp.gp.fit.FitResult`.
         """
+        self._need_data("fitting hyperparameters")
         self._sync()
         n = self.n
         result = fit_hyperparameters(
