@@ -41,3 +41,31 @@ def test_make_gp_widens_the_fit_bounds_to_include_the_values_given():
     assert gp.kernel.variance == pytest.approx(100.0) and gp.noise_variance == 1.0
     assert gp.kernel.variance_bounds[1] >= 100.0 and gp.kernel.lengthscale_bounds[1] >= 2.0
     assert gp.input_dim == 2
+
+
+def test_kind_budget_and_kernel_pick_the_gp():
+    from ocgp.gp import SparseOnlineGP
+    from ocgp.gp.kernels import RBF, Matern32, Matern52
+
+    assert (DEFAULT_GP.kind, DEFAULT_GP.kernel) == ("exact", "rbf")
+    assert type(DEFAULT_GP.make_gp(2).kernel) is RBF
+    gp = GPDefaults(kind="sparse", budget=50, kernel="matern52").make_gp(2)
+    assert isinstance(gp, SparseOnlineGP) and gp.budget == 50
+    assert type(gp.kernel) is Matern52 and gp.kernel.lengthscale[0] == 0.02
+    assert type(GPDefaults(kernel="matern32").make_gp(3).kernel) is Matern32
+    model = ObjectCentricModel(GPDefaults(kind="sparse", budget=10).make_gp(2))
+    for i in range(30):  # the model takes the bounded GP beyond its budget
+        model.observe([0.001 * i, 0.01, 0.1, 0, 0, 0, 1], [0, 0, 0, 0, 0, 0, 1], 0.01 * i)
+    mean, var = model.predict([[0.01, 0.01, 0.1, 0, 0, 0, 1]], [0, 0, 0, 0, 0, 0, 1])
+    assert model.gp.n == 30 and model.gp.sparse and var[0] >= 0
+
+
+@pytest.mark.parametrize(("kwargs", "fragment"), [
+    ({"kind": "fast"}, "gp.kind='fast' is not a GP kind; expected one of 'exact', 'sparse'"),
+    ({"kernel": "cubic"}, "gp.kernel='cubic' is not a kernel"),
+    ({"budget": 1}, "gp.budget=1 is out of range"),
+])
+def test_bad_kind_kernel_or_budget_is_one_line_naming_the_key(kwargs, fragment):
+    with pytest.raises(InvalidInputError) as info:
+        GPDefaults(**kwargs)
+    assert fragment in str(info.value) and "\n" not in str(info.value)

@@ -9,8 +9,10 @@ from typing import Literal
 
 import numpy as np
 
+from ocgp.gp import MAX_POINTS
 from ocgp.io.config import config_class, setting
 from ocgp.models import DEFAULT_GP, FullStateModel, GPDefaults, MultiObjectModel
+from ocgp.models.defaults import GPKind, KernelName
 
 __all__ = ["Features", "ModelConfig", "OpenLoopConfig"]
 
@@ -29,7 +31,7 @@ class ModelConfig:
     """
 
     lengthscale: float = setting(default=DEFAULT_GP.lengthscale, ge=0.001, le=1.0, unit="m",
-                                 help="RBF lengthscale of every input dimension")
+                                 help="kernel lengthscale of every input dimension")
     signal_std_deg: float = setting(default=math.degrees(DEFAULT_GP.signal_std), ge=0.573,
                                     lt=90, unit="deg",
                                     help="prior standard deviation of an unseen tip angle")
@@ -64,6 +66,14 @@ class ModelConfig:
         default=(0.03, 0.08), gt=0, le=0.5, unit="m", help="half size (x, y) of that empty region")
     fit_hyperparameters: bool = setting(
         default=False, help="refit GP hyperparameters by maximum likelihood after the probe")
+    kind: GPKind = setting(
+        default=DEFAULT_GP.kind,
+        help="exact (the paper's GP) | sparse (bounded cost: exact up to budget points, then "
+             "a posterior on at most budget support points)")
+    budget: int = setting(default=DEFAULT_GP.budget, ge=2, le=MAX_POINTS,
+                          help="points of a sparse GP: exact up to this many, then support points")
+    kernel: KernelName = setting(default=DEFAULT_GP.kernel,
+                                 help="covariance function: rbf | matern32 | matern52")
 
     def build_object_centric(self, radii: np.ndarray, ee_height: float) -> MultiObjectModel:
         """One object-centric GP per object, composed by the largest upper bound, with the
@@ -86,7 +96,8 @@ class ModelConfig:
     def gp_defaults(self) -> GPDefaults:
         return GPDefaults(lengthscale=self.lengthscale,
                           signal_std=math.radians(self.signal_std_deg),
-                          noise_std=math.radians(self.noise_std_deg))
+                          noise_std=math.radians(self.noise_std_deg),
+                          kind=self.kind, budget=self.budget, kernel=self.kernel)
 
 
 @config_class
