@@ -1,4 +1,5 @@
-"""``ocgp fit | predict | report | export-log``: the method on your own robot's logs.
+"""``ocgp fit | predict | report | export-log | import-bag``: the method on your own robot's
+logs.
 
 * ``ocgp fit LOG --out MODEL.npz`` learns one object-centric GP per object of a log
   (:mod:`ocgp.robotlog`; optionally the full-state baseline too) and saves it (``.npz``, no
@@ -12,6 +13,8 @@
 
 * ``ocgp export-log RUN --out episode.csv`` writes a simulated run directory as a robot log:
   :mod:`ocgp.cli.export_log`.
+* ``ocgp import-bag BAG --ee-topic T --object-topics T1,T2 --angle-topic T3 --out
+  episode.csv`` writes a ROS 1 / ROS 2 / MCAP bag as a robot log: :mod:`ocgp.cli.import_bag`.
 
 Their shared option types and helpers are in :mod:`ocgp.cli.data_options`. Bad input (an
 unknown option or choice, a value of the wrong type or out of range, a missing or malformed
@@ -24,7 +27,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ocgp.cli import export_log, fit, predict, report
+from ocgp.cli import export_log, fit, import_bag, predict, report
 from ocgp.cli.parser import OneLineParser
 
 __all__ = ["register"]
@@ -32,9 +35,10 @@ __all__ = ["register"]
 
 def register(sub: argparse._SubParsersAction[Any],
              formatter_class: type[argparse.HelpFormatter]) -> None:
-    """Add ``fit``, ``predict``, ``report`` and ``export-log`` to the ``ocgp`` sub-command
-    parsers ``sub``."""
-    for add in (fit.add_parser, predict.add_parser, report.add_parser, export_log.add_parser):
+    """Add ``fit``, ``predict``, ``report``, ``export-log`` and ``import-bag`` to the ``ocgp``
+    sub-command parsers ``sub``."""
+    for add in (fit.add_parser, predict.add_parser, report.add_parser, export_log.add_parser,
+                import_bag.add_parser):
         before = set(sub.choices)
         add(sub, formatter_class)
         for name in set(sub.choices) - before:

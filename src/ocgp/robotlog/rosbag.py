@@ -1,0 +1,231 @@
+"""ROS bags as robot logs: what ``ocgp import-bag`` reads, through the ``rosbags`` package.
+
+ROS 1 bags (``.bag``), ROS 2 bags (a directory with ``metadata.yaml``, SQLite or MCAP storage)
+are read with :class:`rosbags.highlevel.AnyReader`; ``rosbags`` is imported only here and
+only when a bag is read (``pip install 'ocgp[ros]'``).
+
+Accepted message types:
+
+* **poses** (the end effector, one topic per object): ``geometry_msgs/PoseStamped``,
+  ``geometry_msgs/Pose``, ``geometry_msgs/TransformStamped``, ``nav_msgs/Odometry``
+  (its ``pose.pose``);
+* **tip angles**, either one topic for all objects (``angle_topic``): one value per object in
+  each message of ``std_msgs/Float64MultiArray`` / ``Float32MultiArray`` (``data``) or
+  ``sensor_msgs/JointState`` (``position``; with joint names equal to the object names they
+  are matched by name, else taken in order), or ``std_msgs/Float64`` / ``Float32`` for a
+  single object; or one topic per object (``angle_topics``), each message one value of those
+  types.
+
+Time: each message is stamped with the time the bag recorded it (``stamps="bag"``, the one
+clock every message has), or with its header stamp where it has one (``stamps="header"``;
+``Float64`` has none and keeps the bag's). The log's clock is the angle topic's stamps (the
+first one's with ``angle_topics``), or ``rate_hz`` stamps over the common span; every stream
+is interpolated there (:mod:`ocgp.robotlog.resample`) and ``t`` counts seconds from the first
+kept stamp. Units are as recorded; :mod:`ocgp.robotlog.units` converts.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ocgp.errors import InvalidInputError, LogFormatError
+from ocgp.robotlog.resample import Stream, resample, uniform_clock
+from ocgp.robotlog.schema import RobotLog, valid_name
+
+__all__ = ["ANGLE_TYPES", "POSE_TYPES", "BagImport", "object_names_of", "read_bag"]
+
+POSE_TYPES = ("geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/Pose",
+              "geometry_msgs/msg/TransformStamped", "nav_msgs/msg/Odometry")
+ANGLE_TYPES = ("std_msgs/msg/Float64MultiArray", "std_msgs/msg/Float32MultiArray",
+               "sensor_msgs/msg/JointState", "std_msgs/msg/Float64", "std_msgs/msg/Float32")
+_INSTALL = "reading ROS bags needs the rosbags package: pip install 'ocgp[ros]'"
+_GENERIC = {"pose", "poses", "pose_stamped", "odom", "odometry", "transform", "tf", "state",
+            "angle", "angles", "tip_angle", "data", "vrpn_client_node", "vicon", "mocap"}
+
+
+@dataclass(frozen=True)
+class BagImport:
+    """A bag's log and what happened on the way: ``summary`` lines (one per stream, the
+    clock, the span, the stamps dropped) and ``warnings`` (one line each)."""
+
+    log: RobotLog
+    summary: list[str]
+    warnings: list[str]
+
+
+def object_names_of(topics: Sequence[str]) -> list[str]:
+    """Object names from their pose topics: the last segment of each that is not a generic
+    word (``/vicon/bottle1/pose`` -> ``bottle1``), made a valid name; ``obj1`` .. ``objN``
+    if that does not give distinct names."""
+    names = []
+    for topic in topics:
+        parts = [p for p in topic.split("/") if p and p.lower() not in _GENERIC]
+        name = re.sub(r"[^A-Za-z0-9_.-]", "_", parts[-1]) if parts else ""
+        names.append(name)
+    if len(set(names)) == len(names) and all(valid_name(n) for n in names):
+        return names
+    return [f"obj{i + 1}" for i in range(len(topics))]
+
+
+def _stamp(msg: Any, bag_ns: int, stamps: str) -> float:
+    """Seconds: the header stamp if asked for and present (and not zero), else the bag's."""
+    header = getattr(msg, "header", None)
+    if stamps == "header" and header is not None:
+        sec, nsec = int(header.stamp.sec), int(header.stamp.nanosec)
+        if sec or nsec:
+            return sec + 1e-9 * nsec
+    return 1e-9 * bag_ns
+
+
+def _pose(msg: Any, msgtype: str) -> tuple[list[float], str]:
+    """``[x, y, z, qx, qy, qz, qw]`` of a pose message and its frame id ('' if none)."""
+    frame = str(getattr(getattr(msg, "header", None), "frame_id", ""))
+    if msgtype.endswith("/TransformStamped"):
+        p, q = msg.transform.translation, msg.transform.rotation
+    elif msgtype.endswith("/Odometry"):
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    elif msgtype.endswith("/PoseStamped"):
+        p, q = msg.pose.position, msg.pose.orientation
+    else:
+        p, q = msg.position, msg.orientation
+    return [p.x, p.y, p.z, q.x, q.y, q.z, q.w], frame
+
+
+def _numbers(msg: Any, msgtype: str, names: Sequence[str] | None) -> np.ndarray:
+    """The values of an angle message: ``data`` or a JointState's ``position`` (by joint
+    name when ``names`` are all among them)."""
+    if msgtype.endswith("/JointState"):
+        position = np.asarray(msg.position, dtype=np.float64).reshape(-1)
+        joints = list(msg.name)
+        if names is not None and joints and all(n in joints for n in names):
+            return position[[joints.index(n) for n in names]]
+        return position
+    return np.asarray(msg.data, dtype=np.float64).reshape(-1)
+
+
+def _read(path: Path, topics: Sequence[str], stamps: str) -> dict[str, tuple[str, list[Any]]]:
+    """Per topic its message type and ``(stamp_s, message)`` list, from one pass over the
+    bag; an error naming a missing topic with the topics the bag has."""
+    try:
+        from rosbags.highlevel import AnyReader
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError:
+        raise InvalidInputError(_INSTALL) from None
+    if not path.exists():
+        raise InvalidInputError(f"bag {path} does not exist")
+    # Bags without embedded message definitions (ROS 2 SQLite) are read with Humble's.
+    try:
+        reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
+        with reader:
+            have = {c.topic: c.msgtype for c in reader.connections}
+            missing = [t for t in topics if t not in have]
+            if missing:
+                listed = ", ".join(f"{t} ({m})" for t, m in sorted(have.items())) or "none"
+                raise InvalidInputError(f"bag {path} has no topic {missing[0]}; its topics: "
+                                        f"{listed}")
+            out: dict[str, tuple[str, list[Any]]] = {t: (have[t], []) for t in topics}
+            wanted = [c for c in reader.connections if c.topic in out]
+            for conn, bag_ns, raw in reader.messages(connections=wanted):
+                msg = reader.deserialize(raw, conn.msgtype)
+                out[conn.topic][1].append((_stamp(msg, bag_ns, stamps), msg))
+    except InvalidInputError:
+        raise
+    except Exception as exc:  # rosbags' reader errors: damaged or unknown files
+        raise LogFormatError(f"bag {path} cannot be read ({type(exc).__name__}: "
+                             f"{str(exc).splitlines()[0] if str(exc) else 'no detail'})") from None
+    return out
+
+
+def read_bag(path: str | Path, *, ee_topic: str, object_topics: Sequence[str],
+             angle_topic: str | None = None, angle_topics: Sequence[str] | None = None,
+             names: Sequence[str] | None = None, rate_hz: float | None = None,
+             stamps: str = "bag") -> BagImport:
+    """The robot log of a bag (module docstring: types, clock, interpolation).
+
+    Args:
+        path: a ``.bag`` file or a ROS 2 bag directory.
+        ee_topic: the end effector's pose topic.
+        object_topics: one pose topic per object.
+        angle_topic / angle_topics: one topic of all tip angles, or one per object.
+        names: object names (default from the topics, :func:`object_names_of`).
+        rate_hz: resample at this rate instead of at the angle stamps.
+        stamps: ``bag`` (record times) or ``header`` (header stamps where present).
+    """
+    path = Path(path)
+    if stamps not in ("bag", "header"):
+        raise InvalidInputError(f"stamps must be 'bag' or 'header'; got {stamps!r}")
+    objects = list(object_topics)
+    if not objects:
+        raise InvalidInputError("give at least one object pose topic")
+    if (angle_topic is None) == (angle_topics is None):
+        raise InvalidInputError("give the tip angles as one topic (--angle-topic) or one topic "
+                                "per object (--angle-topics), not both or neither")
+    n = len(objects)
+    angle_list = [angle_topic] if angle_topic is not None else list(angle_topics or [])
+    if angle_topics is not None and len(angle_list) != n:
+        raise InvalidInputError(f"--angle-topics has {len(angle_list)} topic(s); "
+                                f"--object-topics has {n}")
+    names = list(names) if names is not None else object_names_of(objects)
+    if len(names) != n:
+        raise InvalidInputError(f"--names has {len(names)} name(s); --object-topics has {n}")
+    topics = [ee_topic, *objects, *angle_list]
+    if len(set(topics)) != len(topics):
+        dup = next(t for t in topics if topics.count(t) > 1)
+        raise InvalidInputError(f"topic {dup} is given twice")
+    data = _read(path, topics, stamps)
+    warn: list[str] = []
+    frames: dict[str, str] = {}
+    pose_streams = []
+    for topic in [ee_topic, *objects]:
+        msgtype, msgs = data[topic]
+        if msgtype not in POSE_TYPES:
+            raise InvalidInputError(f"topic {topic} is {msgtype}; a pose topic must be one of "
+                                    f"{', '.join(t.replace('/msg/', '/') for t in POSE_TYPES)}")
+        poses = [_pose(m, msgtype) for _, m in msgs]
+        frames[topic] = next((f for _, f in poses if f), "")
+        pose_streams.append(Stream.of(topic, "pose", [s for s, _ in msgs],
+                                      np.array([p for p, _ in poses]).reshape(-1, 7)))
+    angle_streams = []
+    width = n if angle_topic is not None else 1
+    for topic in angle_list:
+        msgtype, msgs = data[topic]
+        if msgtype not in ANGLE_TYPES:
+            raise InvalidInputError(f"topic {topic} is {msgtype}; an angle topic must be one of "
+                                    f"{', '.join(t.replace('/msg/', '/') for t in ANGLE_TYPES)}")
+        rows = []
+        for k, (_, m) in enumerate(msgs):
+            values = _numbers(m, msgtype, names if width == n else None)
+            if values.size != width:
+                what = f"one per object ({n})" if width == n and n > 1 else "one"
+                raise InvalidInputError(f"topic {topic}: message {k + 1} holds {values.size} "
+                                        f"value(s); expected {what}")
+            rows.append(values)
+        angle_streams.append(Stream.of(topic, "scalar", [s for s, _ in msgs],
+                                       np.array(rows).reshape(-1, width)))
+    used = {f for f in frames.values() if f}
+    if len(used) > 1:
+        warn.append("the pose topics are in different frames ("
+                    + ", ".join(f"{t}: {f!r}" for t, f in frames.items() if f)
+                    + "); the log takes them all as one world frame")
+    streams = [*pose_streams, *angle_streams]
+    clock = (uniform_clock(streams, rate_hz) if rate_hz is not None
+             else angle_streams[0].t)
+    done = resample(clock, streams)
+    ee = done.values[0]
+    obj = np.stack(done.values[1:1 + n], axis=1)
+    values = np.hstack(done.values[1 + n:])
+    log = RobotLog(done.t - done.t[0], ee, obj, values, names, source=str(path))
+    summary = [f"{s.name}: {s.t.size + s.duplicates} message(s)"
+               + (f", {s.duplicates} with a repeated stamp dropped" if s.duplicates else "")
+               for s in streams]
+    clock_name = f"{rate_hz:g} Hz" if rate_hz is not None else f"the stamps of {angle_list[0]}"
+    summary.append(f"clock: {clock_name}; common span {done.span[1] - done.span[0]:.3f} s "
+                   f"from t = {done.span[0]:.6f} s; kept {done.t.size} stamp(s), dropped "
+                   f"{done.dropped_before} before and {done.dropped_after} after the span")
+    return BagImport(log, summary, warn)
