@@ -1,9 +1,13 @@
-"""The paper's composition of per-object models: each query takes the prediction of the object
-whose upper bound ``mu + beta * sigma`` is largest (the worst case a safe planner must avoid).
+"""The composition of per-object models: by default the paper's, where each query takes the
+prediction of the object whose upper bound ``mu + beta * sigma`` is largest (the worst case a
+safe planner must avoid); ``composition="nearest"`` is the alternative of
+:mod:`ocgp.models.composition`.
 
 :class:`MultiObjectModel` holds one :class:`~ocgp.models.object_centric.ObjectCentricModel`
 per object, feeds each its own observed angle (optionally only objects near the end
-effector), and answers with a :class:`CompositePrediction`.
+effector), and answers with a :class:`CompositePrediction`. :meth:`MultiObjectModel.predict_grid`
+answers the same for a set of poses asked about again and again (a planner's grid), reusing
+each object's answer while its frame and data stay as they were (:mod:`ocgp.models.grid_cache`).
 """
 
 from __future__ import annotations
@@ -20,8 +24,10 @@ from ocgp.errors import InvalidInputError
 from ocgp.geometry import feature_dim
 from ocgp.gp import FitResult
 from ocgp.io.npz import write_npz
+from ocgp.models.composition import COMPOSITIONS, Composition, check_composition, compose
 from ocgp.models.defaults import DEFAULT_GP, GPDefaults
 from ocgp.models.format import FORMAT_VERSION, model_record, part
+from ocgp.models.grid_cache import DEFAULT_FRAME_TOLERANCE, GridCache
 from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
 from ocgp.models.object_centric import Frame, ObjectCentricModel
 
@@ -34,18 +40,20 @@ ZERO_ANGLE_TOL = float(np.deg2rad(1.0))
 
 
 class CompositePrediction(NamedTuple):
-    """The paper's composition: per query, the prediction of the object with the highest UCB."""
+    """Per query, the prediction of the object the composition selected."""
 
     mean: Float
     """``(m,)`` mean tip angle (rad) of the selected object."""
     var: Float
     """``(m,)`` latent variance (rad^2) of the selected object."""
     source: NDArray[np.intp]
-    """``(m,)`` index of the object whose ``mu + beta * sigma`` was largest."""
+    """``(m,)`` index of the selected object (``max_ucb``: whose ``mu + beta * sigma`` was
+    largest; ``nearest``: whose frame origin was nearest)."""
 
 
 class MultiObjectModel:
-    """One :class:`ObjectCentricModel` per object, composed by the largest upper bound.
+    """One :class:`ObjectCentricModel` per object, composed by the largest upper bound (or
+    another rule of :mod:`ocgp.models.composition`).
 
     Args:
         models: one model per object, in the environment's object order.
@@ -55,6 +63,11 @@ class MultiObjectModel:
         far_keep_every: objects beyond ``update_radius`` still learn one in this many of their
             zero-angle samples (0: none), so that far regions also become known.
         zero_angle_tol: angles below this (rad) count as zero for that thinning.
+        composition: ``"max_ucb"`` (the paper's) or ``"nearest"``
+            (:mod:`ocgp.models.composition`).
+        frame_tolerance: metres an object's frame may move and still keep its cached grid
+            answers in :meth:`predict_grid` (:mod:`ocgp.models.grid_cache`; 0: only an
+            unmoved frame).
     """
 
     def __init__(
@@ -64,6 +77,8 @@ class MultiObjectModel:
         update_radius: float | None = None,
         far_keep_every: int = 0,
         zero_angle_tol: float = ZERO_ANGLE_TOL,
+        composition: Composition = "max_ucb",
+        frame_tolerance: float = DEFAULT_FRAME_TOLERANCE,
     ) -> None:
         if len(models) == 0:
             raise InvalidInputError("MultiObjectModel needs at least one object model")
@@ -78,7 +93,11 @@ class MultiObjectModel:
         self.update_radius = update_radius
         self.far_keep_every = int(far_keep_every)
         self.zero_angle_tol = float(zero_angle_tol)
+        self.composition: Composition = check_composition(composition)
+        check_at_least(frame_tolerance, "frame_tolerance", 0.0, "m")
+        self.frame_tolerance = float(frame_tolerance)
         self._far_counts = np.zeros(len(self.models), dtype=np.int64)
+        self._grids: list[GridCache] = []
 
     @classmethod
     def build(
@@ -94,6 +113,8 @@ class MultiObjectModel:
         update_radius: float | None = None,
         far_keep_every: int = 0,
         zero_angle_tol: float = ZERO_ANGLE_TOL,
+        composition: Composition = "max_ucb",
+        frame_tolerance: float = DEFAULT_FRAME_TOLERANCE,
     ) -> MultiObjectModel:
         """``n_objects`` fresh object-centric models sharing ``defaults`` (:data:`DEFAULT_GP`
         when None); the keywords are those of the constructor."""
@@ -105,7 +126,8 @@ class MultiObjectModel:
             for i in range(n_objects)
         ]
         return cls(models, beta=beta, update_radius=update_radius,
-                   far_keep_every=far_keep_every, zero_angle_tol=zero_angle_tol)
+                   far_keep_every=far_keep_every, zero_angle_tol=zero_angle_tol,
+                   composition=composition, frame_tolerance=frame_tolerance)
 
     @property
     def n_objects(self) -> int:
@@ -162,12 +184,45 @@ class MultiObjectModel:
         return np.stack([o[0] for o in out]), np.stack([o[1] for o in out])
 
     def predict(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> CompositePrediction:
-        """For each query, ``(mu_i, sigma_i^2)`` of ``i = argmax_i mu_i + beta sigma_i``."""
-        means, variances = self.predict_each(robot_poses, object_poses)
-        upper = means + self.beta * np.sqrt(variances)
-        source = np.argmax(upper, axis=0)
-        cols = np.arange(means.shape[1])
-        return CompositePrediction(means[source, cols], variances[source, cols], source)
+        """For each query, ``(mu_i, sigma_i^2)`` of the object ``i`` the composition selects
+        (``max_ucb``: ``i = argmax_i mu_i + beta sigma_i``)."""
+        robots = robot_batch(robot_poses)
+        objects = object_batch(object_poses, self.n_objects)
+        means, variances = self.predict_each(robots, objects)
+        return self._compose(robots, objects, means, variances)
+
+    def predict_grid(self, robot_poses: ArrayLike,
+                     object_poses: ArrayLike) -> CompositePrediction:
+        """:meth:`predict` for robot poses asked about again and again (a planner's grid).
+
+        Each object's answer on these poses is kept and reused while its data and frame stay
+        as they were (within ``frame_tolerance``, :mod:`ocgp.models.grid_cache`); only the
+        objects that learnt a point or moved are predicted again. The last two pose sets are
+        kept (a planner's grid, and its plots' grid)."""
+        robots = robot_batch(robot_poses)
+        objects = object_batch(object_poses, self.n_objects)
+        cache = self._grid_cache(robots)
+        out = [cache.values(i, m, objects[i]) for i, m in enumerate(self.models)]
+        means = np.stack([o[0] for o in out])
+        variances = np.stack([o[1] for o in out])
+        return self._compose(cache.robots, objects, means, variances)
+
+    def _grid_cache(self, robots: Float) -> GridCache:
+        for cache in self._grids:
+            if cache.serves(robots):
+                return cache
+        cache = GridCache(robots, self.n_objects, self.frame_tolerance)
+        self._grids = [cache, *self._grids[:1]]
+        return cache
+
+    def _compose(self, robots: Float, objects: Float, means: Float,
+                 variances: Float) -> CompositePrediction:
+        centres = np.zeros((0, 2))
+        if self.composition == "nearest":
+            centres = np.stack([m.frame_of(objects[i])[:2] for i, m in enumerate(self.models)])
+        mean, var, source = compose(self.composition, means, variances, self.beta,
+                                    robots[:, :2], centres)
+        return CompositePrediction(mean, var, source)
 
     def fit_hyperparameters(self, n_restarts: int = 0,
                             rng: np.random.Generator | int | None = None,
@@ -189,6 +244,8 @@ class MultiObjectModel:
                                       else self.update_radius),
             "far_keep_every": np.array(self.far_keep_every),
             "zero_angle_tol": np.array(self.zero_angle_tol),
+            "composition": np.array(self.composition),
+            "frame_tolerance": np.array(self.frame_tolerance),
             "far_counts": self._far_counts.copy(),
         }
         for i, model in enumerate(self.models):
@@ -213,11 +270,17 @@ class MultiObjectModel:
         zero_angle_tol = rec.number("zero_angle_tol", low=0.0)
         far_counts = (rec.array("far_counts", (n,), integer=True, low=0)
                       if "far_counts" in rec else None)
+        composition = (rec.text("composition", COMPOSITIONS) if "composition" in rec
+                       else "max_ucb")
+        tolerance = (rec.number("frame_tolerance", low=0.0) if "frame_tolerance" in rec
+                     else DEFAULT_FRAME_TOLERANCE)
         models = [ObjectCentricModel.from_arrays(part(data, f"obj{i}/"), source,
                                                  prefix=f"{prefix}obj{i}/") for i in range(n)]
         with rec.checking():
             model = cls(models, beta=beta, update_radius=None if math.isnan(radius) else radius,
-                        far_keep_every=far_keep_every, zero_angle_tol=zero_angle_tol)
+                        far_keep_every=far_keep_every, zero_angle_tol=zero_angle_tol,
+                        composition=check_composition(composition),
+                        frame_tolerance=tolerance)
         if far_counts is not None:
             model._far_counts = far_counts
         return model

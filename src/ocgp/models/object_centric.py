@@ -33,9 +33,9 @@ from ocgp.geometry import (
     check_pose,
     feature_dim,
     features,
-    rest_pose,
     to_object_frame,
 )
+from ocgp.geometry.poses import rest_pose_checked
 from ocgp.gp import FitResult, OnlineGP
 from ocgp.gp import online as gp_online
 from ocgp.io.npz import write_npz
@@ -100,6 +100,7 @@ class ObjectCentricModel:
         self.n_observed = 0
         self._frame_key: tuple[bytes, str, float, float] | None = None
         self._frame_value: Float = np.zeros(7)
+        self._version = 0
 
     @property
     def noise_variance(self) -> float:
@@ -112,23 +113,39 @@ class ObjectCentricModel:
         The last single-pose answer is cached: a planner asks about the same object pose many
         times per decision.
         """
-        pose = check_pose(object_pose, "object_pose")
+        return self.frame_of(check_pose(object_pose, "object_pose")).copy()
+
+    def frame_of(self, pose: Float) -> Float:
+        """:meth:`object_frame` of a pose already checked by :func:`~ocgp.geometry.check_pose`
+        (``(7,)`` or ``(m, 7)``); the returned single-pose frame must not be modified."""
         key = None
         if pose.ndim == 1:
             key = (pose.tobytes(), self.frame, self.object_radius, self.base_offset)
             if key == self._frame_key:
-                return self._frame_value.copy()
+                return self._frame_value
         if self.frame == "rest":
-            frame = rest_pose(pose, self.object_radius, self.base_offset)
+            frame = rest_pose_checked(pose, self.object_radius, self.base_offset)
         else:
             frame = pose
         if key is not None:
             self._frame_key, self._frame_value = key, frame.copy()
         return frame
 
+    def data_key(self) -> tuple[object, ...]:
+        """What this model's predictions depend on besides the object's pose: its GP (which
+        one, how many points, the last target, hyperparameters, prior mean) and a count of
+        this model's own updates. Equal keys mean equal predictions for an equal frame; the
+        planning-grid cache (:mod:`ocgp.models.grid_cache`) compares them."""
+        gp = self.gp
+        n = gp.n
+        last_y = float(gp.y[-1]) if n else None
+        return (id(gp), n, last_y, gp.kernel.theta.tobytes(), float(gp.noise_variance),
+                id(gp.prior_mean), self._version)
+
     def local_poses(self, robot_poses: ArrayLike, object_pose: ArrayLike) -> Float:
         """Robot poses ``(m, 7)`` in the object's frame (object pose broadcast or ``(m, 7)``)."""
-        return to_object_frame(robot_batch(robot_poses), self.object_frame(object_pose))
+        frame = self.frame_of(check_pose(object_pose, "object_pose"))
+        return to_object_frame(robot_batch(robot_poses), frame, checked=True)
 
     def _in_range(self, local: Float) -> NDArray[np.bool_]:
         if self.interaction_radius is None:
@@ -152,6 +169,7 @@ class ObjectCentricModel:
         self.n_skipped += int(np.sum(~keep))
         self.n_observed += int(np.sum(keep))
         if np.any(keep):
+            self._version += 1
             self.gp.add(features(local[keep], self.features), angles[keep])
         return keep
 
@@ -183,6 +201,7 @@ class ObjectCentricModel:
         local = np.zeros((count, 7))
         local[:, 0], local[:, 1], local[:, 2], local[:, 6] = (r * np.cos(angle),
                                                               r * np.sin(angle), ee_height, 1.0)
+        self._version += 1
         self.gp.add(features(local, self.features), np.zeros(count))
         return count
 
@@ -191,20 +210,22 @@ class ObjectCentricModel:
 
         Beyond the interaction radius the answer is angle 0 with variance 0 (unaffected).
         """
-        return self.predict_checked(robot_batch(robot_poses), object_pose)
+        return self.predict_checked(robot_batch(robot_poses),
+                                    check_pose(object_pose, "object_pose"))
 
-    def predict_checked(self, robots: Float, object_pose: ArrayLike) -> tuple[Float, Float]:
-        """:meth:`predict` for robot poses ``(m, 7)`` already validated (by the composite,
-        which asks every object about the same batch)."""
-        frame = self.object_frame(object_pose)
+    def predict_checked(self, robots: Float, object_pose: Float) -> tuple[Float, Float]:
+        """:meth:`predict` for robot poses ``(m, 7)`` and an object pose already validated by
+        :func:`~ocgp.geometry.check_pose` (by the composite, which asks every object about
+        the same batch)."""
+        frame = self.frame_of(object_pose)
         if self.interaction_radius is not None and self.frame == "rest" and frame.ndim == 1:
             # The rest frame's z axis is the world's: local and world horizontal distances
             # agree, so only the points near the object need transforming.
             inside = (np.hypot(robots[:, 0] - frame[0], robots[:, 1] - frame[1])
                       <= self.interaction_radius)
-            local = to_object_frame(robots[inside], frame)
+            local = to_object_frame(robots[inside], frame, checked=True)
         else:
-            local = to_object_frame(robots, frame)
+            local = to_object_frame(robots, frame, checked=True)
             inside = self._in_range(local)
             local = local[inside]
         if np.all(inside):
@@ -218,6 +239,7 @@ class ObjectCentricModel:
     def fit_hyperparameters(self, n_restarts: int = 0,
                             rng: np.random.Generator | int | None = None) -> FitResult:
         """Maximum-likelihood hyperparameters from the data gathered so far."""
+        self._version += 1
         return self.gp.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
 
     def to_arrays(self) -> dict[str, NDArray[np.generic]]:

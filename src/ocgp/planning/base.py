@@ -17,6 +17,7 @@ __all__ = [
     "BoolArray",
     "Decision",
     "FloatArray",
+    "GridModel",
     "IndexArray",
     "Planner",
     "TippingModel",
@@ -49,6 +50,23 @@ class TippingModel(Protocol):
         self, robot_poses: FloatArray, object_poses: FloatArray
     ) -> Sequence[ArrayLike]:
         """``robot_poses (m, 7)``, ``object_poses (N, 7)`` -> ``(mean (m,), var (m,), ...)``."""
+        ...
+
+
+@runtime_checkable
+class GridModel(Protocol):
+    """A tipping model that can keep its answers on a fixed set of poses between calls.
+
+    ``predict_grid`` means the same as ``predict``; the planner calls it for its grid, the
+    same poses at every decision, so the model may reuse what did not change since the last
+    call (the object-centric model reuses each object's answer until the object learns or
+    moves). Other queries go through ``predict``.
+    """
+
+    def predict_grid(
+        self, robot_poses: FloatArray, object_poses: FloatArray
+    ) -> Sequence[ArrayLike]:
+        """As ``predict``, for poses asked about again and again."""
         ...
 
 

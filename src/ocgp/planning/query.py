@@ -7,13 +7,15 @@ cost); :func:`grid_maps` turns the grid's values into the images of :class:`Grid
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry import pose_from_xy_yaw
-from ocgp.planning.base import BoolArray, FloatArray, TippingModel
+from ocgp.planning.base import BoolArray, FloatArray, GridModel, TippingModel
 from ocgp.planning.grid import PlanningGrid
 
 __all__ = ["GridMaps", "ModelQuery", "grid_maps"]
@@ -44,9 +46,26 @@ class ModelQuery:
 
     def predict(self, xy: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``(mean (m,), std (m,))`` at the ``(m, 2)`` positions ``xy`` (m)."""
-        m = len(xy)
         poses = pose_from_xy_yaw(xy[:, 0], xy[:, 1], z=self.ee_height)
-        out = self.model.predict(poses, self.object_poses)
+        return self._ask(self.model.predict, poses)
+
+    def predict_grid(self, poses: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`predict` at the ``(m, 7)`` poses of the planner's grid, which are asked about
+        at every decision: through the model's ``predict_grid`` if it has one
+        (:class:`~ocgp.planning.base.GridModel`, which may keep answers between decisions),
+        else its ``predict``."""
+        ask = self.model.predict_grid if isinstance(self.model, GridModel) else self.model.predict
+        return self._ask(ask, poses)
+
+    @property
+    def caches_grid(self) -> bool:
+        """Whether the model keeps grid answers between decisions (has ``predict_grid``)."""
+        return isinstance(self.model, GridModel)
+
+    def _ask(self, ask: Callable[[FloatArray, FloatArray], Sequence[ArrayLike]],
+             poses: FloatArray) -> tuple[FloatArray, FloatArray]:
+        m = len(poses)
+        out = ask(poses, self.object_poses)
         mean = np.asarray(out[0], dtype=np.float64)
         var = np.asarray(out[1], dtype=np.float64)
         if mean.shape != (m,) or var.shape != (m,):

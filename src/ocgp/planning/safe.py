@@ -20,8 +20,11 @@ Sec. on composing object-centric GPs). The safe set is ``S = {x : u(x) < thresho
 
 Every move is a straight segment from the current position whose upper bound is checked at
 ``segment_spacing``; only ``retreat`` may move on a segment that fails the check (it then takes
-the least unsafe way back). Objects move when pushed, so nothing is cached between decisions
-except the episode memory (path history, probe counts, failed edges, progress record).
+the least unsafe way back). Objects move when pushed, so the planner keeps nothing between
+decisions except the episode memory (path history, probe counts, failed edges, progress
+record); a model with ``predict_grid`` (:class:`~ocgp.planning.base.GridModel`) is asked for
+the grid through it and may itself reuse what did not change. Each decision runs with one BLAS
+thread (:mod:`~ocgp.planning.blas`).
 
 This module is the mode machine: :meth:`SafePlanner.decide` runs its named steps in order. The
 search for the goal path or the expander (with lazy edge checks) is :mod:`~ocgp.planning.router`;
@@ -43,7 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ocgp.errors import InvalidInputError, describe
-from ocgp.geometry import Workspace
+from ocgp.geometry import Workspace, pose_from_xy_yaw
 from ocgp.planning.base import (
     BoolArray,
     Decision,
@@ -55,6 +58,7 @@ from ocgp.planning.base import (
     check_tip_angles,
     make_decision,
 )
+from ocgp.planning.blas import one_blas_thread
 from ocgp.planning.config import SafePlannerConfig
 from ocgp.planning.grid import PlanningGrid, sample_segments, segment_max
 from ocgp.planning.memory import RetreatState, retreat_trigger
@@ -134,6 +138,8 @@ class SafePlanner:
         self.ee_height = height
         self.name = name
         self.grid = PlanningGrid(self.workspace, config.grid_resolution, config.max_grid_points)
+        self._grid_poses = pose_from_xy_yaw(self.grid.points[:, 0], self.grid.points[:, 1],
+                                            z=height)
         res = self.grid.resolution
         goal_dist = np.asarray(goal.distance(self.grid.points), dtype=np.float64)
         goal_cells = goal_dist <= 0.5 * res
@@ -168,7 +174,8 @@ class SafePlanner:
     def evaluate_grid(self, object_poses: ArrayLike) -> GridMaps:
         """The model's mean, std, upper bound and safe set on the planning grid (for plots)."""
         query = self._query(check_object_poses(object_poses))
-        mean, std = query.predict(self.grid.points)
+        with one_blas_thread():
+            mean, std = query.predict_grid(self._grid_poses)
         return grid_maps(self.grid, mean, std, self.config.beta, self.config.threshold)
 
     def _query(self, objs: FloatArray) -> ModelQuery:
@@ -191,6 +198,15 @@ class SafePlanner:
         Returns:
             A :class:`Decision`; ``decision.finished`` tells the loop to stop.
         """
+        with one_blas_thread():
+            return self._decide(ee_xy, object_poses, last_tip_angles)
+
+    def _decide(
+        self,
+        ee_xy: ArrayLike,
+        object_poses: ArrayLike,
+        last_tip_angles: ArrayLike | None,
+    ) -> Decision:
         ctx = self._begin(ee_xy, object_poses, last_tip_angles)
         cfg = self.config
         if bool(self.goal.contains(ctx.ee)):
@@ -286,7 +302,13 @@ class SafePlanner:
         n = grid.n
         near = grid.cells_within(ee, self._connect_radius)
         conn_pts, conn_off = sample_segments(ee, grid.points[near], cfg.segment_spacing)
-        mean, std = ctx.query.predict(np.vstack([grid.points, ee[None], conn_pts]))
+        if ctx.query.caches_grid:  # the grid through predict_grid, the rest as usual
+            grid_mean, grid_std = ctx.query.predict_grid(self._grid_poses)
+            rest_mean, rest_std = ctx.query.predict(np.vstack([ee[None], conn_pts]))
+            mean = np.concatenate([grid_mean, rest_mean])
+            std = np.concatenate([grid_std, rest_std])
+        else:
+            mean, std = ctx.query.predict(np.vstack([grid.points, ee[None], conn_pts]))
         upper = mean + cfg.beta * std
         mu_g, sd_g = mean[:n], std[:n]
         self.last_maps = grid_maps(grid, mu_g, sd_g, cfg.beta, cfg.threshold)
