@@ -92,8 +92,10 @@ def test_millimetres_warn_twice_then_convert(logs, tmp_path, capsys):
     assert code == 0
     lines = err.strip().splitlines()
     assert lines[0].startswith(f"ocgp: warning: {paths['mm']}: positions look like millimetres")
-    assert lines[1].startswith("ocgp: warning: bottle1: none of the 39 training pairs is within "
-                               "the 0.1 m interaction radius, so it learnt no data")
+    assert lines[1] == ("ocgp: warning: none of the 39 training pairs is within 0.1 m (the "
+                        "interaction radius) of it, so the model learnt no data; check the log's "
+                        "units (--length-unit) and where the object poses are taken "
+                        "(--object-offset)")
     code, _, err = run(["fit", paths["mm"], "--out", tmp_path / "b.npz", "--length-unit", "mm"],
                        capsys)
     assert code == 0 and "warning" not in err

@@ -47,6 +47,7 @@ def test_the_readme_sequence_runs_as_written(episode, tmp_path, monkeypatch, cap
     for argv in README_SEQUENCE:
         code, out, err = run(argv, capsys)
         assert code == 0, (argv, err)
+        assert "warning" not in err, (argv, err)
         outputs.append(out)
     assert "41 rows, 5 object(s) (tipping1, tipping2, tipping3, pushing4, tipping5)" in outputs[0]
     assert "next: ocgp fit episode.csv --out model.npz" in outputs[0]

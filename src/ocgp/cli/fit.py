@@ -94,12 +94,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"{name:<16} {m.gp.n:>7} {n_data:>6} {m.n_skipped:>8} {m.gp.n - n_data:>8} "
               f"{ls:>13} {sig:>14.4g} {noi:>13.4g}")
     print(f"model: {out}")
-    for name, m in zip(log.object_names, model.models, strict=True):
-        if pairs and pairs == m.n_skipped and args.interaction_radius is not None:
-            print(f"ocgp: warning: {name}: none of the {pairs} training pairs is within the "
-                  f"{args.interaction_radius:g} m interaction radius, so it learnt no data; if "
-                  "the robot did touch it, check the log's units (--length-unit) and where "
-                  "its pose is taken (--object-offset)", file=sys.stderr)
+    if (pairs and args.interaction_radius is not None
+            and all(m.n_skipped == pairs for m in model.models)):
+        which = "it" if log.n_objects == 1 else "any object"
+        print(f"ocgp: warning: none of the {pairs} training pairs is within "
+              f"{args.interaction_radius:g} m (the interaction radius) of {which}, so the "
+              "model learnt no data; check the log's units (--length-unit) and where the "
+              "object poses are taken (--object-offset)", file=sys.stderr)
     if max(m.gp.n for m in model.models) > _SLOW_GP_POINTS:
         print(f"note: a GP with more than {_SLOW_GP_POINTS} points is slow to predict and "
               "large on disk; try --stride", file=sys.stderr)
