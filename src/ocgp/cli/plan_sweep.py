@@ -82,6 +82,8 @@ def register(kinds: Any) -> None:
                     raise InvalidInputError(f"cannot resume '{args.out}': it has no "
                                             "config.toml of a sweep")
                 args.config = stored
+        if args.backend == "local" and args.address is None:  # a cluster of the config unused
+            args.overrides = [*(args.overrides or []), 'address=""']
         if args.grid is not None:  # a list: as a TOML array (JSON's is one), after --set
             args.overrides = [*(args.overrides or []), f"grid={json.dumps(args.grid)}"]
         cfg = config(SweepConfig, args, {"episode.scene": args.scene, "seeds": args.seeds,

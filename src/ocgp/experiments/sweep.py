@@ -102,8 +102,8 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
                 log.append(**row)
                 _write_rows(rundir, rows, columns)  # keep what is done if a later one fails
 
-            run_jobs(jobs, cfg.backend, cfg.jobs or os.cpu_count() or 1, cfg.address, on_row,
-                     progress, total - len(jobs), total)
+            run_jobs(jobs, cfg.backend, cfg.jobs or os.cpu_count() or 1, cfg.address or None,
+                     on_row, progress, total - len(jobs), total)
         finally:
             log.close()
         order = {c.ident: i for i, c in enumerate(cells)}

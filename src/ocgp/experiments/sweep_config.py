@@ -31,9 +31,9 @@ class SweepConfig:
                         help="worker processes (0: all cores); ray: CPUs of the local cluster")
     backend: Literal["local", "ray"] = setting(
         default="local", help="local (worker processes) or ray (Ray tasks, local or a cluster)")
-    address: str | None = setting(
-        default=None, help="ray: address HOST:PORT of a running cluster to join (none: start "
-                           "a local one)")
+    address: str = setting(
+        default="", help="ray: address HOST:PORT of a running cluster to join (empty: start "
+                         "a local one)")
     grid: list[str] = setting(
         default_factory=list,
         help="episode keys swept as extra columns, each 'key=v1,v2' (e.g. "
@@ -54,7 +54,7 @@ class SweepConfig:
             raise ValueError(f"pairs names {twice[0]!r} twice; name each pair once")
         parse_seeds(self.seeds)
         parse_grid(self.grid)
-        if self.address is not None and self.backend != "ray":
+        if self.address and self.backend != "ray":
             raise ValueError(f"address={self.address!r} is a Ray cluster's; it needs "
                              "backend = \"ray\" (--backend ray)")
         return self
