@@ -6,10 +6,11 @@ quasi-static move keep their meaning, with the rod's tip in the sphere's place:
 
 * ``ee_xy`` / ``ee_pose`` are the tool tip's, from forward kinematics of the physics state;
 * a move ``p0 -> p1`` solves :class:`~ocgp.sim.arm_ik.ArmIK` on the arm's kinematic copy at
-  waypoints every :data:`WAYPOINT_SPACING` along the straight tip path (each from the previous
-  solution, the first from the joint targets in force), then runs the physics with joint targets
-  interpolated between the waypoints' solutions along the controller's smooth start-stop profile,
-  one target per substep, leading by the servo lag (as the floating controller does);
+  waypoints every :data:`WAYPOINT_SPACING` (1 cm) along the straight tip path (each from the
+  previous solution, the first from the joint targets in force), then runs the physics with
+  joint targets interpolated between the waypoints' solutions along the controller's smooth
+  start-stop profile, one target per substep, leading by the servo lag (as the floating
+  controller does);
 * the commanded tip target lives in the mocap body ``ee_target`` (part of the integration state,
   so snapshots restore it); :attr:`last_ik` is the IK result for the end of the last move.
 
@@ -35,9 +36,9 @@ __all__ = ["WAYPOINT_SPACING", "ArmPhysics"]
 
 F64 = NDArray[np.float64]
 
-WAYPOINT_SPACING = 0.005
+WAYPOINT_SPACING = 0.01
 """Distance (m) between IK waypoints along a move; between them the joint targets are linear in
-the path parameter (over 5 mm the tip then leaves the straight line by micrometres)."""
+the path parameter (over 1 cm the tip then leaves the straight line by micrometres)."""
 
 
 class ArmPhysics(TabletopPhysics):

@@ -14,10 +14,12 @@ Changes made to the model here, all through the ``MjSpec`` API:
   sphere at the same height does;
 * gravity compensation on every link (``gravcomp``): the joint position servos then hold the
   pose without sag, as the real arm's torque controller does;
-* the servos get a damping gain ``kv`` (critical damping of a unit inertia is not the aim:
-  quick settling with the joints' own damping) and the real arm's torque limits stay;
-* collision bits: the arm's collision meshes (and the rod) collide with the table and the
-  bottles (``contype`` 2, ``conaffinity`` 1) but not with each other.
+* the servos get a damping gain ``kv``, the joints less passive damping (quicker settling,
+  closer tracking; :data:`JOINT_DAMPING`) and rotor inertia (:data:`ARMATURE`); the real arm's
+  torque limits stay;
+* collision bits: the arm's collision meshes (and the rod) collide with the bottles
+  (``contype`` 2, ``conaffinity`` 1) but not with each other, nor with the table (excluded
+  body pairs; the IK keeps the links above it, see :mod:`ocgp.sim.arm_ik`).
 
 :func:`mount_pose` puts the base on the table top behind the workspace's low-x edge, facing +x.
 """
@@ -78,7 +80,19 @@ SERVO_KP = (870.0, 870.0, 870.0, 870.0, 120.0, 120.0, 120.0)
 """Joint servo stiffness (N m/rad), as the kitchen model's actuators."""
 
 SERVO_KV = (40.0, 40.0, 40.0, 40.0, 4.0, 4.0, 4.0)
-"""Joint servo damping (N m s/rad), on top of the joints' own damping."""
+"""Joint servo damping (N m s/rad), on top of the joints' own damping (:data:`JOINT_DAMPING`)."""
+
+JOINT_DAMPING = (30.0, 30.0, 30.0, 30.0, 3.0, 3.0, 3.0)
+"""Passive joint damping (N m s/rad). The kitchen model's 100 and 10 make the servos so sluggish
+that a 2 cm step needs about 100 substeps to come to rest; with these and :data:`SERVO_KV` it
+settles in about two thirds of that. Much less (5 and 0.5 with twice the servo damping) let the
+arm fall into a shaking limit cycle with saturated torques after a fast reversal (measured with
+``benchmarks/arm_step.py``)."""
+
+ARMATURE = 0.1
+"""Reflected rotor inertia (kg m^2) of every arm joint, as MuJoCo Menagerie's Panda has. Without
+it the wrist's inertia is so small that its servo (stiffness integrated explicitly) is at the edge
+of stability at the 5 ms timestep and the arm can start to shake."""
 
 _ARM_CONTYPE, _ARM_CONAFFINITY = 2, 1
 
@@ -166,6 +180,10 @@ def arm_spec(tool_radius: float, tool_length: float = TOOL_LENGTH) -> mujoco.MjS
             geom.contype, geom.conaffinity = _ARM_CONTYPE, _ARM_CONAFFINITY
     for k, actuator in enumerate(spec.actuators):
         actuator.set_to_position(kp=SERVO_KP[k], kv=SERVO_KV[k])
+    for k, name in enumerate(ARM_JOINTS):
+        joint = spec.joint(name)
+        joint.damping = [JOINT_DAMPING[k], 0.0, 0.0]
+        joint.armature = ARMATURE
     return spec
 
 
@@ -180,6 +198,12 @@ def add_arm(
     arm.geom("tool").friction = [friction, 0.005, 0.0001]
     frame = spec.worldbody.add_frame(pos=[mount.x, mount.y, 0.0], quat=mount.quat_wxyz)
     spec.attach(arm, frame=frame, prefix=ARM_PREFIX)
+    # No arm-table contacts in the physics: mesh-plane collisions of nine link meshes would cost
+    # about half a substep, and the IK keeps every link from the forearm on 3 cm above the table
+    # (its CollisionAvoidanceLimit), so they would never fire.
+    for body in spec.bodies:
+        if body.name.startswith(ARM_PREFIX):
+            spec.add_exclude(bodyname1="world", bodyname2=body.name)
     # A pedestal under the base down to the floor (drawn only: the base is welded to the world).
     spec.worldbody.add_geom(
         name="arm_pedestal",
