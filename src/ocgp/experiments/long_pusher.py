@@ -1,0 +1,105 @@
+"""The scripted pusher of ``ocgp experiment long``: endless pushes into bottles that are put back
+whenever they fall or leave the table.
+
+A stroke picks a standing bottle at random, puts the end effector (lifted, so it records
+nothing on the way) 3 cm outside it on a random side, and pushes towards the bottle's axis,
+offset sideways by up to 0.7 of its radius, in steps of ``step`` metres, up to ``depth`` past
+the first contact: a mix of gentle touches, tips and falls, at every side of every bottle.
+After each step, every bottle that fell or left the workspace is put back upright at a new
+random pose clear of the others and of the end effector (:meth:`Pusher.put_back`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+
+from ocgp.errors import InvalidInputError, SimulationError
+
+__all__ = ["Pusher"]
+
+_TRIES = 200  # random spots tried before a placement is given up
+_MARGIN = 0.06  # bottles are put back at least this far inside the workspace (m)
+
+
+class Pusher:
+    """Strokes into the bottles of ``env`` (a :class:`ocgp.sim.TabletopPushEnv`).
+
+    Args:
+        env: the environment, already reset.
+        rng: every random choice of the pusher.
+        step: length of one push step (m), at most the environment's ``max_step``.
+        depth: the largest push past first contact (m).
+    """
+
+    def __init__(self, env: Any, rng: np.random.Generator, step: float, depth: float) -> None:
+        self.env = env
+        self.rng = rng
+        self.step = min(float(step), float(env.max_step))
+        self.depth = float(depth)
+        self.resets = 0
+
+    def strokes(self) -> Iterator[np.ndarray]:
+        """Actions ``(dx, dy)`` of one stroke after another, forever (the caller stops)."""
+        while True:
+            direction, steps = self._start_stroke()
+            for _ in range(steps):
+                yield direction * self.step
+
+    def _start_stroke(self) -> tuple[np.ndarray, int]:
+        """Put the end effector at the start of a new stroke; its direction and step count."""
+        env = self.env
+        poses = env.physics.object_poses()
+        specs = env.object_specs
+        ws = env.workspace
+        for _ in range(_TRIES):
+            i = int(self.rng.integers(len(specs)))
+            angle = self.rng.uniform(-math.pi, math.pi)
+            outward = np.array([math.cos(angle), math.sin(angle)])
+            side = np.array([-outward[1], outward[0]])
+            offset = self.rng.uniform(-0.7, 0.7) * specs[i].radius
+            gap = specs[i].radius + env.scene.ee_radius + 0.03
+            start = poses[i, :2] + gap * outward + offset * side
+            if not ws.contains(start):
+                continue
+            try:
+                env.place_ee(float(start[0]), float(start[1]))
+            except InvalidInputError:
+                continue  # inside another bottle: another side or bottle
+            reach = 0.03 + self.rng.uniform(0.0, self.depth)
+            return -outward, max(1, int(math.ceil(reach / self.step)))
+        raise SimulationError("the pusher found no free start for a stroke in "
+                              f"{_TRIES} tries; use fewer --objects")
+
+    def put_back(self, info: dict[str, Any]) -> list[int]:
+        """Put every bottle that fell or left the workspace back at a new random pose;
+        returns their indices."""
+        env = self.env
+        ws = env.workspace
+        poses = env.physics.object_poses()
+        inside = ((poses[:, 0] > ws.x_min) & (poses[:, 0] < ws.x_max)
+                  & (poses[:, 1] > ws.y_min) & (poses[:, 1] < ws.y_max))
+        gone = np.flatnonzero(np.asarray(info["fallen"]) | np.asarray(info["off_table"])
+                              | ~inside)
+        for i in gone:
+            self._place(int(i))
+        self.resets += int(gone.size)
+        return [int(i) for i in gone]
+
+    def _place(self, i: int) -> None:
+        env = self.env
+        ws = env.workspace
+        for _ in range(_TRIES):
+            x = self.rng.uniform(ws.x_min + _MARGIN, ws.x_max - _MARGIN)
+            y = self.rng.uniform(ws.y_min + _MARGIN, ws.y_max - _MARGIN)
+            try:
+                env.place_object(i, float(x), float(y), float(self.rng.uniform(-math.pi,
+                                                                                math.pi)))
+                return
+            except InvalidInputError:
+                continue
+        raise SimulationError(f"no free spot to put bottle {i} back in {_TRIES} tries; use "
+                              "fewer --objects")

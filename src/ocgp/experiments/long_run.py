@@ -1,0 +1,266 @@
+"""``ocgp experiment long``: learning online for a long time, and what it costs.
+
+In MuJoCo (:class:`ocgp.sim.TabletopPushEnv`, ``objects`` random bottles), a scripted pusher
+(:mod:`~ocgp.experiments.long_pusher`) keeps pushing the bottles, which are put back at new
+poses whenever they fall or leave the workspace. One object-centric model per bottle
+(``gp.*`` as in the planning episodes: ``gp.kind`` exact or sparse, ``gp.budget``,
+``gp.kernel``) learns every observation within its interaction radius, after predicting it
+(prequential: predict, then observe).
+
+Recorded over time: ms per GP update (each learnt point), ms per prediction (the prequential
+one-point predictions, and every ``predict_every`` steps a planner-sized batch of
+``predict_batch`` candidate positions through the composite model), the process RSS, and the
+prequential RMSE, NLPD and 2-sigma coverage. ``metrics.json`` holds (contract)
+``update_ms_first_1000`` and ``update_ms_last_1000`` (medians), ``rss_mb_max``,
+``observations`` and ``prequential`` (``rmse_deg``, ``nlpd``, ``coverage_2sigma``).
+
+Order of writing, as in the other experiments: ``config.toml``; ``steps.jsonl`` as the run
+goes; then ``data.npz`` and ``metrics.json``; only then figures and ``report.html``, whose
+failures are recorded, never raised.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import resource
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from ocgp.experiments.long_pusher import Pusher
+from ocgp.experiments.metrics import predictive_scores
+from ocgp.experiments.open_loop_config import ModelConfig
+from ocgp.experiments.runfiles import write_config, write_report
+from ocgp.io.config import config_class, setting
+from ocgp.io.rundir import RunDir
+
+__all__ = ["LongResult", "LongRunConfig", "rss_mb", "run_long"]
+
+_WINDOW = 1000  # updates in the first / last medians of the contract
+
+
+@config_class
+class LongRunConfig:
+    """``ocgp experiment long``: push bottles for ``steps`` steps, learning online."""
+
+    objects: int = setting(default=5, ge=1, le=8, help="number of random bottles")
+    steps: int = setting(default=5000, ge=1, le=10_000_000, help="pusher steps to run")
+    seed: int = setting(default=0, ge=0, le=2**32 - 1, help="seed of the scene, noise, pusher")
+    step: float = setting(default=0.01, gt=0, le=0.02, unit="m", help="length of a push step")
+    depth: float = setting(default=0.07, ge=0, le=0.2, unit="m",
+                           help="largest push past first contact (strokes draw up to it)")
+    predict_every: int = setting(default=10, ge=1, le=100_000,
+                                 help="steps between two timed batch predictions")
+    predict_batch: int = setting(default=100, ge=1, le=100_000,
+                                 help="candidate end-effector positions in a batch prediction")
+    rss_every: int = setting(default=20, ge=1, le=100_000,
+                             help="steps between two samples of the process RSS")
+    figures: bool = setting(default=True, help="draw the figures and report.html")
+    gp: ModelConfig = setting(default_factory=ModelConfig)
+
+
+@dataclass(frozen=True)
+class LongResult:
+    """What a run returns: its metrics and run directory."""
+
+    metrics: dict[str, Any]
+    run_dir: Path
+
+
+def rss_mb() -> float:
+    """The process's resident set size now (MB; the peak where /proc is missing)."""
+    with contextlib.suppress(OSError, ValueError, IndexError):
+        with open("/proc/self/statm", encoding="ascii") as fh:
+            pages = int(fh.read().split()[1])
+        return pages * os.sysconf("SC_PAGE_SIZE") / 1e6
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 1e6 if sys.platform == "darwin" else peak / 1e3
+
+
+class _Recorder:
+    """The series of a run, appended as it goes."""
+
+    def __init__(self) -> None:
+        self.obs: dict[str, list[float]] = {k: [] for k in (
+            "step", "object", "y", "mean", "var", "update_ms", "predict_ms", "gp_n")}
+        self.batch_step: list[int] = []
+        self.batch_ms: list[float] = []
+        self.rss_step: list[int] = []
+        self.rss: list[float] = []
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        out = {f"obs_{k}": np.asarray(v, dtype=np.int64 if k in ("step", "object", "gp_n")
+                                      else np.float64) for k, v in self.obs.items()}
+        out.update(batch_step=np.asarray(self.batch_step, dtype=np.int64),
+                   batch_predict_ms=np.asarray(self.batch_ms),
+                   rss_step=np.asarray(self.rss_step, dtype=np.int64),
+                   rss_mb=np.asarray(self.rss))
+        return out
+
+
+def _median(values: list[float] | np.ndarray) -> float | None:
+    return float(np.median(values)) if len(values) else None
+
+
+def _metrics(cfg: LongRunConfig, rec: _Recorder, noise: float, resets: int,
+             wall: float) -> dict[str, Any]:
+    o = {k: np.asarray(v) for k, v in rec.obs.items()}
+    upd = o["update_ms"]
+    pre = o["predict_ms"]
+    scores = predictive_scores(o["y"], o["mean"], o["var"], noise)
+    n = upd.size
+    half = max(1, n // 2)
+    return {
+        "observations": int(n),
+        "steps": cfg.steps,
+        "gp_kind": cfg.gp.kind,
+        "gp_budget": cfg.gp.budget,
+        "gp_kernel": cfg.gp.kernel,
+        "update_ms_first_1000": _median(upd[:_WINDOW]),
+        "update_ms_last_1000": _median(upd[-_WINDOW:]),
+        "predict_ms_first_1000": _median(pre[:_WINDOW]),
+        "predict_ms_last_1000": _median(pre[-_WINDOW:]),
+        "batch_predict_ms_first_10": _median(rec.batch_ms[:10]),
+        "batch_predict_ms_last_10": _median(rec.batch_ms[-10:]),
+        "rss_mb_first": rec.rss[0] if rec.rss else None,
+        "rss_mb_last": rec.rss[-1] if rec.rss else None,
+        "rss_mb_max": max(rec.rss) if rec.rss else None,
+        "largest_gp_points": int(o["gp_n"].max()) if n else 0,
+        "prequential": scores,
+        "prequential_first_half": predictive_scores(o["y"][:half], o["mean"][:half],
+                                                    o["var"][:half], noise),
+        "prequential_second_half": predictive_scores(o["y"][half:], o["mean"][half:],
+                                                     o["var"][half:], noise),
+        "resets": resets,
+        "wall_s": round(wall, 2),
+    }
+
+
+def _batch(rng: np.random.Generator, ee: np.ndarray, size: int) -> np.ndarray:
+    """``size`` candidate end-effector poses within 5 cm of ``ee`` (a planner's question)."""
+    poses = np.tile(ee, (size, 1))
+    poses[:, :2] += rng.uniform(-0.05, 0.05, (size, 2))
+    return poses
+
+
+def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple[float, int]:
+    """Run the pusher and learn; returns the model's noise variance and the resets."""
+    from ocgp.sim import TabletopPushEnv
+
+    env = TabletopPushEnv(objects=cfg.objects, seed=cfg.seed)
+    obs, info = env.reset(seed=cfg.seed)
+    rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 12]))
+    radii = np.array([s.radius for s in env.object_specs])
+    model = cfg.gp.build_object_centric(radii, env.ee_height)
+    pusher = Pusher(env, rng, cfg.step, cfg.depth)
+    actions = pusher.strokes()
+    bar = tqdm(total=cfg.steps, disable=not progress, desc="long run", unit="step",
+               file=sys.stderr)
+    try:
+        for step in range(cfg.steps):
+            action = next(actions)  # may move the end effector to a new stroke's start
+            before = env.physics.object_poses()
+            obs, _, _, _, info = env.step(action)
+            ee = obs["ee_pose"]
+            for i, m in enumerate(model.models):
+                local = m.local_poses(ee[None], before[i])
+                if m.interaction_radius is not None and np.hypot(
+                        local[0, 0], local[0, 1]) > m.interaction_radius:
+                    continue
+                t0 = time.perf_counter()
+                mean, var = m.predict(ee[None], before[i])
+                t1 = time.perf_counter()
+                m.observe(ee, before[i], float(obs["tip_angles"][i]))
+                t2 = time.perf_counter()
+                for key, value in (("step", step), ("object", i),
+                                   ("y", float(obs["tip_angles"][i])), ("mean", float(mean[0])),
+                                   ("var", float(var[0])), ("update_ms", 1e3 * (t2 - t1)),
+                                   ("predict_ms", 1e3 * (t1 - t0)), ("gp_n", m.gp.n)):
+                    rec.obs[key].append(value)
+            if step % cfg.predict_every == 0:
+                batch = _batch(rng, ee, cfg.predict_batch)
+                t0 = time.perf_counter()
+                model.predict(batch, env.physics.object_poses())
+                rec.batch_step.append(step)
+                rec.batch_ms.append(1e3 * (time.perf_counter() - t0))
+            if step % cfg.rss_every == 0 or step == cfg.steps - 1:
+                rec.rss_step.append(step)
+                rec.rss.append(rss_mb())
+            put_back = pusher.put_back(info)
+            if log is not None:
+                log.append(step=step, observations=len(rec.obs["y"]),
+                           gp_points=[int(m.gp.n) for m in model.models], put_back=put_back,
+                           rss_mb=rec.rss[-1] if rec.rss else None)
+            bar.update(1)
+    finally:
+        bar.close()
+        env.close()
+    return model.noise_variance, pusher.resets
+
+
+def run_long(cfg: LongRunConfig, out: str | Path, overwrite: bool = False,
+             progress: bool = True) -> LongResult:
+    """Run the long experiment and write its run directory under ``out``."""
+    started = time.perf_counter()
+    with RunDir(out, overwrite=overwrite) as rundir:
+        write_config(rundir, cfg)
+        rec = _Recorder()
+        log = rundir.stream("steps.jsonl")
+        noise, resets = 0.0, 0
+        try:
+            noise, resets = _loop(cfg, rec, log, progress)
+        finally:
+            log.close()
+            if rec.obs["y"] or rec.rss:
+                rundir.save_arrays("data.npz", **rec.arrays())
+        metrics = _metrics(cfg, rec, noise, resets, time.perf_counter() - started)
+        metrics["figures"] = "pending" if cfg.figures else "off"
+        rundir.write_metrics(metrics)
+        if cfg.figures:
+            errors = _figures(rundir, cfg, rec, noise, metrics, started)
+            metrics["figures"] = "failed" if errors else "written"
+            if errors:
+                metrics["figures_error"] = "; ".join(errors)
+        metrics["wall_s"] = round(time.perf_counter() - started, 2)
+        rundir.write_metrics(metrics)
+        return LongResult(metrics, rundir.path)
+
+
+def _figures(rundir: RunDir, cfg: LongRunConfig, rec: _Recorder, noise: float,
+             metrics: dict[str, Any], started: float) -> list[str]:
+    """Figures and report; returns the errors, each also printed as a warning line."""
+    from ocgp.experiments.long_figures import write_long_figures
+
+    errors: list[str] = []
+    sections: list[Any] = []
+    try:
+        sections = write_long_figures(rundir, rec.arrays(), noise)
+    except Exception as exc:  # noqa: BLE001 - figures never lose the run
+        errors.append(f"figures: {type(exc).__name__}: {exc}")
+    try:
+        pre = metrics["prequential"]
+        write_report(
+            rundir, f"Long run: {cfg.objects} bottles, {cfg.steps} steps, gp.kind={cfg.gp.kind}",
+            metrics=metrics, sections=sections, seed=cfg.seed,
+            run_time_s=time.perf_counter() - started,
+            summary=(f"{metrics['observations']} observations; update "
+                     f"{_fmt(metrics['update_ms_first_1000'])} -> "
+                     f"{_fmt(metrics['update_ms_last_1000'])} ms; RSS max "
+                     f"{_fmt(metrics['rss_mb_max'])} MB; prequential RMSE "
+                     f"{_fmt(pre['rmse_deg'])} deg, coverage {_fmt(pre['coverage_2sigma'])}"),
+            notices=[f"figure failed: {e}" for e in errors])
+    except Exception as exc:  # noqa: BLE001
+        errors.append(f"report.html: {type(exc).__name__}: {exc}")
+    for error in errors:
+        print(f"ocgp: warning: {rundir.path}: {error}", file=sys.stderr)
+    return errors
+
+
+def _fmt(value: float | None) -> str:
+    return "-" if value is None else f"{value:.3g}"
