@@ -117,8 +117,10 @@ def register(sub: Any) -> None:
 
 def _planning_parsers(kinds: Any) -> None:
     """``experiment plan`` and ``plan-sweep`` (paper Fig. 4)."""
+    from ocgp.cli.long import register as register_long
     from ocgp.cli.plan import register as register_plan
     from ocgp.cli.plan_sweep import register as register_plan_sweep
 
     register_plan(kinds)
     register_plan_sweep(kinds)
+    register_long(kinds)
