@@ -60,6 +60,11 @@ def test_fixed_hyperparameters_match_gaussian_process_regressor(name, rng):
     assert ours.log_marginal_likelihood_value_ == pytest.approx(
         ref.log_marginal_likelihood_value_, abs=1e-8)
     assert ours.score(X, y) == pytest.approx(ref.score(X, y), abs=1e-8)
+    draws = ours.sample_y(Xs[:4], n_samples=4000, random_state=1)
+    assert draws.shape == (4, 4000)
+    np.testing.assert_array_equal(draws, ours.sample_y(Xs[:4], 4000, random_state=1))
+    np.testing.assert_allclose(draws.mean(axis=1), ref_mean[:4], atol=5 * ref_std[:4].max() / 60)
+    np.testing.assert_allclose(draws.std(axis=1), ref_std[:4], rtol=0.1)
 
 
 def test_optimize_reaches_the_optimum_of_gaussian_process_regressor(rng):

@@ -154,6 +154,15 @@ class OnlineGPRegressor(RegressorMixin, BaseEstimator):
         mean, var = self.gp_.predict(Xc)
         return (mean, np.sqrt(var)) if return_std else mean
 
+    def sample_y(self, X: ArrayLike, n_samples: int = 1,
+                 random_state: int | np.random.RandomState | None = 0) -> Float:
+        """Draws of the latent f from the posterior at ``X (m, d)``: ``(m, n_samples)``, as
+        ``GaussianProcessRegressor.sample_y`` (seeded by ``random_state``, 0 by default)."""
+        mean, cov = self.predict(X, return_cov=True)
+        rng = check_random_state(random_state)
+        out: Float = rng.multivariate_normal(mean, cov, n_samples).T
+        return out
+
     def log_marginal_likelihood(
         self, theta: ArrayLike | None = None, eval_gradient: bool = False
     ) -> float | tuple[float, Float]:
