@@ -28,6 +28,7 @@ test: $(STAMP) lint
 bench: $(STAMP)
 	$(BIN)/python benchmarks/gp_online.py
 	$(BIN)/python benchmarks/sim_step.py
+	$(BIN)/python benchmarks/arm_step.py
 	$(BIN)/python benchmarks/planner_decision.py
 
 demo: $(STAMP)
