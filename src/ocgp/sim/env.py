@@ -79,12 +79,16 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         render_size: ``(height, width)`` of rendered frames.
         **overrides: any field of :class:`SceneConfig`, :class:`TaskConfig` or
             :class:`MotionConfig` by name (``workspace=``, ``max_step=``, ...), replacing the
-            one in ``scene``, ``task`` or ``motion``.
+            one in ``scene``, ``task`` or ``motion``; ``robot="floating" | "panda"`` picks the
+            robot (the Panda arm: :mod:`ocgp.sim.arm_physics`).
 
     Observation (dict, float64): ``ee_pose (7,)``, ``object_poses (N, 7)``, ``tip_angles (N,)``
     (noisy). ``info``: ``tip_angles_true (N,)``, ``fallen (N,)`` bool, ``contacts (N,)`` bool
     (touching the end effector), ``object_contacts (N, N)`` bool, ``off_table (N,)`` bool,
-    ``ee_target (2,)``, ``substeps``, ``converged``, ``sim_time``, ``steps``.
+    ``ee_target (2,)``, ``substeps``, ``converged``, ``sim_time``, ``steps``, ``ik_error_m``
+    (tip distance from the commanded target), ``reachable``, ``tool_contacts (N,)``,
+    ``arm_contacts (N,)`` (links other than the tool) and ``tip_angles_peak (N,)`` (largest true
+    angle at any substep of the step). ``robot_workspace`` is where the robot's tip can go.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
