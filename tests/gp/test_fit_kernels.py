@@ -9,11 +9,19 @@ import numpy as np
 import pytest
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process import kernels as sk
+from threadpoolctl import threadpool_limits
 
 from ocgp.gp import OnlineGP, fit_hyperparameters
 from ocgp.gp.kernels import RBF, Matern32, Matern52
 
 NOISE_BOUNDS = (1e-6, 1.0)
+
+
+@pytest.fixture(autouse=True)
+def one_blas_thread():
+    """Small GPs run 10-20x slower when BLAS threads fight over a busy machine's cores."""
+    with threadpool_limits(limits=1):
+        yield
 
 
 def toy_data(rng, n=50):
