@@ -5,7 +5,9 @@ tip-angle timeline.
 and observed tip angles, planner modes) with the scene's geometry; every figure here takes
 only that, so the figure code can be tested on synthetic episodes of any length without a
 simulator or a model. :func:`moments` and :func:`pick_frames` choose which steps to show,
-by index only (frames hold images: comparing them is not how to select them).
+by index only (frames hold images: comparing them is not how to select them); the step of
+the largest true tip angle (:attr:`EpisodeTrace.peak_step`) is always among them, since it
+is the moment a reader looks for first.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from ocgp.viz.topview import plot_paths_over_time
 __all__ = [
     "MODE_COLORS",
     "EpisodeTrace",
+    "include_step",
     "moments",
     "pick_frames",
     "plot_frames",
@@ -81,71 +84,123 @@ class EpisodeTrace:
         """Number of steps ``T``."""
         return len(self.ee) - 1
 
+    @property
+    def peak_step(self) -> int | None:
+        """The row of the largest true tip angle of any object (the first such row), or
+        ``None`` for a scene without objects or with no finite angle."""
+        tips = np.asarray(self.tips_true, dtype=np.float64)
+        if tips.size == 0 or not np.isfinite(tips).any():
+            return None
+        return int(np.nanargmax(np.nanmax(tips, axis=1, initial=-np.inf)))
 
-def moments(n_steps: int, k: int) -> list[int]:
-    """``k`` evenly spread steps of an ``n_steps`` episode, with step 0, sorted and unique."""
+
+def include_step(chosen: list[int], step: int | None, keep: int = 2) -> list[int]:
+    """``chosen`` (sorted, unique) with ``step`` in it: it replaces the nearest entry other
+    than the first and the last ``keep - 1`` (so the start and the end stay), or is added
+    when there is no such entry."""
+    if step is None or step in chosen:
+        return chosen
+    inner = chosen[1:len(chosen) - (keep - 1)] if len(chosen) > keep else []
+    out = list(chosen)
+    if inner:
+        out.remove(min(inner, key=lambda t: abs(t - step)))
+    return sorted([*out, step])
+
+
+def moments(n_steps: int, k: int, peak: int | None = None) -> list[int]:
+    """``k`` evenly spread steps of an ``n_steps`` episode, with step 0, sorted and unique;
+    with ``peak`` (a step in ``0..n_steps``), that step too, in place of the nearest inner
+    moment."""
     if n_steps < 0 or k < 1:
         raise InvalidInputError(f"moments({n_steps}, {k}): need n_steps >= 0 and k >= 1")
-    return sorted({int(round(n_steps * j / k)) for j in range(1, k + 1)} | {0})
+    if peak is not None and not 0 <= peak <= n_steps:
+        raise InvalidInputError(f"moments: peak step {peak} is outside 0..{n_steps}")
+    chosen = sorted({int(round(n_steps * j / k)) for j in range(1, k + 1)} | {0})
+    return include_step(chosen, peak)
 
 
-def pick_frames(n_frames: int, k: int = 5) -> list[int]:
+def pick_frames(n_frames: int, k: int = 5, must: int | None = None) -> list[int]:
     """Indices of at most ``k`` frames spread over ``n_frames``, plus the last one, sorted and
-    unique (so the final frame is always shown and never twice)."""
+    unique (so the final frame is always shown and never twice); with ``must`` (an index in
+    ``0..n_frames - 1``), that frame too, in place of the nearest inner pick."""
     if n_frames <= 0:
         return []
+    if must is not None and not 0 <= must < n_frames:
+        raise InvalidInputError(f"pick_frames: frame {must} is outside 0..{n_frames - 1}")
     stride = max(1, n_frames // k)
-    picks = set(range(0, n_frames, stride)[:k]) | {n_frames - 1}
-    return sorted(picks)
+    picks = sorted(set(range(0, n_frames, stride)[:k]) | {n_frames - 1})
+    return include_step(picks, must)
 
 
 def plot_episode_paths(trace: EpisodeTrace, k: int) -> Figure:
-    """Top views at ``k`` moments: path so far, bottles coloured by true tip angle."""
+    """Top views at ``k`` moments and at the peak tip: path so far, bottles coloured by true
+    tip angle and labelled with their index."""
     n = trace.steps
+    peak = trace.peak_step
+
+    def title(t: int) -> str:
+        text = f"step {t} ({t / max(n, 1):.0%})"
+        if t == peak:
+            i = int(np.argmax(trace.tips_true[t]))
+            text += f"\npeak: bottle {i} at {np.degrees(trace.tips_true[t][i]):.1f} deg"
+        return text
+
     snaps = [PathSnapshot(path=trace.ee[: t + 1],
                           objects={"xy": trace.poses[t][:, :2], "radius": trace.radii,
                                    "tip": trace.tips_true[t]},
-                          title=f"step {t} ({t / max(n, 1):.0%})")
-             for t in moments(n, k)]
+                          title=title(t))
+             for t in moments(n, k, peak)]
     return plot_paths_over_time(snaps, workspace=trace.workspace, goal=trace.goal,
                                 threshold_deg=trace.threshold_deg)
 
 
-def plot_frames(frames: Sequence[tuple[int, np.ndarray]], k: int = 5) -> Figure:
+def plot_frames(frames: Sequence[tuple[int, np.ndarray]], k: int = 5,
+                peak_step: int | None = None) -> Figure:
     """A strip of rendered frames ``(step, image)``: at most ``k`` spread over the episode,
-    and the last one."""
+    the last one, and with ``peak_step`` the frame nearest to it (titled as such)."""
     if not frames:
         raise InvalidInputError("no frames to show")
-    picks = [frames[i] for i in pick_frames(len(frames), k)]
-    fig = Figure(figsize=(3.0 * len(picks), 2.5))
+    nearest = None
+    if peak_step is not None:
+        nearest = int(np.argmin([abs(int(step) - peak_step) for step, _ in frames]))
+    picks = [frames[i] for i in pick_frames(len(frames), k, nearest)]
+    fig = Figure(figsize=(3.2 * len(picks), 2.8))
     for j, (step, image) in enumerate(picks):
         ax = fig.add_subplot(1, len(picks), j + 1)
         ax.imshow(image)
-        ax.set_title(f"step {step}", fontsize=9)
+        near_peak = nearest is not None and step == frames[nearest][0]
+        ax.set_title(f"step {step}" + (" (peak tip)" if near_peak else ""), fontsize=10)
         ax.axis("off")
     fig.tight_layout()
     return fig
 
 
 def plot_tip_timeline(trace: EpisodeTrace) -> Figure:
-    """True tip angle of every object at each step against the threshold, with a strip of
-    the planner's mode below."""
+    """True tip angle of every object at each step against the threshold, the peak marked,
+    with a strip of the planner's mode below."""
     tips = np.rad2deg(trace.tips_true)
-    fig = Figure(figsize=(9, 3.6))
+    fig = Figure(figsize=(10, 4.2))
     ax, strip = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [5, 1]})
     steps = np.arange(tips.shape[0])
     for i, name in enumerate(trace.kinds):
-        ax.plot(steps, tips[:, i], lw=1.0, label=f"{i}: {name}")
+        ax.plot(steps, tips[:, i], lw=1.2, label=f"{i}: {name}")
     ax.axhline(trace.threshold_deg, color="tab:red", ls="--", lw=1, label="threshold")
-    ax.set_ylabel("true tip angle (deg)")
-    ax.legend(fontsize=7, ncol=3, loc="upper left")
+    peak = trace.peak_step
+    if peak is not None:
+        i = int(np.nanargmax(tips[peak]))
+        ax.plot([peak], [tips[peak, i]], marker="v", color="black", linestyle="none",
+                markersize=8, label=f"peak: bottle {i}, step {peak}")
+    ax.set_ylabel("true tip angle (deg)", fontsize=10)
+    ax.tick_params(labelsize=9)
+    ax.legend(fontsize=9, ncol=4, loc="upper left")
     modes = [str(m) for m in trace.mode]
     colors = [MODE_COLORS.get(m, "0.5") for m in modes]
     strip.bar(steps, np.ones_like(steps), width=1.0, color=colors)
     strip.set_yticks([])
-    strip.set_xlabel("step")
+    strip.tick_params(labelsize=9)
+    strip.set_xlabel("step", fontsize=10)
     strip.legend(handles=[Patch(color=c, label=m) for m, c in MODE_COLORS.items()
-                          if m in modes], fontsize=7, ncol=5, loc="upper center",
+                          if m in modes], fontsize=9, ncol=6, loc="upper center",
                  bbox_to_anchor=(0.5, -0.9))
     fig.tight_layout()
     return fig

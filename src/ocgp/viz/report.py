@@ -18,7 +18,7 @@ from typing import Any
 
 from ocgp.errors import InvalidInputError, describe
 
-__all__ = ["format_value", "write_report"]
+__all__ = ["format_value", "reproduce_command", "write_report"]
 
 Section = tuple[str, "str | Path | Sequence[str | Path] | None", str]
 
@@ -202,6 +202,60 @@ def _format_duration(seconds: float) -> str:
     return f"{int(hours)} h {int(minutes)} min"
 
 
+COMMAND_OF_CONFIG = {
+    "PlanConfig": "ocgp experiment plan",
+    "SweepConfig": "ocgp experiment plan-sweep",
+    "SingleObjectConfig": "ocgp experiment single",
+    "MultiObjectConfig": "ocgp experiment multi",
+}
+"""The command that takes each config class's ``config.toml`` (named in its header line,
+``# resolved config of PlanConfig, ...``). The demo writes a PlanConfig: ``ocgp experiment
+plan --config`` of it reruns the demo's episode."""
+
+
+def reproduce_command(run_dir: str | Path, command: str | None = None) -> str:
+    """The command that reruns the run in ``run_dir`` from its resolved ``config.toml`` into a
+    new directory, e.g. ``ocgp experiment plan --config runs/x/config.toml --out NEW_DIR``.
+
+    The experiment is the one whose config class the ``config.toml`` header names (a sweep's
+    episodes record the sweep's command line, but their config is a PlanConfig); else the
+    sub-command of ``command`` (default: the command line ``status.json`` recorded), the words
+    before its first option; else ``ocgp experiment plan``.
+    """
+    import re
+    import shlex
+
+    run = Path(run_dir)
+    head = ""
+    try:
+        with open(run / "config.toml", encoding="utf-8") as fh:
+            first = fh.readline()
+        found = re.match(r"#\s*resolved config of (\w+)", first)
+        head = COMMAND_OF_CONFIG.get(found.group(1), "") if found else ""
+    except (OSError, UnicodeDecodeError):
+        pass
+    if not head:
+        if command is None:
+            from ocgp.io.status import read_status
+
+            try:
+                status = read_status(run)
+            except InvalidInputError:
+                status = None
+            command = str((status or {}).get("command") or "")
+        try:
+            words = shlex.split(command)
+        except ValueError:
+            words = []
+        sub: list[str] = []
+        for word in words:
+            if word.startswith("-"):
+                break
+            sub.append(word)
+        head = " ".join(sub) if len(sub) >= 2 and sub[0] == "ocgp" else "ocgp experiment plan"
+    return f"{head} --config {shlex.quote(str(run / 'config.toml'))} --out NEW_DIR"
+
+
 def write_report(
     run_dir: str | Path,
     title: str,
@@ -215,6 +269,7 @@ def write_report(
     summary: str | None = None,
     notices: Sequence[str] = (),
     name: str = "report.html",
+    reproduce: str | None = None,
 ) -> Path:
     """Write ``run_dir/report.html``, self-contained, and return its path.
 
@@ -230,6 +285,8 @@ def write_report(
         summary: optional paragraph under the header.
         notices: warnings shown in red under the header (an interrupted run, a figure that
             could not be drawn), one item each.
+        reproduce: the command that reruns this run from its ``config.toml`` (default:
+            :func:`reproduce_command` of the run's recorded command line).
     """
     run_path = Path(run_dir)
     if not run_path.is_dir():
@@ -271,8 +328,9 @@ def write_report(
         _metrics_html(metrics),
         section_html,
         "<h2>Configuration</h2>",
-        "<p>The resolved configuration; run again with <code>--config config.toml</code> "
-        "to reproduce this run.</p>",
+        "<p>The resolved configuration (<code>config.toml</code>); reproduce this run into "
+        f"a new directory with:</p><pre>{html.escape(reproduce or reproduce_command(run_path))}"
+        "</pre>",
         f"<pre>{html.escape(config_text)}</pre>",
         f'<h2>Files</h2><p class="files">{file_links}</p>' if files else "",
         "</body></html>",

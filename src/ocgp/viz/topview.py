@@ -1,5 +1,8 @@
 """Top views of an episode (paper Fig. 4): the workspace, the goal, the objects coloured by
-their tip angle and the end-effector path so far, one panel per moment."""
+their tip angle and labelled with their index, and the end-effector path so far, one panel
+per moment. The animation (:mod:`ocgp.viz.animation`) draws its frames with the same
+:func:`draw_topview` and legend (:func:`topview_legend_handles`), so a bottle has one colour
+and one number in every figure of a run."""
 
 from __future__ import annotations
 
@@ -37,7 +40,14 @@ from ocgp.viz.map_inputs import (
     _to_rgb,
 )
 
-__all__ = ["draw_topview", "plot_paths_over_time", "tip_norm_for", "topview_limits"]
+__all__ = [
+    "draw_topview",
+    "draw_indices",
+    "plot_paths_over_time",
+    "tip_norm_for",
+    "topview_legend_handles",
+    "topview_limits",
+]
 
 
 def draw_topview(
@@ -50,9 +60,11 @@ def draw_topview(
     threshold_deg: float | None,
     initial_objects: ObjectCircles | None = None,
     limits: Bounds | None = None,
+    font_size: float = 9.0,
 ) -> None:
     """Draw one top view: workspace, goal, objects coloured by tip angle (red edge when
-    beyond ``threshold_deg``), where they started (dotted), and the path so far."""
+    beyond ``threshold_deg``) with their index at their centre, where they started (dotted),
+    and the path so far; the title and the indices at ``font_size`` points."""
     cmap = colormaps[TIP_CMAP]
     if workspace is not None:
         draw_rectangle(ax, workspace, fill=False, color="0.3", label="workspace")
@@ -73,7 +85,9 @@ def draw_topview(
                 )
             )
     objs = ObjectCircles.coerce(snapshot.objects)
-    draw_objects(ax, objs, cmap=cmap, norm=tip_norm, fill=True, edgecolor="black")
+    draw_objects(ax, objs, cmap=cmap, norm=tip_norm, fill=True, edgecolor="black",
+                 numbers=False)
+    draw_indices(ax, objs, font_size)
     if threshold_deg is not None and objs.tip is not None:
         from matplotlib.patches import Circle
 
@@ -95,7 +109,40 @@ def draw_topview(
         ax.set_ylim(limits[2], limits[3])
     ax.set_facecolor("#f4f1ea")
     if snapshot.title:
-        ax.set_title(snapshot.title, fontsize=9)
+        ax.set_title(snapshot.title, fontsize=font_size)
+
+
+def draw_indices(ax: Any, objects: ObjectCircles, font_size: float) -> None:
+    """Each object's index (its position in the run's object list, as in ``data.npz`` and
+    the tip-angle legend) at its centre, black on a white halo so it reads on any fill."""
+    import matplotlib.patheffects as pe
+
+    for i in range(len(objects)):
+        ax.annotate(str(i), tuple(objects.xy[i]), ha="center", va="center",
+                    fontsize=font_size, fontweight="bold", color="black", zorder=8,
+                    path_effects=[pe.withStroke(linewidth=2.0, foreground="white")])
+
+
+def topview_legend_handles(*, goal: bool, threshold_deg: float | None,
+                           show_initial: bool = True) -> list[Any]:
+    """The legend entries of a top view: path, end effector, start positions, goal, and
+    the ring of an object past the threshold."""
+    from matplotlib.patches import Patch
+
+    handles: list[Any] = [
+        Line2D([], [], color="#1f77b4", lw=1.3, label="EE path", path_effects=_outline()),
+        _ee_handle(),
+    ]
+    if show_initial:
+        handles.append(Line2D([], [], marker="o", color="0.5", markerfacecolor="none",
+                              linestyle=":", label="object start"))
+    if goal:
+        handles.append(Patch(facecolor=(*_to_rgb(GOAL_COLOR), 0.25), edgecolor=GOAL_COLOR,
+                             label="goal"))
+    if threshold_deg is not None:
+        handles.append(Patch(facecolor="none", edgecolor="red", lw=2,
+                             label=f"tip > {threshold_deg:g} deg"))
+    return handles
 
 
 def topview_limits(
@@ -194,8 +241,10 @@ def plot_paths_over_time(
             threshold_deg=threshold_deg,
             initial_objects=initial,
             limits=limits,
+            font_size=9.0,
         )
         style_xy_axes(ax, xlabel=(i // cols == rows - 1), ylabel=(i % cols == 0))
+        ax.tick_params(labelsize=8)
     from matplotlib.cm import ScalarMappable
 
     fig.colorbar(
@@ -203,38 +252,16 @@ def plot_paths_over_time(
         ax=list(axes.ravel()),
         shrink=0.85,
         pad=0.02,
-    ).set_label("object tip angle [deg]", fontsize=8)
-    from matplotlib.patches import Patch
-
-    handles = [
-        Line2D([], [], color="#1f77b4", lw=1.3, label="EE path", path_effects=_outline()),
-        _ee_handle(),
-        Line2D(
-            [],
-            [],
-            marker="o",
-            color="0.5",
-            markerfacecolor="none",
-            linestyle=":",
-            label="object start",
-        )
-        if show_initial
-        else None,
-        Patch(facecolor=(*_to_rgb(GOAL_COLOR), 0.25), edgecolor=GOAL_COLOR, label="goal")
-        if goal_b is not None
-        else None,
-        Patch(facecolor="none", edgecolor="red", lw=2, label=f"tip > {threshold_deg:g} deg")
-        if threshold_deg is not None
-        else None,
-    ]
+    ).set_label("object tip angle [deg]", fontsize=9)
     fig.legend(
-        handles=[h for h in handles if h is not None],
+        handles=topview_legend_handles(goal=goal_b is not None, threshold_deg=threshold_deg,
+                                       show_initial=show_initial),
         loc="outside lower center",
         ncol=5,
-        fontsize=7,
+        fontsize=9,
     )
     if title:
-        fig.suptitle(title, fontsize=10)
+        fig.suptitle(title, fontsize=11)
     if out is not None:
         save_figure(fig, out, dpi=dpi)
     return fig

@@ -1,0 +1,33 @@
+"""``ocgp report RUN`` writes a page whose rerun command the ``ocgp`` parser accepts as
+written (issue 14)."""
+
+from __future__ import annotations
+
+import re
+import shlex
+from html import unescape
+
+from ocgp.cli.app import build_parser
+from ocgp.experiments.planning import PlanConfig
+from ocgp.experiments.run_report import report_run
+from ocgp.experiments.runfiles import write_config
+from ocgp.io.rundir import RunDir
+
+
+def test_report_page_names_a_command_the_cli_takes(tmp_path) -> None:
+    with RunDir(tmp_path / "run") as run:
+        write_config(run, PlanConfig(seed=4))
+    done = report_run(run.path)
+    page = unescape(done["report"].read_text(encoding="utf-8"))
+    found = re.search(r"<pre>(ocgp [^<]+)</pre>", page)
+    assert found, "the page names no ocgp command"
+    command = found.group(1)
+    cfg = shlex.quote(str(run.path / "config.toml"))
+    assert command == f"ocgp experiment plan --config {cfg} --out NEW_DIR"
+    words = [w.replace("NEW_DIR", str(tmp_path / "new")) for w in shlex.split(command)[1:]]
+    args = build_parser().parse_args(words)
+    assert args.config == run.path / "config.toml" and args.out == tmp_path / "new"
+    from ocgp.cli.common import config
+
+    assert config(PlanConfig, args, {"scene": args.scene, "planner": args.planner,
+                                     "model": args.model}) == PlanConfig(seed=4)
