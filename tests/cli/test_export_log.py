@@ -12,7 +12,7 @@ from ocgp.robotlog import read_log
 README_SEQUENCE = [
     ["export-log", "runs/ep", "--out", "episode.csv"],
     ["fit", "episode.csv", "--out", "model.npz"],
-    ["predict", "model.npz", "--robot", "-0.03,0,0.12"],
+    ["predict", "model.npz", "--robot", "-0.03,0.032,0.12", "--robot", "-0.03,0,0.12"],
     ["report", "model.npz"],
 ]
 """The commands the README's own-robot section shows after

@@ -115,3 +115,13 @@ def test_frames_that_differ_are_a_warning(tmp_path):
     assert done.warnings == ["the pose topics are in different frames (/ee_pose: 'camera', "
                              "/vicon/bottle1/pose: 'world', /vicon/bottle2/pose: 'world'); the "
                              "log takes them all as one world frame"]
+
+
+def test_a_bare_mcap_file(tmp_path):
+    import shutil
+
+    bag = write_bag(tmp_path / "run", 2, scene_topics(2), "mcap")
+    (tmp_path / "alone").mkdir()
+    lone = shutil.copy(next(bag.glob("*.mcap")), tmp_path / "alone" / "episode.mcap")
+    done = read_bag(lone, ee_topic="/ee_pose", object_topics=OBJECTS, angle_topic="/tip_angles")
+    _check_values(done.log)
