@@ -68,11 +68,13 @@ def check_bounds(bounds: ArrayLike, name: str, value: Float) -> Bounds:
         raise InvalidInputError(
             f"{name} bounds must be a pair (low, high); got {describe(bounds)}") from exc
     if not (0 < lo <= hi and np.isfinite(hi)):
-        raise InvalidInputError(f"{name} bounds must satisfy 0 < low <= high; got ({lo:g}, {hi:g})")
+        raise InvalidInputError(
+            f"{name} bounds must satisfy 0 < low <= high; got ({lo:g}, {hi:g})")
     check_in_range(np.array([lo, hi]), f"{name} bounds")
     if np.any(value < lo * (1 - _BOUNDS_RTOL)) or np.any(value > hi * (1 + _BOUNDS_RTOL)):
         raise InvalidInputError(
-            f"{name}={describe(value)} lies outside its bounds [{lo:g}, {hi:g}]"
+            f"{name}={describe(value if value.size > 1 else float(value[0]))} lies outside "
+            f"its bounds [{lo:g}, {hi:g}]"
         )
     return lo, hi
 
