@@ -1,0 +1,101 @@
+"""``gymnasium.make("ocgp/TabletopPush-v0", ...)`` for each scene family: registration,
+make, gymnasium's own checker and its synchronous vector environment, without a warning."""
+
+from __future__ import annotations
+
+import inspect
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import ocgp.experiments.gym_registration as reg
+from ocgp.errors import InvalidInputError, RenderUnavailableError
+from ocgp.experiments.scenes import make_scene
+
+
+@pytest.fixture
+def no_warnings():
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield caught
+    assert [str(w.message) for w in caught] == []
+
+
+def test_the_id_is_registered_once() -> None:
+    assert reg.ENV_ID == "ocgp/TabletopPush-v0" and reg.ENV_ID in gymnasium.registry
+    spec = gymnasium.spec(reg.ENV_ID)
+    reg.register_envs()  # a second call changes nothing
+    assert gymnasium.spec(reg.ENV_ID) is spec
+    assert spec.entry_point == "ocgp.experiments.gym_registration:tabletop_push"
+    assert spec.max_episode_steps == reg.MAX_EPISODE_STEPS
+
+
+@pytest.mark.parametrize("scene", ["paper", "random"])
+def test_make_builds_the_scene_family_and_passes_check_env(scene, no_warnings) -> None:
+    env = gymnasium.make(reg.ENV_ID, scene=scene, seed=2, robot="floating")
+    drawn = make_scene(scene, 2)
+    obs, info = env.reset(seed=2)
+    assert obs["object_poses"].shape == (len(drawn.specs), 7)
+    np.testing.assert_allclose(obs["ee_pose"][:2], drawn.start_xy, atol=2e-3)
+    assert env.unwrapped.workspace.as_tuple() == pytest.approx(drawn.workspace)
+    obs, reward, terminated, truncated, info = env.step(np.array([0.01, 0.0]))
+    assert obs["ee_pose"][0] > drawn.start_xy[0] and not truncated
+    check_env(env.unwrapped)
+    env.close()
+
+
+def test_render_mode_is_honoured(no_warnings) -> None:
+    env = gymnasium.make(reg.ENV_ID, scene="paper", seed=0, render_mode="rgb_array",
+                         render_size=(120, 160))
+    env.reset(seed=0)
+    try:
+        frame = env.render()
+    except RenderUnavailableError as exc:
+        pytest.skip(f"no OpenGL here: {exc}")
+    assert isinstance(frame, np.ndarray) and frame.shape == (120, 160, 3)
+    assert frame.dtype == np.uint8 and frame.std() > 0
+    env.close()
+    plain = gymnasium.make(reg.ENV_ID)
+    plain.reset(seed=0)
+    with warnings.catch_warnings(record=True):  # gymnasium warns: render_mode is None
+        assert plain.render() is None
+
+
+def test_make_vec_sync_resets_and_steps(no_warnings) -> None:
+    envs = gymnasium.make_vec(reg.ENV_ID, num_envs=2, vectorization_mode="sync",
+                              scene="paper", seed=1)
+    obs, info = envs.reset(seed=[1, 2])
+    assert obs["object_poses"].shape == (2, 5, 7)
+    obs, reward, terminated, truncated, info = envs.step(np.full((2, 2), 0.01))
+    assert reward.shape == (2,) and not terminated.any() and not truncated.any()
+    assert np.all(obs["ee_pose"][:, 0] > -0.25)
+    envs.close()
+
+
+def test_the_module_id_form_imports_the_registration() -> None:
+    env = gymnasium.make("ocgp.experiments.gym_registration:ocgp/TabletopPush-v0")
+    assert env.unwrapped.n_objects == 5
+    env.close()
+
+
+def test_bad_arguments_are_one_line_errors() -> None:
+    with pytest.raises(InvalidInputError, match="scene='kitchen'"):
+        reg.make_tabletop_push(scene="kitchen")
+    with pytest.raises(InvalidInputError, match="seed=-1"):
+        reg.make_tabletop_push(scene="paper", seed=-1)
+    from ocgp.sim import TabletopPushEnv
+
+    if "robot" not in inspect.signature(TabletopPushEnv).parameters:
+        with pytest.raises(InvalidInputError, match="robot='hexapod'"):
+            reg.make_tabletop_push(robot="hexapod")
+
+
+def test_a_scene_config_is_used_as_given() -> None:
+    from ocgp.sim import ObjectSpec, SceneConfig
+
+    env = reg.make_tabletop_push(scene=SceneConfig(objects=(ObjectSpec.tipping(),)), seed=5)
+    assert env.n_objects == 1
+    env.close()
