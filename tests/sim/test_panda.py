@@ -188,3 +188,29 @@ def test_floating_robot_info_keys() -> None:
     _, _, _, _, info = env.step([-0.02, 0.0])
     # The bottle springs back upright when released: the peak keeps the step's largest angle.
     assert info["tip_angles_peak"][0] > info["tip_angles_true"][0] + math.radians(1.0)
+
+
+def test_tip_colours_follow_the_top_view_map() -> None:
+    from ocgp.sim.render import TIP_COLOURS, tip_colour
+
+    fall = math.radians(30.0)
+    rgb = tip_colour(np.array([0.0, fall / 2, fall, 2 * fall]), fall)
+    np.testing.assert_allclose(rgb[0], TIP_COLOURS[0])  # green upright
+    np.testing.assert_allclose(rgb[1], TIP_COLOURS[5])  # yellow halfway
+    np.testing.assert_allclose(rgb[2], TIP_COLOURS[-1])  # red at the fall angle and past it
+    np.testing.assert_allclose(rgb[3], TIP_COLOURS[-1])
+    assert rgb[2][0] > rgb[2][1] and rgb[0][1] > rgb[0][0]
+
+
+def test_rendered_frame_shows_the_arm_and_tip_coloured_bottles(env: TabletopPushEnv) -> None:
+    from ocgp.errors import RenderUnavailableError
+
+    env.reset(seed=0)
+    try:
+        frame = env.render_camera("oblique")
+    except RenderUnavailableError as exc:
+        pytest.skip(f"no OpenGL: {exc}")
+    assert frame.ndim == 3 and frame.dtype == np.uint8
+    # The upright bottle is drawn green (RdYlGn_r at 0): some pixels are clearly green.
+    r, g, b = (frame[..., k].astype(int) for k in range(3))
+    assert np.sum((g > r + 40) & (g > b + 40)) > 200

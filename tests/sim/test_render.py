@@ -31,9 +31,10 @@ def test_top_and_oblique_frames_show_the_scene() -> None:
         assert top.shape == (120, 160, 3) and top.dtype == np.uint8
         assert oblique is not None and oblique.shape == (120, 160, 3)
         assert top.std() > 5 and oblique.std() > 5  # not a blank image
-        # The first bottle is red: some pixels of the top view are strongly red.
-        red = (top[..., 0] > 150) & (top[..., 1] < 100) & (top[..., 2] < 100)
-        assert red.sum() > 10
+        # Upright bottles are drawn green (the top-view figures' tip-angle colour at 0).
+        rgb = top.astype(int)
+        green = (rgb[..., 1] > rgb[..., 0] + 40) & (rgb[..., 1] > rgb[..., 2] + 40)
+        assert green.sum() > 10
     finally:
         env.close()
         env.close()  # closing twice is allowed

@@ -466,13 +466,20 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         return self.render_camera("oblique")
 
     def render_camera(self, camera: str = "oblique") -> NDArray[np.uint8]:
-        """An RGB frame from camera ``"top"``, ``"oblique"`` or ``"behind"`` (needs OpenGL)."""
+        """An RGB frame from camera ``"top"``, ``"oblique"`` or ``"behind"`` (needs OpenGL); each
+        bottle is drawn in the top-view figures' colour of its tip angle."""
         from ocgp.sim.render import FrameRenderer
 
         if self._renderer is None:
             height, width = self.render_size
             self._renderer = FrameRenderer(self.model, height=height, width=width)
-        frame: NDArray[np.uint8] = self._renderer.render(self.data, camera)
+        # Bottles coloured by their tip angle as in the top-view figures (green upright, red at
+        # the fall angle).
+        from ocgp.sim.render import tip_colour
+
+        rgb = tip_colour(self.physics.tip_angles(), self.fall_angle)
+        colours = {int(g): rgb[i] for i, g in enumerate(self.physics.object_geoms)}
+        frame: NDArray[np.uint8] = self._renderer.render(self.data, camera, colours)
         return frame
 
     def close(self) -> None:

@@ -177,6 +177,11 @@ class TabletopPhysics:
             return np.zeros(0)
         return tip_angle(self.object_poses())
 
+    @property
+    def object_geoms(self) -> NDArray[np.intp]:
+        """``(N,)`` geom ids of the objects' cylinders."""
+        return self._obj_geom.copy()
+
     def com_positions(self) -> F64:
         """``(N, 3)`` world positions of the objects' centres of mass."""
         return self.data.xipos[self._obj_body].copy()

@@ -5,8 +5,8 @@ default set here when nothing else is chosen) or OSMesa. Where none can be made,
 :class:`ocgp.errors.RenderUnavailableError` is raised with the reason; callers catch it and go on
 (the command line prints one line and exits 0).
 
-Command line: ``python -m ocgp.sim.render --out frame.png`` writes a frame of a 5-bottle scene with
-the two views side by side.
+Command line: ``python -m ocgp.sim.render --out frame.png [--robot panda]`` writes a frame of a
+5-bottle scene with the two views side by side.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import cast
 
 import mujoco
 import numpy as np
@@ -24,9 +25,35 @@ from numpy.typing import NDArray
 from ocgp.errors import InvalidInputError, RenderUnavailableError
 from ocgp.sim.objects import ObjectSpec
 from ocgp.sim.physics import TabletopPhysics
-from ocgp.sim.scene import SceneConfig
+from ocgp.sim.scene import Robot, SceneConfig
 
-__all__ = ["CAMERAS", "FrameRenderer", "render_views", "main"]
+__all__ = ["CAMERAS", "TIP_COLOURS", "FrameRenderer", "main", "render_views", "tip_colour"]
+
+TIP_COLOURS = np.array([
+    (0.000, 0.408, 0.216),
+    (0.100, 0.592, 0.312),
+    (0.400, 0.741, 0.388),
+    (0.646, 0.849, 0.415),
+    (0.851, 0.937, 0.545),
+    (1.000, 0.998, 0.745),
+    (0.996, 0.878, 0.545),
+    (0.991, 0.677, 0.378),
+    (0.957, 0.427, 0.263),
+    (0.839, 0.185, 0.153),
+    (0.647, 0.000, 0.149),
+])
+"""matplotlib's ``RdYlGn_r`` at 0, 0.1, ..., 1: the top-view figures' tip-angle colours
+(``ocgp.viz.common.TIP_CMAP``, copied here: the simulator does not import the figures)."""
+
+
+def tip_colour(angles: NDArray[np.float64], threshold: float) -> NDArray[np.float64]:
+    """``(N, 3)`` RGB of tip ``angles`` (rad) as the top-view figures draw them: green upright,
+    yellow at half of ``threshold`` (rad), red at and past it."""
+    u = np.clip(np.asarray(angles, dtype=np.float64) / threshold, 0.0, 1.0) * 10.0
+    k = np.minimum(u.astype(np.intp), 9)
+    frac = (u - k)[:, None]
+    out: NDArray[np.float64] = TIP_COLOURS[k] * (1.0 - frac) + TIP_COLOURS[k + 1] * frac
+    return out
 
 CAMERAS = ("top", "oblique", "behind")
 _CLI_VIEWS = ("top", "oblique")
@@ -67,11 +94,23 @@ class FrameRenderer:
                 "install EGL or OSMesa drivers, or set MUJOCO_GL=osmesa"
             ) from exc
 
-    def render(self, data: mujoco.MjData, camera: str = "oblique") -> NDArray[np.uint8]:
-        """``(H, W, 3)`` uint8 RGB frame of ``data`` seen from ``camera``."""
+    def render(
+        self,
+        data: mujoco.MjData,
+        camera: str = "oblique",
+        geom_rgb: dict[int, NDArray[np.float64]] | None = None,
+    ) -> NDArray[np.uint8]:
+        """``(H, W, 3)`` uint8 RGB frame of ``data`` seen from ``camera``; ``geom_rgb`` recolours
+        geoms by id in this frame only (the model is untouched)."""
         if camera not in CAMERAS:
             raise InvalidInputError(f"camera={camera!r} is not a scene camera; expected {CAMERAS}")
         self._renderer.update_scene(data, camera=camera)
+        if geom_rgb:
+            scene = self._renderer.scene
+            for k in range(scene.ngeom):
+                geom = scene.geoms[k]
+                if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM and geom.objid in geom_rgb:
+                    geom.rgba[:3] = geom_rgb[geom.objid]
         frame: NDArray[np.uint8] = self._renderer.render().copy()
         return frame
 
@@ -98,7 +137,7 @@ def render_views(
         renderer.close()
 
 
-def _demo_physics(n_objects: int, seed: int) -> TabletopPhysics:
+def _demo_physics(n_objects: int, seed: int, robot: str = "floating") -> TabletopPhysics:
     """A row of bottles (tipping, pushing, then random ones), the first pushed to a tilt."""
     xs = np.linspace(-0.12, 0.12, n_objects) if n_objects > 1 else np.zeros(max(n_objects, 0))
     rng = np.random.default_rng(seed)
@@ -111,8 +150,13 @@ def _demo_physics(n_objects: int, seed: int) -> TabletopPhysics:
             specs.append(ObjectSpec.pushing(x=float(x), y=y, name="pushing"))
         else:
             specs.append(ObjectSpec.random(rng, x=float(x), y=y, name=f"random{i}"))
-    scene = SceneConfig(objects=specs)
-    physics = TabletopPhysics(scene)
+    scene = SceneConfig(objects=specs, ee_start=(-0.25, 0.06), robot=cast(Robot, robot))
+    if robot == "panda":
+        from ocgp.sim.arm_physics import ArmPhysics
+
+        physics: TabletopPhysics = ArmPhysics(scene)
+    else:
+        physics = TabletopPhysics(scene)
     physics.reset(np.array([-0.25, 0.06]))
     # Push into the first (tipping) bottle so the frame shows a tilted one.
     for _ in range(5):
@@ -126,11 +170,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", default="frame.png", help="output PNG path")
     parser.add_argument("--objects", type=int, default=5, help="number of bottles")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--robot", choices=("floating", "panda"), default="floating")
     parser.add_argument("--height", type=int, default=480)
     parser.add_argument("--width", type=int, default=640)
     args = parser.parse_args(argv)
 
-    physics = _demo_physics(args.objects, args.seed)
+    physics = _demo_physics(args.objects, args.seed, args.robot)
     try:
         frames = render_views(physics.model, physics.data, height=args.height, width=args.width)
     except RenderUnavailableError as exc:
