@@ -132,3 +132,10 @@ def test_bad_algebra_is_refused_by_name(make, fragment):
     with pytest.raises(InvalidInputError) as info:
         make()
     assert fragment in str(info.value)
+
+
+def test_sum_of_a_list_of_kernels_starts_from_zero():
+    parts = [RBF(0.5), Matern32(0.7), Matern52(0.9)]
+    total = sum(parts)
+    assert isinstance(total, Sum) and len(total.parts) == 3
+    assert type(sum(parts[:1])) is RBF

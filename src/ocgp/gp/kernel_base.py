@@ -105,16 +105,22 @@ class Kernel(ABC):
         """``dK/dtheta`` for ``X (n, d)``: ``(n, n, n_params)``, derivatives in log space."""
 
     # ----------------------------------------------------------------- algebra
-    def __add__(self, other: Kernel | float) -> Sum:
+    def __add__(self, other: Kernel | float) -> Kernel:
+        """``k + other``: a :class:`Sum`; a number is a :class:`Constant` part."""
         return Sum(self, _as_kernel(other, "+"))
 
-    def __radd__(self, other: Kernel | float) -> Sum:
+    def __radd__(self, other: Kernel | float) -> Kernel:
+        """``other + k``; ``0 + k`` is a copy of ``k``, so that ``sum(kernels)`` works."""
+        if isinstance(other, int | float) and not isinstance(other, bool) and other == 0:
+            return copy.deepcopy(self)
         return Sum(_as_kernel(other, "+"), self)
 
     def __mul__(self, other: Kernel | float) -> Product:
+        """``k * other``: a :class:`Product`; a number ``c`` scales by ``Constant(c)``."""
         return Product(self, _as_kernel(other, "*"))
 
     def __rmul__(self, other: Kernel | float) -> Product:
+        """``c * k``: ``Product(Constant(c), k)``, the scale first (as scikit-learn)."""
         return Product(_as_kernel(other, "*"), self)
 
 
@@ -174,6 +180,7 @@ class Constant(Kernel):
 
     @property
     def n_params(self) -> int:
+        """One: the constant."""
         return 1
 
     @property
@@ -187,15 +194,18 @@ class Constant(Kernel):
 
     @property
     def bounds(self) -> Float:
+        """``(1, 2)``: the log of ``variance_bounds``."""
         out: Float = np.log(np.array([self.variance_bounds]))
         return out
 
     def to_dict(self) -> KernelDict:
+        """``kind``, ``variance`` and ``variance_bounds`` as plain arrays."""
         return {"kind": np.array(self.kind), "variance": np.array(self.variance),
                 "variance_bounds": np.array(self.variance_bounds)}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, ArrayLike]) -> Constant:
+        """The constant kernel :meth:`to_dict` describes."""
         return cls(float(np.asarray(data["variance"], dtype=np.float64)),
                    variance_bounds=_pair(data["variance_bounds"]))
 
@@ -203,13 +213,16 @@ class Constant(Kernel):
         """Any input dimension will do."""
 
     def __call__(self, X: Float, Z: Float | None = None) -> Float:
+        """``(n, m)`` filled with the constant."""
         m = X.shape[0] if Z is None else Z.shape[0]
         return np.full((X.shape[0], m), self.variance)
 
     def diag(self, X: Float) -> Float:
+        """``(n,)`` filled with the constant."""
         return np.full(X.shape[0], self.variance)
 
     def gradient(self, X: Float) -> Float:
+        """``dK / d log variance = K``: ``(n, n, 1)``."""
         n = X.shape[0]
         return np.full((n, n, 1), self.variance)
 
@@ -238,6 +251,7 @@ class _Combination(Kernel):
 
     @property
     def n_params(self) -> int:
+        """The parts' parameters together."""
         return sum(p.n_params for p in self.parts)
 
     @property
@@ -255,6 +269,7 @@ class _Combination(Kernel):
 
     @property
     def bounds(self) -> Float:
+        """The parts' bounds, stacked in the order of :attr:`theta`."""
         return np.vstack([p.bounds for p in self.parts])
 
     def to_dict(self) -> KernelDict:
@@ -266,6 +281,7 @@ class _Combination(Kernel):
 
     @classmethod
     def from_dict(cls, data: Mapping[str, ArrayLike]) -> Kernel:
+        """The combination :meth:`to_dict` describes, each part rebuilt by its kind."""
         n = int(np.asarray(data["n_parts"]))
         if not 2 <= n <= 64:
             raise InvalidInputError(f"n_parts={n} of a {cls.kind} kernel; expected 2 to 64")
@@ -282,6 +298,7 @@ class _Combination(Kernel):
         return cls(*parts)
 
     def check_input_dim(self, d: int) -> None:
+        """Raise if any part cannot take inputs of dimension ``d``."""
         for part in self.parts:
             part.check_input_dim(d)
 
@@ -301,14 +318,17 @@ class Sum(_Combination):
         return float(sum(p.variance for p in self.parts))
 
     def __call__(self, X: Float, Z: Float | None = None) -> Float:
+        """The parts' Gram matrices added."""
         out: Float = sum((p(X, Z) for p in self.parts[1:]), self.parts[0](X, Z))
         return out
 
     def diag(self, X: Float) -> Float:
+        """The parts' diagonals added."""
         out: Float = sum((p.diag(X) for p in self.parts[1:]), self.parts[0].diag(X))
         return out
 
     def gradient(self, X: Float) -> Float:
+        """The parts' gradients side by side: a sum's derivative is the part's."""
         return np.concatenate([p.gradient(X) for p in self.parts], axis=-1)
 
 
@@ -324,12 +344,14 @@ class Product(_Combination):
         return float(np.prod([p.variance for p in self.parts]))
 
     def __call__(self, X: Float, Z: Float | None = None) -> Float:
+        """The parts' Gram matrices multiplied entry by entry."""
         out = self.parts[0](X, Z)
         for part in self.parts[1:]:
             out = out * part(X, Z)
         return out
 
     def diag(self, X: Float) -> Float:
+        """The parts' diagonals multiplied."""
         out = self.parts[0].diag(X)
         for part in self.parts[1:]:
             out = out * part.diag(X)
