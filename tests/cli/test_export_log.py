@@ -94,3 +94,19 @@ def test_bad_input_is_one_line(episode, tmp_path, capsys):
         code, _, err = run(argv, capsys)
         assert code == 2 and message in err and len(err.strip().splitlines()) == 1, err
     assert (tmp_path / "taken.csv").read_text() == "x"  # never replaced without --overwrite
+
+
+def test_the_help_examples_run_as_written(episode, tmp_path, monkeypatch, capsys):
+    import shutil
+
+    from tests.robotlog.help_examples import help_examples
+
+    examples = help_examples("export-log")
+    assert len(examples) == 2 and all(argv[0] == "export-log" for argv in examples)
+    (tmp_path / "runs").mkdir()
+    shutil.copytree(episode / "runs" / "ep", tmp_path / "runs" / "plan-paper-safe-oc-s0")
+    monkeypatch.chdir(tmp_path)
+    for argv in examples:
+        code, out, err = run(argv, capsys)
+        assert code == 0, (argv, err)
+    assert read_log(tmp_path / "episode.csv").n_rows == read_log(tmp_path / "true.npz").n_rows

@@ -133,3 +133,18 @@ def test_without_rosbags_the_error_says_how_to_install(bags, tmp_path, capsys, m
     assert code == 2
     assert err.strip() == ("ocgp: error: reading ROS bags needs the rosbags package: "
                            "pip install 'ocgp[ros]'")
+
+
+def test_the_help_examples_run_as_written(tmp_path, monkeypatch, capsys):
+    from tests.robotlog.bags import write_help_example_bags
+    from tests.robotlog.help_examples import help_examples
+
+    examples = help_examples("import-bag")
+    assert len(examples) == 2 and all(argv[0] == "import-bag" for argv in examples)
+    write_help_example_bags(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    for argv in examples:
+        code, out, err = run(argv, capsys)
+        assert code == 0 and "warning" not in err, (argv, err)
+    np.testing.assert_allclose(read_log(tmp_path / "ep.npz").ee_poses[:, :3],
+                               ee_at(T0 + np.arange(41) / 20.0)[:, :3], atol=1e-6)

@@ -167,3 +167,28 @@ def scene_topics(version: int, angles: str = "array"):
                                           [(t, float_message(types, v[i]))
                                            for t, v in zip(at, values, strict=True)])
     return out
+
+
+def write_help_example_bags(root: Path) -> None:
+    """The bags the examples of ``ocgp import-bag --help`` read, in ``root``: ``run.bag``
+    (ROS 1: ``/ee_pose``, ``/bottle1/pose``, ``/tip_angles``) and ``rosbag2_run`` (ROS 2, in
+    millimetres: ``/tf_ee``, ``/b1``, ``/b2``, ``/b1_tip``, ``/b2_tip``)."""
+    one = scene_topics(1)
+    write_bag(root / "run.bag", 1, {
+        "/ee_pose": one["/ee_pose"], "/bottle1/pose": one["/vicon/bottle1/pose"],
+        "/tip_angles": ("std_msgs/msg/Float64MultiArray",
+                        [(t, array_message(typestore(1), m.data[:1]))
+                         for t, m in one["/tip_angles"][1]])})
+    two = scene_topics(2, "floats")
+    types = typestore(2)
+    renamed: dict[str, tuple[str, list[tuple[float, object]]]] = {}
+    for old, new in [("/ee_pose", "/tf_ee"), ("/vicon/bottle1/pose", "/b1"),
+                     ("/vicon/bottle2/pose", "/b2")]:
+        msgtype, msgs = two[old]
+        stamps = np.array([t for t, _ in msgs])
+        poses = ee_at(stamps) if new == "/tf_ee" else bottle_at(int(new[-1]) - 1, stamps)
+        poses[:, :3] *= 1e3
+        renamed[new] = (msgtype, [(t, pose_message(types, msgtype, t, p))
+                                  for t, p in zip(stamps, poses, strict=True)])
+    renamed["/b1_tip"], renamed["/b2_tip"] = two["/bottle1/tip"], two["/bottle2/tip"]
+    write_bag(root / "rosbag2_run", 2, renamed)

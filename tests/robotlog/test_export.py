@@ -73,6 +73,12 @@ def test_a_planning_run_gives_the_pairs_its_model_learnt(tmp_path):
     again = log_from_run(run / "data.npz")
     np.testing.assert_array_equal(again.table(), log.table())
     assert is_run_data(run) and is_run_data(run / "data.npz")
+    # A run's data.npz copied anywhere is still recognised by its arrays; a log is not.
+    copy = tmp_path / "copied.npz"
+    copy.write_bytes((run / "data.npz").read_bytes())
+    assert is_run_data(copy) and not is_run_data(write_log(log, tmp_path / "log.npz"))
+    (tmp_path / "damaged.npz").write_bytes(b"PK\x03\x04 not really")
+    assert not is_run_data(tmp_path / "damaged.npz")
 
 
 def test_an_open_loop_run_pairs_rows_with_their_own_poses(tmp_path):

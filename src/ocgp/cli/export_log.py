@@ -46,8 +46,8 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
         formatter_class=fmt,
         description=textwrap.dedent("""\
             Write the steps a simulated run recorded (data.npz, or steps.jsonl of a run that
-            was cut short) as a robot log in the format of docs/robot_logs.md, so that
-            ocgp fit | predict | report work on it as on your own robot's log.
+            was cut short) as a robot log in the format of docs/robot_logs.md, so that the
+            commands fit, predict and report work on it as on your own robot's log.
 
             A planning episode (ocgp experiment plan) gives one snapshot row per decision,
             paired as its model learnt: row k's end effector and tip angles with row k-1's

@@ -30,7 +30,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ocgp.errors import InvalidInputError, LogFormatError
-from ocgp.io.npz import read_npz
+from ocgp.io.npz import npz_shapes, read_npz
 from ocgp.io.steplog import read_steps
 from ocgp.robotlog.schema import Floats, RobotLog, valid_name
 
@@ -55,12 +55,21 @@ def run_kind(data: dict[str, Any]) -> Literal["plan", "open-loop"] | None:
 
 
 def is_run_data(path: str | Path) -> bool:
-    """Whether ``path`` is a run directory or a run's ``data.npz`` / ``steps.jsonl`` (what
-    :func:`log_from_run` reads), judged by its name and place, without reading arrays."""
+    """Whether ``path`` is a run directory, a run's ``steps.jsonl`` next to its
+    ``status.json``, or an ``.npz`` of a run's arrays (what :func:`log_from_run` reads); an
+    ``.npz`` is judged by its array names alone, from the archive's headers."""
     path = Path(path)
     if path.is_dir():
         return (path / "data.npz").is_file() or (path / "steps.jsonl").is_file()
-    return path.name in ("data.npz", "steps.jsonl") and (path.parent / "status.json").is_file()
+    if path.name == "steps.jsonl":
+        return (path.parent / "status.json").is_file()
+    if path.suffix.lower() == ".npz" and path.is_file():
+        try:
+            names = npz_shapes(path)
+        except Exception:  # damaged (zip, zlib, npy header): reading it as a log says what
+            return False
+        return run_kind(dict.fromkeys(names)) is not None
+    return False
 
 
 def _steps_of(path: Path) -> tuple[dict[str, Any], Path, Path]:
