@@ -3,7 +3,10 @@
 Prints, for 2-D inputs and n in {250, 500, 1000, 2000, 4000}, in one process: the median time of
 one ``OnlineGP.add`` at size n; one ``solve_triangular`` of size n with one right-hand side (the
 floor of any exact update); scikit-learn refitting n + 1 points; and the ratios. Then the time to
-predict mean and variance at 10,000 points for n = 1000.
+predict mean and variance at 10,000 points for n = 1000. Then two targets of the exact GP's
+cheaper update: one ``add`` at n = 300 against the packed triangular solve it contains (within
+3x), and a prediction right after an ``add`` against one before it at n in {1000, 4000} (no
+dense rebuild of the factor: a ratio near 1). One BLAS thread.
 
 Run: ``make bench`` or ``.venv/bin/python benchmarks/gp_online.py [--sizes 250 500]``.
 """
@@ -15,9 +18,12 @@ import time
 
 import numpy as np
 from scipy.linalg import cholesky, solve_triangular
+from scipy.linalg.blas import dtpsv
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF as SkRBF
 from sklearn.gaussian_process.kernels import ConstantKernel
+
+from threadpoolctl import threadpool_limits
 
 from ocgp import RBF, OnlineGP
 
@@ -90,7 +96,53 @@ def main() -> None:
     t = median_seconds(lambda: gp.predict(Xs), 3)
     print(f"predict mean+variance at {args.predict_m} points, n = {args.predict_n}: "
           f"{1e3 * t:.1f} ms")
+    add_vs_packed_solve(rng, 300, args.repeats * 5)
+    for n in (1000, 4000):
+        predict_after_add(rng, n, 1000, args.repeats)
+
+
+def add_vs_packed_solve(rng: np.random.Generator, n: int, repeats: int) -> None:
+    """One add at size n against the one packed solve (dtpsv) it needs, interleaved."""
+    X, y = data(rng, n + repeats)
+    gp = OnlineGP(RBF(lengthscale=LENGTHSCALE, variance=VARIANCE), noise_variance=NOISE)
+    gp.add(X[:n], y[:n])
+    packed = gp._factor.packed.copy()
+    rhs = rng.normal(size=n)
+    adds, solves = [], []
+    for i in range(repeats):
+        start = time.perf_counter()
+        dtpsv(n, packed, rhs, lower=0, trans=1)
+        solves.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        gp.add(X[n + i], y[n + i])
+        adds.append(time.perf_counter() - start)
+        gp._factor.truncate(n)  # back to size n for the next repeat (the buffers stay)
+    add, solve = float(np.median(adds)), float(np.median(solves))
+    print(f"add at n = {n}: {1e6 * add:.1f} us; packed solve dtpsv: {1e6 * solve:.1f} us; "
+          f"add/solve {add / solve:.2f} (target <= 3)")
+
+
+def predict_after_add(rng: np.random.Generator, n: int, m: int, repeats: int) -> None:
+    """Predicting m points right after an add against predicting them again (no add)."""
+    X, y = data(rng, n + repeats)
+    gp = OnlineGP(RBF(lengthscale=LENGTHSCALE, variance=VARIANCE), noise_variance=NOISE)
+    gp.add(X[:n], y[:n])
+    Xs = rng.uniform(0, 1, (m, 2))
+    gp.predict(Xs)
+    after, before = [], []
+    for i in range(repeats):
+        gp.add(X[n + i], y[n + i])
+        start = time.perf_counter()
+        gp.predict(Xs)
+        after.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        gp.predict(Xs)
+        before.append(time.perf_counter() - start)
+    a, b = float(np.median(after)), float(np.median(before))
+    print(f"predict {m} points at n = {n}: right after an add {1e3 * a:.1f} ms, with no add "
+          f"since the last {1e3 * b:.1f} ms; after/before {a / b:.2f} (target <= 1, noise aside)")
 
 
 if __name__ == "__main__":
-    main()
+    with threadpool_limits(1):
+        main()

@@ -21,6 +21,7 @@ def dense_predict(gp, Q, monkeypatch):
     with monkeypatch.context() as m:
         m.setattr(online, "_LOCAL_MIN_QUERIES", 10**9)
         m.setattr(sparse, "_LOCAL_MIN_QUERIES", 10**9)
+        m.setattr(sparse, "_LOCAL_MIN_SUPPORT", 10**9)
         return gp.predict(Q)
 
 
@@ -36,8 +37,9 @@ def test_local_prediction_equals_dense(n, name, lengthscale, bounded, seed):
           else OnlineGP(kernel, NOISE))
     gp.add(X, y)
     Q = rng.uniform(-0.45, 0.45, (600, 2))  # most far, some near: both paths
-    mean, var = gp.predict(Q)
     with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(sparse, "_LOCAL_MIN_SUPPORT", 1)  # the local path at any support size
+        mean, var = gp.predict(Q)
         ref_mean, ref_var = dense_predict(gp, Q, mp)
     np.testing.assert_allclose(mean, ref_mean, atol=1e-9, rtol=0)
     np.testing.assert_allclose(var, ref_var, atol=1e-9, rtol=0)

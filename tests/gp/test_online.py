@@ -293,3 +293,25 @@ def test_predict_after_adds_equals_a_fresh_fit_with_the_dense_buffer_kept_in_pla
         np.testing.assert_allclose(a, b, atol=1e-8, rtol=0)
     np.testing.assert_allclose(gp._factor.dense(), np.linalg.cholesky(
         RBF(lengthscale=0.4)(X) + 1e-3 * np.eye(140)), atol=1e-10)
+
+
+@pytest.mark.parametrize(
+    ("X", "y", "fragment"),
+    [
+        (np.array([0.0, np.nan]), 1.0, "X row 0 is not finite"),
+        (np.array([[0.0, 1.0]]), np.float64(np.inf), "y[0] is not finite"),
+        (np.array([[0.0, 1.0]]), np.array([np.nan]), "y[0] is not finite"),
+        (np.array([0.0, 1.0, 2.0]), 1.0, "expected (n, 2)"),
+    ],
+)
+def test_the_one_point_fast_path_refuses_what_the_checks_refuse(X, y, fragment):
+    gp = OnlineGP(RBF(), noise_variance=1e-2)
+    gp.add(np.array([0.5, 0.5]), 0.1)
+    with pytest.raises(InvalidInputError) as info:
+        gp.add(X, y)
+    assert fragment in str(info.value) and gp.n == 1
+    gp.add(np.array([[0.1, 0.2]]), np.array([0.3]))  # (1, d) and (1,): the fast path
+    ref = OnlineGP(RBF(), noise_variance=1e-2)
+    ref.add([[0.5, 0.5], [0.1, 0.2]], [0.1, 0.3])
+    np.testing.assert_allclose(gp.predict([[0.3, 0.3]])[0], ref.predict([[0.3, 0.3]])[0],
+                               atol=1e-12)

@@ -194,8 +194,12 @@ class OnlineGP:
         in blocks of a few thousand points, so that temporaries stay ``O(n)`` per point. A
         batch is added whole or not at all, and never beyond :data:`MAX_POINTS` points.
         """
-        Xb = check_inputs(X, self._d)
-        yb = check_targets(y, Xb.shape[0])
+        one = self._one_point(X, y)
+        if one is not None:  # the online hot path: checks in a few microseconds
+            Xb, yb = one
+        else:
+            Xb = check_inputs(X, self._d)
+            yb = check_targets(y, Xb.shape[0])
         if Xb.shape[0] == 0:
             return
         self._check_room(Xb.shape[0])
@@ -215,6 +219,24 @@ class OnlineGP:
             self._factor.truncate(n0)  # all or nothing
             self._alpha_cache = None
             raise
+
+    def _one_point(self, X: ArrayLike, y: ArrayLike) -> tuple[Float, Float] | None:
+        """``(X (1, d), y (1,))`` when ``X`` is one finite float64 point ``(d,)`` of this GP and
+        ``y`` one finite float; None for anything else (the general checks then say what is
+        wrong). What :func:`check_inputs` and :func:`check_targets` do, without their cost."""
+        d = self._d
+        if (type(X) is not np.ndarray or X.dtype != np.float64
+                or X.shape not in ((d,), (1, d))):
+            return None
+        if isinstance(y, (float, np.floating)):
+            value = float(y)
+        elif type(y) is np.ndarray and y.dtype == np.float64 and y.size == 1:
+            value = float(y.reshape(-1)[0])
+        else:
+            return None
+        if not (math.isfinite(float(X.sum())) and math.isfinite(value)):
+            return None
+        return X.reshape(1, -1), np.array([value])
 
     def _check_room(self, b: int) -> None:
         """Raise before allocating anything if ``b`` more points exceed :data:`MAX_POINTS`."""
@@ -271,7 +293,10 @@ class OnlineGP:
         packed triangular solve (``dtpsv``) and no LAPACK call for the ``1 x 1`` block, so that
         an update costs little more than that solve (R&W Alg. 2.1 line 2, ``b = 1``)."""
         n = self.n
-        resid = float(y[0] - prior_values(self.prior_mean, x)[0])
+        if type(self.prior_mean) is ZeroMean:
+            resid = float(y[0])
+        else:
+            resid = float(y[0] - prior_values(self.prior_mean, x)[0])
         s = float(self.kernel.diag(x)[0]) + self.noise_variance
         rhs = resid
         ww = 0.0

@@ -50,7 +50,8 @@ Float = NDArray[np.float64]
 
 DEFAULT_BUDGET = 1000
 """Support points (and exact points before that) of a :class:`SparseOnlineGP` by default."""
-_LOCAL_MIN_QUERIES = 64  # predictions of at least this many points use the locality index
+_LOCAL_MIN_QUERIES = 64  # predictions of at least this many points use the locality index,
+_LOCAL_MIN_SUPPORT = 256  # if the support is this large (below it, dense is as fast)
 _CHUNK = 2048  # queries per block of the dense prediction
 
 
@@ -202,7 +203,8 @@ class SparseOnlineGP(OnlineGP):
             cov = self.kernel(Xs) + Ks.T @ C @ Ks + noise * np.eye(Xs.shape[0])
             return mean + Ks.T @ alpha, cov
         var = self.kernel.diag(Xs).astype(np.float64)
-        index = self._index() if Xs.shape[0] >= _LOCAL_MIN_QUERIES else None
+        big = Xs.shape[0] >= _LOCAL_MIN_QUERIES and Z.shape[0] >= _LOCAL_MIN_SUPPORT
+        index = self._index() if big else None
         if index is None:
             for start in range(0, Xs.shape[0], _CHUNK):
                 sl = slice(start, start + _CHUNK)
