@@ -22,7 +22,6 @@ from scipy.linalg.blas import dtpsv
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF as SkRBF
 from sklearn.gaussian_process.kernels import ConstantKernel
-
 from threadpoolctl import threadpool_limits
 
 from ocgp import RBF, OnlineGP
