@@ -99,7 +99,7 @@ def test_bad_input_is_one_line(episode, tmp_path, capsys):
 def test_the_help_examples_run_as_written(episode, tmp_path, monkeypatch, capsys):
     import shutil
 
-    from tests.robotlog.help_examples import help_examples
+    from robotlog.help_examples import help_examples
 
     examples = help_examples("export-log")
     assert len(examples) == 2 and all(argv[0] == "export-log" for argv in examples)

@@ -9,7 +9,10 @@ import sys
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
-from tests.robotlog.bags import (
+
+from ocgp.cli import main
+from ocgp.robotlog import read_log
+from robotlog.bags import (
     T0,
     angle_at,
     bottle_at,
@@ -19,9 +22,6 @@ from tests.robotlog.bags import (
     typestore,
     write_bag,
 )
-
-from ocgp.cli import main
-from ocgp.robotlog import read_log
 
 ARGS = ["--ee-topic", "/ee_pose", "--object-topics", "/vicon/bottle1/pose,/vicon/bottle2/pose",
         "--angle-topic", "/tip_angles"]
@@ -136,8 +136,8 @@ def test_without_rosbags_the_error_says_how_to_install(bags, tmp_path, capsys, m
 
 
 def test_the_help_examples_run_as_written(tmp_path, monkeypatch, capsys):
-    from tests.robotlog.bags import write_help_example_bags
-    from tests.robotlog.help_examples import help_examples
+    from robotlog.bags import write_help_example_bags
+    from robotlog.help_examples import help_examples
 
     examples = help_examples("import-bag")
     assert len(examples) == 2 and all(argv[0] == "import-bag" for argv in examples)

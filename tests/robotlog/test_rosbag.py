@@ -6,10 +6,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
-from tests.robotlog.bags import T0, angle_at, bottle_at, ee_at, scene_topics, write_bag
 
 from ocgp.errors import InvalidInputError
 from ocgp.robotlog.rosbag import object_names_of, read_bag
+from robotlog.bags import (
+    T0,
+    angle_at,
+    bottle_at,
+    ee_at,
+    pose_message,
+    scene_topics,
+    typestore,
+    write_bag,
+)
 
 OBJECTS = ["/vicon/bottle1/pose", "/vicon/bottle2/pose"]
 
@@ -103,9 +112,7 @@ def test_what_does_not_fit_is_named(tmp_path):
 
 def test_frames_that_differ_are_a_warning(tmp_path):
     topics = scene_topics(2)
-    types = __import__("tests.robotlog.bags", fromlist=["typestore"]).typestore(2)
-    from tests.robotlog.bags import pose_message
-
+    types = typestore(2)
     msgtype, msgs = topics["/ee_pose"]
     topics["/ee_pose"] = (msgtype, [(t, pose_message(types, msgtype, t, p, frame="camera"))
                                     for t, p in zip([t for t, _ in msgs],

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ocgp.errors import InvalidInputError, LogFormatError
@@ -43,12 +43,12 @@ def test_millimetres_are_caught_with_the_column(make_log):
     assert lines[0].endswith("m (row 12); convert to metres or pass --length-unit mm")
 
 
-@settings(max_examples=25, deadline=None)
+# make_log is a pure factory: sharing it across examples is safe.
+@settings(max_examples=25, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(deg=st.booleans(), mm=st.booleans(), seed=st.integers(0, 1000))
-def test_declared_units_convert_back_to_si(deg, mm, seed):
-    from tests.robotlog.conftest import _make_log
-
-    log = _make_log(seed=seed)
+def test_declared_units_convert_back_to_si(make_log, deg, mm, seed):
+    log = make_log(seed=seed)
     log.values[0, 0] = 0.2  # at least one angle beyond pi when written in degrees
     written = _in_units(log, deg, mm)
     units = dict(angle_unit="deg" if deg else "rad", length_unit="mm" if mm else "m")
