@@ -27,6 +27,8 @@ test: $(STAMP) lint
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/gp_online.py
+	$(BIN)/python benchmarks/gp_stream.py
+	$(BIN)/python benchmarks/gp_locality.py
 	$(BIN)/python benchmarks/sim_step.py
 	$(BIN)/python benchmarks/arm_step.py
 	$(BIN)/python benchmarks/planner_decision.py
