@@ -133,13 +133,12 @@ class ObjectCentricModel:
 
     def data_key(self) -> tuple[object, ...]:
         """What this model's predictions depend on besides the object's pose: its GP (which
-        one, how many points, the last target, hyperparameters, prior mean) and a count of
-        this model's own updates. Equal keys mean equal predictions for an equal frame; the
-        planning-grid cache (:mod:`ocgp.models.grid_cache`) compares them."""
+        one, how many points it has learnt, hyperparameters, prior mean) and a count of this
+        model's own updates. Equal keys mean equal predictions for an equal frame; the
+        planning-grid cache (:mod:`ocgp.models.grid_cache`) compares them. Changing the GP's
+        data in place behind the model's back, keeping its count, is not seen."""
         gp = self.gp
-        n = gp.n
-        last_y = float(gp.y[-1]) if n else None
-        return (id(gp), n, last_y, gp.kernel.theta.tobytes(), float(gp.noise_variance),
+        return (id(gp), gp.n, gp.kernel.theta.tobytes(), float(gp.noise_variance),
                 id(gp.prior_mean), self._version)
 
     def local_poses(self, robot_poses: ArrayLike, object_pose: ArrayLike) -> Float:
@@ -223,6 +222,8 @@ class ObjectCentricModel:
             # agree, so only the points near the object need transforming.
             inside = (np.hypot(robots[:, 0] - frame[0], robots[:, 1] - frame[1])
                       <= self.interaction_radius)
+            if not inside.any():  # every query beyond the radius: unaffected
+                return np.zeros(robots.shape[0]), np.zeros(robots.shape[0])
             local = to_object_frame(robots[inside], frame, checked=True)
         else:
             local = to_object_frame(robots, frame, checked=True)

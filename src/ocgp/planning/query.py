@@ -57,10 +57,17 @@ class ModelQuery:
         ask = self.model.predict_grid if isinstance(self.model, GridModel) else self.model.predict
         return self._ask(ask, poses)
 
-    @property
-    def caches_grid(self) -> bool:
-        """Whether the model keeps grid answers between decisions (has ``predict_grid``)."""
-        return isinstance(self.model, GridModel)
+    def predict_with_grid(self, grid_poses: FloatArray, grid_xy: FloatArray,
+                          xy: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``(mean, std)`` on the grid (``grid_poses (g, 7)`` at ``grid_xy (g, 2)``) followed
+        by the positions ``xy (m, 2)``: the grid through :meth:`predict_grid` if the model
+        has it, else grid and positions in one ``predict`` (as before there was a
+        ``predict_grid``, so that such models see the very same query)."""
+        if not isinstance(self.model, GridModel):
+            return self.predict(np.vstack([grid_xy, xy]))
+        grid_mean, grid_std = self.predict_grid(grid_poses)
+        mean, std = self.predict(xy)
+        return np.concatenate([grid_mean, mean]), np.concatenate([grid_std, std])
 
     def _ask(self, ask: Callable[[FloatArray, FloatArray], Sequence[ArrayLike]],
              poses: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -20,11 +20,9 @@ Sec. on composing object-centric GPs). The safe set is ``S = {x : u(x) < thresho
 
 Every move is a straight segment from the current position whose upper bound is checked at
 ``segment_spacing``; only ``retreat`` may move on a segment that fails the check (it then takes
-the least unsafe way back). Objects move when pushed, so the planner keeps nothing between
-decisions except the episode memory (path history, probe counts, failed edges, progress
-record); a model with ``predict_grid`` (:class:`~ocgp.planning.base.GridModel`) is asked for
-the grid through it and may itself reuse what did not change. Each decision runs with one BLAS
-thread (:mod:`~ocgp.planning.blas`).
+the least unsafe way back). The planner keeps only the episode memory (path history, probe
+counts, failed edges, progress record); a model with ``predict_grid`` (:class:`GridModel`)
+may reuse its grid answers. Each decision runs on one BLAS thread (:mod:`.blas`).
 
 This module is the mode machine: :meth:`SafePlanner.decide` runs its named steps in order. The
 search for the goal path or the expander (with lazy edge checks) is :mod:`~ocgp.planning.router`;
@@ -302,13 +300,8 @@ class SafePlanner:
         n = grid.n
         near = grid.cells_within(ee, self._connect_radius)
         conn_pts, conn_off = sample_segments(ee, grid.points[near], cfg.segment_spacing)
-        if ctx.query.caches_grid:  # the grid through predict_grid, the rest as usual
-            grid_mean, grid_std = ctx.query.predict_grid(self._grid_poses)
-            rest_mean, rest_std = ctx.query.predict(np.vstack([ee[None], conn_pts]))
-            mean = np.concatenate([grid_mean, rest_mean])
-            std = np.concatenate([grid_std, rest_std])
-        else:
-            mean, std = ctx.query.predict(np.vstack([grid.points, ee[None], conn_pts]))
+        mean, std = ctx.query.predict_with_grid(self._grid_poses, grid.points,
+                                                np.vstack([ee[None], conn_pts]))
         upper = mean + cfg.beta * std
         mu_g, sd_g = mean[:n], std[:n]
         self.last_maps = grid_maps(grid, mu_g, sd_g, cfg.beta, cfg.threshold)

@@ -1,0 +1,209 @@
+"""How a planning decision's cost grows with the data, the objects and a busy machine, on the
+real object-centric model and the real SafePlanner (no GP-cost stub, no simulator).
+
+The scene is the paper's five bottles (``ocgp.experiments.scenes.paper_scene(0)``: their
+positions, radii and the workspace), the model the planning experiment's
+(``PlanConfig().gp``: 10 cm interaction radius, boundary samples, 30 zero samples at the
+start), each object's GP filled with ``n_obs`` synthetic observations in its interaction disc
+(a smooth ridge of tip angle around its base plus 0.57 deg noise). Then a closed loop of
+decisions: decide -> move the end effector to the target -> every object within its radius
+learns the synthetic angle there (``MultiObjectModel.observe``, as the experiment's loop),
+while the bottles rest with MuJoCo's drift of ~1e-11 m per step. The loop starts 8 cm from the
+middle bottle, so that one or two objects learn at each step. ``decide`` is timed alone;
+``observe`` (the GP's bordered update) is timed apart.
+
+Cases: five objects with 300 and 5,000 observations each; 20 objects (four rows of five) with
+1,000 each; the last two on the exact GP and on the bounded GP (``gp.kind = "sparse"``,
+budget 300); the five-object, 300-point case again beside two busy processes (``while 1:
+pass``, started and stopped here), with the planner's one BLAS thread and, for comparison,
+with the default threads. Ratios come from one run.
+
+Run: ``.venv/bin/python benchmarks/planner_scaling.py`` (``--quick``: fewer decisions, no
+5,000-point case).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ocgp.experiments.planning import PlanConfig
+from ocgp.experiments.scenes import paper_scene
+from ocgp.geometry import pose_from_xy_yaw
+from ocgp.models import MultiObjectModel, initial_robot_poses
+from ocgp.planning import HalfPlaneGoal, SafePlanner
+from ocgp.planning import safe as safe_module
+
+EE_Z = 0.12
+BUDGET = 300
+"""Support points of the bounded GP cases (``gp.kind = "sparse"``, ``gp.budget``)."""
+NOISE = math.radians(0.57)
+
+
+def ridge(local_xy: np.ndarray, radius: float) -> np.ndarray:
+    """Synthetic tip angle (rad) at object-frame positions: a ridge just outside the base."""
+    r = np.hypot(local_xy[:, 0], local_xy[:, 1])
+    return 0.1 * np.exp(-0.5 * ((r - radius - 0.012) / 0.008) ** 2)
+
+
+@dataclass
+class Case:
+    n_rows: int
+    n_obs: int
+    budget: int | None = None  # None: the exact GP; else the bounded GP of this budget
+
+
+def scene(n_rows: int) -> tuple[np.ndarray, np.ndarray, tuple[float, float, float, float],
+                                float]:
+    """Object poses ``(N, 7)`` and radii: the paper row, or ``n_rows`` copies of it in x."""
+    paper = paper_scene(0)
+    base = np.array([[s.x, s.y, s.yaw] for s in paper.specs])
+    radii = np.array([s.radius for s in paper.specs])
+    xs = [0.0] if n_rows == 1 else list(np.linspace(-0.15, 0.15, n_rows))
+    rows = [base + np.array([x, 0.0, 0.0]) for x in xs]
+    table = np.vstack(rows)
+    poses = pose_from_xy_yaw(table[:, 0], table[:, 1], 0.0, table[:, 2])
+    return poses, np.tile(radii, len(xs)), paper.workspace, paper.goal_x
+
+
+def build(poses: np.ndarray, radii: np.ndarray, n_obs: int, budget: int | None,
+          rng: np.random.Generator) -> MultiObjectModel:
+    """The experiment's model, each object's GP filled with ``n_obs`` synthetic points."""
+    cfg = PlanConfig()
+    mc = cfg.gp if budget is None else replace(cfg.gp, kind="sparse", budget=budget)
+    model = mc.build_object_centric(radii, EE_Z)
+    model.beta = cfg.safe.beta
+    start = initial_robot_poses(rng, (-0.25, 0.0), mc.init_half_extent, mc.init_samples, EE_Z)
+    model.initialise(start, poses)
+    r_max = mc.interaction_radius or 0.1
+    for i, obj in enumerate(model.models):
+        r = radii[i] + 0.004 + (r_max - radii[i] - 0.004) * np.sqrt(rng.uniform(size=n_obs))
+        a = rng.uniform(-np.pi, np.pi, n_obs)
+        local = np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
+        world = pose_from_xy_yaw(poses[i, 0] + local[:, 0], poses[i, 1] + local[:, 1], EE_Z)
+        angles = ridge(local, radii[i]) + rng.normal(0.0, NOISE, n_obs)
+        obj.observe_many(world, poses[i], angles)
+    return model
+
+
+def tips_at(ee: np.ndarray, poses: np.ndarray, radii: np.ndarray,
+            rng: np.random.Generator) -> np.ndarray:
+    local = ee[None, :] - poses[:, :2]
+    return ridge(local, radii) + rng.normal(0.0, NOISE, len(poses))
+
+
+@contextlib.contextmanager
+def busy(n: int) -> Iterator[None]:
+    """``n`` processes spinning a core each, for the duration of the block."""
+    procs = [subprocess.Popen([sys.executable, "-c", "while 1: pass"]) for _ in range(n)]
+    try:
+        time.sleep(0.5)
+        yield
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait()
+
+
+def run(case: Case, decisions: int, seed: int = 0) -> dict[str, float]:
+    rng = np.random.default_rng(seed)
+    poses, radii, ws, goal_x = scene(case.n_rows)
+    t0 = time.perf_counter()
+    model = build(poses, radii, case.n_obs, case.budget, rng)
+    setup = time.perf_counter() - t0
+    planner = SafePlanner(model, ws, HalfPlaneGoal(normal=(1.0, 0.0), offset=goal_x),
+                          PlanConfig().safe, ee_height=EE_Z)
+    start = np.array([-0.08, 0.0])
+    ee, tips = start.copy(), np.zeros(len(poses))
+    decide_s: list[float] = []
+    observe_s: list[float] = []
+    learnt = 0
+    planner.decide(ee, poses, tips)  # the first decision fills the grid cache
+    cache = model._grids[0]
+    computed0 = cache.n_computed
+    for _ in range(decisions):
+        t = time.perf_counter()
+        d = planner.decide(ee, poses, tips)
+        decide_s.append(time.perf_counter() - t)
+        if d.finished:
+            planner.reset()
+            ee = start.copy()
+            continue
+        before = poses.copy()
+        ee = d.target_xy
+        poses = poses.copy()
+        poses[:, :2] += rng.normal(0.0, 1e-11, (len(poses), 2))  # resting drift
+        tips = tips_at(ee, poses, radii, rng)
+        t = time.perf_counter()
+        added = model.observe(pose_from_xy_yaw(ee[0], ee[1], EE_Z), before, tips)
+        observe_s.append(time.perf_counter() - t)
+        learnt += int(added.sum())
+    return {
+        "median": 1e3 * statistics.median(decide_s),
+        "p90": 1e3 * float(np.percentile(decide_s, 90)),
+        "observe": 1e3 * statistics.median(observe_s) if observe_s else math.nan,
+        "recomputed": (cache.n_computed - computed0) / decisions,
+        "learnt": learnt / decisions,
+        "setup": setup,
+        "n": len(poses),
+    }
+
+
+def show(label: str, r: dict[str, float]) -> None:
+    print(f"{label:<44s} decide median {r['median']:7.2f} ms  p90 {r['p90']:7.2f} ms  "
+          f"observe {r['observe']:6.2f} ms  objects learning/step {r['learnt']:.2f}  "
+          f"recomputed/step {r['recomputed']:.2f}  (setup {r['setup']:.0f} s)", flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--decisions", type=int, default=60)
+    args = parser.parse_args()
+    n = 20 if args.quick else args.decisions
+    print("SafePlanner.decide on the object-centric model (paper scene, default settings)")
+    base = run(Case(1, 300), n)
+    show("5 objects x 300 obs, exact GP", base)
+    results = {}
+    cases = {"5000": (Case(1, 5000), "5 objects x 5000 obs, exact GP"),
+             "5000b": (Case(1, 5000, BUDGET), f"5 objects x 5000 obs, bounded GP ({BUDGET})"),
+             "20": (Case(4, 1000), "20 objects x 1000 obs, exact GP"),
+             "20b": (Case(4, 1000, BUDGET), f"20 objects x 1000 obs, bounded GP ({BUDGET})")}
+    for key, (case, label) in cases.items():
+        if args.quick and key == "5000":
+            continue
+        results[key] = run(case, n)
+        show(label, results[key])
+    with busy(2):
+        loaded = run(Case(1, 300), n)
+        pinned = safe_module.one_blas_thread
+        safe_module.one_blas_thread = contextlib.nullcontext  # type: ignore[assignment]
+        try:
+            unpinned = run(Case(1, 300), n)
+        finally:
+            safe_module.one_blas_thread = pinned
+    show("5 x 300, two busy processes, 1 BLAS thread", loaded)
+    show("5 x 300, two busy processes, default threads", unpinned)
+    print("targets (ratios of medians in this run):")
+    print(f"  5 objects x 300 median {base['median']:.2f} ms (target <= 10 ms)")
+    for key, what, target in (("5000", "5000 / 300 obs per object", 1.5),
+                              ("20", "20 x 1000 / 5 x 300", 3.0)):
+        for suffix, gp in (("", "exact"), ("b", f"bounded {BUDGET}")):
+            if key + suffix in results:
+                ratio = results[key + suffix]["median"] / base["median"]
+                print(f"  {what}, {gp} GP: {ratio:.2f}x (target <= {target:g}x)")
+    print(f"  loaded / quiet (1 BLAS thread): {loaded['median'] / base['median']:.2f}x "
+          f"(target <= 2x); default threads {unpinned['median'] / base['median']:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
