@@ -32,6 +32,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/sim_step.py
 	$(BIN)/python benchmarks/arm_step.py
 	$(BIN)/python benchmarks/planner_decision.py
+	$(BIN)/python benchmarks/planner_scaling.py
 
 demo: $(STAMP)
 	$(BIN)/ocgp demo
