@@ -27,7 +27,7 @@ from typing import Any
 from ocgp.errors import ConfigError, InvalidInputError
 from ocgp.experiments.planning import PlanConfig
 from ocgp.experiments.runfiles import write_config
-from ocgp.experiments.sweep_backends import SweepJob, run_jobs
+from ocgp.experiments.sweep_backends import SweepJob, require_backend, run_jobs
 from ocgp.experiments.sweep_config import SweepConfig, parse_seeds
 from ocgp.experiments.sweep_grid import GridCell, expand_grid
 from ocgp.experiments.sweep_report import summarise, summary_markdown, write_summary
@@ -80,10 +80,12 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
 
     With ``resume``, ``out`` must be an earlier sweep of the same config (the number of jobs,
     the backend and the address may differ): its complete episodes are kept and only the
-    others run. Bad grid values are refused before anything is written.
+    others run. Bad grid values and a backend that cannot run here are refused before
+    anything is written.
     """
     seeds = parse_seeds(cfg.seeds)
     cells = expand_grid(cfg.episode, cfg.grid)
+    require_backend(cfg.backend)
     if resume:
         _check_same_config(cfg, Path(out))
     with RunDir(out, overwrite=overwrite, resume=resume) as rundir:

@@ -34,7 +34,8 @@ from tqdm import tqdm
 from ocgp.errors import InvalidInputError
 from ocgp.experiments.planning import PlanConfig, run_episode
 
-__all__ = ["BACKENDS", "Backend", "SweepJob", "error_row", "run_jobs", "sweep_job"]
+__all__ = ["BACKENDS", "Backend", "SweepJob", "error_row", "require_backend", "run_jobs",
+           "sweep_job"]
 
 Backend = Literal["local", "ray"]
 BACKENDS: tuple[Backend, ...] = ("local", "ray")
@@ -164,6 +165,12 @@ def _run_pool(jobs: list[SweepJob], workers: int, on_row: OnRow) -> None:
 
 
 # ---------------------------------------------------------------------------- Ray
+def require_backend(backend: Backend) -> None:
+    """Fail now, with one line, if ``backend`` cannot run here (Ray not installed)."""
+    if backend == "ray":
+        _import_ray()
+
+
 def _import_ray() -> Any:
     try:
         import ray

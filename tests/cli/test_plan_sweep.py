@@ -1,0 +1,69 @@
+"""``ocgp experiment plan-sweep`` options: --grid, --backend, --address; one-line errors, and
+a resumed sweep that must keep its grid."""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from ocgp.cli import main
+
+TINY = ["experiment", "plan-sweep", "--seeds", "0", "--jobs", "1", "--set",
+        'pairs=["straight"]', "--set", "episode.safe.max_steps=3", "--quiet"]
+
+
+def _one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
+    code = main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    return err[0]
+
+
+@pytest.mark.parametrize(("extra", "fragments"), [
+    (["--grid", "safe.treshold_deg=7,10"], ["safe.treshold_deg", "did you mean"]),
+    (["--grid", "safe.threshold_deg=7,45"], ["--grid", "safe.threshold_deg=45"]),
+    (["--grid", "scene=paper,moon"], ["--grid", "scene", "moon"]),
+    (["--grid", "seed=1,2"], ["'seed'", "--seeds"]),
+    (["--grid", "safe.beta"], ["key=v1,v2"]),
+    (["--address", "127.0.0.1:1"], ["address", "--backend ray"]),
+])
+def test_bad_sweep_options_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                        extra: list[str], fragments: list[str]) -> None:
+    out = tmp_path / "x"
+    message = _one_line_error(capsys, [*TINY, *extra, "--out", str(out)])
+    for fragment in fragments:
+        assert fragment in message, message
+    assert not out.exists()  # refused before anything was written
+
+
+def test_ray_missing_is_one_line_naming_the_extra(tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str],
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
+    out = tmp_path / "x"
+    message = _one_line_error(capsys, [*TINY, "--backend", "ray", "--out", str(out)])
+    assert "pip install 'ocgp[ray]'" in message
+    assert not out.exists()
+
+
+def test_grid_columns_and_a_resume_that_must_keep_the_grid(tmp_path: Path,
+                                                           capsys: pytest.CaptureFixture[str]
+                                                           ) -> None:
+    out = tmp_path / "sweep"
+    assert main([*TINY, "--grid", "safe.beta=2,3", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "| straight | 2 | 0/1 | 0-79% |" in printed and "| straight | 3 | 0/1 |" in printed
+    with open(out / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["safe.beta"], r["pair"], r["seed"]) for r in rows] == [
+        ("2.0", "straight", "0"), ("3.0", "straight", "0")]
+    message = _one_line_error(capsys, ["experiment", "plan-sweep", "--resume", "--out",
+                                       str(out), "--grid", "safe.beta=2", "--quiet"])
+    assert "grid" in message and "safe.beta=2,3" in message
+    # the same grid (from its config.toml) resumes with nothing left to run
+    assert main(["experiment", "plan-sweep", "--resume", "--out", str(out), "--quiet"]) == 0
+    assert json.loads((out / "metrics.json").read_text())["resumed_episodes"] == 2
