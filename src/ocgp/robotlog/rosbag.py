@@ -109,9 +109,52 @@ def _numbers(msg: Any, msgtype: str, names: Sequence[str] | None) -> np.ndarray:
     return np.asarray(msg.data, dtype=np.float64).reshape(-1)
 
 
-def _read(path: Path, topics: Sequence[str], stamps: str) -> dict[str, tuple[str, list[Any]]]:
-    """Per topic its message type and ``(stamp_s, message)`` list, from one pass over the
-    bag; an error naming a missing topic with the topics the bag has."""
+class _Topic:
+    """What one topic gives as the bag is read: its message type checked against ``kind``
+    (``pose`` or ``angle``), and per message the stamp and the numbers (a pose, or
+    ``width`` angle values), kept as floats rather than messages so that a long bag stays
+    small in memory."""
+
+    def __init__(self, topic: str, msgtype: str, kind: str, width: int,
+                 names: Sequence[str] | None) -> None:
+        allowed = POSE_TYPES if kind == "pose" else ANGLE_TYPES
+        if msgtype not in allowed:
+            raise InvalidInputError(
+                f"topic {topic} is {msgtype}; {'a pose' if kind == 'pose' else 'an angle'} "
+                f"topic must be one of {', '.join(t.replace('/msg/', '/') for t in allowed)}")
+        self.topic, self.msgtype, self.kind, self.width = topic, msgtype, kind, width
+        self.names = names
+        self.stamps: list[float] = []
+        self.rows: list[Any] = []
+        self.frame = ""
+
+    def add(self, stamp: float, msg: Any) -> None:
+        if self.kind == "pose":
+            pose, frame = _pose(msg, self.msgtype)
+            self.frame = self.frame or frame
+            self.rows.append(pose)
+        else:
+            values = _numbers(msg, self.msgtype, self.names)
+            if values.size != self.width:
+                what = "one per object" if self.names is not None else "one"
+                raise InvalidInputError(
+                    f"topic {self.topic}: message {len(self.rows) + 1} holds {values.size} "
+                    f"value(s); expected {what}" + (f" ({self.width})" if self.width > 1 else ""))
+            self.rows.append(values)
+        self.stamps.append(stamp)
+
+    def stream(self) -> Stream:
+        kind = "pose" if self.kind == "pose" else "scalar"
+        values = np.array(self.rows, dtype=np.float64).reshape(-1, 7 if kind == "pose"
+                                                                 else self.width)
+        return Stream.of(self.topic, kind, self.stamps, values)
+
+
+def _read(path: Path, wanted: dict[str, tuple[str, int, Sequence[str] | None]],
+          stamps: str) -> dict[str, _Topic]:
+    """One pass over the bag: per topic of ``wanted`` (topic -> kind, width, names) its
+    :class:`_Topic`; an error naming a missing topic with the topics the bag has, or a
+    message type that does not fit, before any message is read."""
     try:
         from rosbags.highlevel import AnyReader
         from rosbags.typesys import Stores, get_typestore
@@ -119,21 +162,21 @@ def _read(path: Path, topics: Sequence[str], stamps: str) -> dict[str, tuple[str
         raise InvalidInputError(_INSTALL) from None
     if not path.exists():
         raise InvalidInputError(f"bag {path} does not exist")
-    # Bags without embedded message definitions (ROS 2 SQLite) are read with Humble's.
     try:
+        # Bags without embedded message definitions (ROS 2 SQLite) are read with Humble's.
         reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
         with reader:
             have = {c.topic: c.msgtype for c in reader.connections}
-            missing = [t for t in topics if t not in have]
+            missing = [t for t in wanted if t not in have]
             if missing:
                 listed = ", ".join(f"{t} ({m})" for t, m in sorted(have.items())) or "none"
                 raise InvalidInputError(f"bag {path} has no topic {missing[0]}; its topics: "
                                         f"{listed}")
-            out: dict[str, tuple[str, list[Any]]] = {t: (have[t], []) for t in topics}
-            wanted = [c for c in reader.connections if c.topic in out]
-            for conn, bag_ns, raw in reader.messages(connections=wanted):
+            out = {t: _Topic(t, have[t], *spec) for t, spec in wanted.items()}
+            connections = [c for c in reader.connections if c.topic in out]
+            for conn, bag_ns, raw in reader.messages(connections=connections):
                 msg = reader.deserialize(raw, conn.msgtype)
-                out[conn.topic][1].append((_stamp(msg, bag_ns, stamps), msg))
+                out[conn.topic].add(_stamp(msg, bag_ns, stamps), msg)
     except InvalidInputError:
         raise
     except Exception as exc:  # rosbags' reader errors: damaged or unknown files
@@ -149,7 +192,7 @@ def read_bag(path: str | Path, *, ee_topic: str, object_topics: Sequence[str],
     """The robot log of a bag (module docstring: types, clock, interpolation).
 
     Args:
-        path: a ``.bag`` file or a ROS 2 bag directory.
+        path: a ``.bag`` file, a ROS 2 bag directory or an ``.mcap`` file.
         ee_topic: the end effector's pose topic.
         object_topics: one pose topic per object.
         angle_topic / angle_topics: one topic of all tip angles, or one per object.
@@ -178,36 +221,15 @@ def read_bag(path: str | Path, *, ee_topic: str, object_topics: Sequence[str],
     if len(set(topics)) != len(topics):
         dup = next(t for t in topics if topics.count(t) > 1)
         raise InvalidInputError(f"topic {dup} is given twice")
-    data = _read(path, topics, stamps)
+    wanted: dict[str, tuple[str, int, Sequence[str] | None]] = {
+        t: ("pose", 7, None) for t in [ee_topic, *objects]}
+    for t in angle_list:
+        wanted[t] = ("angle", n, names) if angle_topic is not None else ("angle", 1, None)
+    data = _read(path, wanted, stamps)
     warn: list[str] = []
-    frames: dict[str, str] = {}
-    pose_streams = []
-    for topic in [ee_topic, *objects]:
-        msgtype, msgs = data[topic]
-        if msgtype not in POSE_TYPES:
-            raise InvalidInputError(f"topic {topic} is {msgtype}; a pose topic must be one of "
-                                    f"{', '.join(t.replace('/msg/', '/') for t in POSE_TYPES)}")
-        poses = [_pose(m, msgtype) for _, m in msgs]
-        frames[topic] = next((f for _, f in poses if f), "")
-        pose_streams.append(Stream.of(topic, "pose", [s for s, _ in msgs],
-                                      np.array([p for p, _ in poses]).reshape(-1, 7)))
-    angle_streams = []
-    width = n if angle_topic is not None else 1
-    for topic in angle_list:
-        msgtype, msgs = data[topic]
-        if msgtype not in ANGLE_TYPES:
-            raise InvalidInputError(f"topic {topic} is {msgtype}; an angle topic must be one of "
-                                    f"{', '.join(t.replace('/msg/', '/') for t in ANGLE_TYPES)}")
-        rows = []
-        for k, (_, m) in enumerate(msgs):
-            values = _numbers(m, msgtype, names if width == n else None)
-            if values.size != width:
-                what = f"one per object ({n})" if width == n and n > 1 else "one"
-                raise InvalidInputError(f"topic {topic}: message {k + 1} holds {values.size} "
-                                        f"value(s); expected {what}")
-            rows.append(values)
-        angle_streams.append(Stream.of(topic, "scalar", [s for s, _ in msgs],
-                                       np.array(rows).reshape(-1, width)))
+    frames = {t: data[t].frame for t in [ee_topic, *objects]}
+    pose_streams = [data[t].stream() for t in [ee_topic, *objects]]
+    angle_streams = [data[t].stream() for t in angle_list]
     used = {f for f in frames.values() if f}
     if len(used) > 1:
         warn.append("the pose topics are in different frames ("
