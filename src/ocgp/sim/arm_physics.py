@@ -6,11 +6,11 @@ quasi-static move keep their meaning, with the rod's tip in the sphere's place:
 
 * ``ee_xy`` / ``ee_pose`` are the tool tip's, from forward kinematics of the physics state;
 * a move ``p0 -> p1`` solves :class:`~ocgp.sim.arm_ik.ArmIK` on the arm's kinematic copy at
-  waypoints every :data:`WAYPOINT_SPACING` (1 cm) along the straight tip path (each from the
+  waypoints every :data:`WAYPOINT_SPACING` (2 cm) along the straight tip path (each from the
   previous solution, the first from the joint targets in force), then runs the physics with
   joint targets interpolated between the waypoints' solutions along the controller's smooth
-  start-stop profile, one target per substep, leading by the servo lag (as the floating
-  controller does);
+  start-stop profile (speeds capped at :data:`ARM_MAX_SPEED`), one target per substep, leading
+  by the servo lag (as the floating controller does);
 * the commanded tip target lives in the mocap body ``ee_target`` (part of the integration state,
   so snapshots restore it); :attr:`last_ik` is the IK result for the end of the last move.
 
@@ -32,13 +32,20 @@ from ocgp.sim.panda import ARM_JOINTS, ARM_PREFIX, HOME_Q, SERVO_KP, SERVO_KV, m
 from ocgp.sim.physics import _ARM_OWNER, _EE_OWNER, StepResult, TabletopPhysics
 from ocgp.sim.scene import SceneConfig
 
-__all__ = ["WAYPOINT_SPACING", "ArmPhysics"]
+__all__ = ["ARM_MAX_SPEED", "WAYPOINT_SPACING", "ArmPhysics"]
 
 F64 = NDArray[np.float64]
 
-WAYPOINT_SPACING = 0.01
-"""Distance (m) between IK waypoints along a move; between them the joint targets are linear in
-the path parameter (over 1 cm the tip then leaves the straight line by micrometres)."""
+WAYPOINT_SPACING = 0.02
+"""Distance (m) between IK waypoints along a move (one per move of up to ``max_step``); between
+them the joint targets are linear in the path parameter, and over 2 cm the tip then leaves the
+straight line by about a tenth of a millimetre (the chord error of joint-space interpolation)."""
+
+
+ARM_MAX_SPEED = 0.15
+"""Fastest average tip speed (m/s) of a move: the floating robot's free moves run at 0.5 m/s, whose
+start-stop profile peaks at 75 m/s^2 over 2 cm, far beyond what the arm's torque limits allow
+(the real Panda's Cartesian acceleration limit is 13 m/s^2); at 0.15 m/s it peaks at 7 m/s^2."""
 
 
 class ArmPhysics(TabletopPhysics):
@@ -163,6 +170,7 @@ class ArmPhysics(TabletopPhysics):
         dist = float(np.hypot(delta[0], delta[1]))
         if dist < 1e-9 or budget <= 0:
             return 0
+        speed = min(speed, ARM_MAX_SPEED)
         n = min(budget, max(1, math.ceil(dist / (speed * m.opt.timestep))))
         k = max(1, math.ceil(dist / WAYPOINT_SPACING))
         qs = np.empty((k + 1, 7))

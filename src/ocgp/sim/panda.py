@@ -14,9 +14,9 @@ Changes made to the model here, all through the ``MjSpec`` API:
   sphere at the same height does;
 * gravity compensation on every link (``gravcomp``): the joint position servos then hold the
   pose without sag, as the real arm's torque controller does;
-* the servos get a damping gain ``kv``, the joints less passive damping (quicker settling,
-  closer tracking; :data:`JOINT_DAMPING`) and rotor inertia (:data:`ARMATURE`); the real arm's
-  torque limits stay;
+* stiffer servos with a damping gain (:data:`SERVO_KP`, :data:`SERVO_KV`), less passive joint
+  damping (quicker settling, closer tracking; :data:`JOINT_DAMPING`) and rotor inertia
+  (:data:`ARMATURE`); the real arm's torque limits stay;
 * collision bits: the arm's collision meshes (and the rod) collide with the bottles
   (``contype`` 2, ``conaffinity`` 1) but not with each other, nor with the table (excluded
   body pairs; the IK keeps the links above it, see :mod:`ocgp.sim.arm_ik`).
@@ -76,18 +76,20 @@ HOME_Q = np.array([0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.0])
 """A joint configuration (rad) with the rod pointing down above the workspace's start edge; the
 IK starts from it at reset."""
 
-SERVO_KP = (870.0, 870.0, 870.0, 870.0, 120.0, 120.0, 120.0)
-"""Joint servo stiffness (N m/rad), as the kitchen model's actuators."""
+SERVO_KP = (2000.0, 2000.0, 2000.0, 2000.0, 300.0, 300.0, 300.0)
+"""Joint servo stiffness (N m/rad); the kitchen model's 870 / 120 let a pushing load move the tip
+by up to 2.7 mm, these by about 1 mm (``benchmarks/arm_step.py``). Torque limits stay the real
+arm's 87 / 12 N m."""
 
-SERVO_KV = (40.0, 40.0, 40.0, 40.0, 4.0, 4.0, 4.0)
+SERVO_KV = (80.0, 80.0, 80.0, 80.0, 10.0, 10.0, 10.0)
 """Joint servo damping (N m s/rad), on top of the joints' own damping (:data:`JOINT_DAMPING`)."""
 
-JOINT_DAMPING = (30.0, 30.0, 30.0, 30.0, 3.0, 3.0, 3.0)
+JOINT_DAMPING = (10.0, 10.0, 10.0, 10.0, 1.0, 1.0, 1.0)
 """Passive joint damping (N m s/rad). The kitchen model's 100 and 10 make the servos so sluggish
-that a 2 cm step needs about 100 substeps to come to rest; with these and :data:`SERVO_KV` it
-settles in about two thirds of that. Much less (5 and 0.5 with twice the servo damping) let the
-arm fall into a shaking limit cycle with saturated torques after a fast reversal (measured with
-``benchmarks/arm_step.py``)."""
+that a 2 cm step needs about 100 substeps to come to rest; with these and :data:`SERVO_KV` about
+60. (Less damping with the kitchen stiffness let the arm fall into a shaking limit cycle with
+saturated torques after fast reversals; :data:`ocgp.sim.arm_physics.ARM_MAX_SPEED` and
+:data:`ARMATURE` keep it clear of that.)"""
 
 ARMATURE = 0.1
 """Reflected rotor inertia (kg m^2) of every arm joint, as MuJoCo Menagerie's Panda has. Without
