@@ -73,7 +73,7 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
         formatter_class=fmt,
         description=textwrap.dedent("""\
             Read the end-effector pose, one pose per object and the tip angles from a bag
-            (ROS 1 .bag file, or a ROS 2 bag directory with SQLite or MCAP storage; needs
+            (ROS 1 .bag file, ROS 2 bag directory with SQLite or MCAP storage, .mcap; needs
             pip install 'ocgp[ros]'), bring them onto one clock and write a robot log
             (docs/robot_logs.md) that ocgp fit reads.
 
@@ -94,7 +94,8 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
               ocgp import-bag rosbag2_run --ee-topic /tf_ee --object-topics /b1,/b2 \\
                   --angle-topics /b1_tip,/b2_tip --rate 20 --length-unit mm --out ep.npz"""))
     p.add_argument("bag", type=Path, metavar="BAG",
-                   help="a ROS 1 .bag file or a ROS 2 bag directory (SQLite or MCAP)")
+                   help="a ROS 1 .bag file, a ROS 2 bag directory (SQLite or MCAP) or an .mcap "
+                        "file")
     p.add_argument("--ee-topic", required=True, metavar="TOPIC",
                    help="the end effector's pose topic (required)")
     p.add_argument("--object-topics", type=_topics, required=True, metavar="T1[,T2...]",
