@@ -110,3 +110,8 @@ def test_the_help_examples_run_as_written(episode, tmp_path, monkeypatch, capsys
         code, out, err = run(argv, capsys)
         assert code == 0, (argv, err)
     assert read_log(tmp_path / "episode.csv").n_rows == read_log(tmp_path / "true.npz").n_rows
+
+
+def test_report_of_a_run_refuses_the_log_options(episode, capsys):
+    code, _, err = run(["report", episode / "runs" / "ep", "--object-offset", "0,0,-0.1"], capsys)
+    assert code == 2 and "--object-offset applies to a model file" in err

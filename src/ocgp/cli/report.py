@@ -48,7 +48,10 @@ def _report_of_run(args: argparse.Namespace) -> int:
     from ocgp.experiments.run_report import report_run
 
     given = [flag for flag, value in (("--log", args.log), ("--objects", args.objects),
-                                      ("--out", args.out), ("--bounds", args.bounds))
+                                      ("--out", args.out), ("--bounds", args.bounds),
+                                      ("--angle-unit", args.angle_unit),
+                                      ("--length-unit", args.length_unit),
+                                      ("--object-offset", args.object_offset))
              if value is not None]
     if given:
         raise InvalidInputError(f"{given[0]} applies to a model file; {args.model} is a run "
