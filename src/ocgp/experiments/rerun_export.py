@@ -1,0 +1,109 @@
+"""``episode.rrd``: a planning run directory as a rerun recording.
+
+:func:`write_episode_rrd` reads only what the run left on disk: ``data.npz`` (``ee``,
+``poses``, ``tips_true``, ``tips_obs``, ``mode``, ``radii``; ``arm_link_poses`` when the run
+drove an arm), ``config.toml`` (scene, seed, threshold) and, when present, ``maps.npz``
+(``X``, ``Y``, ``mean``, ``std``: the final worst-case maps). It rebuilds the episode's trace
+as the figures do, draws the scene again from its family and seed for the bottles' heights,
+and writes the recording with :func:`ocgp.viz.rerun_log.log_episode`. Runs that stored no
+maps get a recording without them. It is self-contained, so ``ocgp experiment plan
+--rerun`` (after the figures) and ``ocgp view RUN`` (afterwards, on any finished or
+interrupted episode) write the same file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ocgp.errors import ConfigError, InvalidInputError
+
+__all__ = ["RECORDING", "write_episode_rrd"]
+
+RECORDING = "episode.rrd"
+"""The recording's file name in the run directory (a contract: ``ocgp view`` opens it)."""
+
+_NEEDED = ("ee", "poses", "tips_true", "mode")
+
+
+def _plan_config(run: Path) -> Any:
+    from ocgp.experiments.planning import PlanConfig
+    from ocgp.io.config import load_config
+
+    if not (run / "config.toml").is_file():
+        raise InvalidInputError(f"{run} has no config.toml; a recording is made of a "
+                                "planning run directory (ocgp experiment plan --out DIR)")
+    try:
+        return load_config(PlanConfig, run / "config.toml")
+    except ConfigError as exc:
+        raise InvalidInputError(f"{run} is not a planning run ({exc}); ocgp view shows "
+                                "planning episodes") from None
+
+
+def _episode_data(run: Path) -> dict[str, np.ndarray]:
+    """``data.npz``, or the steps an interrupted run streamed to ``steps.jsonl``."""
+    if (run / "data.npz").is_file():
+        from ocgp.io.npz import read_npz
+
+        data = read_npz(run / "data.npz", "the data of an ocgp run", "run the episode again")
+    elif (run / "steps.jsonl").is_file():
+        from ocgp.io.steplog import read_steps
+
+        data = read_steps(run / "steps.jsonl")
+    else:
+        raise InvalidInputError(f"{run} holds neither data.npz nor steps.jsonl: the episode "
+                                "recorded no steps")
+    missing = [k for k in _NEEDED if k not in data]
+    if missing:
+        raise InvalidInputError(f"{run}: the episode's data has no {missing[0]!r} (keys: "
+                                f"{sorted(data)})")
+    return data
+
+
+def _maps(run: Path) -> tuple[np.ndarray, ...] | None:
+    if not (run / "maps.npz").is_file():
+        return None
+    from ocgp.io.npz import read_npz
+
+    stored = read_npz(run / "maps.npz", "the worst-case maps of an ocgp run",
+                      "run the episode again")
+    keys = ("X", "Y", "mean", "std")
+    if any(k not in stored for k in keys):
+        raise InvalidInputError(f"{run / 'maps.npz'} has keys {sorted(stored)}; expected "
+                                f"{list(keys)}")
+    return tuple(stored[k] for k in keys)
+
+
+def write_episode_rrd(run_dir: str | Path) -> Path:
+    """Write ``RUN/episode.rrd`` from the planning run directory ``run_dir`` and return its
+    path (an existing recording is replaced).
+
+    Raises :class:`InvalidInputError` (one line naming the file) for a directory that is no
+    planning run or holds no steps, and :class:`ocgp.errors.OcgpError` naming ``pip install
+    'ocgp[rerun]'`` when rerun is not installed.
+    """
+    from ocgp.experiments.planning import episode_trace
+    from ocgp.experiments.scenes import make_scene
+    from ocgp.geometry import Workspace
+    from ocgp.sim import SceneConfig
+    from ocgp.viz.rerun_log import SceneSolids, import_rerun, log_episode
+
+    run = Path(run_dir)
+    if not run.is_dir():
+        raise InvalidInputError(f"run directory {str(run)!r} does not exist")
+    import_rerun()  # before any work: say at once that it is missing
+    cfg = _plan_config(run)
+    data = _episode_data(run)
+    scene = make_scene(cfg.scene, cfg.seed)
+    trace = episode_trace(scene, data, cfg.safe.threshold_deg)
+    defaults = SceneConfig(workspace=Workspace(*scene.workspace))
+    table = defaults.table
+    solids = SceneSolids(heights=np.array([s.height for s in scene.specs]),
+                         ee_height=float(defaults.ee_height),
+                         ee_radius=float(defaults.ee_radius),
+                         table=(table.x_min, table.x_max, table.y_min, table.y_max))
+    return log_episode(trace, run / RECORDING, solids, tips_obs=data.get("tips_obs"),
+                       maps=_maps(run), arm_links=data.get("arm_link_poses"),
+                       name=f"{run.name} ({scene.name}, {cfg.planner})")

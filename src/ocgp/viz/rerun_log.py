@@ -1,0 +1,248 @@
+"""An episode as a rerun recording (``episode.rrd``), from plain arrays.
+
+The recording holds, on the timeline ``step`` (row ``t`` of the episode is step ``t``):
+
+* ``world``: the scene in 3-D, z up, the table top at z = 0: ``world/table`` (a box),
+  ``world/workspace`` (its outline), ``world/goal`` (a flat green box), ``world/bottles``
+  (one cylinder per bottle at its pose, coloured by its true tip angle with the top views'
+  colour scale, labelled with its index), ``world/ee`` (the end effector),
+  ``world/ee_path`` (its path so far) and, when the run recorded an arm,
+  ``world/arm/links`` and ``world/arm/chain`` (link origins and the chain through them);
+* ``tips``: ``tips/true/<i>`` per bottle and ``tips/threshold``, in degrees, and
+  ``tips/observed/<i>`` when the noisy observations are given;
+* ``planner/mode``: a text entry at each change of the planner's mode;
+* ``maps/mean`` and ``maps/std``: the final worst-case maps as images, when given.
+
+A default layout (3-D view, tip-angle plot, maps, mode log) is saved with the recording, so
+``rerun episode.rrd`` opens on it. rerun is an optional dependency (``pip install
+'ocgp[rerun]'``), imported only when a recording is written.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.colors import Normalize
+
+from ocgp.errors import InvalidInputError, OcgpError
+from ocgp.viz.common import GOAL_COLOR, MEAN_CMAP, STD_CMAP, TIP_CMAP, Bounds
+from ocgp.viz.episode import EpisodeTrace
+
+__all__ = ["RERUN_MISSING", "SceneSolids", "import_rerun", "log_episode", "tip_colors"]
+
+RERUN_MISSING = "rerun is not installed; install it with: pip install 'ocgp[rerun]'"
+TABLE_RGB = (204, 178, 140)
+EE_RGB = (230, 40, 40)
+ARM_RGB = (90, 90, 110)
+
+
+@dataclass(frozen=True)
+class SceneSolids:
+    """What the 3-D scene needs beyond an :class:`EpisodeTrace`.
+
+    Attributes:
+        heights: ``(N,)`` bottle heights (m); a bottle's pose is its base frame, so its
+            cylinder's centre is ``height / 2`` up its own axis.
+        ee_height: the end effector's fixed height above the table top (m).
+        ee_radius: the end effector's radius (m).
+        table: the table top ``(x_min, x_max, y_min, y_max)`` (m); default: the workspace
+            with a 0.1 m margin.
+    """
+
+    heights: np.ndarray
+    ee_height: float = 0.12
+    ee_radius: float = 0.012
+    table: Bounds | None = None
+
+
+def import_rerun() -> Any:
+    """The ``rerun`` module, or an :class:`OcgpError` saying how to install it."""
+    try:
+        import rerun
+    except ImportError:
+        raise OcgpError(RERUN_MISSING) from None
+    return rerun
+
+
+def tip_colors(tips: np.ndarray, threshold_deg: float) -> np.ndarray:
+    """``(..., 3)`` uint8 colours of tip angles ``tips`` (rad) on the top views' scale: green
+    upright to red at ``threshold_deg`` (:data:`ocgp.viz.common.TIP_CMAP`)."""
+    norm = Normalize(0.0, max(float(threshold_deg), 1e-9))
+    rgba = colormaps[TIP_CMAP](norm(np.degrees(np.asarray(tips, dtype=np.float64))))
+    return np.asarray(np.round(255 * rgba[..., :3]), dtype=np.uint8)
+
+
+def _rotate_z(quat_xyzw: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """``(N, 3)``: each body's own z axis (quaternions ``(N, 4)`` scalar-last) times
+    ``length (N,)``."""
+    x, y, z, w = (quat_xyzw[:, k] for k in range(4))
+    norm = np.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    axis = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=1)
+    return axis * length[:, None]
+
+
+def _check(trace: EpisodeTrace, solids: SceneSolids, tips_obs: Any,
+           arm_links: Any) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    n = len(trace.radii)
+    heights = np.asarray(solids.heights, dtype=np.float64).ravel()
+    if heights.shape != (n,) or not np.all(np.isfinite(heights)) or np.any(heights <= 0):
+        raise InvalidInputError(f"heights has shape {heights.shape}; expected ({n},) "
+                                "positive bottle heights in m")
+    obs = None
+    if tips_obs is not None:
+        obs = np.asarray(tips_obs, dtype=np.float64)
+        if obs.shape != trace.tips_true.shape:
+            raise InvalidInputError(f"tips_obs has shape {obs.shape}; expected "
+                                    f"{trace.tips_true.shape} like tips_true")
+    arm = None
+    if arm_links is not None:
+        arm = np.asarray(arm_links, dtype=np.float64)
+        if arm.ndim != 3 or arm.shape[0] != len(trace.ee) or arm.shape[2] not in (3, 7):
+            raise InvalidInputError(f"arm_link_poses has shape {arm.shape}; expected "
+                                    f"({len(trace.ee)}, L, 7) link poses or (.., L, 3) "
+                                    "link positions")
+    return heights, obs, arm
+
+
+def _log_static_scene(rec: Any, rr: Any, trace: EpisodeTrace, solids: SceneSolids) -> None:
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    x0, x1, y0, y1 = solids.table or (trace.workspace[0] - 0.1, trace.workspace[1] + 0.1,
+                                      trace.workspace[2] - 0.1, trace.workspace[3] + 0.1)
+    rec.log("world/table", rr.Boxes3D(centers=[[(x0 + x1) / 2, (y0 + y1) / 2, -0.02]],
+                                      half_sizes=[[(x1 - x0) / 2, (y1 - y0) / 2, 0.02]],
+                                      colors=[TABLE_RGB], fill_mode="solid"), static=True)
+    w0, w1, v0, v1 = trace.workspace
+    rec.log("world/workspace", rr.LineStrips3D(
+        [[[w0, v0, 1e-3], [w1, v0, 1e-3], [w1, v1, 1e-3], [w0, v1, 1e-3], [w0, v0, 1e-3]]],
+        colors=[(80, 80, 80)], radii=[0.002]), static=True)
+    g0, g1, h0, h1 = trace.goal
+    from matplotlib.colors import to_rgb
+
+    green = tuple(int(255 * c) for c in to_rgb(GOAL_COLOR))
+    rec.log("world/goal", rr.Boxes3D(centers=[[(g0 + g1) / 2, (h0 + h1) / 2, 1e-3]],
+                                     half_sizes=[[(g1 - g0) / 2, (h1 - h0) / 2, 1e-3]],
+                                     colors=[(*green, 110)], fill_mode="solid",
+                                     labels=["goal"]), static=True)
+
+
+def _log_tips(rec: Any, rr: Any, trace: EpisodeTrace, obs: np.ndarray | None) -> None:
+    """Tip angles (deg) per bottle and the threshold, column-wise on ``step``."""
+    steps = rr.TimeColumn("step", sequence=np.arange(len(trace.ee)))
+    palette = colormaps["tab10"]
+    for i, name in enumerate(trace.kinds):
+        rgb = [int(255 * c) for c in palette(i % 10)[:3]]
+        for kind, values in (("true", trace.tips_true), ("observed", obs)):
+            if values is None:
+                continue
+            path = f"tips/{kind}/{i}"
+            rec.log(path, rr.SeriesLines(colors=[rgb], names=[f"{i}: {name} ({kind})"],
+                                         widths=[2.0 if kind == "true" else 1.0]),
+                    static=True)
+            rec.send_columns(path, indexes=[steps],
+                             columns=rr.Scalars.columns(scalars=np.degrees(values[:, i])))
+    rec.log("tips/threshold", rr.SeriesLines(colors=[(220, 30, 30)], names=["threshold"],
+                                             widths=[1.5]), static=True)
+    rec.send_columns("tips/threshold", indexes=[steps], columns=rr.Scalars.columns(
+        scalars=np.full(len(trace.ee), float(trace.threshold_deg))))
+
+
+def _map_image(values: np.ndarray, cmap: str) -> np.ndarray:
+    """A map (rad, ``(H, W)`` with row 0 at the lowest y) as an RGB image, y up."""
+    deg = np.degrees(np.asarray(values, dtype=np.float64))
+    finite = deg[np.isfinite(deg)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    rgba = colormaps[cmap](Normalize(lo, max(hi, lo + 1e-9))(deg))
+    rgba[~np.isfinite(deg)] = (1.0, 1.0, 1.0, 1.0)
+    return np.asarray(np.round(255 * rgba[::-1, :, :3]), dtype=np.uint8)
+
+
+def _blueprint(rr: Any, has_maps: bool) -> Any:
+    import rerun.blueprint as rrb
+
+    side: list[Any] = [rrb.TimeSeriesView(origin="tips", name="tip angles [deg]")]
+    if has_maps:
+        side.append(rrb.Horizontal(rrb.Spatial2DView(origin="maps/mean", name="mean [deg]"),
+                                   rrb.Spatial2DView(origin="maps/std", name="std [deg]")))
+    side.append(rrb.TextLogView(origin="planner", name="planner mode"))
+    return rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(origin="world", name="scene"),
+                                        rrb.Vertical(*side), column_shares=[3, 2]),
+                         collapse_panels=True)
+
+
+def _log_all(rec: Any, rr: Any, trace: EpisodeTrace, solids: SceneSolids,
+             heights: np.ndarray, obs: np.ndarray | None, arm: np.ndarray | None,
+             maps: Sequence[np.ndarray] | None, name: str) -> None:
+    """Everything of the recording but its file: scene, series, maps, then step by step."""
+    rec.send_recording_name(name)
+    _log_static_scene(rec, rr, trace, solids)
+    _log_tips(rec, rr, trace, obs)
+    if maps is not None:
+        X, Y, mean, std = (np.asarray(m, dtype=np.float64) for m in maps)
+        if not (X.shape == Y.shape == mean.shape == std.shape) or X.ndim != 2:
+            raise InvalidInputError(f"maps have shapes {[a.shape for a in (X, Y, mean, std)]};"
+                                    " expected four equal (H, W) arrays")
+        rec.log("maps/mean", rr.Image(_map_image(mean, MEAN_CMAP)), static=True)
+        rec.log("maps/std", rr.Image(_map_image(std, STD_CMAP)), static=True)
+    colors = tip_colors(trace.tips_true, trace.threshold_deg)
+    labels = [str(i) for i in range(len(trace.radii))]
+    z = solids.ee_height
+    last_mode = None
+    for t in range(len(trace.ee)):
+        rec.set_time("step", sequence=t)
+        pose = np.asarray(trace.poses[t], dtype=np.float64)
+        centres = pose[:, :3] + _rotate_z(pose[:, 3:7], heights / 2)
+        rec.log("world/bottles", rr.Cylinders3D(
+            lengths=heights, radii=trace.radii, centers=centres, quaternions=pose[:, 3:7],
+            colors=colors[t], labels=labels, show_labels=True, fill_mode="solid"))
+        ee = [float(trace.ee[t, 0]), float(trace.ee[t, 1]), z]
+        rec.log("world/ee", rr.Points3D([ee], radii=[solids.ee_radius], colors=[EE_RGB]))
+        rec.log("world/ee_path", rr.LineStrips3D(
+            [np.column_stack([trace.ee[: t + 1], np.full(t + 1, z)])],
+            colors=[(31, 119, 180)], radii=[0.003]))
+        if arm is not None:
+            links = arm[t, :, :3]
+            rec.log("world/arm/links", rr.Points3D(links, radii=[0.015], colors=[ARM_RGB]))
+            rec.log("world/arm/chain", rr.LineStrips3D([links], radii=[0.01],
+                                                       colors=[ARM_RGB]))
+        mode = str(trace.mode[t])
+        if mode != last_mode:
+            rec.log("planner/mode", rr.TextLog(f"step {t}: {mode}"))
+            last_mode = mode
+
+
+def log_episode(trace: EpisodeTrace, path: str | Path, solids: SceneSolids, *,
+                tips_obs: Any = None, maps: Sequence[np.ndarray] | None = None,
+                arm_links: Any = None, name: str = "ocgp episode") -> Path:
+    """Write the episode ``trace`` as the rerun recording ``path`` (``.rrd``) and return it.
+
+    Args:
+        trace: the episode's records.
+        solids: bottle heights and end-effector size (:class:`SceneSolids`).
+        tips_obs: ``(T+1, N)`` observed (noisy) tip angles (rad), optional.
+        maps: ``(X, Y, mean, std)`` final worst-case maps (rad, ``(H, W)`` each), optional.
+        arm_links: ``(T+1, L, 7)`` poses (or ``(T+1, L, 3)`` positions) of the arm's links,
+            optional.
+        name: the recording's name in the viewer.
+    """
+    target = Path(path)
+    if target.suffix != ".rrd":
+        raise InvalidInputError(f"recording path {str(path)!r} must end in .rrd")
+    heights, obs, arm = _check(trace, solids, tips_obs, arm_links)
+    rr = import_rerun()
+    rec = rr.RecordingStream("ocgp", recording_id=f"{name}:{target.resolve()}")
+    partial = target.with_name(f".{target.name}.partial")  # renamed when complete
+    try:
+        rec.save(partial, default_blueprint=_blueprint(rr, maps is not None))
+        _log_all(rec, rr, trace, solids, heights, obs, arm, maps, name)
+        rec.flush()
+        rec.disconnect()
+        partial.replace(target)
+    finally:
+        partial.unlink(missing_ok=True)
+    return target
