@@ -35,6 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     from ocgp.cli import data as _data
     from ocgp.cli import demo as _demo
     from ocgp.cli import experiments as _experiments
+    from ocgp.cli import view as _view
 
     parser = OneLineParser(
         prog="ocgp",
@@ -57,6 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
     _experiments.register(sub)
     _data.register(sub, Formatter)
     _bench.register(sub)
+    _view.add_parser(sub, Formatter)
 
     return parser
 
