@@ -18,7 +18,7 @@ import contextlib
 import math
 import time
 from collections import Counter
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, Self
 
@@ -26,21 +26,24 @@ import numpy as np
 from pydantic import model_validator
 from tqdm import tqdm
 
-from ocgp.errors import InvalidInputError, RenderUnavailableError
+from ocgp.errors import InvalidInputError
 from ocgp.experiments.open_loop_config import ModelConfig
+from ocgp.experiments.plan_frames import SnapshotTaker
+from ocgp.experiments.plan_models import build_model, build_safe_planner
+from ocgp.experiments.plan_outcome import (
+    episode_outcome,
+    episode_trace,
+    judged_tips,
+    print_episode,
+    robot_metrics,
+    summary_line,
+)
 from ocgp.experiments.runfiles import write_config, write_report
-from ocgp.experiments.scenes import PlanningScene, make_scene
+from ocgp.experiments.scenes import make_scene
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.io.config import config_class, setting
 from ocgp.io.rundir import RunDir
-from ocgp.models import FullStateModel, MultiObjectModel, initial_robot_poses
-from ocgp.planning import (
-    FullStateSafePlanner,
-    HalfPlaneGoal,
-    SafePlanner,
-    SafePlannerConfig,
-    StraightLinePlanner,
-)
+from ocgp.planning import HalfPlaneGoal, SafePlannerConfig, StraightLinePlanner
 
 if TYPE_CHECKING:  # the figures' record type; matplotlib is imported only to draw
     from ocgp.viz.episode import EpisodeTrace
@@ -49,28 +52,49 @@ __all__ = [
     "PAIRS",
     "EpisodeResult",
     "PlanConfig",
+    "episode_outcome",
+    "episode_trace",
     "print_episode",
     "run_episode",
 ]
 
-PAIRS = ("safe/oc", "safe/fs", "straight")
+PAIRS = ("safe/oc", "safe/fs", "straight", "safe/fs_gated", "safe/oc_plain")
 """Planner/model pairs of a sweep: the object-centric safe planner, the same planner on the
-full-state GP, and the straight-line baseline (which uses no model)."""
+full-state GP, the straight-line baseline (which uses no model), and the two fair baselines
+that separate the representation from the interaction prior: the full-state GP *with* the
+prior and the object-centric model *without* it (see :mod:`ocgp.experiments.plan_models`)."""
+
+SceneName = Literal["paper", "random", "crowded", "clutter"]
+ModelName = Literal["oc", "fs", "fs_gated", "oc_plain"]
+RobotName = Literal["floating", "panda"]
 
 
 @config_class
 class PlanConfig:
     """``ocgp experiment plan``: one planning episode."""
 
-    scene: Literal["paper", "random"] = setting(
-        default="paper", help="planning scene: paper (five bottles in a row) or random")
+    scene: SceneName = setting(
+        default="paper",
+        help="planning scene: paper (five bottles in a row), random, crowded (no passage "
+             "without pushing a bottle ahead) or clutter (8-12 bottles)")
     seed: int = setting(default=0, ge=0, le=2**32 - 1, help="seed of the scene, noise, init")
     planner: Literal["safe", "straight"] = setting(
         default="safe",
         help="safe (explore/exploit on the model) or straight (ignores the objects)")
-    model: Literal["oc", "fs"] = setting(
+    model: ModelName = setting(
         default="oc",
-        help="oc: one object-centric GP per bottle; fs: the full-state GP baseline")
+        help="oc: one object-centric GP per bottle; fs: the full-state GP baseline; "
+             "fs_gated: fs with oc's interaction prior; oc_plain: oc without it")
+    fs_boundary_refresh: float | None = setting(
+        default=0.02, gt=0, le=1.0, unit="m",
+        help="fs_gated: a fresh set of known-zero circle samples when a bottle has moved "
+             "this far (none: only the initial set)")
+    robot: RobotName = setting(
+        default="floating",
+        help="floating (a floating end effector) or panda (a Franka arm driven by inverse "
+             "kinematics; its reachable workspace bounds the planner)")
+    rerun: bool = setting(default=False,
+                          help="also write episode.rrd from the run directory (rerun viewer)")
     fall_angle_deg: float = setting(default=30.0, gt=0, lt=90, unit="deg",
                                     help="tip angle past which a bottle has fallen")
     obs_noise_deg: float = setting(default=0.57, ge=0, le=30, unit="deg",
@@ -93,6 +117,9 @@ class PlanConfig:
                 f"safe.threshold_deg={self.safe.threshold_deg:g} must be below "
                 f"fall_angle_deg={self.fall_angle_deg:g}: a bottle past the fall angle has "
                 "fallen, so a threshold above it would let a fallen bottle count as safe")
+        if self.model == "fs_gated" and self.gp.interaction_radius is None:
+            raise ValueError("model = \"fs_gated\" needs gp.interaction_radius (its gate); "
+                             "got none")
         if self.gp.fit_hyperparameters:
             raise ValueError("gp.fit_hyperparameters = true is not supported in planning "
                              "episodes (the defaults are used); fit a logged episode offline "
@@ -108,24 +135,6 @@ class EpisodeResult:
     run_dir: Path | None
 
 
-def _build_model(cfg: PlanConfig, scene: PlanningScene, env: Any, obs: dict[str, Any],
-                 rng: np.random.Generator) -> MultiObjectModel | FullStateModel:
-    # The composition must pick, per query, the object with the largest bound the planner
-    # checks, so it uses the planner's beta (gp.beta is the open-loop experiments').
-    mc = replace(cfg.gp, beta=cfg.safe.beta)
-    n = env.n_objects
-    radii = np.array([s.radius for s in scene.specs])
-    if cfg.model == "oc":
-        model: MultiObjectModel | FullStateModel = mc.build_object_centric(radii,
-                                                                           env.ee_height)
-    else:
-        model = mc.build_full_state(n)
-    poses = initial_robot_poses(rng, scene.start_xy, mc.init_half_extent, mc.init_samples,
-                                env.ee_height)
-    model.initialise(poses, obs["object_poses"])
-    return model
-
-
 class _Episode:
     """The sim -> model -> planner loop of one episode, with its records."""
 
@@ -136,31 +145,33 @@ class _Episode:
         self.progress = progress
         self.scene = make_scene(cfg.scene, cfg.seed)
         self.threshold = math.radians(cfg.safe.threshold_deg)
+        robot: dict[str, Any] = {} if cfg.robot == "floating" else {"robot": cfg.robot}
         self.env = TabletopPushEnv(
             objects=list(self.scene.specs), seed=cfg.seed, workspace=self.scene.workspace,
             ee_start=self.scene.start_xy, fall_angle=math.radians(cfg.fall_angle_deg),
             obs_noise_std=math.radians(cfg.obs_noise_deg), max_step=cfg.safe.step_size,
+            **robot,
         )
         self.obs, self.info = self.env.reset(seed=cfg.seed)
-        ws = self.scene.workspace
+        # The arm's tip cannot reach every point of the table: its planner works in the
+        # reachable rectangle the environment computed (the report says which).
+        ws: Any = self.scene.workspace if cfg.robot == "floating" else self.env.robot_workspace
+        self.robot_note = str(getattr(self.env, "robot_workspace_note", ""))
         self.goal = HalfPlaneGoal(normal=(1.0, 0.0), offset=self.scene.goal_x)
+        self.radii = np.array([s.radius for s in self.scene.specs])
         self.model = None
         if cfg.planner == "safe":
             rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 17]))
-            self.model = _build_model(cfg, self.scene, self.env, self.obs, rng)
-            if cfg.model == "oc":
-                self.planner: Any = SafePlanner(self.model, ws, self.goal, cfg.safe,
-                                                ee_height=self.env.ee_height, name="safe_oc")
-            else:
-                self.planner = FullStateSafePlanner(self.model, ws, self.goal, cfg.safe,
-                                                    ee_height=self.env.ee_height)
+            self.model = build_model(cfg, self.radii, self.env.ee_height, self.scene.start_xy,
+                                     self.obs["object_poses"], rng)
+            self.planner: Any = build_safe_planner(cfg, self.model, ws, self.goal,
+                                                   self.env.ee_height)
         else:
             self.planner = StraightLinePlanner(ws, self.goal, cfg.safe.step_size,
                                                ee_height=self.env.ee_height)
         self.rows: dict[str, list[Any]] = {}
         self.decision_s: list[float] = []
         self.end_reason = ""
-        self.radii = np.array([s.radius for s in self.scene.specs])
         self.step_log: Any = None
 
     def _record(self, **values: Any) -> None:
@@ -168,6 +179,22 @@ class _Episode:
             self.rows.setdefault(key, []).append(np.asarray(value))
         if self.step_log is not None:
             self.step_log.append(**values)
+
+    def _robot_records(self) -> dict[str, Any]:
+        """The step's records beyond the floating robot's: ``tips_peak (N,)`` (the largest
+        true angle inside the step) where the environment reports it; for the arm also
+        ``ik_error_m`` (tip distance from its target), ``reachable`` and ``arm_contacts (N,)``
+        (a link other than the tool touches the bottle)."""
+        info = self.info
+        out: dict[str, Any] = {}
+        if "tip_angles_peak" in info:
+            out["tips_peak"] = info["tip_angles_peak"]
+        if self.cfg.robot != "floating":
+            for key, name in (("ik_error_m", "ik_error_m"), ("reachable", "reachable"),
+                              ("arm_contacts", "arm_contacts")):
+                if key in info:
+                    out[name] = info[key]
+        return out
 
     def trace(self) -> EpisodeTrace:
         """The episode's records for the figures (plain arrays, no simulator)."""
@@ -188,7 +215,7 @@ class _Episode:
         budget = self.cfg.safe.max_steps
         self._record(ee=self.obs["ee_pose"][:2], poses=self.obs["object_poses"],
                      tips_true=self.info["tip_angles_true"], tips_obs=self.obs["tip_angles"],
-                     mode="start")
+                     mode="start", **self._robot_records())
         with tqdm(total=budget, desc=f"{self.scene.name} {self.planner.name}", unit="step",
                   disable=not self.progress, leave=False) as bar:
             for _ in range(budget):
@@ -212,7 +239,8 @@ class _Episode:
                     self.model.observe(self.obs["ee_pose"], pre, self.obs["tip_angles"])
                 self._record(ee=self.obs["ee_pose"][:2], poses=self.obs["object_poses"],
                              tips_true=self.info["tip_angles_true"],
-                             tips_obs=self.obs["tip_angles"], mode=decision.mode)
+                             tips_obs=self.obs["tip_angles"], mode=decision.mode,
+                             **self._robot_records())
                 bar.update(1)
                 if self.progress:
                     to_goal = float(self.goal.distance(self.obs["ee_pose"][:2]))
@@ -231,7 +259,7 @@ class _Episode:
         data = self.arrays()
         modes = Counter(str(m) for m in data["mode"][1:])
         return {
-            **episode_outcome(data["ee"], data["tips_true"], self.goal, self.threshold,
+            **episode_outcome(data["ee"], judged_tips(data), self.goal, self.threshold,
                               int(np.sum(self.info["fallen"]))),
             "observations": int(len(data["ee"]) - 1) if self.model is not None else 0,
             "planner_ms_median": round(1e3 * float(np.median(self.decision_s)), 3)
@@ -245,37 +273,9 @@ class _Episode:
             "kinds": list(self.scene.kinds),
             "planner": self.planner.name,
             "threshold_deg": self.cfg.safe.threshold_deg,
+            "robot": self.cfg.robot,
+            **robot_metrics(data),
         }
-
-
-def episode_outcome(ee: np.ndarray, tips_true: np.ndarray, goal: HalfPlaneGoal,
-                    threshold: float, fallen: int) -> dict[str, Any]:
-    """What an episode did, from its records: ``success`` (goal reached and no true tip angle
-    above ``threshold`` rad at any step), ``reached_goal``, ``fallen``, ``max_tip_deg``,
-    ``violations`` (steps with an angle above the threshold) and ``steps``."""
-    reached = bool(goal.contains(ee[-1]))
-    violations = int(np.sum(tips_true.max(axis=1) > threshold))
-    return {
-        "success": reached and violations == 0,
-        "reached_goal": reached,
-        "fallen": fallen,
-        "max_tip_deg": round(float(np.rad2deg(tips_true.max())), 3),
-        "violations": violations,
-        "steps": int(len(ee) - 1),
-    }
-
-
-def episode_trace(scene: PlanningScene, data: dict[str, np.ndarray],
-                  threshold_deg: float) -> EpisodeTrace:
-    """An episode's records (``ee``, ``poses``, ``tips_true``, ``mode``) with its scene's
-    geometry, for the figures."""
-    from ocgp.viz.episode import EpisodeTrace  # matplotlib is loaded only to draw
-
-    ws = scene.workspace
-    return EpisodeTrace(ee=data["ee"], poses=data["poses"], tips_true=data["tips_true"],
-                        mode=data["mode"], radii=np.array([s.radius for s in scene.specs]),
-                        kinds=list(scene.kinds), workspace=ws,
-                        goal=(scene.goal_x, ws[1], ws[2], ws[3]), threshold_deg=threshold_deg)
 
 
 def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False,
@@ -297,7 +297,7 @@ def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool) -> Epis
     if rundir is not None:
         write_config(rundir, cfg)
     episode = _Episode(cfg, progress)
-    snapshots = _SnapshotTaker(episode) if (rundir is not None and cfg.figures) else None
+    snapshots = SnapshotTaker(episode) if (rundir is not None and cfg.figures) else None
     steps = rundir.stream("steps.jsonl") if rundir is not None else None
     episode.step_log = steps
     try:
@@ -317,12 +317,30 @@ def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool) -> Epis
         metrics["figures"] = "failed" if errors else "written"
         if errors:
             metrics["figures_error"] = "; ".join(errors)
+    if cfg.rerun:
+        _write_rerun(rundir, metrics)
     metrics["wall_s"] = round(time.perf_counter() - started, 2)
     rundir.write_metrics(metrics)
     return EpisodeResult(metrics, rundir.path)
 
 
-def _write_figures(episode: _Episode, rundir: RunDir, snapshots: _SnapshotTaker,
+def _write_rerun(rundir: RunDir, metrics: dict[str, Any]) -> None:
+    """``episode.rrd`` from the finished run directory; a failure is a warning line and
+    ``rerun_error`` in the metrics, never an exception (the episode is already on disk)."""
+    import sys
+
+    try:
+        from ocgp.experiments.rerun_export import write_episode_rrd
+
+        write_episode_rrd(rundir.path)
+        metrics["rerun"] = "written"
+    except Exception as exc:  # noqa: BLE001 - the recording never loses the episode
+        metrics["rerun"] = "failed"
+        metrics["rerun_error"] = f"episode.rrd: {type(exc).__name__}: {exc}"
+        print(f"ocgp: warning: {rundir.path}: {metrics['rerun_error']}", file=sys.stderr)
+
+
+def _write_figures(episode: _Episode, rundir: RunDir, snapshots: SnapshotTaker,
                    cfg: PlanConfig, metrics: dict[str, Any], started: float) -> list[str]:
     """Figures and report of a finished episode; returns the errors, each also printed as a
     warning line (the episode's data and metrics are already on disk)."""
@@ -351,56 +369,12 @@ def _write_figures(episode: _Episode, rundir: RunDir, snapshots: _SnapshotTaker,
             f"Planning episode: {episode.scene.name}, {episode.planner.name}",
             metrics={**metrics, **({"figures_error": "; ".join(errors)} if errors else {})},
             sections=sections, seed=cfg.seed, run_time_s=time.perf_counter() - started,
-            info={"scene": episode.scene.description, "end": episode.end_reason},
-            summary=_summary_line(metrics), notices=notices)
+            info={"scene": episode.scene.description, "end": episode.end_reason,
+                  **({"robot": f"{cfg.robot}: {episode.robot_note}"} if episode.robot_note
+                     else {})},
+            summary=summary_line(metrics), notices=notices)
     except Exception as exc:  # noqa: BLE001
         errors.append(f"report.html: {type(exc).__name__}: {exc}")
     for error in errors:
         print(f"ocgp: warning: {rundir.path}: {error}", file=sys.stderr)
     return errors
-
-
-def _summary_line(m: dict[str, Any]) -> str:
-    verdict = "success" if m["success"] else "failure"
-    return (f"{verdict}: goal {'reached' if m['reached_goal'] else 'not reached'} in "
-            f"{m['steps']} steps, largest tip {m['max_tip_deg']:.1f} deg "
-            f"(threshold {m['threshold_deg']:.0f} deg), {m['violations']} steps above it, "
-            f"{m['fallen']} fallen. {m['end']}.")
-
-
-class _SnapshotTaker:
-    """Rendered frames every ``every`` steps and at the last step, each step at most once."""
-
-    def __init__(self, episode: _Episode, every: int = 25) -> None:
-        self.episode = episode
-        self.frames: list[tuple[int, np.ndarray]] = []
-        self.note = ""
-        self.every = every
-
-    def __call__(self, episode: _Episode) -> None:
-        step = len(episode.rows["ee"]) - 1
-        if step % self.every == 0:
-            self._render(step)
-
-    def _render(self, step: int) -> None:
-        if self.note or (self.frames and self.frames[-1][0] == step):
-            return
-        try:
-            self.frames.append((step, self.episode.env.render_camera("behind")))
-        except RenderUnavailableError as exc:
-            self.note = f"rendered frames skipped: {exc}"
-
-    def final(self) -> None:
-        self._render(len(self.episode.rows["ee"]) - 1)
-
-
-def print_episode(result: EpisodeResult) -> None:
-    """The three-line summary of an episode, then where it was written."""
-    m = result.metrics
-    print(f"success: {m['success']} (goal reached: {m['reached_goal']}, "
-          f"steps above threshold: {m['violations']}, fallen: {m['fallen']})")
-    print(f"max tip angle: {m['max_tip_deg']:.2f} deg (threshold {m['threshold_deg']:g} deg)")
-    print(f"steps: {m['steps']} ({m['end']}; planner {m['planner_ms_median']} ms median)")
-    if result.run_dir is not None:
-        print(f"run directory: {result.run_dir}")
-        print(f"report: {Path(result.run_dir) / 'report.html'}")

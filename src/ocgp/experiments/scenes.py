@@ -1,4 +1,5 @@
-"""Planning scenes (paper Fig. 4), selectable by name: ``paper`` and ``random``.
+"""Planning scenes (paper Fig. 4), selectable by name: ``paper``, ``random``, and the harder
+families ``crowded`` and ``clutter`` (:mod:`ocgp.experiments.scene_families`).
 
 Both put a row of bottles across a bounded workspace between the start (low x) and the goal
 region (``x >= goal_x``); the end effector's hard limits in y reach into the outer bottles, so
@@ -114,12 +115,22 @@ def random_scene(seed: int) -> PlanningScene:
                          0.22, tuple("random" for _ in range(n)))
 
 
+def _families() -> dict[str, Callable[[int], PlanningScene]]:
+    from ocgp.experiments.scene_families import clutter_scene, crowded_scene
+
+    return {"crowded": crowded_scene, "clutter": clutter_scene}
+
+
 SCENES: dict[str, Callable[[int], PlanningScene]] = {"paper": paper_scene,
                                                       "random": random_scene}
+"""Every scene by name; the harder families ``crowded`` and ``clutter`` are defined in
+:mod:`ocgp.experiments.scene_families`."""
 
 
 def make_scene(name: str, seed: int) -> PlanningScene:
     """The scene ``name`` (see :data:`SCENES`) drawn for ``seed``."""
+    if not SCENES.keys() >= {"crowded", "clutter"}:
+        SCENES.update(_families())
     if name not in SCENES:
         raise InvalidInputError(f"scene={name!r} is not a scene; expected one of {sorted(SCENES)}")
     return SCENES[name](seed)

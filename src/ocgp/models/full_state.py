@@ -2,11 +2,17 @@
 
 Its input changes whenever any object moves, so what it learnt about one arrangement says
 little about another: the contrast to the object-centric model.
+
+:class:`GatedFullStateModel` is the fair form of that baseline: the same GP with the
+object-centric model's *interaction prior* (zero angle with zero variance when the robot is
+beyond the interaction radius of every object, and known-zero samples on the interaction
+circles), so that a comparison isolates the representation, not the prior.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Literal, cast
 
@@ -14,14 +20,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError
-from ocgp.geometry import features
+from ocgp.geometry import features, rest_pose
 from ocgp.gp import FitResult, OnlineGP
+from ocgp.gp import online as gp_online
 from ocgp.io.npz import write_npz
 from ocgp.models.defaults import DEFAULT_GP
 from ocgp.models.format import FORMAT_VERSION, model_record, part
-from ocgp.models.inputs import check_angles, object_batch, robot_batch
+from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
+from ocgp.models.object_centric import boundary_count
 
-__all__ = ["STATE_DIMS", "FullStateModel", "ObjectState", "RobotState"]
+__all__ = ["STATE_DIMS", "FullStateModel", "GatedFullStateModel", "ObjectState", "RobotState"]
 
 Float = NDArray[np.float64]
 ObjectState = Literal["xy", "xyz", "pose"]
@@ -129,3 +137,173 @@ class FullStateModel:
     def save(self, path: str | Path) -> None:
         """Write the GP and the state settings to one ``.npz`` (no pickle)."""
         write_npz(path, self.to_arrays())
+
+
+class GatedFullStateModel(FullStateModel):
+    """The full-state GP with the object-centric model's interaction prior (a fair baseline).
+
+    The gate is the object-centric one (:class:`~ocgp.models.object_centric.ObjectCentricModel`
+    with ``interaction_radius``): the robot's horizontal distance to each object's rest-frame
+    origin (:func:`~ocgp.geometry.rest_pose`). Where the robot is beyond ``interaction_radius``
+    of *every* object the prediction is angle 0 with variance 0 and observations are not
+    learnt (every object is taken as unaffected); elsewhere it is the full-state GP's.
+
+    Known-zero samples (:meth:`initialise_boundary`): the object-centric model puts zero
+    samples on each object's interaction circle in that object's frame. The full-state target
+    is the *largest* angle of the scene, so a point on object ``i``'s circle is known to be
+    zero only where it is beyond the radius of every other object too; those points are added,
+    in world coordinates of the object poses given, with those poses as the object part of the
+    input. The object-centric samples move with their object for free; a full-state sample
+    holds for one arrangement, so with ``boundary_refresh`` (m) a fresh set is added whenever an
+    object's rest origin has moved that far from where it was at the last set.
+
+    Args:
+        n_objects, gp, object_state, robot_state: as :class:`FullStateModel`.
+        interaction_radius: the gate's radius (m), as the object-centric model's.
+        object_radii: base radius of each object (m), for the rest frame's pivot.
+        boundary_refresh: displacement (m) that triggers a fresh set of boundary samples in
+            :meth:`observe`; None: only the set of :meth:`initialise_boundary`.
+    """
+
+    def __init__(
+        self,
+        n_objects: int,
+        gp: OnlineGP | None = None,
+        object_state: ObjectState = "xy",
+        robot_state: RobotState = "xy",
+        *,
+        interaction_radius: float,
+        object_radii: Sequence[float] | float = 0.04,
+        boundary_refresh: float | None = None,
+    ) -> None:
+        super().__init__(n_objects, gp, object_state, robot_state)
+        check_at_least(interaction_radius, "interaction_radius", 0.0, "m", strict=True)
+        if boundary_refresh is not None:
+            check_at_least(boundary_refresh, "boundary_refresh", 0.0, "m or None", strict=True)
+        radii = np.broadcast_to(np.asarray(object_radii, dtype=np.float64), (self.n_objects,))
+        if not np.all(np.isfinite(radii)) or np.any(radii <= 0):
+            raise InvalidInputError(f"object_radii must be positive (m); got {radii.tolist()}")
+        self.interaction_radius = float(interaction_radius)
+        self.object_radii = radii.copy()
+        self.boundary_refresh = None if boundary_refresh is None else float(boundary_refresh)
+        self.n_skipped = 0
+        self.n_boundary = 0
+        self._boundary: tuple[Float, float, float] | None = None  # (centres, z, spacing)
+
+    def centres(self, object_poses: ArrayLike) -> Float:
+        """Each object's rest-frame origin in the world's x-y, ``(N, 2)`` (the gate's centres)."""
+        objects = object_batch(object_poses, self.n_objects)
+        return np.stack([rest_pose(objects[i], float(self.object_radii[i]))[:2]
+                         for i in range(self.n_objects)])
+
+    def inside(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> NDArray[np.bool_]:
+        """``(m,)``: whether each robot pose is within the interaction radius of some object."""
+        robots = robot_batch(robot_poses)
+        c = self.centres(object_poses)
+        dist = np.hypot(robots[:, None, 0] - c[None, :, 0], robots[:, None, 1] - c[None, :, 1])
+        return np.asarray(np.any(dist <= self.interaction_radius, axis=1))
+
+    def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
+                tip_angles: ArrayLike) -> bool:
+        """Learn the largest tip angle, unless the robot is beyond every object's radius;
+        then refresh the boundary samples if an object moved ``boundary_refresh`` or more."""
+        angles = check_angles(tip_angles, self.n_objects, "tip_angles")
+        added = bool(self.inside(robot_pose, object_poses)[0])
+        if added:
+            self.gp.add(self.inputs(robot_pose, object_poses), [float(np.max(angles))])
+        else:
+            self.n_skipped += 1
+        if self._boundary is not None and self.boundary_refresh is not None:
+            centres, z, spacing = self._boundary
+            moved = np.hypot(*(self.centres(object_poses) - centres).T)
+            if float(moved.max()) >= self.boundary_refresh:
+                self.initialise_boundary(object_poses, z, spacing)
+        return added
+
+    def initialise(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> int:
+        """Zero-angle samples at the robot poses ``(m, 7)`` inside the gate (beyond it they
+        carry nothing: the prediction there is zero anyway); returns how many were added."""
+        robots = robot_batch(robot_poses)
+        keep = self.inside(robots, object_poses)
+        if np.any(keep):
+            X = self.inputs(robots[keep], object_poses)
+            self.gp.add(X, np.zeros(X.shape[0]))
+        return int(np.sum(keep))
+
+    def boundary_points(self, object_poses: ArrayLike, spacing: float = 0.01) -> Float:
+        """World x-y ``(k, 2)`` of the known-zero points: on each object's interaction circle
+        (:func:`~ocgp.models.object_centric.boundary_count` points, as the object-centric
+        model's) and beyond the radius of every other object."""
+        check_at_least(spacing, "spacing", 0.0, "m", strict=True)
+        r = self.interaction_radius
+        count = boundary_count(r, spacing)
+        angle = np.arange(count) * (2 * np.pi / count)
+        ring = r * np.column_stack([np.cos(angle), np.sin(angle)])
+        c = self.centres(object_poses)
+        points = (c[:, None, :] + ring[None, :, :]).reshape(-1, 2)
+        owner = np.repeat(np.arange(self.n_objects), count)
+        dist = np.hypot(points[:, None, 0] - c[None, :, 0], points[:, None, 1] - c[None, :, 1])
+        dist[np.arange(points.shape[0]), owner] = math.inf
+        return points[np.all(dist >= r * (1.0 - 1e-9), axis=1)]
+
+    def initialise_boundary(self, object_poses: ArrayLike, ee_height: float,
+                            spacing: float = 0.01) -> int:
+        """Add the :meth:`boundary_points` of this arrangement as zero-angle samples at height
+        ``ee_height`` (m); returns how many were added."""
+        points = self.boundary_points(object_poses, spacing)
+        limit = gp_online.MAX_POINTS  # read at call time: tests lower it
+        if self.gp.n + points.shape[0] > limit:
+            raise InvalidInputError(
+                f"{points.shape[0]:,} boundary samples would take the full-state GP over its "
+                f"limit of {limit:,} points; use a larger spacing or boundary_refresh")
+        robots = np.zeros((points.shape[0], 7))
+        robots[:, :2], robots[:, 2], robots[:, 6] = points, float(ee_height), 1.0
+        if points.shape[0]:
+            self.gp.add(self.inputs(robots, object_poses), np.zeros(points.shape[0]))
+        self._boundary = (self.centres(object_poses), float(ee_height), float(spacing))
+        self.n_boundary += int(points.shape[0])
+        return int(points.shape[0])
+
+    def predict(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> tuple[Float, Float]:
+        """Mean and latent variance ``(m,)`` of the largest angle; 0 and 0 beyond the radius
+        of every object."""
+        robots = robot_batch(robot_poses)
+        keep = self.inside(robots, object_poses)
+        mean = np.zeros(robots.shape[0])
+        var = np.zeros(robots.shape[0])
+        if np.any(keep):
+            mean[keep], var[keep] = self.gp.predict(self.inputs(robots[keep], object_poses))
+        return mean, var
+
+    def to_arrays(self) -> dict[str, NDArray[np.generic]]:
+        """The model as plain arrays: :meth:`FullStateModel.to_arrays` with the gate."""
+        arrays = super().to_arrays()
+        arrays.update(kind=np.array("full_state_gated"),
+                      interaction_radius=np.array(self.interaction_radius),
+                      object_radii=self.object_radii.copy(),
+                      boundary_refresh=np.array(np.nan if self.boundary_refresh is None
+                                                else self.boundary_refresh),
+                      counts=np.array([self.n_skipped, self.n_boundary]))
+        return arrays
+
+    @classmethod
+    def from_arrays(cls, data: Mapping[str, ArrayLike], source: str = "arrays", *,
+                    prefix: str = "") -> GatedFullStateModel:
+        """Rebuild a model from :meth:`to_arrays`, checking every array. The boundary's
+        refresh state (the arrangement of the last set) is not saved: a loaded model adds
+        no further sets until :meth:`initialise_boundary` is called again."""
+        rec = model_record(data, source, prefix, "full_state_gated")
+        n = int(rec.number("n_objects", integer=True, low=1))
+        object_state = cast(ObjectState, rec.text("object_state", sorted(STATE_DIMS)))
+        robot_state = cast(RobotState, rec.text("robot_state", ("xy", "xyz")))
+        radius = rec.number("interaction_radius", positive=True)
+        radii = rec.array("object_radii", (n,))
+        refresh = rec.number("boundary_refresh", positive=True, allow_nan=True)
+        counts = rec.array("counts", (2,), integer=True, low=0)
+        gp = OnlineGP.from_arrays(part(data, "gp/"), source=source, prefix=f"{prefix}gp/")
+        with rec.checking():
+            model = cls(n, gp, object_state, robot_state, interaction_radius=radius,
+                        object_radii=[float(r) for r in radii],
+                        boundary_refresh=None if math.isnan(refresh) else refresh)
+        model.n_skipped, model.n_boundary = (int(v) for v in counts)
+        return model
