@@ -126,9 +126,6 @@ class ArmIK:
                 collision_detection_distance=_TABLE_CLEARANCE + 0.05,
             ),
         ]
-        self._target = mink.SE3.from_rotation_and_translation(
-            mink.SO3.from_matrix(TOOL_DOWN), np.zeros(3)
-        )
 
     def tip(self, q: F64) -> tuple[F64, F64]:
         """Tool-tip position ``(3,)`` and rotation ``(3, 3)`` at joint configuration ``q``."""

@@ -39,7 +39,8 @@ F64 = NDArray[np.float64]
 WAYPOINT_SPACING = 0.02
 """Distance (m) between IK waypoints along a move (one per move of up to ``max_step``); between
 them the joint targets are linear in the path parameter, and over 2 cm the tip then leaves the
-straight line by about a tenth of a millimetre (the chord error of joint-space interpolation)."""
+straight line by 0.17 mm median, 0.3 mm at most (the chord error of joint-space interpolation,
+measured over 200 random 2 cm moves in the reach rectangle)."""
 
 
 ARM_MAX_SPEED = 0.15
