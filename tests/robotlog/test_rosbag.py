@@ -132,3 +132,35 @@ def test_a_bare_mcap_file(tmp_path):
     lone = shutil.copy(next(bag.glob("*.mcap")), tmp_path / "alone" / "episode.mcap")
     done = read_bag(lone, ee_topic="/ee_pose", object_topics=OBJECTS, angle_topic="/tip_angles")
     _check_values(done.log)
+
+
+def test_tf_messages_by_child_frame(tmp_path):
+    types = typestore(2)
+    topics = scene_topics(2)
+    ts = [t for t, _ in topics["/ee_pose"][1]]  # 50 Hz: one TF message holds all three frames
+    tf_type = "geometry_msgs/msg/TransformStamped"
+    msgs = []
+    for k, t in enumerate(ts):
+        frames = [("ee_link", ee_at([t])[0]), ("bottle1", bottle_at(0, [t])[0]),
+                  ("bottle2", bottle_at(1, [t])[0])]
+        transforms = []
+        for child, pose in frames:
+            tf = pose_message(types, tf_type, t, pose)
+            transforms.append(type(tf)(header=tf.header, child_frame_id=child,
+                                       transform=tf.transform))
+        msgs.append((t, types["tf2_msgs/msg/TFMessage"](transforms=transforms)))
+    bag = write_bag(tmp_path / "tf", 2, {"/tf": ("tf2_msgs/msg/TFMessage", msgs),
+                                         "/tip_angles": topics["/tip_angles"]})
+    done = read_bag(bag, ee_topic="/tf:ee_link", object_topics=["/tf:bottle1", "/tf:bottle2"],
+                    angle_topic="/tip_angles")
+    assert done.log.object_names == ("bottle1", "bottle2")
+    _check_values(done.log)
+    base = dict(object_topics=["/tf:bottle1", "/tf:bottle2"], angle_topic="/tip_angles")
+    with pytest.raises(InvalidInputError, match="needs the child frame to read, e.g. /tf:bottle1"):
+        read_bag(bag, ee_topic="/tf", **base)
+    with pytest.raises(InvalidInputError, match="no transform has child_frame_id 'hand'; its "
+                                                "child frames: bottle1, bottle2, ee_link"):
+        read_bag(bag, ee_topic="/tf:hand", **base)
+    with pytest.raises(InvalidInputError, match="has no child frames; drop ':x'"):
+        read_bag(bag, ee_topic="/tip_angles:x", object_topics=["/tf:bottle1", "/tf:bottle2"],
+                 angle_topics=["/tf:ee_link", "/tf:hand"])

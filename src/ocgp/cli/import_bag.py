@@ -77,7 +77,9 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
             pip install 'ocgp[ros]'), bring them onto one clock and write a robot log
             (docs/robot_logs.md) that ocgp fit reads.
 
-            Poses: geometry_msgs/PoseStamped, Pose, TransformStamped or nav_msgs/Odometry.
+            Poses: geometry_msgs/PoseStamped, Pose, TransformStamped or nav_msgs/Odometry;
+            from a tf2_msgs/TFMessage topic as TOPIC:CHILD (/tf:bottle1: the transforms of
+            child frame bottle1, as given in their parent frame; chains are not composed).
             Tip angles: one topic for all objects (--angle-topic; Float64MultiArray or
             Float32MultiArray with one value per object, JointState positions matched to the
             object names or in order, Float64 for one object), or one Float64 / Float32 topic

@@ -8,7 +8,9 @@ Accepted message types:
 
 * **poses** (the end effector, one topic per object): ``geometry_msgs/PoseStamped``,
   ``geometry_msgs/Pose``, ``geometry_msgs/TransformStamped``, ``nav_msgs/Odometry``
-  (its ``pose.pose``);
+  (its ``pose.pose``), and ``tf2_msgs/TFMessage`` as ``TOPIC:CHILD`` (``/tf:bottle1``: the
+  transforms whose ``child_frame_id`` is ``bottle1``, taken as given in their parent frame;
+  transform chains are not composed);
 * **tip angles**, either one topic for all objects (``angle_topic``): one value per object in
   each message of ``std_msgs/Float64MultiArray`` / ``Float32MultiArray`` (``data``) or
   ``sensor_msgs/JointState`` (``position``; with joint names equal to the object names they
@@ -41,7 +43,9 @@ from ocgp.robotlog.schema import RobotLog, valid_name
 __all__ = ["ANGLE_TYPES", "POSE_TYPES", "BagImport", "object_names_of", "read_bag"]
 
 POSE_TYPES = ("geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/Pose",
-              "geometry_msgs/msg/TransformStamped", "nav_msgs/msg/Odometry")
+              "geometry_msgs/msg/TransformStamped", "nav_msgs/msg/Odometry",
+              "tf2_msgs/msg/TFMessage")
+_TF = "tf2_msgs/msg/TFMessage"
 ANGLE_TYPES = ("std_msgs/msg/Float64MultiArray", "std_msgs/msg/Float32MultiArray",
                "sensor_msgs/msg/JointState", "std_msgs/msg/Float64", "std_msgs/msg/Float32")
 _INSTALL = "reading ROS bags needs the rosbags package: pip install 'ocgp[ros]'"
@@ -65,6 +69,8 @@ def object_names_of(topics: Sequence[str]) -> list[str]:
     if that does not give distinct names."""
     names = []
     for topic in topics:
+        if ":" in topic:  # a TF child frame names its object
+            topic = topic.split(":", 1)[1]
         parts = [p for p in topic.split("/") if p and p.lower() not in _GENERIC]
         name = re.sub(r"[^A-Za-z0-9_.-]", "_", parts[-1]) if parts else ""
         names.append(name)
@@ -118,6 +124,13 @@ class _Topic:
     def __init__(self, topic: str, msgtype: str, kind: str, width: int,
                  names: Sequence[str] | None) -> None:
         allowed = POSE_TYPES if kind == "pose" else ANGLE_TYPES
+        self.child = topic.split(":", 1)[1] if ":" in topic else None
+        if (msgtype == _TF) != (self.child is not None):
+            raise InvalidInputError(
+                f"topic {topic}: " + (f"{msgtype} has no child frames; drop ':{self.child}'"
+                                      if self.child is not None else
+                                      f"a {_TF.replace('/msg/', '/')} topic needs the child "
+                                      f"frame to read, e.g. {topic}:bottle1"))
         if msgtype not in allowed:
             raise InvalidInputError(
                 f"topic {topic} is {msgtype}; {'a pose' if kind == 'pose' else 'an angle'} "
@@ -127,10 +140,23 @@ class _Topic:
         self.stamps: list[float] = []
         self.rows: list[Any] = []
         self.frame = ""
+        self.seen: set[str] = set()  # TF child frames met (for the message if ours is not)
 
-    def add(self, stamp: float, msg: Any) -> None:
+    def add(self, bag_ns: int, msg: Any, stamps: str) -> None:
+        """Take the numbers of one message (recorded at ``bag_ns``)."""
+        if self.child is not None:  # every transform of that child frame in a TF message
+            for tf in msg.transforms:
+                if len(self.seen) < 50:
+                    self.seen.add(str(tf.child_frame_id))
+                if tf.child_frame_id == self.child:
+                    self._add(_stamp(tf, bag_ns, stamps), tf)
+            return
+        self._add(_stamp(msg, bag_ns, stamps), msg)
+
+    def _add(self, stamp: float, msg: Any) -> None:
+        msgtype = "geometry_msgs/msg/TransformStamped" if self.child else self.msgtype
         if self.kind == "pose":
-            pose, frame = _pose(msg, self.msgtype)
+            pose, frame = _pose(msg, msgtype)
             self.frame = self.frame or frame
             self.rows.append(pose)
         else:
@@ -144,6 +170,10 @@ class _Topic:
         self.stamps.append(stamp)
 
     def stream(self) -> Stream:
+        if self.child is not None and not self.rows:
+            raise InvalidInputError(
+                f"topic {self.topic}: no transform has child_frame_id {self.child!r}; its child "
+                f"frames: {', '.join(sorted(self.seen)) or 'none'}")
         kind = "pose" if self.kind == "pose" else "scalar"
         values = np.array(self.rows, dtype=np.float64).reshape(-1, 7 if kind == "pose"
                                                                  else self.width)
@@ -167,16 +197,21 @@ def _read(path: Path, wanted: dict[str, tuple[str, int, Sequence[str] | None]],
         reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))
         with reader:
             have = {c.topic: c.msgtype for c in reader.connections}
-            missing = [t for t in wanted if t not in have]
+            base = {t: t.split(":", 1)[0] for t in wanted}  # /tf:bottle1 is read from /tf
+            missing = [t for t in wanted if base[t] not in have]
             if missing:
                 listed = ", ".join(f"{t} ({m})" for t, m in sorted(have.items())) or "none"
-                raise InvalidInputError(f"bag {path} has no topic {missing[0]}; its topics: "
-                                        f"{listed}")
-            out = {t: _Topic(t, have[t], *spec) for t, spec in wanted.items()}
-            connections = [c for c in reader.connections if c.topic in out]
+                raise InvalidInputError(f"bag {path} has no topic {base[missing[0]]}; its "
+                                        f"topics: {listed}")
+            out = {t: _Topic(t, have[base[t]], *spec) for t, spec in wanted.items()}
+            readers: dict[str, list[_Topic]] = {}
+            for t, topic in out.items():
+                readers.setdefault(base[t], []).append(topic)
+            connections = [c for c in reader.connections if c.topic in readers]
             for conn, bag_ns, raw in reader.messages(connections=connections):
                 msg = reader.deserialize(raw, conn.msgtype)
-                out[conn.topic].add(_stamp(msg, bag_ns, stamps), msg)
+                for topic in readers[conn.topic]:
+                    topic.add(bag_ns, msg, stamps)
     except InvalidInputError:
         raise
     except Exception as exc:  # rosbags' reader errors: damaged or unknown files
