@@ -140,7 +140,7 @@ def test_tf_messages_by_child_frame(tmp_path):
     ts = [t for t, _ in topics["/ee_pose"][1]]  # 50 Hz: one TF message holds all three frames
     tf_type = "geometry_msgs/msg/TransformStamped"
     msgs = []
-    for k, t in enumerate(ts):
+    for t in ts:
         frames = [("ee_link", ee_at([t])[0]), ("bottle1", bottle_at(0, [t])[0]),
                   ("bottle2", bottle_at(1, [t])[0])]
         transforms = []
