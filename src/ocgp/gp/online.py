@@ -64,7 +64,7 @@ MAX_POINTS = 20_000
 """Most training points one :class:`OnlineGP` holds. At this size its row-packed factor takes
 1.6 GB (``8 n (n + 1) / 2`` bytes) and a prediction of more than a few points at once a dense
 copy of twice that: about 5 GB in all. For more data, thin it (``ocgp fit --stride N``) or
-use a bounded-cost GP."""
+use the bounded-cost :class:`~ocgp.gp.sparse.SparseOnlineGP` (``gp.kind = "sparse"``)."""
 
 
 def _finite(values: Float, what: str) -> Float:
@@ -246,8 +246,8 @@ class OnlineGP:
             raise InvalidInputError(
                 f"adding {b:,} point(s) to a GP of {self.n:,} would give {total:,}, over its "
                 f"limit of {MAX_POINTS:,} (the factor would need about {gb:.0f} GB); use fewer "
-                "points (e.g. every k-th: ocgp fit --stride) or the bounded-cost GP once it "
-                "exists"
+                "points (e.g. every k-th: ocgp fit --stride) or the bounded-cost GP "
+                "(gp.kind=sparse, ocgp.gp.SparseOnlineGP)"
             )
 
     def _append(self, Xb: Float, yb: Float) -> None:
