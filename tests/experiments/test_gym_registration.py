@@ -3,7 +3,6 @@ make, gymnasium's own checker and its synchronous vector environment, without a 
 
 from __future__ import annotations
 
-import inspect
 import warnings
 
 import gymnasium
@@ -33,7 +32,7 @@ def test_the_id_is_registered_once() -> None:
     assert spec.max_episode_steps == reg.MAX_EPISODE_STEPS
 
 
-@pytest.mark.parametrize("scene", ["paper", "random"])
+@pytest.mark.parametrize("scene", ["paper", "random", "crowded", "clutter"])
 def test_make_builds_the_scene_family_and_passes_check_env(scene, no_warnings) -> None:
     env = gymnasium.make(reg.ENV_ID, scene=scene, seed=2, robot="floating")
     drawn = make_scene(scene, 2)
@@ -82,15 +81,22 @@ def test_the_module_id_form_imports_the_registration() -> None:
 
 
 def test_bad_arguments_are_one_line_errors() -> None:
-    with pytest.raises(InvalidInputError, match="scene='kitchen'"):
+    with pytest.raises(InvalidInputError, match="scene='kitchen' is not a scene"):
         reg.make_tabletop_push(scene="kitchen")
     with pytest.raises(InvalidInputError, match="seed=-1"):
         reg.make_tabletop_push(scene="paper", seed=-1)
-    from ocgp.sim import TabletopPushEnv
+    with pytest.raises(InvalidInputError, match="robot must be one of"):
+        reg.make_tabletop_push(robot="hexapod")
 
-    if "robot" not in inspect.signature(TabletopPushEnv).parameters:
-        with pytest.raises(InvalidInputError, match="robot='hexapod'"):
-            reg.make_tabletop_push(robot="hexapod")
+
+@pytest.mark.parametrize("robot", reg.ROBOTS)
+def test_each_robot_is_made_and_checked(robot, no_warnings) -> None:
+    env = gymnasium.make(reg.ENV_ID, scene="paper", seed=0, robot=robot)
+    assert env.unwrapped.robot == robot
+    env.reset(seed=0)
+    env.step(np.array([0.01, 0.0]))
+    check_env(env.unwrapped)
+    env.close()
 
 
 def test_a_scene_config_is_used_as_given() -> None:

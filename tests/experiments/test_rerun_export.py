@@ -103,3 +103,21 @@ def test_what_is_not_a_planning_run_is_a_one_line_error(tmp_path) -> None:
         write_episode_rrd(bad)
     assert not (bad / RECORDING).exists()
     assert json.loads((bad / "status.json").read_text())["state"] == "complete"
+
+
+def test_the_recording_is_the_runs_own_file(tmp_path) -> None:
+    run = plan_run(tmp_path)
+    write_episode_rrd(run)
+    status = json.loads((run / "status.json").read_text())
+    assert RECORDING in status["files"] and status["state"] == "complete"
+    with RunDir(tmp_path / "run", overwrite=True):  # --overwrite may remove it
+        pass
+    assert not (run / RECORDING).exists()
+
+
+def test_a_live_run_claims_the_recording_itself(tmp_path) -> None:
+    with RunDir(tmp_path / "run") as run:
+        write_config(run, PlanConfig(seed=0))
+        run.save_arrays("data.npz", **episode_arrays())
+        write_episode_rrd(run)
+    assert RECORDING in json.loads((run.path / "status.json").read_text())["files"]

@@ -80,7 +80,7 @@ def test_every_entity_is_recorded_on_the_step_timeline(recording: Path) -> None:
         assert rows(chunks[f"/tips/true/{i}"]) == STEPS + 1
         assert rows(chunks[f"/tips/observed/{i}"]) == STEPS + 1
     assert rows(chunks["/planner/mode"]) == 3  # start, explore, exploit: each change once
-    assert not list(recording.parent.glob(".*partial"))
+    assert not list(recording.parent.glob(".*.tmp"))
 
 
 def test_tip_series_are_in_degrees_and_bottles_sit_on_their_bases(recording: Path) -> None:

@@ -18,7 +18,6 @@ not the paper's scenes.
 
 from __future__ import annotations
 
-import inspect
 from typing import Any
 
 from ocgp.errors import InvalidInputError, describe
@@ -28,10 +27,9 @@ __all__ = ["ENV_ID", "ROBOTS", "make_tabletop_push", "register_envs", "tabletop_
 ENV_ID = "ocgp/TabletopPush-v0"
 """The registered id (a contract: scripts and the README use it)."""
 
-ROBOTS = ("floating",)
-"""Robots the environment drives when its constructor takes no ``robot`` argument: the
-floating end effector at a fixed height. A simulator whose ``TabletopPushEnv`` takes
-``robot=`` is given the value as it is, and checks it."""
+ROBOTS = ("floating", "panda")
+"""The robots of :class:`ocgp.sim.SceneConfig` (``robot=``): the floating end effector at a
+fixed height, or the Panda arm pushing with a rod; the simulator checks the name."""
 
 MAX_EPISODE_STEPS = 1500
 """gymnasium's TimeLimit: the planning experiments' default step budget."""
@@ -42,30 +40,26 @@ def make_tabletop_push(scene: Any = "paper", seed: int | None = 0, robot: str = 
     """A :class:`ocgp.sim.TabletopPushEnv` of a planning scene.
 
     Args:
-        scene: a scene family of :data:`ocgp.experiments.scenes.SCENES` (``"paper"``,
-            ``"random"``), drawn for ``seed``, or an :class:`ocgp.sim.SceneConfig` used as
-            it is.
+        scene: a scene family of :func:`ocgp.experiments.scenes.make_scene` (``"paper"``,
+            ``"random"``, ``"crowded"``, ``"clutter"``), drawn for ``seed``, or an
+            :class:`ocgp.sim.SceneConfig` used as it is.
         seed: seeds the scene's draw and the observation noise.
-        robot: ``"floating"`` (the end effector alone), or any robot the simulator offers.
+        robot: ``"floating"`` (the end effector alone) or ``"panda"`` (the arm), see
+            :data:`ROBOTS`.
         render_mode: ``None`` or ``"rgb_array"`` (``env.render()`` returns an RGB frame).
         **kwargs: any other keyword of ``TabletopPushEnv`` (``max_step=``,
             ``obs_noise_std=``, ``render_size=``, ...).
     """
-    from ocgp.experiments.scenes import SCENES, make_scene
+    from ocgp.experiments.scenes import make_scene
     from ocgp.sim import SceneConfig, TabletopPushEnv
 
-    takes_robot = "robot" in inspect.signature(TabletopPushEnv).parameters
-    if takes_robot:
-        kwargs["robot"] = robot
-    elif robot not in ROBOTS:
-        raise InvalidInputError(f"robot={robot!r} is not a robot of this simulator; expected "
-                                f"one of {list(ROBOTS)}")
+    kwargs["robot"] = robot  # a SceneConfig field: the simulator checks it by name
     if isinstance(scene, SceneConfig):
         return TabletopPushEnv(scene, seed, render_mode=render_mode,  # type: ignore[arg-type]
                                **kwargs)
-    if not isinstance(scene, str) or scene not in SCENES:
+    if not isinstance(scene, str):
         raise InvalidInputError(f"scene={describe(scene)} is not a planning scene; expected "
-                                f"one of {sorted(SCENES)} or an ocgp.sim.SceneConfig")
+                                "a scene family's name or an ocgp.sim.SceneConfig")
     if seed is None or isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InvalidInputError(f"seed={describe(seed)}: a scene family is drawn from a seed; "
                                 "expected an int >= 0")

@@ -19,6 +19,8 @@ from typing import Any
 import numpy as np
 
 from ocgp.errors import ConfigError, InvalidInputError
+from ocgp.io.rundir import RunDir
+from ocgp.io.status import read_status
 
 __all__ = ["RECORDING", "write_episode_rrd"]
 
@@ -76,9 +78,13 @@ def _maps(run: Path) -> tuple[np.ndarray, ...] | None:
     return tuple(stored[k] for k in keys)
 
 
-def write_episode_rrd(run_dir: str | Path) -> Path:
+def write_episode_rrd(run_dir: str | Path | RunDir) -> Path:
     """Write ``RUN/episode.rrd`` from the planning run directory ``run_dir`` and return its
     path (an existing recording is replaced).
+
+    The file is recorded in the run's ``status.json`` as one of its own (so ``--overwrite``
+    may remove it): through ``run_dir`` itself when it is the live :class:`RunDir` of the run
+    being written, else by amending the finished run's status (its state is kept).
 
     Raises :class:`InvalidInputError` (one line naming the file) for a directory that is no
     planning run or holds no steps, and :class:`ocgp.errors.OcgpError` naming ``pip install
@@ -90,7 +96,8 @@ def write_episode_rrd(run_dir: str | Path) -> Path:
     from ocgp.sim import SceneConfig
     from ocgp.viz.rerun_log import SceneSolids, import_rerun, log_episode
 
-    run = Path(run_dir)
+    live = run_dir if isinstance(run_dir, RunDir) else None
+    run = live.path if live is not None else Path(str(run_dir))
     if not run.is_dir():
         raise InvalidInputError(f"run directory {str(run)!r} does not exist")
     import_rerun()  # before any work: say at once that it is missing
@@ -104,6 +111,10 @@ def write_episode_rrd(run_dir: str | Path) -> Path:
                          ee_height=float(defaults.ee_height),
                          ee_radius=float(defaults.ee_radius),
                          table=(table.x_min, table.x_max, table.y_min, table.y_max))
+    if live is not None:
+        live.claim(RECORDING)
+    elif read_status(run) is not None:
+        RunDir.amend(run).claim(RECORDING)
     return log_episode(trace, run / RECORDING, solids, tips_obs=data.get("tips_obs"),
                        maps=_maps(run), arm_links=data.get("arm_link_poses"),
                        name=f"{run.name} ({scene.name}, {cfg.planner})")

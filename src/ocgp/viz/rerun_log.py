@@ -236,7 +236,9 @@ def log_episode(trace: EpisodeTrace, path: str | Path, solids: SceneSolids, *,
     heights, obs, arm = _check(trace, solids, tips_obs, arm_links)
     rr = import_rerun()
     rec = rr.RecordingStream("ocgp", recording_id=f"{name}:{target.resolve()}")
-    partial = target.with_name(f".{target.name}.partial")  # renamed when complete
+    # written beside the target and renamed when complete; the name is that of an atomic
+    # write's temporary file, which --overwrite knows as the run's own
+    partial = target.with_name(f".{target.name}.rerun.tmp")
     try:
         rec.save(partial, default_blueprint=_blueprint(rr, maps is not None))
         _log_all(rec, rr, trace, solids, heights, obs, arm, maps, name)
