@@ -57,7 +57,7 @@ def test_ik_reaches_a_grid_over_the_reach_rectangle(ik: ArmIK) -> None:
             assert result.tilt < 0.01
             tip, rot = ik.tip(result.q)
             np.testing.assert_allclose(tip, [x, y, 0.12], atol=1e-3)
-            assert rot[2, 2] < -0.999  # the rod points down
+            assert rot[2, 2] > 0.999  # the tip frame's z runs up the rod: the rod points down
 
 
 def test_unreachable_target_is_reported_not_clipped(ik: ArmIK) -> None:
@@ -86,6 +86,7 @@ def test_env_reports_an_unreachable_step() -> None:
 def test_env_step_info_keys_and_tracking(env: TabletopPushEnv) -> None:
     obs, info = env.reset(seed=0)
     np.testing.assert_allclose(obs["ee_pose"][:3], [*START, 0.12], atol=2e-3)
+    np.testing.assert_allclose(obs["ee_pose"][3:], [0.0, 0.0, 0.0, 1.0], atol=5e-3)  # as floating
     errors = []
     for _ in range(6):
         obs, _, _, _, info = env.step([0.02, 0.0])

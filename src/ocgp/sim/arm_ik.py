@@ -5,7 +5,8 @@ solving never touches the physics data. One :meth:`ArmIK.solve` iterates mink's 
 ``daqp``) from a start configuration towards a Cartesian target of the tool tip:
 
 * a ``FrameTask`` on the site ``tool_tip``: position at the target, orientation "rod pointing
-  down" (:data:`TOOL_DOWN`: the rod's axis along world -z, the hand's heading fixed);
+  down" (:data:`TOOL_DOWN`: the tip frame aligned with the world, i.e. the rod's axis along world
+  z with the tip at its lower end, the hand's heading fixed);
 * a ``PostureTask`` towards :data:`~ocgp.sim.panda.HOME_Q` with a small cost (it picks one of
   the arm's redundant solutions and keeps the elbow up);
 * ``ConfigurationLimit`` (joint ranges, kept a little inside), ``VelocityLimit`` (the Panda's
@@ -33,9 +34,9 @@ __all__ = ["TOOL_DOWN", "ArmIK", "IKResult", "VELOCITY_LIMITS"]
 
 F64 = NDArray[np.float64]
 
-TOOL_DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
-"""Target rotation of the tool-tip frame in the world (rows: world axes): the rod's axis (the
-site's z) along world -z, the site's x along world +x."""
+TOOL_DOWN = np.eye(3)
+"""Target rotation of the tool-tip frame in the world: identity (the site's z runs up the rod from
+the tip, so the rod points down; its x along world +x fixes the hand's heading)."""
 
 VELOCITY_LIMITS = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)
 """The Panda's joint speed limits (rad/s, Franka's published constants)."""
@@ -55,7 +56,7 @@ class IKResult:
         q: ``(7,)`` joint configuration (rad), always inside the joint ranges.
         tip: ``(3,)`` tool-tip position (m) at ``q`` (forward kinematics).
         error_m: distance (m) from ``tip`` to the target.
-        tilt: angle (rad) between the rod and world -z at ``q``.
+        tilt: angle (rad) between the rod and the vertical at ``q``.
         at_limit: some joint lies within 1 mrad of a range end.
         reachable: ``error_m <= tolerance`` and not ``at_limit``.
         iterations: QP iterations used.
@@ -159,7 +160,7 @@ class ArmIK:
                 break
         q = config.q.copy()
         error = float(np.linalg.norm(site.xpos - target))
-        tilt = float(np.arccos(np.clip(-site.xmat[8], -1.0, 1.0)))
+        tilt = float(np.arccos(np.clip(site.xmat[8], -1.0, 1.0)))
         at_limit = bool(
             np.any(q - self.range[:, 0] < _LIMIT_MARGIN)
             or np.any(self.range[:, 1] - q < _LIMIT_MARGIN)

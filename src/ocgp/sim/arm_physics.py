@@ -105,9 +105,12 @@ class ArmPhysics(TabletopPhysics):
         return self.data.mocap_pos[self._mocap, :2].copy()
 
     def ee_pose(self) -> F64:
-        """``(7,)`` tool-tip pose ``[x, y, z, qx, qy, qz, qw]`` (forward kinematics)."""
+        """``(7,)`` tool-tip pose ``[x, y, z, qx, qy, qz, qw]`` (forward kinematics; about the
+        identity orientation while the rod points down, ``qw >= 0``)."""
         quat = np.empty(4)
         mujoco.mju_mat2Quat(quat, self.data.site_xmat[self._site])
+        if quat[0] < 0.0:
+            quat = -quat
         out = np.empty(7)
         out[:3] = self.data.site_xpos[self._site]
         out[3:6] = quat[1:]

@@ -11,7 +11,8 @@ Changes made to the model here, all through the ``MjSpec`` API:
 * the two fingers (bodies, joints, actuators) are removed; a rod of radius ``ee_radius`` (a capsule,
   geom ``tool``) hangs from the hand along the flange axis; its *tool tip* (site ``tool_tip``) is
   the centre of the capsule's lower cap, so an upright rod touches a bottle as today's floating
-  sphere at the same height does;
+  sphere at the same height does; its frame has z along the rod, away from the tip, so a rod
+  pointing down has the world's orientation;
 * gravity compensation on every link (``gravcomp``): the joint position servos then hold the
   pose without sag, as the real arm's torque controller does;
 * stiffer servos with a damping gain (:data:`SERVO_KP`, :data:`SERVO_KV`), less passive joint
@@ -173,7 +174,14 @@ def arm_spec(tool_radius: float, tool_length: float = TOOL_LENGTH) -> mujoco.MjS
         priority=1,
         rgba=[0.15, 0.15, 0.15, 1.0],
     )
-    link7.add_site(name="tool_tip", pos=[0.0, 0.0, _HAND_FACE + tool_length], size=[0.004, 0, 0])
+    # The tip's frame is turned half a turn about x from the flange's, so that with the rod
+    # pointing down it is the world's orientation (identity, as the floating sphere's pose).
+    link7.add_site(
+        name="tool_tip",
+        pos=[0.0, 0.0, _HAND_FACE + tool_length],
+        quat=[0.0, 1.0, 0.0, 0.0],
+        size=[0.004, 0.0, 0.0],
+    )
     for body in spec.bodies:
         if body.name.startswith("panda0_link"):
             body.gravcomp = 1.0
