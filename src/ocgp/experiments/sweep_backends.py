@@ -190,8 +190,10 @@ def _ray_init(ray: Any, workers: int, address: str | None) -> None:
     """Join the cluster at ``address``, or start a local one of ``workers`` CPUs (never
     joining a cluster found by chance: ``address="local"``); logs at warning level only."""
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    # Workers' output stays in the cluster's logs: an episode's row says what went wrong
+    # (end, figures_error), and Ray's own start-up chatter would bury the progress bar.
     common: dict[str, Any] = {"runtime_env": {"env_vars": _ray_env()},
-                              "logging_level": logging.WARNING, "log_to_driver": True}
+                              "logging_level": logging.WARNING, "log_to_driver": False}
     try:
         if address is None:
             ray.init(address="local", num_cpus=workers, include_dashboard=False, **common)
