@@ -131,3 +131,14 @@ def test_missing_rerun_names_the_install_command(tmp_path: Path, monkeypatch) ->
     monkeypatch.setattr(builtins, "__import__", no_rerun)
     with pytest.raises(OcgpError, match=r"pip install 'ocgp\[rerun\]'"):
         log_episode(trace(), tmp_path / "a.rrd", SceneSolids(heights=np.ones(3)))
+
+
+def test_the_3d_preview_is_drawn_from_the_file(recording: Path) -> None:
+    from ocgp.viz.rerun_log import plot_recording_3d
+
+    fig = plot_recording_3d(recording, step=STEPS)
+    ax = fig.axes[0]
+    assert sorted(t.get_text() for t in ax.texts) == ["0", "1", "2"]
+    assert f"step {STEPS}" in ax.get_title()
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["EE path", "end effector"]

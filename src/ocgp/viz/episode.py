@@ -192,7 +192,7 @@ def plot_tip_timeline(trace: EpisodeTrace) -> Figure:
                 markersize=8, label=f"peak: bottle {i}, step {peak}")
     ax.set_ylabel("true tip angle (deg)", fontsize=10)
     ax.tick_params(labelsize=9)
-    ax.legend(fontsize=9, ncol=4, loc="upper left")
+    ax.legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     modes = [str(m) for m in trace.mode]
     colors = [MODE_COLORS.get(m, "0.5") for m in modes]
     strip.bar(steps, np.ones_like(steps), width=1.0, color=colors)

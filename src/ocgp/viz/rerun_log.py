@@ -33,7 +33,15 @@ from ocgp.errors import InvalidInputError, OcgpError
 from ocgp.viz.common import GOAL_COLOR, MEAN_CMAP, STD_CMAP, TIP_CMAP, Bounds
 from ocgp.viz.episode import EpisodeTrace
 
-__all__ = ["RERUN_MISSING", "SceneSolids", "import_rerun", "log_episode", "tip_colors"]
+__all__ = [
+    "RERUN_MISSING",
+    "SceneSolids",
+    "import_rerun",
+    "log_episode",
+    "plot_recording_3d",
+    "read_recording",
+    "tip_colors",
+]
 
 RERUN_MISSING = "rerun is not installed; install it with: pip install 'ocgp[rerun]'"
 TABLE_RGB = (204, 178, 140)
@@ -248,3 +256,111 @@ def log_episode(trace: EpisodeTrace, path: str | Path, solids: SceneSolids, *,
     finally:
         partial.unlink(missing_ok=True)
     return target
+
+
+def read_recording(path: str | Path) -> dict[str, list[tuple[int | None, dict[str, Any]]]]:
+    """The rows of a recording by entity path: ``(step or None for static, {component
+    column: value})``, sorted by step, as rerun reads the file back (``rerun.chunk``)."""
+    import_rerun()
+    from rerun.chunk import RrdReader
+
+    rows: dict[str, list[tuple[int | None, dict[str, Any]]]] = {}
+    for chunk in RrdReader(str(path)).store().stream():
+        batch = chunk.to_record_batch()
+        names = [n for n in batch.schema.names if ":" in n]
+        steps = (batch.column("step").to_pylist() if "step" in batch.schema.names
+                 else [None] * batch.num_rows)
+        values = {n: batch.column(n).to_pylist() for n in names}
+        for r, step in enumerate(steps):
+            row = {n: values[n][r] for n in names if values[n][r] is not None}
+            rows.setdefault(chunk.entity_path, []).append(
+                (None if step is None else int(step), row))
+    for entity in rows.values():
+        entity.sort(key=lambda item: -1 if item[0] is None else item[0])
+    return rows
+
+
+def _at(rows: list[tuple[int | None, dict[str, Any]]], step: int) -> dict[str, Any]:
+    """The latest values of an entity at ``step`` (static rows count from the start)."""
+    out: dict[str, Any] = {}
+    for s, row in rows:
+        if s is None or s <= step:
+            out.update(row)
+    return out
+
+
+def _unpack(colors: Sequence[int]) -> np.ndarray:
+    packed = np.asarray(colors, dtype=np.uint64)
+    return np.stack([(packed >> k) & 255 for k in (24, 16, 8, 0)], axis=1) / 255.0
+
+
+def plot_recording_3d(path: str | Path, step: int | None = None,
+                      size: tuple[float, float] = (11.0, 6.5)) -> Any:
+    """A matplotlib 3-D view of a recording's ``world`` entities at ``step`` (default: the
+    last), drawn only from what the file holds: table, workspace, goal, bottles (recorded
+    colours and index labels), end effector and path. For screenshots where the rerun
+    viewer cannot run (it needs a GPU window; headless machines have none)."""
+    from scipy.spatial.transform import Rotation
+
+    from ocgp.viz.common import new_figure
+
+    rows = read_recording(path)
+    last = max((s for r in rows.values() for s, _ in r if s is not None), default=0)
+    t = last if step is None else int(step)
+    fig = new_figure(*size, dpi=100)
+    # drawn in order (far bottles first, the path and end effector last, on top): matplotlib
+    # sorts 3-D artists by their centres, which hides a path that runs between bottles
+    ax = fig.add_subplot(projection="3d", computed_zorder=False)
+    azim, elev = -150.0, 32.0
+    table = _at(rows.get("/world/table", []), t)
+    if table:
+        (cx, cy, _), (hx, hy, _) = table["Boxes3D:centers"][0], table["Boxes3D:half_sizes"][0]
+        xx, yy = np.meshgrid([cx - hx, cx + hx], [cy - hy, cy + hy])
+        ax.plot_surface(xx, yy, np.zeros_like(xx), color=np.array(TABLE_RGB) / 255, alpha=0.5,
+                        shade=False)
+    goal = _at(rows.get("/world/goal", []), t)
+    if goal:
+        (cx, cy, _), (hx, hy, _) = goal["Boxes3D:centers"][0], goal["Boxes3D:half_sizes"][0]
+        xx, yy = np.meshgrid([cx - hx, cx + hx], [cy - hy, cy + hy])
+        ax.plot_surface(xx, yy, np.full_like(xx, 1e-3), color=GOAL_COLOR, alpha=0.35,
+                        shade=False)
+    work = _at(rows.get("/world/workspace", []), t)
+    for strip in work.get("LineStrips3D:strips", []):
+        p = np.asarray(strip)
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], color="0.3", ls="--", lw=1.0)
+    bottles = _at(rows.get("/world/bottles", []), t)
+    if bottles:
+        theta, height = np.meshgrid(np.linspace(0, 2 * np.pi, 32), np.linspace(-0.5, 0.5, 2))
+        colours = _unpack(bottles["Cylinders3D:colors"])
+        solids = list(enumerate(zip(bottles["Cylinders3D:centers"],
+                                    bottles["Cylinders3D:quaternions"],
+                                    bottles["Cylinders3D:radii"],
+                                    bottles["Cylinders3D:lengths"], strict=True)))
+        toward = np.array([np.cos(np.radians(azim)), np.sin(np.radians(azim))])
+        solids.sort(key=lambda item: float(np.dot(np.asarray(item[1][0])[:2], toward)))
+        for i, (c, q, r, h) in solids:
+            local = np.stack([r * np.cos(theta), r * np.sin(theta), h * height], axis=-1)
+            world = Rotation.from_quat(q).apply(local.reshape(-1, 3)).reshape(local.shape) + c
+            ax.plot_surface(world[..., 0], world[..., 1], world[..., 2],
+                            color=colours[i % len(colours)], shade=True, alpha=0.95)
+            top = np.asarray(c) + Rotation.from_quat(q).apply([0, 0, h / 2 + 0.02])
+            label = bottles.get("Cylinders3D:labels", [str(i)] * (i + 1))[i]
+            ax.text(*top, label, fontsize=12, fontweight="bold", ha="center", zorder=10)
+    path_rows = _at(rows.get("/world/ee_path", []), t)
+    for strip in path_rows.get("LineStrips3D:strips", []):
+        p = np.asarray(strip)
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], color="#1f77b4", lw=2.0, label="EE path")
+    ee = _at(rows.get("/world/ee", []), t)
+    if ee:
+        p = np.asarray(ee["Points3D:positions"])
+        ax.scatter(p[:, 0], p[:, 1], p[:, 2], color=np.array(EE_RGB) / 255, s=80,
+                   depthshade=False, label="end effector")
+    ax.set_xlabel("x [m]", fontsize=10)
+    ax.set_ylabel("y [m]", fontsize=10)
+    ax.set_zlabel("z [m]", fontsize=10)
+    ax.set_aspect("equal")
+    ax.view_init(elev=elev, azim=azim)
+    ax.legend(loc="upper left", fontsize=10)
+    ax.set_title(f"{Path(path).name} at step {t}: the recording's 3-D entities (bottles "
+                 "coloured by tip angle, numbered)", fontsize=11)
+    return fig
