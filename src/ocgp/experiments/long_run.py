@@ -5,7 +5,9 @@ In MuJoCo (:class:`ocgp.sim.TabletopPushEnv`, ``objects`` random bottles), a scr
 poses whenever they fall or leave the workspace. One object-centric model per bottle
 (``gp.*`` as in the planning episodes: ``gp.kind`` exact or sparse, ``gp.budget``,
 ``gp.kernel``) learns every observation within its interaction radius, after predicting it
-(prequential: predict, then observe).
+(prequential: predict, then observe). ``prequential`` scores every prediction; a fall (tens of
+degrees where a sigma of one degree was predicted) weighs heavily in the NLPD, so
+``prequential_standing`` also scores those of bottles that stayed standing and on the table.
 
 Recorded over time: ms per GP update (each learnt point), ms per prediction (the prequential
 one-point predictions, and every ``predict_every`` steps a planner-sized batch of
@@ -88,15 +90,16 @@ class _Recorder:
 
     def __init__(self) -> None:
         self.obs: dict[str, list[float]] = {k: [] for k in (
-            "step", "object", "y", "mean", "var", "update_ms", "predict_ms", "gp_n")}
+            "step", "object", "y", "mean", "var", "update_ms", "predict_ms", "gp_n", "fell")}
         self.batch_step: list[int] = []
         self.batch_ms: list[float] = []
         self.rss_step: list[int] = []
         self.rss: list[float] = []
 
     def arrays(self) -> dict[str, np.ndarray]:
-        out = {f"obs_{k}": np.asarray(v, dtype=np.int64 if k in ("step", "object", "gp_n")
-                                      else np.float64) for k, v in self.obs.items()}
+        kinds = {"step": np.int64, "object": np.int64, "gp_n": np.int64, "fell": np.bool_}
+        out = {f"obs_{k}": np.asarray(v, dtype=kinds.get(k, np.float64))
+               for k, v in self.obs.items()}
         out.update(batch_step=np.asarray(self.batch_step, dtype=np.int64),
                    batch_predict_ms=np.asarray(self.batch_ms),
                    rss_step=np.asarray(self.rss_step, dtype=np.int64),
@@ -114,6 +117,7 @@ def _metrics(cfg: LongRunConfig, rec: _Recorder, noise: float, resets: int,
     upd = o["update_ms"]
     pre = o["predict_ms"]
     scores = predictive_scores(o["y"], o["mean"], o["var"], noise)
+    stood = ~o["fell"].astype(bool) if o["fell"].size else np.zeros(0, dtype=bool)
     n = upd.size
     half = max(1, n // 2)
     return {
@@ -133,6 +137,9 @@ def _metrics(cfg: LongRunConfig, rec: _Recorder, noise: float, resets: int,
         "rss_mb_max": max(rec.rss) if rec.rss else None,
         "largest_gp_points": int(o["gp_n"].max()) if n else 0,
         "prequential": scores,
+        "prequential_standing": predictive_scores(o["y"][stood], o["mean"][stood],
+                                                  o["var"][stood], noise),
+        "falls_observed": int(np.sum(~stood)),
         "prequential_first_half": predictive_scores(o["y"][:half], o["mean"][:half],
                                                     o["var"][:half], noise),
         "prequential_second_half": predictive_scores(o["y"][half:], o["mean"][half:],
@@ -181,7 +188,8 @@ def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple
                 for key, value in (("step", step), ("object", i),
                                    ("y", float(obs["tip_angles"][i])), ("mean", float(mean[0])),
                                    ("var", float(var[0])), ("update_ms", 1e3 * (t2 - t1)),
-                                   ("predict_ms", 1e3 * (t1 - t0)), ("gp_n", m.gp.n)):
+                                   ("predict_ms", 1e3 * (t1 - t0)), ("gp_n", m.gp.n),
+                                   ("fell", bool(info["fallen"][i] or info["off_table"][i]))):
                     rec.obs[key].append(value)
             if step % cfg.predict_every == 0:
                 batch = _batch(rng, ee, cfg.predict_batch)
