@@ -114,85 +114,115 @@ def busy(n: int) -> Iterator[None]:
             p.wait()
 
 
-def run(case: Case, decisions: int, seed: int = 0) -> dict[str, float]:
-    rng = np.random.default_rng(seed)
-    poses, radii, ws, goal_x = scene(case.n_rows)
-    t0 = time.perf_counter()
-    model = build(poses, radii, case.n_obs, case.budget, rng)
-    setup = time.perf_counter() - t0
-    planner = SafePlanner(model, ws, HalfPlaneGoal(normal=(1.0, 0.0), offset=goal_x),
-                          PlanConfig().safe, ee_height=EE_Z)
-    start = np.array([-0.08, 0.0])
-    ee, tips = start.copy(), np.zeros(len(poses))
-    decide_s: list[float] = []
-    observe_s: list[float] = []
-    learnt = 0
-    planner.decide(ee, poses, tips)  # the first decision fills the grid cache
-    cache = model._grids[0]
-    computed0 = cache.n_computed
-    for _ in range(decisions):
-        t = time.perf_counter()
-        d = planner.decide(ee, poses, tips)
-        decide_s.append(time.perf_counter() - t)
+class Loop:
+    """One case's closed loop (model, planner, end effector), run a decision at a time so
+    that the cases' decisions can be interleaved: the machine's load then falls on all of
+    them alike."""
+
+    def __init__(self, case: Case, seed: int = 0, pinned: bool = True) -> None:
+        self.rng = np.random.default_rng(seed)
+        self.poses, self.radii, ws, goal_x = scene(case.n_rows)
+        t0 = time.perf_counter()
+        self.model = build(self.poses, self.radii, case.n_obs, case.budget, self.rng)
+        self.setup = time.perf_counter() - t0
+        self.planner = SafePlanner(self.model, ws,
+                                   HalfPlaneGoal(normal=(1.0, 0.0), offset=goal_x),
+                                   PlanConfig().safe, ee_height=EE_Z)
+        self.pinned = pinned
+        self.start = np.array([-0.08, 0.0])
+        self.ee, self.tips = self.start.copy(), np.zeros(len(self.poses))
+        self.decide_s: list[float] = []
+        self.observe_s: list[float] = []
+        self.learnt = 0
+        self.planner.decide(self.ee, self.poses, self.tips)  # fills the grid cache
+        self.cache = self.model._grids[0]
+        self.computed0 = self.cache.n_computed
+
+    def step(self) -> None:
+        """One decision (timed), the move, and the observation (timed apart)."""
+        pinned = safe_module.one_blas_thread
+        if not self.pinned:  # the comparison: BLAS's default threads
+            safe_module.one_blas_thread = contextlib.nullcontext  # type: ignore[assignment]
+        try:
+            t = time.perf_counter()
+            d = self.planner.decide(self.ee, self.poses, self.tips)
+            self.decide_s.append(time.perf_counter() - t)
+        finally:
+            safe_module.one_blas_thread = pinned
         if d.finished:
-            planner.reset()
-            ee = start.copy()
-            continue
-        before = poses.copy()
-        ee = d.target_xy
-        poses = poses.copy()
-        poses[:, :2] += rng.normal(0.0, 1e-11, (len(poses), 2))  # resting drift
-        tips = tips_at(ee, poses, radii, rng)
+            self.planner.reset()
+            self.ee = self.start.copy()
+            return
+        before = self.poses
+        self.ee = d.target_xy
+        self.poses = before.copy()
+        self.poses[:, :2] += self.rng.normal(0.0, 1e-11, (len(before), 2))  # resting drift
+        self.tips = tips_at(self.ee, self.poses, self.radii, self.rng)
         t = time.perf_counter()
-        added = model.observe(pose_from_xy_yaw(ee[0], ee[1], EE_Z), before, tips)
-        observe_s.append(time.perf_counter() - t)
-        learnt += int(added.sum())
-    return {
-        "median": 1e3 * statistics.median(decide_s),
-        "p90": 1e3 * float(np.percentile(decide_s, 90)),
-        "observe": 1e3 * statistics.median(observe_s) if observe_s else math.nan,
-        "recomputed": (cache.n_computed - computed0) / decisions,
-        "learnt": learnt / decisions,
-        "setup": setup,
-        "n": len(poses),
-    }
+        added = self.model.observe(pose_from_xy_yaw(self.ee[0], self.ee[1], EE_Z), before,
+                                   self.tips)
+        self.observe_s.append(time.perf_counter() - t)
+        self.learnt += int(added.sum())
+
+    def summary(self) -> dict[str, float]:
+        n = len(self.decide_s)
+        return {
+            "median": 1e3 * statistics.median(self.decide_s),
+            "p90": 1e3 * float(np.percentile(self.decide_s, 90)),
+            "observe": 1e3 * statistics.median(self.observe_s) if self.observe_s else math.nan,
+            "recomputed": (self.cache.n_computed - self.computed0) / n,
+            "learnt": self.learnt / n,
+            "setup": self.setup,
+        }
 
 
 def show(label: str, r: dict[str, float]) -> None:
-    print(f"{label:<44s} decide median {r['median']:7.2f} ms  p90 {r['p90']:7.2f} ms  "
+    print(f"{label:<46s} decide median {r['median']:7.2f} ms  p90 {r['p90']:7.2f} ms  "
           f"observe {r['observe']:6.2f} ms  objects learning/step {r['learnt']:.2f}  "
-          f"recomputed/step {r['recomputed']:.2f}  (setup {r['setup']:.0f} s)", flush=True)
+          f"predicted again/step {r['recomputed']:.2f}  (setup {r['setup']:.0f} s)",
+          flush=True)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--quick", action="store_true",
+                        help="20 decisions per case, no exact 5000-point case")
     parser.add_argument("--decisions", type=int, default=60)
     args = parser.parse_args()
     n = 20 if args.quick else args.decisions
-    print("SafePlanner.decide on the object-centric model (paper scene, default settings)")
-    base = run(Case(1, 300), n)
-    show("5 objects x 300 obs, exact GP", base)
-    results = {}
-    cases = {"5000": (Case(1, 5000), "5 objects x 5000 obs, exact GP"),
+    print("SafePlanner.decide on the object-centric model (paper scene, default settings);")
+    print("the cases' decisions interleaved, so that the machine's load falls on all alike")
+    cases = {"300": (Case(1, 300), "5 objects x 300 obs, exact GP"),
+             "5000": (Case(1, 5000), "5 objects x 5000 obs, exact GP"),
              "5000b": (Case(1, 5000, BUDGET), f"5 objects x 5000 obs, bounded GP ({BUDGET})"),
              "20": (Case(4, 1000), "20 objects x 1000 obs, exact GP"),
              "20b": (Case(4, 1000, BUDGET), f"20 objects x 1000 obs, bounded GP ({BUDGET})")}
-    for key, (case, label) in cases.items():
-        if args.quick and key == "5000":
-            continue
-        results[key] = run(case, n)
+    if args.quick:
+        del cases["5000"]
+    loops = {key: Loop(case) for key, (case, _) in cases.items()}
+    for _ in range(n):
+        for loop in loops.values():
+            loop.step()
+    results = {key: loop.summary() for key, loop in loops.items()}
+    for key, (_, label) in cases.items():
         show(label, results[key])
-    with busy(2):
-        loaded = run(Case(1, 300), n)
-        pinned = safe_module.one_blas_thread
-        safe_module.one_blas_thread = contextlib.nullcontext  # type: ignore[assignment]
-        try:
-            unpinned = run(Case(1, 300), n)
-        finally:
-            safe_module.one_blas_thread = pinned
-    show("5 x 300, two busy processes, 1 BLAS thread", loaded)
-    show("5 x 300, two busy processes, default threads", unpinned)
+    # Quiet and loaded in alternating blocks; beside the busy processes, one BLAS thread and
+    # the default threads alternate decision by decision.
+    quiet, loaded = Loop(Case(1, 300)), Loop(Case(1, 300))
+    unpinned = Loop(Case(1, 300), pinned=False)
+    blocks = 4
+    for _ in range(blocks):
+        for _ in range(n // blocks):
+            quiet.step()
+        with busy(2):
+            for _ in range(n // blocks):
+                loaded.step()
+                unpinned.step()
+    q, ld, up = quiet.summary(), loaded.summary(), unpinned.summary()
+    show("5 x 300, quiet blocks", q)
+    show("5 x 300, beside two busy processes, 1 BLAS thread", ld)
+    show("5 x 300, beside two busy processes, default threads", up)
+    base = results["300"]
     print("targets (ratios of medians in this run):")
     print(f"  5 objects x 300 median {base['median']:.2f} ms (target <= 10 ms)")
     for key, what, target in (("5000", "5000 / 300 obs per object", 1.5),
@@ -201,8 +231,8 @@ def main() -> None:
             if key + suffix in results:
                 ratio = results[key + suffix]["median"] / base["median"]
                 print(f"  {what}, {gp} GP: {ratio:.2f}x (target <= {target:g}x)")
-    print(f"  loaded / quiet (1 BLAS thread): {loaded['median'] / base['median']:.2f}x "
-          f"(target <= 2x); default threads {unpinned['median'] / base['median']:.2f}x")
+    print(f"  loaded / quiet, 1 BLAS thread: {ld['median'] / q['median']:.2f}x (target <= 2x); "
+          f"default threads: {up['median'] / q['median']:.2f}x")
 
 
 if __name__ == "__main__":

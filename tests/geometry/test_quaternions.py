@@ -111,6 +111,13 @@ def test_pose_transforms_match_scipy(robots, obj, radius, offset):
     np.testing.assert_allclose(features(robots, "pose")[:, 3:], canonical, rtol=0, atol=1e-12)
 
 
+@settings(max_examples=50, deadline=None)
+@given(pose_batches(), pose_batches(1), st.sampled_from(["xy", "xyz", "pose", "axisymmetric"]))
+def test_features_of_checked_poses_skip_only_the_checks(robots, obj, kind):
+    local = to_object_frame(check_pose(robots), check_pose(obj[0]), checked=True)
+    np.testing.assert_array_equal(features(local, kind, checked=True), features(local, kind))
+
+
 def test_upright_rest_pose_is_the_pose_itself():
     """An upright object's rest pose is its pose, to the bit (the paper scene starts so)."""
     yaw = np.linspace(-3.0, 3.0, 7)

@@ -243,13 +243,21 @@ def _check_kind(kind: str) -> None:
         )
 
 
-def features(pose_in_object: ArrayLike, kind: str = "xy") -> Float:
+def features(pose_in_object: ArrayLike, kind: str = "xy", *, checked: bool = False) -> Float:
     """Map ``(..., 7)`` robot poses in an object's frame to ``(..., d)`` GP inputs.
 
     ``"xy"`` and ``"xyz"``: the position components; ``"pose"``: position and the
     sign-canonicalised quaternion (q and -q give one feature); ``"axisymmetric"``: (radial distance
     from the object's z axis, height along it), for bodies symmetric about their own z axis.
+    ``checked``: the poses are finite float64 ``(..., 7)`` with non-zero quaternions already
+    (a transform of checked poses); the validation is skipped, the quaternion still
+    normalised exactly as :func:`check_pose` does, so the features are the same.
     """
     _check_kind(kind)
-    pose = check_pose(pose_in_object, "pose_in_object")
+    if not checked:
+        return _FEATURES[kind](check_pose(pose_in_object, "pose_in_object"))
+    pose = np.asarray(pose_in_object, dtype=np.float64)
+    if kind == "pose":  # the only map that reads the quaternion
+        pose = pose.copy()
+        pose[..., 3:] /= np.linalg.norm(pose[..., 3:], axis=-1, keepdims=True)
     return _FEATURES[kind](pose)

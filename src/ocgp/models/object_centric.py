@@ -230,11 +230,12 @@ class ObjectCentricModel:
             inside = self._in_range(local)
             local = local[inside]
         if np.all(inside):
-            return self.gp.predict(features(local, self.features))
+            return self.gp.predict(features(local, self.features, checked=True))
         mean = np.zeros(robots.shape[0])
         var = np.zeros(robots.shape[0])
         if local.shape[0]:
-            mean[inside], var[inside] = self.gp.predict(features(local, self.features))
+            mean[inside], var[inside] = self.gp.predict(
+                features(local, self.features, checked=True))
         return mean, var
 
     def fit_hyperparameters(self, n_restarts: int = 0,
