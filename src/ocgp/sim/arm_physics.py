@@ -10,7 +10,8 @@ quasi-static move keep their meaning, with the rod's tip in the sphere's place:
   previous solution, the first from the joint targets in force), then runs the physics with
   joint targets interpolated between the waypoints' solutions along the controller's smooth
   start-stop profile (speeds capped at :data:`ARM_MAX_SPEED`), one target per substep, leading
-  by the servo lag (as the floating controller does);
+  by the servo's damping lag (as the floating controller does) and by its inertial lag (the
+  joint-space inertia's diagonal times the profile's acceleration, over the stiffness);
 * the commanded tip target lives in the mocap body ``ee_target`` (part of the integration state,
   so snapshots restore it); :attr:`last_ik` is the IK result for the end of the last move.
 
@@ -76,7 +77,11 @@ class ArmPhysics(TabletopPhysics):
         self._mocap = int(m.body_mocapid[m.body("ee_target").id])
         damping = m.dof_damping[self._arm_dadr]
         # Servo lag: kp (u - q) = (kv + joint damping) qdot at constant speed; lead by it.
-        self._lead = (np.array(SERVO_KV) + damping) / np.array(SERVO_KP)
+        self._kp = np.array(SERVO_KP)
+        # Where the arm joints' diagonal entries of the joint-space inertia sit in MjData.M
+        # (compressed rows: a row's diagonal is its last entry).
+        self._m_diag = (m.M_rowadr + m.M_rownnz - 1)[self._arm_dadr]
+        self._lead = (np.array(SERVO_KV) + damping) / self._kp
         self._vel6 = np.zeros(6)
 
     # ------------------------------------------------------------------ queries
@@ -193,6 +198,10 @@ class ArmPhysics(TabletopPhysics):
         targets = qs[seg] + frac * slope
         du_dt = (6.0 * s * (1.0 - s) * k / (n * m.opt.timestep))[:, None]
         targets += self._lead * du_dt * slope
+        # Inertial lead: each servo also supplies its joint's share of the acceleration,
+        # M_jj qdd / kp (the joint-space inertia's diagonal at the move's start).
+        d2u_dt2 = (6.0 * (1.0 - 2.0 * s) * k / (n * m.opt.timestep) ** 2)[:, None]
+        targets += (d.M[self._m_diag] / self._kp) * d2u_dt2 * slope
         np.clip(targets, self.joint_range[:, 0], self.joint_range[:, 1], out=targets)
         ctrl_idx = self._arm_ctrl
         for target in targets:
