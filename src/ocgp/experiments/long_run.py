@@ -97,8 +97,9 @@ class _Recorder:
         self.rss: list[float] = []
 
     def arrays(self) -> dict[str, np.ndarray]:
-        kinds = {"step": np.int64, "object": np.int64, "gp_n": np.int64, "fell": np.bool_}
-        out = {f"obs_{k}": np.asarray(v, dtype=kinds.get(k, np.float64))
+        kinds: dict[str, Any] = {"step": np.int64, "object": np.int64, "gp_n": np.int64,
+                                 "fell": np.bool_}
+        out: dict[str, np.ndarray] = {f"obs_{k}": np.asarray(v, dtype=kinds.get(k, np.float64))
                for k, v in self.obs.items()}
         out.update(batch_step=np.asarray(self.batch_step, dtype=np.int64),
                    batch_predict_ms=np.asarray(self.batch_ms),
