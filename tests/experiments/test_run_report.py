@@ -31,3 +31,11 @@ def test_report_page_names_a_command_the_cli_takes(tmp_path) -> None:
 
     assert config(PlanConfig, args, {"scene": args.scene, "planner": args.planner,
                                      "model": args.model}) == PlanConfig(seed=4)
+
+
+def test_report_points_to_the_recording_when_there_is_one(tmp_path) -> None:
+    with RunDir(tmp_path / "run") as run:
+        write_config(run, PlanConfig(seed=4))
+        run.claim("episode.rrd").write_bytes(b"recording")
+    page = unescape(report_run(run.path)["report"].read_text(encoding="utf-8"))
+    assert f"episode.rrd (open it with: ocgp view {run.path})" in page

@@ -72,11 +72,13 @@ def report_run(path: str | Path) -> RunReport:
         notices.append(f"{len(next(iter(steps.values()))) - 1} step(s) recorded.")
     sections = [(title, name, caption) for title, name, caption in _FIGURES
                 if (run / name).is_file()]
+    extra = ({"recording": f"episode.rrd (open it with: ocgp view {run})"}
+             if (run / "episode.rrd").is_file() else {})
     report = write_report(amend, f"Run {run.name} ({state})", metrics=metrics or {},
                                 sections=sections, config_text=config_text,
                                 info={"state": state, "command": status.get("command", ""),
                                       "started": status.get("started", ""),
-                                      "ended": status.get("ended") or "-"},
+                                      "ended": status.get("ended") or "-", **extra},
                                 notices=notices)
     return RunReport(report=report, state=state, drawn=drawn, notices=notices,
                      steps=None if not steps else len(next(iter(steps.values()))) - 1)
@@ -122,7 +124,7 @@ def _plan_config(run: Path) -> Any:
 def _partial_metrics(cfg: Any, steps: dict[str, np.ndarray]) -> dict[str, Any]:
     """The metrics of the steps recorded so far (no timing: those were not recorded); a
     bottle counts as fallen if its last recorded angle is past the fall angle."""
-    from ocgp.experiments.planning import episode_outcome
+    from ocgp.experiments.plan_outcome import episode_outcome, judged_tips, robot_metrics
     from ocgp.experiments.scenes import make_scene
     from ocgp.planning import HalfPlaneGoal
 
@@ -130,8 +132,9 @@ def _partial_metrics(cfg: Any, steps: dict[str, np.ndarray]) -> dict[str, Any]:
     tips = steps["tips_true"]
     fallen = int(np.sum(tips[-1] > math.radians(cfg.fall_angle_deg)))
     goal = HalfPlaneGoal(normal=(1.0, 0.0), offset=scene.goal_x)
-    return {**episode_outcome(steps["ee"], tips, goal, math.radians(cfg.safe.threshold_deg),
-                              fallen),
+    return {**episode_outcome(steps["ee"], judged_tips(steps), goal,
+                              math.radians(cfg.safe.threshold_deg), fallen),
+            **robot_metrics(steps),
             "scene": scene.name, "threshold_deg": cfg.safe.threshold_deg}
 
 
@@ -147,7 +150,8 @@ def _draw_missing(run: RunDir, cfg: Any, steps: dict[str, np.ndarray],
         return []
     trace = episode_trace(make_scene(cfg.scene, cfg.seed), steps, cfg.safe.threshold_deg)
     _, errors = write_episode_figures(run, trace, moments=cfg.moments,
-                                      gif="episode.gif" in missing)
+                                      gif="episode.gif" in missing,
+                                      arm_contacts=steps.get("arm_contacts"))
     notices.extend(f"figure failed: {e}" for e in errors)
     notices.append("Figures drawn by ocgp report from the recorded steps: "
                    + ", ".join(missing) + " (the model's maps need the live run).")
