@@ -4,7 +4,8 @@ Both robots run the same probing sweep on the same five bottles (a row across th
 workspace, x in [-0.30, 0.30], start (-0.25, 0)): 2 cm quasi-static steps back and forth in x
 with a small random y component, kept inside the arm's reach rectangle
 (``env.robot_workspace``), so about half the steps push or tip a bottle. Printed: median and p90
-step time of each robot and their ratio (measured in this run), the arm's tool-tip tracking
+step time of each robot (wall clock, and the process's CPU time, less sensitive to a shared
+machine) and their ratio (measured in this run), the arm's tool-tip tracking
 error at the end of each step (``info["ik_error_m"]``; median, p99, max), the largest in-step
 error of the tip from the commanded straight path (sampled at every substep), unreachable steps,
 and how often a joint left its range.
@@ -41,6 +42,7 @@ def bench(robot: str, n_steps: int, seed: int = 0) -> dict[str, np.ndarray | flo
     reach = env.robot_workspace
     rng = np.random.default_rng(seed)
     times = np.empty(n_steps)
+    cpu = np.empty(n_steps)
     errors = np.empty(n_steps)
     reachable = np.zeros(n_steps, dtype=bool)
     pushing = np.zeros(n_steps, dtype=bool)
@@ -65,9 +67,10 @@ def bench(robot: str, n_steps: int, seed: int = 0) -> dict[str, np.ndarray | flo
         if not (reach.x_min + 0.02 <= nxt[0] <= reach.x_max - 0.02):
             direction = -direction
             a[0] = -a[0]
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         _, _, _, _, info = env.step(a)
         times[k] = time.perf_counter() - t0
+        cpu[k] = time.process_time() - c0
         errors[k] = info["ik_error_m"]
         reachable[k] = info["reachable"]
         pushing[k] = bool(info["contacts"].any())
@@ -81,6 +84,7 @@ def bench(robot: str, n_steps: int, seed: int = 0) -> dict[str, np.ndarray | flo
     return {
         "median_ms": float(np.median(times) * 1e3),
         "p90_ms": float(np.percentile(times, 90) * 1e3),
+        "cpu_median_ms": float(np.median(cpu) * 1e3),
         "err_median_mm": float(np.median(errors) * 1e3),
         "err_p99_mm": float(np.percentile(errors, 99) * 1e3),
         "err_max_mm": float(errors.max() * 1e3),
@@ -152,13 +156,15 @@ def main() -> None:
         results["floating"] = again
     for robot, r in results.items():
         print(
-            f"  {robot:8s}: median {r['median_ms']:6.2f} ms (p90 {r['p90_ms']:6.2f}) | "
+            f"  {robot:8s}: median {r['median_ms']:6.2f} ms (p90 {r['p90_ms']:6.2f}; CPU "
+            f"{r['cpu_median_ms']:.2f}) | "
             f"tip error at rest median {r['err_median_mm']:.2f} mm, p99 {r['err_p99_mm']:.2f}, "
             f"max {r['err_max_mm']:.2f} | unreachable steps {r['unreachable']} | "
             f"{100 * r['pushing_share']:.0f}% touching | median {r['substeps_median']:.0f} substeps"
         )
     arm, flt = results["panda"], results["floating"]
-    print(f"  step time ratio panda / floating: median {arm['median_ms'] / flt['median_ms']:.1f}x")
+    print(f"  step time ratio panda / floating: median {arm['median_ms'] / flt['median_ms']:.1f}x "
+          f"(CPU time {arm['cpu_median_ms'] / flt['cpu_median_ms']:.1f}x)")
     print(f"  arm reach rectangle: {tuple(round(v, 3) for v in arm['reach'])}")
     med, p99 = in_step_tracking(min(args.steps, 120))
     print(f"  arm in-step distance from the commanded path: median of step maxima {med:.2f} mm, "
@@ -166,8 +172,10 @@ def main() -> None:
     print(f"  joint range left in {arm['limit_violations']} of {args.steps} steps")
     verdict_err = "meets" if arm["err_median_mm"] < 3 and arm["err_p99_mm"] < 10 else "MISSES"
     verdict_t = "meets" if arm["median_ms"] < 10 else "MISSES"
+    verdict_cpu = "meets" if arm["cpu_median_ms"] < 10 else "MISSES"
     print(f"  target: tracking < 3 mm median, < 1 cm p99 -> {verdict_err}")
-    print(f"  target: arm step < 10 ms median (5 bottles) -> {verdict_t}")
+    print(f"  target: arm step < 10 ms median (5 bottles) -> wall {verdict_t}, CPU {verdict_cpu} "
+          "(CPU time: what a step costs this process on a shared machine)")
 
 
 if __name__ == "__main__":
