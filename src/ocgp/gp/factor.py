@@ -7,8 +7,8 @@ column-packed matrix, that is the upper factor ``L^T``, so that BLAS's packed ro
 dense ``(n, n)`` view of a larger buffer would be copied by every LAPACK call, which costs
 more than the ``O(n^2)`` solve itself.
 
-For many right-hand sides (predictions) the factor is also kept dense, in a ``(capacity,
-capacity)`` row-major buffer built once on first use and then written in place by every
+For many right-hand sides (predictions) the factor is also kept dense, in a square row-major
+buffer (a quarter larger than ``n``) built once on first use and then written in place by every
 :meth:`PackedCholesky.border` (``O(n b)``), so that a prediction right after an update costs
 what one before it does: no dense copy is ever rebuilt. The solves on its ``(n, n)`` view are
 blocked (:func:`_forward_blocked`): numpy's GEMM reads a view with a row stride without
@@ -60,7 +60,7 @@ class PackedCholesky:
         self._packed: Float = np.zeros(_packed_size(capacity))
         self._diag: Float = np.zeros(capacity)
         self._n = 0
-        self._dense: Float | None = None  # (capacity, capacity) buffer, rows < n valid
+        self._dense: Float | None = None  # (c, c) buffer, c >= n, rows < n valid
 
     def grow(self, capacity: int) -> None:
         """Move the rows to buffers of ``capacity`` rows (the dense buffer too, if built)."""
@@ -69,10 +69,6 @@ class PackedCholesky:
         packed[: _packed_size(n)] = self._packed[: _packed_size(n)]
         diag[:n] = self._diag[:n]
         self._packed, self._diag = packed, diag
-        if self._dense is not None:
-            dense = np.zeros((capacity, capacity))
-            dense[:n, :n] = self._dense[:n, :n]
-            self._dense = dense
 
     def truncate(self, n: int) -> None:
         """Keep only the first ``n`` rows (undo a failed :meth:`border`). Rows beyond ``n`` of
@@ -109,6 +105,7 @@ class PackedCholesky:
             self._packed[start : start + n] = W[:, i]
             self._packed[start + n : start + row + 1] = L22[i, : i + 1]
         if self._dense is not None:
+            self._dense_room(n + b)
             self._dense[n : n + b, :n] = W.T
             self._dense[n : n + b, n : n + b] = np.tril(L22)
         self._n = n + b
@@ -122,6 +119,7 @@ class PackedCholesky:
         self._packed[start + n] = diag
         self._diag[n] = diag
         if self._dense is not None:
+            self._dense_room(n + 1)
             row = self._dense[n]
             row[:n] = w
             row[n] = diag
@@ -138,12 +136,11 @@ class PackedCholesky:
 
     def dense(self) -> Float:
         """The lower factor ``L (n, n)``: a read-only view of the dense buffer (row stride
-        ``capacity``), which is built from the packed rows on first use and kept up to date
+        its capacity), which is built from the packed rows on first use and kept up to date
         in place by :meth:`border` afterwards."""
         n = self._n
         if self._dense is None:
-            cap = self.capacity
-            dense = np.zeros((cap, cap))
+            dense = np.zeros((_dense_capacity(n),) * 2)
             for row in range(n):
                 start = _packed_size(row)
                 dense[row, : row + 1] = self._packed[start : start + row + 1]
@@ -151,6 +148,17 @@ class PackedCholesky:
         view = self._dense[:n, :n]
         view.flags.writeable = False
         return view
+
+    def _dense_room(self, rows: int) -> None:
+        """Grow the dense buffer (by a quarter) if it holds fewer than ``rows`` rows: its
+        memory stays within about 1.6 ``n^2`` doubles, and the copy costs ``O(n)`` per row
+        added, amortised."""
+        dense = self._dense
+        if dense is not None and dense.shape[0] < rows:
+            n = self._n
+            grown = np.zeros((_dense_capacity(rows),) * 2)
+            grown[:n, :n] = dense[:n, :n]
+            self._dense = grown
 
     def solve_vector(self, b: Float) -> Float:
         """``L^{-1} b`` for one ``b (n,)``: one packed ``dtpsv`` on the contiguous rows."""
@@ -196,6 +204,11 @@ class PackedCholesky:
             seg = packed[starts[r0] : starts[r1]]
             out[r0:r1] = np.add.reduceat(seg * seg, starts[r0:r1] - starts[r0])
         return out
+
+
+def _dense_capacity(rows: int) -> int:
+    """Rows of a dense buffer for ``rows`` rows and room to grow: a quarter more, at least 16."""
+    return rows + max(16, rows // 4)
 
 
 def _forward_blocked(L: Float, B: Float) -> Float:
