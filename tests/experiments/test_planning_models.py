@@ -91,3 +91,12 @@ def test_fair_baseline_episodes_run_end_to_end(tmp_path, capsys, model):
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["planner"] == f"safe_{model}" and metrics["steps"] <= 6
     assert metrics["observations"] == metrics["steps"]
+
+
+def test_composition_choice_reaches_the_model_and_matches_the_models_list():
+    from ocgp.experiments.planning import CompositionName
+    from ocgp.models.composition import COMPOSITIONS
+
+    assert tuple(get_args(CompositionName)) == tuple(COMPOSITIONS)
+    assert episode("oc").model.composition == "max_ucb"
+    assert episode("oc_plain", composition="nearest").model.composition == "nearest"

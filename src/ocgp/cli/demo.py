@@ -8,6 +8,7 @@ import textwrap
 from typing import TYPE_CHECKING, Any
 
 from ocgp.cli.common import Formatter, add_run_options, config, default_out, options_epilog
+from ocgp.cli.plan import add_rerun_option, add_robot_option
 from ocgp.errors import ConfigError
 
 if TYPE_CHECKING:  # the experiments are imported when a command runs, not at start-up
@@ -42,16 +43,18 @@ def _demo_config(args: argparse.Namespace) -> PlanConfig:
                 f"--config {args.config} sets {key} = {json.dumps(value)}, but the demo fixes "
                 f"{key} = {json.dumps(fixed)}; to run that config, use: ocgp experiment plan "
                 f"--config {args.config}")
-    return config(PlanConfig, args, dict(DEMO_FIXED))
+    return config(PlanConfig, args, {**DEMO_FIXED, "robot": args.robot, "rerun": args.rerun})
 
 
 def _run_demo(args: argparse.Namespace) -> int:
     from ocgp.experiments.planning import print_episode, run_episode
 
     cfg = _demo_config(args)
-    out = args.out or default_out(f"demo-paper-s{cfg.seed}")
+    arm = cfg.robot != "floating"
+    out = args.out or default_out(f"demo-paper{'-' + cfg.robot if arm else ''}-s{cfg.seed}")
     print(f"ocgp demo: the object-centric safe planner crosses the paper's row of five "
-          f"bottles (seed {cfg.seed}); writing {out}", flush=True)
+          f"bottles{' with the Panda arm' if arm else ''} (seed {cfg.seed}); writing {out}",
+          flush=True)
     print_episode(run_episode(cfg, out, overwrite=args.overwrite, progress=not args.quiet))
     return 0
 
@@ -74,7 +77,10 @@ def register(sub: Any) -> None:
 
             examples:
               ocgp demo --seed 3
+              ocgp demo --robot panda --rerun
               ocgp demo --set safe.threshold_deg=15 --set figures=false"""),
         epilog=options_epilog(PlanConfig), formatter_class=Formatter)
+    add_robot_option(demo, PlanConfig)
+    add_rerun_option(demo)
     add_run_options(demo, set_example="safe.beta=2.5")
     demo.set_defaults(func=_run_demo)

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ocgp.cli.common import Formatter, add_run_options, config, default_out, options_epilog
+from ocgp.cli.plan import add_robot_option
 
 __all__ = ["register"]
 
@@ -34,8 +35,9 @@ def _cell(value: float | None) -> str:
 def _run_single(args: argparse.Namespace) -> int:
     from ocgp.experiments.single_object import SingleObjectConfig, run_single
 
-    cfg = config(SingleObjectConfig, args, {"object": args.object, "relocate": args.relocate})
-    out = args.out or default_out(f"single-{cfg.object}-s{cfg.seed}")
+    cfg = config(SingleObjectConfig, args, {"object": args.object, "relocate": args.relocate,
+                                            "robot": args.robot})
+    out = args.out or default_out(f"single-{cfg.object}{_robot_tag(cfg.robot)}-s{cfg.seed}")
     _print_open_loop(run_single(cfg, out, overwrite=args.overwrite, progress=not args.quiet))
     return 0
 
@@ -43,10 +45,15 @@ def _run_single(args: argparse.Namespace) -> int:
 def _run_multi(args: argparse.Namespace) -> int:
     from ocgp.experiments.multi_object import MultiObjectConfig, run_multi
 
-    cfg = config(MultiObjectConfig, args, {"objects": args.objects, "relocate": args.relocate})
-    out = args.out or default_out(f"multi-{cfg.objects}-s{cfg.seed}")
+    cfg = config(MultiObjectConfig, args, {"objects": args.objects, "relocate": args.relocate,
+                                           "robot": args.robot})
+    out = args.out or default_out(f"multi-{cfg.objects}{_robot_tag(cfg.robot)}-s{cfg.seed}")
     _print_open_loop(run_multi(cfg, out, overwrite=args.overwrite, progress=not args.quiet))
     return 0
+
+
+def _robot_tag(robot: str) -> str:
+    return "" if robot == "floating" else f"-{robot}"
 
 
 def _add_relocate(parser: argparse.ArgumentParser) -> None:
@@ -92,6 +99,7 @@ def register(sub: Any) -> None:
     single.add_argument("--object", choices=["tipping", "pushing"], default=None,
                         help="which preset bottle (default from config: tipping)")
     _add_relocate(single)
+    add_robot_option(single, SingleObjectConfig)
     add_run_options(single, set_example="model.lengthscale=0.03")
     single.set_defaults(func=_run_single)
 
@@ -109,6 +117,7 @@ def register(sub: Any) -> None:
     multi.add_argument("--objects", type=int, default=None,
                        help="number of bottles (default from config: 3)")
     _add_relocate(multi)
+    add_robot_option(multi, MultiObjectConfig)
     add_run_options(multi, set_example="model.lengthscale=0.03")
     multi.set_defaults(func=_run_multi)
 

@@ -8,15 +8,17 @@ from :mod:`ocgp.cli.common`.
 from __future__ import annotations
 
 import textwrap
-from typing import Any, get_args
+from typing import Any, get_args, get_type_hints
 
 from ocgp.cli.common import Formatter, add_run_options, config, default_out, options_epilog
 
 __all__ = ["add_rerun_option", "add_robot_option", "register"]
 
 
-def add_robot_option(parser: Any, choices: tuple[str, ...]) -> None:
-    """``--robot floating|panda`` (config key ``robot``)."""
+def add_robot_option(parser: Any, cls: type) -> None:
+    """``--robot floating|panda`` (config key ``robot``), its choices those of ``cls.robot``'s
+    Literal, so the flag and the config stay in sync."""
+    choices = get_args(get_type_hints(cls)["robot"])
     parser.add_argument("--robot", choices=list(choices), default=None,
                         help="the robot that pushes: floating (a floating end effector) or "
                              "panda (a Franka arm, its end effector driven by inverse "
@@ -32,7 +34,7 @@ def add_rerun_option(parser: Any) -> None:
 
 def register(kinds: Any) -> None:
     """Add ``plan`` to the ``ocgp experiment`` sub-parsers ``kinds``."""
-    from ocgp.experiments.planning import ModelName, PlanConfig, RobotName, SceneName
+    from ocgp.experiments.planning import ModelName, PlanConfig, SceneName
 
     plan = kinds.add_parser(
         "plan", help="paper Fig. 4: one planning episode through a row of bottles",
@@ -52,7 +54,7 @@ def register(kinds: Any) -> None:
     plan.add_argument("--model", choices=list(get_args(ModelName)), default=None,
                       help="model of the safe planner (default from config: oc; fs_gated "
                            "and oc_plain are the fair baselines)")
-    add_robot_option(plan, get_args(RobotName))
+    add_robot_option(plan, PlanConfig)
     add_rerun_option(plan)
     add_run_options(plan, set_example="safe.beta=2.5")
 

@@ -1,8 +1,10 @@
 """Paper Fig. 3: an open-loop path through several bottles, some of which it pushes away.
 
 ``N`` bottles stand in a row along y at x = 0, 13 cm apart, alternately the tipping and the
-pushing preset (from the first), each with mass, centre-of-mass height and friction scaled by a
-factor drawn per seed in [0.9, 1.1], and placed within 5 mm of its spot. The probe path (world
+pushing preset (from the first), each with mass, centre-of-mass height, friction and radius
+drawn per seed around its preset (:func:`ocgp.experiments.scene_families.vary_preset`: +/- 15 %,
+radius +/- 10 %), and placed within 5 mm of its spot; the push depths below are for the 4 cm
+presets and move with each bottle's drawn radius. The probe path (world
 x-y, 1 cm waypoints) visits every bottle twice, moving between them along x = -0.15:
 
 * pass 1, in row order, through each axis: a tipping bottle is pushed to x = -0.02 (about 15
@@ -20,7 +22,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -28,6 +30,7 @@ from ocgp.errors import SimulationError
 from ocgp.experiments.open_loop import OpenLoopResult, OpenLoopRunner, Scene
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.probe_paths import rotate_xy, stroke
+from ocgp.experiments.scene_families import vary_preset
 from ocgp.io.config import config_class, setting
 
 __all__ = ["MultiObjectConfig", "multi_scene", "run_multi"]
@@ -42,15 +45,20 @@ class MultiObjectConfig(OpenLoopConfig):
     """``ocgp experiment multi``: a row of bottles probed, moved and re-probed."""
 
     objects: int = setting(default=3, ge=2, le=6, help="number of bottles in the row")
+    robot: Literal["floating", "panda"] = setting(
+        default="floating", help="the robot that probes: floating or panda (a Franka arm)")
 
 
 def _row_y(n: int) -> np.ndarray:
     return (np.arange(n) - 0.5 * (n - 1)) * SPACING
 
 
-def multi_probe(kinds: list[str], step: float) -> np.ndarray:
-    """The documented probe path for bottles of ``kinds`` in a row, ``(k, 2)``."""
+def multi_probe(kinds: list[str], step: float,
+                radii: list[float] | None = None) -> np.ndarray:
+    """The documented probe path for bottles of ``kinds`` (and ``radii``, m; 4 cm each when
+    None) in a row, ``(k, 2)``."""
     ys = _row_y(len(kinds))
+    shifts = [0.0] * len(kinds) if radii is None else [0.04 - r for r in radii]
     parts = [np.array([[X_START, ys[0]]])]
     order = list(range(len(kinds)))
     for pass_, offset in ((order, 0.0), (order[::-1], 0.015)):
@@ -58,7 +66,7 @@ def multi_probe(kinds: list[str], step: float) -> np.ndarray:
             y = ys[i] + offset
             first = offset == 0.0
             depth = {"tipping": -0.02 if first else -0.025,
-                     "pushing": 0.04 if first else 0.10}[kinds[i]]
+                     "pushing": 0.04 if first else 0.10}[kinds[i]] + shifts[i]
             parts.append(stroke(parts[-1][-1], (X_START, y), step, back=False))
             parts.append(stroke((X_START, y), (depth, y), step))
     return np.vstack(parts)
@@ -89,23 +97,19 @@ def _rigid_tidy_up(rng: np.random.Generator, env: Any) -> list[tuple[float, floa
 
 def multi_scene(cfg: MultiObjectConfig) -> Scene:
     """Scene, probe path and tidy-up of the multi-object experiment."""
-    from ocgp.sim import ObjectSpec
 
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 3]))
     kinds = ["tipping" if i % 2 == 0 else "pushing" for i in range(cfg.objects)]
     specs = []
     for i, (kind, y) in enumerate(zip(kinds, _row_y(cfg.objects), strict=True)):
-        base = getattr(ObjectSpec, kind)()
-        scale = rng.uniform(0.9, 1.1, 3)
+        spec = vary_preset(kind, rng, name=f"{kind}{i}")
         jitter = rng.uniform(-0.005, 0.005, 2)
-        specs.append(base.replace(
-            mass=base.mass * scale[0], com_height=base.com_height * scale[1],
-            friction=base.friction * scale[2], x=float(jitter[0]), y=float(y + jitter[1]),
-            yaw=float(rng.uniform(-math.pi, math.pi)), name=f"{kind}{i}",
-        ))
+        specs.append(spec.replace(x=float(jitter[0]), y=float(y + jitter[1]),
+                                  yaw=float(rng.uniform(-math.pi, math.pi))))
     half_y = max(0.25, 0.5 * SPACING * (cfg.objects - 1) + 0.12)
     return Scene(
-        name="multi", specs=specs, probe=multi_probe(kinds, cfg.step),
+        name="multi", specs=specs,
+        probe=multi_probe(kinds, cfg.step, [float(s.radius) for s in specs]),
         workspace=(-0.35, 0.35, -half_y, half_y), relocate=_rigid_tidy_up,
         description=(f"{cfg.objects} bottles ({', '.join(kinds)}): probe, "
                      f"{'rigid tidy-up, ' if cfg.relocate else ''}re-probe (seed {cfg.seed})"),

@@ -108,9 +108,11 @@ class OpenLoopRunner:
         self.progress = progress
         self.rundir = RunDir(out, overwrite=overwrite)
         self.rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 7]))
+        self.robot = str(getattr(cfg, "robot", "floating"))
+        robot: dict[str, Any] = {} if self.robot == "floating" else {"robot": self.robot}
         self.env = TabletopPushEnv(
             objects=scene.specs, seed=cfg.seed, workspace=scene.workspace,
-            obs_noise_std=math.radians(cfg.obs_noise_deg),
+            obs_noise_std=math.radians(cfg.obs_noise_deg), **robot,
         )
         self.n = self.env.n_objects
         self.radii = np.array([s.radius for s in scene.specs])
@@ -140,10 +142,21 @@ class OpenLoopRunner:
             fallen=self.info["fallen"],
             oc_mean=oc.mean[0], oc_var=oc.var[0], oc_source=oc.source[0],
             oc_noise=self.oc.models[int(oc.source[0])].noise_variance,
-            fs_mean=fs[0][0], fs_var=fs[1][0],
+            fs_mean=fs[0][0], fs_var=fs[1][0], **self._robot_records(),
         )
         self.oc.observe(robot, pre, y_obs)
         self.fs.observe(robot, pre, y_obs)
+
+    def _robot_records(self) -> dict[str, Any]:
+        """``y_peak (N,)`` (the largest true angle inside the step) where the environment
+        reports it; for the arm also ``ik_error_m`` and ``arm_contacts (N,)``."""
+        out = {}
+        if "tip_angles_peak" in self.info:
+            out["y_peak"] = self.info["tip_angles_peak"]
+        if self.robot != "floating":
+            out.update({k: self.info[k] for k in ("ik_error_m", "arm_contacts")
+                        if k in self.info})
+        return out
 
     def _follow(self, path: np.ndarray, phase: str, bar: tqdm | None,
                 on_step: Callable[[int], None] | None = None) -> None:
@@ -310,8 +323,13 @@ class OpenLoopRunner:
             "init_samples": self.n_init,
             "probe_displacement_m": np.hypot(*(end[:, :2] - start[:, :2]).T).round(4).tolist(),
             "probe_max_tip_deg": np.rad2deg(data["y_true"][probe].max(axis=0)).round(2).tolist(),
+            **({"probe_peak_tip_deg": np.rad2deg(data["y_peak"][probe].max(axis=0))
+                .round(2).tolist()} if "y_peak" in data else {}),
+            **({"arm_contacts": int(np.sum(np.any(data["arm_contacts"], axis=1)))}
+               if "arm_contacts" in data else {}),
             "fallen": data["fallen"][-1].tolist(),
             "relocated": self.cfg.relocate,
+            "robot": self.robot,
         }
         return out
 

@@ -15,7 +15,13 @@ from typing import Any
 import numpy as np
 
 from ocgp.io.rundir import RunDir
-from ocgp.viz.episode import EpisodeTrace, plot_episode_paths, plot_frames, plot_tip_timeline
+from ocgp.viz.episode import (
+    EpisodeTrace,
+    plot_episode_paths,
+    plot_frames,
+    plot_tip_timeline,
+)
+from ocgp.viz.episode import moments as moment_steps
 
 __all__ = ["FigureResult", "MapData", "write_episode_figures"]
 
@@ -26,15 +32,38 @@ Section = tuple[str, Any, str]
 FigureResult = tuple[list[Section], list[str]]
 
 
+def mark_arm_contacts(fig: Any, trace: EpisodeTrace, n_moments: int,
+                      steps: np.ndarray) -> Any:
+    """Mark on each panel of the path figure the end effector's position at every arm-contact
+    step up to that panel's moment (the panels are the :func:`~ocgp.viz.episode.moments`)."""
+    if len(steps) == 0:
+        return fig
+    shown = moment_steps(trace.steps, n_moments, trace.peak_step)
+    panels = [ax for ax in fig.axes if ax.get_visible()][:len(shown)]
+    for ax, t in zip(panels, shown, strict=False):
+        upto = steps[steps <= t]
+        if len(upto):
+            ax.scatter(trace.ee[upto, 0], trace.ee[upto, 1], marker="s", s=14,
+                       facecolors="none", edgecolors="magenta", linewidths=0.9, zorder=6,
+                       label="arm contact")
+            ax.legend(loc="lower left", fontsize=6, frameon=False)
+    return fig
+
+
 def write_episode_figures(rundir: RunDir, trace: EpisodeTrace, *, moments: int,
                           frames: Sequence[tuple[int, np.ndarray]] = (),
                           maps: Callable[[], MapData] | None = None,
                           tips_obs_last: np.ndarray | None = None, beta: float = 2.0,
-                          planner: str = "", gif: bool = True) -> FigureResult:
+                          planner: str = "", gif: bool = True,
+                          arm_contacts: np.ndarray | None = None) -> FigureResult:
     """Draw every figure of the episode into ``rundir``; returns the report's sections and
-    one ``"<file>: <error>"`` line per figure that failed."""
+    one ``"<file>: <error>"`` line per figure that failed. ``arm_contacts (T + 1, N)`` (the
+    arm's records) marks, in the path figure, the steps in which a link other than the tool
+    touched a bottle."""
     from ocgp.viz.animation import topview_frames, write_animation
     from ocgp.viz.maps import plot_worst_case_maps
+
+    n_moments = moments
 
     sections: list[Section] = []
     errors: list[str] = []
@@ -58,10 +87,16 @@ def write_episode_figures(rundir: RunDir, trace: EpisodeTrace, *, moments: int,
             return
         sections.append((title, name, caption))
 
+    contact_steps = (np.flatnonzero(np.any(arm_contacts, axis=1)) if arm_contacts is not None
+                     else np.zeros(0, dtype=int))
     attempt("The episode at several moments", "paths.png",
             "Top view at steps 0..T of the episode: the end-effector path so far, the bottles "
             "then (colour: true tip angle; red ring: above the threshold), the goal region "
-            "shaded.", lambda: plot_episode_paths(trace, moments))
+            "shaded." + (f" Magenta squares: the {len(contact_steps)} steps in which a link "
+                         "of the arm other than the tool touched a bottle."
+                         if arm_contacts is not None else ""),
+            lambda: mark_arm_contacts(plot_episode_paths(trace, n_moments), trace, n_moments,
+                                      contact_steps))
     if frames:
         attempt("Rendered scene", "frames.png",
                 "MuJoCo's camera behind the start during the episode.",

@@ -7,6 +7,8 @@ Every model is given the same things, so that a comparison isolates what differs
 - the same GP hyperparameters (``gp.lengthscale``, ``gp.signal_std_deg``,
   ``gp.noise_std_deg``; no refit) and the same ``safe.beta`` (the planner's, also the
   composition's);
+- for ``oc`` and ``oc_plain``, the same ``composition`` (``max_ucb``, the paper's, or
+  ``nearest``);
 - the same zero-angle samples around the start (``gp.init_samples`` in
   ``gp.init_half_extent``), drawn from the same generator.
 
@@ -45,6 +47,7 @@ import numpy as np
 
 from ocgp.geometry import Workspace
 from ocgp.models import FullStateModel, MultiObjectModel, initial_robot_poses
+from ocgp.models.composition import check_composition
 from ocgp.models.full_state import GatedFullStateModel
 from ocgp.planning import FullStateSafePlanner, GoalRegion, SafePlanner
 
@@ -66,10 +69,12 @@ def build_model(cfg: Any, radii: np.ndarray, ee_height: float, start_xy: tuple[f
     mc = replace(cfg.gp, beta=cfg.safe.beta)
     n = len(radii)
     model: Model
-    if cfg.model == "oc":
-        model = mc.build_object_centric(radii, ee_height)
-    elif cfg.model == "oc_plain":
-        model = replace(mc, interaction_radius=None).build_object_centric(radii, ee_height)
+    if cfg.model in ("oc", "oc_plain"):
+        plain = cfg.model == "oc_plain"
+        oc = (replace(mc, interaction_radius=None) if plain else mc).build_object_centric(
+            radii, ee_height)
+        oc.composition = check_composition(cfg.composition)
+        model = oc
     elif cfg.model == "fs":
         model = mc.build_full_state(n)
     else:

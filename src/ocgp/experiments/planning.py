@@ -67,6 +67,7 @@ prior and the object-centric model *without* it (see :mod:`ocgp.experiments.plan
 SceneName = Literal["paper", "random", "crowded", "clutter"]
 ModelName = Literal["oc", "fs", "fs_gated", "oc_plain"]
 RobotName = Literal["floating", "panda"]
+CompositionName = Literal["max_ucb", "nearest"]
 
 
 @config_class
@@ -85,6 +86,10 @@ class PlanConfig:
         default="oc",
         help="oc: one object-centric GP per bottle; fs: the full-state GP baseline; "
              "fs_gated: fs with oc's interaction prior; oc_plain: oc without it")
+    composition: CompositionName = setting(
+        default="max_ucb",
+        help="oc/oc_plain: which object answers a query: max_ucb (the largest upper bound, "
+             "the paper's) or nearest (the nearest object's model)")
     fs_boundary_refresh: float | None = setting(
         default=0.02, gt=0, le=1.0, unit="m",
         help="fs_gated: a fresh set of known-zero circle samples when a bottle has moved "
@@ -357,7 +362,9 @@ def _write_figures(episode: _Episode, rundir: RunDir, snapshots: SnapshotTaker,
             rundir, trace, moments=cfg.moments, frames=snapshots.frames,
             maps=episode.final_maps if episode.model is not None else None,
             tips_obs_last=episode.rows["tips_obs"][-1], beta=cfg.safe.beta,
-            planner=episode.planner.name)
+            planner=episode.planner.name,
+            arm_contacts=np.stack(episode.rows["arm_contacts"])
+            if "arm_contacts" in episode.rows else None)
     except Exception as exc:  # noqa: BLE001 - figures never lose the episode
         errors.append(f"figures: {type(exc).__name__}: {exc}")
     notices = [f"figure failed: {e}" for e in errors]

@@ -9,6 +9,12 @@ The object stands at the origin. Its probe path (world x-y, metres, 1 cm waypoin
 * ``pushing``: four pushes along +x, alternately through the axis and 1.5 cm either side, each
   reaching 3.5 cm further than the last so the sliding bottle ends about 12 cm from its start.
 
+With ``vary_bottle`` (the default) the preset's mass, centre-of-mass height, friction and radius
+are drawn per seed (:func:`ocgp.experiments.scene_families.vary_preset`: +/- 15 %, radius
++/- 10 %), so seeds probe different bottles of the same kind; the push depths above are for the
+4 cm preset and move with the drawn radius, so each push reaches as far past the bottle's
+surface. ``vary_bottle = false`` probes the preset itself on every seed.
+
 After the probe the object is put upright at a random spot of the table with a random yaw
 (``relocate``), and the parts of the probe within ``near_radius`` of it are replayed in its new
 frame.
@@ -26,11 +32,14 @@ from ocgp.errors import SimulationError
 from ocgp.experiments.open_loop import OpenLoopResult, OpenLoopRunner, Scene
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.probe_paths import stroke
+from ocgp.experiments.scene_families import vary_preset
 from ocgp.io.config import config_class, setting
 
 __all__ = ["SingleObjectConfig", "run_single", "single_scene"]
 
 WORKSPACE = (-0.35, 0.35, -0.25, 0.25)
+PRESET_RADIUS = 0.04
+"""Radius (m) of both presets: the probe's documented depths are for it."""
 
 
 @config_class
@@ -40,27 +49,35 @@ class SingleObjectConfig(OpenLoopConfig):
     object: Literal["tipping", "pushing"] = setting(
         default="tipping",
         help="which preset bottle: tipping (tips on contact) or pushing (slides)")
+    vary_bottle: bool = setting(
+        default=True,
+        help="draw the bottle's mass, centre of mass, friction and radius per seed around "
+             "the preset (false: the preset itself)")
+    robot: Literal["floating", "panda"] = setting(
+        default="floating", help="the robot that probes: floating or panda (a Franka arm)")
 
 
-def tipping_probe(step: float) -> np.ndarray:
-    """The documented probe of the tipping bottle at the origin, ``(k, 2)``."""
+def tipping_probe(step: float, radius: float = PRESET_RADIUS) -> np.ndarray:
+    """The documented probe of the tipping bottle of ``radius`` (m) at the origin, ``(k, 2)``."""
     x0 = -0.15
+    shift = PRESET_RADIUS - radius  # as far past the surface as for the preset
     parts = [np.array([[x0, 0.0]])]
     for y, depth in ((0.0, -0.02), (-0.02, -0.025), (0.02, -0.025), (0.0, -0.02)):
         parts.append(stroke(parts[-1][-1], (x0, y), step, back=False))
-        parts.append(stroke((x0, y), (depth, y), step))
+        parts.append(stroke((x0, y), (depth + shift, y), step))
     for corner in ((x0, -0.15), (0.0, -0.15)):
         parts.append(stroke(parts[-1][-1], corner, step, back=False))
-    parts.append(stroke((0.0, -0.15), (0.0, -0.025), step))
+    parts.append(stroke((0.0, -0.15), (0.0, -0.025 + shift), step))
     return np.vstack(parts)
 
 
-def pushing_probe(step: float) -> np.ndarray:
-    """The documented probe of the pushing bottle at the origin, ``(k, 2)``."""
+def pushing_probe(step: float, radius: float = PRESET_RADIUS) -> np.ndarray:
+    """The documented probe of the pushing bottle of ``radius`` (m) at the origin, ``(k, 2)``."""
     x0 = -0.15
+    shift = PRESET_RADIUS - radius
     parts = [np.array([[x0, 0.0]])]
     for k, y in enumerate((0.0, 0.015, -0.015, 0.0)):
-        end = -0.02 + 0.035 * k
+        end = -0.02 + 0.035 * k + shift
         start = (end - 0.13, y)
         parts.append(stroke(parts[-1][-1], start, step, back=False))
         parts.append(stroke(start, (end, y), step, back=False))
@@ -82,14 +99,23 @@ def single_scene(cfg: SingleObjectConfig) -> Scene:
     """Scene, probe path and relocation of the single-object experiment."""
     from ocgp.sim import ObjectSpec
 
-    spec = getattr(ObjectSpec, cfg.object)(x=0.0, y=0.0, yaw=0.0)
-    probe = tipping_probe(cfg.step) if cfg.object == "tipping" else pushing_probe(cfg.step)
+    if cfg.vary_bottle:
+        rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 5]))
+        spec = vary_preset(cfg.object, rng, x=0.0, y=0.0, yaw=0.0, name=cfg.object)
+    else:
+        spec = getattr(ObjectSpec, cfg.object)(x=0.0, y=0.0, yaw=0.0)
+    probe = (tipping_probe if cfg.object == "tipping" else pushing_probe)(cfg.step, spec.radius)
     return Scene(
         name=cfg.object, specs=[spec], probe=probe, workspace=WORKSPACE,
         relocate=_relocate_anywhere,
-        description=(f"Single {cfg.object} bottle: probe, "
+        description=(f"Single {cfg.object} bottle ({_parameters(spec)}): probe, "
                      f"{'relocation, ' if cfg.relocate else ''}re-probe (seed {cfg.seed})"),
     )
+
+
+def _parameters(spec: Any) -> str:
+    return (f"mass {spec.mass:.3f} kg, centre of mass {100 * spec.com_height:.1f} cm, "
+            f"friction {spec.friction:.2f}, radius {100 * spec.radius:.2f} cm")
 
 
 def run_single(cfg: SingleObjectConfig, out: str | Path, overwrite: bool = False,
