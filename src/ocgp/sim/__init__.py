@@ -10,8 +10,13 @@
 * :mod:`ocgp.sim.physics`: :class:`TabletopPhysics`: poses, contacts, tip angles, quasi-static
   moves.
 * :mod:`ocgp.sim.task`: :class:`TaskConfig` and :class:`PushTask`: action limit, noise, falls.
+* :mod:`ocgp.sim.peaks`: :class:`~ocgp.sim.peaks.TipPeaks`, the largest tip angles inside a step.
+* :mod:`ocgp.sim.panda`, :mod:`ocgp.sim.arm_ik`, :mod:`ocgp.sim.arm_physics`,
+  :mod:`ocgp.sim.reach`: the Franka Panda arm (``robot="panda"``): its model from the installed
+  gymnasium-robotics assets, mink IK of its pusher rod, the physics it drives, its reach.
 * :mod:`ocgp.sim.env`: :class:`TabletopPushEnv`, the gymnasium environment on physics and task;
-  :mod:`ocgp.sim.keywords` maps its keyword form onto the three descriptions.
+  :mod:`ocgp.sim.keywords` maps its keyword form onto the three descriptions and
+  :mod:`ocgp.sim.env_parts` builds its physics, spaces and reach per robot.
 * :mod:`ocgp.sim.render`: offscreen frames from a model and its data (needs OpenGL when called).
 * :mod:`ocgp.sim.validation`: pydantic checks with one-line errors, shared by the descriptions.
 

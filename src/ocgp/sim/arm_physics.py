@@ -207,7 +207,7 @@ class ArmPhysics(TabletopPhysics):
         for target in targets:
             d.ctrl[ctrl_idx] = target
             mujoco.mj_step(m, d)
-            self._sample_peak()
+            self.peaks.sample()
         d.ctrl[ctrl_idx] = qs[k]
         return n
 

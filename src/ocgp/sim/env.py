@@ -28,16 +28,20 @@ from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry import Workspace, check_xy
 from ocgp.sim.collision import segment_distance
 from ocgp.sim.controller import MotionConfig
+from ocgp.sim.env_parts import (
+    OBS_POSITION_BOUND,
+    check_action,
+    make_physics,
+    observation_space,
+    robot_reach,
+)
 from ocgp.sim.keywords import Overrides, resolve
 from ocgp.sim.objects import ObjectSpec
-from ocgp.sim.physics import StepResult, TabletopPhysics
+from ocgp.sim.physics import StepResult
 from ocgp.sim.scene import SceneConfig, check_in_workspace
 from ocgp.sim.task import PushTask, TaskConfig
 
 __all__ = ["OBS_POSITION_BOUND", "TabletopPushEnv", "TabletopState"]
-
-OBS_POSITION_BOUND = 10.0
-"""Bound (m) of object positions in the observation space (the table is a few decimetres)."""
 
 Obs = dict[str, NDArray[np.float64]]
 Info = dict[str, Any]
@@ -52,15 +56,6 @@ class TabletopState:
     fallen: NDArray[np.bool_]
     rng_state: dict[str, Any]
     steps: int
-
-
-def _make_physics(scene: SceneConfig, motion: MotionConfig) -> TabletopPhysics:
-    """The physics of ``scene.robot``: the floating sphere's or the Panda arm's."""
-    if scene.robot == "panda":
-        from ocgp.sim.arm_physics import ArmPhysics
-
-        return ArmPhysics(scene, motion)
-    return TabletopPhysics(scene, motion)
 
 
 class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
@@ -118,14 +113,14 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
             )
         self.render_mode = render_mode
         self.render_size = (int(render_size[0]), int(render_size[1]))
-        self.physics = _make_physics(self.scene, self.motion)
+        self.physics = make_physics(self.scene, self.motion)
         self._robot_workspace: Workspace | None = None
         self._robot_workspace_note = ""
         self.ee_start = self.scene.start_xy
         self.action_space = spaces.Box(
             low=-self.max_step, high=self.max_step, shape=(2,), dtype=np.float64
         )
-        self.observation_space = self._observation_space()
+        self.observation_space = observation_space(self.scene)
         # A spec that rebuilds this environment (gymnasium.make(env.spec, render_mode=...)):
         # the environment checker makes one per render mode from it.
         self.spec = EnvSpec(
@@ -146,25 +141,6 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         self._last_result = StepResult(0, True)
         self._ready = False
         self._inside = True
-
-    def _observation_space(self) -> spaces.Dict:
-        n, ws = self.n_objects, self.workspace
-        if self.robot == "floating":
-            # The joint limits are soft (MuJoCo constraints): allow a centimetre of give. The
-            # height is fixed, but a Box whose low equals its high is degenerate: allow [0, 2].
-            ee_low = np.array([ws.x_min - 0.01, ws.y_min - 0.01, 0.0, -1.0, -1.0, -1.0, -1.0])
-            ee_high = np.array([ws.x_max + 0.01, ws.y_max + 0.01, 2.0, 1.0, 1.0, 1.0, 1.0])
-        else:  # the arm's tip may miss targets: the same bound as the objects' positions
-            ee_low = np.array([-OBS_POSITION_BOUND] * 3 + [-1.0] * 4)
-            ee_high = -ee_low
-        pose_low = np.tile([-OBS_POSITION_BOUND] * 3 + [-1.0] * 4, (n, 1))
-        return spaces.Dict(
-            {
-                "ee_pose": spaces.Box(ee_low, ee_high, dtype=np.float64),
-                "object_poses": spaces.Box(pose_low, -pose_low, dtype=np.float64),
-                "tip_angles": spaces.Box(-math.pi, 2.0 * math.pi, shape=(n,), dtype=np.float64),
-            }
-        )
 
     # ------------------------------------------------------------------ the description
     @property
@@ -203,23 +179,8 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         return self._robot_workspace_note
 
     def _compute_reach(self) -> None:
-        if self._robot_workspace is not None:
-            return
-        ws = self.workspace
-        if self.robot == "floating":
-            self._robot_workspace = ws
-            self._robot_workspace_note = (
-                f"Floating end effector: the whole workspace x in [{ws.x_min:.3f}, "
-                f"{ws.x_max:.3f}] m, y in [{ws.y_min:.3f}, {ws.y_max:.3f}] m."
-            )
-            return
-        from ocgp.sim.reach import reach_grid
-
-        reach = reach_grid(ws, self.ee_start, self.ee_height, self.scene.ee_radius)
-        self._robot_workspace_note = reach.note
-        # No reachable rectangle around the start: a millimetre square around it (the note says).
-        x, y = (float(v) for v in self.ee_start)
-        self._robot_workspace = reach.rectangle or Workspace(x - 1e-3, x + 1e-3, y - 1e-3, y + 1e-3)
+        if self._robot_workspace is None:
+            self._robot_workspace, self._robot_workspace_note = robot_reach(self.scene)
 
     @property
     def ee_height(self) -> float:
@@ -260,23 +221,6 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
     def _check_xy(self, value: ArrayLike, name: str) -> NDArray[np.float64]:
         xy = check_xy(value, name)
         return check_in_workspace(self.workspace, xy, name)
-
-    @staticmethod
-    def _check_action(action: ArrayLike) -> NDArray[np.float64]:
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise InvalidInputError(
-                f"action must be a (dx, dy) displacement in metres; got {describe(action)}"
-            ) from exc
-        if a.shape != (2,):
-            raise InvalidInputError(
-                f"action has shape {a.shape}; expected (2,) as (dx, dy) in metres: "
-                f"{describe(action)}"
-            )
-        if not np.all(np.isfinite(a)):
-            raise InvalidInputError(f"action must be finite; got {describe(a)}")
-        return a
 
     @staticmethod
     def _number(name: str, value: float) -> float:
@@ -323,7 +267,7 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
 
     def step(self, action: ArrayLike) -> tuple[Obs, float, bool, bool, Info]:
         """Push the EE by ``action = (dx, dy)`` (m, clipped to ``max_step``) and wait for rest."""
-        a = self._check_action(action)
+        a = check_action(action)
         if not self._ready:
             self.reset()
         a = self.task.clip_action(a)

@@ -29,6 +29,7 @@ from ocgp.geometry import tip_angle
 from ocgp.sim.builder import build_model
 from ocgp.sim.collision import capsule_gaps
 from ocgp.sim.controller import MotionConfig, target_path
+from ocgp.sim.peaks import TipPeaks
 from ocgp.sim.scene import SceneConfig
 
 __all__ = ["LYING_ANGLE", "LYING_ROLLING_FRICTION", "StepResult", "TabletopPhysics"]
@@ -84,9 +85,8 @@ class TabletopPhysics:
         free = [m.joint(f"obj{i}_free").id for i in range(n)]
         self._obj_qadr = np.array([m.jnt_qposadr[j] for j in free], dtype=np.intp)
         self._obj_dadr = np.array([m.jnt_dofadr[j] for j in free], dtype=np.intp)
-        # qpos indices of each object's (qx, qy), for the peak tip angles within a step.
-        self._qxy = (self._obj_qadr[:, None] + np.arange(4, 6)).ravel()
-        self._peak_s = np.zeros(n)
+        # The peak tip angles within a step, sampled at every substep (reads qpos only).
+        self.peaks = TipPeaks(self.data, self._obj_qadr + 3)
         self._heights = np.array([spec.height for spec in objects])
         self._reach = np.array([spec.radius for spec in objects]) + self.scene.ee_radius
         self._obj_geom = np.array([m.geom(f"obj{i}_geom").id for i in range(n)], dtype=np.intp)
@@ -239,20 +239,12 @@ class TabletopPhysics:
     # ------------------------------------------------------------------ peak tip angles
     def reset_peak(self) -> None:
         """Start a new window for :meth:`peak_tip_angles` (at the current angles)."""
-        q = self.data.qpos[self._qxy]
-        self._peak_s = (q * q).reshape(-1, 2).sum(axis=1)
-
-    def _sample_peak(self) -> None:
-        """Fold the current tip angles into the window's peak (reads ``qpos`` only)."""
-        q = self.data.qpos[self._qxy]
-        np.maximum(self._peak_s, (q * q).reshape(-1, 2).sum(axis=1), out=self._peak_s)
+        self.peaks.reset()
 
     def peak_tip_angles(self) -> F64:
         """``(N,)`` largest true tip angle (rad) of each object at any physics substep since
-        :meth:`reset_peak`, and at rest now (``cos`` of the angle is ``1 - 2 (qx^2 + qy^2)``)."""
-        self._sample_peak()
-        peak = np.arccos(np.clip(1.0 - 2.0 * self._peak_s, -1.0, 1.0))
-        return np.maximum(peak, self.tip_angles())
+        :meth:`reset_peak`, and at rest now (:class:`~ocgp.sim.peaks.TipPeaks`)."""
+        return self.peaks.angles(self.tip_angles())
 
     def _robot_moving(self, lin_tol: float, ang_tol: float) -> bool:
         """Whether the floating end effector moves faster than ``lin_tol`` (m/s)."""
@@ -333,7 +325,7 @@ class TabletopPhysics:
             k = min(every, budget - done)
             for _ in range(k):  # one substep at a time, as mj_step(m, d, k) does, to sample
                 mujoco.mj_step(m, d)
-                self._sample_peak()
+                self.peaks.sample()
             done += k
             if self.at_rest():
                 calm += 1
@@ -366,7 +358,7 @@ class TabletopPhysics:
         for target in ctrl:
             ctrl_all[:2] = target
             mujoco.mj_step(m, d)
-            self._sample_peak()
+            self.peaks.sample()
         d.ctrl[:2] = p1
         return len(ctrl)
 
