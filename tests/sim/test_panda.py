@@ -215,3 +215,12 @@ def test_rendered_frame_shows_the_arm_and_tip_coloured_bottles(env: TabletopPush
     # The upright bottle is drawn green (RdYlGn_r at 0): some pixels are clearly green.
     r, g, b = (frame[..., k].astype(int) for k in range(3))
     assert np.sum((g > r + 40) & (g > b + 40)) > 200
+
+
+def test_place_ee_lifts_the_arm_to_a_far_spot(env: TabletopPushEnv) -> None:
+    env.reset(seed=0)
+    obs, info = env.place_ee(0.20, 0.15)
+    np.testing.assert_allclose(obs["ee_pose"][:3], [0.20, 0.15, 0.12], atol=2e-3)
+    assert info["reachable"]
+    obs, info = env.place_ee(*START)
+    np.testing.assert_allclose(obs["ee_pose"][:2], START, atol=2e-3)

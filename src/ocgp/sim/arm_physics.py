@@ -167,7 +167,12 @@ class ArmPhysics(TabletopPhysics):
     def teleport_ee(self, xy: ArrayLike) -> StepResult:
         """Put the tip at ``xy`` at rest (the arm lifted over and set down there), then settle."""
         xy = np.asarray(xy, dtype=np.float64)
-        self.last_ik = self._solve(self.arm_ctrl, xy)
+        result = self._solve(self.arm_ctrl, xy)
+        if not result.reachable:  # a long jump may end in a poor local solution: from home too
+            home = self._solve(HOME_Q, xy)
+            if home.error_m < result.error_m:
+                result = home
+        self.last_ik = result
         self._put(self.last_ik.q, xy)
         mujoco.mj_forward(self.model, self.data)
         return self.settle()
