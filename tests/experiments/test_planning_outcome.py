@@ -82,3 +82,25 @@ def test_rerun_writes_the_recording(tmp_path, capsys):
                  "--rerun", "--out", str(out), "--quiet"]) == 0
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["rerun"] == "written" and (out / "episode.rrd").stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_panda_episode_plans_in_the_arms_reach_and_records_the_arm(tmp_path, capsys):
+    out = tmp_path / "panda"
+    assert main(["experiment", "plan", "--robot", "panda", "--seed", "1", "--set",
+                 "safe.max_steps=4", "--set", "figures=false", "--out", str(out),
+                 "--quiet"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["robot"] == "panda" and metrics["steps"] == 4
+    assert metrics["ik_error_m_median"] is not None and metrics["ik_error_m_median"] < 0.01
+    assert metrics["unreachable_steps"] >= 0 and metrics["arm_contacts"] >= 0
+    data = np.load(out / "data.npz")
+    assert data["arm_contacts"].shape == data["tips_true"].shape
+    assert data["ik_error_m"].shape == (5,) and data["reachable"].dtype == bool
+
+    from ocgp.experiments.planning import PlanConfig, _Episode
+
+    episode = _Episode(PlanConfig(robot="panda", figures=False), progress=False)
+    reach = episode.env.robot_workspace
+    assert episode.planner.workspace.as_tuple() == reach.as_tuple()
+    assert "reach" in episode.robot_note.lower()

@@ -77,7 +77,7 @@ def register(sub: Any) -> None:
 
             examples:
               ocgp demo --seed 3
-              ocgp demo --robot panda --rerun
+              ocgp demo --robot panda
               ocgp demo --set safe.threshold_deg=15 --set figures=false"""),
         epilog=options_epilog(PlanConfig), formatter_class=Formatter)
     add_robot_option(demo, PlanConfig)

@@ -41,11 +41,15 @@ def register(kinds: Any) -> None:
         description=textwrap.dedent("""\
             Paper Fig. 4. The end effector must reach the far side of the table through a
             row of bottles of unknown dynamics without tipping any past the threshold
-            (safe.threshold_deg). metrics.json: success, reached_goal, fallen, max_tip_deg,
-            violations, steps, observations, planner_ms_median, wall_s.
+            (safe.threshold_deg). metrics.json: success, reached_goal, fallen, max_tip_deg
+            and violations (judged on the peak angle inside each step), steps, observations,
+            planner_ms_median, wall_s, and the robot's arm_contacts, ik_error_m_median and
+            unreachable_steps.
 
-            example:
-              ocgp experiment plan --scene paper --seed 3 --planner safe --model oc"""),
+            examples:
+              ocgp experiment plan --scene paper --seed 3 --planner safe --model oc
+              ocgp experiment plan --scene crowded --seed 1 --model fs_gated
+              ocgp experiment plan --scene clutter --seed 2 --rerun"""),
         epilog=options_epilog(PlanConfig), formatter_class=Formatter)
     plan.add_argument("--scene", choices=list(get_args(SceneName)), default=None,
                       help="planning scene (default from config: paper)")
