@@ -30,6 +30,7 @@ def _one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
     (["--grid", "seed=1,2"], ["'seed'", "--seeds"]),
     (["--grid", "safe.beta"], ["key=v1,v2"]),
     (["--address", "127.0.0.1:1"], ["address", "--backend ray"]),
+    (["--backend", "ray", "--address", "127.0.0.1:1"], ["127.0.0.1:1", "ray start --head"]),
 ])
 def test_bad_sweep_options_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                         extra: list[str], fragments: list[str]) -> None:

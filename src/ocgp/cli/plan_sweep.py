@@ -90,7 +90,7 @@ def register(kinds: Any) -> None:
                                          "jobs": args.jobs, "backend": args.backend,
                                          "address": args.address,
                                          "episode.figures": True if args.figures else None})
-        out = args.out or default_out(f"sweep-{cfg.episode.scene}")
+        out = args.out or default_out("sweep-grid" if cfg.grid else f"sweep-{cfg.episode.scene}")
         _, path = run_sweep(cfg, out, overwrite=args.overwrite, progress=not args.quiet,
                             resume=args.resume)
         print((path / "summary.md").read_text(encoding="utf-8"), end="")

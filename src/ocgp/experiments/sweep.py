@@ -85,7 +85,7 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
     """
     seeds = parse_seeds(cfg.seeds)
     cells = expand_grid(cfg.episode, cfg.grid)
-    require_backend(cfg.backend)
+    require_backend(cfg.backend, cfg.address)
     if resume:
         _check_same_config(cfg, Path(out))
     with RunDir(out, overwrite=overwrite, resume=resume) as rundir:

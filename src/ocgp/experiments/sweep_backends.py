@@ -21,6 +21,7 @@ import logging
 import multiprocessing
 import os
 import signal
+import socket
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -165,10 +166,13 @@ def _run_pool(jobs: list[SweepJob], workers: int, on_row: OnRow) -> None:
 
 
 # ---------------------------------------------------------------------------- Ray
-def require_backend(backend: Backend) -> None:
-    """Fail now, with one line, if ``backend`` cannot run here (Ray not installed)."""
+def require_backend(backend: Backend, address: str | None = None) -> None:
+    """Fail now, with one line, if ``backend`` cannot run here: Ray not installed, or no
+    cluster answering at ``address``."""
     if backend == "ray":
         _import_ray()
+        if address:
+            _check_reachable(address)
 
 
 def _import_ray() -> Any:
@@ -184,6 +188,22 @@ def _ray_env() -> dict[str, str]:
     """The environment of every Ray worker of the sweep: one BLAS thread, and MuJoCo's
     headless renderer for the figures."""
     return {**{k: "1" for k in _THREAD_VARS}, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+
+
+def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """A ``HOST:PORT`` address must accept a connection: Ray itself would retry for minutes
+    before giving up. Other forms (``auto``, ``ray://...``) are left to Ray."""
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit() or "/" in host:
+        return
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise InvalidInputError(f"--address {address}: no Ray cluster answers there "
+                                f"({reason}); start one with: ray start --head "
+                                f"--port={port}") from None
 
 
 def _ray_init(ray: Any, workers: int, address: str | None) -> None:
