@@ -164,8 +164,11 @@ def rest_pose(object_pose: ArrayLike, radius: float, base_offset: float = 0.0) -
     return rest_pose_checked(pose, radius, base_offset)
 
 
-def rest_pose_checked(pose: Float, radius: float, base_offset: float = 0.0) -> Float:
-    """:func:`rest_pose` of poses ``(..., 7)`` already checked by :func:`check_pose`."""
+def rest_pose_checked(pose: Float, radius: ArrayLike, base_offset: ArrayLike = 0.0) -> Float:
+    """:func:`rest_pose` of poses ``(..., 7)`` already checked by :func:`check_pose`; ``radius``
+    and ``base_offset`` are numbers or one per pose ``(...)`` (several objects at once)."""
+    radius = np.asarray(radius, dtype=np.float64)[..., None]
+    base_offset = np.asarray(base_offset, dtype=np.float64)[..., None]
     quat = pose[..., 3:]
     axis_z = z_axis(quat)  # body z axis in world, (..., 3)
     base = pose[..., :3] - base_offset * axis_z

@@ -29,7 +29,7 @@ from ocgp.models.defaults import DEFAULT_GP, GPDefaults
 from ocgp.models.format import FORMAT_VERSION, model_record, part
 from ocgp.models.grid_cache import DEFAULT_FRAME_TOLERANCE, GridCache
 from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
-from ocgp.models.object_centric import Frame, ObjectCentricModel
+from ocgp.models.object_centric import Frame, ObjectCentricModel, prepare_frames
 
 __all__ = ["ZERO_ANGLE_TOL", "CompositePrediction", "MultiObjectModel"]
 
@@ -180,6 +180,7 @@ class MultiObjectModel:
         """Per-object means and variances, each ``(N, m)``."""
         robots = robot_batch(robot_poses)
         objects = object_batch(object_poses, self.n_objects)
+        prepare_frames(self.models, objects)
         out = [m.predict_checked(robots, objects[i]) for i, m in enumerate(self.models)]
         return np.stack([o[0] for o in out]), np.stack([o[1] for o in out])
 
@@ -202,6 +203,7 @@ class MultiObjectModel:
         robots = robot_batch(robot_poses)
         objects = object_batch(object_poses, self.n_objects)
         cache = self._grid_cache(robots)
+        prepare_frames(self.models, objects)
         out = [cache.values(i, m, objects[i]) for i, m in enumerate(self.models)]
         means = np.stack([o[0] for o in out])
         variances = np.stack([o[1] for o in out])

@@ -20,7 +20,7 @@ variance. ``interaction_radius=None`` keeps the paper's plain behaviour.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Literal, cast
 
@@ -43,7 +43,7 @@ from ocgp.models.defaults import DEFAULT_GP
 from ocgp.models.format import FORMAT_VERSION, model_record, part
 from ocgp.models.inputs import check_angles, check_at_least, robot_batch
 
-__all__ = ["Frame", "ObjectCentricModel", "boundary_count"]
+__all__ = ["Frame", "ObjectCentricModel", "boundary_count", "prepare_frames"]
 
 Float = NDArray[np.float64]
 Frame = Literal["rest", "pose"]
@@ -53,6 +53,22 @@ def boundary_count(interaction_radius: float, spacing: float) -> int:
     """How many known-zero samples :meth:`ObjectCentricModel.initialise_boundary` puts on an
     interaction circle of this radius (m) at this spacing (m): at least 8."""
     return max(8, int(np.ceil(2 * np.pi * interaction_radius / spacing)))
+
+
+def prepare_frames(models: Sequence[ObjectCentricModel], poses: Float) -> None:
+    """Work out the rest frames of several objects' checked poses ``(N, 7)`` in one batch and
+    leave each in its model's single-pose cache, so that :meth:`ObjectCentricModel.frame_of`
+    finds it: the composite asks for every object's frame at every query, and one batch of
+    array operations costs what one object's did."""
+    todo = [i for i, m in enumerate(models)
+            if m.frame == "rest" and m._frame_cache_key(poses[i]) != m._frame_key]
+    if not todo:
+        return
+    frames = rest_pose_checked(poses[todo], [models[i].object_radius for i in todo],
+                               [models[i].base_offset for i in todo])
+    for k, i in enumerate(todo):
+        model = models[i]
+        model._frame_key, model._frame_value = model._frame_cache_key(poses[i]), frames[k]
 
 
 class ObjectCentricModel:
@@ -120,7 +136,7 @@ class ObjectCentricModel:
         (``(7,)`` or ``(m, 7)``); the returned single-pose frame must not be modified."""
         key = None
         if pose.ndim == 1:
-            key = (pose.tobytes(), self.frame, self.object_radius, self.base_offset)
+            key = self._frame_cache_key(pose)
             if key == self._frame_key:
                 return self._frame_value
         if self.frame == "rest":
@@ -130,6 +146,9 @@ class ObjectCentricModel:
         if key is not None:
             self._frame_key, self._frame_value = key, frame.copy()
         return frame
+
+    def _frame_cache_key(self, pose: Float) -> tuple[bytes, str, float, float]:
+        return (pose.tobytes(), self.frame, self.object_radius, self.base_offset)
 
     def data_key(self) -> tuple[object, ...]:
         """What this model's predictions depend on besides the object's pose: its GP (which
