@@ -17,10 +17,10 @@ def test_batched_rest_frames_equal_each_models_own(rng):
     poses = check_pose(np.concatenate(
         [rng.normal(0.0, 0.2, (3, 3)), tilt, rng.normal(0.0, 1.0, (3, 1)), np.ones((3, 1))], 1))
     prepare_frames(models, poses)
+    assert models[2]._frame_key is None  # the paper's literal frame needs no work
     for model, pose in zip(models, poses, strict=True):
         fresh = ObjectCentricModel(object_radius=model.object_radius,
                                    base_offset=model.base_offset, frame=model.frame)
         np.testing.assert_allclose(model.frame_of(pose), fresh.object_frame(pose), rtol=0,
                                    atol=1e-15)
     np.testing.assert_allclose(models[1].object_frame(poses[1]), rest_pose(poses[1], 0.05, 0.02))
-    assert models[2]._frame_key is None  # the paper's literal frame needs no work
