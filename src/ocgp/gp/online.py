@@ -210,11 +210,14 @@ class OnlineGP:
             self._allocate(0, max(16, Xb.shape[0]))
         else:
             self._reserve(Xb.shape[0])
-        n0 = self.n
+        n0 = self._factor.n
         try:
-            for start in range(0, Xb.shape[0], _ADD_BLOCK):
-                block = slice(start, start + _ADD_BLOCK)
-                self._append(Xb[block], yb[block])
+            if Xb.shape[0] == 1:
+                self._append_one(Xb, yb)
+            else:
+                for start in range(0, Xb.shape[0], _ADD_BLOCK):
+                    block = slice(start, start + _ADD_BLOCK)
+                    self._append(Xb[block], yb[block])
         except BaseException:
             self._factor.truncate(n0)  # all or nothing
             self._alpha_cache = None
@@ -292,7 +295,7 @@ class OnlineGP:
         """:meth:`_append` for one point ``x (1, d)``: the same algebra on scalars, with one
         packed triangular solve (``dtpsv``) and no LAPACK call for the ``1 x 1`` block, so that
         an update costs little more than that solve (R&W Alg. 2.1 line 2, ``b = 1``)."""
-        n = self.n
+        n = self._factor.n
         if type(self.prior_mean) is ZeroMean:
             resid = float(y[0])
         else:
