@@ -57,3 +57,26 @@ def test_multi_bottles_vary_within_the_ranges_and_probes_follow_radii():
     assert deepest == pytest.approx(0.10 + 0.04 - min(radii[1], radii[3]))
     other = multi_scene(MultiObjectConfig(objects=4, seed=3))
     assert [s.mass for s in other.specs] != [s.mass for s in scene.specs]
+
+
+@pytest.mark.parametrize(("command", "module", "runner"),
+                         [("single", "single_object", "run_single"),
+                          ("multi", "multi_object", "run_multi")])
+def test_robot_flag_reaches_the_open_loop_config(command, module, runner, monkeypatch,
+                                                 tmp_path, capsys):
+    import importlib
+
+    from ocgp.cli import main
+
+    mod = importlib.import_module(f"ocgp.experiments.{module}")
+    seen = []
+
+    def fake(cfg, out, overwrite=False, progress=True):
+        seen.append((cfg, str(out)))
+        raise SystemExit(0)
+
+    monkeypatch.setattr(mod, runner, fake)
+    with pytest.raises(SystemExit):
+        main(["experiment", command, "--robot", "panda", "--quiet"])
+    cfg, out = seen[0]
+    assert cfg.robot == "panda" and "-panda-s0" in out
