@@ -49,6 +49,9 @@ def register(kinds: Any) -> None:
     sweep.add_argument("--scene", default=None,
                        help="planning scene (default from config: paper); see episode.scene")
     sweep.add_argument("--seeds", default=None, help="seeds, e.g. 0-19 (default: 0-19)")
+    sweep.add_argument("--robot", choices=["floating", "panda"], default=None,
+                       help="the robot that pushes: the floating sphere or the Franka Panda "
+                            "arm (default from config: floating); see episode.robot")
     sweep.add_argument("--jobs", type=int, default=None,
                        help="worker processes (default: all cores); ray: CPUs of the local "
                             "cluster it starts")
@@ -87,6 +90,7 @@ def register(kinds: Any) -> None:
         if args.grid is not None:  # a list: as a TOML array (JSON's is one), after --set
             args.overrides = [*(args.overrides or []), f"grid={json.dumps(args.grid)}"]
         cfg = config(SweepConfig, args, {"episode.scene": args.scene, "seeds": args.seeds,
+                                         "episode.robot": args.robot,
                                          "jobs": args.jobs, "backend": args.backend,
                                          "address": args.address,
                                          "episode.figures": True if args.figures else None})
