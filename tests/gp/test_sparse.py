@@ -122,6 +122,9 @@ def test_survives_save_and_load_in_both_phases(rng, tmp_path, n):
     gp.add(X2, y2)
     np.testing.assert_allclose(back.predict(Q)[0], gp.predict(Q)[0], atol=1e-12)
     assert type(gp_from_arrays(OnlineGP(RBF(), 1e-2).to_arrays())) is OnlineGP
+    # Wherever an OnlineGP is loaded (model files), a bounded one loads as itself.
+    assert isinstance(OnlineGP.from_arrays(gp.to_arrays()), SparseOnlineGP)
+    assert isinstance(OnlineGP.load(path), SparseOnlineGP)
 
 
 @pytest.mark.parametrize(

@@ -58,6 +58,9 @@ def test_kind_budget_and_kernel_pick_the_gp():
         model.observe([0.001 * i, 0.01, 0.1, 0, 0, 0, 1], [0, 0, 0, 0, 0, 0, 1], 0.01 * i)
     mean, var = model.predict([[0.01, 0.01, 0.1, 0, 0, 0, 1]], [0, 0, 0, 0, 0, 0, 1])
     assert model.gp.n == 30 and model.gp.sparse and var[0] >= 0
+    back = ObjectCentricModel.from_arrays(model.to_arrays())  # a model file keeps its kind
+    assert isinstance(back.gp, SparseOnlineGP) and back.gp.n == 30
+    assert back.predict([[0.01, 0.01, 0.1, 0, 0, 0, 1]], [0, 0, 0, 0, 0, 0, 1])[1] == var
 
 
 @pytest.mark.parametrize(("kwargs", "fragment"), [

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Literal, overload
 
@@ -50,6 +50,7 @@ __all__ = [
     "NumericalWarning",
     "OnlineGP",
     "ZeroMean",
+    "register_reader",
 ]
 
 Float = NDArray[np.float64]
@@ -65,6 +66,17 @@ MAX_POINTS = 20_000
 1.6 GB (``8 n (n + 1) / 2`` bytes) and a prediction of more than a few points at once a dense
 copy of twice that: about 5 GB in all. For more data, thin it (``ocgp fit --stride N``) or
 use the bounded-cost :class:`~ocgp.gp.sparse.SparseOnlineGP` (``gp.kind = "sparse"``)."""
+
+
+_READERS: dict[str, Callable[..., OnlineGP]] = {}
+
+
+def register_reader(format_name: str, reader: Callable[..., OnlineGP]) -> None:
+    """Let :meth:`OnlineGP.from_arrays` (and :meth:`OnlineGP.load`) read records whose
+    ``format`` is ``format_name + "/<version>"`` with ``reader(data, prior_mean, source,
+    prefix=...)``: how a subclass with a file format of its own (the bounded GP) stays
+    loadable wherever an OnlineGP is, without this module importing it."""
+    _READERS[format_name] = reader
 
 
 def _finite(values: Float, what: str) -> Float:
@@ -550,7 +562,15 @@ class OnlineGP:
         (:func:`~ocgp.gp.saved.read_saved`), that the factor, ``z`` and the residuals are those
         of the stored data (:func:`~ocgp.gp.saved.check_factor`), and that predictions at
         training inputs are finite, so that a damaged record is refused, not used.
+
+        ``OnlineGP.from_arrays`` also reads the records of registered subclasses by their
+        ``format`` (:func:`register_reader`: the bounded :class:`~ocgp.gp.sparse.SparseOnlineGP`),
+        so that a model file's loader reads either kind of GP.
         """
+        if cls is OnlineGP and "format" in data:
+            reader = _READERS.get(str(np.asarray(data["format"])).partition("/")[0])
+            if reader is not None:
+                return reader(data, prior_mean, source, prefix=prefix)
         rec, saved = read_saved(data, source, prefix, prior_mean, max_points=MAX_POINTS)
         with rec.checking():
             gp = cls(saved.kernel, saved.noise_variance, saved.prior_mean,

@@ -39,7 +39,7 @@ from ocgp.gp.inputs import check_inputs, check_targets, prior_values
 from ocgp.gp.kernels import Kernel
 from ocgp.gp.local import NeighbourIndex, cutoff_radius, kernel_tolerance
 from ocgp.gp.means import PriorMean
-from ocgp.gp.online import OnlineGP
+from ocgp.gp.online import OnlineGP, register_reader
 from ocgp.gp.sparse_saved import SPARSE_FORMAT, SPARSE_NAME, read_sparse
 from ocgp.gp.support import Support
 from ocgp.io.npz import read_npz, write_npz
@@ -321,9 +321,9 @@ def _pivoted_support(kernel: Kernel, X: Float, threshold: float, budget: int) ->
 
 def gp_from_arrays(data: Mapping[str, ArrayLike], prior_mean: PriorMean | None = None,
                    source: str = "arrays", *, prefix: str = "") -> OnlineGP:
-    """The exact or the bounded GP a record describes, by its ``format`` array: what a model
-    file's loader calls for its ``gp/`` part, so that either kind loads."""
-    fmt = str(np.asarray(data["format"])) if "format" in data else ""
-    if fmt.startswith(SPARSE_NAME + "/"):
-        return SparseOnlineGP.from_arrays(data, prior_mean, source, prefix=prefix)
+    """The exact or the bounded GP a record describes, by its ``format`` array (what
+    ``OnlineGP.from_arrays`` does too, once this module is imported)."""
     return OnlineGP.from_arrays(data, prior_mean, source, prefix=prefix)
+
+
+register_reader(SPARSE_NAME, SparseOnlineGP.from_arrays)
