@@ -35,6 +35,14 @@ def _plain(value: Any) -> Any:
     return json.loads(json.dumps(value))
 
 
+def _old_part(new: Any, old: Any) -> Any:
+    """``new`` restricted to the keys ``old`` has (keys added since have their defaults, which
+    the other tests pin), recursively through sections."""
+    if isinstance(new, dict) and isinstance(old, dict):
+        return {k: _old_part(new[k], old[k]) if k in new else "<missing>" for k in old}
+    return new
+
+
 def test_the_files_are_there() -> None:
     names = sorted(p.name for p in DATA.glob("*.toml"))
     assert names == sorted(EXPECTED) and len(names) >= 8
@@ -45,7 +53,8 @@ def test_the_files_are_there() -> None:
 def test_an_old_config_loads_to_the_values_the_old_engine_read(name: str) -> None:
     cls = CLASSES[EXPECTED[name]["class"]]
     cfg = load_config(cls, DATA / name)
-    assert _plain(dataclasses.asdict(cfg)) == EXPECTED[name]["values"]
+    old = EXPECTED[name]["values"]
+    assert _old_part(_plain(dataclasses.asdict(cfg)), old) == old
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
@@ -53,16 +62,34 @@ def test_an_old_config_is_written_back_as_the_same_text(name: str) -> None:
     text = (DATA / name).read_text()
     header, body = text.split("\n\n", 1)
     assert header.startswith(f"# resolved config of {EXPECTED[name]['class']}, written ")
-    cfg = load_config(CLASSES[EXPECTED[name]["class"]], DATA / name)
-    assert config_to_toml(cfg) == body
+    cls = CLASSES[EXPECTED[name]["class"]]
+    cfg = load_config(cls, DATA / name)
+    written = config_to_toml(cfg)
+    # every old line is still written (keys added since come in between)
+    assert {line for line in body.splitlines() if line} <= set(written.splitlines())
+    assert config_to_toml(load_config(cls, _written(written, header))) == written
+
+
+def _written(text: str, header: str, _dir: list[Path] = []) -> Path:  # noqa: B006
+    """``header`` and ``text`` as a config file in a temporary directory."""
+    import tempfile
+
+    if not _dir:
+        _dir.append(Path(tempfile.mkdtemp(prefix="old-configs-")))
+    path = _dir[0] / "written.toml"
+    path.write_text(f"{header}\n\n{text}")
+    return path
 
 
 @pytest.mark.parametrize("cls_name", sorted(OLD_KEYS))
 def test_every_old_key_is_still_a_key(cls_name: str) -> None:
-    """Every key the old ``--help`` listed is listed now and taken by ``--set`` (here set to
-    its default value, which must give the defaults back)."""
+    """Every key the old ``--help`` listed is listed now (keys added since may come in between)
+    and taken by ``--set`` (here set to its default value, which must give the defaults
+    back)."""
     cls = CLASSES[cls_name]
-    assert [row[0] for row in config_help(cls)] == OLD_KEYS[cls_name]
+    keys = [row[0] for row in config_help(cls)]
+    positions = [keys.index(key) for key in OLD_KEYS[cls_name]]
+    assert positions == sorted(positions)
     defaults = config_to_dict(cls())
     for key in OLD_KEYS[cls_name]:
         value: Any = defaults
