@@ -92,7 +92,8 @@ def test_the_help_texts_show_examples_of_every_command() -> None:
     commands = {tuple(argv[:2]) if argv[0] == "experiment" else (argv[0],) for argv in EXAMPLES}
     assert commands == {("demo",), ("experiment", "single"), ("experiment", "multi"),
                         ("experiment", "plan"), ("experiment", "plan-sweep"), ("fit",),
-                        ("predict",), ("report",), ("bench",)}
+                        ("predict",), ("report",), ("bench",), ("export-log",),
+                        ("import-bag",), ("experiment", "long")}
     assert len(EXAMPLES) >= 20
     sets = [argv for argv in EXAMPLES if "--set" in argv]
     assert {argv[0] if argv[0] != "experiment" else argv[1] for argv in sets} >= {
@@ -153,6 +154,10 @@ def inputs(tmp_path_factory: pytest.TempPathFactory) -> Callable[[str], Path]:
             if name == "run":
                 _ocgp(["experiment", "plan", "--scene", "paper", "--seed", "0", *TINY_EPISODE,
                        "--out", "runs/plan-paper-safe-oc-s0"], root)
+            if name == "bags":
+                from robotlog.bags import write_help_example_bags
+
+                write_help_example_bags(root)
             if name == "sweep":
                 _ocgp(["experiment", "plan-sweep", *TINY_SWEEP, "--out", "runs/sweep-paper"],
                       root)
@@ -166,6 +171,10 @@ def _needs(argv: list[str]) -> str | None:
     """Which input files an example reads."""
     if argv[0] == "fit":
         return "logs"
+    if argv[0] == "export-log":
+        return "run"
+    if argv[0] == "import-bag":
+        return "bags"
     if argv[0] == "predict" or (argv[0] == "report" and argv[1].endswith(".npz")):
         return "model"
     if argv[0] == "report":
@@ -211,7 +220,9 @@ def test_every_help_example_runs(argv: list[str], inputs: Callable[[str], Path],
         run = _with_out([*argv, *TINY_EPISODE])
     elif command == "plan-sweep":
         run = _with_out([*argv, *TINY_SWEEP])
-    elif command in ("fit", "predict", "report"):
+    elif command == "long":
+        run = _with_out([*argv, "--set", "steps=5", "--set", "figures=false", "--quiet"])
+    elif command in ("fit", "predict", "report", "export-log", "import-bag"):
         run = argv
     else:
         raise AssertionError(f"no way to run the help example 'ocgp {' '.join(argv)}'; add one")
