@@ -68,3 +68,20 @@ def test_grid_columns_and_a_resume_that_must_keep_the_grid(tmp_path: Path,
     # the same grid (from its config.toml) resumes with nothing left to run
     assert main(["experiment", "plan-sweep", "--resume", "--out", str(out), "--quiet"]) == 0
     assert json.loads((out / "metrics.json").read_text())["resumed_episodes"] == 2
+
+
+def test_an_arm_sweep_has_the_arm_columns(tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    """``--robot panda`` runs the episodes with the arm; results.csv adds arm_contacts,
+    ik_error_m_median and unreachable_steps (a floating sweep keeps its columns)."""
+    out = tmp_path / "arm"
+    assert main([*TINY, "--robot", "panda", "--out", str(out)]) == 0
+    capsys.readouterr()
+    with (out / "results.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 1 and rows[0]["pair"] == "straight"
+    assert int(rows[0]["arm_contacts"]) >= 0 and int(rows[0]["unreachable_steps"]) >= 0
+    assert 0.0 <= float(rows[0]["ik_error_m_median"]) < 0.01
+    logged = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()
+              if line.strip()]
+    assert [r["robot"] for r in logged if "pair" in r] == ["panda"]

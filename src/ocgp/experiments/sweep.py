@@ -37,6 +37,7 @@ from ocgp.io.status import read_status
 from ocgp.io.steplog import StepLog, read_records
 
 __all__ = [
+    "ARM_COLUMNS",
     "COLUMNS",
     "TIMING_COLUMNS",
     "SweepConfig",
@@ -52,6 +53,11 @@ COLUMNS = ("pair", "seed", "success", "reached_goal", "fallen", "max_tip_deg", "
 ``planner_ms_median`` and ``wall_s`` are the timing ones."""
 
 TIMING_COLUMNS = ("planner_ms_median", "wall_s")
+
+ARM_COLUMNS = ("arm_contacts", "ik_error_m_median", "unreachable_steps")
+"""Columns added when a cell's robot is an arm: steps in which a link other than the tool
+touched a bottle, the median tool-tip tracking error (m) and the steps with an unreachable
+target."""
 
 # Settings that do not change the results: a sweep may resume with others.
 _RESUME_FREE = ("jobs", "backend", "address")
@@ -96,7 +102,8 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
                 for cell in cells for seed in seeds for pair in cfg.pairs
                 if (cell.ident, pair, seed) not in done]
         total = len(cells) * len(seeds) * len(cfg.pairs)
-        columns = [*cells[0].values, *COLUMNS]
+        arm = any(c.config.robot != "floating" for c in cells)
+        columns = [*cells[0].values, *COLUMNS, *(ARM_COLUMNS if arm else ())]
         log = _open_rows_log(rundir, rows)
         try:
             def on_row(row: dict[str, Any]) -> None:
