@@ -12,6 +12,7 @@ as before.
 from __future__ import annotations
 
 import importlib
+import sys
 from typing import TYPE_CHECKING, Any
 
 from ocgp.errors import (
@@ -26,6 +27,7 @@ from ocgp.errors import (
 )
 
 if TYPE_CHECKING:
+    from ocgp.experiments.gym_registration import register_envs
     from ocgp.geometry import (
         check_pose,
         feature_dim,
@@ -72,6 +74,7 @@ __all__ = [
     "features",
     "from_object_frame",
     "pose_from_xy_yaw",
+    "register_envs",
     "tip_angle",
     "to_object_frame",
 ]
@@ -83,6 +86,7 @@ _LAZY = {
     **dict.fromkeys(("RBF", "ConstantMean", "NumericalWarning", "OnlineGP"), "ocgp.gp"),
     **dict.fromkeys(("CompositePrediction", "FullStateModel", "GPDefaults", "MultiObjectModel",
                      "ObjectCentricModel", "load_model"), "ocgp.models"),
+    "register_envs": "ocgp.experiments.gym_registration",
 }
 
 # Sub-modules that ``import ocgp`` used to load as a side effect, still reachable as
@@ -103,3 +107,11 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__) | set(_SUBMODULES))
+
+
+# gymnasium 1.x loads no plugins: ``import gymnasium; import ocgp`` registers
+# ``ocgp/TabletopPush-v0`` here (``gymnasium.register_envs(ocgp)`` is the idiom). Only when
+# gymnasium is already imported, so that ``import ocgp`` alone stays free of numpy; otherwise
+# ``ocgp.register_envs()`` does it.
+if "gymnasium" in sys.modules:
+    importlib.import_module("ocgp.experiments.gym_registration")

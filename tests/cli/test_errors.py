@@ -77,8 +77,9 @@ def test_every_parser_is_a_one_line_parser() -> None:
     progs = {p.prog for p in parsers}
     assert progs == {"ocgp", "ocgp demo", "ocgp experiment", "ocgp experiment single",
                      "ocgp experiment multi", "ocgp experiment plan",
-                     "ocgp experiment plan-sweep", "ocgp bench", "ocgp fit", "ocgp predict",
-                     "ocgp report"}
+                     "ocgp experiment plan-sweep", "ocgp experiment long", "ocgp bench",
+                     "ocgp fit", "ocgp predict", "ocgp report", "ocgp export-log",
+                     "ocgp import-bag", "ocgp view"}
     assert all(isinstance(p, OneLineParser) for p in parsers), [
         p.prog for p in parsers if not isinstance(p, OneLineParser)]
 

@@ -105,3 +105,25 @@ def test_a_scene_config_is_used_as_given() -> None:
     env = reg.make_tabletop_push(scene=SceneConfig(objects=(ObjectSpec.tipping(),)), seed=5)
     assert env.n_objects == 1
     env.close()
+
+
+def test_import_ocgp_after_gymnasium_registers_the_id() -> None:
+    """gymnasium 1.x loads no plugins: ``import gymnasium; import ocgp`` registers the id,
+    and ``ocgp.register_envs()`` does it when ocgp came first (importing ocgp alone loads no
+    numpy)."""
+    import subprocess
+    import sys
+
+    first = ("import gymnasium, ocgp\n"
+             "gymnasium.register_envs(ocgp)\n"
+             "env = gymnasium.make('ocgp/TabletopPush-v0', scene='paper', seed=0)\n"
+             "assert env.reset(seed=0)[0]['tip_angles'].shape == (5,)\n")
+    later = ("import sys, ocgp\n"
+             "assert 'numpy' not in sys.modules\n"
+             "ocgp.register_envs()\n"
+             "import gymnasium\n"
+             "assert 'ocgp/TabletopPush-v0' in gymnasium.registry\n")
+    for code in (first, later):
+        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              timeout=120)
+        assert done.returncode == 0, done.stderr
