@@ -31,7 +31,8 @@ def test_five_bottle_scene_has_the_bodies_geoms_and_actuators_it_should() -> Non
     assert model.nbody == 1 + 1 + 5
     assert model.ngeom == 11 + 2 + 2 * 5
     assert (model.njnt, model.nq, model.nv, model.nu) == (2 + 5, 2 + 7 * 5, 2 + 6 * 5, 2)
-    assert [model.camera(i).name for i in range(model.ncam)] == ["top", "oblique", "behind"]
+    assert [model.camera(i).name for i in range(model.ncam)] == ["top", "oblique", "behind",
+                                                                  "side"]
     assert model.opt.timestep == scene.timestep
     assert model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -99,6 +100,12 @@ def test_table_and_cameras_follow_the_workspace() -> None:
         forward = -data.cam_xmat[cam].reshape(3, 3)[:, 2]
         to_centre = np.array([0.3, 0.1, 0.05]) - data.cam_xpos[cam]
         assert forward @ to_centre / np.linalg.norm(to_centre) > 0.999
+    side = model.camera("side").id  # looks behind the centre, where an arm would stand
+    forward = -data.cam_xmat[side].reshape(3, 3)[:, 2]
+    span = 0.3  # the workspace's larger half-extent
+    to_target = np.array([0.3 - 0.6 * span, 0.1, 0.2]) - data.cam_xpos[side]
+    assert forward @ to_target / np.linalg.norm(to_target) > 0.999
+    assert data.cam_xpos[side][2] > data.cam_xpos[model.camera("behind").id][2]
 
 
 def test_numbers_are_rounded_as_the_original_mjcf_text_had_them() -> None:

@@ -118,12 +118,16 @@ def _size_table(spec: mujoco.MjSpec, scene: SceneConfig) -> None:
         "oblique": (ws.centre[0] - 0.3 * span, ws.centre[1] - 1.9 * span),
         "behind": (ws.centre[0] - 1.9 * span, ws.centre[1] - 0.7 * span),
     }
-    for name, (x, y) in views.items():
-        position = np.array([x, y, 0.9 * span + 0.25])
+    placed = {name: (np.array([x, y, 0.9 * span + 0.25]), look) for name, (x, y) in views.items()}
+    # "side": far enough back and up that an arm mounted behind the start is in view too
+    placed["side"] = (np.array([ws.centre[0] - 2.2 * span, ws.centre[1] - 3.0 * span,
+                                1.9 * span + 0.3]),
+                      np.array([ws.centre[0] - 0.6 * span, ws.centre[1], 0.2]))
+    for name, (position, target) in placed.items():
         camera = spec.camera(name)
         camera.pos = _g(*position)
         camera.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
-        camera.alt.xyaxes = _look_at(position, look)
+        camera.alt.xyaxes = _look_at(position, target)
 
 
 def _add_end_effector(spec: mujoco.MjSpec, scene: SceneConfig) -> None:

@@ -410,7 +410,8 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         return self.render_camera("oblique")
 
     def render_camera(self, camera: str = "oblique") -> NDArray[np.uint8]:
-        """An RGB frame from camera ``"top"``, ``"oblique"`` or ``"behind"`` (needs OpenGL); each
+        """An RGB frame from camera ``"top"``, ``"oblique"``, ``"behind"`` or ``"side"`` (wide
+        enough for the arm) (needs OpenGL); each
         bottle is drawn in the top-view figures' colour of its tip angle."""
         from ocgp.sim.render import FrameRenderer
 

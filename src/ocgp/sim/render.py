@@ -55,7 +55,7 @@ def tip_colour(angles: NDArray[np.float64], threshold: float) -> NDArray[np.floa
     out: NDArray[np.float64] = TIP_COLOURS[k] * (1.0 - frac) + TIP_COLOURS[k + 1] * frac
     return out
 
-CAMERAS = ("top", "oblique", "behind")
+CAMERAS = ("top", "oblique", "behind", "side")
 _CLI_VIEWS = ("top", "oblique")
 """Names of the scene's cameras."""
 

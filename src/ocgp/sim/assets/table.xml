@@ -62,5 +62,6 @@
     <camera name="top" pos="0 0 1.2" xyaxes="1 0 0 0 1 0" fovy="45"/>
     <camera name="oblique" pos="-0.135 -0.855 0.655" xyaxes="1 0 0 0 1 0" fovy="45"/>
     <camera name="behind" pos="-0.855 -0.315 0.655" xyaxes="1 0 0 0 1 0" fovy="45"/>
+    <camera name="side" pos="-0.4 -1.5 0.9" xyaxes="1 0 0 0 1 0" fovy="45"/>
   </worldbody>
 </mujoco>
