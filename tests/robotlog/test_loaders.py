@@ -320,8 +320,7 @@ def test_a_huge_log_fails_in_well_under_a_second_with_the_stride_to_use(good, tm
     assert elapsed < 0.5, elapsed
     assert re.search(r"has about [\d,]+ rows: each object's GP would get up to [\d,]+ points "
                      r"\([\d,]+ training pairs \+ 63 boundary samples\), over the limit of "
-                     r"20,000 points per GP; use --stride \d+ or the bounded-cost GP once it "
-                     r"exists", stderr), stderr
+                     r"20,000 points per GP; use --stride \d+$", stderr.strip()), stderr
 
 
 @pytest.mark.parametrize("suffix", [".csv", ".npz"])
@@ -332,8 +331,7 @@ def test_the_stride_suggested_fits(tmp_path, capsys, monkeypatch, suffix):
     code, stdout, stderr = run(["fit", path, "--out", tmp_path / "m.npz"], capsys)
     assert_one_line_error(code, stdout, stderr, path)
     assert ("has 300 rows: each object's GP would get up to 362 points (299 training pairs + "
-            "63 boundary samples), over the limit of 100 points per GP; use --stride 9 or the "
-            "bounded-cost GP once it exists") in stderr
+            "63 boundary samples), over the limit of 100 points per GP; use --stride 9") in stderr
     code, _, stderr = run(["fit", path, "--out", tmp_path / "m.npz", "--stride", "9"], capsys)
     assert code == 0, stderr
     assert load_model(tmp_path / "m.npz").models[0].gp.n <= 100
@@ -360,7 +358,7 @@ def test_boundary_samples_alone_over_the_limit_name_the_spacing(good, tmp_path, 
 
 def test_library_limits_apply_before_allocating(monkeypatch):
     monkeypatch.setattr(gp_online, "MAX_POINTS", 50)
-    with pytest.raises(InvalidInputError, match=r"use stride=2 or the bounded-cost GP"):
+    with pytest.raises(InvalidInputError, match=r"use stride=2$"):
         fit_model(bottle_log(60), boundary_spacing=None)
     with pytest.raises(InvalidInputError, match="stride must be an integer >= 1"):
         check_fit_size("log", 10, stride=0)

@@ -92,7 +92,7 @@ def check_fit_size(source: str, n_rows: int, *, same_row: bool = False, stride: 
             f"{flag['spacing']}{spacing:.2g} or more")
     need = -(-pairs // (limit - boundary))
     instead = (f" or leave out {flag['fit']}" if fit_hyperparameters
-               and points <= gp_online.MAX_POINTS else " or the bounded-cost GP once it exists")
+               and points <= gp_online.MAX_POINTS else "")
     what = f"{'about ' if estimated else ''}{n_rows:,} rows"
     parts = f"{-(-pairs // stride):,} training pairs" + (
         f" (one in {stride})" if stride > 1 else "") + (
