@@ -103,3 +103,19 @@ def test_round_trip_through_arrays(tmp_path):
     assert back.boundary_refresh == 0.03 and back.n_boundary == model.n_boundary
     with pytest.raises(InvalidInputError, match="kind"):
         FullStateModel.from_arrays(model.to_arrays())
+
+
+def test_a_saved_gated_model_loads_as_one(tmp_path):
+    """``load_model`` knows the gated kind, so an ``fs_gated`` model file reads back."""
+    from ocgp.models import load_model
+
+    objs = two_objects()
+    model = GatedFullStateModel(2, interaction_radius=R)
+    model.initialise_boundary(objs, EE_Z, 0.02)
+    model.observe(pose_from_xy_yaw(0.05, 0.0, EE_Z), objs, [0.1, 0.0])
+    model.save(tmp_path / "gated.npz")
+    back = load_model(tmp_path / "gated.npz")
+    assert type(back) is GatedFullStateModel
+    robots = pose_from_xy_yaw(np.linspace(-0.2, 0.4, 7), np.zeros(7), EE_Z)
+    np.testing.assert_allclose(back.predict(robots, objs)[0], model.predict(robots, objs)[0],
+                               atol=1e-12)

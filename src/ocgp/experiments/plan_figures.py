@@ -99,8 +99,9 @@ def write_episode_figures(rundir: RunDir, trace: EpisodeTrace, *, moments: int,
                                       contact_steps))
     if frames:
         attempt("Rendered scene", "frames.png",
-                "MuJoCo's camera behind the start during the episode.",
-                lambda: plot_frames(frames))
+                "MuJoCo renders during the episode, the step of the largest tip angle among "
+                "them.",
+                lambda: plot_frames(frames, peak_step=trace.peak_step))
     if maps is not None:
         def draw_maps() -> Any:
             X, Y, mean, std = maps()

@@ -1,4 +1,5 @@
-"""Rendered frames of a planning episode for its figures: every few steps and the last."""
+"""Rendered frames of a planning episode for its figures: every few steps, the step of the
+largest true tip angle so far, and the last."""
 
 from __future__ import annotations
 
@@ -12,26 +13,60 @@ __all__ = ["SnapshotTaker"]
 
 
 class SnapshotTaker:
-    """Rendered frames every ``every`` steps and at the last step, each step at most once."""
+    """Rendered frames every ``every`` steps, at the episode's peak tip and at the last step,
+    each step at most once.
+
+    The camera is ``behind`` for the floating end effector and ``side`` for an arm (wide
+    enough to show it whole). Only the frame of the latest peak is kept (a new, larger peak
+    replaces it), so the peak costs at most one extra frame in the figure.
+    """
 
     def __init__(self, episode: Any, every: int = 25) -> None:
         self.episode = episode
         self.frames: list[tuple[int, np.ndarray]] = []
         self.note = ""
         self.every = every
+        robot = getattr(getattr(episode, "cfg", None), "robot", "floating")
+        self.camera = "behind" if robot == "floating" else "side"
+        self._peak = -np.inf
+        self._peak_frame: tuple[int, np.ndarray] | None = None
 
     def __call__(self, episode: Any) -> None:
         step = len(episode.rows["ee"]) - 1
         if step % self.every == 0:
             self._render(step)
+        tips = episode.rows.get("tips_peak", episode.rows["tips_true"])[-1]
+        peak = float(np.max(tips)) if np.size(tips) else -np.inf
+        if peak > self._peak:
+            self._peak = peak
+            if not (self.frames and self.frames[-1][0] == step):
+                image = self._image()
+                if image is not None:
+                    self._peak_frame = (step, image)
+            else:
+                self._peak_frame = None  # this step's regular frame shows it
 
-    def _render(self, step: int) -> None:
-        if self.note or (self.frames and self.frames[-1][0] == step):
-            return
+    def _image(self) -> np.ndarray | None:
+        if self.note:
+            return None
         try:
-            self.frames.append((step, self.episode.env.render_camera("behind")))
+            image: np.ndarray = self.episode.env.render_camera(self.camera)
         except RenderUnavailableError as exc:
             self.note = f"rendered frames skipped: {exc}"
+            return None
+        return image
+
+    def _render(self, step: int) -> None:
+        if self.frames and self.frames[-1][0] == step:
+            return
+        image = self._image()
+        if image is not None:
+            self.frames.append((step, image))
 
     def final(self) -> None:
+        """Render the last step and put the peak's frame among the frames, in step order."""
         self._render(len(self.episode.rows["ee"]) - 1)
+        if self._peak_frame is not None and all(s != self._peak_frame[0] for s, _ in self.frames):
+            self.frames.append(self._peak_frame)
+            self.frames.sort(key=lambda frame: frame[0])
+        self._peak_frame = None

@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from ocgp.errors import InvalidInputError
 from ocgp.experiments.open_loop_config import ModelConfig
+from ocgp.experiments.plan_files import Maps, save_maps, write_rerun
 from ocgp.experiments.plan_frames import SnapshotTaker
 from ocgp.experiments.plan_models import build_model, build_safe_planner
 from ocgp.experiments.plan_outcome import (
@@ -317,36 +318,23 @@ def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool) -> Epis
         return EpisodeResult(metrics, None)
     metrics["figures"] = "pending" if cfg.figures else "off"
     rundir.write_metrics(metrics)
+    maps = save_maps(episode.final_maps if episode.model is not None else None, rundir) \
+        if (cfg.figures or cfg.rerun) else None
+    if cfg.rerun:  # before the report, so that the report lists the recording
+        write_rerun(rundir, metrics)
     if snapshots is not None:
-        errors = _write_figures(episode, rundir, snapshots, cfg, metrics, started)
+        errors = _write_figures(episode, rundir, snapshots, cfg, metrics, started, maps)
         metrics["figures"] = "failed" if errors else "written"
         if errors:
             metrics["figures_error"] = "; ".join(errors)
-    if cfg.rerun:
-        _write_rerun(rundir, metrics)
     metrics["wall_s"] = round(time.perf_counter() - started, 2)
     rundir.write_metrics(metrics)
     return EpisodeResult(metrics, rundir.path)
 
 
-def _write_rerun(rundir: RunDir, metrics: dict[str, Any]) -> None:
-    """``episode.rrd`` from the finished run directory; a failure is a warning line and
-    ``rerun_error`` in the metrics, never an exception (the episode is already on disk)."""
-    import sys
-
-    try:
-        from ocgp.experiments.rerun_export import write_episode_rrd
-
-        write_episode_rrd(rundir.path)
-        metrics["rerun"] = "written"
-    except Exception as exc:  # noqa: BLE001 - the recording never loses the episode
-        metrics["rerun"] = "failed"
-        metrics["rerun_error"] = f"episode.rrd: {type(exc).__name__}: {exc}"
-        print(f"ocgp: warning: {rundir.path}: {metrics['rerun_error']}", file=sys.stderr)
-
-
 def _write_figures(episode: _Episode, rundir: RunDir, snapshots: SnapshotTaker,
-                   cfg: PlanConfig, metrics: dict[str, Any], started: float) -> list[str]:
+                   cfg: PlanConfig, metrics: dict[str, Any], started: float,
+                   maps: Maps | None = None) -> list[str]:
     """Figures and report of a finished episode; returns the errors, each also printed as a
     warning line (the episode's data and metrics are already on disk)."""
     import sys
@@ -360,7 +348,7 @@ def _write_figures(episode: _Episode, rundir: RunDir, snapshots: SnapshotTaker,
         trace = episode.trace()
         sections, errors = write_episode_figures(
             rundir, trace, moments=cfg.moments, frames=snapshots.frames,
-            maps=episode.final_maps if episode.model is not None else None,
+            maps=(lambda: maps) if maps is not None else None,
             tips_obs_last=episode.rows["tips_obs"][-1], beta=cfg.safe.beta,
             planner=episode.planner.name,
             arm_contacts=np.stack(episode.rows["arm_contacts"])

@@ -13,13 +13,31 @@ its checks), :mod:`~ocgp.gp.local` (locality in batched prediction), :mod:`~ocgp
 
 from ocgp.gp.factor import NumericalWarning
 from ocgp.gp.fit import FitResult, fit_hyperparameters, log_marginal_likelihood
-from ocgp.gp.kernels import RBF
+from ocgp.gp.kernels import (
+    KERNEL_NAMES,
+    RBF,
+    Constant,
+    Kernel,
+    Matern32,
+    Matern52,
+    Product,
+    Sum,
+    make_kernel,
+)
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.online import MAX_POINTS, OnlineGP
 from ocgp.gp.sparse import DEFAULT_BUDGET, SparseOnlineGP, gp_from_arrays
 
 __all__ = [
     "DEFAULT_BUDGET",
+    "KERNEL_NAMES",
+    "Constant",
+    "Kernel",
+    "Matern32",
+    "Matern52",
+    "Product",
+    "Sum",
+    "make_kernel",
     "MAX_POINTS",
     "RBF",
     "ConstantMean",

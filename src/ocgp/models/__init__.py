@@ -5,7 +5,8 @@ composition, each in its own module.
   of the GP hyperparameters every model starts from.
 - :mod:`~ocgp.models.object_centric`: :class:`ObjectCentricModel`, one object's GP on the
   robot pose in that object's frame (the paper's method).
-- :mod:`~ocgp.models.full_state`: :class:`FullStateModel`, the paper's world-frame baseline.
+- :mod:`~ocgp.models.full_state`: :class:`FullStateModel`, the paper's world-frame baseline, and
+  :class:`GatedFullStateModel`, the same with the object-centric model's interaction prior.
 - :mod:`~ocgp.models.composite`: :class:`MultiObjectModel` and :class:`CompositePrediction`,
   the composition by largest upper bound.
 - :mod:`~ocgp.models.format` and :mod:`~ocgp.models.files`: model files (save, load,
@@ -22,7 +23,7 @@ from ocgp.models.composite import CompositePrediction, MultiObjectModel
 from ocgp.models.defaults import DEFAULT_GP, GPDefaults
 from ocgp.models.files import Model, load_model, model_from_arrays, read_model_file
 from ocgp.models.format import FORMAT_VERSION
-from ocgp.models.full_state import FullStateModel
+from ocgp.models.full_state import FullStateModel, GatedFullStateModel
 from ocgp.models.initial import initial_robot_poses
 from ocgp.models.object_centric import ObjectCentricModel, boundary_count
 
@@ -31,6 +32,7 @@ __all__ = [
     "FORMAT_VERSION",
     "CompositePrediction",
     "FullStateModel",
+    "GatedFullStateModel",
     "GPDefaults",
     "Model",
     "MultiObjectModel",

@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.io.npz import Record, read_npz
 from ocgp.models.composite import MultiObjectModel
-from ocgp.models.full_state import FullStateModel
+from ocgp.models.full_state import FullStateModel, GatedFullStateModel
 from ocgp.models.object_centric import ObjectCentricModel
 
 __all__ = ["Model", "load_model", "model_from_arrays", "read_model_file"]
@@ -25,6 +25,7 @@ Model = MultiObjectModel | FullStateModel | ObjectCentricModel
 
 _KINDS: dict[str, type[MultiObjectModel] | type[FullStateModel] | type[ObjectCentricModel]] = {
     "multi_object": MultiObjectModel, "full_state": FullStateModel,
+    "full_state_gated": GatedFullStateModel,
     "object_centric": ObjectCentricModel}
 
 
