@@ -16,7 +16,8 @@ class _Env:
         self.cameras: list[str] = []
         self.fail = fail
 
-    def render_camera(self, camera: str) -> np.ndarray:
+    def render_camera(self, camera: str, red_at: float | None = None) -> np.ndarray:
+        assert red_at is None or red_at > 0
         if self.fail:
             raise RenderUnavailableError("no OpenGL here")
         self.cameras.append(camera)

@@ -40,6 +40,33 @@ def test_top_and_oblique_frames_show_the_scene() -> None:
         env.close()  # closing twice is allowed
 
 
+def test_bottles_turn_red_at_the_given_angle() -> None:
+    """``red_at`` is the top views' scale (red at the planner's threshold): a bottle pushed to
+    a few degrees is red with ``red_at`` at that angle, not with the fall angle's scale."""
+    env = TabletopPushEnv(objects=[ObjectSpec.tipping(x=0.0)], seed=0,
+                          render_size=(120, 160))
+    env.reset(seed=0, options={"ee_xy": (-0.1, 0.0)})
+    for _ in range(7):
+        env.step([0.01, 0.0])
+    tip = float(env.physics.tip_angles()[0])
+    assert tip > 0.02
+    try:
+        try:
+            red = env.render_camera("top", red_at=tip)
+        except RenderUnavailableError as exc:
+            pytest.skip(f"no OpenGL here: {exc}")
+        default = env.render_camera("top").astype(int)
+        rgb = red.astype(int)
+        reddish = (rgb[..., 0] > rgb[..., 1] + 60) & (rgb[..., 0] > rgb[..., 2] + 60)
+        assert reddish.sum() > 10
+        assert ((default[..., 0] > default[..., 1] + 60)
+                & (default[..., 0] > default[..., 2] + 60)).sum() < reddish.sum()
+        with pytest.raises(Exception, match="red_at"):
+            env.render_camera("top", red_at=-1.0)
+    finally:
+        env.close()
+
+
 def _run_cli(tmp_path: Path, gl: str) -> subprocess.CompletedProcess[str]:
     env = dict(os.environ, MUJOCO_GL=gl)
     out = tmp_path / f"frame_{gl}.png"

@@ -17,7 +17,8 @@ class SnapshotTaker:
     each step at most once.
 
     The camera is ``behind`` for the floating end effector and ``side`` for an arm (wide
-    enough to show it whole). Only the frame of the latest peak is kept (a new, larger peak
+    enough to show it whole); bottles turn red at the episode's threshold, as in the top
+    views. Only the frame of the latest peak is kept (a new, larger peak
     replaces it), so the peak costs at most one extra frame in the figure.
     """
 
@@ -28,6 +29,7 @@ class SnapshotTaker:
         self.every = every
         robot = getattr(getattr(episode, "cfg", None), "robot", "floating")
         self.camera = "behind" if robot == "floating" else "side"
+        self.red_at = getattr(episode, "threshold", None)  # bottles red at the threshold
         self._peak = -np.inf
         self._peak_frame: tuple[int, np.ndarray] | None = None
 
@@ -50,7 +52,7 @@ class SnapshotTaker:
         if self.note:
             return None
         try:
-            image: np.ndarray = self.episode.env.render_camera(self.camera)
+            image: np.ndarray = self.episode.env.render_camera(self.camera, self.red_at)
         except RenderUnavailableError as exc:
             self.note = f"rendered frames skipped: {exc}"
             return None

@@ -409,20 +409,20 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
             return None
         return self.render_camera("oblique")
 
-    def render_camera(self, camera: str = "oblique") -> NDArray[np.uint8]:
+    def render_camera(self, camera: str = "oblique",
+                      red_at: float | None = None) -> NDArray[np.uint8]:
         """An RGB frame from camera ``"top"``, ``"oblique"``, ``"behind"`` or ``"side"`` (wide
-        enough for the arm) (needs OpenGL); each
-        bottle is drawn in the top-view figures' colour of its tip angle."""
-        from ocgp.sim.render import FrameRenderer
+        enough for the arm) (needs OpenGL). Each bottle is drawn in the top-view figures'
+        colour of its tip angle: green upright, red at ``red_at`` (rad; the planner's threshold,
+        as the top views have it) or, by default, at the fall angle."""
+        from ocgp.sim.render import FrameRenderer, tip_colour
 
+        if red_at is not None and not (np.isfinite(red_at) and red_at > 0):
+            raise InvalidInputError(f"red_at must be a positive angle (rad); got {red_at!r}")
         if self._renderer is None:
             height, width = self.render_size
             self._renderer = FrameRenderer(self.model, height=height, width=width)
-        # Bottles coloured by their tip angle as in the top-view figures (green upright, red at
-        # the fall angle).
-        from ocgp.sim.render import tip_colour
-
-        rgb = tip_colour(self.physics.tip_angles(), self.fall_angle)
+        rgb = tip_colour(self.physics.tip_angles(), self.fall_angle if red_at is None else red_at)
         colours = {int(g): rgb[i] for i, g in enumerate(self.physics.object_geoms)}
         frame: NDArray[np.uint8] = self._renderer.render(self.data, camera, colours)
         return frame
