@@ -96,7 +96,8 @@ def test_frame_steps_keep_start_end_budget_and_peak(rows: int, k: int, data) -> 
     steps = frame_steps(rows, k, peak)
     assert steps == sorted(set(steps)) and peak in steps
     assert steps[-1] == rows - 1 and (steps[0] == 0 or k == 1)
-    assert len(steps) <= max(k, 2 if rows > 1 else 1)
+    # the budget holds from three frames on; below it the peak is added to the first and last
+    assert len(steps) <= min(rows, k if k >= 3 else k + 1)
 
 
 def test_frame_steps_refuse_a_peak_outside_the_episode() -> None:
