@@ -66,6 +66,7 @@ def test_grid_cache_equals_full_prediction_after_any_sequence(steps, radius, fra
         multi.initialise_boundary(EE_Z, spacing=0.03)
     xy, yaw = START.copy(), np.zeros(3)
     objs = _objects(xy, yaw, tilt)
+    nudged = False
     for kind, i, a, b, c in [*steps, ("decide", 0, 0.0, 0.0, 0.0)]:
         if kind == "observe":
             robot = pose_from_xy_yaw(xy[i, 0] + a, xy[i, 1] + b, EE_Z)
@@ -76,7 +77,10 @@ def test_grid_cache_equals_full_prediction_after_any_sequence(steps, radius, fra
             objs = _objects(xy, yaw, tilt)
         cached = multi.predict_grid(GRID, objs)
         mean, var = _full(multi, objs)
-        tol = 1e-9 if kind != "nudge" else 1e-6  # a nudge may reuse within the tolerance
+        # a nudge may reuse cells within the frame tolerance until they are predicted again;
+        # sequences of observations and moves alone are held to 1e-9
+        nudged = nudged or kind == "nudge"
+        tol = 1e-6 if nudged else 1e-9
         np.testing.assert_allclose(cached.mean, mean, rtol=0, atol=tol)
         np.testing.assert_allclose(cached.var, var, rtol=0, atol=tol)
 
