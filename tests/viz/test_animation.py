@@ -105,3 +105,18 @@ def test_frame_steps_refuse_a_peak_outside_the_episode() -> None:
         frame_steps(5, 3, 9)
     with pytest.raises(InvalidInputError, match="max_frames"):
         frame_steps(5, 0)
+
+
+def test_an_arm_chain_is_drawn_and_checked() -> None:
+    """``arm_xy (T, L, 2)`` adds the arm's chain (grey) to each frame and to the legend; a
+    wrong shape is one error naming it."""
+    ee, xy, tips = episode(6, peak=3)
+    arm = np.stack([np.linspace([-0.5, 0.0], e, 5) for e in ee])  # base to the tip
+    plain = topview_frames(ee, xy, 0.04, tips, threshold_deg=10.0, max_frames=3,
+                           figsize=(3, 2), dpi=40)
+    with_arm = topview_frames(ee, xy, 0.04, tips, threshold_deg=10.0, max_frames=3,
+                              figsize=(3, 2), dpi=40, arm_xy=arm)
+    assert len(with_arm) == len(plain)
+    assert any(np.any(a != b) for a, b in zip(with_arm, plain, strict=True))
+    with pytest.raises(InvalidInputError, match="arm_xy"):
+        topview_frames(ee, xy, 0.04, tips, arm_xy=arm[:-1])

@@ -55,11 +55,12 @@ def write_episode_figures(rundir: RunDir, trace: EpisodeTrace, *, moments: int,
                           maps: Callable[[], MapData] | None = None,
                           tips_obs_last: np.ndarray | None = None, beta: float = 2.0,
                           planner: str = "", gif: bool = True,
-                          arm_contacts: np.ndarray | None = None) -> FigureResult:
+                          arm_contacts: np.ndarray | None = None,
+                          arm_links: np.ndarray | None = None) -> FigureResult:
     """Draw every figure of the episode into ``rundir``; returns the report's sections and
     one ``"<file>: <error>"`` line per figure that failed. ``arm_contacts (T + 1, N)`` (the
     arm's records) marks, in the path figure, the steps in which a link other than the tool
-    touched a bottle."""
+    touched a bottle; ``arm_links (T + 1, L, 3)`` draws the arm's chain in the animation."""
     from ocgp.viz.animation import topview_frames, write_animation
     from ocgp.viz.maps import plot_worst_case_maps
 
@@ -126,5 +127,7 @@ def write_episode_figures(rundir: RunDir, trace: EpisodeTrace, *, moments: int,
                 lambda: topview_frames(trace.ee, trace.poses[:, :, :2], trace.radii,
                                        trace.tips_true, workspace=trace.workspace,
                                        goal=trace.goal, threshold_deg=trace.threshold_deg,
-                                       max_frames=80))
+                                       max_frames=80,
+                                       arm_xy=None if arm_links is None
+                                       else arm_links[:, :, :2]))
     return sections, errors

@@ -200,6 +200,9 @@ class _Episode:
                               ("arm_contacts", "arm_contacts")):
                 if key in info:
                     out[name] = info[key]
+            links = self.env.arm_links()
+            if links is not None:
+                out["arm_link_poses"] = links  # (L + 1, 3): the figures and the recording
         return out
 
     def trace(self) -> EpisodeTrace:
@@ -352,7 +355,9 @@ def _write_figures(episode: _Episode, rundir: RunDir, snapshots: SnapshotTaker,
             tips_obs_last=episode.rows["tips_obs"][-1], beta=cfg.safe.beta,
             planner=episode.planner.name,
             arm_contacts=np.stack(episode.rows["arm_contacts"])
-            if "arm_contacts" in episode.rows else None)
+            if "arm_contacts" in episode.rows else None,
+            arm_links=np.stack(episode.rows["arm_link_poses"])
+            if "arm_link_poses" in episode.rows else None)
     except Exception as exc:  # noqa: BLE001 - figures never lose the episode
         errors.append(f"figures: {type(exc).__name__}: {exc}")
     notices = [f"figure failed: {e}" for e in errors]

@@ -71,6 +71,7 @@ class ArmPhysics(TabletopPhysics):
         self._site = m.site(ARM_PREFIX + "tool_tip").id
         self._tool_geom = m.geom(ARM_PREFIX + "tool").id
         arm_bodies = [b for b in range(m.nbody) if m.body(b).name.startswith(ARM_PREFIX)]
+        self._link_bodies = np.array(arm_bodies, dtype=np.intp)
         arm_geom = np.isin(m.geom_bodyid, arm_bodies)
         self._geom_owner[arm_geom] = _ARM_OWNER
         self._geom_owner[self._tool_geom] = _EE_OWNER
@@ -85,6 +86,13 @@ class ArmPhysics(TabletopPhysics):
         self._vel6 = np.zeros(6)
 
     # ------------------------------------------------------------------ queries
+    @property
+    def link_positions(self) -> F64:
+        """``(L + 1, 3)`` world positions (m) of the arm's link frames, base to hand, then the
+        tool tip: the chain the figures and recordings draw."""
+        chain: F64 = np.vstack([self.data.xpos[self._link_bodies], self.tip_position()[None]])
+        return chain
+
     @property
     def arm_q(self) -> F64:
         """``(7,)`` arm joint positions (rad)."""

@@ -178,6 +178,12 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         self._compute_reach()
         return self._robot_workspace_note
 
+    def arm_links(self) -> NDArray[np.float64] | None:
+        """``(L + 1, 3)`` world positions (m) of the arm's link frames, base to hand, and the
+        tool tip, now; None for the floating robot (it has no links)."""
+        links = getattr(self.physics, "link_positions", None)
+        return None if links is None else np.array(links, dtype=np.float64)
+
     def _compute_reach(self) -> None:
         if self._robot_workspace is None:
             self._robot_workspace, self._robot_workspace_note = robot_reach(self.scene)

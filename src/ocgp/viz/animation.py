@@ -153,6 +153,10 @@ def frame_steps(n_rows: int, max_frames: int, peak: int | None = None) -> list[i
     return sorted([*steps, peak])
 
 
+ARM_COLOUR = "0.35"
+"""Grey of the arm's chain in the frames."""
+
+
 def topview_frames(
     ee_xy: Any,
     object_xy: Any,
@@ -166,6 +170,7 @@ def topview_frames(
     max_frames: int = 100,
     figsize: tuple[float, float] = GIF_SIZE,
     dpi: int = GIF_DPI,
+    arm_xy: Any = None,
 ) -> list[np.ndarray]:
     """Top-view frames of an episode: the path up to step t, the objects at step t, each
     object coloured by its tip angle and labelled with its index, and a legend.
@@ -181,6 +186,8 @@ def topview_frames(
         max_frames: at most this many frames, evenly spaced, always including the last step
             and the step of the largest tip angle (see :func:`frame_steps`).
         figsize, dpi: frame size (default 900 x 600 pixels).
+        arm_xy: ``(T, L, 2)`` x-y of an arm's link frames per step (base to tool tip), drawn
+            as the arm's chain seen from above; None for the floating robot.
     Returns:
         ``(H, W, 3)`` uint8 frames for :func:`write_animation`.
     """
@@ -205,6 +212,12 @@ def topview_frames(
             )
         if tips.size and np.isfinite(tips).any():
             peak = int(np.nanargmax(np.nanmax(tips, axis=1, initial=-np.inf)))
+    arm = None
+    if arm_xy is not None:
+        arm = np.asarray(arm_xy, dtype=np.float64)
+        if arm.ndim != 3 or arm.shape[0] != T or arm.shape[2] != 2:
+            raise InvalidInputError(f"arm_xy has shape {arm.shape}; expected ({T}, L, 2) to "
+                                    f"match ee_xy's {T} steps")
     steps = frame_steps(T, max_frames, peak)
     work_b, goal_b = check_bounds(workspace, "workspace"), check_bounds(goal, "goal")
     snaps = [
@@ -216,7 +229,7 @@ def topview_frames(
         for t in steps
     ]
     fig, ax = _frame_figure(snaps, oxy[0], object_radius, work_b, goal_b, threshold_deg,
-                            tips is not None, figsize, dpi)
+                            tips is not None, figsize, dpi, arm is not None)
     norm = tip_norm_for(snaps, threshold_deg)
     # One figure for all frames, blitted: the static parts (axes, ticks, workspace, goal,
     # starting positions, colour bar, legend) are rendered once; each frame restores that
@@ -229,10 +242,13 @@ def topview_frames(
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
     frames = []
-    for snap in snaps:
+    for t, snap in zip(steps, snaps, strict=True):
         before = set(ax.get_children())
         draw_topview(ax, snap, workspace=None, goal=None, tip_norm=norm,
                      threshold_deg=threshold_deg, font_size=GIF_FONT)
+        if arm is not None:
+            ax.plot(arm[t, :, 0], arm[t, :, 1], "-o", color=ARM_COLOUR, lw=5, ms=5,
+                    alpha=0.55, zorder=7)
         moving = sorted(set(ax.get_children()) - before, key=lambda a: a.get_zorder())
         canvas.restore_region(background)
         for artist in moving:
@@ -257,7 +273,7 @@ def _frame_title(t: int, rows: int, dt: float | None, tips: np.ndarray | None,
 def _frame_figure(snaps: Sequence[PathSnapshot], start_xy: np.ndarray, radius: Any,
                   workspace: Bounds | None, goal: Bounds | None, threshold_deg: float | None,
                   colour_bar: bool, figsize: tuple[float, float],
-                  dpi: int) -> tuple[Figure, Any]:
+                  dpi: int, arm: bool = False) -> tuple[Figure, Any]:
     """The animation's static figure: axes, workspace, goal, starting positions, the colour
     bar of the tip angle and the legend, all text at :data:`GIF_FONT` points or more."""
     from ocgp.viz.common import ObjectCircles
@@ -281,7 +297,12 @@ def _frame_figure(snaps: Sequence[PathSnapshot], start_xy: np.ndarray, radius: A
         )
         bar.set_label("tip angle [deg] (number: bottle index)", fontsize=GIF_FONT)
         bar.ax.tick_params(labelsize=GIF_FONT - 1)
-    fig.legend(handles=topview_legend_handles(goal=goal is not None,
-                                              threshold_deg=threshold_deg),
-               loc="outside lower center", ncol=5, fontsize=GIF_FONT, frameon=False)
+    handles = topview_legend_handles(goal=goal is not None, threshold_deg=threshold_deg)
+    if arm:
+        from matplotlib.lines import Line2D
+
+        handles.append(Line2D([], [], color=ARM_COLOUR, lw=5, marker="o", alpha=0.55,
+                              label="arm (links from above)"))
+    fig.legend(handles=handles, loc="outside lower center", ncol=3 if arm else 5,
+               fontsize=GIF_FONT, frameon=False)
     return fig, ax
