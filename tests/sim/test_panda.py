@@ -96,6 +96,10 @@ def test_env_step_info_keys_and_tracking(env: TabletopPushEnv) -> None:
     assert info["tool_contacts"].shape == info["arm_contacts"].shape == (1,)
     assert info["tip_angles_peak"].shape == (1,)
     assert env.observation_space.contains(obs)
+    links = env.arm_links()  # base (at the mount, on the table) to the tool tip
+    assert links is not None and links.shape == (9, 3)
+    np.testing.assert_allclose(links[-1], obs["ee_pose"][:3], atol=1e-9)
+    assert abs(links[0, 2]) < 1e-9 and links[0, 0] < START[0]
 
 
 def test_push_into_a_bottle_shows_tool_contacts_and_tip_angles(env: TabletopPushEnv) -> None:
@@ -186,6 +190,7 @@ def test_floating_robot_info_keys() -> None:
     assert not info["arm_contacts"].any()
     assert np.all(info["tip_angles_peak"] >= info["tip_angles_true"])
     assert env.robot_workspace == env.workspace
+    assert env.arm_links() is None
     _, _, _, _, info = env.step([-0.02, 0.0])
     # The bottle springs back upright when released: the peak keeps the step's largest angle.
     assert info["tip_angles_peak"][0] > info["tip_angles_true"][0] + math.radians(1.0)
