@@ -9,20 +9,11 @@ import re
 import numpy as np
 import pytest
 
+from cli_runner import run
 from ocgp.cli import main
 from ocgp.geometry import check_pose
 from ocgp.models import FullStateModel, MultiObjectModel, load_model
 from ocgp.robotlog import RobotLog, write_log
-
-
-def run(args, capsys):
-    """``main(args)``; argparse-level errors exit through SystemExit, others return."""
-    try:
-        code = main([str(a) for a in args])
-    except SystemExit as exc:
-        code = exc.code
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 @pytest.fixture(scope="module")

@@ -10,19 +10,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from cli_runner import run
 from ocgp.cli import main
 from ocgp.robotlog import RobotLog, write_log
 
 CAP = np.array([0.0, 0.0, 0.2])  # a marker on the cap of a 20 cm bottle, in the bottle's frame
 
-
-def run(args, capsys):
-    try:
-        code = main([str(a) for a in args])
-    except SystemExit as exc:
-        code = exc.code
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 def _si_log() -> RobotLog:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from cli_runner import run
 from ocgp.cli import main
 from ocgp.robotlog import read_log
 
@@ -18,14 +19,6 @@ README_SEQUENCE = [
 """The commands the README's own-robot section shows after
 ``ocgp experiment plan --scene paper --seed 0 --out runs/ep``."""
 
-
-def run(args, capsys):
-    try:
-        code = main([str(a) for a in args])
-    except SystemExit as exc:
-        code = exc.code
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 @pytest.fixture(scope="module")

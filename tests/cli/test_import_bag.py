@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from ocgp.cli import main
+from cli_runner import run
 from ocgp.robotlog import read_log
 from robotlog.bags import (
     T0,
@@ -26,14 +26,6 @@ from robotlog.bags import (
 ARGS = ["--ee-topic", "/ee_pose", "--object-topics", "/vicon/bottle1/pose,/vicon/bottle2/pose",
         "--angle-topic", "/tip_angles"]
 
-
-def run(args, capsys):
-    try:
-        code = main([str(a) for a in args])
-    except SystemExit as exc:
-        code = exc.code
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 @pytest.fixture(scope="module")

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cli_runner import run
 from file_damage import (
     BYTE_DAMAGE,
     assert_refused,
@@ -25,7 +26,6 @@ from file_damage import (
     nan_at,
     set_array,
 )
-from ocgp.cli import main
 from ocgp.errors import InvalidInputError, LogFormatError
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.gp import fit as gp_fit
@@ -53,15 +53,6 @@ def bottle_log(T: int = 40) -> RobotLog:
     values = np.abs(rng.normal(0.0, 0.1, (T, 1)))
     return RobotLog(np.arange(T) * 0.1, ee, objects, values, ["bottle1"])
 
-
-def run(args, capsys):
-    """``main(args)``; argparse-level errors exit through SystemExit, others return."""
-    try:
-        code = main([str(a) for a in args])
-    except SystemExit as exc:
-        code = exc.code
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 def assert_one_line_error(code, stdout, stderr, path):
