@@ -28,6 +28,7 @@ def _commands() -> list[list[str]]:
     """The ``ocgp`` command lines of the README's bash blocks, comments cut."""
     out = []
     for block in _blocks("bash"):
+        block = re.sub(r"\\\n\s*", " ", block)  # continuation lines join their command
         for line in block.splitlines():
             line = line.split("#", 1)[0].strip()
             if line.startswith("ocgp "):
