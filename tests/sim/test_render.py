@@ -93,3 +93,20 @@ def test_without_gl_the_cli_says_so_and_the_physics_still_runs(tmp_path: Path) -
     assert result.returncode == 0
     assert "rendering unavailable" in result.stderr
     assert not (tmp_path / "frame_no-such-backend.png").exists()
+
+
+def test_object_pixels_put_each_bottle_where_the_frame_draws_it() -> None:
+    """The top camera looks straight down at the workspace centre: a bottle there projects to
+    the image centre, one at +x to the right of it, one at +y above it (rows grow down)."""
+    specs = [ObjectSpec.tipping(x=0.0, y=0.0), ObjectSpec.tipping(x=0.15, y=0.0),
+             ObjectSpec.tipping(x=0.0, y=0.12)]
+    env = TabletopPushEnv(objects=specs, seed=0, render_size=(120, 160),
+                          workspace=(-0.3, 0.3, -0.2, 0.2))
+    env.reset(seed=0)
+    px = env.object_pixels("top")
+    assert px.shape == (3, 2)
+    np.testing.assert_allclose(px[0], [80.0, 60.0], atol=1.0)
+    assert px[1, 0] > px[0, 0] + 10 and abs(px[1, 1] - px[0, 1]) < 1.0
+    assert px[2, 1] < px[0, 1] - 10 and abs(px[2, 0] - px[0, 0]) < 1.0
+    with pytest.raises(Exception, match="camera"):
+        env.object_pixels("nowhere")

@@ -83,3 +83,16 @@ def test_the_timeline_marks_the_peak() -> None:
     fig = plot_tip_timeline(trace(50, 20))
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert "peak: bottle 2, step 20" in labels
+
+
+def test_rendered_frames_number_the_bottles_where_they_stand() -> None:
+    """``labels[step]`` writes each bottle's index at its pixel; out of view (NaN or off the
+    image) it writes nothing."""
+    frames = [(0, np.zeros((40, 60, 3), np.uint8)), (5, np.zeros((40, 60, 3), np.uint8))]
+    labels = {0: np.array([[10.0, 20.0], [np.nan, 5.0], [30.0, 25.0]]),
+              5: np.array([[10.0, 20.0], [70.0, 5.0], [30.0, 25.0]])}
+    fig = plot_frames(frames, k=2, labels=labels)
+    for ax in fig.axes:
+        texts = {t.get_text(): t.get_position() for t in ax.texts}
+        assert sorted(texts) == ["0", "2"]
+        assert texts["2"] == (30.0, 25.0)

@@ -9,7 +9,7 @@ section saying so in the report) instead of an exception; the caller records the
 from __future__ import annotations
 
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -56,11 +56,13 @@ def write_episode_figures(rundir: RunDir, trace: EpisodeTrace, *, moments: int,
                           tips_obs_last: np.ndarray | None = None, beta: float = 2.0,
                           planner: str = "", gif: bool = True,
                           arm_contacts: np.ndarray | None = None,
-                          arm_links: np.ndarray | None = None) -> FigureResult:
+                          arm_links: np.ndarray | None = None,
+                          frame_labels: Mapping[int, np.ndarray] | None = None) -> FigureResult:
     """Draw every figure of the episode into ``rundir``; returns the report's sections and
     one ``"<file>: <error>"`` line per figure that failed. ``arm_contacts (T + 1, N)`` (the
     arm's records) marks, in the path figure, the steps in which a link other than the tool
-    touched a bottle; ``arm_links (T + 1, L, 3)`` draws the arm's chain in the animation."""
+    touched a bottle; ``arm_links (T + 1, L, 3)`` draws the arm's chain in the animation;
+    ``frame_labels[step]`` places the bottles' indices on the rendered frames."""
     from ocgp.viz.animation import topview_frames, write_animation
     from ocgp.viz.maps import plot_worst_case_maps
 
@@ -102,7 +104,7 @@ def write_episode_figures(rundir: RunDir, trace: EpisodeTrace, *, moments: int,
         attempt("Rendered scene", "frames.png",
                 "MuJoCo renders during the episode, the step of the largest tip angle among "
                 "them.",
-                lambda: plot_frames(frames, peak_step=trace.peak_step))
+                lambda: plot_frames(frames, peak_step=trace.peak_step, labels=frame_labels))
     if maps is not None:
         def draw_maps() -> Any:
             X, Y, mean, std = maps()

@@ -32,6 +32,7 @@ class SnapshotTaker:
         self.red_at = getattr(episode, "threshold", None)  # bottles red at the threshold
         self._peak = -np.inf
         self._peak_frame: tuple[int, np.ndarray] | None = None
+        self.labels: dict[int, np.ndarray] = {}  # step -> (N, 2) pixels of the bottles
 
     def __call__(self, episode: Any) -> None:
         step = len(episode.rows["ee"]) - 1
@@ -42,26 +43,29 @@ class SnapshotTaker:
         if peak > self._peak:
             self._peak = peak
             if not (self.frames and self.frames[-1][0] == step):
-                image = self._image()
+                image = self._image(step)
                 if image is not None:
                     self._peak_frame = (step, image)
             else:
                 self._peak_frame = None  # this step's regular frame shows it
 
-    def _image(self) -> np.ndarray | None:
+    def _image(self, step: int) -> np.ndarray | None:
         if self.note:
             return None
+        env = self.episode.env
         try:
-            image: np.ndarray = self.episode.env.render_camera(self.camera, self.red_at)
+            image: np.ndarray = env.render_camera(self.camera, self.red_at)
         except RenderUnavailableError as exc:
             self.note = f"rendered frames skipped: {exc}"
             return None
+        if hasattr(env, "object_pixels"):  # where to write the bottles' indices
+            self.labels[step] = env.object_pixels(self.camera)
         return image
 
     def _render(self, step: int) -> None:
         if self.frames and self.frames[-1][0] == step:
             return
-        image = self._image()
+        image = self._image(step)
         if image is not None:
             self.frames.append((step, image))
 

@@ -357,7 +357,8 @@ def _write_figures(episode: _Episode, rundir: RunDir, snapshots: SnapshotTaker,
             arm_contacts=np.stack(episode.rows["arm_contacts"])
             if "arm_contacts" in episode.rows else None,
             arm_links=np.stack(episode.rows["arm_link_poses"])
-            if "arm_link_poses" in episode.rows else None)
+            if "arm_link_poses" in episode.rows else None,
+            frame_labels=snapshots.labels)
     except Exception as exc:  # noqa: BLE001 - figures never lose the episode
         errors.append(f"figures: {type(exc).__name__}: {exc}")
     notices = [f"figure failed: {e}" for e in errors]

@@ -12,10 +12,11 @@ is the moment a reader looks for first.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from matplotlib import patheffects
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
@@ -155,9 +156,12 @@ def plot_episode_paths(trace: EpisodeTrace, k: int) -> Figure:
 
 
 def plot_frames(frames: Sequence[tuple[int, np.ndarray]], k: int = 5,
-                peak_step: int | None = None) -> Figure:
+                peak_step: int | None = None,
+                labels: Mapping[int, np.ndarray] | None = None) -> Figure:
     """A strip of rendered frames ``(step, image)``: at most ``k`` spread over the episode,
-    the last one, and with ``peak_step`` the frame nearest to it (titled as such)."""
+    the last one, and with ``peak_step`` the frame nearest to it (titled as such).
+    ``labels[step]`` (``(N, 2)`` pixel columns and rows, NaN when not in view) writes each
+    bottle's index on it, as the top views number them."""
     if not frames:
         raise InvalidInputError("no frames to show")
     nearest = None
@@ -168,6 +172,15 @@ def plot_frames(frames: Sequence[tuple[int, np.ndarray]], k: int = 5,
     for j, (step, image) in enumerate(picks):
         ax = fig.add_subplot(1, len(picks), j + 1)
         ax.imshow(image)
+        where = None if labels is None else labels.get(int(step))
+        if where is not None:
+            h, w = image.shape[:2]
+            for i, (u, v) in enumerate(np.asarray(where, dtype=np.float64)):
+                if np.isfinite(u) and np.isfinite(v) and 0 <= u < w and 0 <= v < h:
+                    ax.text(u, v, str(i), ha="center", va="center", fontsize=9,
+                            fontweight="bold", color="white",
+                            path_effects=[patheffects.withStroke(linewidth=2,
+                                                                 foreground="black")])
         near_peak = nearest is not None and step == frames[nearest][0]
         ax.set_title(f"step {step}" + (" (peak tip)" if near_peak else ""), fontsize=10)
         ax.axis("off")
