@@ -75,3 +75,30 @@ def test_bad_items_are_one_line_naming_key_and_value(items: list[str],
 
 def test_parse_grid_keeps_order() -> None:
     assert [a.key for a in parse_grid(["b.c=1,2", "a=x,y"])] == ["b.c", "a"]
+
+
+def test_ray_start_up_keeps_ocgps_termination_handlers() -> None:
+    """Ray's init installs SIGTERM/SIGHUP handlers that end the process at once; ocgp's own
+    (a stopped sweep says ``interrupted``) are put back after it."""
+    import signal
+    from types import SimpleNamespace
+
+    from ocgp.experiments.sweep_backends import _ray_init
+
+    def ours(signum, frame):  # pragma: no cover - never delivered here
+        raise AssertionError
+
+    def init(**_: object) -> None:  # what ray.init does to the handlers
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        signal.signal(signal.SIGHUP, signal.SIG_DFL)
+
+    saved = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        signal.signal(signal.SIGTERM, ours)
+        signal.signal(signal.SIGHUP, ours)
+        _ray_init(SimpleNamespace(init=init), 1, None)
+        assert signal.getsignal(signal.SIGTERM) is ours
+        assert signal.getsignal(signal.SIGHUP) is ours
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)

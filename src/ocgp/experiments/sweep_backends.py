@@ -214,6 +214,9 @@ def _ray_init(ray: Any, workers: int, address: str | None) -> None:
     # (end, figures_error), and Ray's own start-up chatter would bury the progress bar.
     common: dict[str, Any] = {"runtime_env": {"env_vars": _ray_env()},
                               "logging_level": logging.WARNING, "log_to_driver": False}
+    # Ray installs its own SIGTERM/SIGHUP handlers, which end the process at once; ocgp's
+    # (RunInterrupted: the running tasks stopped, status.json "interrupted") are put back.
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGHUP)}
     try:
         if address is None:
             ray.init(address="local", num_cpus=workers, include_dashboard=False, **common)
@@ -224,6 +227,10 @@ def _ray_init(ray: Any, workers: int, address: str | None) -> None:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise InvalidInputError(f"--backend ray: cannot start or join {where}: "
                                 f"{first}") from None
+    finally:
+        for sig, handler in handlers.items():
+            if handler is not None:
+                signal.signal(sig, handler)
 
 
 def _run_ray(ray: Any, jobs: list[SweepJob], workers: int, address: str | None,
