@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from ocgp.errors import InvalidInputError, describe
 from ocgp.gp.means import PriorMean
 
-__all__ = ["all_finite", "check_inputs", "check_targets", "prior_values"]
+__all__ = ["all_finite", "check_inputs", "check_targets", "one_point", "prior_values"]
 
 Float = NDArray[np.float64]
 
@@ -49,6 +49,25 @@ def check_inputs(X: ArrayLike, d: int | None, name: str = "X") -> Float:
         row = int(np.argwhere(~np.isfinite(arr))[0][0])
         raise InvalidInputError(f"{name} row {row} is not finite: {arr[row]}")
     return arr
+
+
+def one_point(X: ArrayLike, y: ArrayLike, d: int | None) -> tuple[Float, Float] | None:
+    """``(X (1, d), y (1,))`` when ``X`` is one finite float64 point ``(d,)`` (or ``(1, d)``)
+    of a GP of input dimension ``d`` and ``y`` one finite float; None for anything else (the
+    general checks then say what is wrong). What :func:`check_inputs` and
+    :func:`check_targets` do for the online hot path, without their cost."""
+    if (type(X) is not np.ndarray or X.dtype != np.float64
+            or X.shape not in ((d,), (1, d))):
+        return None
+    if isinstance(y, (float, np.floating)):
+        value = float(y)
+    elif type(y) is np.ndarray and y.dtype == np.float64 and y.size == 1:
+        value = float(y.reshape(-1)[0])
+    else:
+        return None
+    if not (math.isfinite(float(X.sum())) and math.isfinite(value)):
+        return None
+    return X.reshape(1, -1), np.array([value])
 
 
 def check_targets(y: ArrayLike, n: int) -> Float:

@@ -14,10 +14,12 @@ A GP holds at most :data:`MAX_POINTS` points; :meth:`OnlineGP.add` refuses more 
 allocating anything. Saved GPs are checked when loaded (:mod:`ocgp.gp.saved`), so that
 nothing loads that would later predict NaN.
 
-Why this file is near 500 lines: :class:`OnlineGP` is one class whose state (data buffers,
-factor, ``z``, caches) its update, prediction, fitting and persistence all share. Each part
-with a job of its own lives beside it: :mod:`~ocgp.gp.factor`, :mod:`~ocgp.gp.inputs`,
-:mod:`~ocgp.gp.fit` and :mod:`~ocgp.gp.saved`.
+Why this file is near 600 lines: :class:`OnlineGP` is one class whose state (data buffers,
+factor, ``z``, caches) its update, prediction, fitting and persistence all share, and each
+method here reads or writes that state. Each part with a job of its own lives beside it: the
+factor and its dense buffer (:mod:`~ocgp.gp.factor`), input checks and the one-point fast
+check (:mod:`~ocgp.gp.inputs`), fitting on arrays (:mod:`~ocgp.gp.fit`), the saved format
+and its load checks (:mod:`~ocgp.gp.saved`), locality (:mod:`~ocgp.gp.local`).
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ from scipy.linalg import solve_triangular
 from ocgp.errors import InvalidInputError, NumericalError, describe
 from ocgp.gp.factor import NumericalWarning, PackedCholesky, safe_cholesky
 from ocgp.gp.fit import FitResult, fit_hyperparameters, log_marginal_likelihood
-from ocgp.gp.inputs import check_inputs, check_targets, prior_values
+from ocgp.gp.inputs import check_inputs, check_targets, one_point, prior_values
 from ocgp.gp.kernels import Kernel
 from ocgp.gp.local import NeighbourIndex, cutoff_radius, kernel_tolerance
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
@@ -206,7 +208,7 @@ class OnlineGP:
         in blocks of a few thousand points, so that temporaries stay ``O(n)`` per point. A
         batch is added whole or not at all, and never beyond :data:`MAX_POINTS` points.
         """
-        one = self._one_point(X, y)
+        one = one_point(X, y, self._d)
         if one is not None:  # the online hot path: checks in a few microseconds
             Xb, yb = one
         else:
@@ -234,24 +236,6 @@ class OnlineGP:
             self._factor.truncate(n0)  # all or nothing
             self._alpha_cache = None
             raise
-
-    def _one_point(self, X: ArrayLike, y: ArrayLike) -> tuple[Float, Float] | None:
-        """``(X (1, d), y (1,))`` when ``X`` is one finite float64 point ``(d,)`` of this GP and
-        ``y`` one finite float; None for anything else (the general checks then say what is
-        wrong). What :func:`check_inputs` and :func:`check_targets` do, without their cost."""
-        d = self._d
-        if (type(X) is not np.ndarray or X.dtype != np.float64
-                or X.shape not in ((d,), (1, d))):
-            return None
-        if isinstance(y, (float, np.floating)):
-            value = float(y)
-        elif type(y) is np.ndarray and y.dtype == np.float64 and y.size == 1:
-            value = float(y.reshape(-1)[0])
-        else:
-            return None
-        if not (math.isfinite(float(X.sum())) and math.isfinite(value)):
-            return None
-        return X.reshape(1, -1), np.array([value])
 
     def _check_room(self, b: int) -> None:
         """Raise before allocating anything if ``b`` more points exceed :data:`MAX_POINTS`."""
@@ -287,13 +271,8 @@ class OnlineGP:
             self.jitter_events += 1
         z_b = solve_triangular(L22, rhs, lower=True, check_finite=False)
         if not (np.all(np.isfinite(z_b)) and np.all(np.isfinite(W))):
-            raise NumericalError(
-                f"adding {b} point(s) at n={n} gave a non-finite factor (targets up to "
-                f"{float(np.max(np.abs(yb))):.3g}, noise_variance {self.noise_variance:.3g}); "
-                "rescale the targets or raise noise_variance"
-            )
+            raise self._non_finite(b, n, float(np.max(np.abs(yb))))
 
-        self._reserve(b)
         rows = slice(n, n + b)
         self._X[rows] = Xb
         self._y[rows] = yb
@@ -333,11 +312,7 @@ class OnlineGP:
             self.jitter_events += 1
         z = rhs / diag
         if not (math.isfinite(z) and math.isfinite(ww)):
-            raise NumericalError(
-                f"adding 1 point(s) at n={n} gave a non-finite factor (targets up to "
-                f"{abs(float(y[0])):.3g}, noise_variance {self.noise_variance:.3g}); "
-                "rescale the targets or raise noise_variance"
-            )
+            raise self._non_finite(1, n, abs(float(y[0])))
         self._X[n] = x[0]
         self._y[n] = y[0]
         self._resid[n] = resid
@@ -345,6 +320,13 @@ class OnlineGP:
         self._jitter[n] = jitter
         self._factor.border_one(w, diag)
         self._alpha_cache = None
+
+    def _non_finite(self, b: int, n: int, largest_target: float) -> NumericalError:
+        """The error of an update whose factor came out non-finite."""
+        return NumericalError(
+            f"adding {b} point(s) at n={n} gave a non-finite factor (targets up to "
+            f"{largest_target:.3g}, noise_variance {self.noise_variance:.3g}); "
+            "rescale the targets or raise noise_variance")
 
     def refactor(self) -> None:
         """Rebuild the factor from the stored data with the current hyperparameters, ``O(n^3)``."""
