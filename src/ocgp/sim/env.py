@@ -30,7 +30,6 @@ from ocgp.sim.collision import segment_distance
 from ocgp.sim.controller import MotionConfig
 from ocgp.sim.env_parts import (
     OBS_POSITION_BOUND,
-    check_action,
     make_physics,
     observation_space,
     robot_reach,
@@ -273,7 +272,7 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
 
     def step(self, action: ArrayLike) -> tuple[Obs, float, bool, bool, Info]:
         """Push the EE by ``action = (dx, dy)`` (m, clipped to ``max_step``) and wait for rest."""
-        a = check_action(action)
+        a = check_xy(action, "action (dx, dy)")  # one-line errors; the env stays usable
         if not self._ready:
             self.reset()
         a = self.task.clip_action(a)
@@ -435,25 +434,12 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
 
     def object_pixels(self, camera: str = "oblique") -> NDArray[np.float64]:
         """``(N, 2)`` pixel coordinates ``(column, row)`` of each bottle's centre in a
-        :meth:`render_camera` frame of ``render_size`` from ``camera`` (NaN for a bottle behind
-        the camera), so that figures can label the rendered bottles with their indices."""
-        from ocgp.sim.render import CAMERAS
+        :meth:`render_camera` frame from ``camera`` (NaN behind the camera), so that figures can
+        label the rendered bottles with their indices."""
+        from ocgp.sim.render import camera_pixels
 
-        if camera not in CAMERAS:
-            raise InvalidInputError(f"camera={camera!r} is not a scene camera; expected {CAMERAS}")
-        # the frames the renderer draws from (no forward pass: the physics state is untouched)
-        cam = self.model.camera(camera).id
-        height, width = self.render_size
-        rot = self.data.cam_xmat[cam].reshape(3, 3)  # columns: camera x (right), y (up), z
-        rel = (self.data.geom_xpos[self.physics.object_geoms] - self.data.cam_xpos[cam]) @ rot
-        depth = -rel[:, 2]  # the camera looks along its -z axis
-        focal = 0.5 * height / np.tan(np.radians(self.model.cam_fovy[cam]) / 2.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            px = np.stack([0.5 * width + focal * rel[:, 0] / depth,
-                           0.5 * height - focal * rel[:, 1] / depth], axis=1)
-        px[depth <= 0] = np.nan
-        out: NDArray[np.float64] = px
-        return out
+        return camera_pixels(self.model, self.data, camera,
+                             self.data.geom_xpos[self.physics.object_geoms], self.render_size)
 
     def close(self) -> None:
         """Release the renderer, if any."""

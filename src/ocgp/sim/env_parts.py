@@ -6,7 +6,6 @@
   gets the bounds [0, 2] m, so ``check_env`` passes without warnings);
 * :func:`robot_reach`: the robot's workspace and a sentence on it (for the arm, IK checks on a
   grid, :mod:`ocgp.sim.reach`);
-* :func:`check_action`: the one-line errors for a bad action.
 """
 
 from __future__ import annotations
@@ -15,9 +14,7 @@ import math
 
 import numpy as np
 from gymnasium import spaces
-from numpy.typing import ArrayLike, NDArray
 
-from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry import Workspace
 from ocgp.sim.controller import MotionConfig
 from ocgp.sim.physics import TabletopPhysics
@@ -25,7 +22,6 @@ from ocgp.sim.scene import SceneConfig
 
 __all__ = [
     "OBS_POSITION_BOUND",
-    "check_action",
     "make_physics",
     "observation_space",
     "robot_reach",
@@ -85,21 +81,3 @@ def robot_reach(scene: SceneConfig) -> tuple[Workspace, str]:
     reach = reach_grid(ws, start, scene.ee_height, scene.ee_radius)
     x, y = (float(v) for v in start)
     return reach.rectangle or Workspace(x - 1e-3, x + 1e-3, y - 1e-3, y + 1e-3), reach.note
-
-
-def check_action(action: ArrayLike) -> NDArray[np.float64]:
-    """``action`` as a finite ``(2,)`` float64 ``(dx, dy)``; else one clear error line."""
-    try:
-        a = np.asarray(action, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(
-            f"action must be a (dx, dy) displacement in metres; got {describe(action)}"
-        ) from exc
-    if a.shape != (2,):
-        raise InvalidInputError(
-            f"action has shape {a.shape}; expected (2,) as (dx, dy) in metres: "
-            f"{describe(action)}"
-        )
-    if not np.all(np.isfinite(a)):
-        raise InvalidInputError(f"action must be finite; got {describe(a)}")
-    return a

@@ -60,6 +60,28 @@ _CLI_VIEWS = ("top", "oblique")
 """Names of the scene's cameras."""
 
 
+
+def camera_pixels(model: mujoco.MjModel, data: mujoco.MjData, camera: str,
+                  points: NDArray[np.float64], size: tuple[int, int]) -> NDArray[np.float64]:
+    """``(K, 2)`` pixel coordinates ``(column, row)`` of world ``points (K, 3)`` in a frame of
+    ``size = (height, width)`` from ``camera``, as the renderer draws ``data`` (its camera
+    frames as they are: no forward pass); NaN for a point behind the camera."""
+    if camera not in CAMERAS:
+        raise InvalidInputError(f"camera={camera!r} is not a scene camera; expected {CAMERAS}")
+    cam = model.camera(camera).id
+    height, width = size
+    rot = data.cam_xmat[cam].reshape(3, 3)  # columns: camera x (right), y (up), z (back)
+    rel = (np.asarray(points, dtype=np.float64) - data.cam_xpos[cam]) @ rot
+    depth = -rel[:, 2]  # the camera looks along its -z axis
+    focal = 0.5 * height / np.tan(np.radians(model.cam_fovy[cam]) / 2.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        px = np.stack([0.5 * width + focal * rel[:, 0] / depth,
+                       0.5 * height - focal * rel[:, 1] / depth], axis=1)
+    px[depth <= 0] = np.nan
+    out: NDArray[np.float64] = px
+    return out
+
+
 class FrameRenderer:
     """A reusable offscreen renderer for one model.
 
