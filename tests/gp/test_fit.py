@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gp_checks import assert_lml_gradient_matches_finite_differences
 from ocgp.errors import InvalidInputError
 from ocgp.gp import RBF, OnlineGP, fit_hyperparameters
 from ocgp.gp import fit as gp_fit
@@ -20,16 +21,7 @@ def test_lml_gradient_matches_finite_differences(rng):
     X, y = toy_data(rng, 40, 2)
     gp = OnlineGP(RBF(lengthscale=[0.5, 0.8], variance=1.3), noise_variance=5e-3)
     gp.add(X, y)
-    theta = gp.theta
-    value, grad = gp.log_marginal_likelihood(theta, eval_gradient=True)
-    assert value == pytest.approx(gp.log_marginal_likelihood(), abs=1e-9)
-    eps = 1e-6
-    for j in range(theta.size):
-        step = np.zeros_like(theta)
-        step[j] = eps
-        numeric = (gp.log_marginal_likelihood(theta + step)
-                   - gp.log_marginal_likelihood(theta - step)) / (2 * eps)
-        assert grad[j] == pytest.approx(numeric, rel=1e-5, abs=1e-6)
+    assert_lml_gradient_matches_finite_differences(gp)
 
 
 def test_fit_hyperparameters_improves_lml_and_matches_sklearn_optimum(rng):

@@ -11,6 +11,7 @@ from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process import kernels as sk
 from threadpoolctl import threadpool_limits
 
+from gp_checks import assert_lml_gradient_matches_finite_differences
 from ocgp.gp import OnlineGP, fit_hyperparameters
 from ocgp.gp.kernels import RBF, Matern32, Matern52
 
@@ -67,16 +68,7 @@ def test_lml_gradient_matches_finite_differences(make, rng):
     X, y = toy_data(rng, 30)
     gp = OnlineGP(make(), noise_variance=5e-3)
     gp.add(X, y)
-    theta = gp.theta
-    value, grad = gp.log_marginal_likelihood(theta, eval_gradient=True)
-    assert value == pytest.approx(gp.log_marginal_likelihood(), abs=1e-9)
-    eps = 1e-6
-    for j in range(theta.size):
-        step = np.zeros_like(theta)
-        step[j] = eps
-        numeric = (gp.log_marginal_likelihood(theta + step)
-                   - gp.log_marginal_likelihood(theta - step)) / (2 * eps)
-        assert grad[j] == pytest.approx(numeric, rel=1e-5, abs=1e-6)
+    assert_lml_gradient_matches_finite_differences(gp)
 
 
 def test_a_fitted_matern_gp_keeps_its_class_and_predicts_as_a_fresh_one(rng):
