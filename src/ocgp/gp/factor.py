@@ -160,6 +160,19 @@ class PackedCholesky:
             grown[:n, :n] = dense[:n, :n]
             self._dense = grown
 
+    def rows(self, start: int) -> Float:
+        """Rows ``start..n-1`` of ``L`` as a dense ``(n - start, n)`` array (zeros above the
+        diagonal), copied from the packed rows in ``O((n - start) n)``: what appending points
+        to a fixed set of queries needs (:meth:`~ocgp.gp.online.OnlineGP.projection_rows`)."""
+        n = self._n
+        if not 0 <= start <= n:
+            raise ValueError(f"start must be in 0..{n}; got {start}")
+        out = np.zeros((n - start, n))
+        for row in range(start, n):
+            begin = _packed_size(row)
+            out[row - start, : row + 1] = self._packed[begin : begin + row + 1]
+        return out
+
     def solve_vector(self, b: Float) -> Float:
         """``L^{-1} b`` for one ``b (n,)``: one packed ``dtpsv`` on the contiguous rows."""
         # Row-packed lower L is column-packed upper L^T: solve (L^T)^T x = b (trans=1).

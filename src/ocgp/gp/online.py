@@ -147,6 +147,7 @@ class OnlineGP:
         else:
             self._factor.reset(capacity)
             self._key: tuple[bytes, float, int] = self._factor_key()
+            self._generation = getattr(self, "_generation", -1) + 1  # the factor starts over
         self._X: Float = X
         self._y: Float = y
         self._resid: Float = resid
@@ -395,6 +396,44 @@ class OnlineGP:
                 mean[at] += V.T @ self._z[:n]  # mu* = m(x*) + K(X, x*)^T K_y^{-1} r
                 var[at] -= np.einsum("ij,ij->j", V, V)  # sigma* = k** - |L^{-1} k*|^2
         return _finite(mean, "mean"), _finite(np.maximum(var, 0.0) + noise, "variance")
+
+    @property
+    def lineage(self) -> tuple[object, ...]:
+        """Stays equal while points are only appended; changes when the factor starts over
+        (refactor, remove, a bounded GP summarising) or the hyperparameters or prior mean
+        change. Rows from :meth:`projection_rows` extend each other only within one lineage."""
+        return (self._generation, self._factor_key(), self.holds_data)
+
+    @property
+    def holds_data(self) -> bool:
+        """Whether the GP's factor is over its own training points (always for the exact GP),
+        so that :meth:`projection_rows` applies."""
+        return True
+
+    def projection_rows(self, Xq: Float, V: Float) -> tuple[Float, Float]:
+        """Extend ``V = L^{-1} K(X, Xq)`` for fixed checked queries ``Xq (m, d)`` by the points
+        appended since it was computed.
+
+        ``V (s, m)`` holds the rows of the first ``s`` points (``s = 0`` to start). Returns the
+        rows ``s..n-1`` ``(n - s, m)`` and the whitened residuals ``z[s:n]`` of those points:
+        the posterior at ``Xq`` is then ``mean = m(Xq) + V^T z`` and
+        ``var = k(Xq, Xq) - |V|^2`` column-wise, the same algebra as :meth:`predict`, so that a
+        caller can keep a fixed set of queries current in ``O((n - s) n m)`` per update instead
+        of ``O(n^2 m)``. Valid only within one :attr:`lineage`.
+        """
+        self._need_data("projection_rows()")
+        self._sync()
+        s, n = V.shape[0], self.n
+        if not 0 <= s <= n:
+            raise InvalidInputError(f"V has {s} rows but the GP has {n} points")
+        if s == 0:
+            if n == 0:
+                return np.zeros((0, Xq.shape[0])), np.zeros(0)
+            return self._factor.solve(self.kernel(self._X[:n], Xq)), self._z[:n].copy()
+        L = self._factor.rows(s)  # (n - s, n)
+        B = self.kernel(self._X[s:n], Xq) - L[:, :s] @ V
+        rows = solve_triangular(L[:, s:], B, lower=True, check_finite=False)
+        return rows, self._z[s:n].copy()
 
     def _neighbours(self) -> NeighbourIndex | None:
         """The KD-tree over the training inputs with the kernel's cut-off radius (None when

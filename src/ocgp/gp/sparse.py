@@ -94,6 +94,11 @@ class SparseOnlineGP(OnlineGP):
         return self._count if self.support is not None else self._factor.n
 
     @property
+    def holds_data(self) -> bool:
+        """False once the data are summarised (beyond the budget): no exact factor is left."""
+        return self.support is None
+
+    @property
     def n_support(self) -> int:
         """Points the posterior is held on: the data while exact, else the support."""
         return self.support.m if self.support is not None else self._factor.n
