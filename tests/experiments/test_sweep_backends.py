@@ -155,3 +155,26 @@ def test_a_sweep_resumes_on_the_other_backend(ray_cluster: str, local_sweep: Pat
     assert _results(out) == _results(local_sweep)
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["resumed_episodes"] == 2 and metrics["backend"] == then
+
+
+def _niceness() -> int:
+    return os.nice(0)
+
+
+def test_a_local_ray_cluster_runs_its_episodes_at_the_drivers_priority() -> None:
+    """Ray's default worker niceness (15) starved a sweep's episodes on a busy machine; the
+    local cluster the sweep starts runs them at nice 0."""
+    ray = pytest.importorskip("ray")
+    from ocgp.experiments import sweep_backends
+
+    saved = os.environ.pop("RAY_worker_niceness", None)
+    try:
+        sweep_backends._ray_init(ray, 1, None)
+        try:
+            assert ray.get(ray.remote(num_cpus=1)(_niceness).remote()) == os.nice(0)
+        finally:
+            ray.shutdown()
+    finally:
+        os.environ.pop("RAY_worker_niceness", None)
+        if saved is not None:
+            os.environ["RAY_worker_niceness"] = saved

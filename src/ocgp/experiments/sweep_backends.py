@@ -206,10 +206,21 @@ def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
                                 f"--port={port}") from None
 
 
+_RAY_NICENESS = "RAY_worker_niceness"
+"""Ray's setting (read by the raylet a local cluster starts) for its workers' ``nice``
+value. Ray's default, 15, starves the episodes on a machine with other work: on a shared
+2-core machine a sweep's episodes ran 5-10 times slower than the same episodes at nice 0."""
+
+
 def _ray_init(ray: Any, workers: int, address: str | None) -> None:
     """Join the cluster at ``address``, or start a local one of ``workers`` CPUs (never
-    joining a cluster found by chance: ``address="local"``); logs at warning level only."""
+    joining a cluster found by chance: ``address="local"``); logs at warning level only.
+
+    A local cluster's workers run at the driver's priority (nice 0 unless
+    ``RAY_worker_niceness`` says otherwise), not Ray's default of 15; a joined cluster's
+    workers run at the priority its ``ray start`` gave them."""
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    os.environ.setdefault(_RAY_NICENESS, "0")
     # Workers' output stays in the cluster's logs: an episode's row says what went wrong
     # (end, figures_error), and Ray's own start-up chatter would bury the progress bar.
     common: dict[str, Any] = {"runtime_env": {"env_vars": _ray_env()},
