@@ -130,13 +130,33 @@ def test_retreat_goes_back_when_safe_else_the_least_unsafe_way():
     assert choose_retreat(np.array([0.1, 0.0, 0.05]), True, H) == 0
     assert choose_retreat(np.array([0.5, 0.0, 0.05]), True, H) == 1
     assert choose_retreat(np.array([0.1, 0.0, 0.05]), False, H) == 1
+    assert choose_retreat(np.array([0.5, 0.3, 0.4]), True, H) is None  # none passes
 
     target, seg_u, keep = retreat(upper_of(flat), ee, hist, CFG, WS)
     assert target == pytest.approx([0.0, 0.1 - CFG.step_size]) and keep == 1
     assert seg_u < H
 
-    def behind_unsafe(xy):  # the way back is blocked; +x is lowest
-        return np.where(xy[:, 1] < 0.095, 1.0, 0.5 - xy[:, 0])
+    def behind_unsafe(xy):  # the way back is predicted unsafe; +x is safe
+        return np.where(xy[:, 1] < 0.095, 1.0, 0.1 - 2.0 * xy[:, 0])
 
     target, seg_u, keep = retreat(upper_of(behind_unsafe), ee, hist, CFG, WS)
     assert keep is None and target == pytest.approx(ee + [CFG.step_size, 0.0])
+    assert seg_u < H
+
+
+def test_retreat_with_no_checked_move_goes_back_not_into_the_unknown():
+    # crowded seed 6, random seed 12: a pushed bottle moved, and the model certifies no
+    # move at all; the least unsafe direction (here +x) is space nothing vouches for, where
+    # a full step tipped the bottle past the threshold. The retreat takes the way it came.
+    ee = np.array([0.0, 0.1])
+    hist = [np.array([0.0, 0.05]), ee]
+
+    def nothing_safe(xy):  # everywhere above the threshold, lowest toward +x
+        return 0.5 - xy[:, 0]
+
+    target, seg_u, keep = retreat(upper_of(nothing_safe), ee, hist, CFG, WS)
+    assert target == pytest.approx([0.0, 0.1 - CFG.step_size]) and keep == 1
+    assert seg_u >= H
+    # Without a path back, the least unsafe direction, but no farther than probe_step.
+    target, seg_u, keep = retreat(upper_of(nothing_safe), ee, [ee], CFG, WS)
+    assert keep is None and target == pytest.approx(ee + [CFG.probe_step, 0.0])

@@ -164,11 +164,13 @@ def retreat_candidates(
     return cands[moved], back is not None and bool(moved[0])
 
 
-def choose_retreat(seg_upper: FloatArray, back_first: bool, threshold: float) -> int:
-    """The way back if its segment is safe, else the candidate of least max upper bound."""
+def choose_retreat(seg_upper: FloatArray, back_first: bool, threshold: float) -> int | None:
+    """The way back if its segment is safe, else the candidate of least max upper bound if
+    that one is safe; ``None`` if no candidate's segment passes the check."""
     if back_first and seg_upper[0] < threshold:
         return 0
-    return int(np.argmin(seg_upper))
+    j = int(np.argmin(seg_upper))
+    return j if seg_upper[j] < threshold else None
 
 
 def retreat(
@@ -178,7 +180,17 @@ def retreat(
     cfg: SafePlannerConfig,
     workspace: Workspace,
 ) -> tuple[FloatArray, float, int | None]:
-    """Back along the recent path ``hist`` by ``retreat_distance``; else the least unsafe way.
+    """Back along the recent path ``hist`` by ``retreat_distance`` if that segment passes the
+    check, else the checked-safe direction of least upper bound; if no segment passes, still
+    the way back; without one, the least unsafe direction, but only ``probe_step`` far.
+
+    Why the way back when nothing passes: the model then certifies no move at all (typically
+    a bottle it pushed has moved and the full-state inputs changed), so the choice is between
+    the path the end effector has just travelled, where the observed tilts stayed below the
+    retreat level and which leads away from whatever it was pushing, and a full step into
+    space that nothing vouches for. Taking the latter let the end effector walk into the
+    pushed bottle and tip it past the threshold (crowded seed 6, random seed 12). Without a
+    path, an unchecked move is as long as any other move into unknown space (``probe_step``).
 
     Returns ``(target, its segment's max upper bound, history points to keep)``; the last is
     ``None`` unless the target is the way back. ``(ee, nan, None)`` if nothing moves.
@@ -191,4 +203,15 @@ def retreat(
     pts, off = sample_segments(ee, cands, cfg.segment_spacing)
     seg_u = segment_max(upper(pts), off)
     j = choose_retreat(seg_u, back_first, cfg.threshold)
-    return cands[j], float(seg_u[j]), keep if back_first and j == 0 else None
+    if j is None and back_first:
+        j = 0  # nothing passes the check: the travelled path, not a step into the unknown
+    if j is not None:
+        return cands[j], float(seg_u[j]), keep if back_first and j == 0 else None
+    short = min(distance, cfg.probe_step)
+    cands, _ = retreat_candidates(ee, None, short, workspace)
+    if len(cands) == 0:
+        return ee, float("nan"), None
+    pts, off = sample_segments(ee, cands, cfg.segment_spacing)
+    seg_u = segment_max(upper(pts), off)
+    j = int(np.argmin(seg_u))
+    return cands[j], float(seg_u[j]), None

@@ -19,10 +19,12 @@ Sec. on composing object-centric GPs). The safe set is ``S = {x : u(x) < thresho
 * stuck / done: no safe progress possible (with the reason) / already in the goal.
 
 Every move is a straight segment from the current position whose upper bound is checked at
-``segment_spacing``; only ``retreat`` may move on a segment that fails the check (it then takes
-the least unsafe way back). The planner keeps only the episode memory (path history, probe
-counts, failed edges, progress record); a model with ``predict_grid`` (:class:`GridModel`)
-may reuse its grid answers. Each decision runs on one BLAS thread (:mod:`.blas`).
+``segment_spacing``; only ``retreat`` may move on a segment that fails the check (it then goes
+back along the path it came, or without one the least unsafe ``probe_step``, never a full step
+into space nothing vouches for; :func:`~ocgp.planning.moves.retreat`). The planner keeps only
+the episode memory (path history, probe counts, failed edges, progress record); a model with
+``predict_grid`` (:class:`GridModel`) may reuse its grid answers. Each decision runs on one
+BLAS thread (:mod:`.blas`).
 
 This module is the mode machine: :meth:`SafePlanner.decide` runs its named steps in order. The
 search for the goal path or the expander (with lazy edge checks) is :mod:`~ocgp.planning.router`;
