@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import os
+import time
 from dataclasses import replace
 from io import StringIO
 from pathlib import Path
@@ -58,6 +59,11 @@ ARM_COLUMNS = ("arm_contacts", "ik_error_m_median", "unreachable_steps")
 """Columns added when a cell's robot is an arm: steps in which a link other than the tool
 touched a bottle, the median tool-tip tracking error (m) and the steps with an unreachable
 target."""
+
+_RESULTS_EVERY_S = 10.0
+"""Seconds between rewrites of results.csv while a sweep runs (rows.jsonl gets every row at
+once): rewriting it after every episode cost O(rows^2), 80 ms per row at 2,000 rows, in a
+driver that shares the cores with the workers."""
 
 # Settings that do not change the results: a sweep may resume with others.
 _RESUME_FREE = ("jobs", "backend", "address")
@@ -105,16 +111,20 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
         arm = any(c.config.robot != "floating" for c in cells)
         columns = [*cells[0].values, *COLUMNS, *(ARM_COLUMNS if arm else ())]
         log = _open_rows_log(rundir, rows)
+        written = [time.monotonic()]
         try:
             def on_row(row: dict[str, Any]) -> None:
                 rows.append(row)
-                log.append(**row)
-                _write_rows(rundir, rows, columns)  # keep what is done if a later one fails
+                log.append(**row)  # the record that --resume reads, at once
+                if time.monotonic() - written[0] >= _RESULTS_EVERY_S:
+                    _write_rows(rundir, rows, columns)
+                    written[0] = time.monotonic()
 
             run_jobs(jobs, cfg.backend, cfg.jobs or os.cpu_count() or 1, cfg.address or None,
                      on_row, progress, total - len(jobs), total)
         finally:
             log.close()
+            _write_rows(rundir, rows, columns)  # keep what is done if a later one fails
         order = {c.ident: i for i, c in enumerate(cells)}
         wanted = set(seeds)
         rows = [r for r in rows
