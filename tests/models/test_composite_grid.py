@@ -95,17 +95,69 @@ def test_only_objects_that_learnt_or_moved_are_predicted_again():
     multi.predict_grid(GRID, objs)
     assert (cache.n_computed, cache.n_reused) == (3, 3)
     # A point near object 0 only (beyond the others' interaction radius).
+    # Its frame held: its cells are brought up to date by the new point's row.
     multi.observe(pose_from_xy_yaw(-0.12, 0.3, EE_Z), objs, [0.02, 0.0, 0.0])
     multi.predict_grid(GRID, objs)
-    assert (cache.n_computed, cache.n_reused) == (4, 5)
+    assert (cache.n_computed, cache.n_reused, cache.n_extended) == (3, 5, 1)
     # Object 2 pushed by 1 cm; object 1 drifting by 1e-12 m keeps its cells.
     moved = objs.copy()
     moved[2, 0] += 0.01
     moved[1, 1] += 1e-12
     multi.predict_grid(GRID, moved)
-    assert (cache.n_computed, cache.n_reused) == (5, 7)
+    assert (cache.n_computed, cache.n_reused, cache.n_extended) == (4, 7, 1)
     np.testing.assert_allclose(multi.predict_grid(GRID, moved).mean, _full(multi, moved)[0],
                                rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["exact", "sparse"])
+def test_objects_that_only_learn_are_updated_incrementally(kind):
+    """Without an interaction radius every object learns every point (``oc_plain``): resting
+    objects' cells are extended by the new rows, equal to a full prediction to 1e-9; a bounded
+    GP that summarised its data is predicted afresh (still equal)."""
+    from ocgp.gp import RBF
+    from ocgp.gp.sparse import SparseOnlineGP
+    from ocgp.models import ObjectCentricModel
+
+    rng = np.random.default_rng(4)
+    if kind == "exact":
+        multi = MultiObjectModel.build(3, 0.04)
+    else:
+        models = [ObjectCentricModel(SparseOnlineGP(RBF(lengthscale=0.02, variance=0.09),
+                                                    noise_variance=1e-4, budget=12),
+                                     object_radius=0.04) for _ in range(3)]
+        multi = MultiObjectModel(models)
+    objs = _objects(START, np.zeros(3))
+    cache = None
+    for _ in range(40):
+        target = rng.integers(3)
+        robot = pose_from_xy_yaw(*(START[target] + rng.uniform(-0.06, 0.06, 2)), EE_Z)
+        multi.observe(robot, objs, rng.uniform(0.0, 0.2, 3))
+        cached = multi.predict_grid(GRID, objs)
+        mean, var = _full(multi, objs)
+        np.testing.assert_allclose(cached.mean, mean, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(cached.var, var, rtol=0, atol=1e-9)
+        cache = multi._grids[0]
+    assert cache is not None
+    if kind == "exact":
+        assert (cache.n_computed, cache.n_extended) == (3, 3 * 39)
+    else:  # extended while under the budget of 12 points, then every answer is a fresh one
+        assert cache.n_extended >= 3 * 10 and cache.n_computed >= 3 * 25
+        assert not any(m.gp.holds_data for m in multi.models)
+
+
+def test_beyond_the_memory_bound_objects_are_predicted_afresh():
+    multi = MultiObjectModel.build(1, 0.04)
+    objs = _objects(START[:1], np.zeros(1))
+    multi.predict_grid(GRID, objs)
+    cache = multi._grids[0]
+    cache.max_kept = 3 * GRID.shape[0]  # V of up to three points
+    for k in range(5):
+        multi.observe(pose_from_xy_yaw(-0.1 + 0.01 * k, 0.3, EE_Z), objs, [0.05])
+        np.testing.assert_allclose(multi.predict_grid(GRID, objs).var, _full(multi, objs)[1],
+                                   rtol=0, atol=1e-9)
+    assert cache.n_extended == 3 and cache.n_computed == 3
+    with pytest.raises(InvalidInputError, match="max_kept must be an integer >= 0; got -1"):
+        type(cache)(GRID, 1, max_kept=-1)
 
 
 def test_zero_tolerance_reuses_only_identical_frames():

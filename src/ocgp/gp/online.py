@@ -432,6 +432,8 @@ class OnlineGP:
             return self._factor.solve(self.kernel(self._X[:n], Xq)), self._z[:n].copy()
         L = self._factor.rows(s)  # (n - s, n)
         B = self.kernel(self._X[s:n], Xq) - L[:, :s] @ V
+        if n - s == 1:  # the online case: a 1 x 1 block, no LAPACK call
+            return B / L[0, s], self._z[s:n].copy()
         rows = solve_triangular(L[:, s:], B, lower=True, check_finite=False)
         return rows, self._z[s:n].copy()
 

@@ -46,6 +46,7 @@ from ocgp.models.inputs import check_angles, check_at_least, robot_batch
 __all__ = ["Frame", "ObjectCentricModel", "boundary_count", "prepare_frames"]
 
 Float = NDArray[np.float64]
+Int = NDArray[np.intp]
 Frame = Literal["rest", "pose"]
 
 
@@ -235,27 +236,34 @@ class ObjectCentricModel:
         """:meth:`predict` for robot poses ``(m, 7)`` and an object pose already validated by
         :func:`~ocgp.geometry.check_pose` (by the composite, which asks every object about
         the same batch)."""
+        inside, inputs = self.query_inputs(robots, object_pose)
+        if inside is None:
+            return self.gp.predict(inputs)
+        mean = np.zeros(robots.shape[0])
+        var = np.zeros(robots.shape[0])
+        if inputs.shape[0]:
+            mean[inside], var[inside] = self.gp.predict(inputs)
+        return mean, var
+
+    def query_inputs(self, robots: Float, object_pose: Float) -> tuple[Int | None, Float]:
+        """The GP inputs ``(k, d)`` of checked robot poses ``(m, 7)`` for a checked object pose,
+        and which of the poses they are (indices ``(k,)``; None: all of them, in order). The
+        others lie beyond the interaction radius: angle 0 with variance 0."""
         frame = self.frame_of(object_pose)
         if self.interaction_radius is not None and self.frame == "rest" and frame.ndim == 1:
             # The rest frame's z axis is the world's: local and world horizontal distances
             # agree, so only the points near the object need transforming.
-            inside = (np.hypot(robots[:, 0] - frame[0], robots[:, 1] - frame[1])
-                      <= self.interaction_radius)
-            if not inside.any():  # every query beyond the radius: unaffected
-                return np.zeros(robots.shape[0]), np.zeros(robots.shape[0])
+            near = (np.hypot(robots[:, 0] - frame[0], robots[:, 1] - frame[1])
+                    <= self.interaction_radius)
+            inside = np.flatnonzero(near)
             local = to_object_frame(robots[inside], frame, checked=True)
         else:
             local = to_object_frame(robots, frame, checked=True)
-            inside = self._in_range(local)
+            near = self._in_range(local)
+            inside = np.flatnonzero(near)
             local = local[inside]
-        if np.all(inside):
-            return self.gp.predict(features(local, self.features, checked=True))
-        mean = np.zeros(robots.shape[0])
-        var = np.zeros(robots.shape[0])
-        if local.shape[0]:
-            mean[inside], var[inside] = self.gp.predict(
-                features(local, self.features, checked=True))
-        return mean, var
+        inputs = features(local, self.features, checked=True)
+        return (None if inside.size == robots.shape[0] else inside), inputs
 
     def fit_hyperparameters(self, n_restarts: int = 0,
                             rng: np.random.Generator | int | None = None) -> FitResult:
