@@ -208,8 +208,9 @@ def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
 
 _RAY_NICENESS = "RAY_worker_niceness"
 """Ray's setting (read by the raylet a local cluster starts) for its workers' ``nice``
-value. Ray's default, 15, starves the episodes on a machine with other work: on a shared
-2-core machine a sweep's episodes ran 5-10 times slower than the same episodes at nice 0."""
+value. Ray's default, 15, puts the episodes behind every process of normal priority that
+shares their scheduling group (all of them where the kernel's autogroup is off), and the
+sweep's ``wall_s`` and ``planner_ms_median`` would then measure the machine's other work."""
 
 
 def _ray_init(ray: Any, workers: int, address: str | None) -> None:
