@@ -97,3 +97,46 @@ def test_theta_clone_and_dict_round_trip_keep_the_class(kernel, shift):
     back = kernel_from_dict(clone.to_dict())
     assert type(back) is type(clone) and repr(back) == repr(clone)
     np.testing.assert_allclose(back.theta, clone.theta, rtol=0, atol=1e-12)
+
+
+@st.composite
+def kernels_in(draw: st.DrawFn, d: int) -> Kernel:
+    """A stationary kernel (ARD or not) of ``d`` inputs, or a sum or product with one."""
+    cls = draw(st.sampled_from([RBF, Matern32, Matern52]))
+    ard = draw(st.booleans())
+    ls = np.exp(draw(st.lists(_logs, min_size=d, max_size=d))) if ard else float(
+        np.exp(draw(_logs)))
+    kernel: Kernel = cls(ls, float(np.exp(draw(_logs))))
+    shape = draw(st.sampled_from(["base", "sum", "product"]))
+    if shape == "sum":
+        kernel = kernel + Constant(0.3)
+    elif shape == "product":
+        kernel = Constant(2.0) * kernel * Matern32(0.7)
+    return kernel
+
+
+@settings(max_examples=80, deadline=None)
+@given(data=st.data(), d=st.integers(1, 12), n=st.integers(1, 40),
+       scale=st.floats(0.01, 30.0), on_point=st.booleans())
+def test_one_column_is_the_kernel_call_to_the_last_bit(data, d, n, scale, on_point):
+    """``column`` (the one-point update's fast row, coordinate-wise up to 8 dimensions and
+    broadcast beyond) equals the Gram matrix's column exactly, and ``point_variance`` its
+    diagonal: a GP grown by single points has the same factor as before the fast path."""
+    kernel = data.draw(kernels_in(d))
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**31)))
+    X = rng.normal(size=(n, d)) * scale
+    x = X[n // 2].copy() if on_point else rng.normal(size=d) * scale
+    np.testing.assert_array_equal(kernel.column(X, x), kernel(X, x[None])[:, 0])
+    assert kernel.point_variance(x) == kernel.diag(x[None])[0]
+
+
+@settings(max_examples=30, deadline=None)
+@given(kernel=kernels(), shift=st.floats(0.01, 0.5))
+def test_theta_key_follows_every_change_of_theta(kernel, shift):
+    """The cached key a GP compares changes with theta, also when a part of a sum or
+    product is changed directly, and is theta's bytes."""
+    key = kernel.theta_key
+    assert key == kernel.theta.tobytes()
+    part = kernel.parts[0] if isinstance(kernel, Sum | Product) else kernel
+    part.theta = part.theta + shift
+    assert kernel.theta_key != key and kernel.theta_key == kernel.theta.tobytes()

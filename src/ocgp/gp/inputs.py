@@ -51,11 +51,11 @@ def check_inputs(X: ArrayLike, d: int | None, name: str = "X") -> Float:
     return arr
 
 
-def one_point(X: ArrayLike, y: ArrayLike, d: int | None) -> tuple[Float, Float] | None:
-    """``(X (1, d), y (1,))`` when ``X`` is one finite float64 point ``(d,)`` (or ``(1, d)``)
-    of a GP of input dimension ``d`` and ``y`` one finite float; None for anything else (the
-    general checks then say what is wrong). What :func:`check_inputs` and
-    :func:`check_targets` do for the online hot path, without their cost."""
+def one_point(X: ArrayLike, y: ArrayLike, d: int | None) -> tuple[Float, float] | None:
+    """``(x (d,), y)`` when ``X`` is one finite float64 point ``(d,)`` (or ``(1, d)``) of a GP
+    of input dimension ``d`` and ``y`` one finite float; None for anything else (the general
+    checks then say what is wrong). What :func:`check_inputs` and :func:`check_targets` do
+    for the online hot path, without their cost (``x`` may be a view of ``X``)."""
     if (type(X) is not np.ndarray or X.dtype != np.float64
             or X.shape not in ((d,), (1, d))):
         return None
@@ -65,9 +65,10 @@ def one_point(X: ArrayLike, y: ArrayLike, d: int | None) -> tuple[Float, Float] 
         value = float(y.reshape(-1)[0])
     else:
         return None
-    if not (math.isfinite(float(X.sum())) and math.isfinite(value)):
+    x = X if X.ndim == 1 else X[0]
+    if not (math.isfinite(value) and all(map(math.isfinite, x.tolist()))):
         return None
-    return X.reshape(1, -1), np.array([value])
+    return x, value
 
 
 def check_targets(y: ArrayLike, n: int) -> Float:

@@ -72,6 +72,12 @@ class Kernel(ABC):
     def bounds(self) -> Float:
         """``(n_params, 2)`` bounds of :attr:`theta` (log space)."""
 
+    @property
+    def theta_key(self) -> bytes:
+        """:attr:`theta` as bytes: what a GP compares to notice changed hyperparameters
+        (kernels that keep it from their last change override this, to be cheap)."""
+        return self.theta.tobytes()
+
     def clone_with_theta(self, theta: ArrayLike) -> Self:
         """A copy of this kernel, of the same class, with log hyperparameters ``theta``."""
         clone = copy.deepcopy(self)
@@ -95,6 +101,16 @@ class Kernel(ABC):
     @abstractmethod
     def __call__(self, X: Float, Z: Float | None = None) -> Float:
         """Gram matrix ``(n, m)`` between ``X (n, d)`` and ``Z (m, d)`` (``Z = X`` if None)."""
+
+    def column(self, X: Float, x: Float) -> Float:
+        """``k(X, x) (n,)`` for one point ``x (d,)``, equal to ``self(X, x[None])[:, 0]`` (the
+        one-point update's kernel row; kernels with a faster path override this)."""
+        out: Float = self(X, x[None, :])[:, 0]
+        return out
+
+    def point_variance(self, x: Float) -> float:
+        """``k(x, x)`` for one point ``x (d,)``, equal to ``self.diag(x[None])[0]``."""
+        return float(self.diag(x[None, :])[0])
 
     @abstractmethod
     def diag(self, X: Float) -> Float:
@@ -268,6 +284,11 @@ class _Combination(Kernel):
             start += part.n_params
 
     @property
+    def theta_key(self) -> bytes:
+        """The parts' :attr:`theta_key`, joined (each part's length is fixed)."""
+        return b"".join(p.theta_key for p in self.parts)
+
+    @property
     def bounds(self) -> Float:
         """The parts' bounds, stacked in the order of :attr:`theta`."""
         return np.vstack([p.bounds for p in self.parts])
@@ -322,6 +343,11 @@ class Sum(_Combination):
         out: Float = sum((p(X, Z) for p in self.parts[1:]), self.parts[0](X, Z))
         return out
 
+    def column(self, X: Float, x: Float) -> Float:
+        """The parts' columns added, in the order of :meth:`__call__`."""
+        out: Float = sum((p.column(X, x) for p in self.parts[1:]), self.parts[0].column(X, x))
+        return out
+
     def diag(self, X: Float) -> Float:
         """The parts' diagonals added."""
         out: Float = sum((p.diag(X) for p in self.parts[1:]), self.parts[0].diag(X))
@@ -348,6 +374,13 @@ class Product(_Combination):
         out = self.parts[0](X, Z)
         for part in self.parts[1:]:
             out = out * part(X, Z)
+        return out
+
+    def column(self, X: Float, x: Float) -> Float:
+        """The parts' columns multiplied, in the order of :meth:`__call__`."""
+        out = self.parts[0].column(X, x)
+        for part in self.parts[1:]:
+            out = out * part.column(X, x)
         return out
 
     def diag(self, X: Float) -> Float:

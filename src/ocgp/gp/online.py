@@ -157,8 +157,10 @@ class OnlineGP:
         self._index_cache: tuple[tuple[object, int], NeighbourIndex | None] | None = None
 
     def _factor_key(self) -> tuple[bytes, float, int]:
-        """What the factor depends on besides the data: hyperparameters and prior mean."""
-        return (self.kernel.theta.tobytes(), float(self.noise_variance), id(self.prior_mean))
+        """What the factor depends on besides the data: hyperparameters and prior mean (the
+        kernel keeps its :attr:`~ocgp.gp.kernels.Kernel.theta_key` from its last change, so
+        this check, made by every call, costs no array)."""
+        return (self.kernel.theta_key, float(self.noise_variance), id(self.prior_mean))
 
     def _need_data(self, what: str) -> None:
         """Raise if ``what`` cannot be done on this GP's state; the exact GP can always (a
@@ -211,10 +213,13 @@ class OnlineGP:
         """
         one = one_point(X, y, self._d)
         if one is not None:  # the online hot path: checks in a few microseconds
-            Xb, yb = one
-        else:
-            Xb = check_inputs(X, self._d)
-            yb = check_targets(y, Xb.shape[0])
+            self._check_room(1)
+            self._sync()
+            self._reserve(1)
+            self._append_one(*one)  # changes nothing unless it succeeds
+            return
+        Xb = check_inputs(X, self._d)
+        yb = check_targets(y, Xb.shape[0])
         if Xb.shape[0] == 0:
             return
         self._check_room(Xb.shape[0])
@@ -227,12 +232,9 @@ class OnlineGP:
             self._reserve(Xb.shape[0])
         n0 = self._factor.n
         try:
-            if Xb.shape[0] == 1:
-                self._append_one(Xb, yb)
-            else:
-                for start in range(0, Xb.shape[0], _ADD_BLOCK):
-                    block = slice(start, start + _ADD_BLOCK)
-                    self._append(Xb[block], yb[block])
+            for start in range(0, Xb.shape[0], _ADD_BLOCK):
+                block = slice(start, start + _ADD_BLOCK)
+                self._append(Xb[block], yb[block])
         except BaseException:
             self._factor.truncate(n0)  # all or nothing
             self._alpha_cache = None
@@ -254,7 +256,7 @@ class OnlineGP:
         """The bordered update of :meth:`add` on checked, non-empty inputs, room reserved."""
         b = Xb.shape[0]
         if b == 1:
-            self._append_one(Xb, yb)
+            self._append_one(Xb[0], float(yb[0]))
             return
         n = self.n
         resid_b = yb - prior_values(self.prior_mean, Xb)
@@ -283,39 +285,42 @@ class OnlineGP:
         self._factor.border(W, L22)
         self._alpha_cache = None
 
-    def _append_one(self, x: Float, y: Float) -> None:
-        """:meth:`_append` for one point ``x (1, d)``: the same algebra on scalars, with one
+    def _append_one(self, x: Float, y: float) -> None:
+        """:meth:`_append` for one point ``x (d,)``: the same algebra on scalars, with one
         packed triangular solve (``dtpsv``) and no LAPACK call for the ``1 x 1`` block, so that
-        an update costs little more than that solve (R&W Alg. 2.1 line 2, ``b = 1``)."""
+        an update costs little more than that solve (R&W Alg. 2.1 line 2, ``b = 1``). The
+        kernel row comes from :meth:`~ocgp.gp.kernels.Kernel.column` (the same values as the
+        kernel call, without its overhead). Nothing is changed unless it succeeds."""
         n = self._factor.n
         if type(self.prior_mean) is ZeroMean:
-            resid = float(y[0])
+            resid = y
         else:
-            resid = float(y[0] - prior_values(self.prior_mean, x)[0])
-        s = float(self.kernel.diag(x)[0]) + self.noise_variance
+            resid = y - float(prior_values(self.prior_mean, x[None, :])[0])
+        kernel = self.kernel
+        s = kernel.point_variance(x) + self.noise_variance
         rhs = resid
         ww = 0.0
         if n > 0:
-            w = self._factor.solve_vector(self.kernel(self._X[:n], x)[:, 0])
-            ww = float(w @ w)  # finite iff every entry of w is (barring overflow: refused)
+            w = self._factor.solve_vector(kernel.column(self._X[:n], x))
+            ww = float(w.dot(w))  # finite iff every entry of w is (barring overflow: refused)
             s -= ww
-            rhs -= float(w @ self._z[:n])
+            rhs -= float(w.dot(self._z[:n]))
         else:
             w = np.zeros(0)
         jitter = 0.0
         if s > 0.0 and math.isfinite(s):
             diag = math.sqrt(s)
         else:
-            L22, jitter = safe_cholesky(np.array([[s]]), n, self.kernel.variance,
+            L22, jitter = safe_cholesky(np.array([[s]]), n, kernel.variance,
                                         self.noise_variance)
             diag = float(L22[0, 0])
         if jitter > 0:
             self.jitter_events += 1
         z = rhs / diag
         if not (math.isfinite(z) and math.isfinite(ww)):
-            raise self._non_finite(1, n, abs(float(y[0])))
-        self._X[n] = x[0]
-        self._y[n] = y[0]
+            raise self._non_finite(1, n, abs(y))
+        self._X[n] = x
+        self._y[n] = y
         self._resid[n] = resid
         self._z[n] = z
         self._jitter[n] = jitter

@@ -26,6 +26,7 @@ __all__ = ["RBF", "Matern32", "Matern52", "Stationary"]
 
 _SQRT3 = float(np.sqrt(3.0))
 _SQRT5 = float(np.sqrt(5.0))
+_COLUMNWISE_MAX_DIM = 8  # Stationary.column works one coordinate at a time up to this d
 
 
 class Stationary(Kernel):
@@ -48,8 +49,18 @@ class Stationary(Kernel):
         var = positive_scalar(variance, "variance")
         self.lengthscale_bounds = check_bounds(lengthscale_bounds, "lengthscale", ls)
         self.variance_bounds = check_bounds(variance_bounds, "variance", np.array([var]))
-        self._log_variance = float(np.log(var))
-        self._log_lengthscale: Float = np.log(ls)
+        self._set_logs(float(np.log(var)), np.log(ls))
+
+    def _set_logs(self, log_variance: float, log_lengthscale: Float) -> None:
+        """Set the log hyperparameters and what is derived from them once per change (the
+        variance, the lengthscales, :attr:`theta_key`), so that evaluating the kernel on the
+        online hot path does not recompute them."""
+        self._log_variance = log_variance
+        self._log_lengthscale: Float = log_lengthscale
+        self._variance = float(np.exp(log_variance))
+        self._ls: Float = np.exp(log_lengthscale)
+        self._ls_list: list[float] = self._ls.tolist()
+        self._theta_key = np.concatenate([[log_variance], log_lengthscale]).tobytes()
 
     @abstractmethod
     def _profile(self, sq: Float) -> Float:
@@ -62,14 +73,13 @@ class Stationary(Kernel):
     # ----------------------------------------------------------------- parameters
     @property
     def lengthscale(self) -> Float:
-        """``(p,)`` lengthscales, p = 1 (isotropic) or d (ARD)."""
-        out: Float = np.exp(self._log_lengthscale)
-        return out
+        """``(p,)`` lengthscales, p = 1 (isotropic) or d (ARD) (a copy)."""
+        return self._ls.copy()
 
     @property
     def variance(self) -> float:
         """The signal variance ``k(x, x)``."""
-        return float(np.exp(self._log_variance))
+        return self._variance
 
     @property
     def ard(self) -> bool:
@@ -89,8 +99,12 @@ class Stationary(Kernel):
     @theta.setter
     def theta(self, value: ArrayLike) -> None:
         theta = check_theta(value, self.n_params)
-        self._log_variance = float(theta[0])
-        self._log_lengthscale = theta[1:]
+        self._set_logs(float(theta[0]), theta[1:])
+
+    @property
+    def theta_key(self) -> bytes:
+        """:attr:`theta` as bytes, kept from the last change (no array built per call)."""
+        return self._theta_key
 
     @property
     def bounds(self) -> Float:
@@ -137,24 +151,59 @@ class Stationary(Kernel):
             )
 
     def _sq(self, X: Float, Z: Float | None) -> Float:
-        ls = self.lengthscale
+        ls = self._ls
         Xs = X / ls
         out: Float = cdist(Xs, Xs if Z is None else Z / ls, "sqeuclidean")
         return out
 
     def __call__(self, X: Float, Z: Float | None = None) -> Float:
         """Gram matrix ``(n, m)`` between ``X (n, d)`` and ``Z (m, d)`` (``Z = X`` if None)."""
-        out: Float = self.variance * self._profile(self._sq(X, Z))
+        out: Float = self._variance * self._profile(self._sq(X, Z))
         return out
+
+    def column(self, X: Float, x: Float) -> Float:
+        """``k(X, x) (n,)`` for one point ``x (d,)``: the kernel call's arithmetic, in the
+        same order (scaled coordinates, squared differences summed over the dimensions in
+        turn, as ``cdist`` sums them), so the values are the same to the last bit, without
+        ``cdist``'s per-call cost (the one-point update's largest part). For a few
+        dimensions it works one coordinate at a time: numpy's broadcasting over a short
+        last axis costs more than the arithmetic."""
+        d = X.shape[1]
+        if d > _COLUMNWISE_MAX_DIM:
+            ls = self._ls
+            diff = X / ls
+            diff -= x / ls
+            diff *= diff
+            sq = np.add(diff[:, 0], diff[:, 1])
+            for j in range(2, d):
+                sq += diff[:, j]
+        else:
+            scales = self._ls_list if self.ard else self._ls_list * d
+            coords = x.tolist()
+            sq = X[:, 0] / scales[0]
+            sq -= coords[0] / scales[0]
+            sq *= sq
+            for j in range(1, d):
+                part = X[:, j] / scales[j]
+                part -= coords[j] / scales[j]
+                part *= part
+                sq += part
+        out: Float = self._profile(sq)
+        out *= self._variance
+        return out
+
+    def point_variance(self, x: Float) -> float:
+        """``k(x, x) = variance``."""
+        return self._variance
 
     def diag(self, X: Float) -> Float:
         """``k(x_i, x_i) = variance`` for each row of ``X (n, d)``: ``(n,)``."""
-        return np.full(X.shape[0], self.variance)
+        return np.full(X.shape[0], self._variance)
 
     def gradient(self, X: Float) -> Float:
         """``dK/dtheta`` for ``X (n, d)``: ``(n, n, n_params)``, derivatives in log space."""
         sq = self._sq(X, None)
-        var = self.variance
+        var = self._variance
         grads = [var * self._profile(sq)]  # d/d log variance is K itself
         scaled_w = var * self._weight(sq)
         if self.ard:
