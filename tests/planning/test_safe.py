@@ -425,6 +425,33 @@ def test_retreats_when_its_position_becomes_unsafe():
     assert d.target_xy[1] < ee[1]
 
 
+def test_a_retreat_no_checked_move_serves_goes_back_the_way_it_came():
+    # crowded seed 6 / random seed 12: the end effector pushed a bottle, the bottle moved,
+    # and the model now certifies no move at all (its upper bound is above the threshold
+    # everywhere, least toward +x, where the bottle actually is). The old retreat took a full
+    # step in that least unsafe direction, into the bottle; it must take the travelled path.
+    def mean(xy, objs):
+        if objs[0, 1] > 0.25:  # the bottle has not moved yet: all is known safe
+            return np.zeros(len(xy))
+        return 0.5 - xy[:, 0]
+
+    cfg = SafePlannerConfig(threshold_deg=10.0, max_retreat_steps=3)
+    planner = SafePlanner(FieldModel(mean, const(LOW_SIGMA)), WS, GOAL, cfg)
+    still = pose_from_xy_yaw(0.1, 0.3)[None]
+    ee = np.array([0.0, 0.05])
+    path = [ee]
+    for _ in range(3):
+        ee = planner.decide(ee, still, np.zeros(1)).target_xy
+        path.append(ee)
+    moved = pose_from_xy_yaw(0.1, 0.2)[None]
+    d = planner.decide(ee, moved, np.zeros(1))
+    assert d.mode == "retreat" and "predicted unsafe" in d.reason
+    assert d.segment_max_upper >= H  # no checked move exists
+    assert d.target_xy == pytest.approx(path[-2])  # back along the path, not toward +x
+    d2 = planner.decide(d.target_xy, moved, np.zeros(1))
+    assert d2.mode == "retreat" and d2.target_xy == pytest.approx(path[-3])
+
+
 # ---------------------------------------------------------------------------- cost
 
 
