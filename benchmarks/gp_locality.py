@@ -10,7 +10,9 @@ the medians of:
 * the dense floor: the cross-covariance ``K(X, Q)`` for all queries, one blocked triangular
   solve with them, and the mean's GEMV (what ``OnlineGP.predict`` did before locality);
 * the exact GP's local prediction (queries with no data within the kernel's cut-off keep the
-  prior; the others are predicted exactly);
+  prior; of the others, those whose kernel row is so small that the variance the data
+  explain there is provably below 1e-10 of the kernel variance need no triangular solve,
+  ``ocgp.gp.posterior``; the rest are solved exactly);
 * the bounded GP's (``SparseOnlineGP``, budget 500, so summarised on its support), which
   predicts densely on a support under 256 points and locally above (each cell of queries sees
   only the support points within the cut-off): shown on the bottle's data and on a full
@@ -31,7 +33,7 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ocgp.gp import RBF, OnlineGP, SparseOnlineGP, online, sparse
+from ocgp.gp import RBF, OnlineGP, SparseOnlineGP, online, posterior, sparse
 
 LENGTHSCALE, SIGNAL, NOISE = 0.02, math.radians(17.0) ** 2, math.radians(0.6) ** 2
 
@@ -89,10 +91,13 @@ def main() -> None:
     floor = median_seconds(lambda: dense_floor(exact, Q), args.repeats)
     index = exact._neighbours()
     near = float(np.mean(index.near(Q))) if index is not None else 1.0
+    rows = np.sum(exact.kernel(X, Q) ** 2, axis=0)
+    solved = float(np.mean(rows > posterior.VARIANCE_DROP * SIGNAL * NOISE))
     print(f"{args.m:,} queries over the workspace, n = {args.n} observations of one bottle "
           f"(lengthscale {LENGTHSCALE} m); cut-off radius "
           f"{index.radius if index is not None else float('nan'):.3f} m; "
-          f"{100 * near:.0f}% of the queries have data within it")
+          f"{100 * near:.0f}% of the queries have data within it, {100 * solved:.0f}% need "
+          "a triangular solve")
     print(f"{'method':<44} {'ms':>9} {'/floor':>7} {'max |diff| mean, var':>24}")
     print(f"{'dense floor: K(X,Q), blocked trsm, GEMV':<44} {1e3 * floor:>9.1f} {1.0:>7.2f}")
     for name, gp in ((f"exact GP, local (n = {exact.n})", exact),

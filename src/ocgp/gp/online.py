@@ -42,6 +42,7 @@ from ocgp.gp.kernels import Kernel
 from ocgp.gp.local import NeighbourIndex, cutoff_radius, kernel_tolerance
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
+from ocgp.gp.posterior import VARIANCE_DROP, add_dense, add_local
 from ocgp.gp.saved import FORMAT_VERSION, SavedGP, check_factor, read_saved
 from ocgp.io.npz import read_npz, write_npz
 
@@ -389,18 +390,28 @@ class OnlineGP:
         var = self.kernel.diag(Xs).astype(np.float64)
         if n > 0:
             # Locality: queries with no training point within the kernel's cut-off keep the
-            # prior (to ~1e-11); the others are predicted exactly (ocgp.gp.local).
+            # prior (to ~1e-11); of the others, those whose kernel row is small keep the
+            # prior variance (to VARIANCE_DROP) and need no solve (ocgp.gp.local, .posterior).
             index = self._neighbours() if Xs.shape[0] >= _LOCAL_MIN_QUERIES else None
             rows = np.flatnonzero(index.near(Xs)) if index is not None else None
             Xq = Xs if rows is None else Xs[rows]
+            z = self._z[:n]
             chunk = max(1, _PREDICT_CHUNK_ELEMENTS // n)
             for start in range(0, Xq.shape[0], chunk):
                 sl = slice(start, start + chunk)
-                at = sl if rows is None else rows[sl]
-                V = self._factor.solve(self.kernel(self._X[:n], Xq[sl]))
-                mean[at] += V.T @ self._z[:n]  # mu* = m(x*) + K(X, x*)^T K_y^{-1} r
-                var[at] -= np.einsum("ij,ij->j", V, V)  # sigma* = k** - |L^{-1} k*|^2
+                Ks = self.kernel(self._X[:n], Xq[sl])
+                if rows is None:
+                    add_dense(self._factor, z, Ks, sl, mean, var)
+                else:
+                    add_local(self._factor, z, self._alpha(), Ks, rows[sl], mean, var,
+                              VARIANCE_DROP * self.kernel.variance * self.noise_variance)
         return _finite(mean, "mean"), _finite(np.maximum(var, 0.0) + noise, "variance")
+
+    def _alpha(self) -> Float:
+        """``alpha = K_y^{-1} r = L^{-T} z``, kept until the data change (one packed solve)."""
+        if self._alpha_cache is None:
+            self._alpha_cache = self._factor.solve_transposed(self._z[: self.n])
+        return self._alpha_cache
 
     @property
     def lineage(self) -> tuple[object, ...]:
@@ -461,9 +472,7 @@ class OnlineGP:
         n = self.n
         if n == 0:
             return prior
-        if self._alpha_cache is None:
-            self._alpha_cache = self._factor.solve_transposed(self._z[:n])
-        return _finite(prior + self.kernel(Xs, self._X[:n]) @ self._alpha_cache, "mean")
+        return _finite(prior + self.kernel(Xs, self._X[:n]) @ self._alpha(), "mean")
 
     # ----------------------------------------------------------------- likelihood
     @overload
