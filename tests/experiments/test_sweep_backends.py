@@ -118,6 +118,9 @@ def test_ray_on_a_cluster_gives_the_local_table(ray_sweep: Path, local_sweep: Pa
     assert metrics["backend"] == "ray" and metrics["resumed_episodes"] == 0
     # the rows arrived one by one in rows.jsonl, as with the local pool
     assert len((ray_sweep / "rows.jsonl").read_text().splitlines()) == 4
+    for sweep in (ray_sweep, local_sweep):  # each says the CPU time its episode took
+        logged = [json.loads(line) for line in (sweep / "rows.jsonl").read_text().splitlines()]
+        assert all(row["cpu_s"] > 0 for row in logged)
     summary = (ray_sweep / "summary.md").read_text()
     assert "| safe/oc | 7 | 0/1 | 0-79% |" in summary
     assert (ray_sweep / "success_threshold.png").is_file()

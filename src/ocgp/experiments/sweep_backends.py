@@ -66,15 +66,21 @@ def error_row(job: SweepJob, message: str) -> dict[str, Any]:
 
 def sweep_job(job: SweepJob) -> dict[str, Any]:
     """Run one sweep episode with one BLAS thread; a failure becomes a row saying so
-    instead of ending the sweep."""
+    instead of ending the sweep.
+
+    The row's ``cpu_s`` is the CPU time the episode took in its process (seconds): unlike
+    ``wall_s`` it does not grow with other work on the machine, so it says what a sweep
+    costs on cores of its own."""
     from threadpoolctl import threadpool_limits
 
+    cpu = time.process_time()
     try:
         with threadpool_limits(limits=1):
             result = run_episode(job.cfg, job.out, overwrite=True, progress=False)
     except Exception as exc:  # noqa: BLE001 - reported in the table, the sweep goes on
         return error_row(job, f"{type(exc).__name__}: {exc}")
-    return {**job.fields, "seed": job.cfg.seed, **result.metrics}
+    return {**job.fields, "seed": job.cfg.seed, **result.metrics,
+            "cpu_s": round(time.process_time() - cpu, 2)}
 
 
 def run_jobs(jobs: list[SweepJob], backend: Backend, workers: int, address: str | None,
