@@ -172,8 +172,8 @@ class SparseOnlineGP(OnlineGP):
         """One observation of the sparse phase (:mod:`ocgp.gp.support`), ``O(M^2)``."""
         sup = self.support
         assert sup is not None
-        kxx = float(self.kernel.diag(x[None])[0])
-        k = self.kernel(sup.inputs, x[None])[:, 0]
+        kxx = self.kernel.point_variance(x)
+        k = self.kernel.column(sup.inputs, x)
         a, delta = sup.project(k, kxx)
         threshold = self.novelty * self.noise_variance
         joined = False
@@ -182,7 +182,7 @@ class SparseOnlineGP(OnlineGP):
                 j, delta_j = sup.most_redundant()
                 if delta_j < delta:
                     sup.remove(j, self.kernel.variance)
-                    k = self.kernel(sup.inputs, x[None])[:, 0]
+                    k = self.kernel.column(sup.inputs, x)
                     a, delta = sup.project(k, kxx)
             if sup.m < sup.capacity and delta > 0.0:
                 sup.append(x, k, kxx, a, delta)
