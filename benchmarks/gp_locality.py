@@ -47,6 +47,21 @@ def median_seconds(fn, repeats: int) -> float:
     return float(np.median(times))
 
 
+def interleaved(fns, repeats: int, before=None) -> dict[str, float]:
+    """Median seconds of each of ``fns`` (name -> function), timed one after another within
+    each of ``repeats`` rounds; ``before[name]()`` runs untimed before that one's call."""
+    before = before or {}
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            if name in before:
+                before[name]()
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
+    return {name: float(np.median(t)) for name, t in times.items()}
+
+
 def bottle_data(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Object-frame inputs within 0.10 m and a tip angle that rises pushing from one side."""
     r = 0.1 * np.sqrt(rng.uniform(0, 1, n))
@@ -88,7 +103,24 @@ def main() -> None:
     exact.predict(Q[:300])  # build the dense buffer and the index once, as after any update
     bounded.predict(Q[:300])
 
-    floor = median_seconds(lambda: dense_floor(exact, Q), args.repeats)
+    # One BLAS thread on a shared machine: the methods are timed in turn within each repeat,
+    # so that the ratios compare runs under the same load.
+    grown = OnlineGP(RBF(LENGTHSCALE, SIGNAL), NOISE)
+    grown.add(X, y)
+    extra, extra_y = bottle_data(np.random.default_rng(1), args.repeats)
+    grown.predict(Q[:300])
+    added = iter(range(args.repeats))
+
+    def after_add() -> None:
+        i = next(added)
+        grown.add(extra[i], extra_y[i])  # not timed: what the prediction pays for it is
+
+    times = interleaved({"floor": lambda: dense_floor(exact, Q),
+                         "exact": lambda: exact.predict(Q),
+                         "after": lambda: grown.predict(Q),
+                         "bounded": lambda: bounded.predict(Q)},
+                        args.repeats, before={"after": after_add})
+    floor = times["floor"]
     index = exact._neighbours()
     near = float(np.mean(index.near(Q))) if index is not None else 1.0
     rows = np.sum(exact.kernel(X, Q) ** 2, axis=0)
@@ -98,17 +130,20 @@ def main() -> None:
           f"{index.radius if index is not None else float('nan'):.3f} m; "
           f"{100 * near:.0f}% of the queries have data within it, {100 * solved:.0f}% need "
           "a triangular solve")
-    print(f"{'method':<44} {'ms':>9} {'/floor':>7} {'max |diff| mean, var':>24}")
-    print(f"{'dense floor: K(X,Q), blocked trsm, GEMV':<44} {1e3 * floor:>9.1f} {1.0:>7.2f}")
-    for name, gp in ((f"exact GP, local (n = {exact.n})", exact),
-                     (f"bounded GP, local ({bounded.n_support} support points)", bounded)):
-        t = median_seconds(lambda gp=gp: gp.predict(Q), args.repeats)
+    print(f"{'method':<50} {'ms':>9} {'/floor':>7} {'max |diff| mean, var':>24}")
+    print(f"{'dense floor: K(X,Q), blocked trsm, GEMV':<50} {1e3 * floor:>9.1f} {1.0:>7.2f}")
+    for name, gp, key in ((f"exact GP, local (n = {exact.n})", exact, "exact"),
+                          (f"exact GP, local, right after an add (n = {grown.n})", grown,
+                           "after"),
+                          (f"bounded GP, local ({bounded.n_support} support points)", bounded,
+                           "bounded")):
+        t = times[key]
         mean, var = gp.predict(Q)
         ref_mean, ref_var = dense(gp, Q)
         diff = f"{np.abs(mean - ref_mean).max():.1e}, {np.abs(var - ref_var).max():.1e}"
-        print(f"{name:<44} {1e3 * t:>9.1f} {t / floor:>7.2f} {diff:>24}")
+        print(f"{name:<50} {1e3 * t:>9.1f} {t / floor:>7.2f} {diff:>24}")
     t_dense_bounded = median_seconds(lambda: dense(bounded, Q), args.repeats)
-    print(f"{'bounded GP, dense (for comparison)':<44} {1e3 * t_dense_bounded:>9.1f} "
+    print(f"{'bounded GP, dense (for comparison)':<50} {1e3 * t_dense_bounded:>9.1f} "
           f"{t_dense_bounded / floor:>7.2f}")
     # Where locality pays in the bounded GP: a full support spread over the whole workspace.
     W = np.c_[rng.uniform(-0.35, 0.35, 4 * args.budget), rng.uniform(-0.25, 0.25,
