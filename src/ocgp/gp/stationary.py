@@ -66,6 +66,10 @@ class Stationary(Kernel):
     def _profile(self, sq: Float) -> Float:
         """``g(r)`` for squared scaled distances ``sq = r^2``; ``g(0) = 1``."""
 
+    def _profile_inplace(self, sq: Float) -> Float:
+        """:meth:`_profile` that may overwrite ``sq`` (the same values; fewer temporaries)."""
+        return self._profile(sq)
+
     @abstractmethod
     def _weight(self, sq: Float) -> Float:
         """``w(r) = -g'(r) / r`` for ``sq = r^2``, finite at 0."""
@@ -188,7 +192,7 @@ class Stationary(Kernel):
                 part -= coords[j] / scales[j]
                 part *= part
                 sq += part
-        out: Float = self._profile(sq)
+        out = self._profile_inplace(sq)
         out *= self._variance
         return out
 
@@ -224,6 +228,11 @@ class RBF(Stationary):
 
     def _profile(self, sq: Float) -> Float:
         out: Float = np.exp(-0.5 * sq)
+        return out
+
+    def _profile_inplace(self, sq: Float) -> Float:
+        sq *= -0.5
+        out: Float = np.exp(sq, out=sq)
         return out
 
     def _weight(self, sq: Float) -> Float:
