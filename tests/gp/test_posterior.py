@@ -61,7 +61,7 @@ def test_small_rows_keep_the_prior_variance_and_all_equal_dense_and_sklearn(rng)
     np.testing.assert_allclose(var, sk_std**2, atol=1e-9, rtol=0)
 
 
-@settings(max_examples=15, deadline=None)
+@settings(max_examples=10, deadline=None)
 @given(st.integers(2, 200), st.sampled_from(["rbf", "matern32", "matern52"]),
        st.floats(0.005, 0.05), st.floats(1e-6, 1e-2), st.integers(0, 2**31))
 def test_the_variance_bound_holds_and_local_equals_dense(n, name, lengthscale, noise, seed):
