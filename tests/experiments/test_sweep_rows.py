@@ -38,6 +38,13 @@ def _config(seeds: str) -> sweep.SweepConfig:
     return sweep.SweepConfig(seeds=seeds, pairs=["straight"], jobs=1)
 
 
+def _one_job_with_figures(seeds: str) -> sweep.SweepConfig:
+    """The test sweep on one worker with figures on (the configuration both tests need)."""
+    cfg = _config(seeds)
+    return sweep.SweepConfig(seeds=cfg.seeds, pairs=cfg.pairs, jobs=1,
+                             episode=sweep.replace(cfg.episode, figures=True))
+
+
 def test_the_finished_table_has_every_row_in_order(monkeypatch: pytest.MonkeyPatch,
                                                          tmp_path: Path) -> None:
     seen: list[int] = []
@@ -50,9 +57,7 @@ def test_rows_are_written_every_time_with_no_interval(monkeypatch: pytest.Monkey
                                                        tmp_path: Path) -> None:
     monkeypatch.setattr(sweep, "_RESULTS_EVERY_S", 0.0)
     seen: list[int] = []
-    cfg = _config("0-3")
-    cfg = sweep.SweepConfig(seeds=cfg.seeds, pairs=cfg.pairs, jobs=1,
-                            episode=sweep.replace(cfg.episode, figures=True))
+    cfg = _one_job_with_figures("0-3")
     monkeypatch.setattr(sweep, "run_jobs", _fake_jobs(None, seen))
     sweep.run_sweep(cfg, tmp_path / "s", progress=False)
     assert seen == [1, 2, 3, 4]
@@ -62,9 +67,7 @@ def test_a_sweep_stopped_early_keeps_its_finished_rows(monkeypatch: pytest.Monke
                                                        tmp_path: Path) -> None:
     monkeypatch.setattr(sweep, "_RESULTS_EVERY_S", 3600.0)
     seen: list[int] = []
-    cfg = _config("0-5")
-    cfg = sweep.SweepConfig(seeds=cfg.seeds, pairs=cfg.pairs, jobs=1,
-                            episode=sweep.replace(cfg.episode, figures=True))
+    cfg = _one_job_with_figures("0-5")
     monkeypatch.setattr(sweep, "run_jobs", _fake_jobs(3, seen))
     with pytest.raises(KeyboardInterrupt):
         sweep.run_sweep(cfg, tmp_path / "s", progress=False)
