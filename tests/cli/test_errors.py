@@ -28,7 +28,8 @@ import pytest
 
 import ocgp.cli.bench as cli_bench
 import ocgp.cli.demo as cli_demo
-from ocgp.cli import build_parser, main
+from cli_runner import run
+from ocgp.cli import build_parser
 from ocgp.cli.parser import OneLineParser
 from ocgp.errors import ConfigError
 from ocgp.experiments import planning
@@ -42,16 +43,6 @@ from ocgp.planning.safe import SafePlannerConfig
 
 BENCHMARKS = sorted(p.stem for p in (Path(cli_bench.__file__).resolve().parents[3] / "benchmarks")
                     .glob("*.py"))
-
-
-def run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[Any, str, str]:
-    """``main(argv)``; argparse errors exit through SystemExit, the others return."""
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:
-        code = exc.code
-    captured = capsys.readouterr()
-    return code, captured.out, captured.err
 
 
 def one_line(stderr: str) -> str:
