@@ -9,6 +9,9 @@ the medians of:
 
 * the dense floor: the cross-covariance ``K(X, Q)`` for all queries, one blocked triangular
   solve with them, and the mean's GEMV (what ``OnlineGP.predict`` did before locality);
+* the same dense work on only the queries that need a triangular solve: the exact GP's own
+  floor, since an exact answer solves for each of them with every point of the factor (the
+  cut-off reaches across the whole interaction disc);
 * the exact GP's local prediction (queries with no data within the kernel's cut-off keep the
   prior; of the others, those whose kernel row is so small that the variance the data
   explain there is provably below 1e-10 of the kernel variance need no triangular solve,
@@ -115,7 +118,12 @@ def main() -> None:
         i = next(added)
         grown.add(extra[i], extra_y[i])  # not timed: what the prediction pays for it is
 
+    # The queries whose explained variance the data can lift above the bound: an exact answer
+    # must solve for each of them, with every point of the factor (no fewer here: the
+    # cut-off reaches across the whole interaction disc).
+    need = np.sum(exact.kernel(X, Q) ** 2, axis=0) > posterior.VARIANCE_DROP * SIGNAL * NOISE
     times = interleaved({"floor": lambda: dense_floor(exact, Q),
+                         "needed": lambda: dense_floor(exact, Q[need]),
                          "exact": lambda: exact.predict(Q),
                          "after": lambda: grown.predict(Q),
                          "bounded": lambda: bounded.predict(Q)},
@@ -123,8 +131,7 @@ def main() -> None:
     floor = times["floor"]
     index = exact._neighbours()
     near = float(np.mean(index.near(Q))) if index is not None else 1.0
-    rows = np.sum(exact.kernel(X, Q) ** 2, axis=0)
-    solved = float(np.mean(rows > posterior.VARIANCE_DROP * SIGNAL * NOISE))
+    solved = float(np.mean(need))
     print(f"{args.m:,} queries over the workspace, n = {args.n} observations of one bottle "
           f"(lengthscale {LENGTHSCALE} m); cut-off radius "
           f"{index.radius if index is not None else float('nan'):.3f} m; "
@@ -132,6 +139,9 @@ def main() -> None:
           "a triangular solve")
     print(f"{'method':<50} {'ms':>9} {'/floor':>7} {'max |diff| mean, var':>24}")
     print(f"{'dense floor: K(X,Q), blocked trsm, GEMV':<50} {1e3 * floor:>9.1f} {1.0:>7.2f}")
+    needed = times["needed"]
+    print(f"{'the same on only the queries that need a solve':<50} {1e3 * needed:>9.1f} "
+          f"{needed / floor:>7.2f}   (the exact GP's own floor)")
     for name, gp, key in ((f"exact GP, local (n = {exact.n})", exact, "exact"),
                           (f"exact GP, local, right after an add (n = {grown.n})", grown,
                            "after"),

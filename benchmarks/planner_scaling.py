@@ -18,6 +18,13 @@ budget 300); the five-object, 300-point case again beside two busy processes (``
 pass``, started and stopped here), with the planner's one BLAS thread and, for comparison,
 with the default threads. Ratios come from one run.
 
+Each line also gives the time a decision spends in the objects' GPs off the grid (the end
+effector, the segments, the step candidates, the lazily checked edges; the grid's cells are
+answered by the cache) and how many points those were. For the exact cases it prints the
+floor of any exact GP: one prediction at a point never asked about, on the object with the
+most data, is a triangular solve that reads every entry of its factor, and a decision needs
+at least one (at the end effector's new position) for each object within reach.
+
 Run: ``.venv/bin/python benchmarks/planner_scaling.py`` (``--quick``: fewer decisions, no
 5,000-point case).
 """
@@ -31,8 +38,9 @@ import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -137,6 +145,25 @@ class Loop:
         self.planner.decide(self.ee, self.poses, self.tips)  # fills the grid cache
         self.cache = self.model._grids[0]
         self.computed0 = self.cache.n_computed
+        self.gp_s: list[float] = []
+        self.gp_rows: list[int] = []
+        self._gp_clock = [0.0, 0]
+        for obj in self.model.models:
+            obj.gp.predict = self._timed(obj.gp.predict)  # type: ignore[method-assign]
+
+    def _timed(self, predict: Callable[..., Any]) -> Callable[..., Any]:
+        """``predict`` that adds its time and rows to the clock: the GP's off-grid
+        predictions (the grid's cells are answered by the cache and are not counted)."""
+        clock = self._gp_clock
+
+        def timed(X: np.ndarray, *args: Any, **kwargs: Any) -> Any:
+            t = time.perf_counter()
+            try:
+                return predict(X, *args, **kwargs)
+            finally:
+                clock[0] += time.perf_counter() - t
+                clock[1] += len(X)
+        return timed
 
     def step(self) -> None:
         """One decision (timed), the move, and the observation (timed apart)."""
@@ -144,9 +171,12 @@ class Loop:
         if not self.pinned:  # the comparison: BLAS's default threads
             safe_module.one_blas_thread = contextlib.nullcontext  # type: ignore[assignment]
         try:
+            self._gp_clock[:] = [0.0, 0]
             t = time.perf_counter()
             d = self.planner.decide(self.ee, self.poses, self.tips)
             self.decide_s.append(time.perf_counter() - t)
+            self.gp_s.append(self._gp_clock[0])
+            self.gp_rows.append(int(self._gp_clock[1]))
         finally:
             safe_module.one_blas_thread = pinned
         if d.finished:
@@ -170,14 +200,32 @@ class Loop:
             "median": 1e3 * statistics.median(self.decide_s),
             "p90": 1e3 * float(np.percentile(self.decide_s, 90)),
             "observe": 1e3 * statistics.median(self.observe_s) if self.observe_s else math.nan,
+            "gp": 1e3 * statistics.median(self.gp_s),
+            "gp_rows": statistics.median(self.gp_rows),
             "recomputed": (self.cache.n_computed - self.computed0) / n,
             "learnt": self.learnt / n,
             "setup": self.setup,
         }
 
 
+def fresh_point_ms(loop: Loop, repeats: int = 30) -> tuple[float, int]:
+    """Median ms of one exact prediction at a point the GP has never been asked about, on the
+    object with the most data, and that object's n: the least an exact variance at a new
+    position costs (a triangular solve that reads all of the factor's ``n^2 / 2`` entries)."""
+    obj = max(loop.model.models, key=lambda m: m.gp.n)
+    rng = np.random.default_rng(1)
+    times = []
+    for _ in range(repeats):
+        x = rng.uniform(-0.05, 0.05, (1, obj.gp.input_dim))
+        t = time.perf_counter()
+        obj.gp.predict(x)
+        times.append(time.perf_counter() - t)
+    return 1e3 * statistics.median(times), obj.gp.n
+
+
 def show(label: str, r: dict[str, float]) -> None:
     print(f"{label:<46s} decide median {r['median']:7.2f} ms  p90 {r['p90']:7.2f} ms  "
+          f"(GP off-grid {r['gp']:6.2f} ms, {r['gp_rows']:.0f} pts)  "
           f"observe {r['observe']:6.2f} ms  objects learning/step {r['learnt']:.2f}  "
           f"predicted again/step {r['recomputed']:.2f}  (setup {r['setup']:.0f} s)",
           flush=True)
@@ -223,6 +271,7 @@ def main() -> None:
     show("5 x 300, beside two busy processes, 1 BLAS thread", ld)
     show("5 x 300, beside two busy processes, default threads", up)
     base = results["300"]
+    floors = {key: fresh_point_ms(loops[key]) for key in ("5000", "20") if key in loops}
     print("targets (ratios of medians in this run):")
     print(f"  5 objects x 300 median {base['median']:.2f} ms (target <= 10 ms)")
     for key, what, target in (("5000", "5000 / 300 obs per object", 1.5),
@@ -231,6 +280,12 @@ def main() -> None:
             if key + suffix in results:
                 ratio = results[key + suffix]["median"] / base["median"]
                 print(f"  {what}, {gp} GP: {ratio:.2f}x (target <= {target:g}x)")
+        if key in floors:
+            ms, n_gp = floors[key]
+            print(f"    exact GP's floor: one new point's variance at n = {n_gp} takes {ms:.2f} ms "
+                  f"(a triangular solve over its {4 * n_gp * (n_gp + 1) / 1e6:.0f} MB factor), "
+                  f"{ms / base['median']:.2f}x the 5 x 300 median, and a decision needs one at "
+                  "least at the end effector's new position for every object within reach")
     print(f"  loaded / quiet, 1 BLAS thread: {ld['median'] / q['median']:.2f}x (target <= 2x); "
           f"default threads: {up['median'] / q['median']:.2f}x")
 
