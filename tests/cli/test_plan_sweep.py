@@ -10,7 +10,10 @@ from pathlib import Path
 
 import pytest
 
+from cli_runner import run
 from ocgp.cli import main
+from ocgp.experiments.sweep_config import SweepConfig
+from ocgp.io.config import load_config
 
 TINY = ["experiment", "plan-sweep", "--seeds", "0", "--jobs", "1", "--set",
         'pairs=["straight"]', "--set", "episode.safe.max_steps=3", "--quiet"]
@@ -29,6 +32,12 @@ def _one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
     (["--grid", "scene=paper,moon"], ["--grid", "scene", "moon"]),
     (["--grid", "seed=1,2"], ["'seed'", "--seeds"]),
     (["--grid", "safe.beta"], ["key=v1,v2"]),
+    (["--grid", "episode.safe.treshold_deg=7,10"], ["did you mean", "'safe.threshold_deg'"]),
+    (["--grid", "episode.seed=1,2"], ["--grid", "'seed'", "--seeds"]),
+    (["--grid", "pairs=safe/oc,straight"], ["--grid", "'pairs'", "--set pairs="]),
+    (["--set", "safe.treshold_deg=7"], ["did you mean", "'episode.safe.threshold_deg'"]),
+    (["--set", "seed=3"], ["--set", "'seed'", "--seeds 3"]),
+    (["--set", "planner=safe"], ["--set", "'planner'", "pairs"]),
     (["--address", "127.0.0.1:1"], ["address", "--backend ray"]),
     (["--backend", "ray", "--address", "127.0.0.1:1"], ["127.0.0.1:1", "ray start --head"]),
 ])
@@ -85,3 +94,35 @@ def test_an_arm_sweep_has_the_arm_columns(tmp_path: Path,
     logged = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()
               if line.strip()]
     assert [r["robot"] for r in logged if "pair" in r] == ["panda"]
+
+
+def test_episode_keys_in_either_spelling_in_set_and_grid(tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]
+                                                         ) -> None:
+    """--set safe.threshold_deg=7 is --set episode.safe.threshold_deg=7, --grid
+    episode.safe.beta=2,3 is --grid safe.beta=2,3: the same config.toml (which says what ran)
+    and the same table; a sweep resumes with the grid spelled the other way."""
+    short, long = tmp_path / "short", tmp_path / "long"
+    code, printed_short, err = run([*TINY, "--set", "safe.threshold_deg=7", "--grid",
+                                    "episode.safe.beta=2,3", "--out", short], capsys)
+    assert code == 0, err
+    code, printed_long, err = run([*TINY, "--set", "episode.safe.threshold_deg=7", "--grid",
+                                   "safe.beta=2,3", "--out", long], capsys)
+    assert code == 0, err
+    cfg = load_config(SweepConfig, short / "config.toml")
+    assert cfg == load_config(SweepConfig, long / "config.toml")
+    assert 'grid = ["safe.beta=2,3"]' in (short / "config.toml").read_text()
+    assert cfg.grid == ["safe.beta=2,3"] and cfg.episode.safe.threshold_deg == 7.0
+    assert cfg.pairs == ["straight"] and cfg.jobs == 1  # the sweep's own keys stay its own
+    def table(printed: str) -> list[list[str]]:  # the rows up to mean steps (not timings)
+        return [line.split("|")[1:8] for line in printed.splitlines()
+                if line.startswith("| straight")]
+
+    assert len(table(printed_short)) == 2 and table(printed_short) == table(printed_long)
+    with open(short / "results.csv") as fh:
+        assert [r["safe.beta"] for r in csv.DictReader(fh)] == ["2.0", "3.0"]
+    code, _, err = run(["experiment", "plan-sweep", "--resume", "--out", short, "--quiet",
+                        *TINY[2:-1], "--set", "episode.safe.threshold_deg=7",
+                        "--grid", "safe.beta=2,3"], capsys)
+    assert code == 0, err
+    assert json.loads((short / "metrics.json").read_text())["resumed_episodes"] == 2

@@ -20,6 +20,7 @@ __all__ = ["register"]
 def register(kinds: Any) -> None:
     """Add ``plan-sweep`` to the ``ocgp experiment`` sub-parsers ``kinds``."""
     from ocgp.experiments.sweep import SweepConfig
+    from ocgp.experiments.sweep_config import grid_items, sweep_override
 
     sweep = kinds.add_parser(
         "plan-sweep", help="every planner/model pair on many seeds, in parallel",
@@ -28,6 +29,8 @@ def register(kinds: Any) -> None:
             machine's cores, or on a Ray cluster; writes results.csv, summary.md (the table,
             with 95% Wilson intervals of the success rates), sweep.png and report.html.
             --grid key=v1,v2 sweeps any episode key (repeatable: their product is run).
+            An episode key may be written either way in --set and in --grid:
+            episode.safe.beta=2.5 (as the config file has it) or safe.beta=2.5.
             Finished episodes are appended to rows.jsonl as they end: a sweep that was
             stopped continues with --resume --out DIR (either backend), which keeps the
             complete episodes, runs the rest, and uses DIR/config.toml unless --config is
@@ -85,6 +88,11 @@ def register(kinds: Any) -> None:
                     raise InvalidInputError(f"cannot resume '{args.out}': it has no "
                                             "config.toml of a sweep")
                 args.config = stored
+        # Either spelling of an episode key in either option: --set safe.beta=2.5 is
+        # episode.safe.beta=2.5, --grid episode.safe.beta=2,3 is safe.beta=2,3.
+        args.overrides = [sweep_override(item) for item in args.overrides or []]
+        if args.grid is not None:
+            args.grid = grid_items(args.grid)  # a bad item: one '--grid:' line
         if args.backend == "local" and args.address is None:  # a cluster of the config unused
             args.overrides = [*(args.overrides or []), 'address=""']
         if args.grid is not None:  # a list: as a TOML array (JSON's is one), after --set

@@ -4,20 +4,38 @@ The pairs' default and their check come from :data:`ocgp.experiments.planning.PA
 config is built, so a pair added there is swept without a change here; the grid's items are
 checked for form here and expanded against the episode config by
 :func:`ocgp.experiments.sweep_grid.expand_grid`.
+
+Key forms: ``--set`` takes the sweep's keys, where an episode key is written
+``episode.safe.threshold_deg=7``; ``--grid`` takes episode keys, ``safe.threshold_deg=7,10``.
+Each also takes the other's spelling: :func:`sweep_override` gives a ``--set`` item the
+``episode.`` prefix when its first key is an episode key and not one of the sweep's own
+(``pairs``, ``seeds``, ``jobs``, ... are never read as episode keys), and the grid's items
+are written without the prefix (:func:`~ocgp.experiments.sweep_grid.canonical_grid`), so the
+run's ``config.toml`` names every key one way. ``seed``, ``planner`` and ``model``, which the
+sweep sets per episode from ``seeds`` and ``pairs``, are refused in ``--set`` with the
+spelling that does what was meant.
 """
 
 from __future__ import annotations
 
+from dataclasses import fields
 from typing import Literal, Self
 
 from pydantic import model_validator
 
-from ocgp.errors import InvalidInputError
+from ocgp.errors import ConfigError, InvalidInputError
 from ocgp.experiments.planning import PAIRS, PlanConfig
-from ocgp.experiments.sweep_grid import parse_grid
+from ocgp.experiments.sweep_grid import (
+    EPISODE_KEYS,
+    EPISODE_PREFIX,
+    GRID_EXAMPLE,
+    SET_BY_SWEEP,
+    canonical_grid,
+    parse_grid,
+)
 from ocgp.io.config import config_class, setting
 
-__all__ = ["SweepConfig", "parse_seeds"]
+__all__ = ["SWEEP_KEYS", "SweepConfig", "grid_items", "parse_seeds", "sweep_override"]
 
 
 @config_class
@@ -43,7 +61,8 @@ class SweepConfig:
     @model_validator(mode="after")
     def _check_pairs_and_seeds(self) -> Self:
         """Every pair known and named once; the seeds readable (:func:`parse_seeds`); the
-        grid's items of the form key=v1,v2; an address only for Ray."""
+        grid's items of the form key=v1,v2 over episode keys, written without the
+        ``episode.`` prefix (:func:`grid_items`); an address only for Ray."""
         if not self.pairs:
             raise ValueError(f"pairs is empty; expected some of {list(PAIRS)}")
         bad = [p for p in self.pairs if p not in PAIRS]
@@ -53,11 +72,55 @@ class SweepConfig:
         if twice:
             raise ValueError(f"pairs names {twice[0]!r} twice; name each pair once")
         parse_seeds(self.seeds)
-        parse_grid(self.grid)
+        self.grid = grid_items(self.grid)
         if self.address and self.backend != "ray":
             raise ValueError(f"address={self.address!r} is a Ray cluster's; it needs "
                              "backend = \"ray\" (--backend ray)")
         return self
+
+
+SWEEP_KEYS = frozenset(f.name for f in fields(SweepConfig))
+"""The sweep config's own top-level keys (``seeds``, ``pairs``, ``jobs``, ..., ``episode``)."""
+
+
+def sweep_override(item: str) -> str:
+    """A ``--set`` item of ``plan-sweep`` as the sweep config spells it: an episode key
+    without the prefix gets it (``"safe.threshold_deg=7"`` -> ``"episode.safe.threshold_deg=7"``);
+    a key of the sweep's own (:data:`SWEEP_KEYS`), a prefixed one and an unknown one are kept
+    (the config engine names an unknown key, with a 'did you mean').
+
+    ``seed``, ``planner`` and ``model`` alone are ambiguous (the sweep sets them for every
+    episode, from ``seeds`` and ``pairs``): a one-line :class:`ConfigError` naming the key and
+    the spelling to use.
+    """
+    key, eq, value = str(item).partition("=")
+    key = key.strip()
+    head = key.split(".", 1)[0]
+    if not eq or head in SWEEP_KEYS or head not in EPISODE_KEYS:
+        return str(item)
+    if key in SET_BY_SWEEP:
+        seeds = value.strip() or "0-19"
+        instead = (f"--seeds {seeds} (or --set seeds={seeds})" if key == "seed"
+                   else "--set 'pairs=[...]' with some of " + ", ".join(PAIRS))
+        raise ConfigError(f"--set: key {key!r} is ambiguous in plan-sweep: the sweep sets every "
+                          f"episode's {key} from {SET_BY_SWEEP[key].split(' ')[0]}; write "
+                          f"{instead}")
+    return f"{EPISODE_PREFIX}{key}={value}"
+
+
+def grid_items(items: list[str]) -> list[str]:
+    """The grid's items checked (:func:`~ocgp.experiments.sweep_grid.parse_grid`: the form
+    key=v1,v2, no key twice, none the sweep sets itself) and written as the episode spells
+    its keys (``episode.safe.beta=2,3`` -> ``safe.beta=2,3``). A key of the sweep's own
+    (``pairs=...``) is a one-line :class:`ConfigError`: the grid sweeps episode keys."""
+    canonical = canonical_grid(list(items))
+    for axis in parse_grid(canonical):
+        head = axis.key.split(".", 1)[0]
+        if head in SWEEP_KEYS and head not in EPISODE_KEYS:
+            raise ConfigError(f"--grid: key {axis.key!r} is the sweep's, not an episode's; "
+                              f"give it with --set {axis.key}=..., and the grid episode keys "
+                              f"(e.g. --grid {GRID_EXAMPLE})")
+    return canonical
 
 
 def parse_seeds(text: str) -> list[int]:

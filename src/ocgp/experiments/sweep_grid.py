@@ -8,8 +8,11 @@ times the seeds. Every cell's episode config is built by the config engine
 value is the engine's one-line error (unknown key with a 'did you mean', wrong type, out of
 range, a failed check), said of ``--grid``.
 
-Keys the sweep sets itself are refused: ``seed`` (``--seeds``), ``planner`` and ``model``
-(``pairs``).
+A key may also be written as the sweep config spells it, ``episode.safe.threshold_deg=7,10``
+(as ``--set`` takes it): the ``episode.`` prefix is dropped (:func:`episode_key`), and
+:func:`canonical_grid` writes the items without it, so a run's ``config.toml`` and its table
+name each key one way. Keys the sweep sets itself are refused: ``seed`` (``--seeds``),
+``planner`` and ``model`` (``pairs``).
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import itertools
 import json
 import re
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -26,12 +29,48 @@ from ocgp.errors import ConfigError
 from ocgp.experiments.planning import PlanConfig
 from ocgp.io.config import config_to_dict, config_to_toml, load_config
 
-__all__ = ["GridAxis", "GridCell", "expand_grid", "parse_grid", "parse_grid_item"]
+__all__ = [
+    "EPISODE_KEYS",
+    "EPISODE_PREFIX",
+    "SET_BY_SWEEP",
+    "GridAxis",
+    "GridCell",
+    "canonical_grid",
+    "episode_key",
+    "expand_grid",
+    "parse_grid",
+    "parse_grid_item",
+]
 
-_SET_BY_SWEEP = {"seed": "seeds (--seeds 0-19)", "planner": "pairs", "model": "pairs"}
+SET_BY_SWEEP = {"seed": "seeds (--seeds 0-19)", "planner": "pairs", "model": "pairs"}
 """Episode keys a grid may not name, and the sweep setting that chooses them instead."""
 
+EPISODE_PREFIX = "episode."
+"""How the sweep config names its episode section: ``episode.safe.beta`` in ``--set``."""
+
+EPISODE_KEYS = frozenset(f.name for f in fields(PlanConfig))
+"""The top-level keys of an episode's config (``scene``, ``safe``, ``gp``, ...)."""
+
 GRID_EXAMPLE = "safe.threshold_deg=7,10"
+
+
+def episode_key(key: str) -> str:
+    """A grid key as the episode config spells it: ``"episode.safe.beta"`` ->
+    ``"safe.beta"``; any other key unchanged. (The episode has no key ``episode`` of its
+    own, so the prefix always means the sweep's section; a test keeps it so.)"""
+    key = key.strip()
+    return key.removeprefix(EPISODE_PREFIX)
+
+
+def canonical_grid(items: list[str]) -> list[str]:
+    """The grid's items with every key as the episode spells it (:func:`episode_key`), the
+    values as written: ``["episode.safe.beta=2,3"]`` -> ``["safe.beta=2,3"]``. Items that are
+    not of the form key=values are kept as they are (:func:`parse_grid_item` refuses them)."""
+    out: list[str] = []
+    for item in items:
+        key, eq, text = str(item).partition("=")
+        out.append(f"{episode_key(key)}={text}" if eq and key.strip() else str(item))
+    return out
 
 
 @dataclass(frozen=True)
@@ -103,17 +142,19 @@ def _split_values(text: str) -> list[str]:
 
 
 def parse_grid_item(item: str) -> GridAxis:
-    """``"safe.threshold_deg=7,10"`` -> ``GridAxis("safe.threshold_deg", ("7", "10"))``;
-    a malformed item, a key the sweep sets itself, an empty or repeated value is a
-    :class:`ConfigError` naming it (a ``ValueError``, so config checks can raise it)."""
+    """``"safe.threshold_deg=7,10"`` (or ``"episode.safe.threshold_deg=7,10"``) ->
+    ``GridAxis("safe.threshold_deg", ("7", "10"))``; a malformed item, a key the sweep sets
+    itself, an empty or repeated value is a :class:`ConfigError` naming it (a ``ValueError``,
+    so config checks can raise it)."""
     key, eq, text = str(item).partition("=")
     key = key.strip()
     if not eq or not key or not text.strip():
         raise ConfigError(f"--grid: {item!r} is not of the form key=v1,v2,... "
                           f"(e.g. --grid {GRID_EXAMPLE})")
-    if key in _SET_BY_SWEEP:
+    key = episode_key(key)
+    if key in SET_BY_SWEEP:
         raise ConfigError(f"--grid: key {key!r} cannot be a grid key: the sweep sets it from "
-                          f"{_SET_BY_SWEEP[key]}")
+                          f"{SET_BY_SWEEP[key]}")
     texts = _split_values(text)
     if any(not t for t in texts):
         raise ConfigError(f"--grid: {key}={text} has an empty value; separate values with "
