@@ -2,7 +2,16 @@
 baseline, each fed the log's training pairs (:meth:`~ocgp.robotlog.RobotLog.pairs`).
 
 Their GP hyperparameters default to :data:`ocgp.models.DEFAULT_GP` (re-exported here as
-``DEFAULT_GP``), the one source the experiments and ``ocgp fit`` read too.
+``DEFAULT_GP``), the one source the experiments and ``ocgp fit`` read too. Its ``kind`` picks
+the exact GP or the bounded one (``"sparse"``: exact up to ``budget`` points, then summarised
+on at most ``budget`` support points, so any length of log fits in bounded memory; the size
+limits of :func:`~ocgp.robotlog.size.check_fit_size` are the exact GP's and do not apply).
+
+Hyperparameters of a bounded GP can only be fitted while it still holds its data: with
+``fit_hyperparameters`` each GP learns the log's pairs in order until it holds
+``min(budget, MAX_FIT_POINTS)`` points (boundary samples included), is fitted there, and
+learns the rest with the fitted values. A log that fits in that many points is fitted on
+all of it, as the exact GP is.
 
 Example::
 
@@ -19,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.gp import fit as gp_fit
 from ocgp.models import (
     DEFAULT_GP,
     FullStateModel,
@@ -26,8 +36,9 @@ from ocgp.models import (
     Model,
     MultiObjectModel,
     ObjectCentricModel,
+    boundary_count,
 )
-from ocgp.robotlog.schema import Floats, RobotLog
+from ocgp.robotlog.schema import Floats, RobotLog, check_stride
 from ocgp.robotlog.size import check_fit_size
 
 __all__ = [
@@ -36,6 +47,8 @@ __all__ = [
     "DEFAULT_INTERACTION_RADIUS",
     "DEFAULT_OBJECT_RADIUS",
     "MIN_FIT_POINTS",
+    "check_fit_room",
+    "fit_cap",
     "fit_full_state",
     "fit_model",
     "object_radii_of",
@@ -57,6 +70,77 @@ DEFAULT_BOUNDARY_SPACING = 0.01
 ``ocgp fit``)."""
 
 Seed = np.random.Generator | int | None
+
+
+def fit_cap(defaults: GPDefaults) -> int | None:
+    """Points a GP of ``defaults`` holds when its hyperparameters are fitted: the bounded
+    GP's ``min(budget, MAX_FIT_POINTS)`` (beyond its budget the data are gone); None for the
+    exact GP, fitted on all its data."""
+    if defaults.kind != "sparse":
+        return None
+    return min(defaults.budget, gp_fit.MAX_FIT_POINTS)
+
+
+def check_fit_room(defaults: GPDefaults, boundary: int, *, cli: bool = False) -> None:
+    """Refuse fitting hyperparameters of a bounded GP whose budget leaves no room for
+    :data:`MIN_FIT_POINTS` logged points after its ``boundary`` samples (the fit would never
+    happen); one line naming the budget (``--gp-budget`` if ``cli``) and the least that
+    works."""
+    cap = fit_cap(defaults)
+    if cap is None or cap - boundary >= MIN_FIT_POINTS:
+        return
+    flag, fit = ("--gp-budget ", "--fit-hyperparameters") if cli else (
+        "gp.budget=", "fit_hyperparameters")
+    raise InvalidInputError(
+        f"{flag}{defaults.budget} is too small for {fit}: the bounded GP is fitted while it "
+        f"still holds its data, and after the {boundary} boundary samples that leaves room for "
+        f"{max(0, cap - boundary)} logged points (at least {MIN_FIT_POINTS} needed); use "
+        f"{flag}{boundary + MIN_FIT_POINTS} or more")
+
+
+def _check_size(log: RobotLog, defaults: GPDefaults, same_row: bool, stride: int,
+                interaction_radius: float | None, boundary_spacing: float | None,
+                fit_hyperparameters: bool) -> None:
+    """The exact GP: :func:`check_fit_size`. The bounded one holds any log; only the stride
+    and, when fitting, the room under its budget are checked."""
+    if defaults.kind != "sparse":
+        check_fit_size(log.source, log.n_rows, same_row=same_row, stride=stride,
+                       interaction_radius=interaction_radius,
+                       boundary_spacing=boundary_spacing,
+                       fit_hyperparameters=fit_hyperparameters)
+        return
+    check_stride(stride)
+    if fit_hyperparameters:
+        boundary = (boundary_count(interaction_radius, boundary_spacing)
+                    if interaction_radius is not None and boundary_spacing is not None else 0)
+        check_fit_room(defaults, boundary)
+
+
+def _learn_and_fit(model: ObjectCentricModel, robot: Floats, objects: Floats, values: Floats,
+                   cap: int | None, fit: bool, n_restarts: int,
+                   rng: np.random.Generator) -> int:
+    """Feed the pairs to ``model`` in order and, if ``fit``, fit its hyperparameters once its
+    GP holds ``cap`` points (None: after all of them), when it has at least
+    :data:`MIN_FIT_POINTS` logged points by then; then feed the rest. Returns the logged
+    points added."""
+    n_pairs, k, added = robot.shape[0], 0, 0
+    if not fit or cap is None:
+        k = n_pairs
+        added = int(np.sum(model.observe_many(robot, objects, values)))
+    else:
+        # Each slice adds at most its length, so the GP never passes the cap (nor the budget).
+        while k < n_pairs and model.gp.n < cap:
+            step = cap - model.gp.n
+            added += int(np.sum(model.observe_many(robot[k:k + step], objects[k:k + step],
+                                                   values[k:k + step])))
+            k += step
+    # Fit on real data only: an object seen only through its boundary samples (all zero)
+    # would drive the signal variance to its bound.
+    if fit and added >= MIN_FIT_POINTS:
+        model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+    if k < n_pairs:
+        added += int(np.sum(model.observe_many(robot[k:], objects[k:], values[k:])))
+    return added
 
 
 def observe_log(model: Model, log: RobotLog, same_row: bool | None = None, stride: int = 1
@@ -145,31 +229,32 @@ def fit_model(
         same_row, stride: how rows become training pairs (:meth:`RobotLog.pairs`; None:
             the log's own pairing).
         fit_hyperparameters: maximum-likelihood hyperparameters after learning, for each
-            object with at least :data:`MIN_FIT_POINTS` logged points in range.
+            object with at least :data:`MIN_FIT_POINTS` logged points in range (the bounded
+            GP: once it holds ``min(budget, MAX_FIT_POINTS)`` points; see the module).
         n_restarts, rng: restarts of that fit and their random starts (a generator or seed).
+
+    ``defaults.kind="sparse"`` gives every object a bounded GP of ``defaults.budget`` points
+    (:class:`~ocgp.gp.SparseOnlineGP`; saved and loaded like the exact one), and lifts the
+    exact GP's size limits.
     """
     same_row = log.same_row(same_row)
-    check_fit_size(log.source, log.n_rows, same_row=same_row, stride=stride,
-                   interaction_radius=interaction_radius, boundary_spacing=boundary_spacing,
-                   fit_hyperparameters=fit_hyperparameters)
+    defaults = defaults or DEFAULT_GP
+    _check_size(log, defaults, same_row, stride, interaction_radius, boundary_spacing,
+                fit_hyperparameters)
     radii = object_radii_of(log, object_radii)
-    model = MultiObjectModel.build(log.n_objects, radii.tolist(), defaults or DEFAULT_GP,
+    model = MultiObjectModel.build(log.n_objects, radii.tolist(), defaults,
                                    features=features, frame=frame,
                                    interaction_radius=interaction_radius, beta=beta)
+    robot, objects, values = log.pairs(same_row, stride)
     if interaction_radius is not None and boundary_spacing is not None:
-        robot, objects, _ = log.pairs(same_row, stride)
         for i, m in enumerate(model.models):
             # Boundary samples sit at the end effector's usual height in the object's frame.
             height = float(np.median(m.local_poses(robot, objects[:, i])[:, 2]))
             m.initialise_boundary(height, boundary_spacing)
-    added = observe_log(model, log, same_row, stride)
-    if fit_hyperparameters:
-        generator = np.random.default_rng(rng)
-        for m, n_data in zip(model.models, added, strict=True):
-            # Fit on real data only: an object seen only through its boundary samples (all
-            # zero) would drive the signal variance to its bound.
-            if n_data >= MIN_FIT_POINTS:
-                m.fit_hyperparameters(n_restarts=n_restarts, rng=generator)
+    generator = np.random.default_rng(rng)
+    for i, m in enumerate(model.models):
+        _learn_and_fit(m, robot, objects[:, i], values[:, i], fit_cap(defaults),
+                       fit_hyperparameters, n_restarts, generator)
     return model
 
 
@@ -185,13 +270,27 @@ def fit_full_state(
     rng: Seed = None,
 ) -> FullStateModel:
     """The paper's baseline on ``log``: one GP on the robot's and all objects' world states,
-    learning the largest value of each row."""
+    learning the largest value of each row; ``defaults.kind="sparse"`` makes it the bounded GP
+    (fitted as :func:`fit_model` fits one)."""
     same_row = log.same_row(same_row)
-    check_fit_size(log.source, log.n_rows, same_row=same_row, stride=stride,
-                   fit_hyperparameters=fit_hyperparameters)
+    defaults = defaults or DEFAULT_GP
+    _check_size(log, defaults, same_row, stride, None, None, fit_hyperparameters)
     model = FullStateModel(log.n_objects, object_state=object_state)
-    model.gp = (defaults or DEFAULT_GP).make_gp(model.input_dim)
-    observe_log(model, log, same_row, stride)
-    if fit_hyperparameters and model.gp.n >= MIN_FIT_POINTS:
+    model.gp = defaults.make_gp(model.input_dim)
+    cap = fit_cap(defaults)
+    if not fit_hyperparameters or cap is None:
+        observe_log(model, log, same_row, stride)
+        if fit_hyperparameters and model.gp.n >= MIN_FIT_POINTS:
+            model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+        return model
+    robot, objects, values = log.pairs(same_row, stride)
+    if robot.shape[0] == 0:
+        return model
+    X = np.vstack([model.inputs(robot[k], objects[k]) for k in range(robot.shape[0])])
+    y = np.max(values, axis=1)
+    model.gp.add(X[:cap], y[:cap])  # every row is one point: the first cap rows fill it
+    if model.gp.n >= MIN_FIT_POINTS:
         model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+    if X.shape[0] > cap:
+        model.gp.add(X[cap:], y[cap:])
     return model
