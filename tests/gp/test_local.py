@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.spatial import cKDTree
 
 from ocgp.gp import RBF, OnlineGP, SparseOnlineGP, local, online, sparse
 from ocgp.gp.kernels import Constant, make_kernel
@@ -67,3 +68,164 @@ def test_a_kernel_that_does_not_decay_has_no_cutoff(monkeypatch, rng):
     Q = rng.uniform(-1, 1, (400, 2))
     for a, b in zip(gp.predict(Q), dense_predict(gp, Q, monkeypatch), strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+# ------------------------------------------------------------- the kept cut-off radius
+KERNEL_NAMES = ["rbf", "matern32", "matern52"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(KERNEL_NAMES), st.integers(1, 26), st.booleans(), st.booleans(),
+       st.floats(-13.0, -1.0), st.integers(0, 2**31))
+def test_the_kept_radius_equals_the_direct_search(name, d, ard, constant, log_tol, seed):
+    """For any kernel (isotropic or ARD, with or without a constant part) and dimension, and
+    tolerances between the probes and exactly on them (where ``>`` decides), the radius from
+    the kept profile is the direct search's, bit for bit."""
+    rng = np.random.default_rng(seed)
+    ls = rng.uniform(0.005, 0.5, d) if ard else float(rng.uniform(0.005, 0.5))
+    kernel = make_kernel(name, lengthscale=ls, variance=float(rng.uniform(0.01, 2.0)))
+    if constant:
+        kernel = kernel + Constant(float(rng.uniform(1e-3, 1e-1)))
+    profile = local.decay_profile(kernel, d)
+    assert np.all(np.diff(profile) <= 0)
+    on_probes = profile[rng.integers(0, profile.size, 3)]
+    for tol in [10.0**log_tol, *on_probes, 0.0, -1.0, 10.0 * kernel.variance]:
+        direct = local.cutoff_radius(kernel, d, float(tol))
+        assert local.cached_cutoff_radius(kernel, d, float(tol)) == direct
+        assert local.radius_from_profile(profile, float(tol)) == direct
+
+
+def test_the_profile_is_kept_per_kernel_and_follows_its_hyperparameters(monkeypatch):
+    calls = []
+    real = local.decay_profile
+    monkeypatch.setattr(local, "decay_profile", lambda k, d: calls.append(d) or real(k, d))
+    kernel = RBF(0.02, SIGNAL)
+    radii = [local.cached_cutoff_radius(kernel, 22, local.kernel_tolerance(kernel, NOISE, n))
+             for n in range(1, 400, 7)]
+    assert len(calls) == 1  # one probe for every n
+    assert radii == [local.cutoff_radius(kernel, 22, local.kernel_tolerance(kernel, NOISE, n))
+                     for n in range(1, 400, 7)]
+    kernel.theta = kernel.theta + np.log(2.0)  # longer lengthscale: a new profile
+    tol = local.kernel_tolerance(kernel, NOISE, 50)
+    assert local.cached_cutoff_radius(kernel, 22, tol) == local.cutoff_radius(kernel, 22, tol)
+    assert len(calls) == 2
+    matern = make_kernel("matern32", lengthscale=0.02 * 2.0, variance=SIGNAL * 2.0)
+    assert matern.theta_key == kernel.theta_key  # same numbers, another kernel
+    assert local.cached_cutoff_radius(matern, 22, tol) == local.cutoff_radius(matern, 22, tol)
+    assert len(calls) == 3
+
+
+# ------------------------------------------------------------- the index equals a KD-tree
+def tree_near(points, radius, X):
+    """What the index answered before: a fresh KD-tree over all points."""
+    dist, _ = cKDTree(points).query(X, k=1, distance_upper_bound=radius)
+    return np.isfinite(dist)
+
+
+def full_state_like(rng, n, m, d, varying):
+    """Training inputs spread over arrangements near one another, and queries that share
+    every coordinate but ``varying`` (as the full-state model's: the robot's x-y varies, the
+    objects' do not), some arrangements equal to the queries'."""
+    base = rng.uniform(-0.3, 0.3, d)
+    P = base + rng.normal(0, 0.03, (n, d)) * (rng.uniform(0, 1, (n, 1)) < 0.7)
+    P[:, :varying] = rng.uniform(-0.3, 0.3, (n, varying))
+    X = np.broadcast_to(base, (m, d)).copy()
+    X[:, :varying] = rng.uniform(-0.35, 0.35, (m, varying))
+    return P, X
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(1, 120), st.integers(1, 400), st.sampled_from([2, 5, 9, 12, 24]),
+       st.integers(0, 3), st.floats(0.01, 0.3), st.integers(0, 2**31))
+def test_near_equals_a_fresh_kd_tree_as_points_are_appended(n, m, d, varying, radius, seed):
+    """On random data (full-state-like and unstructured, points appended in steps as a GP's
+    are), every answer of ``near`` equals a fresh KD-tree's."""
+    rng = np.random.default_rng(seed)
+    P, X = full_state_like(rng, n, m, d, min(varying, d))
+    if rng.uniform() < 0.3:
+        X = rng.uniform(-0.35, 0.35, (m, d))  # nothing shared
+    for stop in sorted({1, max(1, n // 3), n}):
+        got = local.NeighbourIndex(P[:stop], radius).near(X)
+        np.testing.assert_array_equal(got, tree_near(P[:stop], radius, X))
+
+
+@pytest.mark.parametrize("d", [12, 24])
+def test_queries_exactly_at_the_radius_are_left_to_the_tree(d, rng):
+    """A radius equal to a query's distance to a point (as the tree computes it) and exact
+    duplicates with radius 0 fall in the band the screen cannot decide: the tree answers
+    those, so they too equal it; elsewhere no tree is built."""
+    P, X = full_state_like(rng, 60, 500, d, 2)
+    index = local.NeighbourIndex(P, 0.1)
+    assert np.any(index.near(X)) and not np.all(index.near(X))
+    assert index._tree is None  # decided by the screen alone
+    dist, _ = cKDTree(P).query(X[:1], k=1)
+    for radius in [float(dist[0]), float(np.nextafter(dist[0], 0)),
+                   float(np.nextafter(dist[0], 1))]:
+        index = local.NeighbourIndex(P, radius)
+        assert np.any(index._screen(X)[1])
+        np.testing.assert_array_equal(index.near(X), tree_near(P, radius, X))
+    dup = np.vstack([P, X[:3]])
+    index = local.NeighbourIndex(dup, 0.0)
+    np.testing.assert_array_equal(index.near(X), tree_near(dup, 0.0, X))
+
+
+def test_overflowing_and_non_finite_queries_get_the_trees_answer():
+    P = np.zeros((5, 10))
+    X = np.zeros((3, 10))
+    X[2, 3] = 1e200  # finite, but its square overflows: the tree decides
+    np.testing.assert_array_equal(local.NeighbourIndex(P, 0.5).near(X),
+                                  tree_near(P, 0.5, X))
+    X[1, 0] = np.inf  # the tree refuses it, and so does the index
+    with pytest.raises(ValueError, match="finite"):
+        tree_near(P, 0.5, X)
+    with pytest.raises(ValueError, match="finite"):
+        local.NeighbourIndex(P, 0.5).near(X)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(1, 150), st.integers(1, 300), st.sampled_from([2, 3, 12]),
+       st.floats(0.02, 0.3), st.integers(0, 2**31))
+def test_cells_equal_those_of_a_fresh_kd_tree(n, m, d, radius, seed):
+    rng = np.random.default_rng(seed)
+    P, X = rng.uniform(-0.3, 0.3, (n, d)), rng.uniform(-0.4, 0.4, (m, d))
+    got = local.NeighbourIndex(P, radius).cells(X)
+    tree = cKDTree(P)
+    cells = local.NeighbourIndex(P, radius)
+    cells._tree = tree
+    ref = cells.cells(X)
+    assert len(got) == len(ref)
+    for (q, p), (q_ref, p_ref) in zip(got, ref, strict=True):
+        np.testing.assert_array_equal(q, q_ref)
+        np.testing.assert_array_equal(p, p_ref)
+    covered = np.concatenate([q for q, _ in got]) if got else np.zeros(0, int)
+    near = tree_near(P, radius, X)
+    assert set(np.flatnonzero(near)) <= set(covered.tolist())
+
+
+class _TreeIndex(local.NeighbourIndex):
+    """The index as it was: a KD-tree built over all points and asked every query."""
+
+    def near(self, X):
+        return tree_near(self.points, self.radius, X)
+
+
+def test_full_state_predictions_equal_the_kd_tree_and_direct_radius_bit_for_bit(
+        monkeypatch, rng):
+    """The exact GP on 24-D full-state-like inputs, points added one at a time and 600
+    queries predicted after each: means and variances equal, bit for bit, those with a
+    fresh KD-tree and the direct radius search at every n."""
+    P, X = full_state_like(rng, 80, 600, 24, 2)
+    X[:, :2] *= 2.0  # some queries beyond every point's cut-off
+    y = 0.2 * np.sin(P[:, 0] / 0.05) * np.exp(-np.sum((P - P[0]) ** 2, axis=1))
+    new, old = OnlineGP(RBF(0.02, SIGNAL), NOISE), OnlineGP(RBF(0.02, SIGNAL), NOISE)
+    for i in range(P.shape[0]):
+        new.add(P[i], y[i])
+        old.add(P[i], y[i])
+        got = new.predict(X)
+        with monkeypatch.context() as mp:
+            mp.setattr(online, "NeighbourIndex", _TreeIndex)
+            mp.setattr(online, "cached_cutoff_radius", local.cutoff_radius)
+            ref = old.predict(X)
+        np.testing.assert_array_equal(got[0], ref[0])
+        np.testing.assert_array_equal(got[1], ref[1])
+    assert 0 < np.sum(new._neighbours().near(X)) < X.shape[0]  # both paths taken

@@ -41,7 +41,7 @@ from ocgp.gp.factor import NumericalWarning, PackedCholesky, safe_cholesky
 from ocgp.gp.fit import FitResult, fit_hyperparameters, log_marginal_likelihood
 from ocgp.gp.inputs import check_inputs, check_targets, one_point, prior_values
 from ocgp.gp.kernels import Kernel
-from ocgp.gp.local import NeighbourIndex, cutoff_radius, kernel_tolerance
+from ocgp.gp.local import NeighbourIndex, cached_cutoff_radius, kernel_tolerance
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
 from ocgp.gp.posterior import VARIANCE_DROP, add_dense, add_local
@@ -456,12 +456,16 @@ class OnlineGP:
         return rows, self._z[s:n].copy()
 
     def _neighbours(self) -> NeighbourIndex | None:
-        """The KD-tree over the training inputs with the kernel's cut-off radius (None when
-        the kernel does not decay), rebuilt when the data or hyperparameters changed."""
+        """The locality index over the training inputs with the kernel's cut-off radius (None
+        when the kernel does not decay), rebuilt when the data or hyperparameters changed.
+        The radius comes from :func:`~ocgp.gp.local.cached_cutoff_radius` (the kernel is
+        probed once, not again for each n's tolerance) and the index builds no KD-tree in
+        many dimensions (:class:`~ocgp.gp.local.NeighbourIndex`); both give what the direct
+        search and a fresh tree give, bit for bit."""
         key = (self._key, self.n)
         if self._index_cache is None or self._index_cache[0] != key:
             tol = kernel_tolerance(self.kernel, self.noise_variance, self.n)
-            radius = cutoff_radius(self.kernel, self._X.shape[1], tol)
+            radius = cached_cutoff_radius(self.kernel, self._X.shape[1], tol)
             index = None if radius is None else NeighbourIndex(self._X[: self.n], radius)
             self._index_cache = (key, index)
         return self._index_cache[1]

@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 from ocgp.errors import InvalidInputError, describe
 from ocgp.gp.inputs import check_inputs, check_targets, prior_values
 from ocgp.gp.kernels import Kernel
-from ocgp.gp.local import NeighbourIndex, cutoff_radius, kernel_tolerance
+from ocgp.gp.local import NeighbourIndex, cached_cutoff_radius, kernel_tolerance
 from ocgp.gp.means import PriorMean
 from ocgp.gp.online import OnlineGP, register_reader
 from ocgp.gp.sparse_saved import SPARSE_FORMAT, SPARSE_NAME, read_sparse
@@ -228,14 +228,15 @@ class SparseOnlineGP(OnlineGP):
         var[at] += np.einsum("ij,ij->i", Ks @ C, Ks)
 
     def _index(self) -> NeighbourIndex | None:
-        """KD-tree over the support with the kernel's cut-off (None: the kernel does not
-        decay), rebuilt when the support changed."""
+        """Locality index over the support with the kernel's cut-off (None: the kernel does
+        not decay), rebuilt when the support changed; the radius from the kept decay
+        profile (:func:`~ocgp.gp.local.cached_cutoff_radius`, equal to the direct search)."""
         sup = self.support
         assert sup is not None
         key = (sup.version, self._factor_key())
         if self._local is None or self._local[0] != key:
             tol = kernel_tolerance(self.kernel, self.noise_variance, sup.m)
-            radius = cutoff_radius(self.kernel, sup.Z.shape[1], tol)
+            radius = cached_cutoff_radius(self.kernel, sup.Z.shape[1], tol)
             index = None if radius is None else NeighbourIndex(sup.inputs, radius)
             self._local = (key, index)
         return self._local[1]
