@@ -1,6 +1,7 @@
 """``ocgp fit LOG --out MODEL.npz``: learn one object-centric GP per object of a robot log
 (:func:`ocgp.robotlog.fit_model`; optionally the full-state baseline too) and save it with the
-log's metadata (``.npz``, no pickle), printing a summary per object."""
+log's metadata (``.npz``, no pickle), printing a summary per object. ``--gp-kind sparse``
+(with ``--gp-budget``) gives every GP the bounded one of ``gp.kind``/``gp.budget``."""
 
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     """Fit, save and summarise (the ``fit`` sub-command)."""
     import numpy as np
 
-    from ocgp.models import DEFAULT_GP, GPDefaults
+    from ocgp.models import DEFAULT_GP, GPDefaults, boundary_count
     from ocgp.robotlog import (
         check_fit_size,
         fit_full_state,
@@ -35,8 +36,14 @@ def run(args: argparse.Namespace) -> int:
         peek_rows,
         save_model,
     )
+    from ocgp.robotlog.fit import check_fit_room
     from ocgp.robotlog.scene import display_units
 
+    sparse = args.gp_kind == "sparse"
+    if args.gp_budget is not None and not sparse:
+        raise InvalidInputError(f"--gp-budget {args.gp_budget} is the bounded GP's; add "
+                                "--gp-kind sparse (the exact GP holds every point)")
+    budget = DEFAULT_GP.budget if args.gp_budget is None else args.gp_budget
     out = args.out
     opt.check_out(out, args.overwrite, "--out")
     if args.full_state is not None:
@@ -49,14 +56,20 @@ def run(args: argparse.Namespace) -> int:
                                 interaction_radius=args.interaction_radius,
                                 boundary_spacing=args.boundary_spacing,
                                 fit_hyperparameters=args.fit_hyperparameters)
-    peeked = peek_rows(args.log)  # a log too large for the GP fails here, before parsing
-    if peeked is not None:
+    gp_kind = GPDefaults(kind=args.gp_kind, budget=budget)
+    if sparse and args.fit_hyperparameters:  # the bounded GP holds any log; is there room?
+        boundary = (boundary_count(args.interaction_radius, args.boundary_spacing)
+                    if args.boundary_spacing is not None else 0)
+        check_fit_room(gp_kind, boundary, cli=True)
+    peeked = None if sparse else peek_rows(args.log)  # a log too large for the exact GP
+    if peeked is not None:                            # fails here, before parsing
         check_fit_size(str(args.log), peeked[0], estimated=not peeked[1], **size)
     units = opt.log_units(args)
     log = opt.read_log(args.log, args.attribute, units)
     same_row = log.same_row(True if args.same_row else None)  # the log may say same-row
     size["same_row"] = same_row
-    check_fit_size(str(args.log), log.n_rows, **size)
+    if not sparse:
+        check_fit_size(str(args.log), log.n_rows, **size)
     if args.object_radius is not None and len(args.object_radius) not in (1, log.n_objects):
         raise InvalidInputError(f"--object-radius has {len(args.object_radius)} values; "
                                 f"{args.log} has {log.n_objects} object(s)")
@@ -64,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
                           signal_std=_std(args.signal_std, args.signal_std_deg, log.is_angle,
                                           DEFAULT_GP.signal_std),
                           noise_std=_std(args.noise_std, args.noise_std_deg, log.is_angle,
-                                         DEFAULT_GP.noise_std))
+                                         DEFAULT_GP.noise_std),
+                          kind=gp_kind.kind, budget=gp_kind.budget)
     rng = np.random.default_rng(args.seed)
     model = fit_model(log, defaults=defaults, features=args.features, frame=args.frame,
                       interaction_radius=args.interaction_radius,
@@ -93,6 +107,10 @@ def run(args: argparse.Namespace) -> int:
         ls, sig, noi = _hyper(m.gp, scale)
         print(f"{name:<16} {m.gp.n:>7} {n_data:>6} {m.n_skipped:>8} {m.gp.n - n_data:>8} "
               f"{ls:>13} {sig:>14.4g} {noi:>13.4g}")
+    if sparse:
+        held = ", ".join(f"{name} {_held(m.gp)}"
+                         for name, m in zip(log.object_names, model.models, strict=True))
+        print(f"GP: bounded (--gp-kind sparse), budget {budget} points each; held: {held}")
     print(f"model: {out}")
     if (pairs and args.interaction_radius is not None
             and all(m.n_skipped == pairs for m in model.models)):
@@ -101,9 +119,11 @@ def run(args: argparse.Namespace) -> int:
               f"{args.interaction_radius:g} m (the interaction radius) of {which}, so the "
               "model learnt no data; check the log's units (--length-unit) and where the "
               "object poses are taken (--object-offset)", file=sys.stderr)
-    if max(m.gp.n for m in model.models) > _SLOW_GP_POINTS:
+    if max(_held(m.gp) for m in model.models) > _SLOW_GP_POINTS:
         print(f"note: a GP with more than {_SLOW_GP_POINTS} points is slow to predict and "
-              "large on disk; try --stride", file=sys.stderr)
+              "large on disk; try --stride"
+              + (" or a smaller --gp-budget" if sparse else " or --gp-kind sparse"),
+              file=sys.stderr)
     if args.full_state is not None:
         fs = fit_full_state(log, defaults=defaults, object_state=args.full_state_objects,
                             same_row=same_row, stride=args.stride,
@@ -111,7 +131,8 @@ def run(args: argparse.Namespace) -> int:
                             n_restarts=args.restarts, rng=rng)
         save_model(fs, args.full_state, log, same_row, **saved_units)
         ls, sig, noi = _hyper(fs.gp, scale)
-        print(f"full-state model: {args.full_state} ({fs.gp.n} points, input dim "
+        held_fs = f", {_held(fs.gp)} held" if sparse else ""
+        print(f"full-state model: {args.full_state} ({fs.gp.n} points{held_fs}, input dim "
               f"{fs.input_dim}, lengthscale {ls} m, signal std {sig:.4g}{unit and ' ' + unit}, "
               f"noise std {noi:.4g}{unit and ' ' + unit})")
     return 0
@@ -126,6 +147,11 @@ def _std(own_units: float | None, degrees: float | None, is_angle: bool, default
     if is_angle and degrees is not None:
         return math.radians(degrees)
     return default
+
+
+def _held(gp: OnlineGP) -> int:
+    """Points the GP holds: all it learnt (exact), or its support beyond the budget."""
+    return int(getattr(gp, "n_support", gp.n))
 
 
 def _hyper(gp: OnlineGP, unit_scale: float) -> tuple[str, float, float]:
@@ -144,6 +170,7 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
     from ocgp.gp.fit import MAX_FIT_POINTS
     from ocgp.gp.online import MAX_POINTS
     from ocgp.models import DEFAULT_GP
+    from ocgp.models.defaults import GP_KINDS
     from ocgp.robotlog import (
         DEFAULT_BOUNDARY_SPACING,
         DEFAULT_INTERACTION_RADIUS,
@@ -175,10 +202,18 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
 
             A simulated run directory (or its data.npz) is read as ocgp export-log writes it.
 
+            --gp-kind sparse makes every GP the bounded one (gp.kind, gp.budget of the
+            experiments): exact up to --gp-budget points, then a posterior on at most that
+            many support points, so a log of any length fits in bounded memory and time.
+            With --fit-hyperparameters it is fitted on the first points it learns, up to its
+            budget (and the fit's own point limit), before they are summarised; then it
+            learns the rest.
+
             examples:
               ocgp fit episode.csv --out model.npz
               ocgp fit episode.npz --out model.npz --fit-hyperparameters \\
-                  --full-state fullstate.npz --interaction-radius none"""))
+                  --full-state fullstate.npz --interaction-radius none
+              ocgp fit episode.csv --out model.npz --gp-kind sparse --gp-budget 500"""))
     p.add_argument("log", type=Path, metavar="LOG", help="the robot log, .csv or .npz")
     p.add_argument("--out", type=Path, required=True, metavar="MODEL.npz",
                    help="model file to write (required)")
@@ -196,6 +231,15 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
                         f"{MAX_POINTS} points ({MAX_FIT_POINTS} with --fit-hyperparameters), and "
                         "a longer log is refused before it is read, with the N that fits "
                         "(default: %(default)s)")
+    p.add_argument("--gp-kind", choices=list(GP_KINDS), default="exact",
+                   help="exact GP, or the bounded one (sparse: at most --gp-budget points "
+                        "held, any log length; the experiments' gp.kind) "
+                        "(default: %(default)s)")
+    p.add_argument("--gp-budget", type=opt.int_range(2, MAX_POINTS), default=None,
+                   metavar="N",
+                   help="with --gp-kind sparse: points each GP holds exactly, then support "
+                        f"points, 2 to {MAX_POINTS} (the experiments' gp.budget) "
+                        f"(default: {DEFAULT_GP.budget})")
     p.add_argument("--features", choices=sorted(FEATURE_DIMS), default="xy",
                    help="object-centric feature map of the EE pose (default: %(default)s)")
     p.add_argument("--frame", choices=["rest", "pose"], default="rest",
