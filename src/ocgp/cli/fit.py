@@ -204,7 +204,8 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
 
             --gp-kind sparse makes every GP the bounded one (gp.kind, gp.budget of the
             experiments): exact up to --gp-budget points, then a posterior on at most that
-            many support points, so a log of any length fits in bounded memory and time.
+            many support points, so a log of any length fits in bounded memory, at a bounded
+            cost per point.
             With --fit-hyperparameters it is fitted on the first points it learns, up to its
             budget (and the fit's own point limit), before they are summarised; then it
             learns the rest.
@@ -227,9 +228,10 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
                         "previous row's, unless the log says '# pairing: same-row')")
     opt.add_unit_options(p, from_model=False)
     p.add_argument("--stride", type=opt.int_at_least(1), default=1, metavar="N",
-                   help=f"use every N-th training pair; each object's GP holds at most "
+                   help=f"use every N-th training pair; each object's exact GP holds at most "
                         f"{MAX_POINTS} points ({MAX_FIT_POINTS} with --fit-hyperparameters), and "
                         "a longer log is refused before it is read, with the N that fits "
+                        "(the bounded GP, --gp-kind sparse, takes any length) "
                         "(default: %(default)s)")
     p.add_argument("--gp-kind", choices=list(GP_KINDS), default="exact",
                    help="exact GP, or the bounded one (sparse: at most --gp-budget points "
