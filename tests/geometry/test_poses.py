@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from ocgp import InvalidPoseError, check_pose, features, from_object_frame, to_object_frame
 from ocgp.geometry import pose_from_xy_yaw, rest_pose, tip_angle, yaw_of
+from ocgp.geometry.poses import position_features, position_in_frame
 
 finite = st.floats(-5.0, 5.0, allow_nan=False)
 quat_component = st.floats(-1.0, 1.0, allow_nan=False)
@@ -161,3 +162,24 @@ def test_rest_frame_undoes_tilt_about_the_base_pivot():
         rest = rest_pose(tipped, radius)
         np.testing.assert_allclose(rest[:3], upright[:3], atol=1e-12)
         assert abs(np.dot(rest[3:], upright[3:])) == pytest.approx(1.0, abs=1e-12)
+
+
+@given(poses(batch=(5,)), poses())
+def test_position_in_frame_is_the_transforms_position_bit_for_bit(robots, obj):
+    """The models' hot path skips the quaternion product for position-only features; the
+    values must be the very ones the full transform gives (the behaviour baseline hashes
+    them)."""
+    robots, obj = check_pose(robots), check_pose(obj)
+    full = to_object_frame(robots, obj, checked=True)
+    position = position_in_frame(robots, obj)
+    assert np.array_equal(position, full[..., :3])
+    for kind in ("xy", "xyz", "axisymmetric"):
+        assert np.array_equal(position_features(position, kind),
+                              features(full, kind, checked=True))
+
+
+def test_position_features_refuse_the_pose_map():
+    with pytest.raises(InvalidPoseError, match="orientation"):
+        position_features(np.zeros((1, 3)), "pose")
+    with pytest.raises(InvalidPoseError, match="not a feature map"):
+        position_features(np.zeros((1, 3)), "polar")

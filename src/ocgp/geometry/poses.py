@@ -36,6 +36,8 @@ __all__ = [
     "feature_dim",
     "from_object_frame",
     "pose_from_xy_yaw",
+    "position_features",
+    "position_in_frame",
     "rest_pose",
     "rest_pose_checked",
     "tip_angle",
@@ -116,6 +118,15 @@ def to_object_frame(robot_pose: ArrayLike, object_pose: ArrayLike, *,
     robot = check_pose(robot_pose, "robot_pose")
     obj = check_pose(object_pose, "object_pose")
     return _compose(obj, robot, invert_a=True)
+
+
+def position_in_frame(robot_pose: Float, object_pose: Float) -> Float:
+    """``(..., 3)`` the position part of :func:`to_object_frame` for checked poses, bit for
+    bit: what every feature map but ``"pose"`` reads, without the quaternion product the
+    orientation would cost (the models' hot path)."""
+    out: Float = rotate(object_pose[..., 3:], robot_pose[..., :3] - object_pose[..., :3],
+                        inverse=True)
+    return out
 
 
 def from_object_frame(robot_pose_in_object: ArrayLike, object_pose: ArrayLike) -> Float:
@@ -244,6 +255,17 @@ def _check_kind(kind: str) -> None:
         raise InvalidPoseError(
             f"features={kind!r} is not a feature map; expected one of {sorted(_FEATURES)}"
         )
+
+
+def position_features(position: Float, kind: str) -> Float:
+    """``(..., d)`` GP inputs of the feature maps that read only the position, from robot
+    positions ``(..., 3)`` in the object's frame (:func:`position_in_frame`): the same values
+    :func:`features` gives for the full poses. ``"pose"`` needs the orientation and is
+    refused."""
+    _check_kind(kind)
+    if kind == "pose":
+        raise InvalidPoseError("features='pose' reads the orientation; use features()")
+    return _FEATURES[kind](position)
 
 
 def features(pose_in_object: ArrayLike, kind: str = "xy", *, checked: bool = False) -> Float:

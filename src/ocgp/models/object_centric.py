@@ -35,7 +35,7 @@ from ocgp.geometry import (
     features,
     to_object_frame,
 )
-from ocgp.geometry.poses import rest_pose_checked
+from ocgp.geometry.poses import position_features, position_in_frame, rest_pose_checked
 from ocgp.gp import FitResult, OnlineGP
 from ocgp.gp import online as gp_online
 from ocgp.io.npz import write_npz
@@ -250,19 +250,30 @@ class ObjectCentricModel:
         and which of the poses they are (indices ``(k,)``; None: all of them, in order). The
         others lie beyond the interaction radius: angle 0 with variance 0."""
         frame = self.frame_of(object_pose)
+        # Every feature map but "pose" reads only the position: the frame's quaternion
+        # product is skipped for them (the same values, bit for bit).
+        if self.features == "pose":
+            def local_of(poses: Float) -> Float:
+                return to_object_frame(poses, frame, checked=True)
+        else:
+            def local_of(poses: Float) -> Float:
+                return position_in_frame(poses, frame)
         if self.interaction_radius is not None and self.frame == "rest" and frame.ndim == 1:
             # The rest frame's z axis is the world's: local and world horizontal distances
             # agree, so only the points near the object need transforming.
             near = (np.hypot(robots[:, 0] - frame[0], robots[:, 1] - frame[1])
                     <= self.interaction_radius)
             inside = np.flatnonzero(near)
-            local = to_object_frame(robots[inside], frame, checked=True)
+            local = local_of(robots[inside])
         else:
-            local = to_object_frame(robots, frame, checked=True)
+            local = local_of(robots)
             near = self._in_range(local)
             inside = np.flatnonzero(near)
             local = local[inside]
-        inputs = features(local, self.features, checked=True)
+        if self.features == "pose":
+            inputs = features(local, self.features, checked=True)
+        else:
+            inputs = position_features(local, self.features)
         return (None if inside.size == robots.shape[0] else inside), inputs
 
     def fit_hyperparameters(self, n_restarts: int = 0,
