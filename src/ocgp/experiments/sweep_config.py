@@ -55,7 +55,8 @@ class SweepConfig:
     grid: list[str] = setting(
         default_factory=list,
         help="episode keys swept as extra columns, each 'key=v1,v2' (e.g. "
-             "'safe.threshold_deg=7,10'); the sweep runs their product x pairs x seeds")
+             "'safe.threshold_deg=7,10'; an 'episode.' prefix is dropped); the sweep runs their "
+             "product x pairs x seeds")
     episode: PlanConfig = setting(default_factory=lambda: PlanConfig(figures=False))
 
     @model_validator(mode="after")
