@@ -145,15 +145,22 @@ def test_near_equals_a_fresh_kd_tree_as_points_are_appended(n, m, d, varying, ra
     if rng.uniform() < 0.3:
         X = rng.uniform(-0.35, 0.35, (m, d))  # nothing shared
     for stop in sorted({1, max(1, n // 3), n}):
-        got = local.NeighbourIndex(P[:stop], radius).near(X)
-        np.testing.assert_array_equal(got, tree_near(P[:stop], radius, X))
+        ref = tree_near(P[:stop], radius, X)
+        np.testing.assert_array_equal(local.NeighbourIndex(P[:stop], radius).near(X), ref)
+        with pytest.MonkeyPatch.context() as mp:  # the screen's tree, as for many points
+            mp.setattr(local, "_PRODUCT_MAX", 0)
+            np.testing.assert_array_equal(local.NeighbourIndex(P[:stop], radius).near(X), ref)
 
 
+@pytest.mark.parametrize("product_max", [None, 0])
 @pytest.mark.parametrize("d", [12, 24])
-def test_queries_exactly_at_the_radius_are_left_to_the_tree(d, rng):
+def test_queries_exactly_at_the_radius_are_left_to_the_tree(d, product_max, rng,
+                                                             monkeypatch):
     """A radius equal to a query's distance to a point (as the tree computes it) and exact
     duplicates with radius 0 fall in the band the screen cannot decide: the tree answers
     those, so they too equal it; elsewhere no tree is built."""
+    if product_max is not None:  # the screen's own tree (over the varying coordinates)
+        monkeypatch.setattr(local, "_PRODUCT_MAX", product_max)
     P, X = full_state_like(rng, 60, 500, d, 2)
     index = local.NeighbourIndex(P, 0.1)
     assert np.any(index.near(X)) and not np.all(index.near(X))

@@ -55,7 +55,8 @@ _PROFILE_MEMO = 256  # decay profiles kept by cached_cutoff_radius
 _TREE_MAX_DIM = 8  # up to this many input dims, near() asks the KD-tree directly
 _SCREEN_MAX_DIM = 10_000  # the screen's error bounds below hold far beyond any d used here
 _BAND = 1e-9  # relative width, on squared distances, of the band around r^2 left to the tree
-_BLOCK_ELEMENTS = 1 << 17  # query-by-point block of the screen (1 MB)
+_BLOCK_ELEMENTS = 1 << 15  # query-by-point block of the screen's product (256 kB: fastest)
+_PRODUCT_MAX = 1_000_000  # queries x points above which the screen asks a small KD-tree
 _EPS = float(np.finfo(np.float64).eps)
 _TINY = 1e-290  # absolute slack for products that underflow
 
@@ -232,7 +233,11 @@ class NeighbourIndex:
             nothing = np.zeros(X.shape[0], dtype=bool)
             return nothing, nothing.copy()
         with np.errstate(over="ignore", invalid="ignore"):
-            best, scale = self._least(X[:, ~shared], P[keep][:, ~shared], offset[keep])
+            if X.shape[0] * keep.size > _PRODUCT_MAX:
+                best, scale = self._least_by_tree(X[:, ~shared], P[keep][:, ~shared],
+                                                  offset[keep], r2)
+            else:
+                best, scale = self._least(X[:, ~shared], P[keep][:, ~shared], offset[keep])
             slack = 8.0 * (P.shape[1] + 8) * _EPS * scale + _TINY
             near = best < r2 * (1.0 - _BAND) - slack
             far = best > r2 * (1.0 + _BAND) + slack
@@ -257,6 +262,20 @@ class NeighbourIndex:
             best[start : start + rows] = block.min(axis=1)
         best += qn
         return best, float(np.max(qn)) + float(np.max(pn))
+
+    @staticmethod
+    def _least_by_tree(Q: Float, Pv: Float, offset: Float, r2: float) -> tuple[Float, float]:
+        """:meth:`_least` from a KD-tree over the points in the varying coordinates plus one,
+        ``sqrt(offset)`` (the queries 0 there), so that its squared distances are the full
+        ones up to rounding; a query with nothing within ``r^2 (1 + 4 band)`` gets ``inf``."""
+        Pa = np.column_stack([Pv, np.sqrt(offset)])
+        Qa = np.column_stack([Q, np.zeros(Q.shape[0])])
+        bound = math.sqrt(r2 * (1.0 + 4.0 * _BAND))
+        dist, _ = cKDTree(Pa).query(Qa, k=1, distance_upper_bound=bound)
+        scale = float(np.max(np.einsum("ij,ij->i", Q, Q))) + float(np.max(
+            np.einsum("ij,ij->i", Pa, Pa)))
+        best: Float = dist * dist
+        return best, scale
 
     def cells(self, X: Float, target: int = 64) -> list[tuple[Int, Int]]:
         """Queries ``X (m, d)`` grouped into cells of side about the radius / 2 (at most
