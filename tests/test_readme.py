@@ -79,7 +79,7 @@ def test_the_own_data_commands_run_as_written(episode_csv, tmp_path, monkeypatch
     monkeypatch.chdir(tmp_path)
     own = [c for c in _commands() if c[0] in ("fit", "predict", "report") and
            not c[1].startswith("runs/")]
-    assert [c[0] for c in own] == ["fit", "predict", "report"]
+    assert [c[0] for c in own] == ["fit", "fit", "predict", "report"]  # exact, bounded
     for argv in own:
         assert main(argv) == 0, argv
     assert "bottle1" in capsys.readouterr().out
