@@ -119,3 +119,24 @@ def test_a_saved_gated_model_loads_as_one(tmp_path):
     robots = pose_from_xy_yaw(np.linspace(-0.2, 0.4, 7), np.zeros(7), EE_Z)
     np.testing.assert_allclose(back.predict(robots, objs)[0], model.predict(robots, objs)[0],
                                atol=1e-12)
+
+
+def test_the_gates_centres_are_kept_only_for_the_same_poses_and_radii():
+    from ocgp.geometry import rest_pose
+
+    def fresh(model, poses):
+        return np.stack([rest_pose(p, float(r))[:2] for p, r in zip(poses, model.object_radii,
+                                                                    strict=True)])
+
+    gated = GatedFullStateModel(2, interaction_radius=R, object_radii=[0.04, 0.05])
+    tilted = two_objects()
+    tilted[0, 3:] = [0.0, np.sin(0.1), 0.0, np.cos(0.1)]  # tipped: the pivot moves the centre
+    first = gated.centres(tilted)
+    assert np.array_equal(first, fresh(gated, tilted))
+    first[:] = 99.0  # the caller's copy: the kept answer is not changed by it
+    assert np.array_equal(gated.centres(tilted), fresh(gated, tilted))
+    moved = tilted.copy()
+    moved[1, 0] += 1e-12
+    assert np.array_equal(gated.centres(moved), fresh(gated, moved))
+    gated.object_radii[0] = 0.03  # changed in place: not served from the kept answer
+    assert np.array_equal(gated.centres(moved), fresh(gated, moved))

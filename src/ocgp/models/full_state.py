@@ -189,12 +189,23 @@ class GatedFullStateModel(FullStateModel):
         self.n_skipped = 0
         self.n_boundary = 0
         self._boundary: tuple[Float, float, float] | None = None  # (centres, z, spacing)
+        self._centres_memo: tuple[bytes, bytes, Float] | None = None  # (poses, radii, centres)
 
     def centres(self, object_poses: ArrayLike) -> Float:
-        """Each object's rest-frame origin in the world's x-y, ``(N, 2)`` (the gate's centres)."""
+        """Each object's rest-frame origin in the world's x-y, ``(N, 2)`` (the gate's centres).
+
+        The last answer is kept for the same checked poses and radii: a planner asks the gate
+        about the same object poses several times per decision, and a rest pose per object
+        each time was a fifth of an fs_gated episode (the same values, bit for bit)."""
         objects = object_batch(object_poses, self.n_objects)
-        return np.stack([rest_pose(objects[i], float(self.object_radii[i]))[:2]
-                         for i in range(self.n_objects)])
+        key, radii_key = objects.tobytes(), self.object_radii.tobytes()
+        memo = self._centres_memo
+        if memo is not None and memo[0] == key and memo[1] == radii_key:
+            return memo[2].copy()
+        centres = np.stack([rest_pose(objects[i], float(self.object_radii[i]))[:2]
+                            for i in range(self.n_objects)])
+        self._centres_memo = (key, radii_key, centres.copy())
+        return centres
 
     def inside(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> NDArray[np.bool_]:
         """``(m,)``: whether each robot pose is within the interaction radius of some object."""
