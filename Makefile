@@ -33,6 +33,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/arm_step.py
 	$(BIN)/python benchmarks/planner_decision.py
 	$(BIN)/python benchmarks/planner_scaling.py
+	$(BIN)/python benchmarks/fs_episode.py
 
 demo: $(STAMP)
 	$(BIN)/ocgp demo
