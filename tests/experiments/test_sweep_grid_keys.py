@@ -12,6 +12,14 @@ from ocgp.experiments.sweep_grid import EPISODE_KEYS, expand_grid, parse_grid_it
 from ocgp.io.config import config_to_toml, load_config
 
 
+def assert_one_line(error: Exception, fragments: list[str]) -> None:
+    """The error's message is one line holding every fragment."""
+    message = str(error)
+    assert "\n" not in message
+    for fragment in fragments:
+        assert fragment in message, message
+
+
 def test_the_prefix_is_never_an_episode_key_and_the_key_sets_are_disjoint() -> None:
     # The forms are told apart by the first key alone; that needs these two facts.
     assert "episode" not in EPISODE_KEYS and "episode" in SWEEP_KEYS
@@ -54,10 +62,7 @@ def test_keys_the_sweep_sets_per_episode_are_refused_in_one_line(item: str,
                                                                  fragments: list[str]) -> None:
     with pytest.raises(ConfigError) as info:
         sweep_override(item)
-    message = str(info.value)
-    assert "\n" not in message
-    for fragment in fragments:
-        assert fragment in message, message
+    assert_one_line(info.value, fragments)
 
 
 def test_grid_items_lose_the_prefix_and_keep_their_values() -> None:
@@ -88,7 +93,4 @@ def test_a_config_names_its_grid_one_way() -> None:
 def test_bad_grid_items_are_one_line(items: list[str], fragments: list[str]) -> None:
     with pytest.raises(ConfigError) as info:
         grid_items(items)
-    message = str(info.value)
-    assert "\n" not in message
-    for fragment in fragments:
-        assert fragment in message, message
+    assert_one_line(info.value, fragments)
