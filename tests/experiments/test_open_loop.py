@@ -142,3 +142,17 @@ def test_rigid_tidy_up_keeps_every_bottle_where_its_neighbours_were():
             rel_after = to_object_frame(after[j], after[i])
             np.testing.assert_allclose(rel_after[:2], rel_before[:2], atol=1e-6)
             assert abs(np.dot(rel_after[3:], rel_before[3:])) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_the_gp_section_is_also_called_gp_as_in_the_planning_configs():
+    """``gp.kind`` and ``gp.budget`` (the names the planning and long experiments use) set
+    the open-loop experiments' ``model`` section."""
+    from ocgp.experiments.multi_object import MultiObjectConfig
+    from ocgp.experiments.single_object import SingleObjectConfig
+    from ocgp.io.config import config_to_toml, load_config
+
+    for cls in (SingleObjectConfig, MultiObjectConfig):
+        cfg = load_config(cls, overrides=["gp.kind=sparse", "gp.budget=50"])
+        assert (cfg.model.kind, cfg.model.budget) == ("sparse", 50)
+        assert load_config(cls, overrides=["model.kind=sparse"]).model.kind == "sparse"
+        assert "[model]" in config_to_toml(cfg)

@@ -525,3 +525,41 @@ def test_the_documented_example_runs(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"^exp.toml \(with --set overrides\): \[planner\] "):
         load_config(namespace["PlanningConfig"], Path("exp.toml"),  # type: ignore[arg-type]
                     ["planner.horizon=3"])
+
+
+@config_class(aliases={"plan": "planner"})
+class Aliased:
+    seed: int = setting(default=0, ge=0)
+    planner: PlannerCfg = setting(default_factory=PlannerCfg)
+
+
+@config_class
+class AliasedChild(Aliased):
+    extra: int = 1
+
+
+def test_an_alias_names_its_section_in_overrides_and_files(tmp_path: Path) -> None:
+    for cls in (Aliased, AliasedChild):  # a subclass keeps its base's aliases
+        assert load_config(cls, overrides=["plan.beta=2.5"]).planner.beta == 2.5
+        path = tmp_path / "a.toml"
+        path.write_text("seed = 3\n[plan]\nbeta = 1.5\n")
+        cfg = load_config(cls, path)
+        assert (cfg.seed, cfg.planner.beta) == (3, 1.5)
+        assert "[planner]" in config_to_toml(cfg) and "[plan]" not in config_to_toml(cfg)
+    path.write_text("[plan]\nbeta = 1.5\n[planner]\nbeta = 2.0\n")
+    with pytest.raises(ConfigError, match=r"\[plan\] and \[planner\] are the same section"):
+        load_config(Aliased, path)
+    with pytest.raises(ConfigError, match="out of range"):
+        load_config(Aliased, overrides=["plan.beta=-1"])
+
+
+def test_an_alias_must_name_a_field_by_another_name() -> None:
+    with pytest.raises(TypeError, match="alias"):
+        @config_class(aliases={"plan": "nowhere"})
+        class Bad:
+            seed: int = 0
+    with pytest.raises(TypeError, match="alias"):
+        @config_class(aliases={"seed": "planner"})
+        class Clash:
+            seed: int = 0
+            planner: PlannerCfg = setting(default_factory=PlannerCfg)

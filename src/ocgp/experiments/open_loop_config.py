@@ -100,9 +100,12 @@ class ModelConfig:
                           kind=self.kind, budget=self.budget, kernel=self.kernel)
 
 
-@config_class
+@config_class(aliases={"gp": "model"})
 class OpenLoopConfig:
     """Options shared by ``ocgp experiment single`` and ``ocgp experiment multi``.
+
+    ``gp`` is another name of the ``model`` section (``--set gp.kind=sparse``, a ``[gp]``
+    table), as the planning and long experiments call theirs; ``config.toml`` says ``model``.
 
     Upper bounds as in :class:`ModelConfig`: seeds fit 32 bits, noise std below 90 deg,
     radii at most 1 m.

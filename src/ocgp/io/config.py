@@ -53,12 +53,13 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from pydantic import TypeAdapter, ValidationError
 
+from ocgp.errors import ConfigError
 from ocgp.io.atomic import atomic_write_text
-from ocgp.io.config_declare import config_class, setting
+from ocgp.io.config_declare import config_aliases, config_class, setting
 from ocgp.io.config_errors import Sources
 from ocgp.io.config_help import config_help, format_config_help
 from ocgp.io.config_prepare import prepare
@@ -111,13 +112,16 @@ def load_config(cls: type[T], path: str | Path | None = None, overrides: Iterabl
         raise TypeError(f"expected a config class (declared with @config_class), got {cls!r}")
     items = list(overrides)
     sources = Sources(None if path is None else str(path), len(items))
+    aliases = config_aliases(cls)
     data = defaults_raw(cls)
     if path is not None:
-        file_data = read_toml(path)
+        file_data = _resolve_aliases(read_toml(path), aliases, str(path))
         sources.record_file(file_data)
         deep_merge(data, file_data)
     for item in items:
         key, value, text = parse_override(item)
+        head, dot, rest = key.partition(".")
+        key = aliases.get(head, head) + dot + rest
         set_dotted(data, key, value)
         sources.record_override(key, text)
     prepared = prepare(cls, data, sources)
@@ -129,6 +133,19 @@ def load_config(cls: type[T], path: str | Path | None = None, overrides: Iterabl
     except ValidationError as exc:
         raise from_validation_error(exc, cls, data, sources) from None
     return result
+
+
+def _resolve_aliases(data: dict[str, Any], aliases: dict[str, str],
+                     label: str) -> dict[str, Any]:
+    """A file's top-level keys with every alias replaced by the field it names; both in one
+    file is one :class:`ConfigError` line."""
+    for alias, field in aliases.items():
+        if alias in data:
+            if field in data:
+                raise ConfigError(f"{label}: [{alias}] and [{field}] are the same section "
+                                  f"({alias!r} is another name of {field!r}); give one")
+            data[field] = data.pop(alias)
+    return data
 
 
 def dump_config(cfg: DataclassInstance, path: str | Path, header: str | None = None) -> Path:

@@ -24,7 +24,7 @@ from pydantic.fields import FieldInfo
 from ocgp.io.config_schema import BOUND_TYPES, MISSING, strip_optional
 from ocgp.io.config_validation import construction_error
 
-__all__ = ["CONFIG_DICT", "config_class", "setting"]
+__all__ = ["CONFIG_DICT", "config_aliases", "config_class", "setting"]
 
 T = TypeVar("T")
 
@@ -60,19 +60,37 @@ def setting(
 
 
 @dataclass_transform(field_specifiers=(dataclasses.field, Field, setting))
-def config_class(cls: type[T] | None = None, /, *, frozen: bool = False) -> Any:
+def config_class(cls: type[T] | None = None, /, *, frozen: bool = False,
+                 aliases: dict[str, str] | None = None) -> Any:
     """Class decorator: ``cls`` becomes a config class (see the module docstring);
     ``@config_class(frozen=True)`` makes an immutable one. A failed direct construction
     (``Cfg(beta=-1)``, ``dataclasses.replace``) raises one :class:`~ocgp.errors.ConfigError`
-    line naming the class, the key and the value, never pydantic's report."""
+    line naming the class, the key and the value, never pydantic's report.
 
+    ``aliases`` maps other names of top-level keys to the fields they stand for
+    (``{"gp": "model"}``: ``--set gp.kind=sparse`` and a ``[gp]`` table mean ``model``), read
+    by :func:`~ocgp.io.config.load_config`; what is written back uses the field's name."""
     def wrap(target: type[T]) -> type[T]:
+        # A subclass keeps its bases' aliases and may add its own.
+        names = {**getattr(target, "__config_aliases__", {}), **(aliases or {})}
         _move_item_bounds(target)
         made = pydantic.dataclasses.dataclass(target, config=CONFIG_DICT, frozen=frozen)
         _wrap_init(made)
+        fields = {f.name for f in dataclasses.fields(made)}
+        for alias, field in names.items():
+            if field not in fields or alias in fields:
+                raise TypeError(f"{target.__name__}: alias {alias!r} -> {field!r} must name a "
+                                "field by a name that is not one")
+        made.__config_aliases__ = names  # type: ignore[attr-defined]
         return cast("type[T]", made)
 
     return wrap if cls is None else wrap(cls)
+
+
+def config_aliases(cls: type) -> dict[str, str]:
+    """The ``aliases`` a config class was declared with (alias -> field name; empty if none)."""
+    found: dict[str, str] = getattr(cls, "__config_aliases__", {})
+    return found
 
 
 def _wrap_init(cls: type) -> None:
