@@ -86,7 +86,9 @@ def toml_literal(value: Any) -> str:
 
 def options_epilog(cls: type) -> str:
     """The help's list of every config key of ``cls``, its default, unit, bounds and help."""
-    from ocgp.io.config import format_config_help
+    from ocgp.io.config import config_aliases, format_config_help
 
-    return "config keys (for --set key=value or a TOML file):\n" + textwrap.indent(
-        format_config_help(cls), "  ")
+    aliases = "".join(f"\n  ({alias}.* is another name of {field}.*)"
+                      for alias, field in config_aliases(cls).items())
+    return "config keys (for --set key=value or a TOML file):" + aliases + "\n" + \
+        textwrap.indent(format_config_help(cls), "  ")

@@ -80,6 +80,7 @@ if TYPE_CHECKING:
 __all__ = [
     "INT_LIMIT",
     "NONE_WORDS",
+    "config_aliases",
     "config_class",
     "config_help",
     "config_to_dict",
