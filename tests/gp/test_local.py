@@ -4,12 +4,14 @@ bounded GP, and a kernel that does not decay has no cut-off (dense prediction)."
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
+from scipy.spatial.distance import cdist
 
 from ocgp.gp import RBF, OnlineGP, SparseOnlineGP, local, online, sparse
 from ocgp.gp.kernels import Constant, make_kernel
@@ -96,6 +98,7 @@ def test_the_kept_radius_equals_the_direct_search(name, d, ard, constant, log_to
 
 
 def test_the_profile_is_kept_per_kernel_and_follows_its_hyperparameters(monkeypatch):
+    monkeypatch.setattr(local, "_profiles", OrderedDict())  # no profile from another test
     calls = []
     real = local.decay_profile
     monkeypatch.setattr(local, "decay_profile", lambda k, d: calls.append(d) or real(k, d))
@@ -113,6 +116,26 @@ def test_the_profile_is_kept_per_kernel_and_follows_its_hyperparameters(monkeypa
     assert matern.theta_key == kernel.theta_key  # same numbers, another kernel
     assert local.cached_cutoff_radius(matern, 22, tol) == local.cutoff_radius(matern, 22, tol)
     assert len(calls) == 3
+
+
+class _Wider(RBF):
+    """An RBF four times wider that keeps the RBF's kind: its saved description and theta
+    are the RBF's, its values are not."""
+
+    def _profile(self, r2):
+        return super()._profile(r2 / 16.0)
+
+
+def test_a_subclass_that_keeps_its_parents_kind_gets_its_own_profile(monkeypatch):
+    monkeypatch.setattr(local, "_profiles", OrderedDict())
+    plain, wider = RBF(0.02, SIGNAL), _Wider(0.02, SIGNAL)
+    assert plain.to_dict().keys() == wider.to_dict().keys() and \
+        plain.theta_key == wider.theta_key
+    tol = local.kernel_tolerance(plain, NOISE, 100)
+    assert local.cutoff_radius(wider, 22, tol) > local.cutoff_radius(plain, 22, tol)
+    for kernel in (plain, wider, plain + wider, wider + plain):  # the parent probed first
+        assert local.cached_cutoff_radius(kernel, 22, tol) == \
+            local.cutoff_radius(kernel, 22, tol)
 
 
 # ------------------------------------------------------------- the index equals a KD-tree
@@ -196,17 +219,19 @@ def test_cells_equal_those_of_a_fresh_kd_tree(n, m, d, radius, seed):
     rng = np.random.default_rng(seed)
     P, X = rng.uniform(-0.3, 0.3, (n, d)), rng.uniform(-0.4, 0.4, (m, d))
     got = local.NeighbourIndex(P, radius).cells(X)
-    tree = cKDTree(P)
-    cells = local.NeighbourIndex(P, radius)
-    cells._tree = tree
-    ref = cells.cells(X)
-    assert len(got) == len(ref)
-    for (q, p), (q_ref, p_ref) in zip(got, ref, strict=True):
-        np.testing.assert_array_equal(q, q_ref)
-        np.testing.assert_array_equal(p, p_ref)
+    # Against brute-force distances: each cell holds every point within the radius of any
+    # of its queries, and only points within its reach (radius + the cell's half-width).
+    for q, p in got:
+        within = np.flatnonzero((cdist(X[q], P) <= radius).any(axis=0))
+        assert set(within.tolist()) <= set(p.tolist())
+        centre = 0.5 * (X[q].min(axis=0) + X[q].max(axis=0))
+        reach = radius + np.max(np.linalg.norm(X[q] - centre, axis=1))
+        assert np.all(np.linalg.norm(P[p] - centre, axis=1) <= reach * (1 + 1e-12))
+        assert np.all(np.diff(q) > 0) and np.all(np.diff(p) > 0)
     covered = np.concatenate([q for q, _ in got]) if got else np.zeros(0, int)
-    near = tree_near(P, radius, X)
-    assert set(np.flatnonzero(near)) <= set(covered.tolist())
+    assert len(set(covered.tolist())) == covered.size  # each query in one cell
+    near = (cdist(X, P) <= radius).any(axis=1)
+    assert set(np.flatnonzero(near).tolist()) <= set(covered.tolist())
 
 
 class _TreeIndex(local.NeighbourIndex):

@@ -130,12 +130,21 @@ def radius_from_profile(profile: Float, tolerance: float) -> float | None:
     return float(_RADII[count]) if count else 0.0
 
 
+def _classes(kernel: Kernel) -> tuple[object, ...]:
+    """The kernel's class and those of its parts, recursively: a subclass that keeps its
+    parent's ``kind`` (and so its saved description) may still compute other values."""
+    parts: tuple[Kernel, ...] = getattr(kernel, "parts", ())
+    return (type(kernel), tuple(_classes(p) for p in parts))
+
+
 def _kernel_key(kernel: Kernel, d: int) -> tuple[object, ...]:
-    """What a kernel's values depend on: its saved description (kind, parts, values) and its
-    log hyperparameters as bytes (the description holds their exponentials)."""
+    """What a kernel's values depend on: its class tree (:func:`_classes`), its saved
+    description (kind, parts, values) and its log hyperparameters as bytes (the description
+    holds their exponentials). A kernel whose values depend on state outside these (an
+    instance attribute it does not save) would share a profile it should not."""
     items = tuple((name, v.dtype.str, v.shape, v.tobytes())
                   for name, v in sorted(kernel.to_dict().items()))
-    return (items, kernel.theta_key, int(d))
+    return (_classes(kernel), items, kernel.theta_key, int(d))
 
 
 def cached_cutoff_radius(kernel: Kernel, d: int, tolerance: float) -> float | None:
