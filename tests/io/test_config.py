@@ -549,8 +549,16 @@ def test_an_alias_names_its_section_in_overrides_and_files(tmp_path: Path) -> No
     path.write_text("[plan]\nbeta = 1.5\n[planner]\nbeta = 2.0\n")
     with pytest.raises(ConfigError, match=r"\[plan\] and \[planner\] are the same section"):
         load_config(Aliased, path)
-    with pytest.raises(ConfigError, match="out of range"):
+    with pytest.raises(ConfigError, match=r"out of range.*\('plan' is another name of 'planner'\)"):
         load_config(Aliased, overrides=["plan.beta=-1"])
+    path.write_text("[plan]\nbeta = -1\n")
+    with pytest.raises(ConfigError, match=r"a.toml: key 'planner.beta'.*another name"):
+        load_config(Aliased, path)
+    with pytest.raises(ConfigError, match=r"unknown key 'planner.nonsense'.*another name"):
+        load_config(Aliased, overrides=["plan.nonsense=1"])
+    with pytest.raises(ConfigError) as info:  # no alias given: no note
+        load_config(Aliased, overrides=["planner.beta=-1"])
+    assert "another name" not in str(info.value)
 
 
 def test_an_alias_must_name_a_field_by_another_name() -> None:

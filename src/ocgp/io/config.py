@@ -114,25 +114,36 @@ def load_config(cls: type[T], path: str | Path | None = None, overrides: Iterabl
     items = list(overrides)
     sources = Sources(None if path is None else str(path), len(items))
     aliases = config_aliases(cls)
+    used: set[str] = set()  # the aliases given, named in any error (which names the field)
     data = defaults_raw(cls)
     if path is not None:
-        file_data = _resolve_aliases(read_toml(path), aliases, str(path))
+        file_data = read_toml(path)
+        used.update(a for a in aliases if a in file_data)
+        file_data = _resolve_aliases(file_data, aliases, str(path))
         sources.record_file(file_data)
         deep_merge(data, file_data)
     for item in items:
         key, value, text = parse_override(item)
         head, dot, rest = key.partition(".")
-        key = aliases.get(head, head) + dot + rest
+        if head in aliases:
+            used.add(head)
+            key = aliases[head] + dot + rest
         set_dotted(data, key, value)
         sources.record_override(key, text)
-    prepared = prepare(cls, data, sources)
-    adapter = _ADAPTERS.get(cls)
-    if adapter is None:
-        adapter = _ADAPTERS[cls] = TypeAdapter(cls)
     try:
-        result: T = adapter.validate_python(prepared)  # type: ignore[assignment]
-    except ValidationError as exc:
-        raise from_validation_error(exc, cls, data, sources) from None
+        prepared = prepare(cls, data, sources)
+        adapter = _ADAPTERS.get(cls)
+        if adapter is None:
+            adapter = _ADAPTERS[cls] = TypeAdapter(cls)
+        try:
+            result: T = adapter.validate_python(prepared)  # type: ignore[assignment]
+        except ValidationError as exc:
+            raise from_validation_error(exc, cls, data, sources) from None
+    except ConfigError as exc:
+        if not used:
+            raise
+        names = "; ".join(f"{a!r} is another name of {aliases[a]!r}" for a in sorted(used))
+        raise ConfigError(f"{exc} ({names})") from None
     return result
 
 

@@ -90,7 +90,7 @@ def config_class(cls: type[T] | None = None, /, *, frozen: bool = False,
 def config_aliases(cls: type) -> dict[str, str]:
     """The ``aliases`` a config class was declared with (alias -> field name; empty if none)."""
     found: dict[str, str] = getattr(cls, "__config_aliases__", {})
-    return found
+    return dict(found)
 
 
 def _wrap_init(cls: type) -> None:
