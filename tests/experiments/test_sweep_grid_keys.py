@@ -32,7 +32,6 @@ def test_the_prefix_is_never_an_episode_key_and_the_key_sets_are_disjoint() -> N
     ("scene=crowded", "episode.scene=crowded"),
     (" safe.beta = 2.5", "episode.safe.beta= 2.5"),
     ("episode.safe.beta=2.5", "episode.safe.beta=2.5"),   # the sweep's spelling: as today
-    ("episode.seed=3", "episode.seed=3"),
     ('pairs=["straight"]', 'pairs=["straight"]'),         # the sweep's own keys stay
     ("seeds=0-3", "seeds=0-3"),
     ("jobs=2", "jobs=2"),
@@ -57,6 +56,8 @@ def test_both_set_spellings_give_the_same_config() -> None:
     ("seed=3", ["--set", "'seed'", "ambiguous", "--seeds 3", "--set seeds=3"]),
     ("planner=safe", ["--set", "'planner'", "ambiguous", "pairs=[", "safe/oc"]),
     ("model=oc", ["--set", "'model'", "pairs"]),
+    ("episode.seed=3", ["--set", "'seed'", "--seeds 3"]),  # the sweep would overwrite it
+    ("episode.planner=straight", ["--set", "'planner'", "pairs=["]),
 ])
 def test_keys_the_sweep_sets_per_episode_are_refused_in_one_line(item: str,
                                                                  fragments: list[str]) -> None:

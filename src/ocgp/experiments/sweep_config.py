@@ -90,14 +90,19 @@ def sweep_override(item: str) -> str:
     a key of the sweep's own (:data:`SWEEP_KEYS`), a prefixed one and an unknown one are kept
     (the config engine names an unknown key, with a 'did you mean').
 
-    ``seed``, ``planner`` and ``model`` alone are ambiguous (the sweep sets them for every
-    episode, from ``seeds`` and ``pairs``): a one-line :class:`ConfigError` naming the key and
-    the spelling to use.
+    ``seed``, ``planner`` and ``model``, with or without the prefix, are refused (the sweep
+    sets them for every episode, from ``seeds`` and ``pairs``, and would overwrite them): a
+    one-line :class:`ConfigError` naming the key and the spelling to use.
     """
     key, eq, value = str(item).partition("=")
     key = key.strip()
     head = key.split(".", 1)[0]
-    if not eq or head in SWEEP_KEYS or head not in EPISODE_KEYS:
+    # With or without the prefix, the keys the sweep sets for every episode are refused:
+    # the sweep would overwrite what they say.
+    bare = key.removeprefix(EPISODE_PREFIX) if head == "episode" else key
+    if eq and bare in SET_BY_SWEEP:
+        key = bare
+    elif not eq or head in SWEEP_KEYS or head not in EPISODE_KEYS:
         return str(item)
     if key in SET_BY_SWEEP:
         seeds = value.strip() or "0-19"
