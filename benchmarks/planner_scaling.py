@@ -215,11 +215,12 @@ def fresh_point_ms(loop: Loop, repeats: int = 30) -> tuple[float, int]:
     obj = max(loop.model.models, key=lambda m: m.gp.n)
     rng = np.random.default_rng(1)
     times = []
-    for _ in range(repeats):
-        x = rng.uniform(-0.05, 0.05, (1, obj.gp.input_dim))
-        t = time.perf_counter()
-        obj.gp.predict(x)
-        times.append(time.perf_counter() - t)
+    with safe_module.one_blas_thread():  # as the decisions it is compared with
+        for _ in range(repeats):
+            x = rng.uniform(-0.05, 0.05, (1, obj.gp.input_dim))
+            t = time.perf_counter()
+            obj.gp.predict(x)
+            times.append(time.perf_counter() - t)
     return 1e3 * statistics.median(times), obj.gp.n
 
 
