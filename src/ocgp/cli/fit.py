@@ -28,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     """Fit, save and summarise (the ``fit`` sub-command)."""
     import numpy as np
 
-    from ocgp.models import DEFAULT_GP, GPDefaults, boundary_count
+    from ocgp.models import DEFAULT_GP, GPDefaults
     from ocgp.robotlog import (
         check_fit_size,
         fit_full_state,
@@ -36,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
         peek_rows,
         save_model,
     )
-    from ocgp.robotlog.fit import check_fit_room
+    from ocgp.robotlog.fit import boundary_samples, check_fit_room
     from ocgp.robotlog.scene import display_units
 
     sparse = args.gp_kind == "sparse"
@@ -58,9 +58,8 @@ def run(args: argparse.Namespace) -> int:
                                 fit_hyperparameters=args.fit_hyperparameters)
     gp_kind = GPDefaults(kind=args.gp_kind, budget=budget)
     if sparse and args.fit_hyperparameters:  # the bounded GP holds any log; is there room?
-        boundary = (boundary_count(args.interaction_radius, args.boundary_spacing)
-                    if args.boundary_spacing is not None else 0)
-        check_fit_room(gp_kind, boundary, cli=True)
+        check_fit_room(gp_kind, boundary_samples(args.interaction_radius,
+                                                 args.boundary_spacing), cli=True)
     peeked = None if sparse else peek_rows(args.log)  # a log too large for the exact GP
     if peeked is not None:                            # fails here, before parsing
         check_fit_size(str(args.log), peeked[0], estimated=not peeked[1], **size)

@@ -47,6 +47,7 @@ __all__ = [
     "DEFAULT_INTERACTION_RADIUS",
     "DEFAULT_OBJECT_RADIUS",
     "MIN_FIT_POINTS",
+    "boundary_samples",
     "check_fit_room",
     "fit_cap",
     "fit_full_state",
@@ -81,6 +82,14 @@ def fit_cap(defaults: GPDefaults) -> int | None:
     return min(defaults.budget, gp_fit.MAX_FIT_POINTS)
 
 
+def boundary_samples(interaction_radius: float | None, boundary_spacing: float | None) -> int:
+    """How many boundary samples a GP starts with: on the interaction circle at
+    ``boundary_spacing``, none without a radius or a spacing."""
+    if interaction_radius is None or boundary_spacing is None:
+        return 0
+    return boundary_count(interaction_radius, boundary_spacing)
+
+
 def check_fit_room(defaults: GPDefaults, boundary: int, *, cli: bool = False) -> None:
     """Refuse fitting hyperparameters of a bounded GP whose budget leaves no room for
     :data:`MIN_FIT_POINTS` logged points after its ``boundary`` samples (the fit would never
@@ -111,9 +120,7 @@ def _check_size(log: RobotLog, defaults: GPDefaults, same_row: bool, stride: int
         return
     check_stride(stride)
     if fit_hyperparameters:
-        boundary = (boundary_count(interaction_radius, boundary_spacing)
-                    if interaction_radius is not None and boundary_spacing is not None else 0)
-        check_fit_room(defaults, boundary)
+        check_fit_room(defaults, boundary_samples(interaction_radius, boundary_spacing))
 
 
 def _learn_and_fit(model: ObjectCentricModel, robot: Floats, objects: Floats, values: Floats,
@@ -141,6 +148,14 @@ def _learn_and_fit(model: ObjectCentricModel, robot: Floats, objects: Floats, va
     if k < n_pairs:
         added += int(np.sum(model.observe_many(robot[k:], objects[k:], values[k:])))
     return added
+
+
+def _full_state_data(model: FullStateModel, robot: Floats, objects: Floats,
+                     values: Floats) -> tuple[Floats, Floats]:
+    """The full-state GP's inputs ``(n, d)`` and targets ``(n,)`` (each row's largest value) of
+    the training pairs ``robot (n, 7)``, ``objects (n, N, 7)``, ``values (n, N)``."""
+    X = np.vstack([model.inputs(robot[k], objects[k]) for k in range(robot.shape[0])])
+    return X, np.max(values, axis=1)
 
 
 def observe_log(model: Model, log: RobotLog, same_row: bool | None = None, stride: int = 1
@@ -176,8 +191,7 @@ def observe_log(model: Model, log: RobotLog, same_row: bool | None = None, strid
                                     f"{log.n_objects}")
         if robot.shape[0] == 0:
             return np.zeros(1, dtype=np.int64)
-        X = np.vstack([model.inputs(robot[k], objects[k]) for k in range(robot.shape[0])])
-        model.gp.add(X, np.max(values, axis=1))
+        model.gp.add(*_full_state_data(model, robot, objects, values))
         return np.array([robot.shape[0]])
     raise InvalidInputError(f"model is {describe(model)}; expected a MultiObjectModel, "
                             "ObjectCentricModel or FullStateModel")
@@ -286,8 +300,7 @@ def fit_full_state(
     robot, objects, values = log.pairs(same_row, stride)
     if robot.shape[0] == 0:
         return model
-    X = np.vstack([model.inputs(robot[k], objects[k]) for k in range(robot.shape[0])])
-    y = np.max(values, axis=1)
+    X, y = _full_state_data(model, robot, objects, values)
     model.gp.add(X[:cap], y[:cap])  # every row is one point: the first cap rows fill it
     if model.gp.n >= MIN_FIT_POINTS:
         model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
