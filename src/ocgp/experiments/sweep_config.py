@@ -31,6 +31,7 @@ from ocgp.experiments.sweep_grid import (
     GRID_EXAMPLE,
     SET_BY_SWEEP,
     canonical_grid,
+    episode_key,
     parse_grid,
 )
 from ocgp.io.config import config_class, setting
@@ -99,7 +100,7 @@ def sweep_override(item: str) -> str:
     head = key.split(".", 1)[0]
     # With or without the prefix, the keys the sweep sets for every episode are refused:
     # the sweep would overwrite what they say.
-    bare = key.removeprefix(EPISODE_PREFIX) if head == "episode" else key
+    bare = episode_key(key)
     if eq and bare in SET_BY_SWEEP:
         key = bare
     elif not eq or head in SWEEP_KEYS or head not in EPISODE_KEYS:
