@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Literal, cast
 
@@ -252,12 +253,9 @@ class ObjectCentricModel:
         frame = self.frame_of(object_pose)
         # Every feature map but "pose" reads only the position: the frame's quaternion
         # product is skipped for them (the same values, bit for bit).
-        if self.features == "pose":
-            def local_of(poses: Float) -> Float:
-                return to_object_frame(poses, frame, checked=True)
-        else:
-            def local_of(poses: Float) -> Float:
-                return position_in_frame(poses, frame)
+        full = self.features == "pose"
+        local_of = (partial(to_object_frame, object_pose=frame, checked=True) if full
+                    else partial(position_in_frame, object_pose=frame))
         if self.interaction_radius is not None and self.frame == "rest" and frame.ndim == 1:
             # The rest frame's z axis is the world's: local and world horizontal distances
             # agree, so only the points near the object need transforming.
@@ -270,10 +268,8 @@ class ObjectCentricModel:
             near = self._in_range(local)
             inside = np.flatnonzero(near)
             local = local[inside]
-        if self.features == "pose":
-            inputs = features(local, self.features, checked=True)
-        else:
-            inputs = position_features(local, self.features)
+        inputs = (features(local, self.features, checked=True) if full
+                  else position_features(local, self.features))
         return (None if inside.size == robots.shape[0] else inside), inputs
 
     def fit_hyperparameters(self, n_restarts: int = 0,
