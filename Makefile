@@ -1,18 +1,30 @@
 # Every target sets itself up: a fresh clone needs nothing but python3 (>= 3.11).
+# The environment comes from the lock (requirements/dev.txt, with hashes; docs/install.md):
+# `make lock` regenerates it from pyproject.toml, `make test-latest` tries the newest
+# versions pyproject.toml allows in a separate venv.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+LOCK := requirements/dev.txt
+UV := $(BIN)/uv
 STAMP := $(VENV)/.installed
+LATEST := .venv-latest
+LOCK_FLAGS ?=
 export MUJOCO_GL ?= egl
+export UV_PYTHON_DOWNLOADS := never
 
-.PHONY: install test lint bench demo clean
+.PHONY: install lock test-latest test lint bench demo clean
 
-$(BIN)/python:
+# uv itself comes from the lock, checked against its hashes.
+$(UV):
 	$(PYTHON) -m venv $(VENV)
+	awk '/^uv==/{p=1} p{print} p&&!/\\$$/{exit}' $(LOCK) > $(VENV)/uv-requirement.txt
+	$(BIN)/python -m pip install --quiet --require-hashes -r $(VENV)/uv-requirement.txt
 
-$(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[dev]"
+# Exactly the lock (removes what it does not list), then ocgp itself, editable.
+$(STAMP): $(UV) $(LOCK) pyproject.toml
+	$(UV) pip sync --quiet --python $(BIN)/python --require-hashes $(LOCK)
+	$(UV) pip install --quiet --python $(BIN)/python --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -35,8 +47,24 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/planner_scaling.py
 	$(BIN)/python benchmarks/fs_episode.py
 
+lock: $(UV)
+	$(UV) pip compile --quiet pyproject.toml --extra dev --universal --python-version 3.11 \
+		--generate-hashes $(LOCK_FLAGS) -o $(LOCK)
+
+# The newest versions pyproject.toml allows, in their own venv: drift seen before users meet it.
+test-latest:
+	rm -rf $(LATEST)
+	$(PYTHON) -m venv $(LATEST)
+	$(LATEST)/bin/python -m pip install --quiet uv
+	$(LATEST)/bin/uv pip install --quiet --python $(LATEST)/bin/python --upgrade -e ".[dev]"
+	$(LATEST)/bin/uv pip list --python $(LATEST)/bin/python | grep -i -E '^(numpy|scipy|mujoco|mypy) '
+	$(LATEST)/bin/ruff check src tests benchmarks
+	$(LATEST)/bin/lint-imports
+	$(LATEST)/bin/mypy
+	$(LATEST)/bin/python -m pytest -n 2 -q
+
 demo: $(STAMP)
 	$(BIN)/ocgp demo
 
 clean:
-	rm -rf $(VENV) build *.egg-info src/*.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(LATEST) build dist *.egg-info src/*.egg-info .pytest_cache .ruff_cache
