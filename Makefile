@@ -49,7 +49,7 @@ bench: $(STAMP)
 
 lock: $(UV)
 	$(UV) pip compile --quiet pyproject.toml --extra dev --universal --python-version 3.11 \
-		--generate-hashes $(LOCK_FLAGS) -o $(LOCK)
+		--generate-hashes -c requirements/constraints.txt $(LOCK_FLAGS) -o $(LOCK)
 
 # The newest versions pyproject.toml allows, in their own venv: drift seen before users meet it.
 test-latest:

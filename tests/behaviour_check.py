@@ -12,9 +12,12 @@ run that differs and a total, and exits 1 if any does.
 
 Planning figures are off (they do not touch data or metrics; the open-loop experiments always
 draw theirs); ``--jobs`` runs that many at once.
-Record and check on the same machine: BLAS and MuJoCo pick their kernels by CPU, so the last
-bits of a float, and with them the hash, may differ on another one. Not part of ``make
-test`` for that reason (and its 70 runs take minutes).
+Record and check on the same machine, with the lock's versions: BLAS and MuJoCo pick their
+kernels by CPU, so the last bits of a float, and with them the hash, may differ on another
+one (a baseline of another machine matched 20 of 55 runs here; the others differed from the
+14th digit on). The baseline keeps the CPU and the versions it was recorded with under
+``_environment``, and ``check`` says when they differ. Not part of ``make test`` for that
+reason (and its 55 runs take minutes).
 """
 
 from __future__ import annotations
@@ -51,6 +54,31 @@ def runs() -> dict[str, list[str]]:
                                             str(seed)]
         out[f"multi-3-s{seed}"] = ["experiment", "multi", "--seed", str(seed)]
     return out
+
+
+ENVIRONMENT = "_environment"
+"""The baseline's key for the machine and versions it was recorded on (not a run)."""
+
+
+def environment() -> dict[str, str]:
+    """The CPU model and the versions that decide the last bits of a run."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    found = {"cpu": cpu, "python": sys.version.split()[0]}
+    for name in ("numpy", "scipy", "mujoco"):
+        try:
+            found[name] = version(name)
+        except PackageNotFoundError:
+            found[name] = "absent"
+    return found
 
 
 def _strip(metrics: Any) -> Any:
@@ -112,10 +140,16 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("record writes the whole baseline; --only is for check")
     results = run_all(args.jobs, args.only)
     if args.mode == "record":
+        results[ENVIRONMENT] = environment()
         args.baseline.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
+        results.pop(ENVIRONMENT)
         print(f"recorded {len(results)} runs in {args.baseline}")
         return 0
     baseline = json.loads(args.baseline.read_text())
+    recorded_on = baseline.pop(ENVIRONMENT, None)
+    if recorded_on != environment():
+        print(f"note: the baseline was recorded on {recorded_on}; this is {environment()}: "
+              "last bits may differ for that reason alone")
     bad = 0
     baseline = {k: v for k, v in baseline.items() if fnmatch.fnmatch(k, args.only)}
     for name in sorted(set(baseline) | set(results)):

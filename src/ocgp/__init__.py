@@ -12,6 +12,8 @@ as before.
 from __future__ import annotations
 
 import importlib
+import importlib.abc
+import importlib.util
 import sys
 from typing import TYPE_CHECKING, Any
 
@@ -109,9 +111,44 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__) | set(_SUBMODULES))
 
 
-# gymnasium 1.x loads no plugins: ``import gymnasium; import ocgp`` registers
-# ``ocgp/TabletopPush-v0`` here (``gymnasium.register_envs(ocgp)`` is the idiom). Only when
-# gymnasium is already imported, so that ``import ocgp`` alone stays free of numpy; otherwise
-# ``ocgp.register_envs()`` does it.
+class _RegisterWithGymnasium:
+    """A one-shot import hook: when ``gymnasium`` is imported after ``import ocgp``, register
+    ``ocgp/TabletopPush-v0`` right after gymnasium's own ``__init__`` has run.
+
+    gymnasium 1.x loads no plugins, so ``gymnasium.make("ocgp/TabletopPush-v0")`` works only
+    once :mod:`ocgp.experiments.gym_registration` is imported. Importing it in ``import ocgp``
+    would load numpy and gymnasium for every user of the core; this hook costs nothing until
+    gymnasium is imported, in either order."""
+
+    def find_spec(self, name: str, path: Any = None, target: Any = None) -> Any:
+        if name != "gymnasium":
+            return None
+        sys.meta_path.remove(self)
+        spec = importlib.util.find_spec(name)
+        if spec is not None and spec.loader is not None:
+            spec.loader = _ThenRegister(spec.loader)
+        return spec
+
+
+class _ThenRegister(importlib.abc.Loader):
+    """gymnasium's own loader, then the registration (every other attribute is the
+    loader's)."""
+
+    def __init__(self, loader: Any) -> None:
+        self._loader = loader
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._loader, name)
+
+    def create_module(self, spec: Any) -> Any:
+        return self._loader.create_module(spec)
+
+    def exec_module(self, module: Any) -> None:
+        self._loader.exec_module(module)
+        importlib.import_module("ocgp.experiments.gym_registration")
+
+
 if "gymnasium" in sys.modules:
     importlib.import_module("ocgp.experiments.gym_registration")
+elif not any(isinstance(f, _RegisterWithGymnasium) for f in sys.meta_path):
+    sys.meta_path.insert(0, _RegisterWithGymnasium())

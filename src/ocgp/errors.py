@@ -35,6 +35,12 @@ class RenderUnavailableError(OcgpError, RuntimeError):
     """No OpenGL context could be made for offscreen rendering."""
 
 
+class MissingExtraError(OcgpError, ModuleNotFoundError):
+    """A part of ocgp needs an optional dependency that is not installed; the message names
+    the extra to install (``pip install 'ocgp[sim]'``). Also a ``ModuleNotFoundError``, so
+    ``except ImportError`` still catches it."""
+
+
 def describe(value: object, limit: int = 80) -> str:
     """A short repr of ``value`` for error messages, with arrays shown by shape and content."""
     try:

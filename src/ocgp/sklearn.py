@@ -20,11 +20,15 @@ from typing import Any, Self
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from sklearn.base import BaseEstimator, RegressorMixin
-from sklearn.utils import check_random_state
-from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.extras import needs_extra
+
+with needs_extra("ocgp.sklearn"):
+    from sklearn.base import BaseEstimator, RegressorMixin
+    from sklearn.utils import check_random_state
+    from sklearn.utils.validation import check_is_fitted, validate_data
+
 from ocgp.gp import OnlineGP
 from ocgp.gp.kernels import KERNEL_NAMES, Kernel, make_kernel
 

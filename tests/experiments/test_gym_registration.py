@@ -107,23 +107,36 @@ def test_a_scene_config_is_used_as_given() -> None:
     env.close()
 
 
-def test_import_ocgp_after_gymnasium_registers_the_id() -> None:
-    """gymnasium 1.x loads no plugins: ``import gymnasium; import ocgp`` registers the id,
-    and ``ocgp.register_envs()`` does it when ocgp came first (importing ocgp alone loads no
-    numpy)."""
+@pytest.mark.parametrize("first", ["ocgp", "gymnasium"])
+def test_make_works_after_importing_ocgp_in_either_order(first: str) -> None:
+    """gymnasium 1.x loads no plugins: ``import gymnasium, ocgp`` registers the id at once,
+    ``import ocgp, gymnasium`` when gymnasium's import completes (``import ocgp`` alone still
+    loads no numpy)."""
     import subprocess
     import sys
 
-    first = ("import gymnasium, ocgp\n"
-             "gymnasium.register_envs(ocgp)\n"
-             "env = gymnasium.make('ocgp/TabletopPush-v0', scene='paper', seed=0)\n"
-             "assert env.reset(seed=0)[0]['tip_angles'].shape == (5,)\n")
-    later = ("import sys, ocgp\n"
-             "assert 'numpy' not in sys.modules\n"
-             "ocgp.register_envs()\n"
-             "import gymnasium\n"
-             "assert 'ocgp/TabletopPush-v0' in gymnasium.registry\n")
-    for code in (first, later):
-        done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                              timeout=120)
-        assert done.returncode == 0, done.stderr
+    other = "gymnasium" if first == "ocgp" else "ocgp"
+    code = (f"import sys\nimport {first}\n"
+            "assert 'numpy' not in sys.modules or 'gymnasium' in sys.modules\n"
+            f"import {other}\n"
+            "import gymnasium\n"
+            "env = gymnasium.make('ocgp/TabletopPush-v0', scene='paper', seed=0)\n"
+            "assert env.reset(seed=0)[0]['tip_angles'].shape == (5,)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+
+
+def test_the_explicit_idioms_still_register() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, ocgp\n"
+            "assert 'numpy' not in sys.modules\n"
+            "ocgp.register_envs()\n"
+            "import gymnasium\n"
+            "gymnasium.register_envs(ocgp)\n"
+            "assert 'ocgp/TabletopPush-v0' in gymnasium.registry\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr

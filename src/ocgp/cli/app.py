@@ -73,6 +73,14 @@ def _run(argv: Sequence[str] | None) -> int:
     except BrokenPipeError:  # output piped into head and the like: not an error
         sys.stderr.close()
         return 0
+    except ModuleNotFoundError as exc:  # an extra's module that no guard named: say which
+        from ocgp.extras import missing_extra
+
+        missing = missing_extra(exc)
+        if missing is None:
+            raise
+        say(f"ocgp: error: {missing}")
+        return EXIT_BAD_INPUT
     except (OcgpError, OSError) as exc:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         say(f"ocgp: error: {message}")

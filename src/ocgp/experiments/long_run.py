@@ -39,6 +39,7 @@ from ocgp.experiments.long_pusher import Pusher
 from ocgp.experiments.metrics import predictive_scores
 from ocgp.experiments.open_loop_config import ModelConfig
 from ocgp.experiments.runfiles import write_config, write_report
+from ocgp.extras import require_extras
 from ocgp.io.config import config_class, setting
 from ocgp.io.rundir import RunDir
 
@@ -216,6 +217,7 @@ def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple
 def run_long(cfg: LongRunConfig, out: str | Path, overwrite: bool = False,
              progress: bool = True) -> LongResult:
     """Run the long experiment and write its run directory under ``out``."""
+    require_extras("sim", "viz", what="ocgp experiment long")
     started = time.perf_counter()
     with RunDir(out, overwrite=overwrite) as rundir:
         write_config(rundir, cfg)

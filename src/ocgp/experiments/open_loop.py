@@ -35,6 +35,7 @@ from ocgp.experiments.metrics import predictive_scores
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.open_loop_figures import write_open_loop_figures
 from ocgp.experiments.runfiles import write_config
+from ocgp.extras import require_extras
 from ocgp.geometry import from_object_frame, pose_from_xy_yaw, rest_pose, to_object_frame
 from ocgp.io.rundir import RunDir
 from ocgp.models import initial_robot_poses
@@ -100,6 +101,9 @@ class OpenLoopRunner:
 
     def __init__(self, cfg: OpenLoopConfig, scene: Scene, out: str | Path,
                  title: str, overwrite: bool = False, progress: bool = True) -> None:
+        robot_name = str(getattr(cfg, "robot", "floating"))
+        require_extras("sim", "viz", *(("arm",) if robot_name == "panda" else ()),
+                       what=f"the open-loop experiment with robot={robot_name!r}")
         from ocgp.sim import TabletopPushEnv
 
         self.cfg = cfg

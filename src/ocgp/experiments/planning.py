@@ -41,6 +41,7 @@ from ocgp.experiments.plan_outcome import (
 )
 from ocgp.experiments.runfiles import write_config, write_report
 from ocgp.experiments.scenes import make_scene
+from ocgp.extras import require_extras
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.io.config import config_class, setting
 from ocgp.io.rundir import RunDir
@@ -296,6 +297,10 @@ def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False
     report, whose failures become ``figures_error`` in the metrics and a warning line, never
     an exception.
     """
+    require_extras("sim", *(("arm",) if cfg.robot == "panda" else ()),
+                   *(("viz",) if cfg.figures and out is not None else ()),
+                   what=f"a planning episode with robot={cfg.robot!r}"
+                        f"{' and figures' if cfg.figures and out is not None else ''}")
     rundir = RunDir(out, overwrite=overwrite) if out is not None else None
     with rundir if rundir is not None else contextlib.nullcontext():
         return _run_episode(cfg, rundir, progress)

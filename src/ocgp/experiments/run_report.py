@@ -21,6 +21,7 @@ from ocgp.experiments.runfiles import write_report
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import read_status
 from ocgp.io.steplog import read_steps
+from ocgp.io.versions import describe_versions
 
 __all__ = ["RunReport", "report_run"]
 
@@ -78,7 +79,9 @@ def report_run(path: str | Path) -> RunReport:
                                 sections=sections, config_text=config_text,
                                 info={"state": state, "command": status.get("command", ""),
                                       "started": status.get("started", ""),
-                                      "ended": status.get("ended") or "-", **extra},
+                                      "ended": status.get("ended") or "-",
+                                      "versions": describe_versions(status.get("versions")),
+                                      **extra},
                                 notices=notices)
     return RunReport(report=report, state=state, drawn=drawn, notices=notices,
                      steps=None if not steps else len(next(iter(steps.values()))) - 1)

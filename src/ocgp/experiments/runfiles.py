@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 from ocgp.io.config import config_to_toml
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import now_iso
+from ocgp.io.versions import describe_versions, runtime_versions
 
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
@@ -37,6 +38,7 @@ def write_report(rundir: RunDir, title: str, **kwargs: Any) -> Path:
     kwargs.setdefault("metrics", rundir.metrics)
     info = dict(kwargs.pop("info", None) or {})
     info.setdefault("started", rundir.started.strftime("%Y-%m-%d %H:%M:%S %Z"))
+    info.setdefault("versions", describe_versions(runtime_versions()))
     from ocgp.viz.report import write_report as _write_html  # matplotlib only when drawing
 
     rundir.claim(kwargs.get("name", "report.html"))

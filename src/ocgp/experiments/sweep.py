@@ -32,6 +32,7 @@ from ocgp.experiments.sweep_backends import SweepJob, require_backend, run_jobs
 from ocgp.experiments.sweep_config import SweepConfig, parse_seeds
 from ocgp.experiments.sweep_grid import GridCell, expand_grid
 from ocgp.experiments.sweep_report import summarise, summary_markdown, write_summary
+from ocgp.extras import require_extras
 from ocgp.io.config import config_to_dict, load_config
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import read_status
@@ -98,6 +99,7 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
     seeds = parse_seeds(cfg.seeds)
     cells = expand_grid(cfg.episode, cfg.grid)
     require_backend(cfg.backend, cfg.address)
+    require_extras("sim", "viz", what="ocgp experiment plan-sweep")
     if resume:
         _check_same_config(cfg, Path(out))
     with RunDir(out, overwrite=overwrite, resume=resume) as rundir:

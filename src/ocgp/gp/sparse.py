@@ -305,7 +305,8 @@ class SparseOnlineGP(OnlineGP):
                 f"n={self.n}, budget={self.budget}, {phase})")
 
 
-def _pivoted_support(kernel: Kernel, X: Float, threshold: float, budget: int) -> Float:
+def _pivoted_support(kernel: Kernel, X: Float, threshold: float,
+                     budget: int) -> NDArray[np.intp]:
     """Indices of a support chosen from ``X (n, d)`` by greedy pivoted Cholesky of ``K(X, X)``:
     next the point of largest conditional prior variance given those chosen, until it is at
     most ``threshold`` or ``budget`` points are chosen (``O(n M^2)``)."""

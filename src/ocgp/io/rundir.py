@@ -36,6 +36,7 @@ from ocgp.io.atomic import (
 from ocgp.io.ownership import owned_files
 from ocgp.io.status import STATUS_FILE, is_live, new_status, now_iso, read_status
 from ocgp.io.steplog import StepLog
+from ocgp.io.versions import runtime_versions
 
 __all__ = ["RunDir"]
 
@@ -165,7 +166,8 @@ class RunDir:
         if state not in ("complete", "failed", "interrupted"):
             raise InvalidInputError(f"state is {state!r}; expected complete, failed or "
                                     "interrupted")
-        self.status.update(state=state, ended=now_iso(), error=error)
+        self.status.update(state=state, ended=now_iso(), error=error,
+                           versions=runtime_versions())
         self._write_status()
 
     @property

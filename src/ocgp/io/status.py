@@ -7,7 +7,11 @@ exit path (:class:`ocgp.io.rundir.RunDir` does this)::
      "started": "2026-12-14T23:50:01+00:00", "ended": null,
      "command": "ocgp experiment plan --seed 3", "version": "0.1.0",
      "pid": 4242, "host": "lab-pc", "files": ["config.toml", "steps.jsonl", ...],
-     "error": null}
+     "error": null, "versions": {"ocgp": "0.1.0", "python": "3.11.7", "numpy": "2.4.6",
+     "scipy": "1.17.1", "mujoco": "4.1.0", ...}}
+
+``versions`` (:func:`ocgp.io.versions.runtime_versions`) is taken when the run starts and
+again when it ends, by which time every library the run used has been imported.
 
 A SIGKILL leaves no chance to write: such a run still says ``running``. :func:`read_status`
 therefore checks whether the process that wrote it is alive (same host, same pid) and, if
@@ -27,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from ocgp.errors import InvalidInputError
+from ocgp.io.versions import package_version, runtime_versions
 
 __all__ = [
     "STATES",
@@ -38,16 +43,6 @@ __all__ = [
 
 STATUS_FILE = "status.json"
 STATES = ("running", "complete", "failed", "interrupted")
-
-
-def package_version() -> str:
-    """The installed ocgp version (``unknown`` outside an installed package)."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("ocgp")
-    except PackageNotFoundError:  # pragma: no cover - running from a bare source tree
-        return "unknown"
 
 
 def now_iso() -> str:
@@ -75,6 +70,7 @@ def new_status() -> dict[str, Any]:
         "host": socket.gethostname(),
         "files": [],
         "error": None,
+        "versions": runtime_versions(),
     }
 
 

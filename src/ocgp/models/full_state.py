@@ -255,7 +255,8 @@ class GatedFullStateModel(FullStateModel):
         owner = np.repeat(np.arange(self.n_objects), count)
         dist = np.hypot(points[:, None, 0] - c[None, :, 0], points[:, None, 1] - c[None, :, 1])
         dist[np.arange(points.shape[0]), owner] = math.inf
-        return points[np.all(dist >= r * (1.0 - 1e-9), axis=1)]
+        keep: NDArray[np.bool_] = np.all(dist >= r * (1.0 - 1e-9), axis=1)
+        return np.asarray(points[keep], dtype=np.float64)
 
     def initialise_boundary(self, object_poses: ArrayLike, ee_height: float,
                             spacing: float = 0.01) -> int:

@@ -31,6 +31,8 @@ import os as _os
 import platform as _platform
 import sys as _sys
 
+from ocgp.extras import require_extras as _require_extras
+
 GL_IMPORT_ERROR: str | None = None
 """Why MuJoCo's OpenGL backend could not be loaded (``None`` when it could)."""
 
@@ -43,6 +45,7 @@ def _import_mujoco() -> None:
     and the reason is kept in :data:`GL_IMPORT_ERROR` for :mod:`ocgp.sim.render` to report.
     """
     global GL_IMPORT_ERROR
+    _require_extras("sim", what="ocgp.sim")  # one line naming the extra, if it is missing
     if _platform.system() == "Linux":
         _os.environ.setdefault("MUJOCO_GL", "egl")  # headless offscreen rendering
     try:

@@ -15,6 +15,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
+from ocgp.extras import needs_extra
 from ocgp.geometry import Workspace
 from ocgp.sim.controller import MotionConfig
 from ocgp.sim.physics import TabletopPhysics
@@ -34,7 +35,8 @@ OBS_POSITION_BOUND = 10.0
 def make_physics(scene: SceneConfig, motion: MotionConfig) -> TabletopPhysics:
     """The physics of ``scene.robot``: the floating sphere's or the Panda arm's."""
     if scene.robot == "panda":
-        from ocgp.sim.arm_physics import ArmPhysics
+        with needs_extra("robot='panda'"):
+            from ocgp.sim.arm_physics import ArmPhysics
 
         return ArmPhysics(scene, motion)
     return TabletopPhysics(scene, motion)

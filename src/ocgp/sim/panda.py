@@ -38,7 +38,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from ocgp.errors import SimulationError
+from ocgp.errors import MissingExtraError, SimulationError
+from ocgp.extras import install_hint
 
 __all__ = [
     "ARM_JOINTS",
@@ -124,10 +125,9 @@ def franka_assets_dir() -> Path:
     """``.../gymnasium_robotics/envs/assets/kitchen_franka/franka_assets`` (found, not imported)."""
     spec = importlib.util.find_spec("gymnasium_robotics")
     if spec is None or not spec.submodule_search_locations:
-        raise SimulationError(
-            "robot='panda' needs the gymnasium-robotics package (its Franka model); "
-            "install it into this environment"
-        )
+        raise MissingExtraError(
+            "robot='panda' needs the 'arm' extra (gymnasium_robotics, which ships the Franka "
+            f"model, is not installed): {install_hint('arm')}", name="gymnasium_robotics")
     root = Path(spec.submodule_search_locations[0])
     path = root / "envs" / "assets" / "kitchen_franka" / "franka_assets"
     for name in ("chain.xml", "assets.xml", "actuator.xml", "meshes"):

@@ -7,6 +7,11 @@ the resulting grids, paths and object circles.
 
 from __future__ import annotations
 
+from ocgp.extras import needs_extra
+
+with needs_extra("ocgp.viz (figures)"):
+    import matplotlib  # noqa: F401
+
 from ocgp.viz.animation import render_frames, topview_frames, write_animation
 from ocgp.viz.common import ObjectCircles, save_figure
 from ocgp.viz.map_inputs import MapMoment, PathSnapshot, grid_xy
