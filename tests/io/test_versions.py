@@ -51,3 +51,14 @@ def test_describe_versions_is_one_line() -> None:
     assert describe_versions({"ocgp": "0.1.0", "numpy": "2.4.6"}) == "ocgp 0.1.0, numpy 2.4.6"
     assert describe_versions(None) == "-" and describe_versions({}) == "-"
     assert describe_versions({"x": 3, "numpy": "2"}) == "numpy 2"
+
+
+def test_ocgp_report_shows_the_recorded_versions(tmp_path: Path) -> None:
+    from ocgp.experiments.run_report import report_run
+
+    with RunDir(tmp_path / "run"):
+        pass
+    recorded = json.loads((tmp_path / "run" / "status.json").read_text())["versions"]
+    html = Path(report_run(tmp_path / "run")["report"]).read_text()
+    assert "versions" in html
+    assert f"numpy {recorded['numpy']}" in html and f"python {recorded['python']}" in html
