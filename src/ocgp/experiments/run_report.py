@@ -9,7 +9,6 @@ metrics that the steps allow are computed; figures already there are shown as th
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -18,6 +17,7 @@ import numpy as np
 
 from ocgp.errors import InvalidInputError
 from ocgp.experiments.runfiles import write_report
+from ocgp.io.limits import CONFIG_BYTES, read_json, read_text
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import read_status
 from ocgp.io.steplog import read_steps
@@ -86,15 +86,15 @@ def report_run(path: str | Path) -> RunReport:
 
 def _read_text(path: Path) -> str:
     try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
+        return read_text(path, "config file", CONFIG_BYTES)
+    except InvalidInputError:
         return ""
 
 
 def _read_json(path: Path) -> dict[str, Any]:
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError):
+        data = read_json(path, "metrics file")
+    except InvalidInputError:
         return {}
     return data if isinstance(data, dict) else {}
 

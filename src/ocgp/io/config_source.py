@@ -22,6 +22,7 @@ from ocgp.io.config_schema import (
     is_config_class,
     strip_optional,
 )
+from ocgp.io.limits import CONFIG_BYTES, check_depth, depth_error, read_text
 
 __all__ = ["deep_merge", "defaults_raw", "parse_override", "read_toml", "set_dotted", "to_raw"]
 
@@ -78,23 +79,28 @@ def _copy(value: Any) -> Any:
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """The TOML file ``path`` as data; every failure is one line naming the file."""
+    """The TOML file ``path`` as data; every failure is one line naming the file.
+
+    The file must be a regular file of at most :data:`~ocgp.io.limits.CONFIG_BYTES` (not a
+    device, FIFO or directory) nesting at most :data:`~ocgp.io.limits.MAX_DEPTH` levels; a
+    UTF-8 byte-order mark at its start (some Windows editors write one) is skipped.
+    """
+    if not Path(path).exists():
+        raise ConfigError(f"config file '{path}' not found")
+    if Path(path).is_dir():
+        raise ConfigError(f"config file '{path}' is a directory, not a TOML file")
+    text = read_text(path, "config file", CONFIG_BYTES, ConfigError)
     try:
-        with Path(path).open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError(f"config file '{path}' not found") from None
-    except IsADirectoryError:
-        raise ConfigError(f"config file '{path}' is a directory, not a TOML file") from None
-    except PermissionError:
-        raise ConfigError(f"config file '{path}' cannot be read (permission denied)") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not valid UTF-8 ({exc.reason})") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise depth_error(text, str(path), ConfigError) from None
     except ValueError:  # an integer literal beyond Python's int-from-text digit limit
         raise ConfigError(f"{path}: not valid TOML: it holds an integer with thousands of "
                           "digits (far beyond any option's range)") from None
+    check_depth(data, str(path), ConfigError)
+    return data
 
 
 def parse_override(item: str) -> tuple[str, Any, str]:
@@ -116,10 +122,13 @@ def parse_override(item: str) -> tuple[str, Any, str]:
         value = tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         value = text
+    except RecursionError:
+        raise depth_error(text, f"{OVERRIDE_LABEL}: key '{key}'", ConfigError) from None
     except ValueError:  # an integer literal beyond Python's int-from-text digit limit
         raise ConfigError(
             f"{OVERRIDE_LABEL}: key '{key}' = {fmt(text)}: an integer of {len(text)} digits "
             "is far beyond any option's range") from None
+    check_depth(value, f"{OVERRIDE_LABEL}: key '{key}'", ConfigError)
     return ".".join(p.strip() for p in parts), value, text
 
 

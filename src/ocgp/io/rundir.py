@@ -33,6 +33,7 @@ from ocgp.io.atomic import (
     to_jsonable,
     write_npz,
 )
+from ocgp.io.limits import read_json
 from ocgp.io.ownership import owned_files
 from ocgp.io.status import STATUS_FILE, is_live, new_status, now_iso, read_status
 from ocgp.io.steplog import StepLog
@@ -101,7 +102,7 @@ class RunDir:
             metrics = self.path / "metrics.json"
             if metrics.is_file():
                 with contextlib.suppress(ValueError, OSError):
-                    self._metrics = json.loads(metrics.read_text(encoding="utf-8"))
+                    self._metrics = read_json(metrics, "metrics file")
         self._write_status()
 
     @classmethod

@@ -18,7 +18,6 @@ resume, ``--overwrite``) use :func:`read_status`, never the raw file.
 from __future__ import annotations
 
 import datetime as _dt
-import json
 import os
 import shlex
 import socket
@@ -27,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from ocgp.errors import InvalidInputError
+from ocgp.io.limits import JSON_BYTES, read_json
 
 __all__ = [
     "STATES",
@@ -98,11 +98,8 @@ def read_status(run_dir: str | Path) -> dict[str, Any] | None:
     path = Path(run_dir) / STATUS_FILE
     if not path.is_file():
         return None
-    try:
-        status = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InvalidInputError(f"{path} is not readable JSON ({exc}); it was not written by "
-                                "ocgp or is damaged") from None
+    status = read_json(path, "status file", JSON_BYTES,
+                       hint="; it was not written by ocgp or is damaged")
     if not isinstance(status, dict) or status.get("state") not in STATES:
         raise InvalidInputError(f"{path} has no valid 'state' (expected one of "
                                 f"{', '.join(STATES)}); it was not written by ocgp")

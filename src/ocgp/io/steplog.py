@@ -22,6 +22,7 @@ from typing import IO, Any
 import numpy as np
 
 from ocgp.errors import InvalidInputError
+from ocgp.io.limits import STEP_LOG_BYTES, check_depth, depth_error, read_text
 
 __all__ = ["StepLog", "read_records", "read_steps"]
 
@@ -85,10 +86,7 @@ def read_records(path: str | Path) -> list[dict[str, Any]]:
     """The lines of ``path`` as dicts. A last line cut short (a kill mid-write) is skipped;
     a bad line anywhere else is an error naming the file and the line."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="strict")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InvalidInputError(f"cannot read step log {path}: {exc}") from None
+    text = read_text(path, "step log", STEP_LOG_BYTES)
     lines = text.split("\n")
     complete = text.endswith("\n")
     rows: list[dict[str, Any]] = []
@@ -100,6 +98,11 @@ def read_records(path: str | Path) -> list[dict[str, Any]]:
             row = json.loads(line)
             if not isinstance(row, dict):
                 raise ValueError("not an object")
+            check_depth(row, f"{path}, line {i + 1}")
+        except RecursionError:
+            raise depth_error(line, f"{path}, line {i + 1}", InvalidInputError) from None
+        except InvalidInputError:
+            raise
         except ValueError as exc:
             if last and not complete:
                 break  # the line a kill cut short

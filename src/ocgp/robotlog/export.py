@@ -23,13 +23,13 @@ second), which only orders the rows. Objects are named by their kind and number
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
 from ocgp.errors import InvalidInputError, LogFormatError
+from ocgp.io.limits import read_json
 from ocgp.io.npz import npz_shapes, read_npz
 from ocgp.io.steplog import read_steps
 from ocgp.robotlog.schema import Floats, RobotLog, valid_name
@@ -106,7 +106,7 @@ def _names(run: Path, n: int) -> list[str]:
     open-loop: ``scene.objects``), else ``bottle1`` .. ``bottleN``."""
     kinds: Any = None
     try:
-        metrics = json.loads((run / "metrics.json").read_text(encoding="utf-8"))
+        metrics = read_json(run / "metrics.json", "metrics file")
         kinds = metrics.get("kinds")
         if kinds is None and isinstance(metrics.get("scene"), dict):
             kinds = metrics["scene"].get("objects")
