@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.gp.kernel_params import Bounds, check_bounds, check_theta, positive_scalar
+from ocgp.io.npz import Prefixed
 
 __all__ = ["Constant", "Kernel", "Product", "Sum", "kernel_class", "kernel_from_dict",
            "kernel_kinds"]
@@ -309,7 +310,7 @@ class _Combination(Kernel):
         parts = []
         for i in range(n):
             prefix = f"{i}/"
-            sub = {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}
+            sub = Prefixed(data, prefix)
             if "kind" not in sub:
                 raise InvalidInputError(f"part {i} of a {cls.kind} kernel has no 'kind'")
             try:

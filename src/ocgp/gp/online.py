@@ -46,7 +46,7 @@ from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
 from ocgp.gp.posterior import VARIANCE_DROP, add_dense, add_local
 from ocgp.gp.saved import FORMAT_VERSION, SavedGP, check_factor, read_saved
-from ocgp.io.npz import read_npz, write_npz
+from ocgp.io.npz import open_npz, write_npz
 
 __all__ = [
     "FORMAT_VERSION",
@@ -644,9 +644,9 @@ class OnlineGP:
         """Restore a GP written by :meth:`save`; a custom prior mean must be passed again.
 
         A damaged or altered file raises one InvalidInputError naming it and what is wrong
-        (:func:`~ocgp.io.npz.read_npz`, :meth:`from_arrays`).
+        (:func:`~ocgp.io.npz.open_npz`, :meth:`from_arrays`).
         """
-        data = read_npz(path, "an OnlineGP file", "re-create it with OnlineGP.save")
+        data = open_npz(path, "an OnlineGP file", "re-create it with OnlineGP.save")
         return cls.from_arrays(data, prior_mean, source=str(path))
 
     def __repr__(self) -> str:

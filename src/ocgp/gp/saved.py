@@ -200,6 +200,9 @@ def read_saved(data: Mapping[str, ArrayLike], source: str, prefix: str = "",
         noise_bounds = check_noise_bounds(_pair(rec.array("noise_variance_bounds", (2,))))
         if d > 0:
             kernel.check_input_dim(d)
+    rows = rec.shape("X")  # from the header of a lazy file: nothing decompressed yet
+    if max_points is not None and rows and rows[0] > max_points:
+        rec.fail(f"holds a GP of {rows[0]:,} points, over the limit of {max_points:,} per GP")
     X = rec.array("X", ("n", max(d, 1)))
     n = X.shape[0]
     if d < 0 and n:

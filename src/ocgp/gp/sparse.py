@@ -42,7 +42,7 @@ from ocgp.gp.means import PriorMean
 from ocgp.gp.online import OnlineGP, register_reader
 from ocgp.gp.sparse_saved import SPARSE_FORMAT, SPARSE_NAME, read_sparse
 from ocgp.gp.support import Support
-from ocgp.io.npz import read_npz, write_npz
+from ocgp.io.npz import open_npz, write_npz
 
 __all__ = ["DEFAULT_BUDGET", "SparseOnlineGP", "gp_from_arrays"]
 
@@ -296,7 +296,7 @@ class SparseOnlineGP(OnlineGP):
     @classmethod
     def load(cls, path: str | Path, prior_mean: PriorMean | None = None) -> SparseOnlineGP:
         """Restore a GP written by :meth:`save` (a damaged file: one InvalidInputError)."""
-        data = read_npz(path, "a SparseOnlineGP file", "re-create it with SparseOnlineGP.save")
+        data = open_npz(path, "a SparseOnlineGP file", "re-create it with SparseOnlineGP.save")
         return cls.from_arrays(data, prior_mean, source=str(path))
 
     def __repr__(self) -> str:

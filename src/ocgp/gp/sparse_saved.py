@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.gp.means import PriorMean
 from ocgp.gp.online import MAX_POINTS, OnlineGP
-from ocgp.io.npz import Record
+from ocgp.io.npz import Prefixed, Record
 
 __all__ = ["SPARSE_FORMAT", "SPARSE_NAME", "SparseSettings", "read_sparse"]
 
@@ -46,8 +46,8 @@ class SparseSettings:
     C: Float
 
 
-def _part(data: Mapping[str, ArrayLike], prefix: str) -> dict[str, ArrayLike]:
-    return {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}
+def _part(data: Mapping[str, ArrayLike], prefix: str) -> Mapping[str, ArrayLike]:
+    return Prefixed(data, prefix)
 
 
 def read_sparse(data: Mapping[str, ArrayLike], source: str, prefix: str = "",

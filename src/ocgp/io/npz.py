@@ -27,8 +27,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.io.limits import NPZ_BYTES, open_regular
 
-__all__ = ["MAX_ARRAY_BYTES", "Record", "npz_shapes", "read_npz", "write_npz"]
+__all__ = ["MAX_ARRAY_BYTES", "MAX_TOTAL_BYTES", "NpzArchive", "Prefixed", "Record", "header_of",
+           "npz_shapes", "open_npz", "read_npz", "write_npz"]
 
 _LARGEST_GP = 20_000
 """The most points one :class:`ocgp.gp.OnlineGP` holds (``ocgp.gp.online.MAX_POINTS``; this
@@ -48,21 +50,44 @@ Shape = tuple[int | str, ...]
 """An expected shape: sizes and names, ``("n", 2)``; a name binds to the first size seen."""
 
 
+MAX_TOTAL_BYTES = 2 * MAX_ARRAY_BYTES
+"""Most bytes the arrays read from one archive may take together (3.2 GB: the largest GP's
+factor twice over); checked, from the sizes the archive's directory records, before each
+array is decompressed."""
+
+_SMALL_BYTES = 2**20
+"""An array this small is read even when its header already shows the wrong shape, so that
+the message can show its values; a larger one is refused from its header alone."""
+
+
 def read_npz(
     path: str | Path,
     kind: str,
     remedy: str,
     error: type[InvalidInputError] = InvalidInputError,
 ) -> dict[str, NDArray[Any]]:
-    """Every array of the ``.npz`` archive at ``path``, each checked as it is read.
+    """Every array of the ``.npz`` archive at ``path``, each checked as it is read: the
+    arrays of :func:`open_npz`, all of them read now (a damaged entry anywhere is an error
+    here). Loaders that need only some of a file's arrays use :func:`open_npz`."""
+    archive = open_npz(path, kind, remedy, error)
+    return {key: archive[key] for key in archive}
+
+
+def open_npz(
+    path: str | Path,
+    kind: str,
+    remedy: str,
+    error: type[InvalidInputError] = InvalidInputError,
+) -> NpzArchive:
+    """The ``.npz`` archive at ``path``, its directory read and its arrays read only when
+    asked for (:class:`NpzArchive`).
 
     ``kind`` says what the file should be, with its article (``"an ocgp model file"``), and
     ``remedy`` how to get a good one (``"re-create it with ocgp fit"``). A missing or empty
-    file, one that is not an archive, a truncated or corrupt archive (cut short, a failed CRC
-    check, bad compressed data), an array of pickled Python objects and an array larger than
-    :data:`MAX_ARRAY_BYTES` each raise one ``error`` naming the file and what is wrong.
-    numpy's ``.npy`` reader reads the arrays; each array's header is first checked against the
-    size the archive records, so that a damaged header cannot ask for a huge allocation.
+    file, one that is not a regular file (a FIFO, a device) or is larger than
+    :data:`ocgp.io.limits.NPZ_BYTES`, one that is not an archive and one whose directory is
+    damaged (cut short) each raise one ``error`` naming the file and what is wrong; damage
+    inside an array is found when that array is read.
     """
     path = Path(path)
     noun = kind.split(" ", 1)[-1]
@@ -70,30 +95,129 @@ def read_npz(
         raise error(f"{noun} {path} does not exist")
     if path.is_dir():
         raise error(f"{path} is a directory; expected {kind} (.npz)")
-    try:
-        with open(path, "rb") as fh:
+    with open_regular(path, noun, NPZ_BYTES, error) as fh:
+        try:
             head = fh.read(8)
-    except OSError as exc:
-        raise error(f"{path} cannot be read ({exc.strerror or exc})") from exc
-    if not head:
-        raise error(f"{path} is empty; expected {kind} (.npz); {remedy}")
-    if head.startswith(_NPY_MAGIC):
-        raise error(f"{path} is a single .npy array, not {kind} (an .npz archive)")
-    if not head.startswith(_ZIP_MAGIC):
-        raise error(f"{path} is not {kind} (not an .npz archive; it starts with {head!r})")
-    member = None
-    try:
-        with zipfile.ZipFile(path) as archive:
-            arrays = {}
-            for info in archive.infolist():
-                member = info.filename
-                key = _key(member)
-                arrays[key] = _read_member(archive, info, path, key, remedy, error)
-    except InvalidInputError:  # already says what is wrong (and is a ValueError)
-        raise
-    except _READ_ERRORS as exc:
-        raise error(f"{path} is truncated or corrupt ({_damage(exc, member)}); {remedy}") from exc
-    return arrays
+        except OSError as exc:
+            raise error(f"{path} cannot be read ({exc.strerror or exc})") from exc
+        if not head:
+            raise error(f"{path} is empty; expected {kind} (.npz); {remedy}")
+        if head.startswith(_NPY_MAGIC):
+            raise error(f"{path} is a single .npy array, not {kind} (an .npz archive)")
+        if not head.startswith(_ZIP_MAGIC):
+            raise error(f"{path} is not {kind} (not an .npz archive; it starts with {head!r})")
+        try:
+            fh.seek(0)
+            with zipfile.ZipFile(fh) as archive:
+                infos = archive.infolist()
+        except _READ_ERRORS as exc:
+            raise error(f"{path} is truncated or corrupt ({_damage(exc, None)}); "
+                        f"{remedy}") from exc
+    return NpzArchive(path, infos, kind, remedy, error)
+
+
+class NpzArchive(Mapping[str, NDArray[Any]]):
+    """The arrays of one ``.npz`` archive by key, each decompressed only when it is first
+    asked for, and then kept: a loader that needs a few arrays of a file never decompresses
+    the others (:func:`open_npz` makes one).
+
+    Before an array is decompressed, the size its entry's directory record gives
+    (``ZipInfo.file_size``) is added to what was read before and checked against
+    :data:`MAX_TOTAL_BYTES`, and its ``.npy`` header is checked (no pickled objects, at most
+    :data:`MAX_ARRAY_BYTES`, the size the directory gives). :meth:`header` gives an array's
+    shape and dtype from its header alone, which :class:`Record` uses to refuse a wrongly
+    shaped array before it is decompressed. Every failure is one ``error`` naming the file.
+    """
+
+    def __init__(self, path: Path, infos: Sequence[zipfile.ZipInfo], kind: str, remedy: str,
+                 error: type[InvalidInputError]) -> None:
+        self.path, self.kind, self.remedy, self.error = path, kind, remedy, error
+        self._infos = {_key(info.filename): info for info in infos}
+        self._arrays: dict[str, NDArray[Any]] = {}
+        self._headers: dict[str, tuple[tuple[int, ...], np.dtype[Any]]] = {}
+        self._read = 0
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._infos)
+
+    def __len__(self) -> int:
+        return len(self._infos)
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._infos
+
+    def header(self, key: str) -> tuple[tuple[int, ...], np.dtype[Any]]:
+        """The shape and dtype of the array at ``key``, from its ``.npy`` header only."""
+        if key not in self._headers:
+            info = self._infos[key]
+            with self._archive(info.filename) as archive, archive.open(info) as fh:
+                shape, dtype, _ = _npy_header(fh)
+            self._headers[key] = (shape, dtype)
+        return self._headers[key]
+
+    def __getitem__(self, key: str) -> NDArray[Any]:
+        if key in self._arrays:
+            return self._arrays[key]
+        info = self._infos[key]
+        if self._read + info.file_size > MAX_TOTAL_BYTES:
+            raise self.error(
+                f"{self.path}: array '{key}' would take {_size(info.file_size)} on top of the "
+                f"{_size(self._read)} already read; ocgp reads at most "
+                f"{_size(MAX_TOTAL_BYTES)} from one file")
+        with self._archive(info.filename) as archive:
+            arr = _read_member(archive, info, self.path, key, self.remedy, self.error)
+        self._read += info.file_size
+        self._arrays[key] = arr
+        return arr
+
+    @contextmanager
+    def _archive(self, member: str) -> Iterator[zipfile.ZipFile]:
+        """The archive open again (no file handle is kept between reads), its read errors
+        turned into one ``error``."""
+        try:
+            with open_regular(self.path, self.kind.split(" ", 1)[-1], NPZ_BYTES,
+                              self.error) as fh, zipfile.ZipFile(fh) as archive:
+                yield archive
+        except InvalidInputError:  # already says what is wrong (and is a ValueError)
+            raise
+        except _READ_ERRORS as exc:
+            raise self.error(f"{self.path} is truncated or corrupt ({_damage(exc, member)}); "
+                             f"{self.remedy}") from exc
+
+
+class Prefixed(Mapping[str, Any]):
+    """The entries of ``data`` under ``prefix``, the prefix taken off their keys, read from
+    ``data`` only when asked for (so a lazy :class:`NpzArchive` stays lazy)."""
+
+    def __init__(self, data: Mapping[str, Any], prefix: str) -> None:
+        self.data, self.prefix = data, prefix
+        self._keys = [k[len(prefix):] for k in data if k.startswith(prefix)]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._keys)
+
+    def __len__(self) -> int:
+        return len(self._keys)
+
+    def __contains__(self, key: object) -> bool:
+        return isinstance(key, str) and self.prefix + key in self.data
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in self:
+            raise KeyError(key)  # the key as this view names it, not the full one
+        return self.data[self.prefix + key]
+
+    def header(self, key: str) -> tuple[tuple[int, ...], np.dtype[Any]] | None:
+        """What :meth:`NpzArchive.header` says of ``prefix + key`` (None for plain arrays)."""
+        return header_of(self.data, self.prefix + key)
+
+
+def header_of(data: Mapping[str, Any], key: str) -> tuple[tuple[int, ...], np.dtype[Any]] | None:
+    """The shape and dtype of ``data[key]`` without reading it where ``data`` is lazy (an
+    :class:`NpzArchive` or a :class:`Prefixed` view of one); None otherwise."""
+    if isinstance(data, (NpzArchive, Prefixed)) and key in data:
+        return data.header(key)
+    return None
 
 
 _savez: Callable[..., None] = np.savez_compressed
@@ -111,7 +235,7 @@ def npz_shapes(path: str | Path) -> dict[str, tuple[int, ...]]:
     """The shape of every array in the ``.npz`` archive at ``path``, read from the arrays'
     headers only (cheap for any size). Raises what zipfile and numpy raise on a damaged file;
     :func:`read_npz` is the checked reader."""
-    with zipfile.ZipFile(path) as archive:
+    with open_regular(path, "npz archive", NPZ_BYTES) as raw, zipfile.ZipFile(raw) as archive:
         shapes = {}
         for info in archive.infolist():
             with archive.open(info) as fh:
@@ -226,6 +350,30 @@ class Record:
             self.fail(f"missing array {self.name(key)}")
         return np.asarray(self.data[key])
 
+    def shape(self, key: str) -> tuple[int, ...]:
+        """The shape of the array at ``key``, from its header where the data is a lazy
+        archive (nothing is decompressed), else from the array."""
+        head = header_of(self.data, key)
+        return head[0] if head is not None else self.get(key).shape
+
+    def _precheck(self, key: str, kinds: str, shape: Shape | None, why: str = "") -> None:
+        """Refuse, from its header alone, a large array of a lazy archive whose dtype is not
+        of ``kinds`` or whose shape is not ``shape`` (None: any), before it is decompressed.
+        A small array (up to 1 MiB) is left to the checks after reading, which show values."""
+        head = header_of(self.data, key)
+        if head is None:
+            return
+        have, dtype = head
+        if math.prod(have) * dtype.itemsize <= _SMALL_BYTES:
+            return
+        if dtype.kind not in kinds:
+            self.fail(f"array {self.name(key)} has dtype {dtype} and shape {have}; expected "
+                      + ("strings" if kinds == "U" else "numbers"))
+        if shape == ():
+            self.fail(f"array {self.name(key)} has shape {have}; expected one value")
+        if shape is not None:
+            self._check_shape(key, have, shape, why)
+
     @contextmanager
     def checking(self) -> Iterator[None]:
         """Re-raise an InvalidInputError of a constructor fed this record's values with the
@@ -239,6 +387,7 @@ class Record:
 
     def text(self, key: str, choices: Sequence[str] | None = None) -> str:
         """A string scalar, optionally one of ``choices``."""
+        self._precheck(key, "U", ())
         arr = self.get(key)
         if arr.dtype.kind != "U" or arr.shape != ():
             self.fail(f"array {self.name(key)} is {describe(arr)}; expected one string")
@@ -250,21 +399,23 @@ class Record:
 
     def texts(self, key: str, shape: Shape) -> list[str]:
         """A 1-D array of strings of ``shape``."""
+        self._precheck(key, "U", shape)
         arr = self.get(key)
         if arr.dtype.kind != "U":
             self.fail(f"array {self.name(key)} has dtype {arr.dtype}; expected strings")
-        self._check_shape(key, arr, shape, "")
+        self._check_shape(key, arr.shape, shape, "")
         return [str(v) for v in arr]
 
     def array(self, key: str, shape: Shape, *, integer: bool = False,
               low: float | None = None, why: str = "") -> NDArray[Any]:
         """A numeric array of ``shape`` as float64 (int64 if ``integer``), all finite and at
         least ``low`` if given; ``why`` explains an unusual expected shape."""
+        self._precheck(key, "iu" if integer else "fiu", shape, why)
         arr = self.get(key)
         if arr.dtype.kind not in ("iu" if integer else "fiu"):
             self.fail(f"array {self.name(key)} has dtype {arr.dtype}; expected "
                       f"{'integers' if integer else 'numbers'}")
-        self._check_shape(key, arr, shape, why)
+        self._check_shape(key, arr.shape, shape, why)
         out = arr.astype(np.int64 if integer else np.float64)
         bad = ~np.isfinite(out)
         if bad.any():
@@ -278,6 +429,7 @@ class Record:
     def numeric(self, key: str) -> NDArray[np.float64]:
         """A numeric array of any shape as float64, its values unchecked: for callers that
         check shapes and values themselves, with better names (a log's rows and columns)."""
+        self._precheck(key, "fiu", None)
         arr = self.get(key)
         if arr.dtype.kind not in "fiu":
             self.fail(f"array {self.name(key)} has dtype {arr.dtype}; expected numbers")
@@ -287,6 +439,7 @@ class Record:
                positive: bool = False, allow_nan: bool = False) -> float:
         """A numeric scalar: finite (or NaN where ``allow_nan``: how a saved None is written),
         ``> 0`` if ``positive``, ``>= low`` if given. Returns an int if ``integer``."""
+        self._precheck(key, "iu" if integer else "fiu", ())
         arr = self.get(key)
         if arr.dtype.kind not in ("iu" if integer else "fiu") or arr.shape != ():
             self.fail(f"array {self.name(key)} is {describe(arr)}; expected one "
@@ -315,10 +468,10 @@ class Record:
             self.fail(f"{self.name(key)} is {value}; expected 1 to {current}")
         return value
 
-    def _check_shape(self, key: str, arr: NDArray[Any], shape: Shape, why: str) -> None:
-        ok = arr.ndim == len(shape)
+    def _check_shape(self, key: str, have: tuple[int, ...], shape: Shape, why: str) -> None:
+        ok = len(have) == len(shape)
         bound: dict[str, int] = {}
-        for size, want in zip(arr.shape, shape, strict=False):
+        for size, want in zip(have, shape, strict=False):
             if isinstance(want, str):
                 known = self.sizes[want][0] if want in self.sizes else bound.get(want)
                 ok = ok and (known is None or size == known)
@@ -330,7 +483,7 @@ class Record:
             names = [f"{w} = {self.sizes[w][0]} like {self.name(self.sizes[w][1])}"
                      for w in dict.fromkeys(shape) if isinstance(w, str) and w in self.sizes]
             detail = why or (f"with {', '.join(names)}" if names else "")
-            self.fail(f"array {self.name(key)} has shape {arr.shape}; expected {text}"
+            self.fail(f"array {self.name(key)} has shape {have}; expected {text}"
                       + (f" {detail}" if detail else ""))
         for want, size in bound.items():
             self.sizes.setdefault(want, (size, key))

@@ -9,11 +9,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
 
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from ocgp.io.npz import Record, read_npz
+from ocgp.io.npz import NpzArchive, Record, open_npz
 from ocgp.models.composite import MultiObjectModel
 from ocgp.models.full_state import FullStateModel, GatedFullStateModel
 from ocgp.models.object_centric import ObjectCentricModel
@@ -29,10 +28,11 @@ _KINDS: dict[str, type[MultiObjectModel] | type[FullStateModel] | type[ObjectCen
     "object_centric": ObjectCentricModel}
 
 
-def read_model_file(path: str | Path) -> dict[str, NDArray[Any]]:
-    """Every array of the model file at ``path``, read with the checks of
-    :func:`ocgp.io.npz.read_npz` (missing, not an archive, truncated, corrupt, pickled)."""
-    return read_npz(path, "an ocgp model file", "re-create it with ocgp fit")
+def read_model_file(path: str | Path) -> NpzArchive:
+    """The arrays of the model file at ``path`` by key, each read only when it is used, with
+    the checks of :func:`ocgp.io.npz.open_npz` (missing, not an archive, truncated, corrupt,
+    pickled, too large), so that arrays a model does not use are never decompressed."""
+    return open_npz(path, "an ocgp model file", "re-create it with ocgp fit")
 
 
 def model_from_arrays(data: Mapping[str, ArrayLike], source: str = "arrays") -> Model:

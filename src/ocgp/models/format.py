@@ -12,7 +12,7 @@ from collections.abc import Mapping
 
 from numpy.typing import ArrayLike
 
-from ocgp.io.npz import Record
+from ocgp.io.npz import Prefixed, Record
 
 __all__ = ["FORMAT_VERSION", "model_record", "part"]
 
@@ -20,9 +20,10 @@ FORMAT_VERSION = 1
 """Version of the model file format, saved as ``format_version``."""
 
 
-def part(data: Mapping[str, ArrayLike], prefix: str) -> dict[str, ArrayLike]:
-    """The arrays of ``data`` under ``prefix``, with the prefix taken off their keys."""
-    return {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}
+def part(data: Mapping[str, ArrayLike], prefix: str) -> Mapping[str, ArrayLike]:
+    """The arrays of ``data`` under ``prefix``, with the prefix taken off their keys (a view:
+    an array is read from ``data`` only when asked for)."""
+    return Prefixed(data, prefix)
 
 
 def model_record(data: Mapping[str, ArrayLike], source: str, prefix: str, kind: str) -> Record:

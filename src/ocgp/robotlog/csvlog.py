@@ -10,6 +10,7 @@ training pairs; the default is ``previous-row``).
 from __future__ import annotations
 
 import csv
+import io
 import re
 import warnings
 from collections.abc import Iterator
@@ -19,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ocgp.errors import LogFormatError
+from ocgp.io.limits import LOG_BYTES, open_regular
 from ocgp.io.rundir import atomic_open
 from ocgp.robotlog.schema import (
     DEFAULT_ATTRIBUTE,
@@ -138,7 +140,8 @@ def read_csv(path: Path, attribute: str | None) -> RobotLog:
     lines: list[int] = []
     pairing = "previous-row"
     try:
-        with open(path, newline="", encoding="utf-8-sig") as fh:
+        with open_regular(path, "robot log", LOG_BYTES, LogFormatError) as raw, \
+                io.TextIOWrapper(raw, newline="", encoding="utf-8-sig") as fh:
             reader = csv.reader(fh)
             for cells in reader:
                 if not cells or all(not c.strip() for c in cells):

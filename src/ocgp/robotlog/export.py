@@ -23,6 +23,7 @@ second), which only orders the rows. Objects are named by their kind and number
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
@@ -45,7 +46,7 @@ _OPEN_LOOP_KEYS = ("ee", "pre_poses", "y_obs")
 _RUN_HINT = "convert it with: ocgp export-log RUN --out episode.csv"
 
 
-def run_kind(data: dict[str, Any]) -> Literal["plan", "open-loop"] | None:
+def run_kind(data: Mapping[str, Any]) -> Literal["plan", "open-loop"] | None:
     """Which run layout the arrays ``data`` have (None: neither)."""
     if all(k in data for k in _PLAN_KEYS):
         return "plan"

@@ -22,8 +22,10 @@ def read_log(path: str | Path, attribute: str | None = None) -> RobotLog:
     :class:`~ocgp.errors.InvalidInputError` for a missing file or an unknown suffix.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise InvalidInputError(f"log file {path} does not exist")
+    if path.is_dir():
+        raise InvalidInputError(f"log file {path} is a directory, not a .csv or .npz log")
     suffix = path.suffix.lower()
     if suffix == ".csv":
         return read_csv(path, attribute)

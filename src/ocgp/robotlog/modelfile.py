@@ -9,6 +9,7 @@ array is checked as it is read back.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ocgp.errors import InvalidInputError, describe
-from ocgp.io.npz import Record
+from ocgp.io.npz import Prefixed, Record
 from ocgp.io.rundir import atomic_open
 from ocgp.models import Model, MultiObjectModel, model_from_arrays, read_model_file
 from ocgp.robotlog.fit import object_radii_of
@@ -106,10 +107,9 @@ _META_KINDS: dict[str, tuple[str, tuple[int | str, ...]]] = {
 """What each metadata array of :func:`save_model` must be: accessor and shape."""
 
 
-def _meta_record(data: dict[str, np.ndarray], source: str) -> Record:
+def _meta_record(data: Mapping[str, np.ndarray], source: str) -> Record:
     """A :class:`Record` of the ``meta/...`` arrays of a model file's ``data``."""
-    return Record({k[len(META):]: v for k, v in data.items() if k.startswith(META)}, source,
-                  META)
+    return Record(Prefixed(data, META), source, META)
 
 
 def _metadata(rec: Record) -> dict[str, Any]:

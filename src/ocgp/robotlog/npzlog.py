@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ocgp.errors import LogFormatError
-from ocgp.io.npz import Record, read_npz
+from ocgp.io.npz import Record, open_npz
 from ocgp.io.rundir import atomic_open
 from ocgp.robotlog.export import run_data_hint, run_kind
 from ocgp.robotlog.schema import (
@@ -31,11 +31,11 @@ _REQUIRED = ("t", "ee_poses", "object_poses", "values", "object_names")
 
 
 def read_npz_log(path: Path, attribute: str | None) -> RobotLog:
-    """An NPZ log: the archive checked by :func:`ocgp.io.npz.read_npz` (truncated, corrupt,
+    """An NPZ log: the archive checked by :func:`ocgp.io.npz.open_npz` (truncated, corrupt,
     pickled), each array's dtype and the format version here, shapes and values by
     :class:`RobotLog` (with rows and columns named)."""
     src = str(path)
-    data = read_npz(path, "a robot log", "re-export the log", error=LogFormatError)
+    data = open_npz(path, "a robot log", "re-export the log", error=LogFormatError)
     rec = Record(data, src, error=LogFormatError)
     rec.version(FORMAT_VERSION)
     missing = [k for k in _REQUIRED if k not in data]

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from ocgp.errors import InvalidInputError, LogFormatError
+from ocgp.io.limits import BAG_BYTES, check_regular
 from ocgp.robotlog.resample import Stream, resample, uniform_clock
 from ocgp.robotlog.schema import RobotLog, valid_name
 
@@ -192,6 +193,10 @@ def _read(path: Path, wanted: dict[str, tuple[str, int, Sequence[str] | None]],
         raise InvalidInputError(_INSTALL) from None
     if not path.exists():
         raise InvalidInputError(f"bag {path} does not exist")
+    # A bag is a file or a ROS 2 bag directory: no FIFO or device (it would hang the reader).
+    for file in (sorted(p for p in path.iterdir() if not p.is_dir()) if path.is_dir()
+                 else [path]):
+        check_regular(file, "bag file", BAG_BYTES, LogFormatError)
     try:
         # Bags without embedded message definitions (ROS 2 SQLite) are read with Humble's.
         reader = AnyReader([path], default_typestore=get_typestore(Stores.ROS2_HUMBLE))

@@ -9,6 +9,7 @@ that would give a GP more, saying which stride would fit.
 from __future__ import annotations
 
 import math
+import os
 import struct
 import zipfile
 import zlib
@@ -17,6 +18,7 @@ from pathlib import Path
 from ocgp.errors import InvalidInputError
 from ocgp.gp import fit as gp_fit
 from ocgp.gp import online as gp_online
+from ocgp.io.limits import LOG_BYTES, open_regular
 from ocgp.io.npz import npz_shapes
 from ocgp.models import boundary_count
 from ocgp.robotlog.schema import check_stride
@@ -42,8 +44,8 @@ def peek_rows(path: str | Path) -> tuple[int, bool] | None:
         if path.suffix.lower() == ".npz":
             shape = npz_shapes(path).get("t")
             return (int(shape[0]), True) if shape is not None and len(shape) == 1 else None
-        size = path.stat().st_size
-        with open(path, "rb") as fh:
+        with open_regular(path, "robot log", LOG_BYTES) as fh:
+            size = os.fstat(fh.fileno()).st_size
             if size <= _COUNT_BYTES:
                 lines, last = 0, b"\n"
                 for chunk in iter(lambda: fh.read(2**23), b""):
