@@ -12,7 +12,14 @@ from numpy.typing import ArrayLike, NDArray
 from ocgp.errors import InvalidInputError, describe
 from ocgp.gp.means import PriorMean
 
-__all__ = ["all_finite", "check_inputs", "check_targets", "one_point", "prior_values"]
+__all__ = ["SCALED_INPUT_LIMIT", "all_finite", "check_inputs", "check_scale", "check_targets",
+           "one_point", "prior_values"]
+
+SCALED_INPUT_LIMIT = 1e150
+"""Largest ``|x_j| / lengthscale`` of an input a GP takes: below it, the squared scaled
+distance between two inputs, ``sum_j ((x_j - x'_j) / l_j)^2 <= 4 d 1e300``, stays finite for
+any dimension ``d`` below ten million, so no kernel term overflows (``1e308`` in an input
+would make them ``inf``, and the factor NaN once rebuilt)."""
 
 Float = NDArray[np.float64]
 
@@ -71,9 +78,28 @@ def one_point(X: ArrayLike, y: ArrayLike, d: int | None) -> tuple[Float, float] 
     return x, value
 
 
+def check_scale(X: Float, scale: float, name: str = "X") -> None:
+    """Raise if a coordinate of the finite inputs ``X (n, d)`` times ``scale`` (the kernel's
+    :meth:`~ocgp.gp.kernels.Kernel.input_scale`) exceeds :data:`SCALED_INPUT_LIMIT`: the
+    kernel's squared distances would overflow."""
+    if scale <= 0.0 or X.size == 0:
+        return
+    bound = SCALED_INPUT_LIMIT / scale
+    big = np.abs(X) > bound
+    if big.any():
+        row, col = (int(i) for i in np.argwhere(big)[0])
+        raise InvalidInputError(
+            f"{name} row {row} holds {float(X[row, col])!r} in column {col}: beyond +-{bound:.3g} "
+            f"(1e150 lengthscales of {1.0 / scale:.3g}) the kernel's squared distances "
+            "overflow; rescale the inputs")
+
+
 def check_targets(y: ArrayLike, n: int) -> Float:
     """``y`` as finite float64 ``(n,)``, one target per row of the inputs."""
-    arr = np.atleast_1d(np.asarray(y, dtype=np.float64)).reshape(-1)
+    try:
+        arr = np.atleast_1d(np.asarray(y, dtype=np.float64)).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"y is not numeric: {describe(y)}") from exc
     if arr.shape[0] != n:
         raise InvalidInputError(
             f"y has {arr.shape[0]} values but X has {n} rows; they must match"

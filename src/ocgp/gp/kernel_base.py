@@ -109,6 +109,13 @@ class Kernel(ABC):
         out: Float = self(X, x[None, :])[:, 0]
         return out
 
+    def input_scale(self) -> float:
+        """The largest factor the kernel multiplies an input coordinate by before it squares
+        distances (``1 / lengthscale``, the shortest), or 0.0 if it has none; what
+        :func:`ocgp.gp.inputs.check_scale` uses to refuse inputs whose squared distances
+        would overflow. A kernel of its own without lengthscales keeps this 0.0."""
+        return 0.0
+
     def point_variance(self, x: Float) -> float:
         """``k(x, x)`` for one point ``x (d,)``, equal to ``self.diag(x[None])[0]``."""
         return float(self.diag(x[None, :])[0])
@@ -318,6 +325,10 @@ class _Combination(Kernel):
             except KeyError as exc:  # name the missing key as it is in ``data``
                 raise KeyError(f"{prefix}{exc.args[0]}") from exc
         return cls(*parts)
+
+    def input_scale(self) -> float:
+        """The largest :meth:`Kernel.input_scale` of the parts."""
+        return max(part.input_scale() for part in self.parts)
 
     def check_input_dim(self, d: int) -> None:
         """Raise if any part cannot take inputs of dimension ``d``."""

@@ -39,7 +39,14 @@ from scipy.linalg import solve_triangular
 from ocgp.errors import InvalidInputError, NumericalError, describe
 from ocgp.gp.factor import NumericalWarning, PackedCholesky, safe_cholesky
 from ocgp.gp.fit import FitResult, fit_hyperparameters, log_marginal_likelihood
-from ocgp.gp.inputs import check_inputs, check_targets, one_point, prior_values
+from ocgp.gp.inputs import (
+    SCALED_INPUT_LIMIT,
+    check_inputs,
+    check_scale,
+    check_targets,
+    one_point,
+    prior_values,
+)
 from ocgp.gp.kernels import Kernel
 from ocgp.gp.local import NeighbourIndex, cached_cutoff_radius, kernel_tolerance
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
@@ -218,6 +225,8 @@ class OnlineGP:
         if one is not None:  # the online hot path: checks in a few microseconds
             self._check_room(1)
             self._sync()
+            if max(map(abs, one[0].tolist())) * self._input_scale() > SCALED_INPUT_LIMIT:
+                check_scale(one[0][None, :], self._input_scale())
             self._reserve(1)
             self._append_one(*one)  # changes nothing unless it succeeds
             return
@@ -227,6 +236,7 @@ class OnlineGP:
             return
         self._check_room(Xb.shape[0])
         self._sync()
+        check_scale(Xb, self._input_scale())
         if self._d is None:
             self.kernel.check_input_dim(Xb.shape[1])
             self._d = Xb.shape[1]
@@ -242,6 +252,15 @@ class OnlineGP:
             self._factor.truncate(n0)  # all or nothing
             self._alpha_cache = None
             raise
+
+    def _input_scale(self) -> float:
+        """The kernel's :meth:`~ocgp.gp.kernels.Kernel.input_scale`, kept until its
+        hyperparameters change (the hot path asks for it on every point)."""
+        key = self.kernel.theta_key
+        cached = getattr(self, "_scale_cache", None)
+        if cached is None or cached[0] != key:
+            cached = self._scale_cache = (key, self.kernel.input_scale())
+        return float(cached[1])
 
     def _check_room(self, b: int) -> None:
         """Raise before allocating anything if ``b`` more points exceed :data:`MAX_POINTS`."""
@@ -343,9 +362,23 @@ class OnlineGP:
         n = self.n
         if n == 0:
             return
-        X, y = self._X[:n].copy(), self._y[:n].copy()
+        self._rebuild(self._X[:n].copy(), self._y[:n].copy())
+
+    def _rebuild(self, X: Float, y: Float) -> None:
+        """Factorise ``X``, ``y`` afresh (refactor, remove), all or nothing: the new factor and
+        buffers are built beside the old ones, which come back, with everything else, if it
+        fails (non-numeric, overflowing or ill-conditioned data: the GP keeps its points)."""
+        kept = (self._factor, self._X, self._y, self._resid, self._z, self._jitter, self._key,
+                self._generation, self._alpha_cache, self._index_cache, self.jitter_events)
+        self._factor = PackedCholesky(16)
         self._allocate(0, self._X.shape[0])
-        self.add(X, y)
+        try:
+            if X.shape[0]:
+                self.add(X, y)
+        except BaseException:
+            (self._factor, self._X, self._y, self._resid, self._z, self._jitter, self._key,
+             self._generation, self._alpha_cache, self._index_cache, self.jitter_events) = kept
+            raise
 
     def remove(self, indices: ArrayLike) -> None:
         """Drop the training points at ``indices`` and refactorise (``O(n^3)``)."""
@@ -356,10 +389,7 @@ class OnlineGP:
             raise InvalidInputError(f"indices {describe(idx)} out of range for n={n}")
         keep = np.ones(n, dtype=bool)
         keep[idx] = False
-        X, y = self._X[:n][keep].copy(), self._y[:n][keep].copy()
-        self._allocate(0, self._X.shape[0])
-        if X.shape[0]:
-            self.add(X, y)
+        self._rebuild(self._X[:n][keep].copy(), self._y[:n][keep].copy())
 
     # ----------------------------------------------------------------- prediction
     def predict(
@@ -538,9 +568,14 @@ class OnlineGP:
                                     f"({self.kernel.n_params + 1},); got {describe(theta)}")
         with np.errstate(over="ignore", under="ignore"):
             noise = check_noise_variance(float(np.exp(theta[-1])))
+        before = (self.kernel.theta, self.noise_variance)
         self.kernel.theta = theta[:-1]
         self.noise_variance = noise
-        self.refactor()
+        try:
+            self.refactor()
+        except BaseException:  # the GP as it was: hyperparameters and factor
+            self.kernel.theta, self.noise_variance = before
+            raise
 
     def fit_hyperparameters(
         self,

@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
-from ocgp.gp.inputs import check_inputs, check_targets, prior_values
+from ocgp.gp.inputs import check_inputs, check_scale, check_targets, prior_values
 from ocgp.gp.kernels import Kernel
 from ocgp.gp.local import NeighbourIndex, cached_cutoff_radius, kernel_tolerance
 from ocgp.gp.means import PriorMean
@@ -134,6 +134,7 @@ class SparseOnlineGP(OnlineGP):
         if self.support is None:
             Xb = check_inputs(X, self._d)
             yb = check_targets(y, Xb.shape[0])
+            check_scale(Xb, self._input_scale())  # the whole batch, before any of it is added
             room = self.budget - self._factor.n
             if Xb.shape[0] <= room:
                 super().add(Xb, yb)
@@ -144,6 +145,7 @@ class SparseOnlineGP(OnlineGP):
         Xb = check_inputs(X, self._d)
         yb = check_targets(y, Xb.shape[0])
         self._sync()
+        check_scale(Xb, self._input_scale())
         resid = yb - prior_values(self.prior_mean, Xb)
         for i in range(Xb.shape[0]):
             self._learn(Xb[i], float(resid[i]))

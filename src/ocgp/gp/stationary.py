@@ -146,6 +146,10 @@ class Stationary(Kernel):
         return f"{type(self).__name__}(lengthscale={ls_text}, variance={self.variance:.4g})"
 
     # ----------------------------------------------------------------- evaluation
+    def input_scale(self) -> float:
+        """``1 / lengthscale`` of the shortest lengthscale."""
+        return float(1.0 / min(self._ls_list))
+
     def check_input_dim(self, d: int) -> None:
         """Raise if ARD lengthscales do not match an input dimension of ``d``."""
         if self.ard and self._log_lengthscale.size != d:
