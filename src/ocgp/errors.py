@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 
 class OcgpError(Exception):
     """Base class of every error raised by ocgp."""
@@ -47,6 +49,17 @@ def describe(value: object, limit: int = 80) -> str:
         pass
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+_UNPRINTABLE = re.compile("[\x00-\x08\x0b-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+
+
+def printable(text: object) -> str:
+    """``text`` safe to print on a terminal: control characters (an escape sequence from a
+    file's metadata or a recorded error, a carriage return, bidirectional overrides) shown
+    as ``\\x1b``-style escapes instead of acted on; tabs and newlines kept."""
+    return _UNPRINTABLE.sub(lambda m: f"\\x{ord(m.group()):02x}" if ord(m.group()) < 256
+                            else f"\\u{ord(m.group()):04x}", str(text))
 
 
 class RunInterrupted(KeyboardInterrupt):

@@ -30,3 +30,19 @@ def test_saved_model_loads_and_keeps_the_logs_metadata(tmp_path, make_log):
     assert meta_again["object_names"] == meta["object_names"]
     model.save(tmp_path / "plain.npz")
     assert model_metadata(tmp_path / "plain.npz") == {}
+
+
+@pytest.mark.parametrize(("key", "value", "fragment"), [
+    ("meta/object_names", np.array(["bottle1", "\x1b[31mred"]), "object name '\\x1b[31mred'"),
+    ("meta/object_names", np.array(["a", "a"]), "object name 'a' appears twice"),
+    ("meta/object_names", np.array(["t", "b"]), "object name 't' is not allowed"),
+    ("meta/attribute", np.array("tip\nangle"), "expected a column suffix"),
+])
+def test_metadata_names_are_checked_as_a_logs_are(tmp_path, make_log, key, value, fragment):
+    from file_damage import assert_refused, edited, set_array
+
+    log = make_log(T=15, radii=[0.04, 0.03])
+    path = save_model(fit_model(log), tmp_path / "m.npz", log)
+    bad = edited(path, tmp_path / "bad.npz", set_array(key, value))
+    assert_refused(lambda: load_model_file(bad), bad, fragment)
+    assert_refused(lambda: model_metadata(bad), bad, fragment)

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ocgp.cli import data_options as opt
-from ocgp.errors import InvalidInputError
+from ocgp.errors import InvalidInputError, printable
 
 if TYPE_CHECKING:
     import numpy as np
@@ -66,12 +66,12 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(doc, indent=2))
         return 0
     u = f" [{unit}]" if unit else ""
-    print(f"{attribute} predicted by {args.model}; objects {scene.description}")
+    print(printable(f"{attribute} predicted by {args.model}; objects {scene.description}"))
     header = f"{'x [m]':>8} {'y [m]':>8} {'z [m]':>7} {'mean' + u:>11} {'sigma' + u:>12}  object"
     each = args.each and pred.each_mean is not None and pred.each_var is not None
     if each:
         header += "".join(f"  {n + ' mean':>14} {n + ' sigma':>14}" for n in names)
-    print(header)
+    print(printable(header))
     for j, robot in enumerate(robots):
         source = "-" if pred.source is None else names[int(pred.source[j])]
         line = (f"{robot[0]:>8.4f} {robot[1]:>8.4f} {robot[2]:>7.4f} "
@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
             for i in range(len(names)):
                 s = math.sqrt(max(pred.each_var[i, j], 0.0))
                 line += f"  {pred.each_mean[i, j] * scale:>14.3f} {s * scale:>14.3f}"
-        print(line)
+        print(printable(line))
     return 0
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from ocgp.cli import data_options as opt
-from ocgp.errors import InvalidInputError
+from ocgp.errors import InvalidInputError, printable
 
 __all__ = ["add_parser", "run"]
 
@@ -59,8 +59,8 @@ def _report_of_run(args: argparse.Namespace) -> int:
     done = report_run(args.model)
     print(f"run {args.model}: {done['state']}"
           + (f", {done['steps']} step(s) recorded" if done["steps"] is not None else ""))
-    for notice in done["notices"]:
-        print(f"  {notice}")
+    for notice in done["notices"]:  # may quote the run's recorded error: escaped
+        print(f"  {printable(notice)}")
     print(f"report: {done['report']}")
     return 0
 

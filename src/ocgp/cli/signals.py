@@ -10,7 +10,7 @@ import threading
 from types import FrameType
 from typing import Any
 
-from ocgp.errors import RunInterrupted
+from ocgp.errors import RunInterrupted, printable
 
 __all__ = ["EXIT_INTERRUPTED", "ignore_signals", "install_handlers", "interrupted",
            "restore_handlers", "say"]
@@ -60,8 +60,9 @@ def ignore_signals(saved: dict[int, Any]) -> None:
 
 
 def say(line: str) -> None:
+    """Print ``line`` on stderr, its control characters escaped (it may quote a file)."""
     try:
-        print(line, file=sys.stderr, flush=True)
+        print(printable(line), file=sys.stderr, flush=True)
     except (OSError, ValueError):  # stderr closed: the exit status still says it
         pass
 

@@ -32,6 +32,7 @@ from ocgp.experiments.sweep_backends import SweepJob, require_backend, run_jobs
 from ocgp.experiments.sweep_config import SweepConfig, parse_seeds
 from ocgp.experiments.sweep_grid import GridCell, expand_grid
 from ocgp.experiments.sweep_report import summarise, summary_markdown, write_summary
+from ocgp.io.atomic import to_jsonable
 from ocgp.io.config import config_to_dict, load_config
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import read_status
@@ -115,7 +116,7 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
         try:
             def on_row(row: dict[str, Any]) -> None:
                 rows.append(row)
-                log.append(**row)  # the record that --resume reads, at once
+                log.append(**to_jsonable(row))  # what --resume reads, at once; NaN as null
                 if time.monotonic() - written[0] >= _RESULTS_EVERY_S:
                     _write_rows(rundir, rows, columns)
                     written[0] = time.monotonic()
@@ -207,7 +208,7 @@ def _open_rows_log(rundir: RunDir, rows: list[dict[str, Any]]) -> StepLog:
     """``rows.jsonl`` rewritten with the rows kept, then appended to as episodes end."""
     log = rundir.stream("rows.jsonl")
     for row in rows:
-        log.append(**row)
+        log.append(**to_jsonable(row))
     return log
 
 

@@ -44,7 +44,9 @@ def _stats(mine: list[dict[str, Any]]) -> dict[str, Any]:
     n = len(mine)
     success = int(sum(bool(r["success"]) for r in mine))
     low, high = wilson_interval(success, n)
-    steps = np.array([r["steps"] for r in mine], dtype=float)
+    # An errored episode stopped early, for want of a result: its steps are no measure.
+    ran = [r for r in mine if not r.get("error")]
+    steps = np.array([r["steps"] for r in ran], dtype=float)
     viol = np.array([r["violations"] for r in mine], dtype=float)
     ms = [r["planner_ms_median"] for r in mine if r.get("planner_ms_median") is not None]
     tips = [float(r["max_tip_deg"]) for r in mine if r.get("max_tip_deg") is not None]
@@ -63,9 +65,10 @@ def _stats(mine: list[dict[str, Any]]) -> dict[str, Any]:
         "violations_mean": round(float(viol.mean()), 2),
         "violations_min": int(viol.min()),
         "violations_max": int(viol.max()),
-        "steps_mean": round(float(steps.mean()), 1),
-        "steps_min": int(steps.min()),
-        "steps_max": int(steps.max()),
+        "steps_mean": round(float(steps.mean()), 1) if ran else None,
+        "steps_min": int(steps.min()) if ran else None,
+        "steps_max": int(steps.max()) if ran else None,
+        "steps_errors_left_out": n - len(ran),
         "max_tip_deg_max": round(max(finite), 2) if finite else None,
         "planner_ms_median": round(float(np.median(ms)), 2) if ms else None,
         "wall_s_mean": round(float(np.mean([r["wall_s"] for r in mine])), 2),
@@ -125,14 +128,18 @@ def summary_markdown(groups: list[dict[str, Any]], cfg: SweepConfig) -> str:
             n = g["episodes"]
             ms = "-" if g["planner_ms_median"] is None else f"{g['planner_ms_median']:.1f}"
             stops = ", ".join(f"{k} {v}" for k, v in sorted(g["stops"].items()))
+            steps = "-" if g["steps_mean"] is None else f"{g['steps_mean']:.0f}"
+            if g.get("steps_errors_left_out"):
+                steps += f" ({g['steps_errors_left_out']} errored left out)"
             lines.append(
                 f"| {g['pair']} | " + "".join(f"{format_value(g['grid'][k])} | " for k in keys)
                 + f"{g['success']}/{n} | {_percent(*g['success_ci95'])} | {g['violated']}/{n} "
-                f"| {g['any_fallen']}/{n} | {g['steps_mean']:.0f} | {ms} | {stops} |")
+                f"| {g['any_fallen']}/{n} | {steps} | {ms} | {stops} |")
         lines.append("")
     failed = sum(g["errors"] for g in groups)
     if failed:
-        lines += [f"{failed} episodes failed with an error (see results.csv, column end).", ""]
+        lines += [f"{failed} episodes failed with an error (see results.csv, column end); "
+                  "mean steps leaves them out.", ""]
     figs = sum(g["figure_errors"] for g in groups)
     if figs:
         lines += [f"{figs} episodes' figures failed (their results stand; see results.csv, "

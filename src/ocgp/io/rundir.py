@@ -18,7 +18,7 @@ import datetime as _dt
 import json
 import os
 import traceback
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -92,6 +92,7 @@ class RunDir:
                 f"cannot create run directory '{self.path}': {exc.strerror or exc}"
             ) from exc
         self._metrics: dict[str, Any] = {}
+        self._failed: dict[str, str] = {}
         self._amending = False
         self.status = new_status()
         if resume and previous is not None:
@@ -120,6 +121,7 @@ class RunDir:
         run.status = previous
         run.started = _dt.datetime.now().astimezone()
         run._metrics = {}
+        run._failed = {}
         run._amending = True
         return run
 
@@ -167,7 +169,28 @@ class RunDir:
             raise InvalidInputError(f"state is {state!r}; expected complete, failed or "
                                     "interrupted")
         self.status.update(state=state, ended=now_iso(), error=error)
+        self._keep_written()
         self._write_status()
+
+    def _keep_written(self) -> None:
+        """``files`` cut to the files that exist, and ``not_written`` naming each one that
+        was begun but is not there, with why (a full disk, a figure that failed): the record
+        claims nothing that is not on disk."""
+        files = self.status.get("files", [])
+        missing = [f for f in files if not (self.path / f).exists()]
+        if missing:
+            self.status["files"] = [f for f in files if f not in missing]
+            self.status["not_written"] = {f: self._failed.get(f, "not written") for f in missing}
+
+    @contextlib.contextmanager
+    def _writing(self, name: str | Path) -> Iterator[None]:
+        """Note why writing ``name`` failed, for ``not_written`` in status.json."""
+        try:
+            yield
+        except Exception as exc:
+            text = str(exc).splitlines()[0] if str(exc) else ""
+            self._failed[Path(name).as_posix()] = f"{type(exc).__name__}: {text}".rstrip(": ")
+            raise
 
     @property
     def state(self) -> str:
@@ -230,13 +253,15 @@ class RunDir:
         """Write UTF-8 text atomically; returns the file's path."""
         target = self.file(name)
         self._register(name)
-        return atomic_write_text(target, text)
+        with self._writing(name):
+            return atomic_write_text(target, text)
 
     def write_bytes(self, name: str | Path, data: bytes) -> Path:
         """Write bytes atomically; returns the file's path."""
         target = self.file(name)
         self._register(name)
-        return atomic_write_bytes(target, data)
+        with self._writing(name):
+            return atomic_write_bytes(target, data)
 
     def stream(self, name: str = "steps.jsonl") -> StepLog:
         """An append-only step log in the run directory (:class:`ocgp.io.steplog.StepLog`):
@@ -301,7 +326,7 @@ class RunDir:
         if target.suffix != ".npz":
             raise InvalidInputError(f"array file name {name!r} must end in .npz")
         self._register(name)
-        with atomic_open(target, "wb") as fh:
+        with self._writing(name), atomic_open(target, "wb") as fh:
             write_npz(fh, checked)
         return target
 
@@ -312,7 +337,7 @@ class RunDir:
         fmt = target.suffix.lstrip(".").lower() or "png"
         self._register(name)
         try:
-            with atomic_open(target, "wb") as fh:
+            with self._writing(name), atomic_open(target, "wb") as fh:
                 fig.savefig(fh, format=fmt, dpi=dpi)
         finally:
             if close:

@@ -9,6 +9,9 @@ exit path (:class:`ocgp.io.rundir.RunDir` does this)::
      "pid": 4242, "host": "lab-pc", "files": ["config.toml", "steps.jsonl", ...],
      "error": null}
 
+A file begun but not on disk when the run ends (a full disk, a figure that failed) is not
+in ``files``; ``not_written`` then names it with why (``{"frames.png": "OSError: ..."}``).
+
 A SIGKILL leaves no chance to write: such a run still says ``running``. :func:`read_status`
 therefore checks whether the process that wrote it is alive (same host, same pid) and, if
 not, reports the run as ``interrupted`` with ``stale: true``. Readers (``ocgp report``, sweep

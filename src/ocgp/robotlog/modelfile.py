@@ -22,7 +22,7 @@ from ocgp.io.rundir import atomic_open
 from ocgp.models import Model, MultiObjectModel, model_from_arrays, read_model_file
 from ocgp.robotlog.fit import object_radii_of
 from ocgp.robotlog.offset import check_offset
-from ocgp.robotlog.schema import RobotLog
+from ocgp.robotlog.schema import RobotLog, check_object_names, valid_attribute
 
 __all__ = ["META", "load_model_file", "model_metadata", "save_model"]
 
@@ -121,8 +121,14 @@ def _metadata(rec: Record) -> dict[str, Any]:
         kind, shape = _META_KINDS.get(key, ("", ()))
         if kind == "texts":
             out[key] = rec.texts(key, shape)
+            if key == "object_names":  # the same names a log may have
+                check_object_names(out[key], f"{rec.source}: array {rec.name(key)}",
+                                   InvalidInputError)
         elif kind == "text":
             out[key] = rec.text(key)
+            if key == "attribute" and not valid_attribute(out[key]):
+                rec.fail(f"array {rec.name(key)} is {out[key]!r}; expected a column suffix "
+                         "(letters, digits, '_', '.', '-')")
         elif kind == "number":
             out[key] = rec.number(key)
         elif kind == "array":

@@ -20,6 +20,8 @@ from ocgp.errors import InvalidInputError, LogFormatError, describe
 
 __all__ = [
     "DEFAULT_ATTRIBUTE",
+    "check_object_names",
+    "valid_attribute",
     "EE_COLUMNS",
     "FORMAT_VERSION",
     "POSE_SUFFIXES",
@@ -75,6 +77,24 @@ def is_angle_attribute(attribute: str) -> bool:
 def valid_name(name: str) -> bool:
     """Whether ``name`` may name an object (a CSV column-group prefix)."""
     return bool(_NAME.match(name)) and name not in _RESERVED
+
+
+def valid_attribute(attribute: str) -> bool:
+    """Whether ``attribute`` can be a log's value column suffix (``tip_angle``)."""
+    return bool(_NAME.match(attribute))
+
+
+def check_object_names(names: Sequence[str], source: str,
+                       error: type[InvalidInputError] = LogFormatError) -> None:
+    """Raise ``error`` naming ``source`` unless every name of ``names`` is :func:`valid_name`
+    and none appears twice: the one check of object names, in logs and in model files."""
+    for name in names:
+        if not valid_name(name):
+            raise error(f"{source}: object name {name!r} is not allowed; use letters, digits, "
+                        "'_', '.', '-' (not 't' or 'ee'), starting with a letter or digit")
+    if len(set(names)) != len(names):
+        dup = next(v for v in names if list(names).count(v) > 1)
+        raise error(f"{source}: object name {dup!r} appears twice")
 
 
 def log_columns(object_names: Sequence[str], attribute: str = DEFAULT_ATTRIBUTE,
@@ -150,17 +170,10 @@ class RobotLog:
         if len(names) != n:
             raise LogFormatError(f"{src}: object_names has {len(names)} names; object_poses "
                                  f"has {n} objects")
-        for name in names:
-            if not valid_name(name):
-                raise LogFormatError(
-                    f"{src}: object name {name!r} is not allowed; use letters, digits, '_', "
-                    "'.', '-' (not 't' or 'ee'), starting with a letter or digit")
-        if len(set(names)) != n:
-            dup = next(v for v in names if names.count(v) > 1)
-            raise LogFormatError(f"{src}: object name {dup!r} appears twice")
+        check_object_names(names, src)
         self.object_names = names
         self.attribute = str(attribute)
-        if not _NAME.match(self.attribute):
+        if not valid_attribute(self.attribute):
             raise LogFormatError(f"{src}: attribute {self.attribute!r} is not a valid column "
                                  "suffix; use letters, digits, '_', '.', '-'")
         self.object_radii = None
