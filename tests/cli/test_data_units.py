@@ -65,13 +65,19 @@ def _predict(model, capsys, *extra):
     return [p["mean"] for p in json.loads(out)["predictions"]]
 
 
-def test_degrees_warn_then_convert(logs, tmp_path, capsys):
+def test_degrees_are_an_error_then_accepted_or_converted(logs, tmp_path, capsys):
     root, paths = logs
     code, _, err = run(["fit", paths["deg"], "--out", tmp_path / "a.npz"], capsys)
-    assert code == 0
-    assert ("ocgp: warning: " + str(paths["deg"]) + ": tip_angle values look like degrees: "
-            "largest 16.1 > pi (row 40, column bottle1_tip_angle); convert to radians or pass "
-            "--angle-unit deg") in err.splitlines()
+    assert code == 2 and not (tmp_path / "a.npz").exists()
+    assert err.splitlines() == [
+        "ocgp: error: " + str(paths["deg"]) + ": tip_angle values look like degrees: "
+        "largest 16.1 > pi (row 40, column bottle1_tip_angle); convert to radians or pass "
+        "--angle-unit deg (Python: angle_unit='deg'); if the values are right as they are, say "
+        "so with --angle-unit rad"]
+    code, _, err = run(["fit", paths["deg"], "--out", tmp_path / "a.npz", "--angle-unit", "rad"],
+                       capsys)
+    assert code == 0 and "ocgp: warning: " + str(paths["deg"]) + ": tip_angle values look " \
+        "like degrees" in err
     code, _, err = run(["fit", paths["deg"], "--out", tmp_path / "b.npz", "--angle-unit", "deg"],
                        capsys)
     assert code == 0 and "warning" not in err
@@ -79,9 +85,12 @@ def test_degrees_warn_then_convert(logs, tmp_path, capsys):
                                _predict(root / "si.npz", capsys), atol=1e-12)
 
 
-def test_millimetres_warn_twice_then_convert(logs, tmp_path, capsys):
+def test_millimetres_are_an_error_then_warn_twice_or_convert(logs, tmp_path, capsys):
     root, paths = logs
     code, out, err = run(["fit", paths["mm"], "--out", tmp_path / "a.npz"], capsys)
+    assert code == 2 and "positions look like millimetres" in err and err.count("\n") == 1
+    code, out, err = run(["fit", paths["mm"], "--out", tmp_path / "a.npz", "--length-unit", "m"],
+                         capsys)
     assert code == 0
     lines = err.strip().splitlines()
     assert lines[0].startswith(f"ocgp: warning: {paths['mm']}: positions look like millimetres")

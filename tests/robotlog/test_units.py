@@ -33,14 +33,16 @@ def test_degrees_are_caught_with_the_cause_and_the_fix(make_log):
     log.values[4, 1] = 0.6146  # 35.2 deg
     lines = check_units(_in_units(log, deg=True, mm=False))
     assert lines == ["robot.csv: tip_angle values look like degrees: largest 35.21 > pi (row 5, "
-                     "column bottle2_tip_angle); convert to radians or pass --angle-unit deg"]
+                     "column bottle2_tip_angle); convert to radians or pass --angle-unit deg "
+                     "(Python: angle_unit='deg')"]
 
 
 def test_millimetres_are_caught_with_the_column(make_log):
     lines = check_units(_in_units(make_log(), deg=False, mm=True))
     assert len(lines) == 1 and lines[0].startswith(
         "robot.csv: positions look like millimetres: largest |bottle2_x|")
-    assert lines[0].endswith("m (row 12); convert to metres or pass --length-unit mm")
+    assert lines[0].endswith("m (row 12); convert to metres or pass --length-unit mm "
+                             "(Python: length_unit='mm')")
 
 
 # make_log is a pure factory: sharing it across examples is safe.

@@ -196,60 +196,70 @@ def read_log(path: Path, attribute: str | None = None, units: LogUnits | None = 
     simulated run directory (or its ``data.npz`` / ``steps.jsonl``) is read as the log
     ``ocgp export-log`` would write (:func:`ocgp.robotlog.export.log_from_run`). With
     ``units``, the log is checked (:func:`prepare_log`) and brought to rad, m and the object
-    frame."""
+    frame. Without ``units`` the log must look like rad and m (as :func:`read_log` checks)."""
     from ocgp.robotlog import LogRepairWarning
     from ocgp.robotlog import read_log as read
     from ocgp.robotlog.export import is_run_data, log_from_run
+    from ocgp.robotlog.offset import apply_object_offset
+    from ocgp.robotlog.units import apply_units
 
+    units = units or LogUnits(None, None)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LogRepairWarning)
         if is_run_data(path):
             if attribute not in (None, "tip_angle"):
                 raise InvalidInputError(f"{path} is a run; its attribute is tip_angle, not "
                                         f"{attribute!r}")
-            log = log_from_run(path)
+            log = apply_units(log_from_run(path), units.angle_unit, units.length_unit)
         else:
-            log = read(path, attribute)
+            log = read(path, attribute, angle_unit=units.angle_unit,
+                       length_unit=units.length_unit)
     for w in caught:
         if issubclass(w.category, LogRepairWarning):
             print(f"ocgp: warning: {w.message}", file=sys.stderr)
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    return log if units is None else prepare_log(log, units)
+    return apply_object_offset(log, units.object_offset)
 
 
 class LogUnits(NamedTuple):
-    """How a log is read: its angle and length units and the object frame's offset from the
-    logged pose (m, in that pose's frame; None: none)."""
+    """How a log is read: its angle and length units (None: rad / m, and the log must look
+    like it) and the object frame's offset from the logged pose (m, in that pose's frame;
+    None: none)."""
 
-    angle_unit: str = "rad"
-    length_unit: str = "m"
+    angle_unit: str | None = None
+    length_unit: str | None = None
     object_offset: list[float] | None = None
 
 
 def log_units(args: argparse.Namespace, meta: dict[str, Any] | None = None) -> LogUnits:
     """The units of ``--angle-unit``, ``--length-unit`` and ``--object-offset``; each one not
-    given comes from a model file's ``meta`` (how its log was read), else rad, m, none."""
+    given comes from a model file's ``meta`` (how its log was read), else None (rad and m,
+    checked), and no offset."""
     meta = meta or {}
     offset = getattr(args, "object_offset", None)
     if offset is None and "object_offset" in meta:
         offset = [float(v) for v in meta["object_offset"]]
-    return LogUnits(getattr(args, "angle_unit", None) or str(meta.get("angle_unit", "rad")),
-                    getattr(args, "length_unit", None) or str(meta.get("length_unit", "m")),
-                    offset)
+    angle = getattr(args, "angle_unit", None) or meta.get("angle_unit")
+    length = getattr(args, "length_unit", None) or meta.get("length_unit")
+    return LogUnits(None if angle is None else str(angle),
+                    None if length is None else str(length), offset)
 
 
-def prepare_log(log: RobotLog, units: LogUnits) -> RobotLog:
-    """``log`` checked for likely unit mistakes (one ``ocgp: warning:`` line each; an error
-    for values no unit makes plausible), converted to rad and m, and its object poses moved
-    to the object frame (:mod:`ocgp.robotlog.units`, :mod:`ocgp.robotlog.offset`)."""
+def prepare_log(log: RobotLog, units: LogUnits, strict: bool = True) -> RobotLog:
+    """``log`` checked for likely unit mistakes (:func:`ocgp.robotlog.units.apply_units`: an
+    error for a unit not given if ``strict``, else one ``ocgp: warning:`` line each),
+    converted to rad and m, and its object poses moved to the object frame
+    (:mod:`ocgp.robotlog.offset`)."""
     from ocgp.robotlog.offset import apply_object_offset
-    from ocgp.robotlog.units import check_units, convert_units
+    from ocgp.robotlog.units import UnitWarning, apply_units
 
-    for line in check_units(log, units.angle_unit, units.length_unit):
-        print(f"ocgp: warning: {line}", file=sys.stderr)
-    return apply_object_offset(convert_units(log, units.angle_unit, units.length_unit),
-                               units.object_offset)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UnitWarning)
+        log = apply_units(log, units.angle_unit, units.length_unit, strict=strict)
+    for w in caught:
+        print(f"ocgp: warning: {w.message}", file=sys.stderr)
+    return apply_object_offset(log, units.object_offset)
 
 
 def offset(text: str) -> list[float]:
@@ -261,12 +271,13 @@ def add_unit_options(p: argparse.ArgumentParser, from_model: bool) -> None:
     """``--angle-unit``, ``--length-unit`` and ``--object-offset`` on parser ``p``; with
     ``from_model`` their defaults are those the model file records."""
     where = "the model's (as its log was read by ocgp fit)"
-    p.add_argument("--angle-unit", choices=["rad", "deg"], default=None if from_model else "rad",
+    checked = "and a log that looks otherwise is an error; give the unit to accept it"
+    p.add_argument("--angle-unit", choices=["rad", "deg"], default=None,
                    help="unit of the log's angle attribute; deg is converted to rad (default: "
-                        + (f"{where}, else rad)" if from_model else "%(default)s)"))
-    p.add_argument("--length-unit", choices=["m", "mm"], default=None if from_model else "m",
+                        + (f"{where}, else rad)" if from_model else f"rad, {checked})"))
+    p.add_argument("--length-unit", choices=["m", "mm"], default=None,
                    help="unit of the log's positions and radii; mm is converted to m (default: "
-                        + (f"{where}, else m)" if from_model else "%(default)s)"))
+                        + (f"{where}, else m)" if from_model else f"m, {checked})"))
     p.add_argument("--object-offset", type=offset, default=None, metavar="X,Y,Z",
                    help="where the object frame (the centre of the object's base) sits in each "
                         "logged object pose's own frame, in m, e.g. 0,0,-0.2 for a marker on "
@@ -334,7 +345,8 @@ def scene_for(args: argparse.Namespace, model: Model, meta: dict[str, Any]) -> S
     else:
         found = scene_from_metadata(meta)
         if found is None:
-            raise InvalidInputError("the model file holds no object poses (it was not written "
-                                    "by `ocgp fit`); pass --objects or --objects-from LOG")
+            raise InvalidInputError("the model file holds no object poses (it was saved without "
+                                    "its log); pass --objects or --objects-from LOG, or save it "
+                                    "with ocgp.robotlog.save_model(model, path, log)")
         scene = found
     return check_scene(scene, model, names, "--objects")

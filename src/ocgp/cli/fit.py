@@ -85,8 +85,8 @@ def run(args: argparse.Namespace) -> int:
                       beta=args.beta, same_row=same_row, stride=args.stride,
                       fit_hyperparameters=args.fit_hyperparameters, n_restarts=args.restarts,
                       rng=rng)
-    saved_units: dict[str, Any] = dict(angle_unit=units.angle_unit,
-                                       length_unit=units.length_unit,
+    saved_units: dict[str, Any] = dict(angle_unit=units.angle_unit or "rad",
+                                       length_unit=units.length_unit or "m",
                                        object_offset=units.object_offset)
     save_model(model, out, log, same_row, **saved_units)
 
@@ -194,8 +194,9 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
             hold the poses from before the move.
             Malformed logs are rejected with the row and column named; non-unit quaternions
             are normalised with a warning. Tip angles above pi (degrees?) and positions
-            beyond 5 m (millimetres?) get a warning; --angle-unit deg and --length-unit mm
-            convert them. --object-offset says where the object frame (the centre of the
+            beyond 5 m (millimetres?) are an error: --angle-unit deg and --length-unit mm
+            convert them, and --angle-unit rad / --length-unit m accept them as they are
+            (a warning then). --object-offset says where the object frame (the centre of the
             object's base) sits in each logged object pose; predict and report apply the
             units and offset given here to the logs and poses they are given.
 

@@ -48,7 +48,8 @@ def run(args: argparse.Namespace) -> int:
                     names=args.names, rate_hz=args.rate, stamps=args.stamps)
     for line in done.warnings:
         print(f"ocgp: warning: {args.bag}: {line}", file=sys.stderr)
-    log = opt.prepare_log(done.log, opt.log_units(args))
+    # A format conversion: the unit problems are warnings here; ocgp fit refuses them.
+    log = opt.prepare_log(done.log, opt.log_units(args), strict=False)
     if args.object_radius is not None:  # in m: after the unit conversion of the log
         from ocgp.robotlog import RobotLog
 

@@ -11,7 +11,7 @@ import difflib
 import enum
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import PurePath
 from typing import Any, Literal, get_args, get_origin
 
@@ -33,6 +33,7 @@ __all__ = [
     "fmt",
     "invalid_section",
     "missing_key",
+    "near_match",
     "not_a_choice",
     "not_a_table",
     "out_of_range",
@@ -49,6 +50,13 @@ DEFAULTS_LABEL = "defaults"
 
 
 # ------------------------------------------------------------------------------ showing
+
+
+def near_match(name: str, candidates: Iterable[str]) -> str | None:
+    """The candidate closest to the misspelt ``name`` (difflib, ratio at least 0.6), or None:
+    the "did you mean" of every unknown name, config keys and log columns alike."""
+    match = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return match[0] if match else None
 
 
 def fmt(value: object) -> str:
@@ -258,11 +266,11 @@ def unknown_key(sources: Sources, root: type, section: type, prefix: str, name: 
             leaf, value = next(iter(value.items()))
             shown = f"{shown}.{leaf}"
     candidates = valid_keys(root)
-    match = difflib.get_close_matches(shown, candidates, n=1, cutoff=0.6)
-    if not match and shown != key:
-        match = difflib.get_close_matches(key, candidates, n=1, cutoff=0.6)
-    if match:
-        hint = f" (did you mean '{match[0]}'?)"
+    match = near_match(shown, candidates)
+    if match is None and shown != key:
+        match = near_match(key, candidates)
+    if match is not None:
+        hint = f" (did you mean '{match}'?)"
     else:
         where = f"in [{prefix[:-1]}]" if prefix else "at the top level"
         hint = f" (valid keys {where}: {', '.join(config_fields(section))})"

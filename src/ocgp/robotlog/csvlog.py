@@ -13,13 +13,14 @@ import csv
 import io
 import re
 import warnings
-from collections.abc import Iterator
+from collections.abc import Container, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ocgp.errors import LogFormatError
+from ocgp.io.config_errors import near_match
 from ocgp.io.limits import LOG_BYTES, open_regular
 from ocgp.io.rundir import atomic_open
 from ocgp.robotlog.schema import (
@@ -67,18 +68,23 @@ def _layout(header: list[str], attribute: str | None, src: str) -> _Layout:
     missing = [c for c in ("t", *EE_COLUMNS) if c not in index]
     if missing:
         group = "time" if missing == ["t"] else "end-effector group ee_x..ee_qw"
-        raise LogFormatError(f"{src}: missing column(s) {', '.join(missing)} ({group})")
-    names = [c[:-3] for c in header if c.endswith("_qw") and c != "ee_qw"]
+        raise LogFormatError(f"{src}: missing column(s) {', '.join(missing)} ({group})"
+                             + _hint(missing, header, {"t", *EE_COLUMNS}))
+    # An object group is named by its quaternion columns (no other log column ends so): a
+    # group that lacks one of them is an error naming it, not a group silently ignored.
+    names = list(dict.fromkeys(c.rsplit("_", 1)[0] for c in header
+                               if c.rsplit("_", 1)[-1] in _QUATERNION and "_" in c
+                               and not c.startswith("ee_")))
     if not names:
         raise LogFormatError(
             f"{src}: no object column group found; expected per object <name>_x, <name>_y, "
             f"<name>_z, <name>_qx, <name>_qy, <name>_qz, <name>_qw and <name>_{DEFAULT_ATTRIBUTE}")
+    used = {"t", *EE_COLUMNS} | {f"{n}_{s}" for n in names for s in POSE_SUFFIXES}
     for name in names:
         absent = [f"{name}_{s}" for s in POSE_SUFFIXES if f"{name}_{s}" not in index]
         if absent:
             raise LogFormatError(f"{src}: missing column(s) {', '.join(absent)} (object group "
-                                 f"'{name}')")
-    used = {"t", *EE_COLUMNS} | {f"{n}_{s}" for n in names for s in POSE_SUFFIXES}
+                                 f"'{name}')" + _hint(absent, header, used))
     extra: dict[str, dict[str, str]] = {n: {} for n in names}
     unowned = []
     for col in header:
@@ -96,7 +102,8 @@ def _layout(header: list[str], attribute: str | None, src: str) -> _Layout:
         if attribute not in extra[name]:
             raise LogFormatError(
                 f"{src}: missing column {name}_{attribute} (object group '{name}': its measured "
-                f"{attribute})")
+                f"{attribute})" + _hint([f"{name}_{attribute}"], header,
+                                        used | {f"{n}_{attribute}" for n in names}))
     has_radius = [RADIUS_SUFFIX in extra[n] for n in names]
     if any(has_radius) and not all(has_radius):
         lacking = names[has_radius.index(False)]
@@ -111,6 +118,21 @@ def _layout(header: list[str], attribute: str | None, src: str) -> _Layout:
         values=[index[extra[n][attribute]] for n in names],
         radii=[index[extra[n][RADIUS_SUFFIX]] for n in names] if all(has_radius) else None,
         names=names, attribute=attribute, ignored=ignored)
+
+
+_QUATERNION = ("qx", "qy", "qz", "qw")
+
+
+def _hint(missing: list[str], header: list[str], known: Container[str]) -> str:
+    """`` (did you mean 'x'?)`` for the first of the ``missing`` columns that a header column
+    not already ``known`` (a container of names) nearly spells, else nothing
+    (:func:`ocgp.io.config_errors.near_match`, as for config keys)."""
+    spare = [c for c in header if c not in known]
+    for col in missing:
+        match = near_match(col, spare)
+        if match is not None:
+            return f" (did you mean '{match}'?)"
+    return ""
 
 
 def _pick_attribute(suffixes: list[set[str]], src: str) -> str:
