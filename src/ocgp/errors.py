@@ -43,11 +43,11 @@ def describe(value: object, limit: int = 80) -> str:
         import numpy as np
 
         if isinstance(value, np.ndarray):
-            text = np.array2string(value, threshold=8, precision=4)
-            return f"array of shape {value.shape}: {text}"[: limit * 2]
+            text = " ".join(np.array2string(value, threshold=8, precision=4).split())
+            return f"array of shape {value.shape}: {text}"[: limit * 2]  # one line
     except ImportError:  # pragma: no cover - numpy is a hard dependency
         pass
-    text = repr(value)
+    text = " ".join(repr(value).split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 

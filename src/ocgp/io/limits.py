@@ -140,9 +140,18 @@ def read_bytes(path: str | Path, what: str, limit: int,
     past ``limit`` while it was read is refused, not cut)."""
     with open_regular(path, what, limit, error) as fh:
         try:
-            data = fh.read(limit + 1)
+            # As much as the file holds (never a buffer of ``limit`` bytes for a small file),
+            # then on while it grows, up to one byte past the cap.
+            want = min(os.fstat(fh.fileno()).st_size, limit) + 1
+            parts = [fh.read(want)]
+            total = len(parts[0])
+            while total <= limit and len(parts[-1]) == want:
+                want = min(2**20, limit + 1 - total)
+                parts.append(fh.read(want))
+                total += len(parts[-1])
         except OSError as exc:
             raise error(f"{what} {path} cannot be read ({exc.strerror or exc})") from None
+    data = parts[0] if len(parts) == 1 else b"".join(parts)
     if len(data) > limit:
         raise error(f"{what} {path} is over the limit of {fmt_bytes(limit)} for {what}s")
     return data

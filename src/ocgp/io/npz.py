@@ -278,7 +278,11 @@ def _read_member(archive: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, ke
         raise ValueError(f"'{info.filename}' declares {shape} {dtype} but holds "
                          f"{info.file_size - header_bytes} bytes of data")
     with archive.open(info) as fh:
-        arr: NDArray[Any] = np.lib.format.read_array(fh, allow_pickle=False)
+        try:
+            arr: NDArray[Any] = np.lib.format.read_array(fh, allow_pickle=False)
+        except MemoryError:
+            raise error(f"{path}: array '{key}' of shape {shape} ({_size(nbytes)}) does not fit "
+                        "in the memory this process may use") from None
         if fh.read(1):  # also reads to the end, where zipfile checks the CRC
             raise ValueError(f"'{info.filename}' has data after its array")
     return arr
@@ -356,15 +360,21 @@ class Record:
         head = header_of(self.data, key)
         return head[0] if head is not None else self.get(key).shape
 
-    def _precheck(self, key: str, kinds: str, shape: Shape | None, why: str = "") -> None:
+    def check_header(self, key: str, kinds: str, shape: Shape | None, why: str = "",
+                     bind: bool = False) -> None:
         """Refuse, from its header alone, a large array of a lazy archive whose dtype is not
         of ``kinds`` or whose shape is not ``shape`` (None: any), before it is decompressed.
-        A small array (up to 1 MiB) is left to the checks after reading, which show values."""
+        A small array (up to 1 MiB) is left to the checks after reading, which show values;
+        with ``bind`` its sizes still bind ``shape``'s names, for the large arrays after it."""
         head = header_of(self.data, key)
         if head is None:
             return
         have, dtype = head
         if math.prod(have) * dtype.itemsize <= _SMALL_BYTES:
+            if bind and shape is not None and len(have) == len(shape):
+                for size, want in zip(have, shape, strict=True):
+                    if isinstance(want, str):
+                        self.sizes.setdefault(want, (size, key))
             return
         if dtype.kind not in kinds:
             self.fail(f"array {self.name(key)} has dtype {dtype} and shape {have}; expected "
@@ -387,7 +397,7 @@ class Record:
 
     def text(self, key: str, choices: Sequence[str] | None = None) -> str:
         """A string scalar, optionally one of ``choices``."""
-        self._precheck(key, "U", ())
+        self.check_header(key, "U", ())
         arr = self.get(key)
         if arr.dtype.kind != "U" or arr.shape != ():
             self.fail(f"array {self.name(key)} is {describe(arr)}; expected one string")
@@ -399,7 +409,7 @@ class Record:
 
     def texts(self, key: str, shape: Shape) -> list[str]:
         """A 1-D array of strings of ``shape``."""
-        self._precheck(key, "U", shape)
+        self.check_header(key, "U", shape)
         arr = self.get(key)
         if arr.dtype.kind != "U":
             self.fail(f"array {self.name(key)} has dtype {arr.dtype}; expected strings")
@@ -410,7 +420,7 @@ class Record:
               low: float | None = None, why: str = "") -> NDArray[Any]:
         """A numeric array of ``shape`` as float64 (int64 if ``integer``), all finite and at
         least ``low`` if given; ``why`` explains an unusual expected shape."""
-        self._precheck(key, "iu" if integer else "fiu", shape, why)
+        self.check_header(key, "iu" if integer else "fiu", shape, why)
         arr = self.get(key)
         if arr.dtype.kind not in ("iu" if integer else "fiu"):
             self.fail(f"array {self.name(key)} has dtype {arr.dtype}; expected "
@@ -429,7 +439,7 @@ class Record:
     def numeric(self, key: str) -> NDArray[np.float64]:
         """A numeric array of any shape as float64, its values unchecked: for callers that
         check shapes and values themselves, with better names (a log's rows and columns)."""
-        self._precheck(key, "fiu", None)
+        self.check_header(key, "fiu", None)
         arr = self.get(key)
         if arr.dtype.kind not in "fiu":
             self.fail(f"array {self.name(key)} has dtype {arr.dtype}; expected numbers")
@@ -439,7 +449,7 @@ class Record:
                positive: bool = False, allow_nan: bool = False) -> float:
         """A numeric scalar: finite (or NaN where ``allow_nan``: how a saved None is written),
         ``> 0`` if ``positive``, ``>= low`` if given. Returns an int if ``integer``."""
-        self._precheck(key, "iu" if integer else "fiu", ())
+        self.check_header(key, "iu" if integer else "fiu", ())
         arr = self.get(key)
         if arr.dtype.kind not in ("iu" if integer else "fiu") or arr.shape != ():
             self.fail(f"array {self.name(key)} is {describe(arr)}; expected one "

@@ -60,6 +60,11 @@ def read_npz_log(path: Path, attribute: str | None) -> RobotLog:
     radii = rec.numeric("object_radii") if "object_radii" in data else None
     if radii is not None and radii.size and np.all(np.isnan(radii)):
         radii = None
+    # Shapes from the headers first: a large array that does not fit the others is refused
+    # before anything is decompressed (RobotLog names rows and columns for the rest).
+    for key, shape in (("t", ("T",)), ("ee_poses", ("T", 7)), ("object_poses", ("T", "N", 7)),
+                       ("values", ("T", "N"))):
+        rec.check_header(key, "fiu", shape, bind=True)
     t, ee, objects, values = (rec.numeric(k) for k in ("t", "ee_poses", "object_poses",
                                                        "values"))
     return RobotLog(t, ee, objects, values, [str(v) for v in names.reshape(-1)],
