@@ -217,3 +217,27 @@ def test_an_npz_from_a_fifo_is_refused(tmp_path):
     os.mkfifo(pipe)
     assert_refused(lambda: npz.open_npz(pipe, "an ocgp model file", "fit again"), pipe,
                    "is a FIFO")
+
+
+def test_a_fifo_config_toml_in_a_run_does_not_hang_its_report(tmp_path, capsys):
+    import signal
+
+    from ocgp.io.rundir import RunDir
+
+    with RunDir(tmp_path / "run") as rd:
+        rd.write_text("config.toml", "seed = 0\n")
+    (tmp_path / "run" / "config.toml").unlink()
+    os.mkfifo(tmp_path / "run" / "config.toml")
+
+    def hung(signum, frame):
+        raise TimeoutError("ocgp report waited on a FIFO")
+
+    previous = signal.signal(signal.SIGALRM, hung)
+    signal.alarm(30)
+    try:
+        code, out, err = run(["report", tmp_path / "run"], capsys)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    assert code == 0, err
+    assert (tmp_path / "run" / "report.html").is_file()

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.io.limits import CONFIG_BYTES, read_text
 
 __all__ = ["format_value", "reproduce_command", "write_report"]
 
@@ -227,12 +228,11 @@ def reproduce_command(run_dir: str | Path, command: str | None = None) -> str:
 
     run = Path(run_dir)
     head = ""
-    try:
-        with open(run / "config.toml", encoding="utf-8") as fh:
-            first = fh.readline()
+    try:  # through io.limits: a FIFO or device named config.toml cannot hang the report
+        first = read_text(run / "config.toml", "config file", CONFIG_BYTES).split("\n", 1)[0]
         found = re.match(r"#\s*resolved config of (\w+)", first)
         head = COMMAND_OF_CONFIG.get(found.group(1), "") if found else ""
-    except (OSError, UnicodeDecodeError):
+    except InvalidInputError:
         pass
     if not head:
         if command is None:
