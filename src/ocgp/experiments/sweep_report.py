@@ -10,6 +10,7 @@ bars) and ``report.html`` showing them.
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from typing import Any
 
@@ -166,7 +167,9 @@ def write_summary(rundir: RunDir, rows: list[dict[str, Any]], cfg: SweepConfig,
     from ocgp.viz.sweep_threshold import plot_success_vs_threshold
 
     scenes = len({g["scene"] for g in groups})
-    bars = {_label(g, scenes): g for g in groups}
+    # A group whose episodes all errored has no steps (None): no bar for it (NaN).
+    bars = {_label(g, scenes): {k: math.nan if v is None and k.startswith("steps_") else v
+                                for k, v in g.items()} for g in groups}
     rundir.save_figure(plot_sweep_summary(bars), "sweep.png")
     sections = [("Success, violations and steps per pair and grid value", "sweep.png",
                  "Bars: share of seeds with success (goal reached, no angle above the "
