@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.gp.kernel_params import Bounds, check_bounds, check_theta, positive_scalar
+from ocgp.io.npz import Prefixed
 
 __all__ = ["Constant", "Kernel", "Product", "Sum", "kernel_class", "kernel_from_dict",
            "kernel_kinds"]
@@ -107,6 +108,13 @@ class Kernel(ABC):
         one-point update's kernel row; kernels with a faster path override this)."""
         out: Float = self(X, x[None, :])[:, 0]
         return out
+
+    def input_scale(self) -> float:
+        """The largest factor the kernel multiplies an input coordinate by before it squares
+        distances (``1 / lengthscale``, the shortest), or 0.0 if it has none; what
+        :func:`ocgp.gp.inputs.check_scale` uses to refuse inputs whose squared distances
+        would overflow. A kernel of its own without lengthscales keeps this 0.0."""
+        return 0.0
 
     def point_variance(self, x: Float) -> float:
         """``k(x, x)`` for one point ``x (d,)``, equal to ``self.diag(x[None])[0]``."""
@@ -309,7 +317,7 @@ class _Combination(Kernel):
         parts = []
         for i in range(n):
             prefix = f"{i}/"
-            sub = {k[len(prefix):]: v for k, v in data.items() if k.startswith(prefix)}
+            sub = Prefixed(data, prefix)
             if "kind" not in sub:
                 raise InvalidInputError(f"part {i} of a {cls.kind} kernel has no 'kind'")
             try:
@@ -317,6 +325,10 @@ class _Combination(Kernel):
             except KeyError as exc:  # name the missing key as it is in ``data``
                 raise KeyError(f"{prefix}{exc.args[0]}") from exc
         return cls(*parts)
+
+    def input_scale(self) -> float:
+        """The largest :meth:`Kernel.input_scale` of the parts."""
+        return max(part.input_scale() for part in self.parts)
 
     def check_input_dim(self, d: int) -> None:
         """Raise if any part cannot take inputs of dimension ``d``."""

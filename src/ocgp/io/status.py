@@ -8,10 +8,13 @@ exit path (:class:`ocgp.io.rundir.RunDir` does this)::
      "command": "ocgp experiment plan --seed 3", "version": "0.1.0",
      "pid": 4242, "host": "lab-pc", "files": ["config.toml", "steps.jsonl", ...],
      "error": null, "versions": {"ocgp": "0.1.0", "python": "3.11.7", "numpy": "2.4.6",
-     "scipy": "1.17.1", "mujoco": "4.1.0", ...}}
+     "scipy": "1.17.1", "mujoco": "4.0.1", ...}}
 
 ``versions`` (:func:`ocgp.io.versions.runtime_versions`) is taken when the run starts and
 again when it ends, by which time every library the run used has been imported.
+
+A file begun but not on disk when the run ends (a full disk, a figure that failed) is not
+in ``files``; ``not_written`` then names it with why (``{"frames.png": "OSError: ..."}``).
 
 A SIGKILL leaves no chance to write: such a run still says ``running``. :func:`read_status`
 therefore checks whether the process that wrote it is alive (same host, same pid) and, if
@@ -22,7 +25,6 @@ resume, ``--overwrite``) use :func:`read_status`, never the raw file.
 from __future__ import annotations
 
 import datetime as _dt
-import json
 import os
 import shlex
 import socket
@@ -31,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from ocgp.errors import InvalidInputError
+from ocgp.io.limits import JSON_BYTES, read_json
 from ocgp.io.versions import package_version, runtime_versions
 
 __all__ = [
@@ -94,11 +97,8 @@ def read_status(run_dir: str | Path) -> dict[str, Any] | None:
     path = Path(run_dir) / STATUS_FILE
     if not path.is_file():
         return None
-    try:
-        status = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InvalidInputError(f"{path} is not readable JSON ({exc}); it was not written by "
-                                "ocgp or is damaged") from None
+    status = read_json(path, "status file", JSON_BYTES,
+                       hint="; it was not written by ocgp or is damaged")
     if not isinstance(status, dict) or status.get("state") not in STATES:
         raise InvalidInputError(f"{path} has no valid 'state' (expected one of "
                                 f"{', '.join(STATES)}); it was not written by ocgp")
