@@ -111,7 +111,9 @@ def test_placeholders_are_not_taken_for_examples() -> None:
 
 # ---------------------------------------------------------------------------- inputs
 def _write_logs(root: Path) -> None:
-    """``episode.csv`` and ``episode.npz``: 30 rows, the end effector passing two bottles."""
+    """``episode.csv`` and ``episode.npz``: 30 rows, the end effector passing the middle one
+    of five bottles standing as in the README's model (the paper scene's row, 9.2 cm apart),
+    so that every help example that names object poses must name five."""
     from ocgp.geometry import pose_from_xy_yaw
     from ocgp.robotlog import RobotLog, write_log
 
@@ -119,11 +121,12 @@ def _write_logs(root: Path) -> None:
     rows = 30
     x = np.linspace(-0.1, 0.02, rows)
     ee = pose_from_xy_yaw(x, 0.01 * np.sin(x * 30), 0.12)
-    yaw = rng.uniform(-np.pi, np.pi, 2)
-    objects = np.stack([pose_from_xy_yaw(np.array([0.0, 0.15]) + 0.001 * k,
-                                         np.array([0.0, 0.05]), 0.0, yaw) for k in range(rows)])
-    log = RobotLog(np.arange(rows) * 0.1, ee, objects, np.abs(rng.normal(0.0, 0.1, (rows, 2))),
-                   ["bottle1", "bottle2"])
+    row_y = 0.092 * np.arange(-2, 3)
+    yaw = rng.uniform(-np.pi, np.pi, 5)
+    objects = np.stack([pose_from_xy_yaw(np.zeros(5) + 0.001 * k * (row_y == 0), row_y, 0.0,
+                                         yaw) for k in range(rows)])
+    log = RobotLog(np.arange(rows) * 0.1, ee, objects, np.abs(rng.normal(0.0, 0.1, (rows, 5))),
+                   ["tipping0", "tipping1", "tipping2", "pushing3", "tipping4"])
     write_log(log, root / "episode.csv")
     write_log(log, root / "episode.npz")
 

@@ -69,3 +69,49 @@ def test_a_directory_that_is_no_planning_run_is_one_line(tmp_path, no_display,
     assert main(["view", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("ocgp: error: ") and "config.toml" in err
+
+
+def test_an_open_loop_run_is_named_without_config_internals(tmp_path, no_display,
+                                                            capsys) -> None:
+    """Issue 21, item 11: the error named the config engine's unknown keys."""
+    from ocgp.experiments.runfiles import write_config
+    from ocgp.experiments.single_object import SingleObjectConfig
+    from ocgp.io.rundir import RunDir
+
+    with RunDir(tmp_path / "single") as run:
+        write_config(run, SingleObjectConfig())
+    assert main(["view", str(run.path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "is not a planning run: it is a run of ocgp experiment single" in err
+    assert "unknown key" not in err and "valid keys" not in err
+
+
+def test_a_linked_recording_is_replaced_not_opened(run_dir, tmp_path, no_display,
+                                                   capsys) -> None:
+    """Issue 21, item 2: ``episode.rrd`` as a link to another file is written anew."""
+    other = tmp_path / "other.rrd"
+    other.write_bytes(b"someone else's file")
+    recording = run_dir / "episode.rrd"
+    recording.unlink(missing_ok=True)
+    recording.symlink_to(other)
+    assert main(["view", str(run_dir)]) == 0
+    assert "already there" not in capsys.readouterr().out
+    assert not recording.is_symlink() and recording.stat().st_size > 0
+    assert other.read_bytes() == b"someone else's file"
+
+
+def test_linked_episode_data_is_refused_in_one_line(tmp_path, no_display, capsys) -> None:
+    import shutil
+
+    from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.runfiles import write_config
+    from ocgp.io.rundir import RunDir
+
+    with RunDir(tmp_path / "plan") as run:
+        write_config(run, PlanConfig())
+    shutil.copy(Path(__file__), tmp_path / "elsewhere.npz")
+    (run.path / "data.npz").symlink_to(tmp_path / "elsewhere.npz")
+    assert main(["view", str(run.path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "data.npz is a symbolic link" in err

@@ -39,3 +39,27 @@ def test_report_points_to_the_recording_when_there_is_one(tmp_path) -> None:
         run.claim("episode.rrd").write_bytes(b"recording")
     page = unescape(report_run(run.path)["report"].read_text(encoding="utf-8"))
     assert f"episode.rrd (open it with: ocgp view {run.path})" in page
+
+
+def test_ocgp_report_run_embeds_no_file_from_outside_the_run(tmp_path) -> None:
+    """Issue 21, item 2: a shared run directory whose figure, config or metrics were replaced
+    by symbolic links leaks nothing into the report; each is a one-line note."""
+    import base64
+    import os
+
+    with RunDir(tmp_path / "run") as run:
+        write_config(run, PlanConfig(seed=4))
+    secret = tmp_path / "secret.txt"
+    secret.write_bytes(b"PRIVATE-KEY-MATERIAL")
+    os.symlink(secret, run.path / "paths.png")
+    os.symlink(secret, run.path / "metrics.json")
+    (run.path / "config.toml").unlink()
+    os.symlink(secret, run.path / "config.toml")
+    done = report_run(run.path)
+    page = done["report"].read_text(encoding="utf-8")
+    assert "PRIVATE-KEY" not in page
+    assert base64.b64encode(secret.read_bytes()).decode() not in page
+    assert "not embedded: paths.png is a symbolic link" in unescape(page)
+    assert "# not shown: config.toml is a symbolic link" in unescape(page)
+    assert any("metrics.json not shown: metrics.json is a symbolic link" in n
+               for n in done["notices"])

@@ -124,12 +124,16 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
             Object poses come from --objects, or from a log row (--objects-from LOG --row K,
             1-based; default the last row), or else from the last row of the log the model
             was fitted on. Positions in m; quaternions scalar-last; an omitted orientation
-            is the identity, an omitted robot z the log's end-effector height.
+            is the identity, an omitted robot z the log's end-effector height. The examples
+            ask the README's model (fitted on a paper-scene episode: five bottles in a row,
+            9.2 cm apart), so --objects gives five poses in its object order, the last one
+            turned 45 deg about z.
 
             examples:
               ocgp predict model.npz --robot -0.05,0,0.12
-              ocgp predict model.npz --robot 0.02,0.01,0.12 --robot 0.1,0,0.12 \\
-                  --objects "0,0,0,0,0,0,1;0.2,0.05,0" --each
+              ocgp predict model.npz --robot -0.03,0.032,0.12 --robot 0.1,0,0.12 \\
+                  --objects "0,-0.184,0;0,-0.092,0;0,0,0;0,0.092,0;0,0.184,0,0,0,0.383,0.924" \\
+                  --each
               ocgp predict model.npz --robot=-0.03,0 --objects-from episode.csv --row 10 --json"""))
     p.add_argument("model", type=Path, metavar="MODEL", help="a model file written by ocgp fit")
     p.add_argument("--robot", type=opt.robot, action="append", required=True,

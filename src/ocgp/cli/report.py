@@ -19,6 +19,10 @@ def run(args: argparse.Namespace) -> int:
     """The ``report`` sub-command: a run directory's report, or a model file's."""
     if args.model.is_dir():
         return _report_of_run(args)
+    if not args.model.exists():
+        raise InvalidInputError(f"{str(args.model)!r} does not exist; ocgp report takes a model "
+                                "file (written by ocgp fit --out FILE) or a run directory (an "
+                                "experiment's --out DIR)")
     from ocgp.experiments.model_report import write_model_report
     from ocgp.robotlog import DEFAULT_ATTRIBUTE
     from ocgp.robotlog.scene import model_object_names

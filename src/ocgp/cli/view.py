@@ -35,7 +35,8 @@ def viewer_command(recording: Path) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Write ``RUN/episode.rrd`` unless it is there (or ``--rewrite``), then open it."""
+    """Write ``RUN/episode.rrd`` unless it is there as the run's own file (a symbolic link is
+    replaced, never opened) or with ``--rewrite``, then open it."""
     from ocgp.errors import InvalidInputError
     from ocgp.experiments.rerun_export import RECORDING, write_episode_rrd
 
@@ -43,8 +44,10 @@ def run(args: argparse.Namespace) -> int:
     if not run_dir.is_dir():
         raise InvalidInputError(f"RUN {str(run_dir)!r} is not a directory; ocgp view takes a "
                                 "planning run directory (ocgp experiment plan --out DIR)")
+    from ocgp.io.embed import is_own_file
+
     recording = run_dir / RECORDING
-    if args.rewrite or not recording.is_file():
+    if args.rewrite or not is_own_file(run_dir, RECORDING):  # a link is replaced, not opened
         write_episode_rrd(run_dir)
         print(f"recording: {recording}")
     else:

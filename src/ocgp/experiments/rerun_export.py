@@ -30,30 +30,52 @@ RECORDING = "episode.rrd"
 _NEEDED = ("ee", "poses", "tips_true", "mode")
 
 
+def _own(run: Path, name: str) -> Path:
+    """``run / name`` when it is the run's own regular file (no link: a recording of a shared
+    run directory holds only what the run wrote); else one line naming it."""
+    from ocgp.io.embed import EmbedRefused, check_own_file
+
+    try:
+        return check_own_file(run, name)
+    except EmbedRefused as exc:
+        raise InvalidInputError(f"{run}: {exc}") from None
+
+
 def _plan_config(run: Path) -> Any:
     from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.runfiles import config_class_of
     from ocgp.io.config import load_config
 
-    if not (run / "config.toml").is_file():
+    if not (run / "config.toml").exists() and not (run / "config.toml").is_symlink():
         raise InvalidInputError(f"{run} has no config.toml; a recording is made of a "
                                 "planning run directory (ocgp experiment plan --out DIR)")
+    path = _own(run, "config.toml")
+    kind = config_class_of(run)
+    if kind is not None and kind != "PlanConfig":
+        from ocgp.viz.report import COMMAND_OF_CONFIG
+
+        made_by = COMMAND_OF_CONFIG.get(kind)
+        raise InvalidInputError(
+            f"{run} is not a planning run: it is a run of {made_by or kind}; ocgp view shows "
+            "planning episodes (ocgp experiment plan or ocgp demo)")
     try:
-        return load_config(PlanConfig, run / "config.toml")
-    except ConfigError as exc:
-        raise InvalidInputError(f"{run} is not a planning run ({exc}); ocgp view shows "
-                                "planning episodes") from None
+        return load_config(PlanConfig, path)
+    except ConfigError:
+        raise InvalidInputError(f"{run} is not a planning run: its config.toml is not a "
+                                "planning episode's config; ocgp view shows planning episodes "
+                                "(ocgp experiment plan or ocgp demo)") from None
 
 
 def _episode_data(run: Path) -> dict[str, np.ndarray]:
     """``data.npz``, or the steps an interrupted run streamed to ``steps.jsonl``."""
-    if (run / "data.npz").is_file():
+    if (run / "data.npz").is_file() or (run / "data.npz").is_symlink():
         from ocgp.io.npz import read_npz
 
-        data = read_npz(run / "data.npz", "the data of an ocgp run", "run the episode again")
-    elif (run / "steps.jsonl").is_file():
+        data = read_npz(_own(run, "data.npz"), "the data of an ocgp run", "run the episode again")
+    elif (run / "steps.jsonl").is_file() or (run / "steps.jsonl").is_symlink():
         from ocgp.io.steplog import read_steps
 
-        data = read_steps(run / "steps.jsonl")
+        data = read_steps(_own(run, "steps.jsonl"))
     else:
         raise InvalidInputError(f"{run} holds neither data.npz nor steps.jsonl: the episode "
                                 "recorded no steps")
@@ -65,11 +87,11 @@ def _episode_data(run: Path) -> dict[str, np.ndarray]:
 
 
 def _maps(run: Path) -> tuple[np.ndarray, ...] | None:
-    if not (run / "maps.npz").is_file():
+    if not (run / "maps.npz").is_file() and not (run / "maps.npz").is_symlink():
         return None
     from ocgp.io.npz import read_npz
 
-    stored = read_npz(run / "maps.npz", "the worst-case maps of an ocgp run",
+    stored = read_npz(_own(run, "maps.npz"), "the worst-case maps of an ocgp run",
                       "run the episode again")
     keys = ("X", "Y", "mean", "std")
     if any(k not in stored for k in keys):

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ocgp.errors import InvalidInputError
-from ocgp.experiments.runfiles import write_report
+from ocgp.experiments.runfiles import config_text, write_report
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import read_status
 from ocgp.io.steplog import read_steps
@@ -56,12 +56,12 @@ def report_run(path: str | Path) -> RunReport:
                if status.get("stale") else status.get("error") or "")
         notices.append(f"This run is {state.upper()}: it did not finish"
                        + (f" ({how})" if how else "") + "; what is shown is what it recorded.")
-    config_text = _read_text(run / "config.toml")
-    metrics = _read_json(run / "metrics.json")
+    config = config_text(run)
+    metrics = _read_json(run, "metrics.json", notices)
     steps = _steps(run)
     drawn: list[str] = []
     amend = RunDir.amend(run)
-    if steps and "planner" in config_text and "tips_true" in steps:
+    if steps and "planner" in config and "tips_true" in steps:
         cfg = _plan_config(run)
         if cfg is not None:
             partial = _partial_metrics(cfg, steps)
@@ -71,11 +71,11 @@ def report_run(path: str | Path) -> RunReport:
     if steps and state != "complete":
         notices.append(f"{len(next(iter(steps.values()))) - 1} step(s) recorded.")
     sections = [(title, name, caption) for title, name, caption in _FIGURES
-                if (run / name).is_file()]
+                if (run / name).is_file() or (run / name).is_symlink()]  # a link: a note
     extra = ({"recording": f"episode.rrd (open it with: ocgp view {run})"}
              if (run / "episode.rrd").is_file() else {})
     report = write_report(amend, f"Run {run.name} ({state})", metrics=metrics or {},
-                                sections=sections, config_text=config_text,
+                                sections=sections, config_text=config,
                                 info={"state": state, "command": status.get("command", ""),
                                       "started": status.get("started", ""),
                                       "ended": status.get("ended") or "-", **extra},
@@ -84,17 +84,19 @@ def report_run(path: str | Path) -> RunReport:
                      steps=None if not steps else len(next(iter(steps.values()))) - 1)
 
 
-def _read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        return ""
+def _read_json(run: Path, name: str, notices: list[str]) -> dict[str, Any]:
+    """The run's own JSON file ``name`` as a dict; ``{}`` when it is missing or unreadable,
+    with a notice when it is not the run's own file (:func:`ocgp.io.embed.read_run_text`)."""
+    from ocgp.io.embed import EmbedRefused, read_run_text
 
-
-def _read_json(path: Path) -> dict[str, Any]:
+    if not (run / name).exists() and not (run / name).is_symlink():
+        return {}
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError):
+        data = json.loads(read_run_text(run, name))
+    except EmbedRefused as exc:
+        notices.append(f"{name} not shown: {exc}")
+        return {}
+    except ValueError:
         return {}
     return data if isinstance(data, dict) else {}
 

@@ -17,7 +17,37 @@ from ocgp.io.status import now_iso
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
 
-__all__ = ["write_config", "write_report"]
+__all__ = ["config_class_of", "config_text", "write_config", "write_report"]
+
+
+def config_class_of(run: Path, name: str = "config.toml") -> str | None:
+    """The config class whose resolved config the run's ``config.toml`` is, from its first
+    line (``# resolved config of PlanConfig, ...``, as :func:`write_config` writes it); ``None``
+    when the file is missing, not the run's own or has no such line."""
+    import re
+
+    from ocgp.io.embed import EmbedRefused, read_run_text
+
+    try:
+        first = read_run_text(run, name).split("\n", 1)[0]
+    except EmbedRefused:
+        return None
+    found = re.match(r"#\s*resolved config of (\w+)", first)
+    return found.group(1) if found else None
+
+
+def config_text(run: Path, name: str = "config.toml") -> str:
+    """The run's ``config.toml`` as the report shows it: its text, ``""`` when there is none,
+    or a one-line note when it is not the run's own file (a link, not a regular file, too
+    large: :func:`ocgp.io.embed.read_run_text`)."""
+    from ocgp.io.embed import EmbedRefused, read_run_text
+
+    if not (run / name).exists() and not (run / name).is_symlink():
+        return ""
+    try:
+        return read_run_text(run, name)
+    except EmbedRefused as exc:
+        return f"# not shown: {exc}\n"
 
 
 def write_config(rundir: RunDir, cfg: DataclassInstance, name: str = "config.toml") -> Path:
@@ -32,8 +62,7 @@ def write_report(rundir: RunDir, title: str, **kwargs: Any) -> Path:
     """:func:`ocgp.viz.report.write_report` into ``rundir``, with the run's start time in the
     header, its ``config.toml`` as the config text and its metrics unless given."""
     if "config_text" not in kwargs:
-        cfg = rundir.path / "config.toml"
-        kwargs["config_text"] = cfg.read_text(encoding="utf-8") if cfg.exists() else ""
+        kwargs["config_text"] = config_text(rundir.path)
     kwargs.setdefault("metrics", rundir.metrics)
     info = dict(kwargs.pop("info", None) or {})
     info.setdefault("started", rundir.started.strftime("%Y-%m-%d %H:%M:%S %Z"))

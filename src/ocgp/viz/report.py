@@ -3,7 +3,9 @@
 The report opens straight from disk in a browser, with no server: images are embedded as
 base64 data URIs, the style is inline, and the run's other files are linked relatively. It
 shows a header (run time, seed, ...), the metrics as tables, one section per figure with a
-sentence on how to read it, and the resolved config. All text is HTML-escaped.
+sentence on how to read it, and the resolved config. All text is HTML-escaped. Only the
+run's own files are embedded: a figure that is a symbolic link, not a regular file, outside
+the run directory or too large is a one-line note instead (:mod:`ocgp.io.embed`).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.io.embed import is_own_file
 
 __all__ = ["format_value", "reproduce_command", "write_report"]
 
@@ -30,6 +33,10 @@ _MIME = {
     ".svg": "image/svg+xml",
     ".webp": "image/webp",
 }
+
+MAX_REPORT_IMAGE_BYTES = 96 * 1024 * 1024
+"""The most image bytes one report embeds, all figures together (each one at most
+:data:`ocgp.io.embed.MAX_IMAGE_BYTES`); a figure past it is a note in its place."""
 
 _STYLE = """
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 2rem auto;
@@ -151,28 +158,39 @@ def _metrics_html(metrics: Mapping[str, Any]) -> str:
     return "".join(parts)
 
 
-def _image_html(run_dir: Path, rel: str | Path) -> str:
+def _image_html(run_dir: Path, rel: str | Path, budget: list[int]) -> str:
+    """An ``<img>`` of the run's own image file ``rel``, or a one-line note in its place: a
+    link, a file that is not regular, outside ``run_dir`` or larger than the caps is never
+    read (:func:`ocgp.io.embed.read_run_file`). ``budget`` holds the bytes the report may
+    still embed; the image's size is taken from it."""
+    from ocgp.io.embed import MAX_IMAGE_BYTES, EmbedRefused, read_run_file
+
     rel_text = str(rel)
-    path = Path(rel) if Path(rel).is_absolute() else run_dir / rel
+    path = Path(rel)
+    if path.is_absolute():  # accepted only as a path inside the run directory
+        try:
+            path = path.relative_to(run_dir)
+        except ValueError:
+            pass
     mime = _MIME.get(path.suffix.lower())
     if mime is None:
         return (
             f'<p class="missing">cannot embed {html.escape(rel_text)}: unknown image type '
             f"(expected one of {', '.join(sorted(_MIME))})</p>"
         )
+    if not (run_dir / path).exists() and not (run_dir / path).is_symlink():
+        return f'<p class="missing">image {html.escape(rel_text)} is missing</p>'
     try:
-        data = path.read_bytes()
-    except OSError as exc:
-        return (
-            f'<p class="missing">image {html.escape(rel_text)} is missing '
-            f"({html.escape(exc.strerror or str(exc))})</p>"
-        )
+        data = read_run_file(run_dir, path, min(MAX_IMAGE_BYTES, budget[0]))
+    except EmbedRefused as exc:
+        return f'<p class="missing">not embedded: {html.escape(str(exc))}</p>'
+    budget[0] -= len(data)
     encoded = base64.b64encode(data).decode("ascii")
     alt = html.escape(Path(rel_text).name, quote=True)
     return f'<img src="data:{mime};base64,{encoded}" alt="{alt}">'
 
 
-def _section_html(run_dir: Path, index: int, section: Any) -> str:
+def _section_html(run_dir: Path, index: int, section: Any, budget: list[int]) -> str:
     if not isinstance(section, Sequence) or isinstance(section, str) or len(section) != 3:
         raise InvalidInputError(
             f"sections[{index}] is {describe(section)}; expected (heading, image path or list "
@@ -185,7 +203,7 @@ def _section_html(run_dir: Path, index: int, section: Any) -> str:
         paths = [images]
     else:
         paths = list(images)
-    imgs = "".join(_image_html(run_dir, p) for p in paths)
+    imgs = "".join(_image_html(run_dir, p, budget) for p in paths)
     return (
         f"<section><h2>{html.escape(str(heading))}</h2><figure>{imgs}"
         f"<figcaption>{html.escape(str(caption))}</figcaption></figure></section>"
@@ -280,7 +298,9 @@ def write_report(
         metrics: possibly nested dict of metric values; see :func:`format_value`.
         sections: ``(heading, image path | list of paths | None, caption)`` per figure; the
             caption is one sentence on how to read the figure. PNG, GIF, JPEG and SVG images
-            are embedded; a missing image is reported in place instead of failing.
+            are embedded when they are the run's own regular files (no symbolic link, inside
+            ``run_dir``, within the size caps); a missing or refused image is a one-line
+            note in its place instead of a failure.
         seed, run_time_s, info: shown in the header (``info`` as ``key: value`` items).
         summary: optional paragraph under the header.
         notices: warnings shown in red under the header (an interrupted run, a figure that
@@ -305,11 +325,13 @@ def write_report(
     header = "".join(
         f"<span><b>{html.escape(k)}:</b> {html.escape(v)}</span>" for k, v in header_items
     )
-    section_html = "".join(_section_html(run_path, i, s) for i, s in enumerate(sections))
-    files = sorted(
+    budget = [MAX_REPORT_IMAGE_BYTES]
+    section_html = "".join(_section_html(run_path, i, s, budget)
+                           for i, s in enumerate(sections))
+    files = sorted(  # the run's own files only: no link is offered as one of them
         p.name
         for p in run_path.iterdir()
-        if p.is_file() and not p.name.startswith(".") and p.name != name
+        if not p.name.startswith(".") and p.name != name and is_own_file(run_path, p.name)
     )
     file_links = "".join(
         f'<a href="{html.escape(f, quote=True)}">{html.escape(f)}</a>' for f in files
