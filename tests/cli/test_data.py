@@ -138,7 +138,7 @@ def test_report_writes_maps_and_html(episode, fitted, tmp_path, capsys):
     path, _ = episode
     out = tmp_path / "report"
     code, stdout, stderr = run(["report", fitted, "--log", path, "--row", "9", "--out", out,
-                                "--grid-step", "0.01"], capsys)
+                                "--grid-step", "0.01", "--threshold-deg", "20"], capsys)
     assert code == 0, stderr
     png = out / "worst_case.png"
     assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -157,7 +157,8 @@ def test_help_says_what_options_defaults_units_and_example(capsys):
         "fit": ["--interaction-radius", "(default: 0.1 m)", "--lengthscale", "example",
                 "ocgp fit episode.csv --out model.npz", "--same-row"],
         "predict": ["--robot", "--objects", "(default: -1, the last)", "example", "sigma"],
-        "report": ["--threshold-deg", "(default: 20.0)", "example", "report.html"],
+        "report": ["--threshold-deg", "(default: the one the model file records", "example",
+                       "report.html"],
     }.items():
         code, stdout, _ = run([command, "--help"], capsys)
         assert code == 0

@@ -47,7 +47,7 @@ def test_report_writes_figures_metrics_and_html(tmp_path):
                               model_path=tmp_path / "model.npz", object_names=log.object_names,
                               ee_height=0.12, values=log.values[-1],
                               ee_path=log.ee_poses[:, :2], scene="as at the end",
-                              grid_step=0.02)
+                              grid_step=0.02, threshold_deg=20.0)
     assert done.worst_case.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert done.objects is not None and done.objects.is_file()
     html = done.report.read_text()
@@ -73,3 +73,33 @@ def test_full_state_and_own_units(tmp_path):
     assert done.metrics["units"] == "own" and "max_mean" in done.metrics
     assert done.metrics["points"] == fs.gp.n
     assert done.metrics["grid"]["bounds_m"] == pytest.approx([-0.15, 0.15, -0.15, 0.15])
+
+
+def test_the_maps_hold_the_whole_path(tmp_path):
+    """Issue 21, item 12: the path was cut off where the objects' margin ended."""
+    objects = pose_from_xy_yaw(np.array([0.0]), np.array([0.0]))
+    path = np.array([[-0.25, 0.0], [-0.1, 0.02], [0.0, 0.3]])
+    assert map_bounds(objects, 0.1) == pytest.approx((-0.1, 0.1, -0.1, 0.1))
+    assert map_bounds(objects, 0.1, path) == pytest.approx((-0.27, 0.1, -0.1, 0.32))
+    log = _log()
+    done = write_model_report(fit_model(log), log.object_poses[-1], tmp_path / "rep",
+                              model_path="model.npz", object_names=log.object_names,
+                              ee_height=0.12, ee_path=np.array([[-0.4, 0.0], [0.0, 0.0]]),
+                              grid_step=0.02)
+    assert done.metrics["grid"]["bounds_m"][0] == pytest.approx(-0.42)
+
+
+def test_without_a_known_threshold_no_safe_set_is_made_up(tmp_path):
+    """Issue 21, item 12: the report drew a 20 degree threshold whatever the run used."""
+    log = _log()
+    done = write_model_report(fit_model(log), log.object_poses[-1], tmp_path / "rep",
+                              model_path="model.npz", object_names=log.object_names,
+                              ee_height=0.12, grid_step=0.02)
+    assert done.metrics["threshold_deg"] is None and done.metrics["safe_fraction"] is None
+    page = done.report.read_text(encoding="utf-8")
+    assert "records no threshold" in page and "20 deg" not in page
+    with_one = write_model_report(fit_model(log), log.object_poses[-1], tmp_path / "rep10",
+                                  model_path="model.npz", object_names=log.object_names,
+                                  ee_height=0.12, grid_step=0.02, threshold_deg=10.0)
+    assert with_one.metrics["threshold_deg"] == 10.0
+    assert "mean + 2 std = 10 deg" in with_one.report.read_text(encoding="utf-8")

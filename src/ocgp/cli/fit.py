@@ -87,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
                       rng=rng)
     saved_units: dict[str, Any] = dict(angle_unit=units.angle_unit,
                                        length_unit=units.length_unit,
-                                       object_offset=units.object_offset)
+                                       object_offset=units.object_offset,
+                                       threshold_deg=run_threshold_deg(args.log))
     save_model(model, out, log, same_row, **saved_units)
 
     scale, unit = display_units(log.attribute)
@@ -135,6 +136,31 @@ def run(args: argparse.Namespace) -> int:
               f"{fs.input_dim}, lengthscale {ls} m, signal std {sig:.4g}{unit and ' ' + unit}, "
               f"noise std {noi:.4g}{unit and ' ' + unit})")
     return 0
+
+
+def run_threshold_deg(path: Path) -> float | None:
+    """The safe-set threshold (deg) of the planning run whose directory (or ``data.npz`` /
+    ``steps.jsonl``) ``path`` is, from its ``config.toml``; None for a robot log, an open-loop
+    run or a config that cannot be read. The model file records it, so that ``ocgp report``
+    draws the run's threshold and no made-up one."""
+    from ocgp.errors import ConfigError
+    from ocgp.robotlog.export import is_run_data
+
+    if not is_run_data(path):
+        return None
+    run = path if path.is_dir() else path.parent
+    if not (run / "config.toml").is_file():
+        return None
+    from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.runfiles import config_class_of
+    from ocgp.io.config import load_config
+
+    if config_class_of(run) not in (None, "PlanConfig"):
+        return None
+    try:
+        return float(load_config(PlanConfig, run / "config.toml").safe.threshold_deg)
+    except ConfigError:
+        return None
 
 
 def _std(own_units: float | None, degrees: float | None, is_angle: bool, default: float

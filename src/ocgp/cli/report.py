@@ -32,6 +32,9 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidInputError("--row needs --log LOG")
     scene = opt.scene_for(args, model, meta)
     height = args.ee_height if args.ee_height is not None else meta.get("ee_height")
+    # the run's own threshold, recorded by ocgp fit RUN; never a made-up one
+    threshold = args.threshold_deg if args.threshold_deg is not None else meta.get(
+        "threshold_deg")
     if height is None:
         raise InvalidInputError("the model file holds no end-effector height; pass --ee-height")
     done = write_model_report(
@@ -39,9 +42,12 @@ def run(args: argparse.Namespace) -> int:
         model_path=args.model, object_names=model_object_names(model, meta),
         ee_height=float(height), attribute=str(meta.get("attribute", DEFAULT_ATTRIBUTE)),
         values=scene.values, ee_path=scene.ee_path, scene=scene.description,
-        object_radii=meta.get("object_radii"), threshold_deg=args.threshold_deg,
+        object_radii=meta.get("object_radii"), threshold_deg=threshold,
         grid_step=args.grid_step, margin=args.margin, bounds=args.bounds,
         overwrite=args.overwrite)
+    if threshold is None:
+        print("note: the model file records no safe-set threshold (ocgp fit records a run "
+              "directory's), so no safe set is drawn; pass --threshold-deg DEG to draw one")
     print(f"maps: {done.worst_case}")
     print(f"report: {done.report}")
     return 0
@@ -82,8 +88,10 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
             Given a model file (MODEL), draw the composite worst-case mean and std maps of
             the fitted model over an x-y grid of end-effector positions around the objects
             (worst_case.png; with several objects also each object's maps, objects.png),
-            with the safe-set boundary mean + beta*std = --threshold-deg, and write
-            report.html and metrics.json into a directory.
+            with the safe-set boundary mean + beta*std = --threshold-deg (default the
+            threshold the model file records; none is drawn when it records none), and write
+            report.html and metrics.json into a directory. The maps reach over the objects
+            and the whole end-effector path.
 
             Object poses: --objects, or a row of --log (default its last), or else the last
             row of the log the model was fitted on.
@@ -107,10 +115,11 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
                    help="report directory (default: <MODEL stem>-report next to MODEL)")
     p.add_argument("--overwrite", action="store_true",
                    help="allow writing into a non-empty report directory (default: refuse)")
-    p.add_argument("--threshold-deg", type=opt.positive("deg", bounds=(1e-6, 1e6)), default=20.0,
+    p.add_argument("--threshold-deg", type=opt.positive("deg", bounds=(1e-6, 1e6)), default=None,
                    metavar="DEG",
                    help="safe-set threshold in deg (own units for attributes that are not "
-                        "angles) (default: %(default)s)")
+                        "angles) (default: the one the model file records, the run's when it "
+                        "was fitted on a run directory; else none is drawn)")
     p.add_argument("--grid-step", type=opt.positive("m", bounds=(1e-5, 10.0)), default=0.005,
                    metavar="M",
                    help="map resolution in m (at most 400 points a side) (default: %(default)s m)")

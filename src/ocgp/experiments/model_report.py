@@ -91,12 +91,27 @@ def model_radii(model: Model, n_objects: int, object_radii: ArrayLike | None = N
     return np.asarray(object_radii, dtype=np.float64)
 
 
-def map_bounds(object_poses: ArrayLike, margin: float) -> Bounds:
+PATH_MARGIN = 0.02
+"""The maps reach this far (m) beyond the end-effector path, so that none of it is cut off."""
+
+
+def map_bounds(object_poses: ArrayLike, margin: float,
+               ee_path: ArrayLike | None = None) -> Bounds:
     """``(xmin, xmax, ymin, ymax)`` (m) around the objects' positions ``(N, 7)`` with
-    ``margin`` (m) on every side."""
+    ``margin`` (m) on every side, widened to hold the end-effector path ``(k, 2)`` (m) with
+    :data:`PATH_MARGIN` around it when given (a path cut off at the map's edge hides where
+    the robot came from)."""
     xy = np.asarray(object_poses, dtype=np.float64)[:, :2]
-    return (float(xy[:, 0].min() - margin), float(xy[:, 0].max() + margin),
-            float(xy[:, 1].min() - margin), float(xy[:, 1].max() + margin))
+    box = [float(xy[:, 0].min() - margin), float(xy[:, 0].max() + margin),
+           float(xy[:, 1].min() - margin), float(xy[:, 1].max() + margin)]
+    path = np.zeros((0, 2)) if ee_path is None else np.asarray(ee_path, dtype=np.float64)
+    path = path[np.all(np.isfinite(path), axis=1)] if path.ndim == 2 else np.zeros((0, 2))
+    if path.shape[0]:
+        box = [min(box[0], float(path[:, 0].min()) - PATH_MARGIN),
+               max(box[1], float(path[:, 0].max()) + PATH_MARGIN),
+               min(box[2], float(path[:, 1].min()) - PATH_MARGIN),
+               max(box[3], float(path[:, 1].max()) + PATH_MARGIN)]
+    return box[0], box[1], box[2], box[3]
 
 
 def _as_bounds(bounds: Sequence[float]) -> Bounds:
@@ -130,7 +145,7 @@ def write_model_report(
     ee_path: ArrayLike | None = None,
     scene: str = "as given",
     object_radii: ArrayLike | None = None,
-    threshold_deg: float = 20.0,
+    threshold_deg: float | None = None,
     grid_step: float = 0.005,
     margin: float | None = None,
     bounds: Sequence[float] | None = None,
@@ -152,10 +167,11 @@ def write_model_report(
         ee_path: ``(k, 2)`` end-effector path so far (m), or None.
         scene: where the scene comes from, for titles (``as at row 9 of ep.csv``).
         object_radii: ``(N,)`` radii (m) for a model that has none of its own (full state).
-        threshold_deg: safe-set threshold (deg; own units for other attributes).
+        threshold_deg: safe-set threshold (deg; own units for other attributes), or None
+            when none is known: the maps then draw no safe set and the report says so.
         grid_step: map resolution (m).
         margin: map extent beyond the objects (m); default the interaction radius + 3 cm,
-            else 15 cm.
+            else 15 cm; widened to hold ``ee_path`` too.
         bounds: ``(xmin, xmax, ymin, ymax)`` (m), overriding ``margin``.
         overwrite: replace a previous report in ``out``.
     """
@@ -168,10 +184,10 @@ def write_model_report(
     radii = model_radii(model, n, object_radii)
     if margin is None:
         margin = (reach + REACH_MARGIN) if reach else DEFAULT_MARGIN
-    box = _as_bounds(bounds) if bounds is not None else map_bounds(objects, margin)
+    path = np.zeros((0, 2)) if ee_path is None else np.asarray(ee_path, dtype=np.float64)
+    box = _as_bounds(bounds) if bounds is not None else map_bounds(objects, margin, path)
     maps = model_maps(model, objects, box, grid_step, ee_height)
     X, Y, pred = maps.X, maps.Y, maps.prediction
-    path = np.zeros((0, 2)) if ee_path is None else np.asarray(ee_path, dtype=np.float64)
     # The maps convert with np.degrees: attributes that are not angles are passed scaled by
     # pi/180 so that the numbers shown are in the attribute's own units (and labelled so).
     to_map = 1.0 if unit else math.pi / 180.0
@@ -188,33 +204,46 @@ def write_model_report(
             title=f"{model_path.name}: worst-case {label}, objects {scene}",
             quantity=attribute, unit=unit or "own units")
         worst = run.save_figure(fig, "worst_case.png")
+        safe_set = (f"Red line: mean + {beta:g} std = {threshold_deg:g}"
+                    f"{' deg' if unit else ''}; inside it the move is predicted safe."
+                    if threshold_deg is not None else
+                    "No safe set is drawn: the model file records no threshold (a model "
+                    "fitted on a run directory records its run's; pass --threshold-deg).")
         sections = [("Worst-case maps", worst.name,
                      f"Composite mean (left) and latent std (right) of the {attribute} over "
                      f"end-effector positions at z = {float(ee_height):.3f} m, for the objects "
-                     f"{scene}. Red line: mean + {beta:g} std = {threshold_deg:g}"
-                     f"{' deg' if unit else ''}; inside it the move is predicted safe. White "
-                     "line: the end-effector path so far.")]
+                     f"{scene}. {safe_set} White line: the end-effector path so far.")]
         per: Path | None = None
         if (isinstance(model, MultiObjectModel) and n > 1 and pred.each_mean is not None
                 and pred.each_var is not None):
-            each = {names[i]: (pred.each_mean[i].reshape(X.shape) * to_map,
-                               np.sqrt(np.maximum(pred.each_var[i], 0.0)).reshape(X.shape)
-                               * to_map) for i in range(n)}
-            fig = plot_tip_maps([{"X": X, "Y": Y, "predictions": each, "objects": circles,
-                                  "path": path, "title": scene}],
-                                threshold_deg=threshold_deg,
-                                title=f"{model_path.name}: each object's {label}",
+            # one column per object (the maps' moments), rows mean and std: a grid, not a
+            # column 2N maps tall
+            columns = [{"X": X, "Y": Y, "objects": circles, "path": path,
+                        "title": f"{names[i]} (object {i})",
+                        "predictions": {"own GP": (
+                            pred.each_mean[i].reshape(X.shape) * to_map,
+                            np.sqrt(np.maximum(pred.each_var[i], 0.0)).reshape(X.shape)
+                            * to_map)}} for i in range(n)]
+            fig = plot_tip_maps(columns, threshold_deg=threshold_deg,
+                                title=f"{model_path.name}: each object's {label}, objects "
+                                      f"{scene}",
                                 quantity=attribute, unit=unit or "own units")
             per = run.save_figure(fig, "objects.png")
             sections.append(("Each object", per.name,
-                             "Mean and std rows per object: each object's own GP, before the "
-                             "composition takes the one with the largest upper bound."))
+                             "One column per object: the mean (top) and std (bottom) of its "
+                             "own GP, before the composition takes the one with the largest "
+                             "upper bound"
+                             + (f"; dashed: mean = {threshold_deg:g}"
+                                f"{' deg' if unit else ''}." if threshold_deg is not None
+                                else ".")))
         metrics = _metrics(model, model_path, names, attribute, unit, scene, ee_height, box,
                            int(maps.grid.shape[0]), mean, std, beta, threshold_deg)
         run.write_metrics(metrics)
         settings = "\n".join([
             "# ocgp report settings", f'model = "{model_path}"', f'objects = "{scene}"',
-            f"threshold_deg = {threshold_deg!r}", f"grid_step = {grid_step!r}",
+            (f"threshold_deg = {threshold_deg!r}" if threshold_deg is not None else
+             "# threshold_deg: none known (the model file records none)"),
+            f"grid_step = {grid_step!r}",
             f"bounds = {list(box)!r}", f"ee_height = {float(ee_height)!r}", ""])
         report = write_report(run, f"ocgp report: {model_path.name}", sections=sections,
                               config_text=settings)
@@ -223,7 +252,8 @@ def write_model_report(
 
 def _metrics(model: Model, model_path: Path, names: list[str], attribute: str, unit: str,
              scene: str, ee_height: float, bounds: Sequence[float], points: int,
-             mean: Floats, std: Floats, beta: float, threshold_deg: float) -> dict[str, Any]:
+             mean: Floats, std: Floats, beta: float,
+             threshold_deg: float | None) -> dict[str, Any]:
     """The report's ``metrics.json``: the largest mean and sigma on the maps, the share of
     the map predicted safe, and how many points each GP holds."""
     upper = mean + beta * std
@@ -235,7 +265,9 @@ def _metrics(model: Model, model_path: Path, names: list[str], attribute: str, u
         # Map values are in rad (angles) or own units * pi/180: degrees() shows both.
         f"max_mean{suffix}": float(np.degrees(np.max(mean))),
         f"max_sigma{suffix}": float(np.degrees(np.max(std))),
-        "safe_fraction": float(np.mean(np.degrees(upper) < threshold_deg)),
+        "threshold_deg": threshold_deg,
+        "safe_fraction": (None if threshold_deg is None
+                          else float(np.mean(np.degrees(upper) < threshold_deg))),
     }
     if isinstance(model, MultiObjectModel):
         metrics["points"] = {nm: int(m.gp.n) for nm, m in zip(names, model.models, strict=True)}

@@ -9,6 +9,7 @@ array is checked as it is read back.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +35,8 @@ _PATH_POINTS = 5000
 
 def save_model(model: Model, path: str | Path, log: RobotLog | None = None,
                same_row: bool | None = None, *, angle_unit: str = "rad",
-               length_unit: str = "m", object_offset: ArrayLike | None = None) -> Path:
+               length_unit: str = "m", object_offset: ArrayLike | None = None,
+               threshold_deg: float | None = None) -> Path:
     """Save ``model`` like its ``save`` method (one ``.npz``, no pickle), atomically, with
     the log's metadata: object names and radii, attribute, end-effector height, the last
     row's object poses and values and the end-effector path (``meta/...`` arrays, which
@@ -43,6 +45,8 @@ def save_model(model: Model, path: str | Path, log: RobotLog | None = None,
     ``angle_unit``, ``length_unit`` and ``object_offset`` record how the log was read
     (:mod:`ocgp.robotlog.units`, :mod:`ocgp.robotlog.offset`; the stored scene is already
     converted), so that ``predict`` and ``report`` read other logs of that robot the same way.
+    ``threshold_deg`` (the safe-set threshold of the run the log came from, when known) is
+    what ``ocgp report`` draws by default.
     """
     path = Path(path)
     if not hasattr(model, "to_arrays"):
@@ -69,6 +73,11 @@ def save_model(model: Model, path: str | Path, log: RobotLog | None = None,
             f"{META}length_unit": np.array(length_unit),
             f"{META}object_offset": np.zeros(3) if offset is None else offset,
         })
+    if threshold_deg is not None:
+        if not (math.isfinite(threshold_deg) and threshold_deg > 0):
+            raise InvalidInputError(f"threshold_deg is {threshold_deg!r}; expected a positive "
+                                    "angle in deg")
+        arrays[f"{META}threshold_deg"] = np.array(float(threshold_deg))
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_open(path, "wb") as fh:
         np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
@@ -102,6 +111,7 @@ _META_KINDS: dict[str, tuple[str, tuple[int | str, ...]]] = {
     "object_poses": ("array", ("N", 7)), "values": ("array", ("N",)),
     "ee_path": ("array", ("k", 2)),
     "angle_unit": ("text", ()), "length_unit": ("text", ()), "object_offset": ("array", (3,)),
+    "threshold_deg": ("number", ()),
 }
 """What each metadata array of :func:`save_model` must be: accessor and shape."""
 
@@ -124,7 +134,7 @@ def _metadata(rec: Record) -> dict[str, Any]:
         elif kind == "text":
             out[key] = rec.text(key)
         elif kind == "number":
-            out[key] = rec.number(key)
+            out[key] = rec.number(key, positive=key == "threshold_deg")
         elif kind == "array":
             out[key] = rec.array(key, shape)
             if key == "object_radii" and np.any(out[key] <= 0):

@@ -238,7 +238,7 @@ def plot_worst_case_maps(
     std: Any,
     objects: Any,
     path: Any,
-    threshold_deg: float,
+    threshold_deg: float | None,
     goal: Bounds | None = None,
     workspace: Bounds | None = None,
     *,
@@ -258,14 +258,15 @@ def plot_worst_case_maps(
     the upper bound ``mean + beta * std`` equals ``threshold_deg``: positions inside it
     (lower values) are predicted safe with confidence ``beta``; the dashed line is where
     the mean alone reaches the threshold. The goal region is shaded green and the
-    workspace outlined.
+    workspace outlined. With ``threshold_deg=None`` (no threshold known, e.g. a model fitted
+    on a log that records none) no boundary is drawn and the legend says so.
 
     Args:
         grid: ``(X, Y)``, each ``(gy, gx)`` world metres.
         mean, std: ``(gy, gx)`` worst-case tip angle mean and (latent) std in rad.
         objects: the objects now (see :meth:`ObjectCircles.coerce`).
         path: ``(k, 2)`` end-effector path so far in m.
-        threshold_deg: tip-angle limit in degrees.
+        threshold_deg: tip-angle limit in degrees, or None when none is known.
         goal, workspace: ``(xmin, xmax, ymin, ymax)`` in m, optional.
         beta: confidence scale of the upper bound.
         quantity, unit: what the maps show, for the labels (default: tip angle in deg; the
@@ -277,8 +278,9 @@ def plot_worst_case_maps(
     X, Y = check_grid(grid[0], grid[1])
     mean_deg = np.degrees(check_field(mean, X.shape, "mean"))
     std_deg = np.degrees(check_field(std, X.shape, "std"))
-    if not np.isfinite(threshold_deg):
-        raise InvalidInputError(f"threshold_deg is {threshold_deg!r}; expected a finite angle")
+    if threshold_deg is not None and not np.isfinite(threshold_deg):
+        raise InvalidInputError(f"threshold_deg is {threshold_deg!r}; expected a finite angle "
+                                "or None")
     if not (np.isfinite(beta) and beta >= 0):
         raise InvalidInputError(f"beta is {beta!r}; expected a finite number >= 0")
     goal_b, work_b = check_bounds(goal, "goal"), check_bounds(workspace, "workspace")
@@ -290,7 +292,7 @@ def plot_worst_case_maps(
         2 * panel_size + 1.6, panel_size * _aspect(X, Y) + 1.1 + (0.3 if title else 0), dpi=100
     )
     axes = fig.subplots(1, 2, squeeze=False)[0]
-    mean_norm = Normalize(*_range([mean_deg], None, threshold_deg, "mean"))
+    mean_norm = Normalize(*_range([mean_deg], None, threshold_deg or 0.0, "mean"))
     std_norm = Normalize(0.0, _range([std_deg], None, 0.0, "std")[1])
     panels = (
         (axes[0], mean_deg, MEAN_CMAP, mean_norm, f"worst-case mean {quantity} [{unit}]"),
@@ -299,9 +301,10 @@ def plot_worst_case_maps(
     for i, (ax, values, cmap, norm, label) in enumerate(panels):
         image = ax.pcolormesh(X, Y, values, cmap=cmap, norm=norm, shading="auto", rasterized=True)
         fig.colorbar(image, ax=ax, shrink=0.85, pad=0.02).set_label(label, fontsize=8)
-        _contour(ax, X, Y, upper, threshold_deg, "#ff3030", "-", lw=1.8)
-        if i == 0:
-            _contour(ax, X, Y, mean_deg, threshold_deg, "white", "--")
+        if threshold_deg is not None:
+            _contour(ax, X, Y, upper, threshold_deg, "#ff3030", "-", lw=1.8)
+            if i == 0:
+                _contour(ax, X, Y, mean_deg, threshold_deg, "white", "--")
         if goal_b is not None:
             draw_rectangle(ax, goal_b, fill=True, color=GOAL_COLOR, label="goal")
         if work_b is not None:
@@ -326,6 +329,8 @@ def plot_worst_case_maps(
             label=f"safe-set boundary: mean + {beta:g} std = {threshold_deg:g} {unit}",
         ),
         Line2D([], [], color="white", ls="--", label=f"mean = {threshold_deg:g} {unit}"),
+    ] if threshold_deg is not None else [
+        Line2D([], [], color="none", label="no threshold known: no safe set drawn"),
     ]
     if goal_b is not None:
         extra.append(
