@@ -32,6 +32,9 @@ def test_a_tiny_long_run_writes_the_contract_keys(tmp_path: Path,
     assert 0.0 <= metrics["prequential"]["coverage_2sigma"] <= 1.0
     assert metrics["largest_gp_points"] > 70  # beyond the budget: bounded GP
     assert metrics["figures"] == "written"
+    # issue 21, item 12: the report's metrics said "pending" while metrics.json said written
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert "<th>figures</th><td>written</td>" in page and "pending" not in page
     for name in ("config.toml", "data.npz", "steps.jsonl", "cost.png", "prequential.png",
                  "report.html"):
         assert (out / name).is_file(), name

@@ -96,3 +96,28 @@ def test_rendered_frames_number_the_bottles_where_they_stand() -> None:
         texts = {t.get_text(): t.get_position() for t in ax.texts}
         assert sorted(texts) == ["0", "2"]
         assert texts["2"] == (30.0, 25.0)
+
+
+# ---------------------------------------------- what a newcomer needs (issue 21, item 12)
+def test_the_mode_strip_is_labelled_and_every_mode_is_visible_on_white() -> None:
+    from matplotlib.colors import to_rgb
+
+    from ocgp.viz.episode import MODE_COLORS
+
+    fig = plot_tip_timeline(trace(50, 20))
+    strip = fig.axes[1]
+    assert "mode" in strip.get_ylabel()
+    legend = strip.get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == ["explore", "start"]
+    for name, color in MODE_COLORS.items():
+        assert min(to_rgb(color)) < 0.9, name  # "start" was white: invisible
+    assert all(patch.get_edgecolor()[3] > 0 for patch in legend.get_patches())
+
+
+def test_rendered_frames_carry_the_scale_of_the_bottles_colours() -> None:
+    frames = [(s, np.zeros((4, 4, 3), np.uint8)) for s in range(0, 101, 25)]
+    fig = plot_frames(frames, k=3, red_at_deg=10.0)
+    bars = [ax for ax in fig.axes if "tip angle" in ax.get_ylabel()]
+    assert len(bars) == 1 and bars[0].get_ylim() == (0.0, 10.0)
+    assert len(fig.axes) == 4 + 1  # four frames (k = 3 and the last), one colour bar
+    assert len(plot_frames(frames, k=3).axes) == 4  # no angle to scale to: no bar

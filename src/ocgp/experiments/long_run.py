@@ -256,7 +256,10 @@ def _figures(rundir: RunDir, cfg: LongRunConfig, rec: _Recorder, noise: float,
         pre = metrics["prequential"]
         write_report(
             rundir, f"Long run: {cfg.objects} bottles, {cfg.steps} steps, gp.kind={cfg.gp.kind}",
-            metrics=metrics, sections=sections, seed=cfg.seed,
+            # the report is drawn last: its figures are as they will be recorded, not pending
+            metrics={**metrics, "figures": "failed" if errors else "written",
+                     **({"figures_error": "; ".join(errors)} if errors else {})},
+            sections=sections, seed=cfg.seed,
             run_time_s=time.perf_counter() - started,
             summary=(f"{metrics['observations']} observations; update "
                      f"{_fmt(metrics['update_ms_first_1000'])} -> "

@@ -75,13 +75,19 @@ def _figures(runner: OpenLoopRunner) -> list[tuple[str, Any, str]]:
         "the full-state map stays where the data were taken.",
     ))
     if runner.frames:
-        runner.rundir.save_figure(plot_frame_strip(runner.frames), "frames.png")
+        fall_deg = float(np.degrees(runner.env.fall_angle))
+        runner.rundir.save_figure(plot_frame_strip(runner.frames, red_at_deg=fall_deg),
+                                  "frames.png")
         sections.append(("Rendered scene at the same moments", "frames.png",
-                         "MuJoCo's oblique camera at each moment of the map figure."))
+                         "MuJoCo's oblique camera at each moment of the map figure; each "
+                         f"bottle is coloured by its true tip angle, red at {fall_deg:g} deg "
+                         "(the fall angle; the colour bar)."))
     sections.append(("Predict-then-observe error along the run", _error_figure(runner),
-                     "Absolute error of each model's prediction of every observation "
-                     "before learning it (deg), probe then re-probe; the shaded band is "
-                     "the re-probe, where the object-centric model keeps its accuracy."))
+                     "Bottom: absolute error of each model's prediction of every "
+                     "observation before learning it (deg), probe then re-probe; top: the "
+                     "observed tip angle itself (deg, signed: noise makes it dip below 0). "
+                     "The shaded band is the re-probe, where the object-centric model "
+                     "keeps its accuracy."))
     return sections
 
 def _error_figure(runner: OpenLoopRunner) -> str:

@@ -103,8 +103,10 @@ def write_episode_figures(rundir: RunDir, trace: EpisodeTrace, *, moments: int,
     if frames:
         attempt("Rendered scene", "frames.png",
                 "MuJoCo renders during the episode, the step of the largest tip angle among "
-                "them.",
-                lambda: plot_frames(frames, peak_step=trace.peak_step, labels=frame_labels))
+                "them; each bottle is coloured by its true tip angle, red at the threshold "
+                "(the colour bar).",
+                lambda: plot_frames(frames, peak_step=trace.peak_step, labels=frame_labels,
+                                    red_at_deg=trace.threshold_deg))
     if maps is not None:
         def draw_maps() -> Any:
             X, Y, mean, std = maps()

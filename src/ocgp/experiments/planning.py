@@ -368,7 +368,9 @@ def _write_figures(episode: _Episode, rundir: RunDir, snapshots: SnapshotTaker,
         write_report(
             rundir,
             f"Planning episode: {episode.scene.name}, {episode.planner.name}",
-            metrics={**metrics, **({"figures_error": "; ".join(errors)} if errors else {})},
+            # the report is drawn last: its figures are as they will be recorded, not pending
+            metrics={**metrics, "figures": "failed" if errors else "written",
+                     **({"figures_error": "; ".join(errors)} if errors else {})},
             sections=sections, seed=cfg.seed, run_time_s=time.perf_counter() - started,
             info={"scene": episode.scene.description, "end": episode.end_reason,
                   **({"robot": f"{cfg.robot}: {episode.robot_note}"} if episode.robot_note

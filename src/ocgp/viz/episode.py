@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from ocgp.errors import InvalidInputError
+from ocgp.viz.common import add_tip_colorbar, new_figure
 from ocgp.viz.map_inputs import PathSnapshot
 from ocgp.viz.topview import plot_paths_over_time
 
@@ -36,8 +37,9 @@ __all__ = [
 ]
 
 MODE_COLORS = {"exploit": "tab:green", "explore": "tab:blue", "retreat": "tab:red",
-               "stuck": "black", "done": "tab:gray", "start": "white"}
-"""Colour of each planner mode in the timeline strip."""
+               "stuck": "black", "done": "tab:gray", "start": "#d9d9d9"}
+"""Colour of each planner mode in the timeline strip (every one visible on white: the start
+row is light grey, outlined in the legend)."""
 
 
 @dataclass(frozen=True)
@@ -157,20 +159,24 @@ def plot_episode_paths(trace: EpisodeTrace, k: int) -> Figure:
 
 def plot_frames(frames: Sequence[tuple[int, np.ndarray]], k: int = 5,
                 peak_step: int | None = None,
-                labels: Mapping[int, np.ndarray] | None = None) -> Figure:
+                labels: Mapping[int, np.ndarray] | None = None,
+                red_at_deg: float | None = None) -> Figure:
     """A strip of rendered frames ``(step, image)``: at most ``k`` spread over the episode,
     the last one, and with ``peak_step`` the frame nearest to it (titled as such).
     ``labels[step]`` (``(N, 2)`` pixel columns and rows, NaN when not in view) writes each
-    bottle's index on it, as the top views number them."""
+    bottle's index on it, as the top views number them. With ``red_at_deg`` (the angle at
+    which the renderer draws a bottle red: the threshold) a colour bar says what the
+    bottles' colours mean."""
     if not frames:
         raise InvalidInputError("no frames to show")
     nearest = None
     if peak_step is not None:
         nearest = int(np.argmin([abs(int(step) - peak_step) for step, _ in frames]))
     picks = [frames[i] for i in pick_frames(len(frames), k, nearest)]
-    fig = Figure(figsize=(3.2 * len(picks), 2.8))
+    fig = new_figure(3.2 * len(picks) + (0.9 if red_at_deg is not None else 0.0), 2.8)
+    axes = fig.subplots(1, len(picks), squeeze=False)[0]
     for j, (step, image) in enumerate(picks):
-        ax = fig.add_subplot(1, len(picks), j + 1)
+        ax = axes[j]
         ax.imshow(image)
         where = None if labels is None else labels.get(int(step))
         if where is not None:
@@ -184,13 +190,14 @@ def plot_frames(frames: Sequence[tuple[int, np.ndarray]], k: int = 5,
         near_peak = nearest is not None and step == frames[nearest][0]
         ax.set_title(f"step {step}" + (" (peak tip)" if near_peak else ""), fontsize=10)
         ax.axis("off")
-    fig.tight_layout()
+    if red_at_deg is not None:
+        add_tip_colorbar(fig, list(axes), red_at_deg)
     return fig
 
 
 def plot_tip_timeline(trace: EpisodeTrace) -> Figure:
     """True tip angle of every object at each step against the threshold, the peak marked,
-    with a strip of the planner's mode below."""
+    with a strip of the planner's mode below (labelled, its legend beside it)."""
     tips = np.rad2deg(trace.tips_true)
     fig = Figure(figsize=(10, 4.2))
     ax, strip = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [5, 1]})
@@ -210,10 +217,12 @@ def plot_tip_timeline(trace: EpisodeTrace) -> Figure:
     colors = [MODE_COLORS.get(m, "0.5") for m in modes]
     strip.bar(steps, np.ones_like(steps), width=1.0, color=colors)
     strip.set_yticks([])
+    strip.set_ylabel("planner\nmode", fontsize=9, rotation=0, ha="right", va="center")
     strip.tick_params(labelsize=9)
     strip.set_xlabel("step", fontsize=10)
-    strip.legend(handles=[Patch(color=c, label=m) for m, c in MODE_COLORS.items()
-                          if m in modes], fontsize=9, ncol=6, loc="upper center",
-                 bbox_to_anchor=(0.5, -0.9))
+    strip.legend(handles=[Patch(facecolor=c, edgecolor="0.3", linewidth=0.6, label=m)
+                          for m, c in MODE_COLORS.items() if m in modes],
+                 title="planner mode of each step", title_fontsize=8, fontsize=9,
+                 loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     fig.tight_layout()
     return fig
