@@ -1,6 +1,6 @@
 """The figures of ``ocgp experiment long``, from its recorded arrays: cost over time (ms per
 update and per prediction, RSS) and the prequential scores over time (RMSE, NLPD, 2-sigma
-coverage in windows of observations). matplotlib is imported here only, to draw."""
+coverage in windows of observations), drawn by :mod:`ocgp.viz.long_run`."""
 
 from __future__ import annotations
 
@@ -23,31 +23,20 @@ def _rolling_median(values: np.ndarray, width: int) -> tuple[np.ndarray, np.ndar
     return np.array([np.median(values[s : s + width]) for s in starts]), starts + width // 2
 
 
-def write_long_figures(rundir: RunDir, arrays: dict[str, np.ndarray],
-                       noise: float) -> list[tuple[str, str, str]]:
-    """Draw ``cost.png`` and ``prequential.png`` into ``rundir``; the report's sections."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def write_long_figures(rundir: RunDir, arrays: dict[str, np.ndarray], noise: float,
+                       batch_size: int | None = None) -> list[tuple[str, str, str]]:
+    """Draw ``cost.png`` and ``prequential.png`` into ``rundir`` (:mod:`ocgp.viz.long_run`);
+    the report's sections. ``batch_size``: the positions of a timed batch prediction."""
+    from ocgp.viz.long_run import plot_long_cost, plot_prequential
 
     sections: list[tuple[str, str, str]] = []
     upd, pre = arrays["obs_update_ms"], arrays["obs_predict_ms"]
-    fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
     width = max(1, min(200, upd.size // 10 or 1))
-    for values, label in ((upd, "update (one point)"), (pre, "prediction (one point)")):
-        if values.size:
-            med, at = _rolling_median(values, width)
-            axes[0].plot(at, med, label=label)
-    axes[0].set(xlabel="observation", ylabel="ms (rolling median)", yscale="log",
-                title="cost per GP update and prediction")
-    axes[0].legend(fontsize=8)
-    axes[1].plot(arrays["batch_step"], arrays["batch_predict_ms"], ".", ms=2)
-    axes[1].set(xlabel="step", ylabel="ms", yscale="log",
-                title="planner-sized batch prediction")
-    axes[2].plot(arrays["rss_step"], arrays["rss_mb"])
-    axes[2].set(xlabel="step", ylabel="MB", title="process RSS")
-    fig.tight_layout()
+    upd_med, upd_at = _rolling_median(upd, width) if upd.size else (upd, upd)
+    pre_med, pre_at = _rolling_median(pre, width) if pre.size else (pre, pre)
+    fig = plot_long_cost(upd_at, upd_med, pre_at, pre_med, min(width, max(upd.size, 1)),
+                         arrays["batch_step"], arrays["batch_predict_ms"], batch_size,
+                         arrays["rss_step"], arrays["rss_mb"])
     rundir.save_figure(fig, "cost.png")
     sections.append(("Cost over time", "cost.png",
                      "Left: milliseconds per GP update and per one-point prediction against "
@@ -62,18 +51,8 @@ def write_long_figures(rundir: RunDir, arrays: dict[str, np.ndarray],
             s = predictive_scores(y[a:b], mean[a:b], var[a:b], noise)
             rows.append((0.5 * (a + b), s["rmse_deg"], s["nlpd"], s["coverage_2sigma"]))
         at, rmse, nlpd, cover = (np.array(c, dtype=float) for c in zip(*rows, strict=True))
-        fig, axes = plt.subplots(1, 3, figsize=(14, 3.8))
-        axes[0].plot(at, rmse)
-        axes[0].set(xlabel="observation", ylabel="deg", title="prequential RMSE")
-        axes[1].plot(at, nlpd)
-        axes[1].set(xlabel="observation", ylabel="nats", title="prequential NLPD")
-        axes[2].plot(at, cover)
-        axes[2].axhline(0.954, color="grey", ls="--", lw=1, label="Gaussian 2-sigma")
-        axes[2].set(xlabel="observation", ylabel="fraction", ylim=(0, 1.02),
-                    title="2-sigma coverage")
-        axes[2].legend(fontsize=8)
-        fig.tight_layout()
-        rundir.save_figure(fig, "prequential.png")
+        window = int(round(y.size / max(len(rows), 1)))
+        rundir.save_figure(plot_prequential(at, rmse, nlpd, cover, window), "prequential.png")
         sections.append(("Prequential scores over time", "prequential.png",
                          "Each point scores one window of observations, each predicted before "
                          "it was learnt: RMSE of the mean, NLPD and the fraction within two "

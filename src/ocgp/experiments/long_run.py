@@ -249,7 +249,7 @@ def _figures(rundir: RunDir, cfg: LongRunConfig, rec: _Recorder, noise: float,
     errors: list[str] = []
     sections: list[Any] = []
     try:
-        sections = write_long_figures(rundir, rec.arrays(), noise)
+        sections = write_long_figures(rundir, rec.arrays(), noise, cfg.predict_batch)
     except Exception as exc:  # noqa: BLE001 - figures never lose the run
         errors.append(f"figures: {type(exc).__name__}: {exc}")
     try:
