@@ -142,3 +142,13 @@ def test_the_3d_preview_is_drawn_from_the_file(recording: Path) -> None:
     assert f"step {STEPS}" in ax.get_title()
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert labels == ["EE path", "end effector"]
+
+
+def test_the_3d_preview_carries_the_scale_of_the_bottles_colours(recording: Path) -> None:
+    """Issue 21, item 12: the bottles were coloured by tip angle with no scale to read."""
+    from ocgp.viz.rerun_log import plot_recording_3d
+
+    fig = plot_recording_3d(recording, step=STEPS)
+    axes = [*fig.axes, *fig.axes[0].child_axes]  # the bar is an inset of the 3-D view
+    bars = [ax for ax in axes if "tip angle" in ax.get_ylabel()]
+    assert len(bars) == 1 and bars[0].get_ylim() == (0.0, 10.0)

@@ -153,12 +153,14 @@ def new_figure(width: float, height: float, dpi: int = 100) -> Figure:
 
 
 def add_tip_colorbar(fig: Figure, axes: Any, red_at_deg: float, *,
-                     label: str = "bottle colour: true tip angle [deg]") -> Any:
+                     label: str = "bottle colour: true tip angle [deg]",
+                     cax: Any = None) -> Any:
     """A colour bar of the rendered bottles' colours beside ``axes``: :data:`TIP_CMAP` from
     green at 0 to red at ``red_at_deg`` (the renderer's ``red_at``: the planner's threshold,
     or the fall angle), where it stops (the bar's arrow: every larger angle is that red).
     Rendered frames carry no scale of their own, so without it a reader cannot tell what a
-    yellow bottle means."""
+    yellow bottle means. ``cax``: the axes to draw the bar in (else it takes room beside
+    ``axes``)."""
     from matplotlib import colormaps
     from matplotlib.cm import ScalarMappable
     from matplotlib.colors import Normalize
@@ -166,7 +168,8 @@ def add_tip_colorbar(fig: Figure, axes: Any, red_at_deg: float, *,
     if not (np.isfinite(red_at_deg) and red_at_deg > 0):
         raise InvalidInputError(f"red_at_deg is {red_at_deg!r}; expected a positive angle")
     mappable = ScalarMappable(norm=Normalize(0.0, float(red_at_deg)), cmap=colormaps[TIP_CMAP])
-    bar = fig.colorbar(mappable, ax=axes, shrink=0.85, pad=0.01, extend="max", aspect=15)
+    bar = (fig.colorbar(mappable, cax=cax, extend="max") if cax is not None else
+           fig.colorbar(mappable, ax=axes, shrink=0.85, pad=0.01, extend="max", aspect=15))
     bar.set_label(label, fontsize=8)
     bar.ax.tick_params(labelsize=8)
     return bar

@@ -298,8 +298,9 @@ def plot_recording_3d(path: str | Path, step: int | None = None,
                       size: tuple[float, float] = (11.0, 6.5)) -> Any:
     """A matplotlib 3-D view of a recording's ``world`` entities at ``step`` (default: the
     last), drawn only from what the file holds: table, workspace, goal, bottles (recorded
-    colours and index labels), end effector and path. For screenshots where the rerun
-    viewer cannot run (it needs a GPU window; headless machines have none)."""
+    colours and index labels), end effector and path, with a colour bar of the bottles'
+    colours (red at the recorded threshold). For screenshots where the rerun viewer cannot
+    run (it needs a GPU window; headless machines have none)."""
     from scipy.spatial.transform import Rotation
 
     from ocgp.viz.common import new_figure
@@ -363,4 +364,9 @@ def plot_recording_3d(path: str | Path, step: int | None = None,
     ax.legend(loc="upper left", fontsize=10)
     ax.set_title(f"{Path(path).name} at step {t}: the recording's 3-D entities (bottles "
                  "coloured by tip angle, numbered)", fontsize=11)
+    threshold = _at(rows.get("/tips/threshold", []), t).get("Scalars:scalars")
+    if threshold:  # the bottles' colours run from green to red at the recorded threshold
+        from ocgp.viz.common import add_tip_colorbar
+
+        add_tip_colorbar(fig, ax, float(threshold[0]), cax=ax.inset_axes((1.08, 0.25, 0.018, 0.5)))
     return fig
