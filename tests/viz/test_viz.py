@@ -354,3 +354,13 @@ def test_grid_xy() -> None:
     assert grid_xy((0, 1, 0, 1), (3, 4))[0].shape == (4, 3)
     with pytest.raises(InvalidInputError, match="bounds"):
         grid_xy((1, 0, 0, 1))
+
+
+def test_the_end_effector_marker_is_whole_at_a_maps_edge() -> None:
+    """Issue 21, item 12: the end effector parked in a workspace corner was cut in half."""
+    from ocgp.viz.common import draw_path, new_figure
+
+    ax = new_figure(3, 3).add_subplot()
+    draw_path(ax, np.zeros((0, 2)), np.array([-0.35, -0.25]))
+    (marker,) = ax.get_lines()
+    assert marker.get_clip_on() is False

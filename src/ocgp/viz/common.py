@@ -278,6 +278,7 @@ def draw_path(ax: Any, path: np.ndarray, ee: np.ndarray | None, *, color: str = 
             linestyle="none",
             zorder=7,
             label="end effector",
+            clip_on=False,  # whole at a map's edge (parked in a workspace corner), not cut
         )
 
 
