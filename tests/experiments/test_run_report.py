@@ -63,3 +63,5 @@ def test_ocgp_report_run_embeds_no_file_from_outside_the_run(tmp_path) -> None:
     assert "# not shown: config.toml is a symbolic link" in unescape(page)
     assert any("metrics.json not shown: metrics.json is a symbolic link" in n
                for n in done["notices"])
+    assert any(n.startswith("figure not embedded: paths.png is a symbolic link")
+               for n in done["notices"])

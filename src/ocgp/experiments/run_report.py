@@ -72,6 +72,13 @@ def report_run(path: str | Path) -> RunReport:
         notices.append(f"{len(next(iter(steps.values()))) - 1} step(s) recorded.")
     sections = [(title, name, caption) for title, name, caption in _FIGURES
                 if (run / name).is_file() or (run / name).is_symlink()]  # a link: a note
+    from ocgp.io.embed import EmbedRefused, check_own_file
+
+    for _, name, _ in sections:
+        try:
+            check_own_file(run, name)
+        except EmbedRefused as exc:
+            notices.append(f"figure not embedded: {exc}")
     extra = ({"recording": f"episode.rrd (open it with: ocgp view {run})"}
              if (run / "episode.rrd").is_file() else {})
     report = write_report(amend, f"Run {run.name} ({state})", metrics=metrics or {},
