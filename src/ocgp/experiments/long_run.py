@@ -251,14 +251,17 @@ def _figures(rundir: RunDir, cfg: LongRunConfig, rec: _Recorder, noise: float,
     errors: list[str] = []
     sections: list[Any] = []
     try:
-        sections = write_long_figures(rundir, rec.arrays(), noise)
+        sections = write_long_figures(rundir, rec.arrays(), noise, cfg.predict_batch)
     except Exception as exc:  # noqa: BLE001 - figures never lose the run
         errors.append(f"figures: {type(exc).__name__}: {exc}")
     try:
         pre = metrics["prequential"]
         write_report(
             rundir, f"Long run: {cfg.objects} bottles, {cfg.steps} steps, gp.kind={cfg.gp.kind}",
-            metrics=metrics, sections=sections, seed=cfg.seed,
+            # the report is drawn last: its figures are as they will be recorded, not pending
+            metrics={**metrics, "figures": "failed" if errors else "written",
+                     **({"figures_error": "; ".join(errors)} if errors else {})},
+            sections=sections, seed=cfg.seed,
             run_time_s=time.perf_counter() - started,
             summary=(f"{metrics['observations']} observations; update "
                      f"{_fmt(metrics['update_ms_first_1000'])} -> "
