@@ -60,8 +60,11 @@ def test_bottle_pushed_far_enough_falls_and_stays_fallen() -> None:
     env = _single(ObjectSpec.tipping())
     fell_at = None
     for k in range(25):
-        _, _, terminated, truncated, info = env.step([0.02, 0.0])
-        assert not terminated and not truncated
+        _, reward, terminated, truncated, info = env.step([0.02, 0.0])
+        assert not truncated
+        # Past the threshold (by default the fall angle) the step is a failure.
+        over = bool(info["tip_angles_peak"][0] > env.fall_angle)
+        assert (terminated, reward) == ((True, -1.0) if over else (False, 0.0))
         if info["fallen"][0] and fell_at is None:
             fell_at = k
     assert fell_at is not None
@@ -250,3 +253,48 @@ def test_reset_after_a_bad_acceleration_error_works():
     obs, _ = env.reset(seed=0)
     obs, *_ = env.step([0.01, 0.0])
     assert np.all(np.isfinite(obs["ee_pose"]))
+
+
+def test_reward_is_plus_one_and_terminates_at_the_goal_line() -> None:
+    spec = ObjectSpec.pushing(x=0.0, y=0.15)  # beside the path: never touched
+    env = TabletopPushEnv(objects=[spec], seed=0, workspace=(-0.3, 0.3, -0.2, 0.2),
+                          ee_start=(-0.25, 0.0), goal_x=-0.20, max_step=0.02)
+    env.reset()
+    rewards, ends = [], []
+    for _ in range(4):
+        obs, reward, terminated, _, info = env.step([0.02, 0.0])
+        rewards.append(reward)
+        ends.append((terminated, info["is_success"], bool(obs["ee_pose"][0] >= -0.20)))
+    assert rewards == [0.0, 0.0, 1.0, 1.0]
+    assert ends[:3] == [(False, False, False), (False, False, False), (True, True, True)]
+
+
+def test_reward_is_minus_one_and_terminates_past_the_tip_threshold() -> None:
+    env = _single(ObjectSpec.tipping(), obs_noise_std=0.0, goal_x=0.3,
+                  tip_threshold=5 * DEG)
+    seen = []
+    for _ in range(20):
+        _, reward, terminated, _, info = env.step([0.005, 0.0])
+        seen.append((reward, terminated, info["is_success"]))
+        if terminated:
+            break
+    assert seen[-1] == (-1.0, True, False)
+    assert all(s == (0.0, False, False) for s in seen[:-1])
+    assert info["tip_angles_peak"][0] > 5 * DEG
+    assert not info["fallen"][0]  # failed well before it fell
+
+
+def test_goal_x_must_lie_beyond_the_start_inside_the_workspace() -> None:
+    with pytest.raises(InvalidInputError, match="SceneConfig.goal_x must lie beyond the start"):
+        TabletopPushEnv(objects=_pair_scene(), seed=0, goal_x=0.5)
+    with pytest.raises(InvalidInputError, match="SceneConfig.goal_x must lie beyond the start"):
+        TabletopPushEnv(objects=_pair_scene(), seed=0, goal_x=-0.4)
+    with pytest.raises(InvalidInputError, match="TaskConfig.tip_threshold must be > 0"):
+        TabletopPushEnv(objects=_pair_scene(), seed=0, tip_threshold=0.0)
+
+
+def test_check_env_passes_with_a_goal_and_a_threshold() -> None:
+    env = TabletopPushEnv(objects=_pair_scene(), seed=0, goal_x=0.2, tip_threshold=0.2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(env, skip_render_check=True)

@@ -8,8 +8,12 @@ observation, see :mod:`ocgp.models`). The episode ends in the goal region, when 
 reports that no safe progress is possible, or at the step budget.
 
 ``success`` means: the goal was reached and no object's *true* tip angle exceeded the
-threshold at any step (read when the step has come to rest, as every observation is). A
-sweep (:mod:`ocgp.experiments.sweep`) runs planner/model pairs over many seeds in parallel.
+threshold at any moment of any step: the angle judged is each step's peak, the largest true
+angle at any physics substep while the end effector moved (``tips_peak``, not the angle once
+the step has come to rest, which is what the model observes). The environment's reward and
+termination follow the same rule step by step (:mod:`ocgp.sim.task`); the episode loop reads
+its own records instead. A sweep (:mod:`ocgp.experiments.sweep`) runs planner/model pairs
+over many seeds in parallel.
 """
 
 from __future__ import annotations
@@ -156,7 +160,7 @@ class _Episode:
             objects=list(self.scene.specs), seed=cfg.seed, workspace=self.scene.workspace,
             ee_start=self.scene.start_xy, fall_angle=math.radians(cfg.fall_angle_deg),
             obs_noise_std=math.radians(cfg.obs_noise_deg), max_step=cfg.safe.step_size,
-            **robot,
+            goal_x=self.scene.goal_x, tip_threshold=self.threshold, **robot,
         )
         self.obs, self.info = self.env.reset(seed=cfg.seed)
         # The arm's tip cannot reach every point of the table: its planner works in the

@@ -82,7 +82,14 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
     ``ee_target (2,)``, ``substeps``, ``converged``, ``sim_time``, ``steps``, ``ik_error_m``
     (tip distance from the commanded target), ``reachable``, ``tool_contacts (N,)``,
     ``arm_contacts (N,)`` (links other than the tool) and ``tip_angles_peak (N,)`` (largest true
-    angle at any substep of the step). ``robot_workspace`` is where the robot's tip can go.
+    angle at any substep of the step); ``step`` adds ``is_success``. ``robot_workspace`` is
+    where the robot's tip can go.
+
+    Reward and termination (:meth:`ocgp.sim.task.PushTask.judge`): -1 and ``terminated`` when
+    a true tip angle went above ``tip_threshold`` (default: the fall angle) during the step, or
+    an object fell with ``terminate_on_fall``; else +1, ``terminated`` and ``is_success`` once
+    the end effector is at ``x >= goal_x`` (the scene's goal; ``None``: none); else 0. An
+    episode that runs out of steps is truncated by gymnasium's ``TimeLimit`` (registered id).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -284,7 +291,9 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         self._last_result = physics.move_ee(target)
         self._steps += 1
         obs, info = self._observe()
-        return obs, 0.0, self.task.terminated, False, info
+        outcome = self.task.judge(obs["ee_pose"][:2], info["tip_angles_peak"], self.scene.goal_x)
+        info["is_success"] = outcome.success
+        return obs, outcome.reward, outcome.terminated, False, info
 
     def _observe(self) -> tuple[Obs, Info]:
         physics = self.physics

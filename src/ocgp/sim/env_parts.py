@@ -65,7 +65,8 @@ def robot_reach(scene: SceneConfig) -> tuple[Workspace, str]:
     """Where the robot's tip can go, and one sentence on it for reports.
 
     The floating robot: the workspace. The arm: the largest rectangle of the workspace around
-    the start that it reaches at push height (:func:`ocgp.sim.reach.reach_grid`, cached per
+    the start that it reaches at push height and that reaches the scene's ``goal_x`` if one is
+    set and any reachable rectangle does (:func:`ocgp.sim.reach.reach_grid`, cached per
     geometry); if not even the start is reachable, a millimetre square around it (the sentence
     says so).
     """
@@ -78,6 +79,6 @@ def robot_reach(scene: SceneConfig) -> tuple[Workspace, str]:
     from ocgp.sim.reach import reach_grid
 
     start = scene.start_xy
-    reach = reach_grid(ws, start, scene.ee_height, scene.ee_radius)
+    reach = reach_grid(ws, start, scene.ee_height, scene.ee_radius, scene.goal_x)
     x, y = (float(v) for v in start)
     return reach.rectangle or Workspace(x - 1e-3, x + 1e-3, y - 1e-3, y + 1e-3), reach.note

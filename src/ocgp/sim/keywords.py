@@ -39,6 +39,8 @@ class Overrides(TypedDict, total=False):
     table_margin: float
     timestep: float
     robot: str
+    goal_x: float | None
+    tip_threshold: float | None
     max_step: float
     fall_angle: float
     obs_noise_std: float

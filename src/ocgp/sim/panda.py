@@ -66,12 +66,17 @@ hand stays above 0.32 m, clear of the tallest random bottle (0.26 m)."""
 _HAND_FACE = 0.1654
 """Distance (m) along link 7's z axis from its frame to the hand's face (where the fingers sat)."""
 
-MOUNT_BEHIND = 0.25
+MOUNT_BEHIND = 0.23
 """Distance (m) of the arm's base behind the end effector's start, in -x (see :func:`mount_pose`).
 
-With the rod pointing down at 0.12 m the tip reaches from about 0.22 m to 0.77 m from the base's
-axis (measured with :class:`ocgp.sim.arm_ik.ArmIK`); 0.25 m puts the start just inside the near
-limit and leaves the most reach towards the goal at high x."""
+With the rod pointing down at 0.12 m the tip reaches from about 0.22 m to 0.78 m from the base's
+axis (measured with :class:`ocgp.sim.arm_ik.ArmIK`). The planning scenes need the tip from the
+start to the goal line (0.47 m ahead on ``paper`` and ``random``, 0.51 m on ``crowded`` and
+``clutter``) across a table up to 0.48 m wide, so the base stands as close behind the start as
+the near limit allows: 0.23 m reaches the goal over the whole width of the ``crowded`` tables
+and 0.43 m of ``clutter``'s 0.48 m; at 0.25 m (before) the reach ended 1 cm short of
+``crowded``'s goal when the table was wider than about 0.31 m, and at 0.24 m the IK checks at
+the start become erratic."""
 
 HOME_Q = np.array([0.0, 0.2, 0.0, -2.0, 0.0, 2.2, 0.0])
 """A joint configuration (rad) with the rod pointing down above the workspace's start edge; the

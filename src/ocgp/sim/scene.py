@@ -88,6 +88,10 @@ class SceneConfig:
         robot: ``"floating"`` (default: the sphere) or ``"panda"`` (the arm, whose rod tip is at
             ``ee_height`` and has radius ``ee_radius``; ``ee_mass``, ``ee_kp`` and
             ``ee_force_limit`` apply to the floating sphere only).
+        goal_x: the goal region is the part of the workspace with ``x >= goal_x`` (m), beyond
+            the start and inside the workspace; ``None`` (default): no goal. The environment's
+            reward and termination use it, and the arm's reachable rectangle is chosen to
+            reach it (:mod:`ocgp.sim.reach`).
     """
 
     objects: Objects = (ObjectSpec.tipping(),)
@@ -102,6 +106,7 @@ class SceneConfig:
     table_margin: Annotated[Real, bounded("table beyond the workspace (m)", ge=0.0)] = 0.10
     timestep: Annotated[Real, bounded("physics timestep (s)", gt=0.0)] = 0.005
     robot: Robot = "floating"
+    goal_x: Real | None = None
 
     @model_validator(mode="after")
     def _fits(self) -> SceneConfig:
@@ -112,6 +117,13 @@ class SceneConfig:
             )
         if self.ee_start is not None:
             check_in_workspace(self.workspace, np.array(self.ee_start), "SceneConfig.ee_start")
+        if self.goal_x is not None:
+            start_x = float(self.start_xy[0])
+            if not start_x < self.goal_x <= self.workspace.x_max:
+                raise InvalidInputError(
+                    f"SceneConfig.goal_x must lie beyond the start x={start_x!r} and inside "
+                    f"the workspace (x_max={self.workspace.x_max!r}); got {self.goal_x!r}"
+                )
         table = self.table
         for i, spec in enumerate(self.objects):
             if not table.contains(np.array([spec.x, spec.y])):
@@ -162,6 +174,8 @@ class SceneConfig:
         }
         if self.robot != "floating":  # floating runs keep the summary they always had
             out["robot"] = self.robot
+        if self.goal_x is not None:
+            out["goal_x"] = self.goal_x
         return out
 
 

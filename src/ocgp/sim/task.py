@@ -1,17 +1,28 @@
-"""The pushing task on top of the physics: action limit, observation noise, falls, termination.
+"""The pushing task on top of the physics: action limit, observation noise, falls, reward.
 
 As dm_control's ``Task`` beside its ``Physics``: :class:`PushTask` turns the physics state into
 what the learner observes (true poses, noisy tip angles) and keeps the episode's ``fallen`` flags.
 An object has *fallen* once its tip angle passes ``fall_angle`` or its centre of mass leaves the
-table; the flag stays set until the next reset (or until that object is placed anew). There is no
-goal and no reward here: those belong to the experiments that drive the environment.
+table; the flag stays set until the next reset (or until that object is placed anew).
+
+:meth:`PushTask.judge` gives the gymnasium reward and termination of a step, the planning
+experiments' success rule (:mod:`ocgp.experiments.planning`) for one step:
+
+* *failure* (reward -1, terminated): some object's true tip angle went above ``tip_threshold``
+  (default: the fall angle) at any moment of the step (its peak, as the experiments judge), or
+  an object has fallen and ``terminate_on_fall`` is set;
+* *success* (reward +1, terminated, ``info["is_success"]``): otherwise, once the end effector's
+  x is at or beyond the scene's ``goal_x`` (the goal half-plane; no goal when it is ``None``);
+* else reward 0, not terminated.
+
+The experiments read neither (they judge whole episodes from their records).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Annotated, Any
+from typing import Annotated, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,7 +32,7 @@ from pydantic.dataclasses import dataclass
 from ocgp.sim.physics import TabletopPhysics
 from ocgp.sim.validation import CONFIG, Real, validated
 
-__all__ = ["PushTask", "TaskConfig"]
+__all__ = ["Outcome", "PushTask", "TaskConfig"]
 
 
 @validated
@@ -33,7 +44,9 @@ class TaskConfig:
         max_step: longest end-effector displacement (m) per step; longer actions are scaled down.
         fall_angle: tip angle (rad) past which an object counts as fallen.
         obs_noise_std: standard deviation (rad) of the Gaussian noise on observed tip angles.
-        terminate_on_fall: report ``terminated=True`` once any object has fallen.
+        terminate_on_fall: report ``terminated=True`` (a failure) once any object has fallen.
+        tip_threshold: tip angle (rad) whose excess ends the episode as a failure; ``None``
+            (default): the fall angle.
     """
 
     max_step: Annotated[
@@ -48,6 +61,10 @@ class TaskConfig:
     terminate_on_fall: Annotated[
         bool, Field(strict=True, description="end the episode when an object falls")
     ] = False
+    tip_threshold: Annotated[
+        Real | None,
+        Field(gt=0.0, allow_inf_nan=False, description="failure past this angle (rad)"),
+    ] = None
 
     def replace(self, **overrides: Any) -> TaskConfig:
         """A copy with some fields replaced (validated); unknown field names are an error."""
@@ -103,5 +120,31 @@ class PushTask:
 
     @property
     def terminated(self) -> bool:
-        """Whether the episode ends: ``terminate_on_fall`` and some object has fallen."""
+        """Whether a fall ends the episode: ``terminate_on_fall`` and some object has fallen."""
         return bool(self.config.terminate_on_fall and self.fallen.any())
+
+    @property
+    def threshold(self) -> float:
+        """The tip angle (rad) whose excess is a failure: ``tip_threshold`` or the fall angle."""
+        t = self.config.tip_threshold
+        return self.config.fall_angle if t is None else float(t)
+
+    def judge(
+        self, ee_xy: NDArray[np.float64], peak_angles: NDArray[np.float64], goal_x: float | None
+    ) -> Outcome:
+        """The step's reward and termination (see the module): ``ee_xy`` where the end effector
+        came to rest, ``peak_angles (N,)`` the largest true tip angles during the step."""
+        exceeded = bool(self.n_objects) and bool(np.max(peak_angles) > self.threshold)
+        if exceeded or self.terminated:
+            return Outcome(-1.0, True, False)
+        if goal_x is not None and float(ee_xy[0]) >= goal_x:
+            return Outcome(1.0, True, True)
+        return Outcome(0.0, False, False)
+
+
+class Outcome(NamedTuple):
+    """A step's reward, whether it ends the episode, and whether it ends it in success."""
+
+    reward: float
+    terminated: bool
+    success: bool
