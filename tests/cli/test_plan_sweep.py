@@ -40,6 +40,15 @@ def _one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
     (["--set", "planner=safe"], ["--set", "'planner'", "pairs"]),
     (["--address", "127.0.0.1:1"], ["address", "--backend ray"]),
     (["--backend", "ray", "--address", "127.0.0.1:1"], ["127.0.0.1:1", "ray start --head"]),
+    # issue 21: a '/' in the host hung past 200 s; a port above 65535 was "refused"
+    (["--backend", "ray", "--address", "host/x:1"], ["'host/x:1'", "HOST:PORT"]),
+    (["--backend", "ray", "--address", "127.0.0.1:70000"], ["'127.0.0.1:70000'", "1 to 65535"]),
+    (["--backend", "ray", "--address", "127.0.0.1:0"], ["'127.0.0.1:0'", "1 to 65535"]),
+    (["--backend", "ray", "--address", "ray://:10001"], ["'ray://:10001'", "HOST:PORT"]),
+    (["--seeds", "0-999999"], ["1,000,000 seeds", "100,000", "split"]),
+    (["--seeds", "0-60000,60001-120000"], ["120,001 seeds", "split"]),
+    (["--seeds", "0-60000", "--set", 'pairs=["straight","safe/oc"]'],
+     ["120,002 episodes", "1 grid cells x 60,001 seeds x 2 pairs", "at most 50,000"]),
 ])
 def test_bad_sweep_options_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                         extra: list[str], fragments: list[str]) -> None:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import os
+import sys
 import time
 from dataclasses import replace
 from io import StringIO
@@ -32,6 +33,7 @@ from ocgp.experiments.sweep_backends import SweepJob, require_backend, run_jobs
 from ocgp.experiments.sweep_config import SweepConfig, parse_seeds
 from ocgp.experiments.sweep_grid import GridCell, expand_grid
 from ocgp.experiments.sweep_report import summarise, summary_markdown, write_summary
+from ocgp.experiments.sweep_size import check_size, cost_line
 from ocgp.io.config import config_to_dict, load_config
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import read_status
@@ -97,17 +99,24 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
     """
     seeds = parse_seeds(cfg.seeds)
     cells = expand_grid(cfg.episode, cfg.grid)
+    total = check_size(len(cells), len(seeds), len(cfg.pairs))
     require_backend(cfg.backend, cfg.address)
     if resume:
         _check_same_config(cfg, Path(out))
     with RunDir(out, overwrite=overwrite, resume=resume) as rundir:
         write_config(rundir, cfg)
         rows = _completed_rows(rundir, cfg, cells) if resume else []
-        done = {_row_key(r) for r in rows}
-        jobs = [_job(rundir, cfg, cell, pair, seed)
+        wanted = set(seeds)
+        done = {_row_key(r) for r in rows if r["pair"] in cfg.pairs and r["seed"] in wanted}
+        # Made one at a time as workers take them: a large sweep costs no memory up front.
+        jobs = (_job(rundir, cfg, cell, pair, seed)
                 for cell in cells for seed in seeds for pair in cfg.pairs
-                if (cell.ident, pair, seed) not in done]
-        total = len(cells) * len(seeds) * len(cfg.pairs)
+                if (cell.ident, pair, seed) not in done)
+        workers = cfg.jobs or os.cpu_count() or 1
+        line = cost_line(total - len(done), total, workers,
+                         {c.config.robot for c in cells}, rows)
+        if line is not None and progress:
+            print(line, file=sys.stderr, flush=True)
         arm = any(c.config.robot != "floating" for c in cells)
         columns = [*cells[0].values, *COLUMNS, *(ARM_COLUMNS if arm else ())]
         log = _open_rows_log(rundir, rows)
@@ -120,19 +129,18 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
                     _write_rows(rundir, rows, columns)
                     written[0] = time.monotonic()
 
-            run_jobs(jobs, cfg.backend, cfg.jobs or os.cpu_count() or 1, cfg.address or None,
-                     on_row, progress, total - len(jobs), total)
+            run_jobs(jobs, cfg.backend, workers, cfg.address or None, on_row, progress,
+                     len(done), total)
         finally:
             log.close()
             _write_rows(rundir, rows, columns)  # keep what is done if a later one fails
         order = {c.ident: i for i, c in enumerate(cells)}
-        wanted = set(seeds)
         rows = [r for r in rows
                 if r.get("cell", "[]") in order and r["pair"] in cfg.pairs and r["seed"] in wanted]
         rows.sort(key=lambda r: (order[r.get("cell", "[]")], cfg.pairs.index(r["pair"]),
                                  r["seed"]))
         _write_rows(rundir, rows, columns)
-        write_summary(rundir, rows, cfg, cells, seeds, resumed=total - len(jobs))
+        write_summary(rundir, rows, cfg, cells, seeds, resumed=len(done))
         return rows, rundir.path
 
 

@@ -17,14 +17,16 @@ episodes.
 
 from __future__ import annotations
 
+import itertools
 import logging
 import multiprocessing
 import os
+import re
 import signal
 import socket
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -35,8 +37,8 @@ from tqdm import tqdm
 from ocgp.errors import InvalidInputError
 from ocgp.experiments.planning import PlanConfig, run_episode
 
-__all__ = ["BACKENDS", "Backend", "SweepJob", "error_row", "require_backend", "run_jobs",
-           "sweep_job"]
+__all__ = ["BACKENDS", "Backend", "SweepJob", "error_row", "parse_address", "require_backend",
+           "run_jobs", "sweep_job"]
 
 Backend = Literal["local", "ray"]
 BACKENDS: tuple[Backend, ...] = ("local", "ray")
@@ -83,20 +85,21 @@ def sweep_job(job: SweepJob) -> dict[str, Any]:
             "cpu_s": round(time.process_time() - cpu, 2)}
 
 
-def run_jobs(jobs: list[SweepJob], backend: Backend, workers: int, address: str | None,
+def run_jobs(jobs: Iterable[SweepJob], backend: Backend, workers: int, address: str | None,
              on_row: OnRow, progress: bool, done: int, total: int) -> None:
-    """Run ``jobs`` on ``backend`` with ``workers`` processes (Ray: the CPUs of the local
-    cluster it starts; with ``address`` the cluster's own CPUs count), calling
-    ``on_row(row)`` as each ends; one bar shows ``done`` of ``total`` episodes and counts
-    on. On any exception (Ctrl-C and termination signals included) the running episodes are
-    stopped before it propagates."""
+    """Run ``jobs`` (``total - done`` of them, taken from the iterable only as workers free
+    up: a few per worker are queued at a time) on ``backend`` with ``workers`` processes
+    (Ray: the CPUs of the local cluster it starts; with ``address`` the cluster's own CPUs
+    count), calling ``on_row(row)`` as each ends; one bar shows ``done`` of ``total``
+    episodes and counts on. On any exception (Ctrl-C and termination signals included) the
+    running episodes are stopped before it propagates."""
     if backend not in BACKENDS:
         raise InvalidInputError(f"backend={backend!r}; expected one of {list(BACKENDS)}")
     if address is not None and backend != "ray":
         raise InvalidInputError(f"address={address!r} is a Ray cluster's; it needs "
                                 "backend = \"ray\" (--backend ray)")
     ray = _import_ray() if backend == "ray" else None  # a missing Ray fails before any work
-    if not jobs:
+    if done >= total:
         return
     with tqdm(total=total, initial=done, desc="plan-sweep", unit="episode",
               disable=not progress) as bar:
@@ -150,17 +153,26 @@ def _one_blas_thread() -> Iterator[None]:
                 os.environ[key] = value
 
 
-def _run_pool(jobs: list[SweepJob], workers: int, on_row: OnRow) -> None:
-    """Run ``jobs`` on ``workers`` spawned processes, calling ``on_row(row)`` as each ends.
-    On any exception the workers are killed before it propagates."""
+QUEUED_PER_WORKER = 2
+"""Jobs handed to the backend per worker at a time; the rest stay in the job iterable."""
+
+
+def _run_pool(jobs: Iterable[SweepJob], workers: int, on_row: OnRow) -> None:
+    """Run ``jobs`` on ``workers`` spawned processes, calling ``on_row(row)`` as each ends
+    (at most :data:`QUEUED_PER_WORKER` jobs per worker submitted at a time). On any
+    exception the workers are killed before it propagates."""
     pool = ProcessPoolExecutor(max_workers=workers,
                                mp_context=multiprocessing.get_context("spawn"),
                                initializer=_worker_init, initargs=(os.getpid(),))
     clean = False
+    todo = iter(jobs)
     try:
-        pending: set[Future[dict[str, Any]]] = {pool.submit(sweep_job, j) for j in jobs}
+        pending: set[Future[dict[str, Any]]] = {
+            pool.submit(sweep_job, j) for j in itertools.islice(todo, QUEUED_PER_WORKER * workers)}
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            pending |= {pool.submit(sweep_job, j)
+                        for j in itertools.islice(todo, len(finished))}
             for future in finished:
                 on_row(future.result())
         clean = True
@@ -172,13 +184,35 @@ def _run_pool(jobs: list[SweepJob], workers: int, on_row: OnRow) -> None:
 
 
 # ---------------------------------------------------------------------------- Ray
+_HOST = re.compile(r"[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?|\[[0-9A-Fa-f:.]+\]")
+"""A host name, an IPv4 address, or an IPv6 address in brackets."""
+
+_CLIENT = "ray://"
+
+
+def parse_address(address: str) -> tuple[str, int] | None:
+    """``(host, port)`` of a Ray address ``HOST:PORT`` or ``ray://HOST:PORT``; None for
+    ``auto`` and ``local`` (Ray finds the cluster). Anything else, a port outside 1-65535
+    included, is an :class:`InvalidInputError` of one line: checked before any connection."""
+    text = str(address).strip()
+    if text in ("auto", "local"):
+        return None
+    host, sep, port = text.removeprefix(_CLIENT).rpartition(":")
+    if not sep or not _HOST.fullmatch(host) or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise InvalidInputError(
+            f"address={address!r} is not a Ray address: expected HOST:PORT (a host name or IP "
+            "address, IPv6 in brackets, and a port from 1 to 65535), ray://HOST:PORT or auto")
+    return host.strip("[]"), int(port)
+
+
 def require_backend(backend: Backend, address: str | None = None) -> None:
-    """Fail now, with one line, if ``backend`` cannot run here: Ray not installed, or no
-    cluster answering at ``address``."""
+    """Fail now, with one line, if ``backend`` cannot run here: Ray not installed, an
+    address that is not one (:func:`parse_address`), or no cluster answering there."""
     if backend == "ray":
+        where = parse_address(address) if address else None
         _import_ray()
-        if address:
-            _check_reachable(address)
+        if where is not None:
+            _check_reachable(address or "", where)
 
 
 def _import_ray() -> Any:
@@ -196,14 +230,12 @@ def _ray_env() -> dict[str, str]:
     return {**{k: "1" for k in _THREAD_VARS}, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
 
 
-def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
-    """A ``HOST:PORT`` address must accept a connection: Ray itself would retry for minutes
-    before giving up. Other forms (``auto``, ``ray://...``) are left to Ray."""
-    host, sep, port = address.rpartition(":")
-    if not sep or not host or not port.isdigit() or "/" in host:
-        return
+def _check_reachable(address: str, where: tuple[str, int], timeout_s: float = 5.0) -> None:
+    """The cluster at ``where`` (``address`` parsed) must accept a connection: Ray itself
+    would retry for minutes before giving up."""
+    host, port = where
     try:
-        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s):
+        with socket.create_connection((host, port), timeout=timeout_s):
             pass
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__
@@ -251,15 +283,20 @@ def _ray_init(ray: Any, workers: int, address: str | None) -> None:
                 signal.signal(sig, handler)
 
 
-def _run_ray(ray: Any, jobs: list[SweepJob], workers: int, address: str | None,
+def _run_ray(ray: Any, jobs: Iterable[SweepJob], workers: int, address: str | None,
              on_row: OnRow) -> None:
-    """One Ray task per job, each row handed to ``on_row`` as its task ends; on any
-    exception the sweep's running tasks are cancelled. Ray is shut down at the end (which
-    stops the cluster only if this started it)."""
+    """One Ray task per job, each row handed to ``on_row`` as its task ends (at most
+    :data:`QUEUED_PER_WORKER` tasks per cluster CPU submitted at a time); on any exception
+    the sweep's running tasks are cancelled. Ray is shut down at the end (which stops the
+    cluster only if this started it)."""
     _ray_init(ray, workers, address)
     try:
         task = ray.remote(num_cpus=1)(sweep_job)
-        pending: dict[Any, SweepJob] = {task.remote(job): job for job in jobs}
+        cpus = int(ray.cluster_resources().get("CPU", workers)) if address else workers
+        todo = iter(jobs)
+        pending: dict[Any, SweepJob] = {
+            task.remote(job): job
+            for job in itertools.islice(todo, QUEUED_PER_WORKER * max(1, workers, cpus))}
         try:
             while pending:
                 ready, _ = ray.wait(list(pending), num_returns=1)
@@ -268,6 +305,8 @@ def _run_ray(ray: Any, jobs: list[SweepJob], workers: int, address: str | None,
                 if rest:  # every other task that has ended meanwhile
                     more, _ = ray.wait(rest, num_returns=len(rest), timeout=0)
                     ready = [*ready, *more]
+                for job in itertools.islice(todo, len(ready)):
+                    pending[task.remote(job)] = job
                 for ref in ready:
                     job = pending.pop(ref)
                     try:

@@ -25,6 +25,7 @@ from pydantic import model_validator
 
 from ocgp.errors import ConfigError, InvalidInputError
 from ocgp.experiments.planning import PAIRS, PlanConfig
+from ocgp.experiments.sweep_backends import parse_address
 from ocgp.experiments.sweep_grid import (
     EPISODE_KEYS,
     EPISODE_PREFIX,
@@ -34,6 +35,7 @@ from ocgp.experiments.sweep_grid import (
     episode_key,
     parse_grid,
 )
+from ocgp.experiments.sweep_size import MAX_SWEEP_EPISODES
 from ocgp.io.config import config_class, setting
 
 __all__ = ["SWEEP_KEYS", "SweepConfig", "grid_items", "parse_seeds", "sweep_override"]
@@ -78,6 +80,8 @@ class SweepConfig:
         if self.address and self.backend != "ray":
             raise ValueError(f"address={self.address!r} is a Ray cluster's; it needs "
                              "backend = \"ray\" (--backend ray)")
+        if self.address:
+            parse_address(self.address)
         return self
 
 
@@ -132,8 +136,10 @@ def grid_items(items: list[str]) -> list[str]:
 
 def parse_seeds(text: str) -> list[int]:
     """``"0-19"`` or ``"0,3,5-7"`` -> list of ints; an error names the bad part, and a seed
-    named twice is an error (it would run the same episode twice)."""
-    seeds: list[int] = []
+    named twice is an error (it would run the same episode twice). More seeds than one sweep
+    may run (:data:`~ocgp.experiments.sweep_size.MAX_SWEEP_EPISODES`) are refused before any
+    list is made."""
+    spans: list[tuple[int, int]] = []
     for part in str(text).split(","):
         part = part.strip()
         try:
@@ -141,19 +147,20 @@ def parse_seeds(text: str) -> list[int]:
                 lo, hi = (int(v) for v in part.split("-", 1))
                 if hi < lo:
                     raise ValueError
-                if hi - lo > 1_000_000:
-                    raise InvalidInputError(f"seeds={text!r}: {part!r} spans more than a "
-                                            "million seeds")
-                seeds.extend(range(lo, hi + 1))
             else:
-                seeds.append(int(part))
-        except InvalidInputError:
-            raise
+                lo = hi = int(part)
         except ValueError:
             raise InvalidInputError(f"seeds={text!r}: cannot read {part!r}; use e.g. 0-19 "
                                     "or 0,3,5-7") from None
-    if not seeds or min(seeds) < 0 or max(seeds) > 2**32 - 1:
+        spans.append((lo, hi))
+    if not spans or min(lo for lo, _ in spans) < 0 or max(hi for _, hi in spans) > 2**32 - 1:
         raise InvalidInputError(f"seeds={text!r} must name seeds from 0 to 2**32 - 1")
+    count = sum(hi - lo + 1 for lo, hi in spans)
+    if count > MAX_SWEEP_EPISODES:
+        raise InvalidInputError(f"seeds={text!r} names {count:,} seeds; one sweep runs at "
+                                f"most {MAX_SWEEP_EPISODES:,} episodes: split the seeds into "
+                                "several sweeps (e.g. --seeds 0-9999, then 10000-19999)")
+    seeds = [seed for lo, hi in spans for seed in range(lo, hi + 1)]
     if len(set(seeds)) != len(seeds):
         seen: set[int] = set()
         twice = next(s for s in seeds if s in seen or seen.add(s))  # type: ignore[func-returns-value]
