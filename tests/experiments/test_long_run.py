@@ -48,3 +48,50 @@ def test_bad_gp_kind_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[s
                  str(tmp_path / "x")])
     err = capsys.readouterr().err.strip()
     assert code != 0 and "gp.kind" in err and "fast" in err and len(err.splitlines()) == 1
+
+
+def test_overlapping_windows_are_said(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # issue 21: under 2,000 observations "first 1000" and "last 1000" were the same window,
+    # silently.
+    out = tmp_path / "run"
+    assert main(["experiment", "long", "--objects", "1", "--set", "steps=12", "--set",
+                 "figures=false", "--quiet", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    metrics = json.loads((out / "metrics.json").read_text())
+    n = metrics["observations"]
+    assert metrics["windows_overlap"] is True
+    assert metrics["windows_note"] == (f"first and last 1000 are the same window: all {n} "
+                                       "observations")
+    assert f"({metrics['windows_note']})" in printed
+
+
+def test_window_note_names_the_overlap() -> None:
+    from ocgp.experiments.long_run import window_note
+
+    assert window_note(2000) == "" and window_note(50_000) == ""
+    assert window_note(1500) == ("first and last 1000 overlap: 1500 observations, the middle "
+                                 "500 in both")
+    assert "same window: all 1000" in window_note(1000)
+
+
+@pytest.mark.parametrize("steps", ["100001", "10000000"])
+def test_the_exact_gp_is_refused_for_a_run_whose_cost_explodes(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], steps: str) -> None:
+    out = tmp_path / "x"
+    code = main(["experiment", "long", "--set", f"steps={steps}", "--quiet", "--out", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code != 0 and len(err) == 1, err
+    assert "gp.kind=sparse" in err[0] and f"steps={steps}" in err[0] and "100,000" in err[0]
+    assert not out.exists()
+
+
+def test_a_large_run_says_its_cost_before_it_starts() -> None:
+    from ocgp.experiments.long_run import LongRunConfig, cost_line
+    from ocgp.experiments.open_loop_config import ModelConfig
+
+    assert cost_line(LongRunConfig(steps=5000)) is None
+    exact = cost_line(LongRunConfig(steps=40_000))
+    assert exact is not None and "10,000 points" in exact and "1.2 GB" in exact
+    assert "gp.kind=sparse" in exact
+    sparse = cost_line(LongRunConfig(steps=1_000_000, gp=ModelConfig(kind="sparse")))
+    assert sparse is not None and "1,000,000 steps, about 2.1 h" in sparse

@@ -27,8 +27,9 @@ def _run_long(args: argparse.Namespace) -> int:
 
     print(f"run directory: {result.run_dir}")
     print(f"observations {m['observations']}, resets {m['resets']}, gp.kind={m['gp_kind']}")
+    note = f" ({m['windows_note']})" if m.get("windows_note") else ""
     print(f"update ms (median) first 1000 {cell(m['update_ms_first_1000'])}, last 1000 "
-          f"{cell(m['update_ms_last_1000'])}; RSS max {cell(m['rss_mb_max'])} MB")
+          f"{cell(m['update_ms_last_1000'])}{note}; RSS max {cell(m['rss_mb_max'])} MB")
     print(f"prequential: RMSE {cell(pre['rmse_deg'])} deg, NLPD {cell(pre['nlpd'])}, "
           f"2-sigma coverage {cell(pre['coverage_2sigma'])}")
     print(f"report: {Path(result.run_dir) / 'report.html'}")

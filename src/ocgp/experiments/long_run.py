@@ -14,7 +14,13 @@ one-point predictions, and every ``predict_every`` steps a planner-sized batch o
 ``predict_batch`` candidate positions through the composite model), the process RSS, and the
 prequential RMSE, NLPD and 2-sigma coverage. ``metrics.json`` holds (contract)
 ``update_ms_first_1000`` and ``update_ms_last_1000`` (medians), ``rss_mb_max``,
-``observations`` and ``prequential`` (``rmse_deg``, ``nlpd``, ``coverage_2sigma``).
+``observations`` and ``prequential`` (``rmse_deg``, ``nlpd``, ``coverage_2sigma``); with fewer
+than 2,000 observations the two windows overlap, which ``windows_overlap`` and
+``windows_note`` say (and the printed line and the report with them).
+
+Size: with the exact GP a run may take at most :data:`EXACT_MAX_STEPS` steps (its cost grows
+with the cube of the length; ``gp.kind = "sparse"`` bounds it); a long one says what it will
+cost before it starts (:func:`cost_line`).
 
 Order of writing, as in the other experiments: ``config.toml``; ``steps.jsonl`` as the run
 goes; then ``data.npz`` and ``metrics.json``; only then figures and ``report.html``, whose
@@ -30,9 +36,10 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
+from pydantic import model_validator
 from tqdm import tqdm
 
 from ocgp.experiments.long_pusher import Pusher
@@ -42,9 +49,27 @@ from ocgp.experiments.runfiles import write_config, write_report
 from ocgp.io.config import config_class, setting
 from ocgp.io.rundir import RunDir
 
-__all__ = ["LongResult", "LongRunConfig", "rss_mb", "run_long"]
+__all__ = ["EXACT_MAX_STEPS", "LongResult", "LongRunConfig", "cost_line", "rss_mb", "run_long",
+           "window_note"]
 
 _WINDOW = 1000  # updates in the first / last medians of the contract
+
+EXACT_MAX_STEPS = 100_000
+"""Most steps a run with the exact GP may take. Its GPs keep every point: the largest held
+about a quarter as many points as steps (1,173 after 4,000 steps, 10,593 after 42,000), and
+each update costs O(n^2) time and its factor O(n^2) memory, so a run's cost grows with the
+cube of its length (10,000,000 steps: some 2.5 million points, terabytes). Beyond it,
+``gp.kind = "sparse"`` bounds both."""
+
+EXACT_WARN_STEPS = 20_000
+"""From this many steps on, a run with the exact GP says what it will cost before it starts."""
+
+STEP_S = 0.0076
+"""Wall seconds per step of a long run with bounded cost (42,000 steps in 5 min 20 s with
+``gp.kind = "sparse"``, README): the simulation and the pusher, a floor for either kind."""
+
+LONG_RUN_NOTE_STEPS = 100_000
+"""From this many steps on, any run says how long it will take at :data:`STEP_S`."""
 
 
 @config_class
@@ -65,6 +90,44 @@ class LongRunConfig:
                              help="steps between two samples of the process RSS")
     figures: bool = setting(default=True, help="draw the figures and report.html")
     gp: ModelConfig = setting(default_factory=ModelConfig)
+
+    @model_validator(mode="after")
+    def _bounded_cost(self) -> Self:
+        """The exact GP's cost explodes with the run's length: at most
+        :data:`EXACT_MAX_STEPS` steps with it."""
+        if self.gp.kind == "exact" and self.steps > EXACT_MAX_STEPS:
+            raise ValueError(
+                f"steps={self.steps} with gp.kind=\"exact\": the exact GP keeps every point "
+                f"(about {self.steps // 4:,} in the largest), with O(n^2) memory and O(n^3) time "
+                f"in all; at most {EXACT_MAX_STEPS:,} steps with it, or set gp.kind=sparse "
+                "(bounded cost per update and memory, gp.budget points)")
+        return self
+
+
+def cost_line(cfg: LongRunConfig) -> str | None:
+    """One line on what a long run will cost, said before it starts; None for a short one."""
+    if cfg.gp.kind == "exact" and cfg.steps >= EXACT_WARN_STEPS:
+        points = cfg.steps // 4
+        return (f"long run: {cfg.steps:,} steps with the exact GP: about {points:,} points in "
+                f"the largest GP at the end, its factor about {12 * points**2 / 1e9:.1f} GB "
+                f"and each update O(n^2) (slower as it grows; at least "
+                f"{cfg.steps * STEP_S / 3600:.1f} h); gp.kind=sparse bounds both")
+    if cfg.steps >= LONG_RUN_NOTE_STEPS:
+        return (f"long run: {cfg.steps:,} steps, about {cfg.steps * STEP_S / 3600:.1f} h at "
+                f"~{STEP_S * 1e3:.1f} ms per step")
+    return None
+
+
+def window_note(observations: int) -> str:
+    """What the ``first_1000`` and ``last_1000`` medians cover when fewer than 2,000
+    observations make them overlap; empty when they are apart."""
+    if observations >= 2 * _WINDOW:
+        return ""
+    if observations <= _WINDOW:
+        return f"first and last 1000 are the same window: all {observations} observations"
+    both = 2 * _WINDOW - observations
+    return (f"first and last 1000 overlap: {observations} observations, the middle {both} "
+            "in both")
 
 
 @dataclass(frozen=True)
@@ -131,6 +194,8 @@ def _metrics(cfg: LongRunConfig, rec: _Recorder, noise: float, resets: int,
         "update_ms_last_1000": _median(upd[-_WINDOW:]),
         "predict_ms_first_1000": _median(pre[:_WINDOW]),
         "predict_ms_last_1000": _median(pre[-_WINDOW:]),
+        "windows_overlap": bool(n < 2 * _WINDOW),
+        "windows_note": window_note(int(n)),
         "batch_predict_ms_first_10": _median(rec.batch_ms[:10]),
         "batch_predict_ms_last_10": _median(rec.batch_ms[-10:]),
         "rss_mb_first": rec.rss[0] if rec.rss else None,
@@ -217,6 +282,9 @@ def run_long(cfg: LongRunConfig, out: str | Path, overwrite: bool = False,
              progress: bool = True) -> LongResult:
     """Run the long experiment and write its run directory under ``out``."""
     started = time.perf_counter()
+    line = cost_line(cfg)
+    if line is not None:  # said even with --quiet: it is about the cost
+        print(line, file=sys.stderr, flush=True)
     with RunDir(out, overwrite=overwrite) as rundir:
         write_config(rundir, cfg)
         rec = _Recorder()
@@ -260,7 +328,9 @@ def _figures(rundir: RunDir, cfg: LongRunConfig, rec: _Recorder, noise: float,
             run_time_s=time.perf_counter() - started,
             summary=(f"{metrics['observations']} observations; update "
                      f"{_fmt(metrics['update_ms_first_1000'])} -> "
-                     f"{_fmt(metrics['update_ms_last_1000'])} ms; RSS max "
+                     f"{_fmt(metrics['update_ms_last_1000'])} ms"
+                     f"{' (' + metrics['windows_note'] + ')' if metrics['windows_note'] else ''}"
+                     f"; RSS max "
                      f"{_fmt(metrics['rss_mb_max'])} MB; prequential RMSE "
                      f"{_fmt(pre['rmse_deg'])} deg, coverage {_fmt(pre['coverage_2sigma'])}"),
             notices=[f"figure failed: {e}" for e in errors])

@@ -115,7 +115,7 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
         workers = cfg.jobs or os.cpu_count() or 1
         line = cost_line(total - len(done), total, workers,
                          {c.config.robot for c in cells}, rows)
-        if line is not None and progress:
+        if line is not None:  # said even with --quiet: it is about the cost
             print(line, file=sys.stderr, flush=True)
         arm = any(c.config.robot != "floating" for c in cells)
         columns = [*cells[0].values, *COLUMNS, *(ARM_COLUMNS if arm else ())]
