@@ -288,7 +288,21 @@ def _run_ray(ray: Any, jobs: Iterable[SweepJob], workers: int, address: str | No
     """One Ray task per job, each row handed to ``on_row`` as its task ends (at most
     :data:`QUEUED_PER_WORKER` tasks per cluster CPU submitted at a time); on any exception
     the sweep's running tasks are cancelled. Ray is shut down at the end (which stops the
-    cluster only if this started it)."""
+    cluster only if this started it). A local cluster gets a watcher that stops what the
+    cluster leaves if this process is killed (:mod:`ocgp.experiments.ray_reaper`)."""
+    from ocgp.experiments import ray_reaper
+
+    reaper = ray_reaper.start(os.getpid()) if address is None else None
+    try:
+        _run_ray_tasks(ray, jobs, workers, address, on_row)
+    finally:
+        if reaper is not None:  # the cluster is shut down: nothing is left to stop
+            reaper.terminate()
+            reaper.wait()
+
+
+def _run_ray_tasks(ray: Any, jobs: Iterable[SweepJob], workers: int, address: str | None,
+                   on_row: OnRow) -> None:
     _ray_init(ray, workers, address)
     try:
         task = ray.remote(num_cpus=1)(sweep_job)

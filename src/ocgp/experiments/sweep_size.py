@@ -6,7 +6,7 @@ finished episode, are kept until the table is written. :data:`MAX_SWEEP_EPISODES
 that: a larger sweep is refused in one line that says how to split it. From
 :data:`LARGE_SWEEP` episodes on, :func:`cost_line` gives the one line printed before the
 first episode: how many episodes, and the CPU time and wall time they will take at
-:data:`EPISODE_CPU_S` per episode (or at the median of the rows already done, when resuming).
+:data:`EPISODE_CPU_S` per episode (or at the mean of the rows already done, when resuming).
 """
 
 from __future__ import annotations
@@ -20,17 +20,19 @@ from ocgp.errors import InvalidInputError
 __all__ = ["EPISODE_CPU_S", "LARGE_SWEEP", "MAX_SWEEP_EPISODES", "check_size", "cost_line"]
 
 MAX_SWEEP_EPISODES = 100_000
-"""Most episodes one sweep runs (cells x seeds x pairs): about 140 CPU-hours of the floating
-robot's episodes and some 100 MB of rows; split a larger study into sweeps over seed ranges."""
+"""Most episodes one sweep runs (cells x seeds x pairs): some 55 CPU-hours of the floating
+robot's episodes and 100 MB of rows kept for the table; split a larger study into sweeps over
+seed ranges."""
 
 LARGE_SWEEP = 1_000
 """From this many episodes to run on, the sweep says what it will cost before it starts."""
 
-EPISODE_CPU_S = {"floating": 5.0, "panda": 7.0}
-"""CPU seconds (one BLAS thread) of a planning episode, by robot: the median ``cpu_s`` of the
-default pairs over seeds 0-19 of ``paper`` (floating, measured for issue 21: 3.5-6.5 s by
-pair) and the arm's 80 episodes in 4 min 35 s on two workers (README). A rough figure: the
-``crowded`` and ``clutter`` episodes take longer, the ``straight`` ones far less."""
+EPISODE_CPU_S = {"floating": 2.0, "panda": 7.0}
+"""Seconds (one BLAS thread) of a planning episode, by robot. Floating: the mean ``cpu_s`` of
+the five default pairs on ``paper`` seeds 0-3, 1.7 s (medians by pair 0.1 s ``straight`` to
+5.6 s ``safe/oc_plain``; measured for issue 21), rounded up. Panda: the arm's 80 episodes
+in 4 min 35 s on two workers (README), 6.9 s. A rough figure: ``crowded`` and ``clutter``
+episodes take longer."""
 
 
 def check_size(cells: int, seeds: int, pairs: int) -> int:
@@ -51,15 +53,15 @@ def _per_episode(robots: Iterable[str], done_rows: list[dict[str, Any]]) -> tupl
     measured = [float(r["cpu_s"]) for r in done_rows
                 if isinstance(r.get("cpu_s"), int | float) and not r.get("error")]
     if len(measured) >= 5:
-        return statistics.median(measured), "the median of the episodes done"
+        return statistics.fmean(measured), "the mean of the episodes done"
     costs = [EPISODE_CPU_S.get(robot, max(EPISODE_CPU_S.values())) for robot in robots]
     return max(costs, default=EPISODE_CPU_S["floating"]), "a typical episode"
 
 
 def cost_line(to_run: int, total: int, workers: int, robots: Iterable[str],
               done_rows: list[dict[str, Any]]) -> str | None:
-    """``"plan-sweep: 500,005 episodes to run, about 694 CPU-hours at ~5 s each (a typical
-    episode); about 347 h on 2 workers"``, or None below :data:`LARGE_SWEEP` episodes."""
+    """``"plan-sweep: 100,000 episodes to run, about 55.6 CPU-hours at ~2.0 s each (a typical
+    episode); about 27.8 h on 2 workers"``, or None below :data:`LARGE_SWEEP` episodes."""
     if to_run < LARGE_SWEEP:
         return None
     per, source = _per_episode(robots, done_rows)
