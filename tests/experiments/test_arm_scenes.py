@@ -20,7 +20,7 @@ from ocgp.experiments.scenes import make_scene
 from ocgp.geometry import Workspace
 from ocgp.planning import HalfPlaneGoal
 from ocgp.sim import SceneConfig
-from ocgp.sim.reach import reach_grid
+from ocgp.sim.reach import GRID_SPACING, _axis, _even, reach_grid
 
 FAMILIES = ("paper", "random", "crowded", "clutter")
 SEEDS = range(50)
@@ -85,3 +85,12 @@ def test_a_short_panda_episode_runs_on_every_family(family: str) -> None:
     assert metrics["steps"] == 3 and metrics["robot"] == "panda"
     assert metrics["unreachable_steps"] == 0
     assert math.isfinite(metrics["ik_error_m_median"]) and metrics["ik_error_m_median"] < 0.005
+
+
+def test_the_reach_grid_has_an_x_node_on_the_start() -> None:
+    xs = _axis(-0.32, 0.34, -0.26)  # crowded/clutter: the even division misses the start
+    assert np.isclose(xs, -0.26, rtol=0, atol=1e-12).any()
+    assert xs[0] == -0.32 and xs[-1] == 0.34 and np.diff(xs).max() <= GRID_SPACING + 1e-12
+    assert np.all(np.diff(xs) > 0)
+    # paper/random: the even division already has it, and is kept bit for bit
+    assert np.array_equal(_axis(-0.30, 0.30, -0.25), _even(-0.30, 0.30))

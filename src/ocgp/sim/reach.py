@@ -86,8 +86,8 @@ def _even(low: float, high: float) -> NDArray[np.float64]:
 def _axis(low: float, high: float, start: float) -> NDArray[np.float64]:
     """Nodes from ``low`` to ``high`` at most :data:`GRID_SPACING` apart, one of them at
     ``start``: the workspace divided evenly if that puts a node there, else each side of the
-    start divided evenly (a rectangle whose edge is a node behind the start would otherwise
-    need a node up to a spacing further from it, towards the arm's base, than the start)."""
+    start divided evenly. (Otherwise the rectangle's near edge is the node behind the start,
+    up to a spacing closer to the arm's base, where the reach's near limit may exclude it.)"""
     even = _even(low, high)
     if np.abs(even - start).min() <= 1e-9 or not low < start < high:
         return even
