@@ -99,6 +99,12 @@ def test_each_robot_is_made_and_checked(robot, no_warnings) -> None:
     env.close()
 
 
+def test_the_registered_env_has_the_scene_family_goal() -> None:
+    env = gymnasium.make(reg.ENV_ID, scene="crowded", seed=3)
+    assert env.unwrapped.scene.goal_x == pytest.approx(make_scene("crowded", 3).goal_x)
+    env.close()
+
+
 def test_a_scene_config_is_used_as_given() -> None:
     from ocgp.sim import ObjectSpec, SceneConfig
 

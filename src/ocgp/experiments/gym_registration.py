@@ -66,6 +66,7 @@ def make_tabletop_push(scene: Any = "paper", seed: int | None = 0, robot: str = 
     drawn = make_scene(scene, seed)
     kwargs.setdefault("workspace", drawn.workspace)
     kwargs.setdefault("ee_start", drawn.start_xy)
+    kwargs.setdefault("goal_x", drawn.goal_x)  # reaching it ends the episode with success
     return TabletopPushEnv(objects=list(drawn.specs), seed=seed,
                            render_mode=render_mode,  # type: ignore[arg-type]
                            **kwargs)
