@@ -77,3 +77,18 @@ def test_the_cli_says_which_extra_in_one_line(monkeypatch: pytest.MonkeyPatch,
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["ocgp: error: this needs the 'ros' extra (rosbags is not installed): "
                    "pip install 'ocgp[ros]'"]
+
+
+def test_a_panda_sweep_without_the_arm_extra_writes_nothing(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from ocgp.experiments.sweep import run_sweep
+    from ocgp.experiments.sweep_config import SweepConfig
+    from ocgp.io.config import load_config
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "mink" else real(name, *a))
+    cfg = load_config(SweepConfig, overrides=["seeds=0", "episode.robot=panda"])
+    with pytest.raises(MissingExtraError, match=r"plan-sweep --robot panda needs the 'arm'"):
+        run_sweep(cfg, tmp_path / "sw")
+    assert not (tmp_path / "sw").exists()

@@ -127,7 +127,7 @@ def test_the_core_alone_runs_the_readme_quickstarts(dist: Path, tmp_path: Path) 
                 check=False)
     assert demo.returncode == 2 and not (tmp_path / "demo").exists()
     assert demo.stderr.strip().splitlines() == [
-        "ocgp: error: a planning episode with robot='floating' and figures needs the 'sim' extra "
+        "ocgp: error: a planning episode with robot='floating' needs the 'sim' extra "
         "(mujoco is not installed): pip install 'ocgp[sim]'"]
     sk = _run(python, "-c", "import ocgp.sklearn", check=False)
     assert "needs the 'sklearn' extra (scikit-learn is not installed)" in sk.stderr

@@ -112,8 +112,10 @@ def __dir__() -> list[str]:
 
 
 class _RegisterWithGymnasium:
-    """A one-shot import hook: when ``gymnasium`` is imported after ``import ocgp``, register
-    ``ocgp/TabletopPush-v0`` right after gymnasium's own ``__init__`` has run.
+    """An import hook: when ``gymnasium`` is imported after ``import ocgp``, register
+    ``ocgp/TabletopPush-v0`` right after gymnasium's own ``__init__`` has run; the hook leaves
+    ``sys.meta_path`` then. A mere look-up (``importlib.util.find_spec("gymnasium")``, as
+    :func:`ocgp.extras.require_extras` does) gets the wrapped spec too and leaves it in place.
 
     gymnasium 1.x loads no plugins, so ``gymnasium.make("ocgp/TabletopPush-v0")`` works only
     once :mod:`ocgp.experiments.gym_registration` is imported. Importing it in ``import ocgp``
@@ -121,12 +123,16 @@ class _RegisterWithGymnasium:
     gymnasium is imported, in either order."""
 
     def find_spec(self, name: str, path: Any = None, target: Any = None) -> Any:
-        if name != "gymnasium":
+        if name != "gymnasium" or self not in sys.meta_path:
             return None
-        sys.meta_path.remove(self)
-        spec = importlib.util.find_spec(name)
+        index = sys.meta_path.index(self)
+        sys.meta_path.remove(self)  # find the real spec without asking this hook again
+        try:
+            spec = importlib.util.find_spec(name)
+        finally:
+            sys.meta_path.insert(index, self)
         if spec is not None and spec.loader is not None:
-            spec.loader = _ThenRegister(spec.loader)
+            spec.loader = _ThenRegister(spec.loader, self)
         return spec
 
 
@@ -134,8 +140,9 @@ class _ThenRegister(importlib.abc.Loader):
     """gymnasium's own loader, then the registration (every other attribute is the
     loader's)."""
 
-    def __init__(self, loader: Any) -> None:
+    def __init__(self, loader: Any, hook: _RegisterWithGymnasium) -> None:
         self._loader = loader
+        self._hook = hook
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._loader, name)
@@ -145,6 +152,8 @@ class _ThenRegister(importlib.abc.Loader):
 
     def exec_module(self, module: Any) -> None:
         self._loader.exec_module(module)
+        if self._hook in sys.meta_path:
+            sys.meta_path.remove(self._hook)
         importlib.import_module("ocgp.experiments.gym_registration")
 
 

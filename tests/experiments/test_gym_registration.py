@@ -113,15 +113,17 @@ def test_a_scene_config_is_used_as_given() -> None:
     env.close()
 
 
-@pytest.mark.parametrize("first", ["ocgp", "gymnasium"])
-def test_make_works_after_importing_ocgp_in_either_order(first: str) -> None:
+@pytest.mark.parametrize(("first", "other"), [
+    ("ocgp", "gymnasium"), ("gymnasium", "ocgp"), ("ocgp", "ocgp.sim"),
+    ("ocgp", "importlib.util; importlib.util.find_spec('gymnasium')"),
+    ("ocgp.sim", "gymnasium")])
+def test_make_works_after_importing_ocgp_in_either_order(first: str, other: str) -> None:
     """gymnasium 1.x loads no plugins: ``import gymnasium, ocgp`` registers the id at once,
     ``import ocgp, gymnasium`` when gymnasium's import completes (``import ocgp`` alone still
-    loads no numpy)."""
+    loads no numpy), also after a look-up of gymnasium's spec or ``import ocgp.sim``."""
     import subprocess
     import sys
 
-    other = "gymnasium" if first == "ocgp" else "ocgp"
     code = (f"import sys\nimport {first}\n"
             "assert 'numpy' not in sys.modules or 'gymnasium' in sys.modules\n"
             f"import {other}\n"

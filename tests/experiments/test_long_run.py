@@ -77,14 +77,21 @@ def test_window_note_names_the_overlap() -> None:
     assert "same window: all 1000" in window_note(1000)
 
 
-@pytest.mark.parametrize("steps", ["100001", "10000000"])
+def test_the_exact_cap_stops_before_a_gp_reaches_its_point_limit() -> None:
+    from ocgp.experiments.long_run import EXACT_MAX_STEPS
+    from ocgp.gp.online import MAX_POINTS
+
+    assert EXACT_MAX_STEPS // 4 < MAX_POINTS  # the largest GP holds about a quarter
+
+
+@pytest.mark.parametrize("steps", ["72001", "10000000"])
 def test_the_exact_gp_is_refused_for_a_run_whose_cost_explodes(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], steps: str) -> None:
     out = tmp_path / "x"
     code = main(["experiment", "long", "--set", f"steps={steps}", "--quiet", "--out", str(out)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code != 0 and len(err) == 1, err
-    assert "gp.kind=sparse" in err[0] and f"steps={steps}" in err[0] and "100,000" in err[0]
+    assert "gp.kind=sparse" in err[0] and f"steps={steps}" in err[0] and "72,000" in err[0]
     assert not out.exists()
 
 

@@ -42,7 +42,8 @@ def test_the_drivers_leftovers_are_stopped_when_it_is_killed() -> None:
     child = int(driver.stdout.readline())
     reaper = ray_reaper.start(driver.pid)
     try:
-        time.sleep(4 * ray_reaper.POLL_S)  # it has seen the child
+        assert reaper.stdout is not None
+        assert reaper.stdout.readline().strip() == b"watching"  # it has seen the child
         os.kill(driver.pid, signal.SIGKILL)
         driver.wait()
         assert _gone(child, 20.0), "the killed driver's child lives on"

@@ -60,7 +60,9 @@ def test_the_local_pool_takes_jobs_only_as_workers_free_up() -> None:
     at_row: list[int] = []
     _run_pool(jobs(), 1, lambda row: at_row.append(len(drawn)))
     assert len(at_row) == 8
-    assert at_row[0] <= QUEUED_PER_WORKER + 1  # not all 8 submitted up front
+    # Not all 8 drawn up front: at most two rounds of the queue, whatever the timing (the
+    # pool may finish both queued one-step jobs before this thread looks).
+    assert at_row[0] <= 2 * QUEUED_PER_WORKER + 1 < 8
 
 
 @pytest.mark.parametrize(("address", "parsed"), [

@@ -241,3 +241,16 @@ def test_a_fifo_config_toml_in_a_run_does_not_hang_its_report(tmp_path, capsys):
         signal.signal(signal.SIGALRM, previous)
     assert code == 0, err
     assert (tmp_path / "run" / "report.html").is_file()
+
+
+def test_a_status_json_past_its_small_cap_is_one_line(tmp_path):
+    """A run's status.json is under a kB; a 2 MiB one (64 MiB of ``{}`` parsed into 3.2 GB)
+    is refused before it is parsed."""
+    from ocgp.io.limits import STATUS_BYTES
+
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    (run_dir / "status.json").write_text("[" + "{}," * (STATUS_BYTES // 3 + 10) + "{}]")
+    with pytest.raises(InvalidInputError, match="over the limit of 1 MiB") as caught:
+        read_status(run_dir)
+    assert "\n" not in str(caught.value)

@@ -62,3 +62,17 @@ def test_ocgp_report_shows_the_recorded_versions(tmp_path: Path) -> None:
     html = Path(report_run(tmp_path / "run")["report"]).read_text()
     assert "versions" in html
     assert f"numpy {recorded['numpy']}" in html and f"python {recorded['python']}" in html
+
+
+def test_a_sweep_records_the_simulator_its_workers_run(tmp_path: Path) -> None:
+    """A sweep's episodes import MuJoCo in worker processes; its status.json still names it."""
+    done = subprocess.run([sys.executable, "-m", "ocgp.cli", "experiment", "plan-sweep",
+                           "--seeds", "0", "--jobs", "1", "--set", 'pairs=["straight"]',
+                           "--set", "episode.safe.max_steps=3", "--out", str(tmp_path / "sw"),
+                           "--quiet"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    from importlib.metadata import version
+
+    versions = json.loads((tmp_path / "sw" / "status.json").read_text())["versions"]
+    assert versions["mujoco"] == version("mujoco")
+    assert {"ocgp", "python", "numpy", "scipy", "gymnasium"} <= set(versions)

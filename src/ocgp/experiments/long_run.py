@@ -47,6 +47,7 @@ from ocgp.experiments.metrics import predictive_scores
 from ocgp.experiments.open_loop_config import ModelConfig
 from ocgp.experiments.runfiles import write_config, write_report
 from ocgp.extras import require_extras
+from ocgp.gp.online import MAX_POINTS
 from ocgp.io.config import config_class, setting
 from ocgp.io.rundir import RunDir
 
@@ -55,9 +56,11 @@ __all__ = ["EXACT_MAX_STEPS", "LongResult", "LongRunConfig", "cost_line", "rss_m
 
 _WINDOW = 1000  # updates in the first / last medians of the contract
 
-EXACT_MAX_STEPS = 100_000
-"""Most steps a run with the exact GP may take. Its GPs keep every point: the largest held
-about a quarter as many points as steps (1,173 after 4,000 steps, 10,593 after 42,000), and
+EXACT_MAX_STEPS = (4 * MAX_POINTS * 9) // 10
+"""Most steps a run with the exact GP may take (72,000): a tenth below where its largest GP
+would reach the exact GP's :data:`~ocgp.gp.online.MAX_POINTS` and stop the run part-way. Its
+GPs keep every point: the largest held about a quarter as many points as steps (1,173 after
+4,000 steps, 10,593 after 42,000), and
 each update costs O(n^2) time and its factor O(n^2) memory, so a run's cost grows with the
 cube of its length (10,000,000 steps: some 2.5 million points, terabytes). Beyond it,
 ``gp.kind = "sparse"`` bounds both."""

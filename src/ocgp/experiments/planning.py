@@ -302,9 +302,9 @@ def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False
     an exception.
     """
     require_extras("sim", *(("arm",) if cfg.robot == "panda" else ()),
-                   *(("viz",) if cfg.figures and out is not None else ()),
-                   what=f"a planning episode with robot={cfg.robot!r}"
-                        f"{' and figures' if cfg.figures and out is not None else ''}")
+                   what=f"a planning episode with robot={cfg.robot!r}")
+    if cfg.figures and out is not None:
+        require_extras("viz", what="a planning episode's figures (figures = false: none)")
     rundir = RunDir(out, overwrite=overwrite) if out is not None else None
     with rundir if rundir is not None else contextlib.nullcontext():
         return _run_episode(cfg, rundir, progress)

@@ -36,9 +36,10 @@ GRACE_S = 2.0
 
 def start(driver_pid: int) -> subprocess.Popen[bytes]:
     """Start the watcher of ``driver_pid`` (before the cluster, so it is none of its
-    processes); it outlives the driver by the few seconds it needs."""
+    processes); it outlives the driver by the few seconds it needs. Its stdout gets one line,
+    ``watching``, once it has seen the driver's processes a first time."""
     return subprocess.Popen([sys.executable, os.path.abspath(__file__), str(driver_pid)],
-                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, start_new_session=True)
 
 
@@ -94,13 +95,20 @@ def _watch(driver_pid: int) -> None:
         return
     me = os.getpid()
     seen: dict[int, str] = {}
+    driver_start: str | None = None
     while True:
         table = _processes()
         driver = table.get(driver_pid)
-        if driver is None or driver[2] == "Z":
-            break
+        if driver is None or driver[2] == "Z" or driver_start not in (None, driver[1]):
+            break  # gone, a zombie, or its pid reused by another process
         seen.update(_descendants(table, driver_pid))
         seen.pop(me, None)
+        if driver_start is None:
+            driver_start = driver[1]
+            try:
+                print("watching", flush=True)
+            except OSError:  # nobody reads it
+                pass
         time.sleep(POLL_S)
     if _signal_left(seen, signal.SIGTERM):
         time.sleep(GRACE_S)

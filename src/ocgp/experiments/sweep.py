@@ -40,6 +40,7 @@ from ocgp.io.config import config_to_dict, load_config
 from ocgp.io.rundir import RunDir
 from ocgp.io.status import read_status
 from ocgp.io.steplog import StepLog, read_records
+from ocgp.io.versions import runtime_versions
 
 __all__ = [
     "ARM_COLUMNS",
@@ -103,10 +104,15 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
     cells = expand_grid(cfg.episode, cfg.grid)
     total = check_size(len(cells), len(seeds), len(cfg.pairs))
     require_backend(cfg.backend, cfg.address)
-    require_extras("sim", "viz", what="ocgp experiment plan-sweep")
+    arm_cells = any(c.config.robot != "floating" for c in cells)
+    require_extras("sim", "viz", *(("arm",) if arm_cells else ()),
+                   what="ocgp experiment plan-sweep" + (" --robot panda" if arm_cells else ""))
     if resume:
         _check_same_config(cfg, Path(out))
     with RunDir(out, overwrite=overwrite, resume=resume) as rundir:
+        # The episodes import the simulator in their workers, not here: name its versions.
+        rundir.note_versions(runtime_versions(include=("mujoco", "gymnasium", *(
+            ("mink", "gymnasium_robotics") if arm_cells else ()))))
         write_config(rundir, cfg)
         rows = _completed_rows(rundir, cfg, cells) if resume else []
         wanted = set(seeds)

@@ -27,11 +27,12 @@ seed ranges."""
 LARGE_SWEEP = 1_000
 """From this many episodes to run on, the sweep says what it will cost before it starts."""
 
-EPISODE_CPU_S = {"floating": 2.0, "panda": 7.0}
+EPISODE_CPU_S = {"floating": 2.0, "panda": 1.5}
 """Seconds (one BLAS thread) of a planning episode, by robot. Floating: the mean ``cpu_s`` of
 the five default pairs on ``paper`` seeds 0-3, 1.7 s (medians by pair 0.1 s ``straight`` to
-5.6 s ``safe/oc_plain``; measured for issue 21), rounded up. Panda: the arm's 80 episodes
-in 4 min 35 s on two workers (README), 6.9 s. A rough figure: ``crowded`` and ``clutter``
+5.6 s ``safe/oc_plain``; measured for issue 21), rounded up. Panda: the mean ``cpu_s`` of the
+README's 80 arm episodes (four pairs on ``paper`` seeds 0-19, base 0.23 m behind the start),
+1.14 s, rounded up. A rough figure: ``crowded`` and ``clutter``
 episodes take longer."""
 
 

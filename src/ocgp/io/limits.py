@@ -36,6 +36,7 @@ from ocgp.errors import InvalidInputError
 
 __all__ = [
     "BAG_BYTES", "CONFIG_BYTES", "JSON_BYTES", "LOG_BYTES", "MAX_DEPTH", "NPZ_BYTES",
+    "STATUS_BYTES",
     "STEP_LOG_BYTES", "check_depth", "check_regular", "depth_error", "fmt_bytes",
     "open_regular", "parse_json", "read_bytes", "read_json", "read_text", "text_depth",
 ]
@@ -46,7 +47,11 @@ GiB = 2**30
 CONFIG_BYTES = 4 * MiB
 """Largest TOML config read (``--config``, a run's ``config.toml``); ocgp writes a few kB."""
 JSON_BYTES = 64 * MiB
-"""Largest ``status.json`` or ``metrics.json`` read; ocgp writes a few kB (a sweep's a few MB)."""
+"""Largest ``metrics.json`` read; ocgp writes a few kB (a sweep's a few MB)."""
+STATUS_BYTES = 1 * MiB
+"""Largest ``status.json`` read: ocgp writes under a kB (its file list, the versions), and
+every report, resume and ``--overwrite`` reads it, so it is held well below what a parser of
+small nested objects would turn into gigabytes (64 MiB of ``{}`` took 3.2 GB)."""
 STEP_LOG_BYTES = 4 * GiB
 """Largest ``steps.jsonl`` read (about 1 kB a step: millions of steps)."""
 LOG_BYTES = 16 * GiB

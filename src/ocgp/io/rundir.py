@@ -170,7 +170,7 @@ class RunDir:
             raise InvalidInputError(f"state is {state!r}; expected complete, failed or "
                                     "interrupted")
         self.status.update(state=state, ended=now_iso(), error=error,
-                           versions=runtime_versions())
+                           versions={**self.status.get("versions", {}), **runtime_versions()})
         self._keep_written()
         self._write_status()
 
@@ -193,6 +193,12 @@ class RunDir:
             text = str(exc).splitlines()[0] if str(exc) else ""
             self._failed[Path(name).as_posix()] = f"{type(exc).__name__}: {text}".rstrip(": ")
             raise
+
+    def note_versions(self, versions: Mapping[str, str]) -> None:
+        """Add ``versions`` to what ``status.json`` records (the versions of libraries that
+        the run uses in other processes); the end of the run adds this process's own."""
+        self.status["versions"] = {**self.status.get("versions", {}), **versions}
+        self._write_status()
 
     @property
     def state(self) -> str:

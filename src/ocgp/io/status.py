@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from ocgp.errors import InvalidInputError
-from ocgp.io.limits import JSON_BYTES, read_json
+from ocgp.io.limits import STATUS_BYTES, read_json
 from ocgp.io.versions import package_version, runtime_versions
 
 __all__ = [
@@ -97,7 +97,7 @@ def read_status(run_dir: str | Path) -> dict[str, Any] | None:
     path = Path(run_dir) / STATUS_FILE
     if not path.is_file():
         return None
-    status = read_json(path, "status file", JSON_BYTES,
+    status = read_json(path, "status file", STATUS_BYTES,
                        hint="; it was not written by ocgp or is damaged")
     if not isinstance(status, dict) or status.get("state") not in STATES:
         raise InvalidInputError(f"{path} has no valid 'state' (expected one of "

@@ -67,13 +67,14 @@ def _blas() -> str | None:
     return None
 
 
-def runtime_versions() -> dict[str, str]:
+def runtime_versions(include: tuple[str, ...] = ()) -> dict[str, str]:
     """``{"ocgp": ..., "python": ..., "numpy": ..., "scipy": ..., "mujoco": ..., ...}`` for
     this process now (a library it has not imported is absent; numpy and scipy never are,
-    when installed)."""
+    when installed). ``include`` names modules of :data:`LIBRARIES` to list when installed
+    though not imported here (a sweep's episodes import MuJoCo in their workers)."""
     found = {"ocgp": package_version(), "python": platform.python_version()}
     for module, distribution in LIBRARIES.items():
-        if module in _ALWAYS or module in sys.modules:
+        if module in _ALWAYS or module in include or module in sys.modules:
             text = _version_of(module, distribution)
             if text is not None:
                 found[module] = text
