@@ -3,7 +3,9 @@ from the lock runs the demo, the light core runs the README's GP and model quick
 MuJoCo, matplotlib or mink, and the README's install section installs what it says.
 
 Each venv is made by uv (``requirements/dev.txt`` installs it with ``make install``) with the
-lock as constraints, so every package has the locked version and comes from uv's cache.
+lock as constraints, so every package has the locked version; the wheels come from uv's cache,
+which ``make install`` filled, but uv may ask the index whether its pages are current, and the
+README's ``pip install .`` builds in an isolated environment: PyPI must be reachable.
 """
 
 from __future__ import annotations

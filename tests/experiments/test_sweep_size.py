@@ -80,3 +80,15 @@ def test_ray_addresses_that_do_not(address: str) -> None:
     with pytest.raises(InvalidInputError, match="is not a Ray address") as info:
         parse_address(address)
     assert len(str(info.value).splitlines()) == 1 and repr(address) in str(info.value)
+
+
+def test_the_refusal_suggests_seed_ranges_that_fit() -> None:
+    from ocgp.errors import InvalidInputError
+    from ocgp.experiments.sweep_size import check_size
+
+    with pytest.raises(InvalidInputError, match=r"at most 2,000 \(e\.g\. --seeds 0-1999, then "
+                                                r"2000-3999\)"):
+        check_size(10, 5000, 5)
+    with pytest.raises(InvalidInputError, match="even for one seed; make the grid smaller"):
+        check_size(50_000, 1, 5)
+    assert check_size(4, 50, 5) == 1000

@@ -41,11 +41,14 @@ def check_size(cells: int, seeds: int, pairs: int) -> int:
     :class:`InvalidInputError` naming the product."""
     total = cells * seeds * pairs
     if total > MAX_SWEEP_EPISODES:
-        raise InvalidInputError(
-            f"plan-sweep: {total:,} episodes ({cells:,} grid cells x {seeds:,} seeds x "
-            f"{pairs} pairs) is more than {MAX_SWEEP_EPISODES:,} in one sweep; split the "
-            f"seeds into sweeps of at most {MAX_SWEEP_EPISODES // max(1, cells * pairs):,} "
-            "(e.g. --seeds 0-9999, then 10000-19999)")
+        per_seed = max(1, cells * pairs)
+        most = MAX_SWEEP_EPISODES // per_seed
+        what = (f"plan-sweep: {total:,} episodes ({cells:,} grid cells x {seeds:,} seeds x "
+                f"{pairs} pairs) is more than {MAX_SWEEP_EPISODES:,} in one sweep")
+        if most == 0:
+            raise InvalidInputError(f"{what}, even for one seed; make the grid smaller")
+        raise InvalidInputError(f"{what}; split the seeds into sweeps of at most {most:,} "
+                                f"(e.g. --seeds 0-{most - 1}, then {most}-{2 * most - 1})")
     return total
 
 

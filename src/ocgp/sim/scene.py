@@ -172,7 +172,7 @@ class SceneConfig:
             "table": self.table.as_tuple(),
             "timestep": self.timestep,
         }
-        if self.robot != "floating":  # floating runs keep the summary they always had
+        if self.robot != "floating":  # a scene without a goal or an arm: the summary as before
             out["robot"] = self.robot
         if self.goal_x is not None:
             out["goal_x"] = self.goal_x
