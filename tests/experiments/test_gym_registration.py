@@ -113,6 +113,16 @@ def test_a_scene_config_is_used_as_given() -> None:
     env.close()
 
 
+def _python_runs(code: str) -> None:
+    """``code`` runs in a fresh interpreter (import order matters only in a new process)."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+
+
 @pytest.mark.parametrize(("first", "other"), [
     ("ocgp", "gymnasium"), ("gymnasium", "ocgp"), ("ocgp", "ocgp.sim"),
     ("ocgp", "importlib.util; importlib.util.find_spec('gymnasium')"),
@@ -121,30 +131,18 @@ def test_make_works_after_importing_ocgp_in_either_order(first: str, other: str)
     """gymnasium 1.x loads no plugins: ``import gymnasium, ocgp`` registers the id at once,
     ``import ocgp, gymnasium`` when gymnasium's import completes (``import ocgp`` alone still
     loads no numpy), also after a look-up of gymnasium's spec or ``import ocgp.sim``."""
-    import subprocess
-    import sys
-
-    code = (f"import sys\nimport {first}\n"
-            "assert 'numpy' not in sys.modules or 'gymnasium' in sys.modules\n"
-            f"import {other}\n"
-            "import gymnasium\n"
-            "env = gymnasium.make('ocgp/TabletopPush-v0', scene='paper', seed=0)\n"
-            "assert env.reset(seed=0)[0]['tip_angles'].shape == (5,)\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120)
-    assert done.returncode == 0, done.stderr
+    _python_runs(f"import sys\nimport {first}\n"
+                 "assert 'numpy' not in sys.modules or 'gymnasium' in sys.modules\n"
+                 f"import {other}\n"
+                 "import gymnasium\n"
+                 "env = gymnasium.make('ocgp/TabletopPush-v0', scene='paper', seed=0)\n"
+                 "assert env.reset(seed=0)[0]['tip_angles'].shape == (5,)\n")
 
 
 def test_the_explicit_idioms_still_register() -> None:
-    import subprocess
-    import sys
-
-    code = ("import sys, ocgp\n"
-            "assert 'numpy' not in sys.modules\n"
-            "ocgp.register_envs()\n"
-            "import gymnasium\n"
-            "gymnasium.register_envs(ocgp)\n"
-            "assert 'ocgp/TabletopPush-v0' in gymnasium.registry\n")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120)
-    assert done.returncode == 0, done.stderr
+    _python_runs("import sys, ocgp\n"
+                 "assert 'numpy' not in sys.modules\n"
+                 "ocgp.register_envs()\n"
+                 "import gymnasium\n"
+                 "gymnasium.register_envs(ocgp)\n"
+                 "assert 'ocgp/TabletopPush-v0' in gymnasium.registry\n")
