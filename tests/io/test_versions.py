@@ -76,3 +76,11 @@ def test_a_sweep_records_the_simulator_its_workers_run(tmp_path: Path) -> None:
     versions = json.loads((tmp_path / "sw" / "status.json").read_text())["versions"]
     assert versions["mujoco"] == version("mujoco")
     assert {"ocgp", "python", "numpy", "scipy", "gymnasium"} <= set(versions)
+
+
+def test_blas_names_each_library_and_its_package() -> None:
+    import scipy.linalg  # noqa: F401 - scipy loads its own BLAS
+    import threadpoolctl  # noqa: F401
+
+    blas = runtime_versions()["blas"]
+    assert "(numpy)" in blas and "(scipy)" in blas and "\n" not in blas

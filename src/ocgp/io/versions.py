@@ -1,5 +1,5 @@
 """The versions a run ran with, recorded in ``status.json`` (``versions``) so that its numbers
-can be reproduced: ocgp, Python, numpy, scipy, the BLAS numpy calls, and every simulator, GP or
+can be reproduced: ocgp, Python, numpy, scipy, the BLAS they call, and every simulator, GP or
 planning library the run imported.
 
 numpy and scipy are always listed (the core runs on them); the others only when this process
@@ -55,16 +55,22 @@ def _version_of(module: str, distribution: str) -> str | None:
 
 
 def _blas() -> str | None:
-    """``"openblas 0.3.29"``: the BLAS that numpy calls, when numpy and threadpoolctl are loaded
-    (last bits of the GP's linear algebra depend on it)."""
+    """``"openblas 0.3.31 (numpy), openblas 0.3.30 (scipy)"``: the BLAS libraries loaded, each
+    with the package that ships it, when numpy and threadpoolctl are loaded (numpy and scipy
+    each bring their own; last bits of the GP's linear algebra depend on them)."""
     if "numpy" not in sys.modules or "threadpoolctl" not in sys.modules:
         return None
     from threadpoolctl import threadpool_info
 
+    found = []
     for info in threadpool_info():
-        if info.get("user_api") == "blas":
-            return f"{info.get('internal_api', 'blas')} {info.get('version', '?')}"
-    return None
+        if info.get("user_api") != "blas":
+            continue
+        path = str(info.get("filepath", ""))
+        owner = next((name for name in ("numpy", "scipy") if f"{name}.libs" in path), "")
+        text = f"{info.get('internal_api', 'blas')} {info.get('version', '?')}"
+        found.append(f"{text} ({owner})" if owner else text)
+    return ", ".join(sorted(set(found))) or None
 
 
 def runtime_versions(include: tuple[str, ...] = ()) -> dict[str, str]:
