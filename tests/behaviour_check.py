@@ -118,10 +118,16 @@ def run_all(jobs: int, only: str = "*") -> dict[str, dict[str, Any]]:
     return results
 
 
-def _diff(a: Any, b: Any, prefix: str = "") -> str | None:
+def _diff(a: Any, b: Any, prefix: str = "", added: set[str] | None = None) -> str | None:
+    """The first baseline value ``a`` that ``b`` changes or drops; keys only ``b`` has (a
+    metric added since the baseline) are not a difference, and go into ``added``."""
     if isinstance(a, dict) and isinstance(b, dict):
-        for key in sorted(set(a) | set(b)):
-            found = _diff(a.get(key), b.get(key), f"{prefix}{key}.")
+        if added is not None:
+            added.update(f"{prefix}{key}" for key in set(b) - set(a))
+        for key in sorted(a):
+            if key not in b:
+                return f"{prefix}{key}: dropped"
+            found = _diff(a[key], b[key], f"{prefix}{key}.", added)
             if found:
                 return found
         return None
@@ -151,6 +157,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"note: the baseline was recorded on {recorded_on}; this is {environment()}: "
               "last bits may differ for that reason alone")
     bad = 0
+    added: set[str] = set()
     baseline = {k: v for k, v in baseline.items() if fnmatch.fnmatch(k, args.only)}
     for name in sorted(set(baseline) | set(results)):
         before, now = baseline.get(name), results.get(name)
@@ -164,9 +171,11 @@ def main(argv: list[str] | None = None) -> int:
         elif before["data_sha256"] != now["data_sha256"]:
             print(f"DIFF {name}: data.npz differs")
             bad += 1
-        elif (found := _diff(before["metrics"], now["metrics"])) is not None:
+        elif (found := _diff(before["metrics"], now["metrics"], added=added)) is not None:
             print(f"DIFF {name}: metrics {found}")
             bad += 1
+    if added:
+        print(f"metrics added since the baseline (not a difference): {', '.join(sorted(added))}")
     print(f"behaviour check: {len(results) - bad} of {len(results)} runs identical "
           "(data.npz bytes, metrics without timing)")
     return 1 if bad else 0

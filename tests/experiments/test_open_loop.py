@@ -134,7 +134,8 @@ def test_rigid_tidy_up_keeps_every_bottle_where_its_neighbours_were():
     env.reset(seed=5)
     before = env.physics.object_poses()
     after = np.array([pose_from_xy_yaw(x, y, 0.0, yaw)
-                      for x, y, yaw in _rigid_tidy_up(np.random.default_rng(1), env)])
+                      for x, y, yaw in _rigid_tidy_up(np.random.default_rng(1), before,
+                                                            env.workspace)])
     assert np.all(np.hypot(*(after[:, :2] - before[:, :2]).T) >= 0.06)
     for i in range(3):
         for j in range(3):

@@ -101,6 +101,6 @@ def test_panda_episode_plans_in_the_arms_reach_and_records_the_arm(tmp_path, cap
     from ocgp.experiments.planning import PlanConfig, _Episode
 
     episode = _Episode(PlanConfig(robot="panda", figures=False), progress=False)
-    reach = episode.env.robot_workspace
+    reach = episode.world.description.robot_workspace
     assert episode.planner.workspace.as_tuple() == reach.as_tuple()
     assert "reach" in episode.robot_note.lower()

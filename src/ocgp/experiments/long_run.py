@@ -229,22 +229,27 @@ def _batch(rng: np.random.Generator, ee: np.ndarray, size: int) -> np.ndarray:
 def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple[float, int]:
     """Run the pusher and learn; returns the model's noise variance and the resets."""
     from ocgp.sim import TabletopPushEnv
+    from ocgp.world.sim_world import SimWorld
 
-    env = TabletopPushEnv(objects=cfg.objects, seed=cfg.seed)
-    obs, info = env.reset(seed=cfg.seed)
+    world = SimWorld(TabletopPushEnv(objects=cfg.objects, seed=cfg.seed))
+    world.reset(seed=cfg.seed)
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 12]))
-    radii = np.array([s.radius for s in env.object_specs])
-    model = cfg.gp.build_object_centric(radii, env.ee_height)
-    pusher = Pusher(env, rng, cfg.step, cfg.depth)
+    described = world.description
+    model = cfg.gp.build_object_centric(described.object_radii, described.ee_height)
+    pusher = Pusher(world, rng, cfg.step, cfg.depth)
     actions = pusher.strokes()
     bar = tqdm(total=cfg.steps, disable=not progress, desc="long run", unit="step",
                file=sys.stderr)
     try:
         for step in range(cfg.steps):
-            action = next(actions)  # may move the end effector to a new stroke's start
-            before = env.physics.object_poses()
-            obs, _, _, _, info = env.step(action)
-            ee = obs["ee_pose"]
+            move = next(actions)  # may move the end effector to a new stroke's start
+            now = world.latest
+            assert now is not None
+            before = now.object_poses
+            obs = world.step(now.ee_xy + move)
+            truth = world.evaluation.truth()
+            ee = obs.robot_pose
+            fell = truth.fallen | truth.extras["off_table"]
             for i, m in enumerate(model.models):
                 local = m.local_poses(ee[None], before[i])
                 if m.interaction_radius is not None and np.hypot(
@@ -253,24 +258,24 @@ def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple
                 t0 = time.perf_counter()
                 mean, var = m.predict(ee[None], before[i])
                 t1 = time.perf_counter()
-                m.observe(ee, before[i], float(obs["tip_angles"][i]))
+                m.observe(ee, before[i], float(obs.tip_angles[i]))
                 t2 = time.perf_counter()
                 for key, value in (("step", step), ("object", i),
-                                   ("y", float(obs["tip_angles"][i])), ("mean", float(mean[0])),
+                                   ("y", float(obs.tip_angles[i])), ("mean", float(mean[0])),
                                    ("var", float(var[0])), ("update_ms", 1e3 * (t2 - t1)),
                                    ("predict_ms", 1e3 * (t1 - t0)), ("gp_n", m.gp.n),
-                                   ("fell", bool(info["fallen"][i] or info["off_table"][i]))):
+                                   ("fell", bool(fell[i]))):
                     rec.obs[key].append(value)
             if step % cfg.predict_every == 0:
                 batch = _batch(rng, ee, cfg.predict_batch)
                 t0 = time.perf_counter()
-                model.predict(batch, env.physics.object_poses())
+                model.predict(batch, obs.object_poses)
                 rec.batch_step.append(step)
                 rec.batch_ms.append(1e3 * (time.perf_counter() - t0))
             if step % cfg.rss_every == 0 or step == cfg.steps - 1:
                 rec.rss_step.append(step)
                 rec.rss.append(rss_mb())
-            put_back = pusher.put_back(info)
+            put_back = pusher.put_back(truth)
             if log is not None:
                 log.append(step=step, observations=len(rec.obs["y"]),
                            gp_points=[int(m.gp.n) for m in model.models], put_back=put_back,
@@ -278,7 +283,7 @@ def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple
             bar.update(1)
     finally:
         bar.close()
-        env.close()
+        world.close()
     return model.noise_variance, pusher.resets
 
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 
@@ -31,6 +31,7 @@ from ocgp.experiments.open_loop import OpenLoopResult, OpenLoopRunner, Scene
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.probe_paths import rotate_xy, stroke
 from ocgp.experiments.scene_families import vary_preset
+from ocgp.geometry import Workspace
 from ocgp.io.config import config_class, setting
 
 __all__ = ["MultiObjectConfig", "multi_scene", "run_multi"]
@@ -72,14 +73,13 @@ def multi_probe(kinds: list[str], step: float,
     return np.vstack(parts)
 
 
-def _rigid_tidy_up(rng: np.random.Generator, env: Any) -> list[tuple[float, float, float]]:
+def _rigid_tidy_up(rng: np.random.Generator, poses: np.ndarray,
+                   ws: Workspace) -> list[tuple[float, float, float]]:
     """One random rigid motion of every object's current (x, y, yaw), kept on the workspace."""
-    poses = env.physics.object_poses()
     from ocgp.geometry import yaw_of
 
     xy = poses[:, :2]
     yaw = yaw_of(poses)
-    ws = env.workspace
     centre = np.array([0.0, 0.0])
     for _ in range(1000):
         angle = rng.uniform(-math.radians(25), math.radians(25))

@@ -36,9 +36,10 @@ from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.open_loop_figures import write_open_loop_figures
 from ocgp.experiments.runfiles import write_config
 from ocgp.extras import require_extras
-from ocgp.geometry import from_object_frame, pose_from_xy_yaw, rest_pose, to_object_frame
+from ocgp.geometry import Workspace, from_object_frame, pose_from_xy_yaw, rest_pose, to_object_frame
 from ocgp.io.rundir import RunDir
 from ocgp.models import initial_robot_poses
+from ocgp.world.base import Observation, Truth
 
 __all__ = [
     "OpenLoopResult",
@@ -52,15 +53,17 @@ __all__ = [
 class Scene:
     """What an open-loop experiment runs on: bottles, their probe, and how they are moved.
 
-    ``probe`` is the ``(k, 2)`` world x-y path of the end effector; ``relocate(rng, env)``
-    returns one new ``(x, y, yaw)`` per object for the tidy-up between probe and re-probe.
+    ``probe`` is the ``(k, 2)`` world x-y path of the end effector; ``relocate(rng, poses,
+    workspace)`` returns one new ``(x, y, yaw)`` per object for the tidy-up between probe and
+    re-probe, from the objects' true poses ``(N, 7)`` (a person tidying up sees them).
     """
 
     name: str
     specs: list[Any]
     probe: np.ndarray
     workspace: tuple[float, float, float, float]
-    relocate: Callable[[np.random.Generator, Any], list[tuple[float, float, float]]]
+    relocate: Callable[[np.random.Generator, np.ndarray, Workspace],
+                       list[tuple[float, float, float]]]
     description: str = ""
 
 
@@ -105,6 +108,7 @@ class OpenLoopRunner:
         require_extras("sim", "viz", *(("arm",) if robot_name == "panda" else ()),
                        what=f"the open-loop experiment with robot={robot_name!r}")
         from ocgp.sim import TabletopPushEnv
+        from ocgp.world.sim_world import SimWorld
 
         self.cfg = cfg
         self.scene = scene
@@ -114,36 +118,52 @@ class OpenLoopRunner:
         self.rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 7]))
         self.robot = str(getattr(cfg, "robot", "floating"))
         robot: dict[str, Any] = {} if self.robot == "floating" else {"robot": self.robot}
-        self.env = TabletopPushEnv(
+        env = TabletopPushEnv(
             objects=scene.specs, seed=cfg.seed, workspace=scene.workspace,
             obs_noise_std=math.radians(cfg.obs_noise_deg), **robot,
         )
-        self.n = self.env.n_objects
+        self.world = SimWorld(env)
+        described = self.world.description
+        self.n = described.n_objects
+        self.workspace = described.workspace
+        self.ee_height = described.ee_height
+        self.fall_angle = env.fall_angle
         self.radii = np.array([s.radius for s in scene.specs])
-        self.oc = cfg.model.build_object_centric(self.radii, self.env.ee_height)
+        self.oc = cfg.model.build_object_centric(self.radii, self.ee_height)
         self.fs = cfg.model.build_full_state(self.n)
         self.record = _Recorder()
         self.moments: list[dict[str, Any]] = []
         self.frames: list[tuple[str, np.ndarray]] = []
-        self.obs: dict[str, Any] = {}
-        self.info: dict[str, Any] = {}
+        self.obs: Observation | None = None
+        self.truth: Truth | None = None
         self.render_note: str | None = None
         self.skipped_runs = 0
 
     # ------------------------------------------------------------------ the loop
-    def _interact(self, action: np.ndarray, phase: str, target: int = -1) -> None:
-        """One environment step: predict with both models, then let both learn."""
-        pre = self.obs["object_poses"].copy()
-        self.obs, _, _, _, self.info = self.env.step(action)
-        robot = self.obs["ee_pose"]
-        y_obs = self.obs["tip_angles"]
+    def _now(self) -> Observation:
+        if self.obs is None:
+            raise SimulationError("the open-loop run has no observation yet (reset first)")
+        return self.obs
+
+    def _take(self, obs: Observation) -> None:
+        self.obs, self.truth = obs, self.world.evaluation.truth()
+
+    def _interact(self, target_xy: np.ndarray, phase: str, target: int = -1) -> None:
+        """One world step towards ``target_xy``: predict with both models, then let both
+        learn."""
+        pre = self._now().object_poses
+        self._take(self.world.step(target_xy))
+        obs, truth = self._now(), self.truth
+        assert truth is not None
+        robot = obs.robot_pose
+        y_obs = obs.tip_angles
         oc = self.oc.predict(robot[None], pre)
         fs = self.fs.predict(robot[None], pre)
         self.record.add(
             phase=PHASES[phase], target=target, ee=robot, pre_poses=pre,
-            post_poses=self.obs["object_poses"], y_obs=y_obs,
-            y_true=self.info["tip_angles_true"], contacts=self.info["contacts"],
-            fallen=self.info["fallen"],
+            post_poses=obs.object_poses, y_obs=y_obs,
+            y_true=truth.tip_angles, contacts=truth.extras["contacts"],
+            fallen=truth.fallen,
             oc_mean=oc.mean[0], oc_var=oc.var[0], oc_source=oc.source[0],
             oc_noise=self.oc.models[int(oc.source[0])].noise_variance,
             fs_mean=fs[0][0], fs_var=fs[1][0], **self._robot_records(),
@@ -152,20 +172,20 @@ class OpenLoopRunner:
         self.fs.observe(robot, pre, y_obs)
 
     def _robot_records(self) -> dict[str, Any]:
-        """``y_peak (N,)`` (the largest true angle inside the step) where the environment
-        reports it; for the arm also ``ik_error_m`` and ``arm_contacts (N,)``."""
-        out = {}
-        if "tip_angles_peak" in self.info:
-            out["y_peak"] = self.info["tip_angles_peak"]
+        """``y_peak (N,)`` (the largest true angle inside the step); for the arm also
+        ``ik_error_m`` and ``arm_contacts (N,)``: the world's truth, for the evaluation."""
+        truth = self.truth
+        assert truth is not None
+        out: dict[str, Any] = {"y_peak": truth.tip_peaks}
         if self.robot != "floating":
-            out.update({k: self.info[k] for k in ("ik_error_m", "arm_contacts")
-                        if k in self.info})
+            out.update({k: truth.extras[k] for k in ("ik_error_m", "arm_contacts")
+                        if k in truth.extras})
         return out
 
     def _follow(self, path: np.ndarray, phase: str, bar: tqdm | None,
                 on_step: Callable[[int], None] | None = None) -> None:
         for k, waypoint in enumerate(path[1:]):
-            self._interact(waypoint - self.obs["ee_pose"][:2], phase)
+            self._interact(waypoint, phase)
             if on_step is not None:
                 on_step(k)
             if bar is not None:
@@ -175,8 +195,8 @@ class OpenLoopRunner:
         mc = self.cfg.model
         start = self.scene.probe[0]
         poses = initial_robot_poses(self.rng, start, mc.init_half_extent, mc.init_samples,
-                                    self.env.ee_height)
-        objects = self.obs["object_poses"]
+                                    self.ee_height)
+        objects = self._now().object_poses
         radii = self.radii[:, None]
         clear = np.all(np.hypot(poses[None, :, 0] - objects[:, None, 0],
                                 poses[None, :, 1] - objects[:, None, 1]) > radii + 0.05, axis=0)
@@ -187,7 +207,7 @@ class OpenLoopRunner:
 
     # ------------------------------------------------------------------ figures' data
     def _grid(self) -> tuple[np.ndarray, np.ndarray]:
-        ws = self.env.workspace
+        ws = self.workspace
         xs = np.arange(ws.x_min, ws.x_max + 1e-9, self.cfg.grid_step)
         ys = np.arange(ws.y_min, ws.y_max + 1e-9, self.cfg.grid_step)
         return np.meshgrid(xs, ys)
@@ -195,8 +215,9 @@ class OpenLoopRunner:
     def _capture(self, title: str) -> None:
         """Mean/std maps of both models and a rendered frame, for the objects as they are now."""
         X, Y = self._grid()
-        robots = pose_from_xy_yaw(X.ravel(), Y.ravel(), self.env.ee_height)
-        objects = self.obs["object_poses"]
+        robots = pose_from_xy_yaw(X.ravel(), Y.ravel(), self.ee_height)
+        obs = self._now()
+        objects = obs.object_poses
         oc = self.oc.predict(robots, objects)
         fs_mean, fs_var = self.fs.predict(robots, objects)
         shape = X.shape
@@ -204,9 +225,9 @@ class OpenLoopRunner:
         path = np.array([e[:2] for e in ee_rows]) if ee_rows else np.zeros((0, 2))
         self.moments.append({
             "X": X, "Y": Y, "title": title, "path": path,
-            "ee_xy": self.obs["ee_pose"][:2].copy(),
+            "ee_xy": obs.ee_xy,
             "objects": {"xy": objects[:, :2].copy(), "radius": self.radii,
-                        "tip": self.obs["tip_angles"].copy()},
+                        "tip": np.array(obs.tip_angles)},
             "predictions": {
                 "object-centric": (oc.mean.reshape(shape), np.sqrt(oc.var).reshape(shape)),
                 "full-state": (fs_mean.reshape(shape), np.sqrt(fs_var).reshape(shape)),
@@ -214,7 +235,7 @@ class OpenLoopRunner:
         })
         if self.cfg.render and self.render_note is None:
             try:
-                self.frames.append((title, self.env.render_camera("oblique")))
+                self.frames.append((title, self.world.controls.render_camera("oblique")))
             except RenderUnavailableError as exc:
                 self.render_note = f"rendered frames skipped: {exc}"
 
@@ -236,16 +257,20 @@ class OpenLoopRunner:
     def _relocate(self) -> None:
         if not self.cfg.relocate:
             return
-        targets = self.scene.relocate(self.rng, self.env)
+        # The experimenter tidies up: a person sees where the objects truly are.
+        truth = self.truth
+        assert truth is not None
+        targets = self.scene.relocate(self.rng, truth.object_poses, self.workspace)
         # Park the end effector in a corner, out of the way of the tidy-up.
-        ws = self.env.workspace
-        self.obs, self.info = self.env.place_ee(ws.x_min + 0.01, ws.y_min + 0.01)
+        ws = self.workspace
+        controls = self.world.controls
+        self._take(controls.place_ee(ws.x_min + 0.01, ws.y_min + 0.01))
         pending = list(range(self.n))
         for _ in range(self.n):  # a spot may still be taken by an object placed later
             blocked = []
             for i in pending:
                 try:
-                    self.obs, self.info = self.env.place_object(i, *targets[i])
+                    self._take(controls.place_object(i, *targets[i]))
                 except ValueError:
                     blocked.append(i)
             if not blocked:
@@ -272,7 +297,7 @@ class OpenLoopRunner:
         return runs
 
     def _target_xy(self, i: int, local_pose: np.ndarray) -> np.ndarray:
-        frame = rest_pose(self.obs["object_poses"][i], self.radii[i])
+        frame = rest_pose(self._now().object_poses[i], self.radii[i])
         return from_object_frame(local_pose, frame)[:2]
 
     def _reprobe(self) -> None:
@@ -284,14 +309,14 @@ class OpenLoopRunner:
                 for run in object_runs:
                     start = self._target_xy(i, run[0])
                     try:
-                        self.obs, self.info = self.env.place_ee(*start)
+                        self._take(self.world.controls.place_ee(*start))
                     except ValueError:
                         self.skipped_runs += 1  # the start is blocked by another object
                         bar.update(len(run))
                         continue
                     for local_pose in run[1:]:
                         target = self._target_xy(i, local_pose)
-                        self._interact(target - self.obs["ee_pose"][:2], "reprobe", i)
+                        self._interact(target, "reprobe", i)
                         bar.update(1)
                     bar.update(1)
 
@@ -345,8 +370,7 @@ class OpenLoopRunner:
     def _run(self) -> OpenLoopResult:
         started = time.perf_counter()
         write_config(self.rundir, self.cfg)
-        self.obs, self.info = self.env.reset(seed=self.cfg.seed,
-                                             options={"ee_xy": tuple(self.scene.probe[0])})
+        self._take(self.world.reset(seed=self.cfg.seed, ee_xy=self.scene.probe[0]))
         self.record.log = self.rundir.stream("steps.jsonl")
         self._initialise()
         try:

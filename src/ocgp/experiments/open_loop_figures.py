@@ -75,7 +75,7 @@ def _figures(runner: OpenLoopRunner) -> list[tuple[str, Any, str]]:
         "the full-state map stays where the data were taken.",
     ))
     if runner.frames:
-        fall_deg = float(np.degrees(runner.env.fall_angle))
+        fall_deg = float(np.degrees(runner.fall_angle))
         runner.rundir.save_figure(plot_frame_strip(runner.frames, red_at_deg=fall_deg),
                                   "frames.png")
         sections.append(("Rendered scene at the same moments", "frames.png",
@@ -106,7 +106,7 @@ def _topview(runner: OpenLoopRunner) -> Any:
     from ocgp.viz.open_loop import plot_probe_topview
 
     data = runner.record.arrays()
-    ws = runner.env.workspace
+    ws = runner.workspace
     return plot_probe_topview(data["ee"][:, :2], data["phase"] == REPROBE,
                               data["pre_poses"][0][:, :2], data["post_poses"][-1][:, :2],
                               runner.radii, Workspace(ws.x_min, ws.x_max, ws.y_min, ws.y_max))

@@ -52,7 +52,7 @@ class SnapshotTaker:
     def _image(self, step: int) -> np.ndarray | None:
         if self.note:
             return None
-        env = self.episode.env
+        env = self.episode.world.controls  # the experimenter's camera, not the robot's
         try:
             image: np.ndarray = env.render_camera(self.camera, self.red_at)
         except RenderUnavailableError as exc:

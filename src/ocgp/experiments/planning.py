@@ -151,35 +151,39 @@ class _Episode:
 
     def __init__(self, cfg: PlanConfig, progress: bool) -> None:
         from ocgp.sim import TabletopPushEnv
+        from ocgp.world.sim_world import SimWorld
 
         self.cfg = cfg
         self.progress = progress
         self.scene = make_scene(cfg.scene, cfg.seed)
         self.threshold = math.radians(cfg.safe.threshold_deg)
         robot: dict[str, Any] = {} if cfg.robot == "floating" else {"robot": cfg.robot}
-        self.env = TabletopPushEnv(
+        self.world = SimWorld(TabletopPushEnv(
             objects=list(self.scene.specs), seed=cfg.seed, workspace=self.scene.workspace,
             ee_start=self.scene.start_xy, fall_angle=math.radians(cfg.fall_angle_deg),
             obs_noise_std=math.radians(cfg.obs_noise_deg), max_step=cfg.safe.step_size,
             goal_x=self.scene.goal_x, tip_threshold=self.threshold, **robot,
-        )
-        self.obs, self.info = self.env.reset(seed=cfg.seed)
+        ))
+        self.obs = self.world.reset(seed=cfg.seed)
+        self.truth = self.world.evaluation.truth()
         # The arm's tip cannot reach every point of the table: its planner works in the
-        # reachable rectangle the environment computed (the report says which).
-        ws: Any = self.scene.workspace if cfg.robot == "floating" else self.env.robot_workspace
-        self.robot_note = str(getattr(self.env, "robot_workspace_note", ""))
+        # reachable rectangle the world reports (the report says which).
+        described = self.world.description
+        ws: Any = self.scene.workspace if cfg.robot == "floating" else described.robot_workspace
+        self.robot_note = described.note
+        self.ee_height = described.ee_height
         self.goal = HalfPlaneGoal(normal=(1.0, 0.0), offset=self.scene.goal_x)
         self.radii = np.array([s.radius for s in self.scene.specs])
         self.model = None
         if cfg.planner == "safe":
             rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 17]))
-            self.model = build_model(cfg, self.radii, self.env.ee_height, self.scene.start_xy,
-                                     self.obs["object_poses"], rng)
+            self.model = build_model(cfg, self.radii, self.ee_height, self.scene.start_xy,
+                                     self.obs.object_poses, rng)
             self.planner: Any = build_safe_planner(cfg, self.model, ws, self.goal,
-                                                   self.env.ee_height)
+                                                   self.ee_height)
         else:
             self.planner = StraightLinePlanner(ws, self.goal, cfg.safe.step_size,
-                                               ee_height=self.env.ee_height)
+                                               ee_height=self.ee_height)
         self.rows: dict[str, list[Any]] = {}
         self.decision_s: list[float] = []
         self.end_reason = ""
@@ -192,22 +196,16 @@ class _Episode:
             self.step_log.append(**values)
 
     def _robot_records(self) -> dict[str, Any]:
-        """The step's records beyond the floating robot's: ``tips_peak (N,)`` (the largest
-        true angle inside the step) where the environment reports it; for the arm also
-        ``ik_error_m`` (tip distance from its target), ``reachable`` and ``arm_contacts (N,)``
-        (a link other than the tool touches the bottle)."""
-        info = self.info
-        out: dict[str, Any] = {}
-        if "tip_angles_peak" in info:
-            out["tips_peak"] = info["tip_angles_peak"]
+        """The step's records beyond the floating robot's, from the world's truth:
+        ``tips_peak (N,)`` (the largest true angle inside the step); for the arm also
+        ``ik_error_m`` (tip distance from its target), ``reachable``, ``arm_contacts (N,)`` (a
+        link other than the tool touches the bottle) and ``arm_link_poses``."""
+        truth = self.truth
+        out: dict[str, Any] = {"tips_peak": truth.tip_peaks}
         if self.cfg.robot != "floating":
-            for key, name in (("ik_error_m", "ik_error_m"), ("reachable", "reachable"),
-                              ("arm_contacts", "arm_contacts")):
-                if key in info:
-                    out[name] = info[key]
-            links = self.env.arm_links()
-            if links is not None:
-                out["arm_link_poses"] = links  # (L + 1, 3): the figures and the recording
+            for name in ("ik_error_m", "reachable", "arm_contacts", "arm_link_poses"):
+                if name in truth.extras:
+                    out[name] = truth.extras[name]  # arm_link_poses (L + 1, 3): the figures
         return out
 
     def trace(self) -> EpisodeTrace:
@@ -219,7 +217,7 @@ class _Episode:
         from ocgp.viz.maps import grid_xy
 
         X, Y, points = grid_xy(self.scene.workspace, 61)
-        robots = pose_from_xy_yaw(points[:, 0], points[:, 1], self.env.ee_height)
+        robots = pose_from_xy_yaw(points[:, 0], points[:, 1], self.ee_height)
         if self.model is None:
             raise InvalidInputError("the straight-line planner has no model to map")
         pred = self.model.predict(robots, self.rows["poses"][-1])
@@ -227,19 +225,18 @@ class _Episode:
 
     def run(self, on_step: Any = None) -> None:
         budget = self.cfg.safe.max_steps
-        self._record(ee=self.obs["ee_pose"][:2], poses=self.obs["object_poses"],
-                     tips_true=self.info["tip_angles_true"], tips_obs=self.obs["tip_angles"],
+        self._record(ee=self.obs.robot_pose[:2], poses=self.obs.object_poses,
+                     tips_true=self.truth.tip_angles, tips_obs=self.obs.tip_angles,
                      mode="start", **self._robot_records())
         with tqdm(total=budget, desc=f"{self.scene.name} {self.planner.name}", unit="step",
                   disable=not self.progress, leave=False) as bar:
             for _ in range(budget):
-                ee = self.obs["ee_pose"][:2].copy()
+                ee = self.obs.ee_xy
                 if bool(self.goal.contains(ee)):
                     self.end_reason = "reached the goal region"
                     break
                 start = time.perf_counter()
-                decision = self.planner.decide(ee, self.obs["object_poses"],
-                                               self.obs["tip_angles"])
+                decision = self.planner.decide(ee, self.obs.object_poses, self.obs.tip_angles)
                 self.decision_s.append(time.perf_counter() - start)
                 if decision.mode == "done":
                     self.end_reason = "planner: in the goal"
@@ -247,18 +244,19 @@ class _Episode:
                 if decision.mode == "stuck":
                     self.end_reason = f"planner stopped: {decision.reason}"
                     break
-                pre = self.obs["object_poses"].copy()
-                self.obs, _, _, _, self.info = self.env.step(decision.target_xy - ee)
+                pre = self.obs.object_poses
+                self.obs = self.world.step(decision.target_xy)
+                self.truth = self.world.evaluation.truth()
                 if self.model is not None:
-                    self.model.observe(self.obs["ee_pose"], pre, self.obs["tip_angles"])
-                self._record(ee=self.obs["ee_pose"][:2], poses=self.obs["object_poses"],
-                             tips_true=self.info["tip_angles_true"],
-                             tips_obs=self.obs["tip_angles"], mode=decision.mode,
+                    self.model.observe(self.obs.robot_pose, pre, self.obs.tip_angles)
+                self._record(ee=self.obs.robot_pose[:2], poses=self.obs.object_poses,
+                             tips_true=self.truth.tip_angles,
+                             tips_obs=self.obs.tip_angles, mode=decision.mode,
                              **self._robot_records())
                 bar.update(1)
                 if self.progress:
-                    to_goal = float(self.goal.distance(self.obs["ee_pose"][:2]))
-                    worst = float(np.rad2deg(self.info["tip_angles_true"].max()))
+                    to_goal = float(self.goal.distance(self.obs.robot_pose[:2]))
+                    worst = float(np.rad2deg(self.truth.tip_angles.max()))
                     bar.set_postfix_str(f"{decision.mode}, {to_goal:.2f} m to goal, "
                                         f"largest tip now {worst:.1f} deg", refresh=False)
                 if on_step is not None:
@@ -274,7 +272,7 @@ class _Episode:
         modes = Counter(str(m) for m in data["mode"][1:])
         return {
             **episode_outcome(data["ee"], judged_tips(data), self.goal, self.threshold,
-                              int(np.sum(self.info["fallen"]))),
+                              int(np.sum(self.truth.fallen))),
             "observations": int(len(data["ee"]) - 1) if self.model is not None else 0,
             "planner_ms_median": round(1e3 * float(np.median(self.decision_s)), 3)
             if self.decision_s else None,

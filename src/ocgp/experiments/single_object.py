@@ -33,6 +33,7 @@ from ocgp.experiments.open_loop import OpenLoopResult, OpenLoopRunner, Scene
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.probe_paths import stroke
 from ocgp.experiments.scene_families import vary_preset
+from ocgp.geometry import Workspace
 from ocgp.io.config import config_class, setting
 
 __all__ = ["SingleObjectConfig", "run_single", "single_scene"]
@@ -85,9 +86,10 @@ def pushing_probe(step: float, radius: float = PRESET_RADIUS) -> np.ndarray:
     return np.vstack(parts)
 
 
-def _relocate_anywhere(rng: np.random.Generator, env: Any) -> list[tuple[float, float, float]]:
+def _relocate_anywhere(rng: np.random.Generator, poses: np.ndarray,
+                       ws: Workspace) -> list[tuple[float, float, float]]:
     """A random upright pose on the table, at least 8 cm from where the object is now."""
-    current = env.physics.object_poses()[0, :2]
+    current = poses[0, :2]
     for _ in range(1000):
         x, y = rng.uniform(-0.12, 0.12), rng.uniform(-0.07, 0.07)
         if math.hypot(x - current[0], y - current[1]) >= 0.08:

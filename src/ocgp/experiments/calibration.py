@@ -1,0 +1,104 @@
+"""The calibration report of a run: how honest a model's predictive uncertainty was.
+
+Prequential: every observation is scored against the prediction made *just before* it was
+learnt (the model never saw it), with the predictive variance of the observation (the
+latent variance plus the model's noise, and any per-point noise the model adds). The report
+gives, per model (``metrics.json`` ``calibration``, contract keys first):
+
+* ``coverage_1sigma`` and ``coverage_2sigma``: the share of observations within one and two
+  predictive sigma of the mean (0.683 and 0.954 for a calibrated Gaussian);
+* ``nlpd``: the mean negative log predictive density (y in radians);
+* ``n``, ``rmse_deg``, and ``reliability``: the observed share inside each central interval
+  of nominal probability ``levels`` (a calibrated model lies on the diagonal; below it, the
+  model is over-confident).
+
+:class:`PrequentialRecord` collects the triples during a run; :func:`calibration_summary`
+scores them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.special import erfinv
+
+__all__ = ["NOMINAL_1SIGMA", "NOMINAL_2SIGMA", "RELIABILITY_LEVELS", "PrequentialRecord",
+           "calibration_summary"]
+
+NOMINAL_1SIGMA = 0.6827
+"""The share of a Gaussian within one sigma."""
+NOMINAL_2SIGMA = 0.9545
+"""The share of a Gaussian within two sigma."""
+RELIABILITY_LEVELS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99)
+"""Nominal probabilities of the central intervals the reliability diagram checks."""
+
+
+def calibration_summary(y: ArrayLike, mean: ArrayLike, predictive_var: ArrayLike
+                        ) -> dict[str, Any]:
+    """Scores of predictions ``(mean, predictive_var)`` (rad, rad^2, the observation's
+    variance: latent plus noise) of observations ``y`` (rad), all ``(n,)``.
+
+    Returns ``coverage_1sigma``, ``coverage_2sigma``, ``nlpd``, ``n``, ``rmse_deg`` and
+    ``reliability`` (``levels`` and ``observed``, the share of ``y`` inside each central
+    interval); the scores are None when ``n = 0``. A variance of zero (a model certain of its
+    answer) covers only an exact hit and scores an infinite NLPD, reported as None with
+    ``n_zero_variance`` counting such points.
+    """
+    y, mu, var = (np.asarray(a, dtype=np.float64).reshape(-1) for a in (y, mean,
+                                                                        predictive_var))
+    if not (y.shape == mu.shape == var.shape):
+        raise ValueError(f"y, mean and predictive_var must have one shape; got {y.shape}, "
+                         f"{mu.shape}, {var.shape}")
+    n = int(y.size)
+    levels = list(RELIABILITY_LEVELS)
+    if n == 0:
+        return {"coverage_1sigma": None, "coverage_2sigma": None, "nlpd": None, "n": 0,
+                "rmse_deg": None, "n_zero_variance": 0,
+                "reliability": {"levels": levels, "observed": [None] * len(levels)}}
+    err = np.abs(y - mu)
+    sigma = np.sqrt(np.maximum(var, 0.0))
+    zero = sigma <= 0.0
+    # |y - mu| <= z sigma for the central interval of probability p: z = sqrt(2) erfinv(p).
+    z = np.sqrt(2.0) * erfinv(np.asarray(levels))
+    inside = err[:, None] <= z[None, :] * sigma[:, None]
+    nlpd = None
+    if not zero.any():
+        nlpd = float(np.mean(0.5 * np.log(2.0 * np.pi * var) + 0.5 * err**2 / var))
+    return {
+        "coverage_1sigma": float(np.mean(err <= sigma)),
+        "coverage_2sigma": float(np.mean(err <= 2.0 * sigma)),
+        "nlpd": nlpd,
+        "n": n,
+        "rmse_deg": float(np.rad2deg(np.sqrt(np.mean(err**2)))),
+        "n_zero_variance": int(zero.sum()),
+        "reliability": {"levels": levels,
+                        "observed": [round(float(v), 4) for v in inside.mean(axis=0)]},
+    }
+
+
+@dataclass
+class PrequentialRecord:
+    """Predict-then-observe triples of one model during a run (rad, rad^2)."""
+
+    y: list[float] = field(default_factory=list)
+    mean: list[float] = field(default_factory=list)
+    var: list[float] = field(default_factory=list)
+
+    def add(self, y: ArrayLike, mean: ArrayLike, predictive_var: ArrayLike) -> None:
+        """Observations ``y`` with the predictions made before they were learnt."""
+        for values, out in ((y, self.y), (mean, self.mean), (predictive_var, self.var)):
+            out.extend(float(v) for v in np.asarray(values, dtype=np.float64).reshape(-1))
+
+    def __len__(self) -> int:
+        return len(self.y)
+
+    def arrays(self) -> dict[str, NDArray[np.float64]]:
+        """``y``, ``mean`` and ``var`` as ``(n,)`` arrays."""
+        return {"y": np.array(self.y), "mean": np.array(self.mean), "var": np.array(self.var)}
+
+    def summary(self) -> dict[str, Any]:
+        """:func:`calibration_summary` of the triples so far."""
+        return calibration_summary(self.y, self.mean, self.var)
