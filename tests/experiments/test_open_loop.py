@@ -34,9 +34,13 @@ def test_single_tipping_end_to_end_and_reproducible(tmp_path, capsys):
     assert code == 0
     assert "reprobe_contact" in stdout and str(out) in stdout
     for name in ("config.toml", "data.npz", "metrics.json", "maps.png", "errors.png",
-                 "path.png", "report.html"):
+                 "path.png", "calibration.png", "report.html"):
         assert (out / name).is_file(), name
     metrics = check_metrics_contract(out / "metrics.json")
+    cal = metrics["calibration"]  # contract keys, the object-centric model's, then per model
+    assert {"coverage_1sigma", "coverage_2sigma", "nlpd"} <= set(cal)
+    assert set(cal["models"]) == {"object_centric", "full_state"}
+    assert cal["coverage_2sigma"] == cal["models"]["object_centric"]["coverage_2sigma"]
     scene = metrics["scene"]
     assert not any(scene["fallen"])
     assert 5.0 < scene["probe_max_tip_deg"][0] < 30.0  # tips, and recovers (not fallen)

@@ -28,10 +28,14 @@ def test_safe_object_centric_episode_reaches_the_goal_safely(tmp_path, capsys):
     assert metrics["max_tip_deg"] < metrics["threshold_deg"]
     assert metrics["observations"] == metrics["steps"] > 0
     for name in ("config.toml", "data.npz", "paths.png", "maps.png", "tips.png", "episode.gif",
-                 "report.html"):
+                 "calibration.png", "report.html"):
         assert (out / name).is_file(), name
     report = (out / "report.html").read_text()
     assert "data:image/gif;base64" in report and "success" in report
+    assert "Calibration of the predictive uncertainty" in report
+    cal = metrics["calibration"]  # contract keys
+    assert {"coverage_1sigma", "coverage_2sigma", "nlpd"} <= set(cal) and cal["n"] > 0
+    assert 0 <= cal["coverage_1sigma"] <= cal["coverage_2sigma"] <= 1
 
 
 def test_straight_line_violates_the_threshold(tmp_path, capsys):

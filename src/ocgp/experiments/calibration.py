@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.special import erfinv
 
 __all__ = ["NOMINAL_1SIGMA", "NOMINAL_2SIGMA", "RELIABILITY_LEVELS", "PrequentialRecord",
-           "calibration_summary"]
+           "calibration_summary", "predict_before_learning"]
 
 NOMINAL_1SIGMA = 0.6827
 """The share of a Gaussian within one sigma."""
@@ -102,3 +102,39 @@ class PrequentialRecord:
     def summary(self) -> dict[str, Any]:
         """:func:`calibration_summary` of the triples so far."""
         return calibration_summary(self.y, self.mean, self.var)
+
+
+def predict_before_learning(model: Any, robot_pose: NDArray[np.float64],
+                            object_poses: NDArray[np.float64], tips: NDArray[np.float64],
+                            near_radius: float
+                            ) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                       NDArray[np.float64]]:
+    """``(y, mean, predictive_var)`` of the observation a model is about to learn, predicted
+    from what it knows now: the robot pose ``(7,)`` at the end of the move, the object poses
+    ``(N, 7)`` it was made in and the measured tips ``(N,)``.
+
+    Only objects within ``near_radius`` (m) of the end effector count: beyond it the robot
+    does not touch them and every model predicts the resting angle, so they would swamp the
+    score with easy answers. Per-object models (:class:`~ocgp.models.MultiObjectModel`) are
+    scored per near object, each with its own noise; a full-state model predicts the scene's
+    largest angle, and is scored on it once per step with any object near. Nothing here
+    changes a model.
+    """
+    from ocgp.models import MultiObjectModel
+
+    near = np.hypot(object_poses[:, 0] - robot_pose[0],
+                    object_poses[:, 1] - robot_pose[1]) <= near_radius
+    empty = np.zeros(0)
+    if not near.any():
+        return empty, empty, empty
+    robot = robot_pose[None]
+    if isinstance(model, MultiObjectModel):
+        idx = np.flatnonzero(near)
+        out = [model.models[i].predict(robot, object_poses[i]) for i in idx]
+        mean = np.array([float(o[0][0]) for o in out])
+        var = np.array([float(o[1][0]) + model.models[i].noise_variance
+                        for o, i in zip(out, idx, strict=True)])
+        return np.asarray(tips, dtype=np.float64)[idx], mean, var
+    pred = model.predict(robot, object_poses)
+    return (np.array([float(np.max(tips))]), np.array([float(pred[0][0])]),
+            np.array([float(pred[1][0]) + model.noise_variance]))

@@ -42,6 +42,7 @@ import numpy as np
 from pydantic import model_validator
 from tqdm import tqdm
 
+from ocgp.experiments.calibration import calibration_summary
 from ocgp.experiments.long_pusher import Pusher
 from ocgp.experiments.metrics import predictive_scores
 from ocgp.experiments.open_loop_config import ModelConfig
@@ -215,6 +216,7 @@ def _metrics(cfg: LongRunConfig, rec: _Recorder, noise: float, resets: int,
         "prequential_second_half": predictive_scores(o["y"][half:], o["mean"][half:],
                                                      o["var"][half:], noise),
         "resets": resets,
+        "calibration": calibration_summary(o["y"], o["mean"], o["var"] + noise),
         "wall_s": round(wall, 2),
     }
 
@@ -330,6 +332,12 @@ def _figures(rundir: RunDir, cfg: LongRunConfig, rec: _Recorder, noise: float,
         sections = write_long_figures(rundir, rec.arrays(), noise, cfg.predict_batch)
     except Exception as exc:  # noqa: BLE001 - figures never lose the run
         errors.append(f"figures: {type(exc).__name__}: {exc}")
+    try:
+        from ocgp.experiments.calibration_figure import calibration_section
+
+        sections.append(calibration_section(rundir, {"object-centric": metrics["calibration"]}))
+    except Exception as exc:  # noqa: BLE001
+        errors.append(f"calibration.png: {type(exc).__name__}: {exc}")
     try:
         pre = metrics["prequential"]
         write_report(

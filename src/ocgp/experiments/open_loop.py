@@ -31,6 +31,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ocgp.errors import RenderUnavailableError, SimulationError
+from ocgp.experiments.calibration import calibration_summary
 from ocgp.experiments.metrics import predictive_scores
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.open_loop_figures import write_open_loop_figures
@@ -97,6 +98,21 @@ class _Recorder:
 
 
 PHASES = {"probe": 0, "reprobe": 1}
+
+
+def _calibration(data: dict[str, np.ndarray], y: np.ndarray, fs_noise: float
+                 ) -> dict[str, Any]:
+    """The run's calibration report (:mod:`ocgp.experiments.calibration`): every observation
+    of both phases against the prediction made before it was learnt, per model; the
+    contract keys at the top are the object-centric model's."""
+    models = {
+        "object_centric": calibration_summary(y, data["oc_mean"],
+                                              data["oc_var"] + data["oc_noise"]),
+        "full_state": calibration_summary(y, data["fs_mean"], data["fs_var"] + fs_noise),
+    }
+    primary = models["object_centric"]
+    return {**{k: primary[k] for k in ("coverage_1sigma", "coverage_2sigma", "nlpd", "n")},
+            "models": models}
 
 
 class OpenLoopRunner:
@@ -340,6 +356,7 @@ class OpenLoopRunner:
                                         noise[m])
                 for name, m in masks.items()
             }
+        out["calibration"] = _calibration(data, y, self.fs.noise_variance)
         probe = data["phase"] == PHASES["probe"]
         start = data["pre_poses"][probe][0]
         end = data["post_poses"][probe][-1]

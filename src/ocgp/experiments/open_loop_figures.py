@@ -41,6 +41,14 @@ def write_open_loop_figures(runner: OpenLoopRunner, metrics: dict[str, Any],
                             "and where they are at the end (filled)."))
     except Exception as exc:  # noqa: BLE001
         errors.append(f"path.png: {type(exc).__name__}: {exc}")
+    if "calibration" in metrics:
+        from ocgp.experiments.calibration_figure import calibration_section
+
+        try:
+            sections.append(calibration_section(runner.rundir,
+                                                metrics["calibration"]["models"]))
+        except Exception as exc:  # noqa: BLE001
+            errors.append(f"calibration.png: {type(exc).__name__}: {exc}")
     info = {"objects": ", ".join(s.name for s in runner.scene.specs)}
     if runner.render_note:
         info["note"] = runner.render_note
@@ -119,4 +127,7 @@ def _report_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
         table[subset] = {model: metrics[model][subset]
                          for model in ("object_centric", "full_state")}
     table["scene"] = metrics["scene"]
+    if "calibration" in metrics:
+        table["calibration"] = {model: {k: v for k, v in summary.items() if k != "reliability"}
+                                for model, summary in metrics["calibration"]["models"].items()}
     return table

@@ -31,6 +31,7 @@ from pydantic import model_validator
 from tqdm import tqdm
 
 from ocgp.errors import InvalidInputError
+from ocgp.experiments.calibration import PrequentialRecord, predict_before_learning
 from ocgp.experiments.open_loop_config import ModelConfig
 from ocgp.experiments.plan_files import Maps, save_maps, write_rerun
 from ocgp.experiments.plan_frames import SnapshotTaker
@@ -69,6 +70,10 @@ PAIRS = ("safe/oc", "safe/fs", "straight", "safe/fs_gated", "safe/oc_plain")
 full-state GP, the straight-line baseline (which uses no model), and the two fair baselines
 that separate the representation from the interaction prior: the full-state GP *with* the
 prior and the object-centric model *without* it (see :mod:`ocgp.experiments.plan_models`)."""
+
+CALIBRATION_RADIUS = 0.10
+"""Where the calibration report scores a model without an interaction radius (m from the end
+effector to an object's axis): the radius of the models that have one."""
 
 SceneName = Literal["paper", "random", "crowded", "clutter"]
 ModelName = Literal["oc", "fs", "fs_gated", "oc_plain"]
@@ -185,6 +190,9 @@ class _Episode:
             self.planner = StraightLinePlanner(ws, self.goal, cfg.safe.step_size,
                                                ee_height=self.ee_height)
         self.rows: dict[str, list[Any]] = {}
+        self.calibration = PrequentialRecord()
+        self.near_radius = (cfg.gp.interaction_radius if cfg.gp.interaction_radius is not None
+                            else CALIBRATION_RADIUS)
         self.decision_s: list[float] = []
         self.end_reason = ""
         self.step_log: Any = None
@@ -248,6 +256,9 @@ class _Episode:
                 self.obs = self.world.step(decision.target_xy)
                 self.truth = self.world.evaluation.truth()
                 if self.model is not None:
+                    self.calibration.add(*predict_before_learning(
+                        self.model, self.obs.robot_pose, pre, self.obs.tip_angles,
+                        self.near_radius))
                     self.model.observe(self.obs.robot_pose, pre, self.obs.tip_angles)
                 self._record(ee=self.obs.robot_pose[:2], poses=self.obs.object_poses,
                              tips_true=self.truth.tip_angles,
@@ -287,6 +298,7 @@ class _Episode:
             "threshold_deg": self.cfg.safe.threshold_deg,
             "robot": self.cfg.robot,
             **robot_metrics(data),
+            **({"calibration": self.calibration.summary()} if self.model is not None else {}),
         }
 
 
@@ -349,6 +361,7 @@ def _write_figures(episode: _Episode, rundir: RunDir, snapshots: SnapshotTaker,
     warning line (the episode's data and metrics are already on disk)."""
     import sys
 
+    from ocgp.experiments.calibration_figure import calibration_section
     from ocgp.experiments.plan_figures import write_episode_figures
 
     errors: list[str] = []
@@ -368,6 +381,12 @@ def _write_figures(episode: _Episode, rundir: RunDir, snapshots: SnapshotTaker,
             frame_labels=snapshots.labels)
     except Exception as exc:  # noqa: BLE001 - figures never lose the episode
         errors.append(f"figures: {type(exc).__name__}: {exc}")
+    if "calibration" in metrics:
+        try:
+            sections.append(calibration_section(rundir, {episode.planner.name:
+                                                         metrics["calibration"]}))
+        except Exception as exc:  # noqa: BLE001
+            errors.append(f"calibration.png: {type(exc).__name__}: {exc}")
     notices = [f"figure failed: {e}" for e in errors]
     if snapshots.note:
         notices.append(snapshots.note)
