@@ -32,7 +32,9 @@ def _row(cell: Any, pair: str, seed: int, success: bool, end: str, **extra: Any
             "fallen": extra.get("fallen", 0), "max_tip_deg": extra.get("tip", 3.0),
             "violations": extra.get("violations", 0), "steps": extra.get("steps", 50),
             "observations": 50, "planner_ms_median": extra.get("ms", 5.0), "wall_s": 1.0,
-            "end": end, "scene": f"{cell.config.scene}/{seed}"}
+            "end": end, "scene": f"{cell.config.scene}/{seed}",
+            **({} if pair == "straight" else {"calibration": {
+                "n": 10 + seed, "coverage_1sigma": 0.5, "coverage_2sigma": 0.9 + 0.01 * seed}})}
 
 
 @pytest.fixture
@@ -86,8 +88,11 @@ def test_markdown_has_a_section_per_scene_and_the_grid_column(sweep: Any) -> Non
     assert text.count("Scene `") == 2 and "threshold 10 deg" not in text
     assert "| pair | safe.threshold_deg | success | 95% CI |" in text
     lo, hi = wilson_interval(4, 4)
-    assert f"| safe/oc | 10 | 4/4 | {100 * lo:.0f}-100% | 0/4 | 0/4 | 50 | 1.5 | goal 4 |" in text
-    assert "| straight | 7 | 0/4 | 0-49% | 4/4 | 4/4 | 24 | 5.0 | goal 4 |" in text
+    # pooled 2-sigma coverage over the episodes' observations: sum(0.9 + 0.01 s)(10 + s) / 46
+    pooled = sum((0.9 + 0.01 * s) * (10 + s) for s in range(4)) / 46
+    assert (f"| safe/oc | 10 | 4/4 | {100 * lo:.0f}-100% | 0/4 | 0/4 | 50 | 1.5 | "
+            f"{pooled:.3f} (n = 46) | goal 4 |") in text
+    assert "| straight | 7 | 0/4 | 0-49% | 4/4 | 4/4 | 24 | 5.0 | - | goal 4 |" in text
 
 
 def test_write_summary_writes_table_metrics_figures_and_report(sweep: Any,

@@ -72,10 +72,24 @@ def _stats(mine: list[dict[str, Any]]) -> dict[str, Any]:
         "steps_errors_left_out": n - len(ran),
         "max_tip_deg_max": round(max(finite), 2) if finite else None,
         "planner_ms_median": round(float(np.median(ms)), 2) if ms else None,
+        **_pooled_calibration(mine),
         "wall_s_mean": round(float(np.mean([r["wall_s"] for r in mine])), 2),
         "stops": dict(Counter(stop_kind(r["end"]) for r in mine)),
         "ends": dict(Counter(str(r["end"]) for r in mine)),
     }
+
+
+def _pooled_calibration(mine: list[dict[str, Any]]) -> dict[str, Any]:
+    """The group's calibration over every scored observation of its episodes (each
+    episode's ``calibration`` weighted by its ``n``): ``calibration_n``,
+    ``coverage_1sigma``, ``coverage_2sigma`` (None without observations)."""
+    cals = [r["calibration"] for r in mine
+            if isinstance(r.get("calibration"), dict) and r["calibration"].get("n")]
+    n = sum(int(c["n"]) for c in cals)
+    out: dict[str, Any] = {"calibration_n": n}
+    for key in ("coverage_1sigma", "coverage_2sigma"):
+        out[key] = round(sum(float(c[key]) * int(c["n"]) for c in cals) / n, 4) if n else None
+    return out
 
 
 def summarise(rows: list[dict[str, Any]], pairs: list[str]) -> dict[str, dict[str, Any]]:
@@ -108,6 +122,13 @@ def summarise_groups(rows: list[dict[str, Any]], cells: list[GridCell],
     return out
 
 
+def _coverage(group: dict[str, Any]) -> str:
+    """``0.951 (n = 812)``, the pooled 2-sigma coverage, or ``-`` without a model."""
+    if group.get("coverage_2sigma") is None:
+        return "-"
+    return f"{group['coverage_2sigma']:.3f} (n = {group['calibration_n']})"
+
+
 def _percent(low: float, high: float) -> str:
     return f"{100 * low:.0f}-{100 * high:.0f}%"
 
@@ -123,8 +144,8 @@ def summary_markdown(groups: list[dict[str, Any]], cfg: SweepConfig) -> str:
         lines += [f"Scene `{scene}`, seeds {cfg.seeds}{threshold}.", "",
                   "| pair | " + "".join(f"{k} | " for k in keys)
                   + "success | 95% CI | threshold violated | any fallen | mean steps | "
-                  "decision ms (median) | stops |",
-                  "|---|" + "---|" * (len(keys) + 7)]
+                  "decision ms (median) | 2-sigma coverage | stops |",
+                  "|---|" + "---|" * (len(keys) + 8)]
         for g in (g for g in groups if g["scene"] == scene):
             n = g["episodes"]
             ms = "-" if g["planner_ms_median"] is None else f"{g['planner_ms_median']:.1f}"
@@ -135,7 +156,7 @@ def summary_markdown(groups: list[dict[str, Any]], cfg: SweepConfig) -> str:
             lines.append(
                 f"| {g['pair']} | " + "".join(f"{format_value(g['grid'][k])} | " for k in keys)
                 + f"{g['success']}/{n} | {_percent(*g['success_ci95'])} | {g['violated']}/{n} "
-                f"| {g['any_fallen']}/{n} | {steps} | {ms} | {stops} |")
+                f"| {g['any_fallen']}/{n} | {steps} | {ms} | {_coverage(g)} | {stops} |")
         lines.append("")
     failed = sum(g["errors"] for g in groups)
     if failed:
