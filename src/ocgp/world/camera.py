@@ -54,15 +54,19 @@ Float = NDArray[np.float64]
 YAW_VAR = math.pi**2 / 3.0
 """Yaw variance (rad^2) reported for an axisymmetric object: that of a yaw uniform on a turn."""
 
-POSITION_FLOOR_M = 0.001
-"""Smallest position standard deviation (m) reported by a fit (the pixel grid's and the depth
-buffer's errors, which the fit's formal covariance leaves out)."""
+POSITION_FLOOR_M = 0.0005
+"""Smallest position standard deviation (m) reported by a fit: twice the p95 error measured on
+the rendered tabletop (0.25 mm, ``benchmarks/camera_fit.py``), most of it a bias from MuJoCo
+drawing a cylinder as a 28-sided prism (its faces lie up to 0.6 % inside the radius), which
+the fit's formal covariance leaves out."""
 
-TILT_FLOOR_DEG = 0.5
-"""Smallest tilt standard deviation (deg) reported by a fit, for the same reason."""
+TILT_FLOOR_DEG = 0.2
+"""Smallest tilt standard deviation (deg) reported by a fit: over twice the largest tip error
+measured there (0.08 deg)."""
 
-_MAX_FIT_POINTS = 1500
-"""Points a fit uses at most (an even subsample): enough for mm accuracy, fast to solve."""
+_MAX_FIT_POINTS = 600
+"""Points a fit uses at most (an even subsample): the errors measured with 600 and with 1500
+are the same to 0.01 mm (``benchmarks/camera_fit.py``), and the fit costs less."""
 
 
 @dataclass(frozen=True)
