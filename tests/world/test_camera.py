@@ -163,3 +163,34 @@ def test_without_gl_it_says_so_in_one_line() -> None:
     assert out.returncode == 0, out.stderr
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("UNAVAILABLE")]
     assert len(lines) == 1 and "OpenGL" in lines[0]
+
+
+def test_a_partly_hidden_bottle_is_fitted_and_a_fully_hidden_one_unseen() -> None:
+    """A tall bottle in front hides about half of a short one from the oblique camera: the
+    visible sliver is enough for a fit within a few mm (measured 0.2 mm); right behind it,
+    no pixel shows and it is unseen."""
+    front = ObjectSpec.pushing(x=0.0, y=-0.05, height=0.26, name="front")
+    back = ObjectSpec.pushing(x=0.0, y=0.05, height=0.16, name="back")
+    env = TabletopPushEnv(objects=[front, back], seed=0)
+    env.reset()
+    cam = env.data.cam_xpos[env.model.camera("oblique").id]
+    sight = np.array([0.0, -0.05]) - cam[:2]
+    sight /= np.linalg.norm(sight)
+    across = np.array([-sight[1], sight[0]])
+    env.place_object(1, *(np.array([0.0, -0.05]) + 0.10 * sight + 0.04 * across))
+    est = _estimator_or_skip(env)
+    try:
+        m = est.estimate()
+        truth = env.physics.object_poses()
+        assert m.seen[0] and np.linalg.norm(m.poses[0, :3] - truth[0, :3]) < 0.003
+        assert 0 < m.n_points[1] < m.n_points[0]
+        assert m.seen[1] and np.linalg.norm(m.poses[1, :3] - truth[1, :3]) < 0.003
+        # the next estimate starts from this one and keeps its yaw
+        again = est.estimate()
+        assert np.allclose(again.poses[m.seen], m.poses[m.seen], atol=1e-6)
+        env.place_object(1, *(np.array([0.0, -0.05]) + 0.10 * sight))  # right behind
+        hidden = est.estimate()
+        assert hidden.seen.tolist() == [True, False] and hidden.n_points[1] == 0
+    finally:
+        est.close()
+    env.close()

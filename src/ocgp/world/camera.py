@@ -15,9 +15,9 @@ full turn), so that no consumer mistakes it for a measurement.
 
 The covariance of the position and tilt is the fit's (``s^2 (J^T J)^-1`` at the solution,
 ``s`` the residuals' RMS), floored at :data:`POSITION_FLOOR_M` and :data:`TILT_FLOOR_DEG`: with
-thousands of pixels the formal covariance is far below the errors of the pixel grid and the
-depth buffer, which the floors (about the errors measured on the tabletop, docs/perception.md)
-stand for.
+thousands of pixels the formal covariance is far below the errors of the pixel grid and of
+MuJoCo's faceted cylinders, which the floors (twice the errors measured on the tabletop,
+``benchmarks/camera_fit.py``, docs/perception.md) stand for.
 
 :class:`CameraEstimator` renders a scene camera (:class:`ocgp.sim.depth.DepthCamera`), fits
 every object and reports an object unseen when fewer than ``min_points`` of its pixels are
@@ -229,16 +229,22 @@ class CameraEstimator:
         self.min_points, self.max_rms = int(min_points), float(max_rms)
         self._camera = DepthCamera(model, height=height, width=width)
         self._cam_id = model.camera(camera).id
+        self._last = np.full((n, 7), np.nan)
 
     def estimate(self, reference: ArrayLike | None = None) -> CameraMeasurement:
         """Render, segment and fit every object now.
 
-        ``reference (N, 7)``: poses whose orientations start the fits and give the yaw (the
-        previous estimate; None: upright, yaw 0)."""
+        ``reference (N, 7)``: poses whose orientations start the fits and whose yaws the
+        results keep (e.g. the scene's known poses at the start). None: each object's last
+        fit by this estimator, or upright with yaw 0 before its first."""
         n = len(self.geoms)
-        ref = None if reference is None else check_pose(reference, "reference")
-        if ref is not None and ref.shape != (n, 7):
-            raise InvalidInputError(f"reference has shape {ref.shape}; expected ({n}, 7)")
+        if reference is None:
+            ref = self._last
+        else:
+            ref = np.asarray(reference, dtype=np.float64)
+            if ref.shape != (n, 7):
+                raise InvalidInputError(f"reference has shape {ref.shape}; expected ({n}, 7)")
+            check_pose(ref, "reference")
         clouds = self._camera.object_points(self.data, self.camera, self.geoms)
         viewpoint = self.data.cam_xpos[self._cam_id].copy()
         poses = np.full((n, 7), np.nan)
@@ -249,11 +255,13 @@ class CameraEstimator:
         for i, cloud in enumerate(clouds):
             if len(cloud) < self.min_points:
                 continue
+            start = ref[i] if np.all(np.isfinite(ref[i])) else None
             fit = fit_cylinder(cloud, float(self.radii[i]), float(self.heights[i]),
-                               viewpoint=viewpoint, reference=None if ref is None else ref[i])
+                               viewpoint=viewpoint, reference=start)
             rms[i] = fit.rms
             if fit.rms <= self.max_rms:
                 poses[i], cov[i], seen[i] = fit.pose, fit.cov, True
+                self._last[i] = fit.pose
         return CameraMeasurement(poses, cov, seen, counts, rms)
 
     def close(self) -> None:
