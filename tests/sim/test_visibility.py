@@ -9,7 +9,8 @@ import pytest
 
 from ocgp.errors import InvalidInputError
 from ocgp.sim import ObjectSpec, TabletopPushEnv
-from ocgp.sim.visibility import object_sample_points, visible_objects
+from ocgp.sim.panda import ARM_PREFIX
+from ocgp.sim.visibility import object_sample_points, ray_hits, visible_objects
 
 SCENE = """
 <mujoco>
@@ -94,4 +95,26 @@ def test_on_the_tabletop_a_bottle_behind_another_is_hidden_from_the_oblique_came
     assert visible_objects(model, data, "top", geoms).tolist() == [True, True]
     env.place_object(0, behind[0] + 0.15, behind[1] - 0.1)  # step aside
     assert visible_objects(model, data, "oblique", geoms).tolist() == [True, True]
+    env.close()
+
+
+def test_on_the_tabletop_the_panda_arm_blocks_rays_to_a_bottle_behind_its_tool() -> None:
+    env = TabletopPushEnv(objects=[ObjectSpec.pushing(x=0.1, y=0.05)], seed=0, robot="panda")
+    env.reset()
+    model, data, geoms = env.model, env.data, env.physics.object_geoms
+    cam = data.cam_xpos[model.camera("oblique").id].copy()
+    sight = np.array([0.1, 0.05]) - cam[:2]
+    sight /= np.linalg.norm(sight)
+    env.place_ee(*(np.array([0.1, 0.05]) - 0.12 * sight))  # the tool on the line of sight
+    points = object_sample_points(model, data, cam, int(geoms[0]))
+    hit, _ = ray_hits(model, data, cam, points)
+    bottle = model.geom_bodyid[geoms[0]]
+    blocked = model.geom_bodyid[hit] != bottle
+    assert 1 <= blocked.sum() <= 6  # the rod and the hand hide part of the bottle, not all
+    assert all(model.body(int(b)).name.startswith(ARM_PREFIX)
+               for b in model.geom_bodyid[hit[blocked]])  # the arm's links, rod included
+    assert not visible_objects(model, data, "oblique", geoms, min_fraction=1.0)[0]
+    assert visible_objects(model, data, "oblique", geoms)[0]
+    env.place_ee(-0.2, -0.1)  # out of the way
+    assert visible_objects(model, data, "oblique", geoms, min_fraction=1.0)[0]
     env.close()
