@@ -194,3 +194,10 @@ def test_a_partly_hidden_bottle_is_fitted_and_a_fully_hidden_one_unseen() -> Non
     finally:
         est.close()
     env.close()
+
+
+def test_an_unknown_camera_is_one_line_before_any_gl() -> None:
+    env = TabletopPushEnv(objects=[ObjectSpec.tipping()], seed=0)
+    with pytest.raises(InvalidInputError, match="camera='front' is not a camera"):
+        CameraEstimator(env.model, env.data, "front", env.physics.object_geoms, [0.04], [0.2])
+    env.close()

@@ -23,18 +23,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError
 from ocgp.sim.render import FrameRenderer
+from ocgp.sim.visibility import camera_id
 
 __all__ = ["DepthCamera", "back_project", "object_points"]
 
 Float = NDArray[np.float64]
-
-
-def _camera_id(model: mujoco.MjModel, camera: str) -> int:
-    cam = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera))
-    if cam < 0:
-        names = [model.camera(i).name for i in range(model.ncam)]
-        raise InvalidInputError(f"camera={camera!r} is not a camera of the model; it has {names}")
-    return cam
 
 
 def back_project(model: mujoco.MjModel, data: mujoco.MjData, camera: str,
@@ -43,7 +36,7 @@ def back_project(model: mujoco.MjModel, data: mujoco.MjData, camera: str,
     """``(K, 3)`` world points of pixels ``(rows, cols)`` (each ``(K,)``) at ``depth (K,)``
     metres along the viewing axis, in a ``size = (height, width)`` frame from ``camera``
     (the model of the module docstring)."""
-    cam = _camera_id(model, camera)
+    cam = camera_id(model, camera)
     height, width = size
     focal = 0.5 * height / math.tan(math.radians(float(model.cam_fovy[cam])) / 2.0)
     d = np.asarray(depth, dtype=np.float64)
@@ -74,7 +67,7 @@ class DepthCamera(FrameRenderer):
                                ) -> tuple[Float, NDArray[np.intp]]:
         """``(H, W)`` depth (m along the viewing axis) and ``(H, W)`` geom id drawn at each
         pixel (-1: no geom, the background) of ``data`` seen from ``camera``."""
-        _camera_id(self.model, camera)
+        camera_id(self.model, camera)
         renderer = self._renderer
         renderer.update_scene(data, camera=camera)
         renderer.enable_depth_rendering()

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError
 
-__all__ = ["object_sample_points", "ray_hits", "visible_objects"]
+__all__ = ["camera_id", "object_sample_points", "ray_hits", "visible_objects"]
 
 Float = NDArray[np.float64]
 
@@ -30,7 +30,8 @@ _SUPPORTED = {int(_T.mjGEOM_CYLINDER), int(_T.mjGEOM_CAPSULE), int(_T.mjGEOM_SPH
               int(_T.mjGEOM_ELLIPSOID), int(_T.mjGEOM_BOX)}
 
 
-def _camera_id(model: mujoco.MjModel, camera: str) -> int:
+def camera_id(model: mujoco.MjModel, camera: str) -> int:
+    """The id of the camera named ``camera`` (one line naming the model's cameras if none)."""
     cam = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera))
     if cam < 0:
         names = [model.camera(i).name for i in range(model.ncam)]
@@ -114,7 +115,7 @@ def visible_objects(model: mujoco.MjModel, data: mujoco.MjData, camera: str,
         raise InvalidInputError(f"min_fraction must lie in (0, 1]; got {min_fraction!r}")
     if not 0.0 <= spread < 1.0:
         raise InvalidInputError(f"spread must lie in [0, 1); got {spread!r}")
-    cam = _camera_id(model, camera)
+    cam = camera_id(model, camera)
     geoms = _geom_ids(model, object_geoms)
     origin = data.cam_xpos[cam].copy()
     if not len(geoms):

@@ -38,6 +38,7 @@ from ocgp.errors import InvalidInputError
 from ocgp.geometry import check_pose
 from ocgp.geometry.quaternions import quat_from_axis_angle, quat_multiply, z_axis
 from ocgp.sim.depth import DepthCamera
+from ocgp.sim.visibility import camera_id
 
 __all__ = [
     "POSITION_FLOOR_M",
@@ -225,10 +226,10 @@ class CameraEstimator:
                 f"{self.radii.shape} and {self.heights.shape}")
         if min_points < 10:
             raise InvalidInputError(f"min_points must be >= 10; got {min_points!r}")
+        self._cam_id = camera_id(model, camera)
         self.model, self.data, self.camera = model, data, camera
         self.min_points, self.max_rms = int(min_points), float(max_rms)
         self._camera = DepthCamera(model, height=height, width=width)
-        self._cam_id = model.camera(camera).id
         self._last = np.full((n, 7), np.nan)
 
     def estimate(self, reference: ArrayLike | None = None) -> CameraMeasurement:

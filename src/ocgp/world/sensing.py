@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ocgp.errors import InvalidInputError
-from ocgp.sim.visibility import visible_objects
+from ocgp.sim.visibility import camera_id, visible_objects
 from ocgp.world.camera import CameraEstimator
 from ocgp.world.perception import Perception, PerceptionConfig, PoseEstimate
 
@@ -53,11 +53,10 @@ class SceneSensor:
         self.model, self.data = model, data
         self.geoms = np.asarray(object_geoms, dtype=np.intp)
         n = len(self.geoms)
-        if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, config.camera) < 0:
-            names = [model.camera(i).name for i in range(model.ncam)]
-            raise InvalidInputError(
-                f"perception.camera={config.camera!r} is not a camera of the scene; it has "
-                f"{names}")
+        try:
+            camera_id(model, config.camera)
+        except InvalidInputError as exc:
+            raise InvalidInputError(f"perception.{exc}") from None
         self.perception = Perception(config, n, seed)
         self.camera: CameraEstimator | None = None
         if config.estimator == "camera":
