@@ -51,6 +51,7 @@ from ocgp.extras import require_extras
 from ocgp.gp.online import MAX_POINTS
 from ocgp.io.config import config_class, setting
 from ocgp.io.rundir import RunDir
+from ocgp.world.perception import PerceptionConfig
 
 __all__ = ["EXACT_MAX_STEPS", "LongResult", "LongRunConfig", "cost_line", "rss_mb", "run_long",
            "window_note"]
@@ -95,6 +96,7 @@ class LongRunConfig:
                              help="steps between two samples of the process RSS")
     figures: bool = setting(default=True, help="draw the figures and report.html")
     gp: ModelConfig = setting(default_factory=ModelConfig)
+    perception: PerceptionConfig = setting(default_factory=PerceptionConfig)
 
     @model_validator(mode="after")
     def _bounded_cost(self) -> Self:
@@ -233,7 +235,8 @@ def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple
     from ocgp.sim import TabletopPushEnv
     from ocgp.world.sim_world import SimWorld
 
-    world = SimWorld(TabletopPushEnv(objects=cfg.objects, seed=cfg.seed))
+    world = SimWorld(TabletopPushEnv(objects=cfg.objects, seed=cfg.seed),
+                     perception=cfg.perception, seed=cfg.seed)
     world.reset(seed=cfg.seed)
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 12]))
     described = world.description

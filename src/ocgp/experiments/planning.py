@@ -51,6 +51,7 @@ from ocgp.geometry import pose_from_xy_yaw
 from ocgp.io.config import config_class, setting
 from ocgp.io.rundir import RunDir
 from ocgp.planning import HalfPlaneGoal, SafePlannerConfig, StraightLinePlanner
+from ocgp.world.perception import PerceptionConfig
 
 if TYPE_CHECKING:  # the figures' record type; matplotlib is imported only to draw
     from ocgp.viz.episode import EpisodeTrace
@@ -121,6 +122,7 @@ class PlanConfig:
                            help="moments of the episode shown in the path figure")
     gp: ModelConfig = setting(default_factory=lambda: ModelConfig(
         interaction_radius=0.10, init_half_extent=(0.04, 0.1)))
+    perception: PerceptionConfig = setting(default_factory=PerceptionConfig)
     safe: SafePlannerConfig = setting(default_factory=lambda: SafePlannerConfig(
         threshold_deg=10.0, max_steps=1500))
 
@@ -168,9 +170,14 @@ class _Episode:
             ee_start=self.scene.start_xy, fall_angle=math.radians(cfg.fall_angle_deg),
             obs_noise_std=math.radians(cfg.obs_noise_deg), max_step=cfg.safe.step_size,
             goal_x=self.scene.goal_x, tip_threshold=self.threshold, **robot,
-        ))
+        ), perception=cfg.perception, seed=cfg.seed)
         self.obs = self.world.reset(seed=cfg.seed)
         self.truth = self.world.evaluation.truth()
+        self.perceiving = self.world.sensor is not None
+        if self.world.perception_note:
+            import sys
+
+            print(f"ocgp: warning: {self.world.perception_note}", file=sys.stderr)
         # The arm's tip cannot reach every point of the table: its planner works in the
         # reachable rectangle the world reports (the report says which).
         described = self.world.description
@@ -210,6 +217,8 @@ class _Episode:
         link other than the tool touches the bottle) and ``arm_link_poses``."""
         truth = self.truth
         out: dict[str, Any] = {"tips_peak": truth.tip_peaks}
+        if self.perceiving:  # what the robot saw beside the truth: poses_true (N, 7), seen (N,)
+            out.update(poses_true=truth.object_poses, seen=self.obs.seen)
         if self.cfg.robot != "floating":
             for name in ("ik_error_m", "reachable", "arm_contacts", "arm_link_poses"):
                 if name in truth.extras:
@@ -299,6 +308,9 @@ class _Episode:
             "robot": self.cfg.robot,
             **robot_metrics(data),
             **({"calibration": self.calibration.summary()} if self.model is not None else {}),
+            **({"perception": {"estimator": self.world.perception.estimator,
+                               "note": self.world.perception_note}}
+               if self.perceiving else {}),
         }
 
 

@@ -9,7 +9,13 @@ object somewhere, render a camera for a figure) is on :attr:`SimWorld.controls`.
 
 With exact perception (the default) the observation is the environment's own: true poses
 with zero covariance and the simulated tip-angle sensor's noisy angles, so runs are what they
-were before the World layer.
+were before the World layer. With any ``perception.*`` option set
+(:class:`~ocgp.world.perception.PerceptionConfig`), a
+:class:`~ocgp.world.sensing.SceneSensor` turns every moment's true poses into the estimate
+the robot sees (noise, latency, occlusion by ray casts, or the camera estimator) and the tip
+angles come from the estimated poses. The camera needs OpenGL: where none can be made the
+world says so in one line (:attr:`SimWorld.perception_note`) and perceives with
+``estimator = "truth"`` and the other options as asked.
 """
 
 from __future__ import annotations
@@ -19,10 +25,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ocgp.errors import InvalidInputError
+from ocgp.errors import InvalidInputError, RenderUnavailableError
 from ocgp.geometry import check_xy
 from ocgp.sim import TabletopPushEnv
 from ocgp.world.base import Observation, Truth, WorldDescription, exact_covariance
+from ocgp.world.perception import PerceptionConfig, PoseEstimate
 
 __all__ = ["SimControls", "SimEvaluation", "SimWorld"]
 
@@ -95,12 +102,21 @@ class SimWorld:
 
     Args:
         env: the environment (built by the experiment from its scene).
+        perception: what the robot's perception adds to the truth (default: nothing).
+        seed: seed of the perception's noise (its own stream; default 0).
     """
 
-    def __init__(self, env: TabletopPushEnv) -> None:
+    def __init__(self, env: TabletopPushEnv, perception: PerceptionConfig | None = None,
+                 seed: int | None = None) -> None:
         if not isinstance(env, TabletopPushEnv):
             raise InvalidInputError(f"env must be a TabletopPushEnv; got {type(env).__name__}")
         self.env = env
+        self.perception = PerceptionConfig() if perception is None else perception
+        self.perception_note = ""
+        self.sensor: Any = None
+        self.estimate: PoseEstimate | None = None
+        if self.perception.active:
+            self.sensor = self._sensor(0 if seed is None else int(seed))
         self.obs: dict[str, Float] = {}
         self.info: dict[str, Any] = {}
         self.latest: Observation | None = None  # the latest observation (step or teleport)
@@ -108,6 +124,26 @@ class SimWorld:
         self._description: WorldDescription | None = None
         self.evaluation = SimEvaluation(self)
         self.controls = SimControls(self)
+
+    def _sensor(self, seed: int) -> Any:
+        """The scene's sensor; the camera's, or, without OpenGL, the truth's (and the note
+        saying so)."""
+        from dataclasses import replace
+
+        from ocgp.world.sensing import SceneSensor
+
+        env = self.env
+        specs = env.object_specs
+        args = (env.model, env.data, env.physics.object_geoms, [s.radius for s in specs],
+                [s.height for s in specs], seed)
+        try:
+            return SceneSensor(self.perception, *args)
+        except RenderUnavailableError as exc:
+            self.perception_note = (f"perception.estimator = \"camera\" needs OpenGL ({exc}); "
+                                    "perceiving with estimator = \"truth\" and the other "
+                                    "options as set")
+            self.perception = replace(self.perception, estimator="truth")
+            return SceneSensor(self.perception, *args)
 
     @property
     def description(self) -> WorldDescription:
@@ -133,7 +169,9 @@ class SimWorld:
         options = None if ee_xy is None else {"ee_xy": tuple(check_xy(ee_xy, "ee_xy"))}
         obs, info = self.env.reset(seed=seed, options=options)
         self._steps = 0
-        return self._take(obs, info)
+        if self.sensor is not None:  # a reset with a seed restarts the perception's noise
+            self.estimate = self.sensor.reset(obs["object_poses"], seed=seed)
+        return self._take(obs, info, fresh=False)
 
     def step(self, target_xy: ArrayLike) -> Observation:
         """One environment step towards ``target_xy`` (its action: the target less the
@@ -145,9 +183,22 @@ class SimWorld:
         self._steps += 1
         return self._take(obs, info)
 
-    def _take(self, obs: dict[str, Float], info: dict[str, Any]) -> Observation:
+    def _take(self, obs: dict[str, Float], info: dict[str, Any], fresh: bool = True
+              ) -> Observation:
+        """The observation of this moment; with perception, from a fresh estimate (a step or
+        a teleport: one sensor update each; at a reset, the one :meth:`reset` made)."""
         self.obs, self.info = obs, info
         n = self.env.n_objects
+        if self.sensor is not None:
+            if fresh:
+                self.estimate = self.sensor.update(obs["object_poses"])
+            est = self.estimate
+            assert est is not None
+            self.latest = Observation(
+                time=float(info["sim_time"]), step=self._steps, robot_pose=obs["ee_pose"],
+                object_poses=est.poses, pose_cov=est.cov, tip_angles=est.tip_angles,
+                tip_var=est.tip_var, seen=est.seen)
+            return self.latest
         self.latest = Observation(
             time=float(info["sim_time"]), step=self._steps, robot_pose=obs["ee_pose"],
             object_poses=obs["object_poses"], pose_cov=exact_covariance(n),
@@ -156,5 +207,7 @@ class SimWorld:
         return self.latest
 
     def close(self) -> None:
-        """Close the environment (its renderer)."""
+        """Close the environment (its renderer) and the sensor (its camera)."""
+        if self.sensor is not None:
+            self.sensor.close()
         self.env.close()
