@@ -16,12 +16,22 @@ pytest.importorskip("mujoco")
 TARGETS = [np.array([-0.10 + 0.02 * k, 0.01 * (-1) ** k]) for k in range(6)]
 
 
-def _sim_world(seed: int = 3) -> Any:
+def _sim_world(seed: int = 3, perception: Any = None) -> Any:
     from ocgp.sim import ObjectSpec, TabletopPushEnv
     from ocgp.world.sim_world import SimWorld
 
     specs = [ObjectSpec.tipping(x=0.0, y=0.0), ObjectSpec.pushing(x=0.05, y=0.12)]
-    return SimWorld(TabletopPushEnv(objects=specs, seed=seed, ee_start=(-0.14, 0.0)))
+    return SimWorld(TabletopPushEnv(objects=specs, seed=seed, ee_start=(-0.14, 0.0)),
+                    perception=perception, seed=seed)
+
+
+def _perceived_world(seed: int = 3) -> Any:
+    """The table seen by a noisy, late tracker whose camera the pusher can hide objects
+    from."""
+    from ocgp.world.perception import PerceptionConfig
+
+    return _sim_world(seed, PerceptionConfig(pose_noise_m=0.003, yaw_noise_deg=3.0,
+                                             latency_steps=1, occlusion=True))
 
 
 def _recorded_log(seed: int = 3) -> Any:
@@ -42,7 +52,8 @@ def _replay_world(seed: int = 3) -> Any:
     return ReplayWorld(_recorded_log(seed), tip_noise_std=0.01)
 
 
-WORLDS: dict[str, Callable[..., Any]] = {"sim": _sim_world, "replay": _replay_world}
+WORLDS: dict[str, Callable[..., Any]] = {"sim": _sim_world, "replay": _replay_world,
+                                         "perceived": _perceived_world}
 
 
 @pytest.fixture(params=sorted(WORLDS))
@@ -168,3 +179,20 @@ def test_replay_of_a_same_row_log_pairs_as_its_rows_say() -> None:
         assert np.array_equal(moments[k].object_poses, poses[k])
         assert np.array_equal(moments[k + 1].tip_angles, values[k])
     assert max(world.target_error_m) == 0.0
+
+
+def test_a_perceived_world_shows_estimates_and_keeps_the_truth_for_the_evaluation() -> None:
+    exact, seen = _sim_world(), _perceived_world()
+    a, b = exact.reset(seed=3), seen.reset(seed=3)
+    assert np.array_equal(a.robot_pose, b.robot_pose)
+    assert not np.array_equal(a.object_poses, b.object_poses)  # noisy estimates
+    assert np.all(np.abs(a.object_poses[:, :2] - b.object_poses[:, :2]) < 0.02)
+    assert np.allclose(b.pose_cov[:, 0, 0], 0.003**2) and b.pose_cov.any()
+    for target in TARGETS:
+        exact.step(target)
+        seen.step(target)
+    ta, tb = exact.evaluation.truth(), seen.evaluation.truth()
+    assert np.array_equal(ta.object_poses, tb.object_poses)  # perception never moves the table
+    assert np.array_equal(ta.tip_peaks, tb.tip_peaks)
+    other = _perceived_world(4)
+    assert not np.array_equal(other.reset(seed=4).object_poses, b.object_poses)
