@@ -196,3 +196,23 @@ def test_a_perceived_world_shows_estimates_and_keeps_the_truth_for_the_evaluatio
     assert np.array_equal(ta.tip_peaks, tb.tip_peaks)
     other = _perceived_world(4)
     assert not np.array_equal(other.reset(seed=4).object_poses, b.object_poses)
+
+
+def test_a_camera_without_opengl_says_so_once_and_perceives_with_the_truth(monkeypatch) -> None:
+    import ocgp.world.sensing as sensing
+    from ocgp.errors import RenderUnavailableError
+    from ocgp.world.perception import PerceptionConfig
+
+    real = sensing.SceneSensor
+
+    def no_gl(config: Any, *args: Any, **kw: Any) -> Any:
+        if config.estimator == "camera":
+            raise RenderUnavailableError("no OpenGL context (test)")
+        return real(config, *args, **kw)
+
+    monkeypatch.setattr(sensing, "SceneSensor", no_gl)
+    world = _sim_world(3, PerceptionConfig(estimator="camera", pose_noise_m=0.002))
+    assert "needs OpenGL" in world.perception_note and "no OpenGL context" in world.perception_note
+    assert world.perception.estimator == "truth" and world.perception.pose_noise_m == 0.002
+    obs = world.reset(seed=3)
+    assert np.allclose(obs.pose_cov[:, 0, 0], 0.002**2)
