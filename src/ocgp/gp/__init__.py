@@ -3,7 +3,9 @@
 :mod:`~ocgp.gp.kernels` (RBF, Matern and their algebra), :mod:`~ocgp.gp.means` (prior means),
 :mod:`~ocgp.gp.noise` (the observation noise's checks), :mod:`~ocgp.gp.factor` (the packed
 Cholesky factor and its bordered growth), :mod:`~ocgp.gp.fit` (log marginal likelihood and
-maximum-likelihood fitting on plain arrays), :mod:`~ocgp.gp.saved` (the saved-GP format and
+fitting on plain arrays: maximum likelihood, or MAP with the priors in physical units of
+:mod:`~ocgp.gp.hyperprior`; :mod:`~ocgp.gp.fit_check` warns about a fit at a bound or an
+over-confident one), :mod:`~ocgp.gp.saved` (the saved-GP format and
 its checks), :mod:`~ocgp.gp.local` (locality in batched prediction), :mod:`~ocgp.gp.online`
 (:class:`OnlineGP`, the exact GP, which composes them), and the bounded-cost GP:
 :mod:`~ocgp.gp.support` (a posterior summarised on a support set) and :mod:`~ocgp.gp.sparse`
@@ -13,6 +15,13 @@ its checks), :mod:`~ocgp.gp.local` (locality in batched prediction), :mod:`~ocgp
 
 from ocgp.gp.factor import NumericalWarning
 from ocgp.gp.fit import FitResult, fit_hyperparameters, log_marginal_likelihood
+from ocgp.gp.fit_check import (
+    FitAtBoundWarning,
+    FitCheck,
+    FitWarning,
+    OverconfidentFitWarning,
+)
+from ocgp.gp.hyperprior import Gamma, HyperPrior, InverseGamma, LogNormal, ParamPrior
 from ocgp.gp.kernels import (
     KERNEL_NAMES,
     RBF,
@@ -41,7 +50,16 @@ __all__ = [
     "MAX_POINTS",
     "RBF",
     "ConstantMean",
+    "FitAtBoundWarning",
+    "FitCheck",
     "FitResult",
+    "FitWarning",
+    "Gamma",
+    "HyperPrior",
+    "InverseGamma",
+    "LogNormal",
+    "OverconfidentFitWarning",
+    "ParamPrior",
     "NumericalWarning",
     "OnlineGP",
     "PriorMean",

@@ -1,25 +1,41 @@
-"""Log marginal likelihood, its gradient in log hyperparameters, and maximum-likelihood fitting.
+"""Log marginal likelihood, its gradient in log hyperparameters, and fitting: maximum
+likelihood, or MAP with a :class:`~ocgp.gp.hyperprior.HyperPrior` in physical units.
 
 Follows Rasmussen & Williams, Alg. 2.1 and Eq. 5.9: with ``alpha = K_y^{-1} r``,
 ``d log p / d theta_j = 0.5 tr((alpha alpha^T - K_y^{-1}) dK_y / d theta_j)``.
 
-Both functions work on plain arrays (a kernel, inputs, residuals ``r = y - m(X)``, noise), not
+One evaluation costs one Cholesky factorisation, one inverse from it (LAPACK ``potri``) and,
+for the stationary kernels, one distance matrix and one profile: the gradient in each log
+hyperparameter is a sum over the ``(n, n)`` entries, ``sum((alpha alpha^T - K_y^{-1}) * dK_j)``,
+formed from the same distances (``dK / dlog variance = K``; ``dK / dlog l = variance w(r) r^2``
+for one lengthscale), so no ``(n, n, p)`` tensor is built. Other kernels (sums, products) use
+:meth:`~ocgp.gp.kernels.Kernel.gradient`. ``benchmarks/fit_speed.py`` compares with
+scikit-learn (``docs/gp_fitting.md``).
+
+The functions work on plain arrays (a kernel, inputs, residuals ``r = y - m(X)``, noise), not
 on a GP: :meth:`ocgp.gp.OnlineGP.fit_hyperparameters` passes its data and sets the result.
+After a fit, :mod:`~ocgp.gp.fit_check` warns when the fit ended at a bound or made the model
+over-confident where it contradicts its data.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import LinAlgError, cho_solve, cholesky
+from scipy.linalg.lapack import dpotrf, dpotri, dpotrs
 from scipy.optimize import minimize
 
-from ocgp.errors import InvalidInputError
-from ocgp.gp.kernels import Kernel
+from ocgp.errors import InvalidInputError, describe
+from ocgp.gp.fit_check import FitCheck, check_fit
+from ocgp.gp.hyperprior import HyperPrior, ThetaPrior, theta_names
+from ocgp.gp.kernels import RBF, Kernel, Stationary
 
 __all__ = ["MAX_FIT_POINTS", "FitResult", "fit_hyperparameters", "log_marginal_likelihood"]
+
+Float = NDArray[np.float64]
 
 _LOG_2PI = float(np.log(2.0 * np.pi))
 
@@ -41,13 +57,97 @@ def _check_fit_size(n: int, p: int) -> None:
         )
 
 
+def _kernel_terms(kernel: Kernel, X: Float) -> tuple[Float, Callable[[Float], Float]]:
+    """``K = k(X, X) (n, n)`` and ``contract(A) = [sum(A * dK / dtheta_j)]_j (p,)`` for a
+    symmetric ``A``. A stationary kernel computes its distances and profile once and forms
+    each sum from them; any other kernel contracts :meth:`~Kernel.gradient`."""
+    if not isinstance(kernel, Stationary):
+        K = kernel(X)
+        dK = kernel.gradient(X)
+
+        def contract_any(A: Float) -> Float:
+            out: Float = dK.reshape(-1, dK.shape[2]).T @ A.ravel()
+            return out
+        return K, contract_any
+    # The kernel's own distances, profile and weight (stationary.py): the same numbers its
+    # __call__ and gradient give, computed once per evaluation.
+    sq = kernel._sq(X, None)
+    var = kernel.variance
+    profile = kernel._profile(sq)
+    K = var * profile
+    weight = profile if type(kernel) is RBF else kernel._weight(sq)
+    ard = kernel.ard
+    Xs = X / kernel.lengthscale if ard else X
+
+    def contract(A: Float) -> Float:
+        out = np.empty(kernel.n_params)
+        out[0] = np.vdot(A, K)
+        Aw = A * weight
+        Aw *= var
+        if not ard:
+            out[1] = np.vdot(Aw, sq)
+            return out
+        for j in range(Xs.shape[1]):
+            diff = Xs[:, j, None] - Xs[None, :, j]
+            diff *= diff
+            out[1 + j] = np.vdot(Aw, diff)
+        return out
+    return K, contract
+
+
+@dataclass(frozen=True)
+class _Evaluation:
+    """One evaluation at ``theta``: the value, the gradient and what the checks reuse
+    (``alpha = K_y^{-1} r`` and the diagonal of ``K_y^{-1}``); None when ``K_y`` is not
+    positive definite."""
+
+    value: float
+    gradient: Float
+    alpha: Float
+    inv_diag: Float
+
+
+def _evaluate(kernel: Kernel, X: Float, resid: Float, theta: Float,
+              jitter: Float | None, need_gradient: bool = True) -> _Evaluation | None:
+    k = kernel.clone_with_theta(theta[:-1])
+    noise = float(np.exp(theta[-1]))
+    n = X.shape[0]
+    K, contract = _kernel_terms(k, X) if need_gradient else (k(X), None)
+    Ky = K.copy() if need_gradient else K
+    Ky.flat[:: n + 1] += noise
+    if jitter is not None:
+        Ky.flat[:: n + 1] += jitter
+    L, info = dpotrf(Ky, lower=1, clean=1, overwrite_a=1)
+    if info != 0:
+        return None
+    alpha, info = dpotrs(L, resid, lower=1)
+    if info != 0 or not np.all(np.isfinite(alpha)):
+        return None
+    log_diag = np.log(np.diagonal(L))
+    value = float(-0.5 * resid @ alpha - np.sum(log_diag) - 0.5 * n * _LOG_2PI)
+    inv, info = dpotri(L, lower=1, overwrite_c=1)  # lower triangle of K_y^{-1}
+    if info != 0:
+        return None
+    inv_diag = np.diagonal(inv).copy()
+    if contract is None:
+        return _Evaluation(value, np.zeros(theta.size), alpha, inv_diag)
+    inv += np.tril(inv, -1).T  # the full symmetric inverse
+    # outer = alpha alpha^T - K_y^{-1}, formed in place in the inverse's buffer.
+    inv *= -1.0
+    inv += np.outer(alpha, alpha)
+    grad = np.empty(theta.size)
+    grad[:-1] = 0.5 * contract(inv)
+    grad[-1] = 0.5 * noise * np.trace(inv)  # dK_y / dlog noise = noise * I
+    return _Evaluation(value, grad, alpha, inv_diag)
+
+
 def log_marginal_likelihood(
     kernel: Kernel,
-    X: NDArray[np.float64],
-    resid: NDArray[np.float64],
-    theta: NDArray[np.float64],
-    jitter: NDArray[np.float64] | None = None,
-) -> tuple[float, NDArray[np.float64]]:
+    X: Float,
+    resid: Float,
+    theta: Float,
+    jitter: Float | None = None,
+) -> tuple[float, Float]:
     """Value and gradient of ``log p(y | X, theta)`` for residuals ``r = y - m(X)``.
 
     ``X (n, d)``, ``resid (n,)``, ``theta = [kernel.theta..., log noise_variance]``;
@@ -56,81 +156,100 @@ def log_marginal_likelihood(
     positive definite at ``theta``, so that optimisers step away.
     """
     theta = np.asarray(theta, dtype=np.float64)
-    k = kernel.clone_with_theta(theta[:-1])
-    noise = float(np.exp(theta[-1]))
     n = X.shape[0]
     if n == 0:
         return 0.0, np.zeros(theta.size)
-    _check_fit_size(n, k.n_params)
-    K = k(X)
-    Ky = K + noise * np.eye(n)
-    if jitter is not None:
-        Ky[np.diag_indices(n)] += jitter
-    try:
-        L = cholesky(Ky, lower=True, check_finite=False)
-    except LinAlgError:
+    _check_fit_size(n, kernel.n_params)
+    ev = _evaluate(kernel, np.asarray(X, dtype=np.float64),
+                   np.asarray(resid, dtype=np.float64), theta, jitter)
+    if ev is None:
         return -np.inf, np.zeros(theta.size)
-    alpha = cho_solve((L, True), resid, check_finite=False)
-    value = -0.5 * resid @ alpha - np.sum(np.log(np.diag(L))) - 0.5 * n * _LOG_2PI
-    Ky_inv = cho_solve((L, True), np.eye(n), check_finite=False)
-    outer = np.outer(alpha, alpha) - Ky_inv
-    dK = k.gradient(X)  # (n, n, p)
-    grad_kernel = 0.5 * np.einsum("ij,jik->k", outer, dK)
-    grad_noise = 0.5 * noise * np.trace(outer)  # dK_y/dlog noise = noise * I
-    return float(value), np.concatenate([grad_kernel, [grad_noise]])
+    return ev.value, ev.gradient
 
 
 @dataclass(frozen=True)
 class FitResult:
     """Outcome of :func:`fit_hyperparameters`."""
 
-    theta: NDArray[np.float64]
+    theta: Float
     """The best log hyperparameters ``[kernel.theta..., log noise_variance]``."""
     log_marginal_likelihood: float
     n_starts: int
     converged: bool
+    log_prior: float = 0.0
+    """``log p(theta)`` of the prior at :attr:`theta` (0 without a prior)."""
+    prior: str | None = None
+    """The prior's name (``"physical"``, ``"custom"``), None for maximum likelihood."""
+    check: FitCheck | None = None
+    """What :func:`~ocgp.gp.fit_check.check_fit` found (bounds reached, over-confidence)."""
+
+    @property
+    def log_posterior(self) -> float:
+        """The objective maximised: log marginal likelihood plus log prior."""
+        return self.log_marginal_likelihood + self.log_prior
 
 
 def fit_hyperparameters(
     kernel: Kernel,
-    X: NDArray[np.float64],
-    resid: NDArray[np.float64],
+    X: Float,
+    resid: Float,
     noise_variance: float,
     noise_variance_bounds: tuple[float, float],
     *,
-    jitter: NDArray[np.float64] | None = None,
+    jitter: Float | None = None,
     n_restarts: int = 0,
     rng: np.random.Generator | int | None = None,
     fit_noise: bool = True,
+    prior: HyperPrior | None = None,
+    check: bool = True,
 ) -> FitResult:
-    """Maximise the log marginal likelihood over the log hyperparameters with L-BFGS-B.
+    """Maximise the log marginal likelihood (plus ``log p(theta)`` of ``prior``: MAP) over
+    the log hyperparameters with L-BFGS-B and its analytic gradient.
 
-    Starts from the current ``[kernel.theta, log noise_variance]`` (clipped to the bounds:
-    the kernel's and ``noise_variance_bounds``) plus ``n_restarts`` uniform draws in them,
-    and returns the best (:class:`FitResult`); the noise stays fixed unless ``fit_noise``.
-    ``X (n, d)``, ``resid (n,)`` and ``jitter (n,)`` as in :func:`log_marginal_likelihood`.
-    Nothing is changed: the caller sets the result (``OnlineGP.set_theta``).
+    The search space is the kernel's bounds and ``noise_variance_bounds``, intersected with
+    the prior's supports (an InvalidInputError naming the field if one misses its bounds);
+    the result never leaves it. Starts from the current ``[kernel.theta, log
+    noise_variance]`` (clipped to that space) plus ``n_restarts`` uniform draws in it, and
+    returns the best (:class:`FitResult`); the noise stays fixed unless ``fit_noise`` (it is
+    still clipped into its support). ``X (n, d)``, ``resid (n,)`` and ``jitter (n,)`` as in
+    :func:`log_marginal_likelihood`. With ``check``, :func:`~ocgp.gp.fit_check.check_fit`
+    warns (:class:`~ocgp.gp.fit_check.FitWarning`) about bounds reached and an over-confident
+    fit. Nothing is changed: the caller sets the result (``OnlineGP.set_theta``).
     """
-    if n_restarts < 0:
-        raise InvalidInputError(f"n_restarts must be >= 0; got {n_restarts}")
+    if isinstance(n_restarts, bool) or not isinstance(n_restarts, (int, np.integer)) \
+            or n_restarts < 0:
+        raise InvalidInputError(f"n_restarts must be >= 0 (an integer); got {describe(n_restarts)}")
+    if prior is not None and not isinstance(prior, HyperPrior):
+        raise InvalidInputError(f"prior must be an ocgp.gp.HyperPrior or None; got "
+                                f"{describe(prior)}")
     n = X.shape[0]
     if n == 0:
         raise InvalidInputError("cannot fit hyperparameters of a GP with no data; add points first")
     _check_fit_size(n, kernel.n_params)
+    X = np.asarray(X, dtype=np.float64)
+    resid = np.asarray(resid, dtype=np.float64)
     generator = np.random.default_rng(rng)
     bounds = np.vstack([kernel.bounds, np.log(noise_variance_bounds)])
-    theta0 = np.clip(np.concatenate([kernel.theta, [np.log(noise_variance)]]),
-                     bounds[:, 0], bounds[:, 1])
+    theta_prior: ThetaPrior | None = None
+    if prior is not None:
+        theta_prior = prior.for_kernel(kernel)
+        bounds = theta_prior.bounds(bounds)
+    initial = np.concatenate([kernel.theta, [np.log(noise_variance)]])
+    theta0 = np.clip(initial, bounds[:, 0], bounds[:, 1])
     free = np.ones(theta0.size, dtype=bool)
     if not fit_noise:
         free[-1] = False
 
-    def objective(free_theta: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+    def objective(free_theta: Float) -> tuple[float, Float]:
         theta = theta0.copy()
         theta[free] = free_theta
-        value, grad = log_marginal_likelihood(kernel, X, resid, theta, jitter)
-        if not np.isfinite(value):
+        ev = _evaluate(kernel, X, resid, theta, jitter)
+        if ev is None:
             return 1e25, np.zeros(free_theta.size)
+        value, grad = ev.value, ev.gradient
+        if theta_prior is not None:
+            lp, lp_grad = theta_prior.log_density(theta)
+            value, grad = value + lp, grad + lp_grad
         return -value, -grad[free]
 
     starts = [theta0[free]]
@@ -143,5 +262,14 @@ def fit_hyperparameters(
             best = res
     assert best is not None
     theta = theta0.copy()
-    theta[free] = best.x
-    return FitResult(theta, float(-best.fun), len(starts), bool(best.success))
+    theta[free] = np.clip(best.x, bounds[free, 0], bounds[free, 1])  # inside, to the last bit
+    log_prior = 0.0 if theta_prior is None else theta_prior.log_density(theta)[0]
+    names, powers = theta_names(kernel)
+    found = None
+    if check:
+        def loo(t: Float) -> tuple[Float, Float] | None:
+            ev = _evaluate(kernel, X, resid, t, jitter, need_gradient=False)
+            return None if ev is None else (ev.alpha, ev.inv_diag)
+        found = check_fit(loo, initial, theta, bounds, free, names, powers, resid)
+    return FitResult(theta, float(-best.fun) - log_prior, len(starts), bool(best.success),
+                     log_prior, None if prior is None else prior.name, found)

@@ -39,6 +39,7 @@ from scipy.linalg import solve_triangular
 from ocgp.errors import InvalidInputError, NumericalError, describe
 from ocgp.gp.factor import NumericalWarning, PackedCholesky, safe_cholesky
 from ocgp.gp.fit import FitResult, fit_hyperparameters, log_marginal_likelihood
+from ocgp.gp.hyperprior import HyperPrior
 from ocgp.gp.inputs import (
     SCALED_INPUT_LIMIT,
     check_inputs,
@@ -582,12 +583,17 @@ class OnlineGP:
         n_restarts: int = 0,
         rng: np.random.Generator | int | None = None,
         fit_noise: bool = True,
+        prior: HyperPrior | None = None,
     ) -> FitResult:
-        """Maximise the log marginal likelihood (L-BFGS-B in log space, within bounds).
+        """Maximise the log marginal likelihood, plus ``log p(theta)`` of ``prior`` if given
+        (MAP: :class:`~ocgp.gp.hyperprior.HyperPrior`, in the GP's own units), with L-BFGS-B
+        in log space, within the bounds and the prior's supports.
 
-        Starts from the current hyperparameters plus ``n_restarts`` uniform draws in the
-        bounds, keeps the best (:func:`ocgp.gp.fit.fit_hyperparameters`), and rebuilds the
-        factor once. Returns a :class:`ocgp.gp.fit.FitResult`.
+        Starts from the current hyperparameters plus ``n_restarts`` uniform draws in that
+        space, keeps the best (:func:`ocgp.gp.fit.fit_hyperparameters`), and rebuilds the
+        factor once. Warns (:class:`~ocgp.gp.fit_check.FitWarning`) when a hyperparameter
+        ends at a bound or the fit is over-confident where its data contradict it. Returns
+        a :class:`ocgp.gp.fit.FitResult`.
         """
         self._need_data("fitting hyperparameters")
         self._sync()
@@ -595,7 +601,7 @@ class OnlineGP:
         result = fit_hyperparameters(
             self.kernel, self._X[:n], self._resid[:n], self.noise_variance,
             self.noise_variance_bounds, jitter=self._jitter[:n], n_restarts=n_restarts,
-            rng=rng, fit_noise=fit_noise)
+            rng=rng, fit_noise=fit_noise, prior=prior)
         self.set_theta(result.theta)
         return result
 
