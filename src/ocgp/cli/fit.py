@@ -1,7 +1,10 @@
 """``ocgp fit LOG --out MODEL.npz``: learn one object-centric GP per object of a robot log
 (:func:`ocgp.robotlog.fit_model`; optionally the full-state baseline too) and save it with the
 log's metadata (``.npz``, no pickle), printing a summary per object. ``--gp-kind sparse``
-(with ``--gp-budget``) gives every GP the bounded one of ``gp.kind``/``gp.budget``."""
+(with ``--gp-budget``) gives every GP the bounded one of ``gp.kind``/``gp.budget``.
+``--fit-hyperparameters`` fits with the physical priors (``--priors physical``,
+``--sensing-resolution``; ``--priors none`` for the plain maximum-likelihood fit) and prints
+each :class:`~ocgp.gp.FitWarning` as one ``ocgp: warning:`` line."""
 
 from __future__ import annotations
 
@@ -9,8 +12,11 @@ import argparse
 import math
 import sys
 import textwrap
+import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from ocgp.cli import data_options as opt
 from ocgp.errors import InvalidInputError
@@ -19,6 +25,8 @@ if TYPE_CHECKING:
     from ocgp.gp import OnlineGP
 
 __all__ = ["add_parser", "run"]
+
+_T = TypeVar("_T")
 
 _SLOW_GP_POINTS = 3000
 """A GP with more points than this gets a note: slow to predict, large on disk."""
@@ -79,12 +87,13 @@ def run(args: argparse.Namespace) -> int:
                                          DEFAULT_GP.noise_std),
                           kind=gp_kind.kind, budget=gp_kind.budget)
     rng = np.random.default_rng(args.seed)
-    model = fit_model(log, defaults=defaults, features=args.features, frame=args.frame,
-                      interaction_radius=args.interaction_radius,
-                      boundary_spacing=args.boundary_spacing, object_radii=args.object_radius,
-                      beta=args.beta, same_row=same_row, stride=args.stride,
-                      fit_hyperparameters=args.fit_hyperparameters, n_restarts=args.restarts,
-                      rng=rng)
+    prior = _prior(args, defaults)
+    model = _fit_warnings_as_lines(lambda: fit_model(
+        log, defaults=defaults, features=args.features, frame=args.frame,
+        interaction_radius=args.interaction_radius, boundary_spacing=args.boundary_spacing,
+        object_radii=args.object_radius, beta=args.beta, same_row=same_row,
+        stride=args.stride, fit_hyperparameters=args.fit_hyperparameters,
+        n_restarts=args.restarts, rng=rng, prior=prior))
     saved_units: dict[str, Any] = dict(angle_unit=units.angle_unit or "rad",
                                        length_unit=units.length_unit or "m",
                                        object_offset=units.object_offset,
@@ -125,10 +134,10 @@ def run(args: argparse.Namespace) -> int:
               + (" or a smaller --gp-budget" if sparse else " or --gp-kind sparse"),
               file=sys.stderr)
     if args.full_state is not None:
-        fs = fit_full_state(log, defaults=defaults, object_state=args.full_state_objects,
-                            same_row=same_row, stride=args.stride,
-                            fit_hyperparameters=args.fit_hyperparameters,
-                            n_restarts=args.restarts, rng=rng)
+        fs = _fit_warnings_as_lines(lambda: fit_full_state(
+            log, defaults=defaults, object_state=args.full_state_objects, same_row=same_row,
+            stride=args.stride, fit_hyperparameters=args.fit_hyperparameters,
+            n_restarts=args.restarts, rng=rng, prior=prior))
         save_model(fs, args.full_state, log, same_row, **saved_units)
         ls, sig, noi = _hyper(fs.gp, scale)
         held_fs = f", {_held(fs.gp)} held" if sparse else ""
@@ -136,6 +145,41 @@ def run(args: argparse.Namespace) -> int:
               f"{fs.input_dim}, lengthscale {ls} m, signal std {sig:.4g}{unit and ' ' + unit}, "
               f"noise std {noi:.4g}{unit and ' ' + unit})")
     return 0
+
+
+def _prior(args: argparse.Namespace, defaults: Any) -> Any:
+    """The fit's prior: the physical one of ``defaults`` (its signal and noise std, the
+    lengthscale floor ``--sensing-resolution``), or None (``--priors none``)."""
+    from ocgp.models.priors import physical_prior
+
+    if args.priors == "none":
+        return None
+    return physical_prior(defaults, resolution=args.sensing_resolution)
+
+
+def _fit_warnings_as_lines(fit: Callable[[], _T]) -> _T:
+    """``fit()``, each :class:`~ocgp.gp.FitWarning` it gives printed as one ``ocgp:
+    warning:`` line on stderr (other warnings pass as they came)."""
+    with _fit_warnings() as caught:
+        result = fit()
+    for w in caught:
+        print(f"ocgp: warning: {w.message}", file=sys.stderr)
+    return result
+
+
+@contextmanager
+def _fit_warnings() -> Iterator[list[warnings.WarningMessage]]:
+    from ocgp.gp import FitWarning
+
+    fit_caught: list[warnings.WarningMessage] = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", FitWarning)
+        yield fit_caught
+    for w in caught:
+        if issubclass(w.category, FitWarning):
+            fit_caught.append(w)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def run_threshold_deg(path: Path) -> float | None:
@@ -196,6 +240,7 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
     from ocgp.gp.online import MAX_POINTS
     from ocgp.models import DEFAULT_GP
     from ocgp.models.defaults import GP_KINDS
+    from ocgp.models.priors import SENSING_RESOLUTION_M
     from ocgp.robotlog import (
         DEFAULT_BOUNDARY_SPACING,
         DEFAULT_INTERACTION_RADIUS,
@@ -310,9 +355,20 @@ def add_parser(sub: argparse._SubParsersAction[Any], fmt: type[argparse.HelpForm
                    help="upper-bound multiplier of the composition mu + beta*sigma (0 to 10) "
                         "(default: %(default)s)")
     p.add_argument("--fit-hyperparameters", action="store_true",
-                   help="maximum-likelihood hyperparameters per object after learning "
+                   help="fit the hyperparameters per object after learning, MAP with --priors "
                         f"(objects with >= {MIN_FIT_POINTS} logged points within the "
-                        "interaction radius; default: keep the given ones)")
+                        "interaction radius; a fit at a bound or over-confident where its data "
+                        "contradict it prints a warning; default: keep the given ones)")
+    p.add_argument("--priors", choices=["physical", "none"], default="physical",
+                   help="priors of that fit: physical (a lengthscale below "
+                        "--sensing-resolution or a noise below --noise-std-deg needs evidence, "
+                        "a signal std far from --signal-std-deg too; docs/gp_fitting.md) or "
+                        "none (plain maximum likelihood) (default: %(default)s)")
+    p.add_argument("--sensing-resolution", type=opt.positive("m", bounds=(1e-4, 0.1)),
+                   default=SENSING_RESOLUTION_M, metavar="M",
+                   help="what the object poses resolve, in m (0.0001 to 0.1): 1%% of the "
+                        "lengthscale prior lies below it, and none below half of it "
+                        "(default: %(default)s m)")
     p.add_argument("--restarts", type=opt.int_range(0, 100), default=0, metavar="N",
                    help="random restarts of that fit, 0 to 100 (default: %(default)s)")
     p.add_argument("--seed", type=opt.int_at_least(0), default=0,

@@ -270,6 +270,7 @@ def fit_hyperparameters(
         def loo(t: Float) -> tuple[Float, Float] | None:
             ev = _evaluate(kernel, X, resid, t, jitter, need_gradient=False)
             return None if ev is None else (ev.alpha, ev.inv_diag)
-        found = check_fit(loo, initial, theta, bounds, free, names, powers, resid)
+        found = check_fit(loo, initial, theta, bounds, free, names, powers, resid,
+                          with_prior=prior is not None)
     return FitResult(theta, float(-best.fun) - log_prior, len(starts), bool(best.success),
                      log_prior, None if prior is None else prior.name, found)

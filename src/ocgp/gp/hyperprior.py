@@ -200,8 +200,10 @@ class HyperPrior:
         * lengthscale (input units, m): inverse gamma with 1% below ``resolution`` (what the
           poses resolve: a few mm) and 1% above ``lengthscale_high``; support from
           ``resolution / 2``.
-        * signal std (output units): log-normal at the declared ``signal_std``, sd 1
-          (a factor e at one sd).
+        * signal std (output units): log-normal at the declared ``signal_std``, sd 0.5 (a
+          factor 1.65 at one sd, a tenth of it 4.6 sd away): the data of a few contacts
+          identify the signal std poorly (it trades off against the lengthscale), and a
+          small one is what makes a model confident where it has not been.
         * noise std (output units): log-normal at the sensor's ``noise_std``, sd 1, support
           from ``noise_std / 2``: a noise below the sensor's needs evidence, and half of it
           is refused (the data cannot be cleaner than the sensor by more than that).
@@ -216,7 +218,7 @@ class HyperPrior:
         return cls(
             lengthscale=ParamPrior(InverseGamma.from_tails(resolution, high),
                                    (0.5 * resolution, math.inf)),
-            signal_std=ParamPrior(LogNormal(signal_std, 1.0)),
+            signal_std=ParamPrior(LogNormal(signal_std, 0.5)),
             noise_std=ParamPrior(LogNormal(noise_std, 1.0), (0.5 * noise_std, math.inf)),
             name="physical",
         )

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError
 from ocgp.geometry import feature_dim
-from ocgp.gp import FitResult
+from ocgp.gp import FitResult, HyperPrior
 from ocgp.io.npz import write_npz
 from ocgp.models.composition import COMPOSITIONS, Composition, check_composition, compose
 from ocgp.models.defaults import DEFAULT_GP, GPDefaults
@@ -228,12 +228,13 @@ class MultiObjectModel:
 
     def fit_hyperparameters(self, n_restarts: int = 0,
                             rng: np.random.Generator | int | None = None,
-                            min_points: int = 10) -> list[FitResult | None]:
+                            min_points: int = 10,
+                            prior: HyperPrior | None = None) -> list[FitResult | None]:
         """Fit each object's GP that has at least ``min_points`` observed points (boundary
         samples do not count: all zeros, they would make the fit degenerate); None for the
-        others."""
-        return [m.fit_hyperparameters(n_restarts, rng) if m.n_observed >= min_points else None
-                for m in self.models]
+        others. ``prior``: MAP with it for each (None: maximum likelihood)."""
+        return [m.fit_hyperparameters(n_restarts, rng, prior=prior)
+                if m.n_observed >= min_points else None for m in self.models]
 
     def to_arrays(self) -> dict[str, NDArray[np.generic]]:
         """The settings as plain arrays, each object's model under ``obj<i>/``."""

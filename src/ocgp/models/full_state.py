@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError
 from ocgp.geometry import features, rest_pose
-from ocgp.gp import FitResult, OnlineGP
+from ocgp.gp import FitResult, HyperPrior, OnlineGP
 from ocgp.gp import online as gp_online
 from ocgp.io.npz import write_npz
 from ocgp.models.defaults import DEFAULT_GP
@@ -108,9 +108,12 @@ class FullStateModel:
         return self.gp.predict(self.inputs(robot_poses, object_poses))
 
     def fit_hyperparameters(self, n_restarts: int = 0,
-                            rng: np.random.Generator | int | None = None) -> FitResult:
-        """Maximum-likelihood hyperparameters from the data gathered so far."""
-        return self.gp.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+                            rng: np.random.Generator | int | None = None,
+                            prior: HyperPrior | None = None) -> FitResult:
+        """Hyperparameters from the data gathered so far: maximum likelihood, or MAP with
+        ``prior`` (e.g. :func:`ocgp.models.priors.physical_prior`); warns as
+        :meth:`OnlineGP.fit_hyperparameters` does."""
+        return self.gp.fit_hyperparameters(n_restarts=n_restarts, rng=rng, prior=prior)
 
     def to_arrays(self) -> dict[str, NDArray[np.generic]]:
         """The model as plain arrays (its GP under ``gp/``), for a model file."""

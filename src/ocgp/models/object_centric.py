@@ -37,7 +37,7 @@ from ocgp.geometry import (
     to_object_frame,
 )
 from ocgp.geometry.poses import position_features, position_in_frame, rest_pose_checked
-from ocgp.gp import FitResult, OnlineGP
+from ocgp.gp import FitResult, HyperPrior, OnlineGP
 from ocgp.gp import online as gp_online
 from ocgp.io.npz import write_npz
 from ocgp.models.defaults import DEFAULT_GP
@@ -273,10 +273,13 @@ class ObjectCentricModel:
         return (None if inside.size == robots.shape[0] else inside), inputs
 
     def fit_hyperparameters(self, n_restarts: int = 0,
-                            rng: np.random.Generator | int | None = None) -> FitResult:
-        """Maximum-likelihood hyperparameters from the data gathered so far."""
+                            rng: np.random.Generator | int | None = None,
+                            prior: HyperPrior | None = None) -> FitResult:
+        """Hyperparameters from the data gathered so far: maximum likelihood, or MAP with
+        ``prior`` (e.g. :func:`ocgp.models.priors.physical_prior`); warns as
+        :meth:`OnlineGP.fit_hyperparameters` does."""
         self._version += 1
-        return self.gp.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+        return self.gp.fit_hyperparameters(n_restarts=n_restarts, rng=rng, prior=prior)
 
     def to_arrays(self) -> dict[str, NDArray[np.generic]]:
         """The model as plain arrays (its GP under ``gp/``), for a model file."""

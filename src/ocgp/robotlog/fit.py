@@ -13,6 +13,12 @@ Hyperparameters of a bounded GP can only be fitted while it still holds its data
 learns the rest with the fitted values. A log that fits in that many points is fitted on
 all of it, as the exact GP is.
 
+Fitting is MAP with :func:`ocgp.models.priors.physical_prior` of the ``defaults`` by default
+(``prior="physical"``: a lengthscale below the sensing resolution or a noise below the
+sensor's needs evidence; ``docs/gp_fitting.md``); ``prior=None`` is the plain
+maximum-likelihood fit. A :class:`~ocgp.gp.FitWarning` of a fit is re-issued with the
+object's name in front (``tipping3: the fit is over-confident ...``).
+
 Example::
 
     log = read_log("episode.csv")
@@ -22,12 +28,14 @@ Example::
 
 from __future__ import annotations
 
+import warnings
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.gp import FitResult, FitWarning, HyperPrior
 from ocgp.gp import fit as gp_fit
 from ocgp.models import (
     DEFAULT_GP,
@@ -38,6 +46,7 @@ from ocgp.models import (
     ObjectCentricModel,
     boundary_count,
 )
+from ocgp.models.priors import physical_prior
 from ocgp.robotlog.schema import Floats, RobotLog, check_stride
 from ocgp.robotlog.size import check_fit_size
 
@@ -52,8 +61,10 @@ __all__ = [
     "fit_cap",
     "fit_full_state",
     "fit_model",
+    "fit_named",
     "object_radii_of",
     "observe_log",
+    "resolve_prior",
 ]
 
 MIN_FIT_POINTS = 10
@@ -71,6 +82,34 @@ DEFAULT_BOUNDARY_SPACING = 0.01
 ``ocgp fit``)."""
 
 Seed = np.random.Generator | int | None
+PriorChoice = HyperPrior | Literal["physical"] | None
+"""A fit's prior: a :class:`~ocgp.gp.HyperPrior`, ``"physical"`` (the defaults'
+:func:`~ocgp.models.priors.physical_prior`) or None (maximum likelihood)."""
+
+
+def resolve_prior(prior: PriorChoice, defaults: GPDefaults) -> HyperPrior | None:
+    """The :class:`~ocgp.gp.HyperPrior` that ``prior`` names for GPs of ``defaults``."""
+    if prior == "physical":
+        return physical_prior(defaults)
+    if prior is None or isinstance(prior, HyperPrior):
+        return prior
+    raise InvalidInputError(f"prior must be 'physical', None or an ocgp.gp.HyperPrior; got "
+                            f"{describe(prior)}")
+
+
+def fit_named(model: ObjectCentricModel | FullStateModel, label: str, n_restarts: int,
+              rng: Seed, prior: HyperPrior | None) -> FitResult:
+    """``model.fit_hyperparameters(...)``, its :class:`~ocgp.gp.FitWarning` re-issued with
+    ``label`` (the object's name) in front; other warnings pass as they came."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = model.fit_hyperparameters(n_restarts=n_restarts, rng=rng, prior=prior)
+    for w in caught:
+        if issubclass(w.category, FitWarning):
+            warnings.warn(w.category(f"{label}: {w.message}"), stacklevel=2)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return result
 
 
 def fit_cap(defaults: GPDefaults) -> int | None:
@@ -125,7 +164,7 @@ def _check_size(log: RobotLog, defaults: GPDefaults, same_row: bool, stride: int
 
 def _learn_and_fit(model: ObjectCentricModel, robot: Floats, objects: Floats, values: Floats,
                    cap: int | None, fit: bool, n_restarts: int,
-                   rng: np.random.Generator) -> int:
+                   rng: np.random.Generator, prior: HyperPrior | None, label: str) -> int:
     """Feed the pairs to ``model`` in order and, if ``fit``, fit its hyperparameters once its
     GP holds ``cap`` points (None: after all of them), when it has at least
     :data:`MIN_FIT_POINTS` logged points by then; then feed the rest. Returns the logged
@@ -144,7 +183,7 @@ def _learn_and_fit(model: ObjectCentricModel, robot: Floats, objects: Floats, va
     # Fit on real data only: an object seen only through its boundary samples (all zero)
     # would drive the signal variance to its bound.
     if fit and added >= MIN_FIT_POINTS:
-        model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+        fit_named(model, label, n_restarts, rng, prior)
     if k < n_pairs:
         added += int(np.sum(model.observe_many(robot[k:], objects[k:], values[k:])))
     return added
@@ -227,6 +266,7 @@ def fit_model(
     fit_hyperparameters: bool = False,
     n_restarts: int = 0,
     rng: Seed = None,
+    prior: PriorChoice = "physical",
 ) -> MultiObjectModel:
     """One object-centric GP per object of ``log``, composed by the largest upper bound.
 
@@ -242,10 +282,13 @@ def fit_model(
         beta: upper-bound multiplier of the composition.
         same_row, stride: how rows become training pairs (:meth:`RobotLog.pairs`; None:
             the log's own pairing).
-        fit_hyperparameters: maximum-likelihood hyperparameters after learning, for each
+        fit_hyperparameters: fit the hyperparameters after learning (MAP with ``prior``), for each
             object with at least :data:`MIN_FIT_POINTS` logged points in range (the bounded
             GP: once it holds ``min(budget, MAX_FIT_POINTS)`` points; see the module).
         n_restarts, rng: restarts of that fit and their random starts (a generator or seed).
+        prior: that fit's prior: ``"physical"`` (MAP with the defaults'
+            :func:`~ocgp.models.priors.physical_prior`), a :class:`~ocgp.gp.HyperPrior`, or
+            None (maximum likelihood).
 
     ``defaults.kind="sparse"`` gives every object a bounded GP of ``defaults.budget`` points
     (:class:`~ocgp.gp.SparseOnlineGP`; saved and loaded like the exact one), and lifts the
@@ -266,9 +309,11 @@ def fit_model(
             height = float(np.median(m.local_poses(robot, objects[:, i])[:, 2]))
             m.initialise_boundary(height, boundary_spacing)
     generator = np.random.default_rng(rng)
+    hyperprior = resolve_prior(prior, defaults)
     for i, m in enumerate(model.models):
         _learn_and_fit(m, robot, objects[:, i], values[:, i], fit_cap(defaults),
-                       fit_hyperparameters, n_restarts, generator)
+                       fit_hyperparameters, n_restarts, generator, hyperprior,
+                       log.object_names[i])
     return model
 
 
@@ -282,20 +327,23 @@ def fit_full_state(
     fit_hyperparameters: bool = False,
     n_restarts: int = 0,
     rng: Seed = None,
+    prior: PriorChoice = "physical",
 ) -> FullStateModel:
     """The paper's baseline on ``log``: one GP on the robot's and all objects' world states,
     learning the largest value of each row; ``defaults.kind="sparse"`` makes it the bounded GP
-    (fitted as :func:`fit_model` fits one)."""
+    (fitted as :func:`fit_model` fits one, with its ``prior``; warnings named
+    ``full-state``)."""
     same_row = log.same_row(same_row)
     defaults = defaults or DEFAULT_GP
     _check_size(log, defaults, same_row, stride, None, None, fit_hyperparameters)
     model = FullStateModel(log.n_objects, object_state=object_state)
     model.gp = defaults.make_gp(model.input_dim)
+    hyperprior = resolve_prior(prior, defaults)
     cap = fit_cap(defaults)
     if not fit_hyperparameters or cap is None:
         observe_log(model, log, same_row, stride)
         if fit_hyperparameters and model.gp.n >= MIN_FIT_POINTS:
-            model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+            fit_named(model, "full-state", n_restarts, rng, hyperprior)
         return model
     robot, objects, values = log.pairs(same_row, stride)
     if robot.shape[0] == 0:
@@ -303,7 +351,7 @@ def fit_full_state(
     X, y = _full_state_data(model, robot, objects, values)
     model.gp.add(X[:cap], y[:cap])  # every row is one point: the first cap rows fill it
     if model.gp.n >= MIN_FIT_POINTS:
-        model.fit_hyperparameters(n_restarts=n_restarts, rng=rng)
+        fit_named(model, "full-state", n_restarts, rng, hyperprior)
     if X.shape[0] > cap:
         model.gp.add(X[cap:], y[cap:])
     return model
