@@ -131,7 +131,7 @@ class InverseGamma:
             raise InvalidInputError(f"InverseGamma.mass={mass!r} must lie in (0, 0.5)")
 
         def scale_for(a: float) -> float:  # the scale that puts `mass` below `low`
-            return float(low * invgamma.isf(mass, a))
+            return float(low / invgamma.ppf(mass, a))
 
         def upper_gap(log_a: float) -> float:
             a = math.exp(log_a)
