@@ -8,7 +8,10 @@ the bounds of ``ocgp.RBF`` and ``OnlineGP``; both run L-BFGS-B on the log margin
 likelihood with its analytic gradient from the same first start, then uniform restarts in
 the bounds (each its own random draws). Prints per size the median wall time of the whole
 fit over the seeds, the likelihood evaluations it took, the time of one evaluation (value
-and gradient), and the best log marginal likelihood each reached. One BLAS thread.
+and gradient), and the best log marginal likelihood each reached, with one BLAS thread;
+then the first size once more with the BLAS threads as the environment sets them (how issue
+22 measured: ours limits itself to one thread below ``ONE_THREAD_BELOW`` points,
+scikit-learn uses them all).
 
 Run: ``make bench`` or ``.venv/bin/python benchmarks/fit_speed.py [--sizes 200 1000]
 [--seeds 3]``.
@@ -124,6 +127,11 @@ def main() -> None:
             print(f"{n:>5} {len(seeds):>5} {ta:>8.2f} {tb:>9.2f} {tb / ta:>6.2f} "
                   f"{ea:>5}/{eb:<5} {per_a * 1e3:>7.2f}/{per_b * 1e3:<7.2f} "
                   f"{la:>11.3f}/{lb:<11.3f}")
+    n = args.sizes[0]
+    X, y = readme_data(n)
+    (ta, ea, _), (tb, eb, _) = ours(X, y, 0), sklearn_fit(X, y, 0)
+    print(f"{n:>5} {1:>5} {ta:>8.2f} {tb:>9.2f} {tb / ta:>6.2f} {ea:>5}/{eb:<5} "
+          "(the environment's BLAS threads)")
     print("ratio: scikit-learn's time over ours (above 1: ours is faster); evals and eval_ms: "
           "ours/scikit-learn's (median over the seeds)")
 

@@ -21,19 +21,23 @@ over-confident where it contradicts its data.
 from __future__ import annotations
 
 from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg.lapack import dpotrf, dpotri, dpotrs
 from scipy.optimize import minimize
+from threadpoolctl import ThreadpoolController
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.gp.fit_check import FitCheck, check_fit
 from ocgp.gp.hyperprior import HyperPrior, ThetaPrior, theta_names
 from ocgp.gp.kernels import RBF, Kernel, Stationary
 
-__all__ = ["MAX_FIT_POINTS", "FitResult", "fit_hyperparameters", "log_marginal_likelihood"]
+__all__ = ["MAX_FIT_POINTS", "ONE_THREAD_BELOW", "FitResult", "fit_hyperparameters",
+           "log_marginal_likelihood"]
 
 Float = NDArray[np.float64]
 
@@ -43,6 +47,29 @@ MAX_FIT_POINTS = 5_000
 """Most points hyperparameters are fitted to. Each evaluation of the likelihood gradient
 holds about ``(5 + p) n^2`` doubles (p = number of kernel parameters: 1.6 GB at this size)
 and costs ``O(n^3)``; fit on a subsample beyond it."""
+
+
+ONE_THREAD_BELOW = 2000
+"""Fits to fewer points than this run with one BLAS thread. Each evaluation is a handful of
+LAPACK calls on an ``(n, n)`` matrix; split over threads that wait for cores other processes
+hold, they cost many times more: the README's 200-point fit measured 79.6 s with two BLAS
+threads on a busy two-core machine against 0.6 s with one (scikit-learn 19.3 s), which is
+how issue 22 measured ours slower. One thread also sums in the same order on any machine."""
+
+_controller: ThreadpoolController | None = None
+
+
+def _blas_limit(n: int) -> AbstractContextManager[Any]:
+    """One BLAS thread inside the block for a fit to ``n < ONE_THREAD_BELOW`` points (the
+    controller is built once, as :func:`ocgp.planning.blas.one_blas_thread` builds its own:
+    the GP layer cannot import the planner's)."""
+    global _controller
+    if n >= ONE_THREAD_BELOW:
+        return nullcontext()
+    if _controller is None:
+        _controller = ThreadpoolController()
+    limit: AbstractContextManager[Any] = _controller.limit(limits=1, user_api="blas")
+    return limit
 
 
 def _check_fit_size(n: int, p: int) -> None:
@@ -256,21 +283,22 @@ def fit_hyperparameters(
     for _ in range(n_restarts):
         starts.append(generator.uniform(bounds[free, 0], bounds[free, 1]))
     best = None
-    for start in starts:
-        res = minimize(objective, start, jac=True, method="L-BFGS-B", bounds=bounds[free])
-        if best is None or res.fun < best.fun:
-            best = res
-    assert best is not None
-    theta = theta0.copy()
-    theta[free] = np.clip(best.x, bounds[free, 0], bounds[free, 1])  # inside, to the last bit
-    log_prior = 0.0 if theta_prior is None else theta_prior.log_density(theta)[0]
-    names, powers = theta_names(kernel)
-    found = None
-    if check:
-        def loo(t: Float) -> tuple[Float, Float] | None:
-            ev = _evaluate(kernel, X, resid, t, jitter, need_gradient=False)
-            return None if ev is None else (ev.alpha, ev.inv_diag)
-        found = check_fit(loo, initial, theta, bounds, free, names, powers, resid,
-                          with_prior=prior is not None)
+    with _blas_limit(n):
+        for start in starts:
+            res = minimize(objective, start, jac=True, method="L-BFGS-B", bounds=bounds[free])
+            if best is None or res.fun < best.fun:
+                best = res
+        assert best is not None
+        theta = theta0.copy()
+        theta[free] = np.clip(best.x, bounds[free, 0], bounds[free, 1])  # inside, to the bit
+        log_prior = 0.0 if theta_prior is None else theta_prior.log_density(theta)[0]
+        names, powers = theta_names(kernel)
+        found = None
+        if check:
+            def loo(t: Float) -> tuple[Float, Float] | None:
+                ev = _evaluate(kernel, X, resid, t, jitter, need_gradient=False)
+                return None if ev is None else (ev.alpha, ev.inv_diag)
+            found = check_fit(loo, initial, theta, bounds, free, names, powers, resid,
+                              with_prior=prior is not None)
     return FitResult(theta, float(-best.fun) - log_prior, len(starts), bool(best.success),
                      log_prior, None if prior is None else prior.name, found)
