@@ -28,6 +28,7 @@ def test_the_help_example_without_priors_prints_the_over_confident_fit_in_one_li
     code, stdout, stderr = run([*EXAMPLE, "--out", tmp_path / "m.npz", "--full-state",
                                 tmp_path / "fs.npz", "--priors", "none"], capsys)
     assert code == 0, stderr
+    assert "hyperparameters: maximum likelihood (--priors none)" in stdout
     assert float(_table(stdout)["tipping3"][5]) == pytest.approx(0.0064, abs=3e-4)
     lines = _warnings(stderr)
     assert any(line.startswith("ocgp: warning: tipping3: the fit is over-confident")
@@ -42,6 +43,7 @@ def test_the_help_example_with_the_default_priors_fits_no_6_mm_lengthscale(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     code, stdout, stderr = run([*EXAMPLE, "--out", tmp_path / "m.npz"], capsys)
     assert code == 0, stderr
+    assert "hyperparameters: MAP with the physical priors (sensing resolution 0.003 m" in stdout
     assert float(_table(stdout)["tipping3"][5]) > 0.015
     assert not [line for line in _warnings(stderr) if "tipping3: the fit is over" in line]
 

@@ -120,6 +120,11 @@ def run(args: argparse.Namespace) -> int:
         held = ", ".join(f"{name} {_held(m.gp)}"
                          for name, m in zip(log.object_names, model.models, strict=True))
         print(f"GP: bounded (--gp-kind sparse), budget {budget} points each; held: {held}")
+    if args.fit_hyperparameters:
+        print("hyperparameters: " + (
+            "maximum likelihood (--priors none)" if prior is None else
+            f"MAP with the physical priors (sensing resolution {args.sensing_resolution:g} m, "
+            "sensor noise the noise std; docs/gp_fitting.md)"))
     print(f"model: {out}")
     if (pairs and args.interaction_radius is not None
             and all(m.n_skipped == pairs for m in model.models)):
