@@ -46,6 +46,8 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/planner_decision.py
 	$(BIN)/python benchmarks/planner_scaling.py
 	$(BIN)/python benchmarks/fs_episode.py
+	$(BIN)/python benchmarks/fit_speed.py
+	$(BIN)/python benchmarks/camera_fit.py
 
 lock: $(UV)
 	$(UV) pip compile --quiet pyproject.toml --extra dev --universal --python-version 3.11 \
