@@ -128,6 +128,16 @@ class Kernel(ABC):
     def gradient(self, X: Float) -> Float:
         """``dK/dtheta`` for ``X (n, d)``: ``(n, n, n_params)``, derivatives in log space."""
 
+    def input_gradient(self, X: Float, Z: Float) -> Float:
+        """``d k(x_i, z_j) / d x_i`` for ``X (m, d)`` and ``Z (n, d)``: ``(m, n, d)``, the
+        derivative in the first argument (what the posterior mean's input gradient, and so
+        the input-noise term of :mod:`ocgp.gp.input_noise`, needs). A kernel of its own
+        without it raises InvalidInputError naming its class."""
+        raise InvalidInputError(
+            f"kernel {type(self).__qualname__} has no input_gradient; the input-noise term "
+            "(gp.input_noise) needs one (RBF, Matern32, Matern52, Constant, sums and products "
+            "have it)")
+
     # ----------------------------------------------------------------- algebra
     def __add__(self, other: Kernel | float) -> Kernel:
         """``k + other``: a :class:`Sum`; a number is a :class:`Constant` part."""
@@ -250,6 +260,10 @@ class Constant(Kernel):
         n = X.shape[0]
         return np.full((n, n, 1), self.variance)
 
+    def input_gradient(self, X: Float, Z: Float) -> Float:
+        """Zero: a constant does not depend on its inputs, ``(m, n, d)``."""
+        return np.zeros((X.shape[0], Z.shape[0], X.shape[1]))
+
     def __repr__(self) -> str:
         return f"Constant(variance={self.variance:.4g})"
 
@@ -369,6 +383,12 @@ class Sum(_Combination):
         """The parts' gradients side by side: a sum's derivative is the part's."""
         return np.concatenate([p.gradient(X) for p in self.parts], axis=-1)
 
+    def input_gradient(self, X: Float, Z: Float) -> Float:
+        """The parts' input gradients added."""
+        out: Float = sum((p.input_gradient(X, Z) for p in self.parts[1:]),
+                         self.parts[0].input_gradient(X, Z))
+        return out
+
 
 class Product(_Combination):
     """``k(x, z) = prod_i k_i(x, z)``: e.g. ``Constant(c) * k`` scales ``k`` by ``c``."""
@@ -413,3 +433,15 @@ class Product(_Combination):
                     others = others * gram
             blocks.append(part.gradient(X) * others[..., None])
         return np.concatenate(blocks, axis=-1)
+
+    def input_gradient(self, X: Float, Z: Float) -> Float:
+        """Product rule: ``d(prod k_j) / dx = sum_i dk_i / dx prod_{j != i} k_j``."""
+        grams = [p(X, Z) for p in self.parts]
+        out = np.zeros((X.shape[0], Z.shape[0], X.shape[1]))
+        for i, part in enumerate(self.parts):
+            others = np.ones_like(grams[0])
+            for j, gram in enumerate(grams):
+                if j != i:
+                    others = others * gram
+            out += part.input_gradient(X, Z) * others[..., None]
+        return out

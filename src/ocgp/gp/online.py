@@ -39,6 +39,7 @@ from scipy.linalg import solve_triangular
 from ocgp.errors import InvalidInputError, NumericalError, describe
 from ocgp.gp.factor import NumericalWarning, PackedCholesky, safe_cholesky
 from ocgp.gp.fit import FitResult, fit_hyperparameters, log_marginal_likelihood
+from ocgp.gp.input_noise import check_extra_noise, mean_gradient, nigp_variance
 from ocgp.gp.inputs import (
     SCALED_INPUT_LIMIT,
     check_inputs,
@@ -146,13 +147,14 @@ class OnlineGP:
         the current count)."""
         d = self._d or 1
         X = np.zeros((capacity, d))
-        y, resid, z, jitter = (np.zeros(capacity) for _ in range(4))
+        y, resid, z, jitter, extra = (np.zeros(capacity) for _ in range(5))
         if n > 0:
             X[:n] = self._X[:n]
             y[:n] = self._y[:n]
             resid[:n] = self._resid[:n]
             z[:n] = self._z[:n]
             jitter[:n] = self._jitter[:n]
+            extra[:n] = self._extra[:n]
             self._factor.grow(capacity)
         else:
             self._factor.reset(capacity)
@@ -163,6 +165,7 @@ class OnlineGP:
         self._resid: Float = resid
         self._z: Float = z
         self._jitter: Float = jitter
+        self._extra: Float = extra
         self._alpha_cache: Float | None = None
         self._index_cache: tuple[tuple[object, int], NeighbourIndex | None] | None = None
 
@@ -211,16 +214,33 @@ class OnlineGP:
         """Extra diagonal added per point by the jitter safeguard ``(n,)``; zeros normally."""
         return self._jitter[: self.n].copy()
 
+    @property
+    def extra_noise(self) -> Float:
+        """Per-point noise variance added to :attr:`noise_variance` on each point's diagonal
+        ``(n,)`` (:meth:`add`'s ``noise_variance`` and ``input_cov``); zeros normally."""
+        return self._extra[: self.n].copy()
+
     # ----------------------------------------------------------------- update
-    def add(self, X: ArrayLike, y: ArrayLike) -> None:
+    def add(self, X: ArrayLike, y: ArrayLike, noise_variance: ArrayLike | None = None,
+            input_cov: ArrayLike | None = None) -> None:
         """Append one point (``X (d,)``, ``y`` scalar) or a batch (``X (b, d)``, ``y (b,)``).
 
         Borders the factor (R&W Alg. 2.1 line 2, done blockwise):
-        ``W = L^{-1} K(X_old, X_new)``, ``L22 = chol(K_new + noise I - W^T W)``,
+        ``W = L^{-1} K(X_old, X_new)``, ``L22 = chol(K_new + noise I + E - W^T W)``,
         ``z_new = L22^{-1} (r_new - W^T z_old)``. Cost ``O(n^2 b)``; a large batch is added
         in blocks of a few thousand points, so that temporaries stay ``O(n)`` per point. A
         batch is added whole or not at all, and never beyond :data:`MAX_POINTS` points.
+
+        ``E = diag(e)`` is each point's own extra noise variance (heteroscedastic noise,
+        output units squared): ``noise_variance`` (a scalar or ``(b,)``, >= 0) plus, with
+        ``input_cov`` (``(d, d)`` for every point or ``(b, d, d)``, the covariance of the
+        input's error), the NIGP term ``g^T input_cov g`` with ``g`` the posterior mean's
+        input gradient at the point *before* the batch joins (:mod:`ocgp.gp.input_noise`,
+        McHutchon & Rasmussen's construction, online). Without either, ``E = 0``.
         """
+        if noise_variance is not None or input_cov is not None:
+            self._add_noisy(X, y, noise_variance, input_cov)
+            return
         one = one_point(X, y, self._d)
         if one is not None:  # the online hot path: checks in a few microseconds
             self._check_room(1)
@@ -237,6 +257,11 @@ class OnlineGP:
         self._check_room(Xb.shape[0])
         self._sync()
         check_scale(Xb, self._input_scale())
+        self._add_checked(Xb, yb, None)
+
+    def _add_checked(self, Xb: Float, yb: Float, extra: Float | None) -> None:
+        """:meth:`add` of checked, non-empty inputs (room checked, factor in sync, scale
+        checked), with per-point extra noise ``extra (b,)`` or None (none)."""
         if self._d is None:
             self.kernel.check_input_dim(Xb.shape[1])
             self._d = Xb.shape[1]
@@ -247,11 +272,39 @@ class OnlineGP:
         try:
             for start in range(0, Xb.shape[0], _ADD_BLOCK):
                 block = slice(start, start + _ADD_BLOCK)
-                self._append(Xb[block], yb[block])
+                if extra is None:
+                    self._append(Xb[block], yb[block])
+                else:
+                    self._append(Xb[block], yb[block], extra[block])
         except BaseException:
             self._factor.truncate(n0)  # all or nothing
             self._alpha_cache = None
             raise
+
+    def _add_noisy(self, X: ArrayLike, y: ArrayLike, noise_variance: ArrayLike | None,
+                   input_cov: ArrayLike | None) -> None:
+        """:meth:`add` with per-point extra noise (its docstring)."""
+        Xb = check_inputs(X, self._d)
+        yb = check_targets(y, Xb.shape[0])
+        if Xb.shape[0] == 0:
+            return
+        extra = self._extra_noise(Xb, noise_variance, input_cov)
+        self._check_room(Xb.shape[0])
+        self._sync()
+        check_scale(Xb, self._input_scale())
+        self._add_checked(Xb, yb, extra)
+
+    def _extra_noise(self, Xb: Float, noise_variance: ArrayLike | None,
+                     input_cov: ArrayLike | None) -> Float:
+        """Each point's extra noise variance ``(b,)``: ``noise_variance`` checked (>= 0,
+        finite) plus the NIGP term of ``input_cov`` under the current posterior."""
+        b = Xb.shape[0]
+        extra = check_extra_noise(noise_variance, b)
+        if input_cov is not None:
+            if self._d is None:
+                self.kernel.check_input_dim(Xb.shape[1])
+            extra = extra + nigp_variance(self.mean_gradient(Xb), input_cov, "input_cov")
+        return extra
 
     def _input_scale(self) -> float:
         """The kernel's :meth:`~ocgp.gp.kernels.Kernel.input_scale`, kept until its
@@ -274,15 +327,18 @@ class OnlineGP:
                 "(gp.kind=sparse, ocgp.gp.SparseOnlineGP)"
             )
 
-    def _append(self, Xb: Float, yb: Float) -> None:
-        """The bordered update of :meth:`add` on checked, non-empty inputs, room reserved."""
+    def _append(self, Xb: Float, yb: Float, extra: Float | None = None) -> None:
+        """The bordered update of :meth:`add` on checked, non-empty inputs, room reserved;
+        ``extra (b,)`` per-point noise variance or None."""
         b = Xb.shape[0]
         if b == 1:
-            self._append_one(Xb[0], float(yb[0]))
+            self._append_one(Xb[0], float(yb[0]), 0.0 if extra is None else float(extra[0]))
             return
         n = self.n
         resid_b = yb - prior_values(self.prior_mean, Xb)
         K22 = self.kernel(Xb) + self.noise_variance * np.eye(b)
+        if extra is not None:
+            K22[np.diag_indices(b)] += extra
         if n > 0:
             W = self._factor.solve(self.kernel(self._X[:n], Xb))
             S = K22 - W.T @ W
@@ -304,10 +360,11 @@ class OnlineGP:
         self._resid[rows] = resid_b
         self._z[rows] = z_b
         self._jitter[rows] = jitter
+        self._extra[rows] = 0.0 if extra is None else extra
         self._factor.border(W, L22)
         self._alpha_cache = None
 
-    def _append_one(self, x: Float, y: float) -> None:
+    def _append_one(self, x: Float, y: float, extra: float = 0.0) -> None:
         """:meth:`_append` for one point ``x (d,)``: the same algebra on scalars, with one
         packed triangular solve (``dtpsv``) and no LAPACK call for the ``1 x 1`` block, so that
         an update costs little more than that solve (R&W Alg. 2.1 line 2, ``b = 1``). The
@@ -320,6 +377,8 @@ class OnlineGP:
             resid = y - float(prior_values(self.prior_mean, x[None, :])[0])
         kernel = self.kernel
         s = kernel.point_variance(x) + self.noise_variance
+        if extra:
+            s += extra
         rhs = resid
         ww = 0.0
         if n > 0:
@@ -346,6 +405,7 @@ class OnlineGP:
         self._resid[n] = resid
         self._z[n] = z
         self._jitter[n] = jitter
+        self._extra[n] = extra
         self._factor.border_one(w, diag)
         self._alpha_cache = None
 
@@ -362,22 +422,24 @@ class OnlineGP:
         n = self.n
         if n == 0:
             return
-        self._rebuild(self._X[:n].copy(), self._y[:n].copy())
+        self._rebuild(self._X[:n].copy(), self._y[:n].copy(), self._extra[:n].copy())
 
-    def _rebuild(self, X: Float, y: Float) -> None:
+    def _rebuild(self, X: Float, y: Float, extra: Float) -> None:
         """Factorise ``X``, ``y`` afresh (refactor, remove), all or nothing: the new factor and
         buffers are built beside the old ones, which come back, with everything else, if it
         fails (non-numeric, overflowing or ill-conditioned data: the GP keeps its points)."""
-        kept = (self._factor, self._X, self._y, self._resid, self._z, self._jitter, self._key,
-                self._generation, self._alpha_cache, self._index_cache, self.jitter_events)
+        kept = (self._factor, self._X, self._y, self._resid, self._z, self._jitter, self._extra,
+                self._key, self._generation, self._alpha_cache, self._index_cache,
+                self.jitter_events)
         self._factor = PackedCholesky(16)
         self._allocate(0, self._X.shape[0])
         try:
             if X.shape[0]:
-                self.add(X, y)
+                self.add(X, y, noise_variance=extra if np.any(extra) else None)
         except BaseException:
-            (self._factor, self._X, self._y, self._resid, self._z, self._jitter, self._key,
-             self._generation, self._alpha_cache, self._index_cache, self.jitter_events) = kept
+            (self._factor, self._X, self._y, self._resid, self._z, self._jitter, self._extra,
+             self._key, self._generation, self._alpha_cache, self._index_cache,
+             self.jitter_events) = kept
             raise
 
     def remove(self, indices: ArrayLike) -> None:
@@ -389,7 +451,8 @@ class OnlineGP:
             raise InvalidInputError(f"indices {describe(idx)} out of range for n={n}")
         keep = np.ones(n, dtype=bool)
         keep[idx] = False
-        self._rebuild(self._X[:n][keep].copy(), self._y[:n][keep].copy())
+        self._rebuild(self._X[:n][keep].copy(), self._y[:n][keep].copy(),
+                      self._extra[:n][keep].copy())
 
     # ----------------------------------------------------------------- prediction
     def predict(
@@ -397,13 +460,19 @@ class OnlineGP:
         X: ArrayLike,
         return_cov: bool = False,
         observation_noise: bool = False,
+        input_cov: ArrayLike | None = None,
     ) -> tuple[Float, Float]:
         """Posterior mean and variance at ``X (m, d)`` (the paper's mu* and sigma*).
 
         Returns ``(mean (m,), var (m,))`` with the latent variance of f clipped at zero, or
         ``(mean, cov (m, m))`` when ``return_cov``. ``observation_noise`` adds ``noise_variance``
-        (the predictive variance of a new y).
+        (the predictive variance of a new y). ``input_cov`` (``(d, d)`` for every query or
+        ``(m, d, d)``), the covariance of the queries' input error, adds the NIGP term
+        ``g^T input_cov g`` to each variance (to the diagonal with ``return_cov``;
+        :mod:`ocgp.gp.input_noise`).
         """
+        if input_cov is not None:
+            return self._with_input_noise(X, return_cov, observation_noise, input_cov)
         Xs = check_inputs(X, self._d)
         if self._d is None:
             self.kernel.check_input_dim(Xs.shape[1])
@@ -438,6 +507,34 @@ class OnlineGP:
                     add_local(self._factor, z, self._alpha(), Ks, rows[sl], mean, var,
                               VARIANCE_DROP * self.kernel.variance * self.noise_variance)
         return _finite(mean, "mean"), _finite(np.maximum(var, 0.0) + noise, "variance")
+
+    def _with_input_noise(self, X: ArrayLike, return_cov: bool, observation_noise: bool,
+                          input_cov: ArrayLike) -> tuple[Float, Float]:
+        """:meth:`predict` plus the NIGP term of ``input_cov`` on the variance."""
+        mean, var = self.predict(X, return_cov, observation_noise)
+        extra = nigp_variance(self.mean_gradient(X), input_cov, "input_cov")
+        if return_cov:
+            return mean, var + np.diag(extra)
+        return mean, var + extra
+
+    def mean_gradient(self, X: ArrayLike) -> Float:
+        """The posterior mean's input gradient ``d mu / d x`` at ``X (m, d)``: ``(m, d)``
+        (analytic, :func:`ocgp.gp.input_noise.mean_gradient`)."""
+        Xs = check_inputs(X, self._d)
+        if self._d is None:
+            self.kernel.check_input_dim(Xs.shape[1])
+        self._sync()
+        points, weights = self._mean_weights()
+        return _finite(mean_gradient(self.kernel, self.prior_mean, Xs, points, weights),
+                       "mean gradient")
+
+    def _mean_weights(self) -> tuple[Float, Float]:
+        """``(points (n, d), weights (n,))`` with ``mu(x) = m_p(x) + k(x, points) weights``:
+        the training inputs and ``alpha = K_y^{-1} r``."""
+        n = self.n
+        if n == 0:
+            return np.zeros((0, self._d or 1)), np.zeros(0)
+        return self._X[:n], self._alpha()
 
     def _alpha(self) -> Float:
         """``alpha = K_y^{-1} r = L^{-T} z``, kept until the data change (one packed solve)."""
@@ -616,6 +713,7 @@ class OnlineGP:
             z=self._z[:n].copy(),
             jitter=self._jitter[:n].copy(),
             packed=self._factor.packed.copy(),
+            extra_noise=self._extra[:n].copy(),
             jitter_events=self.jitter_events,
         )
 
@@ -659,6 +757,7 @@ class OnlineGP:
         gp._X[:n] = saved.X
         gp._y[:n], gp._resid[:n], gp._z[:n] = saved.y, saved.resid, saved.z
         gp._jitter[:n] = saved.jitter
+        gp._extra[:n] = saved.extra_noise
         gp._factor.load(saved.packed, n)
         gp.jitter_events = saved.jitter_events
         if n == 0:

@@ -1,4 +1,4 @@
-"""The saved-GP format (``"ocgp.OnlineGP/2"``): the arrays a GP is written as, and the checks
+"""The saved-GP format (``"ocgp.OnlineGP/3"``): the arrays a GP is written as, and the checks
 a record passes before a GP is rebuilt from it.
 
 A record is plain arrays (no pickle): data, hyperparameters, the row-packed factor and
@@ -7,6 +7,10 @@ A record is plain arrays (no pickle): data, hyperparameters, the row-packed fact
 ``kernel_variance`` and their bounds) is still written for plain RBF kernels, so that such
 files stay as they were and older ocgp reads them; version 2 adds ``kernel_kind`` (and, for
 sums and products, each part's arrays under ``kernel_<i>/``) and holds any registered kernel.
+Version 3 adds ``extra_noise (n,)``, each point's own noise variance on top of
+``noise_variance`` (heteroscedastic noise, the NIGP input-noise term); it is written only for
+a GP that has some, so that every other GP's file stays as it was and older ocgp, which could
+not use it, refuses it by its version rather than by a factor that does not match.
 
 :func:`read_saved` checks every array's dtype, shape and finiteness, the format version, the
 hyperparameters' ranges and the size limit; :func:`check_factor` then checks, in ``O(n^2)``,
@@ -36,11 +40,14 @@ __all__ = ["FORMAT", "FORMAT_VERSION", "SavedGP", "check_factor", "read_saved"]
 Float = NDArray[np.float64]
 
 FORMAT_NAME = "ocgp.OnlineGP"
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 """Newest version of the saved-GP format this ocgp reads and writes (the ``format`` array,
-``"ocgp.OnlineGP/2"``); a plain RBF GP is written as version 1, which it fits."""
+``"ocgp.OnlineGP/3"``); a GP with no per-point noise is written as version 2, a plain RBF one
+with none as version 1, which they fit."""
 FORMAT = f"{FORMAT_NAME}/{FORMAT_VERSION}"
 _RBF_VERSION = 1
+_KINDS_VERSION = 2
+_EXTRA_KEY = "extra_noise"
 
 _FACTOR_RTOL = 1e-6  # relative mismatch of a loaded factor beyond which it is refused
 _CHUNK_ELEMENTS = 4_000_000  # bound on the (chunk, n) kernel blocks of the check
@@ -61,7 +68,8 @@ class SavedGP:
     """What a saved GP holds: settings, data ``(n, d)`` and ``(n,)``, and its factor.
 
     ``prior_mean`` is None for the zero mean; ``input_dim`` None for a GP that has seen no
-    data; ``packed`` the row-packed factor, ``(n (n + 1) / 2,)``.
+    data; ``packed`` the row-packed factor, ``(n (n + 1) / 2,)``; ``extra_noise`` each point's
+    own noise variance ``(n,)`` (zeros: none; None counts as zeros).
     """
 
     kernel: Kernel
@@ -76,6 +84,7 @@ class SavedGP:
     jitter: Float
     packed: Float
     jitter_events: int
+    extra_noise: Float | None = None
 
     def to_arrays(self) -> dict[str, NDArray[np.generic]]:
         """The record as plain arrays, for ``.npz`` files (the keys in a fixed order)."""
@@ -87,9 +96,11 @@ class SavedGP:
             mean_kind, mean_value = "custom", 0.0
         _check_saveable(self.kernel)
         spec = self.kernel.to_dict()
-        version = FORMAT_VERSION
-        if type(self.kernel) is RBF:  # version 1 holds it: written as before kinds existed
-            version = _RBF_VERSION
+        extra = self.extra_noise
+        has_extra = extra is not None and bool(np.any(extra))
+        version = FORMAT_VERSION if has_extra else _KINDS_VERSION
+        if type(self.kernel) is RBF and not has_extra:  # version 1 holds it: written as
+            version = _RBF_VERSION                        # before kinds existed
             del spec["kind"]
         kernel = {f"{_KERNEL_PREFIX}{k}": v for k, v in spec.items()}
         return dict(
@@ -107,6 +118,7 @@ class SavedGP:
             prior_mean_value=np.array(mean_value),
             jitter_events=np.array(self.jitter_events),
             **kernel,
+            **({_EXTRA_KEY: np.asarray(extra, dtype=np.float64)} if has_extra else {}),
         )
 
 
@@ -215,9 +227,13 @@ def read_saved(data: Mapping[str, ArrayLike], source: str, prefix: str = "",
     packed = rec.array("packed", (n * (n + 1) // 2,),
                        why=f"(n (n + 1) / 2 for the n = {n} rows of {rec.name('X')})")
     jitter_events = int(rec.number("jitter_events", integer=True, low=0))
+    extra = np.zeros(n)
+    if int(version) >= FORMAT_VERSION:
+        rec.require([_EXTRA_KEY], f"an OnlineGP record of format version {FORMAT_VERSION}")
+        extra = rec.array(_EXTRA_KEY, ("n",), low=0.0)
     return rec, SavedGP(kernel, noise, noise_bounds, prior_mean, None if d < 0 else d, X,
                         arrays["y"], arrays["resid"], arrays["z"], jitter, packed,
-                        jitter_events)
+                        jitter_events, extra)
 
 
 def check_factor(rec: Record, saved: SavedGP, kernel: Kernel, factor: PackedCholesky,
@@ -226,7 +242,7 @@ def check_factor(rec: Record, saved: SavedGP, kernel: Kernel, factor: PackedChol
 
     ``factor`` holds ``saved.packed``; ``kernel`` is the GP's; ``prior`` is the prior mean
     at ``saved.X``, ``(n,)``. The factor must be the Cholesky factor ``L`` of ``K_y = K(X, X)
-    + noise_variance I + diag(jitter)``: every diagonal entry at least ``1e-3
+    + noise_variance I + diag(jitter + extra_noise)``: every diagonal entry at least ``1e-3
     sqrt(noise_variance)`` (the exact factor's are at least ``sqrt(noise_variance)``), every
     row's squared norm equal to ``K_y``'s diagonal, and ``L L^T v = K_y v`` for a random sign
     vector ``v``, all within a relative :data:`_FACTOR_RTOL`. ``L z`` must equal ``resid``,
@@ -237,6 +253,8 @@ def check_factor(rec: Record, saved: SavedGP, kernel: Kernel, factor: PackedChol
         return
     diag = factor.diag
     noise, jitter = saved.noise_variance, saved.jitter
+    if saved.extra_noise is not None:
+        jitter = jitter + saved.extra_noise
     low = diag < 1e-3 * math.sqrt(noise)
     if low.any():
         i = int(np.argmax(low))

@@ -129,26 +129,41 @@ class SparseOnlineGP(OnlineGP):
         super()._sync()
 
     # ----------------------------------------------------------------- update
-    def add(self, X: ArrayLike, y: ArrayLike) -> None:
-        """Learn one point or a batch: exactly while under budget, then in ``O(M^2)`` each."""
+    def add(self, X: ArrayLike, y: ArrayLike, noise_variance: ArrayLike | None = None,
+            input_cov: ArrayLike | None = None) -> None:
+        """Learn one point or a batch: exactly while under budget, then in ``O(M^2)`` each.
+
+        ``noise_variance`` and ``input_cov`` as :meth:`OnlineGP.add`: each point's own extra
+        noise variance, the NIGP term taken from the posterior before the batch; beyond the
+        budget a point's extra noise joins its FITC likelihood, ``noise + extra + delta``."""
+        extra: Float | None = None
+        if noise_variance is not None or input_cov is not None:
+            Xb = check_inputs(X, self._d)
+            X, y = Xb, check_targets(y, Xb.shape[0])
+            if self._d is None and Xb.shape[0]:
+                self.kernel.check_input_dim(Xb.shape[1])
+            self._sync()
+            extra = self._extra_noise(Xb, noise_variance, input_cov)
         if self.support is None:
             Xb = check_inputs(X, self._d)
             yb = check_targets(y, Xb.shape[0])
             check_scale(Xb, self._input_scale())  # the whole batch, before any of it is added
             room = self.budget - self._factor.n
             if Xb.shape[0] <= room:
-                super().add(Xb, yb)
+                super().add(Xb, yb, noise_variance=extra)
                 return
-            super().add(Xb[:room], yb[:room])
+            super().add(Xb[:room], yb[:room], noise_variance=None if extra is None
+                        else extra[:room])
             self._summarise()
             X, y = Xb[room:], yb[room:]
+            extra = None if extra is None else extra[room:]
         Xb = check_inputs(X, self._d)
         yb = check_targets(y, Xb.shape[0])
         self._sync()
         check_scale(Xb, self._input_scale())
         resid = yb - prior_values(self.prior_mean, Xb)
         for i in range(Xb.shape[0]):
-            self._learn(Xb[i], float(resid[i]))
+            self._learn(Xb[i], float(resid[i]), 0.0 if extra is None else float(extra[i]))
 
     def _summarise(self) -> None:
         """Leave the exact phase: choose the support, set ``q(f_Z)`` to the exact posterior
@@ -170,7 +185,7 @@ class SparseOnlineGP(OnlineGP):
         self.support = support
         self._allocate(0, 1)  # the raw data and the factor go
 
-    def _learn(self, x: Float, resid: float) -> None:
+    def _learn(self, x: Float, resid: float, extra: float = 0.0) -> None:
         """One observation of the sparse phase (:mod:`ocgp.gp.support`), ``O(M^2)``."""
         sup = self.support
         assert sup is not None
@@ -189,15 +204,20 @@ class SparseOnlineGP(OnlineGP):
             if sup.m < sup.capacity and delta > 0.0:
                 sup.append(x, k, kxx, a, delta)
                 joined = True
-        sup.learn(k, kxx, resid, self.noise_variance, a, joined)
+        noise = self.noise_variance + extra if extra else self.noise_variance
+        sup.learn(k, kxx, resid, noise, a, joined)
         if joined:
             sup.after_append(self.kernel.variance)
         self._count += 1
 
     # ----------------------------------------------------------------- prediction
     def predict(self, X: ArrayLike, return_cov: bool = False,
-                observation_noise: bool = False) -> tuple[Float, Float]:
-        """Posterior mean and latent variance (module docstring); as OnlineGP's while exact."""
+                observation_noise: bool = False,
+                input_cov: ArrayLike | None = None) -> tuple[Float, Float]:
+        """Posterior mean and latent variance (module docstring); as OnlineGP's while exact.
+        ``input_cov`` adds the NIGP term as :meth:`OnlineGP.predict` does."""
+        if input_cov is not None:
+            return self._with_input_noise(X, return_cov, observation_noise, input_cov)
         if self.support is None:
             return super().predict(X, return_cov, observation_noise)
         Xs = check_inputs(X, self._d)
@@ -242,6 +262,13 @@ class SparseOnlineGP(OnlineGP):
             index = None if radius is None else NeighbourIndex(sup.inputs, radius)
             self._local = (key, index)
         return self._local[1]
+
+    def _mean_weights(self) -> tuple[Float, Float]:
+        """The support inputs and ``alpha`` beyond the budget (``mu = m_p + k*^T alpha``)."""
+        if self.support is None:
+            return super()._mean_weights()
+        Z, alpha, _ = self.support.views()
+        return Z, alpha
 
     def predict_mean(self, X: ArrayLike) -> Float:
         if self.support is None:

@@ -224,6 +224,17 @@ class Stationary(Kernel):
         return np.stack(grads, axis=-1)
 
 
+    def input_gradient(self, X: Float, Z: Float) -> Float:
+        """``d k(x_i, z_j) / d x_i = -variance w(r) (x_i - z_j) / l^2``, ``(m, n, d)`` (from
+        ``dr / dx = (x - z) / (r l^2)`` and ``w = -g'(r) / r``, finite at ``r = 0``, where the
+        derivative is 0)."""
+        ls2 = self._ls**2
+        diff = X[:, None, :] - Z[None, :, :]
+        weight = self._variance * self._weight(self._sq(X, Z))
+        out: Float = -(weight[..., None] * diff) / ls2
+        return out
+
+
 class RBF(Stationary):
     """Squared exponential ``k = variance * exp(-r^2 / 2)``: the paper's kernel (alpha =
     variance, l = lengthscale). Infinitely smooth sample paths."""
