@@ -30,6 +30,7 @@ from ocgp.models.format import FORMAT_VERSION, model_record, part
 from ocgp.models.grid_cache import DEFAULT_FRAME_TOLERANCE, GridCache
 from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
 from ocgp.models.object_centric import Frame, ObjectCentricModel, prepare_frames
+from ocgp.models.pose_noise import check_pose_cov
 
 __all__ = ["ZERO_ANGLE_TOL", "CompositePrediction", "MultiObjectModel"]
 
@@ -115,14 +116,18 @@ class MultiObjectModel:
         zero_angle_tol: float = ZERO_ANGLE_TOL,
         composition: Composition = "max_ucb",
         frame_tolerance: float = DEFAULT_FRAME_TOLERANCE,
+        input_noise: bool = False,
+        angle_noise: float = 0.0,
     ) -> MultiObjectModel:
         """``n_objects`` fresh object-centric models sharing ``defaults`` (:data:`DEFAULT_GP`
-        when None); the keywords are those of the constructor."""
+        when None); the keywords are those of the constructor, and ``input_noise`` and
+        ``angle_noise`` those of :class:`ObjectCentricModel`."""
         defaults = defaults or DEFAULT_GP
         radii = np.broadcast_to(np.asarray(object_radii, dtype=np.float64), (n_objects,))
         models = [
             ObjectCentricModel(defaults.make_gp(feature_dim(features)), features, frame,
-                               float(radii[i]), interaction_radius=interaction_radius)
+                               float(radii[i]), interaction_radius=interaction_radius,
+                               input_noise=input_noise, angle_noise=angle_noise)
             for i in range(n_objects)
         ]
         return cls(models, beta=beta, update_radius=update_radius,
@@ -140,19 +145,45 @@ class MultiObjectModel:
         return max(m.noise_variance for m in self.models)
 
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
-                tip_angles: ArrayLike) -> NDArray[np.bool_]:
-        """Feed each object's model with its own angle, gated by proximity; ``(N,)`` mask added."""
+                tip_angles: ArrayLike, pose_cov: ArrayLike | None = None) -> NDArray[np.bool_]:
+        """Feed each object's model with its own angle, gated by proximity; ``(N,)`` mask added.
+
+        ``object_poses (N, 7)`` are the (estimated) poses before the move and ``pose_cov``
+        their covariances ``(N, 6, 6)`` (world-frame ``[dx, dy, dz, rx, ry, rz]``, m and
+        rad), turned into each point's extra noise by models built with ``input_noise``."""
         robot = robot_batch(robot_pose)
         if robot.shape[0] != 1:
             raise InvalidInputError(f"robot_pose must be one pose (7,); got {robot.shape}")
         objects = object_batch(object_poses, self.n_objects)
         angles = check_angles(tip_angles, self.n_objects, "tip_angles")
+        covs = None if pose_cov is None else check_pose_cov(pose_cov, self.n_objects)
         added = np.zeros(self.n_objects, dtype=bool)
         for i, model in enumerate(self.models):
             if not self._gate(i, robot[0], objects[i], angles[i]):
                 continue
-            added[i] = model.observe(robot, objects[i], angles[i])
+            if covs is None:
+                added[i] = model.observe(robot, objects[i], angles[i])
+            else:
+                added[i] = model.observe(robot, objects[i], angles[i], covs[i])
         return added
+
+    def set_pose_covariance(self, pose_cov: ArrayLike | None) -> None:
+        """Every object's current pose covariance ``(N, 6, 6)`` (or None: exact poses), which
+        :meth:`predict`, :meth:`predict_each` and :meth:`predict_grid` then include as
+        input noise in models built with ``input_noise`` (the grid cache recomputes an object
+        whose covariance changed). Call it before each decision, with the estimates' own
+        covariances; the planner's ``predict(robot_poses, object_poses)`` is unchanged."""
+        covs = None if pose_cov is None else check_pose_cov(pose_cov, self.n_objects)
+        for i, model in enumerate(self.models):
+            model.set_pose_covariance(None if covs is None else covs[i])
+
+    def observation_variance(self, means: ArrayLike, object_poses: ArrayLike) -> Float:
+        """Per object, the noise variance ``(N, m)`` an observation with predicted means
+        ``(N, m)`` would carry (:meth:`ObjectCentricModel.observation_variance`)."""
+        objects = object_batch(object_poses, self.n_objects)
+        mu = np.asarray(means, dtype=np.float64).reshape(self.n_objects, -1)
+        return np.stack([m.observation_variance(mu[i], objects[i])
+                         for i, m in enumerate(self.models)])
 
     def _gate(self, i: int, robot: Float, obj: Float, angle: float) -> bool:
         if self.update_radius is None:

@@ -7,6 +7,12 @@ little about another: the contrast to the object-centric model.
 object-centric model's *interaction prior* (zero angle with zero variance when the robot is
 beyond the interaction radius of every object, and known-zero samples on the interaction
 circles), so that a comparison isolates the representation, not the prior.
+
+Uncertain object poses (``input_noise``): the input holds every object's state, so each
+object's pose covariance ``(6, 6)`` moves its block of the input by ``J_i pose_cov_i J_i^T``
+(:mod:`ocgp.models.pose_noise`, the same NIGP term as the object-centric model's, per
+observation and, after :meth:`FullStateModel.set_pose_covariance`, per query); ``angle_noise``
+as the object-centric model's, with the scene's largest tilt and angle as the regime angle.
 """
 
 from __future__ import annotations
@@ -14,20 +20,26 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Literal, cast
+from typing import Any, Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError
-from ocgp.geometry import features, rest_pose
+from ocgp.geometry import features, rest_pose, tip_angle
 from ocgp.gp import FitResult, OnlineGP
 from ocgp.gp import online as gp_online
-from ocgp.io.npz import write_npz
+from ocgp.io.npz import Record, write_npz
 from ocgp.models.defaults import DEFAULT_GP
 from ocgp.models.format import FORMAT_VERSION, model_record, part
 from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
 from ocgp.models.object_centric import boundary_count
+from ocgp.models.pose_noise import (
+    angle_noise_variance,
+    check_pose_cov,
+    input_covariance,
+    input_jacobian,
+)
 
 __all__ = ["STATE_DIMS", "FullStateModel", "GatedFullStateModel", "ObjectState", "RobotState"]
 
@@ -45,6 +57,7 @@ class FullStateModel:
     The input is the robot's world position (``robot_state``) followed by every object's
     world state (``object_state``: positions ``"xy"``/``"xyz"``, or ``"pose"`` with the
     sign-canonicalised quaternion); the target is the largest tip angle in the scene.
+    ``input_noise`` and ``angle_noise`` as the object-centric model's (module docstring).
     """
 
     def __init__(
@@ -53,6 +66,9 @@ class FullStateModel:
         gp: OnlineGP | None = None,
         object_state: ObjectState = "xy",
         robot_state: RobotState = "xy",
+        *,
+        input_noise: bool = False,
+        angle_noise: float = 0.0,
     ) -> None:
         if n_objects < 1:
             raise InvalidInputError(f"n_objects must be >= 1; got {n_objects!r}")
@@ -69,6 +85,12 @@ class FullStateModel:
         self.gp = DEFAULT_GP.make_gp(dim) if gp is None else gp
         if self.gp.input_dim not in (None, dim):
             raise InvalidInputError(f"gp has input_dim={self.gp.input_dim}; expected {dim}")
+        if not isinstance(input_noise, (bool, np.bool_)):
+            raise InvalidInputError(f"input_noise must be True or False; got {input_noise!r}")
+        check_at_least(angle_noise, "angle_noise", 0.0, "rad^2 per rad")
+        self.input_noise = bool(input_noise)
+        self.angle_noise = float(angle_noise)
+        self.pose_cov: Float | None = None
 
     @property
     def input_dim(self) -> int:
@@ -89,11 +111,66 @@ class FullStateModel:
         return np.hstack([robot_part, np.broadcast_to(object_part,
                                                       (robots.shape[0], object_part.size))])
 
+    def input_cov(self, object_poses: ArrayLike, pose_cov: ArrayLike) -> Float:
+        """The input's covariance ``(input_dim, input_dim)`` for the objects' pose
+        covariances ``(N, 6, 6)``: block ``i`` is ``J_i pose_cov_i J_i^T`` with ``J_i`` the
+        object state's Jacobian in its pose error (central differences); the robot's part is
+        exact."""
+        objects = object_batch(object_poses, self.n_objects)
+        covs = check_pose_cov(pose_cov, self.n_objects)
+        size, start = STATE_DIMS[self.object_state], STATE_DIMS[self.robot_state]
+        out = np.zeros((self.input_dim, self.input_dim))
+        for i in range(self.n_objects):
+            J = input_jacobian(lambda pose: features(pose[None], self.object_state), objects[i])
+            block = slice(start + i * size, start + (i + 1) * size)
+            out[block, block] = input_covariance(J, covs[i])[0]
+        return out
+
+    def set_pose_covariance(self, pose_cov: ArrayLike | None) -> None:
+        """Every object's current pose covariance ``(N, 6, 6)``, or None: predictions from
+        now on add its input-noise term (with ``input_noise`` on; else it is ignored)."""
+        self.pose_cov = None if pose_cov is None else check_pose_cov(pose_cov, self.n_objects)
+
+    def observation_variance(self, means: ArrayLike, object_poses: ArrayLike) -> Float:
+        """The noise variance ``(m,)`` (rad^2) an observation of predicted mean ``means (m,)``
+        would carry: the GP's noise plus the angle noise (regime angle: the scene's largest
+        tilt or ``|means|``)."""
+        mu = np.atleast_1d(np.asarray(means, dtype=np.float64))
+        base = np.full(mu.shape, self.noise_variance)
+        if self.angle_noise == 0.0:
+            return base
+        objects = object_batch(object_poses, self.n_objects)
+        worst = objects[int(np.argmax(tip_angle(objects)))]
+        return base + angle_noise_variance(self.angle_noise, worst, mu)
+
+    def _learn(self, X: Float, target: float, object_poses: ArrayLike,
+               pose_cov: ArrayLike | None) -> None:
+        """``gp.add`` of one observation with its angle noise and input noise, when on."""
+        noisy_input = self.input_noise and pose_cov is not None
+        if self.angle_noise == 0.0 and not noisy_input:
+            self.gp.add(X, [target])
+            return
+        objects = object_batch(object_poses, self.n_objects)
+        extra = None
+        if self.angle_noise > 0:
+            worst = objects[int(np.argmax(tip_angle(objects)))]
+            extra = angle_noise_variance(self.angle_noise, worst, np.array([target]))
+        cov = None if pose_cov is None or not noisy_input else self.input_cov(objects, pose_cov)
+        self.gp.add(X, [target], noise_variance=extra, input_cov=cov)
+
+    def _predict_inputs(self, X: Float, object_poses: ArrayLike) -> tuple[Float, Float]:
+        """``gp.predict`` with the input-noise term of :attr:`pose_cov` when on."""
+        if self.input_noise and self.pose_cov is not None:
+            return self.gp.predict(X, input_cov=self.input_cov(object_poses, self.pose_cov))
+        return self.gp.predict(X)
+
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
-                tip_angles: ArrayLike) -> bool:
-        """Learn the largest tip angle of the scene at this robot pose and object state."""
+                tip_angles: ArrayLike, pose_cov: ArrayLike | None = None) -> bool:
+        """Learn the largest tip angle of the scene at this robot pose and object state;
+        ``pose_cov (N, 6, 6)`` the poses' covariances (used with ``input_noise``)."""
         angles = check_angles(tip_angles, self.n_objects, "tip_angles")
-        self.gp.add(self.inputs(robot_pose, object_poses), [float(np.max(angles))])
+        self._learn(self.inputs(robot_pose, object_poses), float(np.max(angles)),
+                    object_poses, pose_cov)
         return True
 
     def initialise(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> int:
@@ -104,8 +181,9 @@ class FullStateModel:
         return int(X.shape[0])
 
     def predict(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> tuple[Float, Float]:
-        """Mean and latent variance ``(m,)`` of the scene's largest tip angle."""
-        return self.gp.predict(self.inputs(robot_poses, object_poses))
+        """Mean and latent variance ``(m,)`` of the scene's largest tip angle (with the
+        input-noise term of :meth:`set_pose_covariance` when ``input_noise`` is on)."""
+        return self._predict_inputs(self.inputs(robot_poses, object_poses), object_poses)
 
     def fit_hyperparameters(self, n_restarts: int = 0,
                             rng: np.random.Generator | int | None = None) -> FitResult:
@@ -119,6 +197,9 @@ class FullStateModel:
                       n_objects=np.array(self.n_objects),
                       object_state=np.array(self.object_state),
                       robot_state=np.array(self.robot_state))
+        if self.input_noise or self.angle_noise:  # written only when on: files as before
+            arrays.update(input_noise=np.array(int(self.input_noise)),
+                          angle_noise=np.array(self.angle_noise))
         return arrays
 
     @classmethod
@@ -130,9 +211,10 @@ class FullStateModel:
         n = int(rec.number("n_objects", integer=True, low=1))
         object_state = cast(ObjectState, rec.text("object_state", sorted(STATE_DIMS)))
         robot_state = cast(RobotState, rec.text("robot_state", ("xy", "xyz")))
+        noise = _noise_settings(rec)
         gp = OnlineGP.from_arrays(part(data, "gp/"), source=source, prefix=f"{prefix}gp/")
         with rec.checking():
-            return cls(n, gp, object_state, robot_state)
+            return cls(n, gp, object_state, robot_state, **noise)
 
     def save(self, path: str | Path) -> None:
         """Write the GP and the state settings to one ``.npz`` (no pickle)."""
@@ -175,8 +257,11 @@ class GatedFullStateModel(FullStateModel):
         interaction_radius: float,
         object_radii: Sequence[float] | float = 0.04,
         boundary_refresh: float | None = None,
+        input_noise: bool = False,
+        angle_noise: float = 0.0,
     ) -> None:
-        super().__init__(n_objects, gp, object_state, robot_state)
+        super().__init__(n_objects, gp, object_state, robot_state, input_noise=input_noise,
+                         angle_noise=angle_noise)
         check_at_least(interaction_radius, "interaction_radius", 0.0, "m", strict=True)
         if boundary_refresh is not None:
             check_at_least(boundary_refresh, "boundary_refresh", 0.0, "m or None", strict=True)
@@ -215,13 +300,15 @@ class GatedFullStateModel(FullStateModel):
         return np.asarray(np.any(dist <= self.interaction_radius, axis=1))
 
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
-                tip_angles: ArrayLike) -> bool:
+                tip_angles: ArrayLike, pose_cov: ArrayLike | None = None) -> bool:
         """Learn the largest tip angle, unless the robot is beyond every object's radius;
-        then refresh the boundary samples if an object moved ``boundary_refresh`` or more."""
+        then refresh the boundary samples if an object moved ``boundary_refresh`` or more.
+        ``pose_cov`` as :meth:`FullStateModel.observe`."""
         angles = check_angles(tip_angles, self.n_objects, "tip_angles")
         added = bool(self.inside(robot_pose, object_poses)[0])
         if added:
-            self.gp.add(self.inputs(robot_pose, object_poses), [float(np.max(angles))])
+            self._learn(self.inputs(robot_pose, object_poses), float(np.max(angles)),
+                        object_poses, pose_cov)
         else:
             self.n_skipped += 1
         if self._boundary is not None and self.boundary_refresh is not None:
@@ -284,7 +371,8 @@ class GatedFullStateModel(FullStateModel):
         mean = np.zeros(robots.shape[0])
         var = np.zeros(robots.shape[0])
         if np.any(keep):
-            mean[keep], var[keep] = self.gp.predict(self.inputs(robots[keep], object_poses))
+            mean[keep], var[keep] = self._predict_inputs(self.inputs(robots[keep],
+                                                                     object_poses), object_poses)
         return mean, var
 
     def to_arrays(self) -> dict[str, NDArray[np.generic]]:
@@ -312,10 +400,19 @@ class GatedFullStateModel(FullStateModel):
         radii = rec.array("object_radii", (n,))
         refresh = rec.number("boundary_refresh", positive=True, allow_nan=True)
         counts = rec.array("counts", (2,), integer=True, low=0)
+        noise = _noise_settings(rec)
         gp = OnlineGP.from_arrays(part(data, "gp/"), source=source, prefix=f"{prefix}gp/")
         with rec.checking():
             model = cls(n, gp, object_state, robot_state, interaction_radius=radius,
                         object_radii=[float(r) for r in radii],
-                        boundary_refresh=None if math.isnan(refresh) else refresh)
+                        boundary_refresh=None if math.isnan(refresh) else refresh, **noise)
         model.n_skipped, model.n_boundary = (int(v) for v in counts)
         return model
+
+
+def _noise_settings(rec: Record) -> dict[str, Any]:
+    """``input_noise`` and ``angle_noise`` of a model record (off where absent: older
+    files and models with both off)."""
+    return {"input_noise": bool(rec.number("input_noise", integer=True, low=0))
+            if "input_noise" in rec else False,
+            "angle_noise": rec.number("angle_noise", low=0.0) if "angle_noise" in rec else 0.0}

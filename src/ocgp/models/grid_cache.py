@@ -29,6 +29,11 @@ instead of ``O(n^2 m)``: the same algebra as a fresh prediction, equal to it to 
 (1e-9 in the tests). ``V`` costs ``8 n m`` bytes per object; beyond ``max_kept`` elements an
 object is predicted afresh instead. A new GP, new hyperparameters, a refactorised or
 summarised (bounded, beyond its budget) GP or a moved frame start over.
+
+With the query-side input noise on (:meth:`~ocgp.models.object_centric.ObjectCentricModel.
+set_pose_covariance` with ``input_noise``), the pose covariance is part of the data key (a new
+covariance recomputes the object's cells) and an object is predicted afresh rather than
+extended: its variance holds the input-noise term, which the projection's algebra does not.
 """
 
 from __future__ import annotations
@@ -172,7 +177,8 @@ class GridCache:
                 self.n_reused += 1
                 return entry.mean, entry.var
             proj = entry.projection
-            if proj is not None and proj.fits(model.gp, self.max_kept):
+            if proj is not None and not model.queries_noisy and proj.fits(model.gp,
+                                                                          self.max_kept):
                 proj.extend()
                 entry.mean, entry.var = self._scatter(entry.inside, proj)
                 entry.key = key
@@ -181,7 +187,8 @@ class GridCache:
         reach, margin = self._bounds(model, frame)
         inside, inputs = model.query_inputs(self.robots, pose)
         gp = model.gp
-        if gp.holds_data and gp.n * inputs.shape[0] <= self.max_kept and inputs.shape[0]:
+        if (gp.holds_data and gp.n * inputs.shape[0] <= self.max_kept and inputs.shape[0]
+                and not model.queries_noisy):
             proj = _Projection(gp, inputs)
             mean, var = self._scatter(inside, proj)
             self._entries[i] = _Entry(frame, key, mean, var, reach, margin, inside, proj)

@@ -15,6 +15,14 @@ Interaction radius: when set, the object is taken as unaffected by the robot bey
 distance of its axis (the paper's assumption that the robot, not other objects, causes what is
 measured): points beyond it are not learnt, and predictions there are angle 0 with zero
 variance. ``interaction_radius=None`` keeps the paper's plain behaviour.
+
+Uncertain object poses (``input_noise``, :mod:`ocgp.models.pose_noise`): the object pose
+comes from a tracker with a covariance ``pose_cov``; with ``input_noise`` on, an observation
+made with it gets the extra noise ``g^T J pose_cov J^T g`` (``g`` the GP mean's slope before
+it learns the point, ``J`` the input's Jacobian in the pose error), and predictions made after
+:meth:`ObjectCentricModel.set_pose_covariance` add the same term at each query. With
+``angle_noise`` > 0 every learnt observation's noise grows with the regime angle
+(:func:`~ocgp.models.pose_noise.angle_noise_variance`). Both off: the paper's model, unchanged.
 """
 
 from __future__ import annotations
@@ -43,6 +51,12 @@ from ocgp.io.npz import write_npz
 from ocgp.models.defaults import DEFAULT_GP
 from ocgp.models.format import FORMAT_VERSION, model_record, part
 from ocgp.models.inputs import check_angles, check_at_least, robot_batch
+from ocgp.models.pose_noise import (
+    angle_noise_variance,
+    check_pose_cov,
+    input_covariance,
+    input_jacobian,
+)
 
 __all__ = ["Frame", "ObjectCentricModel", "boundary_count", "prepare_frames"]
 
@@ -85,6 +99,10 @@ class ObjectCentricModel:
         base_offset: body origin height above its base along its axis (m).
         interaction_radius: beyond this horizontal distance from the object's axis (m) the
             object is taken as unaffected; None for no radius.
+        input_noise: turn the object pose's covariance (``observe(..., pose_cov=...)``,
+            :meth:`set_pose_covariance`) into output noise (NIGP); off: it is ignored.
+        angle_noise: rad^2 of extra observation variance per rad of regime angle (0: off;
+            :func:`~ocgp.models.pose_noise.angle_noise_variance`).
     """
 
     def __init__(
@@ -95,6 +113,8 @@ class ObjectCentricModel:
         object_radius: float = 0.04,
         base_offset: float = 0.0,
         interaction_radius: float | None = None,
+        input_noise: bool = False,
+        angle_noise: float = 0.0,
     ) -> None:
         dim = feature_dim(features)
         if frame not in ("rest", "pose"):
@@ -114,6 +134,12 @@ class ObjectCentricModel:
         self.object_radius = float(object_radius)
         self.base_offset = float(base_offset)
         self.interaction_radius = None if interaction_radius is None else float(interaction_radius)
+        if not isinstance(input_noise, (bool, np.bool_)):
+            raise InvalidInputError(f"input_noise must be True or False; got {input_noise!r}")
+        check_at_least(angle_noise, "angle_noise", 0.0, "rad^2 per rad")
+        self.input_noise = bool(input_noise)
+        self.angle_noise = float(angle_noise)
+        self.pose_cov: Float | None = None
         self.n_skipped = 0
         self.n_observed = 0
         self._frame_key: tuple[bytes, str, float, float] | None = None
@@ -159,8 +185,55 @@ class ObjectCentricModel:
         planning-grid cache (:mod:`ocgp.models.grid_cache`) compares them. Changing the GP's
         data in place behind the model's back, keeping its count, is not seen."""
         gp = self.gp
-        return (id(gp), gp.n, gp.kernel.theta.tobytes(), float(gp.noise_variance),
-                id(gp.prior_mean), self._version)
+        key = (id(gp), gp.n, gp.kernel.theta.tobytes(), float(gp.noise_variance),
+               id(gp.prior_mean), self._version)
+        if self.queries_noisy:  # the query-side input noise changes every answer
+            assert self.pose_cov is not None
+            return (*key, self.pose_cov.tobytes())
+        return key
+
+    @property
+    def queries_noisy(self) -> bool:
+        """Whether predictions add the input-noise term (``input_noise`` on and a pose
+        covariance set by :meth:`set_pose_covariance`)."""
+        return self.input_noise and self.pose_cov is not None
+
+    def set_pose_covariance(self, pose_cov: ArrayLike | None) -> None:
+        """The covariance ``(6, 6)`` of the object's current pose estimate (world-frame
+        ``[dx, dy, dz, rx, ry, rz]``, m and rad), or None: predictions from now on add its
+        input-noise term (only with ``input_noise`` on; else it is kept and ignored)."""
+        self.pose_cov = None if pose_cov is None else check_pose_cov(pose_cov, 1)[0]
+
+    def inputs_at(self, robots: Float, object_pose: Float) -> Float:
+        """The GP inputs ``(m, d)`` of checked robot poses ``(m, 7)`` for a checked object
+        pose ``(7,)``, with no interaction radius and no cache: the map
+        :meth:`input_jacobian` differentiates (the same values as :meth:`query_inputs`)."""
+        frame = (rest_pose_checked(object_pose, self.object_radius, self.base_offset)
+                 if self.frame == "rest" else object_pose)
+        return features(to_object_frame(robots, frame, checked=True), self.features,
+                        checked=True)
+
+    def input_jacobian(self, robots: Float, object_pose: Float) -> Float:
+        """``d inputs / d e (m, d, 6)``: how the GP inputs of robot poses ``(m, 7)`` move with
+        the object pose's world-frame error ``e = [dx, dy, dz, rx, ry, rz]`` (central
+        differences of :meth:`inputs_at`; :mod:`ocgp.models.pose_noise`)."""
+        return input_jacobian(lambda pose: self.inputs_at(robots, pose), object_pose)
+
+    def input_cov(self, robots: Float, object_pose: Float, pose_cov: Float) -> Float:
+        """The GP inputs' covariance ``(m, d, d)`` for a pose covariance ``(6, 6)``."""
+        return input_covariance(self.input_jacobian(robots, object_pose), pose_cov)
+
+    def observation_variance(self, means: ArrayLike, object_pose: ArrayLike) -> Float:
+        """The noise variance ``(m,)`` (rad^2) an observation of predicted mean ``means (m,)``
+        at this object pose would carry: the GP's noise plus the angle noise (regime angle:
+        the larger of the pose's tilt and ``|means|``). What a prequential score adds to the
+        latent variance."""
+        mu = np.atleast_1d(np.asarray(means, dtype=np.float64))
+        base = np.full(mu.shape, self.noise_variance)
+        if self.angle_noise == 0.0:
+            return base
+        pose = check_pose(object_pose, "object_pose")
+        return base + angle_noise_variance(self.angle_noise, pose, mu)
 
     def local_poses(self, robot_poses: ArrayLike, object_pose: ArrayLike) -> Float:
         """Robot poses ``(m, 7)`` in the object's frame (object pose broadcast or ``(m, 7)``)."""
@@ -172,31 +245,61 @@ class ObjectCentricModel:
             return np.ones(local.shape[0], dtype=bool)
         return np.hypot(local[:, 0], local[:, 1]) <= self.interaction_radius
 
-    def observe(self, robot_pose: ArrayLike, object_pose: ArrayLike, y: ArrayLike) -> bool:
-        """Learn that the robot at ``robot_pose`` made this object tip by ``y`` (rad).
+    def observe(self, robot_pose: ArrayLike, object_pose: ArrayLike, y: ArrayLike,
+                pose_cov: ArrayLike | None = None) -> bool:
+        """Learn that the robot at ``robot_pose`` made this object tip by ``y`` (rad);
+        ``object_pose`` is the (estimated) pose before the move and ``pose_cov (6, 6)`` its
+        covariance (used with ``input_noise``).
 
         Returns whether the point was added (False beyond the interaction radius).
         """
-        return bool(self.observe_many(robot_pose, object_pose, y)[0])
+        return bool(self.observe_many(robot_pose, object_pose, y, pose_cov)[0])
 
     def observe_many(self, robot_poses: ArrayLike, object_poses: ArrayLike,
-                     ys: ArrayLike) -> NDArray[np.bool_]:
-        """Batch of :meth:`observe`; ``object_poses`` is one pose or one per robot pose.
-        Returns which of the ``(m,)`` points were added."""
+                     ys: ArrayLike, pose_cov: ArrayLike | None = None,
+                     *, known: bool = False) -> NDArray[np.bool_]:
+        """Batch of :meth:`observe`; ``object_poses`` is one pose or one per robot pose, and
+        ``pose_cov`` one ``(6, 6)`` or one per robot pose ``(m, 6, 6)``. ``known``: samples
+        known to be exact (zero-angle priors), which get no extra noise. Returns which of the
+        ``(m,)`` points were added."""
         local = self.local_poses(robot_poses, object_poses)
         angles = check_angles(ys, local.shape[0], "y")
+        covs = None
+        if pose_cov is not None:
+            covs = check_pose_cov(pose_cov, local.shape[0])
         keep = self._in_range(local)
         self.n_skipped += int(np.sum(~keep))
         self.n_observed += int(np.sum(keep))
         if np.any(keep):
             self._version += 1
-            self.gp.add(features(local[keep], self.features), angles[keep])
+            X = features(local[keep], self.features)
+            if known or (self.angle_noise == 0.0 and (covs is None or not self.input_noise)):
+                self.gp.add(X, angles[keep])
+            else:
+                robots = robot_batch(robot_poses)
+                poses = check_pose(object_poses, "object_poses").reshape(-1, 7)
+                each = np.broadcast_to(poses, (local.shape[0], 7))[keep]
+                self._add_noisy(X, angles[keep], robots[keep], each,
+                                None if covs is None else covs[keep])
         return keep
+
+    def _add_noisy(self, X: Float, angles: Float, robots: Float, poses: Float,
+                   covs: Float | None) -> None:
+        """``gp.add`` with each point's angle noise and, with ``input_noise``, the input
+        covariance of its pose covariance."""
+        extra = (angle_noise_variance(self.angle_noise, poses, angles)
+                 if self.angle_noise > 0 else None)
+        input_cov = None
+        if covs is not None and self.input_noise:
+            input_cov = np.concatenate([self.input_cov(robots[j : j + 1], poses[j], covs[j])
+                                        for j in range(X.shape[0])])
+        self.gp.add(X, angles, noise_variance=extra, input_cov=input_cov)
 
     def initialise(self, robot_poses: ArrayLike, object_pose: ArrayLike) -> int:
         """Add zero-angle samples at robot poses known to leave the object untouched."""
         local = self.local_poses(robot_poses, object_pose)
-        return int(np.sum(self.observe_many(robot_poses, object_pose, np.zeros(local.shape[0]))))
+        return int(np.sum(self.observe_many(robot_poses, object_pose,
+                                            np.zeros(local.shape[0]), known=True)))
 
     def initialise_boundary(self, ee_height: float, spacing: float = 0.01) -> int:
         """Zero-angle samples on the interaction-radius circle, in the object's own frame.
@@ -238,12 +341,27 @@ class ObjectCentricModel:
         :func:`~ocgp.geometry.check_pose` (by the composite, which asks every object about
         the same batch)."""
         inside, inputs = self.query_inputs(robots, object_pose)
+        if self.queries_noisy:
+            return self._predict_noisy(robots, object_pose, inside, inputs)
         if inside is None:
             return self.gp.predict(inputs)
         mean = np.zeros(robots.shape[0])
         var = np.zeros(robots.shape[0])
         if inputs.shape[0]:
             mean[inside], var[inside] = self.gp.predict(inputs)
+        return mean, var
+
+    def _predict_noisy(self, robots: Float, object_pose: Float, inside: Int | None,
+                       inputs: Float) -> tuple[Float, Float]:
+        """:meth:`predict_checked` with the input-noise term of :attr:`pose_cov`."""
+        assert self.pose_cov is not None
+        mean = np.zeros(robots.shape[0])
+        var = np.zeros(robots.shape[0])
+        if inputs.shape[0]:
+            near = robots if inside is None else robots[inside]
+            cov = self.input_cov(near, object_pose, self.pose_cov)
+            at = slice(None) if inside is None else inside
+            mean[at], var[at] = self.gp.predict(inputs, input_cov=cov)
         return mean, var
 
     def query_inputs(self, robots: Float, object_pose: Float) -> tuple[Int | None, Float]:
@@ -293,6 +411,9 @@ class ObjectCentricModel:
             ),
             counts=np.array([self.n_observed, self.n_skipped]),
         )
+        if self.input_noise or self.angle_noise:  # written only when on: files as before
+            arrays.update(input_noise=np.array(int(self.input_noise)),
+                          angle_noise=np.array(self.angle_noise))
         return arrays
 
     @classmethod
@@ -307,10 +428,14 @@ class ObjectCentricModel:
         base_offset = rec.number("base_offset")
         radius = rec.number("interaction_radius", positive=True, allow_nan=True)
         counts = rec.array("counts", (2,), integer=True, low=0) if "counts" in rec else None
+        input_noise = bool(rec.number("input_noise", integer=True, low=0)) \
+            if "input_noise" in rec else False
+        angle_noise = rec.number("angle_noise", low=0.0) if "angle_noise" in rec else 0.0
         gp = OnlineGP.from_arrays(part(data, "gp/"), source=source, prefix=f"{prefix}gp/")
         with rec.checking():
             model = cls(gp, feats, frame, object_radius, base_offset,
-                        None if math.isnan(radius) else radius)
+                        None if math.isnan(radius) else radius, input_noise=input_noise,
+                        angle_noise=angle_noise)
         if counts is not None:
             model.n_observed, model.n_skipped = (int(v) for v in counts)
         return model

@@ -1,0 +1,109 @@
+"""How an object pose's error becomes input error of a tipping model's GP, and the outcome noise
+of contact regimes.
+
+**Pose error.** A tracked object pose comes with a covariance ``pose_cov (6, 6)`` over its
+world-frame error ``e = [dx, dy, dz, rx, ry, rz]`` (metres, radians; the rotation a small
+world-frame rotation vector): the true pose is ``p + e[:3]`` with the quaternion
+``exp(e[3:]) ⊗ q``. A model's GP input ``x(e)`` (the robot in the object's rest frame, its
+features; or the full state's object part) depends on it, so to first order its covariance is
+``J pose_cov J^T`` with ``J = dx / de (d, 6)`` (:func:`input_jacobian`, central differences of
+the model's own input map: the same map the model uses, the rest frame's tilt included, so
+there is no second implementation to drift from it). :mod:`ocgp.gp.input_noise` then turns it
+into output variance through the GP mean's slope (NIGP).
+
+**Contact regimes** (``docs/uncertainty.md``, from the long MuJoCo stream): the scatter of a
+bottle's next angle about what the GP predicts grows with how tipped it is, before the step or
+after it: a tipped bottle rocks on its rim, and where it ends depends on speeds and contacts the
+input does not hold. :func:`angle_noise_variance` is that law, ``a * |angle|``: extra
+observation variance proportional to the regime angle, the larger of the object's tilt before
+the step (from its estimated pose) and the outcome (the observed tip angle when learning, the
+predicted mean when predicting an observation). Nothing of the simulator's truth is read.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ocgp.errors import InvalidInputError, describe
+from ocgp.geometry import tip_angle
+from ocgp.geometry.quaternions import quat_from_axis_angle, quat_multiply
+
+__all__ = ["angle_noise_variance", "check_pose_cov", "input_covariance", "input_jacobian",
+           "perturb_pose"]
+
+Float = NDArray[np.float64]
+
+JACOBIAN_STEP = 1e-6
+"""Central-difference step of :func:`input_jacobian` (m for positions, rad for rotations):
+truncation ``O(h^2)`` and rounding ``O(1e-16 / h)`` both far below the inputs' scale (cm)."""
+
+_SYMMETRY_RTOL = 1e-8
+
+
+def check_pose_cov(cov: ArrayLike, n: int, name: str = "pose_cov") -> Float:
+    """``cov`` as ``n`` pose-error covariances ``(n, 6, 6)`` (a ``(6, 6)`` one is repeated):
+    finite, symmetric, without a negative eigenvalue beyond rounding; else one
+    InvalidInputError naming ``name``."""
+    try:
+        arr = np.asarray(cov, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name} must be (6, 6) or ({n}, 6, 6) covariances of "
+                                f"[dx, dy, dz, rx, ry, rz]; got {describe(cov)}") from None
+    if arr.shape == (6, 6):
+        arr = np.broadcast_to(arr, (n, 6, 6))
+    if arr.shape != (n, 6, 6) or not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{name} must be finite (6, 6) or ({n}, 6, 6) covariances of "
+                                f"[dx, dy, dz, rx, ry, rz] (m, rad); got {describe(arr)}")
+    scale = float(np.abs(arr).max(initial=0.0)) + 1e-300
+    if np.abs(arr - np.swapaxes(arr, -1, -2)).max(initial=0.0) > _SYMMETRY_RTOL * scale:
+        raise InvalidInputError(f"{name} must be symmetric (a covariance); got "
+                                f"{describe(arr)}")
+    if n and float(np.linalg.eigvalsh(arr).min()) < -1e-9 * scale:
+        raise InvalidInputError(f"{name} has a negative eigenvalue (not a covariance); got "
+                                f"{describe(arr)}")
+    return np.array(arr, dtype=np.float64)
+
+
+def perturb_pose(pose: Float, error: Float) -> Float:
+    """The pose ``(7,)`` moved by the world-frame error ``error (6,)``: position plus
+    ``error[:3]``, quaternion ``exp(error[3:]) ⊗ q``."""
+    rotvec = error[3:]
+    angle = float(np.linalg.norm(rotvec))
+    axis = rotvec / angle if angle > 0 else np.array([0.0, 0.0, 1.0])
+    out = pose.copy()
+    out[:3] += error[:3]
+    out[3:] = quat_multiply(quat_from_axis_angle(axis, np.array(angle)), pose[3:])
+    return out
+
+
+def input_jacobian(inputs_of: Callable[[Float], Float], pose: Float,
+                   step: float = JACOBIAN_STEP) -> Float:
+    """``d inputs / d e`` at ``e = 0`` by central differences, ``(m, d, 6)``, where
+    ``inputs_of(pose (7,)) -> (m, d)`` is a model's input map for a fixed set of robot poses
+    and ``e`` the world-frame pose error of :func:`perturb_pose`."""
+    columns = []
+    for k in range(6):
+        e = np.zeros(6)
+        e[k] = step
+        up = inputs_of(perturb_pose(pose, e))
+        down = inputs_of(perturb_pose(pose, -e))
+        columns.append((up - down) / (2.0 * step))
+    return np.stack(columns, axis=-1)
+
+
+def input_covariance(jacobian: Float, pose_cov: Float) -> Float:
+    """``J pose_cov J^T`` for ``J (m, d, 6)`` and one ``pose_cov (6, 6)``: ``(m, d, d)``."""
+    cov: Float = np.einsum("mdk,kl,mel->mde", jacobian, pose_cov, jacobian)
+    return 0.5 * (cov + np.swapaxes(cov, -1, -2))
+
+
+def angle_noise_variance(rate: float, object_poses: Float, outcomes: ArrayLike) -> Float:
+    """Extra observation variance ``rate * max(tilt, |outcome|)`` (rad^2) of each observation:
+    ``rate`` in rad^2 per rad, the tilt of each checked object pose ``(m, 7)`` or ``(7,)``
+    before the step and each outcome (rad, ``(m,)``)."""
+    tilt = np.broadcast_to(tip_angle(object_poses), np.shape(outcomes))
+    out: Float = rate * np.maximum(tilt, np.abs(np.asarray(outcomes, dtype=np.float64)))
+    return out
