@@ -74,6 +74,15 @@ class ModelConfig:
                           help="points of a sparse GP: exact up to this many, then support points")
     kernel: KernelName = setting(default=DEFAULT_GP.kernel,
                                  help="covariance function: rbf | matern32 | matern52")
+    input_noise: bool = setting(
+        default=False,
+        help="turn the object poses' covariance into output noise through the GP mean's "
+             "slope (NIGP), per observation and per query (docs/uncertainty.md)")
+    angle_noise_deg: float = setting(
+        default=0.0, ge=0, le=10, unit="deg",
+        help="contact-regime noise: extra observation variance of angle_noise_deg * |angle| "
+             "(deg^2), the angle the larger of the object's tilt before the step and the "
+             "outcome (docs/uncertainty.md; 0: off)")
 
     def build_object_centric(self, radii: np.ndarray, ee_height: float) -> MultiObjectModel:
         """One object-centric GP per object, composed by the largest upper bound, with the
@@ -82,7 +91,8 @@ class ModelConfig:
             len(radii), [float(r) for r in radii], self.gp_defaults(), features=self.features,
             frame=self.frame,
             interaction_radius=self.interaction_radius, beta=self.beta,
-            update_radius=self.update_radius, far_keep_every=self.far_keep_every)
+            update_radius=self.update_radius, far_keep_every=self.far_keep_every,
+            input_noise=self.input_noise, angle_noise=self.angle_noise)
         if self.interaction_radius is not None and self.boundary_spacing is not None:
             model.initialise_boundary(ee_height, self.boundary_spacing)
         return model
@@ -91,7 +101,13 @@ class ModelConfig:
         """The full-state baseline on the robot's and every object's world state."""
         dims = {"xy": 2, "xyz": 3, "pose": 7}[self.full_state_objects]
         return FullStateModel(n_objects, self.gp_defaults().make_gp(2 + n_objects * dims),
-                              object_state=self.full_state_objects)
+                              object_state=self.full_state_objects,
+                              input_noise=self.input_noise, angle_noise=self.angle_noise)
+
+    @property
+    def angle_noise(self) -> float:
+        """``angle_noise_deg`` in the models' unit: rad^2 of variance per rad of angle."""
+        return math.radians(self.angle_noise_deg)
 
     def gp_defaults(self) -> GPDefaults:
         return GPDefaults(lengthscale=self.lengthscale,

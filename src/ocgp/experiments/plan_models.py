@@ -91,7 +91,8 @@ def _gated_full_state(cfg: Any, mc: Any, radii: np.ndarray, ee_height: float,
     model = GatedFullStateModel(len(radii), plain.gp, object_state=plain.object_state,
                                 interaction_radius=radius,
                                 object_radii=[float(r) for r in radii],
-                                boundary_refresh=cfg.fs_boundary_refresh)
+                                boundary_refresh=cfg.fs_boundary_refresh,
+                                input_noise=plain.input_noise, angle_noise=plain.angle_noise)
     if mc.boundary_spacing is not None:
         model.initialise_boundary(object_poses, ee_height, mc.boundary_spacing)
     return model
