@@ -11,9 +11,9 @@ from typing import get_args
 import pytest
 
 from ocgp.errors import ConfigError, InvalidInputError
+from ocgp.experiments.long_run import LongRunConfig
 from ocgp.experiments.open_loop_config import ModelConfig
 from ocgp.experiments.planning import ModelName, PlanConfig, _Episode
-from ocgp.experiments.long_run import LongRunConfig
 from ocgp.io.config import load_config
 from ocgp.models import MultiObjectModel
 
