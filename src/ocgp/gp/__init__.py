@@ -4,7 +4,9 @@
 :mod:`~ocgp.gp.noise` (the observation noise's checks), :mod:`~ocgp.gp.factor` (the packed
 Cholesky factor and its bordered growth), :mod:`~ocgp.gp.fit` (log marginal likelihood and
 maximum-likelihood fitting on plain arrays), :mod:`~ocgp.gp.saved` (the saved-GP format and
-its checks), :mod:`~ocgp.gp.local` (locality in batched prediction), :mod:`~ocgp.gp.online`
+its checks), :mod:`~ocgp.gp.local` (locality in batched prediction),
+:mod:`~ocgp.gp.input_noise` (the posterior mean's input gradient and the NIGP input-noise
+term, with per-point noise), :mod:`~ocgp.gp.online`
 (:class:`OnlineGP`, the exact GP, which composes them), and the bounded-cost GP:
 :mod:`~ocgp.gp.support` (a posterior summarised on a support set) and :mod:`~ocgp.gp.sparse`
 (:class:`SparseOnlineGP`, exact under its budget, bounded beyond it; its file format in

@@ -21,6 +21,9 @@ the data the summary kept, and it returns to the prior away from the support. Pr
 many points use locality (:mod:`~ocgp.gp.local`): a query only sees the support points within
 the kernel's cut-off radius, and its variance is the quadratic form over those alone.
 
+A point's own extra noise (``add(..., noise_variance=..., input_cov=...)``) is kept with it
+while exact and joins its likelihood beyond the budget (``noise + extra`` in the update).
+
 Beyond the budget, the hyperparameters are fixed (the data they would be fitted to are gone):
 fitting, refactorising and removing points raise there; fit before the budget fills.
 """

@@ -13,10 +13,13 @@ composition, each in its own module.
   :data:`FORMAT_VERSION`).
 - :mod:`~ocgp.models.inputs` and :mod:`~ocgp.models.initial`: shared input checks and the
   known-empty initial samples.
+- :mod:`~ocgp.models.pose_noise`: object-pose covariances as input noise (the inputs'
+  Jacobian in the pose error) and the contact-regime angle noise (``docs/uncertainty.md``).
 
-Every model speaks ``observe(robot_pose, object_poses, tip_angles)`` and
-``predict(robot_poses, object_poses) -> (mean, var, ...)``; models know the GP and geometry,
-nothing of the simulator or planners.
+Every model speaks ``observe(robot_pose, object_poses, tip_angles, pose_cov=None)`` and
+``predict(robot_poses, object_poses) -> (mean, var, ...)`` (with ``set_pose_covariance`` for
+the query side's pose noise); models know the GP and geometry, nothing of the simulator or
+planners.
 """
 
 from ocgp.models.composite import CompositePrediction, MultiObjectModel
