@@ -17,8 +17,8 @@ nothing loads that would later predict NaN.
 Why this file is near 800 lines: :class:`OnlineGP` is one class whose state (data buffers,
 factor, ``z``, caches, each point's own extra noise) its update, prediction, fitting and
 persistence all share, and each method here reads or writes that state. Each part with a
-job of its own lives beside it: the factor and its dense buffer (:mod:`~ocgp.gp.factor`), input checks and the one-point fast
-check (:mod:`~ocgp.gp.inputs`), the one-point kernel row
+job of its own lives beside it: the factor and its dense buffer (:mod:`~ocgp.gp.factor`),
+input checks and the one-point fast check (:mod:`~ocgp.gp.inputs`), the one-point kernel row
 (:meth:`~ocgp.gp.kernels.Kernel.column`), fitting on arrays (:mod:`~ocgp.gp.fit`), the saved
 format and its load checks (:mod:`~ocgp.gp.saved`), locality (:mod:`~ocgp.gp.local`), the
 batched posterior that uses it (:mod:`~ocgp.gp.posterior`), and the mean's input gradient and
