@@ -79,6 +79,27 @@ def test_boundary_is_refreshed_when_an_object_moves_far_enough():
     assert model.gp.n > n0 + 2 and model.n_boundary > n0
 
 
+def test_the_trackers_noise_alone_never_refreshes_the_boundary():
+    """Noisy estimates of objects that stay put (1 cm std, the issue's coarse tracker) add one
+    point a step and no boundary samples; a move beyond the noise still refreshes them."""
+    rng = np.random.default_rng(0)
+    objs = two_objects()
+    model = GatedFullStateModel(2, interaction_radius=R, boundary_refresh=0.02)
+    n0 = model.initialise_boundary(objs, EE_Z, spacing=0.02)
+    cov = np.zeros((2, 6, 6))
+    cov[:, 0, 0] = cov[:, 1, 1] = 0.01**2
+    robot = pose_from_xy_yaw(0.05, 0.0, EE_Z)
+    for _ in range(40):
+        noisy = objs.copy()
+        noisy[:, :2] += rng.normal(0, 0.01, (2, 2))
+        model.observe(robot, noisy, [0.0, 0.0], pose_cov=cov)
+    assert model.gp.n == n0 + 40 and model.n_boundary == n0
+    moved = objs.copy()
+    moved[0, 0] += 0.08
+    model.observe(robot, moved, [0.0, 0.0], pose_cov=cov)
+    assert model.n_boundary > n0
+
+
 def test_initial_samples_beyond_the_gate_are_dropped_and_settings_checked():
     objs = two_objects()
     model = GatedFullStateModel(2, interaction_radius=R)

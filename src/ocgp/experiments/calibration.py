@@ -116,9 +116,11 @@ def predict_before_learning(model: Any, robot_pose: NDArray[np.float64],
     Only objects within ``near_radius`` (m) of the end effector count: beyond it the robot
     does not touch them and every model predicts the resting angle, so they would swamp the
     score with easy answers. Per-object models (:class:`~ocgp.models.MultiObjectModel`) are
-    scored per near object, each with its own noise; a full-state model predicts the scene's
-    largest angle, and is scored on it once per step with any object near. Nothing here
-    changes a model.
+    scored per near object; a full-state model predicts the scene's largest angle, and is
+    scored on it once per step with any object near. The predictive variance is the latent
+    one (with the input-noise term of the poses' covariance, when the model was given it)
+    plus the noise the model gives such an observation (``observation_variance``: its noise
+    and any contact-regime noise). Nothing here changes a model.
     """
     from ocgp.models import MultiObjectModel
 
@@ -130,11 +132,14 @@ def predict_before_learning(model: Any, robot_pose: NDArray[np.float64],
     robot = robot_pose[None]
     if isinstance(model, MultiObjectModel):
         idx = np.flatnonzero(near)
-        out = [model.models[i].predict(robot, object_poses[i]) for i in idx]
-        mean = np.array([float(o[0][0]) for o in out])
-        var = np.array([float(o[1][0]) + model.models[i].noise_variance
-                        for o, i in zip(out, idx, strict=True)])
+        mean, var = np.zeros(idx.size), np.zeros(idx.size)
+        for k, i in enumerate(idx):
+            m = model.models[i]
+            mu, latent = m.predict(robot, object_poses[i])
+            mean[k] = float(mu[0])
+            var[k] = float(latent[0]) + float(m.observation_variance(mu, object_poses[i])[0])
         return np.asarray(tips, dtype=np.float64)[idx], mean, var
-    pred = model.predict(robot, object_poses)
-    return (np.array([float(np.max(tips))]), np.array([float(pred[0][0])]),
-            np.array([float(pred[1][0]) + model.noise_variance]))
+    mu, latent = model.predict(robot, object_poses)[:2]
+    noise = float(model.observation_variance(mu, object_poses)[0])
+    return (np.array([float(np.max(tips))]), np.array([float(mu[0])]),
+            np.array([float(latent[0]) + noise]))

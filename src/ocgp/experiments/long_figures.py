@@ -26,7 +26,9 @@ def _rolling_median(values: np.ndarray, width: int) -> tuple[np.ndarray, np.ndar
 def write_long_figures(rundir: RunDir, arrays: dict[str, np.ndarray], noise: float,
                        batch_size: int | None = None) -> list[tuple[str, str, str]]:
     """Draw ``cost.png`` and ``prequential.png`` into ``rundir`` (:mod:`ocgp.viz.long_run`);
-    the report's sections. ``batch_size``: the positions of a timed batch prediction."""
+    the report's sections. ``batch_size``: the positions of a timed batch prediction;
+    ``noise``: the model's noise variance, for records without ``obs_noise`` (each
+    observation's own noise variance)."""
     from ocgp.viz.long_run import plot_long_cost, plot_prequential
 
     sections: list[tuple[str, str, str]] = []
@@ -48,7 +50,8 @@ def write_long_figures(rundir: RunDir, arrays: dict[str, np.ndarray], noise: flo
         edges = np.unique(np.linspace(0, y.size, min(_POINTS, y.size) + 1).astype(int))
         rows: list[Any] = []
         for a, b in zip(edges[:-1], edges[1:], strict=True):
-            s = predictive_scores(y[a:b], mean[a:b], var[a:b], noise)
+            s = predictive_scores(y[a:b], mean[a:b], var[a:b],
+                                  arrays["obs_noise"][a:b] if "obs_noise" in arrays else noise)
             rows.append((0.5 * (a + b), s["rmse_deg"], s["nlpd"], s["coverage_2sigma"]))
         at, rmse, nlpd, cover = (np.array(c, dtype=float) for c in zip(*rows, strict=True))
         window = int(round(y.size / max(len(rows), 1)))

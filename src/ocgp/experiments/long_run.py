@@ -160,7 +160,8 @@ class _Recorder:
 
     def __init__(self) -> None:
         self.obs: dict[str, list[float]] = {k: [] for k in (
-            "step", "object", "y", "mean", "var", "update_ms", "predict_ms", "gp_n", "fell")}
+            "step", "object", "y", "mean", "var", "noise", "update_ms", "predict_ms", "gp_n",
+            "fell")}
         self.batch_step: list[int] = []
         self.batch_ms: list[float] = []
         self.rss_step: list[int] = []
@@ -182,13 +183,19 @@ def _median(values: list[float] | np.ndarray) -> float | None:
     return float(np.median(values)) if len(values) else None
 
 
+def _part(noise: Any, index: Any) -> Any:
+    """The noise variances of some observations: the scalar, or the array's part."""
+    return noise[index] if isinstance(noise, np.ndarray) else noise
+
+
 def _metrics(cfg: LongRunConfig, rec: _Recorder, noise: float, resets: int,
              wall: float) -> dict[str, Any]:
     o = {k: np.asarray(v) for k, v in rec.obs.items()}
     upd = o["update_ms"]
     pre = o["predict_ms"]
-    scores = predictive_scores(o["y"], o["mean"], o["var"], noise)
+    each: Any = o["noise"] if o["noise"].size else noise  # each observation's own noise
     stood = ~o["fell"].astype(bool) if o["fell"].size else np.zeros(0, dtype=bool)
+    scores = predictive_scores(o["y"], o["mean"], o["var"], each)
     n = upd.size
     half = max(1, n // 2)
     return {
@@ -211,14 +218,15 @@ def _metrics(cfg: LongRunConfig, rec: _Recorder, noise: float, resets: int,
         "largest_gp_points": int(o["gp_n"].max()) if n else 0,
         "prequential": scores,
         "prequential_standing": predictive_scores(o["y"][stood], o["mean"][stood],
-                                                  o["var"][stood], noise),
+                                                  o["var"][stood], _part(each, stood)),
         "falls_observed": int(np.sum(~stood)),
         "prequential_first_half": predictive_scores(o["y"][:half], o["mean"][:half],
-                                                    o["var"][:half], noise),
+                                                    o["var"][:half], _part(each, slice(half))),
         "prequential_second_half": predictive_scores(o["y"][half:], o["mean"][half:],
-                                                     o["var"][half:], noise),
+                                                     o["var"][half:],
+                                                     _part(each, slice(half, None))),
         "resets": resets,
-        "calibration": calibration_summary(o["y"], o["mean"], o["var"] + noise),
+        "calibration": calibration_summary(o["y"], o["mean"], o["var"] + each),
         "wall_s": round(wall, 2),
     }
 
@@ -242,6 +250,7 @@ def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple
     described = world.description
     model = cfg.gp.build_object_centric(described.object_radii, described.ee_height)
     pusher = Pusher(world, rng, cfg.step, cfg.depth)
+    noisy = cfg.gp.input_noise
     actions = pusher.strokes()
     bar = tqdm(total=cfg.steps, disable=not progress, desc="long run", unit="step",
                file=sys.stderr)
@@ -250,7 +259,7 @@ def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple
             move = next(actions)  # may move the end effector to a new stroke's start
             now = world.latest
             assert now is not None
-            before = now.object_poses
+            before, cov_before = now.object_poses, now.pose_cov
             obs = world.step(now.ee_xy + move)
             truth = world.evaluation.truth()
             ee = obs.robot_pose
@@ -261,13 +270,20 @@ def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple
                         local[0, 0], local[0, 1]) > m.interaction_radius:
                     continue
                 t0 = time.perf_counter()
+                if noisy:  # the prediction counts the pose's uncertainty (NIGP)
+                    m.set_pose_covariance(cov_before[i])
                 mean, var = m.predict(ee[None], before[i])
                 t1 = time.perf_counter()
-                m.observe(ee, before[i], float(obs.tip_angles[i]))
+                if noisy:
+                    m.observe(ee, before[i], float(obs.tip_angles[i]), pose_cov=cov_before[i])
+                else:
+                    m.observe(ee, before[i], float(obs.tip_angles[i]))
                 t2 = time.perf_counter()
+                noise = float(m.observation_variance(mean, before[i])[0])
                 for key, value in (("step", step), ("object", i),
                                    ("y", float(obs.tip_angles[i])), ("mean", float(mean[0])),
-                                   ("var", float(var[0])), ("update_ms", 1e3 * (t2 - t1)),
+                                   ("var", float(var[0])), ("noise", noise),
+                                   ("update_ms", 1e3 * (t2 - t1)),
                                    ("predict_ms", 1e3 * (t1 - t0)), ("gp_n", m.gp.n),
                                    ("fell", bool(fell[i]))):
                     rec.obs[key].append(value)

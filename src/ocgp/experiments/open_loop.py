@@ -100,7 +100,7 @@ class _Recorder:
 PHASES = {"probe": 0, "reprobe": 1}
 
 
-def _calibration(data: dict[str, np.ndarray], y: np.ndarray, fs_noise: float
+def _calibration(data: dict[str, np.ndarray], y: np.ndarray, fs_noise: np.ndarray
                  ) -> dict[str, Any]:
     """The run's calibration report (:mod:`ocgp.experiments.calibration`): every observation
     of both phases against the prediction made before it was learnt, per model; the
@@ -138,7 +138,11 @@ class OpenLoopRunner:
             objects=scene.specs, seed=cfg.seed, workspace=scene.workspace,
             obs_noise_std=math.radians(cfg.obs_noise_deg), **robot,
         )
-        self.world = SimWorld(env)
+        self.world = SimWorld(env, perception=cfg.perception, seed=cfg.seed)
+        if self.world.perception_note:
+            import sys
+
+            print(f"ocgp: warning: {self.world.perception_note}", file=sys.stderr)
         described = self.world.description
         self.n = described.n_objects
         self.workspace = described.workspace
@@ -167,7 +171,12 @@ class OpenLoopRunner:
     def _interact(self, target_xy: np.ndarray, phase: str, target: int = -1) -> None:
         """One world step towards ``target_xy``: predict with both models, then let both
         learn."""
-        pre = self._now().object_poses
+        before = self._now()
+        pre, pre_cov = before.object_poses, before.pose_cov
+        noisy = self.cfg.model.input_noise
+        if noisy:  # both models' predictions count the poses' uncertainty (NIGP)
+            self.oc.set_pose_covariance(pre_cov)
+            self.fs.set_pose_covariance(pre_cov)
         self._take(self.world.step(target_xy))
         obs, truth = self._now(), self.truth
         assert truth is not None
@@ -175,17 +184,27 @@ class OpenLoopRunner:
         y_obs = obs.tip_angles
         oc = self.oc.predict(robot[None], pre)
         fs = self.fs.predict(robot[None], pre)
+        src = int(oc.source[0])
+        oc_noise = float(self.oc.models[src].observation_variance(oc.mean, pre[src])[0])
+        fs_noise = float(self.fs.observation_variance(fs[0], pre)[0])
         self.record.add(
             phase=PHASES[phase], target=target, ee=robot, pre_poses=pre,
             post_poses=obs.object_poses, y_obs=y_obs,
             y_true=truth.tip_angles, contacts=truth.extras["contacts"],
             fallen=truth.fallen,
             oc_mean=oc.mean[0], oc_var=oc.var[0], oc_source=oc.source[0],
-            oc_noise=self.oc.models[int(oc.source[0])].noise_variance,
-            fs_mean=fs[0][0], fs_var=fs[1][0], **self._robot_records(),
+            oc_noise=oc_noise, fs_mean=fs[0][0], fs_var=fs[1][0],
+            **({"fs_noise": fs_noise} if self.cfg.model.angle_noise_deg > 0 else {}),
+            **self._robot_records(),
+            **({"poses_true": truth.object_poses, "seen": obs.seen}
+               if self.world.sensor is not None else {}),
         )
-        self.oc.observe(robot, pre, y_obs)
-        self.fs.observe(robot, pre, y_obs)
+        if noisy:
+            self.oc.observe(robot, pre, y_obs, pose_cov=pre_cov)
+            self.fs.observe(robot, pre, y_obs, pose_cov=pre_cov)
+        else:
+            self.oc.observe(robot, pre, y_obs)
+            self.fs.observe(robot, pre, y_obs)
 
     def _robot_records(self) -> dict[str, Any]:
         """``y_peak (N,)`` (the largest true angle inside the step); for the arm also
@@ -349,14 +368,15 @@ class OpenLoopRunner:
         out: dict[str, Any] = {}
         # Predictive variance of an observation: latent plus the noise of the model that
         # answered (per query, the object the composition chose).
+        fs_noise = data.get("fs_noise", np.full(len(y), self.fs.noise_variance))
         for key, prefix, noise in (("object_centric", "oc", data["oc_noise"]),
-                                   ("full_state", "fs", np.full(len(y), self.fs.noise_variance))):
+                                   ("full_state", "fs", fs_noise)):
             out[key] = {
                 name: predictive_scores(y[m], data[f"{prefix}_mean"][m], data[f"{prefix}_var"][m],
                                         noise[m])
                 for name, m in masks.items()
             }
-        out["calibration"] = _calibration(data, y, self.fs.noise_variance)
+        out["calibration"] = _calibration(data, y, fs_noise)
         probe = data["phase"] == PHASES["probe"]
         start = data["pre_poses"][probe][0]
         end = data["post_poses"][probe][-1]

@@ -13,6 +13,7 @@ from ocgp.gp import MAX_POINTS
 from ocgp.io.config import config_class, setting
 from ocgp.models import DEFAULT_GP, FullStateModel, GPDefaults, MultiObjectModel
 from ocgp.models.defaults import GPKind, KernelName
+from ocgp.world.perception import PerceptionConfig
 
 __all__ = ["Features", "ModelConfig", "OpenLoopConfig"]
 
@@ -143,3 +144,4 @@ class OpenLoopConfig:
     render: bool = setting(
         default=True, help="render MuJoCo frames at the moments (skipped with a note without GL)")
     model: ModelConfig = setting(default_factory=ModelConfig)
+    perception: PerceptionConfig = setting(default_factory=PerceptionConfig)

@@ -196,6 +196,7 @@ class _Episode:
         else:
             self.planner = StraightLinePlanner(ws, self.goal, cfg.safe.step_size,
                                                ee_height=self.ee_height)
+        self.input_noise = self.model is not None and cfg.gp.input_noise
         self.rows: dict[str, list[Any]] = {}
         self.calibration = PrequentialRecord()
         self.near_radius = (cfg.gp.interaction_radius if cfg.gp.interaction_radius is not None
@@ -253,6 +254,8 @@ class _Episode:
                     self.end_reason = "reached the goal region"
                     break
                 start = time.perf_counter()
+                if self.input_noise and self.model is not None:  # the bounds count the
+                    self.model.set_pose_covariance(self.obs.pose_cov)  # estimates' uncertainty
                 decision = self.planner.decide(ee, self.obs.object_poses, self.obs.tip_angles)
                 self.decision_s.append(time.perf_counter() - start)
                 if decision.mode == "done":
@@ -261,14 +264,17 @@ class _Episode:
                 if decision.mode == "stuck":
                     self.end_reason = f"planner stopped: {decision.reason}"
                     break
-                pre = self.obs.object_poses
+                pre, pre_cov = self.obs.object_poses, self.obs.pose_cov
                 self.obs = self.world.step(decision.target_xy)
                 self.truth = self.world.evaluation.truth()
                 if self.model is not None:
                     self.calibration.add(*predict_before_learning(
                         self.model, self.obs.robot_pose, pre, self.obs.tip_angles,
                         self.near_radius))
-                    self.model.observe(self.obs.robot_pose, pre, self.obs.tip_angles)
+                    # the poses' covariance: input noise with gp.input_noise (NIGP), and
+                    # what tells a model's refresh a move from the tracker's noise
+                    self.model.observe(self.obs.robot_pose, pre, self.obs.tip_angles,
+                                       pose_cov=pre_cov)
                 self._record(ee=self.obs.robot_pose[:2], poses=self.obs.object_poses,
                              tips_true=self.truth.tip_angles,
                              tips_obs=self.obs.tip_angles, mode=decision.mode,

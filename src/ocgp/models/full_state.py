@@ -317,9 +317,22 @@ class GatedFullStateModel(FullStateModel):
         if self._boundary is not None and self.boundary_refresh is not None:
             centres, z, spacing = self._boundary
             moved = np.hypot(*(self.centres(object_poses) - centres).T)
-            if float(moved.max()) >= self.boundary_refresh:
+            if np.any(moved >= self.boundary_refresh + self._noise_slack(pose_cov)):
                 self.initialise_boundary(object_poses, z, spacing)
         return added
+
+    def _noise_slack(self, pose_cov: ArrayLike | None) -> Float | float:
+        """How far ``(N,)`` (m) two estimates of an object that has not moved may lie apart
+        by their noise alone: 3 std of the difference of two draws, ``3 sqrt(var_x +
+        var_y)`` of one estimate's x-y covariance (0 without a covariance). A refresh needs a
+        move beyond it, so that the boundary samples, and the GP's points, grow with the
+        objects' moves, never with the tracker's noise alone (used whether or not
+        ``input_noise`` is on)."""
+        if pose_cov is None:
+            return 0.0
+        cov = check_pose_cov(pose_cov, self.n_objects)
+        out: Float = 3.0 * np.sqrt(np.maximum(cov[:, 0, 0] + cov[:, 1, 1], 0.0))
+        return out
 
     def initialise(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> int:
         """Zero-angle samples at the robot poses ``(m, 7)`` inside the gate (beyond it they
