@@ -217,7 +217,17 @@ class ObjectCentricModel:
         """``d inputs / d e (m, d, 6)``: how the GP inputs of robot poses ``(m, 7)`` move with
         the object pose's world-frame error ``e = [dx, dy, dz, rx, ry, rz]`` (central
         differences of :meth:`inputs_at`; :mod:`ocgp.models.pose_noise`)."""
-        return input_jacobian(lambda pose: self.inputs_at(robots, pose), object_pose)
+        return input_jacobian(lambda poses: self.inputs_at_many(robots, poses), object_pose,
+                              batched=True)
+
+    def inputs_at_many(self, robots: Float, object_poses: Float) -> Float:
+        """:meth:`inputs_at` for ``k`` object poses at once: ``(k, m, d)``."""
+        k = object_poses.shape[0]
+        frames = (rest_pose_checked(object_poses, np.full(k, self.object_radius),
+                                    np.full(k, self.base_offset))
+                  if self.frame == "rest" else object_poses)
+        local = to_object_frame(robots[None, :, :], frames[:, None, :], checked=True)
+        return features(local, self.features, checked=True)
 
     def input_cov(self, robots: Float, object_pose: Float, pose_cov: Float) -> Float:
         """The GP inputs' covariance ``(m, d, d)`` for a pose covariance ``(6, 6)``."""

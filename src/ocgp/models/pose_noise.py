@@ -80,18 +80,26 @@ def perturb_pose(pose: Float, error: Float) -> Float:
 
 
 def input_jacobian(inputs_of: Callable[[Float], Float], pose: Float,
-                   step: float = JACOBIAN_STEP) -> Float:
+                   step: float = JACOBIAN_STEP, *, batched: bool = False) -> Float:
     """``d inputs / d e`` at ``e = 0`` by central differences, ``(m, d, 6)``, where
     ``inputs_of(pose (7,)) -> (m, d)`` is a model's input map for a fixed set of robot poses
-    and ``e`` the world-frame pose error of :func:`perturb_pose`."""
-    columns = []
+    and ``e`` the world-frame pose error of :func:`perturb_pose`. With ``batched``,
+    ``inputs_of`` takes the twelve perturbed poses at once, ``(12, 7) -> (12, m, d)`` (one
+    pass of array operations instead of twelve: the planner asks this of every object's grid
+    cells at every decision)."""
+    poses = []
     for k in range(6):
         e = np.zeros(6)
         e[k] = step
-        up = inputs_of(perturb_pose(pose, e))
-        down = inputs_of(perturb_pose(pose, -e))
-        columns.append((up - down) / (2.0 * step))
-    return np.stack(columns, axis=-1)
+        poses += [perturb_pose(pose, e), perturb_pose(pose, -e)]
+    if batched:
+        values = inputs_of(np.stack(poses))
+        up, down = values[0::2], values[1::2]
+    else:
+        up = np.stack([inputs_of(p) for p in poses[0::2]])
+        down = np.stack([inputs_of(p) for p in poses[1::2]])
+    out: Float = np.moveaxis((up - down) / (2.0 * step), 0, -1)
+    return out
 
 
 def input_covariance(jacobian: Float, pose_cov: Float) -> Float:
