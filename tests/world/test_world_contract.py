@@ -216,3 +216,22 @@ def test_a_camera_without_opengl_says_so_once_and_perceives_with_the_truth(monke
     assert world.perception.estimator == "truth" and world.perception.pose_noise_m == 0.002
     obs = world.reset(seed=3)
     assert np.allclose(obs.pose_cov[:, 0, 0], 0.002**2)
+
+
+def test_replay_reads_a_log_file_and_a_run_directory(tmp_path) -> None:
+    from ocgp.robotlog import write_log
+    from ocgp.world.replay import ReplayWorld
+
+    log = _recorded_log()
+    path = write_log(log, tmp_path / "episode.csv")
+    world = ReplayWorld.from_file(path, tip_noise_std=0.01)
+    assert world.n_moments == log.n_rows and world.description.tip_noise_std == 0.01
+    assert np.allclose(world.reset().object_poses, log.object_poses[0])
+    run = tmp_path / "run"
+    run.mkdir()
+    np.savez(run / "data.npz", ee=log.ee_poses[:, :2], poses=log.object_poses,
+             tips_obs=log.values, tips_true=log.values, mode=np.array(["start"] * log.n_rows))
+    replay = ReplayWorld.from_file(run)
+    assert replay.n_moments == log.n_rows and replay.reset().n_objects == 2
+    with pytest.raises(InvalidInputError, match="RobotLog"):
+        ReplayWorld("not a log")  # type: ignore[arg-type]
