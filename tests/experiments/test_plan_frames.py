@@ -27,7 +27,8 @@ class _Env:
 def _run(tips: list[float], robot: str = "floating", every: int = 4,
          fail: bool = False) -> tuple[SnapshotTaker, _Env]:
     env = _Env(fail)
-    episode = SimpleNamespace(env=env, cfg=SimpleNamespace(robot=robot),
+    episode = SimpleNamespace(world=SimpleNamespace(controls=env),
+                              cfg=SimpleNamespace(robot=robot),
                               rows={"ee": [np.zeros(2)], "tips_true": [np.zeros(2)]})
     taker = SnapshotTaker(episode, every=every)
     for tip in tips:

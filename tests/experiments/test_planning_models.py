@@ -57,7 +57,7 @@ def test_the_prior_is_what_differs():
     # the gate: zero mean and variance far from every bottle, like oc
     e = episode("fs_gated")
     far = np.array([[-0.25, 0.0, e.ee_height, 0, 0, 0, 1.0]])
-    objs = e.obs["object_poses"]
+    objs = e.obs.object_poses
     assert gated.predict(far, objs)[1][0] == 0.0 == oc.predict(far, objs).var[0]
     assert fs.predict(far, objs)[1][0] > 0.0
 
