@@ -90,6 +90,17 @@ def mean_gradient(kernel: Kernel, prior_mean: PriorMean, X: Float, points: Float
     return grad
 
 
+def check_symmetric(cov: Float, name: str) -> float:
+    """Raise one InvalidInputError naming ``name`` unless the covariance(s) ``(..., d, d)``
+    are symmetric to within :data:`_SYMMETRY_RTOL` of their largest entry; returns that
+    scale (for a caller's eigenvalue check)."""
+    scale = float(np.abs(cov).max(initial=0.0)) + 1e-300
+    if np.abs(cov - np.swapaxes(cov, -1, -2)).max(initial=0.0) > _SYMMETRY_RTOL * scale:
+        raise InvalidInputError(f"{name} must be symmetric (a covariance); got "
+                                f"{describe(cov)}")
+    return scale
+
+
 def nigp_variance(gradients: Float, input_cov: ArrayLike, name: str = "input_cov") -> Float:
     """``g_i^T Sigma_i g_i`` for gradients ``(m, d)`` and ``input_cov`` ``(d, d)`` (every
     point) or ``(m, d, d)`` (one each), symmetric and finite; ``(m,)``, clipped at 0 (a
@@ -103,10 +114,7 @@ def nigp_variance(gradients: Float, input_cov: ArrayLike, name: str = "input_cov
     if cov.shape not in ((d, d), (m, d, d)) or not np.all(np.isfinite(cov)):
         raise InvalidInputError(f"{name} must be a finite ({d}, {d}) or ({m}, {d}, {d}) "
                                 f"covariance of the inputs; got {describe(cov)}")
-    scale = float(np.abs(cov).max(initial=0.0)) + 1e-300
-    if np.abs(cov - np.swapaxes(cov, -1, -2)).max(initial=0.0) > _SYMMETRY_RTOL * scale:
-        raise InvalidInputError(f"{name} must be symmetric (a covariance); got "
-                                f"{describe(cov)}")
+    check_symmetric(cov, name)
     if cov.ndim == 2:
         out = np.einsum("md,de,me->m", gradients, cov, gradients)
     else:

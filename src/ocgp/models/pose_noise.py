@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry import tip_angle
 from ocgp.geometry.quaternions import quat_from_axis_angle, quat_multiply
+from ocgp.gp.input_noise import check_symmetric
 
 __all__ = ["angle_noise_variance", "check_pose_cov", "input_covariance", "input_jacobian",
            "perturb_pose"]
@@ -39,9 +40,6 @@ Float = NDArray[np.float64]
 JACOBIAN_STEP = 1e-6
 """Central-difference step of :func:`input_jacobian` (m for positions, rad for rotations):
 truncation ``O(h^2)`` and rounding ``O(1e-16 / h)`` both far below the inputs' scale (cm)."""
-
-_SYMMETRY_RTOL = 1e-8
-
 
 def check_pose_cov(cov: ArrayLike, n: int, name: str = "pose_cov") -> Float:
     """``cov`` as ``n`` pose-error covariances ``(n, 6, 6)`` (a ``(6, 6)`` one is repeated):
@@ -57,10 +55,7 @@ def check_pose_cov(cov: ArrayLike, n: int, name: str = "pose_cov") -> Float:
     if arr.shape != (n, 6, 6) or not np.all(np.isfinite(arr)):
         raise InvalidInputError(f"{name} must be finite (6, 6) or ({n}, 6, 6) covariances of "
                                 f"[dx, dy, dz, rx, ry, rz] (m, rad); got {describe(arr)}")
-    scale = float(np.abs(arr).max(initial=0.0)) + 1e-300
-    if np.abs(arr - np.swapaxes(arr, -1, -2)).max(initial=0.0) > _SYMMETRY_RTOL * scale:
-        raise InvalidInputError(f"{name} must be symmetric (a covariance); got "
-                                f"{describe(arr)}")
+    scale = check_symmetric(arr, name)
     if n and float(np.linalg.eigvalsh(arr).min()) < -1e-9 * scale:
         raise InvalidInputError(f"{name} has a negative eigenvalue (not a covariance); got "
                                 f"{describe(arr)}")
