@@ -235,3 +235,23 @@ def test_replay_reads_a_log_file_and_a_run_directory(tmp_path) -> None:
     assert replay.n_moments == log.n_rows and replay.reset().n_objects == 2
     with pytest.raises(InvalidInputError, match="RobotLog"):
         ReplayWorld("not a log")  # type: ignore[arg-type]
+
+
+def test_a_camera_alone_without_opengl_falls_back_to_exact_poses_and_the_tip_sensor(
+        monkeypatch) -> None:
+    import ocgp.world.camera as camera
+    from ocgp.errors import RenderUnavailableError
+    from ocgp.world.perception import PerceptionConfig
+
+    def no_gl(*args: Any, **kw: Any) -> Any:
+        raise RenderUnavailableError("no OpenGL context (test)")
+
+    monkeypatch.setattr(camera.CameraEstimator, "__init__", no_gl)
+    world = _sim_world(3, PerceptionConfig(estimator="camera"))
+    exact = _sim_world(3)
+    assert world.sensor is None and "needs OpenGL" in world.perception_note
+    a, b = world.reset(seed=3), exact.reset(seed=3)
+    for _ in range(3):
+        assert np.array_equal(a.tip_angles, b.tip_angles)  # the sensor's noisy angles
+        assert a.tip_var[0] > 0
+        a, b = world.step(TARGETS[0]), exact.step(TARGETS[0])

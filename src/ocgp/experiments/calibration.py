@@ -25,9 +25,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import erfinv
 
-__all__ = ["NOMINAL_1SIGMA", "NOMINAL_2SIGMA", "RELIABILITY_LEVELS", "PrequentialRecord",
-           "calibration_summary", "predict_before_learning"]
+__all__ = ["CALIBRATION_RADIUS", "NOMINAL_1SIGMA", "NOMINAL_2SIGMA", "RELIABILITY_LEVELS",
+           "PrequentialRecord", "calibration_summary", "predict_before_learning"]
 
+CALIBRATION_RADIUS = 0.10
+"""Where the calibration report scores a model without an interaction radius (m from the end
+effector to an object's axis): the radius of the models that have one."""
 NOMINAL_1SIGMA = 0.6827
 """The share of a Gaussian within one sigma."""
 NOMINAL_2SIGMA = 0.9545

@@ -288,6 +288,9 @@ def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple
                                    ("fell", bool(fell[i]))):
                     rec.obs[key].append(value)
             if step % cfg.predict_every == 0:
+                if noisy:  # every object with the covariance it is seen with now
+                    for i, m in enumerate(model.models):
+                        m.set_pose_covariance(obs.pose_cov[i])
                 batch = _batch(rng, ee, cfg.predict_batch)
                 t0 = time.perf_counter()
                 model.predict(batch, obs.object_poses)

@@ -31,7 +31,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ocgp.errors import RenderUnavailableError, SimulationError
-from ocgp.experiments.calibration import calibration_summary
+from ocgp.experiments.calibration import CALIBRATION_RADIUS, calibration_summary
 from ocgp.experiments.metrics import predictive_scores
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.open_loop_figures import write_open_loop_figures
@@ -100,15 +100,20 @@ class _Recorder:
 PHASES = {"probe": 0, "reprobe": 1}
 
 
-def _calibration(data: dict[str, np.ndarray], y: np.ndarray, fs_noise: np.ndarray
-                 ) -> dict[str, Any]:
+def _calibration(data: dict[str, np.ndarray], y: np.ndarray, fs_noise: np.ndarray,
+                 near_radius: float) -> dict[str, Any]:
     """The run's calibration report (:mod:`ocgp.experiments.calibration`): every observation
-    of both phases against the prediction made before it was learnt, per model; the
-    contract keys at the top are the object-centric model's."""
+    of both phases made with the end effector within ``near_radius`` (m) of some object's
+    axis (the planning episodes' rule), against the prediction made before it was learnt,
+    per model; the contract keys at the top are the object-centric model's."""
+    ee, pre = data["ee"], data["pre_poses"]
+    near = np.min(np.hypot(pre[:, :, 0] - ee[:, None, 0], pre[:, :, 1] - ee[:, None, 1]),
+                  axis=1) <= near_radius
     models = {
-        "object_centric": calibration_summary(y, data["oc_mean"],
-                                              data["oc_var"] + data["oc_noise"]),
-        "full_state": calibration_summary(y, data["fs_mean"], data["fs_var"] + fs_noise),
+        "object_centric": calibration_summary(y[near], data["oc_mean"][near],
+                                              (data["oc_var"] + data["oc_noise"])[near]),
+        "full_state": calibration_summary(y[near], data["fs_mean"][near],
+                                          (data["fs_var"] + fs_noise)[near]),
     }
     primary = models["object_centric"]
     return {**{k: primary[k] for k in ("coverage_1sigma", "coverage_2sigma", "nlpd", "n")},
@@ -253,6 +258,9 @@ class OpenLoopRunner:
         robots = pose_from_xy_yaw(X.ravel(), Y.ravel(), self.ee_height)
         obs = self._now()
         objects = obs.object_poses
+        if self.cfg.model.input_noise:  # the maps for the poses as they are seen now
+            self.oc.set_pose_covariance(obs.pose_cov)
+            self.fs.set_pose_covariance(obs.pose_cov)
         oc = self.oc.predict(robots, objects)
         fs_mean, fs_var = self.fs.predict(robots, objects)
         shape = X.shape
@@ -376,7 +384,9 @@ class OpenLoopRunner:
                                         noise[m])
                 for name, m in masks.items()
             }
-        out["calibration"] = _calibration(data, y, fs_noise)
+        radius = self.cfg.model.interaction_radius
+        out["calibration"] = _calibration(data, y, np.broadcast_to(fs_noise, y.shape),
+                                          CALIBRATION_RADIUS if radius is None else radius)
         probe = data["phase"] == PHASES["probe"]
         start = data["pre_poses"][probe][0]
         end = data["post_poses"][probe][-1]

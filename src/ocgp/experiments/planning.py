@@ -31,7 +31,11 @@ from pydantic import model_validator
 from tqdm import tqdm
 
 from ocgp.errors import InvalidInputError
-from ocgp.experiments.calibration import PrequentialRecord, predict_before_learning
+from ocgp.experiments.calibration import (
+    CALIBRATION_RADIUS,
+    PrequentialRecord,
+    predict_before_learning,
+)
 from ocgp.experiments.open_loop_config import ModelConfig
 from ocgp.experiments.plan_files import Maps, save_maps, write_rerun
 from ocgp.experiments.plan_frames import SnapshotTaker
@@ -71,10 +75,6 @@ PAIRS = ("safe/oc", "safe/fs", "straight", "safe/fs_gated", "safe/oc_plain")
 full-state GP, the straight-line baseline (which uses no model), and the two fair baselines
 that separate the representation from the interaction prior: the full-state GP *with* the
 prior and the object-centric model *without* it (see :mod:`ocgp.experiments.plan_models`)."""
-
-CALIBRATION_RADIUS = 0.10
-"""Where the calibration report scores a model without an interaction radius (m from the end
-effector to an object's axis): the radius of the models that have one."""
 
 SceneName = Literal["paper", "random", "crowded", "clutter"]
 ModelName = Literal["oc", "fs", "fs_gated", "oc_plain"]

@@ -323,15 +323,15 @@ class GatedFullStateModel(FullStateModel):
 
     def _noise_slack(self, pose_cov: ArrayLike | None) -> Float | float:
         """How far ``(N,)`` (m) two estimates of an object that has not moved may lie apart
-        by their noise alone: 3 std of the difference of two draws, ``3 sqrt(var_x +
-        var_y)`` of one estimate's x-y covariance (0 without a covariance). A refresh needs a
+        by their noise alone: 3 std of the difference of two draws, ``3 sqrt(2 (var_x +
+        var_y))`` of one estimate's x-y covariance (0 without a covariance). A refresh needs a
         move beyond it, so that the boundary samples, and the GP's points, grow with the
         objects' moves, never with the tracker's noise alone (used whether or not
         ``input_noise`` is on)."""
         if pose_cov is None:
             return 0.0
         cov = check_pose_cov(pose_cov, self.n_objects)
-        out: Float = 3.0 * np.sqrt(np.maximum(cov[:, 0, 0] + cov[:, 1, 1], 0.0))
+        out: Float = 3.0 * np.sqrt(2.0 * np.maximum(cov[:, 0, 0] + cov[:, 1, 1], 0.0))
         return out
 
     def initialise(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> int:

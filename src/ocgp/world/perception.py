@@ -73,8 +73,11 @@ class PerceptionConfig:
     Every option is off at its default, and then the estimate is the true pose exactly
     (:attr:`active` is False and nothing is drawn). Once any option is set, the tip angles
     come from the estimated poses, whose tilt carries ``tilt_noise_deg`` (0.57 deg, the
-    simulated tip sensor's default noise, ``obs_noise_deg``, so that switching perception on
-    does not by itself make the tip angles better or worse than the sensor's).
+    simulated tip sensor's default noise, ``obs_noise_deg``; an experiment's own
+    ``obs_noise_deg`` does not reach it). The angle of a noisy tilt is not the sensor's
+    angle plus noise: for an upright object it is the length of a 2-D Gaussian vector, always
+    positive (mean 0.71 deg, RMS 0.81 deg at 0.57 deg), where ``tip_var`` reports
+    ``tilt_noise^2``; a tilted object's is unbiased with that variance.
 
     The unseen growth defaults are one step of a push, as a random walk: the end effector
     moves at most 2 cm a step (the task's ``max_step``), so an occluded object that is being

@@ -143,6 +143,8 @@ class SimWorld:
                                     "perceiving with estimator = \"truth\" and the other "
                                     "options as set")
             self.perception = replace(self.perception, estimator="truth")
+            if not self.perception.active:  # the camera was all that was asked: exact poses,
+                return None                 # and the simulated tip sensor, as without it
             return SceneSensor(self.perception, *args)
 
     @property
