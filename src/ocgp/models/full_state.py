@@ -36,6 +36,7 @@ from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot
 from ocgp.models.object_centric import boundary_count
 from ocgp.models.pose_noise import (
     angle_noise_variance,
+    check_noise_settings,
     check_pose_cov,
     input_covariance,
     input_jacobian,
@@ -85,11 +86,7 @@ class FullStateModel:
         self.gp = DEFAULT_GP.make_gp(dim) if gp is None else gp
         if self.gp.input_dim not in (None, dim):
             raise InvalidInputError(f"gp has input_dim={self.gp.input_dim}; expected {dim}")
-        if not isinstance(input_noise, (bool, np.bool_)):
-            raise InvalidInputError(f"input_noise must be True or False; got {input_noise!r}")
-        check_at_least(angle_noise, "angle_noise", 0.0, "rad^2 per rad")
-        self.input_noise = bool(input_noise)
-        self.angle_noise = float(angle_noise)
+        self.input_noise, self.angle_noise = check_noise_settings(input_noise, angle_noise)
         self.pose_cov: Float | None = None
 
     @property

@@ -53,6 +53,7 @@ from ocgp.models.format import FORMAT_VERSION, model_record, part
 from ocgp.models.inputs import check_angles, check_at_least, robot_batch
 from ocgp.models.pose_noise import (
     angle_noise_variance,
+    check_noise_settings,
     check_pose_cov,
     input_covariance,
     input_jacobian,
@@ -134,11 +135,7 @@ class ObjectCentricModel:
         self.object_radius = float(object_radius)
         self.base_offset = float(base_offset)
         self.interaction_radius = None if interaction_radius is None else float(interaction_radius)
-        if not isinstance(input_noise, (bool, np.bool_)):
-            raise InvalidInputError(f"input_noise must be True or False; got {input_noise!r}")
-        check_at_least(angle_noise, "angle_noise", 0.0, "rad^2 per rad")
-        self.input_noise = bool(input_noise)
-        self.angle_noise = float(angle_noise)
+        self.input_noise, self.angle_noise = check_noise_settings(input_noise, angle_noise)
         self.pose_cov: Float | None = None
         self.n_skipped = 0
         self.n_observed = 0

@@ -31,6 +31,7 @@ from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry import tip_angle
 from ocgp.geometry.quaternions import quat_from_axis_angle, quat_multiply
 from ocgp.gp.input_noise import check_symmetric
+from ocgp.models.inputs import check_at_least
 
 __all__ = ["angle_noise_variance", "check_pose_cov", "input_covariance", "input_jacobian",
            "perturb_pose"]
@@ -40,6 +41,15 @@ Float = NDArray[np.float64]
 JACOBIAN_STEP = 1e-6
 """Central-difference step of :func:`input_jacobian` (m for positions, rad for rotations):
 truncation ``O(h^2)`` and rounding ``O(1e-16 / h)`` both far below the inputs' scale (cm)."""
+
+def check_noise_settings(input_noise: object, angle_noise: float) -> tuple[bool, float]:
+    """A model's ``input_noise`` (a bool) and ``angle_noise`` (rad^2 per rad, >= 0), checked;
+    else one InvalidInputError naming the setting."""
+    if not isinstance(input_noise, (bool, np.bool_)):
+        raise InvalidInputError(f"input_noise must be True or False; got {input_noise!r}")
+    check_at_least(angle_noise, "angle_noise", 0.0, "rad^2 per rad")
+    return bool(input_noise), float(angle_noise)
+
 
 def check_pose_cov(cov: ArrayLike, n: int, name: str = "pose_cov") -> Float:
     """``cov`` as ``n`` pose-error covariances ``(n, 6, 6)`` (a ``(6, 6)`` one is repeated):
