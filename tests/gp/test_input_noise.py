@@ -18,38 +18,12 @@ from hypothesis import strategies as st
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process import kernels as sk
 
+from gp_checks import kernels
 from ocgp.errors import InvalidInputError
 from ocgp.gp import RBF, ConstantMean, Matern52, OnlineGP, SparseOnlineGP
 from ocgp.gp.input_noise import mean_gradient
-from ocgp.gp.kernels import Constant, Kernel, Matern32, Product, Sum
 
 NOISE = 1e-3
-_logs = st.floats(-1.5, 1.0)
-
-
-@st.composite
-def base_kernels(draw: st.DrawFn) -> Kernel:
-    cls = draw(st.sampled_from([RBF, Matern32, Matern52, Constant]))
-    variance = float(np.exp(draw(_logs)))
-    if cls is Constant:
-        return Constant(variance)
-    ls = (np.exp(draw(st.lists(_logs, min_size=2, max_size=2))) if draw(st.booleans())
-          else float(np.exp(draw(_logs))))
-    return cls(ls, variance)
-
-
-@st.composite
-def kernels(draw: st.DrawFn) -> Kernel:
-    """A stationary or constant kernel (ARD or not), or a sum, product or mix of them."""
-    shape = draw(st.sampled_from(["base", "sum", "product", "mixed"]))
-    if shape == "base":
-        return draw(base_kernels())
-    parts = [draw(base_kernels()) for _ in range(draw(st.integers(2, 3)))]
-    if shape == "sum":
-        return Sum(*parts)
-    if shape == "product":
-        return Product(*parts)
-    return parts[0] * parts[1] + draw(base_kernels())
 
 
 points = st.integers(1, 6).flatmap(

@@ -9,6 +9,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gp_checks import kernels
 from ocgp.gp.kernels import (
     RBF,
     Constant,
@@ -22,32 +23,6 @@ from ocgp.gp.kernels import (
 
 D = 2
 _logs = st.floats(-1.5, 1.0)
-
-
-@st.composite
-def base_kernels(draw: st.DrawFn) -> Kernel:
-    cls = draw(st.sampled_from([RBF, Matern32, Matern52, Constant]))
-    variance = float(np.exp(draw(_logs)))
-    if cls is Constant:
-        return Constant(variance)
-    ard = draw(st.booleans())
-    ls = np.exp(draw(st.lists(_logs, min_size=D, max_size=D))) if ard else float(
-        np.exp(draw(_logs)))
-    return cls(ls, variance)
-
-
-@st.composite
-def kernels(draw: st.DrawFn) -> Kernel:
-    """A stationary or constant kernel, or a sum or product of two or three of them."""
-    shape = draw(st.sampled_from(["base", "sum", "product", "mixed"]))
-    if shape == "base":
-        return draw(base_kernels())
-    parts = [draw(base_kernels()) for _ in range(draw(st.integers(2, 3)))]
-    if shape == "sum":
-        return Sum(*parts)
-    if shape == "product":
-        return Product(*parts)
-    return parts[0] * parts[1] + draw(base_kernels())
 
 
 points = st.integers(1, 9).flatmap(
