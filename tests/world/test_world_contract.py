@@ -34,6 +34,14 @@ def _perceived_world(seed: int = 3) -> Any:
                                              latency_steps=1, occlusion=True))
 
 
+def _tracked_world(seed: int = 3) -> Any:
+    """The noisy tracker's estimates fused over time where nothing touched an object."""
+    from ocgp.world.perception import PerceptionConfig
+
+    return _sim_world(seed, PerceptionConfig(pose_noise_m=0.003, yaw_noise_deg=3.0,
+                                             occlusion=True, tracker="static"))
+
+
 def _recorded_log(seed: int = 3) -> Any:
     """A robot log of a short SimWorld run along :data:`TARGETS`."""
     from ocgp.robotlog import RobotLog
@@ -53,7 +61,8 @@ def _replay_world(seed: int = 3) -> Any:
 
 
 WORLDS: dict[str, Callable[..., Any]] = {"sim": _sim_world, "replay": _replay_world,
-                                         "perceived": _perceived_world}
+                                         "perceived": _perceived_world,
+                                         "tracked": _tracked_world}
 
 
 @pytest.fixture(params=sorted(WORLDS))

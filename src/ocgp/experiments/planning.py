@@ -197,6 +197,10 @@ class _Episode:
             self.planner = StraightLinePlanner(ws, self.goal, cfg.safe.step_size,
                                                ee_height=self.ee_height)
         self.input_noise = self.model is not None and cfg.gp.input_noise
+        # safe.pose_margin: the planner's bounds take the worst over the poses' error
+        # ellipses, which stands in for the models' query-side input-noise term (the
+        # calibration record still scores the models with it)
+        self.robust = self.model is not None and cfg.safe.pose_margin > 0
         self.rows: dict[str, list[Any]] = {}
         self.calibration = PrequentialRecord()
         self.near_radius = (cfg.gp.interaction_radius if cfg.gp.interaction_radius is not None
@@ -255,8 +259,11 @@ class _Episode:
                     break
                 start = time.perf_counter()
                 if self.input_noise and self.model is not None:  # the bounds count the
-                    self.model.set_pose_covariance(self.obs.pose_cov)  # estimates' uncertainty
-                decision = self.planner.decide(ee, self.obs.object_poses, self.obs.tip_angles)
+                    self.model.set_pose_covariance(  # estimates' uncertainty
+                        None if self.robust else self.obs.pose_cov)
+                robust = {"pose_cov": self.obs.pose_cov} if self.robust else {}
+                decision = self.planner.decide(ee, self.obs.object_poses, self.obs.tip_angles,
+                                               **robust)
                 self.decision_s.append(time.perf_counter() - start)
                 if decision.mode == "done":
                     self.end_reason = "planner: in the goal"
@@ -268,6 +275,8 @@ class _Episode:
                 self.obs = self.world.step(decision.target_xy)
                 self.truth = self.world.evaluation.truth()
                 if self.model is not None:
+                    if self.input_noise and self.robust:
+                        self.model.set_pose_covariance(pre_cov)
                     self.calibration.add(*predict_before_learning(
                         self.model, self.obs.robot_pose, pre, self.obs.tip_angles,
                         self.near_radius))

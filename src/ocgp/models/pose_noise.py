@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry import tip_angle
-from ocgp.geometry.quaternions import quat_from_axis_angle, quat_multiply
+from ocgp.geometry.pose_error import perturb_poses
 from ocgp.gp.input_noise import check_symmetric
 from ocgp.models.inputs import check_at_least
 
@@ -74,14 +74,9 @@ def check_pose_cov(cov: ArrayLike, n: int, name: str = "pose_cov") -> Float:
 
 def perturb_pose(pose: Float, error: Float) -> Float:
     """The pose ``(7,)`` moved by the world-frame error ``error (6,)``: position plus
-    ``error[:3]``, quaternion ``exp(error[3:]) ⊗ q``."""
-    rotvec = error[3:]
-    angle = float(np.linalg.norm(rotvec))
-    axis = rotvec / angle if angle > 0 else np.array([0.0, 0.0, 1.0])
-    out = pose.copy()
-    out[:3] += error[:3]
-    out[3:] = quat_multiply(quat_from_axis_angle(axis, np.array(angle)), pose[3:])
-    return out
+    ``error[:3]``, quaternion ``exp(error[3:]) ⊗ q`` (:func:`~ocgp.geometry.pose_error.
+    perturb_poses` for one pose)."""
+    return perturb_poses(pose, error)
 
 
 def input_jacobian(inputs_of: Callable[[Float], Float], pose: Float,

@@ -57,6 +57,10 @@ class SafePlannerConfig:
         max_probes_per_cell: probes at one frontier cell before it counts as exhausted (counts
             are cleared whenever the safe set gets closer to the goal or the reachable safe set
             changes by more than 2 % from one decision to the next or grows past its record).
+        pose_margin: robust bound over the objects' pose uncertainty (``decide(...,
+            pose_cov=...)``): the upper bound is the worst over the estimated poses and the
+            points of each pose's ``pose_margin``-sigma error ellipse
+            (:mod:`~ocgp.planning.robust`); 0: the estimate only (the paper's planner).
 
     Every number is bounded (listed in ``ocgp experiment plan --help``): angles below 90 deg,
     beta at most 10, lengths at most 0.5 m (more than half the table), step and point counts
@@ -84,6 +88,7 @@ class SafePlannerConfig:
     explore_risk_weight: float = setting(default=2.0, ge=0, le=1000)
     explore_sigma_weight: float = setting(default=0.1, ge=0, le=1000)
     max_probes_per_cell: int = setting(default=5, ge=1, le=100_000)
+    pose_margin: float = setting(default=0.0, ge=0, le=10)
 
     @model_validator(mode="after")
     def _check_fields_together(self) -> Self:

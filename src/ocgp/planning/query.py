@@ -17,6 +17,7 @@ from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.planning.base import BoolArray, FloatArray, GridModel, TippingModel
 from ocgp.planning.grid import PlanningGrid
+from ocgp.planning.robust import worst_of
 
 __all__ = ["GridMaps", "ModelQuery", "grid_maps"]
 
@@ -24,25 +25,38 @@ __all__ = ["GridMaps", "ModelQuery", "grid_maps"]
 class ModelQuery:
     """Mean and std (radians) of ``model`` at end-effector positions, at fixed object poses.
 
+    With ``pose_sets`` (the robust bound of :mod:`~ocgp.planning.robust`) every answer is the
+    worst over the estimate and those pose sets: at each position, the ``(mean, std)`` whose
+    ``mean + beta * std`` is largest.
+
     Args:
         model: a tipping model (``predict(robot_poses (m, 7), object_poses (N, 7))`` whose
             first two items are mean and latent variance, radians and rad^2).
         object_poses: ``(N, 7)`` the objects' current poses, world frame.
         ee_height: end-effector height (m) of the queried poses.
         beta: confidence multiplier of the upper bound ``mean + beta * std``.
+        pose_sets: ``(S, N, 7)`` other object poses to ask at (None or ``S = 0``: the
+            estimate only).
 
     Attributes:
-        n_points: positions sent to ``model.predict`` so far.
+        n_points: positions sent to ``model.predict`` so far (each pose set counts).
     """
 
     def __init__(
-        self, model: TippingModel, object_poses: FloatArray, ee_height: float, beta: float
+        self, model: TippingModel, object_poses: FloatArray, ee_height: float, beta: float,
+        pose_sets: FloatArray | None = None,
     ) -> None:
         self.model = model
         self.object_poses = object_poses
         self.ee_height = ee_height
         self.beta = beta
+        self.pose_sets = [] if pose_sets is None else list(pose_sets)
         self.n_points = 0
+
+    def predict_at_estimate(self, xy: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`predict` at the estimated poses only, whatever the pose sets."""
+        poses = pose_from_xy_yaw(xy[:, 0], xy[:, 1], z=self.ee_height)
+        return self._ask_at(self.model.predict, poses, self.object_poses)
 
     def predict(self, xy: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``(mean (m,), std (m,))`` at the ``(m, 2)`` positions ``xy`` (m)."""
@@ -71,8 +85,17 @@ class ModelQuery:
 
     def _ask(self, ask: Callable[[FloatArray, FloatArray], Sequence[ArrayLike]],
              poses: FloatArray) -> tuple[FloatArray, FloatArray]:
+        mean, std = self._ask_at(ask, poses, self.object_poses)
+        if not self.pose_sets:
+            return mean, std
+        answers = [(mean, std)] + [self._ask_at(ask, poses, objs) for objs in self.pose_sets]
+        return worst_of(np.stack([a[0] for a in answers]), np.stack([a[1] for a in answers]),
+                        self.beta)
+
+    def _ask_at(self, ask: Callable[[FloatArray, FloatArray], Sequence[ArrayLike]],
+                poses: FloatArray, object_poses: FloatArray) -> tuple[FloatArray, FloatArray]:
         m = len(poses)
-        out = ask(poses, self.object_poses)
+        out = ask(poses, object_poses)
         mean = np.asarray(out[0], dtype=np.float64)
         var = np.asarray(out[1], dtype=np.float64)
         if mean.shape != (m,) or var.shape != (m,):

@@ -18,6 +18,13 @@ Sec. on composing object-centric GPs). The safe set is ``S = {x : u(x) < thresho
   position predicted unsafe) sends the end effector back along its recent path.
 * stuck / done: no safe progress possible (with the reason) / already in the goal.
 
+With ``pose_margin > 0`` and the poses' covariance given to :meth:`SafePlanner.decide`, every
+bound above is the robust one of :mod:`~ocgp.planning.robust`: the worst over the estimated
+poses and the points of their error ellipses, so that a step stays safe wherever within them
+the objects really are. The retreat rule alone reads the bound at the estimate where the end
+effector stands (it is there and sees the tips); and a position that robust bounds enclose,
+because a fresh estimate moved the ellipses, is left back along the path the robot came by.
+
 Every move is a straight segment from the current position whose upper bound is checked at
 ``segment_spacing``; only ``retreat`` may move on a segment that fails the check (it then goes
 back along the path it came, or without one the least unsafe ``probe_step``, never a full step
@@ -65,6 +72,7 @@ from ocgp.planning.memory import RetreatState, retreat_trigger
 from ocgp.planning.moves import MOVE_EPS, advance, escape, retreat
 from ocgp.planning.query import GridMaps, ModelQuery, grid_maps
 from ocgp.planning.regions import GoalRegion, check_xy
+from ocgp.planning.robust import check_pose_cov, robust_pose_sets
 from ocgp.planning.router import Route, SafeRouter
 from ocgp.planning.safeset import Expander, safe_set
 
@@ -178,8 +186,8 @@ class SafePlanner:
             mean, std = query.predict_grid(self._grid_poses)
         return grid_maps(self.grid, mean, std, self.config.beta, self.config.threshold)
 
-    def _query(self, objs: FloatArray) -> ModelQuery:
-        return ModelQuery(self.model, objs, self.ee_height, self.config.beta)
+    def _query(self, objs: FloatArray, pose_sets: FloatArray | None = None) -> ModelQuery:
+        return ModelQuery(self.model, objs, self.ee_height, self.config.beta, pose_sets)
 
     # ----------------------------------------------------------------- the decision
     def decide(
@@ -187,27 +195,32 @@ class SafePlanner:
         ee_xy: ArrayLike,
         object_poses: ArrayLike,
         last_tip_angles: ArrayLike | None = None,
+        pose_cov: ArrayLike | None = None,
     ) -> Decision:
         """The next end-effector target.
 
         Args:
             ee_xy: ``(2,)`` current end-effector position (m); clipped into the workspace.
-            object_poses: ``(N, 7)`` the objects' current poses, world frame.
+            object_poses: ``(N, 7)`` the objects' current (estimated) poses, world frame.
             last_tip_angles: ``(N,)`` last observed tip angles (radians), or ``None``.
+            pose_cov: ``(N, 6, 6)`` the poses' error covariances (m, rad), or ``None``; with
+                ``config.pose_margin > 0`` every bound is the worst over their error
+                ellipses (:mod:`~ocgp.planning.robust`), else it is not used.
 
         Returns:
             A :class:`Decision`; ``decision.finished`` tells the loop to stop.
         """
         with one_blas_thread():
-            return self._decide(ee_xy, object_poses, last_tip_angles)
+            return self._decide(ee_xy, object_poses, last_tip_angles, pose_cov)
 
     def _decide(
         self,
         ee_xy: ArrayLike,
         object_poses: ArrayLike,
         last_tip_angles: ArrayLike | None,
+        pose_cov: ArrayLike | None,
     ) -> Decision:
-        ctx = self._begin(ee_xy, object_poses, last_tip_angles)
+        ctx = self._begin(ee_xy, object_poses, last_tip_angles, pose_cov)
         cfg = self.config
         if bool(self.goal.contains(ctx.ee)):
             return self._finish(
@@ -218,7 +231,8 @@ class SafePlanner:
                 ctx, ctx.ee, "stuck", reason=f"decision budget max_steps={cfg.max_steps} exhausted"
             )
         scan = self._scan(ctx)
-        reason, self._retreat = retreat_trigger(self._retreat, ctx.tips, scan.upper_at_ee, cfg)
+        reason, self._retreat = retreat_trigger(self._retreat, ctx.tips,
+                                                self._upper_here(ctx, scan), cfg)
         if reason:
             return self._retreat_step(ctx, reason)
         self._retreat = replace(self._retreat, retreats=0)
@@ -248,18 +262,24 @@ class SafePlanner:
         return self._explore(ctx, scan, route, route.choice, cautious, info)
 
     def _begin(
-        self, ee_xy: ArrayLike, object_poses: ArrayLike, last_tip_angles: ArrayLike | None
+        self, ee_xy: ArrayLike, object_poses: ArrayLike, last_tip_angles: ArrayLike | None,
+        pose_cov: ArrayLike | None = None,
     ) -> _Context:
         """Validate the inputs, count the step and extend the path history."""
         t0 = time.perf_counter()
         raw = check_xy(ee_xy, "ee_xy")
         objs = check_object_poses(object_poses)
         tips = check_tip_angles(last_tip_angles, len(objs))
+        sets = None
+        if pose_cov is not None:
+            cov = check_pose_cov(pose_cov, len(objs))
+            if self.config.pose_margin > 0:
+                sets = robust_pose_sets(objs, cov, self.config.pose_margin)
         ee = self.workspace.clip(raw)
         self._step += 1
         if not self._history or np.linalg.norm(self._history[-1] - ee) > 1e-9:
             self._history.append(ee.copy())
-        return _Context(raw, ee, self._query(objs), tips, t0, {"step": self._step})
+        return _Context(raw, ee, self._query(objs, sets), tips, t0, {"step": self._step})
 
     def _finish(self, ctx: _Context, target: FloatArray, mode: str, **kw: Any) -> Decision:
         """The :class:`Decision` with the fields every outcome reports."""
@@ -315,6 +335,16 @@ class SafePlanner:
         start_len = np.linalg.norm(grid.points[starts] - ee, axis=-1)
         return _Scan(mu_g, sd_g, safe, float(upper[n]), starts, start_len)
 
+    def _upper_here(self, ctx: _Context, scan: _Scan) -> float:
+        """The upper bound where the end effector stands, for the retreat rule: at the
+        estimated poses only. The robot is there and sees the tips; the robust bound's worst
+        case over the poses' error ellipses (``pose_margin``) guards every move instead,
+        and at the edge of the safe set it would flip with each fresh estimate."""
+        if not ctx.query.pose_sets:
+            return scan.upper_at_ee
+        mean, std = ctx.query.predict_at_estimate(ctx.ee[None])
+        return float(mean[0] + self.config.beta * std[0])
+
     def _retreat_step(self, ctx: _Context, reason: str) -> Decision:
         """Back along the recent path (or the least unsafe way out), trimming the history."""
         self._retreat = replace(self._retreat, retreats=self._retreat.retreats + 1)
@@ -330,6 +360,12 @@ class SafePlanner:
         ee = ctx.ee
         target, seg_u = escape(ctx.query.upper, ee, self.config, self.workspace)
         where = f"({ee[0]:.3f}, {ee[1]:.3f})"
+        if target is None and ctx.query.pose_sets and len(self._history) > 1:
+            # Robust bounds move with each fresh estimate: a place checked safe when the
+            # robot stepped there may be enclosed now. Back along the path it came by.
+            return self._retreat_step(
+                ctx, f"no safe move from {where} over the poses' error ellipses; back along "
+                "the path")
         if target is None:
             return self._finish(
                 ctx,

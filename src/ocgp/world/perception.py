@@ -113,6 +113,16 @@ class PerceptionConfig:
     unseen_growth_deg: float = setting(
         default=5.0, ge=0, lt=90, unit="deg",
         help="std added to each orientation component per step an object stays unseen")
+    tracker: Literal["none", "static"] = setting(
+        default="none",
+        help="none (each step's estimate as measured) | static (fuse the estimates of "
+             "objects nothing touched over time: ocgp.world.tracking)")
+    tracker_drift_m: float = setting(
+        default=1e-4, ge=0, le=0.1, unit="m",
+        help="static tracker: random-walk std per step of a resting object's position")
+    tracker_drift_deg: float = setting(
+        default=0.1, ge=0, lt=90, unit="deg",
+        help="static tracker: random-walk std per step of a resting object's yaw")
 
     @property
     def active(self) -> bool:

@@ -30,6 +30,7 @@ from ocgp.geometry import check_xy
 from ocgp.sim import TabletopPushEnv
 from ocgp.world.base import Observation, Truth, WorldDescription, exact_covariance
 from ocgp.world.perception import PerceptionConfig, PoseEstimate
+from ocgp.world.tracking import StaticTracker
 
 __all__ = ["SimControls", "SimEvaluation", "SimWorld"]
 
@@ -79,12 +80,14 @@ class SimControls:
     def place_ee(self, x: float, y: float) -> Observation:
         """The end effector lifted to ``(x, y)`` (see :meth:`TabletopPushEnv.place_ee`)."""
         world = self._world
-        return world._take(*world.env.place_ee(x, y))
+        return world._take(*world.env.place_ee(x, y), lifted=True)
 
     def place_object(self, i: int, x: float, y: float, yaw: float = 0.0) -> Observation:
         """Object ``i`` put upright at ``(x, y, yaw)`` (see
         :meth:`TabletopPushEnv.place_object`)."""
         world = self._world
+        if world.tracker is not None:
+            world.tracker.forget(i)
         return world._take(*world.env.place_object(i, x, y, yaw))
 
     def render_camera(self, camera: str = "oblique", red_at: float | None = None
@@ -115,8 +118,14 @@ class SimWorld:
         self.perception_note = ""
         self.sensor: Any = None
         self.estimate: PoseEstimate | None = None
+        self.tracker: StaticTracker | None = None
+        self.tracked: tuple[Float, Float] | None = None
         if self.perception.active:
             self.sensor = self._sensor(0 if seed is None else int(seed))
+        if self.sensor is not None and self.perception.tracker == "static":
+            self.tracker = StaticTracker(
+                [s.radius for s in env.object_specs], env.scene.ee_radius,
+                self.perception.tracker_drift_m, self.perception.tracker_drift_deg)
         self.obs: dict[str, Float] = {}
         self.info: dict[str, Any] = {}
         self.latest: Observation | None = None  # the latest observation (step or teleport)
@@ -173,6 +182,9 @@ class SimWorld:
         self._steps = 0
         if self.sensor is not None:  # a reset with a seed restarts the perception's noise
             self.estimate = self.sensor.reset(obs["object_poses"], seed=seed)
+            if self.tracker is not None:
+                self.tracked = self.tracker.reset(self.estimate.poses, self.estimate.cov,
+                                                  obs["ee_pose"][:2])
         return self._take(obs, info, fresh=False)
 
     def step(self, target_xy: ArrayLike) -> Observation:
@@ -185,10 +197,11 @@ class SimWorld:
         self._steps += 1
         return self._take(obs, info)
 
-    def _take(self, obs: dict[str, Float], info: dict[str, Any], fresh: bool = True
-              ) -> Observation:
+    def _take(self, obs: dict[str, Float], info: dict[str, Any], fresh: bool = True,
+              lifted: bool = False) -> Observation:
         """The observation of this moment; with perception, from a fresh estimate (a step or
-        a teleport: one sensor update each; at a reset, the one :meth:`reset` made)."""
+        a teleport: one sensor update each; at a reset, the one :meth:`reset` made), through
+        the tracker if there is one (``lifted``: the end effector was put down by hand)."""
         self.obs, self.info = obs, info
         n = self.env.n_objects
         if self.sensor is not None:
@@ -196,9 +209,16 @@ class SimWorld:
                 self.estimate = self.sensor.update(obs["object_poses"])
             est = self.estimate
             assert est is not None
+            poses, cov = est.poses, est.cov
+            if self.tracker is not None:
+                if fresh:
+                    self.tracked = self.tracker.update(est.poses, est.cov, est.seen,
+                                                       obs["ee_pose"][:2], lifted=lifted)
+                assert self.tracked is not None
+                poses, cov = self.tracked
             self.latest = Observation(
                 time=float(info["sim_time"]), step=self._steps, robot_pose=obs["ee_pose"],
-                object_poses=est.poses, pose_cov=est.cov, tip_angles=est.tip_angles,
+                object_poses=poses, pose_cov=cov, tip_angles=est.tip_angles,
                 tip_var=est.tip_var, seen=est.seen)
             return self.latest
         self.latest = Observation(

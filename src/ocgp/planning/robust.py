@@ -1,0 +1,65 @@
+"""A safety bound that holds over the objects' pose uncertainty, not only at the estimate.
+
+A tracker reports each object's pose with a covariance. The robot may then be a few
+millimetres closer to an object than it believes, and a bound checked only at the estimated
+poses can pass a step that tips the object past the threshold: what the learnt model knows is
+right, only the place it is asked about is wrong. With ``safe.pose_margin = c > 0`` the planner
+instead asks the model at every pose set ``P + E_s`` of :func:`robust_pose_sets`, the estimate
+and the points of each object's ``c``-sigma error ellipse
+(:func:`~ocgp.geometry.pose_error.ellipse_errors`), and keeps for each queried position the
+answer whose upper bound ``mu + beta * sigma`` is largest (:func:`worst_of`). For per-object
+models composed by the largest upper bound, this is every object's own worst case over its
+points, whatever the others do (a maximum of maxima); the full-state model is asked at the same
+joint pose sets. Nothing here knows the model: it sees poses and answers, as the planner does.
+
+Why sampled points, not a gradient: the steps that went over the threshold in the noisy
+sweeps were probes into space the model knows little about, where the upper bound's rise comes
+from its ``sigma`` and is not linear over a few millimetres; the model's answer at the
+ellipse's points is exact, its linearisation would not be.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ocgp.errors import InvalidInputError
+from ocgp.geometry.pose_error import ellipse_errors, perturb_poses
+from ocgp.planning.base import FloatArray
+
+__all__ = ["check_pose_cov", "robust_pose_sets", "worst_of"]
+
+
+def check_pose_cov(pose_cov: object, n: int) -> FloatArray:
+    """``pose_cov`` as ``(n, 6, 6)`` finite symmetric covariances with no negative variance
+    on the diagonal; else one InvalidInputError naming ``pose_cov``."""
+    try:
+        arr = np.asarray(pose_cov, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError(
+            f"pose_cov must be ({n}, 6, 6) pose-error covariances; got {type(pose_cov).__name__}"
+        ) from None
+    if arr.shape != (n, 6, 6) or not np.all(np.isfinite(arr)):
+        raise InvalidInputError(
+            f"pose_cov must be finite ({n}, 6, 6) covariances of [dx, dy, dz, rx, ry, rz] "
+            f"(m, rad); got shape {arr.shape}"
+        )
+    if n and (float(np.min(np.einsum("nii->ni", arr))) < 0
+              or not np.allclose(arr, np.swapaxes(arr, -1, -2), rtol=1e-9, atol=1e-15)):
+        raise InvalidInputError("pose_cov must be symmetric with non-negative variances")
+    return arr
+
+
+def robust_pose_sets(object_poses: FloatArray, pose_cov: FloatArray,
+                     margin: float) -> FloatArray:
+    """``(S, N, 7)`` the object poses moved to each point of their ``margin``-sigma error
+    ellipses (the estimate itself not included; ``S = 0`` for exact poses)."""
+    errors = ellipse_errors(pose_cov, margin)
+    return perturb_poses(object_poses[None], errors)
+
+
+def worst_of(means: FloatArray, stds: FloatArray, beta: float) -> tuple[FloatArray, FloatArray]:
+    """Per column, the ``(mean, std)`` of the row ``(S, m)`` whose ``mean + beta * std`` is
+    largest (the first on ties): ``(m,)`` each."""
+    pick = np.argmax(means + beta * stds, axis=0)
+    cols = np.arange(means.shape[1])
+    return means[pick, cols], stds[pick, cols]
