@@ -1,5 +1,7 @@
 """Geometry of the object-centric representation: poses and frame transforms
-(:mod:`ocgp.geometry.poses`) and the table's rectangle (:mod:`ocgp.geometry.workspace`).
+(:mod:`ocgp.geometry.poses`), the table's rectangle (:mod:`ocgp.geometry.workspace`), and object
+shapes (:mod:`ocgp.geometry.shapes`) with their symmetry (:mod:`ocgp.geometry.symmetry`), mass
+properties (:mod:`ocgp.geometry.inertia`) and rest frames (:mod:`ocgp.geometry.pivots`).
 
 This layer sits just above :mod:`ocgp.errors` and :mod:`ocgp.io`; the simulator and the
 planners both build on it, and neither knows the other.
@@ -7,6 +9,8 @@ planners both build on it, and neither knows the other.
 
 from __future__ import annotations
 
+from ocgp.geometry.inertia import MassProperties
+from ocgp.geometry.pivots import shape_rest_pose
 from ocgp.geometry.poses import (
     FEATURE_DIMS,
     check_pose,
@@ -19,6 +23,8 @@ from ocgp.geometry.poses import (
     to_object_frame,
     yaw_of,
 )
+from ocgp.geometry.shapes import SHAPE_KINDS, Box, Compound, Cylinder, Part, Shape
+from ocgp.geometry.symmetry import SYMMETRY_KINDS, Symmetry, wrap_angle
 from ocgp.geometry.workspace import Workspace, check_xy
 
 __all__ = [
@@ -34,4 +40,15 @@ __all__ = [
     "tip_angle",
     "to_object_frame",
     "yaw_of",
+    "Box",
+    "Compound",
+    "Cylinder",
+    "MassProperties",
+    "Part",
+    "SHAPE_KINDS",
+    "SYMMETRY_KINDS",
+    "Shape",
+    "Symmetry",
+    "shape_rest_pose",
+    "wrap_angle",
 ]

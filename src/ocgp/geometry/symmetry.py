@@ -1,0 +1,128 @@
+"""Rotational symmetry of an object about its own z axis, and the reduction of object-frame
+planar inputs to the group's fundamental domain.
+
+An object whose footprint and mass are unchanged by a rotation ``g`` about its z axis responds
+to a robot at ``g . p`` as it does to one at ``p``: a GP input reduced to one representative of
+each orbit sees every push on the object as a push on one sector of it, and learns from a
+quarter (C4), a half (C2) or a ray (axial) of the plane. The groups are rotations only: a
+reflection would map a clockwise turn of the object to an anticlockwise one, which changes the
+sign of angular outcomes and is not a symmetry of the input alone.
+
+Inputs are ``(..., 2)`` as ``(x, y)`` or ``(..., 3)`` as ``(x, y, yaw)``: a position in the
+object's frame (m) and, optionally, a heading in that frame (rad, a push direction or the
+robot's yaw), which the same rotation turns. Fundamental domains (angles of ``(x, y)``):
+
+* ``axial``: the ray ``y = 0, x >= 0``; ``x`` is ``hypot(x, y)``, the radial coordinate of the
+  ``"axisymmetric"`` feature map (:mod:`ocgp.geometry.poses`), bit for bit;
+* ``C4``: ``(-45, 45]`` degrees; ``C2``: ``(-90, 90]`` degrees (``x > 0``, or ``x = 0, y >= 0``);
+* ``none``: the whole plane, the input unchanged.
+
+The discrete reductions rotate by exact quarter turns (swaps and sign flips of x and y), so
+they are idempotent bit for bit and invariant under the group exactly in ``(x, y)``; the
+heading is shifted by the same multiple of 90 degrees; in every group but ``none`` it is
+wrapped to ``[-pi, pi)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ocgp.errors import InvalidInputError, describe
+
+__all__ = ["SYMMETRY_KINDS", "Symmetry", "SymmetryKind", "wrap_angle"]
+
+Float = NDArray[np.float64]
+SymmetryKind = Literal["axial", "C2", "C4", "none"]
+SYMMETRY_KINDS: tuple[SymmetryKind, ...] = ("axial", "C2", "C4", "none")
+
+
+def wrap_angle(angle: ArrayLike) -> Float:
+    """Angles (rad) wrapped to ``[-pi, pi)``; values already inside are returned unchanged."""
+    arr = np.asarray(angle, dtype=np.float64)
+    inside = (arr >= -math.pi) & (arr < math.pi)
+    out: Float = np.where(inside, arr, np.mod(arr + math.pi, 2.0 * math.pi) - math.pi)
+    return out
+
+
+@dataclass(frozen=True)
+class Symmetry:
+    """The group of rotations about the object's z axis that leave it unchanged.
+
+    Attributes:
+        kind: ``"axial"`` (every rotation: a cylinder), ``"C2"`` (half turns: a rectangle),
+            ``"C4"`` (quarter turns: a square) or ``"none"`` (an L).
+    """
+
+    kind: SymmetryKind
+
+    def __post_init__(self) -> None:
+        if self.kind not in SYMMETRY_KINDS:
+            raise InvalidInputError(
+                f"Symmetry.kind must be one of {list(SYMMETRY_KINDS)}; got {describe(self.kind)}")
+
+    @property
+    def order(self) -> int | None:
+        """Number of rotations in the group: 1, 2 or 4, or None for the continuous axial one."""
+        return {"axial": None, "C2": 2, "C4": 4, "none": 1}[self.kind]
+
+    def contains(self, angle: float) -> bool:
+        """Whether the rotation by ``angle`` (rad) about z belongs to the group (to 1e-9 rad)."""
+        order = self.order
+        if order is None:
+            return True
+        step = 2.0 * math.pi / order
+        rest = math.remainder(float(angle), step)
+        return abs(rest) <= 1e-9
+
+    def reduce(self, inputs: ArrayLike) -> Float:
+        """``inputs`` ``(..., 2)`` ``(x, y)`` or ``(..., 3)`` ``(x, y, yaw)`` in the object's
+        frame, mapped to the fundamental domain (see the module docstring); a new array."""
+        arr = _check_inputs(inputs)
+        x, y = arr[..., 0], arr[..., 1]
+        out = arr.copy()
+        if self.kind == "none":
+            return out
+        if self.kind == "axial":
+            out[..., 0] = np.hypot(x, y)
+            out[..., 1] = 0.0
+            if arr.shape[-1] == 3:
+                out[..., 2] = wrap_angle(arr[..., 2] - np.arctan2(y, x))
+            return out
+        # candidates[k]: the input turned by -k quarter turns (exact: swaps and sign flips)
+        candidates = np.stack([np.stack(c, axis=-1) for c in
+                               ((x, y), (y, -x), (-x, -y), (-y, x))])
+        turns = np.zeros(x.shape, dtype=np.int64)
+        if self.kind == "C2":
+            flip = (x < 0.0) | ((x == 0.0) & (y < 0.0))
+            turns[flip] = 2
+        else:
+            for k in range(4):
+                cx, cy = candidates[k][..., 0], candidates[k][..., 1]
+                in_domain = (cx > 0.0) & (cy > -cx) & (cy <= cx)
+                turns = np.where(in_domain, k, turns)
+        planar = np.take_along_axis(candidates, turns[None, ..., None], axis=0)[0]
+        out[..., :2] = planar
+        if arr.shape[-1] == 3:
+            out[..., 2] = wrap_angle(arr[..., 2] - turns * (0.5 * math.pi))
+        return out
+
+
+def _check_inputs(inputs: ArrayLike) -> Float:
+    try:
+        arr = np.asarray(inputs, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(
+            f"inputs is not numeric ({describe(inputs)}); expected (..., 2) x, y or "
+            "(..., 3) x, y, yaw") from exc
+    if arr.ndim == 0 or arr.shape[-1] not in (2, 3):
+        raise InvalidInputError(
+            f"inputs has shape {arr.shape}; expected (..., 2) as [x, y] or (..., 3) as "
+            "[x, y, yaw] in the object's frame")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"inputs is not finite: {describe(arr)}")
+    return arr
