@@ -85,8 +85,10 @@ def support_point(poly: Float, directions: Float) -> Float:
     """``(m, 2)`` the polygon's point farthest along each of the ``(m, 2)`` unit directions.
 
     The maximiser of ``p . d`` over the polygon is a vertex of its convex hull or, when an edge
-    faces ``d`` exactly (within a relative 1e-9 of the polygon's size), that whole edge: then its
-    midpoint, so that a box pushed square on a face tips about the middle of the far edge.
+    faces ``d`` exactly (within a relative 1e-9 of the polygon's size), a whole segment: then
+    the midpoint of its two end vertices, so that a box pushed square on a face tips about the
+    middle of the far edge. That midpoint is on the outline unless the footprint has a notch
+    along the segment (a U pushed towards its opening); it is on the tipping axis either way.
     """
     scale = float(np.max(np.abs(poly)))
     perp = np.stack([-directions[:, 1], directions[:, 0]], axis=-1)
@@ -94,9 +96,9 @@ def support_point(poly: Float, directions: Float) -> Float:
     across = perp @ poly.T
     best = np.max(along, axis=1)
     tied = along >= best[:, None] - _TIE * scale
-    low = np.min(np.where(tied, across, np.inf), axis=1)
-    high = np.max(np.where(tied, across, -np.inf), axis=1)
-    out: Float = best[:, None] * directions + (0.5 * (low + high))[:, None] * perp
+    low = np.argmin(np.where(tied, across, np.inf), axis=1)
+    high = np.argmax(np.where(tied, across, -np.inf), axis=1)
+    out: Float = 0.5 * (poly[low] + poly[high])
     return out
 
 

@@ -13,7 +13,7 @@ Each shape gives, in that frame and vectorised over ``(m, 2)`` / ``(m, 3)`` poin
   / to the solid, negative inside, exact (the circle's is the circle's, not its polygon's);
 * :meth:`~Shape.pivot`: the point of the base edge the object tips about when pushed in a
   direction: the support point of the footprint in that direction (for the cylinder, the rim
-  point ``radius * d / |d|`` of :func:`ocgp.geometry.rest_pose`);
+  point ``radius * d / |d|`` of :func:`ocgp.geometry.rest_pose`), on its convex hull;
 * :meth:`~Shape.mass_properties`: mass, centre of mass and inertia of the uniform solid;
 * :attr:`~Shape.symmetry`: its rotation group about z (:mod:`ocgp.geometry.symmetry`).
 
@@ -163,8 +163,11 @@ class Shape(Protocol):
     def pivot(self, directions: ArrayLike) -> Float:
         """``(m, 3)`` the base point (z = 0) the object tips about when pushed along each of
         the ``(m, 2)`` object-frame ``directions`` (any length): the footprint's support point,
-        the base edge farthest along the push. A zero direction (no tilt) gives the origin,
-        about which undoing no tilt changes nothing, as :func:`ocgp.geometry.rest_pose` does.
+        farthest along the push (:func:`ocgp.geometry.polygons.support_point`): a corner, the
+        middle of a face met square on, or for a notched footprint the middle of the line
+        across the notch it tips about (an L pushed along its diagonal). A zero direction (no
+        tilt) gives the origin, about which undoing no tilt changes nothing, as
+        :func:`ocgp.geometry.rest_pose` does.
         """
         ...
 
