@@ -17,6 +17,9 @@ robot's yaw), which the same rotation turns. Fundamental domains (angles of ``(x
 * ``C4``: ``(-45, 45]`` degrees; ``C2``: ``(-90, 90]`` degrees (``x > 0``, or ``x = 0, y >= 0``);
 * ``none``: the whole plane, the input unchanged.
 
+At the origin (on the axis) the position is fixed by the group and only the heading is
+reduced: to ``[-45, 45)`` degrees (C4), ``[-90, 90)`` (C2), or 0 (axial).
+
 The discrete reductions rotate by exact quarter turns (swaps and sign flips of x and y), so
 they are idempotent bit for bit and invariant under the group exactly in ``(x, y)``; the
 heading is shifted by the same multiple of 90 degrees; in every group but ``none`` it is
@@ -91,7 +94,8 @@ class Symmetry:
             out[..., 0] = np.hypot(x, y)
             out[..., 1] = 0.0
             if arr.shape[-1] == 3:
-                out[..., 2] = wrap_angle(arr[..., 2] - np.arctan2(y, x))
+                origin = (x == 0.0) & (y == 0.0)  # every heading is an image of every other
+                out[..., 2] = np.where(origin, 0.0, wrap_angle(arr[..., 2] - np.arctan2(y, x)))
             return out
         # candidates[k]: the input turned by -k quarter turns (exact: swaps and sign flips)
         candidates = np.stack([np.stack(c, axis=-1) for c in
@@ -105,11 +109,27 @@ class Symmetry:
                 cx, cy = candidates[k][..., 0], candidates[k][..., 1]
                 in_domain = (cx > 0.0) & (cy > -cx) & (cy <= cx)
                 turns = np.where(in_domain, k, turns)
+        if arr.shape[-1] == 3:
+            turns = np.where((x == 0.0) & (y == 0.0),
+                             _heading_turns(arr[..., 2], 2 if self.kind == "C2" else 1), turns)
         planar = np.take_along_axis(candidates, turns[None, ..., None], axis=0)[0]
         out[..., :2] = planar
         if arr.shape[-1] == 3:
             out[..., 2] = wrap_angle(arr[..., 2] - turns * (0.5 * math.pi))
         return out
+
+
+def _heading_turns(yaw: Float, quarters: int) -> NDArray[np.int64]:
+    """Quarter turns (a multiple of ``quarters``) that bring headings into the sector
+    ``[-step / 2, step / 2)`` of the group's step ``quarters * pi / 2``: the reduction of an
+    input at the origin, where only the heading tells the images apart."""
+    step = quarters * 0.5 * math.pi
+    k = np.floor((wrap_angle(yaw) + 0.5 * step) / step)
+    for _ in range(2):  # rounding at a sector's edge: step once more into it
+        rest = wrap_angle(yaw - k * step)
+        k = np.where(rest >= 0.5 * step, k + 1, np.where(rest < -0.5 * step, k - 1, k))
+    out: NDArray[np.int64] = (np.mod(k, 4 // quarters) * quarters).astype(np.int64)
+    return out
 
 
 def _check_inputs(inputs: ArrayLike) -> Float:
