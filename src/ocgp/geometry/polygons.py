@@ -142,11 +142,8 @@ def union_outline(convex: Sequence[Float], name: str = "parts") -> Float:
     scale = max(float(np.max(np.abs(p))) for p in convex)
     tol = 1e-9 * scale
     probe = 1e-7 * scale
-    pieces: dict[tuple[int, int], tuple[Float, Float]] = {}
-
-    def key(point: Float) -> tuple[int, int]:
-        return int(round(float(point[0]) / tol)), int(round(float(point[1]) / tol))
-
+    starts: list[Float] = []
+    ends: list[Float] = []
     for i, poly in enumerate(convex):
         start, vector = _edges(poly)
         for a, d in zip(start, vector, strict=True):
@@ -161,29 +158,38 @@ def union_outline(convex: Sequence[Float], name: str = "parts") -> Float:
                 if (t1 - t0) * length <= tol:
                     continue
                 outside = a + 0.5 * (t0 + t1) * d + probe * normal
-                if any(_strictly_inside(other, outside, tol)
-                       for j, other in enumerate(convex) if j != i):
-                    continue
-                p0, p1 = a + t0 * d, a + t1 * d
-                k0 = key(p0)
-                if k0 in pieces and key(pieces[k0][1]) != key(p1):
-                    raise InvalidInputError(
-                        f"{name} touch at a single corner near ({p0[0]:.6g}, {p0[1]:.6g}); "
-                        "a compound must be one piece joined along edges")
-                pieces[k0] = (p0, p1)
-    first = next(iter(pieces))
-    loop = [pieces[first][0]]
-    at = key(pieces[first][1])
-    while at != first:
-        if at not in pieces:  # pragma: no cover - a closed union's boundary always chains
-            raise InvalidInputError(f"{name} do not enclose one region")
-        loop.append(pieces[at][0])
-        at = key(pieces[at][1])
-    if len(loop) != len(pieces):
+                if not any(_strictly_inside(other, outside, tol)
+                           for j, other in enumerate(convex) if j != i):
+                    starts.append(a + t0 * d)
+                    ends.append(a + t1 * d)
+    # one boundary piece per start point: coincident outer edges of two parts give the same
+    # piece twice (dropped); two different pieces from one point are a touching corner
+    begin, finish = np.array(starts), np.array(ends)
+    keep: list[int] = []
+    for k in range(len(begin)):
+        same = [m for m in keep if np.hypot(*(begin[m] - begin[k])) <= tol]
+        if not same:
+            keep.append(k)
+        elif np.hypot(*(finish[same[0]] - finish[k])) > tol:
+            p0 = begin[k]
+            raise InvalidInputError(
+                f"{name} touch at a single corner near ({p0[0]:.6g}, {p0[1]:.6g}); "
+                "a compound must be one piece joined along edges")
+    begin, finish = begin[keep], finish[keep]
+    loop = [0]
+    while True:
+        gaps = np.hypot(*(begin - finish[loop[-1]]).T)
+        nearest = int(np.argmin(gaps))
+        if gaps[nearest] > tol or nearest in loop[1:]:  # pragma: no cover - a union's
+            raise InvalidInputError(f"{name} do not enclose one region")  # boundary chains
+        if nearest == 0:
+            break
+        loop.append(nearest)
+    if len(loop) != len(begin):
         raise InvalidInputError(
-            f"{name} do not form one piece without holes ({len(pieces)} boundary pieces, "
+            f"{name} do not form one piece without holes ({len(begin)} boundary pieces, "
             f"{len(loop)} in the outer loop); join the parts along their edges")
-    return _drop_collinear(np.array(loop), tol)
+    return _drop_collinear(begin[loop], tol)
 
 
 def _drop_collinear(poly: Float, tol: float) -> Float:

@@ -340,8 +340,8 @@ class Part:
     offset: tuple[float, float]
     yaw: float
 
-    def __init__(self, box: Box, offset: ArrayLike = (0.0, 0.0), yaw: float = 0.0,
-                 name: str = "Part") -> None:
+    def __init__(self, box: Box, offset: ArrayLike = (0.0, 0.0), yaw: float = 0.0) -> None:
+        name = "Part"
         if not isinstance(box, Box):
             raise InvalidInputError(f"{name}.box must be a Box; got {describe(box)}")
         try:
