@@ -23,6 +23,7 @@ from ocgp.geometry.poses import (
     to_object_frame,
     yaw_of,
 )
+from ocgp.geometry.shape_io import shape_from_dict, shape_to_dict
 from ocgp.geometry.shapes import SHAPE_KINDS, Box, Compound, Cylinder, Part, Shape
 from ocgp.geometry.symmetry import SYMMETRY_KINDS, Symmetry, wrap_angle
 from ocgp.geometry.workspace import Workspace, check_xy
@@ -49,6 +50,8 @@ __all__ = [
     "SYMMETRY_KINDS",
     "Shape",
     "Symmetry",
+    "shape_from_dict",
     "shape_rest_pose",
+    "shape_to_dict",
     "wrap_angle",
 ]
