@@ -186,15 +186,19 @@ class _Outlined:
 
     @property
     def circumradius(self) -> float:
+        """Largest distance (m) of the footprint from the z axis (:attr:`Shape.circumradius`)."""
         poly = self.footprint(256)
         return float(np.max(np.hypot(poly[:, 0], poly[:, 1])))
 
     def outline(self, n: int = 64) -> Float:
+        """``(k + 1, 2)`` the closed footprint polyline (:meth:`Shape.outline`)."""
         poly = self.footprint(n)
         out: Float = np.concatenate([poly, poly[:1]], axis=0)
         return out
 
     def pivot(self, directions: ArrayLike) -> Float:
+        """``(m, 3)`` the base points tipped about when pushed along ``(m, 2)`` directions
+        (:meth:`Shape.pivot`)."""
         unit, zero = _unit_directions(directions)
         planar = self._support(unit)
         planar[zero] = 0.0
