@@ -17,7 +17,7 @@ import numpy as np
 from ocgp.planning import HalfPlaneGoal
 
 if TYPE_CHECKING:  # the figures' record type; matplotlib is imported only to draw
-    from ocgp.experiments.scenes import PlanningScene
+    from ocgp.experiments.planning_scene import PlanningScene
     from ocgp.viz.episode import EpisodeTrace
 
 __all__ = ["episode_outcome", "episode_trace", "judged_tips", "print_episode", "robot_metrics",

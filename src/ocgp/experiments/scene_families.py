@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from ocgp.errors import SimulationError
+from ocgp.experiments.planning_scene import PlanningScene
 
 __all__ = ["CLUTTER_COUNT", "CROWDED_GAP", "CROWDED_ROW", "EE_RADIUS", "PRESET_SPREAD",
            "clutter_scene", "crowded_scene", "vary_preset"]
@@ -89,11 +90,9 @@ def _row(rng: np.random.Generator, x: float, n: int, prefix: str,
     return specs, kinds, half
 
 
-def crowded_scene(seed: int) -> Any:
+def crowded_scene(seed: int) -> PlanningScene:
     """Two staggered rows of bottles with no gap the end effector fits through (see the
     module docstring)."""
-    from ocgp.experiments.scenes import PlanningScene
-
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 19]))
     specs: list[Any] = []
     kinds: list[str] = []
@@ -112,11 +111,9 @@ def crowded_scene(seed: int) -> Any:
                          (-0.26, 0.0), 0.25, tuple(kinds))
 
 
-def clutter_scene(seed: int) -> Any:
+def clutter_scene(seed: int) -> PlanningScene:
     """8-12 bottles scattered between start and goal, one tipping bottle on the straight line
     (see the module docstring)."""
-    from ocgp.experiments.scenes import PlanningScene
-
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 23]))
     n = int(rng.integers(CLUTTER_COUNT[0], CLUTTER_COUNT[1] + 1))
     x_min, x_max, y_min, y_max = CLUTTER_REGION

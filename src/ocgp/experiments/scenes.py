@@ -11,39 +11,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
 from ocgp.errors import InvalidInputError
+from ocgp.experiments.planning_scene import PlanningScene
+from ocgp.experiments.scene_families import clutter_scene, crowded_scene
 
 __all__ = ["SCENES", "PlanningScene", "make_scene", "paper_scene", "random_scene"]
-
-
-@dataclass(frozen=True)
-class PlanningScene:
-    """Bottles, workspace, start and goal of one planning episode.
-
-    Attributes:
-        name: the scene's name and seed, e.g. ``"paper/3"``.
-        specs: the bottles (:class:`ocgp.sim.ObjectSpec`), in environment order.
-        workspace: end-effector bounds ``(x_min, x_max, y_min, y_max)`` (m).
-        start_xy: where the end effector starts (m).
-        goal_x: the goal region is the part of the workspace with ``x >= goal_x`` (m).
-        kinds: ``"tipping"``, ``"pushing"`` or ``"random"`` per bottle (for reports only; the
-            planner is not told).
-    """
-
-    name: str
-    specs: tuple
-    workspace: tuple[float, float, float, float]
-    start_xy: tuple[float, float]
-    goal_x: float
-    kinds: tuple[str, ...]
-
-    @property
-    def description(self) -> str:
-        return f"{self.name}: {len(self.specs)} bottles ({', '.join(self.kinds)})"
 
 
 PAPER_SPACING = 0.092
@@ -115,22 +90,15 @@ def random_scene(seed: int) -> PlanningScene:
                          0.22, tuple("random" for _ in range(n)))
 
 
-def _families() -> dict[str, Callable[[int], PlanningScene]]:
-    from ocgp.experiments.scene_families import clutter_scene, crowded_scene
-
-    return {"crowded": crowded_scene, "clutter": clutter_scene}
-
-
-SCENES: dict[str, Callable[[int], PlanningScene]] = {"paper": paper_scene,
-                                                      "random": random_scene}
+SCENES: dict[str, Callable[[int], PlanningScene]] = {
+    "paper": paper_scene, "random": random_scene,
+    "crowded": crowded_scene, "clutter": clutter_scene}
 """Every scene by name; the harder families ``crowded`` and ``clutter`` are defined in
 :mod:`ocgp.experiments.scene_families`."""
 
 
 def make_scene(name: str, seed: int) -> PlanningScene:
     """The scene ``name`` (see :data:`SCENES`) drawn for ``seed``."""
-    if not SCENES.keys() >= {"crowded", "clutter"}:
-        SCENES.update(_families())
     if name not in SCENES:
         raise InvalidInputError(f"scene={name!r} is not a scene; expected one of {sorted(SCENES)}")
     return SCENES[name](seed)
