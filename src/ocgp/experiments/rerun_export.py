@@ -42,7 +42,7 @@ def _own(run: Path, name: str) -> Path:
 
 
 def _plan_config(run: Path) -> Any:
-    from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.plan_config import PlanConfig
     from ocgp.experiments.runfiles import config_class_of
     from ocgp.io.config import load_config
 
@@ -112,7 +112,7 @@ def write_episode_rrd(run_dir: str | Path | RunDir) -> Path:
     planning run or holds no steps, and :class:`ocgp.errors.OcgpError` naming ``pip install
     'ocgp[rerun]'`` when rerun is not installed.
     """
-    from ocgp.experiments.planning import episode_trace
+    from ocgp.experiments.plan_outcome import episode_trace
     from ocgp.experiments.scenes import make_scene
     from ocgp.geometry import Workspace
     from ocgp.sim import SceneConfig

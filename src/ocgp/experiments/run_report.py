@@ -125,7 +125,7 @@ def _steps(run: Path) -> dict[str, np.ndarray]:
 
 def _plan_config(run: Path) -> Any:
     from ocgp.errors import ConfigError
-    from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.plan_config import PlanConfig
     from ocgp.io.config import load_config
 
     try:
@@ -155,7 +155,7 @@ def _draw_missing(run: RunDir, cfg: Any, steps: dict[str, np.ndarray],
                   notices: list[str]) -> list[str]:
     """Draw the episode figures that the run did not write (no model, so no maps)."""
     from ocgp.experiments.plan_figures import write_episode_figures
-    from ocgp.experiments.planning import episode_trace
+    from ocgp.experiments.plan_outcome import episode_trace
     from ocgp.experiments.scenes import make_scene
 
     missing = [n for n in ("paths.png", "tips.png", "episode.gif") if not (run.path / n).is_file()]
