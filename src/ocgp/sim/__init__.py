@@ -18,6 +18,8 @@
   :mod:`ocgp.sim.keywords` maps its keyword form onto the three descriptions and
   :mod:`ocgp.sim.env_parts` builds its physics, spaces and reach per robot.
 * :mod:`ocgp.sim.render`: offscreen frames from a model and its data (needs OpenGL when called).
+* :mod:`ocgp.sim.mujoco_gl`: imports MuJoCo first, so that a bad OpenGL setup costs rendering
+  only (the reason in :data:`GL_IMPORT_ERROR`), never the physics.
 * :mod:`ocgp.sim.validation`: pydantic checks with one-line errors, shared by the descriptions.
 
 :class:`Workspace` is :class:`ocgp.geometry.Workspace`, re-exported.
@@ -27,47 +29,17 @@ See ``docs/sim.md`` for parameters, ranges and measured speed.
 
 from __future__ import annotations
 
-import os as _os
-import platform as _platform
-import sys as _sys
+# First: MuJoCo imported with the OpenGL fallback, before any module here imports it.
+from ocgp.sim.mujoco_gl import GL_IMPORT_ERROR  # isort: skip
 
-from ocgp.extras import require_extras as _require_extras
-
-GL_IMPORT_ERROR: str | None = None
-"""Why MuJoCo's OpenGL backend could not be loaded (``None`` when it could)."""
-
-
-def _import_mujoco() -> None:
-    """Import MuJoCo so that a bad OpenGL setup costs rendering only, never the physics.
-
-    ``import mujoco`` loads the OpenGL backend named by ``MUJOCO_GL`` and fails outright when that
-    value is invalid or its library is broken. Then the import is retried with ``MUJOCO_GL=disable``
-    and the reason is kept in :data:`GL_IMPORT_ERROR` for :mod:`ocgp.sim.render` to report.
-    """
-    global GL_IMPORT_ERROR
-    _require_extras("sim", what="ocgp.sim")  # one line naming the extra, if it is missing
-    if _platform.system() == "Linux":
-        _os.environ.setdefault("MUJOCO_GL", "egl")  # headless offscreen rendering
-    try:
-        import mujoco  # noqa: F401
-    except Exception as exc:  # noqa: BLE001 - any failure here is a GL backend problem
-        GL_IMPORT_ERROR = f"MUJOCO_GL={_os.environ.get('MUJOCO_GL', '')!r}: {exc!r}"
-        for name in [n for n in _sys.modules if n.startswith("mujoco.rendering")]:
-            del _sys.modules[name]
-        _os.environ["MUJOCO_GL"] = "disable"
-        import mujoco  # noqa: F401
-
-
-_import_mujoco()
-
-from ocgp.geometry import Workspace  # noqa: E402
-from ocgp.sim.builder import build_mjcf, build_model, build_spec  # noqa: E402
-from ocgp.sim.controller import MotionConfig  # noqa: E402
-from ocgp.sim.env import TabletopPushEnv, TabletopState  # noqa: E402
-from ocgp.sim.objects import RANDOM_RANGES, ObjectSpec, random_objects  # noqa: E402
-from ocgp.sim.physics import StepResult, TabletopPhysics  # noqa: E402
-from ocgp.sim.scene import DEFAULT_WORKSPACE, SceneConfig  # noqa: E402
-from ocgp.sim.task import TaskConfig  # noqa: E402
+from ocgp.geometry import Workspace
+from ocgp.sim.builder import build_mjcf, build_model, build_spec
+from ocgp.sim.controller import MotionConfig
+from ocgp.sim.env import TabletopPushEnv, TabletopState
+from ocgp.sim.objects import RANDOM_RANGES, ObjectSpec, random_objects
+from ocgp.sim.physics import StepResult, TabletopPhysics
+from ocgp.sim.scene import DEFAULT_WORKSPACE, SceneConfig
+from ocgp.sim.task import TaskConfig
 
 __all__ = [
     "DEFAULT_WORKSPACE",

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ocgp.errors import InvalidInputError, RenderUnavailableError
+from ocgp.sim.mujoco_gl import GL_IMPORT_ERROR
 from ocgp.sim.objects import ObjectSpec
 from ocgp.sim.physics import TabletopPhysics
 from ocgp.sim.scene import Robot, SceneConfig
@@ -100,8 +101,6 @@ class FrameRenderer:
                 f"{model.vis.global_.offheight}x{model.vis.global_.offwidth}"
             )
         self.model = model
-        from ocgp.sim import GL_IMPORT_ERROR
-
         if GL_IMPORT_ERROR is not None:
             raise RenderUnavailableError(
                 f"no OpenGL backend for offscreen rendering ({GL_IMPORT_ERROR}); install EGL or "
