@@ -34,7 +34,7 @@ def add_rerun_option(parser: Any) -> None:
 
 def register(kinds: Any) -> None:
     """Add ``plan`` to the ``ocgp experiment`` sub-parsers ``kinds``."""
-    from ocgp.experiments.plan_config import ModelName, PlanConfig, SceneName
+    from ocgp.experiments.planning import ModelName, PlanConfig, SceneName
 
     plan = kinds.add_parser(
         "plan", help="paper Fig. 4: one planning episode through a row of bottles",

@@ -35,7 +35,13 @@ from ocgp.experiments.calibration import (
     PrequentialRecord,
     predict_before_learning,
 )
-from ocgp.experiments.plan_config import PlanConfig
+from ocgp.experiments.plan_config import (
+    CompositionName,
+    ModelName,
+    PlanConfig,
+    RobotName,
+    SceneName,
+)
 from ocgp.experiments.plan_files import Maps, save_maps, write_rerun
 from ocgp.experiments.plan_frames import SnapshotTaker
 from ocgp.experiments.plan_models import build_model, build_safe_planner
@@ -57,10 +63,14 @@ from ocgp.planning import HalfPlaneGoal, StraightLinePlanner
 if TYPE_CHECKING:  # the figures' record type; matplotlib is imported only to draw
     from ocgp.viz.episode import EpisodeTrace
 
-__all__ = [
+__all__ = [  # the config and its name types are plan_config's, re-exported
     "PAIRS",
+    "CompositionName",
     "EpisodeResult",
+    "ModelName",
     "PlanConfig",
+    "RobotName",
+    "SceneName",
     "episode_outcome",
     "episode_trace",
     "print_episode",
