@@ -1,5 +1,6 @@
 """Geometry of the object-centric representation: poses and frame transforms
-(:mod:`ocgp.geometry.poses`) and the table's rectangle (:mod:`ocgp.geometry.workspace`).
+(:mod:`ocgp.geometry.poses`), the table's rectangle (:mod:`ocgp.geometry.workspace`) and what
+a model learns per object and step (:mod:`ocgp.geometry.outcomes`: tip, displacement).
 
 This layer sits just above :mod:`ocgp.errors` and :mod:`ocgp.io`; the simulator and the
 planners both build on it, and neither knows the other.
@@ -7,6 +8,7 @@ planners both build on it, and neither knows the other.
 
 from __future__ import annotations
 
+from ocgp.geometry.outcomes import OUTCOME_NAMES, Outcome, displacement, get_outcome
 from ocgp.geometry.poses import (
     FEATURE_DIMS,
     check_pose,
@@ -23,12 +25,16 @@ from ocgp.geometry.workspace import Workspace, check_xy
 
 __all__ = [
     "FEATURE_DIMS",
+    "OUTCOME_NAMES",
+    "Outcome",
     "Workspace",
     "check_pose",
     "check_xy",
+    "displacement",
     "feature_dim",
     "features",
     "from_object_frame",
+    "get_outcome",
     "pose_from_xy_yaw",
     "rest_pose",
     "tip_angle",
