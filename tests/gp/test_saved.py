@@ -55,8 +55,8 @@ GP_CASES = {
     "altered_hyperparameter": (set_array("kernel_lengthscale", lambda a: 1.5 * a),
                                "array 'packed' is not the Cholesky factor"),
     "altered_z": (set_array("z", lambda a: a + 0.01), "array 'z' does not solve L z"),
-    "wrong_version": (set_array("format", np.array("ocgp.OnlineGP/4")),
-                      "format ocgp.OnlineGP/4 is newer than this ocgp reads (ocgp.OnlineGP/3); "
+    "wrong_version": (set_array("format", np.array("ocgp.OnlineGP/5")),
+                      "format ocgp.OnlineGP/5 is newer than this ocgp reads (ocgp.OnlineGP/4); "
                       "upgrade ocgp"),
 }
 

@@ -135,7 +135,8 @@ class _Evaluation:
 
 
 def _evaluate(kernel: Kernel, X: Float, resid: Float, theta: Float,
-              jitter: Float | None, need_gradient: bool = True) -> _Evaluation | None:
+              jitter: Float | None, need_gradient: bool = True,
+              output_scale: Float | None = None) -> _Evaluation | None:
     k = kernel.clone_with_theta(theta[:-1])
     noise = float(np.exp(theta[-1]))
     n = X.shape[0]
@@ -151,6 +152,8 @@ def _evaluate(kernel: Kernel, X: Float, resid: Float, theta: Float,
     if info != 0 or not np.all(np.isfinite(alpha)):
         return None
     log_diag = np.log(np.diagonal(L))
+    if output_scale is not None:
+        return _evaluate_outputs(theta, resid, alpha, log_diag, L, contract, noise, output_scale)
     value = float(-0.5 * resid @ alpha - np.sum(log_diag) - 0.5 * n * _LOG_2PI)
     inv, info = dpotri(L, lower=1, overwrite_c=1)  # lower triangle of K_y^{-1}
     if info != 0:
@@ -168,27 +171,76 @@ def _evaluate(kernel: Kernel, X: Float, resid: Float, theta: Float,
     return _Evaluation(value, grad, alpha, inv_diag)
 
 
+def _evaluate_outputs(theta: Float, resid: Float, alpha: Float, log_diag: Float, L: Float,
+                      contract: Callable[[Float], Float] | None, noise: float,
+                      scale: Float) -> _Evaluation | None:
+    """The rest of :func:`_evaluate` for ``k`` outputs with scales ``c (k,)`` that share the
+    factor ``L`` of ``A = K + noise I`` (``resid``, ``alpha = A^{-1} R``: ``(n, k)``): output
+    ``j``'s covariance is ``c_j A``, so ``log p = sum_j [-r_j^T alpha_j / (2 c_j) - log|L| -
+    n/2 log(2 pi c_j)]`` and its gradient ``0.5 tr((sum_j alpha_j alpha_j^T / c_j - k A^{-1})
+    dA)``. The leave-one-out check sees the ``n k`` residuals of all outputs: ``alpha_j /
+    sqrt(c_j)`` over ``[A^{-1}]_ii``."""
+    n, k = resid.shape
+    value = float(-0.5 * np.sum(np.einsum("ij,ij->j", resid, alpha) / scale)
+                  - k * np.sum(log_diag) - 0.5 * n * float(np.sum(np.log(scale)))
+                  - 0.5 * n * k * _LOG_2PI)
+    inv, info = dpotri(L, lower=1, overwrite_c=1)  # lower triangle of A^{-1}
+    if info != 0:
+        return None
+    inv_diag = np.diagonal(inv).copy()
+    loo_alpha = (alpha / np.sqrt(scale)).reshape(-1)
+    loo_diag = np.repeat(inv_diag, k)
+    if contract is None:
+        return _Evaluation(value, np.zeros(theta.size), loo_alpha, loo_diag)
+    inv += np.tril(inv, -1).T
+    inv *= -float(k)
+    inv += (alpha / scale) @ alpha.T
+    grad = np.empty(theta.size)
+    grad[:-1] = 0.5 * contract(inv)
+    grad[-1] = 0.5 * noise * np.trace(inv)
+    return _Evaluation(value, grad, loo_alpha, loo_diag)
+
+
+def _check_output_arrays(resid: Float, output_scale: Float | None) -> Float | None:
+    """``output_scale`` as float64 ``(k,)`` for residuals ``(n, k)`` (None for ``(n,)``);
+    else an InvalidInputError naming the two."""
+    if output_scale is None and resid.ndim == 1:
+        return None
+    scale = np.ones(resid.shape[1]) if output_scale is None and resid.ndim == 2 \
+        else np.asarray(output_scale, dtype=np.float64).reshape(-1)
+    if resid.ndim != 2 or scale.shape != (resid.shape[1],) or np.any(~(scale > 0)):
+        raise InvalidInputError(
+            f"output_scale {describe(output_scale)} does not fit residuals of shape "
+            f"{resid.shape}: expected k positive scales for resid (n, k)")
+    return scale
+
+
 def log_marginal_likelihood(
     kernel: Kernel,
     X: Float,
     resid: Float,
     theta: Float,
     jitter: Float | None = None,
+    output_scale: Float | None = None,
 ) -> tuple[float, Float]:
     """Value and gradient of ``log p(y | X, theta)`` for residuals ``r = y - m(X)``.
 
     ``X (n, d)``, ``resid (n,)``, ``theta = [kernel.theta..., log noise_variance]``;
     ``jitter (n,)`` is extra diagonal per point (what the GP's safeguard added). Returns
     ``(value, gradient (len(theta),))``, or ``(-inf, zeros)`` when the covariance is not
-    positive definite at ``theta``, so that optimisers step away.
+    positive definite at ``theta``, so that optimisers step away. For ``k`` outputs that share
+    the kernel (:class:`~ocgp.gp.online.OnlineGP` with ``n_outputs = k``), ``resid (n, k)``
+    and ``output_scale (k,)`` (ones when None): the sum of the outputs' likelihoods, output
+    ``j`` with covariance ``c_j (K + noise I)``.
     """
     theta = np.asarray(theta, dtype=np.float64)
     n = X.shape[0]
     if n == 0:
         return 0.0, np.zeros(theta.size)
     _check_fit_size(n, kernel.n_params)
-    ev = _evaluate(kernel, np.asarray(X, dtype=np.float64),
-                   np.asarray(resid, dtype=np.float64), theta, jitter)
+    resid = np.asarray(resid, dtype=np.float64)
+    ev = _evaluate(kernel, np.asarray(X, dtype=np.float64), resid, theta, jitter,
+                   output_scale=_check_output_arrays(resid, output_scale))
     if ev is None:
         return -np.inf, np.zeros(theta.size)
     return ev.value, ev.gradient
@@ -229,6 +281,7 @@ def fit_hyperparameters(
     fit_noise: bool = True,
     prior: HyperPrior | None = None,
     check: bool = True,
+    output_scale: Float | None = None,
 ) -> FitResult:
     """Maximise the log marginal likelihood (plus ``log p(theta)`` of ``prior``: MAP) over
     the log hyperparameters with L-BFGS-B and its analytic gradient.
@@ -241,7 +294,8 @@ def fit_hyperparameters(
     still clipped into its support). ``X (n, d)``, ``resid (n,)`` and ``jitter (n,)`` as in
     :func:`log_marginal_likelihood`. With ``check``, :func:`~ocgp.gp.fit_check.check_fit`
     warns (:class:`~ocgp.gp.fit_check.FitWarning`) about bounds reached and an over-confident
-    fit. Nothing is changed: the caller sets the result (``OnlineGP.set_theta``).
+    fit. Nothing is changed: the caller sets the result (``OnlineGP.set_theta``). For ``k``
+    outputs, ``resid (n, k)`` and ``output_scale (k,)`` as :func:`log_marginal_likelihood`.
     """
     if isinstance(n_restarts, bool) or not isinstance(n_restarts, (int, np.integer)) \
             or n_restarts < 0:
@@ -255,6 +309,7 @@ def fit_hyperparameters(
     _check_fit_size(n, kernel.n_params)
     X = np.asarray(X, dtype=np.float64)
     resid = np.asarray(resid, dtype=np.float64)
+    scale = _check_output_arrays(resid, output_scale)
     generator = np.random.default_rng(rng)
     bounds = np.vstack([kernel.bounds, np.log(noise_variance_bounds)])
     theta_prior: ThetaPrior | None = None
@@ -270,7 +325,7 @@ def fit_hyperparameters(
     def objective(free_theta: Float) -> tuple[float, Float]:
         theta = theta0.copy()
         theta[free] = free_theta
-        ev = _evaluate(kernel, X, resid, theta, jitter)
+        ev = _evaluate(kernel, X, resid, theta, jitter, output_scale=scale)
         if ev is None:
             return 1e25, np.zeros(free_theta.size)
         value, grad = ev.value, ev.gradient
@@ -296,7 +351,8 @@ def fit_hyperparameters(
         found = None
         if check:
             def loo(t: Float) -> tuple[Float, Float] | None:
-                ev = _evaluate(kernel, X, resid, t, jitter, need_gradient=False)
+                ev = _evaluate(kernel, X, resid, t, jitter, need_gradient=False,
+                               output_scale=scale)
                 return None if ev is None else (ev.alpha, ev.inv_diag)
             found = check_fit(loo, initial, theta, bounds, free, names, powers, resid,
                               with_prior=prior is not None)

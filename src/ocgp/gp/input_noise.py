@@ -58,18 +58,24 @@ def check_extra_noise(value: ArrayLike | None, b: int, name: str = "noise_varian
     return arr.astype(np.float64, copy=True)
 
 
-def prior_gradient(prior_mean: PriorMean, X: Float) -> Float:
+def prior_gradient(prior_mean: PriorMean, X: Float, k: int = 1) -> Float:
     """``d m_p / d x`` at ``X (m, d)``: zero for :class:`ZeroMean` and :class:`ConstantMean`,
-    central differences for any other callable, ``(m, d)``."""
+    central differences for any other callable, ``(m, d)``; ``(m, k, d)`` for a prior mean of
+    ``k > 1`` outputs."""
+    m, d = X.shape
     if isinstance(prior_mean, (ZeroMean, ConstantMean)):
-        return np.zeros_like(X)
-    grad = np.zeros_like(X)
-    for j in range(X.shape[1]):
+        return np.zeros_like(X) if k == 1 else np.zeros((m, k, d))
+    grad = np.zeros_like(X) if k == 1 else np.zeros((m, k, d))
+    for j in range(d):
         h = _PRIOR_STEP * np.maximum(1.0, np.abs(X[:, j]))
         up, down = X.copy(), X.copy()
         up[:, j] += h
         down[:, j] -= h
-        grad[:, j] = (prior_values(prior_mean, up) - prior_values(prior_mean, down)) / (2 * h)
+        diff = prior_values(prior_mean, up, k) - prior_values(prior_mean, down, k)
+        if k == 1:
+            grad[:, j] = diff / (2 * h)
+        else:
+            grad[:, :, j] = diff / (2 * h)[:, None]
     return grad
 
 
@@ -77,16 +83,19 @@ def mean_gradient(kernel: Kernel, prior_mean: PriorMean, X: Float, points: Float
                   weights: Float) -> Float:
     """``d mu / d x`` at ``X (m, d)`` for ``mu(x) = m_p(x) + sum_j weights_j k(x, points_j)``
     (``points (n, d)``, ``weights (n,)``): ``(m, d)``, in blocks of queries so that the
-    ``(chunk, n, d)`` kernel gradient stays bounded."""
+    ``(chunk, n, d)`` kernel gradient stays bounded. For ``k > 1`` outputs, ``weights (n, k)``
+    give ``(m, k, d)``, one gradient per output."""
     m, d = X.shape
-    grad = prior_gradient(prior_mean, X)
+    k = 1 if weights.ndim == 1 else weights.shape[1]
+    grad = prior_gradient(prior_mean, X, k)
     n = points.shape[0]
     if n == 0 or m == 0:
         return grad
     chunk = max(1, _CHUNK_ELEMENTS // (n * d))
+    spec = "mnd,n->md" if weights.ndim == 1 else "mnd,nk->mkd"
     for start in range(0, m, chunk):
         sl = slice(start, start + chunk)
-        grad[sl] += np.einsum("mnd,n->md", kernel.input_gradient(X[sl], points), weights)
+        grad[sl] += np.einsum(spec, kernel.input_gradient(X[sl], points), weights)
     return grad
 
 

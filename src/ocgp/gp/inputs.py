@@ -1,6 +1,6 @@
-"""Checks of what callers hand a GP: inputs ``X (n, d)``, targets ``y (n,)`` and what a prior
-mean returns. Each returns float64 arrays or raises an InvalidInputError naming the argument,
-what was expected and what came."""
+"""Checks of what callers hand a GP: inputs ``X (n, d)``, targets ``y (n,)`` (``(n, k)`` for a
+GP of ``k > 1`` outputs) and what a prior mean returns. Each returns float64 arrays or raises an
+InvalidInputError naming the argument, what was expected and what came."""
 
 from __future__ import annotations
 
@@ -12,8 +12,11 @@ from numpy.typing import ArrayLike, NDArray
 from ocgp.errors import InvalidInputError, describe
 from ocgp.gp.means import PriorMean
 
-__all__ = ["SCALED_INPUT_LIMIT", "all_finite", "check_inputs", "check_scale", "check_targets",
-           "one_point", "prior_values"]
+__all__ = ["MAX_OUTPUTS", "SCALED_INPUT_LIMIT", "all_finite", "check_inputs", "check_n_outputs",
+           "check_scale", "check_targets", "one_point", "one_point_multi", "prior_values"]
+
+MAX_OUTPUTS = 1000
+"""Most outputs one GP learns (they share one factor, so each costs ``O(n)`` per update)."""
 
 SCALED_INPUT_LIMIT = 1e150
 """Largest ``|x_j| / lengthscale`` of an input a GP takes: below it, the squared scaled
@@ -78,6 +81,32 @@ def one_point(X: ArrayLike, y: ArrayLike, d: int | None) -> tuple[Float, float] 
     return x, value
 
 
+def one_point_multi(X: ArrayLike, y: ArrayLike, d: int | None,
+                    k: int) -> tuple[Float, Float] | None:
+    """:func:`one_point` for a GP of ``k > 1`` outputs: ``(x (d,), y (k,))`` when ``X`` is one
+    finite float64 point and ``y`` ``k`` finite float64 values (``(k,)`` or ``(1, k)``); None
+    for anything else (``x`` and ``y`` may be views)."""
+    if (type(X) is not np.ndarray or X.dtype != np.float64
+            or X.shape not in ((d,), (1, d))):
+        return None
+    if type(y) is not np.ndarray or y.dtype != np.float64 or y.shape not in ((k,), (1, k)):
+        return None
+    x = X if X.ndim == 1 else X[0]
+    values = y if y.ndim == 1 else y[0]
+    if not (all(map(math.isfinite, x.tolist())) and all(map(math.isfinite, values.tolist()))):
+        return None
+    return x, values
+
+
+def check_n_outputs(n_outputs: object) -> int:
+    """``n_outputs`` as an int in ``1..MAX_OUTPUTS``; else an InvalidInputError naming it."""
+    if (isinstance(n_outputs, bool) or not isinstance(n_outputs, (int, np.integer))
+            or not 1 <= int(n_outputs) <= MAX_OUTPUTS):
+        raise InvalidInputError(
+            f"n_outputs must be an integer from 1 to {MAX_OUTPUTS}; got {describe(n_outputs)}")
+    return int(n_outputs)
+
+
 def check_scale(X: Float, scale: float, name: str = "X") -> None:
     """Raise if a coordinate of the finite inputs ``X (n, d)`` times ``scale`` (the kernel's
     :meth:`~ocgp.gp.kernels.Kernel.input_scale`) exceeds :data:`SCALED_INPUT_LIMIT`: the
@@ -94,8 +123,11 @@ def check_scale(X: Float, scale: float, name: str = "X") -> None:
             "overflow; rescale the inputs")
 
 
-def check_targets(y: ArrayLike, n: int) -> Float:
-    """``y`` as finite float64 ``(n,)``, one target per row of the inputs."""
+def check_targets(y: ArrayLike, n: int, k: int = 1) -> Float:
+    """``y`` as finite float64 ``(n,)``, one target per row of the inputs; for ``k > 1``
+    outputs ``(n, k)``, one row of ``k`` targets per row of the inputs (``(k,)`` for one row)."""
+    if k != 1:
+        return _check_target_rows(y, n, k)
     try:
         arr = np.atleast_1d(np.asarray(y, dtype=np.float64)).reshape(-1)
     except (TypeError, ValueError) as exc:
@@ -110,9 +142,39 @@ def check_targets(y: ArrayLike, n: int) -> Float:
     return arr
 
 
-def prior_values(prior_mean: PriorMean, X: Float) -> Float:
+def _check_target_rows(y: ArrayLike, n: int, k: int) -> Float:
+    """:func:`check_targets` for ``k > 1`` outputs: ``(n, k)``."""
+    try:
+        arr = np.asarray(y, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"y is not numeric: {describe(y)}") from exc
+    if n == 1 and arr.shape == (k,):
+        arr = arr[None, :]
+    if arr.shape != (n, k):
+        raise InvalidInputError(
+            f"y has shape {arr.shape}; expected ({n}, {k}): one row of the GP's {k} outputs "
+            f"per row of X")
+    if not all_finite(arr):
+        row, col = (int(i) for i in np.argwhere(~np.isfinite(arr))[0])
+        raise InvalidInputError(f"y[{row}, {col}] is not finite: {arr[row, col]!r}")
+    return np.array(arr, dtype=np.float64, copy=True)
+
+
+def prior_values(prior_mean: PriorMean, X: Float, k: int = 1) -> Float:
     """``prior_mean(X)`` as finite float64 ``(n,)`` for ``X (n, d)``, or an error saying what
-    it returned instead."""
+    it returned instead. For ``k > 1`` outputs ``(n, k)``: a prior mean may return ``(n, k)``,
+    or ``(n,)``, the same prior for every output (:class:`~ocgp.gp.means.ZeroMean`,
+    :class:`~ocgp.gp.means.ConstantMean`)."""
+    if k != 1:
+        out = np.asarray(prior_mean(X), dtype=np.float64)
+        n = X.shape[0]
+        if out.shape == (n,):
+            out = np.repeat(out[:, None], k, axis=1)
+        if out.shape != (n, k) or not all_finite(out):
+            raise InvalidInputError(
+                f"prior_mean returned {describe(out)}; expected a finite array of shape "
+                f"({n},) or ({n}, {k})")
+        return out
     m = np.asarray(prior_mean(X), dtype=np.float64).reshape(-1)
     if m.shape != (X.shape[0],) or not all_finite(m):
         raise InvalidInputError(

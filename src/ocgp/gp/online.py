@@ -27,6 +27,23 @@ the NIGP term (:mod:`~ocgp.gp.input_noise`).
 Per-point noise: :meth:`OnlineGP.add` takes each point's own extra noise variance (and the
 NIGP term of an input covariance), kept with the point (:attr:`OnlineGP.extra_noise`) through
 refactor, remove and save; without it every number is what it was.
+
+Several outputs (``n_outputs = k > 1``): the targets are ``(n, k)``, learnt with one kernel and
+**one shared factor**. Output ``j`` is the GP ``f_j ~ GP(m_j, c_j k)`` observed with noise
+``c_j noise_variance`` (``c = output_scale``, ``(k,)``, ones by default), so that its
+covariance of the targets is ``c_j (K + noise_variance I)``: every output has the same
+noise-to-signal ratio and its own scale (its own units), and the one factor ``L`` of ``K +
+noise_variance I`` serves all of them. Why that model: the factor of ``K + s_j I`` for
+different ratios ``s_j`` differs in more than a scale (sharing one for them needs an
+eigendecomposition, ``O(n^3)``, with no bordered update), while a per-output scale leaves the
+solves shared: ``z = L^{-1} R`` takes the ``(n, k)`` residuals as one right-hand side, the
+mean of output ``j`` is ``k*^T (K + noise I)^{-1} r_j`` (independent of ``c_j``), its latent
+variance ``c_j`` times the shared one. Each output thus equals the single-output GP with
+kernel ``c_j k`` and noise ``c_j noise_variance`` (tests: to 1e-10). An update costs the one
+triangular solve of the single-output GP plus ``O(n k)``. ``kernel``, ``noise_variance`` and
+per-point extra noise are in the reference units that ``c_j`` scales. With ``n_outputs = 1``
+(the default) every shape and number is what it always was: targets ``(n,)``, predictions
+``(m,)``.
 """
 
 from __future__ import annotations
@@ -49,12 +66,14 @@ from ocgp.gp.input_noise import check_extra_noise, mean_gradient, nigp_variance
 from ocgp.gp.inputs import (
     SCALED_INPUT_LIMIT,
     check_inputs,
+    check_n_outputs,
     check_scale,
     check_targets,
     one_point,
+    one_point_multi,
     prior_values,
 )
-from ocgp.gp.kernels import Kernel
+from ocgp.gp.kernels import Kernel, check_in_range
 from ocgp.gp.local import NeighbourIndex, cached_cutoff_radius, kernel_tolerance
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
@@ -118,6 +137,12 @@ class OnlineGP:
         prior_mean: callable ``(n, d) -> (n,)``, or None for zero (the paper's naive prior).
         noise_variance_bounds: bounds used when the noise is fitted.
         input_dim: input dimension d; inferred from the first :meth:`add` when None.
+        n_outputs: ``k``, the outputs learnt with the one kernel and factor (module
+            docstring); 1 (the default) keeps targets ``(n,)`` and predictions ``(m,)``, ``k >
+            1`` makes them ``(n, k)`` and ``(m, k)``.
+        output_scale: ``c (k,)``, each output's scale of the kernel and noise (positive; ones
+            when None): output ``j`` has kernel ``c_j kernel`` and noise ``c_j
+            noise_variance``.
     """
 
     def __init__(
@@ -127,6 +152,8 @@ class OnlineGP:
         prior_mean: PriorMean | None = None,
         noise_variance_bounds: tuple[float, float] = (1e-8, 1.0),
         input_dim: int | None = None,
+        n_outputs: int = 1,
+        output_scale: ArrayLike | None = None,
     ) -> None:
         if not isinstance(kernel, Kernel):
             raise InvalidInputError(f"kernel must be an ocgp.gp.kernels.Kernel; got "
@@ -141,6 +168,8 @@ class OnlineGP:
         self.prior_mean: PriorMean = ZeroMean() if prior_mean is None else prior_mean
         self.kernel = kernel
         self.jitter_events = 0
+        self._k = check_n_outputs(n_outputs)
+        self._scale = _check_output_scale(output_scale, self._k)
         self._d = input_dim
         if input_dim is not None:
             kernel.check_input_dim(input_dim)
@@ -153,7 +182,9 @@ class OnlineGP:
         the current count)."""
         d = self._d or 1
         X = np.zeros((capacity, d))
-        y, resid, z, jitter, extra = (np.zeros(capacity) for _ in range(5))
+        rows = (capacity,) if self._k == 1 else (capacity, self._k)
+        y, resid, z = (np.zeros(rows) for _ in range(3))
+        jitter, extra = (np.zeros(capacity) for _ in range(2))
         if n > 0:
             X[:n] = self._X[:n]
             y[:n] = self._y[:n]
@@ -206,13 +237,29 @@ class OnlineGP:
         return self._d
 
     @property
+    def n_outputs(self) -> int:
+        """``k``, the outputs learnt (1: targets ``(n,)``; else ``(n, k)``)."""
+        return self._k
+
+    @property
+    def output_scale(self) -> Float:
+        """Each output's scale ``c (k,)`` of the kernel and the noise (a copy)."""
+        return self._scale.copy()
+
+    @property
+    def output_noise_variance(self) -> Float:
+        """Each output's observation noise variance ``c_j noise_variance``, ``(k,)``."""
+        out: Float = self._scale * self.noise_variance
+        return out
+
+    @property
     def X(self) -> Float:
         """Training inputs ``(n, d)`` (a copy)."""
         return self._X[: self.n].copy()
 
     @property
     def y(self) -> Float:
-        """Training targets ``(n,)`` (a copy)."""
+        """Training targets ``(n,)``, ``(n, k)`` for ``k > 1`` outputs (a copy)."""
         return self._y[: self.n].copy()
 
     @property
@@ -229,7 +276,8 @@ class OnlineGP:
     # ----------------------------------------------------------------- update
     def add(self, X: ArrayLike, y: ArrayLike, noise_variance: ArrayLike | None = None,
             input_cov: ArrayLike | None = None) -> None:
-        """Append one point (``X (d,)``, ``y`` scalar) or a batch (``X (b, d)``, ``y (b,)``).
+        """Append one point (``X (d,)``, ``y`` scalar) or a batch (``X (b, d)``, ``y (b,)``);
+        with ``k > 1`` outputs ``y`` is ``(k,)`` for one point, ``(b, k)`` for a batch.
 
         Borders the factor (R&W Alg. 2.1 line 2, done blockwise):
         ``W = L^{-1} K(X_old, X_new)``, ``L22 = chol(K_new + noise I + E - W^T W)``,
@@ -242,22 +290,36 @@ class OnlineGP:
         ``input_cov`` (``(d, d)`` for every point or ``(b, d, d)``, the covariance of the
         input's error), the NIGP term ``g^T input_cov g`` with ``g`` the posterior mean's
         input gradient at the point *before* the batch joins (:mod:`ocgp.gp.input_noise`,
-        McHutchon & Rasmussen's construction, online). Without either, ``E = 0``.
+        McHutchon & Rasmussen's construction, online). Without either, ``E = 0``. With ``k >
+        1`` outputs ``E`` is in the reference units (output ``j`` gets ``c_j E``), and the
+        NIGP term is the largest over the outputs, ``max_j g_j^T input_cov g_j / c_j``, so that
+        the factor stays shared: no output is told its point is less noisy than it is.
         """
         if noise_variance is not None or input_cov is not None:
             self._add_noisy(X, y, noise_variance, input_cov)
             return
-        one = one_point(X, y, self._d)
-        if one is not None:  # the online hot path: checks in a few microseconds
-            self._check_room(1)
-            self._sync()
-            if max(map(abs, one[0].tolist())) * self._input_scale() > SCALED_INPUT_LIMIT:
-                check_scale(one[0][None, :], self._input_scale())
-            self._reserve(1)
-            self._append_one(*one)  # changes nothing unless it succeeds
-            return
+        if self._k == 1:
+            one = one_point(X, y, self._d)
+            if one is not None:  # the online hot path: checks in a few microseconds
+                self._check_room(1)
+                self._sync()
+                if max(map(abs, one[0].tolist())) * self._input_scale() > SCALED_INPUT_LIMIT:
+                    check_scale(one[0][None, :], self._input_scale())
+                self._reserve(1)
+                self._append_one(*one)  # changes nothing unless it succeeds
+                return
+        else:
+            multi = one_point_multi(X, y, self._d, self._k)
+            if multi is not None:  # the same hot path for k outputs
+                self._check_room(1)
+                self._sync()
+                if max(map(abs, multi[0].tolist())) * self._input_scale() > SCALED_INPUT_LIMIT:
+                    check_scale(multi[0][None, :], self._input_scale())
+                self._reserve(1)
+                self._append_one_multi(*multi)
+                return
         Xb = check_inputs(X, self._d)
-        yb = check_targets(y, Xb.shape[0])
+        yb = check_targets(y, Xb.shape[0], self._k)
         if Xb.shape[0] == 0:
             return
         self._check_room(Xb.shape[0])
@@ -291,7 +353,7 @@ class OnlineGP:
                    input_cov: ArrayLike | None) -> None:
         """:meth:`add` with per-point extra noise (its docstring)."""
         Xb = check_inputs(X, self._d)
-        yb = check_targets(y, Xb.shape[0])
+        yb = check_targets(y, Xb.shape[0], self._k)
         if Xb.shape[0] == 0:
             return
         extra = self._extra_noise(Xb, noise_variance, input_cov)
@@ -303,13 +365,20 @@ class OnlineGP:
     def _extra_noise(self, Xb: Float, noise_variance: ArrayLike | None,
                      input_cov: ArrayLike | None) -> Float:
         """Each point's extra noise variance ``(b,)``: ``noise_variance`` checked (>= 0,
-        finite) plus the NIGP term of ``input_cov`` under the current posterior."""
+        finite) plus the NIGP term of ``input_cov`` under the current posterior (with ``k >
+        1`` outputs the largest of ``g_j^T input_cov g_j / c_j``: :meth:`add`)."""
         b = Xb.shape[0]
         extra = check_extra_noise(noise_variance, b)
         if input_cov is not None:
             if self._d is None:
                 self.kernel.check_input_dim(Xb.shape[1])
-            extra = extra + nigp_variance(self.mean_gradient(Xb), input_cov, "input_cov")
+            grad = self.mean_gradient(Xb)
+            if self._k == 1:
+                extra = extra + nigp_variance(grad, input_cov, "input_cov")
+            else:
+                terms = np.stack([nigp_variance(grad[:, j], input_cov, "input_cov")
+                                  / self._scale[j] for j in range(self._k)], axis=1)
+                extra = extra + terms.max(axis=1)
         return extra
 
     def _input_scale(self) -> float:
@@ -341,7 +410,7 @@ class OnlineGP:
             self._append_one(Xb[0], float(yb[0]), 0.0 if extra is None else float(extra[0]))
             return
         n = self.n
-        resid_b = yb - prior_values(self.prior_mean, Xb)
+        resid_b = yb - prior_values(self.prior_mean, Xb, self._k)
         K22 = self.kernel(Xb) + self.noise_variance * np.eye(b)
         if extra is not None:
             K22[np.diag_indices(b)] += extra
@@ -381,17 +450,36 @@ class OnlineGP:
             resid = y
         else:
             resid = y - float(prior_values(self.prior_mean, x[None, :])[0])
+        w, ww, diag, jitter = self._new_row(x, extra)
+        rhs = resid
+        if n > 0:
+            rhs -= float(w.dot(self._z[:n]))
+        z = rhs / diag
+        if not (math.isfinite(z) and math.isfinite(ww)):
+            raise self._non_finite(1, n, abs(y))
+        self._X[n] = x
+        self._y[n] = y
+        self._resid[n] = resid
+        self._z[n] = z
+        self._jitter[n] = jitter
+        self._extra[n] = extra
+        self._factor.border_one(w, diag)
+        self._alpha_cache = None
+
+    def _new_row(self, x: Float, extra: float) -> tuple[Float, float, float, float]:
+        """The factor's new row for one point ``x (d,)`` with extra noise ``extra``:
+        ``(w = L^{-1} k(X, x) (n,), w^T w, its diagonal entry, the jitter it needed)``
+        (counting a jitter event; nothing else is changed)."""
+        n = self._factor.n
         kernel = self.kernel
         s = kernel.point_variance(x) + self.noise_variance
         if extra:
             s += extra
-        rhs = resid
         ww = 0.0
         if n > 0:
             w = self._factor.solve_vector(kernel.column(self._X[:n], x))
             ww = float(w.dot(w))  # finite iff every entry of w is (barring overflow: refused)
             s -= ww
-            rhs -= float(w.dot(self._z[:n]))
         else:
             w = np.zeros(0)
         jitter = 0.0
@@ -403,9 +491,21 @@ class OnlineGP:
             diag = float(L22[0, 0])
         if jitter > 0:
             self.jitter_events += 1
+        return w, ww, diag, jitter
+
+    def _append_one_multi(self, x: Float, y: Float, extra: float = 0.0) -> None:
+        """:meth:`_append_one` for ``k > 1`` outputs, ``y (k,)``: the same new row of the
+        factor, and ``z_new = (r - W^T Z) / diag`` for all outputs at once."""
+        n = self._factor.n
+        if type(self.prior_mean) is ZeroMean:
+            resid = np.array(y, dtype=np.float64)
+        else:
+            resid = y - prior_values(self.prior_mean, x[None, :], self._k)[0]
+        w, ww, diag, jitter = self._new_row(x, extra)
+        rhs = resid - w @ self._z[:n] if n > 0 else resid
         z = rhs / diag
-        if not (math.isfinite(z) and math.isfinite(ww)):
-            raise self._non_finite(1, n, abs(y))
+        if not (bool(np.all(np.isfinite(z))) and math.isfinite(ww)):
+            raise self._non_finite(1, n, float(np.max(np.abs(y))))
         self._X[n] = x
         self._y[n] = y
         self._resid[n] = resid
@@ -476,6 +576,11 @@ class OnlineGP:
         ``(m, d, d)``), the covariance of the queries' input error, adds the NIGP term
         ``g^T input_cov g`` to each variance (to the diagonal with ``return_cov``;
         :mod:`ocgp.gp.input_noise`).
+
+        With ``k > 1`` outputs: ``mean (m, k)`` and ``var (m, k)`` (output ``j``'s latent
+        variance is ``c_j`` times the shared one; its noise ``c_j noise_variance``), or
+        ``cov (m, m, k)`` (scikit-learn's layout), and the NIGP term of each output's own
+        mean gradient.
         """
         if input_cov is not None:
             return self._with_input_noise(X, return_cov, observation_noise, input_cov)
@@ -483,16 +588,46 @@ class OnlineGP:
         if self._d is None:
             self.kernel.check_input_dim(Xs.shape[1])
         self._sync()
-        prior = prior_values(self.prior_mean, Xs)
+        if self._k != 1:
+            return self._predict_multi(Xs, return_cov, observation_noise)
         noise = self.noise_variance if observation_noise else 0.0
+        mean, shared = self._posterior(Xs, return_cov)
+        if return_cov:
+            return _finite(mean, "mean"), _finite(shared + noise * np.eye(Xs.shape[0]),
+                                                  "covariance")
+        return _finite(mean, "mean"), _finite(np.maximum(shared, 0.0) + noise, "variance")
+
+    def _predict_multi(self, Xs: Float, return_cov: bool,
+                       observation_noise: bool) -> tuple[Float, Float]:
+        """:meth:`predict` of checked queries for ``k > 1`` outputs: the shared latent
+        variance (or covariance) scaled by each output's ``c_j``, plus ``c_j noise``."""
+        mean, shared = self._posterior(Xs, return_cov)
+        noise = self.noise_variance if observation_noise else 0.0
+        scale = self._scale
+        if return_cov:
+            cov = shared[:, :, None] * scale
+            if noise:
+                idx = np.arange(Xs.shape[0])
+                cov[idx, idx, :] += noise * scale
+            return _finite(mean, "mean"), _finite(cov, "covariance")
+        var = np.maximum(shared, 0.0)[:, None] * scale
+        if noise:
+            var += noise * scale
+        return _finite(mean, "mean"), _finite(var, "variance")
+
+    def _posterior(self, Xs: Float, return_cov: bool) -> tuple[Float, Float]:
+        """The mean at checked queries ``Xs (m, d)`` (``(m,)`` or ``(m, k)``) and the shared
+        latent variance ``(m,)`` (unclipped), or covariance ``(m, m)`` when ``return_cov``, in
+        the reference units (``c_j = 1``); the factor is in sync. What :meth:`predict`
+        computes, for the multi-output path and the bounded GP's summary."""
+        prior = prior_values(self.prior_mean, Xs, self._k)
         n = self.n
         if return_cov:
             prior_cov = self.kernel(Xs)
             if n == 0:
-                return prior, prior_cov + noise * np.eye(Xs.shape[0])
+                return prior, prior_cov
             V = self._factor.solve(self.kernel(self._X[:n], Xs))
-            cov = prior_cov - V.T @ V + noise * np.eye(Xs.shape[0])
-            return _finite(prior + V.T @ self._z[:n], "mean"), _finite(cov, "covariance")
+            return prior + V.T @ self._z[:n], prior_cov - V.T @ V
         mean = prior.copy()
         var = self.kernel.diag(Xs).astype(np.float64)
         if n > 0:
@@ -512,20 +647,32 @@ class OnlineGP:
                 else:
                     add_local(self._factor, z, self._alpha(), Ks, rows[sl], mean, var,
                               VARIANCE_DROP * self.kernel.variance * self.noise_variance)
-        return _finite(mean, "mean"), _finite(np.maximum(var, 0.0) + noise, "variance")
+        return mean, var
 
     def _with_input_noise(self, X: ArrayLike, return_cov: bool, observation_noise: bool,
                           input_cov: ArrayLike) -> tuple[Float, Float]:
-        """:meth:`predict` plus the NIGP term of ``input_cov`` on the variance."""
+        """:meth:`predict` plus the NIGP term of ``input_cov`` on the variance (each output's
+        own, with ``k > 1`` outputs)."""
         mean, var = self.predict(X, return_cov, observation_noise)
-        extra = nigp_variance(self.mean_gradient(X), input_cov, "input_cov")
+        grad = self.mean_gradient(X)
+        if self._k == 1:
+            extra = nigp_variance(grad, input_cov, "input_cov")
+            if return_cov:
+                return mean, var + np.diag(extra)
+            return mean, var + extra
+        terms = np.stack([nigp_variance(grad[:, j], input_cov, "input_cov")
+                          for j in range(self._k)], axis=1)  # (m, k)
         if return_cov:
-            return mean, var + np.diag(extra)
-        return mean, var + extra
+            idx = np.arange(terms.shape[0])
+            var = var.copy()
+            var[idx, idx, :] += terms
+            return mean, var
+        return mean, var + terms
 
     def mean_gradient(self, X: ArrayLike) -> Float:
-        """The posterior mean's input gradient ``d mu / d x`` at ``X (m, d)``: ``(m, d)``
-        (analytic, :func:`ocgp.gp.input_noise.mean_gradient`)."""
+        """The posterior mean's input gradient ``d mu / d x`` at ``X (m, d)``: ``(m, d)``,
+        ``(m, k, d)`` for ``k > 1`` outputs (analytic,
+        :func:`ocgp.gp.input_noise.mean_gradient`)."""
         Xs = check_inputs(X, self._d)
         if self._d is None:
             self.kernel.check_input_dim(Xs.shape[1])
@@ -536,16 +683,23 @@ class OnlineGP:
 
     def _mean_weights(self) -> tuple[Float, Float]:
         """``(points (n, d), weights (n,))`` with ``mu(x) = m_p(x) + k(x, points) weights``:
-        the training inputs and ``alpha = K_y^{-1} r``."""
+        the training inputs and ``alpha = K_y^{-1} r`` (``(n, k)`` for ``k > 1`` outputs)."""
         n = self.n
         if n == 0:
-            return np.zeros((0, self._d or 1)), np.zeros(0)
+            shape = (0,) if self._k == 1 else (0, self._k)
+            return np.zeros((0, self._d or 1)), np.zeros(shape)
         return self._X[:n], self._alpha()
 
     def _alpha(self) -> Float:
-        """``alpha = K_y^{-1} r = L^{-T} z``, kept until the data change (one packed solve)."""
+        """``alpha = K_y^{-1} r = L^{-T} z``, kept until the data change (one packed solve per
+        output)."""
         if self._alpha_cache is None:
-            self._alpha_cache = self._factor.solve_transposed(self._z[: self.n])
+            z = self._z[: self.n]
+            if self._k == 1:
+                self._alpha_cache = self._factor.solve_transposed(z)
+            else:
+                self._alpha_cache = np.stack(
+                    [self._factor.solve_transposed(z[:, j]) for j in range(self._k)], axis=1)
         return self._alpha_cache
 
     @property
@@ -607,7 +761,7 @@ class OnlineGP:
         """Posterior mean only, ``O(n m)`` after a cached ``alpha = K_y^{-1} r``."""
         Xs = check_inputs(X, self._d)
         self._sync()
-        prior = prior_values(self.prior_mean, Xs)
+        prior = prior_values(self.prior_mean, Xs, self._k)
         n = self.n
         if n == 0:
             return prior
@@ -645,11 +799,17 @@ class OnlineGP:
                 return 0.0
             z = self._z[:n]
             log_det_half = float(np.sum(np.log(self._factor.diag)))
+            if self._k != 1:  # the sum over outputs of c_j (K + noise I) (module docstring)
+                c = self._scale
+                return float(-0.5 * np.sum(np.einsum("ij,ij->j", z, z) / c)
+                             - self._k * log_det_half - 0.5 * n * float(np.sum(np.log(c)))
+                             - 0.5 * n * self._k * _LOG_2PI)
             return float(-0.5 * z @ z - log_det_half - 0.5 * n * _LOG_2PI)
         value, grad = log_marginal_likelihood(
             self.kernel, self._X[:n], self._resid[:n],
             self.theta if theta is None else np.asarray(theta, dtype=np.float64),
             jitter=self._jitter[:n] + self._extra[:n],  # per-point noise: fixed, not fitted
+            output_scale=None if self._k == 1 else self._scale,
         )
         return (value, grad) if eval_gradient else value
 
@@ -703,7 +863,8 @@ class OnlineGP:
         result = fit_hyperparameters(
             self.kernel, self._X[:n], self._resid[:n], self.noise_variance,
             self.noise_variance_bounds, jitter=self._jitter[:n] + self._extra[:n],
-            n_restarts=n_restarts, rng=rng, fit_noise=fit_noise, prior=prior)
+            n_restarts=n_restarts, rng=rng, fit_noise=fit_noise, prior=prior,
+            output_scale=None if self._k == 1 else self._scale)
         self.set_theta(result.theta)
         return result
 
@@ -726,6 +887,8 @@ class OnlineGP:
             packed=self._factor.packed.copy(),
             extra_noise=self._extra[:n].copy(),
             jitter_events=self.jitter_events,
+            n_outputs=self._k,
+            output_scale=self._scale.copy(),
         )
 
     def to_arrays(self) -> dict[str, NDArray[np.generic]]:
@@ -762,7 +925,8 @@ class OnlineGP:
         with rec.checking():
             gp = cls(saved.kernel, saved.noise_variance, saved.prior_mean,
                      noise_variance_bounds=saved.noise_variance_bounds,
-                     input_dim=saved.input_dim)
+                     input_dim=saved.input_dim, n_outputs=saved.n_outputs,
+                     output_scale=saved.output_scale)
         n = saved.X.shape[0]
         gp._allocate(0, max(16, n))
         gp._X[:n] = saved.X
@@ -773,7 +937,8 @@ class OnlineGP:
         gp.jitter_events = saved.jitter_events
         if n == 0:
             return gp
-        check_factor(rec, saved, gp.kernel, gp._factor, prior_values(gp.prior_mean, saved.X))
+        check_factor(rec, saved, gp.kernel, gp._factor,
+                     prior_values(gp.prior_mean, saved.X, saved.n_outputs))
         try:
             gp.predict(saved.X[np.unique(np.linspace(0, n - 1, _CHECK_POINTS).astype(int))])
         except NumericalError as exc:
@@ -795,6 +960,25 @@ class OnlineGP:
         return cls.from_arrays(data, prior_mean, source=str(path))
 
     def __repr__(self) -> str:
+        outputs = "" if self._k == 1 else f", n_outputs={self._k}"
         return (
-            f"OnlineGP({self.kernel!r}, noise_variance={self.noise_variance:.3g}, n={self.n})"
+            f"OnlineGP({self.kernel!r}, noise_variance={self.noise_variance:.3g}, "
+            f"n={self.n}{outputs})"
         )
+
+
+def _check_output_scale(output_scale: ArrayLike | None, k: int) -> Float:
+    """``output_scale`` as ``k`` positive finite floats in the GP's range (ones when None);
+    else one InvalidInputError naming it and the value."""
+    if output_scale is None:
+        return np.ones(k)
+    try:
+        arr = np.asarray(output_scale, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"output_scale must be {k} positive number(s); got "
+                                f"{describe(output_scale)}") from None
+    if arr.shape != (k,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise InvalidInputError(f"output_scale must be {k} positive finite number(s), one per "
+                                f"output; got {describe(output_scale)}")
+    check_in_range(arr, "output_scale")
+    return arr.copy()

@@ -1,4 +1,4 @@
-"""The saved-GP format (``"ocgp.OnlineGP/3"``): the arrays a GP is written as, and the checks
+"""The saved-GP format (``"ocgp.OnlineGP/4"``): the arrays a GP is written as, and the checks
 a record passes before a GP is rebuilt from it.
 
 A record is plain arrays (no pickle): data, hyperparameters, the row-packed factor and
@@ -11,6 +11,9 @@ Version 3 adds ``extra_noise (n,)``, each point's own noise variance on top of
 ``noise_variance`` (heteroscedastic noise, the NIGP input-noise term); it is written only for
 a GP that has some, so that every other GP's file stays as it was and older ocgp, which could
 not use it, refuses it by its version rather than by a factor that does not match.
+Version 4 adds ``n_outputs`` (``k``) and ``output_scale (k,)``, with ``y``, ``resid`` and ``z``
+of shape ``(n, k)`` (and always ``extra_noise``); it is written only for a GP of ``k > 1``
+outputs, so a single-output GP's file is what it was, and a file without them is ``k = 1``.
 
 :func:`read_saved` checks every array's dtype, shape and finiteness, the format version, the
 hyperparameters' ranges and the size limit; :func:`check_factor` then checks, in ``O(n^2)``,
@@ -30,7 +33,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError
 from ocgp.gp.factor import PackedCholesky
-from ocgp.gp.kernels import RBF, Kernel, kernel_class, kernel_from_dict, kernel_kinds
+from ocgp.gp.inputs import check_n_outputs
+from ocgp.gp.kernels import (
+    RBF,
+    Kernel,
+    check_in_range,
+    kernel_class,
+    kernel_from_dict,
+    kernel_kinds,
+)
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
 from ocgp.io.npz import Record
@@ -40,14 +51,18 @@ __all__ = ["FORMAT", "FORMAT_VERSION", "SavedGP", "check_factor", "read_saved"]
 Float = NDArray[np.float64]
 
 FORMAT_NAME = "ocgp.OnlineGP"
-FORMAT_VERSION = 3
+FORMAT_VERSION = 4
 """Newest version of the saved-GP format this ocgp reads and writes (the ``format`` array,
-``"ocgp.OnlineGP/3"``); a GP with no per-point noise is written as version 2, a plain RBF one
-with none as version 1, which they fit."""
+``"ocgp.OnlineGP/4"``, for several outputs); a single-output GP with per-point noise is written
+as version 3, one with none as version 2, a plain RBF one with none as version 1, which they
+fit."""
 FORMAT = f"{FORMAT_NAME}/{FORMAT_VERSION}"
 _RBF_VERSION = 1
 _KINDS_VERSION = 2
+_EXTRA_VERSION = 3
+_OUTPUTS_VERSION = 4
 _EXTRA_KEY = "extra_noise"
+_OUTPUT_KEYS = ("n_outputs", "output_scale")
 
 _FACTOR_RTOL = 1e-6  # relative mismatch of a loaded factor beyond which it is refused
 _CHUNK_ELEMENTS = 4_000_000  # bound on the (chunk, n) kernel blocks of the check
@@ -69,7 +84,9 @@ class SavedGP:
 
     ``prior_mean`` is None for the zero mean; ``input_dim`` None for a GP that has seen no
     data; ``packed`` the row-packed factor, ``(n (n + 1) / 2,)``; ``extra_noise`` each point's
-    own noise variance ``(n,)`` (zeros: none; None counts as zeros).
+    own noise variance ``(n,)`` (zeros: none; None counts as zeros); ``n_outputs`` the GP's
+    ``k`` (``y``, ``resid``, ``z`` are ``(n, k)`` when it is above 1) and ``output_scale`` its
+    ``(k,)`` scales (None: ones).
     """
 
     kernel: Kernel
@@ -85,6 +102,8 @@ class SavedGP:
     packed: Float
     jitter_events: int
     extra_noise: Float | None = None
+    n_outputs: int = 1
+    output_scale: Float | None = None
 
     def to_arrays(self) -> dict[str, NDArray[np.generic]]:
         """The record as plain arrays, for ``.npz`` files (the keys in a fixed order)."""
@@ -98,10 +117,21 @@ class SavedGP:
         spec = self.kernel.to_dict()
         extra = self.extra_noise
         has_extra = extra is not None and bool(np.any(extra))
-        version = FORMAT_VERSION if has_extra else _KINDS_VERSION
-        if type(self.kernel) is RBF and not has_extra:  # version 1 holds it: written as
-            version = _RBF_VERSION                        # before kinds existed
+        multi = self.n_outputs != 1
+        version = _EXTRA_VERSION if has_extra else _KINDS_VERSION
+        if multi:
+            version = _OUTPUTS_VERSION
+            has_extra = True
+            if extra is None:
+                extra = np.zeros(self.X.shape[0])
+        elif type(self.kernel) is RBF and not has_extra:  # version 1 holds it: written as
+            version = _RBF_VERSION                          # before kinds existed
             del spec["kind"]
+        outputs: dict[str, NDArray[np.generic]] = {}
+        if multi:
+            scale = (np.ones(self.n_outputs) if self.output_scale is None
+                     else np.asarray(self.output_scale, dtype=np.float64))
+            outputs = {"n_outputs": np.array(self.n_outputs), "output_scale": scale}
         kernel = {f"{_KERNEL_PREFIX}{k}": v for k, v in spec.items()}
         return dict(
             format=np.array(f"{FORMAT_NAME}/{version}"),
@@ -119,6 +149,7 @@ class SavedGP:
             jitter_events=np.array(self.jitter_events),
             **kernel,
             **({_EXTRA_KEY: np.asarray(extra, dtype=np.float64)} if has_extra else {}),
+            **outputs,
         )
 
 
@@ -222,18 +253,32 @@ def read_saved(data: Mapping[str, ArrayLike], source: str, prefix: str = "",
                  "(a GP with no data)")
     if max_points is not None and n > max_points:
         rec.fail(f"holds a GP of {n:,} points, over the limit of {max_points:,} per GP")
-    arrays = {key: rec.array(key, ("n",)) for key in ("y", "resid", "z")}
+    k, scale = 1, None
+    if int(version) >= _OUTPUTS_VERSION:
+        rec.require(_OUTPUT_KEYS, f"an OnlineGP record of format version {_OUTPUTS_VERSION}")
+        k = int(rec.number("n_outputs", integer=True, low=2))
+        with rec.checking():
+            k = check_n_outputs(k)
+        scale = rec.array("output_scale", (k,),
+                          why=f"(one scale per output: {rec.name('n_outputs')} is {k})")
+        if not np.all(scale > 0):
+            rec.fail(f"array {rec.name('output_scale')} holds a scale <= 0; expected "
+                     "positive scales")
+        with rec.checking():
+            check_in_range(scale, "output_scale")
+    target_shape: tuple[str | int, ...] = ("n",) if k == 1 else ("n", k)
+    arrays = {key: rec.array(key, target_shape) for key in ("y", "resid", "z")}
     jitter = rec.array("jitter", ("n",), low=0.0)
     packed = rec.array("packed", (n * (n + 1) // 2,),
                        why=f"(n (n + 1) / 2 for the n = {n} rows of {rec.name('X')})")
     jitter_events = int(rec.number("jitter_events", integer=True, low=0))
     extra = np.zeros(n)
-    if int(version) >= FORMAT_VERSION:
-        rec.require([_EXTRA_KEY], f"an OnlineGP record of format version {FORMAT_VERSION}")
+    if int(version) >= _EXTRA_VERSION:
+        rec.require([_EXTRA_KEY], f"an OnlineGP record of format version {version}")
         extra = rec.array(_EXTRA_KEY, ("n",), low=0.0)
     return rec, SavedGP(kernel, noise, noise_bounds, prior_mean, None if d < 0 else d, X,
                         arrays["y"], arrays["resid"], arrays["z"], jitter, packed,
-                        jitter_events, extra)
+                        jitter_events, extra, k, scale)
 
 
 def check_factor(rec: Record, saved: SavedGP, kernel: Kernel, factor: PackedCholesky,
@@ -276,19 +321,25 @@ def check_factor(rec: Record, saved: SavedGP, kernel: Kernel, factor: PackedChol
         rec.fail(f"array {rec.name('packed')} is not the Cholesky factor of "
                  f"K({rec.name('X')}) + noise_variance I (row {i} of L L^T is off by a "
                  f"relative {off[i]:.2g})")
-    z, resid = saved.z, saved.resid
-    scale = np.sqrt(expected) * np.linalg.norm(z) + np.abs(resid) + 1e-300
-    off = np.abs(factor.matvec(z) - resid) / scale
-    if off.max() > _FACTOR_RTOL:
-        i = int(np.argmax(off))
-        rec.fail(f"array {rec.name('z')} does not solve L z = resid (row {i} is off by a "
-                 f"relative {off[i]:.2g})")
-    y = saved.y
-    off = np.abs(resid - (y - prior)) / (np.abs(y) + np.abs(prior) + 1e-300)
+    Z = saved.z if saved.z.ndim == 2 else saved.z[:, None]  # (n, k): each output's column
+    R = saved.resid if saved.resid.ndim == 2 else saved.resid[:, None]
+    for j in range(Z.shape[1]):
+        z, resid = Z[:, j], R[:, j]
+        scale = np.sqrt(expected) * np.linalg.norm(z) + np.abs(resid) + 1e-300
+        off = np.abs(factor.matvec(np.ascontiguousarray(z)) - resid) / scale
+        if off.max() > _FACTOR_RTOL:
+            i = int(np.argmax(off))
+            where = f"row {i}" if Z.shape[1] == 1 else f"row {i}, output {j}"
+            rec.fail(f"array {rec.name('z')} does not solve L z = resid ({where} is off by a "
+                     f"relative {off[i]:.2g})")
+    Y = saved.y if saved.y.ndim == 2 else saved.y[:, None]
+    P = prior if prior.ndim == 2 else prior[:, None]
+    off = np.abs(R - (Y - P)) / (np.abs(Y) + np.abs(P) + 1e-300)
     if off.max() > 1e-9:
-        i = int(np.argmax(off))
-        rec.fail(f"array {rec.name('resid')} is not y - prior_mean(X) (row {i}: "
-                 f"{resid[i]:.6g}, but y - prior_mean = {y[i] - prior[i]:.6g}); pass the "
+        i, j = (int(v) for v in np.unravel_index(int(np.argmax(off)), off.shape))
+        where = f"row {i}" if Y.shape[1] == 1 else f"row {i}, output {j}"
+        rec.fail(f"array {rec.name('resid')} is not y - prior_mean(X) ({where}: "
+                 f"{R[i, j]:.6g}, but y - prior_mean = {Y[i, j] - P[i, j]:.6g}); pass the "
                  "prior_mean the GP was saved with")
 
 

@@ -24,6 +24,11 @@ the kernel's cut-off radius, and its variance is the quadratic form over those a
 A point's own extra noise (``add(..., noise_variance=..., input_cov=...)``) is kept with it
 while exact and joins its likelihood beyond the budget (``noise + extra`` in the update).
 
+Several outputs (``n_outputs = k > 1``, targets ``(n, k)``, as :class:`~ocgp.gp.online.OnlineGP`):
+while exact they share the one factor; beyond the budget they share the support, ``C`` and
+each update's gain, with one column of ``alpha`` per output (:mod:`~ocgp.gp.support`), so the
+support choice and the budget are the same as for one output.
+
 Beyond the budget, the hyperparameters are fixed (the data they would be fitted to are gone):
 fitting, refactorising and removing points raise there; fit before the budget fills.
 """
@@ -62,7 +67,8 @@ class SparseOnlineGP(OnlineGP):
     """An :class:`OnlineGP` whose cost per update and prediction, and memory, stay bounded.
 
     Args:
-        kernel, noise_variance, prior_mean, noise_variance_bounds, input_dim: as OnlineGP.
+        kernel, noise_variance, prior_mean, noise_variance_bounds, input_dim, n_outputs,
+            output_scale: as OnlineGP.
         budget: most points held exactly, then most support points (>= 2).
         novelty: a point joins the support when its conditional prior variance given the
             support exceeds ``novelty * noise_variance`` (> 0).
@@ -72,12 +78,14 @@ class SparseOnlineGP(OnlineGP):
                  prior_mean: PriorMean | None = None,
                  noise_variance_bounds: tuple[float, float] = (1e-8, 1.0),
                  input_dim: int | None = None, budget: int = DEFAULT_BUDGET,
-                 novelty: float = 1.0) -> None:
+                 novelty: float = 1.0, n_outputs: int = 1,
+                 output_scale: ArrayLike | None = None) -> None:
         if isinstance(budget, bool) or not isinstance(budget, (int, np.integer)) or budget < 2:
             raise InvalidInputError(f"gp.budget must be an integer >= 2; got {describe(budget)}")
         if not (isinstance(novelty, (int, float)) and 0 < float(novelty) < float("inf")):
             raise InvalidInputError(f"novelty must be a positive number; got {describe(novelty)}")
-        super().__init__(kernel, noise_variance, prior_mean, noise_variance_bounds, input_dim)
+        super().__init__(kernel, noise_variance, prior_mean, noise_variance_bounds, input_dim,
+                         n_outputs=n_outputs, output_scale=output_scale)
         self.budget = int(budget)
         self.novelty = float(novelty)
         self.support: Support | None = None  # None while exact
@@ -142,14 +150,14 @@ class SparseOnlineGP(OnlineGP):
         extra: Float | None = None
         if noise_variance is not None or input_cov is not None:
             Xb = check_inputs(X, self._d)
-            X, y = Xb, check_targets(y, Xb.shape[0])
+            X, y = Xb, check_targets(y, Xb.shape[0], self._k)
             if self._d is None and Xb.shape[0]:
                 self.kernel.check_input_dim(Xb.shape[1])
             self._sync()
             extra = self._extra_noise(Xb, noise_variance, input_cov)
         if self.support is None:
             Xb = check_inputs(X, self._d)
-            yb = check_targets(y, Xb.shape[0])
+            yb = check_targets(y, Xb.shape[0], self._k)
             check_scale(Xb, self._input_scale())  # the whole batch, before any of it is added
             room = self.budget - self._factor.n
             if Xb.shape[0] <= room:
@@ -161,12 +169,13 @@ class SparseOnlineGP(OnlineGP):
             X, y = Xb[room:], yb[room:]
             extra = None if extra is None else extra[room:]
         Xb = check_inputs(X, self._d)
-        yb = check_targets(y, Xb.shape[0])
+        yb = check_targets(y, Xb.shape[0], self._k)
         self._sync()
         check_scale(Xb, self._input_scale())
-        resid = yb - prior_values(self.prior_mean, Xb)
+        resid = yb - prior_values(self.prior_mean, Xb, self._k)
         for i in range(Xb.shape[0]):
-            self._learn(Xb[i], float(resid[i]), 0.0 if extra is None else float(extra[i]))
+            r: float | Float = float(resid[i]) if self._k == 1 else resid[i]
+            self._learn(Xb[i], r, 0.0 if extra is None else float(extra[i]))
 
     def _summarise(self) -> None:
         """Leave the exact phase: choose the support, set ``q(f_Z)`` to the exact posterior
@@ -176,11 +185,14 @@ class SparseOnlineGP(OnlineGP):
         chosen = _pivoted_support(self.kernel, X, self.novelty * self.noise_variance,
                                   self.budget)
         Z = X[chosen]
-        mean, cov = OnlineGP.predict(self, Z, return_cov=True)
-        support = Support(self.budget, X.shape[1])
-        support.load(Z, np.zeros(Z.shape[0]), np.zeros((Z.shape[0], Z.shape[0])), self.kernel)
+        if self._k == 1:
+            mean, cov = OnlineGP.predict(self, Z, return_cov=True)
+        else:  # the shared covariance, in the reference units
+            mean, cov = self._posterior(Z, return_cov=True)
+        support = Support(self.budget, X.shape[1], self._k)
+        support.load(Z, np.zeros_like(mean), np.zeros((Z.shape[0], Z.shape[0])), self.kernel)
         B = support.B[: support.m, : support.m]
-        resid = mean - prior_values(self.prior_mean, Z)
+        resid = mean - prior_values(self.prior_mean, Z, self._k)
         support.alpha[: support.m] = B @ resid  # alpha = B m, C = B S B - B
         support.C[: support.m, : support.m] = B @ cov @ B - B
         self._sparse_key = self._factor_key()
@@ -188,7 +200,7 @@ class SparseOnlineGP(OnlineGP):
         self.support = support
         self._allocate(0, 1)  # the raw data and the factor go
 
-    def _learn(self, x: Float, resid: float, extra: float = 0.0) -> None:
+    def _learn(self, x: Float, resid: float | Float, extra: float = 0.0) -> None:
         """One observation of the sparse phase (:mod:`ocgp.gp.support`), ``O(M^2)``."""
         sup = self.support
         assert sup is not None
@@ -218,7 +230,8 @@ class SparseOnlineGP(OnlineGP):
                 observation_noise: bool = False,
                 input_cov: ArrayLike | None = None) -> tuple[Float, Float]:
         """Posterior mean and latent variance (module docstring); as OnlineGP's while exact.
-        ``input_cov`` adds the NIGP term as :meth:`OnlineGP.predict` does."""
+        ``input_cov`` adds the NIGP term as :meth:`OnlineGP.predict` does; ``k > 1`` outputs
+        give its shapes (``(m, k)``; ``cov (m, m, k)``)."""
         if input_cov is not None:
             return self._with_input_noise(X, return_cov, observation_noise, input_cov)
         if self.support is None:
@@ -226,10 +239,16 @@ class SparseOnlineGP(OnlineGP):
         Xs = check_inputs(X, self._d)
         self._sync()
         noise = self.noise_variance if observation_noise else 0.0
-        mean = prior_values(self.prior_mean, Xs)
+        mean = prior_values(self.prior_mean, Xs, self._k)
         Z, alpha, C = self.support.views()
         if return_cov:
             Ks = self.kernel(Z, Xs)
+            if self._k != 1:
+                shared = self.kernel(Xs) + Ks.T @ C @ Ks
+                cov = shared[:, :, None] * self._scale
+                idx = np.arange(Xs.shape[0])
+                cov[idx, idx, :] += noise * self._scale
+                return mean + Ks.T @ alpha, cov
             cov = self.kernel(Xs) + Ks.T @ C @ Ks + noise * np.eye(Xs.shape[0])
             return mean + Ks.T @ alpha, cov
         var = self.kernel.diag(Xs).astype(np.float64)
@@ -243,6 +262,8 @@ class SparseOnlineGP(OnlineGP):
             for queries, points in index.cells(Xs):
                 self._quadratic(Xs[queries], Z[points], alpha[points],
                                 C[np.ix_(points, points)], mean, var, queries)
+        if self._k != 1:
+            return mean, np.maximum(var, 0.0)[:, None] * self._scale + noise * self._scale
         return mean, np.maximum(var, 0.0) + noise
 
     def _quadratic(self, Xq: Float, Z: Float, alpha: Float, C: Float, mean: Float,
@@ -286,10 +307,12 @@ class SparseOnlineGP(OnlineGP):
         sup = self.support
         if sup is None:
             exact = OnlineGP.to_arrays(self)
-            Z, alpha, C = np.zeros((0, self._d or 1)), np.zeros(0), np.zeros((0, 0))
+            Z, C = np.zeros((0, self._d or 1)), np.zeros((0, 0))
+            alpha = np.zeros(0) if self._k == 1 else np.zeros((0, self._k))
         else:
             exact = OnlineGP(self.kernel, self.noise_variance, self.prior_mean,
-                             self.noise_variance_bounds, self._d).to_arrays()
+                             self.noise_variance_bounds, self._d, n_outputs=self._k,
+                             output_scale=self._scale).to_arrays()
             Z, alpha, C = (v.copy() for v in sup.views())
         arrays: dict[str, NDArray[np.generic]] = {f"exact/{k}": v for k, v in exact.items()}
         arrays.update(format=np.array(SPARSE_FORMAT), budget=np.array(self.budget),
@@ -308,13 +331,14 @@ class SparseOnlineGP(OnlineGP):
             gp = cls(exact.kernel, exact.noise_variance, exact.prior_mean,
                      noise_variance_bounds=exact.noise_variance_bounds,
                      input_dim=exact.input_dim, budget=settings.budget,
-                     novelty=settings.novelty)
+                     novelty=settings.novelty, n_outputs=exact.n_outputs,
+                     output_scale=exact.output_scale)
         sparse_state = {k: gp.__dict__[k] for k in ("budget", "novelty", "support", "_count",
                                                      "_sparse_key", "_local")}
         gp.__dict__.update(exact.__dict__)  # the checked exact state: data, factor, caches
         gp.__dict__.update(sparse_state)
         if settings.sparse:
-            support = Support(settings.budget, settings.Z.shape[1])
+            support = Support(settings.budget, settings.Z.shape[1], exact.n_outputs)
             support.load(settings.Z, settings.alpha, settings.C, gp.kernel)
             gp.support = support
             gp._count = settings.count
@@ -333,8 +357,9 @@ class SparseOnlineGP(OnlineGP):
 
     def __repr__(self) -> str:
         phase = f"support={self.n_support}" if self.sparse else "exact"
+        outputs = "" if self._k == 1 else f", n_outputs={self._k}"
         return (f"SparseOnlineGP({self.kernel!r}, noise_variance={self.noise_variance:.3g}, "
-                f"n={self.n}, budget={self.budget}, {phase})")
+                f"n={self.n}, budget={self.budget}, {phase}{outputs})")
 
 
 def _pivoted_support(kernel: Kernel, X: Float, threshold: float,

@@ -4,7 +4,8 @@ and its checks.
 A record holds the GP's settings (``budget``, ``novelty``, ``sparse``, ``count``), an exact
 OnlineGP record under ``exact/`` (the data while under budget; beyond it, a record with no data
 that still carries the kernel, noise and prior mean), and the support ``Z (M, d)``,
-``alpha (M,)``, ``C (M, M)`` (empty while exact). The exact part is checked by
+``alpha (M,)`` (``(M, k)`` for a GP of ``k > 1`` outputs, whose exact record carries ``k``),
+``C (M, M)`` (empty while exact). The exact part is checked by
 :meth:`ocgp.gp.OnlineGP.from_arrays`; the support must be finite, of matching shapes, at most
 ``budget`` points, ``C`` symmetric, and give a finite, non-negative variance at the support.
 :func:`ocgp.gp.sparse.gp_from_arrays` reads either kind of GP record by its ``format``.
@@ -80,7 +81,7 @@ def read_sparse(data: Mapping[str, ArrayLike], source: str, prefix: str = "",
         rec.fail(f"holds {exact.n:,} exact points, over its budget of {budget:,}")
     d = exact.input_dim or 1
     Z = rec.array("Z", ("m", d))
-    alpha = rec.array("alpha", ("m",))
+    alpha = rec.array("alpha", ("m",) if exact.n_outputs == 1 else ("m", exact.n_outputs))
     C = rec.array("C", ("m", "m"))
     m = Z.shape[0]
     if sparse:

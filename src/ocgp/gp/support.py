@@ -20,6 +20,13 @@ One observation ``(x, r)`` (r the residual ``y - m_p(x)``) is learnt in ``O(M^2)
   else (absorbed, FITC likelihood ``y ~ N(a^T f_Z, noise + delta)``): ``u = C k + a``;
 * ``alpha += u (r - q) / s``, ``C -= u u^T / s`` (a Kalman update of ``q(f_Z)``).
 
+Several outputs (``k``, each with kernel ``c_j k`` and noise ``c_j noise``, as the exact GP's
+:mod:`~ocgp.gp.online`): in the reference units, ``a``, ``delta``, ``u`` and ``s`` are the
+same for every output (``c_j`` cancels in ``alpha_j`` and scales ``C_j`` and ``s_j`` alike), so
+``C`` is shared and only ``alpha`` has a column per output, ``(M, k)``; ``q`` and ``r`` become
+``(k,)`` and ``alpha += u (r - q)^T / s``. Output ``j``'s variance is ``c_j`` times the shared
+one.
+
 Removing support point ``j`` (:meth:`Support.remove`) marginalises it out of ``q``:
 ``alpha' = alpha_R - alpha_j b / B_jj``, ``C' = C_RR - (c b^T + b c^T) / B_jj +
 C_jj b b^T / B_jj^2``, ``B' = B_RR - b b^T / B_jj`` (``b = B_Rj``, ``c = C_Rj``), all
@@ -50,13 +57,15 @@ class Support:
     Args:
         capacity: most support points (the budget).
         d: input dimension.
+        k: outputs (``alpha`` is ``(capacity,)`` for 1, ``(capacity, k)`` above).
     """
 
-    def __init__(self, capacity: int, d: int) -> None:
+    def __init__(self, capacity: int, d: int, k: int = 1) -> None:
         self.capacity = capacity
         self.m = 0
+        self.k = k
         self.Z: Float = np.zeros((capacity, d))
-        self.alpha: Float = np.zeros(capacity)
+        self.alpha: Float = np.zeros(capacity) if k == 1 else np.zeros((capacity, k))
         self.C: Float = np.zeros((capacity, capacity))
         self.K: Float = np.zeros((capacity, capacity))
         self.B: Float = np.zeros((capacity, capacity))
@@ -69,7 +78,7 @@ class Support:
         return self.Z[: self.m]
 
     def views(self) -> tuple[Float, Float, Float]:
-        """``(Z (m, d), alpha (m,), C (m, m))`` views of the support in use."""
+        """``(Z (m, d), alpha (m,) or (m, k), C (m, m))`` views of the support in use."""
         m = self.m
         return self.Z[:m], self.alpha[:m], self.C[:m, :m]
 
@@ -101,10 +110,14 @@ class Support:
         a: Float = self.B[:m, :m] @ k
         return a, max(kxx - float(k @ a), 0.0)
 
-    def learn(self, k: Float, kxx: float, resid: float, noise: float, a: Float,
+    def learn(self, k: Float, kxx: float, resid: float | Float, noise: float, a: Float,
               joined: bool) -> None:
-        """The Kalman update of one observation with residual ``resid`` (module docstring);
-        ``k`` and ``a`` are of the support before ``x`` joined it (when ``joined``)."""
+        """The Kalman update of one observation with residual ``resid`` (a float, ``(k,)``
+        for ``k > 1`` outputs; module docstring); ``k`` and ``a`` are of the support before
+        ``x`` joined it (when ``joined``)."""
+        if self.k != 1:
+            self._learn_outputs(k, kxx, np.asarray(resid, dtype=np.float64), noise, a, joined)
+            return
         m = self.m
         alpha, C = self.alpha[:m], self.C[:m, :m]
         if joined:  # x is now support point m - 1; k, a are over the first m - 1
@@ -120,6 +133,27 @@ class Support:
             u = Ck + a
         s = max(v, 0.0) + noise
         alpha += u * ((resid - q) / s)
+        C -= np.outer(u, u / s)
+
+    def _learn_outputs(self, k: Float, kxx: float, resid: Float, noise: float, a: Float,
+                       joined: bool) -> None:
+        """:meth:`learn` for ``k > 1`` outputs: the shared ``u``, ``s`` and ``C``, ``alpha``
+        per output column."""
+        m = self.m
+        alpha, C = self.alpha[:m], self.C[:m, :m]
+        if joined:
+            Ck = C[:, : m - 1] @ k
+            q = k @ alpha[: m - 1]
+            v = kxx + float(k @ Ck[: m - 1])
+            u = Ck.copy()
+            u[m - 1] = 1.0
+        else:
+            Ck = C @ k
+            q = k @ alpha
+            v = kxx + float(k @ Ck)
+            u = Ck + a
+        s = max(v, 0.0) + noise
+        alpha += np.outer(u, (resid - q) / s)
         C -= np.outer(u, u / s)
 
     def append(self, x: Float, k: Float, kxx: float, a: Float, delta: float) -> None:
@@ -163,7 +197,10 @@ class Support:
         b = self.B[:last, last].copy()
         c = self.C[:last, last].copy()
         cj = float(self.C[last, last])
-        self.alpha[:last] -= self.alpha[last] * b / qj
+        if self.k == 1:
+            self.alpha[:last] -= self.alpha[last] * b / qj
+        else:
+            self.alpha[:last] -= np.outer(b / qj, self.alpha[last])
         C = self.C[:last, :last]
         C -= (np.outer(c, b) + np.outer(b, c)) / qj
         C += np.outer(b, b * (cj / qj**2))
