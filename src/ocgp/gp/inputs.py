@@ -156,7 +156,7 @@ def _check_target_rows(y: ArrayLike, n: int, k: int) -> Float:
             f"per row of X")
     if not all_finite(arr):
         row, col = (int(i) for i in np.argwhere(~np.isfinite(arr))[0])
-        raise InvalidInputError(f"y[{row}, {col}] is not finite: {arr[row, col]!r}")
+        raise InvalidInputError(f"y[{row}, {col}] is not finite: {float(arr[row, col])!r}")
     return np.array(arr, dtype=np.float64, copy=True)
 
 

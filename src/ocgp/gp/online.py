@@ -407,7 +407,11 @@ class OnlineGP:
         ``extra (b,)`` per-point noise variance or None."""
         b = Xb.shape[0]
         if b == 1:
-            self._append_one(Xb[0], float(yb[0]), 0.0 if extra is None else float(extra[0]))
+            e = 0.0 if extra is None else float(extra[0])
+            if self._k == 1:
+                self._append_one(Xb[0], float(yb[0]), e)
+            else:
+                self._append_one_multi(Xb[0], yb[0], e)
             return
         n = self.n
         resid_b = yb - prior_values(self.prior_mean, Xb, self._k)
