@@ -21,8 +21,7 @@ from sklearn.gaussian_process.kernels import RBF as SkRBF
 from sklearn.gaussian_process.kernels import ConstantKernel
 
 from ocgp import RBF, ConstantMean, InvalidInputError, OnlineGP
-from ocgp.gp import SparseOnlineGP
-from ocgp.gp import Matern52
+from ocgp.gp import Matern52, SparseOnlineGP
 from ocgp.gp.fit_check import FitWarning
 
 ATOL = 1e-10
