@@ -22,6 +22,7 @@ from ocgp.geometry.outcomes import (
     combine,
     displacement,
     get_outcome,
+    planar_yaw,
     wrap_angle,
 )
 from ocgp.geometry.quaternions import quat_from_axis_angle, quat_multiply, rotate
@@ -33,12 +34,15 @@ quat_component = st.floats(-1.0, 1.0, allow_nan=False)
 
 @st.composite
 def poses(draw, m: int = 5):
-    """``(m, 7)`` poses with any orientation (tilted too), away from lying flat sideways."""
+    """``(m, 7)`` poses with any orientation (tilted and fallen too), away from upside down."""
     position = draw(arrays(np.float64, (m, 3), elements=coordinate))
     quat = draw(arrays(np.float64, (m, 4), elements=quat_component))
     norms = np.linalg.norm(quat, axis=-1, keepdims=True)
     quat = np.where(norms < 1e-2, np.array([0.0, 0.0, 0.0, 1.0]), quat)
     quat = quat / np.linalg.norm(quat, axis=-1, keepdims=True)
+    # Away from the one pose without a yaw: upside down by 180 deg (qz = qw = 0).
+    twist = np.hypot(quat[:, 2], quat[:, 3])
+    quat = np.where(twist[:, None] < 1e-2, np.array([0.6, 0.0, 0.0, 0.8]), quat)
     return np.concatenate([position, quat], axis=-1)
 
 
@@ -93,9 +97,9 @@ def test_displacement_of_the_identity_is_zero(p):
 def test_composing_before_with_the_displacement_gives_after(before, after):
     moved = displacement(before, after)
     assert np.all(moved[:, 2] > -math.pi) and np.all(moved[:, 2] <= math.pi)
-    planar = apply_displacement(before[:, 0], before[:, 1], yaw_of(before), moved)
+    planar = apply_displacement(before[:, 0], before[:, 1], planar_yaw(before), moved)
     assert np.allclose(planar[:, :2], after[:, :2], atol=1e-9)
-    assert _angle_close(planar[:, 2], yaw_of(after))
+    assert _angle_close(planar[:, 2], planar_yaw(after))
 
 
 @settings(max_examples=100, deadline=None)
@@ -113,6 +117,25 @@ def test_displacement_is_invariant_to_a_common_rigid_motion_of_the_table(before,
     d0, d1 = displacement(before, after), displacement(moved(before), moved(after))
     assert np.allclose(d0[:, :2], d1[:, :2], atol=1e-9)
     assert _angle_close(d0[:, 2], d1[:, 2])
+
+
+@settings(max_examples=100, deadline=None)
+@given(arrays(np.float64, (5,), elements=angle))
+def test_planar_yaw_is_the_heading_of_an_upright_object(yaws):
+    poses_ = pose_from_xy_yaw(0.0, 0.0, 0.0, yaws)
+    assert _angle_close(planar_yaw(poses_), yaw_of(poses_))
+    assert _angle_close(planar_yaw(poses_), yaws)
+    flipped = poses_.copy()
+    flipped[:, 3:] *= -1.0  # the same rotation
+    assert _angle_close(planar_yaw(flipped), yaws)
+
+
+def test_planar_yaw_of_a_fallen_object_whose_x_axis_points_up():
+    # Rotated -90 deg about world y (x axis up), then turned by 0.7 about world z.
+    lie = quat_from_axis_angle(np.array([0.0, 1.0, 0.0]), np.array(-math.pi / 2))
+    turn = quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.array(0.7))
+    pose = np.r_[0.0, 0.0, 0.0, quat_multiply(turn, lie)]
+    assert math.isclose(float(planar_yaw(pose)), 0.7, abs_tol=1e-12)
 
 
 def test_displacement_by_hand():

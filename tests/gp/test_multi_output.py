@@ -375,3 +375,27 @@ def test_a_failed_multi_output_add_changes_nothing(rng):
     assert gp.n == 5
     for a, b in zip(gp.predict(X), before, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("sparse", [False, True])
+def test_an_empty_multi_output_gp_predicts_its_prior(rng, sparse):
+    gp = make(3, SCALES, sparse=sparse)
+    Xs = rng.uniform(-1, 1, (4, 2))
+    mean, var = gp.predict(Xs)
+    np.testing.assert_array_equal(mean, np.zeros((4, 3)))
+    np.testing.assert_allclose(var, np.full((4, 3), VARIANCE) * SCALES)
+    assert gp.predict(Xs, return_cov=True)[1].shape == (4, 4, 3)
+    assert gp.log_marginal_likelihood() == 0.0
+    assert "n_outputs=3" in repr(gp)
+
+
+def test_one_point_as_a_row_or_a_list_is_the_same_point(rng):
+    X, Y = data(rng, 6, 3)
+    a, b, c = make(3), make(3), make(3)
+    for i in range(6):
+        a.add(X[i], Y[i])  # (d,), (k,): the hot path
+        b.add(X[i][None, :], Y[i][None, :])  # (1, d), (1, k): the hot path too
+        c.add(list(X[i]), list(Y[i]))  # lists: the checked path
+    for gp in (b, c):
+        for u, v in zip(a.predict(X), gp.predict(X), strict=True):
+            np.testing.assert_array_equal(u, v)

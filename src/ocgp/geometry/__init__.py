@@ -8,7 +8,13 @@ planners both build on it, and neither knows the other.
 
 from __future__ import annotations
 
-from ocgp.geometry.outcomes import OUTCOME_NAMES, Outcome, displacement, get_outcome
+from ocgp.geometry.outcomes import (
+    OUTCOME_NAMES,
+    Outcome,
+    displacement,
+    get_outcome,
+    planar_yaw,
+)
 from ocgp.geometry.poses import (
     FEATURE_DIMS,
     check_pose,
@@ -35,6 +41,7 @@ __all__ = [
     "features",
     "from_object_frame",
     "get_outcome",
+    "planar_yaw",
     "pose_from_xy_yaw",
     "rest_pose",
     "tip_angle",

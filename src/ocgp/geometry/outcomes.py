@@ -6,7 +6,8 @@ dimension ``k`` (the number of GP outputs), each output's name, unit and frame.
   sensor or a pose estimate), so :meth:`Outcome.targets` takes it as given.
 * ``displacement`` (``k = 3``: ``dx``, ``dy`` in m, ``dyaw`` in rad): the object's planar
   motion over one step, expressed in the object's planar frame *before* the step (origin at
-  its position, x axis along its yaw; :func:`displacement`). It is what a push moves, and what
+  its position, x axis along its yaw, the twist of its orientation about the world z axis:
+  :func:`planar_yaw`; :func:`displacement`). It is what a push moves, and what
   a goal-directed push needs; expressed in the object's own frame it depends only on how the
   robot met the object, not on where the object stands on the table.
 * ``tip+displacement`` (``k = 4``): both, the tip angle first (:func:`combine`).
@@ -25,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
-from ocgp.geometry.poses import check_pose, yaw_of
+from ocgp.geometry.poses import check_pose
 
 __all__ = [
     "DISPLACEMENT",
@@ -38,6 +39,7 @@ __all__ = [
     "combine",
     "displacement",
     "get_outcome",
+    "planar_yaw",
     "wrap_angle",
 ]
 
@@ -141,12 +143,26 @@ def wrap_angle(angle: ArrayLike) -> Float:
     return out
 
 
+def planar_yaw(pose: ArrayLike) -> Float:
+    """The yaw (rad, in ``(-pi, pi]``) of poses ``(..., 7)``: the twist of the orientation
+    about the world z axis, ``2 atan2(qz, qw)`` (the swing-twist decomposition ``q = swing
+    twist`` with the swing about a horizontal axis).
+
+    For an upright object it is :func:`~ocgp.geometry.poses.yaw_of` (the heading of its x
+    axis); unlike that heading, it stays defined and continuous for a tilted or fallen object
+    whose x axis points up (the heading is then undefined), failing only for an object turned
+    upside down by exactly 180 degrees about a horizontal axis (``qz = qw = 0``). A common
+    rotation about the world z axis by ``a`` adds ``a`` to it, whatever the tilt."""
+    q = check_pose(pose, "pose")[..., 3:]
+    return wrap_angle(2.0 * np.arctan2(q[..., 2], q[..., 3]))
+
+
 def displacement(before: ArrayLike, after: ArrayLike) -> Float:
     """The planar motion ``[dx, dy, dyaw]`` from the ``before`` to the ``after`` pose,
     expressed in the object's planar frame before the step, ``(..., 3)`` (m, m, rad).
 
-    For poses ``(..., 7)`` (the same shape), with ``psi`` the yaw of the object's x axis
-    (:func:`~ocgp.geometry.poses.yaw_of`): ``[dx, dy] = R(-psi_before) (p_after - p_before)``
+    For poses ``(..., 7)`` (the same shape), with ``psi`` the object's yaw
+    (:func:`planar_yaw`): ``[dx, dy] = R(-psi_before) (p_after - p_before)``
     on the x, y of the positions, and ``dyaw = psi_after - psi_before`` wrapped into
     ``(-pi, pi]``. Zero for a pose that did not move; unchanged when both poses undergo the
     same rotation about the world z axis and translation (a rigid motion of the table);
@@ -156,7 +172,7 @@ def displacement(before: ArrayLike, after: ArrayLike) -> Float:
     a = check_pose(after, "after")
     if b.shape != a.shape:
         raise InvalidInputError(f"after has shape {a.shape}; expected {b.shape} like before")
-    yaw_b, yaw_a = yaw_of(b), yaw_of(a)
+    yaw_b, yaw_a = planar_yaw(b), planar_yaw(a)
     c, s = np.cos(yaw_b), np.sin(yaw_b)
     wx, wy = a[..., 0] - b[..., 0], a[..., 1] - b[..., 1]
     out: Float = np.stack([c * wx + s * wy, -s * wx + c * wy, wrap_angle(yaw_a - yaw_b)],
