@@ -14,36 +14,26 @@ A GP holds at most :data:`MAX_POINTS` points; :meth:`OnlineGP.add` refuses more 
 allocating anything. Saved GPs are checked when loaded (:mod:`ocgp.gp.saved`), so that
 nothing loads that would later predict NaN.
 
-Why this file is near 800 lines: :class:`OnlineGP` is one class whose state (data buffers,
-factor, ``z``, caches, each point's own extra noise) its update, prediction, fitting and
-persistence all share, and each method here reads or writes that state. Each part with a
+Why this file is near 900 lines: :class:`OnlineGP` is one class whose state (data buffers,
+factor, ``z`` of one output or several, caches, each point's own extra noise) its update,
+prediction, fitting and persistence all share, and each method here reads or writes that
+state. Each part with a
 job of its own lives beside it: the factor and its dense buffer (:mod:`~ocgp.gp.factor`),
 input checks and the one-point fast check (:mod:`~ocgp.gp.inputs`), the one-point kernel row
 (:meth:`~ocgp.gp.kernels.Kernel.column`), fitting on arrays (:mod:`~ocgp.gp.fit`), the saved
 format and its load checks (:mod:`~ocgp.gp.saved`), locality (:mod:`~ocgp.gp.local`), the
-batched posterior that uses it (:mod:`~ocgp.gp.posterior`), and the mean's input gradient and
-the NIGP term (:mod:`~ocgp.gp.input_noise`).
+batched posterior that uses it (:mod:`~ocgp.gp.posterior`), the mean's input gradient and
+the NIGP term (:mod:`~ocgp.gp.input_noise`), and the algebra of several outputs
+(:mod:`~ocgp.gp.outputs`).
 
 Per-point noise: :meth:`OnlineGP.add` takes each point's own extra noise variance (and the
 NIGP term of an input covariance), kept with the point (:attr:`OnlineGP.extra_noise`) through
 refactor, remove and save; without it every number is what it was.
 
-Several outputs (``n_outputs = k > 1``): the targets are ``(n, k)``, learnt with one kernel and
-**one shared factor**. Output ``j`` is the GP ``f_j ~ GP(m_j, c_j k)`` observed with noise
-``c_j noise_variance`` (``c = output_scale``, ``(k,)``, ones by default), so that its
-covariance of the targets is ``c_j (K + noise_variance I)``: every output has the same
-noise-to-signal ratio and its own scale (its own units), and the one factor ``L`` of ``K +
-noise_variance I`` serves all of them. Why that model: the factor of ``K + s_j I`` for
-different ratios ``s_j`` differs in more than a scale (sharing one for them needs an
-eigendecomposition, ``O(n^3)``, with no bordered update), while a per-output scale leaves the
-solves shared: ``z = L^{-1} R`` takes the ``(n, k)`` residuals as one right-hand side, the
-mean of output ``j`` is ``k*^T (K + noise I)^{-1} r_j`` (independent of ``c_j``), its latent
-variance ``c_j`` times the shared one. Each output thus equals the single-output GP with
-kernel ``c_j k`` and noise ``c_j noise_variance`` (tests: to 1e-10). An update costs the one
-triangular solve of the single-output GP plus ``O(n k)``. ``kernel``, ``noise_variance`` and
-per-point extra noise are in the reference units that ``c_j`` scales. With ``n_outputs = 1``
-(the default) every shape and number is what it always was: targets ``(n,)``, predictions
-``(m,)``.
+Several outputs (``n_outputs = k > 1``): targets ``(n, k)`` learnt with one kernel and one
+shared factor, output ``j`` with kernel ``c_j k`` and noise ``c_j noise_variance``
+(:mod:`~ocgp.gp.outputs`: the model, why, and the algebra it shares with the bounded GP). With
+``n_outputs = 1`` (the default) every shape and number is what it always was.
 """
 
 from __future__ import annotations
@@ -73,10 +63,18 @@ from ocgp.gp.inputs import (
     one_point_multi,
     prior_values,
 )
-from ocgp.gp.kernels import Kernel, check_in_range
+from ocgp.gp.kernels import Kernel
 from ocgp.gp.local import NeighbourIndex, cached_cutoff_radius, kernel_tolerance
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
+from ocgp.gp.outputs import (
+    check_output_scale,
+    nigp_terms,
+    outputs_lml,
+    scaled_covariance,
+    scaled_variance,
+    solve_transposed_columns,
+)
 from ocgp.gp.posterior import VARIANCE_DROP, add_dense, add_local
 from ocgp.gp.saved import FORMAT_VERSION, SavedGP, check_factor, read_saved
 from ocgp.io.npz import open_npz, write_npz
@@ -169,7 +167,7 @@ class OnlineGP:
         self.kernel = kernel
         self.jitter_events = 0
         self._k = check_n_outputs(n_outputs)
-        self._scale = _check_output_scale(output_scale, self._k)
+        self._scale = check_output_scale(output_scale, self._k)
         self._d = input_dim
         if input_dim is not None:
             kernel.check_input_dim(input_dim)
@@ -293,31 +291,26 @@ class OnlineGP:
         McHutchon & Rasmussen's construction, online). Without either, ``E = 0``. With ``k >
         1`` outputs ``E`` is in the reference units (output ``j`` gets ``c_j E``), and the
         NIGP term is the largest over the outputs, ``max_j g_j^T input_cov g_j / c_j``, so that
-        the factor stays shared: no output is told its point is less noisy than it is.
+        the factor stays shared and no output is told a point is less noisy than it is
+        (:mod:`~ocgp.gp.outputs`).
         """
         if noise_variance is not None or input_cov is not None:
             self._add_noisy(X, y, noise_variance, input_cov)
             return
-        if self._k == 1:
-            one = one_point(X, y, self._d)
-            if one is not None:  # the online hot path: checks in a few microseconds
-                self._check_room(1)
-                self._sync()
-                if max(map(abs, one[0].tolist())) * self._input_scale() > SCALED_INPUT_LIMIT:
-                    check_scale(one[0][None, :], self._input_scale())
-                self._reserve(1)
-                self._append_one(*one)  # changes nothing unless it succeeds
-                return
-        else:
-            multi = one_point_multi(X, y, self._d, self._k)
-            if multi is not None:  # the same hot path for k outputs
-                self._check_room(1)
-                self._sync()
-                if max(map(abs, multi[0].tolist())) * self._input_scale() > SCALED_INPUT_LIMIT:
-                    check_scale(multi[0][None, :], self._input_scale())
-                self._reserve(1)
-                self._append_one_multi(*multi)
-                return
+        one = (one_point(X, y, self._d) if self._k == 1
+               else one_point_multi(X, y, self._d, self._k))
+        if one is not None:  # the online hot path: checks in a few microseconds
+            x, value = one
+            self._check_room(1)
+            self._sync()
+            if max(map(abs, x.tolist())) * self._input_scale() > SCALED_INPUT_LIMIT:
+                check_scale(x[None, :], self._input_scale())
+            self._reserve(1)
+            if isinstance(value, float):  # changes nothing unless it succeeds
+                self._append_one(x, value)
+            else:
+                self._append_one_multi(x, value)
+            return
         Xb = check_inputs(X, self._d)
         yb = check_targets(y, Xb.shape[0], self._k)
         if Xb.shape[0] == 0:
@@ -376,9 +369,7 @@ class OnlineGP:
             if self._k == 1:
                 extra = extra + nigp_variance(grad, input_cov, "input_cov")
             else:
-                terms = np.stack([nigp_variance(grad[:, j], input_cov, "input_cov")
-                                  / self._scale[j] for j in range(self._k)], axis=1)
-                extra = extra + terms.max(axis=1)
+                extra = extra + (nigp_terms(grad, input_cov) / self._scale).max(axis=1)
         return extra
 
     def _input_scale(self) -> float:
@@ -607,17 +598,11 @@ class OnlineGP:
         variance (or covariance) scaled by each output's ``c_j``, plus ``c_j noise``."""
         mean, shared = self._posterior(Xs, return_cov)
         noise = self.noise_variance if observation_noise else 0.0
-        scale = self._scale
         if return_cov:
-            cov = shared[:, :, None] * scale
-            if noise:
-                idx = np.arange(Xs.shape[0])
-                cov[idx, idx, :] += noise * scale
-            return _finite(mean, "mean"), _finite(cov, "covariance")
-        var = np.maximum(shared, 0.0)[:, None] * scale
-        if noise:
-            var += noise * scale
-        return _finite(mean, "mean"), _finite(var, "variance")
+            return _finite(mean, "mean"), _finite(scaled_covariance(shared, self._scale, noise),
+                                                  "covariance")
+        return _finite(mean, "mean"), _finite(scaled_variance(shared, self._scale, noise),
+                                              "variance")
 
     def _posterior(self, Xs: Float, return_cov: bool) -> tuple[Float, Float]:
         """The mean at checked queries ``Xs (m, d)`` (``(m,)`` or ``(m, k)``) and the shared
@@ -664,8 +649,7 @@ class OnlineGP:
             if return_cov:
                 return mean, var + np.diag(extra)
             return mean, var + extra
-        terms = np.stack([nigp_variance(grad[:, j], input_cov, "input_cov")
-                          for j in range(self._k)], axis=1)  # (m, k)
+        terms = nigp_terms(grad, input_cov)  # (m, k)
         if return_cov:
             idx = np.arange(terms.shape[0])
             var = var.copy()
@@ -702,8 +686,7 @@ class OnlineGP:
             if self._k == 1:
                 self._alpha_cache = self._factor.solve_transposed(z)
             else:
-                self._alpha_cache = np.stack(
-                    [self._factor.solve_transposed(z[:, j]) for j in range(self._k)], axis=1)
+                self._alpha_cache = solve_transposed_columns(self._factor, z)
         return self._alpha_cache
 
     @property
@@ -803,11 +786,8 @@ class OnlineGP:
                 return 0.0
             z = self._z[:n]
             log_det_half = float(np.sum(np.log(self._factor.diag)))
-            if self._k != 1:  # the sum over outputs of c_j (K + noise I) (module docstring)
-                c = self._scale
-                return float(-0.5 * np.sum(np.einsum("ij,ij->j", z, z) / c)
-                             - self._k * log_det_half - 0.5 * n * float(np.sum(np.log(c)))
-                             - 0.5 * n * self._k * _LOG_2PI)
+            if self._k != 1:  # the sum over outputs (ocgp.gp.outputs)
+                return outputs_lml(z, log_det_half, self._scale)
             return float(-0.5 * z @ z - log_det_half - 0.5 * n * _LOG_2PI)
         value, grad = log_marginal_likelihood(
             self.kernel, self._X[:n], self._resid[:n],
@@ -970,19 +950,3 @@ class OnlineGP:
             f"n={self.n}{outputs})"
         )
 
-
-def _check_output_scale(output_scale: ArrayLike | None, k: int) -> Float:
-    """``output_scale`` as ``k`` positive finite floats in the GP's range (ones when None);
-    else one InvalidInputError naming it and the value."""
-    if output_scale is None:
-        return np.ones(k)
-    try:
-        arr = np.asarray(output_scale, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"output_scale must be {k} positive number(s); got "
-                                f"{describe(output_scale)}") from None
-    if arr.shape != (k,) or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise InvalidInputError(f"output_scale must be {k} positive finite number(s), one per "
-                                f"output; got {describe(output_scale)}")
-    check_in_range(arr, "output_scale")
-    return arr.copy()

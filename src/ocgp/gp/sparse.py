@@ -48,6 +48,7 @@ from ocgp.gp.kernels import Kernel
 from ocgp.gp.local import NeighbourIndex, cached_cutoff_radius, kernel_tolerance
 from ocgp.gp.means import PriorMean
 from ocgp.gp.online import OnlineGP, register_reader
+from ocgp.gp.outputs import scaled_covariance, scaled_variance
 from ocgp.gp.sparse_saved import SPARSE_FORMAT, SPARSE_NAME, read_sparse
 from ocgp.gp.support import Support
 from ocgp.io.npz import open_npz, write_npz
@@ -245,10 +246,7 @@ class SparseOnlineGP(OnlineGP):
             Ks = self.kernel(Z, Xs)
             if self._k != 1:
                 shared = self.kernel(Xs) + Ks.T @ C @ Ks
-                cov = shared[:, :, None] * self._scale
-                idx = np.arange(Xs.shape[0])
-                cov[idx, idx, :] += noise * self._scale
-                return mean + Ks.T @ alpha, cov
+                return mean + Ks.T @ alpha, scaled_covariance(shared, self._scale, noise)
             cov = self.kernel(Xs) + Ks.T @ C @ Ks + noise * np.eye(Xs.shape[0])
             return mean + Ks.T @ alpha, cov
         var = self.kernel.diag(Xs).astype(np.float64)
@@ -263,7 +261,7 @@ class SparseOnlineGP(OnlineGP):
                 self._quadratic(Xs[queries], Z[points], alpha[points],
                                 C[np.ix_(points, points)], mean, var, queries)
         if self._k != 1:
-            return mean, np.maximum(var, 0.0)[:, None] * self._scale + noise * self._scale
+            return mean, scaled_variance(var, self._scale, noise)
         return mean, np.maximum(var, 0.0) + noise
 
     def _quadratic(self, Xq: Float, Z: Float, alpha: Float, C: Float, mean: Float,
