@@ -322,6 +322,28 @@ def test_property_each_output_is_its_own_gp(k, n, seed, exponents, one_by_one):
     np.testing.assert_allclose(v1, v0 * scale, atol=ATOL, rtol=0)
 
 
+@settings(max_examples=20, deadline=None)
+@given(st.integers(2, 3), st.integers(2, 12), st.integers(1, 45), st.integers(0, 10_000),
+       st.lists(st.integers(-3, 3), min_size=3, max_size=3), st.booleans())
+def test_property_each_output_of_the_bounded_gp_is_its_own_bounded_gp(k, budget, n, seed,
+                                                                     exponents, one_by_one):
+    rng = np.random.default_rng(seed)
+    X, Y = data(rng, n, k)
+    scale = 2.0 ** np.array(exponents[:k], dtype=float)
+    multi = make(k, scale, sparse=True, budget=budget)
+    gps = singles(k, scale, sparse=True, budget=budget)
+    if one_by_one:
+        for i in range(n):
+            multi.add(X[i], Y[i])
+    else:
+        multi.add(X, Y)
+    for j, gp in enumerate(gps):
+        gp.add(X, Y[:, j])
+    assert multi.sparse == gps[0].sparse == (n > budget)
+    assert multi.n_support == gps[0].n_support
+    assert_same(multi, gps, rng.uniform(-1.0, 1.0, (9, 2)), atol=1e-9)
+
+
 def test_one_output_keeps_its_shapes(rng):
     X, Y = data(rng, 20, 1)
     gp = OnlineGP(RBF(lengthscale=0.5), NOISE, n_outputs=1)

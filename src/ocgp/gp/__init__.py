@@ -8,8 +8,10 @@ fitting on plain arrays: maximum likelihood, or MAP with the priors in physical 
 over-confident one), :mod:`~ocgp.gp.saved` (the saved-GP format and
 its checks), :mod:`~ocgp.gp.local` (locality in batched prediction),
 :mod:`~ocgp.gp.input_noise` (the posterior mean's input gradient and the NIGP input-noise
-term, with per-point noise), :mod:`~ocgp.gp.online`
-(:class:`OnlineGP`, the exact GP, which composes them), and the bounded-cost GP:
+term, with per-point noise), :mod:`~ocgp.gp.outputs` (several outputs on one kernel and one
+shared factor, ``n_outputs = k``: targets ``(n, k)``, a scale per output),
+:mod:`~ocgp.gp.online` (:class:`OnlineGP`, the exact GP, which composes them), and the
+bounded-cost GP:
 :mod:`~ocgp.gp.support` (a posterior summarised on a support set) and :mod:`~ocgp.gp.sparse`
 (:class:`SparseOnlineGP`, exact under its budget, bounded beyond it; its file format in
 :mod:`~ocgp.gp.sparse_saved`). The GP knows nothing of objects or robots.
