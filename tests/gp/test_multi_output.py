@@ -279,8 +279,9 @@ def test_fitting_copies_of_one_output_finds_the_single_output_fit(rng):
 def test_projection_rows_carry_every_output(rng):
     X, Y = data(rng, 30, 3)
     gp = make(3, SCALES)
-    gp.add(X[:20], Y[:20])
     Xq = rng.uniform(-1, 1, (7, 2))
+    assert gp.projection_rows(Xq, np.zeros((0, 7)))[1].shape == (0, 3)
+    gp.add(X[:20], Y[:20])
     V, z = gp.projection_rows(Xq, np.zeros((0, 7)))
     gp.add(X[20:], Y[20:])
     rows, z_new = gp.projection_rows(Xq, V)

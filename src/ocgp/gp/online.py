@@ -17,14 +17,13 @@ nothing loads that would later predict NaN.
 Why this file is near 900 lines: :class:`OnlineGP` is one class whose state (data buffers,
 factor, ``z`` of one output or several, caches, each point's own extra noise) its update,
 prediction, fitting and persistence all share, and each method here reads or writes that
-state. Each part with a
-job of its own lives beside it: the factor and its dense buffer (:mod:`~ocgp.gp.factor`),
-input checks and the one-point fast check (:mod:`~ocgp.gp.inputs`), the one-point kernel row
-(:meth:`~ocgp.gp.kernels.Kernel.column`), fitting on arrays (:mod:`~ocgp.gp.fit`), the saved
-format and its load checks (:mod:`~ocgp.gp.saved`), locality (:mod:`~ocgp.gp.local`), the
-batched posterior that uses it (:mod:`~ocgp.gp.posterior`), the mean's input gradient and
-the NIGP term (:mod:`~ocgp.gp.input_noise`), and the algebra of several outputs
-(:mod:`~ocgp.gp.outputs`).
+state. Each part with a job of its own lives beside it: the factor and its dense buffer
+(:mod:`~ocgp.gp.factor`), input checks and the one-point fast check (:mod:`~ocgp.gp.inputs`),
+the one-point kernel row (:meth:`~ocgp.gp.kernels.Kernel.column`), fitting on arrays
+(:mod:`~ocgp.gp.fit`), the saved format and its load checks (:mod:`~ocgp.gp.saved`), locality
+(:mod:`~ocgp.gp.local`), the batched posterior that uses it (:mod:`~ocgp.gp.posterior`), the
+mean's input gradient and the NIGP term (:mod:`~ocgp.gp.input_noise`), and the algebra of
+several outputs (:mod:`~ocgp.gp.outputs`).
 
 Per-point noise: :meth:`OnlineGP.add` takes each point's own extra noise variance (and the
 NIGP term of an input covariance), kept with the point (:attr:`OnlineGP.extra_noise`) through
@@ -707,7 +706,8 @@ class OnlineGP:
         appended since it was computed.
 
         ``V (s, m)`` holds the rows of the first ``s`` points (``s = 0`` to start). Returns the
-        rows ``s..n-1`` ``(n - s, m)`` and the whitened residuals ``z[s:n]`` of those points:
+        rows ``s..n-1`` ``(n - s, m)`` and the whitened residuals ``z[s:n]`` of those points
+        (``(n - s, k)`` for ``k > 1`` outputs, whose variance is then ``c_j`` times this one):
         the posterior at ``Xq`` is then ``mean = m(Xq) + V^T z`` and
         ``var = k(Xq, Xq) - |V|^2`` column-wise, the same algebra as :meth:`predict`, so that a
         caller can keep a fixed set of queries current in ``O((n - s) n m)`` per update instead
@@ -720,7 +720,8 @@ class OnlineGP:
             raise InvalidInputError(f"V has {s} rows but the GP has {n} points")
         if s == 0:
             if n == 0:
-                return np.zeros((0, Xq.shape[0])), np.zeros(0)
+                return np.zeros((0, Xq.shape[0])), np.zeros((0,) if self._k == 1
+                                                            else (0, self._k))
             return self._factor.solve(self.kernel(self._X[:n], Xq)), self._z[:n].copy()
         L = self._factor.rows(s)  # (n - s, n)
         B = self.kernel(self._X[s:n], Xq) - L[:, :s] @ V
