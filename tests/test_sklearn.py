@@ -142,10 +142,39 @@ def test_bad_parameters_fail_at_fit_in_one_line(params, fragment, rng):
     assert fragment in str(info.value) and len(str(info.value).splitlines()) == 1
 
 
-def test_multi_output_targets_and_both_std_and_cov_are_refused(rng):
+def test_both_std_and_cov_are_refused(rng):
     X, y = data(rng)
-    with pytest.raises(ValueError, match="y should be a 1d array"):
-        OnlineGPRegressor(optimize=False).fit(X, np.column_stack([y, y]))
     est = OnlineGPRegressor(optimize=False).fit(X, y)
     with pytest.raises(RuntimeError, match="At most one of return_std or return_cov"):
         est.predict(X, return_std=True, return_cov=True)
+
+
+def test_a_multi_output_y_matches_gaussian_process_regressor(rng):
+    X, y = data(rng)
+    Y = np.stack([y, np.cos(2 * X[:, 1]), -y], axis=1)
+    ours = OnlineGPRegressor(lengthscale=[0.5, 0.8], variance=1.3, noise_variance=1e-2,
+                             optimize=False).fit(X, Y)
+    ref = GaussianProcessRegressor(sk.ConstantKernel(1.3) * sk.RBF([0.5, 0.8]), alpha=1e-2,
+                                   optimizer=None).fit(X, Y)
+    Xs = rng.uniform(-1.2, 1.2, (15, 2))
+    mean, std = ours.predict(Xs, return_std=True)
+    ref_mean, ref_std = ref.predict(Xs, return_std=True)
+    assert mean.shape == std.shape == (15, 3)
+    np.testing.assert_allclose(mean, ref_mean, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(std, ref_std, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(ours.predict(Xs, return_cov=True)[1],
+                               ref.predict(Xs, return_cov=True)[1], rtol=0, atol=1e-8)
+    assert ours.log_marginal_likelihood_value_ == pytest.approx(
+        ref.log_marginal_likelihood_value_, abs=1e-8)
+    assert ours.sample_y(Xs[:4], 5).shape == ref.sample_y(Xs[:4], 5).shape == (4, 3, 5)
+    one = OnlineGPRegressor(optimize=False).fit(X, Y[:, :1])  # one column: one output
+    assert one.predict(Xs).shape == (15,)
+    online = OnlineGPRegressor(lengthscale=[0.5, 0.8], variance=1.3, noise_variance=1e-2,
+                               optimize=False)
+    for start in range(0, 40, 10):
+        online.partial_fit(X[start:start + 10], Y[start:start + 10])
+    np.testing.assert_allclose(online.predict(Xs), mean, rtol=0, atol=1e-8)
+    with pytest.raises(ValueError, match="^y has 2 output"):
+        online.partial_fit(X[:2], Y[:2, :2])
+    fitted = OnlineGPRegressor("matern52").fit(X, Y)  # the summed likelihood
+    assert fitted.log_marginal_likelihood_value_ > ours.log_marginal_likelihood_value_

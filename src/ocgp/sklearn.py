@@ -8,6 +8,10 @@ and keeps the hyperparameters, so that a stream of points costs no refit. ``pred
 the posterior mean and, if asked, the latent standard deviation or covariance of f, without
 the observation noise: the semantics of scikit-learn's ``GaussianProcessRegressor`` whose
 noise is given as ``alpha`` (add :attr:`noise_variance_` for the spread of a new y).
+A 2-D ``y (n, k)`` fits the ``k`` outputs with one kernel on one shared factor
+(``OnlineGP(n_outputs=k)``), as ``GaussianProcessRegressor`` does with a multi-output ``y``:
+predictions ``(m, k)``, covariance ``(m, m, k)``, draws ``(m, k, n_samples)``; ``y (n, 1)`` is
+one output, predicted as ``(m,)``, as there.
 
 Why here, above ``ocgp.experiments``: it is a front door for users, like the CLI, and the GP
 layer stays free of scikit-learn. See ``docs/kernels.md``.
@@ -91,8 +95,9 @@ class OnlineGPRegressor(RegressorMixin, BaseEstimator):
         self.random_state = random_state
 
     # ----------------------------------------------------------------- fitting
-    def _new_gp(self, n_features: int) -> OnlineGP:
-        """A GP with the constructor's kernel and noise, for inputs of ``n_features``."""
+    def _new_gp(self, n_features: int, n_outputs: int = 1) -> OnlineGP:
+        """A GP with the constructor's kernel and noise, for inputs of ``n_features`` and
+        ``n_outputs`` outputs."""
         if isinstance(self.kernel, Kernel):
             kernel = self.kernel
         elif isinstance(self.kernel, str):
@@ -105,18 +110,21 @@ class OnlineGPRegressor(RegressorMixin, BaseEstimator):
                 f"ocgp.gp.kernels.Kernel; got {describe(self.kernel)}")
         return OnlineGP(kernel, self.noise_variance,
                         noise_variance_bounds=self.noise_variance_bounds,
-                        input_dim=n_features)
+                        input_dim=n_features, n_outputs=n_outputs)
 
     def fit(self, X: ArrayLike, y: ArrayLike) -> Self:
-        """Fit to ``X (n, d)`` and ``y (n,)`` from scratch; with ``optimize``, the
-        hyperparameters by maximum marginal likelihood (``O(n^3)`` per step)."""
-        Xc, yc = validate_data(self, X, y, y_numeric=True, dtype=np.float64, reset=True)
+        """Fit to ``X (n, d)`` and ``y (n,)`` (or ``(n, k)``: ``k`` outputs) from scratch; with
+        ``optimize``, the hyperparameters by maximum marginal likelihood (``O(n^3)`` per
+        step; for ``k`` outputs, of their summed likelihood)."""
+        Xc, yc = validate_data(self, X, y, y_numeric=True, multi_output=True,
+                               dtype=np.float64, reset=True)
+        yc, k = _outputs(yc)
         n_restarts = self.n_restarts
         if isinstance(n_restarts, bool) or not isinstance(n_restarts, int | np.integer) or (
                 n_restarts < 0):
             raise InvalidInputError(f"n_restarts must be an integer >= 0; got "
                                     f"{describe(n_restarts)}")
-        gp = self._new_gp(Xc.shape[1])
+        gp = self._new_gp(Xc.shape[1], k)
         gp.add(Xc, yc)
         if self.optimize:
             seed = int(check_random_state(self.random_state).randint(np.iinfo(np.int32).max))
@@ -130,8 +138,14 @@ class OnlineGPRegressor(RegressorMixin, BaseEstimator):
         hyperparameters stay as they are (the constructor's on the first call, or the last
         ``fit``'s). The first call starts the GP."""
         first = not hasattr(self, "gp_")
-        Xc, yc = validate_data(self, X, y, y_numeric=True, dtype=np.float64, reset=first)
-        gp = self._new_gp(Xc.shape[1]) if first else self.gp_
+        Xc, yc = validate_data(self, X, y, y_numeric=True, multi_output=True,
+                               dtype=np.float64, reset=first)
+        yc, k = _outputs(yc)
+        if not first and k != self.gp_.n_outputs:
+            raise InvalidInputError(
+                f"y has {k} output(s) but the regressor was fitted to {self.gp_.n_outputs}; "
+                "partial_fit needs the same outputs (fit starts afresh)")
+        gp = self._new_gp(Xc.shape[1], k) if first else self.gp_
         gp.add(Xc, yc)
         self._set_fitted(gp)
         return self
@@ -148,7 +162,8 @@ class OnlineGPRegressor(RegressorMixin, BaseEstimator):
     ) -> Float | tuple[Float, Float]:
         """Posterior mean ``(m,)`` at ``X (m, d)``; with ``return_std`` also the latent
         standard deviation of f ``(m,)``, or with ``return_cov`` its covariance ``(m, m)``
-        (neither includes the observation noise, as in ``GaussianProcessRegressor``)."""
+        (neither includes the observation noise, as in ``GaussianProcessRegressor``). For
+        ``k`` outputs ``(m, k)``, ``(m, k)`` and ``(m, m, k)``."""
         if return_std and return_cov:
             raise RuntimeError("At most one of return_std or return_cov can be requested.")
         check_is_fitted(self)
@@ -160,12 +175,16 @@ class OnlineGPRegressor(RegressorMixin, BaseEstimator):
 
     def sample_y(self, X: ArrayLike, n_samples: int = 1,
                  random_state: int | np.random.RandomState | None = 0) -> Float:
-        """Draws of the latent f from the posterior at ``X (m, d)``: ``(m, n_samples)``, as
-        ``GaussianProcessRegressor.sample_y`` (seeded by ``random_state``, 0 by default)."""
+        """Draws of the latent f from the posterior at ``X (m, d)``: ``(m, n_samples)``, or
+        ``(m, k, n_samples)`` for ``k`` outputs, as ``GaussianProcessRegressor.sample_y``
+        (seeded by ``random_state``, 0 by default)."""
         mean, cov = self.predict(X, return_cov=True)
         rng = check_random_state(random_state)
-        out: Float = rng.multivariate_normal(mean, cov, n_samples).T
-        return out
+        if mean.ndim == 1:
+            out: Float = rng.multivariate_normal(mean, cov, n_samples).T
+            return out
+        return np.stack([rng.multivariate_normal(mean[:, j], cov[:, :, j], n_samples).T
+                         for j in range(mean.shape[1])], axis=1)
 
     def log_marginal_likelihood(
         self, theta: ArrayLike | None = None, eval_gradient: bool = False
@@ -180,5 +199,13 @@ class OnlineGPRegressor(RegressorMixin, BaseEstimator):
     def __sklearn_tags__(self) -> Any:
         tags = super().__sklearn_tags__()
         tags.target_tags.single_output = True
-        tags.target_tags.multi_output = False  # one GP, one output: y must be 1-D
+        tags.target_tags.multi_output = True  # y (n, k): k outputs on one shared factor
         return tags
+
+
+def _outputs(y: Float) -> tuple[Float, int]:
+    """Targets as the GP takes them and their number of outputs: ``(n,)`` and 1 for a 1-D
+    ``y`` or one column, else ``(n, k)`` and ``k``."""
+    if y.ndim == 1 or y.shape[1] == 1:
+        return y.reshape(-1), 1
+    return y, int(y.shape[1])
