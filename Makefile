@@ -41,6 +41,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/gp_online.py
 	$(BIN)/python benchmarks/gp_stream.py
 	$(BIN)/python benchmarks/gp_locality.py
+	$(BIN)/python benchmarks/multi_output.py
 	$(BIN)/python benchmarks/sim_step.py
 	$(BIN)/python benchmarks/arm_step.py
 	$(BIN)/python benchmarks/planner_decision.py

@@ -1,7 +1,8 @@
 """Geometry of the object-centric representation: poses and frame transforms
-(:mod:`ocgp.geometry.poses`), the table's rectangle (:mod:`ocgp.geometry.workspace`), and object
+(:mod:`ocgp.geometry.poses`), the table's rectangle (:mod:`ocgp.geometry.workspace`), object
 shapes (:mod:`ocgp.geometry.shapes`) with their symmetry (:mod:`ocgp.geometry.symmetry`), mass
-properties (:mod:`ocgp.geometry.inertia`) and rest frames (:mod:`ocgp.geometry.pivots`).
+properties (:mod:`ocgp.geometry.inertia`) and rest frames (:mod:`ocgp.geometry.pivots`), and
+what a model learns per object and step (:mod:`ocgp.geometry.outcomes`: tip, displacement).
 
 This layer sits just above :mod:`ocgp.errors` and :mod:`ocgp.io`; the simulator and the
 planners both build on it, and neither knows the other.
@@ -10,6 +11,13 @@ planners both build on it, and neither knows the other.
 from __future__ import annotations
 
 from ocgp.geometry.inertia import MassProperties
+from ocgp.geometry.outcomes import (
+    OUTCOME_NAMES,
+    Outcome,
+    displacement,
+    get_outcome,
+    planar_yaw,
+)
 from ocgp.geometry.pivots import shape_rest_pose
 from ocgp.geometry.poses import (
     FEATURE_DIMS,
@@ -30,12 +38,17 @@ from ocgp.geometry.workspace import Workspace, check_xy
 
 __all__ = [
     "FEATURE_DIMS",
+    "OUTCOME_NAMES",
+    "Outcome",
     "Workspace",
     "check_pose",
     "check_xy",
+    "displacement",
     "feature_dim",
     "features",
     "from_object_frame",
+    "get_outcome",
+    "planar_yaw",
     "pose_from_xy_yaw",
     "rest_pose",
     "tip_angle",

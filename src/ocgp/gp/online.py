@@ -14,19 +14,25 @@ A GP holds at most :data:`MAX_POINTS` points; :meth:`OnlineGP.add` refuses more 
 allocating anything. Saved GPs are checked when loaded (:mod:`ocgp.gp.saved`), so that
 nothing loads that would later predict NaN.
 
-Why this file is near 800 lines: :class:`OnlineGP` is one class whose state (data buffers,
-factor, ``z``, caches, each point's own extra noise) its update, prediction, fitting and
-persistence all share, and each method here reads or writes that state. Each part with a
-job of its own lives beside it: the factor and its dense buffer (:mod:`~ocgp.gp.factor`),
-input checks and the one-point fast check (:mod:`~ocgp.gp.inputs`), the one-point kernel row
-(:meth:`~ocgp.gp.kernels.Kernel.column`), fitting on arrays (:mod:`~ocgp.gp.fit`), the saved
-format and its load checks (:mod:`~ocgp.gp.saved`), locality (:mod:`~ocgp.gp.local`), the
-batched posterior that uses it (:mod:`~ocgp.gp.posterior`), and the mean's input gradient and
-the NIGP term (:mod:`~ocgp.gp.input_noise`).
+Why this file is near 900 lines: :class:`OnlineGP` is one class whose state (data buffers,
+factor, ``z`` of one output or several, caches, each point's own extra noise) its update,
+prediction, fitting and persistence all share, and each method here reads or writes that
+state. Each part with a job of its own lives beside it: the factor and its dense buffer
+(:mod:`~ocgp.gp.factor`), input checks and the one-point fast check (:mod:`~ocgp.gp.inputs`),
+the one-point kernel row (:meth:`~ocgp.gp.kernels.Kernel.column`), fitting on arrays
+(:mod:`~ocgp.gp.fit`), the saved format and its load checks (:mod:`~ocgp.gp.saved`), locality
+(:mod:`~ocgp.gp.local`), the batched posterior that uses it (:mod:`~ocgp.gp.posterior`), the
+mean's input gradient and the NIGP term (:mod:`~ocgp.gp.input_noise`), and the algebra of
+several outputs (:mod:`~ocgp.gp.outputs`).
 
 Per-point noise: :meth:`OnlineGP.add` takes each point's own extra noise variance (and the
 NIGP term of an input covariance), kept with the point (:attr:`OnlineGP.extra_noise`) through
 refactor, remove and save; without it every number is what it was.
+
+Several outputs (``n_outputs = k > 1``): targets ``(n, k)`` learnt with one kernel and one
+shared factor, output ``j`` with kernel ``c_j k`` and noise ``c_j noise_variance``
+(:mod:`~ocgp.gp.outputs`: the model, why, and the algebra it shares with the bounded GP). With
+``n_outputs = 1`` (the default) every shape and number is what it always was.
 """
 
 from __future__ import annotations
@@ -49,15 +55,25 @@ from ocgp.gp.input_noise import check_extra_noise, mean_gradient, nigp_variance
 from ocgp.gp.inputs import (
     SCALED_INPUT_LIMIT,
     check_inputs,
+    check_n_outputs,
     check_scale,
     check_targets,
     one_point,
+    one_point_multi,
     prior_values,
 )
 from ocgp.gp.kernels import Kernel
 from ocgp.gp.local import NeighbourIndex, cached_cutoff_radius, kernel_tolerance
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
 from ocgp.gp.noise import check_noise_bounds, check_noise_variance
+from ocgp.gp.outputs import (
+    check_output_scale,
+    nigp_terms,
+    outputs_lml,
+    scaled_covariance,
+    scaled_variance,
+    solve_transposed_columns,
+)
 from ocgp.gp.posterior import VARIANCE_DROP, add_dense, add_local
 from ocgp.gp.saved import FORMAT_VERSION, SavedGP, check_factor, read_saved
 from ocgp.io.npz import open_npz, write_npz
@@ -118,6 +134,12 @@ class OnlineGP:
         prior_mean: callable ``(n, d) -> (n,)``, or None for zero (the paper's naive prior).
         noise_variance_bounds: bounds used when the noise is fitted.
         input_dim: input dimension d; inferred from the first :meth:`add` when None.
+        n_outputs: ``k``, the outputs learnt with the one kernel and factor (module
+            docstring); 1 (the default) keeps targets ``(n,)`` and predictions ``(m,)``, ``k >
+            1`` makes them ``(n, k)`` and ``(m, k)``.
+        output_scale: ``c (k,)``, each output's scale of the kernel and noise (positive; ones
+            when None): output ``j`` has kernel ``c_j kernel`` and noise ``c_j
+            noise_variance``.
     """
 
     def __init__(
@@ -127,6 +149,8 @@ class OnlineGP:
         prior_mean: PriorMean | None = None,
         noise_variance_bounds: tuple[float, float] = (1e-8, 1.0),
         input_dim: int | None = None,
+        n_outputs: int = 1,
+        output_scale: ArrayLike | None = None,
     ) -> None:
         if not isinstance(kernel, Kernel):
             raise InvalidInputError(f"kernel must be an ocgp.gp.kernels.Kernel; got "
@@ -141,6 +165,8 @@ class OnlineGP:
         self.prior_mean: PriorMean = ZeroMean() if prior_mean is None else prior_mean
         self.kernel = kernel
         self.jitter_events = 0
+        self._k = check_n_outputs(n_outputs)
+        self._scale = check_output_scale(output_scale, self._k)
         self._d = input_dim
         if input_dim is not None:
             kernel.check_input_dim(input_dim)
@@ -153,7 +179,9 @@ class OnlineGP:
         the current count)."""
         d = self._d or 1
         X = np.zeros((capacity, d))
-        y, resid, z, jitter, extra = (np.zeros(capacity) for _ in range(5))
+        rows = (capacity,) if self._k == 1 else (capacity, self._k)
+        y, resid, z = (np.zeros(rows) for _ in range(3))
+        jitter, extra = (np.zeros(capacity) for _ in range(2))
         if n > 0:
             X[:n] = self._X[:n]
             y[:n] = self._y[:n]
@@ -206,13 +234,29 @@ class OnlineGP:
         return self._d
 
     @property
+    def n_outputs(self) -> int:
+        """``k``, the outputs learnt (1: targets ``(n,)``; else ``(n, k)``)."""
+        return self._k
+
+    @property
+    def output_scale(self) -> Float:
+        """Each output's scale ``c (k,)`` of the kernel and the noise (a copy)."""
+        return self._scale.copy()
+
+    @property
+    def output_noise_variance(self) -> Float:
+        """Each output's observation noise variance ``c_j noise_variance``, ``(k,)``."""
+        out: Float = self._scale * self.noise_variance
+        return out
+
+    @property
     def X(self) -> Float:
         """Training inputs ``(n, d)`` (a copy)."""
         return self._X[: self.n].copy()
 
     @property
     def y(self) -> Float:
-        """Training targets ``(n,)`` (a copy)."""
+        """Training targets ``(n,)``, ``(n, k)`` for ``k > 1`` outputs (a copy)."""
         return self._y[: self.n].copy()
 
     @property
@@ -229,7 +273,8 @@ class OnlineGP:
     # ----------------------------------------------------------------- update
     def add(self, X: ArrayLike, y: ArrayLike, noise_variance: ArrayLike | None = None,
             input_cov: ArrayLike | None = None) -> None:
-        """Append one point (``X (d,)``, ``y`` scalar) or a batch (``X (b, d)``, ``y (b,)``).
+        """Append one point (``X (d,)``, ``y`` scalar) or a batch (``X (b, d)``, ``y (b,)``);
+        with ``k > 1`` outputs ``y`` is ``(k,)`` for one point, ``(b, k)`` for a batch.
 
         Borders the factor (R&W Alg. 2.1 line 2, done blockwise):
         ``W = L^{-1} K(X_old, X_new)``, ``L22 = chol(K_new + noise I + E - W^T W)``,
@@ -242,22 +287,31 @@ class OnlineGP:
         ``input_cov`` (``(d, d)`` for every point or ``(b, d, d)``, the covariance of the
         input's error), the NIGP term ``g^T input_cov g`` with ``g`` the posterior mean's
         input gradient at the point *before* the batch joins (:mod:`ocgp.gp.input_noise`,
-        McHutchon & Rasmussen's construction, online). Without either, ``E = 0``.
+        McHutchon & Rasmussen's construction, online). Without either, ``E = 0``. With ``k >
+        1`` outputs ``E`` is in the reference units (output ``j`` gets ``c_j E``), and the
+        NIGP term is the largest over the outputs, ``max_j g_j^T input_cov g_j / c_j``, so that
+        the factor stays shared and no output is told a point is less noisy than it is
+        (:mod:`~ocgp.gp.outputs`).
         """
         if noise_variance is not None or input_cov is not None:
             self._add_noisy(X, y, noise_variance, input_cov)
             return
-        one = one_point(X, y, self._d)
+        one = (one_point(X, y, self._d) if self._k == 1
+               else one_point_multi(X, y, self._d, self._k))
         if one is not None:  # the online hot path: checks in a few microseconds
+            x, value = one
             self._check_room(1)
             self._sync()
-            if max(map(abs, one[0].tolist())) * self._input_scale() > SCALED_INPUT_LIMIT:
-                check_scale(one[0][None, :], self._input_scale())
+            if max(map(abs, x.tolist())) * self._input_scale() > SCALED_INPUT_LIMIT:
+                check_scale(x[None, :], self._input_scale())
             self._reserve(1)
-            self._append_one(*one)  # changes nothing unless it succeeds
+            if isinstance(value, float):  # changes nothing unless it succeeds
+                self._append_one(x, value)
+            else:
+                self._append_one_multi(x, value)
             return
         Xb = check_inputs(X, self._d)
-        yb = check_targets(y, Xb.shape[0])
+        yb = check_targets(y, Xb.shape[0], self._k)
         if Xb.shape[0] == 0:
             return
         self._check_room(Xb.shape[0])
@@ -291,7 +345,7 @@ class OnlineGP:
                    input_cov: ArrayLike | None) -> None:
         """:meth:`add` with per-point extra noise (its docstring)."""
         Xb = check_inputs(X, self._d)
-        yb = check_targets(y, Xb.shape[0])
+        yb = check_targets(y, Xb.shape[0], self._k)
         if Xb.shape[0] == 0:
             return
         extra = self._extra_noise(Xb, noise_variance, input_cov)
@@ -303,13 +357,18 @@ class OnlineGP:
     def _extra_noise(self, Xb: Float, noise_variance: ArrayLike | None,
                      input_cov: ArrayLike | None) -> Float:
         """Each point's extra noise variance ``(b,)``: ``noise_variance`` checked (>= 0,
-        finite) plus the NIGP term of ``input_cov`` under the current posterior."""
+        finite) plus the NIGP term of ``input_cov`` under the current posterior (with ``k >
+        1`` outputs the largest of ``g_j^T input_cov g_j / c_j``: :meth:`add`)."""
         b = Xb.shape[0]
         extra = check_extra_noise(noise_variance, b)
         if input_cov is not None:
             if self._d is None:
                 self.kernel.check_input_dim(Xb.shape[1])
-            extra = extra + nigp_variance(self.mean_gradient(Xb), input_cov, "input_cov")
+            grad = self.mean_gradient(Xb)
+            if self._k == 1:
+                extra = extra + nigp_variance(grad, input_cov, "input_cov")
+            else:
+                extra = extra + (nigp_terms(grad, input_cov) / self._scale).max(axis=1)
         return extra
 
     def _input_scale(self) -> float:
@@ -338,10 +397,14 @@ class OnlineGP:
         ``extra (b,)`` per-point noise variance or None."""
         b = Xb.shape[0]
         if b == 1:
-            self._append_one(Xb[0], float(yb[0]), 0.0 if extra is None else float(extra[0]))
+            e = 0.0 if extra is None else float(extra[0])
+            if self._k == 1:
+                self._append_one(Xb[0], float(yb[0]), e)
+            else:
+                self._append_one_multi(Xb[0], yb[0], e)
             return
         n = self.n
-        resid_b = yb - prior_values(self.prior_mean, Xb)
+        resid_b = yb - prior_values(self.prior_mean, Xb, self._k)
         K22 = self.kernel(Xb) + self.noise_variance * np.eye(b)
         if extra is not None:
             K22[np.diag_indices(b)] += extra
@@ -381,17 +444,36 @@ class OnlineGP:
             resid = y
         else:
             resid = y - float(prior_values(self.prior_mean, x[None, :])[0])
+        w, ww, diag, jitter = self._new_row(x, extra)
+        rhs = resid
+        if n > 0:
+            rhs -= float(w.dot(self._z[:n]))
+        z = rhs / diag
+        if not (math.isfinite(z) and math.isfinite(ww)):
+            raise self._non_finite(1, n, abs(y))
+        self._X[n] = x
+        self._y[n] = y
+        self._resid[n] = resid
+        self._z[n] = z
+        self._jitter[n] = jitter
+        self._extra[n] = extra
+        self._factor.border_one(w, diag)
+        self._alpha_cache = None
+
+    def _new_row(self, x: Float, extra: float) -> tuple[Float, float, float, float]:
+        """The factor's new row for one point ``x (d,)`` with extra noise ``extra``:
+        ``(w = L^{-1} k(X, x) (n,), w^T w, its diagonal entry, the jitter it needed)``
+        (counting a jitter event; nothing else is changed)."""
+        n = self._factor.n
         kernel = self.kernel
         s = kernel.point_variance(x) + self.noise_variance
         if extra:
             s += extra
-        rhs = resid
         ww = 0.0
         if n > 0:
             w = self._factor.solve_vector(kernel.column(self._X[:n], x))
             ww = float(w.dot(w))  # finite iff every entry of w is (barring overflow: refused)
             s -= ww
-            rhs -= float(w.dot(self._z[:n]))
         else:
             w = np.zeros(0)
         jitter = 0.0
@@ -403,9 +485,21 @@ class OnlineGP:
             diag = float(L22[0, 0])
         if jitter > 0:
             self.jitter_events += 1
+        return w, ww, diag, jitter
+
+    def _append_one_multi(self, x: Float, y: Float, extra: float = 0.0) -> None:
+        """:meth:`_append_one` for ``k > 1`` outputs, ``y (k,)``: the same new row of the
+        factor, and ``z_new = (r - W^T Z) / diag`` for all outputs at once."""
+        n = self._factor.n
+        if type(self.prior_mean) is ZeroMean:
+            resid = np.array(y, dtype=np.float64)
+        else:
+            resid = y - prior_values(self.prior_mean, x[None, :], self._k)[0]
+        w, ww, diag, jitter = self._new_row(x, extra)
+        rhs = resid - w @ self._z[:n] if n > 0 else resid
         z = rhs / diag
-        if not (math.isfinite(z) and math.isfinite(ww)):
-            raise self._non_finite(1, n, abs(y))
+        if not (bool(np.all(np.isfinite(z))) and math.isfinite(ww)):
+            raise self._non_finite(1, n, float(np.max(np.abs(y))))
         self._X[n] = x
         self._y[n] = y
         self._resid[n] = resid
@@ -476,6 +570,11 @@ class OnlineGP:
         ``(m, d, d)``), the covariance of the queries' input error, adds the NIGP term
         ``g^T input_cov g`` to each variance (to the diagonal with ``return_cov``;
         :mod:`ocgp.gp.input_noise`).
+
+        With ``k > 1`` outputs: ``mean (m, k)`` and ``var (m, k)`` (output ``j``'s latent
+        variance is ``c_j`` times the shared one; its noise ``c_j noise_variance``), or
+        ``cov (m, m, k)`` (scikit-learn's layout), and the NIGP term of each output's own
+        mean gradient.
         """
         if input_cov is not None:
             return self._with_input_noise(X, return_cov, observation_noise, input_cov)
@@ -483,16 +582,40 @@ class OnlineGP:
         if self._d is None:
             self.kernel.check_input_dim(Xs.shape[1])
         self._sync()
-        prior = prior_values(self.prior_mean, Xs)
+        if self._k != 1:
+            return self._predict_multi(Xs, return_cov, observation_noise)
         noise = self.noise_variance if observation_noise else 0.0
+        mean, shared = self._posterior(Xs, return_cov)
+        if return_cov:
+            return _finite(mean, "mean"), _finite(shared + noise * np.eye(Xs.shape[0]),
+                                                  "covariance")
+        return _finite(mean, "mean"), _finite(np.maximum(shared, 0.0) + noise, "variance")
+
+    def _predict_multi(self, Xs: Float, return_cov: bool,
+                       observation_noise: bool) -> tuple[Float, Float]:
+        """:meth:`predict` of checked queries for ``k > 1`` outputs: the shared latent
+        variance (or covariance) scaled by each output's ``c_j``, plus ``c_j noise``."""
+        mean, shared = self._posterior(Xs, return_cov)
+        noise = self.noise_variance if observation_noise else 0.0
+        if return_cov:
+            return _finite(mean, "mean"), _finite(scaled_covariance(shared, self._scale, noise),
+                                                  "covariance")
+        return _finite(mean, "mean"), _finite(scaled_variance(shared, self._scale, noise),
+                                              "variance")
+
+    def _posterior(self, Xs: Float, return_cov: bool) -> tuple[Float, Float]:
+        """The mean at checked queries ``Xs (m, d)`` (``(m,)`` or ``(m, k)``) and the shared
+        latent variance ``(m,)`` (unclipped), or covariance ``(m, m)`` when ``return_cov``, in
+        the reference units (``c_j = 1``); the factor is in sync. What :meth:`predict`
+        computes, for the multi-output path and the bounded GP's summary."""
+        prior = prior_values(self.prior_mean, Xs, self._k)
         n = self.n
         if return_cov:
             prior_cov = self.kernel(Xs)
             if n == 0:
-                return prior, prior_cov + noise * np.eye(Xs.shape[0])
+                return prior, prior_cov
             V = self._factor.solve(self.kernel(self._X[:n], Xs))
-            cov = prior_cov - V.T @ V + noise * np.eye(Xs.shape[0])
-            return _finite(prior + V.T @ self._z[:n], "mean"), _finite(cov, "covariance")
+            return prior + V.T @ self._z[:n], prior_cov - V.T @ V
         mean = prior.copy()
         var = self.kernel.diag(Xs).astype(np.float64)
         if n > 0:
@@ -512,20 +635,31 @@ class OnlineGP:
                 else:
                     add_local(self._factor, z, self._alpha(), Ks, rows[sl], mean, var,
                               VARIANCE_DROP * self.kernel.variance * self.noise_variance)
-        return _finite(mean, "mean"), _finite(np.maximum(var, 0.0) + noise, "variance")
+        return mean, var
 
     def _with_input_noise(self, X: ArrayLike, return_cov: bool, observation_noise: bool,
                           input_cov: ArrayLike) -> tuple[Float, Float]:
-        """:meth:`predict` plus the NIGP term of ``input_cov`` on the variance."""
+        """:meth:`predict` plus the NIGP term of ``input_cov`` on the variance (each output's
+        own, with ``k > 1`` outputs)."""
         mean, var = self.predict(X, return_cov, observation_noise)
-        extra = nigp_variance(self.mean_gradient(X), input_cov, "input_cov")
+        grad = self.mean_gradient(X)
+        if self._k == 1:
+            extra = nigp_variance(grad, input_cov, "input_cov")
+            if return_cov:
+                return mean, var + np.diag(extra)
+            return mean, var + extra
+        terms = nigp_terms(grad, input_cov)  # (m, k)
         if return_cov:
-            return mean, var + np.diag(extra)
-        return mean, var + extra
+            idx = np.arange(terms.shape[0])
+            var = var.copy()
+            var[idx, idx, :] += terms
+            return mean, var
+        return mean, var + terms
 
     def mean_gradient(self, X: ArrayLike) -> Float:
-        """The posterior mean's input gradient ``d mu / d x`` at ``X (m, d)``: ``(m, d)``
-        (analytic, :func:`ocgp.gp.input_noise.mean_gradient`)."""
+        """The posterior mean's input gradient ``d mu / d x`` at ``X (m, d)``: ``(m, d)``,
+        ``(m, k, d)`` for ``k > 1`` outputs (analytic,
+        :func:`ocgp.gp.input_noise.mean_gradient`)."""
         Xs = check_inputs(X, self._d)
         if self._d is None:
             self.kernel.check_input_dim(Xs.shape[1])
@@ -536,16 +670,22 @@ class OnlineGP:
 
     def _mean_weights(self) -> tuple[Float, Float]:
         """``(points (n, d), weights (n,))`` with ``mu(x) = m_p(x) + k(x, points) weights``:
-        the training inputs and ``alpha = K_y^{-1} r``."""
+        the training inputs and ``alpha = K_y^{-1} r`` (``(n, k)`` for ``k > 1`` outputs)."""
         n = self.n
         if n == 0:
-            return np.zeros((0, self._d or 1)), np.zeros(0)
+            shape = (0,) if self._k == 1 else (0, self._k)
+            return np.zeros((0, self._d or 1)), np.zeros(shape)
         return self._X[:n], self._alpha()
 
     def _alpha(self) -> Float:
-        """``alpha = K_y^{-1} r = L^{-T} z``, kept until the data change (one packed solve)."""
+        """``alpha = K_y^{-1} r = L^{-T} z``, kept until the data change (one packed solve per
+        output)."""
         if self._alpha_cache is None:
-            self._alpha_cache = self._factor.solve_transposed(self._z[: self.n])
+            z = self._z[: self.n]
+            if self._k == 1:
+                self._alpha_cache = self._factor.solve_transposed(z)
+            else:
+                self._alpha_cache = solve_transposed_columns(self._factor, z)
         return self._alpha_cache
 
     @property
@@ -566,7 +706,8 @@ class OnlineGP:
         appended since it was computed.
 
         ``V (s, m)`` holds the rows of the first ``s`` points (``s = 0`` to start). Returns the
-        rows ``s..n-1`` ``(n - s, m)`` and the whitened residuals ``z[s:n]`` of those points:
+        rows ``s..n-1`` ``(n - s, m)`` and the whitened residuals ``z[s:n]`` of those points
+        (``(n - s, k)`` for ``k > 1`` outputs, whose variance is then ``c_j`` times this one):
         the posterior at ``Xq`` is then ``mean = m(Xq) + V^T z`` and
         ``var = k(Xq, Xq) - |V|^2`` column-wise, the same algebra as :meth:`predict`, so that a
         caller can keep a fixed set of queries current in ``O((n - s) n m)`` per update instead
@@ -579,7 +720,8 @@ class OnlineGP:
             raise InvalidInputError(f"V has {s} rows but the GP has {n} points")
         if s == 0:
             if n == 0:
-                return np.zeros((0, Xq.shape[0])), np.zeros(0)
+                return np.zeros((0, Xq.shape[0])), np.zeros((0,) if self._k == 1
+                                                            else (0, self._k))
             return self._factor.solve(self.kernel(self._X[:n], Xq)), self._z[:n].copy()
         L = self._factor.rows(s)  # (n - s, n)
         B = self.kernel(self._X[s:n], Xq) - L[:, :s] @ V
@@ -607,7 +749,7 @@ class OnlineGP:
         """Posterior mean only, ``O(n m)`` after a cached ``alpha = K_y^{-1} r``."""
         Xs = check_inputs(X, self._d)
         self._sync()
-        prior = prior_values(self.prior_mean, Xs)
+        prior = prior_values(self.prior_mean, Xs, self._k)
         n = self.n
         if n == 0:
             return prior
@@ -645,11 +787,14 @@ class OnlineGP:
                 return 0.0
             z = self._z[:n]
             log_det_half = float(np.sum(np.log(self._factor.diag)))
+            if self._k != 1:  # the sum over outputs (ocgp.gp.outputs)
+                return outputs_lml(z, log_det_half, self._scale)
             return float(-0.5 * z @ z - log_det_half - 0.5 * n * _LOG_2PI)
         value, grad = log_marginal_likelihood(
             self.kernel, self._X[:n], self._resid[:n],
             self.theta if theta is None else np.asarray(theta, dtype=np.float64),
             jitter=self._jitter[:n] + self._extra[:n],  # per-point noise: fixed, not fitted
+            output_scale=None if self._k == 1 else self._scale,
         )
         return (value, grad) if eval_gradient else value
 
@@ -703,7 +848,8 @@ class OnlineGP:
         result = fit_hyperparameters(
             self.kernel, self._X[:n], self._resid[:n], self.noise_variance,
             self.noise_variance_bounds, jitter=self._jitter[:n] + self._extra[:n],
-            n_restarts=n_restarts, rng=rng, fit_noise=fit_noise, prior=prior)
+            n_restarts=n_restarts, rng=rng, fit_noise=fit_noise, prior=prior,
+            output_scale=None if self._k == 1 else self._scale)
         self.set_theta(result.theta)
         return result
 
@@ -726,6 +872,8 @@ class OnlineGP:
             packed=self._factor.packed.copy(),
             extra_noise=self._extra[:n].copy(),
             jitter_events=self.jitter_events,
+            n_outputs=self._k,
+            output_scale=self._scale.copy(),
         )
 
     def to_arrays(self) -> dict[str, NDArray[np.generic]]:
@@ -762,7 +910,8 @@ class OnlineGP:
         with rec.checking():
             gp = cls(saved.kernel, saved.noise_variance, saved.prior_mean,
                      noise_variance_bounds=saved.noise_variance_bounds,
-                     input_dim=saved.input_dim)
+                     input_dim=saved.input_dim, n_outputs=saved.n_outputs,
+                     output_scale=saved.output_scale)
         n = saved.X.shape[0]
         gp._allocate(0, max(16, n))
         gp._X[:n] = saved.X
@@ -773,7 +922,8 @@ class OnlineGP:
         gp.jitter_events = saved.jitter_events
         if n == 0:
             return gp
-        check_factor(rec, saved, gp.kernel, gp._factor, prior_values(gp.prior_mean, saved.X))
+        check_factor(rec, saved, gp.kernel, gp._factor,
+                     prior_values(gp.prior_mean, saved.X, saved.n_outputs))
         try:
             gp.predict(saved.X[np.unique(np.linspace(0, n - 1, _CHECK_POINTS).astype(int))])
         except NumericalError as exc:
@@ -795,6 +945,9 @@ class OnlineGP:
         return cls.from_arrays(data, prior_mean, source=str(path))
 
     def __repr__(self) -> str:
+        outputs = "" if self._k == 1 else f", n_outputs={self._k}"
         return (
-            f"OnlineGP({self.kernel!r}, noise_variance={self.noise_variance:.3g}, n={self.n})"
+            f"OnlineGP({self.kernel!r}, noise_variance={self.noise_variance:.3g}, "
+            f"n={self.n}{outputs})"
         )
+

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError
-from ocgp.geometry import yaw_of
+from ocgp.geometry import wrap_angle, yaw_of
 from ocgp.geometry.poses import rest_pose_checked
 from ocgp.geometry.quaternions import quat_from_axis_angle, quat_multiply
 
@@ -55,11 +55,6 @@ the object moved."""
 
 REACH_SIGMAS = 3.0
 """Standard deviations of position uncertainty added to the contact distances."""
-
-
-def _wrap(angle: Float) -> Float:
-    out: Float = (angle + np.pi) % (2.0 * np.pi) - np.pi
-    return out
 
 
 def _segment_distance(points: Float, a: Float, b: Float) -> Float:
@@ -165,7 +160,7 @@ class StaticTracker:
         restart |= self.touchable(self._ee, ee_now, z[:, :2], sigma_xy)
         self._ee = ee_now
         innov = z - self.state
-        innov[:, 2] = _wrap(innov[:, 2])
+        innov[:, 2] = wrap_angle(innov[:, 2])
         s = prior + r
         ok = np.linalg.det(s) > 0
         gain = np.zeros_like(s)
@@ -178,7 +173,7 @@ class StaticTracker:
         fuse = ~restart
         new_state = np.where(restart[:, None], z,
                              self.state + np.einsum("nij,nj->ni", gain, innov))
-        new_state[:, 2] = _wrap(new_state[:, 2])
+        new_state[:, 2] = wrap_angle(new_state[:, 2])
         eye = np.eye(3)[None]
         fused_cov = (eye - gain) @ prior
         fused_cov = 0.5 * (fused_cov + np.swapaxes(fused_cov, -1, -2))
@@ -191,7 +186,7 @@ class StaticTracker:
         """The measured poses moved so that their rest poses are the tracked ones."""
         out = poses.copy()
         out[:, :2] += self.state[:, :2] - z[:, :2]
-        dyaw = _wrap(self.state[:, 2] - z[:, 2])
+        dyaw = wrap_angle(self.state[:, 2] - z[:, 2])
         turn = quat_from_axis_angle(np.tile([0.0, 0.0, 1.0], (len(out), 1)), dyaw)
         q = quat_multiply(turn, poses[:, 3:])
         out[:, 3:] = q / np.linalg.norm(q, axis=1, keepdims=True)
