@@ -61,6 +61,9 @@ class SafePlannerConfig:
             pose_cov=...)``): the upper bound is the worst over the estimated poses and the
             points of each pose's ``pose_margin``-sigma error ellipse
             (:mod:`~ocgp.planning.robust`); 0: the estimate only (the paper's planner).
+        pose_margin_radius: the robust bound moves only the objects within this distance
+            (m) of the end effector: those the moves of this decision can reach (the
+            interaction radius and a step); the others keep their estimate.
 
     Every number is bounded (listed in ``ocgp experiment plan --help``): angles below 90 deg,
     beta at most 10, lengths at most 0.5 m (more than half the table), step and point counts
@@ -89,6 +92,7 @@ class SafePlannerConfig:
     explore_sigma_weight: float = setting(default=0.1, ge=0, le=1000)
     max_probes_per_cell: int = setting(default=5, ge=1, le=100_000)
     pose_margin: float = setting(default=0.0, ge=0, le=10)
+    pose_margin_radius: float = setting(default=0.15, gt=0, le=0.5, unit="m")
 
     @model_validator(mode="after")
     def _check_fields_together(self) -> Self:

@@ -21,6 +21,7 @@ ellipse's points is exact, its linearisation would not be.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ocgp.errors import InvalidInputError
 from ocgp.geometry.pose_error import ellipse_errors, perturb_poses
@@ -49,11 +50,15 @@ def check_pose_cov(pose_cov: object, n: int) -> FloatArray:
     return arr
 
 
-def robust_pose_sets(object_poses: FloatArray, pose_cov: FloatArray,
-                     margin: float) -> FloatArray:
+def robust_pose_sets(object_poses: FloatArray, pose_cov: FloatArray, margin: float,
+                     near: NDArray[np.bool_] | None = None) -> FloatArray:
     """``(S, N, 7)`` the object poses moved to each point of their ``margin``-sigma error
-    ellipses (the estimate itself not included; ``S = 0`` for exact poses)."""
-    errors = ellipse_errors(pose_cov, margin)
+    ellipses (the estimate itself not included; ``S = 0`` for exact poses). With ``near``
+    ``(N,)``, only those objects move; the others keep their estimate in every set (a model
+    that keeps per-object answers, :class:`~ocgp.planning.base.GridModel`, then recomputes
+    only the moved ones)."""
+    cov = pose_cov if near is None else np.where(near[:, None, None], pose_cov, 0.0)
+    errors = ellipse_errors(cov, margin)
     return perturb_poses(object_poses[None], errors)
 
 

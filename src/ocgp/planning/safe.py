@@ -274,7 +274,9 @@ class SafePlanner:
         if pose_cov is not None:
             cov = check_pose_cov(pose_cov, len(objs))
             if self.config.pose_margin > 0:
-                sets = robust_pose_sets(objs, cov, self.config.pose_margin)
+                near = (np.hypot(objs[:, 0] - raw[0], objs[:, 1] - raw[1])
+                        <= self.config.pose_margin_radius)
+                sets = robust_pose_sets(objs, cov, self.config.pose_margin, near)
         ee = self.workspace.clip(raw)
         self._step += 1
         if not self._history or np.linalg.norm(self._history[-1] - ee) > 1e-9:
