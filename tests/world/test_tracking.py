@@ -133,3 +133,30 @@ def test_bad_input_is_one_line():
         tracker.reset(np.zeros((1, 7)), np.zeros((1, 6, 6)), FAR)
     with pytest.raises(InvalidInputError, match="before reset"):
         tracker.update(_row(2), np.zeros((2, 6, 6)), np.ones(2, bool), FAR)
+
+
+def test_fusing_through_contact_keeps_a_pushed_still_object_tight_and_catches_a_slide():
+    truth = _row(1)
+    n = 1
+    perception = Perception(NOISE, n, 6)
+    tracker = StaticTracker([0.03], 0.012, 1e-4, 0.1, contact="fuse")
+    est = perception.reset(truth)
+    tracker.reset(est.poses, est.cov, FAR)
+    near = [np.array([-0.045, 0.0]), np.array([-0.042, 0.0])]  # in contact, back and forth
+    for k in range(30):
+        est = perception.update(truth)
+        poses, cov = tracker.update(est.poses, est.cov, est.seen, near[k % 2])
+    assert np.sqrt(cov[0, 0, 0]) < 0.0015  # fused while touched: tighter than 3 mm
+    assert abs(poses[0, 0] - truth[0, 0]) < 0.003
+    slid = truth.copy()
+    slid[0, 0] += 0.012
+    caught = None
+    for k in range(4):
+        est = perception.update(slid)
+        tracker.update(est.poses, est.cov, est.seen, near[k % 2])
+        if tracker.fused[0] == 0:
+            caught = k
+            break
+    assert caught is not None  # a 12 mm slide is caught within a few steps
+    with pytest.raises(InvalidInputError, match="contact must be"):
+        StaticTracker([0.03], 0.012, 1e-4, 0.1, contact="ignore")  # type: ignore[arg-type]

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -99,6 +99,8 @@ class MultiObjectModel:
         self.frame_tolerance = float(frame_tolerance)
         self._far_counts = np.zeros(len(self.models), dtype=np.int64)
         self._grids: list[GridCache] = []
+        self._memo_batch: bytes | None = None
+        self._memo: dict[int, tuple[Any, Float, Float]] = {}
 
     @classmethod
     def build(
@@ -208,11 +210,25 @@ class MultiObjectModel:
 
     def predict_each(self, robot_poses: ArrayLike,
                      object_poses: ArrayLike) -> tuple[Float, Float]:
-        """Per-object means and variances, each ``(N, m)``."""
+        """Per-object means and variances, each ``(N, m)``.
+
+        The answers of the last batch of robot poses are kept per object: asked again about
+        the same poses, an object whose pose and :meth:`~ObjectCentricModel.data_key` are as
+        they were gives the kept answer (the same numbers; a robust bound asks about one
+        batch at several pose sets that move only the nearby objects)."""
         robots = robot_batch(robot_poses)
         objects = object_batch(object_poses, self.n_objects)
-        prepare_frames(self.models, objects)
-        out = [m.predict_checked(robots, objects[i]) for i, m in enumerate(self.models)]
+        batch = robots.tobytes()
+        if self._memo_batch != batch:
+            self._memo_batch, self._memo = batch, {}
+        todo = [i for i, m in enumerate(self.models)
+                if self._memo.get(i, (None,))[0] != (objects[i].tobytes(), m.data_key())]
+        prepare_frames([self.models[i] for i in todo], objects[todo])
+        for i in todo:
+            m = self.models[i]
+            self._memo[i] = ((objects[i].tobytes(), m.data_key()),
+                             *m.predict_checked(robots, objects[i]))
+        out = [self._memo[i][1:] for i in range(self.n_objects)]
         return np.stack([o[0] for o in out]), np.stack([o[1] for o in out])
 
     def predict(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> CompositePrediction:

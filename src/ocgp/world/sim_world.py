@@ -125,7 +125,9 @@ class SimWorld:
         if self.sensor is not None and self.perception.tracker == "static":
             self.tracker = StaticTracker(
                 [s.radius for s in env.object_specs], env.scene.ee_radius,
-                self.perception.tracker_drift_m, self.perception.tracker_drift_deg)
+                self.perception.tracker_drift_m, self.perception.tracker_drift_deg,
+                self.perception.tracker_contact, self.perception.tracker_contact_drift_m,
+                self.perception.tracker_contact_drift_deg)
         self.obs: dict[str, Float] = {}
         self.info: dict[str, Any] = {}
         self.latest: Observation | None = None  # the latest observation (step or teleport)

@@ -31,6 +31,7 @@ fused covariance.
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -52,6 +53,10 @@ GATE_CHI2_3DOF = 16.266
 """The 99.9 % quantile of the chi-square distribution with 3 degrees of freedom: a
 measurement further than this (squared Mahalanobis distance) from the fused estimate means
 the object moved."""
+
+GATE_CHI2_3DOF_TOUCHED = 11.345
+"""The 99 % quantile, for an object the end effector may be pushing: a slide is caught a
+step sooner, at the price of a restart in one step of a hundred."""
 
 REACH_SIGMAS = 3.0
 """Standard deviations of position uncertainty added to the contact distances."""
@@ -79,7 +84,8 @@ class StaticTracker:
     """
 
     def __init__(self, radii: ArrayLike, ee_radius: float, drift_m: float,
-                 drift_deg: float) -> None:
+                 drift_deg: float, contact: Literal["restart", "fuse"] = "restart",
+                 contact_drift_m: float = 5e-4, contact_drift_deg: float = 0.5) -> None:
         self.radii = np.asarray(radii, dtype=np.float64)
         if self.radii.ndim != 1 or not np.all(np.isfinite(self.radii)) \
                 or np.any(self.radii < 0):
@@ -88,8 +94,13 @@ class StaticTracker:
                             ("drift_deg", drift_deg)):
             if not (math.isfinite(value) and value >= 0):
                 raise InvalidInputError(f"{name} must be finite and >= 0; got {value!r}")
+        if contact not in ("restart", "fuse"):
+            raise InvalidInputError(f"contact must be 'restart' or 'fuse'; got {contact!r}")
         self.ee_radius = float(ee_radius)
         self.drift_var = np.array([drift_m**2, drift_m**2, math.radians(drift_deg) ** 2])
+        self.contact = contact
+        self.contact_var = np.array([contact_drift_m**2, contact_drift_m**2,
+                                     math.radians(contact_drift_deg) ** 2])
         n = self.radii.size
         self.state = np.zeros((n, 3))
         self.cov = np.zeros((n, 3, 3))
@@ -157,7 +168,13 @@ class StaticTracker:
                            + np.maximum(prior[:, 1, 1], 0) + np.maximum(r[:, 1, 1], 0))
         restart = ~np.asarray(seen, dtype=bool) | self._forgotten
         self._forgotten[:] = False
-        restart |= self.touchable(self._ee, ee_now, z[:, :2], sigma_xy)
+        touched = self.touchable(self._ee, ee_now, z[:, :2], sigma_xy)
+        gate = np.full(len(z), GATE_CHI2_3DOF)
+        if self.contact == "restart":
+            restart |= touched
+        else:  # a touched object may creep or slide: more drift, a tighter gate
+            prior = prior + touched[:, None, None] * np.diag(self.contact_var)[None]
+            gate = np.where(touched, GATE_CHI2_3DOF_TOUCHED, gate)
         self._ee = ee_now
         innov = z - self.state
         innov[:, 2] = wrap_angle(innov[:, 2])
@@ -169,7 +186,7 @@ class StaticTracker:
             inv = np.linalg.inv(s[ok])
             d2[ok] = np.einsum("ni,nij,nj->n", innov[ok], inv, innov[ok])
             gain[ok] = prior[ok] @ inv
-        restart |= ~ok | (d2 > GATE_CHI2_3DOF)
+        restart |= ~ok | (d2 > gate)
         fuse = ~restart
         new_state = np.where(restart[:, None], z,
                              self.state + np.einsum("nij,nj->ni", gain, innov))
