@@ -6,7 +6,12 @@ strips, the key light and the cameras from the scene's workspace, and adds with 
 
 * one body ``obj{i}`` per bottle, with a free joint ``obj{i}_free``, its frame at the centre of the
   base, a cylinder geom ``obj{i}_geom`` and an explicit inertial (mass, centre-of-mass height and
-  the inertia of a uniform cylinder; the geometry does not set them), plus a visual cap;
+  the inertia of a uniform cylinder; the geometry does not set them), plus a visual cap; an
+  object with a ``shape`` (a box, a compound) instead gets the shape's geoms
+  (:func:`ocgp.sim.shape_geoms.add_shape_geoms`: ``obj{i}_geom``, or ``obj{i}_geom_part{k}``
+  for a compound's parts) and an explicit inertial of its
+  :attr:`~ocgp.sim.objects.ObjectSpec.mass_properties` (:func:`~ocgp.sim.shape_geoms.set_inertial`),
+  no cap;
 * with ``robot="floating"`` (the default), the end effector ``ee``: a sphere at ``ee_height`` on
   two slide joints ``ee_x``/``ee_y`` whose
   ranges are the workspace (hard limits), driven by the position actuators ``act_x``/``act_y``
@@ -34,6 +39,7 @@ from numpy.typing import NDArray
 from ocgp.errors import SimulationError
 from ocgp.sim.objects import ObjectSpec
 from ocgp.sim.scene import SceneConfig
+from ocgp.sim.shape_geoms import add_shape_geoms, set_inertial
 
 __all__ = ["build_mjcf", "build_model", "build_spec", "object_colour"]
 
@@ -184,6 +190,11 @@ def _add_bottle(spec: mujoco.MjSpec, i: int, bottle: ObjectSpec) -> None:
         quat=_g(math.cos(half_yaw), 0.0, 0.0, math.sin(half_yaw)),
     )
     body.add_freejoint(name=f"obj{i}_free")
+    if bottle.shape is not None:
+        add_shape_geoms(body, bottle.shape, name=f"obj{i}_geom", mass=bottle.mass,
+                        friction=bottle.friction, rgba=(*object_colour(i), 1.0))
+        set_inertial(body, bottle.mass_properties)
+        return
     body.explicitinertial = True
     body.mass = _g(bottle.mass)[0]
     body.ipos = _g(0.0, 0.0, bottle.com_height)

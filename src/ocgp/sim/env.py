@@ -262,11 +262,11 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         reach = self.scene.ee_radius
         for i, spec in enumerate(self.object_specs):
             gap = math.hypot(spec.x - ee_xy[0], spec.y - ee_xy[1])
-            if gap < spec.radius + reach:
+            if gap < spec.circumradius + reach:  # the radius for a cylinder
                 raise InvalidInputError(
                     f"ee_xy={tuple(float(v) for v in ee_xy)} puts the end effector inside "
                     f"objects[{i}] at ({spec.x}, {spec.y}); keep it at least "
-                    f"{spec.radius + reach:.4f} m from the object's axis"
+                    f"{spec.circumradius + reach:.4f} m from the object's axis"
                 )
         super().reset(seed=seed)
         self.task.reset()
@@ -373,14 +373,14 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
         bases, tops = self.physics.axes()
         for j, other in enumerate(self.object_specs):
             if j != i and segment_distance(base, top, bases[j], tops[j]) < (
-                spec.radius + other.radius
+                spec.circumradius + other.circumradius
             ):
                 raise InvalidInputError(
                     f"place_object({i}, x={x}, y={y}) overlaps objects[{j}] at "
                     f"({bases[j][0]:.4f}, {bases[j][1]:.4f})"
                 )
         ee = self.physics.ee_pose()[:3]
-        if segment_distance(base, top, ee, ee) < spec.radius + self.scene.ee_radius:
+        if segment_distance(base, top, ee, ee) < spec.circumradius + self.scene.ee_radius:
             raise InvalidInputError(
                 f"place_object({i}, x={x}, y={y}) overlaps the end effector at "
                 f"({ee[0]:.4f}, {ee[1]:.4f}); move it away first (place_ee)"

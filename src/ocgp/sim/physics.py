@@ -54,6 +54,21 @@ _ARM_OWNER = -3
 F64 = NDArray[np.float64]
 
 
+def _solid_geoms(model: mujoco.MjModel, i: int) -> list[int]:
+    """Ids of object ``i``'s solid geoms: ``obj{i}_geom`` (a cylinder or a box), or a
+    compound's ``obj{i}_geom_part0``, ``obj{i}_geom_part1``, ... (:mod:`ocgp.sim.builder`)."""
+    one = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"obj{i}_geom")
+    if one >= 0:
+        return [int(one)]
+    out: list[int] = []
+    while (g := mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM,
+                                  f"obj{i}_geom_part{len(out)}")) >= 0:
+        out.append(int(g))
+    if not out:  # pragma: no cover - the builder always names them so
+        raise SimulationError(f"object {i} has no geom obj{i}_geom or obj{i}_geom_part0")
+    return out
+
+
 @dataclass(frozen=True)
 class StepResult:
     """What one quasi-static move did: substeps run and whether the scene came to rest."""
@@ -89,8 +104,13 @@ class TabletopPhysics:
         self.peaks = TipPeaks(self.data, self._obj_qadr + 3)
         self._heights = np.array([spec.height for spec in objects])
         self._reach = np.array([spec.radius for spec in objects]) + self.scene.ee_radius
-        self._obj_geom = np.array([m.geom(f"obj{i}_geom").id for i in range(n)], dtype=np.intp)
-        self._base_rolling = m.geom_friction[self._obj_geom, 2].copy()
+        parts = [_solid_geoms(m, i) for i in range(n)]
+        self._obj_geom = np.array([p[0] for p in parts], dtype=np.intp)
+        # Every solid geom of each object (a compound has one per part; a bottle just its
+        # cylinder) and the object each belongs to: what set_lying changes.
+        self._solid_geom = np.array([g for p in parts for g in p], dtype=np.intp)
+        self._solid_owner = np.array([i for i, p in enumerate(parts) for _ in p], dtype=np.intp)
+        self._base_rolling = m.geom_friction[self._solid_geom, 2].copy()
         self.lying = np.zeros(n, dtype=bool)
         # Map geom -> object index (or -1 for the world); the robot's geoms -> _EE_OWNER (the
         # part that pushes) or _ARM_OWNER (any other link).
@@ -179,7 +199,7 @@ class TabletopPhysics:
 
     @property
     def object_geoms(self) -> NDArray[np.intp]:
-        """``(N,)`` geom ids of the objects' cylinders."""
+        """``(N,)`` geom ids of the objects' cylinders (a compound's first part)."""
         return self._obj_geom.copy()
 
     def com_positions(self) -> F64:
@@ -403,9 +423,10 @@ class TabletopPhysics:
         flags = np.asarray(lying, dtype=bool).copy()
         self.lying = flags
         m = self.model
-        m.geom_condim[self._obj_geom] = np.where(flags, 6, 4)
-        m.geom_friction[self._obj_geom, 2] = np.where(
-            flags, LYING_ROLLING_FRICTION, self._base_rolling
+        on = flags[self._solid_owner]
+        m.geom_condim[self._solid_geom] = np.where(on, 6, 4)
+        m.geom_friction[self._solid_geom, 2] = np.where(
+            on, LYING_ROLLING_FRICTION, self._base_rolling
         )
 
     def _update_lying(self) -> None:

@@ -19,7 +19,7 @@ from pydantic import BeforeValidator, PlainValidator, model_validator
 from pydantic.dataclasses import dataclass
 
 from ocgp.errors import InvalidInputError, describe
-from ocgp.geometry import Workspace
+from ocgp.geometry import Workspace, shape_to_dict
 from ocgp.sim.objects import ObjectSpec
 from ocgp.sim.validation import CONFIG, XY, Real, bounded, validated
 
@@ -133,11 +133,12 @@ class SceneConfig:
                 )
             for j, other in enumerate(self.objects[:i]):
                 gap = math.hypot(spec.x - other.x, spec.y - other.y)
-                if gap < spec.radius + other.radius:
+                reach = spec.circumradius + other.circumradius  # radii for cylinders
+                if gap < reach:
                     raise InvalidInputError(
                         f"SceneConfig.objects[{i}] at ({spec.x}, {spec.y}) overlaps objects[{j}] "
                         f"at ({other.x}, {other.y}): centres {gap:.4f} m apart, radii sum "
-                        f"{spec.radius + other.radius:.4f} m"
+                        f"{reach:.4f} m"
                     )
         return self
 
@@ -166,7 +167,7 @@ class SceneConfig:
     def summary(self) -> dict[str, Any]:
         """A plain-dict description of the scene (for run directories and reports)."""
         out = {
-            "objects": [dataclasses.asdict(spec) for spec in self.objects],
+            "objects": [_object_summary(spec) for spec in self.objects],
             "ee_height": self.ee_height,
             "workspace": self.workspace.as_tuple(),
             "table": self.table.as_tuple(),
@@ -177,6 +178,16 @@ class SceneConfig:
         if self.goal_x is not None:
             out["goal_x"] = self.goal_x
         return out
+
+
+def _object_summary(spec: ObjectSpec) -> dict[str, Any]:
+    """``spec``'s fields as plain data: a cylinder without a ``shape`` key (as before shapes
+    existed), any other shape as :func:`ocgp.geometry.shape_to_dict`."""
+    fields = {f.name: getattr(spec, f.name) for f in dataclasses.fields(spec)}
+    shape = fields.pop("shape")
+    if shape is not None:
+        fields["shape"] = shape_to_dict(shape)
+    return fields
 
 
 def check_in_workspace(
