@@ -171,6 +171,8 @@ def topview_frames(
     figsize: tuple[float, float] = GIF_SIZE,
     dpi: int = GIF_DPI,
     arm_xy: Any = None,
+    object_outlines: Any = None,
+    object_yaw: Any = None,
 ) -> list[np.ndarray]:
     """Top-view frames of an episode: the path up to step t, the objects at step t, each
     object coloured by its tip angle and labelled with its index, and a legend.
@@ -188,6 +190,10 @@ def topview_frames(
         figsize, dpi: frame size (default 900 x 600 pixels).
         arm_xy: ``(T, L, 2)`` x-y of an arm's link frames per step (base to tool tip), drawn
             as the arm's chain seen from above; None for the floating robot.
+        object_outlines: ``N`` object-frame base polygons (``(k, 2)`` m, a shape, or None for
+            a cylinder; :func:`ocgp.viz.common.shape_outlines`), drawn turned by
+            ``object_yaw``; None (default): every object is a circle of its radius.
+        object_yaw: ``(T, N)`` object headings (rad) per step for the outlines (0 if None).
     Returns:
         ``(H, W, 3)`` uint8 frames for :func:`write_animation`.
     """
@@ -218,18 +224,33 @@ def topview_frames(
         if arm.ndim != 3 or arm.shape[0] != T or arm.shape[2] != 2:
             raise InvalidInputError(f"arm_xy has shape {arm.shape}; expected ({T}, L, 2) to "
                                     f"match ee_xy's {T} steps")
+    yaw = None
+    if object_yaw is not None:
+        yaw = np.asarray(object_yaw, dtype=np.float64)
+        if yaw.shape != oxy.shape[:2]:
+            raise InvalidInputError(
+                f"object_yaw has shape {yaw.shape}; expected {oxy.shape[:2]} angles in rad")
     steps = frame_steps(T, max_frames, peak)
     work_b, goal_b = check_bounds(workspace, "workspace"), check_bounds(goal, "goal")
+
+    def objects(t: int) -> Any:
+        tip = None if tips is None else tips[t]
+        if object_outlines is None:
+            return (oxy[t], object_radius, tip)
+        return {"xy": oxy[t], "radius": object_radius, "tip": tip,
+                "outlines": object_outlines, "yaw": None if yaw is None else yaw[t]}
+
     snaps = [
         PathSnapshot(
             path=ee[: t + 1],
-            objects=(oxy[t], object_radius, None if tips is None else tips[t]),
+            objects=objects(t),
             title=_frame_title(t, T, dt, None if tips is None else tips[t], t == peak),
         )
         for t in steps
     ]
     fig, ax = _frame_figure(snaps, oxy[0], object_radius, work_b, goal_b, threshold_deg,
-                            tips is not None, figsize, dpi, arm is not None)
+                            tips is not None, figsize, dpi, arm is not None,
+                            outlines=object_outlines, start_yaw=None if yaw is None else yaw[0])
     norm = tip_norm_for(snaps, threshold_deg)
     # One figure for all frames, blitted: the static parts (axes, ticks, workspace, goal,
     # starting positions, colour bar, legend) are rendered once; each frame restores that
@@ -273,7 +294,8 @@ def _frame_title(t: int, rows: int, dt: float | None, tips: np.ndarray | None,
 def _frame_figure(snaps: Sequence[PathSnapshot], start_xy: np.ndarray, radius: Any,
                   workspace: Bounds | None, goal: Bounds | None, threshold_deg: float | None,
                   colour_bar: bool, figsize: tuple[float, float],
-                  dpi: int, arm: bool = False) -> tuple[Figure, Any]:
+                  dpi: int, arm: bool = False, *, outlines: Any = None,
+                  start_yaw: Any = None) -> tuple[Figure, Any]:
     """The animation's static figure: axes, workspace, goal, starting positions, the colour
     bar of the tip angle and the legend, all text at :data:`GIF_FONT` points or more."""
     from ocgp.viz.common import ObjectCircles
@@ -285,7 +307,9 @@ def _frame_figure(snaps: Sequence[PathSnapshot], start_xy: np.ndarray, radius: A
     ax = fig.subplots()
     draw_topview(ax, PathSnapshot(path=None, title=snaps[-1].title), workspace=workspace,
                  goal=goal, tip_norm=norm, threshold_deg=None,
-                 initial_objects=ObjectCircles.coerce((start_xy, radius)), limits=limits,
+                 initial_objects=ObjectCircles.coerce(
+                     {"xy": start_xy, "radius": radius, "outlines": outlines, "yaw": start_yaw}),
+                 limits=limits,
                  font_size=GIF_FONT)
     style_xy_axes(ax, xlabel=True, ylabel=True)
     ax.tick_params(labelsize=GIF_FONT - 1)

@@ -1,4 +1,5 @@
-"""Shared pieces of the figures: input checks, object circles, path drawing, figure saving.
+"""Shared pieces of the figures: input checks, object circles (or outlines), path drawing,
+figure saving.
 
 Figures are made with :class:`matplotlib.figure.Figure` on an Agg canvas, never through
 pyplot, so they need no display, are never held by pyplot's registry (nothing to close,
@@ -18,6 +19,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.geometry import Cylinder, Shape
 
 __all__ = [
     "Bounds",
@@ -27,6 +29,8 @@ __all__ = [
     "check_grid",
     "check_xy",
     "new_figure",
+    "object_patch",
+    "shape_outlines",
     "save_figure",
 ]
 
@@ -93,29 +97,79 @@ def check_bounds(value: Any, name: str) -> Bounds | None:
     return (float(arr[0]), float(arr[1]), float(arr[2]), float(arr[3]))
 
 
+Outline = np.ndarray | None
+"""An object's base seen from above in its own frame: a ``(k, 2)`` polygon (m), or None for a
+cylinder (drawn as its circle)."""
+
+
+def shape_outlines(shapes: Sequence[Shape | None]) -> tuple[Outline, ...]:
+    """The :data:`Outline` of each shape: its footprint polygon, None for a cylinder (or for
+    None, an object without a shape: a bottle)."""
+    return tuple(None if s is None or isinstance(s, Cylinder) else s.footprint()
+                 for s in shapes)
+
+
+def _outlines(value: Any, n: int, name: str) -> tuple[Outline, ...] | None:
+    """Per-object outlines from None or a sequence of ``n`` polygons / shapes / None."""
+    if value is None:
+        return None
+    if isinstance(value, np.ndarray) or not isinstance(value, Sequence) or len(value) != n:
+        raise InvalidInputError(
+            f"{name} outlines is {describe(value)}; expected {n} entries, each a (k, 2) "
+            "polygon in m, a shape, or None (a cylinder)")
+    out: list[Outline] = []
+    for k, item in enumerate(value):
+        if item is None or isinstance(item, Shape):
+            out.append(shape_outlines([item])[0])
+            continue
+        try:
+            poly = np.asarray(item, dtype=np.float64)
+        except (TypeError, ValueError):
+            poly = np.full(1, np.nan)
+        if poly.ndim != 2 or poly.shape[0] < 3 or poly.shape[1] != 2 or not np.all(
+                np.isfinite(poly)):
+            raise InvalidInputError(
+                f"{name} outlines[{k}] is {describe(item)}; expected a (k, 2) polygon in m "
+                "(k >= 3), a shape, or None")
+        out.append(poly)
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class ObjectCircles:
     """Objects seen from above: centres ``xy (N, 2)`` in m, radii ``radius (N,)`` in m, and
-    optionally their tipping angles ``tip (N,)`` in radians (colours the circles)."""
+    optionally their tipping angles ``tip (N,)`` in radians (colours the circles).
+
+    Objects of other shapes than a cylinder also have ``outlines``: ``N`` object-frame
+    polygons (:data:`Outline`, None for a cylinder), drawn turned by ``yaw (N,)`` (rad, 0 when
+    not given) about their centre; ``radius`` is then their circumradius (figure limits).
+    Without ``outlines`` every object is the circle it always was."""
 
     xy: np.ndarray
     radius: np.ndarray
     tip: np.ndarray | None = None
+    outlines: tuple[Outline, ...] | None = None
+    yaw: np.ndarray | None = None
 
     @classmethod
     def coerce(cls, value: Any, name: str = "objects") -> ObjectCircles:
-        """Accept an ``ObjectCircles``, a mapping with keys ``xy``, ``radius`` (and ``tip``),
-        a tuple ``(xy, radius[, tip])``, or None (no objects); radius may be one number."""
+        """Accept an ``ObjectCircles``, a mapping with keys ``xy``, ``radius`` (and ``tip``,
+        ``outlines``, ``yaw``), a tuple ``(xy, radius[, tip])``, or None (no objects); radius
+        may be one number."""
+        outlines: Any = None
+        yaw: Any = None
         if value is None:
             return cls(np.zeros((0, 2)), np.zeros(0))
         if isinstance(value, ObjectCircles):
             xy, radius, tip = value.xy, value.radius, value.tip
+            outlines, yaw = value.outlines, value.yaw
         elif isinstance(value, Mapping):
             if "xy" not in value or "radius" not in value:
                 raise InvalidInputError(
                     f"{name} has keys {sorted(value)}; expected 'xy', 'radius' and optional 'tip'"
                 )
             xy, radius, tip = value["xy"], value["radius"], value.get("tip")
+            outlines, yaw = value.get("outlines"), value.get("yaw")
         elif isinstance(value, Sequence) and len(value) in (2, 3):
             xy, radius = value[0], value[1]
             tip = value[2] if len(value) == 3 else None
@@ -139,10 +193,47 @@ class ObjectCircles:
                 raise InvalidInputError(
                     f"{name} tip has shape {tip_a.shape}; expected ({n},) angles in rad"
                 )
-        return cls(xy_a, r, tip_a)
+        yaw_a = None
+        if yaw is not None:
+            yaw_a = np.asarray(yaw, dtype=np.float64).ravel()
+            if yaw_a.shape != (n,) or not np.all(np.isfinite(yaw_a)):
+                raise InvalidInputError(
+                    f"{name} yaw is {describe(yaw)}; expected ({n},) finite angles in rad")
+        return cls(xy_a, r, tip_a, _outlines(outlines, n, name), yaw_a)
 
     def __len__(self) -> int:
         return int(self.xy.shape[0])
+
+    def outline(self, i: int, scale: float = 1.0) -> np.ndarray | None:
+        """``(k, 2)`` world polygon of object ``i`` (its outline scaled by ``scale`` about its
+        centre, turned by its yaw, at its centre), or None when it is drawn as a circle."""
+        poly = None if self.outlines is None else self.outlines[i]
+        if poly is None:
+            return None
+        angle = 0.0 if self.yaw is None else float(self.yaw[i])
+        c, s = np.cos(angle), np.sin(angle)
+        turned = scale * poly @ np.array([[c, s], [-s, c]])
+        out: np.ndarray = turned + self.xy[i]
+        return out
+
+    def extent(self, i: int) -> float:
+        """Largest distance (m) of object ``i``'s drawing from its centre."""
+        poly = None if self.outlines is None else self.outlines[i]
+        if poly is None:
+            return float(self.radius[i])
+        return float(np.max(np.hypot(poly[:, 0], poly[:, 1])))
+
+
+def object_patch(objects: ObjectCircles, i: int, scale: float = 1.0, **style: Any) -> Any:
+    """The matplotlib patch of object ``i``: a ``Circle`` of ``scale`` times its radius, or the
+    ``Polygon`` of its outline scaled by ``scale`` and turned by its yaw; ``style`` is passed
+    on (facecolor, edgecolor, linewidth, ...)."""
+    from matplotlib.patches import Circle, Polygon
+
+    poly = objects.outline(i, scale)
+    if poly is None:
+        return Circle(tuple(objects.xy[i]), scale * objects.radius[i], **style)
+    return Polygon(poly, closed=True, **style)
 
 
 def new_figure(width: float, height: float, dpi: int = 100) -> Figure:
@@ -205,14 +296,14 @@ def draw_objects(
     numbers: bool = True,
     fill_fraction: float = 1.0,
 ) -> None:
-    """Draw each object as a circle; filled by the colour of its tip angle (in degrees,
-    through ``cmap``/``norm``) when ``fill`` and tips are known, outlined otherwise.
+    """Draw each object as a circle (or its outline, :func:`object_patch`); filled by the
+    colour of its tip angle (in degrees, through ``cmap``/``norm``) when ``fill`` and tips are
+    known, outlined otherwise.
 
     With ``fill_fraction < 1`` only a central disc of that fraction of the radius is filled,
     so that a map drawn underneath stays visible inside the object's footprint (where the
     end effector's centre sits when it pushes the object)."""
     import matplotlib.patheffects as pe
-    from matplotlib.patches import Circle
 
     contrast = "black" if edgecolor != "black" else "white"
     outline = [pe.Stroke(linewidth=2.6, foreground=contrast), pe.Normal()]
@@ -223,13 +314,13 @@ def draw_objects(
         elif fill:
             face = (1, 1, 1, 0.35)
         if fill_fraction < 1.0 and not (isinstance(face, str) and face == "none"):
-            ax.add_patch(Circle(tuple(objects.xy[i]), fill_fraction * objects.radius[i],
-                                facecolor=face, edgecolor=edgecolor, linewidth=0.6, zorder=4))
+            ax.add_patch(object_patch(objects, i, fill_fraction, facecolor=face,
+                                      edgecolor=edgecolor, linewidth=0.6, zorder=4))
             face = "none"
         ax.add_patch(
-            Circle(
-                tuple(objects.xy[i]),
-                objects.radius[i],
+            object_patch(
+                objects,
+                i,
                 facecolor=face,
                 edgecolor=edgecolor,
                 linewidth=1.2,

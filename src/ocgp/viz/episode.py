@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from ocgp.errors import InvalidInputError
+from ocgp.geometry import yaw_of
 from ocgp.viz.common import add_tip_colorbar, new_figure
 from ocgp.viz.map_inputs import PathSnapshot
 from ocgp.viz.topview import plot_paths_over_time
@@ -56,6 +57,10 @@ class EpisodeTrace:
         workspace: ``(x_min, x_max, y_min, y_max)`` of the table (m).
         goal: the goal region as a rectangle ``(x_min, x_max, y_min, y_max)`` (m).
         threshold_deg: the tip-angle threshold.
+        outlines: the objects' bases seen from above in their own frames, ``N`` entries of
+            :data:`ocgp.viz.common.Outline` (a ``(k, 2)`` polygon, or None for a cylinder:
+            :func:`ocgp.viz.common.shape_outlines`), drawn turned by each pose's yaw; None
+            (default): every object is a cylinder of its radius.
     """
 
     ee: np.ndarray
@@ -67,6 +72,7 @@ class EpisodeTrace:
     workspace: tuple[float, float, float, float]
     goal: tuple[float, float, float, float]
     threshold_deg: float
+    outlines: Sequence[np.ndarray | None] | None = None
 
     def __post_init__(self) -> None:
         rows = len(self.ee)
@@ -81,6 +87,18 @@ class EpisodeTrace:
                 raise InvalidInputError(f"trace {name} has shape {got}; expected {shape}")
         if len(self.kinds) != n:
             raise InvalidInputError(f"trace has {len(self.kinds)} kinds for {n} objects")
+        if self.outlines is not None and len(self.outlines) != n:
+            raise InvalidInputError(f"trace has {len(self.outlines)} outlines for {n} objects")
+
+    def objects_at(self, t: int) -> dict[str, object]:
+        """The objects at row ``t`` as :class:`ocgp.viz.common.ObjectCircles` takes them:
+        centres, radii, true tips, and with :attr:`outlines` those and the poses' yaws."""
+        out: dict[str, object] = {"xy": self.poses[t][:, :2], "radius": self.radii,
+                                  "tip": self.tips_true[t]}
+        if self.outlines is not None:
+            out["outlines"] = self.outlines
+            out["yaw"] = yaw_of(self.poses[t]) if len(self.radii) else np.zeros(0)
+        return out
 
     @property
     def steps(self) -> int:
@@ -149,8 +167,7 @@ def plot_episode_paths(trace: EpisodeTrace, k: int) -> Figure:
         return text
 
     snaps = [PathSnapshot(path=trace.ee[: t + 1],
-                          objects={"xy": trace.poses[t][:, :2], "radius": trace.radii,
-                                   "tip": trace.tips_true[t]},
+                          objects=trace.objects_at(t),
                           title=title(t))
              for t in moments(n, k, peak)]
     return plot_paths_over_time(snaps, workspace=trace.workspace, goal=trace.goal,

@@ -28,6 +28,7 @@ from ocgp.viz.common import (
     draw_path,
     draw_rectangle,
     new_figure,
+    object_patch,
     save_figure,
     style_xy_axes,
 )
@@ -71,13 +72,11 @@ def draw_topview(
     if goal is not None:
         draw_rectangle(ax, goal, fill=True, color=GOAL_COLOR, label="goal")
     if initial_objects is not None and len(initial_objects):
-        from matplotlib.patches import Circle
-
         for i in range(len(initial_objects)):
             ax.add_patch(
-                Circle(
-                    tuple(initial_objects.xy[i]),
-                    initial_objects.radius[i],
+                object_patch(
+                    initial_objects,
+                    i,
                     facecolor="none",
                     edgecolor="0.5",
                     linestyle=":",
@@ -89,13 +88,12 @@ def draw_topview(
                  numbers=False)
     draw_indices(ax, objs, font_size)
     if threshold_deg is not None and objs.tip is not None:
-        from matplotlib.patches import Circle
-
         for i in (int(k) for k in np.flatnonzero(np.degrees(objs.tip) > threshold_deg)):
             ax.add_patch(
-                Circle(
-                    tuple(objs.xy[i]),
-                    objs.radius[i] * 1.15,
+                object_patch(
+                    objs,
+                    i,
+                    1.15,
                     facecolor="none",
                     edgecolor="red",
                     linewidth=2.0,
@@ -163,8 +161,10 @@ def topview_limits(
         xs += list(p[:, 0])
         ys += list(p[:, 1])
         o = ObjectCircles.coerce(s.objects)
-        xs += list(o.xy[:, 0] - o.radius) + list(o.xy[:, 0] + o.radius)
-        ys += list(o.xy[:, 1] - o.radius) + list(o.xy[:, 1] + o.radius)
+        r = (o.radius if o.outlines is None else  # a cylinder: its radius, as always
+             np.array([o.extent(i) for i in range(len(o))], dtype=np.float64))
+        xs += list(o.xy[:, 0] - r) + list(o.xy[:, 0] + r)
+        ys += list(o.xy[:, 1] - r) + list(o.xy[:, 1] + r)
     if not xs:
         return (-1.0, 1.0, -1.0, 1.0)
     x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
