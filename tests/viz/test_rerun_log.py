@@ -152,3 +152,55 @@ def test_the_3d_preview_carries_the_scale_of_the_bottles_colours(recording: Path
     axes = [*fig.axes, *fig.axes[0].child_axes]  # the bar is an inset of the 3-D view
     bars = [ax for ax in axes if "tip angle" in ax.get_ylabel()]
     assert len(bars) == 1 and bars[0].get_ylim() == (0.0, 10.0)
+
+
+def test_boxes_and_compound_parts_are_recorded_as_boxes_beside_the_cylinders(
+        tmp_path: Path) -> None:
+    from scipy.spatial.transform import Rotation
+
+    from ocgp.geometry import Box, Compound
+
+    box, lshape = Box([0.05, 0.02, 0.08]), Compound.l_shape(0.12, 0.1, 0.04, 0.1)
+    t = trace()
+    yaw = np.array([0.4, 0.0, -0.9])
+    quats = Rotation.from_euler("z", yaw[:, None]).as_quat()
+    poses = t.poses.copy()
+    poses[:, [0, 2], 3:7] = quats[[0, 2]]
+    poses[:, 0, :2], poses[:, 2, :2] = (-0.1, 0.05), (0.1, -0.08)
+    t = EpisodeTrace(ee=t.ee, poses=poses, tips_true=t.tips_true, mode=t.mode,
+                     radii=np.array([box.circumradius, 0.04, lshape.circumradius]),
+                     kinds=["box", "pushing", "lshape"], workspace=t.workspace, goal=t.goal,
+                     threshold_deg=t.threshold_deg)
+    path = log_episode(t, tmp_path / "shapes.rrd",
+                       SceneSolids(heights=np.array([0.16, 0.22, 0.1]),
+                                   shapes=[box, None, lshape]))
+    chunks = read_back(path)
+    assert rows(chunks["/world/shapes"]) == STEPS + 1
+    assert column(chunks["/world/bottles"], "Cylinders3D:labels")[0] == ["1"]
+    assert column(chunks["/world/bottles"], "Cylinders3D:radii")[0] == [pytest.approx(0.04)]
+    assert column(chunks["/world/shapes"], "Boxes3D:labels")[0] == ["0", "2", "2"]
+    half = np.array(column(chunks["/world/shapes"], "Boxes3D:half_sizes")[0])
+    centres = np.array(column(chunks["/world/shapes"], "Boxes3D:centers")[0])
+    recorded = np.array(column(chunks["/world/shapes"], "Boxes3D:quaternions")[0])
+    expected_half = [box.half_extents] + [p.box.half_extents for p in lshape.parts]
+    np.testing.assert_allclose(half, expected_half, rtol=1e-6)
+    where = [(0, [0.0, 0.0, 0.08])] + [(2, [*p.offset, 0.05]) for p in lshape.parts]
+    for k, (i, local) in enumerate(where):
+        turn = Rotation.from_quat(quats[i])
+        np.testing.assert_allclose(centres[k], [*poses[0, i, :2], 0.0] + turn.apply(local),
+                                   atol=1e-6)
+        np.testing.assert_allclose(np.abs(recorded[k] @ quats[i]), 1.0, atol=1e-6)
+    # the box's corner, from the recorded centre, quaternion and half sizes, is the shape's
+    corner = centres[0] + Rotation.from_quat(recorded[0]).apply(half[0] * [1, 1, 1])
+    np.testing.assert_allclose(corner, [*poses[0, 0, :2], 0.0]
+                               + Rotation.from_quat(quats[0]).apply([0.05, 0.02, 0.16]),
+                               atol=1e-6)
+    from matplotlib.collections import Collection
+
+    from ocgp.viz.rerun_log import plot_recording_3d
+
+    preview = plot_recording_3d(path)  # draws the boxes' faces from the file
+    # table, goal, the cylinder, and the three boxes
+    assert sum(isinstance(c, Collection) for c in preview.axes[0].collections) == 6
+    with pytest.raises(InvalidInputError, match=r"shapes is .*expected 3 entries"):
+        log_episode(t, tmp_path / "b.rrd", SceneSolids(heights=np.ones(3), shapes=[box]))

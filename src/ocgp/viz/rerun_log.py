@@ -5,7 +5,10 @@ The recording holds, on the timeline ``step`` (row ``t`` of the episode is step 
 * ``world``: the scene in 3-D, z up, the table top at z = 0: ``world/table`` (a box),
   ``world/workspace`` (its outline), ``world/goal`` (a flat green box), ``world/bottles``
   (one cylinder per bottle at its pose, coloured by its true tip angle with the top views'
-  colour scale, labelled with its index), ``world/ee`` (the end effector),
+  colour scale, labelled with its index), ``world/shapes`` when some objects are not
+  cylinders (:attr:`SceneSolids.shapes`: one box per box object or compound part, as
+  ``Boxes3D`` with half sizes, centres and quaternions, coloured and labelled as the bottles;
+  ``world/bottles`` then holds the cylinders among the objects), ``world/ee`` (the end effector),
   ``world/ee_path`` (its path so far) and, when the run recorded an arm,
   ``world/arm/links`` and ``world/arm/chain`` (link origins and the chain through them);
 * ``tips``: ``tips/true/<i>`` per bottle and ``tips/threshold``, in degrees, and
@@ -29,7 +32,9 @@ import numpy as np
 from matplotlib import colormaps
 from matplotlib.colors import Normalize
 
-from ocgp.errors import InvalidInputError, OcgpError
+from ocgp.errors import InvalidInputError, OcgpError, describe
+from ocgp.geometry import Box, Compound, Cylinder, Shape
+from ocgp.geometry.quaternions import quat_multiply, rotate
 from ocgp.viz.common import GOAL_COLOR, MEAN_CMAP, STD_CMAP, TIP_CMAP, Bounds
 from ocgp.viz.episode import EpisodeTrace
 
@@ -60,12 +65,40 @@ class SceneSolids:
         ee_radius: the end effector's radius (m).
         table: the table top ``(x_min, x_max, y_min, y_max)`` (m); default: the workspace
             with a 0.1 m margin.
+        shapes: ``N`` object shapes in their object frames (:mod:`ocgp.geometry.shapes`),
+            None (or a :class:`~ocgp.geometry.Cylinder`) for a cylinder of the trace's radius
+            and ``heights``; None (default): every object is such a cylinder.
     """
 
     heights: np.ndarray
     ee_height: float = 0.12
     ee_radius: float = 0.012
     table: Bounds | None = None
+    shapes: Sequence[Shape | None] | None = None
+
+
+def _boxes(shape: Box | Compound) -> list[tuple[tuple[float, float, float], np.ndarray, float]]:
+    """The boxes of a shape in its object frame: ``(half sizes, centre (3,), yaw about z)``."""
+    if isinstance(shape, Box):
+        return [(shape.half_extents, np.array([0.0, 0.0, shape.half_extents[2]]), 0.0)]
+    return [(p.box.half_extents, np.array([*p.offset, p.box.half_extents[2]]), p.yaw)
+            for p in shape.parts]
+
+
+def _box_shapes(shapes: Sequence[Shape | None] | None, n: int) -> list[Box | Compound | None]:
+    """Per object: its box or compound, or None for a cylinder; checked against ``n``."""
+    if shapes is None:
+        return [None] * n
+    if isinstance(shapes, str | bytes) or not isinstance(shapes, Sequence) or len(shapes) != n:
+        raise InvalidInputError(f"shapes is {describe(shapes)}; expected {n} entries, each a "
+                                "shape or None (a cylinder)")
+    out: list[Box | Compound | None] = []
+    for k, shape in enumerate(shapes):
+        if shape is not None and not isinstance(shape, Cylinder | Box | Compound):
+            raise InvalidInputError(f"shapes[{k}] is {describe(shape)}; expected a Cylinder, "
+                                    "Box, Compound or None")
+        out.append(shape if isinstance(shape, Box | Compound) else None)
+    return out
 
 
 def import_rerun() -> Any:
@@ -98,6 +131,7 @@ def _rotate_z(quat_xyzw: np.ndarray, length: np.ndarray) -> np.ndarray:
 def _check(trace: EpisodeTrace, solids: SceneSolids, tips_obs: Any,
            arm_links: Any) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     n = len(trace.radii)
+    _box_shapes(solids.shapes, n)
     heights = np.asarray(solids.heights, dtype=np.float64).ravel()
     if heights.shape != (n,) or not np.all(np.isfinite(heights)) or np.any(heights <= 0):
         raise InvalidInputError(f"heights has shape {heights.shape}; expected ({n},) "
@@ -199,15 +233,21 @@ def _log_all(rec: Any, rr: Any, trace: EpisodeTrace, solids: SceneSolids,
         rec.log("maps/std", rr.Image(_map_image(std, STD_CMAP)), static=True)
     colors = tip_colors(trace.tips_true, trace.threshold_deg)
     labels = [str(i) for i in range(len(trace.radii))]
+    shaped = _box_shapes(solids.shapes, len(trace.radii))
+    cyl = np.array([i for i, s in enumerate(shaped) if s is None], dtype=np.intp)
+    parts = [(i, *box) for i, s in enumerate(shaped) if s is not None for box in _boxes(s)]
     z = solids.ee_height
     last_mode = None
     for t in range(len(trace.ee)):
         rec.set_time("step", sequence=t)
         pose = np.asarray(trace.poses[t], dtype=np.float64)
-        centres = pose[:, :3] + _rotate_z(pose[:, 3:7], heights / 2)
-        rec.log("world/bottles", rr.Cylinders3D(
-            lengths=heights, radii=trace.radii, centers=centres, quaternions=pose[:, 3:7],
-            colors=colors[t], labels=labels, show_labels=True, fill_mode="solid"))
+        if not parts:  # every object a cylinder: the recording as it always was
+            centres = pose[:, :3] + _rotate_z(pose[:, 3:7], heights / 2)
+            rec.log("world/bottles", rr.Cylinders3D(
+                lengths=heights, radii=trace.radii, centers=centres, quaternions=pose[:, 3:7],
+                colors=colors[t], labels=labels, show_labels=True, fill_mode="solid"))
+        else:
+            _log_shaped(rec, rr, pose, colors[t], trace.radii, heights, cyl, parts)
         ee = [float(trace.ee[t, 0]), float(trace.ee[t, 1]), z]
         rec.log("world/ee", rr.Points3D([ee], radii=[solids.ee_radius], colors=[EE_RGB]))
         rec.log("world/ee_path", rr.LineStrips3D(
@@ -224,6 +264,29 @@ def _log_all(rec: Any, rr: Any, trace: EpisodeTrace, solids: SceneSolids,
             last_mode = mode
 
 
+def _log_shaped(rec: Any, rr: Any, pose: np.ndarray, colors: np.ndarray, radii: np.ndarray,
+                heights: np.ndarray, cyl: np.ndarray,
+                parts: list[tuple[int, tuple[float, float, float], np.ndarray, float]]) -> None:
+    """One step of a scene with shapes: its cylinders as ``world/bottles`` and every box of
+    the other objects as ``world/shapes`` (each labelled with its object's index)."""
+    if len(cyl):
+        centres = pose[cyl, :3] + _rotate_z(pose[cyl, 3:7], heights[cyl] / 2)
+        rec.log("world/bottles", rr.Cylinders3D(
+            lengths=heights[cyl], radii=np.asarray(radii)[cyl], centers=centres,
+            quaternions=pose[cyl, 3:7], colors=colors[cyl], labels=[str(i) for i in cyl],
+            show_labels=True, fill_mode="solid"))
+    owner = np.array([i for i, *_ in parts], dtype=np.intp)
+    local = np.array([c for _, _, c, _ in parts])
+    half_yaw = 0.5 * np.array([a for *_, a in parts])
+    turn = np.stack([np.zeros_like(half_yaw), np.zeros_like(half_yaw), np.sin(half_yaw),
+                     np.cos(half_yaw)], axis=1)
+    q = pose[owner, 3:7] / np.linalg.norm(pose[owner, 3:7], axis=1, keepdims=True)
+    rec.log("world/shapes", rr.Boxes3D(
+        half_sizes=[h for _, h, _, _ in parts], centers=pose[owner, :3] + rotate(q, local),
+        quaternions=quat_multiply(q, turn), colors=colors[owner],
+        labels=[str(i) for i in owner], show_labels=True, fill_mode="solid"))
+
+
 def log_episode(trace: EpisodeTrace, path: str | Path, solids: SceneSolids, *,
                 tips_obs: Any = None, maps: Sequence[np.ndarray] | None = None,
                 arm_links: Any = None, name: str = "ocgp episode") -> Path:
@@ -231,7 +294,8 @@ def log_episode(trace: EpisodeTrace, path: str | Path, solids: SceneSolids, *,
 
     Args:
         trace: the episode's records.
-        solids: bottle heights and end-effector size (:class:`SceneSolids`).
+        solids: bottle heights, end-effector size and the objects' shapes
+            (:class:`SceneSolids`).
         tips_obs: ``(T+1, N)`` observed (noisy) tip angles (rad), optional.
         maps: ``(X, Y, mean, std)`` final worst-case maps (rad, ``(H, W)`` each), optional.
         arm_links: ``(T+1, L, 7)`` poses (or ``(T+1, L, 3)`` positions) of the arm's links,
@@ -347,6 +411,21 @@ def plot_recording_3d(path: str | Path, step: int | None = None,
             top = np.asarray(c) + Rotation.from_quat(q).apply([0, 0, h / 2 + 0.02])
             label = bottles.get("Cylinders3D:labels", [str(i)] * (i + 1))[i]
             ax.text(*top, label, fontsize=12, fontweight="bold", ha="center", zorder=10)
+    boxes = _at(rows.get("/world/shapes", []), t)
+    if boxes:
+        from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+        colours = _unpack(boxes["Boxes3D:colors"])
+        corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+        faces = [[0, 1, 3, 2], [4, 5, 7, 6], [0, 1, 5, 4], [2, 3, 7, 6], [0, 2, 6, 4],
+                 [1, 3, 7, 5]]
+        for k, (c, q, h) in enumerate(zip(boxes["Boxes3D:centers"],
+                                          boxes["Boxes3D:quaternions"],
+                                          boxes["Boxes3D:half_sizes"], strict=True)):
+            world = Rotation.from_quat(q).apply(corners * np.asarray(h)) + np.asarray(c)
+            ax.add_collection3d(Poly3DCollection([world[f] for f in faces],
+                                                 facecolor=colours[k % len(colours)],
+                                                 edgecolor="0.2", linewidth=0.4, alpha=0.95))
     path_rows = _at(rows.get("/world/ee_path", []), t)
     for strip in path_rows.get("LineStrips3D:strips", []):
         p = np.asarray(strip)
