@@ -200,7 +200,7 @@ def test_boxes_and_compound_parts_are_recorded_as_boxes_beside_the_cylinders(
     from ocgp.viz.rerun_log import plot_recording_3d
 
     preview = plot_recording_3d(path)  # draws the boxes' faces from the file
-    # table, goal, the cylinder, and the three boxes
-    assert sum(isinstance(c, Collection) for c in preview.axes[0].collections) == 6
+    # table, goal, the cylinder, the end effector (a scatter), and the three boxes
+    assert sum(isinstance(c, Collection) for c in preview.axes[0].collections) == 7
     with pytest.raises(InvalidInputError, match=r"shapes is .*expected 3 entries"):
         log_episode(t, tmp_path / "b.rrd", SceneSolids(heights=np.ones(3), shapes=[box]))
