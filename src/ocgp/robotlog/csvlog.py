@@ -1,8 +1,10 @@
 """CSV robot logs: find the column groups of a header, read the rows, write a log back.
 
 The header names the columns (any order): ``t``, ``ee_x`` .. ``ee_qw`` and per object
-``<name>_x`` .. ``<name>_qw``, ``<name>_<attribute>`` and optionally ``<name>_radius``
-(``docs/robot_logs.md``). Errors name the data row, its line in the file and the column.
+``<name>_x`` .. ``<name>_qw``, ``<name>_<attribute>`` and optionally ``<name>_radius`` (a
+cylinder's radius) and ``<name>_shape`` (the object's shape as JSON, the same in every row,
+:data:`~ocgp.robotlog.schema.SHAPE_SUFFIX`; ``docs/robot_logs.md``). Errors name the data
+row, its line in the file and the column.
 Comment lines may state ``# format_version: 1`` and ``# pairing: same-row`` (how rows become
 training pairs; the default is ``previous-row``).
 """
@@ -20,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ocgp.errors import LogFormatError
+from ocgp.geometry import Shape
 from ocgp.io.config_errors import near_match
 from ocgp.io.limits import LOG_BYTES, open_regular
 from ocgp.io.rundir import atomic_open
@@ -30,10 +33,13 @@ from ocgp.robotlog.schema import (
     PAIRINGS,
     POSE_SUFFIXES,
     RADIUS_SUFFIX,
+    SHAPE_SUFFIX,
     Floats,
     LogRepairWarning,
     RobotLog,
     log_columns,
+    shape_cell,
+    shape_from_cell,
     valid_name,
     where,
 )
@@ -51,6 +57,7 @@ class _Layout:
     poses: list[list[int]]
     values: list[int]
     radii: list[int] | None
+    shapes: list[int | None] | None
     names: list[str]
     attribute: str
     ignored: list[str]
@@ -96,7 +103,7 @@ def _layout(header: list[str], attribute: str | None, src: str) -> _Layout:
             continue
         owner = max(owners, key=len)
         extra[owner][col[len(owner) + 1:]] = col
-    suffixes = [set(extra[n]) - {RADIUS_SUFFIX} for n in names]
+    suffixes = [set(extra[n]) - {RADIUS_SUFFIX, SHAPE_SUFFIX} for n in names]
     attribute = attribute if attribute is not None else _pick_attribute(suffixes, src)
     for name in names:
         if attribute not in extra[name]:
@@ -111,12 +118,15 @@ def _layout(header: list[str], attribute: str | None, src: str) -> _Layout:
             f"{src}: missing column {lacking}_{RADIUS_SUFFIX} (object group '{lacking}'); give "
             "a radius column for every object or for none")
     ignored = unowned + [col for n in names for s, col in extra[n].items()
-                         if s not in (attribute, RADIUS_SUFFIX)]
+                         if s not in (attribute, RADIUS_SUFFIX, SHAPE_SUFFIX)]
+    has_shape = [SHAPE_SUFFIX in extra[n] for n in names]
     return _Layout(
         t=index["t"], ee=[index[c] for c in EE_COLUMNS],
         poses=[[index[f"{n}_{s}"] for s in POSE_SUFFIXES] for n in names],
         values=[index[extra[n][attribute]] for n in names],
         radii=[index[extra[n][RADIUS_SUFFIX]] for n in names] if all(has_radius) else None,
+        shapes=([index[extra[n][SHAPE_SUFFIX]] if SHAPE_SUFFIX in extra[n] else None
+                 for n in names] if any(has_shape) else None),
         names=names, attribute=attribute, ignored=ignored)
 
 
@@ -210,11 +220,28 @@ def read_csv(path: Path, attribute: str | None) -> RobotLog:
         if not valid_name(name):
             raise LogFormatError(f"{src}: object column group '{name}' has a name that is not "
                                  "allowed; use letters, digits, '_', '.', '-' (not 't' or 'ee')")
+    shapes = None if layout.shapes is None else tuple(
+        _shape(rows, col, header, lines, src) for col in layout.shapes)
     # stacklevel 4: a repair warning points at the caller of read_log (read_log -> read_csv).
     return RobotLog.from_checked_arrays(
         table[:, 0].copy(), table[:, 1:8].copy(), body[:, :, :7].copy(), body[:, :, 7].copy(),
         tuple(layout.names), layout.attribute, radii, src, lines, stacklevel=4,
-        pairing=pairing)
+        pairing=pairing, object_shapes=shapes)
+
+
+def _shape(rows: list[list[str]], col: int | None, header: list[str], lines: list[int],
+           src: str) -> Shape | None:
+    """The shape of column ``col`` (None: the object has no shape column): one text in every
+    row, read by :func:`~ocgp.robotlog.schema.shape_from_cell`; errors name row and column."""
+    if col is None:
+        return None
+    first = rows[0][col].strip()
+    for r, row in enumerate(rows):
+        if row[col].strip() != first:
+            raise LogFormatError(
+                f"{src}: {where(r, lines)}, column {header[col]} differs from row 1's; an "
+                "object's shape is constant")
+    return shape_from_cell(first, header[col], f"{src}: row 1 (line {lines[0]})")
 
 
 def _radii(r_table: Floats, names: list[str], lines: list[int], src: str) -> Floats:
@@ -313,6 +340,22 @@ def write_csv(log: RobotLog, path: Path) -> Path:
         if log.pairing != "previous-row":  # the default needs no line (files stay as before)
             fh.write(f"# pairing: {log.pairing}\n")
         fh.write(",".join(log.columns()) + "\n")
+        if log.object_shapes is None:
+            for row in table.tolist():
+                fh.write(",".join(map(repr, row)) + "\n")
+            return path
+        # each object's cells, then its shape cell (quoted CSV: the JSON holds commas)
+        width = 9 if log.object_radii is not None else 8
+        cells = [_quoted(shape_cell(s)) for s in log.object_shapes]
         for row in table.tolist():
-            fh.write(",".join(map(repr, row)) + "\n")
+            out = list(map(repr, row[:8]))
+            for i, cell in enumerate(cells):
+                out += map(repr, row[8 + width * i: 8 + width * (i + 1)])
+                out.append(cell)
+            fh.write(",".join(out) + "\n")
     return path
+
+
+def _quoted(text: str) -> str:
+    """``text`` as one CSV cell (quoted, inner quotes doubled; empty stays empty)."""
+    return '"' + text.replace('"', '""') + '"' if text else ""

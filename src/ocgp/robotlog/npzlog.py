@@ -1,8 +1,10 @@
 """NPZ robot logs: arrays named like the :class:`~ocgp.robotlog.RobotLog` fields.
 
 ``t (T,)``, ``ee_poses (T, 7)``, ``object_poses (T, N, 7)``, ``values (T, N)``,
-``object_names (N,)`` (strings); optional ``attribute``, ``object_radii (N,)``, ``pairing``
-(``previous-row`` or ``same-row``) and ``format_version``. Read without pickle, every array
+``object_names (N,)`` (strings); optional ``attribute``, ``object_radii (N,)``,
+``object_shapes (N,)`` (strings: each the JSON of a shape, ``""`` for none;
+:data:`~ocgp.robotlog.schema.SHAPE_SUFFIX`), ``pairing`` (``previous-row`` or ``same-row``)
+and ``format_version``. Read without pickle, every array
 checked (``docs/robot_logs.md``).
 """
 
@@ -23,6 +25,8 @@ from ocgp.robotlog.schema import (
     PAIRINGS,
     LogRepairWarning,
     RobotLog,
+    shape_cell,
+    shape_from_cell,
 )
 
 __all__ = ["read_npz_log", "write_npz_log"]
@@ -44,7 +48,8 @@ def read_npz_log(path: Path, attribute: str | None) -> RobotLog:
     if missing:
         raise LogFormatError(f"{src}: missing array(s) {', '.join(missing)}; expected "
                              f"{', '.join(_REQUIRED)} (and optional attribute, object_radii)")
-    known = set(_REQUIRED) | {"attribute", "object_radii", "format_version", "pairing"}
+    known = set(_REQUIRED) | {"attribute", "object_radii", "object_shapes", "format_version",
+                              "pairing"}
     ignored = sorted(set(data) - known)
     if ignored:
         warnings.warn(f"{src}: ignored array(s) {', '.join(ignored)}", LogRepairWarning,
@@ -67,8 +72,18 @@ def read_npz_log(path: Path, attribute: str | None) -> RobotLog:
         rec.check_header(key, "fiu", shape, bind=True)
     t, ee, objects, values = (rec.numeric(k) for k in ("t", "ee_poses", "object_poses",
                                                        "values"))
+    shapes = None
+    if "object_shapes" in data:
+        texts = rec.get("object_shapes")
+        n = int(names.size)
+        if texts.dtype.kind != "U" or texts.shape != (n,):
+            rec.fail(f"array 'object_shapes' has dtype {texts.dtype} and shape {texts.shape}; "
+                     f"expected ({n},) strings, each a shape's JSON or ''")
+        shapes = [shape_from_cell(str(text), f"object_shapes[{i}]", src)
+                  for i, text in enumerate(texts)]
     return RobotLog(t, ee, objects, values, [str(v) for v in names.reshape(-1)],
-                    attribute=stored, object_radii=radii, source=src, pairing=pairing)
+                    attribute=stored, object_radii=radii, source=src, pairing=pairing,
+                    object_shapes=shapes)
 
 
 def write_npz_log(log: RobotLog, path: Path) -> Path:
@@ -81,6 +96,8 @@ def write_npz_log(log: RobotLog, path: Path) -> Path:
         arrays["pairing"] = np.array(log.pairing)
     if log.object_radii is not None:
         arrays["object_radii"] = log.object_radii
+    if log.object_shapes is not None:
+        arrays["object_shapes"] = np.array([shape_cell(s) for s in log.object_shapes], dtype=str)
     with atomic_open(path, "wb") as fh:
         np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
     return path

@@ -62,4 +62,4 @@ def apply_object_offset(log: RobotLog, offset: ArrayLike | None) -> RobotLog:
         return log
     return RobotLog(log.t.copy(), log.ee_poses.copy(), offset_poses(log.object_poses, offset),
                     log.values.copy(), log.object_names, log.attribute, log.object_radii,
-                    log.source, log.pairing)
+                    log.source, log.pairing, object_shapes=log.object_shapes)

@@ -8,6 +8,7 @@ what is wrong; non-unit quaternions are the one thing repaired (normalised, with
 
 from __future__ import annotations
 
+import json
 import re
 import warnings
 from collections.abc import Sequence
@@ -17,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, LogFormatError, describe
+from ocgp.geometry import Shape, shape_from_dict, shape_to_dict
 
 __all__ = [
     "DEFAULT_ATTRIBUTE",
@@ -26,6 +28,7 @@ __all__ = [
     "FORMAT_VERSION",
     "POSE_SUFFIXES",
     "RADIUS_SUFFIX",
+    "SHAPE_SUFFIX",
     "UNIT_TOLERANCE",
     "ZERO_NORM",
     "PAIRINGS",
@@ -33,6 +36,8 @@ __all__ = [
     "RobotLog",
     "is_angle_attribute",
     "log_columns",
+    "shape_cell",
+    "shape_from_cell",
 ]
 
 FORMAT_VERSION = 1
@@ -44,6 +49,11 @@ POSE_SUFFIXES = ("x", "y", "z", "qx", "qy", "qz", "qw")
 
 EE_COLUMNS = tuple(f"ee_{s}" for s in POSE_SUFFIXES)
 RADIUS_SUFFIX = "radius"
+SHAPE_SUFFIX = "shape"
+"""Column suffix (CSV) of an object's shape: the JSON of :func:`ocgp.geometry.shape_to_dict`
+(lengths in metres, whatever the log's length unit), the same in every row; an empty cell is
+an object without a shape (a cylinder of its ``<name>_radius``, or unknown). ``<name>_radius``
+keeps its meaning: a cylinder's radius."""
 DEFAULT_ATTRIBUTE = "tip_angle"
 
 PAIRINGS = ("previous-row", "same-row")
@@ -98,15 +108,61 @@ def check_object_names(names: Sequence[str], source: str,
 
 
 def log_columns(object_names: Sequence[str], attribute: str = DEFAULT_ATTRIBUTE,
-                radii: bool = False) -> list[str]:
+                radii: bool = False, shapes: bool = False) -> list[str]:
     """The CSV header of a log with these objects: ``t``, ``ee_x`` .. ``ee_qw``, then per object
-    ``<name>_x`` .. ``<name>_qw``, ``<name>_<attribute>`` (and ``<name>_radius``)."""
+    ``<name>_x`` .. ``<name>_qw``, ``<name>_<attribute>`` (and ``<name>_radius``, and
+    ``<name>_shape``)."""
     cols = ["t", *EE_COLUMNS]
     for name in object_names:
         cols += [f"{name}_{s}" for s in POSE_SUFFIXES] + [f"{name}_{attribute}"]
         if radii:
             cols.append(f"{name}_{RADIUS_SUFFIX}")
+        if shapes:
+            cols.append(f"{name}_{SHAPE_SUFFIX}")
     return cols
+
+
+def shape_cell(shape: Shape | None) -> str:
+    """The text of a shape cell (CSV) or entry (NPZ): compact JSON, or ``""`` for None."""
+    if shape is None:
+        return ""
+    return json.dumps(shape_to_dict(shape), separators=(",", ":"))
+
+
+def shape_from_cell(text: str, column: str, src: str) -> Shape | None:
+    """The shape of a cell's text (``""``: None); a :class:`LogFormatError` of one line naming
+    ``column`` (``box1_shape.half_extents must be ...``) when it is not one."""
+    if not text.strip():
+        return None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise LogFormatError(
+            f"{src}: column {column} is not JSON ({exc.msg} at character {exc.pos}); expected "
+            'a shape such as {"kind": "box", "half_extents": [hx, hy, hz]} (m)') from None
+    try:
+        return shape_from_dict(data, column)
+    except InvalidInputError as exc:
+        raise LogFormatError(f"{src}: {exc}") from None
+
+
+def _shapes(value: object, n: int, src: str) -> tuple[Shape | None, ...] | None:
+    """Per-object shapes from None or ``n`` entries (a shape, its dict form, or None)."""
+    if value is None:
+        return None
+    if isinstance(value, str | bytes) or not isinstance(value, Sequence) or len(value) != n:
+        raise LogFormatError(f"{src}: object_shapes is {describe(value)}; expected {n} "
+                             "entries, each a shape, its dict form or None")
+    out: list[Shape | None] = []
+    for i, item in enumerate(value):
+        if item is None or isinstance(item, Shape):
+            out.append(item)
+            continue
+        try:
+            out.append(shape_from_dict(item, f"object_shapes[{i}]"))
+        except InvalidInputError as exc:
+            raise LogFormatError(f"{src}: {exc}") from None
+    return tuple(out)
 
 
 @dataclass(init=False)
@@ -121,7 +177,11 @@ class RobotLog:
         object_names: ``N`` names, the CSV column-group prefixes.
         attribute: what ``values`` measure; a name ending in ``angle`` is an angle in radians
             (shown in degrees), any other is used in its own units.
-        object_radii: optional ``(N,)`` base radii (m), the pivot of the rest frame.
+        object_radii: optional ``(N,)`` base radii (m), the pivot of the rest frame: a
+            cylinder's radius.
+        object_shapes: optional ``N`` object shapes (:mod:`ocgp.geometry.shapes`, in metres),
+            None for an object without one (a cylinder of its radius, or unknown); None: no
+            object has one (every log before shapes).
         source: where the log came from (named in error messages).
         pairing: one of :data:`PAIRINGS`, how :meth:`pairs` pairs rows by default.
 
@@ -140,11 +200,13 @@ class RobotLog:
     object_radii: Floats | None
     source: str = field(compare=False, repr=False)
     pairing: str = "previous-row"
+    object_shapes: tuple[Shape | None, ...] | None = None
 
     def __init__(self, t: ArrayLike, ee_poses: ArrayLike, object_poses: ArrayLike,
                  values: ArrayLike, object_names: str | Sequence[str],
                  attribute: str = DEFAULT_ATTRIBUTE, object_radii: ArrayLike | None = None,
-                 source: str = "RobotLog", pairing: str = "previous-row") -> None:
+                 source: str = "RobotLog", pairing: str = "previous-row",
+                 object_shapes: Sequence[object] | None = None) -> None:
         self.source = src = source
         self.pairing = check_pairing(pairing, src)
         self.t = _array(t, "t", src)
@@ -183,13 +245,15 @@ class RobotLog:
                 raise LogFormatError(f"{src}: object_radii is {describe(radii)}; expected {n} "
                                      "positive radii in m")
             self.object_radii = radii
+        self.object_shapes = _shapes(object_shapes, n, src)
         self._check_cells(stacklevel=3)
 
     @classmethod
     def from_checked_arrays(cls, t: Floats, ee_poses: Floats, object_poses: Floats,
                             values: Floats, object_names: tuple[str, ...], attribute: str,
                             object_radii: Floats | None, source: str, lines: Sequence[int],
-                            stacklevel: int = 2, pairing: str = "previous-row") -> RobotLog:
+                            stacklevel: int = 2, pairing: str = "previous-row",
+                            object_shapes: tuple[Shape | None, ...] | None = None) -> RobotLog:
         """A log from arrays a file reader has already shaped, named and checked: float64
         ``(T,)``, ``(T, 7)``, ``(T, N, 7)``, ``(T, N)`` and radii ``(N,)`` or None, valid
         names. Only the cells are checked here (finite, quaternions, time), with each row
@@ -199,6 +263,7 @@ class RobotLog:
         log.t, log.ee_poses, log.object_poses, log.values = t, ee_poses, object_poses, values
         log.object_names, log.attribute = object_names, attribute
         log.object_radii, log.source = object_radii, source
+        log.object_shapes = _shapes(object_shapes, len(object_names), source)
         log.pairing = check_pairing(pairing, source)
         log._check_cells(lines, stacklevel=stacklevel + 1)
         return log
@@ -280,10 +345,11 @@ class RobotLog:
 
     def columns(self) -> list[str]:
         """The CSV header of this log."""
-        return log_columns(self.object_names, self.attribute, self.object_radii is not None)
+        return log_columns(self.object_names, self.attribute, self.object_radii is not None,
+                           self.object_shapes is not None)
 
     def table(self) -> Floats:
-        """``(T, C)`` values in the order of :func:`log_columns` (without radii)."""
+        """``(T, C)`` values in the order of :func:`log_columns` (without radii or shapes)."""
         per_object = np.concatenate([self.object_poses, self.values[:, :, None]], axis=2)
         return np.hstack([self.t[:, None], self.ee_poses,
                           per_object.reshape(self.n_rows, -1)])

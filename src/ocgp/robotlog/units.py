@@ -161,7 +161,8 @@ def convert_units(log: RobotLog, angle_unit: str = "rad", length_unit: str = "m"
     objects[:, :, :3] *= to_m
     radii = None if log.object_radii is None else log.object_radii * to_m
     return RobotLog(log.t.copy(), ee, objects, log.values * to_rad, log.object_names,
-                    log.attribute, radii, log.source, log.pairing)
+                    log.attribute, radii, log.source, log.pairing,
+                    object_shapes=log.object_shapes)  # shapes are in metres already
 
 
 def _check_choice(unit: str, units: dict[str, float], what: str) -> float:
