@@ -177,3 +177,6 @@ def test_a_lying_compound_gets_rolling_friction_on_every_part() -> None:
     assert np.all(model.geom_condim[physics._solid_geom] == 6)
     physics.set_lying(np.array([False]))
     assert np.all(model.geom_condim[physics._solid_geom] == 4)
+    geoms, owners = physics.solid_geoms
+    assert [model.geom(int(g)).name for g in geoms] == ["obj0_geom_part0", "obj0_geom_part1"]
+    assert owners.tolist() == [0, 0] and physics.object_geoms.tolist() == [int(geoms[0])]

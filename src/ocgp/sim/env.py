@@ -437,7 +437,8 @@ class TabletopPushEnv(gymnasium.Env[dict[str, Any], NDArray[np.float64]]):
             height, width = self.render_size
             self._renderer = FrameRenderer(self.model, height=height, width=width)
         rgb = tip_colour(self.physics.tip_angles(), self.fall_angle if red_at is None else red_at)
-        colours = {int(g): rgb[i] for i, g in enumerate(self.physics.object_geoms)}
+        geoms, owners = self.physics.solid_geoms  # a compound's every part
+        colours = {int(g): rgb[i] for g, i in zip(geoms, owners, strict=True)}
         frame: NDArray[np.uint8] = self._renderer.render(self.data, camera, colours)
         return frame
 

@@ -202,6 +202,12 @@ class TabletopPhysics:
         """``(N,)`` geom ids of the objects' cylinders (a compound's first part)."""
         return self._obj_geom.copy()
 
+    @property
+    def solid_geoms(self) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """``(G,)`` ids of every solid geom of the objects (a bottle's cylinder, a box, each
+        part of a compound) and ``(G,)`` the index of the object each belongs to."""
+        return self._solid_geom.copy(), self._solid_owner.copy()
+
     def com_positions(self) -> F64:
         """``(N, 3)`` world positions of the objects' centres of mass."""
         return self.data.xipos[self._obj_body].copy()
