@@ -180,3 +180,33 @@ def test_a_lying_compound_gets_rolling_friction_on_every_part() -> None:
     geoms, owners = physics.solid_geoms
     assert [model.geom(int(g)).name for g in geoms] == ["obj0_geom_part0", "obj0_geom_part1"]
     assert owners.tolist() == [0, 0] and physics.object_geoms.tolist() == [int(geoms[0])]
+
+
+def test_a_box_and_an_l_in_the_environment_step_and_are_observed() -> None:
+    specs = [ObjectSpec.box((0.03, 0.03, 0.1), friction=0.2, x=0.0),
+             ObjectSpec.lshape(x=0.0, y=0.15, friction=0.2)]
+    env = TabletopPushEnv(objects=specs, seed=0, ee_height=0.05, obs_noise_std=0.0)
+    env.reset(options={"ee_xy": (-0.1, 0.0)})
+    start = env.physics.object_poses()[:, :2].copy()
+    for _ in range(20):
+        obs, _, _, _, info = env.step([0.008, 0.0])
+    moved = np.hypot(*(obs["object_poses"][:, :2] - start).T)
+    assert moved[0] > 0.03 and moved[1] < 1e-3  # the box pushed along, the L untouched
+    assert not info["fallen"].any()
+    with pytest.raises(InvalidInputError, match=r"place_object\(0.*overlaps objects\[1\]"):
+        env.place_object(0, 0.0, 0.09, 0.0)  # centres 0.06 apart; circumradii sum 0.124
+
+
+@pytest.mark.parametrize("yaw", [0.0, math.pi / 2], ids=["long-way", "narrow-way"])
+def test_the_support_distance_along_the_push_predicts_tip_or_slide(yaw: float) -> None:
+    # friction 0.2 lies between 0.015 / 0.12 and 0.04 / 0.12: a push along x at 0.12 m slides
+    # the box lying the long way (lever 0.04 m) and tips it turned (lever 0.015 m)
+    spec = ObjectSpec.box((0.04, 0.015, 0.1), friction=0.2, com_height=0.05, x=0.05, yaw=yaw)
+    physics = _physics(spec)
+    front = spec.x - spec.support_distance((1.0, 0.0)) - 0.012
+    for k in range(1, 30):
+        physics.move_ee(np.array([front + 0.002 * k, 0.0]))
+    tipped = physics.tip_angles()[0] > math.radians(20.0)
+    assert tipped == spec.tips_at(0.12, (1.0, 0.0)) == (yaw != 0.0)
+    if not tipped:
+        assert physics.object_poses()[0][0] > spec.x + 0.03  # slid along instead
