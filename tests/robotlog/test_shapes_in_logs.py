@@ -115,3 +115,28 @@ def test_a_bad_npz_shape_entry_is_one_line_naming_it(tmp_path, make_log) -> None
     with pytest.raises(LogFormatError, match=r"object_shapes is .*expected 2 entries"):
         RobotLog(log.t, log.ee_poses, log.object_poses, log.values, log.object_names,
                  object_shapes=[None])
+
+
+def test_a_runs_object_shapes_are_carried_into_its_log(tmp_path) -> None:
+    from ocgp.io.npz import write_npz
+    from ocgp.robotlog.export import log_from_run
+    from ocgp.robotlog.schema import shape_cell
+
+    T, n = 4, 3
+    poses = np.zeros((T, n, 7))
+    poses[..., 0] = np.arange(n) * 0.2
+    poses[..., 6] = 1.0
+    data = dict(ee=np.zeros((T, 2)), poses=poses, tips_true=np.zeros((T, n)),
+                tips_obs=np.zeros((T, n)), mode=np.array(["start"] * T),
+                object_shapes=np.array([shape_cell(s) for s in SHAPES]))
+    run = tmp_path / "run"
+    run.mkdir()
+    write_npz(run / "data.npz", data)
+    (run / "status.json").write_text('{"state": "complete"}')
+    log = log_from_run(run)
+    assert log.object_shapes == SHAPES
+    assert read_log(write_log(log, tmp_path / "out.csv")).object_shapes == SHAPES
+    data["object_shapes"] = np.array(['{"kind": "box", "half_extents": [1, 1]}', "", ""])
+    write_npz(run / "data.npz", data)
+    with pytest.raises(LogFormatError, match=r"object_shapes\[0\]\.half_extents must be 3"):
+        log_from_run(run)

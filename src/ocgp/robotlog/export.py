@@ -16,6 +16,10 @@ Two layouts are understood:
   moved between probe and re-probe, so the log is written with ``pairing = same-row``; ``ocgp
   fit`` follows it without options.
 
+A run whose objects are not all cylinders may hold ``object_shapes (N,)``: each object's
+shape as JSON (:func:`~ocgp.robotlog.schema.shape_cell`, ``""`` for a cylinder), as an NPZ
+log holds them; the log carries them on.
+
 The run records no clock per step; ``t`` is the step index in seconds (one decision a
 second), which only orders the rows. Objects are named by their kind and number
 (``tipping1``, ``pushing4``) from ``metrics.json`` when it names them, else ``bottle1`` ...
@@ -33,7 +37,7 @@ from ocgp.errors import InvalidInputError, LogFormatError
 from ocgp.io.limits import read_json
 from ocgp.io.npz import npz_shapes, read_npz
 from ocgp.io.steplog import read_steps
-from ocgp.robotlog.schema import Floats, RobotLog, valid_name
+from ocgp.robotlog.schema import Floats, RobotLog, shape_from_cell, valid_name
 
 __all__ = ["SIM_EE_HEIGHT", "is_run_data", "log_from_run", "run_data_hint", "run_kind"]
 
@@ -174,8 +178,16 @@ def log_from_run(run: str | Path, *, ee_height: float = SIM_EE_HEIGHT,
     radii = None
     if "radii" in data:
         radii = _array(data, "radii", (n,), src)
+    shapes = None
+    if "object_shapes" in data:
+        texts = np.asarray(data["object_shapes"])
+        if texts.dtype.kind != "U" or texts.shape != (n,):
+            raise LogFormatError(f"{src}: object_shapes has dtype {texts.dtype} and shape "
+                                 f"{texts.shape}; expected ({n},) strings (a shape's JSON or '')")
+        shapes = [shape_from_cell(str(v), f"object_shapes[{i}]", src)
+                  for i, v in enumerate(texts)]
     return RobotLog(np.arange(T, dtype=np.float64), ee, objects, vals, _names(run_dir, n),
-                    object_radii=radii, source=src, pairing=pairing)
+                    object_radii=radii, source=src, pairing=pairing, object_shapes=shapes)
 
 
 def run_data_hint(path: str | Path) -> str:
