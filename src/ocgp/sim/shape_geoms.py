@@ -8,7 +8,9 @@ mass is given), so that MuJoCo's own mass, centre of mass and inertia equal
 given mass properties explicitly (a bottle whose centre of mass is not its geometry's): MuJoCo
 then ignores the geoms' densities.
 
-Nothing here is used by the bottles of :mod:`ocgp.sim.builder` yet, whose MJCF stays as it is.
+:mod:`ocgp.sim.builder` builds every object with a ``shape`` other than a cylinder with both
+(the geoms by mass, then the inertial of its ``mass_properties``); the bottles keep their own
+code, whose compiled model stays bit for bit as it was.
 """
 
 from __future__ import annotations
