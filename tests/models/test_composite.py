@@ -101,3 +101,38 @@ def test_numbers_that_would_become_inf_or_nan_are_refused(make, fragment):
     with pytest.raises(InvalidInputError) as info:
         make()
     assert fragment in str(info.value)
+
+
+def test_a_batch_asked_again_reuses_only_the_answers_that_still_hold():
+    objs = np.stack([pose_from_xy_yaw(0.0, 0.0), pose_from_xy_yaw(0.3, 0.0)])
+    multi = MultiObjectModel.build(2, beta=2.0)
+    multi.models[0].observe(pose_from_xy_yaw(-0.05, 0.0, EE_Z), objs[0], 0.1)
+    multi.models[1].observe(pose_from_xy_yaw(0.25, 0.0, EE_Z), objs[1], 0.05)
+    query = pose_from_xy_yaw([-0.05, 0.25, 0.1], [0.0, 0.0, 0.02], EE_Z)
+    calls = []
+    for m in multi.models:
+        original = m.predict_checked
+
+        def counted(robots, pose, _m=m, _orig=original):
+            calls.append(_m)
+            return _orig(robots, pose)
+
+        m.predict_checked = counted  # type: ignore[method-assign]
+    first = multi.predict_each(query, objs)
+    moved = objs.copy()
+    moved[1, 0] += 0.004  # a robust bound's pose set: only object 1 moves
+    multi.predict_each(query, moved)
+    assert calls == [multi.models[0], multi.models[1], multi.models[1]]
+    again = multi.predict_each(query, objs)
+    np.testing.assert_array_equal(again[0], first[0])
+    np.testing.assert_array_equal(again[1], first[1])
+    # the kept answers are what asking afresh gives
+    for i, m in enumerate(multi.models):
+        mean, var = type(m).predict_checked(m, query, objs[i])
+        np.testing.assert_array_equal(first[0][i], mean)
+        np.testing.assert_array_equal(first[1][i], var)
+    # learning a point changes the data key: that object alone is asked again
+    calls.clear()
+    multi.models[0].observe(pose_from_xy_yaw(-0.04, 0.0, EE_Z), objs[0], 0.12)
+    multi.predict_each(query, objs)
+    assert calls == [multi.models[0]]
