@@ -29,7 +29,7 @@ def _track(truth: np.ndarray, steps: int, seed: int, ee_path: list[np.ndarray] |
            radius: float = 0.03) -> tuple[StaticTracker, list[tuple[np.ndarray, np.ndarray]]]:
     n = truth.shape[0]
     perception = Perception(NOISE, n, seed)
-    tracker = StaticTracker(np.full(n, radius), 0.012, 1e-4, 0.1)
+    tracker = StaticTracker(np.full(n, radius), 0.012, 1e-4, 0.1, contact="restart")
     est = perception.reset(truth)
     out = [tracker.reset(est.poses, est.cov, FAR)]
     for k in range(steps):

@@ -12,10 +12,15 @@ models composed by the largest upper bound, this is every object's own worst cas
 points, whatever the others do (a maximum of maxima); the full-state model is asked at the same
 joint pose sets. Nothing here knows the model: it sees poses and answers, as the planner does.
 
-Why sampled points, not a gradient: the steps that went over the threshold in the noisy
-sweeps were probes into space the model knows little about, where the upper bound's rise comes
-from its ``sigma`` and is not linear over a few millimetres; the model's answer at the
-ellipse's points is exact, its linearisation would not be.
+Why sampled points, not a gradient: near an object the upper bound rises through its
+``sigma`` into space the model has not seen, which is not linear over a few millimetres; the
+model's answer at the ellipse's points is exact, its linearisation would not be.
+
+What it does not do (measured, ``docs/uncertainty.md`` section 3): it guards the place a
+model is asked about, not what the model learnt. With raw 3 mm poses the observations made in
+contact are themselves misregistered and the learnt mean is wrong; a margin of 2 sigma then
+keeps the robot from every bottle and 1 sigma still lets the wrong mean through. The static
+tracker (``perception.tracker``) that keeps the learner's frame still is what holds there.
 """
 
 from __future__ import annotations

@@ -123,11 +123,11 @@ class PerceptionConfig:
     tracker_drift_deg: float = setting(
         default=0.1, ge=0, lt=90, unit="deg",
         help="static tracker: random-walk std per step of a resting object's yaw")
-    tracker_contact: Literal["restart", "fuse"] = setting(
-        default="restart",
-        help="static tracker, an object the end effector may push: restart (take the "
-             "measurement) | fuse (keep fusing with tracker_contact_drift_* more drift and "
-             "a 99 % gate)")
+    tracker_contact: Literal["fuse", "restart"] = setting(
+        default="fuse",
+        help="static tracker, an object the end effector may push: fuse (keep fusing, with "
+             "tracker_contact_drift_* more drift and a 99 % gate) | restart (take the "
+             "measurement)")
     tracker_contact_drift_m: float = setting(
         default=5e-4, ge=0, le=0.1, unit="m",
         help="static tracker, fuse: extra random-walk std per step of a touched object's "

@@ -9,23 +9,31 @@ tracker does, where it knows that an object cannot have moved: nothing touched i
 :class:`StaticTracker` keeps, per object, a Kalman estimate of its *rest pose* in the plane
 (``x, y, yaw`` of :func:`ocgp.geometry.rest_pose`: where it stands, which a bottle rocking on
 its rim does not change) with a small random-walk drift per step, and fuses each new
-measurement into it. It starts over from the measurement (the estimate and covariance the
-perception reports) when the object
+measurement into it. An object **may have been pushed** when the end effector's move of this
+step came within the object's radius, the end effector's radius and three standard deviations
+of the position's uncertainty of it, or of an object that may have been pushed and stands
+close enough to touch it (contact passes on, object to object). Such an object, with
+``contact="fuse"`` (the default), keeps fusing with more drift (``contact_drift_m``,
+``contact_drift_deg`` a step) and a tighter gate; with ``contact="restart"`` it starts over
+from the measurement. Every object starts over (the estimate and covariance the perception
+reports) when it
 
-* **may have been pushed**: the end effector's move of this step came within the object's
-  radius, the end effector's radius and three standard deviations of the position's
-  uncertainty of it, or of an object that may have been pushed and stands close enough to
-  touch it (contact passes on, object to object);
-* **moved anyway**: the measurement is further from the estimate than the 99.9 % gate of the
-  chi-square distribution with 3 degrees of freedom (a fall, a slide nothing explained);
-* **is not seen**: the perception's held estimate with its grown covariance passes through.
+* **moved**: the measurement is further from the estimate than the gate of the chi-square
+  distribution with 3 degrees of freedom (99.9 %; 99 % while it may be pushed): a fall, a
+  slide;
+* **is not seen**: the perception's held estimate with its grown covariance passes through;
+* **was put somewhere by hand** (:meth:`StaticTracker.forget`).
 
-So the fused, tighter estimate is used only where the physics says it holds; wherever the
-robot touches something, the learner and the planner see what the perception measured, with
-its covariance. The output pose is the measured one moved in the plane so that its rest pose
-is the fused one (tilt and height as measured: the tip angles are measured, not fused), and
-its covariance is the measured one with the planar ``[dx, dy, rz]`` block replaced by the
-fused covariance.
+Why fuse through contact: a bottle pushed from the side rocks on its rim while its rest pose
+stays put, and an observation made in contact is only as useful as the frame it is
+registered in. Restarting there hands the learner the raw measurement exactly where it
+learns, and its contact observations then disagree by the noise times the tip's slope (0.5
+deg per mm); measured in ``docs/uncertainty.md`` section 3. The risk of fusing is a slow
+slide, caught by the gate only after a few steps.
+
+The output pose is the measured one moved in the plane so that its rest pose is the fused one
+(tilt and height as measured: the tip angles are measured, not fused), and its covariance is
+the measured one with the planar ``[dx, dy, rz]`` block replaced by the fused covariance.
 """
 
 from __future__ import annotations
@@ -84,7 +92,7 @@ class StaticTracker:
     """
 
     def __init__(self, radii: ArrayLike, ee_radius: float, drift_m: float,
-                 drift_deg: float, contact: Literal["restart", "fuse"] = "restart",
+                 drift_deg: float, contact: Literal["fuse", "restart"] = "fuse",
                  contact_drift_m: float = 5e-4, contact_drift_deg: float = 0.5) -> None:
         self.radii = np.asarray(radii, dtype=np.float64)
         if self.radii.ndim != 1 or not np.all(np.isfinite(self.radii)) \
