@@ -53,26 +53,26 @@ SHAPE_KINDS = ("cylinder", "box", "compound")
 _DIRECTION_EPS = 1e-12
 
 
+def _number(value: object) -> float:
+    """``value`` as a float, or NaN for a bool or anything that is not a number."""
+    if isinstance(value, bool):
+        return math.nan
+    try:
+        return float(value)  # type: ignore[arg-type]  # anything else is refused by callers
+    except (TypeError, ValueError):
+        return math.nan
+
+
 def _positive(value: object, name: str) -> float:
     """``value`` as a float if it is a finite number > 0; else one line naming ``name``."""
-    number = math.nan
-    if not isinstance(value, bool):
-        try:
-            number = float(value)  # type: ignore[arg-type]  # anything else is refused below
-        except (TypeError, ValueError):
-            number = math.nan
+    number = _number(value)
     if not (math.isfinite(number) and number > 0.0):
         raise InvalidInputError(f"{name} must be a finite number > 0 (m); got {describe(value)}")
     return number
 
 
 def _finite(value: object, name: str, unit: str) -> float:
-    number = math.nan
-    if not isinstance(value, bool):
-        try:
-            number = float(value)  # type: ignore[arg-type]  # anything else is refused below
-        except (TypeError, ValueError):
-            number = math.nan
+    number = _number(value)
     if not math.isfinite(number):
         raise InvalidInputError(f"{name} must be a finite number ({unit}); got {describe(value)}")
     return number

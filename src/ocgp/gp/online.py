@@ -41,7 +41,7 @@ import copy
 import math
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Literal, overload
+from typing import Any, Literal, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -451,14 +451,7 @@ class OnlineGP:
         z = rhs / diag
         if not (math.isfinite(z) and math.isfinite(ww)):
             raise self._non_finite(1, n, abs(y))
-        self._X[n] = x
-        self._y[n] = y
-        self._resid[n] = resid
-        self._z[n] = z
-        self._jitter[n] = jitter
-        self._extra[n] = extra
-        self._factor.border_one(w, diag)
-        self._alpha_cache = None
+        self._store_row(n, x, y, resid, z, jitter, extra, w, diag)
 
     def _new_row(self, x: Float, extra: float) -> tuple[Float, float, float, float]:
         """The factor's new row for one point ``x (d,)`` with extra noise ``extra``:
@@ -500,6 +493,13 @@ class OnlineGP:
         z = rhs / diag
         if not (bool(np.all(np.isfinite(z))) and math.isfinite(ww)):
             raise self._non_finite(1, n, float(np.max(np.abs(y))))
+        self._store_row(n, x, y, resid, z, jitter, extra, w, diag)
+
+    def _store_row(self, n: int, x: Float, y: Any, resid: Any, z: Any, jitter: float,
+                   extra: float, w: Float, diag: float) -> None:
+        """Write point ``n``'s row (input, target, residual, ``z``, jitter, extra noise) and
+        border the factor with it: the last step of :meth:`_append_one` and its multi-output
+        twin, once every check has passed."""
         self._X[n] = x
         self._y[n] = y
         self._resid[n] = resid
