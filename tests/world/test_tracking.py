@@ -160,3 +160,24 @@ def test_fusing_through_contact_keeps_a_pushed_still_object_tight_and_catches_a_
     assert caught is not None  # a 12 mm slide is caught within a few steps
     with pytest.raises(InvalidInputError, match="contact must be"):
         StaticTracker([0.03], 0.012, 1e-4, 0.1, contact="ignore")  # type: ignore[arg-type]
+
+
+def test_a_sim_world_tracks_and_restarts_an_object_put_down_by_hand():
+    from ocgp.sim import ObjectSpec, TabletopPushEnv
+    from ocgp.world.sim_world import SimWorld
+
+    specs = [ObjectSpec.tipping(x=0.0, y=0.0), ObjectSpec.pushing(x=0.1, y=0.12)]
+    world = SimWorld(TabletopPushEnv(objects=specs, seed=1, ee_start=(-0.2, -0.1)),
+                     perception=PerceptionConfig(pose_noise_m=0.003, yaw_noise_deg=3.0,
+                                                 tracker="static"), seed=1)
+    world.reset(seed=1)
+    for _ in range(5):
+        obs = world.step(np.array([-0.2, -0.1]))  # stand still, far from both
+    assert world.tracker is not None and world.tracker.fused.tolist() == [5, 5]
+    assert obs.pose_cov[0, 0, 0] < 0.003**2 / 3
+    obs = world.controls.place_object(1, 0.15, 0.1)
+    assert world.tracker.fused.tolist() == [6, 0]
+    assert obs.pose_cov[1, 0, 0] == pytest.approx(0.003**2)
+    world.controls.place_ee(0.0, -0.1)  # lifted over: nothing restarts
+    assert world.tracker.fused.tolist() == [7, 1]
+    world.close()
