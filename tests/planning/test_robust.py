@@ -112,3 +112,18 @@ def test_a_place_the_ellipses_enclose_is_left_back_along_the_path():
     assert "error ellipses" in second.reason
     assert np.linalg.norm(second.target_xy - np.array([-0.18, 0.0])) < np.linalg.norm(
         here - np.array([-0.18, 0.0]))
+
+
+def test_pocket_retreats_end_in_stuck_after_max_retreat_steps():
+    def mean(xy, objs):
+        return np.where(np.abs(objs[0, 0] + 0.1) > 1e-3, 1.0, 0.0) * np.ones(len(xy))
+
+    model = FieldModel(mean, lambda xy, objs: np.full(len(xy), 0.001))
+    cfg = SafePlannerConfig(threshold_deg=7.0, pose_margin=2.0, max_retreat_steps=2)
+    planner = SafePlanner(model, (-0.2, 0.2, -0.1, 0.1), HalfPlaneGoal((1.0, 0.0), 0.15), cfg)
+    objs = np.array([[-0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]])
+    ee = np.array([-0.18, 0.0])
+    for _ in range(3):  # walk out a path of three steps, with exact poses
+        ee = planner.decide(ee, objs, pose_cov=_cov(0.0)).target_xy
+    modes = [planner.decide(ee, objs, pose_cov=_cov(0.001)).mode for _ in range(3)]
+    assert modes == ["retreat", "retreat", "stuck"]

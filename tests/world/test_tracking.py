@@ -181,3 +181,9 @@ def test_a_sim_world_tracks_and_restarts_an_object_put_down_by_hand():
     world.controls.place_ee(0.0, -0.1)  # lifted over: nothing restarts
     assert world.tracker.fused.tolist() == [7, 1]
     world.close()
+
+
+def test_the_tracker_settings_alone_do_not_switch_perception_on():
+    assert not PerceptionConfig(tracker="static").active
+    assert not PerceptionConfig(tracker_drift_m=0.001, tracker_contact="restart").active
+    assert PerceptionConfig(tracker="static", pose_noise_m=0.003).active

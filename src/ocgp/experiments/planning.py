@@ -237,6 +237,8 @@ class _Episode:
                     on_step(self)
             else:
                 self.end_reason = f"step budget of {budget} decisions used up"
+        if self.input_noise and self.robust and self.model is not None:
+            self.model.set_pose_covariance(None)  # the maps show what the planner used
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.stack(v) for k, v in self.rows.items()}

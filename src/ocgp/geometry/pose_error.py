@@ -51,7 +51,8 @@ def ellipse_errors(pose_cov: ArrayLike, margin: float,
                    axes: tuple[int, ...] = PLANAR_AXES) -> Float:
     """Errors ``(S, N, 6)`` on the ``margin``-sigma ellipse of the marginal over ``axes`` of
     each of ``N`` covariances ``(N, 6, 6)`` (the other components zero): ``±margin`` times each
-    column of the marginal's symmetric square root (its principal directions), then the four
+    column of the marginal's square root ``D V sqrt(Lambda)`` (its principal directions, each
+axis scaled to its own unit ``D`` first), then the four
     diagonals ``±(c_x ± c_y) / sqrt 2`` of the two directions that move the position in x and
     y the most (where a tipping model's answer changes fastest). ``S`` is the same for every
     object (a direction an object lacks, because its pose is exact along it, gives it the

@@ -23,7 +23,8 @@ bound above is the robust one of :mod:`~ocgp.planning.robust`: the worst over th
 poses and the points of their error ellipses, so that a step stays safe wherever within them
 the objects really are. The retreat rule alone reads the bound at the estimate where the end
 effector stands (it is there and sees the tips); and a position that robust bounds enclose,
-because a fresh estimate moved the ellipses, is left back along the path the robot came by.
+because a fresh estimate moved the ellipses, is left back along the path the robot came by
+(at most ``max_retreat_steps`` times in a row, then ``stuck``).
 
 Every move is a straight segment from the current position whose upper bound is checked at
 ``segment_spacing``; only ``retreat`` may move on a segment that fails the check (it then goes
@@ -173,6 +174,7 @@ class SafePlanner:
         self._router.reset()
         self._retreat = RetreatState()
         self._stall = 0
+        self._pocket_retreats = 0
 
     @property
     def step_count(self) -> int:
@@ -238,6 +240,7 @@ class SafePlanner:
         self._retreat = replace(self._retreat, retreats=0)
         if scan.starts.size == 0:
             return self._leave_pocket(ctx, scan)
+        self._pocket_retreats = 0
         tips = ctx.tips
         cautious = tips is not None and bool(np.max(tips, initial=-np.inf) > self._caution)
         info: dict[str, Any] = {"upper_at_ee_deg": math.degrees(scan.upper_at_ee),
@@ -271,12 +274,11 @@ class SafePlanner:
         objs = check_object_poses(object_poses)
         tips = check_tip_angles(last_tip_angles, len(objs))
         sets = None
-        if pose_cov is not None:
+        if pose_cov is not None and self.config.pose_margin > 0:
             cov = check_pose_cov(pose_cov, len(objs))
-            if self.config.pose_margin > 0:
-                near = (np.hypot(objs[:, 0] - raw[0], objs[:, 1] - raw[1])
-                        <= self.config.pose_margin_radius)
-                sets = robust_pose_sets(objs, cov, self.config.pose_margin, near)
+            near = (np.hypot(objs[:, 0] - raw[0], objs[:, 1] - raw[1])
+                    <= self.config.pose_margin_radius)
+            sets = robust_pose_sets(objs, cov, self.config.pose_margin, near)
         ee = self.workspace.clip(raw)
         self._step += 1
         if not self._history or np.linalg.norm(self._history[-1] - ee) > 1e-9:
@@ -362,9 +364,12 @@ class SafePlanner:
         ee = ctx.ee
         target, seg_u = escape(ctx.query.upper, ee, self.config, self.workspace)
         where = f"({ee[0]:.3f}, {ee[1]:.3f})"
-        if target is None and ctx.query.pose_sets and len(self._history) > 1:
+        if (target is None and ctx.query.pose_sets and len(self._history) > 1
+                and self._pocket_retreats < self.config.max_retreat_steps):
             # Robust bounds move with each fresh estimate: a place checked safe when the
-            # robot stepped there may be enclosed now. Back along the path it came by.
+            # robot stepped there may be enclosed now. Back along the path it came by, at
+            # most max_retreat_steps times in a row.
+            self._pocket_retreats += 1
             return self._retreat_step(
                 ctx, f"no safe move from {where} over the poses' error ellipses; back along "
                 "the path")

@@ -138,8 +138,13 @@ class PerceptionConfig:
 
     @property
     def active(self) -> bool:
-        """Whether perception changes anything: False only when every option is its default."""
-        return self != PerceptionConfig()
+        """Whether perception changes anything: False only when every sensing option is its
+        default. The tracker's settings do not count: a tracker of exact poses has nothing
+        to fuse, and it must not switch the noisy tilt and the estimated tips on."""
+        sensing = {k: v for k, v in vars(self).items() if not k.startswith("tracker")}
+        default = {k: v for k, v in vars(PerceptionConfig()).items()
+                   if not k.startswith("tracker")}
+        return sensing != default
 
     def noise_std(self) -> Float:
         """``(6,)`` standard deviations of ``[dx, dy, dz, rx, ry, rz]`` (m, rad) of one
