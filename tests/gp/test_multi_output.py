@@ -292,6 +292,18 @@ def test_projection_rows_carry_every_output(rng):
     np.testing.assert_allclose(var, shared[:, None] * SCALES, atol=ATOL)
 
 
+def _fill(multi, gps, X, Y, one_by_one):
+    """``multi`` learns ``(X, Y)`` one point at a time or in one batch; each single GP its
+    own column in one batch."""
+    if one_by_one:
+        for i in range(X.shape[0]):
+            multi.add(X[i], Y[i])
+    else:
+        multi.add(X, Y)
+    for j, gp in enumerate(gps):
+        gp.add(X, Y[:, j])
+
+
 @settings(max_examples=25, deadline=None)
 @given(st.integers(2, 4), st.integers(1, 40), st.integers(0, 10_000),
        st.lists(st.integers(-3, 3), min_size=4, max_size=4), st.booleans())
@@ -300,13 +312,7 @@ def test_property_each_output_is_its_own_gp(k, n, seed, exponents, one_by_one):
     X, Y = data(rng, n, k)
     scale = 2.0 ** np.array(exponents[:k], dtype=float)
     multi, gps = make(k, scale), singles(k, scale)
-    if one_by_one:
-        for i in range(n):
-            multi.add(X[i], Y[i])
-    else:
-        multi.add(X, Y)
-    for j, gp in enumerate(gps):
-        gp.add(X, Y[:, j])
+    _fill(multi, gps, X, Y, one_by_one)
     Xs = rng.uniform(-1.0, 1.0, (9, 2))
     assert_same(multi, gps, Xs)
     if n > 2:
@@ -333,13 +339,7 @@ def test_property_each_output_of_the_bounded_gp_is_its_own_bounded_gp(k, budget,
     scale = 2.0 ** np.array(exponents[:k], dtype=float)
     multi = make(k, scale, sparse=True, budget=budget)
     gps = singles(k, scale, sparse=True, budget=budget)
-    if one_by_one:
-        for i in range(n):
-            multi.add(X[i], Y[i])
-    else:
-        multi.add(X, Y)
-    for j, gp in enumerate(gps):
-        gp.add(X, Y[:, j])
+    _fill(multi, gps, X, Y, one_by_one)
     assert multi.sparse == gps[0].sparse == (n > budget)
     assert multi.n_support == gps[0].n_support
     # The support is a discrete choice (pivoted Cholesky): where two candidates' conditional

@@ -39,6 +39,20 @@ def _track(truth: np.ndarray, steps: int, seed: int, ee_path: list[np.ndarray] |
     return tracker, out
 
 
+def _still(truth: np.ndarray, seed: int, steps: int) -> tuple[Perception, StaticTracker]:
+    """A perception and a fuse tracker after ``steps`` frames of ``truth`` standing still,
+    the end effector far away."""
+    n = truth.shape[0]
+    perception = Perception(NOISE, n, seed)
+    tracker = StaticTracker(np.full(n, 0.03), 0.012, 1e-4, 0.1)
+    est = perception.reset(truth)
+    tracker.reset(est.poses, est.cov, FAR)
+    for _ in range(steps):
+        est = perception.update(truth)
+        tracker.update(est.poses, est.cov, est.seen, FAR)
+    return perception, tracker
+
+
 def test_untouched_objects_get_tighter_estimates_whose_covariance_is_calibrated():
     truth = _row(200)
     tracker, out = _track(truth, 40, seed=1)
@@ -63,13 +77,9 @@ def test_untouched_objects_get_tighter_estimates_whose_covariance_is_calibrated(
 def test_a_tilted_object_keeps_its_measured_tilt_and_its_rest_pose_is_the_fused_one():
     truth = _row(30, tilt_deg=4.0)
     n = truth.shape[0]
-    perception = Perception(NOISE, n, 2)
-    tracker = StaticTracker(np.full(n, 0.03), 0.012, 1e-4, 0.1)
-    est = perception.reset(truth)
-    tracker.reset(est.poses, est.cov, FAR)
-    for _ in range(10):
-        est = perception.update(truth)
-        poses, _ = tracker.update(est.poses, est.cov, est.seen, FAR)
+    perception, tracker = _still(truth, seed=2, steps=9)
+    est = perception.update(truth)
+    poses, _ = tracker.update(est.poses, est.cov, est.seen, FAR)
     assert tip_angle(poses) == pytest.approx(tip_angle(est.poses), abs=1e-9)
     rest = rest_pose_checked(poses, np.full(n, 0.03))
     assert rest[:, :2] == pytest.approx(tracker.state[:, :2], abs=1e-5)
@@ -88,14 +98,7 @@ def test_objects_the_end_effector_may_push_restart_from_the_measurement():
 
 def test_a_jump_restarts_and_an_unseen_object_passes_through():
     truth = _row(2)
-    n = 2
-    perception = Perception(NOISE, n, 4)
-    tracker = StaticTracker(np.full(n, 0.03), 0.012, 1e-4, 0.1)
-    est = perception.reset(truth)
-    tracker.reset(est.poses, est.cov, FAR)
-    for _ in range(10):
-        est = perception.update(truth)
-        tracker.update(est.poses, est.cov, est.seen, FAR)
+    perception, tracker = _still(truth, seed=4, steps=10)
     moved = truth.copy()
     moved[0, 0] += 0.02  # pushed 2 cm by something the tracker did not see
     est = perception.update(moved)
