@@ -81,8 +81,10 @@ def test_files_written_before_outputs_load_as_one_output_and_save_the_same(tmp_p
     assert gp.n_outputs == 1 and gp.y.ndim == 1
     with np.load(DATA / "old_expected.npz") as expected:
         mean, var = gp.predict(expected["Xs"])
-        np.testing.assert_array_equal(mean, expected[f"{key}_mean"])
-        np.testing.assert_array_equal(var, expected[f"{key}_var"])
+        # to rounding: the expected values were written on one BLAS thread, and a sum's order
+        # on several threads moves the last bit (the file itself must come back byte for byte)
+        np.testing.assert_allclose(mean, expected[f"{key}_mean"], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(var, expected[f"{key}_var"], rtol=0, atol=1e-12)
     gp.save(tmp_path / "again.npz")
     assert (tmp_path / "again.npz").read_bytes() == path.read_bytes()
 
