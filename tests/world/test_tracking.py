@@ -190,27 +190,3 @@ def test_the_tracker_settings_alone_do_not_switch_perception_on():
     assert not PerceptionConfig(tracker="static").active
     assert not PerceptionConfig(tracker_drift_m=0.001, tracker_contact="restart").active
     assert PerceptionConfig(tracker="static", pose_noise_m=0.003).active
-
-
-def test_adapting_follows_most_moves_below_the_gate_and_says_so_in_the_covariance():
-    truth = _row(1)
-    lagging = {False: 0, True: 0}  # seeds whose error exceeds 4 of the reported sigmas
-    for seed in range(8):
-        for adapt in (False, True):
-            perception = Perception(NOISE, 1, seed)
-            tracker = StaticTracker([0.03], 0.012, 1e-4, 0.1, adapt=adapt)
-            est = perception.reset(truth)
-            tracker.reset(est.poses, est.cov, FAR)
-            for _ in range(60):
-                est = perception.update(truth)
-                tracker.update(est.poses, est.cov, est.seen, FAR)
-            moved = truth.copy()
-            moved[0, 0] += 0.008  # 8 mm: inside the 99.9 % gate at 3 mm of noise
-            worst = 0.0
-            for _ in range(5):
-                est = perception.update(moved)
-                poses, cov = tracker.update(est.poses, est.cov, est.seen, FAR)
-                worst = max(worst, abs(poses[0, 0] - moved[0, 0]) / np.sqrt(cov[0, 0, 0]))
-            lagging[adapt] += worst > 4.0
-    assert lagging[False] == 8  # the plain filter lags by many of its own sigmas
-    assert lagging[True] <= 2  # not a cure: a noisy first look can still hide the move

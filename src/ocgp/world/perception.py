@@ -135,10 +135,6 @@ class PerceptionConfig:
     tracker_contact_drift_deg: float = setting(
         default=0.5, ge=0, lt=90, unit="deg",
         help="static tracker, fuse: the same for its yaw")
-    tracker_adapt: bool = setting(
-        default=False,
-        help="static tracker: a measurement beyond the 95 % gate inflates the covariance by "
-             "what the filter did not expect (follows a move below the restart gate)")
 
     @property
     def active(self) -> bool:

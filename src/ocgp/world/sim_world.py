@@ -127,7 +127,7 @@ class SimWorld:
                 [s.radius for s in env.object_specs], env.scene.ee_radius,
                 self.perception.tracker_drift_m, self.perception.tracker_drift_deg,
                 self.perception.tracker_contact, self.perception.tracker_contact_drift_m,
-                self.perception.tracker_contact_drift_deg, self.perception.tracker_adapt)
+                self.perception.tracker_contact_drift_deg)
         self.obs: dict[str, Float] = {}
         self.info: dict[str, Any] = {}
         self.latest: Observation | None = None  # the latest observation (step or teleport)

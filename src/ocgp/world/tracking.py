@@ -62,11 +62,6 @@ GATE_CHI2_3DOF = 16.266
 measurement further than this (squared Mahalanobis distance) from the fused estimate means
 the object moved."""
 
-GATE_CHI2_3DOF_SURPRISE = 7.815
-"""The 95 % quantile: with ``adapt``, a measurement further than this but inside the gate
-inflates the prior by the part of ``nu nu^T - S`` the filter did not expect (covariance
-matching), so that a move below the gate is followed at once and said in the covariance."""
-
 GATE_CHI2_3DOF_TOUCHED = 11.345
 """The 99 % quantile, for an object the end effector may be pushing: a slide is caught a
 step sooner, at the price of a restart in one step of a hundred."""
@@ -94,15 +89,11 @@ class StaticTracker:
         drift_m: random-walk standard deviation per step of a resting object's position
             (m): what the tracker allows for creep it cannot see.
         drift_deg: the same for its yaw (degrees).
-        contact: ``"fuse"`` or ``"restart"`` an object the end effector may push.
-        contact_drift_m, contact_drift_deg: ``"fuse"``: its extra drift per step.
-        adapt: covariance matching above the 95 % gate (:data:`GATE_CHI2_3DOF_SURPRISE`).
     """
 
     def __init__(self, radii: ArrayLike, ee_radius: float, drift_m: float,
                  drift_deg: float, contact: Literal["fuse", "restart"] = "fuse",
-                 contact_drift_m: float = 5e-4, contact_drift_deg: float = 0.5,
-                 adapt: bool = False) -> None:
+                 contact_drift_m: float = 5e-4, contact_drift_deg: float = 0.5) -> None:
         self.radii = np.asarray(radii, dtype=np.float64)
         if self.radii.ndim != 1 or not np.all(np.isfinite(self.radii)) \
                 or np.any(self.radii < 0):
@@ -116,7 +107,6 @@ class StaticTracker:
         self.ee_radius = float(ee_radius)
         self.drift_var = np.array([drift_m**2, drift_m**2, math.radians(drift_deg) ** 2])
         self.contact = contact
-        self.adapt = bool(adapt)
         self.contact_var = np.array([contact_drift_m**2, contact_drift_m**2,
                                      math.radians(contact_drift_deg) ** 2])
         n = self.radii.size
@@ -204,9 +194,6 @@ class StaticTracker:
             inv = np.linalg.inv(s[ok])
             d2[ok] = np.einsum("ni,nij,nj->n", innov[ok], inv, innov[ok])
             gain[ok] = prior[ok] @ inv
-        if self.adapt:
-            self._inflate(ok & (d2 > GATE_CHI2_3DOF_SURPRISE) & (d2 <= gate),
-                          innov, prior, r, s, gain)
         restart |= ~ok | (d2 > gate)
         fuse = ~restart
         new_state = np.where(restart[:, None], z,
@@ -219,18 +206,6 @@ class StaticTracker:
         self.cov = np.where(restart[:, None, None], r, fused_cov)
         self.fused = np.where(fuse, self.fused + 1, 0)
         return self._output(poses, cov, z)
-
-    @staticmethod
-    def _inflate(which: Bool, innov: Float, prior: Float, r: Float, s: Float,
-                 gain: Float) -> None:
-        """Covariance matching for the objects ``which``: add the positive part of
-        ``nu nu^T - S`` to their prior and recompute their gain (in place)."""
-        if not which.any():
-            return
-        excess = innov[which, :, None] * innov[which, None, :] - s[which]
-        vals, vecs = np.linalg.eigh(0.5 * (excess + np.swapaxes(excess, -1, -2)))
-        prior[which] += vecs @ (np.maximum(vals, 0.0)[..., None] * np.swapaxes(vecs, -1, -2))
-        gain[which] = prior[which] @ np.linalg.inv(prior[which] + r[which])
 
     def _output(self, poses: Float, cov: Float, z: Float) -> tuple[Float, Float]:
         """The measured poses moved so that their rest poses are the tracked ones."""
