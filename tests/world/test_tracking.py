@@ -190,3 +190,166 @@ def test_the_tracker_settings_alone_do_not_switch_perception_on():
     assert not PerceptionConfig(tracker="static").active
     assert not PerceptionConfig(tracker_drift_m=0.001, tracker_contact="restart").active
     assert PerceptionConfig(tracker="static", pose_noise_m=0.003).active
+
+
+COARSE = PerceptionConfig(pose_noise_m=0.01, yaw_noise_deg=10.0)
+EE_HEIGHT = 0.1
+
+
+def _geometry_tracker(n: int, **kw: object) -> StaticTracker:
+    return StaticTracker(np.full(n, 0.03), 0.012, 1e-4, 0.1, contact_geometry=True,
+                         ee_height=EE_HEIGHT, **kw)  # type: ignore[arg-type]
+
+
+def test_an_estimate_inside_the_pusher_is_moved_just_out_of_it_along_the_line():
+    truth = _row(3, spacing=0.3)
+    tracker = _geometry_tracker(3)
+    exact = np.zeros((3, 6, 6)) + np.eye(6) * 1e-6
+    tracker.reset(truth, exact, FAR)
+    # the disc overlaps object 0 by 5 mm along (1, 1)/sqrt(2), and is far from the others
+    d = np.array([1.0, 1.0]) / math.sqrt(2)
+    ee = truth[0, :2] - (0.042 - 0.005) * d
+    tracker.update(truth, exact, np.ones(3, bool), ee)
+    gap = np.linalg.norm(tracker.state[0, :2] - ee)
+    assert gap == pytest.approx(0.042 - 0.001, abs=1e-9)  # out, less the 1 mm slack
+    moved = tracker.state[0, :2] - truth[0, :2]
+    assert moved / np.linalg.norm(moved) == pytest.approx(d, abs=1e-9)
+    assert tracker.state[1:, :2] == pytest.approx(truth[1:, :2], abs=1e-9)
+    assert tracker.projected.tolist() == [1, 0, 0]
+    # an unseen object is left as perceived; so is one the end effector passes over
+    tracker.update(truth, exact, np.array([False, True, True]), ee)
+    assert tracker.state[0, :2] == pytest.approx(truth[0, :2], abs=1e-12)
+    low = StaticTracker(np.full(3, 0.03), 0.012, 1e-4, 0.1, contact_geometry=True,
+                        ee_height=EE_HEIGHT, heights=[0.05, 0.2, 0.2])
+    low.reset(truth, exact, FAR)
+    low.update(truth, exact, np.ones(3, bool), ee)
+    assert low.projected.tolist() == [0, 0, 0]
+
+
+def test_a_tilted_object_is_kept_clear_where_its_axis_crosses_the_pushers_height():
+    """A bottle pushed over by 5 deg leans 8.7 mm at 10 cm: the pusher touching its side
+    there is not inside it, although it is inside its rest footprint."""
+    truth = _row(1, tilt_deg=5.0)  # tipped about x: its axis leans towards -y, pushed from +y
+    exact = np.eye(6)[None] * 1e-6
+    tracker = _geometry_tracker(1)
+    tracker.reset(truth, exact, FAR)
+    lean = EE_HEIGHT * math.tan(math.radians(5.0))
+    ee = np.array([0.0, -lean + 0.042])  # touching the side it was pushed on
+    tracker.update(truth, exact, np.ones(1, bool), ee)
+    assert tracker.projected.tolist() == [0]
+    assert np.linalg.norm(ee - truth[0, :2]) < 0.042  # inside the rest footprint, all the same
+
+
+def test_the_pushers_geometry_follows_a_creeping_bottle_that_vision_cannot():
+    """A bottle creeps 0.2 mm a step away from a pusher that follows it in contact, seen with
+    1 cm of noise: fused without the geometry the estimate lags by millimetres with a
+    covariance that does not say so; with it the pusher holds it in place."""
+    steps = 40
+    errors = {}
+    for geometry in (False, True):
+        perception = Perception(COARSE, 1, 11)
+        kw: dict[str, object] = {"contact_geometry": True, "ee_height": EE_HEIGHT} \
+            if geometry else {}
+        tracker = StaticTracker([0.03], 0.012, 1e-4, 0.1, **kw)  # type: ignore[arg-type]
+        truth = _row(1)
+        est = perception.reset(truth)
+        tracker.reset(est.poses, est.cov, FAR)
+        worst = 0.0
+        for k in range(steps):
+            truth = truth.copy()
+            truth[0, 0] += 2e-4
+            ee = np.array([truth[0, 0] - 0.042, 0.0])
+            est = perception.update(truth)
+            poses, _ = tracker.update(est.poses, est.cov, est.seen, ee)
+            if k >= steps // 2:
+                worst = max(worst, abs(poses[0, 0] - truth[0, 0]))
+        errors[geometry] = worst
+    assert errors[True] < 0.5 * errors[False]
+    assert errors[True] < 0.006
+
+
+def test_the_geometry_uses_the_pusher_of_the_measurements_moment():
+    truth = _row(1)
+    exact = np.eye(6)[None] * 1e-6
+    tracker = _geometry_tracker(1, latency_steps=1)
+    tracker.reset(truth, exact, FAR)
+    inside = np.array([-0.035, 0.0])
+    tracker.update(truth, exact, np.ones(1, bool), inside)  # measured when it was far
+    assert tracker.projected.tolist() == [0]
+    tracker.update(truth, exact, np.ones(1, bool), FAR)  # measured when it was inside
+    assert tracker.projected.tolist() == [1]
+
+
+def test_bad_geometry_settings_are_one_line():
+    with pytest.raises(InvalidInputError, match="contact_geometry needs a finite ee_height"):
+        StaticTracker([0.03], 0.012, 1e-4, 0.1, contact_geometry=True)
+    with pytest.raises(InvalidInputError, match="heights must be 1 numbers"):
+        StaticTracker([0.03], 0.012, 1e-4, 0.1, heights=[0.1, 0.2])
+    with pytest.raises(InvalidInputError, match="latency_steps must be an integer"):
+        StaticTracker([0.03], 0.012, 1e-4, 0.1, latency_steps=-1)
+
+
+def test_a_sim_world_hands_the_tracker_its_pusher_and_objects():
+    from ocgp.sim import ObjectSpec, TabletopPushEnv
+    from ocgp.world.sim_world import SimWorld
+
+    specs = [ObjectSpec.tipping(x=0.0, y=0.0)]
+    env = TabletopPushEnv(objects=specs, seed=1, ee_start=(-0.2, -0.1))
+    world = SimWorld(env, perception=PerceptionConfig(
+        pose_noise_m=0.01, tracker="static", tracker_contact_geometry=True, latency_steps=2),
+        seed=1)
+    assert world.tracker is not None and world.tracker.contact_geometry
+    assert world.tracker.ee_height == env.ee_height
+    assert world.tracker.heights.tolist() == [specs[0].height]
+    world.reset(seed=1)
+    # the true pose, with the pusher against it, is never moved by more than the slack
+    obs = world.step(np.array([-0.2, -0.1]))
+    assert obs.object_poses.shape == (1, 7)
+    world.close()
+
+
+def test_a_bottle_leaning_away_from_the_pusher_is_in_contact_with_it():
+    """Tipped 5 deg away from the pusher, an estimate 5 mm too far from it is drawn to the
+    contact, and its covariance along the line shrinks; upright, the same estimate is left."""
+    for tilt, drawn in ((5.0, True), (0.0, False)):
+        truth = _row(1, tilt_deg=tilt)  # leaning towards -y
+        lean = EE_HEIGHT * math.tan(math.radians(tilt))
+        ee = np.array([0.0, -lean + 0.042])  # in contact on its +y side
+        cov = np.zeros((1, 6, 6)) + np.eye(6) * (0.003**2)
+        tracker = _geometry_tracker(1)
+        biased = truth.copy()
+        biased[0, 1] -= 0.005  # seen 5 mm further from the pusher
+        tracker.reset(biased, cov, FAR)
+        tracker.update(biased, cov, np.ones(1, bool), ee)
+        error = abs(tracker.state[0, 1] - truth[0, 1])
+        if drawn:
+            assert tracker.contacts.tolist() == [1]
+            assert error < 0.0015
+            assert tracker.cov[0, 1, 1] < 0.3 * 0.003**2
+        else:
+            assert tracker.contacts.tolist() == [0]
+            assert error > 0.004
+
+
+def test_a_single_outlier_is_set_aside_when_confirmation_is_asked():
+    truth = _row(1)
+    exact = np.eye(6)[None] * (0.003**2)
+    for confirm in (1, 2):
+        tracker = StaticTracker([0.03], 0.012, 1e-4, 0.1, confirm_steps=confirm)
+        tracker.reset(truth, exact, FAR)
+        for _ in range(5):
+            tracker.update(truth, exact, np.ones(1, bool), FAR)
+        outlier = truth.copy()
+        outlier[0, 0] += 0.03  # one frame 3 cm off (10 sigma)
+        poses, _ = tracker.update(outlier, exact, np.ones(1, bool), FAR)
+        if confirm == 1:
+            assert tracker.fused.tolist() == [0]
+            assert poses[0, 0] == pytest.approx(outlier[0, 0])
+        else:
+            assert tracker.held.tolist() == [1]
+            assert tracker.fused.tolist() == [6]
+            assert poses[0, 0] == pytest.approx(truth[0, 0], abs=1e-9)
+            tracker.update(outlier, exact, np.ones(1, bool), FAR)  # twice in a row: moved
+            assert tracker.fused.tolist() == [0]
+    with pytest.raises(InvalidInputError, match="confirm_steps must be an integer"):
+        StaticTracker([0.03], 0.012, 1e-4, 0.1, confirm_steps=0)

@@ -135,6 +135,19 @@ class PerceptionConfig:
     tracker_contact_drift_deg: float = setting(
         default=0.5, ge=0, lt=90, unit="deg",
         help="static tracker, fuse: the same for its yaw")
+    tracker_contact_geometry: bool = setting(
+        default=False,
+        help="static tracker: the end effector's own position (the robot knows it) keeps "
+             "every estimate out of the pusher's disc, the solid it cannot overlap "
+             "(estimate projection; docs/perception.md)")
+    tracker_confirm_steps: int = setting(
+        default=1, ge=1, le=100,
+        help="static tracker: measurements in a row outside the gate before an object starts "
+             "over (1: the first; 2: a single outlier is set aside)")
+    tracker_contact_slack_m: float = setting(
+        default=1e-3, ge=0, le=0.05, unit="m",
+        help="static tracker, contact geometry: overlap with the pusher allowed before an "
+             "estimate is moved (the contacts' softness and the tilt's noise)")
 
     @property
     def active(self) -> bool:

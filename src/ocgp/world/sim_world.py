@@ -127,7 +127,12 @@ class SimWorld:
                 [s.radius for s in env.object_specs], env.scene.ee_radius,
                 self.perception.tracker_drift_m, self.perception.tracker_drift_deg,
                 self.perception.tracker_contact, self.perception.tracker_contact_drift_m,
-                self.perception.tracker_contact_drift_deg)
+                self.perception.tracker_contact_drift_deg,
+                contact_geometry=self.perception.tracker_contact_geometry,
+                ee_height=env.ee_height, heights=[s.height for s in env.object_specs],
+                slack_m=self.perception.tracker_contact_slack_m,
+                latency_steps=self.perception.latency_steps,
+                confirm_steps=self.perception.tracker_confirm_steps)
         self.obs: dict[str, Float] = {}
         self.info: dict[str, Any] = {}
         self.latest: Observation | None = None  # the latest observation (step or teleport)

@@ -20,7 +20,10 @@ reports) when it
 
 * **moved**: the measurement is further from the estimate than the gate of the chi-square
   distribution with 3 degrees of freedom (99.9 %; 99 % while it may be pushed): a fall, a
-  slide;
+  slide; with ``confirm_steps`` above 1, only once that many measurements in a row are
+  outside (one outside is set aside, the estimate predicted without it: at 1 cm of noise,
+  one step in a hundred of a touched bottle would otherwise restart it from a measurement
+  3 cm off, where the bounds' first-order input noise cannot see it);
 * **is not seen**: the perception's held estimate with its grown covariance passes through;
 * **was put somewhere by hand** (:meth:`StaticTracker.forget`).
 
@@ -31,6 +34,20 @@ learns, and its contact observations then disagree by the noise times the tip's 
 deg per mm); measured in ``docs/uncertainty.md`` section 3. The risk of fusing is a slow
 slide, caught by the gate only after a few steps.
 
+**The pusher's geometry** (``contact_geometry``): the robot knows where its end effector is
+to a fraction of a millimetre, and no object can overlap it. Where the fused estimate puts
+the end effector's disc inside an object (its axis, at the end effector's height, nearer the
+disc's centre than the two radii less ``slack_m``), the estimate is impossible: it is moved
+along the line from the disc's centre to the axis until it is not (estimate projection onto
+the feasible set, Simon & Chia, "Kalman filtering with state equality constraints", 2002;
+the covariance is kept, the conservative choice). And where an object leans away from the
+end effector (tilted more than 2 deg, within 45 deg of the line from the disc) while its
+estimate stands within reach of the disc, the disc is what tips it: they touch, and the gap
+between them, zero with ``slack_m`` as its standard deviation, is fused as a measurement
+along the line (a Kalman update, which also shrinks the covariance there). Vision at 1 cm of noise cannot see a bottle
+creep 4 mm over 25 steps of pushing; the pusher in contact with it can. The end effector
+used is the one of the measurement's moment (``latency_steps`` steps before the latest).
+
 The output pose is the measured one moved in the plane so that its rest pose is the fused one
 (tilt and height as measured: the tip angles are measured, not fused), and its covariance is
 the measured one with the planar ``[dx, dy, rz]`` block replaced by the fused covariance.
@@ -39,6 +56,7 @@ the measured one with the planar ``[dx, dy, rz]`` block replaced by the fused co
 from __future__ import annotations
 
 import math
+from collections import deque
 from typing import Literal
 
 import numpy as np
@@ -47,7 +65,7 @@ from numpy.typing import ArrayLike, NDArray
 from ocgp.errors import InvalidInputError
 from ocgp.geometry import wrap_angle, yaw_of
 from ocgp.geometry.poses import rest_pose_checked
-from ocgp.geometry.quaternions import quat_from_axis_angle, quat_multiply
+from ocgp.geometry.quaternions import quat_from_axis_angle, quat_multiply, rotate
 
 __all__ = ["GATE_CHI2_3DOF", "PLANAR", "StaticTracker"]
 
@@ -67,6 +85,14 @@ GATE_CHI2_3DOF_TOUCHED = 11.345
 step sooner, at the price of a restart in one step of a hundred."""
 
 REACH_SIGMAS = 3.0
+
+LEAN_CONTACT_RAD = math.radians(2.0)
+"""Tilt above which a bottle leaning away from the end effector is taken to be touching it:
+3.5 times the default tilt noise (0.57 deg a component; 0.2 % of upright bottles seem tilted
+further)."""
+
+LEAN_COS = 0.7
+"""How squarely the lean must point away from the end effector (cos 45 deg)."""
 """Standard deviations of position uncertainty added to the contact distances."""
 
 
@@ -89,11 +115,26 @@ class StaticTracker:
         drift_m: random-walk standard deviation per step of a resting object's position
             (m): what the tracker allows for creep it cannot see.
         drift_deg: the same for its yaw (degrees).
+        contact: ``"fuse"`` or ``"restart"`` an object the end effector may push.
+        contact_drift_m, contact_drift_deg: with ``"fuse"``, the extra drift per step of such
+            an object (m, degrees).
+        contact_geometry: keep the estimates out of the end effector's disc (module
+            docstring); needs ``ee_height``.
+        ee_height: the end effector's height above the table (m).
+        heights: ``(N,)`` the objects' heights (m): an end effector above an object's top
+            passes over it (default: every object is taller than the end effector's height).
+        slack_m: the overlap allowed before an estimate is moved (m).
+        latency_steps: how many steps the measurements lag the end effector's position.
+        confirm_steps: how many measurements in a row must leave the gate before an object
+            starts over (1: the first; more: a single outlier is set aside, not fused).
     """
 
     def __init__(self, radii: ArrayLike, ee_radius: float, drift_m: float,
                  drift_deg: float, contact: Literal["fuse", "restart"] = "fuse",
-                 contact_drift_m: float = 5e-4, contact_drift_deg: float = 0.5) -> None:
+                 contact_drift_m: float = 5e-4, contact_drift_deg: float = 0.5, *,
+                 contact_geometry: bool = False, ee_height: float | None = None,
+                 heights: ArrayLike | None = None, slack_m: float = 1e-3,
+                 latency_steps: int = 0, confirm_steps: int = 1) -> None:
         self.radii = np.asarray(radii, dtype=np.float64)
         if self.radii.ndim != 1 or not np.all(np.isfinite(self.radii)) \
                 or np.any(self.radii < 0):
@@ -110,6 +151,30 @@ class StaticTracker:
         self.contact_var = np.array([contact_drift_m**2, contact_drift_m**2,
                                      math.radians(contact_drift_deg) ** 2])
         n = self.radii.size
+        self.contact_geometry = bool(contact_geometry)
+        if self.contact_geometry and (ee_height is None or not math.isfinite(ee_height)):
+            raise InvalidInputError(f"contact_geometry needs a finite ee_height; got "
+                                    f"{ee_height!r}")
+        self.ee_height = float(ee_height) if ee_height is not None else math.nan
+        self.heights = (np.full(n, np.inf) if heights is None
+                        else np.asarray(heights, dtype=np.float64).reshape(-1))
+        if self.heights.shape != (n,) or np.any(np.isnan(self.heights)):
+            raise InvalidInputError(f"heights must be {n} numbers (m); got {heights!r}")
+        if not (math.isfinite(slack_m) and slack_m >= 0):
+            raise InvalidInputError(f"slack_m must be finite and >= 0; got {slack_m!r}")
+        self.slack_m = float(slack_m)
+        if int(latency_steps) != latency_steps or latency_steps < 0:
+            raise InvalidInputError(f"latency_steps must be an integer >= 0; got "
+                                    f"{latency_steps!r}")
+        self._ee_history: deque[Float] = deque(maxlen=int(latency_steps) + 1)
+        self.projected = np.zeros(n, dtype=np.int64)  # steps moved out of the pusher
+        self.contacts = np.zeros(n, dtype=np.int64)  # steps fused with a contact
+        if int(confirm_steps) != confirm_steps or confirm_steps < 1:
+            raise InvalidInputError(f"confirm_steps must be an integer >= 1; got "
+                                    f"{confirm_steps!r}")
+        self.confirm_steps = int(confirm_steps)
+        self._outside = np.zeros(n, dtype=np.int64)  # gate exceedances in a row
+        self.held = np.zeros(n, dtype=np.int64)  # measurements set aside
         self.state = np.zeros((n, 3))
         self.cov = np.zeros((n, 3, 3))
         self.fused = np.zeros(n, dtype=np.int64)  # frames fused since the last restart
@@ -132,6 +197,12 @@ class StaticTracker:
         self.fused[:] = 0
         self._forgotten[:] = False
         self._ee = np.array(ee_xy, dtype=np.float64)
+        self._ee_history.clear()
+        self._ee_history.append(self._ee.copy())
+        self.projected[:] = 0
+        self.contacts[:] = 0
+        self._outside[:] = 0
+        self.held[:] = 0
         return poses, cov
 
     def _check(self, poses: Float, cov: Float) -> None:
@@ -194,8 +265,13 @@ class StaticTracker:
             inv = np.linalg.inv(s[ok])
             d2[ok] = np.einsum("ni,nij,nj->n", innov[ok], inv, innov[ok])
             gain[ok] = prior[ok] @ inv
-        restart |= ~ok | (d2 > gate)
+        outside = ok & (d2 > gate)
+        self._outside = np.where(outside, self._outside + 1, 0)
+        # a measurement outside the gate is set aside until confirm_steps in a row say so
+        held = outside & (self._outside < self.confirm_steps) & ~restart
+        restart |= ~ok | (outside & ~held)
         fuse = ~restart
+        gain[held] = 0.0
         new_state = np.where(restart[:, None], z,
                              self.state + np.einsum("nij,nj->ni", gain, innov))
         new_state[:, 2] = wrap_angle(new_state[:, 2])
@@ -205,7 +281,60 @@ class StaticTracker:
         self.state = new_state
         self.cov = np.where(restart[:, None, None], r, fused_cov)
         self.fused = np.where(fuse, self.fused + 1, 0)
+        self.held += held
+        self._ee_history.append(ee_now.copy())
+        if self.contact_geometry:
+            self._keep_out_of_pusher(poses, z, np.asarray(seen, dtype=bool), r)
         return self._output(poses, cov, z)
+
+    def axis_at_ee_height(self, poses: Float) -> tuple[Float, Bool]:
+        """``(N, 2)`` where each object's axis crosses the end effector's height, for poses
+        ``(N, 7)`` (body origin on the axis, at the base), and ``(N,)`` whether the end
+        effector's height is on the object at all (standing less than 60 deg from upright,
+        and below its top)."""
+        axis = rotate(poses[:, 3:], np.array([0.0, 0.0, 1.0]))
+        up = axis[:, 2]
+        along = (self.ee_height - poses[:, 2]) / np.where(up > 0.5, up, 1.0)
+        point = poses[:, :2] + along[:, None] * axis[:, :2]
+        on = (up > 0.5) & (along >= 0) & (along <= self.heights)
+        return point, on
+
+    def _keep_out_of_pusher(self, poses: Float, z: Float, seen: Bool, r: Float) -> None:
+        """The pusher's geometry (module docstring), for each seen object standing where the
+        end effector's height is on it: an estimate overlapping the disc by more than the
+        slack is moved just out of it (projection); one leaning away from the disc while its
+        estimate stands within reach of it is in contact with it, a measurement of the gap
+        (zero, with the slack as its standard deviation) fused along the line."""
+        ee = self._ee_history[0]
+        measured_axis, on = self.axis_at_ee_height(poses)
+        axis = measured_axis + self.state[:, :2] - z[:, :2]  # the estimate's axis
+        away = axis - ee
+        dist = np.linalg.norm(away, axis=1)
+        usable = seen & on & (dist > 1e-9)
+        normal = away / np.where(usable, dist, 1.0)[:, None]
+        gap = dist - (self.radii + self.ee_radius)  # < 0: the disc inside the object
+        inside = usable & (gap < -self.slack_m)
+        if inside.any():
+            self.state[inside, :2] += (-self.slack_m - gap)[inside, None] * normal[inside]
+        # leaning away from the pusher, by more than the tilt's noise could make it seem
+        up = rotate(poses[:, 3:], np.array([0.0, 0.0, 1.0]))
+        lean = np.hypot(up[:, 0], up[:, 1])
+        facing = np.einsum("ni,ni->n", up[:, :2], normal) > LEAN_COS * lean
+        h = np.zeros((len(z), 3))
+        h[:, :2] = normal
+        var_n = np.einsum("ni,nij,nj->n", h, self.cov + r, h)
+        contact = (usable & ~inside & facing & (lean > math.sin(LEAN_CONTACT_RAD))
+                   & (gap > self.slack_m) & (gap < REACH_SIGMAS * np.sqrt(var_n)))
+        if contact.any():
+            p = self.cov[contact]
+            hc = h[contact]
+            ph = np.einsum("nij,nj->ni", p, hc)
+            gain = ph / (np.einsum("ni,ni->n", hc, ph) + self.slack_m**2)[:, None]
+            self.state[contact] -= gain * gap[contact, None]
+            p = p - gain[:, :, None] * ph[:, None, :]
+            self.cov[contact] = 0.5 * (p + np.swapaxes(p, -1, -2))
+        self.projected += inside
+        self.contacts += contact
 
     def _output(self, poses: Float, cov: Float, z: Float) -> tuple[Float, Float]:
         """The measured poses moved so that their rest poses are the tracked ones."""
