@@ -216,9 +216,11 @@ def test_an_estimate_inside_the_pusher_is_moved_just_out_of_it_along_the_line():
     assert moved / np.linalg.norm(moved) == pytest.approx(d, abs=1e-9)
     assert tracker.state[1:, :2] == pytest.approx(truth[1:, :2], abs=1e-9)
     assert tracker.projected.tolist() == [1, 0, 0]
-    # an unseen object is left as perceived; so is one the end effector passes over
+    # an unseen object cannot overlap the disc either: its held estimate is moved out too
     tracker.update(truth, exact, np.array([False, True, True]), ee)
-    assert tracker.state[0, :2] == pytest.approx(truth[0, :2], abs=1e-12)
+    assert np.linalg.norm(tracker.state[0, :2] - ee) == pytest.approx(0.041, abs=1e-9)
+    assert tracker.projected.tolist() == [2, 0, 0]
+    # one the end effector passes over is left as perceived
     low = StaticTracker(np.full(3, 0.03), 0.012, 1e-4, 0.1, contact_geometry=True,
                         ee_height=EE_HEIGHT, heights=[0.05, 0.2, 0.2])
     low.reset(truth, exact, FAR)
@@ -353,3 +355,27 @@ def test_a_single_outlier_is_set_aside_when_confirmation_is_asked():
             assert tracker.fused.tolist() == [0]
     with pytest.raises(InvalidInputError, match="confirm_steps must be an integer"):
         StaticTracker([0.03], 0.012, 1e-4, 0.1, confirm_steps=0)
+
+
+def test_an_unseen_object_keeps_its_tracked_estimate_and_grows_only_if_it_can_be_touched():
+    truth = _row(2, spacing=0.3)
+    perception, _ = _still(truth, seed=8, steps=0)
+    tracker = StaticTracker(np.full(2, 0.03), 0.012, 1e-4, 0.1, unseen_growth=(0.01, 5.0))
+    est = perception.reset(truth)
+    tracker.reset(est.poses, est.cov, FAR)
+    for _ in range(20):
+        est = perception.update(truth)
+        tracker.update(est.poses, est.cov, est.seen, FAR)
+    fused = tracker.state.copy()
+    sd = np.sqrt(tracker.cov[:, 0, 0])
+    hidden = np.array([False, False])
+    far_off = truth.copy()
+    far_off[:, 0] += 0.05  # what a held, stale measurement might say
+    near_1 = truth[1, :2] - np.array([0.043, 0.0])  # the end effector beside object 1
+    poses, cov = tracker.update(far_off, est.cov, hidden, near_1)
+    assert tracker.state == pytest.approx(fused)  # kept, not restarted from the held one
+    assert tracker.fused.tolist() == [20, 20]
+    assert np.sqrt(cov[0, 0, 0]) == pytest.approx(math.hypot(sd[0], 1e-4))  # drift only
+    assert np.sqrt(cov[1, 0, 0]) > 0.01  # it may have been pushed: a push's growth
+    with pytest.raises(InvalidInputError, match="unseen_growth must be two finite"):
+        StaticTracker([0.03], 0.012, 1e-4, 0.1, unseen_growth=(-1.0, 5.0))

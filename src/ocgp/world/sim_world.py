@@ -132,7 +132,9 @@ class SimWorld:
                 ee_height=env.ee_height, heights=[s.height for s in env.object_specs],
                 slack_m=self.perception.tracker_contact_slack_m,
                 latency_steps=self.perception.latency_steps,
-                confirm_steps=self.perception.tracker_confirm_steps)
+                confirm_steps=self.perception.tracker_confirm_steps,
+                unseen_growth=(self.perception.unseen_growth_m,
+                               self.perception.unseen_growth_deg))
         self.obs: dict[str, Float] = {}
         self.info: dict[str, Any] = {}
         self.latest: Observation | None = None  # the latest observation (step or teleport)

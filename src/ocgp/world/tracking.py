@@ -24,7 +24,10 @@ reports) when it
   outside (one outside is set aside, the estimate predicted without it: at 1 cm of noise,
   one step in a hundred of a touched bottle would otherwise restart it from a measurement
   3 cm off, where the bounds' first-order input noise cannot see it);
-* **is not seen**: the perception's held estimate with its grown covariance passes through;
+* **is not seen**, without ``unseen_growth``: the perception's held estimate with its grown
+  covariance passes through. With ``unseen_growth`` it keeps its tracked estimate instead:
+  an object nothing can have touched does not move, unseen or not (its covariance grows by
+  the drift); one the end effector may have pushed grows by ``unseen_growth`` a step;
 * **was put somewhere by hand** (:meth:`StaticTracker.forget`).
 
 Why fuse through contact: a bottle pushed from the side rocks on its rim while its rest pose
@@ -44,9 +47,10 @@ the covariance is kept, the conservative choice). And where an object leans away
 end effector (tilted more than 2 deg, within 45 deg of the line from the disc) while its
 estimate stands within reach of the disc, the disc is what tips it: they touch, and the gap
 between them, zero with ``slack_m`` as its standard deviation, is fused as a measurement
-along the line (a Kalman update, which also shrinks the covariance there). Vision at 1 cm of noise cannot see a bottle
-creep 4 mm over 25 steps of pushing; the pusher in contact with it can. The end effector
-used is the one of the measurement's moment (``latency_steps`` steps before the latest).
+along the line (a Kalman update, which also shrinks the covariance there). Vision at 1 cm
+of noise cannot see a bottle creep 4 mm over 25 steps of pushing; the pusher in contact
+with it can. The end effector used is the one of the measurement's moment
+(``latency_steps`` steps before the latest).
 
 The output pose is the measured one moved in the plane so that its rest pose is the fused one
 (tilt and height as measured: the tip angles are measured, not fused), and its covariance is
@@ -125,6 +129,10 @@ class StaticTracker:
             passes over it (default: every object is taller than the end effector's height).
         slack_m: the overlap allowed before an estimate is moved (m).
         latency_steps: how many steps the measurements lag the end effector's position.
+        unseen_growth: ``(m, degrees)``: an object not seen keeps its tracked estimate, whose
+            position and yaw standard deviations grow by these a step when the end effector
+            may have pushed it (by the drift only when it cannot have been touched); None:
+            it starts over from the perception's held estimate and grown covariance.
         confirm_steps: how many measurements in a row must leave the gate before an object
             starts over (1: the first; more: a single outlier is set aside, not fused).
     """
@@ -134,7 +142,8 @@ class StaticTracker:
                  contact_drift_m: float = 5e-4, contact_drift_deg: float = 0.5, *,
                  contact_geometry: bool = False, ee_height: float | None = None,
                  heights: ArrayLike | None = None, slack_m: float = 1e-3,
-                 latency_steps: int = 0, confirm_steps: int = 1) -> None:
+                 latency_steps: int = 0, confirm_steps: int = 1,
+                 unseen_growth: tuple[float, float] | None = None) -> None:
         self.radii = np.asarray(radii, dtype=np.float64)
         if self.radii.ndim != 1 or not np.all(np.isfinite(self.radii)) \
                 or np.any(self.radii < 0):
@@ -173,6 +182,13 @@ class StaticTracker:
             raise InvalidInputError(f"confirm_steps must be an integer >= 1; got "
                                     f"{confirm_steps!r}")
         self.confirm_steps = int(confirm_steps)
+        self.unseen_var: Float | None = None
+        if unseen_growth is not None:
+            grow_m, grow_deg = (float(v) for v in unseen_growth)
+            if not all(math.isfinite(v) and v >= 0 for v in (grow_m, grow_deg)):
+                raise InvalidInputError(f"unseen_growth must be two finite numbers >= 0 "
+                                        f"(m, deg); got {unseen_growth!r}")
+            self.unseen_var = np.array([grow_m**2, grow_m**2, math.radians(grow_deg) ** 2])
         self._outside = np.zeros(n, dtype=np.int64)  # gate exceedances in a row
         self.held = np.zeros(n, dtype=np.int64)  # measurements set aside
         self.state = np.zeros((n, 3))
@@ -245,9 +261,17 @@ class StaticTracker:
         prior = self.cov + np.diag(self.drift_var)[None]
         sigma_xy = np.sqrt(np.maximum(prior[:, 0, 0], 0) + np.maximum(r[:, 0, 0], 0)
                            + np.maximum(prior[:, 1, 1], 0) + np.maximum(r[:, 1, 1], 0))
-        restart = ~np.asarray(seen, dtype=bool) | self._forgotten
+        unseen = ~np.asarray(seen, dtype=bool)
+        restart = self._forgotten.copy()
         self._forgotten[:] = False
-        touched = self.touchable(self._ee, ee_now, z[:, :2], sigma_xy)
+        where = z[:, :2]
+        if self.unseen_var is not None:  # an unseen object is where it was tracked
+            where = np.where(unseen[:, None], self.state[:, :2], where)
+        touched = self.touchable(self._ee, ee_now, where, sigma_xy)
+        if self.unseen_var is None:  # the perception's held estimate passes through
+            restart |= unseen
+        else:  # kept, and grown: a little if nothing can have touched it, a push if it can
+            prior = prior + (unseen & touched)[:, None, None] * np.diag(self.unseen_var)[None]
         gate = np.full(len(z), GATE_CHI2_3DOF)
         if self.contact == "restart":
             restart |= touched
@@ -265,7 +289,9 @@ class StaticTracker:
             inv = np.linalg.inv(s[ok])
             d2[ok] = np.einsum("ni,nij,nj->n", innov[ok], inv, innov[ok])
             gain[ok] = prior[ok] @ inv
-        outside = ok & (d2 > gate)
+        if self.unseen_var is not None:
+            gain[unseen] = 0.0  # nothing measured: predicted only
+        outside = ok & (d2 > gate) & ~unseen
         self._outside = np.where(outside, self._outside + 1, 0)
         # a measurement outside the gate is set aside until confirm_steps in a row say so
         held = outside & (self._outside < self.confirm_steps) & ~restart
@@ -280,7 +306,7 @@ class StaticTracker:
         fused_cov = 0.5 * (fused_cov + np.swapaxes(fused_cov, -1, -2))
         self.state = new_state
         self.cov = np.where(restart[:, None, None], r, fused_cov)
-        self.fused = np.where(fuse, self.fused + 1, 0)
+        self.fused = np.where(fuse & ~unseen, self.fused + 1, np.where(fuse, self.fused, 0))
         self.held += held
         self._ee_history.append(ee_now.copy())
         if self.contact_geometry:
@@ -300,17 +326,17 @@ class StaticTracker:
         return point, on
 
     def _keep_out_of_pusher(self, poses: Float, z: Float, seen: Bool, r: Float) -> None:
-        """The pusher's geometry (module docstring), for each seen object standing where the
-        end effector's height is on it: an estimate overlapping the disc by more than the
+        """The pusher's geometry (module docstring), for each object standing where the end
+        effector's height is on it: an estimate overlapping the disc by more than the
         slack is moved just out of it (projection); one leaning away from the disc while its
-        estimate stands within reach of it is in contact with it, a measurement of the gap
-        (zero, with the slack as its standard deviation) fused along the line."""
+        estimate stands within reach of it (and is seen) is in contact with it, a measurement
+        of the gap (zero, with the slack as its standard deviation) fused along the line."""
         ee = self._ee_history[0]
         measured_axis, on = self.axis_at_ee_height(poses)
         axis = measured_axis + self.state[:, :2] - z[:, :2]  # the estimate's axis
         away = axis - ee
         dist = np.linalg.norm(away, axis=1)
-        usable = seen & on & (dist > 1e-9)
+        usable = on & (dist > 1e-9)  # an unseen object cannot overlap the disc either
         normal = away / np.where(usable, dist, 1.0)[:, None]
         gap = dist - (self.radii + self.ee_radius)  # < 0: the disc inside the object
         inside = usable & (gap < -self.slack_m)
@@ -323,7 +349,7 @@ class StaticTracker:
         h = np.zeros((len(z), 3))
         h[:, :2] = normal
         var_n = np.einsum("ni,nij,nj->n", h, self.cov + r, h)
-        contact = (usable & ~inside & facing & (lean > math.sin(LEAN_CONTACT_RAD))
+        contact = (usable & seen & ~inside & facing & (lean > math.sin(LEAN_CONTACT_RAD))
                    & (gap > self.slack_m) & (gap < REACH_SIGMAS * np.sqrt(var_n)))
         if contact.any():
             p = self.cov[contact]
