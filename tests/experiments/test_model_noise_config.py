@@ -6,14 +6,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import get_args
 
 import pytest
 
 from ocgp.errors import ConfigError, InvalidInputError
 from ocgp.experiments.long_run import LongRunConfig
 from ocgp.experiments.open_loop_config import ModelConfig
-from ocgp.experiments.planning import ModelName, PlanConfig, _Episode
+from ocgp.experiments.plan_models import MODELS
+from ocgp.experiments.planning import PlanConfig, _Episode
 from ocgp.io.config import load_config
 from ocgp.models import MultiObjectModel
 
@@ -23,7 +23,7 @@ def noise_settings(model):
     return {(p.input_noise, p.angle_noise) for p in parts}
 
 
-@pytest.mark.parametrize("name", get_args(ModelName))
+@pytest.mark.parametrize("name", MODELS.names())
 def test_the_settings_reach_each_planning_model(name):
     default = _Episode(PlanConfig(figures=False, model=name), progress=False)
     assert noise_settings(default.model) == {(False, 0.0)}

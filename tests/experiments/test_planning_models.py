@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 
 from ocgp.cli import main
-from ocgp.experiments.planning import PAIRS, ModelName, PlanConfig, SceneName, _Episode
+from ocgp.experiments.plan_models import MODELS
+from ocgp.experiments.planning import PAIRS, PlanConfig, _Episode
+from ocgp.experiments.scenes import SCENE_FAMILIES
 from ocgp.models import FullStateModel, MultiObjectModel
 from ocgp.models.full_state import GatedFullStateModel
 
@@ -23,7 +25,7 @@ def episode(model, **kw):
 
 
 def test_each_model_gets_the_same_hyperparameters_and_beta():
-    built = {m: episode(m) for m in get_args(ModelName)}
+    built = {m: episode(m) for m in MODELS}
     assert isinstance(built["oc"].model, MultiObjectModel)
     assert isinstance(built["oc_plain"].model, MultiObjectModel)
     assert isinstance(built["fs_gated"].model, GatedFullStateModel)
@@ -70,8 +72,8 @@ def test_fair_pairs_are_swept_and_cli_choices_follow_the_config():
     plan = parser._subparsers._group_actions[0].choices["experiment"]
     plan = plan._subparsers._group_actions[0].choices["plan"]
     actions = {a.dest: a for a in plan._actions}
-    assert list(actions["scene"].choices) == list(get_args(SceneName))
-    assert list(actions["model"].choices) == list(get_args(ModelName))
+    assert list(actions["scene"].choices) == list(SCENE_FAMILIES)
+    assert list(actions["model"].choices) == list(MODELS)
     assert list(actions["robot"].choices) == ["floating", "panda"]
 
 

@@ -8,11 +8,14 @@ from :mod:`ocgp.cli.common`.
 from __future__ import annotations
 
 import textwrap
+from dataclasses import replace
+from pathlib import Path
 from typing import Any, get_args, get_type_hints
 
 from ocgp.cli.common import Formatter, add_run_options, config, default_out, options_epilog
 
-__all__ = ["add_rerun_option", "add_robot_option", "register"]
+__all__ = ["add_rerun_option", "add_robot_option", "add_scene_options", "choices_epilog",
+           "register", "scene_file_base"]
 
 
 def add_robot_option(parser: Any, cls: type) -> None:
@@ -32,9 +35,53 @@ def add_rerun_option(parser: Any) -> None:
                              "(default from config: false)")
 
 
+def add_scene_options(parser: Any) -> None:
+    """``--scene NAME`` (a registered family, config key ``scene``) or ``--scene-file PATH``
+    (key ``scene_file``), one of them; the choices are the registry's."""
+    from ocgp.experiments.scenes import SCENE_FAMILIES
+
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--scene", choices=list(SCENE_FAMILIES), default=None,
+                       help="a registered scene family, listed below (default from config: "
+                            "paper)")
+    group.add_argument("--scene-file", default=None, metavar="PATH",
+                       help="a scene file instead (TOML: the objects, goal and workspace; "
+                            "docs/scenes.md); the run records it as scene.toml")
+
+
+def choices_epilog() -> str:
+    """The registered scene families, planners and models with their one-line help."""
+    from ocgp.experiments.plan_models import MODELS, PLANNERS
+    from ocgp.experiments.scenes import SCENE_FAMILIES
+
+    return (f"scene families (--scene):\n{SCENE_FAMILIES.help_lines()}\n"
+            f"planners (--planner):\n{PLANNERS.help_lines()}\n"
+            f"models (--model):\n{MODELS.help_lines()}\n\n")
+
+
+def scene_file_base(args: Any, keys: tuple[str, ...] = ("scene_file",)) -> Path | None:
+    """The folder a relative ``scene_file`` is taken from: the ``--config`` file's when the
+    path came from that file (not from ``--scene-file`` or ``--set``), so that a run's own
+    ``config.toml`` (``scene_file = "scene.toml"``) names the file beside it; else None (the
+    current directory)."""
+    if args.config is None or getattr(args, "scene_file", None) is not None:
+        return None
+    if any(str(item).split("=", 1)[0].strip() in keys for item in args.overrides or []):
+        return None
+    return Path(args.config).parent
+
+
+def _from_base(cfg: Any, base: Path | None) -> Any:
+    """``cfg`` (a PlanConfig) with a relative ``scene_file`` taken from ``base``."""
+    if base is None or cfg.scene_file is None or Path(cfg.scene_file).is_absolute():
+        return cfg
+    return replace(cfg, scene_file=base / cfg.scene_file)
+
+
 def register(kinds: Any) -> None:
     """Add ``plan`` to the ``ocgp experiment`` sub-parsers ``kinds``."""
-    from ocgp.experiments.planning import ModelName, PlanConfig, SceneName
+    from ocgp.experiments.plan_models import MODELS, PLANNERS
+    from ocgp.experiments.planning import PlanConfig
 
     plan = kinds.add_parser(
         "plan", help="paper Fig. 4: one planning episode through a row of bottles",
@@ -49,27 +96,32 @@ def register(kinds: Any) -> None:
             examples:
               ocgp experiment plan --scene paper --seed 3 --planner safe --model oc
               ocgp experiment plan --scene crowded --seed 1 --model fs_gated
-              ocgp experiment plan --scene clutter --seed 2 --rerun"""),
-        epilog=options_epilog(PlanConfig), formatter_class=Formatter)
-    plan.add_argument("--scene", choices=list(get_args(SceneName)), default=None,
-                      help="planning scene (default from config: paper)")
-    plan.add_argument("--planner", choices=["safe", "straight"], default=None,
-                      help="planner (default from config: safe)")
-    plan.add_argument("--model", choices=list(get_args(ModelName)), default=None,
-                      help="model of the safe planner (default from config: oc; fs_gated "
-                           "and oc_plain are the fair baselines)")
+              ocgp experiment plan --scene clutter --seed 2 --rerun
+              ocgp experiment plan --scene-file my_table.toml --seed 4"""),
+        epilog=choices_epilog() + options_epilog(PlanConfig), formatter_class=Formatter)
+    add_scene_options(plan)
+    plan.add_argument("--planner", choices=list(PLANNERS), default=None,
+                      help="planner, listed below (default from config: safe)")
+    plan.add_argument("--model", choices=list(MODELS), default=None,
+                      help="model of a planner that uses one, listed below (default from "
+                           "config: oc; fs_gated and oc_plain are the fair baselines)")
     add_robot_option(plan, PlanConfig)
     add_rerun_option(plan)
     add_run_options(plan, set_example="safe.beta=2.5")
 
     def run_plan(args: Any) -> int:
         from ocgp.experiments.planning import print_episode, run_episode
+        from ocgp.experiments.scenes import FILE_SCENE
 
-        cfg = config(PlanConfig, args, {"scene": args.scene, "planner": args.planner,
-                                        "model": args.model, "robot": args.robot,
-                                        "rerun": args.rerun})
-        name = (f"plan-{cfg.scene}-{cfg.planner}"
-                + (f"-{cfg.model}" if cfg.planner == "safe" else "")
+        # --scene NAME drops a scene file the config may name (and --scene-file a scene)
+        scene_file = "none" if args.scene is not None else args.scene_file
+        cfg = config(PlanConfig, args, {"scene": args.scene, "scene_file": scene_file,
+                                        "planner": args.planner, "model": args.model,
+                                        "robot": args.robot, "rerun": args.rerun})
+        cfg = _from_base(cfg, scene_file_base(args))
+        scene = Path(cfg.scene_file).stem if cfg.scene == FILE_SCENE else cfg.scene
+        name = (f"plan-{scene}-{cfg.planner}"
+                + (f"-{cfg.model}" if PLANNERS[cfg.planner].uses_model else "")
                 + (f"-{cfg.robot}" if cfg.robot != "floating" else "") + f"-s{cfg.seed}")
         result = run_episode(cfg, args.out or default_out(name), overwrite=args.overwrite,
                              progress=not args.quiet)

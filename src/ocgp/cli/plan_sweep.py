@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import textwrap
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,7 @@ __all__ = ["register"]
 
 def register(kinds: Any) -> None:
     """Add ``plan-sweep`` to the ``ocgp experiment`` sub-parsers ``kinds``."""
+    from ocgp.cli.plan import add_scene_options, choices_epilog, scene_file_base
     from ocgp.experiments.sweep import SweepConfig
     from ocgp.experiments.sweep_config import grid_items, sweep_override
 
@@ -47,10 +49,10 @@ def register(kinds: Any) -> None:
               ocgp experiment plan-sweep --scene paper --seeds 0-19
               ocgp experiment plan-sweep --seeds 0-9 --grid scene=paper,crowded \\
                   --grid safe.threshold_deg=7,10
+              ocgp experiment plan-sweep --scene-file my_table.toml --seeds 0-9
               ocgp experiment plan-sweep --resume --out runs/sweep-paper"""),
-        epilog=options_epilog(SweepConfig), formatter_class=Formatter)
-    sweep.add_argument("--scene", default=None,
-                       help="planning scene (default from config: paper); see episode.scene")
+        epilog=choices_epilog() + options_epilog(SweepConfig), formatter_class=Formatter)
+    add_scene_options(sweep)
     sweep.add_argument("--seeds", default=None, help="seeds, e.g. 0-19 (default: 0-19)")
     sweep.add_argument("--robot", choices=["floating", "panda"], default=None,
                        help="the robot that pushes: the floating sphere or the Franka Panda "
@@ -97,12 +99,21 @@ def register(kinds: Any) -> None:
             args.overrides = [*(args.overrides or []), 'address=""']
         if args.grid is not None:  # a list: as a TOML array (JSON's is one), after --set
             args.overrides = [*(args.overrides or []), f"grid={json.dumps(args.grid)}"]
-        cfg = config(SweepConfig, args, {"episode.scene": args.scene, "seeds": args.seeds,
+        base = scene_file_base(args, ("scene_file", "episode.scene_file"))
+        scene_file = "none" if args.scene is not None else args.scene_file
+        cfg = config(SweepConfig, args, {"episode.scene": args.scene,
+                                         "episode.scene_file": scene_file, "seeds": args.seeds,
                                          "episode.robot": args.robot,
                                          "jobs": args.jobs, "backend": args.backend,
                                          "address": args.address,
                                          "episode.figures": True if args.figures else None})
-        out = args.out or default_out("sweep-grid" if cfg.grid else f"sweep-{cfg.episode.scene}")
+        episode = cfg.episode
+        if base is not None and episode.scene_file is not None \
+                and not Path(episode.scene_file).is_absolute():
+            cfg = replace(cfg, episode=replace(episode, scene_file=base / episode.scene_file))
+        scene = (Path(cfg.episode.scene_file).stem if cfg.episode.scene_file is not None
+                 else cfg.episode.scene)
+        out = args.out or default_out("sweep-grid" if cfg.grid else f"sweep-{scene}")
         _, path = run_sweep(cfg, out, overwrite=args.overwrite, progress=not args.quiet,
                             resume=args.resume)
         print((path / "summary.md").read_text(encoding="utf-8"), end="")

@@ -8,21 +8,49 @@ wrote it (the loop writes its recording with :mod:`~ocgp.experiments.rerun_expor
 
 from __future__ import annotations
 
-from typing import Literal, Self
+from pathlib import Path
+from typing import Annotated, Literal, Self
 
-from pydantic import model_validator
+from pydantic import AfterValidator, model_validator
 
 from ocgp.experiments.open_loop_config import ModelConfig
+from ocgp.experiments.plan_models import MODELS, PLANNERS
+from ocgp.experiments.scenes import FILE_SCENE, SCENE_FAMILIES, scene_names
 from ocgp.io.config import config_class, setting
 from ocgp.planning import SafePlannerConfig
 from ocgp.world.perception import PerceptionConfig
 
-__all__ = ["CompositionName", "ModelName", "PlanConfig", "RobotName", "SceneName"]
+__all__ = ["CompositionName", "PlanConfig", "RobotName"]
 
-SceneName = Literal["paper", "random", "crowded", "clutter"]
-ModelName = Literal["oc", "fs", "fs_gated", "oc_plain"]
 RobotName = Literal["floating", "panda"]
 CompositionName = Literal["max_ucb", "nearest"]
+
+
+def _one_of(names: tuple[str, ...], value: str, what: str) -> str:
+    if value not in names:
+        quoted = ", ".join(f'"{n}"' for n in names)
+        raise ValueError(f"is not one of {quoted} ({what})")
+    return value
+
+
+def _scene(value: str) -> str:
+    return _one_of(scene_names(), value, 'the registered scene families, or "file" for '
+                                         "scene_file")
+
+
+def _planner(value: str) -> str:
+    return _one_of(PLANNERS.names(), value, "the registered planners")
+
+
+def _model(value: str) -> str:
+    return _one_of(MODELS.names(), value, "the registered models")
+
+
+# The names are checked against the registries when a config is made, not when this class is
+# defined: a family, model or planner registered later is valid at once.
+SceneName = Annotated[str, AfterValidator(_scene)]
+PlannerName = Annotated[str, AfterValidator(_planner)]
+ModelName = Annotated[str, AfterValidator(_model)]
 
 
 @config_class
@@ -31,16 +59,18 @@ class PlanConfig:
 
     scene: SceneName = setting(
         default="paper",
-        help="planning scene: paper (five bottles in a row), random, crowded (no passage "
-             "without pushing a bottle ahead) or clutter (8-12 bottles)")
+        help="planning scene: a registered family (" + ", ".join(SCENE_FAMILIES)
+             + "; see --help) or file (the scene of scene_file)")
+    scene_file: Path | None = setting(
+        default=None,
+        help="a scene file (TOML: objects, goal, workspace; docs/scenes.md); setting it sets "
+             "scene = \"file\"; a relative path in a config file is taken from its folder")
     seed: int = setting(default=0, ge=0, le=2**32 - 1, help="seed of the scene, noise, init")
-    planner: Literal["safe", "straight"] = setting(
-        default="safe",
-        help="safe (explore/exploit on the model) or straight (ignores the objects)")
+    planner: PlannerName = setting(
+        default="safe", help="planner: " + ", ".join(PLANNERS) + " (see --help)")
     model: ModelName = setting(
         default="oc",
-        help="oc: one object-centric GP per bottle; fs: the full-state GP baseline; "
-             "fs_gated: fs with oc's interaction prior; oc_plain: oc without it")
+        help="model of a planner that uses one: " + ", ".join(MODELS) + " (see --help)")
     composition: CompositionName = setting(
         default="max_ucb",
         help="oc/oc_plain: which object answers a query: max_ucb (the largest upper bound, "
@@ -71,16 +101,26 @@ class PlanConfig:
 
     @model_validator(mode="after")
     def _check_fields_together(self) -> Self:
-        """The checks that relate the sections: the threshold below the fall angle, and the
-        GP's defaults (no refit) in an episode."""
+        """The checks that relate the sections: the threshold below the fall angle, the
+        model's own check (:attr:`ModelKind.check`), a scene or a scene file, and the GP's
+        defaults (no refit) in an episode."""
         if self.safe.threshold_deg >= self.fall_angle_deg:
             raise ValueError(
                 f"safe.threshold_deg={self.safe.threshold_deg:g} must be below "
                 f"fall_angle_deg={self.fall_angle_deg:g}: a bottle past the fall angle has "
                 "fallen, so a threshold above it would let a fallen bottle count as safe")
-        if self.model == "fs_gated" and self.gp.interaction_radius is None:
-            raise ValueError("model = \"fs_gated\" needs gp.interaction_radius (its gate); "
-                             "got none")
+        check = MODELS[self.model].check
+        problem = check(self) if check is not None else None
+        if problem:
+            raise ValueError(problem)
+        if self.scene_file is not None and self.scene not in ("paper", FILE_SCENE):
+            raise ValueError(f"scene = {self.scene!r} and scene_file = "
+                             f"{str(self.scene_file)!r}: give one of them (--scene or "
+                             "--scene-file)")
+        if self.scene_file is not None:  # the default scene gives way to the file's
+            self.scene = FILE_SCENE
+        if self.scene == FILE_SCENE and self.scene_file is None:
+            raise ValueError('scene = "file" needs scene_file = PATH (--scene-file PATH)')
         if self.gp.fit_hyperparameters:
             raise ValueError("gp.fit_hyperparameters = true is not supported in planning "
                              "episodes (the defaults are used); fit a logged episode offline "

@@ -1,4 +1,11 @@
-"""The tipping model and the planner of a planning episode, for each ``PlanConfig.model``.
+"""The registries of a planning episode's models (:data:`MODELS`) and planners
+(:data:`PLANNERS`), the pairs a sweep runs (:func:`plan_pairs`), and the built-in entries: the
+tipping model and the planner for each ``PlanConfig.model`` and ``PlanConfig.planner``.
+
+A new model is one function that builds it and one :meth:`MODELS.register
+<ocgp.experiments.registry.Registry.register>` of a :class:`ModelKind`; a new planner one
+:class:`PlannerKind`. The CLI's ``--model``/``--planner`` choices, the config's validation, the
+help text and the sweep's pairs read these registries.
 
 Every model is given the same things, so that a comparison isolates what differs:
 
@@ -40,24 +47,81 @@ added (the prior already says they are zero), for ``oc`` and ``fs_gated`` alike.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from ocgp.experiments.registry import Registry
 from ocgp.geometry import Workspace
 from ocgp.models import FullStateModel, MultiObjectModel, initial_robot_poses
 from ocgp.models.composition import check_composition
 from ocgp.models.full_state import GatedFullStateModel
-from ocgp.planning import FullStateSafePlanner, GoalRegion, SafePlanner
+from ocgp.planning import FullStateSafePlanner, GoalRegion, SafePlanner, StraightLinePlanner
 
-__all__ = ["PLANNER_NAMES", "build_model", "build_safe_planner"]
-
-PLANNER_NAMES = {"oc": "safe_oc", "oc_plain": "safe_oc_plain", "fs": "safe_full_state",
-                 "fs_gated": "safe_fs_gated"}
-"""The planner name reported (``metrics.json`` ``planner``) for each model."""
+__all__ = ["MODELS", "PLANNERS", "PLANNER_NAMES", "ModelKind", "PlannerKind", "build_model",
+           "build_planner", "build_safe_planner", "plan_pairs"]
 
 Model = MultiObjectModel | FullStateModel
+
+
+@dataclass(frozen=True)
+class ModelKind:
+    """A model of a planning episode (``PlanConfig.model``).
+
+    Attributes:
+        build: ``build(cfg, mc, radii (N,), ee_height, object_poses (N, 7)) -> model``, before
+            the start's samples (:func:`build_model` adds them); ``mc`` is ``cfg.gp`` with the
+            planner's ``beta``.
+        planner: ``planner(cfg, model, workspace, goal, ee_height) -> planner``: the safe
+            planner on this model.
+        help: its one line in ``--help``.
+        reported: the planner name reported in ``metrics.json`` (``planner``).
+        baseline: a fair baseline: a sweep runs its pairs after the model-free planners'.
+        check: ``check(cfg) -> str | None``: a problem of the config for this model (one line).
+    """
+
+    build: Callable[..., Any]
+    planner: Callable[..., Any]
+    help: str
+    reported: str
+    baseline: bool = False
+    check: Callable[[Any], str | None] | None = None
+
+
+@dataclass(frozen=True)
+class PlannerKind:
+    """A planner of a planning episode (``PlanConfig.planner``).
+
+    Attributes:
+        build: ``build(cfg, model, workspace, goal, ee_height) -> planner`` (``model`` None
+            when it uses none).
+        help: its one line in ``--help``.
+        uses_model: whether it plans on a model (then every model is paired with it).
+    """
+
+    build: Callable[..., Any]
+    help: str
+    uses_model: bool
+
+
+MODELS: Registry[ModelKind] = Registry("model")
+"""Every model of a planning episode by name (``--model``, ``model =``), in sweep order."""
+PLANNERS: Registry[PlannerKind] = Registry("planner")
+"""Every planner of a planning episode by name (``--planner``, ``planner =``)."""
+
+
+def plan_pairs() -> tuple[str, ...]:
+    """The planner/model pairs of a sweep, from the registries: every model-using planner
+    with each model that is no baseline, then the model-free planners, then the model-using
+    planners with each baseline (``safe/oc, safe/fs, straight, safe/fs_gated, safe/oc_plain``
+    for the built-ins)."""
+    using = [p for p, k in PLANNERS.items() if k.uses_model]
+    main = [f"{p}/{m}" for p in using for m, k in MODELS.items() if not k.baseline]
+    free = [p for p, k in PLANNERS.items() if not k.uses_model]
+    base = [f"{p}/{m}" for p in using for m, k in MODELS.items() if k.baseline]
+    return (*main, *free, *base)
 
 
 def build_model(cfg: Any, radii: np.ndarray, ee_height: float, start_xy: tuple[float, float],
@@ -67,20 +131,40 @@ def build_model(cfg: Any, radii: np.ndarray, ee_height: float, start_xy: tuple[f
     # The composition must pick, per query, the object with the largest bound the planner
     # checks, so it uses the planner's beta (gp.beta is the open-loop experiments').
     mc = replace(cfg.gp, beta=cfg.safe.beta)
-    n = len(radii)
-    model: Model
-    if cfg.model in ("oc", "oc_plain"):
-        plain = cfg.model == "oc_plain"
-        oc = (replace(mc, interaction_radius=None) if plain else mc).build_object_centric(
-            radii, ee_height)
-        oc.composition = check_composition(cfg.composition)
-        model = oc
-    elif cfg.model == "fs":
-        model = mc.build_full_state(n)
-    else:
-        model = _gated_full_state(cfg, mc, radii, ee_height, object_poses)
+    model: Model = MODELS.get(cfg.model).build(cfg, mc, radii, ee_height, object_poses)
     poses = initial_robot_poses(rng, start_xy, mc.init_half_extent, mc.init_samples, ee_height)
     model.initialise(poses, object_poses)
+    return model
+
+
+def build_planner(cfg: Any, model: Model | None, workspace: Workspace | tuple[float, ...],
+                  goal: GoalRegion, ee_height: float) -> Any:
+    """The planner ``cfg.planner`` (on ``model`` when it uses one)."""
+    return PLANNERS.get(cfg.planner).build(cfg, model, workspace, goal, ee_height)
+
+
+def build_safe_planner(cfg: Any, model: Model, workspace: Workspace | tuple[float, ...],
+                       goal: GoalRegion, ee_height: float) -> SafePlanner:
+    """The safe planner of ``cfg.model`` on ``model``, named by its :class:`ModelKind`."""
+    planner: SafePlanner = MODELS.get(cfg.model).planner(cfg, model, workspace, goal,
+                                                          ee_height)
+    return planner
+
+
+# ------------------------------------------------------------------ the built-in models
+def _object_centric(plain: bool) -> Callable[..., Any]:
+    def build(cfg: Any, mc: Any, radii: np.ndarray, ee_height: float,
+              object_poses: np.ndarray) -> MultiObjectModel:
+        oc: MultiObjectModel = (replace(mc, interaction_radius=None) if plain
+                                else mc).build_object_centric(radii, ee_height)
+        oc.composition = check_composition(cfg.composition)
+        return oc
+    return build
+
+
+def _full_state(cfg: Any, mc: Any, radii: np.ndarray, ee_height: float,
+                object_poses: np.ndarray) -> FullStateModel:
+    model: FullStateModel = mc.build_full_state(len(radii))
     return model
 
 
@@ -98,15 +182,61 @@ def _gated_full_state(cfg: Any, mc: Any, radii: np.ndarray, ee_height: float,
     return model
 
 
-def build_safe_planner(cfg: Any, model: Model, workspace: Workspace | tuple[float, ...],
-                       goal: GoalRegion,
-                       ee_height: float) -> SafePlanner:
-    """The safe planner of ``cfg.model`` on ``model``, named by :data:`PLANNER_NAMES`."""
-    planner: SafePlanner
-    if cfg.model in ("oc", "oc_plain"):
-        planner = SafePlanner(model, workspace, goal, cfg.safe, ee_height=ee_height,
-                              name=PLANNER_NAMES[cfg.model])
-    else:
-        planner = FullStateSafePlanner(model, workspace, goal, cfg.safe, ee_height=ee_height)
-        planner.name = PLANNER_NAMES[cfg.model]
+def _gate_needs_radius(cfg: Any) -> str | None:
+    if cfg.gp.interaction_radius is None:
+        return "model = \"fs_gated\" needs gp.interaction_radius (its gate); got none"
+    return None
+
+
+def _safe_on(name: str) -> Callable[..., SafePlanner]:
+    def planner(cfg: Any, model: Model, workspace: Workspace | tuple[float, ...],
+                goal: GoalRegion, ee_height: float) -> SafePlanner:
+        return SafePlanner(model, workspace, goal, cfg.safe, ee_height=ee_height, name=name)
     return planner
+
+
+def _full_state_safe_on(name: str) -> Callable[..., SafePlanner]:
+    def planner(cfg: Any, model: Model, workspace: Workspace | tuple[float, ...],
+                goal: GoalRegion, ee_height: float) -> SafePlanner:
+        made = FullStateSafePlanner(model, workspace, goal, cfg.safe, ee_height=ee_height)
+        made.name = name
+        return made
+    return planner
+
+
+MODELS.register("oc", ModelKind(
+    _object_centric(plain=False), _safe_on("safe_oc"),
+    "one object-centric GP per bottle, with the interaction prior (the paper's)", "safe_oc"))
+MODELS.register("fs", ModelKind(
+    _full_state, _full_state_safe_on("safe_full_state"),
+    "the full-state GP baseline (robot and every object's x-y)", "safe_full_state"))
+MODELS.register("fs_gated", ModelKind(
+    _gated_full_state, _full_state_safe_on("safe_fs_gated"),
+    "fs with oc's interaction prior (a fair baseline)", "safe_fs_gated", baseline=True,
+    check=_gate_needs_radius))
+MODELS.register("oc_plain", ModelKind(
+    _object_centric(plain=True), _safe_on("safe_oc_plain"),
+    "oc without the interaction prior (a fair baseline)", "safe_oc_plain", baseline=True))
+
+
+# ------------------------------------------------------------------ the built-in planners
+def _safe(cfg: Any, model: Model | None, workspace: Workspace | tuple[float, ...],
+          goal: GoalRegion, ee_height: float) -> SafePlanner:
+    if model is None:
+        raise ValueError("the safe planner needs a model")
+    return build_safe_planner(cfg, model, workspace, goal, ee_height)
+
+
+def _straight(cfg: Any, model: Model | None, workspace: Workspace | tuple[float, ...],
+              goal: GoalRegion, ee_height: float) -> StraightLinePlanner:
+    return StraightLinePlanner(workspace, goal, cfg.safe.step_size, ee_height=ee_height)
+
+
+PLANNERS.register("safe", PlannerKind(
+    _safe, "explore/exploit on the model: never where its bound may pass the threshold", True))
+PLANNERS.register("straight", PlannerKind(
+    _straight, "straight at the goal, ignoring the objects (a baseline)", False))
+
+PLANNER_NAMES = {name: kind.reported for name, kind in MODELS.items()}
+"""The planner name reported (``metrics.json`` ``planner``) for each built-in model (the
+registry's :attr:`ModelKind.reported` is the live list)."""

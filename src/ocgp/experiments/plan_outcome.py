@@ -79,10 +79,12 @@ def episode_trace(scene: PlanningScene, data: dict[str, np.ndarray],
     from ocgp.viz.episode import EpisodeTrace  # matplotlib is loaded only to draw
 
     ws = scene.workspace
+    shapes = [s.shape for s in scene.specs]  # None: a bottle, drawn as its circle
     return EpisodeTrace(ee=data["ee"], poses=data["poses"], tips_true=judged_tips(data),
                         mode=data["mode"], radii=np.array([s.radius for s in scene.specs]),
                         kinds=list(scene.kinds), workspace=ws,
-                        goal=(scene.goal_x, ws[1], ws[2], ws[3]), threshold_deg=threshold_deg)
+                        goal=(scene.goal_x, ws[1], ws[2], ws[3]), threshold_deg=threshold_deg,
+                        outlines=shapes if any(s is not None for s in shapes) else None)
 
 
 def summary_line(m: dict[str, Any]) -> str:

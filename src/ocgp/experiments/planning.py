@@ -22,7 +22,7 @@ import contextlib
 import math
 import time
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -35,16 +35,10 @@ from ocgp.experiments.calibration import (
     PrequentialRecord,
     predict_before_learning,
 )
-from ocgp.experiments.plan_config import (
-    CompositionName,
-    ModelName,
-    PlanConfig,
-    RobotName,
-    SceneName,
-)
+from ocgp.experiments.plan_config import CompositionName, PlanConfig, RobotName
 from ocgp.experiments.plan_files import Maps, save_maps, write_rerun
 from ocgp.experiments.plan_frames import SnapshotTaker
-from ocgp.experiments.plan_models import build_model, build_safe_planner
+from ocgp.experiments.plan_models import PLANNERS, build_model, build_planner, plan_pairs
 from ocgp.experiments.plan_outcome import (
     episode_outcome,
     episode_trace,
@@ -54,34 +48,39 @@ from ocgp.experiments.plan_outcome import (
     summary_line,
 )
 from ocgp.experiments.runfiles import write_config, write_report
-from ocgp.experiments.scenes import make_scene
+from ocgp.experiments.scenes import FILE_SCENE, RUN_SCENE_FILE, episode_scene
 from ocgp.extras import require_extras
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.io.rundir import RunDir
-from ocgp.planning import HalfPlaneGoal, StraightLinePlanner
+from ocgp.planning import HalfPlaneGoal
 
 if TYPE_CHECKING:  # the figures' record type; matplotlib is imported only to draw
     from ocgp.viz.episode import EpisodeTrace
 
 __all__ = [  # the config and its name types are plan_config's, re-exported
-    "PAIRS",
+    "PAIRS",  # noqa: F822 - a module __getattr__, read from the registries
     "CompositionName",
     "EpisodeResult",
-    "ModelName",
     "PlanConfig",
     "RobotName",
-    "SceneName",
     "episode_outcome",
     "episode_trace",
     "print_episode",
     "run_episode",
 ]
 
-PAIRS = ("safe/oc", "safe/fs", "straight", "safe/fs_gated", "safe/oc_plain")
-"""Planner/model pairs of a sweep: the object-centric safe planner, the same planner on the
-full-state GP, the straight-line baseline (which uses no model), and the two fair baselines
-that separate the representation from the interaction prior: the full-state GP *with* the
-prior and the object-centric model *without* it (see :mod:`ocgp.experiments.plan_models`)."""
+
+
+def __getattr__(name: str) -> Any:
+    """``PAIRS``: the planner/model pairs of a sweep, read from the registries at each access
+    (:func:`~ocgp.experiments.plan_models.plan_pairs`): for the built-ins the object-centric
+    safe planner, the same planner on the full-state GP, the straight-line baseline (which
+    uses no model), and the two fair baselines that separate the representation from the
+    interaction prior: the full-state GP *with* the prior and the object-centric model
+    *without* it (see :mod:`ocgp.experiments.plan_models`)."""
+    if name == "PAIRS":
+        return plan_pairs()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass
@@ -95,13 +94,14 @@ class EpisodeResult:
 class _Episode:
     """The sim -> model -> planner loop of one episode, with its records."""
 
-    def __init__(self, cfg: PlanConfig, progress: bool) -> None:
+    def __init__(self, cfg: PlanConfig, progress: bool, scene_text: str | None = None) -> None:
         from ocgp.sim import TabletopPushEnv
         from ocgp.world.sim_world import SimWorld
 
         self.cfg = cfg
         self.progress = progress
-        self.scene = make_scene(cfg.scene, cfg.seed)
+        # scene_text: the scene file's text for a file scene (None: read cfg.scene_file)
+        self.scene, self.scene_text = episode_scene(cfg, scene_text)
         self.threshold = math.radians(cfg.safe.threshold_deg)
         robot: dict[str, Any] = {} if cfg.robot == "floating" else {"robot": cfg.robot}
         self.world = SimWorld(TabletopPushEnv(
@@ -126,15 +126,11 @@ class _Episode:
         self.goal = HalfPlaneGoal(normal=(1.0, 0.0), offset=self.scene.goal_x)
         self.radii = np.array([s.radius for s in self.scene.specs])
         self.model = None
-        if cfg.planner == "safe":
+        if PLANNERS.get(cfg.planner).uses_model:
             rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 17]))
             self.model = build_model(cfg, self.radii, self.ee_height, self.scene.start_xy,
                                      self.obs.object_poses, rng)
-            self.planner: Any = build_safe_planner(cfg, self.model, ws, self.goal,
-                                                   self.ee_height)
-        else:
-            self.planner = StraightLinePlanner(ws, self.goal, cfg.safe.step_size,
-                                               ee_height=self.ee_height)
+        self.planner: Any = build_planner(cfg, self.model, ws, self.goal, self.ee_height)
         self.input_noise = self.model is not None and cfg.gp.input_noise
         # safe.pose_margin: the planner's bounds take the worst over the poses' error
         # ellipses, which stands in for the models' query-side input-noise term (the
@@ -271,28 +267,40 @@ class _Episode:
 
 
 def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False,
-                progress: bool = True) -> EpisodeResult:
+                progress: bool = True, scene_text: str | None = None) -> EpisodeResult:
     """Run one planning episode; with ``out``, write its run directory there.
 
-    Order of writing: ``config.toml``; ``steps.jsonl`` as the episode runs (a killed episode
-    keeps its steps); then ``data.npz`` and ``metrics.json``; only then the figures and the
-    report, whose failures become ``figures_error`` in the metrics and a warning line, never
-    an exception.
+    A file scene (``scene = "file"``) is read from ``cfg.scene_file``, or from ``scene_text``
+    when given (a sweep reads its file once), and checked before anything is written; the
+    run directory records it as ``scene.toml`` (the file's text), its ``config.toml`` naming
+    ``scene_file = "scene.toml"``, so ``--config RUN/config.toml`` runs it again.
+
+    Order of writing: ``config.toml`` (and ``scene.toml``); ``steps.jsonl`` as the episode
+    runs (a killed episode keeps its steps); then ``data.npz`` and ``metrics.json``; only then
+    the figures and the report, whose failures become ``figures_error`` in the metrics and a
+    warning line, never an exception.
     """
     require_extras("sim", *(("arm",) if cfg.robot == "panda" else ()),
                    what=f"a planning episode with robot={cfg.robot!r}")
     if cfg.figures and out is not None:
         require_extras("viz", what="a planning episode's figures (figures = false: none)")
+    if cfg.scene == FILE_SCENE:  # a bad file fails here, before a run directory exists
+        scene_text = episode_scene(cfg, scene_text)[1]
     rundir = RunDir(out, overwrite=overwrite) if out is not None else None
     with rundir if rundir is not None else contextlib.nullcontext():
-        return _run_episode(cfg, rundir, progress)
+        return _run_episode(cfg, rundir, progress, scene_text)
 
 
-def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool) -> EpisodeResult:
+def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool,
+                 scene_text: str | None = None) -> EpisodeResult:
     started = time.perf_counter()
     if rundir is not None:
-        write_config(rundir, cfg)
-    episode = _Episode(cfg, progress)
+        if scene_text is not None:  # the run reproduces from its own folder
+            rundir.write_text(RUN_SCENE_FILE, scene_text)
+            write_config(rundir, replace(cfg, scene_file=Path(RUN_SCENE_FILE)))
+        else:
+            write_config(rundir, cfg)
+    episode = _Episode(cfg, progress, scene_text)
     snapshots = SnapshotTaker(episode) if (rundir is not None and cfg.figures) else None
     steps = rundir.stream("steps.jsonl") if rundir is not None else None
     episode.step_log = steps

@@ -1,15 +1,18 @@
-"""The type of a planning scene: bottles, workspace, start and goal of one episode.
+"""The type of a planning scene (bottles, workspace, start and goal of one episode) and of a
+scene family (a generator of scenes from a seed, registered by name).
 
 Its own module so that the scene generators (:mod:`ocgp.experiments.scenes`: ``paper``,
-``random``; :mod:`ocgp.experiments.scene_families`: ``crowded``, ``clutter``) and the records
-that describe a scene all import it from beneath them, and none imports another to reach it.
+``random``; :mod:`ocgp.experiments.scene_families`: ``crowded``, ``clutter``; a scene file,
+:mod:`ocgp.experiments.scene_file`) and the records that describe a scene all import it from
+beneath them, and none imports another to reach it.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
-__all__ = ["PlanningScene"]
+__all__ = ["PlanningScene", "SceneFamily"]
 
 
 @dataclass(frozen=True)
@@ -36,3 +39,13 @@ class PlanningScene:
     @property
     def description(self) -> str:
         return f"{self.name}: {len(self.specs)} bottles ({', '.join(self.kinds)})"
+
+
+@dataclass(frozen=True)
+class SceneFamily:
+    """A registered scene family (:data:`ocgp.experiments.scenes.SCENE_FAMILIES`): ``draw(seed)``
+    gives the family's scene of that seed, the same every time; ``help`` is its one line in
+    ``--help``."""
+
+    draw: Callable[[int], PlanningScene]
+    help: str

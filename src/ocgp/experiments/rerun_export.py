@@ -113,7 +113,7 @@ def write_episode_rrd(run_dir: str | Path | RunDir) -> Path:
     'ocgp[rerun]'`` when rerun is not installed.
     """
     from ocgp.experiments.plan_outcome import episode_trace
-    from ocgp.experiments.scenes import make_scene
+    from ocgp.experiments.scenes import episode_scene
     from ocgp.geometry import Workspace
     from ocgp.sim import SceneConfig
     from ocgp.viz.rerun_log import SceneSolids, import_rerun, log_episode
@@ -125,7 +125,7 @@ def write_episode_rrd(run_dir: str | Path | RunDir) -> Path:
     import_rerun()  # before any work: say at once that it is missing
     cfg = _plan_config(run)
     data = _episode_data(run)
-    scene = make_scene(cfg.scene, cfg.seed)
+    scene = episode_scene(cfg, base=run)[0]  # a file scene: the run's own scene.toml
     trace = episode_trace(scene, data, cfg.safe.threshold_deg)
     defaults = SceneConfig(workspace=Workspace(*scene.workspace))
     table = defaults.table

@@ -10,6 +10,7 @@ metrics that the steps allow are computed; figures already there are shown as th
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -129,19 +130,22 @@ def _plan_config(run: Path) -> Any:
     from ocgp.io.config import load_config
 
     try:
-        return load_config(PlanConfig, run / "config.toml")
+        cfg = load_config(PlanConfig, run / "config.toml")
     except ConfigError:
         return None  # not a planning run
+    if cfg.scene_file is not None and not cfg.scene_file.is_absolute():
+        cfg = replace(cfg, scene_file=run / cfg.scene_file)  # the run's own scene.toml
+    return cfg
 
 
 def _partial_metrics(cfg: Any, steps: dict[str, np.ndarray]) -> dict[str, Any]:
     """The metrics of the steps recorded so far (no timing: those were not recorded); a
     bottle counts as fallen if its last recorded angle is past the fall angle."""
     from ocgp.experiments.plan_outcome import episode_outcome, judged_tips, robot_metrics
-    from ocgp.experiments.scenes import make_scene
+    from ocgp.experiments.scenes import episode_scene
     from ocgp.planning import HalfPlaneGoal
 
-    scene = make_scene(cfg.scene, cfg.seed)
+    scene = episode_scene(cfg)[0]
     tips = steps["tips_true"]
     fallen = int(np.sum(tips[-1] > math.radians(cfg.fall_angle_deg)))
     goal = HalfPlaneGoal(normal=(1.0, 0.0), offset=scene.goal_x)
@@ -156,12 +160,12 @@ def _draw_missing(run: RunDir, cfg: Any, steps: dict[str, np.ndarray],
     """Draw the episode figures that the run did not write (no model, so no maps)."""
     from ocgp.experiments.plan_figures import write_episode_figures
     from ocgp.experiments.plan_outcome import episode_trace
-    from ocgp.experiments.scenes import make_scene
+    from ocgp.experiments.scenes import episode_scene
 
     missing = [n for n in ("paths.png", "tips.png", "episode.gif") if not (run.path / n).is_file()]
     if not missing:
         return []
-    trace = episode_trace(make_scene(cfg.scene, cfg.seed), steps, cfg.safe.threshold_deg)
+    trace = episode_trace(episode_scene(cfg)[0], steps, cfg.safe.threshold_deg)
     _, errors = write_episode_figures(run, trace, moments=cfg.moments,
                                       gif="episode.gif" in missing,
                                       arm_contacts=steps.get("arm_contacts"))

@@ -1,5 +1,7 @@
-"""Planning scenes (paper Fig. 4), selectable by name: ``paper``, ``random``, and the harder
-families ``crowded`` and ``clutter`` (:mod:`ocgp.experiments.scene_families`).
+"""Planning scenes (paper Fig. 4), selectable by name from the registry
+:data:`SCENE_FAMILIES`: ``paper``, ``random``, the harder families ``crowded`` and ``clutter``
+(:mod:`ocgp.experiments.scene_families`), and any family registered later; or read from a scene
+file (:mod:`ocgp.experiments.scene_file`, :func:`episode_scene`).
 
 Both put a row of bottles across a bounded workspace between the start (low x) and the goal
 region (``x >= goal_x``); the end effector's hard limits in y reach into the outer bottles, so
@@ -10,15 +12,20 @@ their mass, centre of mass or friction.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ocgp.errors import InvalidInputError
-from ocgp.experiments.planning_scene import PlanningScene
+from ocgp.experiments.planning_scene import PlanningScene, SceneFamily
+from ocgp.experiments.registry import Registry
 from ocgp.experiments.scene_families import clutter_scene, crowded_scene
+from ocgp.experiments.scene_io import read_scene_file, scene_from_text
 
-__all__ = ["SCENES", "PlanningScene", "make_scene", "paper_scene", "random_scene"]
+__all__ = ["FILE_SCENE", "RUN_SCENE_FILE", "SCENES", "SCENE_FAMILIES", "PlanningScene",
+           "SceneFamily", "episode_scene", "make_scene", "paper_scene", "random_scene",
+           "register_scene_family", "scene_names"]
 
 
 PAPER_SPACING = 0.092
@@ -90,15 +97,68 @@ def random_scene(seed: int) -> PlanningScene:
                          0.22, tuple("random" for _ in range(n)))
 
 
-SCENES: dict[str, Callable[[int], PlanningScene]] = {
-    "paper": paper_scene, "random": random_scene,
-    "crowded": crowded_scene, "clutter": clutter_scene}
-"""Every scene by name; the harder families ``crowded`` and ``clutter`` are defined in
-:mod:`ocgp.experiments.scene_families`."""
+SCENE_FAMILIES: Registry[SceneFamily] = Registry("scene family")
+"""Every scene family by name, in registration order (the CLI's ``--scene`` choices, the
+config's ``scene`` values and the help list them from here). A new family is one function
+``draw(seed) -> PlanningScene`` and one call of :func:`register_scene_family`."""
+
+SCENES = SCENE_FAMILIES
+"""The registry's older name (a mapping of name -> family)."""
+
+FILE_SCENE = "file"
+"""The ``scene`` value of an episode whose scene is read from ``scene_file``."""
+
+RUN_SCENE_FILE = "scene.toml"
+"""The name of a file scene's text in a run directory (its ``config.toml`` names it)."""
+
+
+def register_scene_family(name: str, draw: Any, help: str, *,
+                          replace: bool = False) -> SceneFamily:
+    """Register ``draw(seed) -> PlanningScene`` as the scene family ``name`` (``help``: its
+    one line in ``--help``); it becomes a valid ``--scene`` and ``scene =`` at once (in this
+    process: a sweep's worker processes see it when the module that registers it is imported
+    by ``ocgp.experiments.scenes``' importers, e.g. a plug-in imported at start-up)."""
+    if name == FILE_SCENE:
+        raise InvalidInputError(f"scene family name {name!r} is taken: scene = {name!r} means "
+                                "the scene of scene_file")
+    return SCENE_FAMILIES.register(name, SceneFamily(draw, help), replace=replace)
+
+
+register_scene_family("paper", paper_scene,
+                      "five bottles in a row, one or more pushing ones (the paper's Fig. 4)")
+register_scene_family("random", random_scene, "3-7 random bottles in a jittered row")
+register_scene_family("crowded", crowded_scene,
+                      "two staggered rows; no passage without pushing a bottle ahead")
+register_scene_family("clutter", clutter_scene, "8-12 bottles scattered between start and goal")
+
+
+def scene_names() -> tuple[str, ...]:
+    """The valid ``scene`` values of an episode config: every family's, then ``"file"``."""
+    return (*SCENE_FAMILIES.names(), FILE_SCENE)
 
 
 def make_scene(name: str, seed: int) -> PlanningScene:
-    """The scene ``name`` (see :data:`SCENES`) drawn for ``seed``."""
-    if name not in SCENES:
-        raise InvalidInputError(f"scene={name!r} is not a scene; expected one of {sorted(SCENES)}")
-    return SCENES[name](seed)
+    """The scene of family ``name`` (see :data:`SCENE_FAMILIES`) drawn for ``seed``."""
+    return SCENE_FAMILIES.get(name, "scene").draw(seed)
+
+
+def episode_scene(cfg: Any, text: str | None = None,
+                  base: str | Path | None = None) -> tuple[PlanningScene, str | None]:
+    """The scene of an episode config ``cfg`` (its ``scene``, ``scene_file`` and ``seed``) and,
+    for a file scene, the file's text (what the run directory records as ``scene.toml``).
+
+    ``text``: the scene file's text, read already (a sweep reads it once, in its driver);
+    else the file ``cfg.scene_file`` is read, a relative path taken from ``base`` (the folder
+    of the config file that named it, e.g. a run directory) when given."""
+    if cfg.scene != FILE_SCENE:
+        return make_scene(cfg.scene, cfg.seed), None
+    if text is None:
+        if cfg.scene_file is None:
+            raise InvalidInputError('scene = "file" needs scene_file (--scene-file PATH)')
+        path = Path(cfg.scene_file)
+        if base is not None and not path.is_absolute():
+            path = Path(base) / path
+        scene, text = read_scene_file(path)
+    else:
+        scene = scene_from_text(text, str(cfg.scene_file or "(given as text)"))
+    return scene.draw(cfg.seed), text

@@ -29,6 +29,7 @@ from typing import Any
 from ocgp.errors import ConfigError, InvalidInputError
 from ocgp.experiments.planning import PlanConfig
 from ocgp.experiments.runfiles import write_config
+from ocgp.experiments.scenes import FILE_SCENE, RUN_SCENE_FILE, episode_scene
 from ocgp.experiments.sweep_backends import SweepJob, require_backend, run_jobs
 from ocgp.experiments.sweep_config import SweepConfig, parse_seeds
 from ocgp.experiments.sweep_grid import GridCell, expand_grid
@@ -103,6 +104,7 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
     seeds = parse_seeds(cfg.seeds)
     cells = expand_grid(cfg.episode, cfg.grid)
     total = check_size(len(cells), len(seeds), len(cfg.pairs))
+    texts = _scene_texts(cfg, cells)  # every scene file read and checked once, here
     require_backend(cfg.backend, cfg.address)
     arm_cells = any(c.config.robot != "floating" for c in cells)
     require_extras("sim", "viz", *(("arm",) if arm_cells else ()),
@@ -113,12 +115,19 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
         # The episodes import the simulator in their workers, not here: name its versions.
         rundir.note_versions(runtime_versions(include=("mujoco", "gymnasium", *(
             ("mink", "gymnasium_robotics") if arm_cells else ()))))
-        write_config(rundir, cfg)
+        base_text = texts.get(cfg.episode.scene_file) if cfg.episode.scene == FILE_SCENE \
+            else None
+        if base_text is not None:  # the sweep reproduces (and resumes) from its own folder
+            rundir.write_text(RUN_SCENE_FILE, base_text)
+            write_config(rundir, replace(cfg, episode=replace(
+                cfg.episode, scene_file=Path(RUN_SCENE_FILE))))
+        else:
+            write_config(rundir, cfg)
         rows = _completed_rows(rundir, cfg, cells) if resume else []
         wanted = set(seeds)
         done = {_row_key(r) for r in rows if r["pair"] in cfg.pairs and r["seed"] in wanted}
         # Made one at a time as workers take them: a large sweep costs no memory up front.
-        jobs = (_job(rundir, cfg, cell, pair, seed)
+        jobs = (_job(rundir, cfg, cell, pair, seed, texts)
                 for cell in cells for seed in seeds for pair in cfg.pairs
                 if (cell.ident, pair, seed) not in done)
         workers = cfg.jobs or os.cpu_count() or 1
@@ -153,12 +162,40 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
         return rows, rundir.path
 
 
-def _job(rundir: RunDir, cfg: SweepConfig, cell: GridCell, pair: str, seed: int) -> SweepJob:
+def _job(rundir: RunDir, cfg: SweepConfig, cell: GridCell, pair: str, seed: int,
+         texts: dict[Path | None, str]) -> SweepJob:
     fields: dict[str, Any] = {"pair": pair}
     if cell.values:
         fields.update(cell=cell.ident, grid=dict(cell.values))
     out = str(_episode_dir(rundir, cell, pair, seed)) if cfg.episode.figures else None
-    return SweepJob(_pair_config(cell.config, pair, seed), fields, out)
+    text = texts.get(cell.config.scene_file) if cell.config.scene == FILE_SCENE else None
+    return SweepJob(_pair_config(cell.config, pair, seed), fields, out, text)
+
+
+def _scene_texts(cfg: SweepConfig, cells: list[GridCell]) -> dict[Path | None, str]:
+    """The text of every scene file the cells name, each read and checked once (a bad one
+    fails the sweep before anything is written)."""
+    texts: dict[Path | None, str] = {}
+    for cell in cells:
+        episode = cell.config
+        if episode.scene == FILE_SCENE and episode.scene_file not in texts:
+            text = episode_scene(episode)[1]
+            if text is not None:
+                texts[episode.scene_file] = text
+    return texts
+
+
+def _same_scene(data: dict[str, Any], base: Path) -> None:
+    """``data`` (a sweep config as a dict) with its episode's scene file replaced by the
+    file's text, so that a resumed sweep compares scenes, not the paths naming them."""
+    episode = data.get("episode", {})
+    name = episode.get("scene_file")
+    if isinstance(name, str):
+        path = Path(name) if Path(name).is_absolute() else base / name
+        try:
+            episode["scene_file"] = path.read_text(encoding="utf-8")
+        except OSError:
+            pass  # compared as the path
 
 
 def _check_same_config(cfg: SweepConfig, out: Path) -> None:
@@ -169,6 +206,8 @@ def _check_same_config(cfg: SweepConfig, out: Path) -> None:
         raise InvalidInputError(f"cannot resume '{out}': it has no config.toml of a sweep")
     before = config_to_dict(load_config(SweepConfig, stored))
     now = config_to_dict(cfg)
+    _same_scene(before, out)
+    _same_scene(now, Path.cwd())
     for free in _RESUME_FREE:
         before.pop(free, None)
         now.pop(free, None)

@@ -51,11 +51,14 @@ _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 @dataclass(frozen=True)
 class SweepJob:
     """One episode of a sweep: its config (seed, planner and model set), the fields its row
-    starts with (pair, cell, grid values) and its run directory (None: no figures)."""
+    starts with (pair, cell, grid values), its run directory (None: no figures) and, for a
+    file scene, the file's text (read once by the sweep's driver, so that no worker, on this
+    machine or on a Ray cluster's, reads the file)."""
 
     cfg: PlanConfig
     fields: dict[str, Any] = field(default_factory=dict)
     out: str | None = None
+    scene_text: str | None = None
 
 
 def error_row(job: SweepJob, message: str) -> dict[str, Any]:
@@ -78,7 +81,8 @@ def sweep_job(job: SweepJob) -> dict[str, Any]:
     cpu = time.process_time()
     try:
         with threadpool_limits(limits=1):
-            result = run_episode(job.cfg, job.out, overwrite=True, progress=False)
+            result = run_episode(job.cfg, job.out, overwrite=True, progress=False,
+                                 scene_text=job.scene_text)
     except Exception as exc:  # noqa: BLE001 - reported in the table, the sweep goes on
         return error_row(job, f"{type(exc).__name__}: {exc}")
     return {**job.fields, "seed": job.cfg.seed, **result.metrics,
