@@ -7,9 +7,9 @@ name) or section, the field and the value:
 * the physics an object must keep at every jitter (:func:`check_variation`): mass > 0,
   friction >= 0, the centre of mass inside the body;
 * the placement (:func:`check_placement`): a non-empty workspace, the start inside it and off
-  every object, the goal beyond the start, every object's footprint on the table (the
+  every object, the goal beyond the start, every object's base centre on the table (the
   workspace grown by :data:`TABLE_MARGIN`) and no two objects closer than their circumradii
-  (the simulator's own rule, :class:`ocgp.sim.SceneConfig`), both at any position jitter.
+  (the simulator's own rules, :class:`ocgp.sim.SceneConfig`), both at any position jitter.
 """
 
 from __future__ import annotations
@@ -17,8 +17,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from typing import Any, NoReturn
-
-import numpy as np
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.experiments.scene_file import SceneFile, SceneObject
@@ -97,7 +95,9 @@ class Fields:
         return float(value)
 
     def text(self, key: str, default: Any = _MISSING) -> str:
-        value = self.raw(key, default)
+        if key not in self.data and default is not _MISSING:
+            return str(default)
+        value = self.raw(key)
         if not isinstance(value, str) or not value.strip():
             self.fail(key, "is not a non-empty string")
         return value
@@ -146,17 +146,6 @@ def check_variation(obj: SceneObject, where: str, source: str) -> None:
                           f"a drawn {key} must stay {'>' if strict else '>='} {lowest:g}")
 
 
-def _reach(obj: SceneObject) -> np.ndarray:
-    """The object's footprint (k, 2) in world x-y at its nominal pose (the circle of its
-    circumradius when its yaw varies), the base centre at the origin."""
-    if obj.vary.yaw > 0.0:
-        angles = np.linspace(0.0, 2.0 * math.pi, 64, endpoint=False)
-        return obj.shape.circumradius * np.stack([np.cos(angles), np.sin(angles)], axis=-1)
-    points = obj.shape.footprint()
-    c, s = math.cos(obj.yaw), math.sin(obj.yaw)
-    return np.asarray(points @ np.array([[c, s], [-s, c]]))
-
-
 def check_placement(scene: SceneFile, source: str) -> None:
     """The workspace, start, goal and objects of ``scene`` fit together (module docstring)."""
     x_min, x_max, y_min, y_max = scene.workspace
@@ -179,24 +168,27 @@ def check_placement(scene: SceneFile, source: str) -> None:
         gap = math.hypot(obj.x - sx, obj.y - sy)
         if gap - slack < obj.shape.circumradius + EE_RADIUS:
             _fail(source, f"start = [{sx:g}, {sy:g}] is inside {_name(obj, i)} at x = "
-                          f"{obj.x:g}, y = {obj.y:g}: the end effector ({EE_RADIUS:g} m) and "
-                          f"its circumradius {obj.shape.circumradius:.4g} m need "
-                          f"{obj.shape.circumradius + EE_RADIUS + slack:.4g} m")
+                          f"{obj.x:g}, y = {obj.y:g}: centres {gap:.4g} m apart, below its "
+                          f"circumradius {obj.shape.circumradius:.4g} m + the end effector's "
+                          f"{EE_RADIUS:g} m" + (f" + its jitter {slack:.4g} m" if slack else ""))
         for j, other in enumerate(scene.objects[:i]):
             _check_apart(obj, i, other, j, source)
 
 
 def _check_on_table(obj: SceneObject, i: int, table: tuple[float, ...], source: str) -> None:
-    points = _reach(obj)
-    lo = points.min(axis=0) + (obj.x - obj.vary.x, obj.y - obj.vary.y)
-    hi = points.max(axis=0) + (obj.x + obj.vary.x, obj.y + obj.vary.y)
-    sides = (("x", lo[0], table[0], "x_min", -1), ("x", hi[0], table[1], "x_max", 1),
-             ("y", lo[1], table[2], "y_min", -1), ("y", hi[1], table[3], "y_max", 1))
+    """The base centre on the table at every position jitter (the simulator's rule: an
+    object may reach over the table's edge, as the built-in crowded rows do, but its centre,
+    and so its centre of mass, must be over the table)."""
+    sides = (("x", obj.x - obj.vary.x, table[0], "x_min", -1),
+             ("x", obj.x + obj.vary.x, table[1], "x_max", 1),
+             ("y", obj.y - obj.vary.y, table[2], "y_min", -1),
+             ("y", obj.y + obj.vary.y, table[3], "y_max", 1))
     for axis, reach, edge, name, sign in sides:
-        if sign * (reach - edge) > 1e-12:
+        if sign * (reach - edge) > 0.0:
+            jitter = " with its jitter" if getattr(obj.vary, axis) else ""
             _fail(source, f"{_name(obj, i)} at x = {obj.x:g}, y = {obj.y:g} is off the "
-                          f"table: its footprint reaches {axis} = {reach:.4g}, beyond the "
-                          f"table's {name} = {edge:.4g} (the workspace's {name} "
+                          f"table: its centre{jitter} reaches {axis} = {reach:.4g}, beyond "
+                          f"the table's {name} = {edge:.4g} (the workspace's {name} "
                           f"{'+' if sign > 0 else '-'} {TABLE_MARGIN:g} m)")
 
 

@@ -36,7 +36,7 @@ of uniform jitters, each in its field's unit (m, rad, kg): seed ``s`` draws ever
 Reading and writing are :mod:`ocgp.experiments.scene_io`'s; its checks
 (:mod:`ocgp.experiments.scene_checks`) refuse, in one line naming the file, the
 object (index and name), the field and the value: unknown keys, wrong types, values out of
-range, objects whose footprint leaves the table or that overlap another (at any jitter),
+range, objects whose centre is off the table or that overlap another (at any jitter),
 a start outside the workspace and a goal not beyond it. ``read(write(s)) == s``.
 """
 

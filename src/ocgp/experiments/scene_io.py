@@ -40,7 +40,7 @@ def read_scene_file(path: str | Path) -> tuple[SceneFile, str]:
     return scene_from_text(text, str(path)), text
 
 
-def scene_from_text(text: str, source: str = "scene file") -> SceneFile:
+def scene_from_text(text: str, source: str = "(text)") -> SceneFile:
     """The scene file ``text`` (TOML) checked; errors name ``source``."""
     try:
         data = tomllib.loads(text)
@@ -52,9 +52,9 @@ def scene_from_text(text: str, source: str = "scene file") -> SceneFile:
     return scene_from_data(data, source)
 
 
-def scene_from_data(data: Any, source: str = "scene file") -> SceneFile:
+def scene_from_data(data: Any, source: str = "(text)") -> SceneFile:
     """The scene of plain data (a parsed TOML table) checked; errors name ``source``."""
-    top = Fields(data, source, "the file", TOP_REQUIRED,
+    top = Fields(data, source, "", TOP_REQUIRED,
                  ("name", "start", "workspace", "goal", "objects"))
     name = top.text("name")
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
