@@ -46,15 +46,18 @@ def add_scene_options(parser: Any) -> None:
                             "paper)")
     group.add_argument("--scene-file", default=None, metavar="PATH",
                        help="a scene file instead (TOML: the objects, goal and workspace; "
-                            "docs/scenes.md); the run records it as scene.toml")
+                            "docs/scenes.md), or the name of one shipped with ocgp (listed "
+                            "below); the run records it as scene.toml")
 
 
 def choices_epilog() -> str:
     """The registered scene families, planners and models with their one-line help."""
     from ocgp.experiments.plan_models import MODELS, PLANNERS
-    from ocgp.experiments.scenes import SCENE_FAMILIES
+    from ocgp.experiments.scenes import SCENE_FAMILIES, bundled_scene_names
 
     return (f"scene families (--scene):\n{SCENE_FAMILIES.help_lines()}\n"
+            f"scene files shipped with ocgp (--scene-file NAME):\n"
+            f"  {', '.join(bundled_scene_names())}\n"
             f"planners (--planner):\n{PLANNERS.help_lines()}\n"
             f"models (--model):\n{MODELS.help_lines()}\n\n")
 
@@ -97,7 +100,7 @@ def register(kinds: Any) -> None:
               ocgp experiment plan --scene paper --seed 3 --planner safe --model oc
               ocgp experiment plan --scene crowded --seed 1 --model fs_gated
               ocgp experiment plan --scene clutter --seed 2 --rerun
-              ocgp experiment plan --scene-file my_table.toml --seed 4"""),
+              ocgp experiment plan --scene-file mixed_row --seed 4"""),
         epilog=choices_epilog() + options_epilog(PlanConfig), formatter_class=Formatter)
     add_scene_options(plan)
     plan.add_argument("--planner", choices=list(PLANNERS), default=None,

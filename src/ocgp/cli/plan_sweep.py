@@ -49,7 +49,7 @@ def register(kinds: Any) -> None:
               ocgp experiment plan-sweep --scene paper --seeds 0-19
               ocgp experiment plan-sweep --seeds 0-9 --grid scene=paper,crowded \\
                   --grid safe.threshold_deg=7,10
-              ocgp experiment plan-sweep --scene-file my_table.toml --seeds 0-9
+              ocgp experiment plan-sweep --scene-file two_rows --seeds 0-9
               ocgp experiment plan-sweep --resume --out runs/sweep-paper"""),
         epilog=choices_epilog() + options_epilog(SweepConfig), formatter_class=Formatter)
     add_scene_options(sweep)

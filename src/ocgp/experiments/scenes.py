@@ -23,9 +23,10 @@ from ocgp.experiments.registry import Registry
 from ocgp.experiments.scene_families import clutter_scene, crowded_scene
 from ocgp.experiments.scene_io import read_scene_file, scene_from_text
 
-__all__ = ["FILE_SCENE", "RUN_SCENE_FILE", "SCENES", "SCENE_FAMILIES", "PlanningScene",
-           "SceneFamily", "episode_scene", "make_scene", "paper_scene", "random_scene",
-           "register_scene_family", "scene_names"]
+__all__ = ["BUNDLED_SCENES", "FILE_SCENE", "RUN_SCENE_FILE", "SCENES", "SCENE_FAMILIES",
+           "PlanningScene", "SceneFamily", "bundled_scene_names", "episode_scene", "make_scene",
+           "paper_scene", "random_scene", "register_scene_family", "scene_file_path",
+           "scene_names"]
 
 
 PAPER_SPACING = 0.092
@@ -142,6 +143,27 @@ def make_scene(name: str, seed: int) -> PlanningScene:
     return SCENE_FAMILIES.get(name, "scene").draw(seed)
 
 
+BUNDLED_SCENES = Path(__file__).resolve().parent.parent / "scenes"
+"""The scene files shipped with ocgp (``ocgp/scenes/NAME.toml``), named by ``NAME`` alone."""
+
+
+def bundled_scene_names() -> tuple[str, ...]:
+    """The names of the scene files shipped with ocgp (:data:`BUNDLED_SCENES`)."""
+    return tuple(sorted(p.stem for p in BUNDLED_SCENES.glob("*.toml")))
+
+
+def scene_file_path(name: str | Path, base: str | Path | None = None) -> Path:
+    """Where the scene file ``name`` is: a path (a relative one taken from ``base`` when
+    given, else from the current directory); or, when no such file exists and ``name`` is a
+    bare word, the scene file of that name shipped with ocgp (``mixed_row``, ...)."""
+    path = Path(name)
+    if base is not None and not path.is_absolute():
+        path = Path(base) / path
+    if not path.exists() and str(name) in bundled_scene_names():
+        return BUNDLED_SCENES / f"{name}.toml"
+    return path
+
+
 def episode_scene(cfg: Any, text: str | None = None,
                   base: str | Path | None = None) -> tuple[PlanningScene, str | None]:
     """The scene of an episode config ``cfg`` (its ``scene``, ``scene_file`` and ``seed``) and,
@@ -155,10 +177,7 @@ def episode_scene(cfg: Any, text: str | None = None,
     if text is None:
         if cfg.scene_file is None:
             raise InvalidInputError('scene = "file" needs scene_file (--scene-file PATH)')
-        path = Path(cfg.scene_file)
-        if base is not None and not path.is_absolute():
-            path = Path(base) / path
-        scene, text = read_scene_file(path)
+        scene, text = read_scene_file(scene_file_path(cfg.scene_file, base))
     else:
         scene = scene_from_text(text, str(cfg.scene_file or "(given as text)"))
     return scene.draw(cfg.seed), text

@@ -29,7 +29,7 @@ from typing import Any
 from ocgp.errors import ConfigError, InvalidInputError
 from ocgp.experiments.planning import PlanConfig
 from ocgp.experiments.runfiles import write_config
-from ocgp.experiments.scenes import FILE_SCENE, RUN_SCENE_FILE, episode_scene
+from ocgp.experiments.scenes import FILE_SCENE, RUN_SCENE_FILE, episode_scene, scene_file_path
 from ocgp.experiments.sweep_backends import SweepJob, require_backend, run_jobs
 from ocgp.experiments.sweep_config import SweepConfig, parse_seeds
 from ocgp.experiments.sweep_grid import GridCell, expand_grid
@@ -191,7 +191,7 @@ def _same_scene(data: dict[str, Any], base: Path) -> None:
     episode = data.get("episode", {})
     name = episode.get("scene_file")
     if isinstance(name, str):
-        path = Path(name) if Path(name).is_absolute() else base / name
+        path = scene_file_path(name, base)
         try:
             episode["scene_file"] = path.read_text(encoding="utf-8")
         except OSError:

@@ -1,7 +1,8 @@
 """The config of ``plan-sweep`` (:class:`SweepConfig`) and its seed lists (:func:`parse_seeds`).
 
-The pairs' default and their check come from :data:`ocgp.experiments.planning.PAIRS` when the
-config is built, so a pair added there is swept without a change here; the grid's items are
+The pairs' default and their check come from the registries of planners and models
+(:func:`ocgp.experiments.plan_models.plan_pairs`) when the config is built, so a model or
+planner registered there is swept without a change here; the grid's items are
 checked for form here and expanded against the episode config by
 :func:`ocgp.experiments.sweep_grid.expand_grid`.
 
@@ -24,7 +25,8 @@ from typing import Literal, Self
 from pydantic import model_validator
 
 from ocgp.errors import ConfigError, InvalidInputError
-from ocgp.experiments.planning import PAIRS, PlanConfig
+from ocgp.experiments.plan_models import plan_pairs
+from ocgp.experiments.planning import PlanConfig
 from ocgp.experiments.sweep_backends import parse_address
 from ocgp.experiments.sweep_grid import (
     EPISODE_KEYS,
@@ -46,8 +48,8 @@ class SweepConfig:
     """``ocgp experiment plan-sweep``: every planner/model pair on every seed."""
 
     seeds: str = setting(default="0-19", help="seeds, e.g. 0-19 or 0,3,5-7")
-    pairs: list[str] = setting(default_factory=lambda: list(PAIRS),
-                               help="planner/model pairs: " + ", ".join(PAIRS))
+    pairs: list[str] = setting(default_factory=lambda: list(plan_pairs()),
+                               help="planner/model pairs: " + ", ".join(plan_pairs()))
     jobs: int = setting(default=0, ge=0, le=64,
                         help="worker processes (0: all cores); ray: CPUs of the local cluster")
     backend: Literal["local", "ray"] = setting(
@@ -67,11 +69,12 @@ class SweepConfig:
         """Every pair known and named once; the seeds readable (:func:`parse_seeds`); the
         grid's items of the form key=v1,v2 over episode keys, written without the
         ``episode.`` prefix (:func:`grid_items`); an address only for Ray."""
+        known = list(plan_pairs())
         if not self.pairs:
-            raise ValueError(f"pairs is empty; expected some of {list(PAIRS)}")
-        bad = [p for p in self.pairs if p not in PAIRS]
+            raise ValueError(f"pairs is empty; expected some of {known}")
+        bad = [p for p in self.pairs if p not in known]
         if bad:
-            raise ValueError(f"pairs has {bad[0]!r}; expected some of {list(PAIRS)}")
+            raise ValueError(f"pairs has {bad[0]!r}; expected some of {known}")
         twice = sorted({p for p in self.pairs if self.pairs.count(p) > 1})
         if twice:
             raise ValueError(f"pairs names {twice[0]!r} twice; name each pair once")
@@ -112,7 +115,7 @@ def sweep_override(item: str) -> str:
     if key in SET_BY_SWEEP:
         seeds = value.strip() or "0-19"
         instead = (f"--seeds {seeds} (or --set seeds={seeds})" if key == "seed"
-                   else "--set 'pairs=[...]' with some of " + ", ".join(PAIRS))
+                   else "--set 'pairs=[...]' with some of " + ", ".join(plan_pairs()))
         raise ConfigError(f"--set: key {key!r} is ambiguous in plan-sweep: the sweep sets every "
                           f"episode's {key} from {SET_BY_SWEEP[key].split(' ')[0]}; write "
                           f"{instead}")
