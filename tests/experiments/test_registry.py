@@ -112,3 +112,25 @@ def test_the_registry_refuses_in_one_line():
         from ocgp.experiments.scenes import register_scene_family
 
         register_scene_family("file", _lone_bottle, "taken")
+
+
+def test_a_plug_in_family_reaches_the_sweeps_workers(tmp_path, capsys):
+    import importlib
+    import sys
+
+    from ocgp.experiments.scenes import SCENE_FAMILIES as families
+
+    if "scene_plugin_example" in sys.modules:  # imported before: register it again
+        importlib.reload(sys.modules["scene_plugin_example"])
+    else:
+        importlib.import_module("scene_plugin_example")
+    try:
+        assert "scene_plugin_example" in families.modules()
+        out = tmp_path / "sweep"
+        assert main(["experiment", "plan-sweep", "--scene", "lone_plugin", "--seeds", "0",
+                     "--jobs", "1", "--set", 'pairs=["straight"]', "--set",
+                     "episode.safe.max_steps=2", "--quiet", "--out", str(out)]) == 0
+        rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
+        assert [(r["scene"], r.get("error")) for r in rows] == [("lone_plugin/0", None)]
+    finally:
+        families.unregister("lone_plugin")

@@ -101,6 +101,19 @@ class Registry(Mapping[str, E], Generic[E]):
         raise InvalidInputError(f"{key or self.what}={name!r} is not a {self.what}; "
                                 f"expected one of {', '.join(self._entries)}")
 
+    def modules(self) -> tuple[str, ...]:
+        """The modules, outside ocgp, that hold the entries' functions (``draw``, ``build``,
+        ...): what another process must import to see the same entries (a sweep's workers
+        import them before they run an episode)."""
+        found: dict[str, None] = {}
+        for entry in self._entries.values():
+            values = vars(entry).values() if hasattr(entry, "__dict__") else ()
+            for value in values:
+                module = getattr(value, "__module__", None) if callable(value) else None
+                if module and module != "__main__" and module.split(".")[0] != "ocgp":
+                    found[module] = None
+        return tuple(found)
+
     def help_lines(self, indent: str = "  ") -> str:
         """``name: help`` per entry, one a line, the names aligned (for ``--help`` texts)."""
         width = max((len(n) for n in self._entries), default=0)

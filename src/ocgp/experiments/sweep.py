@@ -27,9 +27,16 @@ from pathlib import Path
 from typing import Any
 
 from ocgp.errors import ConfigError, InvalidInputError
+from ocgp.experiments.plan_models import MODELS, PLANNERS
 from ocgp.experiments.planning import PlanConfig
 from ocgp.experiments.runfiles import write_config
-from ocgp.experiments.scenes import FILE_SCENE, RUN_SCENE_FILE, episode_scene, scene_file_path
+from ocgp.experiments.scenes import (
+    FILE_SCENE,
+    RUN_SCENE_FILE,
+    SCENE_FAMILIES,
+    episode_scene,
+    scene_file_path,
+)
 from ocgp.experiments.sweep_backends import SweepJob, require_backend, run_jobs
 from ocgp.experiments.sweep_config import SweepConfig, parse_seeds
 from ocgp.experiments.sweep_grid import GridCell, expand_grid
@@ -169,7 +176,9 @@ def _job(rundir: RunDir, cfg: SweepConfig, cell: GridCell, pair: str, seed: int,
         fields.update(cell=cell.ident, grid=dict(cell.values))
     out = str(_episode_dir(rundir, cell, pair, seed)) if cfg.episode.figures else None
     text = texts.get(cell.config.scene_file) if cell.config.scene == FILE_SCENE else None
-    return SweepJob(_pair_config(cell.config, pair, seed), fields, out, text)
+    plugins = tuple(dict.fromkeys((*SCENE_FAMILIES.modules(), *MODELS.modules(),
+                                   *PLANNERS.modules())))
+    return SweepJob(_pair_config(cell.config, pair, seed), fields, out, text, plugins)
 
 
 def _scene_texts(cfg: SweepConfig, cells: list[GridCell]) -> dict[Path | None, str]:

@@ -17,6 +17,7 @@ episodes.
 
 from __future__ import annotations
 
+import importlib
 import itertools
 import logging
 import multiprocessing
@@ -59,6 +60,10 @@ class SweepJob:
     fields: dict[str, Any] = field(default_factory=dict)
     out: str | None = None
     scene_text: str | None = None
+    plugins: tuple[str, ...] = ()
+    """Modules outside ocgp that registered scene families, models or planners in the
+    driver (:meth:`~ocgp.experiments.registry.Registry.modules`): the worker imports them
+    first, so that it knows the same names."""
 
 
 def error_row(job: SweepJob, message: str) -> dict[str, Any]:
@@ -80,6 +85,8 @@ def sweep_job(job: SweepJob) -> dict[str, Any]:
 
     cpu = time.process_time()
     try:
+        for module in job.plugins:  # a spawned worker: the driver's registrations
+            importlib.import_module(module)
         with threadpool_limits(limits=1):
             result = run_episode(job.cfg, job.out, overwrite=True, progress=False,
                                  scene_text=job.scene_text)
