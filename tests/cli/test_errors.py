@@ -335,6 +335,7 @@ def test_demo_defaults_are_the_paper_safe_oc_run(demo_runs, capsys, tmp_path) ->
         ("scene=random", "ocgp experiment plan --scene random"),
         ("model=fs", "ocgp experiment plan --model fs"),
         ('planner="straight"', "ocgp experiment plan --planner straight"),
+        ('scene_file="mixed_row"', "ocgp experiment plan --scene-file mixed_row"),
     ],
 )
 def test_demo_rejects_a_fixed_key_by_name(item, suggestion, demo_runs, capsys,

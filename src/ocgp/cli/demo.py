@@ -17,8 +17,9 @@ if TYPE_CHECKING:  # the experiments are imported when a command runs, not at st
 __all__ = ["DEMO_FIXED", "register"]
 
 
-#: Keys the demo fixes: the paper's scene, the safe planner, the object-centric model.
-DEMO_FIXED = {"scene": "paper", "planner": "safe", "model": "oc"}
+#: Keys the demo fixes: the paper's scene (no scene file), the safe planner, the
+#: object-centric model.
+DEMO_FIXED = {"scene": "paper", "scene_file": None, "planner": "safe", "model": "oc"}
 
 
 def _demo_config(args: argparse.Namespace) -> PlanConfig:
@@ -33,14 +34,15 @@ def _demo_config(args: argparse.Namespace) -> PlanConfig:
         value = getattr(given, key)
         if value == fixed:
             continue
+        shown, flag = json.dumps(None if value is None else str(value)), key.replace("_", "-")
         for item in reversed(args.overrides or []):
             if parse_override(item)[0] == key:
                 raise ConfigError(
                     f"--set {item.strip()}: the demo fixes {key} = {json.dumps(fixed)}; to "
-                    f"run {key} = {json.dumps(value)}, use: ocgp experiment plan --{key} {value}")
+                    f"run {key} = {shown}, use: ocgp experiment plan --{flag} {value}")
         if args.config is not None:
             raise ConfigError(
-                f"--config {args.config} sets {key} = {json.dumps(value)}, but the demo fixes "
+                f"--config {args.config} sets {key} = {shown}, but the demo fixes "
                 f"{key} = {json.dumps(fixed)}; to run that config, use: ocgp experiment plan "
                 f"--config {args.config}")
     return config(PlanConfig, args, {**DEMO_FIXED, "robot": args.robot, "rerun": args.rerun})
