@@ -52,8 +52,8 @@ MODEL_CASES = {
                                f"array '{P}packed' is not the Cholesky factor"),
     "altered_z": (set_array(P + "z", lambda a: a + 0.01), f"array '{P}z' does not solve L z"),
     # The model's own.
-    "wrong_version": (set_array("format_version", np.array(2)),
-                      "'format_version' is 2, newer than this ocgp reads (up to 1)"),
+    "wrong_version": (set_array("format_version", np.array(3)),
+                      "'format_version' is 3, newer than this ocgp reads (up to 2)"),
     "nan_setting": (set_array("beta", np.array(np.nan)), "array 'beta' is nan"),
     "missing_object": (set_array("n_objects", np.array(2)),
                        "'n_objects' is 2 but there are no arrays 'obj1/...' for object 1"),

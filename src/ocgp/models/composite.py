@@ -22,6 +22,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError
 from ocgp.geometry import feature_dim
+from ocgp.geometry.outcomes import TIP, Outcome, get_outcome
+from ocgp.geometry.shapes import Shape
 from ocgp.gp import FitResult, HyperPrior
 from ocgp.io.npz import write_npz
 from ocgp.models.composition import COMPOSITIONS, Composition, check_composition, compose
@@ -120,16 +122,26 @@ class MultiObjectModel:
         frame_tolerance: float = DEFAULT_FRAME_TOLERANCE,
         input_noise: bool = False,
         angle_noise: float = 0.0,
+        outcome: Outcome | str = TIP,
+        shapes: Sequence[Shape | None] | None = None,
+        symmetry: bool = False,
     ) -> MultiObjectModel:
         """``n_objects`` fresh object-centric models sharing ``defaults`` (:data:`DEFAULT_GP`
-        when None); the keywords are those of the constructor, and ``input_noise`` and
-        ``angle_noise`` those of :class:`ObjectCentricModel`."""
+        when None); the keywords are those of the constructor, and ``input_noise``,
+        ``angle_noise``, ``outcome``, ``symmetry`` and each object's shape (``shapes``, None
+        for bottles) those of :class:`ObjectCentricModel`."""
         defaults = defaults or DEFAULT_GP
         radii = np.broadcast_to(np.asarray(object_radii, dtype=np.float64), (n_objects,))
+        each = [None] * n_objects if shapes is None else list(shapes)
+        if len(each) != n_objects:
+            raise InvalidInputError(f"shapes has {len(each)} entries; expected one per object "
+                                    f"({n_objects})")
+        names = get_outcome(outcome, "outcome").output_names
         models = [
-            ObjectCentricModel(defaults.make_gp(feature_dim(features)), features, frame,
+            ObjectCentricModel(defaults.make_gp(feature_dim(features), names), features, frame,
                                float(radii[i]), interaction_radius=interaction_radius,
-                               input_noise=input_noise, angle_noise=angle_noise)
+                               input_noise=input_noise, angle_noise=angle_noise,
+                               outcome=outcome, shape=each[i], symmetry=symmetry)
             for i in range(n_objects)
         ]
         return cls(models, beta=beta, update_radius=update_radius,
@@ -146,6 +158,33 @@ class MultiObjectModel:
         """The largest observation noise variance of the objects' GPs (rad^2)."""
         return max(m.noise_variance for m in self.models)
 
+    @property
+    def outcome(self) -> Outcome:
+        """What the object models learn (the first's; :meth:`build` gives all the same)."""
+        return self.models[0].outcome
+
+    def observe_step(self, robot_pose: ArrayLike, before: ArrayLike, after: ArrayLike,
+                     tip_angles: ArrayLike | None = None,
+                     pose_cov: ArrayLike | None = None) -> NDArray[np.bool_]:
+        """Feed each object's model with its own outcome of one step: the objects' poses
+        ``before`` and ``after`` it ``(N, 7)`` and the measured ``tip_angles (N,)``
+        (:meth:`ObjectCentricModel.observe_step`); gated as :meth:`observe`."""
+        objects = object_batch(before, self.n_objects)
+        targets = self.outcome.targets(objects, object_batch(after, self.n_objects),
+                                       tip_angles)
+        return self.observe(robot_pose, objects,
+                            targets[:, 0] if targets.shape[1] == 1 else targets, pose_cov)
+
+    def predict_outcome_each(self, robot_poses: ArrayLike,
+                             object_poses: ArrayLike) -> tuple[Float, Float]:
+        """Each object's outputs for robot poses ``(m, 7)``: mean and latent variance
+        ``(N, m, k)`` (:meth:`ObjectCentricModel.predict_outcome`, each in its object's frame
+        before the step)."""
+        robots = robot_batch(robot_poses)
+        objects = object_batch(object_poses, self.n_objects)
+        out = [m.predict_outcome(robots, objects[i]) for i, m in enumerate(self.models)]
+        return np.stack([o[0] for o in out]), np.stack([o[1] for o in out])
+
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
                 tip_angles: ArrayLike, pose_cov: ArrayLike | None = None) -> NDArray[np.bool_]:
         """Feed each object's model with its own angle, gated by proximity; ``(N,)`` mask added.
@@ -157,11 +196,18 @@ class MultiObjectModel:
         if robot.shape[0] != 1:
             raise InvalidInputError(f"robot_pose must be one pose (7,); got {robot.shape}")
         objects = object_batch(object_poses, self.n_objects)
-        angles = check_angles(tip_angles, self.n_objects, "tip_angles")
+        outputs = self.models[0].outputs
+        if outputs.k == 1:
+            angles = check_angles(tip_angles, self.n_objects, "tip_angles")
+            gate = angles
+        else:  # (N, k) targets; far samples are thinned by their tip angle, if any
+            angles = outputs.targets(tip_angles, self.n_objects, "targets")
+            gate = (outputs.tip_column(angles) if outputs.has_tip
+                    else np.full(self.n_objects, np.inf))
         covs = None if pose_cov is None else check_pose_cov(pose_cov, self.n_objects)
         added = np.zeros(self.n_objects, dtype=bool)
         for i, model in enumerate(self.models):
-            if not self._gate(i, robot[0], objects[i], angles[i]):
+            if not self._gate(i, robot[0], objects[i], gate[i]):
                 continue
             if covs is None:
                 added[i] = model.observe(robot, objects[i], angles[i])

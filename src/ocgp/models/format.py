@@ -14,10 +14,16 @@ from numpy.typing import ArrayLike
 
 from ocgp.io.npz import Prefixed, Record
 
-__all__ = ["FORMAT_VERSION", "model_record", "part"]
+__all__ = ["FORMAT_VERSION", "OUTCOME_FORMAT_VERSION", "model_record", "part"]
 
 FORMAT_VERSION = 1
-"""Version of the model file format, saved as ``format_version``."""
+"""Version of the model file format, saved as ``format_version`` by every tip-only model of a
+cylinder (every model file written before outcomes and shapes: such files stay as they were)."""
+
+OUTCOME_FORMAT_VERSION = 2
+"""The version a model of several outputs, of a shape or with symmetry writes (its
+``outcome``, ``shape`` and ``symmetry`` arrays): an ocgp that reads only version 1 refuses it
+by name instead of taking its ``k`` outputs for a tip angle. This ocgp reads both."""
 
 
 def part(data: Mapping[str, ArrayLike], prefix: str) -> Mapping[str, ArrayLike]:
@@ -30,6 +36,6 @@ def model_record(data: Mapping[str, ArrayLike], source: str, prefix: str, kind: 
     """A :class:`~ocgp.io.npz.Record` of a saved model of ``kind``, its kind and format
     version checked."""
     rec = Record(data, source, prefix)
-    rec.version(FORMAT_VERSION)
+    rec.version(OUTCOME_FORMAT_VERSION)
     rec.text("kind", (kind,))
     return rec

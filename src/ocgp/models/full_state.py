@@ -27,13 +27,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError
 from ocgp.geometry import features, rest_pose, tip_angle
+from ocgp.geometry.outcomes import OUTCOME_NAMES, TIP, Outcome, get_outcome
 from ocgp.gp import FitResult, HyperPrior, OnlineGP
 from ocgp.gp import online as gp_online
 from ocgp.io.npz import Record, write_npz
 from ocgp.models.defaults import DEFAULT_GP
-from ocgp.models.format import FORMAT_VERSION, model_record, part
+from ocgp.models.format import FORMAT_VERSION, OUTCOME_FORMAT_VERSION, model_record, part
 from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
 from ocgp.models.object_centric import boundary_count
+from ocgp.models.outcome_map import outcome_names
 from ocgp.models.pose_noise import (
     angle_noise_variance,
     check_noise_settings,
@@ -59,6 +61,13 @@ class FullStateModel:
     world state (``object_state``: positions ``"xy"``/``"xyz"``, or ``"pose"`` with the
     sign-canonicalised quaternion); the target is the largest tip angle in the scene.
     ``input_noise`` and ``angle_noise`` as the object-centric model's (module docstring).
+
+    ``outcome`` (``"tip"``, ``"displacement"``, ``"tip+displacement"``): with a displacement,
+    one GP of several outputs (one shared factor) learns the scene's largest tip angle (if the
+    outcome has it) and every object's displacement over the step, each in that object's
+    planar frame before it (:func:`~ocgp.models.outcome_map.outcome_names`: ``"tip"``,
+    ``"dx[0]"``, ``"dy[0]"``, ``"dyaw[0]"``, ``"dx[1]"``, ...); :meth:`observe_step` computes
+    the targets from the poses before and after the step, :meth:`predict_outcome` answers them.
     """
 
     def __init__(
@@ -70,6 +79,7 @@ class FullStateModel:
         *,
         input_noise: bool = False,
         angle_noise: float = 0.0,
+        outcome: Outcome | str = TIP,
     ) -> None:
         if n_objects < 1:
             raise InvalidInputError(f"n_objects must be >= 1; got {n_objects!r}")
@@ -83,9 +93,15 @@ class FullStateModel:
         self.object_state = object_state
         self.robot_state = robot_state
         dim = self.input_dim
-        self.gp = DEFAULT_GP.make_gp(dim) if gp is None else gp
+        self.outcome = get_outcome(outcome, "outcome")
+        self.output_names = outcome_names(self.outcome, self.n_objects)
+        self.gp = DEFAULT_GP.make_gp(dim, self.output_names) if gp is None else gp
         if self.gp.input_dim not in (None, dim):
             raise InvalidInputError(f"gp has input_dim={self.gp.input_dim}; expected {dim}")
+        if self.gp.n_outputs != len(self.output_names):
+            raise InvalidInputError(
+                f"gp has n_outputs={self.gp.n_outputs}; outcome {self.outcome.name!r} of "
+                f"{self.n_objects} object(s) has {len(self.output_names)}")
         self.input_noise, self.angle_noise = check_noise_settings(input_noise, angle_noise)
         self.pose_cov: Float | None = None
 
@@ -140,20 +156,37 @@ class FullStateModel:
         worst = objects[int(np.argmax(tip_angle(objects)))]
         return base + angle_noise_variance(self.angle_noise, worst, mu)
 
-    def _learn(self, X: Float, target: float, object_poses: ArrayLike,
+    @property
+    def n_outputs(self) -> int:
+        """How many outputs the GP learns (:attr:`output_names`)."""
+        return len(self.output_names)
+
+    @property
+    def output_noise_variance(self) -> Float:
+        """Each output's observation noise variance ``(k,)`` (its own units squared)."""
+        return self.gp.output_noise_variance
+
+    def _zeros(self, m: int) -> Float:
+        return np.zeros(m) if self.n_outputs == 1 else np.zeros((m, self.n_outputs))
+
+    def _learn(self, X: Float, target: float | Float, object_poses: ArrayLike,
                pose_cov: ArrayLike | None) -> None:
-        """``gp.add`` of one observation with its angle noise and input noise, when on."""
+        """``gp.add`` of one observation (a tip angle, or ``(k,)`` targets) with its angle
+        noise and input noise, when on."""
+        y = np.reshape(np.asarray(target, dtype=np.float64), (1, -1) if self.n_outputs > 1
+                       else (1,))
         noisy_input = self.input_noise and pose_cov is not None
         if self.angle_noise == 0.0 and not noisy_input:
-            self.gp.add(X, [target])
+            self.gp.add(X, y)
             return
         objects = object_batch(object_poses, self.n_objects)
         extra = None
         if self.angle_noise > 0:
             worst = objects[int(np.argmax(tip_angle(objects)))]
-            extra = angle_noise_variance(self.angle_noise, worst, np.array([target]))
+            tip = y[:, 0] if "tip" in self.output_names else np.zeros(1)
+            extra = angle_noise_variance(self.angle_noise, worst, np.abs(tip.reshape(1)))
         cov = None if pose_cov is None or not noisy_input else self.input_cov(objects, pose_cov)
-        self.gp.add(X, [target], noise_variance=extra, input_cov=cov)
+        self.gp.add(X, y, noise_variance=extra, input_cov=cov)
 
     def _predict_inputs(self, X: Float, object_poses: ArrayLike) -> tuple[Float, Float]:
         """``gp.predict`` with the input-noise term of :attr:`pose_cov` when on."""
@@ -164,22 +197,66 @@ class FullStateModel:
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
                 tip_angles: ArrayLike, pose_cov: ArrayLike | None = None) -> bool:
         """Learn the largest tip angle of the scene at this robot pose and object state;
-        ``pose_cov (N, 6, 6)`` the poses' covariances (used with ``input_noise``)."""
+        ``pose_cov (N, 6, 6)`` the poses' covariances (used with ``input_noise``). A model of
+        several outputs learns with :meth:`observe_step` instead."""
         angles = check_angles(tip_angles, self.n_objects, "tip_angles")
-        self._learn(self.inputs(robot_pose, object_poses), float(np.max(angles)),
-                    object_poses, pose_cov)
+        if self.n_outputs != 1:
+            raise InvalidInputError(
+                f"this full-state model learns {self.outcome.name!r} ({self.n_outputs} "
+                "outputs); give it the poses before and after the step with observe_step")
+        return self._observe_value(robot_pose, object_poses, float(np.max(angles)), pose_cov)
+
+    def observe_step(self, robot_pose: ArrayLike, before: ArrayLike, after: ArrayLike,
+                     tip_angles: ArrayLike | None = None,
+                     pose_cov: ArrayLike | None = None) -> bool:
+        """Learn one step: the objects' poses ``before`` and ``after`` it ``(N, 7)`` and the
+        measured ``tip_angles (N,)``; the input is made with ``before``. For ``"tip"`` it is
+        :meth:`observe`."""
+        objects = object_batch(before, self.n_objects)
+        if self.n_outputs == 1:
+            return self.observe(robot_pose, objects, tip_angles, pose_cov)
+        per = self.outcome.targets(objects, object_batch(after, self.n_objects), tip_angles)
+        moved = per[:, [j for j, n in enumerate(self.outcome.output_names) if n != "tip"]]
+        parts = ([np.max(per[:, self.outcome.output_names.index("tip")], keepdims=True)]
+                 if "tip" in self.output_names else [])
+        target = np.concatenate([*parts, moved.reshape(-1)])
+        return self._observe_value(robot_pose, objects, target, pose_cov)
+
+    def _observe_value(self, robot_pose: ArrayLike, object_poses: ArrayLike,
+                       target: float | Float, pose_cov: ArrayLike | None) -> bool:
+        """Learn one checked target (the largest angle, or ``(k,)`` outputs)."""
+        self._learn(self.inputs(robot_pose, object_poses), target, object_poses, pose_cov)
         return True
 
     def initialise(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> int:
         """Zero-angle samples at robot poses ``(m, 7)`` known to leave the scene untouched;
         returns ``m``."""
         X = self.inputs(robot_poses, object_poses)
-        self.gp.add(X, np.zeros(X.shape[0]))
+        self.gp.add(X, self._zeros(X.shape[0]))
         return int(X.shape[0])
 
     def predict(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> tuple[Float, Float]:
         """Mean and latent variance ``(m,)`` of the scene's largest tip angle (with the
-        input-noise term of :meth:`set_pose_covariance` when ``input_noise`` is on)."""
+        input-noise term of :meth:`set_pose_covariance` when ``input_noise`` is on); the tip
+        output of a model of several (one line if it has none)."""
+        mean, var = self._predict_all(robot_poses, object_poses)
+        if self.n_outputs == 1:
+            return mean, var
+        if "tip" not in self.output_names:
+            raise InvalidInputError(f"this full-state model learns {self.outcome.name!r}, "
+                                    "which has no tip output; use predict_outcome")
+        return np.ascontiguousarray(mean[:, 0]), np.ascontiguousarray(var[:, 0])
+
+    def predict_outcome(self, robot_poses: ArrayLike,
+                        object_poses: ArrayLike) -> tuple[Float, Float]:
+        """Mean and latent variance ``(m, k)`` of every output (:attr:`output_names`)."""
+        mean, var = self._predict_all(robot_poses, object_poses)
+        if self.n_outputs == 1:
+            return mean[:, None], var[:, None]
+        return mean, var
+
+    def _predict_all(self, robot_poses: ArrayLike,
+                     object_poses: ArrayLike) -> tuple[Float, Float]:
         return self._predict_inputs(self.inputs(robot_poses, object_poses), object_poses)
 
     def fit_hyperparameters(self, n_restarts: int = 0,
@@ -200,6 +277,9 @@ class FullStateModel:
         if self.input_noise or self.angle_noise:  # written only when on: files as before
             arrays.update(input_noise=np.array(int(self.input_noise)),
                           angle_noise=np.array(self.angle_noise))
+        if self.outcome.name != "tip":  # written only then, with the newer version
+            arrays.update(format_version=np.array(OUTCOME_FORMAT_VERSION),
+                          outcome=np.array(self.outcome.name))
         return arrays
 
     @classmethod
@@ -259,9 +339,10 @@ class GatedFullStateModel(FullStateModel):
         boundary_refresh: float | None = None,
         input_noise: bool = False,
         angle_noise: float = 0.0,
+        outcome: Outcome | str = TIP,
     ) -> None:
         super().__init__(n_objects, gp, object_state, robot_state, input_noise=input_noise,
-                         angle_noise=angle_noise)
+                         angle_noise=angle_noise, outcome=outcome)
         check_at_least(interaction_radius, "interaction_radius", 0.0, "m", strict=True)
         if boundary_refresh is not None:
             check_at_least(boundary_refresh, "boundary_refresh", 0.0, "m or None", strict=True)
@@ -304,11 +385,15 @@ class GatedFullStateModel(FullStateModel):
         """Learn the largest tip angle, unless the robot is beyond every object's radius;
         then refresh the boundary samples if an object moved ``boundary_refresh`` or more.
         ``pose_cov`` as :meth:`FullStateModel.observe`."""
-        angles = check_angles(tip_angles, self.n_objects, "tip_angles")
+        return super().observe(robot_pose, object_poses, tip_angles, pose_cov)
+
+    def _observe_value(self, robot_pose: ArrayLike, object_poses: ArrayLike,
+                       target: float | Float, pose_cov: ArrayLike | None) -> bool:
+        """Learn the target unless the robot is beyond every object's radius; then refresh
+        the boundary samples (:meth:`observe`)."""
         added = bool(self.inside(robot_pose, object_poses)[0])
         if added:
-            self._learn(self.inputs(robot_pose, object_poses), float(np.max(angles)),
-                        object_poses, pose_cov)
+            self._learn(self.inputs(robot_pose, object_poses), target, object_poses, pose_cov)
         else:
             self.n_skipped += 1
         if self._boundary is not None and self.boundary_refresh is not None:
@@ -338,7 +423,7 @@ class GatedFullStateModel(FullStateModel):
         keep = self.inside(robots, object_poses)
         if np.any(keep):
             X = self.inputs(robots[keep], object_poses)
-            self.gp.add(X, np.zeros(X.shape[0]))
+            self.gp.add(X, self._zeros(X.shape[0]))
         return int(np.sum(keep))
 
     def boundary_points(self, object_poses: ArrayLike, spacing: float = 0.01) -> Float:
@@ -371,18 +456,19 @@ class GatedFullStateModel(FullStateModel):
         robots = np.zeros((points.shape[0], 7))
         robots[:, :2], robots[:, 2], robots[:, 6] = points, float(ee_height), 1.0
         if points.shape[0]:
-            self.gp.add(self.inputs(robots, object_poses), np.zeros(points.shape[0]))
+            self.gp.add(self.inputs(robots, object_poses), self._zeros(points.shape[0]))
         self._boundary = (self.centres(object_poses), float(ee_height), float(spacing))
         self.n_boundary += int(points.shape[0])
         return int(points.shape[0])
 
-    def predict(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> tuple[Float, Float]:
-        """Mean and latent variance ``(m,)`` of the largest angle; 0 and 0 beyond the radius
-        of every object."""
+    def _predict_all(self, robot_poses: ArrayLike,
+                     object_poses: ArrayLike) -> tuple[Float, Float]:
+        """Mean and latent variance ``(m,)`` (``(m, k)``) of the largest angle (every
+        output); 0 and 0 beyond the radius of every object."""
         robots = robot_batch(robot_poses)
         keep = self.inside(robots, object_poses)
-        mean = np.zeros(robots.shape[0])
-        var = np.zeros(robots.shape[0])
+        mean = self._zeros(robots.shape[0])
+        var = self._zeros(robots.shape[0])
         if np.any(keep):
             mean[keep], var[keep] = self._predict_inputs(self.inputs(robots[keep],
                                                                      object_poses), object_poses)
@@ -424,8 +510,9 @@ class GatedFullStateModel(FullStateModel):
 
 
 def _noise_settings(rec: Record) -> dict[str, Any]:
-    """``input_noise`` and ``angle_noise`` of a model record (off where absent: older
-    files and models with both off)."""
+    """``input_noise``, ``angle_noise`` and ``outcome`` of a model record (off and tip where
+    absent: older files and models with both off)."""
     return {"input_noise": bool(rec.number("input_noise", integer=True, low=0))
             if "input_noise" in rec else False,
-            "angle_noise": rec.number("angle_noise", low=0.0) if "angle_noise" in rec else 0.0}
+            "angle_noise": rec.number("angle_noise", low=0.0) if "angle_noise" in rec else 0.0,
+            "outcome": rec.text("outcome", OUTCOME_NAMES) if "outcome" in rec else "tip"}

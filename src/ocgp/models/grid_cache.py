@@ -188,7 +188,7 @@ class GridCache:
         inside, inputs = model.query_inputs(self.robots, pose)
         gp = model.gp
         if (gp.holds_data and gp.n * inputs.shape[0] <= self.max_kept and inputs.shape[0]
-                and not model.queries_noisy):
+                and not model.queries_noisy and gp.n_outputs == 1):
             proj = _Projection(gp, inputs)
             mean, var = self._scatter(inside, proj)
             self._entries[i] = _Entry(frame, key, mean, var, reach, margin, inside, proj)

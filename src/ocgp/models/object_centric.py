@@ -27,6 +27,7 @@ it learns the point, ``J`` the input's Jacobian in the pose error), and predicti
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping, Sequence
 from functools import partial
@@ -44,13 +45,18 @@ from ocgp.geometry import (
     features,
     to_object_frame,
 )
+from ocgp.geometry.outcomes import OUTCOME_NAMES, TIP, Outcome
+from ocgp.geometry.pivots import shape_rest_pose_checked
 from ocgp.geometry.poses import position_features, position_in_frame, rest_pose_checked
+from ocgp.geometry.shape_io import shape_from_dict, shape_to_dict
+from ocgp.geometry.shapes import Shape
 from ocgp.gp import FitResult, HyperPrior, OnlineGP
 from ocgp.gp import online as gp_online
 from ocgp.io.npz import write_npz
 from ocgp.models.defaults import DEFAULT_GP
-from ocgp.models.format import FORMAT_VERSION, model_record, part
-from ocgp.models.inputs import check_angles, check_at_least, robot_batch
+from ocgp.models.format import FORMAT_VERSION, OUTCOME_FORMAT_VERSION, model_record, part
+from ocgp.models.inputs import check_at_least, robot_batch
+from ocgp.models.outcome_map import OutcomeMap
 from ocgp.models.pose_noise import (
     angle_noise_variance,
     check_noise_settings,
@@ -79,6 +85,9 @@ def prepare_frames(models: Sequence[ObjectCentricModel], poses: Float) -> None:
     array operations costs what one object's did."""
     todo = [i for i, m in enumerate(models)
             if m.frame == "rest" and m._frame_cache_key(poses[i]) != m._frame_key]
+    for i in [i for i in todo if models[i].shape is not None]:  # each shape its own pivot
+        models[i].frame_of(poses[i])
+    todo = [i for i in todo if models[i].shape is None]
     if not todo:
         return
     frames = rest_pose_checked(poses[todo], [models[i].object_radius for i in todo],
@@ -104,6 +113,16 @@ class ObjectCentricModel:
             :meth:`set_pose_covariance`) into output noise (NIGP); off: it is ignored.
         angle_noise: rad^2 of extra observation variance per rad of regime angle (0: off;
             :func:`~ocgp.models.pose_noise.angle_noise_variance`).
+        outcome: what the GP learns (:mod:`ocgp.geometry.outcomes`): ``"tip"`` (one output,
+            as always), ``"displacement"`` or ``"tip+displacement"`` (one GP of ``k``
+            outputs sharing one factor; targets ``(k,)`` per observation,
+            :meth:`observe_step` computes them from the poses before and after a step).
+        shape: the object's shape (:mod:`ocgp.geometry.shapes`); None is the bottle cylinder
+            of ``object_radius``. A shape's rest frame turns about its own pivot
+            (:func:`~ocgp.geometry.pivots.shape_rest_pose`); the frame keeps the object's yaw,
+            so the robot's position in it is the yaw-dependent one a box responds to.
+        symmetry: reduce the input to the fundamental domain of the shape's rotation group
+            and turn the displacement outputs with it (:mod:`ocgp.models.outcome_map`).
     """
 
     def __init__(
@@ -116,6 +135,10 @@ class ObjectCentricModel:
         interaction_radius: float | None = None,
         input_noise: bool = False,
         angle_noise: float = 0.0,
+        *,
+        outcome: Outcome | str = TIP,
+        shape: Shape | None = None,
+        symmetry: bool = False,
     ) -> None:
         dim = feature_dim(features)
         if frame not in ("rest", "pose"):
@@ -125,11 +148,20 @@ class ObjectCentricModel:
         if interaction_radius is not None:
             check_at_least(interaction_radius, "interaction_radius", 0.0, "m or None",
                            strict=True)
-        self.gp = DEFAULT_GP.make_gp(dim) if gp is None else gp
+        if shape is not None and not isinstance(shape, Shape):
+            raise InvalidInputError(f"shape must be a Cylinder, Box or Compound or None; got "
+                                    f"{type(shape).__name__}")
+        self.outputs = OutcomeMap(outcome, features, shape, symmetry)
+        self.shape = shape
+        self.gp = (DEFAULT_GP.make_gp(dim, self.outputs.names) if gp is None else gp)
         if self.gp.input_dim not in (None, dim):
             raise InvalidInputError(
                 f"gp has input_dim={self.gp.input_dim} but features={features!r} gives {dim}"
             )
+        if self.gp.n_outputs != self.outputs.k:
+            raise InvalidInputError(
+                f"gp has n_outputs={self.gp.n_outputs} but outcome "
+                f"{self.outputs.outcome.name!r} has {self.outputs.k}")
         self.features = features
         self.frame = frame
         self.object_radius = float(object_radius)
@@ -148,6 +180,27 @@ class ObjectCentricModel:
         """Observation noise variance of the GP (rad^2)."""
         return self.gp.noise_variance
 
+    @property
+    def outcome(self) -> Outcome:
+        """What this model learns (its ``k`` outputs' names, units and frames)."""
+        return self.outputs.outcome
+
+    @property
+    def output_noise_variance(self) -> Float:
+        """Each output's observation noise variance ``(k,)`` (its own units squared)."""
+        return self.gp.output_noise_variance
+
+    def _rest(self, poses: Float) -> Float:
+        """The rest frames of checked poses ``(..., 7)``: about the cylinder's rim pivot, or
+        the shape's own (:func:`~ocgp.geometry.pivots.shape_rest_pose`)."""
+        if self.shape is not None:
+            return shape_rest_pose_checked(poses, self.shape, self.base_offset)
+        n = poses.reshape(-1, 7).shape[0]
+        if poses.ndim == 1:
+            return rest_pose_checked(poses, self.object_radius, self.base_offset)
+        return rest_pose_checked(poses, np.full(n, self.object_radius),
+                                 np.full(n, self.base_offset))
+
     def object_frame(self, object_pose: ArrayLike) -> Float:
         """The frame (``(..., 7)`` pose) the robot is expressed in for ``object_pose``.
 
@@ -165,7 +218,8 @@ class ObjectCentricModel:
             if key == self._frame_key:
                 return self._frame_value
         if self.frame == "rest":
-            frame = rest_pose_checked(pose, self.object_radius, self.base_offset)
+            frame = (rest_pose_checked(pose, self.object_radius, self.base_offset)
+                     if self.shape is None else self._rest(pose))
         else:
             frame = pose
         if key is not None:
@@ -206,9 +260,10 @@ class ObjectCentricModel:
         pose ``(7,)``, with no interaction radius and no cache: the map
         :meth:`input_jacobian` differentiates (the same values as :meth:`query_inputs`)."""
         frame = (rest_pose_checked(object_pose, self.object_radius, self.base_offset)
-                 if self.frame == "rest" else object_pose)
-        return features(to_object_frame(robots, frame, checked=True), self.features,
-                        checked=True)
+                 if self.frame == "rest" and self.shape is None
+                 else self._rest(object_pose) if self.frame == "rest" else object_pose)
+        return self.outputs.reduce(features(to_object_frame(robots, frame, checked=True),
+                                            self.features, checked=True))[0]
 
     def input_jacobian(self, robots: Float, object_pose: Float) -> Float:
         """``d inputs / d e (m, d, 6)``: how the GP inputs of robot poses ``(m, 7)`` move with
@@ -220,11 +275,12 @@ class ObjectCentricModel:
     def inputs_at_many(self, robots: Float, object_poses: Float) -> Float:
         """:meth:`inputs_at` for ``k`` object poses at once: ``(k, m, d)``."""
         k = object_poses.shape[0]
-        frames = (rest_pose_checked(object_poses, np.full(k, self.object_radius),
-                                    np.full(k, self.base_offset))
-                  if self.frame == "rest" else object_poses)
+        frames = self._rest(object_poses) if self.frame == "rest" else object_poses
         local = to_object_frame(robots[None, :, :], frames[:, None, :], checked=True)
-        return features(local, self.features, checked=True)
+        out = features(local, self.features, checked=True)
+        if not self.outputs.active:
+            return out
+        return self.outputs.reduce(out.reshape(-1, out.shape[-1]))[0].reshape(out.shape)
 
     def input_cov(self, robots: Float, object_pose: Float, pose_cov: Float) -> Float:
         """The GP inputs' covariance ``(m, d, d)`` for a pose covariance ``(6, 6)``."""
@@ -262,6 +318,19 @@ class ObjectCentricModel:
         """
         return bool(self.observe_many(robot_pose, object_pose, y, pose_cov)[0])
 
+    def observe_step(self, robot_pose: ArrayLike, before: ArrayLike, after: ArrayLike,
+                     tip_angle: float | None = None, pose_cov: ArrayLike | None = None) -> bool:
+        """Learn one step's outcome: the robot at ``robot_pose`` after the step, the object's
+        (estimated) poses ``before`` and ``after`` it, the measured ``tip_angle`` (rad; needed
+        when the outcome has a tip output). The targets are
+        :meth:`~ocgp.geometry.outcomes.Outcome.targets` (the displacement in the object's
+        planar frame before the step); the input is made in ``before``'s frame, as
+        :meth:`observe`."""
+        tips = None if tip_angle is None else [tip_angle]
+        targets = self.outcome.targets(before, after, tips).reshape(-1, self.outputs.k)
+        y = targets[0, 0] if self.outputs.k == 1 else targets[0]
+        return self.observe(robot_pose, before, y, pose_cov)
+
     def observe_many(self, robot_poses: ArrayLike, object_poses: ArrayLike,
                      ys: ArrayLike, pose_cov: ArrayLike | None = None,
                      *, known: bool = False) -> NDArray[np.bool_]:
@@ -270,7 +339,7 @@ class ObjectCentricModel:
         known to be exact (zero-angle priors), which get no extra noise. Returns which of the
         ``(m,)`` points were added."""
         local = self.local_poses(robot_poses, object_poses)
-        angles = check_angles(ys, local.shape[0], "y")
+        angles = self.outputs.targets(ys, local.shape[0], "y")
         covs = None
         if pose_cov is not None:
             covs = check_pose_cov(pose_cov, local.shape[0])
@@ -279,7 +348,10 @@ class ObjectCentricModel:
         self.n_observed += int(np.sum(keep))
         if np.any(keep):
             self._version += 1
-            X = features(local[keep], self.features)
+            X, theta = self.outputs.reduce(features(local[keep], self.features))
+            if theta is not None and self.outputs.k > 1:
+                angles = angles.copy()
+                angles[keep] = self.outputs.to_reduced(angles[keep], theta)
             if known or (self.angle_noise == 0.0 and (covs is None or not self.input_noise)):
                 self.gp.add(X, angles[keep])
             else:
@@ -294,7 +366,8 @@ class ObjectCentricModel:
                    covs: Float | None) -> None:
         """``gp.add`` with each point's angle noise and, with ``input_noise``, the input
         covariance of its pose covariance."""
-        extra = (angle_noise_variance(self.angle_noise, poses, angles)
+        extra = (angle_noise_variance(self.angle_noise, poses,
+                                      np.abs(self.outputs.tip_column(angles)))
                  if self.angle_noise > 0 else None)
         input_cov = None
         if covs is not None and self.input_noise:
@@ -306,7 +379,7 @@ class ObjectCentricModel:
         """Add zero-angle samples at robot poses known to leave the object untouched."""
         local = self.local_poses(robot_poses, object_pose)
         return int(np.sum(self.observe_many(robot_poses, object_pose,
-                                            np.zeros(local.shape[0]), known=True)))
+                                            self.outputs.zeros(local.shape[0]), known=True)))
 
     def initialise_boundary(self, ee_height: float, spacing: float = 0.01) -> int:
         """Zero-angle samples on the interaction-radius circle, in the object's own frame.
@@ -332,38 +405,61 @@ class ObjectCentricModel:
         local[:, 0], local[:, 1], local[:, 2], local[:, 6] = (r * np.cos(angle),
                                                               r * np.sin(angle), ee_height, 1.0)
         self._version += 1
-        self.gp.add(features(local, self.features), np.zeros(count))
+        self.gp.add(self.outputs.reduce(features(local, self.features))[0],
+                    self.outputs.zeros(count))
         return count
 
     def predict(self, robot_poses: ArrayLike, object_pose: ArrayLike) -> tuple[Float, Float]:
-        """Mean and latent variance ``(m,)`` of the tip angle for robot poses ``(m, 7)``.
+        """Mean and latent variance ``(m,)`` of the tip angle for robot poses ``(m, 7)`` (the
+        tip output of a model of several; one line if its outcome has none).
 
         Beyond the interaction radius the answer is angle 0 with variance 0 (unaffected).
         """
         return self.predict_checked(robot_batch(robot_poses),
                                     check_pose(object_pose, "object_pose"))
 
+    def predict_outcome(self, robot_poses: ArrayLike,
+                        object_pose: ArrayLike) -> tuple[Float, Float]:
+        """Mean and latent variance ``(m, k)`` of every output (``outcome.output_names``, in
+        their units) for robot poses ``(m, 7)``; zeros beyond the interaction radius."""
+        mean, var = self._predict_all(robot_batch(robot_poses),
+                                      check_pose(object_pose, "object_pose"))
+        if self.outputs.k == 1:
+            return mean[:, None], var[:, None]
+        return mean, var
+
     def predict_checked(self, robots: Float, object_pose: Float) -> tuple[Float, Float]:
         """:meth:`predict` for robot poses ``(m, 7)`` and an object pose already validated by
         :func:`~ocgp.geometry.check_pose` (by the composite, which asks every object about
         the same batch)."""
-        inside, inputs = self.query_inputs(robots, object_pose)
+        if self.outputs.k == 1:
+            return self._predict_all(robots, object_pose)
+        return self.outputs.tip(*self._predict_all(robots, object_pose), "this object model")
+
+    def _predict_all(self, robots: Float, object_pose: Float) -> tuple[Float, Float]:
+        """Every output's mean and variance, ``(m,)`` or ``(m, k)``, in the object's frame
+        (turned back from the fundamental domain)."""
+        inside, inputs, theta = self._query(robots, object_pose)
         if self.queries_noisy:
-            return self._predict_noisy(robots, object_pose, inside, inputs)
-        if inside is None:
-            return self.gp.predict(inputs)
-        mean = np.zeros(robots.shape[0])
-        var = np.zeros(robots.shape[0])
-        if inputs.shape[0]:
-            mean[inside], var[inside] = self.gp.predict(inputs)
-        return mean, var
+            mean, var = self._predict_noisy(robots, object_pose, inside, inputs)
+        elif inside is None:
+            mean, var = self.gp.predict(inputs)
+        else:
+            mean, var = self.outputs.zeros(robots.shape[0]), self.outputs.zeros(robots.shape[0])
+            if inputs.shape[0]:
+                mean[inside], var[inside] = self.gp.predict(inputs)
+        if theta is None or self.outputs.k == 1:
+            return mean, var
+        full = np.zeros(robots.shape[0])
+        full[slice(None) if inside is None else inside] = theta
+        return self.outputs.from_reduced(mean, var, full)
 
     def _predict_noisy(self, robots: Float, object_pose: Float, inside: Int | None,
                        inputs: Float) -> tuple[Float, Float]:
         """:meth:`predict_checked` with the input-noise term of :attr:`pose_cov`."""
         assert self.pose_cov is not None
-        mean = np.zeros(robots.shape[0])
-        var = np.zeros(robots.shape[0])
+        mean = self.outputs.zeros(robots.shape[0])
+        var = self.outputs.zeros(robots.shape[0])
         if inputs.shape[0]:
             near = robots if inside is None else robots[inside]
             cov = self.input_cov(near, object_pose, self.pose_cov)
@@ -375,6 +471,13 @@ class ObjectCentricModel:
         """The GP inputs ``(k, d)`` of checked robot poses ``(m, 7)`` for a checked object pose,
         and which of the poses they are (indices ``(k,)``; None: all of them, in order). The
         others lie beyond the interaction radius: angle 0 with variance 0."""
+        inside, inputs, _ = self._query(robots, object_pose)
+        return inside, inputs
+
+    def _query(self, robots: Float,
+               object_pose: Float) -> tuple[Int | None, Float, Float | None]:
+        """:meth:`query_inputs` and the turn ``(k,)`` of each input's symmetry reduction
+        (None: not reduced)."""
         frame = self.frame_of(object_pose)
         # Every feature map but "pose" reads only the position: the frame's quaternion
         # product is skipped for them (the same values, bit for bit).
@@ -395,7 +498,8 @@ class ObjectCentricModel:
             local = local[inside]
         inputs = (features(local, self.features, checked=True) if full
                   else position_features(local, self.features))
-        return (None if inside.size == robots.shape[0] else inside), inputs
+        inputs, theta = self.outputs.reduce(inputs)
+        return (None if inside.size == robots.shape[0] else inside), inputs, theta
 
     def fit_hyperparameters(self, n_restarts: int = 0,
                             rng: np.random.Generator | int | None = None,
@@ -424,6 +528,13 @@ class ObjectCentricModel:
         if self.input_noise or self.angle_noise:  # written only when on: files as before
             arrays.update(input_noise=np.array(int(self.input_noise)),
                           angle_noise=np.array(self.angle_noise))
+        if self.outcome.name != "tip" or self.shape is not None or self.outputs.symmetry:
+            # written only then, with the newer version an older ocgp refuses by name
+            arrays.update(format_version=np.array(OUTCOME_FORMAT_VERSION),
+                          outcome=np.array(self.outcome.name),
+                          symmetry=np.array(int(self.outputs.symmetry)))
+            if self.shape is not None:
+                arrays["shape"] = np.array(json.dumps(shape_to_dict(self.shape)))
         return arrays
 
     @classmethod
@@ -441,11 +552,22 @@ class ObjectCentricModel:
         input_noise = bool(rec.number("input_noise", integer=True, low=0)) \
             if "input_noise" in rec else False
         angle_noise = rec.number("angle_noise", low=0.0) if "angle_noise" in rec else 0.0
+        outcome = rec.text("outcome", OUTCOME_NAMES) if "outcome" in rec else "tip"
+        symmetry = (bool(rec.number("symmetry", integer=True, low=0)) if "symmetry" in rec
+                    else False)
+        shape = None
+        if "shape" in rec:
+            text = rec.text("shape")
+            try:
+                shape = shape_from_dict(json.loads(text), rec.name("shape"))
+            except ValueError:
+                rec.fail(f"{rec.name('shape')} is not a shape's JSON: {text[:60]!r}")
         gp = OnlineGP.from_arrays(part(data, "gp/"), source=source, prefix=f"{prefix}gp/")
         with rec.checking():
             model = cls(gp, feats, frame, object_radius, base_offset,
                         None if math.isnan(radius) else radius, input_noise=input_noise,
-                        angle_noise=angle_noise)
+                        angle_noise=angle_noise, outcome=outcome, shape=shape,
+                        symmetry=symmetry)
         if counts is not None:
             model.n_observed, model.n_skipped = (int(v) for v in counts)
         return model
