@@ -96,8 +96,10 @@ def register(sub: Any) -> None:
             example:
               ocgp experiment single --object pushing --seed 1 --out runs/push1"""),
         epilog=options_epilog(SingleObjectConfig), formatter_class=Formatter)
-    single.add_argument("--object", choices=["tipping", "pushing"], default=None,
-                        help="which preset bottle (default from config: tipping)")
+    single.add_argument("--object", choices=["tipping", "pushing", "box", "lshape"],
+                        default=None,
+                        help="which preset bottle, or a box or an L shape that slides "
+                             "(default from config: tipping)")
     _add_relocate(single)
     add_robot_option(single, SingleObjectConfig)
     add_run_options(single, set_example="model.lengthscale=0.03")

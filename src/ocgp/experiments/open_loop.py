@@ -35,9 +35,11 @@ from ocgp.experiments.calibration import CALIBRATION_RADIUS, calibration_summary
 from ocgp.experiments.metrics import predictive_scores
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.open_loop_figures import write_open_loop_figures
+from ocgp.experiments.open_loop_outcomes import outcome_records, per_output_metrics
 from ocgp.experiments.runfiles import write_config
 from ocgp.extras import require_extras
 from ocgp.geometry import Workspace, from_object_frame, pose_from_xy_yaw, rest_pose, to_object_frame
+from ocgp.geometry.outcomes import get_outcome
 from ocgp.io.rundir import RunDir
 from ocgp.models import initial_robot_poses
 from ocgp.world.base import Observation, Truth
@@ -154,8 +156,11 @@ class OpenLoopRunner:
         self.ee_height = described.ee_height
         self.fall_angle = env.fall_angle
         self.radii = np.array([s.radius for s in scene.specs])
-        self.oc = cfg.model.build_object_centric(self.radii, self.ee_height)
+        self.shapes = [getattr(s, "shape", None) for s in scene.specs]
+        self.oc = cfg.model.build_object_centric(self.radii, self.ee_height, self.shapes)
         self.fs = cfg.model.build_full_state(self.n)
+        self.outcome = get_outcome(cfg.model.outcome)
+        self.has_tip = "tip" in self.outcome.output_names
         self.record = _Recorder()
         self.moments: list[dict[str, Any]] = []
         self.frames: list[tuple[str, np.ndarray]] = []
@@ -187,29 +192,39 @@ class OpenLoopRunner:
         assert truth is not None
         robot = obs.robot_pose
         y_obs = obs.tip_angles
-        oc = self.oc.predict(robot[None], pre)
-        fs = self.fs.predict(robot[None], pre)
-        src = int(oc.source[0])
-        oc_noise = float(self.oc.models[src].observation_variance(oc.mean, pre[src])[0])
-        fs_noise = float(self.fs.observation_variance(fs[0], pre)[0])
         self.record.add(
             phase=PHASES[phase], target=target, ee=robot, pre_poses=pre,
             post_poses=obs.object_poses, y_obs=y_obs,
             y_true=truth.tip_angles, contacts=truth.extras["contacts"],
             fallen=truth.fallen,
-            oc_mean=oc.mean[0], oc_var=oc.var[0], oc_source=oc.source[0],
-            oc_noise=oc_noise, fs_mean=fs[0][0], fs_var=fs[1][0],
-            **({"fs_noise": fs_noise} if self.cfg.model.angle_noise_deg > 0 else {}),
+            **(self._tip_records(robot, pre) if self.has_tip else {}),
             **self._robot_records(),
             **({"poses_true": truth.object_poses, "seen": obs.seen}
                if self.world.sensor is not None else {}),
+            **(outcome_records(self.oc, self.fs, robot, pre, obs.object_poses, y_obs)
+               if self.outcome.name != "tip" else {}),
         )
-        if noisy:
+        cov = {"pose_cov": pre_cov} if noisy else {}
+        if self.outcome.name != "tip":
+            self.oc.observe_step(robot, pre, obs.object_poses, y_obs, **cov)
+            self.fs.observe_step(robot, pre, obs.object_poses, y_obs, **cov)
+        elif noisy:
             self.oc.observe(robot, pre, y_obs, pose_cov=pre_cov)
             self.fs.observe(robot, pre, y_obs, pose_cov=pre_cov)
         else:
             self.oc.observe(robot, pre, y_obs)
             self.fs.observe(robot, pre, y_obs)
+
+    def _tip_records(self, robot: np.ndarray, pre: np.ndarray) -> dict[str, Any]:
+        """Both models' tip predictions of the step (before they learn it) and their noise."""
+        oc = self.oc.predict(robot[None], pre)
+        fs = self.fs.predict(robot[None], pre)
+        src = int(oc.source[0])
+        oc_noise = float(self.oc.models[src].observation_variance(oc.mean, pre[src])[0])
+        fs_noise = float(self.fs.observation_variance(fs[0], pre)[0])
+        return {"oc_mean": oc.mean[0], "oc_var": oc.var[0], "oc_source": oc.source[0],
+                "oc_noise": oc_noise, "fs_mean": fs[0][0], "fs_var": fs[1][0],
+                **({"fs_noise": fs_noise} if self.cfg.model.angle_noise_deg > 0 else {})}
 
     def _robot_records(self) -> dict[str, Any]:
         """``y_peak (N,)`` (the largest true angle inside the step); for the arm also
@@ -253,7 +268,10 @@ class OpenLoopRunner:
         return np.meshgrid(xs, ys)
 
     def _capture(self, title: str) -> None:
-        """Mean/std maps of both models and a rendered frame, for the objects as they are now."""
+        """Mean/std maps of both models and a rendered frame, for the objects as they are now
+        (the tip angle's: a model without a tip output draws no maps)."""
+        if not self.has_tip:
+            return
         X, Y = self._grid()
         robots = pose_from_xy_yaw(X.ravel(), Y.ravel(), self.ee_height)
         obs = self._now()
@@ -326,7 +344,7 @@ class OpenLoopRunner:
         """Contiguous runs of probe steps near object ``i``, as robot poses in its rest frame."""
         data = self.record.arrays()
         probe = data["phase"] == PHASES["probe"]
-        frames = rest_pose(data["pre_poses"][probe, i], self.radii[i])
+        frames = self._frames(i, data["pre_poses"][probe, i])
         local = to_object_frame(data["ee"][probe], frames)
         near = np.hypot(local[:, 0], local[:, 1]) <= self.cfg.near_radius
         runs, start = [], None
@@ -339,8 +357,15 @@ class OpenLoopRunner:
                 start = None
         return runs
 
+    def _frames(self, i: int, poses: np.ndarray) -> np.ndarray:
+        """Object ``i``'s rest frames of its poses ``(..., 7)``: the bottle's about its rim,
+        a shape's about its own pivot (its model's frame)."""
+        if self.shapes[i] is None:
+            return rest_pose(poses, self.radii[i])
+        return self.oc.models[i].object_frame(poses)
+
     def _target_xy(self, i: int, local_pose: np.ndarray) -> np.ndarray:
-        frame = rest_pose(self._now().object_poses[i], self.radii[i])
+        frame = self._frames(i, self._now().object_poses[i])
         return from_object_frame(local_pose, frame)[:2]
 
     def _reprobe(self) -> None:
@@ -377,16 +402,20 @@ class OpenLoopRunner:
         # Predictive variance of an observation: latent plus the noise of the model that
         # answered (per query, the object the composition chose).
         fs_noise = data.get("fs_noise", np.full(len(y), self.fs.noise_variance))
-        for key, prefix, noise in (("object_centric", "oc", data["oc_noise"]),
-                                   ("full_state", "fs", fs_noise)):
-            out[key] = {
-                name: predictive_scores(y[m], data[f"{prefix}_mean"][m], data[f"{prefix}_var"][m],
-                                        noise[m])
-                for name, m in masks.items()
-            }
-        radius = self.cfg.model.interaction_radius
-        out["calibration"] = _calibration(data, y, np.broadcast_to(fs_noise, y.shape),
-                                          CALIBRATION_RADIUS if radius is None else radius)
+        if self.has_tip:
+            for key, prefix, noise in (("object_centric", "oc", data["oc_noise"]),
+                                       ("full_state", "fs", fs_noise)):
+                out[key] = {
+                    name: predictive_scores(y[m], data[f"{prefix}_mean"][m],
+                                            data[f"{prefix}_var"][m], noise[m])
+                    for name, m in masks.items()
+                }
+            radius = self.cfg.model.interaction_radius
+            out["calibration"] = _calibration(data, y, np.broadcast_to(fs_noise, y.shape),
+                                              CALIBRATION_RADIUS if radius is None else radius)
+        out["per_output"] = per_output_metrics(
+            data, masks, contact, self.outcome, self.oc.models[0].output_noise_variance,
+            self.fs, np.broadcast_to(fs_noise, y.shape))
         probe = data["phase"] == PHASES["probe"]
         start = data["pre_poses"][probe][0]
         end = data["post_poses"][probe][-1]

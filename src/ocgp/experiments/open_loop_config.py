@@ -5,19 +5,24 @@ settings (:class:`OpenLoopConfig`)."""
 from __future__ import annotations
 
 import math
-from typing import Literal
+from collections.abc import Sequence
+from typing import Any, Literal
 
 import numpy as np
 
+from ocgp.geometry.shapes import Shape
 from ocgp.gp import MAX_POINTS
 from ocgp.io.config import config_class, setting
 from ocgp.models import DEFAULT_GP, FullStateModel, GPDefaults, MultiObjectModel
 from ocgp.models.defaults import GPKind, KernelName
+from ocgp.models.outcome_map import outcome_names
 from ocgp.world.perception import PerceptionConfig
 
-__all__ = ["Features", "ModelConfig", "OpenLoopConfig"]
+__all__ = ["Features", "ModelConfig", "OpenLoopConfig", "OutcomeName"]
 
 Features = Literal["xy", "xyz", "pose", "axisymmetric"]
+OutcomeName = Literal["tip", "displacement", "tip+displacement"]
+"""The values of ``gp.outcome`` (:data:`ocgp.geometry.outcomes.OUTCOME_NAMES`)."""
 
 
 @config_class
@@ -84,16 +89,38 @@ class ModelConfig:
         help="contact-regime noise: extra observation variance of angle_noise_deg * |angle| "
              "(deg^2), the angle the larger of the object's tilt before the step and the "
              "outcome (docs/uncertainty.md; 0: off)")
+    outcome: OutcomeName = setting(
+        default="tip",
+        help="what the GPs learn per object and step: tip (the tip angle) | displacement "
+             "(dx, dy, dyaw in the object's frame before the step) | tip+displacement (one "
+             "GP of 4 outputs on one factor; docs/outcomes.md)")
+    symmetry: bool = setting(
+        default=False,
+        help="reduce the object-centric input to the fundamental domain of each object's "
+             "rotation symmetry (axial for a cylinder, C2 rectangle, C4 square, none for an "
+             "L) and turn the displacement outputs with it (needs features xy or xyz)")
+    displacement_std: float = setting(
+        default=DEFAULT_GP.displacement_std, ge=1e-4, le=1.0, unit="m",
+        help="prior std of an object's slide (dx, dy) over one step")
+    turn_std_deg: float = setting(
+        default=math.degrees(DEFAULT_GP.turn_std), ge=0.01, le=180.0, unit="deg",
+        help="prior std of an object's turn (dyaw) over one step")
 
-    def build_object_centric(self, radii: np.ndarray, ee_height: float) -> MultiObjectModel:
+    def build_object_centric(self, radii: np.ndarray, ee_height: float,
+                             shapes: Sequence[Shape | None] | None = None) -> MultiObjectModel:
         """One object-centric GP per object, composed by the largest upper bound, with the
-        known-zero samples on each interaction circle when a radius is set."""
+        known-zero samples on each interaction circle when a radius is set; ``shapes``: each
+        object's shape (None: a bottle; None for all: every object a bottle)."""
+        extra: dict[str, Any] = {}
+        if self.outcome != "tip" or self.symmetry or (
+                shapes is not None and any(s is not None for s in shapes)):
+            extra = {"outcome": self.outcome, "shapes": shapes, "symmetry": self.symmetry}
         model = MultiObjectModel.build(
             len(radii), [float(r) for r in radii], self.gp_defaults(), features=self.features,
             frame=self.frame,
             interaction_radius=self.interaction_radius, beta=self.beta,
             update_radius=self.update_radius, far_keep_every=self.far_keep_every,
-            input_noise=self.input_noise, angle_noise=self.angle_noise)
+            input_noise=self.input_noise, angle_noise=self.angle_noise, **extra)
         if self.interaction_radius is not None and self.boundary_spacing is not None:
             model.initialise_boundary(ee_height, self.boundary_spacing)
         return model
@@ -101,9 +128,11 @@ class ModelConfig:
     def build_full_state(self, n_objects: int) -> FullStateModel:
         """The full-state baseline on the robot's and every object's world state."""
         dims = {"xy": 2, "xyz": 3, "pose": 7}[self.full_state_objects]
-        return FullStateModel(n_objects, self.gp_defaults().make_gp(2 + n_objects * dims),
+        names = outcome_names(self.outcome, n_objects)
+        return FullStateModel(n_objects, self.gp_defaults().make_gp(2 + n_objects * dims, names),
                               object_state=self.full_state_objects,
-                              input_noise=self.input_noise, angle_noise=self.angle_noise)
+                              input_noise=self.input_noise, angle_noise=self.angle_noise,
+                              outcome=self.outcome)
 
     @property
     def angle_noise(self) -> float:
@@ -114,7 +143,9 @@ class ModelConfig:
         return GPDefaults(lengthscale=self.lengthscale,
                           signal_std=math.radians(self.signal_std_deg),
                           noise_std=math.radians(self.noise_std_deg),
-                          kind=self.kind, budget=self.budget, kernel=self.kernel)
+                          kind=self.kind, budget=self.budget, kernel=self.kernel,
+                          displacement_std=self.displacement_std,
+                          turn_std=math.radians(self.turn_std_deg))
 
 
 @config_class(aliases={"gp": "model"})

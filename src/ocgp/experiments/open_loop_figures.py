@@ -30,7 +30,7 @@ def write_open_loop_figures(runner: OpenLoopRunner, metrics: dict[str, Any],
     errors: list[str] = []
     sections: list[tuple[str, Any, str]] = []
     try:
-        sections = _figures(runner)
+        sections = _figures(runner) if getattr(runner, "has_tip", True) else []
     except Exception as exc:  # noqa: BLE001 - figures never lose the run
         errors.append(f"maps/frames/errors figures: {type(exc).__name__}: {exc}")
     try:
@@ -121,11 +121,24 @@ def _topview(runner: OpenLoopRunner) -> Any:
 
 
 def _report_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
-    """Metrics arranged for the report: one table per subset, models side by side."""
+    """Metrics arranged for the report: one table per subset, models side by side (and, for
+    a model of several outputs, one per subset and output)."""
     table: dict[str, Any] = {}
     for subset in ("reprobe", "reprobe_contact", "prequential"):
-        table[subset] = {model: metrics[model][subset]
-                         for model in ("object_centric", "full_state")}
+        if "object_centric" in metrics:
+            table[subset] = {model: metrics[model][subset]
+                             for model in ("object_centric", "full_state")}
+    per_output = metrics.get("per_output", {})
+    names = list(per_output.get("units", {}))
+    if names != ["tip"]:
+        for subset in ("reprobe", "reprobe_contact", "prequential"):
+            for name in names:
+                if name == "tip":
+                    continue
+                unit = per_output["units"][name]
+                table[f"{subset}: {name} ({unit})"] = {
+                    model: per_output[model][subset][name]
+                    for model in ("object_centric", "full_state")}
     table["scene"] = metrics["scene"]
     if "calibration" in metrics:
         table["calibration"] = {model: {k: v for k, v in summary.items() if k != "reliability"}

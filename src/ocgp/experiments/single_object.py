@@ -15,6 +15,15 @@ are drawn per seed (:func:`ocgp.experiments.scene_families.vary_preset`: +/- 15 
 4 cm preset and move with the drawn radius, so each push reaches as far past the bottle's
 surface. ``vary_bottle = false`` probes the preset itself on every seed.
 
+* ``box`` and ``lshape`` (shapes that slide and turn, :data:`SHAPE_PRESETS`): pushes along
+  +x and -x alternately, from either side of the object (the robot goes round it at 15 cm
+  between them), 1.5 cm off its axis on alternate sides so that it turns both ways, each
+  reaching 3 cm past the face it meets (:func:`sliding_probe`); each push slides the object
+  about 2-3 cm and turns it by a few degrees a step, and the next push brings it back.
+
+With ``vary_bottle`` a shape's mass and friction are drawn per seed (+/- 15 %) the same way.
+``box_half_extents`` sets the box (a square footprint has C4 symmetry, a rectangle C2).
+
 After the probe the object is put upright at a random spot of the table with a random yaw
 (``relocate``), and the parts of the probe within ``near_radius`` of it are replayed in its new
 frame.
@@ -36,20 +45,38 @@ from ocgp.experiments.scene_families import vary_preset
 from ocgp.geometry import Workspace
 from ocgp.io.config import config_class, setting
 
-__all__ = ["SingleObjectConfig", "run_single", "single_scene"]
+__all__ = ["SHAPE_PRESETS", "SingleObjectConfig", "run_single", "single_scene",
+           "sliding_probe"]
 
 WORKSPACE = (-0.35, 0.35, -0.25, 0.25)
 PRESET_RADIUS = 0.04
 """Radius (m) of both presets: the probe's documented depths are for it."""
+
+SHAPE_PRESETS: dict[str, dict[str, float]] = {
+    "box": {"mass": 0.4, "friction": 0.2},
+    "lshape": {"mass": 0.4, "friction": 0.2},
+}
+"""Mass (kg) and friction of the shapes that slide: at the end effector's 12 cm a push tips
+neither (``friction`` 0.2 +/- 15 % below ``r / 0.12`` for their least face distance ``r`` >= 4 cm:
+``ObjectSpec.tips_at``), checked in MuJoCo (``tests/experiments/test_single_shapes.py``)."""
+LSHAPE_SIZE = (0.10, 0.08, 0.04, 0.16)
+"""The L: arms of outer lengths 10 cm and 8 cm, 4 cm wide, 16 cm tall (the end effector at
+12 cm meets it), origin at its footprint's centroid."""
+SHAPE_SPREAD = 0.15
+"""+/- fraction of the per-seed draws of a shape's mass and friction (``vary_bottle``)."""
 
 
 @config_class
 class SingleObjectConfig(OpenLoopConfig):
     """``ocgp experiment single``: one bottle, probed, relocated and re-probed."""
 
-    object: Literal["tipping", "pushing"] = setting(
+    object: Literal["tipping", "pushing", "box", "lshape"] = setting(
         default="tipping",
-        help="which preset bottle: tipping (tips on contact) or pushing (slides)")
+        help="which object: the preset bottles tipping (tips on contact) or pushing "
+             "(slides), or a box or an L shape (both slide and turn when pushed)")
+    box_half_extents: tuple[float, float, float] = setting(
+        default=(0.04, 0.03, 0.08), gt=0.0, le=0.2, unit="m",
+        help="half extents (x, y, z) of --object box (equal x and y: a square)")
     vary_bottle: bool = setting(
         default=True,
         help="draw the bottle's mass, centre of mass, friction and radius per seed around "
@@ -86,6 +113,26 @@ def pushing_probe(step: float, radius: float = PRESET_RADIUS) -> np.ndarray:
     return np.vstack(parts)
 
 
+def sliding_probe(step: float, face_minus_x: float, face_plus_x: float) -> np.ndarray:
+    """The probe of a sliding shape at the origin whose faces lie ``face_minus_x`` and
+    ``face_plus_x`` (m) from its origin along -x and +x, ``(k, 2)`` (module docstring)."""
+    x0, far = 0.15, 0.15
+    reach = 0.03
+    parts = [np.array([[-x0, 0.0]])]
+    pushes = ((-1, 0.0), (1, 0.015), (-1, -0.015), (1, -0.015), (-1, 0.015), (1, 0.0))
+    for k, (side, y) in enumerate(pushes):
+        start = (side * x0, y)
+        if k:  # round the object at 15 cm, on alternate sides
+            around = far if k % 2 else -far
+            prev = parts[-1][-1]
+            parts.append(stroke(prev, (prev[0], around), step, back=False))
+            parts.append(stroke((prev[0], around), (start[0], around), step, back=False))
+            parts.append(stroke((start[0], around), start, step, back=False))
+        face = face_minus_x if side < 0 else face_plus_x
+        parts.append(stroke(start, (side * (face - reach), y), step))
+    return np.vstack(parts)
+
+
 def _relocate_anywhere(rng: np.random.Generator, poses: np.ndarray,
                        ws: Workspace) -> list[tuple[float, float, float]]:
     """A random upright pose on the table, at least 8 cm from where the object is now."""
@@ -101,6 +148,8 @@ def single_scene(cfg: SingleObjectConfig) -> Scene:
     """Scene, probe path and relocation of the single-object experiment."""
     from ocgp.sim import ObjectSpec
 
+    if cfg.object in SHAPE_PRESETS:
+        return _shape_scene(cfg)
     if cfg.vary_bottle:
         rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 5]))
         spec = vary_preset(cfg.object, rng, x=0.0, y=0.0, yaw=0.0, name=cfg.object)
@@ -115,6 +164,30 @@ def single_scene(cfg: SingleObjectConfig) -> Scene:
     )
 
 
+def _shape_scene(cfg: SingleObjectConfig) -> Scene:
+    """The scene of ``--object box | lshape``: the shape at the origin, yaw 0."""
+    from ocgp.sim import ObjectSpec
+
+    params = dict(SHAPE_PRESETS[cfg.object])
+    if cfg.vary_bottle:
+        rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 5]))
+        params = {k: float(v * rng.uniform(1.0 - SHAPE_SPREAD, 1.0 + SHAPE_SPREAD))
+                  for k, v in params.items()}
+    place = {"x": 0.0, "y": 0.0, "yaw": 0.0, "name": cfg.object}
+    if cfg.object == "box":
+        spec = ObjectSpec.box(cfg.box_half_extents, **params, **place)
+    else:
+        spec = ObjectSpec.lshape(*LSHAPE_SIZE, **params, **place)
+    probe = sliding_probe(cfg.step, spec.support_distance((-1.0, 0.0)),
+                          spec.support_distance((1.0, 0.0)))
+    return Scene(
+        name=cfg.object, specs=[spec], probe=probe, workspace=WORKSPACE,
+        relocate=_relocate_anywhere,
+        description=(f"Single {cfg.object} (mass {spec.mass:.3f} kg, friction "
+                     f"{spec.friction:.2f}, circumradius {100 * spec.radius:.2f} cm): probe, "
+                     f"{'relocation, ' if cfg.relocate else ''}re-probe (seed {cfg.seed})"))
+
+
 def _parameters(spec: Any) -> str:
     return (f"mass {spec.mass:.3f} kg, centre of mass {100 * spec.com_height:.1f} cm, "
             f"friction {spec.friction:.2f}, radius {100 * spec.radius:.2f} cm")
@@ -123,7 +196,8 @@ def _parameters(spec: Any) -> str:
 def run_single(cfg: SingleObjectConfig, out: str | Path, overwrite: bool = False,
                progress: bool = True) -> OpenLoopResult:
     """Run the single-object experiment and write its run directory under ``out``."""
+    kind = "bottle" if cfg.object in ("tipping", "pushing") else "object"
     runner = OpenLoopRunner(cfg, single_scene(cfg), out,
-                            title=f"Single-object experiment: {cfg.object} bottle",
+                            title=f"Single-object experiment: {cfg.object} {kind}",
                             overwrite=overwrite, progress=progress)
     return runner.run()
