@@ -16,20 +16,36 @@ __all__ = ["register"]
 def _print_open_loop(result: Any) -> None:
     m = result.metrics
     print(f"run directory: {result.run_dir}")
-    print(f"{'subset':<16} {'model':<15} {'rmse_deg':>9} {'nlpd':>8} {'cover2s':>8} "
-          f"{'sigma_deg':>9} {'n':>5}")
-    for subset in ("reprobe", "reprobe_contact", "prequential"):
-        for model in ("object_centric", "full_state"):
-            s = m[model][subset]
-            cells = [_cell(s[k]) for k in ("rmse_deg", "nlpd", "coverage_2sigma",
-                                           "mean_sigma_deg")]
-            print(f"{subset:<16} {model:<15} {cells[0]:>9} {cells[1]:>8} {cells[2]:>8} "
-                  f"{cells[3]:>9} {s['n']:>5}")
+    subsets = ("reprobe", "reprobe_contact", "prequential")
+    models = ("object_centric", "full_state")
+    if "object_centric" in m:  # the tip angle's scores
+        print(f"{'subset':<16} {'model':<15} {'rmse_deg':>9} {'nlpd':>8} {'cover2s':>8} "
+              f"{'sigma_deg':>9} {'n':>5}")
+        for subset in subsets:
+            for model in models:
+                s = m[model][subset]
+                cells = [_cell(s[k]) for k in ("rmse_deg", "nlpd", "coverage_2sigma",
+                                               "mean_sigma_deg")]
+                print(f"{subset:<16} {model:<15} {cells[0]:>9} {cells[1]:>8} {cells[2]:>8} "
+                      f"{cells[3]:>9} {s['n']:>5}")
+    per_output = m.get("per_output", {})
+    moved = [name for name in per_output.get("units", {}) if name != "tip"]
+    if moved:  # each displacement output's scores, in its own unit
+        print(f"{'subset':<16} {'model':<15} {'output':<7} {'rmse':>9} {'nmse':>7} "
+              f"{'nlpd':>8} {'n':>5}")
+        for subset in subsets:
+            for model in models:
+                for name in moved:
+                    s = per_output[model][subset][name]
+                    unit = per_output["units"][name]
+                    print(f"{subset:<16} {model:<15} {name:<7} "
+                          f"{_cell(s['rmse'], 5) + ' ' + unit:>9} {_cell(s['nmse']):>7} "
+                          f"{_cell(s['nlpd']):>8} {s['n']:>5}")
     print(f"report: {Path(result.run_dir) / 'report.html'}")
 
 
-def _cell(value: float | None) -> str:
-    return "-" if value is None else f"{value:.3f}"
+def _cell(value: float | None, digits: int = 3) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
 
 
 def _run_single(args: argparse.Namespace) -> int:

@@ -12,6 +12,15 @@ x-y, 1 cm waypoints) visits every bottle twice, moving between them along x = -0
 * pass 2, in reverse order, 1.5 cm to the side of each axis: tipping bottles to x = -0.025,
   pushing bottles to x = +0.10.
 
+``shapes`` (``--set 'shapes=["box", "lshape", "cylinder"]'``, one entry per object) sets the
+row's objects instead: ``"cylinder"`` is the bottle the row has there by default (tipping at
+even positions, pushing at odd ones), ``"tipping"`` and ``"pushing"`` a preset bottle, ``"box"``
+and ``"lshape"`` the sliding shapes of ``experiment single``
+(:data:`~ocgp.experiments.single_object.SHAPE_PRESETS`, mass and friction drawn per seed).
+A shape is probed as a pushing bottle is (through its axis to 4 cm past it, then 1.5 cm to the
+side to 10 cm past it; depths counted from the face the push meets), and the row is spaced to
+at least 3 cm between the objects' circumcircles.
+
 The tidy-up between probe and re-probe is one random rigid motion of the whole arrangement
 (rotation within +/- 25 degrees about the row's centre, shift within +/- 10 cm in x and +/- 6 cm
 in y) that moves every bottle by at least 6 cm, so every bottle keeps its neighbours where they
@@ -22,15 +31,17 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Literal
+from typing import Literal, Self
 
 import numpy as np
+from pydantic import model_validator
 
 from ocgp.errors import SimulationError
 from ocgp.experiments.open_loop import OpenLoopResult, OpenLoopRunner, Scene
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.probe_paths import rotate_xy, stroke
 from ocgp.experiments.scene_families import vary_preset
+from ocgp.experiments.single_object import SHAPE_PRESETS, shape_spec
 from ocgp.geometry import Workspace
 from ocgp.io.config import config_class, setting
 
@@ -39,6 +50,11 @@ __all__ = ["MultiObjectConfig", "multi_scene", "run_multi"]
 SPACING = 0.13
 X_START = -0.15
 MIN_MOVE = 0.06
+SHAPE_GAP = 0.03
+"""Least gap (m) between neighbouring circumcircles of a row with ``shapes``."""
+
+ObjectKind = Literal["cylinder", "tipping", "pushing", "box", "lshape"]
+"""The entries of ``shapes``: the row's default bottle there, a preset bottle, or a shape."""
 
 
 @config_class
@@ -48,17 +64,32 @@ class MultiObjectConfig(OpenLoopConfig):
     objects: int = setting(default=3, ge=2, le=6, help="number of bottles in the row")
     robot: Literal["floating", "panda"] = setting(
         default="floating", help="the robot that probes: floating or panda (a Franka arm)")
+    shapes: tuple[ObjectKind, ...] | None = setting(
+        default=None,
+        help='the objects of the row, one per object, e.g. ["box", "lshape", "cylinder"]: '
+             "cylinder (the default bottle there: tipping, pushing, ... alternately) | "
+             "tipping | pushing | box | lshape (none: every object a cylinder)")
+
+    @model_validator(mode="after")
+    def _one_shape_per_object(self) -> Self:
+        if self.shapes is not None and len(self.shapes) != self.objects:
+            raise ValueError(
+                f"shapes has {len(self.shapes)} entr{'y' if len(self.shapes) == 1 else 'ies'} "
+                f"({', '.join(self.shapes) or 'none'}); expected one per object "
+                f"(objects = {self.objects})")
+        return self
 
 
-def _row_y(n: int) -> np.ndarray:
-    return (np.arange(n) - 0.5 * (n - 1)) * SPACING
+def _row_y(n: int, spacing: float = SPACING) -> np.ndarray:
+    return (np.arange(n) - 0.5 * (n - 1)) * spacing
 
 
 def multi_probe(kinds: list[str], step: float,
-                radii: list[float] | None = None) -> np.ndarray:
-    """The documented probe path for bottles of ``kinds`` (and ``radii``, m; 4 cm each when
-    None) in a row, ``(k, 2)``."""
-    ys = _row_y(len(kinds))
+                radii: list[float] | None = None, spacing: float = SPACING) -> np.ndarray:
+    """The documented probe path for bottles of ``kinds`` (and ``radii``, m, each the
+    distance from the axis to the face a push along +x meets; 4 cm each when None) in a row
+    ``spacing`` (m) apart, ``(k, 2)``; a shape is pushed as a pushing bottle."""
+    ys = _row_y(len(kinds), spacing)
     shifts = [0.0] * len(kinds) if radii is None else [0.04 - r for r in radii]
     parts = [np.array([[X_START, ys[0]]])]
     order = list(range(len(kinds)))
@@ -66,8 +97,9 @@ def multi_probe(kinds: list[str], step: float,
         for i in pass_:
             y = ys[i] + offset
             first = offset == 0.0
+            kind = "pushing" if kinds[i] in SHAPE_PRESETS else kinds[i]
             depth = {"tipping": -0.02 if first else -0.025,
-                     "pushing": 0.04 if first else 0.10}[kinds[i]] + shifts[i]
+                     "pushing": 0.04 if first else 0.10}[kind] + shifts[i]
             parts.append(stroke(parts[-1][-1], (X_START, y), step, back=False))
             parts.append(stroke((X_START, y), (depth, y), step))
     return np.vstack(parts)
@@ -100,6 +132,8 @@ def multi_scene(cfg: MultiObjectConfig) -> Scene:
 
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 3]))
     kinds = ["tipping" if i % 2 == 0 else "pushing" for i in range(cfg.objects)]
+    if cfg.shapes is not None:
+        return _shapes_scene(cfg, rng, kinds)
     specs = []
     for i, (kind, y) in enumerate(zip(kinds, _row_y(cfg.objects), strict=True)):
         spec = vary_preset(kind, rng, name=f"{kind}{i}")
@@ -116,10 +150,38 @@ def multi_scene(cfg: MultiObjectConfig) -> Scene:
     )
 
 
+def _shapes_scene(cfg: MultiObjectConfig, rng: np.random.Generator,
+                  defaults: list[str]) -> Scene:
+    """:func:`multi_scene` of a row with ``shapes``: each object drawn in row order (its
+    parameters, then its jitter and yaw), the row spaced to fit the largest."""
+    assert cfg.shapes is not None
+    kinds = [d if k == "cylinder" else k for k, d in zip(cfg.shapes, defaults, strict=True)]
+    drawn = []
+    for i, kind in enumerate(kinds):
+        name = f"{kind}{i}"
+        spec = (shape_spec(kind, rng, name=name) if kind in SHAPE_PRESETS
+                else vary_preset(kind, rng, name=name))
+        jitter = rng.uniform(-0.005, 0.005, 2)
+        drawn.append((spec, jitter, float(rng.uniform(-math.pi, math.pi))))
+    spacing = max(SPACING, 2.0 * max(s.radius for s, _, _ in drawn) + SHAPE_GAP)
+    specs = [spec.replace(x=float(jitter[0]), y=float(y + jitter[1]), yaw=yaw)
+             for (spec, jitter, yaw), y in zip(drawn, _row_y(cfg.objects, spacing),
+                                               strict=True)]
+    faces = [float(s.support_distance((-1.0, 0.0))) for s in specs]
+    half_y = max(0.25, 0.5 * spacing * (cfg.objects - 1) + 0.12)
+    return Scene(
+        name="multi", specs=specs, probe=multi_probe(kinds, cfg.step, faces, spacing),
+        workspace=(-0.35, 0.35, -half_y, half_y), relocate=_rigid_tidy_up,
+        description=(f"{cfg.objects} objects ({', '.join(kinds)}): probe, "
+                     f"{'rigid tidy-up, ' if cfg.relocate else ''}re-probe (seed {cfg.seed})"),
+    )
+
+
 def run_multi(cfg: MultiObjectConfig, out: str | Path, overwrite: bool = False,
               progress: bool = True) -> OpenLoopResult:
     """Run the multi-object experiment and write its run directory under ``out``."""
+    what = "bottles" if cfg.shapes is None else "objects"
     runner = OpenLoopRunner(cfg, multi_scene(cfg), out,
-                            title=f"Multi-object experiment: {cfg.objects} bottles",
+                            title=f"Multi-object experiment: {cfg.objects} {what}",
                             overwrite=overwrite, progress=progress)
     return runner.run()

@@ -45,7 +45,7 @@ from ocgp.experiments.scene_families import vary_preset
 from ocgp.geometry import Workspace
 from ocgp.io.config import config_class, setting
 
-__all__ = ["SHAPE_PRESETS", "SingleObjectConfig", "run_single", "single_scene",
+__all__ = ["SHAPE_PRESETS", "SingleObjectConfig", "run_single", "shape_spec", "single_scene",
            "sliding_probe"]
 
 WORKSPACE = (-0.35, 0.35, -0.25, 0.25)
@@ -62,6 +62,8 @@ neither (``friction`` 0.2 +/- 15 % below ``r / 0.12`` for their least face dista
 LSHAPE_SIZE = (0.10, 0.08, 0.04, 0.16)
 """The L: arms of outer lengths 10 cm and 8 cm, 4 cm wide, 16 cm tall (the end effector at
 12 cm meets it), origin at its footprint's centroid."""
+BOX_HALF_EXTENTS = (0.04, 0.03, 0.08)
+"""The box's half extents (m): 8 x 6 cm, 16 cm tall (a rectangle: C2 symmetry)."""
 SHAPE_SPREAD = 0.15
 """+/- fraction of the per-seed draws of a shape's mass and friction (``vary_bottle``)."""
 
@@ -75,7 +77,7 @@ class SingleObjectConfig(OpenLoopConfig):
         help="which object: the preset bottles tipping (tips on contact) or pushing "
              "(slides), or a box or an L shape (both slide and turn when pushed)")
     box_half_extents: tuple[float, float, float] = setting(
-        default=(0.04, 0.03, 0.08), gt=0.0, le=0.2, unit="m",
+        default=BOX_HALF_EXTENTS, gt=0.0, le=0.2, unit="m",
         help="half extents (x, y, z) of --object box (equal x and y: a square)")
     vary_bottle: bool = setting(
         default=True,
@@ -164,20 +166,30 @@ def single_scene(cfg: SingleObjectConfig) -> Scene:
     )
 
 
-def _shape_scene(cfg: SingleObjectConfig) -> Scene:
-    """The scene of ``--object box | lshape``: the shape at the origin, yaw 0."""
+def shape_spec(kind: str, rng: np.random.Generator | None,
+               box_half_extents: tuple[float, float, float] = BOX_HALF_EXTENTS,
+               **placement: Any) -> Any:
+    """The ``kind`` (``"box"`` or ``"lshape"``) of :data:`SHAPE_PRESETS`, its mass and
+    friction each scaled by a factor drawn from ``rng`` in ``1 +/- SHAPE_SPREAD`` (in that
+    order; None: the preset itself), placed by ``placement`` (``x``, ``y``, ``yaw``,
+    ``name``)."""
     from ocgp.sim import ObjectSpec
 
-    params = dict(SHAPE_PRESETS[cfg.object])
-    if cfg.vary_bottle:
-        rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 5]))
+    params = dict(SHAPE_PRESETS[kind])
+    if rng is not None:
         params = {k: float(v * rng.uniform(1.0 - SHAPE_SPREAD, 1.0 + SHAPE_SPREAD))
                   for k, v in params.items()}
-    place = {"x": 0.0, "y": 0.0, "yaw": 0.0, "name": cfg.object}
-    if cfg.object == "box":
-        spec = ObjectSpec.box(cfg.box_half_extents, **params, **place)
-    else:
-        spec = ObjectSpec.lshape(*LSHAPE_SIZE, **params, **place)
+    if kind == "box":
+        return ObjectSpec.box(box_half_extents, **params, **placement)
+    return ObjectSpec.lshape(*LSHAPE_SIZE, **params, **placement)
+
+
+def _shape_scene(cfg: SingleObjectConfig) -> Scene:
+    """The scene of ``--object box | lshape``: the shape at the origin, yaw 0."""
+    rng = (np.random.default_rng(np.random.SeedSequence([cfg.seed, 5])) if cfg.vary_bottle
+           else None)
+    spec = shape_spec(cfg.object, rng, cfg.box_half_extents, x=0.0, y=0.0, yaw=0.0,
+                      name=cfg.object)
     probe = sliding_probe(cfg.step, spec.support_distance((-1.0, 0.0)),
                           spec.support_distance((1.0, 0.0)))
     return Scene(
