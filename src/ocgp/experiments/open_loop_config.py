@@ -6,16 +6,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import Any, Literal, Self
 
 import numpy as np
+from pydantic import model_validator
 
 from ocgp.geometry.shapes import Shape
 from ocgp.gp import MAX_POINTS
 from ocgp.io.config import config_class, setting
 from ocgp.models import DEFAULT_GP, FullStateModel, GPDefaults, MultiObjectModel
 from ocgp.models.defaults import GPKind, KernelName
-from ocgp.models.outcome_map import outcome_names
+from ocgp.models.outcome_map import SYMMETRIC_FEATURES, outcome_names
 from ocgp.world.perception import PerceptionConfig
 
 __all__ = ["Features", "ModelConfig", "OpenLoopConfig", "OutcomeName"]
@@ -105,6 +106,13 @@ class ModelConfig:
     turn_std_deg: float = setting(
         default=math.degrees(DEFAULT_GP.turn_std), ge=0.01, le=180.0, unit="deg",
         help="prior std of an object's turn (dyaw) over one step")
+
+    @model_validator(mode="after")
+    def _symmetry_needs_planar_features(self) -> Self:
+        if self.symmetry and self.features not in SYMMETRIC_FEATURES:
+            raise ValueError(f"symmetry = true needs features xy or xyz (a planar position "
+                             f"to reduce); got features = {self.features!r}")
+        return self
 
     def build_object_centric(self, radii: np.ndarray, ee_height: float,
                              shapes: Sequence[Shape | None] | None = None) -> MultiObjectModel:
