@@ -179,9 +179,12 @@ def shape_spec(kind: str, rng: np.random.Generator | None,
     if rng is not None:
         params = {k: float(v * rng.uniform(1.0 - SHAPE_SPREAD, 1.0 + SHAPE_SPREAD))
                   for k, v in params.items()}
+    mass, friction = params["mass"], params["friction"]
     if kind == "box":
-        return ObjectSpec.box(box_half_extents, **params, **placement)
-    return ObjectSpec.lshape(*LSHAPE_SIZE, **params, **placement)
+        return ObjectSpec.box(box_half_extents, mass=mass, friction=friction, **placement)
+    length_x, length_y, width, height = LSHAPE_SIZE
+    return ObjectSpec.lshape(length_x, length_y, width, height, mass=mass, friction=friction,
+                             **placement)
 
 
 def _shape_scene(cfg: SingleObjectConfig) -> Scene:

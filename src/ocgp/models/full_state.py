@@ -214,6 +214,9 @@ class FullStateModel:
         :meth:`observe`."""
         objects = object_batch(before, self.n_objects)
         if self.n_outputs == 1:
+            if tip_angles is None:
+                raise InvalidInputError("tip_angles is None; this full-state model learns the "
+                                        "tip angle, so the measured angles (rad) are needed")
             return self.observe(robot_pose, objects, tip_angles, pose_cov)
         per = self.outcome.targets(objects, object_batch(after, self.n_objects), tip_angles)
         moved = per[:, [j for j, n in enumerate(self.outcome.output_names) if n != "tip"]]

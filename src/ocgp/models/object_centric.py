@@ -274,7 +274,6 @@ class ObjectCentricModel:
 
     def inputs_at_many(self, robots: Float, object_poses: Float) -> Float:
         """:meth:`inputs_at` for ``k`` object poses at once: ``(k, m, d)``."""
-        k = object_poses.shape[0]
         frames = self._rest(object_poses) if self.frame == "rest" else object_poses
         local = to_object_frame(robots[None, :, :], frames[:, None, :], checked=True)
         out = features(local, self.features, checked=True)
