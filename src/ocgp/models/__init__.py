@@ -15,6 +15,13 @@ composition, each in its own module.
   known-empty initial samples.
 - :mod:`~ocgp.models.pose_noise`: object-pose covariances as input noise (the inputs'
   Jacobian in the pose error) and the contact-regime angle noise (``docs/uncertainty.md``).
+- :mod:`~ocgp.models.outcome_map`: what a model's GP outputs are (``outcome``: the tip angle,
+  the displacement, or both on one factor) and the symmetry reduction of inputs and outputs
+  (``docs/outcomes.md``).
+
+Models of several outputs also speak ``observe_step(robot_pose, before, after, tip_angles)``
+and ``predict_outcome(robot_poses, object_pose(s)) -> (mean (m, k), var (m, k))``; their
+``predict`` answers the tip output, so a planner sees them as a tipping model.
 
 Every model speaks ``observe(robot_pose, object_poses, tip_angles, pose_cov=None)`` and
 ``predict(robot_poses, object_poses) -> (mean, var, ...)`` (with ``set_pose_covariance`` for

@@ -188,6 +188,10 @@ class MultiObjectModel:
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
                 tip_angles: ArrayLike, pose_cov: ArrayLike | None = None) -> NDArray[np.bool_]:
         """Feed each object's model with its own angle, gated by proximity; ``(N,)`` mask added.
+        Models of several outputs take ``(N, k)`` targets instead of ``tip_angles`` (one row
+        per object; :meth:`observe_step` computes them from the poses before and after a
+        step); their far samples are thinned by the tip output (without one: not learnt
+        beyond ``update_radius``).
 
         ``object_poses (N, 7)`` are the (estimated) poses before the move and ``pose_cov``
         their covariances ``(N, 6, 6)`` (world-frame ``[dx, dy, dz, rx, ry, rz]``, m and

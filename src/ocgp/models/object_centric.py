@@ -309,7 +309,8 @@ class ObjectCentricModel:
 
     def observe(self, robot_pose: ArrayLike, object_pose: ArrayLike, y: ArrayLike,
                 pose_cov: ArrayLike | None = None) -> bool:
-        """Learn that the robot at ``robot_pose`` made this object tip by ``y`` (rad);
+        """Learn that the robot at ``robot_pose`` made this object tip by ``y`` (rad; for an
+        outcome of ``k > 1`` outputs, ``y (k,)`` in their units, in the object's frame);
         ``object_pose`` is the (estimated) pose before the move and ``pose_cov (6, 6)`` its
         covariance (used with ``input_noise``).
 
