@@ -19,7 +19,7 @@ PYPROJECT = Path(__file__).resolve().parents[1] / "pyproject.toml"
 def test_the_extras_are_the_contract_and_match_pyproject() -> None:
     declared = tomllib.loads(PYPROJECT.read_text())["project"]["optional-dependencies"]
     assert EXTRAS == ("sim", "arm", "viz", "sklearn", "ray", "rerun", "ros", "all")
-    assert set(EXTRAS) | {"dev"} == set(declared)
+    assert set(EXTRAS) | {"dev", "docs"} == set(declared)  # dev, docs: tools, not modules
     assert set(EXTRA_OF_MODULE.values()) <= set(EXTRAS)
     text = {extra: " ".join(deps) for extra, deps in declared.items()}
     for module, extra in EXTRA_OF_MODULE.items():  # the extra really installs the module
