@@ -13,7 +13,7 @@ LOCK_FLAGS ?=
 export MUJOCO_GL ?= egl
 export UV_PYTHON_DOWNLOADS := never
 
-.PHONY: install lock test-latest test lint bench demo clean
+.PHONY: install lock test-latest test lint bench demo docs clean
 
 # uv itself comes from the lock, checked against its hashes.
 $(UV):
@@ -69,5 +69,10 @@ test-latest:
 demo: $(STAMP)
 	$(BIN)/ocgp demo
 
+# The docs site into site/ (open site/index.html from disk): the API reference from the
+# docstrings, the tutorials executed; any warning, broken link or failing tutorial fails it.
+docs: $(STAMP)
+	MPLBACKEND=Agg NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
+
 clean:
-	rm -rf $(VENV) $(LATEST) build dist *.egg-info src/*.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(LATEST) site build dist *.egg-info src/*.egg-info .pytest_cache .ruff_cache

@@ -55,7 +55,9 @@ class OnlineGPRegressor(RegressorMixin, BaseEstimator):
             hyperparameters (and the noise, if ``fit_noise``).
         n_restarts: extra optimiser starts drawn uniformly in the (log) bounds.
         fit_noise: whether the noise variance is fitted too.
-        lengthscale_bounds, variance_bounds, noise_variance_bounds: ``(low, high)`` searched.
+        lengthscale_bounds: ``(low, high)`` searched for the lengthscale.
+        variance_bounds: ``(low, high)`` searched for the signal variance.
+        noise_variance_bounds: ``(low, high)`` searched for the noise variance.
         random_state: seed (int, ``RandomState`` or None) of the restarts' draws.
 
     Attributes:

@@ -68,8 +68,13 @@ class SparseOnlineGP(OnlineGP):
     """An :class:`OnlineGP` whose cost per update and prediction, and memory, stay bounded.
 
     Args:
-        kernel, noise_variance, prior_mean, noise_variance_bounds, input_dim, n_outputs,
-            output_scale: as OnlineGP.
+        kernel: as OnlineGP.
+        noise_variance: as OnlineGP.
+        prior_mean: as OnlineGP.
+        noise_variance_bounds: as OnlineGP.
+        input_dim: as OnlineGP.
+        n_outputs: as OnlineGP.
+        output_scale: as OnlineGP.
         budget: most points held exactly, then most support points (>= 2).
         novelty: a point joins the support when its conditional prior variance given the
             support exceeds ``novelty * noise_variance`` (> 0).

@@ -240,7 +240,10 @@ class GatedFullStateModel(FullStateModel):
     object's rest origin has moved that far from where it was at the last set.
 
     Args:
-        n_objects, gp, object_state, robot_state: as :class:`FullStateModel`.
+        n_objects: as :class:`FullStateModel`.
+        gp: as :class:`FullStateModel`.
+        object_state: as :class:`FullStateModel`.
+        robot_state: as :class:`FullStateModel`.
         interaction_radius: the gate's radius (m), as the object-centric model's.
         object_radii: base radius of each object (m), for the rest frame's pivot.
         boundary_refresh: displacement (m) that triggers a fresh set of boundary samples in

@@ -274,18 +274,21 @@ def fit_model(
         log: the data.
         defaults: GP hyperparameters (default :data:`ocgp.models.DEFAULT_GP`: 2 cm, 17 deg,
             0.6 deg).
-        features, frame: see :class:`ObjectCentricModel`.
+        features: see :class:`ObjectCentricModel`.
+        frame: see :class:`ObjectCentricModel`.
         interaction_radius: beyond it (m) an object is taken as unaffected; None: off.
         boundary_spacing: spacing (m) of known-zero samples on the interaction circle, added
             before the data (None: none); needs an interaction radius.
         object_radii: one radius (m) or one per object; default the log's, else 0.04 m.
         beta: upper-bound multiplier of the composition.
-        same_row, stride: how rows become training pairs (:meth:`RobotLog.pairs`; None:
-            the log's own pairing).
+        same_row: with ``stride``, how rows become training pairs (:meth:`RobotLog.pairs`;
+            None: the log's own pairing).
+        stride: see ``same_row``.
         fit_hyperparameters: fit the hyperparameters after learning (MAP with ``prior``), for each
             object with at least :data:`MIN_FIT_POINTS` logged points in range (the bounded
             GP: once it holds ``min(budget, MAX_FIT_POINTS)`` points; see the module).
-        n_restarts, rng: restarts of that fit and their random starts (a generator or seed).
+        n_restarts: restarts of that fit.
+        rng: their random starts (a generator or seed).
         prior: that fit's prior: ``"physical"`` (MAP with the defaults'
             :func:`~ocgp.models.priors.physical_prior`), a :class:`~ocgp.gp.HyperPrior`, or
             None (maximum likelihood).

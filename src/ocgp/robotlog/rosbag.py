@@ -235,7 +235,8 @@ def read_bag(path: str | Path, *, ee_topic: str, object_topics: Sequence[str],
         path: a ``.bag`` file, a ROS 2 bag directory or an ``.mcap`` file.
         ee_topic: the end effector's pose topic.
         object_topics: one pose topic per object.
-        angle_topic / angle_topics: one topic of all tip angles, or one per object.
+        angle_topic: one topic of all tip angles (or ``angle_topics``).
+        angle_topics: one topic per object (or ``angle_topic``).
         names: object names (default from the topics, :func:`object_names_of`).
         rate_hz: resample at this rate instead of at the angle stamps.
         stamps: ``bag`` (record times) or ``header`` (header stamps where present).
