@@ -35,7 +35,7 @@ plugins:
               ignore_init_summary: false
             extensions:
               - docs/_ext/sphinx_roles.py:SphinxRoles
-            members_order: source
+            members_order: alphabetical
             show_root_heading: true
             show_root_full_path: true
             show_source: false
@@ -46,7 +46,11 @@ plugins:
             show_if_no_docstring: false
             filters: ["!^_"]
             heading_level: 2
-            summary: true
+            summary:             # the exports at the top of each page; the package's
+              attributes: true   # modules are not the API (only what __all__ names)
+              classes: true
+              functions: true
+              modules: false
 
 markdown_extensions:
   - admonition
