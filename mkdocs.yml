@@ -75,6 +75,8 @@ validation:
 
 nav:
   - Home: index.md
+  - Getting started: quickstart.md
+  - Results: results.md
   - Tutorials:
       - Your own robot's log: tutorials/own_robot_log.md
       - Why the frame matters: tutorials/frames.md
@@ -91,6 +93,8 @@ nav:
       - The bounded-cost GP: bounded_gp.md
       - Perception in the loop: perception.md
       - Honest uncertainty: uncertainty.md
+      - Run directories and recordings: runs.md
+      - Benchmarks: benchmarks.md
       - Design: architecture.md
   - API reference:
       - api/index.md

@@ -1,5 +1,7 @@
 """Every command the README shows is run here: its Python blocks as written, its ``ocgp``
 commands parsed (each must be a valid command line today) and the cheap ones run for real.
+The same holds for the docs pages the README's longer sections moved to (``PAGES``); the
+tutorials are executed by the docs build itself (tests/test_docs_site.py).
 
 ``make demo`` and ``make test`` are the CI itself; the sweeps over 20 seeds are run at a small
 size by tests/experiments/test_run_integrity.py with the same flags.
@@ -17,17 +19,26 @@ import pytest
 
 from ocgp.cli import build_parser, main
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+PAGES = (README, *(ROOT / "docs" / f"{name}.md"
+                   for name in ("quickstart", "results", "runs", "benchmarks")))
+"""The README and the pages its sections moved to when it was made short."""
 
 
-def _blocks(language: str) -> list[str]:
-    return re.findall(rf"```{language}\n(.*?)```", README.read_text(encoding="utf-8"), re.S)
+def _blocks(language: str, pages: tuple[Path, ...] = PAGES) -> list[str]:
+    return [block for page in pages for block in
+            re.findall(rf"```{language}\n(.*?)```", page.read_text(encoding="utf-8"), re.S)]
 
 
-def _commands() -> list[list[str]]:
-    """The ``ocgp`` command lines of the README's bash blocks, comments cut."""
+def _block_ids(language: str) -> list[str]:
+    return [f"{page.name}:{k}" for page in PAGES for k in range(len(_blocks(language, (page,))))]
+
+
+def _commands(pages: tuple[Path, ...] = PAGES) -> list[list[str]]:
+    """The ``ocgp`` command lines of the pages' bash blocks, comments cut."""
     out = []
-    for block in _blocks("bash"):
+    for block in _blocks("bash", pages):
         block = re.sub(r"\\\n\s*", " ", block)  # continuation lines join their command
         for line in block.splitlines():
             line = line.split("#", 1)[0].strip()
@@ -57,15 +68,17 @@ def episode_csv(tmp_path_factory) -> Path:
 
 
 def test_the_readme_shows_python_and_ocgp_commands():
-    assert len(_blocks("python")) >= 4 and len(_commands()) >= 7
+    assert len(_blocks("python", (README,))) >= 1 and len(_commands((README,))) >= 4
+    assert len(_blocks("python")) >= 8 and len(_commands()) >= 20  # with the pages
 
 
-@pytest.mark.parametrize("index", range(len(_blocks("python"))))
+@pytest.mark.parametrize("index", range(len(_blocks("python"))), ids=_block_ids("python"))
 def test_every_python_block_runs(index, episode_csv, tmp_path, monkeypatch, capsys):
     (tmp_path / "episode.csv").write_bytes(episode_csv.read_bytes())
     monkeypatch.chdir(tmp_path)
     code = _blocks("python")[index]
-    exec(compile(code, f"README.md python block {index}", "exec"), {"__name__": "readme"})
+    name = _block_ids("python")[index]
+    exec(compile(code, f"{name} (python block)", "exec"), {"__name__": "readme"})
 
 
 @pytest.mark.parametrize("argv", _commands(), ids=" ".join)
