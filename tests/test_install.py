@@ -23,6 +23,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 LOCK = ROOT / "requirements" / "dev.txt"
 README = ROOT / "README.md"
+QUICKSTART = ROOT / "docs" / "quickstart.md"  # the README's Python API section, moved
 SOURCES = ("pyproject.toml", "README.md", "LICENSE", "src")
 PACKAGE_DATA = ("ocgp/py.typed", "ocgp/sim/assets/table.xml")
 NOT_IN_THE_CORE = ("mujoco", "matplotlib", "mink", "gymnasium", "sklearn")
@@ -103,9 +104,9 @@ def test_the_wheel_installed_from_the_lock_runs_the_demo(dist: Path, tmp_path: P
     assert '"state": "complete"' in status and '"mujoco": ' in status
 
 
-def _readme_block(heading: str) -> str:
-    """The first ```python block after ``heading`` in the README."""
-    text = README.read_text(encoding="utf-8")
+def _readme_block(heading: str, page: Path = README) -> str:
+    """The first ```python block after ``heading`` in the README (or another page)."""
+    text = page.read_text(encoding="utf-8")
     after = text[text.index(heading):]
     return re.search(r"```python\n(.*?)```", after, re.S).group(1)  # type: ignore[union-attr]
 
@@ -116,7 +117,7 @@ def test_the_core_alone_runs_the_readme_quickstarts(dist: Path, tmp_path: Path) 
     for module in NOT_IN_THE_CORE:
         gone = _run(python, "-c", f"import {module}", check=False)
         assert gone.returncode != 0 and "No module named" in gone.stderr, module
-    gp_block = _readme_block("## Python API quickstart")
+    gp_block = _readme_block("## Python API quickstart", QUICKSTART)
     model_block = _readme_block("The object-centric models take poses")
     assert "OnlineGP" in gp_block and "MultiObjectModel" in model_block
     for code in (gp_block, model_block):
