@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ocgp.experiments.calibration import (
+    CONTACT_DEG,
     NOMINAL_1SIGMA,
     NOMINAL_2SIGMA,
     RELIABILITY_LEVELS,
@@ -55,6 +56,28 @@ def test_shares_are_monotone_in_the_level_and_within_zero_one(rows):
     assert observed == sorted(observed)
     assert out["coverage_1sigma"] <= out["coverage_2sigma"]
     assert out["n"] == len(rows) and np.isfinite(out["nlpd"])
+
+
+def test_the_contact_part_scores_only_the_observations_measured_above_one_degree():
+    """Resting bottles inside a wide noise floor hide an over-confident contact model from
+    the pooled coverage; the contact part shows it."""
+    rng = np.random.default_rng(2)
+    rest = rng.normal(0, np.deg2rad(0.1), 9000)  # wide bounds, tiny errors
+    touched = np.deg2rad(5.0) + rng.normal(0, np.deg2rad(1.0), 1000)  # sigma said: 0.5 deg
+    y = np.concatenate([rest, touched])
+    mean = np.concatenate([np.zeros(9000), np.full(1000, np.deg2rad(5.0))])
+    var = np.concatenate([np.full(9000, np.deg2rad(0.6) ** 2), np.full(1000,
+                                                                       np.deg2rad(0.5) ** 2)])
+    out = calibration_summary(y, mean, var)
+    assert out["coverage_2sigma"] > 0.9
+    contact = out["contact"]
+    assert contact["n"] == int(np.sum(np.abs(y) > np.deg2rad(CONTACT_DEG))) == 1000
+    assert contact["coverage_2sigma"] == pytest.approx(0.683, abs=0.04)  # 2 x 0.5 = 1 sd
+    only = calibration_summary(touched, mean[9000:], var[9000:])
+    assert contact["coverage_2sigma"] == only["coverage_2sigma"]
+    assert contact["nlpd"] == pytest.approx(only["nlpd"])
+    assert calibration_summary(rest, mean[:9000], var[:9000])["contact"] == {
+        "coverage_1sigma": None, "coverage_2sigma": None, "nlpd": None, "n": 0}
 
 
 def test_no_observation_and_zero_variance_are_reported_not_crashed():

@@ -34,7 +34,9 @@ def _row(cell: Any, pair: str, seed: int, success: bool, end: str, **extra: Any
             "observations": 50, "planner_ms_median": extra.get("ms", 5.0), "wall_s": 1.0,
             "end": end, "scene": f"{cell.config.scene}/{seed}",
             **({} if pair == "straight" else {"calibration": {
-                "n": 10 + seed, "coverage_1sigma": 0.5, "coverage_2sigma": 0.9 + 0.01 * seed}})}
+                "n": 10 + seed, "coverage_1sigma": 0.5, "coverage_2sigma": 0.9 + 0.01 * seed,
+                **({"contact": {"n": seed, "coverage_2sigma": 0.8}} if seed
+                   else {})}})}
 
 
 @pytest.fixture
@@ -90,8 +92,9 @@ def test_markdown_has_a_section_per_scene_and_the_grid_column(sweep: Any) -> Non
     lo, hi = wilson_interval(4, 4)
     # pooled 2-sigma coverage over the episodes' observations: sum(0.9 + 0.01 s)(10 + s) / 46
     pooled = sum((0.9 + 0.01 * s) * (10 + s) for s in range(4)) / 46
+    # and the episodes with observations in contact theirs beside it (seeds 1-3: n = 6)
     assert (f"| safe/oc | 10 | 4/4 | {100 * lo:.0f}-100% | 0/4 | 0/4 | 50 | 1.5 | "
-            f"{pooled:.3f} (n = 46) | goal 4 |") in text
+            f"{pooled:.3f} (n = 46); in contact 0.800 (n = 6) | goal 4 |") in text
     assert "| straight | 7 | 0/4 | 0-49% | 4/4 | 4/4 | 24 | 5.0 | - | goal 4 |" in text
 
 

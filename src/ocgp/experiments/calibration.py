@@ -10,7 +10,11 @@ gives, per model (``metrics.json`` ``calibration``, contract keys first):
 * ``nlpd``: the mean negative log predictive density (y in radians);
 * ``n``, ``rmse_deg``, and ``reliability``: the observed share inside each central interval
   of nominal probability ``levels`` (a calibrated model lies on the diagonal; below it, the
-  model is over-confident).
+  model is over-confident);
+* ``contact``: ``coverage_1sigma``, ``coverage_2sigma``, ``nlpd`` and ``n`` of the
+  observations measured above :data:`CONTACT_DEG` alone. Most scored observations are of a
+  bottle at rest beside the robot, an easy answer inside any noise floor, so the pooled
+  coverage says little about the bounds where the planner needs them: in contact.
 
 :class:`PrequentialRecord` collects the triples during a run; :func:`calibration_summary`
 scores them.
@@ -25,12 +29,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import erfinv
 
-__all__ = ["CALIBRATION_RADIUS", "NOMINAL_1SIGMA", "NOMINAL_2SIGMA", "RELIABILITY_LEVELS",
-           "PrequentialRecord", "calibration_summary", "predict_before_learning"]
+__all__ = ["CALIBRATION_RADIUS", "CONTACT_DEG", "NOMINAL_1SIGMA", "NOMINAL_2SIGMA",
+           "RELIABILITY_LEVELS", "PrequentialRecord", "calibration_summary",
+           "predict_before_learning"]
 
 CALIBRATION_RADIUS = 0.10
 """Where the calibration report scores a model without an interaction radius (m from the end
 effector to an object's axis): the radius of the models that have one."""
+CONTACT_DEG = 1.0
+"""The measured angle (deg) above which an observation counts as one in contact, for the
+``contact`` part of the report (the noise of an upright bottle's measured tip stays below
+it: 0.57 deg per tilt component by default)."""
 NOMINAL_1SIGMA = 0.6827
 """The share of a Gaussian within one sigma."""
 NOMINAL_2SIGMA = 0.9545
@@ -60,26 +69,38 @@ def calibration_summary(y: ArrayLike, mean: ArrayLike, predictive_var: ArrayLike
     if n == 0:
         return {"coverage_1sigma": None, "coverage_2sigma": None, "nlpd": None, "n": 0,
                 "rmse_deg": None, "n_zero_variance": 0,
-                "reliability": {"levels": levels, "observed": [None] * len(levels)}}
+                "reliability": {"levels": levels, "observed": [None] * len(levels)},
+                "contact": {"coverage_1sigma": None, "coverage_2sigma": None, "nlpd": None,
+                            "n": 0}}
     err = np.abs(y - mu)
     sigma = np.sqrt(np.maximum(var, 0.0))
     zero = sigma <= 0.0
     # |y - mu| <= z sigma for the central interval of probability p: z = sqrt(2) erfinv(p).
     z = np.sqrt(2.0) * erfinv(np.asarray(levels))
     inside = err[:, None] <= z[None, :] * sigma[:, None]
-    nlpd = None
-    if not zero.any():
-        nlpd = float(np.mean(0.5 * np.log(2.0 * np.pi * var) + 0.5 * err**2 / var))
     return {
-        "coverage_1sigma": float(np.mean(err <= sigma)),
-        "coverage_2sigma": float(np.mean(err <= 2.0 * sigma)),
-        "nlpd": nlpd,
+        **_scores(err, sigma, var, np.ones(n, dtype=bool)),
         "n": n,
         "rmse_deg": float(np.rad2deg(np.sqrt(np.mean(err**2)))),
         "n_zero_variance": int(zero.sum()),
         "reliability": {"levels": levels,
                         "observed": [round(float(v), 4) for v in inside.mean(axis=0)]},
+        "contact": {**_scores(err, sigma, var, contact := np.abs(y) > np.deg2rad(CONTACT_DEG)),
+                    "n": int(contact.sum())},
     }
+
+
+def _scores(err: NDArray[np.float64], sigma: NDArray[np.float64], var: NDArray[np.float64],
+            where: NDArray[np.bool_]) -> dict[str, float | None]:
+    """Coverage at one and two sigma and NLPD of the points ``where`` (None without any; the
+    NLPD None too where a point's variance is zero)."""
+    if not where.any():
+        return {"coverage_1sigma": None, "coverage_2sigma": None, "nlpd": None}
+    e, s, v = err[where], sigma[where], var[where]
+    nlpd = None if np.any(s <= 0.0) else float(np.mean(0.5 * np.log(2.0 * np.pi * v)
+                                                       + 0.5 * e**2 / v))
+    return {"coverage_1sigma": float(np.mean(e <= s)),
+            "coverage_2sigma": float(np.mean(e <= 2.0 * s)), "nlpd": nlpd}
 
 
 @dataclass

@@ -82,13 +82,20 @@ def _stats(mine: list[dict[str, Any]]) -> dict[str, Any]:
 def _pooled_calibration(mine: list[dict[str, Any]]) -> dict[str, Any]:
     """The group's calibration over every scored observation of its episodes (each
     episode's ``calibration`` weighted by its ``n``): ``calibration_n``,
-    ``coverage_1sigma``, ``coverage_2sigma`` (None without observations)."""
+    ``coverage_1sigma``, ``coverage_2sigma`` (None without observations), and the same
+    over the observations in contact: ``contact_n``, ``contact_coverage_2sigma``."""
     cals = [r["calibration"] for r in mine
             if isinstance(r.get("calibration"), dict) and r["calibration"].get("n")]
     n = sum(int(c["n"]) for c in cals)
     out: dict[str, Any] = {"calibration_n": n}
     for key in ("coverage_1sigma", "coverage_2sigma"):
         out[key] = round(sum(float(c[key]) * int(c["n"]) for c in cals) / n, 4) if n else None
+    touched = [c["contact"] for c in cals
+               if isinstance(c.get("contact"), dict) and c["contact"].get("n")]
+    out["contact_n"] = m = sum(int(c["n"]) for c in touched)
+    out["contact_coverage_2sigma"] = (
+        round(sum(float(c["coverage_2sigma"]) * int(c["n"]) for c in touched) / m, 4)
+        if m else None)
     return out
 
 
@@ -123,10 +130,15 @@ def summarise_groups(rows: list[dict[str, Any]], cells: list[GridCell],
 
 
 def _coverage(group: dict[str, Any]) -> str:
-    """``0.951 (n = 812)``, the pooled 2-sigma coverage, or ``-`` without a model."""
+    """``0.951 (n = 812); in contact 0.934 (n = 97)``, the pooled 2-sigma coverage and the
+    one of the observations in contact, or ``-`` without a model."""
     if group.get("coverage_2sigma") is None:
         return "-"
-    return f"{group['coverage_2sigma']:.3f} (n = {group['calibration_n']})"
+    pooled = f"{group['coverage_2sigma']:.3f} (n = {group['calibration_n']})"
+    if group.get("contact_coverage_2sigma") is None:
+        return pooled
+    return (f"{pooled}; in contact {group['contact_coverage_2sigma']:.3f} "
+            f"(n = {group['contact_n']})")
 
 
 def _percent(low: float, high: float) -> str:
