@@ -87,13 +87,11 @@ def input_jacobian(inputs_of: Callable[[Float], Float], pose: Float,
     ``inputs_of`` takes the twelve perturbed poses at once, ``(12, 7) -> (12, m, d)`` (one
     pass of array operations instead of twelve: the planner asks this of every object's grid
     cells at every decision)."""
-    poses = []
-    for k in range(6):
-        e = np.zeros(6)
-        e[k] = step
-        poses += [perturb_pose(pose, e), perturb_pose(pose, -e)]
+    # rows +e_0, -e_0, +e_1, -e_1, ...: the twelve perturbed poses in one array pass
+    errors = np.repeat(np.eye(6) * step, 2, axis=0) * np.tile([1.0, -1.0], 6)[:, None]
+    poses = perturb_poses(pose, errors)
     if batched:
-        values = inputs_of(np.stack(poses))
+        values = inputs_of(poses)
         up, down = values[0::2], values[1::2]
     else:
         up = np.stack([inputs_of(p) for p in poses[0::2]])
