@@ -106,8 +106,8 @@ def gp_cases(p: str, n: int) -> dict:
 
 MODEL_CASES = {
     **gp_cases("obj0/gp/", 102),  # 39 logged pairs + 63 boundary samples
-    "wrong_version": (set_array("format_version", np.array(2)),
-                      "'format_version' is 2, newer than this ocgp reads (up to 1)"),
+    "wrong_version": (set_array("format_version", np.array(3)),
+                      "'format_version' is 3, newer than this ocgp reads (up to 2)"),
     "nan_setting": (set_array("beta", np.array(np.nan)), "array 'beta' is nan"),
     "bad_metadata": (nan_at("meta/object_poses", (0, 0)),
                      "array 'meta/object_poses' holds nan at [0, 0]"),
