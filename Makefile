@@ -13,7 +13,7 @@ LOCK_FLAGS ?=
 export MUJOCO_GL ?= egl
 export UV_PYTHON_DOWNLOADS := never
 
-.PHONY: install lock test-latest test lint bench demo docs clean
+.PHONY: install lock test-latest test lint bench demo docs clean external lock-external test-external
 
 # uv itself comes from the lock, checked against its hashes.
 $(UV):
@@ -54,6 +54,35 @@ lock: $(UV)
 	$(UV) pip compile --quiet pyproject.toml --extra dev --universal --python-version 3.11 \
 		--generate-hashes -c requirements/constraints.txt $(LOCK_FLAGS) -o $(LOCK)
 
+# The external environment (docs/external.md): Meta-World and gymnasium-robotics under the
+# MuJoCo they pin (3.3.0), beside ocgp's light core, in .venv-external from its own lock.
+EXT_VENV := .venv-external
+EXT_BIN := $(EXT_VENV)/bin
+EXT_LOCK := requirements/external.txt
+EXT_UV := $(EXT_BIN)/uv
+EXT_STAMP := $(EXT_VENV)/.installed
+
+$(EXT_UV):
+	$(PYTHON) -m venv $(EXT_VENV)
+	awk '/^uv==/{p=1} p{print} p&&!/\\$$/{exit}' $(EXT_LOCK) > $(EXT_VENV)/uv-requirement.txt
+	$(EXT_BIN)/python -m pip install --quiet --require-hashes -r $(EXT_VENV)/uv-requirement.txt
+
+$(EXT_STAMP): $(EXT_UV) $(EXT_LOCK) pyproject.toml
+	$(EXT_UV) pip sync --quiet --python $(EXT_BIN)/python --require-hashes $(EXT_LOCK)
+	$(EXT_UV) pip install --quiet --python $(EXT_BIN)/python --no-deps --no-build-isolation -e .
+	touch $(EXT_STAMP)
+
+external: $(EXT_STAMP)
+
+# Regenerates requirements/external.txt from pyproject.toml's core and requirements/external.in.
+lock-external: $(UV)
+	$(UV) pip compile --quiet pyproject.toml requirements/external.in --universal \
+		--python-version 3.11 --generate-hashes $(LOCK_FLAGS) -o $(EXT_LOCK)
+
+# The adapters' tests (tests/external) in the external environment, one process.
+test-external: $(EXT_STAMP)
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 $(EXT_BIN)/python -m pytest -q -p no:cacheprovider tests/external
+
 # The newest versions pyproject.toml allows, in their own venv: drift seen before users meet it.
 test-latest:
 	rm -rf $(LATEST)
@@ -75,4 +104,4 @@ docs: $(STAMP)
 	MPLBACKEND=Agg NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 clean:
-	rm -rf $(VENV) $(LATEST) site build dist *.egg-info src/*.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(LATEST) $(EXT_VENV) site build dist *.egg-info src/*.egg-info .pytest_cache .ruff_cache
