@@ -217,11 +217,15 @@ class ExternalWorld:
         env_steps_per_step: the most environment steps one world step may take (default
             the backend's).
         fall_deg: tip angle (deg) beyond which the object counts as fallen.
+        approach: at a reset, drive the hand to the backend's start at the pushing height
+            (False: leave it where the environment's own reset put it, gripper as it was,
+            for a policy written for the package).
     """
 
     def __init__(self, backend: Backend, perception: PerceptionConfig | None = None,
                  seed: int | None = None, max_step: float | None = None,
-                 env_steps_per_step: int | None = None, fall_deg: float = 45.0) -> None:
+                 env_steps_per_step: int | None = None, fall_deg: float = 45.0,
+                 approach: bool = True) -> None:
         self.backend = backend
         max_step = backend.max_step if max_step is None else max_step
         if env_steps_per_step is None:
@@ -239,6 +243,7 @@ class ExternalWorld:
                 or env_steps_per_step < 1:
             raise InvalidInputError(
                 f"env_steps_per_step must be an int >= 1; got {env_steps_per_step!r}")
+        self.approach = bool(approach)
         self.max_step = float(max_step)
         self.env_steps_per_step = env_steps_per_step
         self.fall_angle = float(np.radians(fall_deg))
@@ -299,10 +304,11 @@ class ExternalWorld:
         self._peak_reset()
         self.offset = b.command() - b.hand()
         start = b.start_xy()
-        if b.lift_z is not None:
+        if self.approach and b.lift_z is not None:
             self._drive(np.array([*b.hand()[:2], b.lift_z]), _SETUP_STEPS)
             self._drive(np.array([*start, b.lift_z]), _SETUP_STEPS)
-        self._drive(np.array([*start, b.push_z]), _SETUP_STEPS)
+        if self.approach:
+            self._drive(np.array([*start, b.push_z]), _SETUP_STEPS)
         self._peak_reset()
         if self.sensor is not None:
             self.estimate = self.sensor.reset(b.object_pose()[None],
