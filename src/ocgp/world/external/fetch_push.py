@@ -11,7 +11,8 @@ goal, in 3-D). The gripper is blocked in this task (its action is ignored).
 
 ``fetch-tallbox`` (:class:`FetchTallBox`) replaces the 5 cm cube by a box of
 ``half_size`` (default 2.5 x 2.5 x 10 cm) as the model loads: the package's ``push.xml`` is
-read into a ``mujoco.MjSpec``, the ``object0`` geom's size, friction and mass are set, and
+read into a ``mujoco.MjSpec``, the ``object0`` geom's size, friction (with a priority, so that its contacts use it rather
+than the larger of the pair's) and mass are set, and
 the model is compiled from the spec (nothing is written to disk). Its initial pose stands it
 on the table, and the goal's height follows it, so the environment's 3-D success radius
 holds only for a box still standing. Pushed at its foot it slides; pushed high it tips.
@@ -86,6 +87,7 @@ def _tallbox_class() -> Any:
             geom = spec.geom("object0")
             geom.size = list(self.box_half_size)
             geom.friction = [self.box_friction, *geom.friction[1:]]
+            geom.priority = 1  # its friction, not the larger of the pair's, in every contact
             geom.mass = self.box_mass
             self.model = spec.compile()
             self.data = mujoco.MjData(self.model)
@@ -194,6 +196,9 @@ class FetchTallBox(FetchPush):
     """
 
     name = "fetch-tallbox"
+    ee_radius = 0.07
+    """The gripper link above the fingers (a 12 cm wide box 5 to 17 cm above the gripper's
+    site) reaches a box this tall: it is the pusher's outline here."""
 
     def __init__(self, push_height: float = 0.13,
                  half_size: tuple[float, float, float] = (0.025, 0.025, 0.1),
