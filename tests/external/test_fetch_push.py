@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from external_checks import EXTERNAL_ONLY, check_observation
 
 pytest.importorskip("metaworld", reason=EXTERNAL_ONLY)  # the marker of .venv-external

@@ -133,3 +133,32 @@ def baseline_rates(name: str, seeds: Sequence[int], **options: object) -> list[E
     if not seeds:
         raise InvalidInputError("seeds must name at least one seed; got none")
     return [run_baseline(name, int(s), **options) for s in seeds]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m ocgp.world.external.baselines [WORLD ...] [--seeds A-B]``: each world's
+    success rate, mean environment steps and final distance, one line a world."""
+    import argparse
+
+    from ocgp.world.external.registry import WORLD_NAMES
+
+    parser = argparse.ArgumentParser(prog="python -m ocgp.world.external.baselines")
+    parser.add_argument("worlds", nargs="*", default=list(WORLD_NAMES), choices=WORLD_NAMES)
+    parser.add_argument("--seeds", default="0-9", help="first-last (contiguous)")
+    args = parser.parse_args(argv)
+    try:
+        first, last = (int(v) for v in args.seeds.split("-"))
+    except ValueError:
+        parser.error(f"--seeds must be FIRST-LAST; got {args.seeds!r}")
+    for name in args.worlds:
+        eps = baseline_rates(name, range(first, last + 1))
+        wins = sum(e.success for e in eps)
+        print(f"{name}: success {wins}/{len(eps)} on seeds {first}-{last}; env steps mean "
+              f"{np.mean([e.env_steps for e in eps]):.1f}; final distance mean "
+              f"{np.mean([e.final_distance for e in eps]):.3f} m; max tip mean "
+              f"{np.mean([e.max_tip_deg for e in eps]):.1f} deg")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

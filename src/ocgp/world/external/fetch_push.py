@@ -11,9 +11,9 @@ goal, in 3-D). The gripper is blocked in this task (its action is ignored).
 
 ``fetch-tallbox`` (:class:`FetchTallBox`) replaces the 5 cm cube by a box of
 ``half_size`` (default 2.5 x 2.5 x 10 cm) as the model loads: the package's ``push.xml`` is
-read into a ``mujoco.MjSpec``, the ``object0`` geom's size, friction (with a priority, so that its contacts use it rather
-than the larger of the pair's) and mass are set, and
-the model is compiled from the spec (nothing is written to disk). Its initial pose stands it
+read into a ``mujoco.MjSpec``, the ``object0`` geom's size, friction (with a priority, so
+that its contacts use it rather than the larger of the pair's) and mass are set, and the
+model is compiled from the spec (nothing is written to disk). Its initial pose stands it
 on the table, and the goal's height follows it, so the environment's 3-D success radius
 holds only for a box still standing. Pushed at its foot it slides; pushed high it tips.
 Needs ``gymnasium-robotics`` and ``mujoco`` (``make external``), imported when a backend is
@@ -73,6 +73,7 @@ def _tallbox_class() -> Any:
         box_half_size: tuple[float, float, float] = (0.025, 0.025, 0.1)
         box_friction: float = 1.0
         box_mass: float = 2.0
+        initial_qpos: Any  # the joints' start (a dict, then the array the package keeps)
 
         def __init__(self, half_size: tuple[float, float, float],
                      friction: float, mass: float, **kwargs: Any) -> None:
@@ -94,7 +95,7 @@ def _tallbox_class() -> Any:
             self._model_names = self._utils.MujocoModelNames(self.model)
             self.model.vis.global_.offwidth = self.width
             self.model.vis.global_.offheight = self.height
-            qpos = dict(self.initial_qpos)
+            qpos: dict[str, Any] = dict(self.initial_qpos)
             x, y, _, *quat = qpos["object0:joint"]
             qpos["object0:joint"] = [x, y, TABLE_Z + self.box_half_size[2], *quat]
             self._env_setup(initial_qpos=qpos)

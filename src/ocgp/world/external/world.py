@@ -363,7 +363,8 @@ class ExternalWorld:
         done = self.controller.drive(b.hand, b.command,
                                      lambda a: self._act(np.array([*a, gripper])), target,
                                      max(budget, 0), min_env_steps, self.offset)
-        if done.env_steps and float(np.linalg.norm(b.command() - target - self.offset)) < 1e-9:
+        offset = self.offset if self.offset is not None else np.zeros(3)
+        if done.env_steps and float(np.linalg.norm(b.command() - target - offset)) < 1e-9:
             self.offset = b.command() - b.hand()  # at rest again: the weld's offset here
 
     def _observe(self, fresh: bool = True) -> Observation:
