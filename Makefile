@@ -34,8 +34,10 @@ lint: $(STAMP)
 	$(BIN)/lint-imports
 	$(BIN)/mypy
 
+# The suite in .venv, then the external worlds' tests in .venv-external (docs/external.md).
 test: $(STAMP) lint
 	$(BIN)/python -m pytest -n 2 -q
+	$(MAKE) --no-print-directory test-external
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/gp_online.py

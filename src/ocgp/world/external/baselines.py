@@ -143,7 +143,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from ocgp.world.external.registry import WORLD_NAMES
 
     parser = argparse.ArgumentParser(prog="python -m ocgp.world.external.baselines")
-    parser.add_argument("worlds", nargs="*", default=list(WORLD_NAMES), choices=WORLD_NAMES)
+    parser.add_argument("worlds", nargs="*", metavar="WORLD",
+                        help=f"any of {', '.join(WORLD_NAMES)} (default: all)")
     parser.add_argument("--seeds", default="0-9", help="first-last (contiguous)")
     args = parser.parse_args(argv)
     try:
@@ -151,12 +152,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError:
         parser.error(f"--seeds must be FIRST-LAST; got {args.seeds!r}")
     for name in args.worlds:
+        if name not in WORLD_NAMES:
+            parser.error(f"WORLD must be one of {', '.join(WORLD_NAMES)}; got {name!r}")
+    for name in args.worlds or WORLD_NAMES:
         eps = baseline_rates(name, range(first, last + 1))
         wins = sum(e.success for e in eps)
         print(f"{name}: success {wins}/{len(eps)} on seeds {first}-{last}; env steps mean "
               f"{np.mean([e.env_steps for e in eps]):.1f}; final distance mean "
               f"{np.mean([e.final_distance for e in eps]):.3f} m; max tip mean "
-              f"{np.mean([e.max_tip_deg for e in eps]):.1f} deg")
+              f"{np.mean([e.max_tip_deg for e in eps]):.1f} deg; tipped past 45 deg "
+              f"{sum(e.max_tip_deg > 45 for e in eps)}/{len(eps)}")
     return 0
 
 
