@@ -88,6 +88,7 @@ nav:
       - The MuJoCo tabletop: sim.md
       - Your own scene: scenes.md
       - Worlds: world.md
+      - Meta-World and FetchPush: external.md
       - Planning: planning.md
       - Kernels and scikit-learn: kernels.md
       - Fitting hyperparameters: gp_fitting.md
