@@ -57,3 +57,19 @@ def test_reproducible_from_the_seed(name: str) -> None:
     noisy = PerceptionConfig(pose_noise_m=0.003, latency_steps=1)
     a, b = _run(name, 7, noisy), _run(name, 7, noisy)
     assert np.array_equal(a, b) and not np.array_equal(a, _run(name, 7))
+
+
+def test_render_frame_shows_the_scene() -> None:
+    from ocgp.errors import RenderUnavailableError
+    from ocgp.world.external.render import render_frame
+
+    world = make_world("fetch-tallbox")
+    world.reset(seed=0)
+    try:
+        frame = render_frame(world, width=160, height=120)
+    except RenderUnavailableError as exc:
+        pytest.skip(str(exc))
+    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8 and frame.std() > 10
+    with pytest.raises(InvalidInputError, match="camera must name"):
+        render_frame(world, camera="nowhere")
+    world.close()

@@ -135,6 +135,25 @@ def baseline_rates(name: str, seeds: Sequence[int], **options: object) -> list[E
     return [run_baseline(name, int(s), **options) for s in seeds]
 
 
+def _write_frame(name: str, seed: int, folder: str) -> str:
+    """``folder/name.png``: world ``name`` after its reset on ``seed``; the path."""
+    from pathlib import Path
+
+    import imageio.v3 as iio
+
+    from ocgp.world.external.render import render_frame
+
+    world = make_world(name)
+    try:
+        world.reset(seed=seed)
+        path = Path(folder) / f"{name}.png"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        iio.imwrite(path, render_frame(world))
+    finally:
+        world.close()
+    return str(path)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m ocgp.world.external.baselines [WORLD ...] [--seeds A-B]``: each world's
     success rate, mean environment steps and final distance, one line a world."""
@@ -146,6 +165,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("worlds", nargs="*", metavar="WORLD",
                         help=f"any of {', '.join(WORLD_NAMES)} (default: all)")
     parser.add_argument("--seeds", default="0-9", help="first-last (contiguous)")
+    parser.add_argument("--frames", metavar="DIR", default=None,
+                        help="also write DIR/WORLD.png, each world after its reset on the "
+                             "first seed (needs OpenGL: MUJOCO_GL=egl)")
     args = parser.parse_args(argv)
     try:
         first, last = (int(v) for v in args.seeds.split("-"))
@@ -155,6 +177,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if name not in WORLD_NAMES:
             parser.error(f"WORLD must be one of {', '.join(WORLD_NAMES)}; got {name!r}")
     for name in args.worlds or WORLD_NAMES:
+        if args.frames is not None:
+            print(f"{name}: frame {_write_frame(name, first, args.frames)}")
         eps = baseline_rates(name, range(first, last + 1))
         wins = sum(e.success for e in eps)
         print(f"{name}: success {wins}/{len(eps)} on seeds {first}-{last}; env steps mean "
