@@ -12,8 +12,10 @@
 
 :func:`run_baseline` runs one episode and :func:`baseline_rates` a range of seeds; the
 judge is the environment's own success signal, read at every world step from the truth's
-``env_success`` (an episode succeeds if the signal is set at any step within the
-environment's step limit, as Meta-World's and gymnasium-robotics' evaluations count it).
+``env_success``: an episode succeeds, and stops, at the first step within the environment's
+step limit where the signal is set, as Meta-World's own evaluation counts it (it terminates
+on success). FetchPush never terminates, and evaluations in the HER tradition read its
+``is_success`` at the last step instead; this runner does not wait for that.
 """
 
 from __future__ import annotations
