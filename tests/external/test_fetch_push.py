@@ -135,6 +135,10 @@ def _push_into(name: str, **options):
         seen.append(float(obs.tip_angles[0]))
         assert obs.tip_angles[0] == pytest.approx(float(tip_angle(truth.object_poses[0])),
                                                   abs=1e-9)
+        # and against MuJoCo's own rotation matrix: the body's z axis against the world's
+        xmat = world.controls.env.data.body("object0").xmat.reshape(3, 3)
+        assert obs.tip_angles[0] == pytest.approx(float(np.arccos(np.clip(xmat[2, 2], -1, 1))),
+                                                  abs=1e-6)
     assert not world.truncated
     world.close()
     return np.degrees(seen), truth
