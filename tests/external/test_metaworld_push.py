@@ -51,8 +51,7 @@ def test_pose_is_the_env_observation_and_the_body_state(pushed) -> None:
     assert np.allclose(obs.object_poses[0, :3], raw[4:7])
     assert np.allclose(obs.object_poses[0, 3:], raw[7:11] / np.linalg.norm(raw[7:11]))
     assert np.allclose(obs.robot_pose[:3], raw[0:3])
-    body = world.env.data.body("obj") if hasattr(world, "env") else \
-        world.controls.env.data.body("obj")
+    body = world.controls.env.data.body("obj")  # the simulator's own state
     assert np.allclose(obs.object_poses[0, :3], body.xpos, atol=1e-9)
     truth = world.evaluation.truth()
     assert np.allclose(truth.object_poses[0, :3], body.xpos)

@@ -21,6 +21,7 @@ Modules:
 * :mod:`~ocgp.world.external.registry`: :func:`make_world` by name;
 * :mod:`~ocgp.world.external.baselines`: the scripted policies (Meta-World's expert, a
   scripted pusher for Fetch) and their success rates.
+* :mod:`~ocgp.world.external.render`: a frame of a world for figures (needs OpenGL).
 
 Importing this package imports neither package nor MuJoCo.
 """
