@@ -112,7 +112,7 @@ def test_frontier_pairs_join_reachable_safe_cells_to_uncertain_neighbours():
 def pick(grid, opt, reach, dist, probes=None, max_probes=5, sigma_weight=0.0):
     return pick_expander(
         grid, opt, reach, dist, probes or {}, max_probes=max_probes,
-        sigma_weight=sigma_weight, min_sigma_deg=math.degrees(S_MIN),
+        sigma_weight=sigma_weight, min_sigma_text=f"{math.degrees(S_MIN)} deg",
     )
 
 

@@ -3,7 +3,9 @@
 :class:`SafePlanner` keeps to the model's safe set (upper bound below a threshold along every
 moved segment), exploits a safe path to the goal when one exists and otherwise explores the
 safe set's frontier; :class:`StraightLinePlanner` and :class:`FullStateSafePlanner` are the
-baselines of the planning experiment. ``Workspace`` is :class:`ocgp.geometry.Workspace`, the
+baselines of the planning experiment. What a safe planner keeps below its bound is a
+:class:`Constraint`: the tip angle (:func:`tip_constraint`, the default, from
+``threshold_deg``) or how far an object moves in a step (:func:`displacement_constraint`). ``Workspace`` is :class:`ocgp.geometry.Workspace`, the
 one rectangle type of the package. See ``docs/planning.md`` for the algorithm and the layout of
 this package.
 """
@@ -14,6 +16,7 @@ from ocgp.geometry import Workspace
 from ocgp.planning.base import MODES, Decision, Planner, TippingModel
 from ocgp.planning.baselines import FullStateSafePlanner, StraightLinePlanner
 from ocgp.planning.config import SafePlannerConfig
+from ocgp.planning.constraint import Constraint, displacement_constraint, tip_constraint
 from ocgp.planning.grid import PlanningGrid
 from ocgp.planning.query import GridMaps
 from ocgp.planning.regions import DiscGoal, GoalRegion, HalfPlaneGoal
@@ -21,6 +24,7 @@ from ocgp.planning.safe import SafePlanner
 
 __all__ = [
     "MODES",
+    "Constraint",
     "Decision",
     "DiscGoal",
     "FullStateSafePlanner",
@@ -34,4 +38,6 @@ __all__ = [
     "StraightLinePlanner",
     "TippingModel",
     "Workspace",
+    "displacement_constraint",
+    "tip_constraint",
 ]

@@ -19,6 +19,7 @@ __all__ = [
     "FloatArray",
     "GridModel",
     "IndexArray",
+    "OutcomeModel",
     "Planner",
     "TippingModel",
     "check_object_poses",
@@ -70,6 +71,25 @@ class GridModel(Protocol):
         ...
 
 
+@runtime_checkable
+class OutcomeModel(Protocol):
+    """A model that answers each object's outcome, for a constraint other than the tip angle
+    (:class:`~ocgp.planning.constraint.Constraint`): ``outcome.output_names`` name the ``k``
+    outputs, in each object's frame before the step."""
+
+    @property
+    def outcome(self) -> Any:
+        """The :class:`~ocgp.geometry.outcomes.Outcome` the model learns."""
+        ...
+
+    def predict_outcome_each(
+        self, robot_poses: FloatArray, object_poses: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """``robot_poses (m, 7)``, ``object_poses (N, 7)`` -> mean and latent variance
+        ``(N, m, k)`` of every object's outputs."""
+        ...
+
+
 @dataclass(frozen=True)
 class Decision:
     """One planning decision.
@@ -83,9 +103,9 @@ class Decision:
         path_xy: ``(k, 2)`` the planned polyline from the current position (for plots).
         expander_xy: ``(2,)`` safe frontier cell chosen to learn at (``explore`` only).
         frontier_xy: ``(2,)`` the uncertain neighbour it probes toward (``explore`` only).
-        segment_max_upper: largest upper bound (rad) sampled on the segment to the target;
-            NaN if the segment was not checked.
-        n_safe: grid cells whose upper bound is below the threshold.
+        segment_max_upper: largest upper bound sampled on the segment to the target, in the
+            constraint's unit (rad for the tip angle); NaN if the segment was not checked.
+        n_safe: grid cells whose upper bound is below the constraint's bound.
         n_reachable: safe cells reachable from the current position through safe cells.
         n_queried: points sent to ``model.predict`` for this decision.
         elapsed_s: wall time of the decision, seconds.

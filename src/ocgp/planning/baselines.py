@@ -27,6 +27,7 @@ from ocgp.planning.base import (
     make_decision,
 )
 from ocgp.planning.config import SafePlannerConfig
+from ocgp.planning.constraint import Constraint
 from ocgp.planning.regions import GoalRegion, check_xy
 from ocgp.planning.safe import SafePlanner
 
@@ -121,5 +122,7 @@ class FullStateSafePlanner(SafePlanner):
         goal: GoalRegion,
         config: SafePlannerConfig | None = None,
         ee_height: float = 0.0,
+        constraint: Constraint | None = None,
     ) -> None:
-        super().__init__(model, workspace, goal, config, ee_height, name="safe_full_state")
+        super().__init__(model, workspace, goal, config, ee_height, name="safe_full_state",
+                         constraint=constraint)

@@ -12,6 +12,7 @@ import numpy as np
 
 from ocgp.planning.base import BoolArray, FloatArray
 from ocgp.planning.config import SafePlannerConfig
+from ocgp.planning.constraint import Constraint, tip_constraint
 
 __all__ = ["Progress", "RetreatState", "frontier_distance", "retreat_trigger", "track_progress"]
 
@@ -67,8 +68,9 @@ class RetreatState:
 
     Attributes:
         retreats: consecutive retreats so far.
-        accepted_tilt: ``(N,)`` tilts (radians) accepted as objects' rest states (``-inf``:
-            none), or ``None`` before the first observed angles.
+        accepted_tilt: ``(N,)`` observed values (the constraint's: tilts in radians for the
+            tip angle) accepted as objects' rest states (``-inf``: none), or ``None`` before
+            the first observation.
         accepted_unsafe: being predicted unsafe where it stands is accepted for now.
     """
 
@@ -78,43 +80,47 @@ class RetreatState:
 
 
 def retreat_trigger(
-    state: RetreatState, tips: FloatArray | None, upper_at_ee: float, cfg: SafePlannerConfig
+    state: RetreatState, tips: FloatArray | None, upper_at_ee: float, cfg: SafePlannerConfig,
+    limit: Constraint | None = None,
 ) -> tuple[str, RetreatState]:
     """Why the planner must retreat (``""``: it need not), and the updated state.
 
-    It retreats when an observed tip angle ``tips (N,)`` (radians) exceeds
-    ``cfg.retreat_level``, or the upper bound where it stands, ``upper_at_ee``, reaches the
-    threshold. After ``max_retreat_steps`` consecutive retreats a persisting tilt is accepted
-    as the object's rest state and re-triggers only if it grows by the margin; a position
-    predicted unsafe is accepted until it is predicted safe again (no endless cycling).
+    It retreats when an observed value ``tips (N,)`` (the constraint's number of each object:
+    the tip angle in radians without ``limit``) exceeds the constraint's retreat level, or the
+    upper bound where it stands, ``upper_at_ee``, reaches its bound. After
+    ``max_retreat_steps`` consecutive retreats a persisting value is accepted as the object's
+    rest state and re-triggers only if it grows by the margin; a position predicted unsafe is
+    accepted until it is predicted safe again (no endless cycling).
     """
+    lim = tip_constraint(cfg) if limit is None else limit
     reason = ""
     ack = state.accepted_tilt
     unsafe_ack = state.accepted_unsafe
     if tips is not None:
         if ack is None or ack.shape != tips.shape:
             ack = np.full(tips.shape, -np.inf)
-        margin = math.radians(cfg.retreat_margin_deg)
-        level = cfg.retreat_level
+        margin = lim.retreat_margin
+        level = lim.level
         # A tilt accepted as a rest state re-triggers only if it grows by the margin.
         over = tips > np.maximum(level, ack + margin)
         if over.any():
             if state.retreats < cfg.max_retreat_steps:
                 i = int(np.argmax(np.where(over, tips, -np.inf)))
+                verb = "tipped" if lim.reads_tip else f"moved ({lim.name})"
                 reason = (
-                    f"object {i} tipped {math.degrees(tips[i]):.2f} deg, within "
-                    f"{cfg.retreat_margin_deg} deg of the {cfg.threshold_deg} deg threshold"
+                    f"object {i} {verb} {lim.text(tips[i])}, within "
+                    f"{lim.setting_text(margin)} of the {lim.setting_text(lim.bound)} threshold"
                 )
             else:
                 ack = np.where(over, tips, ack)
         ack = np.where(tips < level, -np.inf, ack)
-    if upper_at_ee < cfg.threshold:
+    if upper_at_ee < lim.bound:
         unsafe_ack = False
     elif not reason and not unsafe_ack:
         if state.retreats < cfg.max_retreat_steps:
             reason = (
                 f"the current position is predicted unsafe (upper bound "
-                f"{math.degrees(upper_at_ee):.2f} deg >= {cfg.threshold_deg} deg)"
+                f"{lim.text(upper_at_ee)} >= {lim.setting_text(lim.bound)})"
             )
         else:
             unsafe_ack = True

@@ -16,6 +16,7 @@ import numpy as np
 from ocgp.geometry import Workspace
 from ocgp.planning.base import FloatArray
 from ocgp.planning.config import SafePlannerConfig
+from ocgp.planning.constraint import Constraint, tip_constraint
 from ocgp.planning.grid import sample_segments, segment_max
 
 __all__ = [
@@ -36,7 +37,13 @@ MOVE_EPS = 1e-4
 """Metres; a target closer than this to the current position is "no move"."""
 
 MeanStd = Callable[[FloatArray], tuple[FloatArray, FloatArray]]
-"""``xy (m, 2) -> (mean (m,), std (m,))`` of the model at the objects' current poses, radians."""
+"""``xy (m, 2) -> (mean (m,), std (m,))`` of the model at the objects' current poses, in the
+constraint's unit (radians for the tip angle)."""
+
+
+def _limit(cfg: SafePlannerConfig, limit: Constraint | None) -> Constraint:
+    """The constraint checked: ``limit``, or the tip angle of ``cfg``."""
+    return tip_constraint(cfg) if limit is None else limit
 
 
 def ring(center: FloatArray, radius: float, count: int = 16) -> FloatArray:
@@ -75,16 +82,19 @@ def choose_step(
     seg_upper: FloatArray,
     seg_std: FloatArray,
     cfg: SafePlannerConfig,
+    limit: Constraint | None = None,
 ) -> int | None:
     """Index of the last candidate (the farthest along) whose segment from ``ee`` is safe
-    (``seg_upper < threshold``) and, beyond ``probe_step``, known
-    (``beta * seg_std < known_sigma_fraction * threshold``); ``None`` if none qualifies.
+    (``seg_upper < bound``) and, beyond ``probe_step``, known
+    (``beta * seg_std < known_sigma_fraction * bound``); ``None`` if none qualifies.
 
-    ``seg_upper`` and ``seg_std`` ``(k,)`` are the largest values sampled on each segment.
+    ``seg_upper`` and ``seg_std`` ``(k,)`` are the largest values sampled on each segment;
+    ``limit`` the constraint (None: the tip angle of ``cfg``).
     """
-    known = cfg.beta * seg_std < cfg.known_sigma_fraction * cfg.threshold
+    lim = _limit(cfg, limit)
+    known = lim.beta * seg_std < cfg.known_sigma_fraction * lim.bound
     length = np.linalg.norm(cand - ee, axis=-1)
-    ok = np.flatnonzero((seg_upper < cfg.threshold) & (known | (length <= cfg.probe_step + 1e-12)))
+    ok = np.flatnonzero((seg_upper < lim.bound) & (known | (length <= cfg.probe_step + 1e-12)))
     return None if ok.size == 0 else int(ok[-1])
 
 
@@ -95,6 +105,7 @@ def advance(
     cfg: SafePlannerConfig,
     workspace: Workspace,
     cautious: bool,
+    limit: Constraint | None = None,
 ) -> tuple[FloatArray | None, float]:
     """The farthest point along ``poly`` within ``step_size`` whose segment from ``ee`` is safe.
 
@@ -102,14 +113,15 @@ def advance(
     ``(target, its segment's max upper bound)``, or ``(None, least max-upper)`` if no
     candidate qualifies (``(None, nan)`` if ``poly`` has no length).
     """
+    lim = _limit(cfg, limit)
     cand = polyline_candidates(poly, cfg.probe_step if cautious else cfg.step_size, cfg)
     if cand is None:
         return None, float("nan")
     cand = workspace.clip(cand)
     pts, off = sample_segments(ee, cand, cfg.segment_spacing)
     mean, std = field(pts)
-    seg_u = segment_max(mean + cfg.beta * std, off)
-    j = choose_step(ee, cand, seg_u, segment_max(std, off), cfg)
+    seg_u = segment_max(mean + lim.beta * std, off)
+    j = choose_step(ee, cand, seg_u, segment_max(std, off), cfg, lim)
     if j is None:
         return None, float(seg_u.min())
     return cand[j], float(seg_u[j])
@@ -120,15 +132,16 @@ def escape(
     ee: FloatArray,
     cfg: SafePlannerConfig,
     workspace: Workspace,
+    limit: Constraint | None = None,
 ) -> tuple[FloatArray | None, float]:
-    """The ``probe_step`` move (16 directions) of least max upper bound, if it is safe; else
-    ``(None, that bound)``."""
+    """The ``probe_step`` move (16 directions) of least max upper bound, if it is safe
+    (below ``limit``'s bound; None: ``cfg``'s tip threshold); else ``(None, that bound)``."""
     cands = workspace.clip(ring(ee, cfg.probe_step))
     cands = cands[np.linalg.norm(cands - ee, axis=-1) > MOVE_EPS]
     pts, off = sample_segments(ee, cands, cfg.segment_spacing)
     seg_u = segment_max(upper(pts), off)
     j = int(np.argmin(seg_u))
-    if seg_u[j] >= cfg.threshold:
+    if seg_u[j] >= _limit(cfg, limit).bound:
         return None, float(seg_u[j])
     return cands[j], float(seg_u[j])
 
@@ -179,6 +192,7 @@ def retreat(
     hist: Sequence[FloatArray],
     cfg: SafePlannerConfig,
     workspace: Workspace,
+    limit: Constraint | None = None,
 ) -> tuple[FloatArray, float, int | None]:
     """Back along the recent path ``hist`` by ``retreat_distance`` if that segment passes the
     check, else the checked-safe direction of least upper bound; if no segment passes, still
@@ -194,6 +208,7 @@ def retreat(
 
     Returns ``(target, its segment's max upper bound, history points to keep)``; the last is
     ``None`` unless the target is the way back. ``(ee, nan, None)`` if nothing moves.
+    ``limit``: the constraint checked (None: the tip angle of ``cfg``).
     """
     distance = cfg.retreat_distance if cfg.retreat_distance is not None else cfg.step_size
     back, keep = walk_back(hist, distance)
@@ -202,7 +217,7 @@ def retreat(
         return ee, float("nan"), None
     pts, off = sample_segments(ee, cands, cfg.segment_spacing)
     seg_u = segment_max(upper(pts), off)
-    j = choose_retreat(seg_u, back_first, cfg.threshold)
+    j = choose_retreat(seg_u, back_first, _limit(cfg, limit).bound)
     if j is None and back_first:
         j = 0  # nothing passes the check: the travelled path, not a step into the unknown
     if j is not None:

@@ -17,6 +17,7 @@ import numpy as np
 
 from ocgp.planning.base import BoolArray, FloatArray, IndexArray
 from ocgp.planning.config import SafePlannerConfig
+from ocgp.planning.constraint import Constraint, tip_constraint
 from ocgp.planning.grid import PlanningGrid
 from ocgp.planning.lazy import BlockedEdges, UpperBound
 from ocgp.planning.memory import Progress, frontier_distance, track_progress
@@ -61,6 +62,7 @@ class SafeRouter:
         goal_cells: ``(n,)`` cells that count as in the goal.
         goal_dist: ``(n,)`` each cell's distance to the goal (m).
         config: the planner's settings.
+        limit: the constraint the safe set keeps (None: the tip angle of ``config``).
     """
 
     def __init__(
@@ -69,14 +71,16 @@ class SafeRouter:
         goal_cells: BoolArray,
         goal_dist: FloatArray,
         config: SafePlannerConfig,
+        limit: Constraint | None = None,
     ) -> None:
         self.grid = grid
         self.goal_cells = goal_cells
         self.goal_dist = goal_dist
         self.config = config
+        self.limit = tip_constraint(config) if limit is None else limit
         self.horizon = max(3.0 * config.step_size, 4.0 * grid.resolution)
         """How far along a path (m) its edges are checked before it is taken."""
-        self.blocked = BlockedEdges(grid, config.segment_spacing, config.threshold)
+        self.blocked = BlockedEdges(grid, config.segment_spacing, self.limit.bound)
         self.reset()
 
     def reset(self) -> None:
@@ -104,7 +108,8 @@ class SafeRouter:
     ) -> Route:
         """Search from ``ee`` (linked to the cells ``starts`` by checked segments of lengths
         ``start_len``) over the safe cells ``safe``; ``mean`` and ``std`` ``(n,)`` are the
-        grid's maps (radians), ``upper`` checks edges, ``step`` is the decision's number."""
+        grid's maps (the constraint's unit), ``upper`` checks edges, ``step`` is the
+        decision's number."""
         grid = self.grid
         edge_ok = grid.edge_mask(safe)
         self.blocked.recheck(ee, edge_ok, self.horizon + grid.resolution, upper)
@@ -154,16 +159,16 @@ class SafeRouter:
         return frontier, step - self.progress.best_step > self.config.patience_steps
 
     def _optimistic(self, mean: FloatArray, std: FloatArray, safe: BoolArray) -> OptimisticMap:
-        cfg = self.config
+        cfg, lim = self.config, self.limit
         return optimistic_map(
             self.grid,
             self.goal_cells,
             mean,
             std,
             safe,
-            threshold=cfg.threshold,
-            beta=cfg.beta,
-            min_sigma=cfg.explore_min_sigma,
+            threshold=lim.bound,
+            beta=lim.beta,
+            min_sigma=lim.min_sigma,
             risk_weight=cfg.explore_risk_weight,
         )
 
@@ -179,5 +184,5 @@ class SafeRouter:
             self.probes,
             max_probes=cfg.max_probes_per_cell,
             sigma_weight=cfg.explore_sigma_weight,
-            min_sigma_deg=cfg.explore_min_sigma_deg,
+            min_sigma_text=self.limit.setting_text(self.limit.min_sigma),
         )

@@ -1,8 +1,11 @@
-"""Safe explore/exploit planner on a tipping model's upper confidence bound (paper Fig. 4).
+"""Safe explore/exploit planner on a model's upper confidence bound (paper Fig. 4).
 
 At every decision the planner queries the (composite) model once on a grid over the workspace,
 given the objects' current poses, and forms the upper bound ``u = mu + beta * sigma`` (paper
-Sec. on composing object-centric GPs). The safe set is ``S = {x : u(x) < threshold}``.
+Sec. on composing object-centric GPs) of what its :class:`~ocgp.planning.constraint.Constraint`
+limits: the tip angle (the paper's, and the default, from ``threshold_deg``) or, for example,
+how far an object moves in a step. The safe set is ``S = {x : u(x) < threshold}``, the
+threshold being the constraint's bound; every level below is the constraint's.
 
 * exploit: if a goal cell is reachable through S (8-connected grid graph, no corner cutting,
   Dijkstra), step along that shortest path.
@@ -68,10 +71,11 @@ from ocgp.planning.base import (
 )
 from ocgp.planning.blas import one_blas_thread
 from ocgp.planning.config import SafePlannerConfig
+from ocgp.planning.constraint import Constraint, tip_constraint
 from ocgp.planning.grid import PlanningGrid, sample_segments, segment_max
 from ocgp.planning.memory import RetreatState, retreat_trigger
 from ocgp.planning.moves import MOVE_EPS, advance, escape, retreat
-from ocgp.planning.query import GridMaps, ModelQuery, grid_maps
+from ocgp.planning.query import GridMaps, ModelQuery, check_constraint_model, grid_maps
 from ocgp.planning.regions import GoalRegion, check_xy
 from ocgp.planning.robust import check_pose_cov, robust_pose_sets
 from ocgp.planning.router import Route, SafeRouter
@@ -111,13 +115,17 @@ class SafePlanner:
 
     Args:
         model: a tipping model (``predict(robot_poses (m, 7), object_poses (N, 7))`` returning
-            mean and latent variance of the worst-case tip angle, radians). The planner sees
-            objects only through it.
+            mean and latent variance of the worst-case tip angle, radians); for a constraint
+            on another outcome also an :class:`~ocgp.planning.base.OutcomeModel`. The planner
+            sees objects only through it.
         workspace: :class:`~ocgp.geometry.Workspace` or ``(x_min, x_max, y_min, y_max)`` (m).
         goal: a :class:`GoalRegion` (:class:`HalfPlaneGoal`, :class:`DiscGoal`, ...).
         config: :class:`SafePlannerConfig`; defaults if ``None``.
         ee_height: end-effector height (m) of the queried and returned poses.
         name: label for reports (``"safe"``; the full-state baseline uses another).
+        constraint: what the planner keeps below its bound
+            (:class:`~ocgp.planning.constraint.Constraint`); None: the tip angle below
+            ``config.threshold_deg`` (:func:`~ocgp.planning.constraint.tip_constraint`).
     """
 
     def __init__(
@@ -128,6 +136,7 @@ class SafePlanner:
         config: SafePlannerConfig | None = None,
         ee_height: float = 0.0,
         name: str = "safe",
+        constraint: Constraint | None = None,
     ) -> None:
         check_model(model)
         if not isinstance(goal, GoalRegion):
@@ -137,6 +146,10 @@ class SafePlanner:
         config = SafePlannerConfig() if config is None else config
         if not isinstance(config, SafePlannerConfig):
             raise InvalidInputError(f"config must be a SafePlannerConfig; got {describe(config)}")
+        limit = tip_constraint(config) if constraint is None else constraint
+        if not isinstance(limit, Constraint):
+            raise InvalidInputError(f"constraint must be a Constraint; got {describe(limit)}")
+        check_constraint_model(model, limit)
         height = float(ee_height)
         if not math.isfinite(height):
             raise InvalidInputError(f"ee_height must be finite; got {ee_height!r}")
@@ -144,6 +157,7 @@ class SafePlanner:
         self.workspace = Workspace.coerce(workspace)
         self.goal = goal
         self.config = config
+        self.constraint = limit
         self.ee_height = height
         self.name = name
         self.grid = PlanningGrid(self.workspace, config.grid_resolution, config.max_grid_points)
@@ -159,10 +173,8 @@ class SafePlanner:
             )
         self._goal_depth = 0.25 * min(res, config.step_size)
         self._connect_radius = 1.5 * res
-        noise = float(getattr(model, "noise_variance", 0.0) or 0.0)
-        noise_std = math.sqrt(noise) if math.isfinite(noise) and noise > 0 else 0.0
-        self._caution = max(math.radians(config.caution_tip_deg), 3.0 * noise_std)
-        self._router = SafeRouter(self.grid, goal_cells, goal_dist, config)
+        self._caution = limit.caution_level(float(getattr(model, "noise_variance", 0.0) or 0.0))
+        self._router = SafeRouter(self.grid, goal_cells, goal_dist, config, limit)
         self.last_maps: GridMaps | None = None
         self.reset()
 
@@ -186,10 +198,11 @@ class SafePlanner:
         query = self._query(check_object_poses(object_poses))
         with one_blas_thread():
             mean, std = query.predict_grid(self._grid_poses)
-        return grid_maps(self.grid, mean, std, self.config.beta, self.config.threshold)
+        return grid_maps(self.grid, mean, std, self.constraint.beta, self.constraint.bound)
 
     def _query(self, objs: FloatArray, pose_sets: FloatArray | None = None) -> ModelQuery:
-        return ModelQuery(self.model, objs, self.ee_height, self.config.beta, pose_sets)
+        return ModelQuery(self.model, objs, self.ee_height, self.constraint.beta, pose_sets,
+                          self.constraint)
 
     # ----------------------------------------------------------------- the decision
     def decide(
@@ -204,7 +217,10 @@ class SafePlanner:
         Args:
             ee_xy: ``(2,)`` current end-effector position (m); clipped into the workspace.
             object_poses: ``(N, 7)`` the objects' current (estimated) poses, world frame.
-            last_tip_angles: ``(N,)`` last observed tip angles (radians), or ``None``.
+            last_tip_angles: the last observed outcome of each object, or ``None``: ``(N,)``
+                tip angles (radians) for the tip constraint, else ``(N, k)`` rows of the
+                constraint's outcome (:meth:`Constraint.observed
+                <ocgp.planning.constraint.Constraint.observed>`).
             pose_cov: ``(N, 6, 6)`` the poses' error covariances (m, rad), or ``None``; with
                 ``config.pose_margin > 0`` every bound is the worst over their error
                 ellipses (:mod:`~ocgp.planning.robust`), else it is not used.
@@ -234,7 +250,8 @@ class SafePlanner:
             )
         scan = self._scan(ctx)
         reason, self._retreat = retreat_trigger(self._retreat, ctx.tips,
-                                                self._upper_here(ctx, scan), cfg)
+                                                self._upper_here(ctx, scan), cfg,
+                                                self.constraint)
         if reason:
             return self._retreat_step(ctx, reason)
         self._retreat = replace(self._retreat, retreats=0)
@@ -243,7 +260,8 @@ class SafePlanner:
         self._pocket_retreats = 0
         tips = ctx.tips
         cautious = tips is not None and bool(np.max(tips, initial=-np.inf) > self._caution)
-        info: dict[str, Any] = {"upper_at_ee_deg": math.degrees(scan.upper_at_ee),
+        lim = self.constraint
+        info: dict[str, Any] = {f"upper_at_ee_{lim.display_unit}": lim.display(scan.upper_at_ee),
                                 "cautious": cautious}
         route = self._router.route(ctx.ee, scan.mean, scan.std, scan.safe, scan.starts,
                                    scan.start_len, ctx.query.upper, self._step)
@@ -272,7 +290,9 @@ class SafePlanner:
         t0 = time.perf_counter()
         raw = check_xy(ee_xy, "ee_xy")
         objs = check_object_poses(object_poses)
-        tips = check_tip_angles(last_tip_angles, len(objs))
+        lim = self.constraint
+        tips = (check_tip_angles(last_tip_angles, len(objs)) if lim.outcome.dim == 1
+                else lim.observed(last_tip_angles, len(objs)))
         sets = None
         if pose_cov is not None and self.config.pose_margin > 0:
             cov = check_pose_cov(pose_cov, len(objs))
@@ -322,20 +342,20 @@ class SafePlanner:
 
         Also sets :attr:`last_maps` and the decision's ``n_safe``.
         """
-        cfg, grid, ee = self.config, self.grid, ctx.ee
+        cfg, lim, grid, ee = self.config, self.constraint, self.grid, ctx.ee
         n = grid.n
         near = grid.cells_within(ee, self._connect_radius)
         conn_pts, conn_off = sample_segments(ee, grid.points[near], cfg.segment_spacing)
         mean, std = ctx.query.predict_with_grid(self._grid_poses, grid.points,
                                                 np.vstack([ee[None], conn_pts]))
-        upper = mean + cfg.beta * std
+        upper = mean + lim.beta * std
         mu_g, sd_g = mean[:n], std[:n]
-        self.last_maps = grid_maps(grid, mu_g, sd_g, cfg.beta, cfg.threshold)
-        safe = safe_set(upper[:n], cfg.threshold)
+        self.last_maps = grid_maps(grid, mu_g, sd_g, lim.beta, lim.bound)
+        safe = safe_set(upper[:n], lim.bound)
         ctx.common["n_safe"] = int(safe.sum())
         # The end effector links to the nearby safe cells whose straight segment passed.
         conn_u = segment_max(upper[n + 1 :], conn_off)
-        starts = near[safe[near] & (conn_u < cfg.threshold)]
+        starts = near[safe[near] & (conn_u < lim.bound)]
         start_len = np.linalg.norm(grid.points[starts] - ee, axis=-1)
         return _Scan(mu_g, sd_g, safe, float(upper[n]), starts, start_len)
 
@@ -347,13 +367,14 @@ class SafePlanner:
         if not ctx.query.pose_sets:
             return scan.upper_at_ee
         mean, std = ctx.query.predict_at_estimate(ctx.ee[None])
-        return float(mean[0] + self.config.beta * std[0])
+        return float(mean[0] + self.constraint.beta * std[0])
 
     def _retreat_step(self, ctx: _Context, reason: str) -> Decision:
         """Back along the recent path (or the least unsafe way out), trimming the history."""
         self._retreat = replace(self._retreat, retreats=self._retreat.retreats + 1)
         target, seg_u, keep = retreat(
-            ctx.query.upper, ctx.ee, list(self._history), self.config, self.workspace
+            ctx.query.upper, ctx.ee, list(self._history), self.config, self.workspace,
+            self.constraint,
         )
         if keep is not None:
             self._history = deque(list(self._history)[:keep], maxlen=self._history.maxlen)
@@ -362,7 +383,7 @@ class SafePlanner:
     def _leave_pocket(self, ctx: _Context, scan: _Scan) -> Decision:
         """No grid cell is reachable in a checked segment: a pocket smaller than the grid."""
         ee = ctx.ee
-        target, seg_u = escape(ctx.query.upper, ee, self.config, self.workspace)
+        target, seg_u = escape(ctx.query.upper, ee, self.config, self.workspace, self.constraint)
         where = f"({ee[0]:.3f}, {ee[1]:.3f})"
         if (target is None and ctx.query.pose_sets and len(self._history) > 1
                 and self._pocket_retreats < self.config.max_retreat_steps):
@@ -380,7 +401,7 @@ class SafePlanner:
                 "stuck",
                 reason=f"no safe move from {where}: no grid cell is reachable in a checked "
                 f"segment and no probe_step move is safe (upper bound here "
-                f"{math.degrees(scan.upper_at_ee):.2f} deg)",
+                f"{self.constraint.text(scan.upper_at_ee)})",
             )
         return self._stall_or(
             ctx,
@@ -397,7 +418,8 @@ class SafePlanner:
         points, ee = self.grid.points, ctx.ee
         inner = self.goal.inner_point(points[route.goal_cell], self._goal_depth)
         poly = np.vstack([ee, points[route.cells], inner])
-        target, seg_u = advance(ctx.query.predict, ee, poly, self.config, self.workspace, cautious)
+        target, seg_u = advance(ctx.query.predict, ee, poly, self.config, self.workspace, cautious,
+                                self.constraint)
         if target is None:
             return self._stall_or(
                 ctx, ee, "exploit", "no checked step along the safe path; holding",
@@ -422,18 +444,20 @@ class SafePlanner:
         x, z = expander.cell, expander.frontier
         poly = np.vstack([ee, points[route.cells], points[z]])
         probes = self._router.count_probe(x, ee)
-        info.update(
-            score=expander.score,
-            frontier_sigma_deg=math.degrees(float(scan.std[z])),
-            probes_at_expander=probes,
-        )
+        lim = self.constraint
+        info.update({
+            "score": expander.score,
+            f"frontier_sigma_{lim.display_unit}": lim.display(float(scan.std[z])),
+            "probes_at_expander": probes,
+        })
         kw: dict[str, Any] = {
             "path_xy": poly,
             "expander_xy": points[x].copy(),
             "frontier_xy": points[z].copy(),
             "info": info,
         }
-        target, seg_u = advance(ctx.query.predict, ee, poly, self.config, self.workspace, cautious)
+        target, seg_u = advance(ctx.query.predict, ee, poly, self.config, self.workspace, cautious,
+                                self.constraint)
         if target is None:
             return self._stall_or(
                 ctx, ee, "explore", "probe blocked at the frontier; observing in place", **kw

@@ -1,9 +1,10 @@
 """Safe-set algorithms on the planning grid: arrays in, arrays out, no model and no state.
 
-From the model's mean and std on the grid's cells (radians) these functions form the safe set
-``S = {x : mu + beta * sigma < threshold}``, the cells that learning could make safe, the
-optimistic cost-to-go to the goal through them, and the SafeOpt-style expander the planner
-explores at when no safe path reaches the goal (Sui et al., SafeOpt; Berkenkamp et al.).
+From the model's mean and std on the grid's cells (the constraint's unit) these functions
+form the safe set ``S = {x : mu + beta * sigma < threshold}``, the cells that learning could
+make safe, the optimistic cost-to-go to the goal through them, and the SafeOpt-style expander
+the planner explores at when no safe path reaches the goal (Sui et al., SafeOpt; Berkenkamp
+et al.).
 """
 
 from __future__ import annotations
@@ -148,14 +149,15 @@ def pick_expander(
     *,
     max_probes: int,
     sigma_weight: float,
-    min_sigma_deg: float,
+    min_sigma_text: str,
 ) -> Expander | str:
     """The expander pair of least ``dist(x) + len(x, z) + to_goal(z) - sigma_weight * std(z)``,
     or a sentence saying why there is none.
 
     ``dist`` ``(n,)`` is the safe route cost from the end effector (``inf`` if unreachable);
     ``probes`` counts the probes at each cell, and a cell probed ``max_probes`` times is
-    exhausted. ``min_sigma_deg`` only words the reason.
+    exhausted. ``min_sigma_text`` (the smallest sigma that counts, with its unit: ``"0.5 deg"``)
+    only words the reason.
     """
     if not opt.goal_open:
         return "every goal cell is known unsafe: nothing left to learn that could open the goal"
@@ -163,7 +165,7 @@ def pick_expander(
     if xs.size == 0:
         return (
             "the reachable safe set has no frontier left to learn at (every neighbour is "
-            f"known unsafe or has sigma below {min_sigma_deg} deg)"
+            f"known unsafe or has sigma below {min_sigma_text})"
         )
     routed = np.isfinite(opt.to_goal[zs])
     if not routed.any():
