@@ -98,6 +98,12 @@ class PlanConfig:
     perception: PerceptionConfig = setting(default_factory=PerceptionConfig)
     safe: SafePlannerConfig = setting(default_factory=lambda: SafePlannerConfig(
         threshold_deg=10.0, max_steps=1500))
+    displacement_bound: float | None = setting(
+        default=None, gt=0, le=0.5, unit="m",
+        help="the safe planner keeps how far each object moves in one step (the planar dx, "
+             "dy the models learn; needs gp.outcome = \"tip+displacement\" and model oc or "
+             "oc_plain) below this, instead of the tip angle (none: the tip angle below "
+             "safe.threshold_deg; docs/planning.md)")
 
     @model_validator(mode="after")
     def _check_fields_together(self) -> Self:
@@ -121,8 +127,28 @@ class PlanConfig:
             self.scene = FILE_SCENE
         if self.scene == FILE_SCENE and self.scene_file is None:
             raise ValueError('scene = "file" needs scene_file = PATH (--scene-file PATH)')
+        problem = self._displacement_problem()
+        if problem:
+            raise ValueError(problem)
         if self.gp.fit_hyperparameters:
             raise ValueError("gp.fit_hyperparameters = true is not supported in planning "
                              "episodes (the defaults are used); fit a logged episode offline "
                              "with: ocgp fit LOG --fit-hyperparameters")
         return self
+
+    def _displacement_problem(self) -> str | None:
+        """What keeps ``displacement_bound`` from running (one line), or None."""
+        if self.displacement_bound is None:
+            return None
+        bound = f"displacement_bound = {self.displacement_bound:g}"
+        if not PLANNERS[self.planner].uses_model:
+            return f"{bound} needs a planner on a model (planner = \"safe\"); got {self.planner!r}"
+        if not MODELS[self.model].outcomes:
+            usable = ", ".join(n for n, k in MODELS.items() if k.outcomes)
+            return (f"{bound} needs a model of each object's outcome ({usable}); got "
+                    f"model = {self.model!r}")
+        if self.gp.outcome != "tip+displacement":
+            return (f"{bound} needs gp.outcome = \"tip+displacement\" (the planner limits the "
+                    "displacement; the records, calibration and maps read the tip angle); got "
+                    f"gp.outcome = {self.gp.outcome!r}")
+        return None

@@ -55,13 +55,21 @@ import numpy as np
 
 from ocgp.experiments.registry import Registry
 from ocgp.geometry import Workspace
+from ocgp.geometry.outcomes import get_outcome
 from ocgp.models import FullStateModel, MultiObjectModel, initial_robot_poses
 from ocgp.models.composition import check_composition
 from ocgp.models.full_state import GatedFullStateModel
-from ocgp.planning import FullStateSafePlanner, GoalRegion, SafePlanner, StraightLinePlanner
+from ocgp.planning import (
+    Constraint,
+    FullStateSafePlanner,
+    GoalRegion,
+    SafePlanner,
+    StraightLinePlanner,
+    displacement_constraint,
+)
 
 __all__ = ["MODELS", "PLANNERS", "PLANNER_NAMES", "ModelKind", "PlannerKind", "build_model",
-           "build_planner", "build_safe_planner", "plan_pairs"]
+           "build_planner", "build_safe_planner", "plan_constraint", "plan_pairs"]
 
 Model = MultiObjectModel | FullStateModel
 
@@ -80,6 +88,9 @@ class ModelKind:
         reported: the planner name reported in ``metrics.json`` (``planner``).
         baseline: a fair baseline: a sweep runs its pairs after the model-free planners'.
         check: ``check(cfg) -> str | None``: a problem of the config for this model (one line).
+        outcomes: it answers each object's outcome (``predict_outcome_each``,
+            :class:`~ocgp.planning.base.OutcomeModel`), so a planner can keep a constraint
+            other than the tip angle on it (``displacement_bound``).
     """
 
     build: Callable[..., Any]
@@ -88,6 +99,7 @@ class ModelKind:
     reported: str
     baseline: bool = False
     check: Callable[[Any], str | None] | None = None
+    outcomes: bool = False
 
 
 @dataclass(frozen=True)
@@ -135,6 +147,17 @@ def build_model(cfg: Any, radii: np.ndarray, ee_height: float, start_xy: tuple[f
     poses = initial_robot_poses(rng, start_xy, mc.init_half_extent, mc.init_samples, ee_height)
     model.initialise(poses, object_poses)
     return model
+
+
+def plan_constraint(cfg: Any) -> Constraint | None:
+    """What the safe planner of ``cfg`` keeps below a bound: None (the tip angle below
+    ``safe.threshold_deg``, the planner's default) unless ``displacement_bound`` is set, then
+    the planar distance each object may move in one step
+    (:func:`~ocgp.planning.displacement_constraint`, on the ``dx, dy`` of ``gp.outcome``)."""
+    if getattr(cfg, "displacement_bound", None) is None:
+        return None
+    return displacement_constraint(cfg.displacement_bound, cfg.safe,
+                                   outcome=get_outcome(cfg.gp.outcome))
 
 
 def build_planner(cfg: Any, model: Model | None, workspace: Workspace | tuple[float, ...],
@@ -191,14 +214,16 @@ def _gate_needs_radius(cfg: Any) -> str | None:
 def _safe_on(name: str) -> Callable[..., SafePlanner]:
     def planner(cfg: Any, model: Model, workspace: Workspace | tuple[float, ...],
                 goal: GoalRegion, ee_height: float) -> SafePlanner:
-        return SafePlanner(model, workspace, goal, cfg.safe, ee_height=ee_height, name=name)
+        return SafePlanner(model, workspace, goal, cfg.safe, ee_height=ee_height, name=name,
+                           constraint=plan_constraint(cfg))
     return planner
 
 
 def _full_state_safe_on(name: str) -> Callable[..., SafePlanner]:
     def planner(cfg: Any, model: Model, workspace: Workspace | tuple[float, ...],
                 goal: GoalRegion, ee_height: float) -> SafePlanner:
-        made = FullStateSafePlanner(model, workspace, goal, cfg.safe, ee_height=ee_height)
+        made = FullStateSafePlanner(model, workspace, goal, cfg.safe, ee_height=ee_height,
+                                    constraint=plan_constraint(cfg))
         made.name = name
         return made
     return planner
@@ -206,7 +231,8 @@ def _full_state_safe_on(name: str) -> Callable[..., SafePlanner]:
 
 MODELS.register("oc", ModelKind(
     _object_centric(plain=False), _safe_on("safe_oc"),
-    "one object-centric GP per bottle, with the interaction prior (the paper's)", "safe_oc"))
+    "one object-centric GP per bottle, with the interaction prior (the paper's)", "safe_oc",
+    outcomes=True))
 MODELS.register("fs", ModelKind(
     _full_state, _full_state_safe_on("safe_full_state"),
     "the full-state GP baseline (robot and every object's x-y)", "safe_full_state"))
@@ -216,7 +242,8 @@ MODELS.register("fs_gated", ModelKind(
     check=_gate_needs_radius))
 MODELS.register("oc_plain", ModelKind(
     _object_centric(plain=True), _safe_on("safe_oc_plain"),
-    "oc without the interaction prior (a fair baseline)", "safe_oc_plain", baseline=True))
+    "oc without the interaction prior (a fair baseline)", "safe_oc_plain", baseline=True,
+    outcomes=True))
 
 
 # ------------------------------------------------------------------ the built-in planners

@@ -40,6 +40,7 @@ from ocgp.experiments.plan_files import Maps, save_maps, write_rerun
 from ocgp.experiments.plan_frames import SnapshotTaker
 from ocgp.experiments.plan_models import PLANNERS, build_model, build_planner, plan_pairs
 from ocgp.experiments.plan_outcome import (
+    displacement_outcome,
     episode_outcome,
     episode_trace,
     judged_tips,
@@ -132,6 +133,14 @@ class _Episode:
                                      self.obs.object_poses, rng)
         self.planner: Any = build_planner(cfg, self.model, ws, self.goal, self.ee_height)
         self.input_noise = self.model is not None and cfg.gp.input_noise
+        # A model of several outputs learns each step's outcome from the poses before and
+        # after it; a planner keeping a constraint on another outcome than the tip angle is
+        # given each object's last observed outcome (zero before the first step)
+        self.learns_steps = self.model is not None and cfg.gp.outcome != "tip"
+        limit = getattr(self.planner, "constraint", None)
+        self.limit = None if limit is None or limit.reads_tip else limit
+        self.last_outcome = (np.zeros((len(self.radii), self.limit.outcome.dim))
+                             if self.limit is not None else None)
         # safe.pose_margin: the planner's bounds take the worst over the poses' error
         # ellipses, which stands in for the models' query-side input-noise term (the
         # calibration record still scores the models with it)
@@ -165,6 +174,17 @@ class _Episode:
                     out[name] = truth.extras[name]  # arm_link_poses (L + 1, 3): the figures
         return out
 
+    def _moved_records(self, pre_true: np.ndarray | None) -> dict[str, Any]:
+        """With ``displacement_bound``: ``moved_true (N,)``, how far (m, planar) each object
+        truly moved in the step (from the true poses before it; zeros for the start row).
+        Nothing otherwise: the records of a tip-limited episode are as they always were."""
+        if self.cfg.displacement_bound is None:
+            return {}
+        now = self.truth.object_poses
+        if pre_true is None:
+            return {"moved_true": np.zeros(len(now))}
+        return {"moved_true": np.hypot(now[:, 0] - pre_true[:, 0], now[:, 1] - pre_true[:, 1])}
+
     def trace(self) -> EpisodeTrace:
         """The episode's records for the figures (plain arrays, no simulator)."""
         return episode_trace(self.scene, self.arrays(), self.cfg.safe.threshold_deg)
@@ -184,7 +204,7 @@ class _Episode:
         budget = self.cfg.safe.max_steps
         self._record(ee=self.obs.robot_pose[:2], poses=self.obs.object_poses,
                      tips_true=self.truth.tip_angles, tips_obs=self.obs.tip_angles,
-                     mode="start", **self._robot_records())
+                     mode="start", **self._robot_records(), **self._moved_records(None))
         with tqdm(total=budget, desc=f"{self.scene.name} {self.planner.name}", unit="step",
                   disable=not self.progress, leave=False) as bar:
             for _ in range(budget):
@@ -197,8 +217,8 @@ class _Episode:
                     self.model.set_pose_covariance(  # estimates' uncertainty
                         None if self.robust else self.obs.pose_cov)
                 robust = {"pose_cov": self.obs.pose_cov} if self.robust else {}
-                decision = self.planner.decide(ee, self.obs.object_poses, self.obs.tip_angles,
-                                               **robust)
+                observed = self.obs.tip_angles if self.limit is None else self.last_outcome
+                decision = self.planner.decide(ee, self.obs.object_poses, observed, **robust)
                 self.decision_s.append(time.perf_counter() - start)
                 if decision.mode == "done":
                     self.end_reason = "planner: in the goal"
@@ -207,8 +227,12 @@ class _Episode:
                     self.end_reason = f"planner stopped: {decision.reason}"
                     break
                 pre, pre_cov = self.obs.object_poses, self.obs.pose_cov
+                pre_true = self.truth.object_poses
                 self.obs = self.world.step(decision.target_xy)
                 self.truth = self.world.evaluation.truth()
+                if self.limit is not None:
+                    self.last_outcome = self.limit.outcome.targets(
+                        pre, self.obs.object_poses, self.obs.tip_angles)
                 if self.model is not None:
                     if self.input_noise and self.robust:
                         self.model.set_pose_covariance(pre_cov)
@@ -217,12 +241,17 @@ class _Episode:
                         self.near_radius))
                     # the poses' covariance: input noise with gp.input_noise (NIGP), and
                     # what tells a model's refresh a move from the tracker's noise
-                    self.model.observe(self.obs.robot_pose, pre, self.obs.tip_angles,
-                                       pose_cov=pre_cov)
+                    if self.learns_steps:
+                        self.model.observe_step(self.obs.robot_pose, pre, self.obs.object_poses,
+                                                self.obs.tip_angles, pose_cov=pre_cov)
+                    else:
+                        self.model.observe(self.obs.robot_pose, pre, self.obs.tip_angles,
+                                           pose_cov=pre_cov)
                 self._record(ee=self.obs.robot_pose[:2], poses=self.obs.object_poses,
                              tips_true=self.truth.tip_angles,
                              tips_obs=self.obs.tip_angles, mode=decision.mode,
-                             **self._robot_records())
+                             **self._robot_records(),
+                             **self._moved_records(pre_true))
                 bar.update(1)
                 if self.progress:
                     to_goal = float(self.goal.distance(self.obs.robot_pose[:2]))
@@ -242,9 +271,10 @@ class _Episode:
     def metrics(self, wall_s: float) -> dict[str, Any]:
         data = self.arrays()
         modes = Counter(str(m) for m in data["mode"][1:])
+        outcome = episode_outcome(data["ee"], judged_tips(data), self.goal, self.threshold,
+                                  int(np.sum(self.truth.fallen)))
         return {
-            **episode_outcome(data["ee"], judged_tips(data), self.goal, self.threshold,
-                              int(np.sum(self.truth.fallen))),
+            **outcome,
             "observations": int(len(data["ee"]) - 1) if self.model is not None else 0,
             "planner_ms_median": round(1e3 * float(np.median(self.decision_s)), 3)
             if self.decision_s else None,
@@ -260,6 +290,7 @@ class _Episode:
             "robot": self.cfg.robot,
             **robot_metrics(data),
             **({"calibration": self.calibration.summary()} if self.model is not None else {}),
+            **displacement_outcome(data, self.cfg.displacement_bound, outcome["reached_goal"]),
             **({"perception": {"estimator": self.world.perception.estimator,
                                "note": self.world.perception_note}}
                if self.perceiving else {}),
