@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from ocgp.geometry import yaw_of
 from ocgp.io.rundir import RunDir
 from ocgp.viz.episode import (
     EpisodeTrace,
@@ -30,6 +31,13 @@ MapData = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 Section = tuple[str, Any, str]
 FigureResult = tuple[list[Section], list[str]]
+
+
+def _yaws(trace: EpisodeTrace) -> np.ndarray | None:
+    """``(T + 1, N)`` the objects' headings at every row, for outlines (None without)."""
+    if trace.outlines is None or trace.poses.shape[1] == 0:
+        return None
+    return np.asarray(yaw_of(trace.poses), dtype=np.float64)
 
 
 def mark_arm_contacts(fig: Any, trace: EpisodeTrace, n_moments: int,
@@ -112,8 +120,7 @@ def write_episode_figures(rundir: RunDir, trace: EpisodeTrace, *, moments: int,
             X, Y, mean, std = maps()
             last = trace.tips_true[-1] if tips_obs_last is None else tips_obs_last
             return plot_worst_case_maps(
-                (X, Y), mean, std,
-                {"xy": trace.poses[-1][:, :2], "radius": trace.radii, "tip": last},
+                (X, Y), mean, std, {**trace.objects_at(len(trace.ee) - 1), "tip": last},
                 trace.ee, trace.threshold_deg, trace.goal, trace.workspace, beta=beta,
                 title=f"{planner}: worst-case tip angle at the last step")
 
@@ -133,5 +140,7 @@ def write_episode_figures(rundir: RunDir, trace: EpisodeTrace, *, moments: int,
                                        goal=trace.goal, threshold_deg=trace.threshold_deg,
                                        max_frames=80,
                                        arm_xy=None if arm_links is None
-                                       else arm_links[:, :, :2]))
+                                       else arm_links[:, :, :2],
+                                       object_outlines=trace.outlines,
+                                       object_yaw=_yaws(trace)))
     return sections, errors

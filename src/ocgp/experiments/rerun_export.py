@@ -100,6 +100,13 @@ def _maps(run: Path) -> tuple[np.ndarray, ...] | None:
     return tuple(stored[k] for k in keys)
 
 
+def _shapes(scene: Any) -> list[Any] | None:
+    """Each object's shape (None: a bottle, drawn as its cylinder), or None when every object
+    is a bottle (the recording of a bottle scene is as it always was)."""
+    shapes = [s.shape for s in scene.specs]
+    return shapes if any(s is not None for s in shapes) else None
+
+
 def write_episode_rrd(run_dir: str | Path | RunDir) -> Path:
     """Write ``RUN/episode.rrd`` from the planning run directory ``run_dir`` and return its
     path (an existing recording is replaced).
@@ -132,7 +139,8 @@ def write_episode_rrd(run_dir: str | Path | RunDir) -> Path:
     solids = SceneSolids(heights=np.array([s.height for s in scene.specs]),
                          ee_height=float(defaults.ee_height),
                          ee_radius=float(defaults.ee_radius),
-                         table=(table.x_min, table.x_max, table.y_min, table.y_max))
+                         table=(table.x_min, table.x_max, table.y_min, table.y_max),
+                         shapes=_shapes(scene))
     if live is not None:
         live.claim(RECORDING)
     elif read_status(run) is not None:
