@@ -122,7 +122,8 @@ def test_planar_reduction_is_the_norm_of_the_means_and_the_sum_of_variances(mu, 
 
 def test_observed_outcomes_are_checked_in_one_line():
     c = displacement_constraint(0.01)
-    with pytest.raises(InvalidInputError, match=r"last_outcomes has shape \(2,\); expected \(2, 3\)"):
+    with pytest.raises(InvalidInputError,
+                       match=r"last_outcomes has shape \(2,\); expected \(2, 3\)"):
         c.observed(np.zeros(2), 2)
     with pytest.raises(InvalidInputError, match="last_outcomes is not finite"):
         c.observed(np.full((2, 3), np.nan), 2)
@@ -159,7 +160,8 @@ def test_the_retreat_rule_reads_the_constraints_levels():
     cfg = SafePlannerConfig()
     c = displacement_constraint(0.01, cfg)
     reason, _ = retreat_trigger(RetreatState(), np.array([0.009, 0.0]), 0.0, cfg, c)
-    assert reason == "object 0 moved (planar dx, dy) 9.00 mm, within 2.0 mm of the 10.0 mm threshold"
+    assert reason == ("object 0 moved (planar dx, dy) 9.00 mm, within 2.0 mm of the 10.0 mm "
+                      "threshold")
     assert retreat_trigger(RetreatState(), np.array([0.007, 0.0]), 0.0, cfg, c)[0] == ""
     reason, _ = retreat_trigger(RetreatState(), None, 0.0105, cfg, c)
     assert reason == "the current position is predicted unsafe (upper bound 10.50 mm >= 10.0 mm)"

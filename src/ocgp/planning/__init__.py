@@ -5,9 +5,9 @@ moved segment), exploits a safe path to the goal when one exists and otherwise e
 safe set's frontier; :class:`StraightLinePlanner` and :class:`FullStateSafePlanner` are the
 baselines of the planning experiment. What a safe planner keeps below its bound is a
 :class:`Constraint`: the tip angle (:func:`tip_constraint`, the default, from
-``threshold_deg``) or how far an object moves in a step (:func:`displacement_constraint`). ``Workspace`` is :class:`ocgp.geometry.Workspace`, the
-one rectangle type of the package. See ``docs/planning.md`` for the algorithm and the layout of
-this package.
+``threshold_deg``) or how far an object moves in a step (:func:`displacement_constraint`).
+``Workspace`` is :class:`ocgp.geometry.Workspace`, the one rectangle type of the package.
+See ``docs/planning.md`` for the algorithm and the layout of this package.
 """
 
 from __future__ import annotations
