@@ -79,6 +79,18 @@ def model_reach(model: Model) -> float | None:
     return None
 
 
+def _outlines(model: Model, objects: np.ndarray) -> dict[str, Any]:
+    """``outlines`` and ``yaw`` of the objects of a model that knows their shapes (an
+    object-centric model of boxes or compounds), for the maps; nothing for bottles."""
+    shapes = ([m.shape for m in model.models] if isinstance(model, MultiObjectModel)
+              else [getattr(model, "shape", None)])
+    if len(shapes) != len(objects) or all(s is None for s in shapes):
+        return {}
+    from ocgp.geometry import yaw_of
+
+    return {"outlines": shapes, "yaw": yaw_of(objects)}
+
+
 def model_radii(model: Model, n_objects: int, object_radii: ArrayLike | None = None) -> Floats:
     """The objects' base radii (m) ``(N,)``: the model's own if it has them, else
     ``object_radii`` (e.g. a model file's metadata), else :data:`DEFAULT_OBJECT_RADIUS`."""
@@ -195,7 +207,8 @@ def write_model_report(
     std = np.sqrt(np.maximum(pred.var, 0.0)).reshape(X.shape) * to_map
     beta = float(getattr(model, "beta", 2.0))
     circles = {"xy": objects[:, :2], "radius": radii,
-               **({"tip": np.asarray(values) * to_map} if values is not None else {})}
+               **({"tip": np.asarray(values) * to_map} if values is not None else {}),
+               **_outlines(model, objects)}
     label = f"{attribute} [{unit}]" if unit else f"{attribute} (own units)"
 
     with RunDir(out, overwrite=overwrite) as run:

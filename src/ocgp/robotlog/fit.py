@@ -238,10 +238,14 @@ def observe_log(model: Model, log: RobotLog, same_row: bool | None = None, strid
 
 def object_radii_of(log: RobotLog, object_radii: ArrayLike | None = None) -> Floats:
     """The ``(N,)`` base radii (m) of the log's objects: ``object_radii`` (one for all, or one
-    per object) if given, else the log's own, else :data:`DEFAULT_OBJECT_RADIUS`."""
+    per object) if given, else the log's own, else a shaped object's circumradius (its
+    ``<name>_shape`` column) and :data:`DEFAULT_OBJECT_RADIUS` for the others."""
     if object_radii is None:
-        return (log.object_radii if log.object_radii is not None
-                else np.full(log.n_objects, DEFAULT_OBJECT_RADIUS))
+        if log.object_radii is not None:
+            return log.object_radii
+        shapes = log.object_shapes or (None,) * log.n_objects
+        return np.array([DEFAULT_OBJECT_RADIUS if s is None else float(s.circumradius)
+                         for s in shapes])
     radii = np.atleast_1d(np.asarray(object_radii, dtype=np.float64)).reshape(-1)
     if radii.size == 1:
         radii = np.full(log.n_objects, float(radii[0]))
@@ -302,9 +306,14 @@ def fit_model(
     _check_size(log, defaults, same_row, stride, interaction_radius, boundary_spacing,
                 fit_hyperparameters)
     radii = object_radii_of(log, object_radii)
+    # a log's shape column gives each shaped object its rest frame (pivot on the shape's
+    # base edge); a log of bottles builds the model it always did
+    shapes = (list(log.object_shapes) if log.object_shapes is not None
+              and any(s is not None for s in log.object_shapes) else None)
     model = MultiObjectModel.build(log.n_objects, radii.tolist(), defaults,
                                    features=features, frame=frame,
-                                   interaction_radius=interaction_radius, beta=beta)
+                                   interaction_radius=interaction_radius, beta=beta,
+                                   shapes=shapes)
     robot, objects, values = log.pairs(same_row, stride)
     if interaction_radius is not None and boundary_spacing is not None:
         for i, m in enumerate(model.models):
