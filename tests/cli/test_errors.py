@@ -440,7 +440,9 @@ def test_every_other_demo_key_takes_effect_or_is_rejected_by_name(demo_runs, cap
         else:
             assert code == 2 and key in one_line(stderr) and demo_runs == [], (key, stderr)
             rejected.append(key)
-    assert rejected == ["gp.fit_hyperparameters"]  # PlanConfig.validate: not in planning
+    # PlanConfig.validate: no refit in planning; a displacement bound alone (it needs
+    # gp.outcome = "tip+displacement" too, which the demo does not set)
+    assert sorted(rejected) == ["displacement_bound", "gp.fit_hyperparameters"]
     assert len(taken) >= 30 and {"seed", "figures", "gp.lengthscale", "safe.beta",
                                  "safe.max_steps", "safe.retreat_distance"} <= set(taken)
 
