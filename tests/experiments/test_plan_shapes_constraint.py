@@ -81,7 +81,6 @@ def test_a_tip_limited_run_records_nothing_new(tmp_path, capsys):
 
 @pytest.mark.parametrize(("extra", "fragment"), [
     (["--model", "fs"], "displacement_bound = 0.005 needs a model of each object's outcome"),
-    (["--planner", "straight"], "needs a planner on a model"),
     ([], 'needs gp.outcome = "tip+displacement"'),
 ])
 def test_displacement_bound_refuses_what_cannot_keep_it_in_one_line(tmp_path, capsys, extra,
@@ -93,3 +92,31 @@ def test_displacement_bound_refuses_what_cannot_keep_it_in_one_line(tmp_path, ca
     assert code == 2
     assert fragment in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x").exists()
+
+
+def test_a_sweep_keeps_the_bound_and_reports_its_columns(tmp_path, capsys):
+    """safe/oc plans on the bound, straight is only judged by it; results.csv has the
+    displacement columns."""
+    out = tmp_path / "sweep"
+    code = main(["experiment", "plan-sweep", "--seeds", "0", "--scene-file", "mixed_row",
+                 "--set", 'pairs=["safe/oc", "straight"]', "--set", "displacement_bound=0.005",
+                 "--set", 'gp.outcome="tip+displacement"', "--set", "safe.max_steps=30",
+                 "--jobs", "1", "--out", str(out), "--quiet"])
+    assert code == 0, capsys.readouterr().err
+    import csv
+
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert [r["pair"] for r in rows] == ["safe/oc", "straight"]
+    for row in rows:
+        assert {"max_displacement_mm", "displacement_violations",
+                "success_displacement"} <= set(row)
+        assert row["max_displacement_mm"] != ""
+
+
+def test_a_sweep_refuses_pairs_that_cannot_keep_the_bound_in_one_line(tmp_path, capsys):
+    code = main(["experiment", "plan-sweep", "--seeds", "0", "--set",
+                 "displacement_bound=0.005", "--set", 'gp.outcome="tip+displacement"',
+                 "--out", str(tmp_path / "sweep"), "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "pairs has 'safe/fs', but episode.displacement_bound needs a model" in err

@@ -103,7 +103,8 @@ class PlanConfig:
         help="the safe planner keeps how far each object moves in one step (the planar dx, "
              "dy the models learn; needs gp.outcome = \"tip+displacement\" and model oc or "
              "oc_plain) below this, instead of the tip angle (none: the tip angle below "
-             "safe.threshold_deg; docs/planning.md)")
+             "safe.threshold_deg; docs/planning.md); a planner without a model (straight) is "
+             "judged by it")
 
     @model_validator(mode="after")
     def _check_fields_together(self) -> Self:
@@ -142,7 +143,7 @@ class PlanConfig:
             return None
         bound = f"displacement_bound = {self.displacement_bound:g}"
         if not PLANNERS[self.planner].uses_model:
-            return f"{bound} needs a planner on a model (planner = \"safe\"); got {self.planner!r}"
+            return None  # a planner without a model is only judged by the bound
         if not MODELS[self.model].outcomes:
             usable = ", ".join(n for n, k in MODELS.items() if k.outcomes)
             return (f"{bound} needs a model of each object's outcome ({usable}); got "

@@ -53,6 +53,7 @@ from ocgp.io.versions import runtime_versions
 __all__ = [
     "ARM_COLUMNS",
     "COLUMNS",
+    "DISPLACEMENT_COLUMNS",
     "TIMING_COLUMNS",
     "SweepConfig",
     "parse_seeds",
@@ -67,6 +68,11 @@ COLUMNS = ("pair", "seed", "success", "reached_goal", "fallen", "max_tip_deg", "
 ``planner_ms_median`` and ``wall_s`` are the timing ones."""
 
 TIMING_COLUMNS = ("planner_ms_median", "wall_s")
+
+DISPLACEMENT_COLUMNS = ("max_displacement_mm", "displacement_violations",
+                        "success_displacement")
+"""Columns added when the episodes keep a ``displacement_bound``: the farthest any object
+moved in one step (mm), the steps above the bound, and the goal reached with none."""
 
 ARM_COLUMNS = ("arm_contacts", "ik_error_m_median", "unreachable_steps")
 """Columns added when a cell's robot is an arm: steps in which a link other than the tool
@@ -143,7 +149,9 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
         if line is not None:  # said even with --quiet: it is about the cost
             print(line, file=sys.stderr, flush=True)
         arm = any(c.config.robot != "floating" for c in cells)
-        columns = [*cells[0].values, *COLUMNS, *(ARM_COLUMNS if arm else ())]
+        moved = any(c.config.displacement_bound is not None for c in cells)
+        columns = [*cells[0].values, *COLUMNS, *(ARM_COLUMNS if arm else ()),
+                   *(DISPLACEMENT_COLUMNS if moved else ())]
         log = _open_rows_log(rundir, rows)
         written = [time.monotonic()]
         try:

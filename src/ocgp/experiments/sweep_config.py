@@ -25,7 +25,7 @@ from typing import Literal, Self
 from pydantic import model_validator
 
 from ocgp.errors import ConfigError, InvalidInputError
-from ocgp.experiments.plan_models import plan_pairs
+from ocgp.experiments.plan_models import MODELS, PLANNERS, plan_pairs
 from ocgp.experiments.planning import PlanConfig
 from ocgp.experiments.sweep_backends import parse_address
 from ocgp.experiments.sweep_grid import (
@@ -78,6 +78,7 @@ class SweepConfig:
         twice = sorted({p for p in self.pairs if self.pairs.count(p) > 1})
         if twice:
             raise ValueError(f"pairs names {twice[0]!r} twice; name each pair once")
+        self._check_displacement_pairs()
         parse_seeds(self.seeds)
         self.grid = grid_items(self.grid)
         if self.address and self.backend != "ray":
@@ -86,6 +87,21 @@ class SweepConfig:
         if self.address:
             parse_address(self.address)
         return self
+
+
+    def _check_displacement_pairs(self) -> None:
+        """With ``episode.displacement_bound``, every pair whose planner uses a model must
+        plan on one of each object's outcome (one line naming the pair)."""
+        if self.episode.displacement_bound is None:
+            return
+        usable = [n for n, k in MODELS.items() if k.outcomes]
+        for pair in self.pairs:
+            planner, _, model = pair.partition("/")
+            if PLANNERS[planner].uses_model and not MODELS[model or self.episode.model].outcomes:
+                raise ValueError(
+                    f"pairs has {pair!r}, but episode.displacement_bound needs a model of each "
+                    f"object's outcome ({', '.join(usable)}); choose pairs such as "
+                    f"{[p for p in plan_pairs() if p.partition('/')[2] in usable or '/' not in p]}")
 
 
 SWEEP_KEYS = frozenset(f.name for f in fields(SweepConfig))
