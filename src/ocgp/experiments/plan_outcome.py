@@ -20,8 +20,8 @@ if TYPE_CHECKING:  # the figures' record type; matplotlib is imported only to dr
     from ocgp.experiments.planning_scene import PlanningScene
     from ocgp.viz.episode import EpisodeTrace
 
-__all__ = ["displacement_outcome", "episode_outcome", "episode_trace", "judged_tips",
-           "print_episode", "robot_metrics", "summary_line"]
+__all__ = ["episode_outcome", "episode_trace", "judged_tips", "print_episode", "robot_metrics",
+           "summary_line"]
 
 
 def judged_tips(data: dict[str, np.ndarray]) -> np.ndarray:
@@ -47,26 +47,6 @@ def episode_outcome(ee: np.ndarray, tips_true: np.ndarray, goal: HalfPlaneGoal,
         "max_tip_deg": round(float(np.rad2deg(tips_true.max())), 3),
         "violations": violations,
         "steps": int(len(ee) - 1),
-    }
-
-
-def displacement_outcome(data: dict[str, np.ndarray], bound: float | None,
-                         reached: bool) -> dict[str, Any]:
-    """With a ``displacement_bound`` (m; None: nothing, the metrics of a tip-limited episode):
-    ``displacement_bound_mm``, ``max_displacement_mm`` (the farthest any object truly moved
-    in one step, planar, from ``moved_true (T, N)``), ``displacement_violations`` (steps in
-    which one moved farther than the bound) and ``success_displacement`` (the goal
-    ``reached`` with no such step). ``success`` stays the tip angle's."""
-    if bound is None or "moved_true" not in data:
-        return {}
-    moved = np.asarray(data["moved_true"], dtype=np.float64)
-    steps = moved.max(axis=1) if moved.size else np.zeros(0)
-    violations = int(np.sum(steps > bound))
-    return {
-        "displacement_bound_mm": round(1e3 * bound, 3),
-        "max_displacement_mm": round(1e3 * float(steps.max(initial=0.0)), 3),
-        "displacement_violations": violations,
-        "success_displacement": reached and violations == 0,
     }
 
 

@@ -38,9 +38,9 @@ from ocgp.experiments.calibration import (
 from ocgp.experiments.plan_config import CompositionName, PlanConfig, RobotName
 from ocgp.experiments.plan_files import Maps, save_maps, write_rerun
 from ocgp.experiments.plan_frames import SnapshotTaker
+from ocgp.experiments.plan_limits import StepLimits
 from ocgp.experiments.plan_models import PLANNERS, build_model, build_planner, plan_pairs
 from ocgp.experiments.plan_outcome import (
-    displacement_outcome,
     episode_outcome,
     episode_trace,
     judged_tips,
@@ -69,7 +69,6 @@ __all__ = [  # the config and its name types are plan_config's, re-exported
     "print_episode",
     "run_episode",
 ]
-
 
 
 def __getattr__(name: str) -> Any:
@@ -133,14 +132,11 @@ class _Episode:
                                      self.obs.object_poses, rng)
         self.planner: Any = build_planner(cfg, self.model, ws, self.goal, self.ee_height)
         self.input_noise = self.model is not None and cfg.gp.input_noise
-        # A model of several outputs learns each step's outcome from the poses before and
-        # after it; a planner keeping a constraint on another outcome than the tip angle is
-        # given each object's last observed outcome (zero before the first step)
+        # a model of several outputs learns each step's outcome from the poses before and
+        # after it; the planner's constraint: what it is told, recorded, judged (plan_limits)
         self.learns_steps = self.model is not None and cfg.gp.outcome != "tip"
-        limit = getattr(self.planner, "constraint", None)
-        self.limit = None if limit is None or limit.reads_tip else limit
-        self.last_outcome = (np.zeros((len(self.radii), self.limit.outcome.dim))
-                             if self.limit is not None else None)
+        self.limits = StepLimits(cfg.displacement_bound,
+                                 getattr(self.planner, "constraint", None), len(self.radii))
         # safe.pose_margin: the planner's bounds take the worst over the poses' error
         # ellipses, which stands in for the models' query-side input-noise term (the
         # calibration record still scores the models with it)
@@ -174,17 +170,6 @@ class _Episode:
                     out[name] = truth.extras[name]  # arm_link_poses (L + 1, 3): the figures
         return out
 
-    def _moved_records(self, pre_true: np.ndarray | None) -> dict[str, Any]:
-        """With ``displacement_bound``: ``moved_true (N,)``, how far (m, planar) each object
-        truly moved in the step (from the true poses before it; zeros for the start row).
-        Nothing otherwise: the records of a tip-limited episode are as they always were."""
-        if self.cfg.displacement_bound is None:
-            return {}
-        now = self.truth.object_poses
-        if pre_true is None:
-            return {"moved_true": np.zeros(len(now))}
-        return {"moved_true": np.hypot(now[:, 0] - pre_true[:, 0], now[:, 1] - pre_true[:, 1])}
-
     def trace(self) -> EpisodeTrace:
         """The episode's records for the figures (plain arrays, no simulator)."""
         return episode_trace(self.scene, self.arrays(), self.cfg.safe.threshold_deg)
@@ -204,7 +189,8 @@ class _Episode:
         budget = self.cfg.safe.max_steps
         self._record(ee=self.obs.robot_pose[:2], poses=self.obs.object_poses,
                      tips_true=self.truth.tip_angles, tips_obs=self.obs.tip_angles,
-                     mode="start", **self._robot_records(), **self._moved_records(None))
+                     mode="start", **self._robot_records(),
+                     **self.limits.records(None, self.truth.object_poses))
         with tqdm(total=budget, desc=f"{self.scene.name} {self.planner.name}", unit="step",
                   disable=not self.progress, leave=False) as bar:
             for _ in range(budget):
@@ -217,8 +203,8 @@ class _Episode:
                     self.model.set_pose_covariance(  # estimates' uncertainty
                         None if self.robust else self.obs.pose_cov)
                 robust = {"pose_cov": self.obs.pose_cov} if self.robust else {}
-                observed = self.obs.tip_angles if self.limit is None else self.last_outcome
-                decision = self.planner.decide(ee, self.obs.object_poses, observed, **robust)
+                decision = self.planner.decide(ee, self.obs.object_poses,
+                                               self.limits.observed(self.obs.tip_angles), **robust)
                 self.decision_s.append(time.perf_counter() - start)
                 if decision.mode == "done":
                     self.end_reason = "planner: in the goal"
@@ -226,13 +212,11 @@ class _Episode:
                 if decision.mode == "stuck":
                     self.end_reason = f"planner stopped: {decision.reason}"
                     break
-                pre, pre_cov = self.obs.object_poses, self.obs.pose_cov
-                pre_true = self.truth.object_poses
+                pre, pre_cov, pre_true = (self.obs.object_poses, self.obs.pose_cov,
+                                          self.truth.object_poses)
                 self.obs = self.world.step(decision.target_xy)
                 self.truth = self.world.evaluation.truth()
-                if self.limit is not None:
-                    self.last_outcome = self.limit.outcome.targets(
-                        pre, self.obs.object_poses, self.obs.tip_angles)
+                self.limits.stepped(pre, self.obs.object_poses, self.obs.tip_angles)
                 if self.model is not None:
                     if self.input_noise and self.robust:
                         self.model.set_pose_covariance(pre_cov)
@@ -251,7 +235,7 @@ class _Episode:
                              tips_true=self.truth.tip_angles,
                              tips_obs=self.obs.tip_angles, mode=decision.mode,
                              **self._robot_records(),
-                             **self._moved_records(pre_true))
+                             **self.limits.records(pre_true, self.truth.object_poses))
                 bar.update(1)
                 if self.progress:
                     to_goal = float(self.goal.distance(self.obs.robot_pose[:2]))
@@ -290,7 +274,7 @@ class _Episode:
             "robot": self.cfg.robot,
             **robot_metrics(data),
             **({"calibration": self.calibration.summary()} if self.model is not None else {}),
-            **displacement_outcome(data, self.cfg.displacement_bound, outcome["reached_goal"]),
+            **self.limits.metrics(data, outcome["reached_goal"]),
             **({"perception": {"estimator": self.world.perception.estimator,
                                "note": self.world.perception_note}}
                if self.perceiving else {}),

@@ -1,0 +1,85 @@
+"""The episode's side of what its planner limits (``displacement_bound``): what the planner is
+told after each step, what the episode records, and what its metrics add.
+
+A tip-limited episode (the default) passes the observed tip angles to the planner, records
+nothing new and adds no metric, so its ``data.npz`` and ``metrics.json`` are as they always
+were. With ``displacement_bound`` (:func:`~ocgp.experiments.plan_models.plan_constraint`) the
+planner is given each object's last observed outcome over the step (from the estimated poses
+before and after it, zero before the first), the records gain ``moved_true (N,)`` per row (how
+far each object truly moved, planar, m) and the metrics the bound's own
+(:func:`displacement_outcome`). A planner without a model (``straight``) is judged by the
+bound all the same.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ocgp.planning import Constraint
+
+__all__ = ["StepLimits", "displacement_outcome"]
+
+
+def displacement_outcome(data: dict[str, np.ndarray], bound: float | None,
+                         reached: bool) -> dict[str, Any]:
+    """With a ``displacement_bound`` (m; None: nothing, the metrics of a tip-limited episode):
+    ``displacement_bound_mm``, ``max_displacement_mm`` (the farthest any object truly moved
+    in one step, planar, from ``moved_true (T, N)``), ``displacement_violations`` (steps in
+    which one moved farther than the bound) and ``success_displacement`` (the goal
+    ``reached`` with no such step). ``success`` stays the tip angle's."""
+    if bound is None or "moved_true" not in data:
+        return {}
+    moved = np.asarray(data["moved_true"], dtype=np.float64)
+    steps = moved.max(axis=1) if moved.size else np.zeros(0)
+    violations = int(np.sum(steps > bound))
+    return {
+        "displacement_bound_mm": round(1e3 * bound, 3),
+        "max_displacement_mm": round(1e3 * float(steps.max(initial=0.0)), 3),
+        "displacement_violations": violations,
+        "success_displacement": reached and violations == 0,
+    }
+
+
+class StepLimits:
+    """What a planning episode does for its planner's constraint, step by step.
+
+    Args:
+        bound: ``displacement_bound`` (m) or None.
+        constraint: the planner's :class:`~ocgp.planning.Constraint` (None: a planner without
+            one, or the tip angle's, which is given the observed angles as always).
+        n_objects: the scene's objects.
+    """
+
+    def __init__(self, bound: float | None, constraint: Constraint | None,
+                 n_objects: int) -> None:
+        self.bound = bound
+        self.constraint = None if constraint is None or constraint.reads_tip else constraint
+        self.last = (np.zeros((n_objects, self.constraint.outcome.dim))
+                     if self.constraint is not None else None)
+
+    def observed(self, tip_angles: np.ndarray) -> np.ndarray:
+        """What the planner's ``decide`` is given: the observed tip angles ``(N,)``, or each
+        object's last observed outcome ``(N, k)`` for another constraint."""
+        return tip_angles if self.last is None else self.last
+
+    def stepped(self, before: np.ndarray, after: np.ndarray, tip_angles: np.ndarray) -> None:
+        """After a step: the outcome observed between the estimated poses ``before`` and
+        ``after`` it ``(N, 7)`` (and the measured angles), for the next decision."""
+        if self.constraint is not None:
+            self.last = self.constraint.outcome.targets(before, after, tip_angles)
+
+    def records(self, before_true: np.ndarray | None, now_true: np.ndarray) -> dict[str, Any]:
+        """The row's records: ``moved_true (N,)`` with a bound (zeros for the start row,
+        ``before_true`` None), nothing without."""
+        if self.bound is None:
+            return {}
+        if before_true is None:
+            return {"moved_true": np.zeros(len(now_true))}
+        return {"moved_true": np.hypot(now_true[:, 0] - before_true[:, 0],
+                                       now_true[:, 1] - before_true[:, 1])}
+
+    def metrics(self, data: dict[str, np.ndarray], reached: bool) -> dict[str, Any]:
+        """:func:`displacement_outcome` of the episode's records."""
+        return displacement_outcome(data, self.bound, reached)
