@@ -38,6 +38,7 @@ from ocgp.experiments.calibration import (
 from ocgp.experiments.plan_config import CompositionName, PlanConfig, RobotName
 from ocgp.experiments.plan_files import Maps, save_maps, write_rerun
 from ocgp.experiments.plan_frames import SnapshotTaker
+from ocgp.experiments.plan_limits import StepLimits
 from ocgp.experiments.plan_models import PLANNERS, build_model, build_planner, plan_pairs
 from ocgp.experiments.plan_outcome import (
     episode_outcome,
@@ -68,7 +69,6 @@ __all__ = [  # the config and its name types are plan_config's, re-exported
     "print_episode",
     "run_episode",
 ]
-
 
 
 def __getattr__(name: str) -> Any:
@@ -132,6 +132,11 @@ class _Episode:
                                      self.obs.object_poses, rng)
         self.planner: Any = build_planner(cfg, self.model, ws, self.goal, self.ee_height)
         self.input_noise = self.model is not None and cfg.gp.input_noise
+        # a model of several outputs learns each step's outcome from the poses before and
+        # after it; the planner's constraint: what it is told, recorded, judged (plan_limits)
+        self.learns_steps = self.model is not None and cfg.gp.outcome != "tip"
+        self.limits = StepLimits(cfg.displacement_bound,
+                                 getattr(self.planner, "constraint", None), len(self.radii))
         # safe.pose_margin: the planner's bounds take the worst over the poses' error
         # ellipses, which stands in for the models' query-side input-noise term (the
         # calibration record still scores the models with it)
@@ -184,7 +189,8 @@ class _Episode:
         budget = self.cfg.safe.max_steps
         self._record(ee=self.obs.robot_pose[:2], poses=self.obs.object_poses,
                      tips_true=self.truth.tip_angles, tips_obs=self.obs.tip_angles,
-                     mode="start", **self._robot_records())
+                     mode="start", **self._robot_records(),
+                     **self.limits.records(None, self.truth.object_poses))
         with tqdm(total=budget, desc=f"{self.scene.name} {self.planner.name}", unit="step",
                   disable=not self.progress, leave=False) as bar:
             for _ in range(budget):
@@ -197,8 +203,8 @@ class _Episode:
                     self.model.set_pose_covariance(  # estimates' uncertainty
                         None if self.robust else self.obs.pose_cov)
                 robust = {"pose_cov": self.obs.pose_cov} if self.robust else {}
-                decision = self.planner.decide(ee, self.obs.object_poses, self.obs.tip_angles,
-                                               **robust)
+                decision = self.planner.decide(ee, self.obs.object_poses,
+                                               self.limits.observed(self.obs.tip_angles), **robust)
                 self.decision_s.append(time.perf_counter() - start)
                 if decision.mode == "done":
                     self.end_reason = "planner: in the goal"
@@ -206,9 +212,11 @@ class _Episode:
                 if decision.mode == "stuck":
                     self.end_reason = f"planner stopped: {decision.reason}"
                     break
-                pre, pre_cov = self.obs.object_poses, self.obs.pose_cov
+                pre, pre_cov, pre_true = (self.obs.object_poses, self.obs.pose_cov,
+                                          self.truth.object_poses)
                 self.obs = self.world.step(decision.target_xy)
                 self.truth = self.world.evaluation.truth()
+                self.limits.stepped(pre, self.obs.object_poses, self.obs.tip_angles)
                 if self.model is not None:
                     if self.input_noise and self.robust:
                         self.model.set_pose_covariance(pre_cov)
@@ -217,12 +225,17 @@ class _Episode:
                         self.near_radius))
                     # the poses' covariance: input noise with gp.input_noise (NIGP), and
                     # what tells a model's refresh a move from the tracker's noise
-                    self.model.observe(self.obs.robot_pose, pre, self.obs.tip_angles,
-                                       pose_cov=pre_cov)
+                    if self.learns_steps:
+                        self.model.observe_step(self.obs.robot_pose, pre, self.obs.object_poses,
+                                                self.obs.tip_angles, pose_cov=pre_cov)
+                    else:
+                        self.model.observe(self.obs.robot_pose, pre, self.obs.tip_angles,
+                                           pose_cov=pre_cov)
                 self._record(ee=self.obs.robot_pose[:2], poses=self.obs.object_poses,
                              tips_true=self.truth.tip_angles,
                              tips_obs=self.obs.tip_angles, mode=decision.mode,
-                             **self._robot_records())
+                             **self._robot_records(),
+                             **self.limits.records(pre_true, self.truth.object_poses))
                 bar.update(1)
                 if self.progress:
                     to_goal = float(self.goal.distance(self.obs.robot_pose[:2]))
@@ -242,9 +255,10 @@ class _Episode:
     def metrics(self, wall_s: float) -> dict[str, Any]:
         data = self.arrays()
         modes = Counter(str(m) for m in data["mode"][1:])
+        outcome = episode_outcome(data["ee"], judged_tips(data), self.goal, self.threshold,
+                                  int(np.sum(self.truth.fallen)))
         return {
-            **episode_outcome(data["ee"], judged_tips(data), self.goal, self.threshold,
-                              int(np.sum(self.truth.fallen))),
+            **outcome,
             "observations": int(len(data["ee"]) - 1) if self.model is not None else 0,
             "planner_ms_median": round(1e3 * float(np.median(self.decision_s)), 3)
             if self.decision_s else None,
@@ -260,6 +274,7 @@ class _Episode:
             "robot": self.cfg.robot,
             **robot_metrics(data),
             **({"calibration": self.calibration.summary()} if self.model is not None else {}),
+            **self.limits.metrics(data, outcome["reached_goal"]),
             **({"perception": {"estimator": self.world.perception.estimator,
                                "note": self.world.perception_note}}
                if self.perceiving else {}),
