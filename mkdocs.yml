@@ -80,8 +80,10 @@ nav:
   - Tutorials:
       - Your own robot's log: tutorials/own_robot_log.md
       - Why the frame matters: tutorials/frames.md
+      - The safe planner on your own scene: tutorials/own_scene.md
       - The gymnasium environment: tutorials/gym_policy.md
       - Long interaction, bounded GP: tutorials/long_interaction.md
+      - Perception noise: tutorials/perception_noise.md
   - Guides:
       - Installing: install.md
       - Your own robot's data: robot_logs.md
@@ -100,10 +102,13 @@ nav:
   - API reference:
       - api/index.md
       - ocgp: api/ocgp.md
+      - ocgp.geometry: api/geometry.md
       - ocgp.gp: api/gp.md
       - ocgp.models: api/models.md
       - ocgp.planning: api/planning.md
+      - ocgp.world: api/world.md
       - ocgp.sim: api/sim.md
       - ocgp.sklearn: api/sklearn.md
       - ocgp.robotlog: api/robotlog.md
+      - Episodes and scenes: api/experiments.md
   - About these docs: site.md

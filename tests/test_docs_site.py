@@ -16,9 +16,19 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 MKDOCS = [sys.executable, "-m", "mkdocs", "build", "--strict"]
-TUTORIALS = ("own_robot_log", "frames", "gym_policy", "long_interaction")
-API = {"ocgp": ["ocgp.geometry.check_pose", "ocgp.geometry.to_object_frame",
-                "ocgp.errors.OcgpError"],
+TUTORIALS = ("own_robot_log", "frames", "own_scene", "gym_policy", "long_interaction",
+             "perception_noise")
+API = {"ocgp": ["ocgp.errors.OcgpError", "ocgp.errors.InvalidInputError",
+                "ocgp.experiments.gym_registration.register_envs"],
+       "geometry": ["ocgp.geometry.check_pose", "ocgp.geometry.to_object_frame",
+                    "ocgp.geometry.rest_pose", "ocgp.geometry.Box", "ocgp.geometry.Outcome"],
+       "world": ["ocgp.world.Observation", "ocgp.world.sim_world.SimWorld",
+                 "ocgp.world.perception.PerceptionConfig",
+                 "ocgp.world.tracking.StaticTracker"],
+       "experiments": ["ocgp.experiments.plan_config.PlanConfig",
+                       "ocgp.experiments.planning.run_episode",
+                       "ocgp.experiments.scene_io.read_scene_file",
+                       "ocgp.experiments.registry.Registry"],
        "gp": ["ocgp.gp.OnlineGP", "ocgp.gp.SparseOnlineGP", "ocgp.gp.make_kernel"],
        "models": ["ocgp.models.ObjectCentricModel", "ocgp.models.MultiObjectModel"],
        "planning": ["ocgp.planning.SafePlanner", "ocgp.planning.SafePlannerConfig"],
@@ -47,7 +57,7 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_every_page_of_docs_is_in_the_site(site: Path) -> None:
     pages = sorted(p.relative_to(ROOT / "docs") for p in (ROOT / "docs").rglob("*.md")
                    if "_ext" not in p.parts)
-    assert len(pages) >= 11 + 4 + 8
+    assert len(pages) >= 11 + 6 + 11
     for page in pages:  # page.html, not page/index.html: the folder opens without a server
         assert (site / page.with_suffix(".html")).is_file(), page
 

@@ -66,10 +66,11 @@ class OverconfidentFitWarning(FitWarning):
 
 @dataclass(frozen=True)
 class FitCheck:
-    """What :func:`check_fit` found: the hyperparameters at a bound (``(name, "lower" |
-    "upper")``), the points (of ``n``) beyond :data:`LOO_SD` whose leave-one-out std shrank,
-    the largest ``|z|`` among the shrunk points, and the median ratio of fitted to unfitted
-    LOO std at the points beyond."""
+    """What :func:`check_fit` found.
+
+    The hyperparameters at a bound (``(name, "lower" | "upper")``), the points (of ``n``)
+    beyond :data:`LOO_SD` whose leave-one-out std shrank, the largest ``|z|`` among the shrunk
+    points, and the median ratio of fitted to unfitted LOO std at the points beyond."""
 
     at_bounds: tuple[tuple[str, str], ...]
     n: int

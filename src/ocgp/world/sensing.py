@@ -34,10 +34,12 @@ class SceneSensor:
 
     Args:
         config: the ``perception.*`` options.
-        model, data: the scene (``env.model``, ``env.data``: read, never changed; frames as
-            the physics left them after its step).
+        model: the scene's model (``env.model``: read, never changed).
+        data: the scene's data (``env.data``: read, never changed; frames as the physics
+            left them after its step).
         object_geoms: ``(N,)`` the objects' cylinder geom ids (``env.physics.object_geoms``).
-        radii, heights: ``(N,)`` the objects' sizes (m), for the camera's fits.
+        radii: ``(N,)`` the objects' radii (m), for the camera's fits.
+        heights: ``(N,)`` the objects' heights (m), for the camera's fits.
         seed: seed of the perception noise (its own stream).
         frame_size: ``(height, width)`` of the camera's frames (pixels).
 

@@ -120,8 +120,9 @@ class StaticTracker:
             (m): what the tracker allows for creep it cannot see.
         drift_deg: the same for its yaw (degrees).
         contact: ``"fuse"`` or ``"restart"`` an object the end effector may push.
-        contact_drift_m, contact_drift_deg: with ``"fuse"``, the extra drift per step of such
-            an object (m, degrees).
+        contact_drift_m: with ``"fuse"``, the extra drift per step of the position of an
+            object the end effector may push (m).
+        contact_drift_deg: the same for its yaw (degrees).
         contact_geometry: keep the estimates out of the end effector's disc (module
             docstring); needs ``ee_height``.
         ee_height: the end effector's height above the table (m).
