@@ -78,6 +78,17 @@ def test_the_api_reference_documents_the_exports(site: Path, page: str) -> None:
     assert not re.search(r":(class|func|meth|mod|attr|data):`", html)
 
 
+def test_every_key_of_a_planning_episode_is_listed(site: Path) -> None:
+    from ocgp.experiments.plan_config import PlanConfig
+    from ocgp.io.config_help import config_help
+
+    html = (site / "api" / "experiments.html").read_text(encoding="utf-8")
+    keys = [key for key, *_ in config_help(PlanConfig)]
+    assert {"scene_file", "perception.pose_noise_m", "gp.input_noise", "safe.beta"} <= set(keys)
+    for key in keys:
+        assert f"<code>{key}</code>" in html, key
+
+
 def test_a_failing_tutorial_or_a_broken_link_fails_the_build(tmp_path: Path) -> None:
     project = tmp_path / "project"
     (project / "docs").mkdir(parents=True)

@@ -26,6 +26,12 @@ PAGES = (README, *(ROOT / "docs" / f"{name}.md"
 """The README and the pages its sections moved to when it was made short."""
 SCENES = ROOT / "docs" / "scenes.md"
 """The scene-file guide: its Python registers a scene family, so it runs in its own process."""
+GUIDES = (*(ROOT / "docs" / f"{name}.md" for name in
+            ("gp_fitting", "kernels", "perception", "planning", "robot_logs", "sim", "world")),
+          *(ROOT / "docs" / "tutorials" / f"{name}.md" for name in ("own_scene",
+                                                                    "perception_noise")))
+"""The guides with Python blocks or commands, and the tutorials' commands (their executed
+blocks, ``python exec="on"``, run as the site builds)."""
 
 
 def _blocks(language: str, pages: tuple[Path, ...] = PAGES) -> list[str]:
@@ -129,3 +135,39 @@ def test_the_scene_guides_python_runs_as_written(tmp_path):
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["lone/2"]
     assert (tmp_path / "paper3.toml").read_text().startswith("name = ")
+
+
+def _guide_block_ids() -> list[str]:
+    return [f"{page.name}:{k}" for page in GUIDES
+            for k in range(len(_blocks("python", (page,))))]
+
+
+def _expected_output(code: str) -> list[str]:
+    """What a block says it prints: its ``# -> text`` comments (up to a double space, after
+    which a remark may follow)."""
+    return [line.split("# -> ", 1)[1].split("  ")[0].strip()
+            for line in code.splitlines() if "# -> " in line]
+
+
+@pytest.mark.parametrize("argv", _commands(GUIDES), ids=" ".join)
+def test_every_guide_command_is_valid(argv):
+    args = build_parser().parse_args(argv)
+    assert callable(args.func)
+
+
+def test_the_guides_show_python_and_commands():
+    assert len(_blocks("python", GUIDES)) >= 11 and len(_commands(GUIDES)) >= 15
+
+
+@pytest.mark.parametrize("index", range(len(_blocks("python", GUIDES))),
+                         ids=_guide_block_ids())
+def test_every_guide_python_block_runs_and_prints_what_it_says(index, episode_csv, tmp_path,
+                                                              monkeypatch, capsys):
+    (tmp_path / "episode.csv").write_bytes(episode_csv.read_bytes())
+    monkeypatch.chdir(tmp_path)
+    code = _blocks("python", GUIDES)[index]
+    name = _guide_block_ids()[index]
+    exec(compile(code, f"{name} (python block)", "exec"), {"__name__": "guide"})
+    printed = capsys.readouterr().out
+    for expected in _expected_output(code):
+        assert expected in printed, (name, expected, printed)
