@@ -5,6 +5,12 @@ where the site documents the target (the API pages), inline code where it does n
 module, scipy), never a warning. Names without a dot are resolved in the docstring's scope
 (its class, then its module's imports), as Sphinx does.
 
+It also joins the lines of a docstring's first paragraph into one: mkdocstrings' summary
+tables (the exports at the top of each API page) show a docstring's first *line*, which cut
+most summaries mid-sentence, while the paragraph itself renders the same either way (a line
+break inside a Markdown paragraph is a space). A first paragraph that is not plain prose (a
+list, a table, a section, a code example) is left as it is.
+
 Only the rendering of the site changes; the docstrings stay as they are for ``help()`` and IDEs.
 """
 
@@ -33,9 +39,28 @@ def _target(obj: griffe.Object, name: str) -> str:
     return name
 
 
+_NOT_PROSE = re.compile(r"^\s*([-*+|>]|\d+[.)]\s|[A-Z][A-Za-z ]*:\s*$)|::\s*$")
+
+
+def _join_first_paragraph(value: str) -> str:
+    """``value`` with its first paragraph on one line, when that paragraph is plain prose."""
+    first, blank, rest = value.partition("\n\n")
+    lines = first.split("\n")
+    if len(lines) == 1 or any(_NOT_PROSE.search(line) for line in lines[1:]) \
+            or _NOT_PROSE.search(lines[0]):
+        return value
+    joined = lines[0].strip()
+    for line in lines[1:]:  # "Once-" + "differentiable": the hyphen of a word, kept whole
+        joined += ("" if re.search(r"[A-Za-z]-$", joined) else " ") + line.strip()
+    return joined + blank + rest
+
+
 def _rewrite(obj: griffe.Object) -> None:
     docstring = obj.docstring
-    if docstring is None or ":`" not in docstring.value:
+    if docstring is None:
+        return
+    docstring.value = _join_first_paragraph(docstring.value)
+    if ":`" not in docstring.value:
         return
 
     def link(match: re.Match[str]) -> str:
