@@ -89,6 +89,24 @@ def test_every_key_of_a_planning_episode_is_listed(site: Path) -> None:
         assert f"<code>{key}</code>" in html, key
 
 
+def test_a_summary_paragraph_becomes_one_line_and_anything_else_stays() -> None:
+    """The summary tables show a docstring's first line: the extension makes its first
+    paragraph one line, where that paragraph is prose (docs/_ext/sphinx_roles.py)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("sphinx_roles",
+                                                  ROOT / "docs" / "_ext" / "sphinx_roles.py")
+    assert spec is not None and spec.loader is not None
+    roles = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(roles)
+    join = roles._join_first_paragraph
+    assert join("Matern 3/2. Once-\ndifferentiable\npaths.\n\nArgs:\n    x: the input") == \
+        "Matern 3/2. Once-differentiable paths.\n\nArgs:\n    x: the input"
+    for kept in ("One line.\n\nMore.", "Kinds:\n* a\n* b", "Summary\nArgs:\n    x: y",
+                 "Example::\n\n    code", "Rows\n| a | b |"):
+        assert join(kept) == kept
+
+
 def test_a_failing_tutorial_or_a_broken_link_fails_the_build(tmp_path: Path) -> None:
     project = tmp_path / "project"
     (project / "docs").mkdir(parents=True)
