@@ -20,6 +20,9 @@ theme:
     scheme: default
     primary: indigo
 
+extra_css:
+  - stylesheets/extra.css
+
 plugins:
   - offline        # search and links that work from file://
   - search
