@@ -20,6 +20,9 @@ theme:
     scheme: default
     primary: indigo
 
+extra_css:
+  - stylesheets/extra.css
+
 plugins:
   - offline        # search and links that work from file://
   - search
@@ -80,8 +83,10 @@ nav:
   - Tutorials:
       - Your own robot's log: tutorials/own_robot_log.md
       - Why the frame matters: tutorials/frames.md
+      - The safe planner on your own scene: tutorials/own_scene.md
       - The gymnasium environment: tutorials/gym_policy.md
       - Long interaction, bounded GP: tutorials/long_interaction.md
+      - Perception noise: tutorials/perception_noise.md
   - Guides:
       - Installing: install.md
       - Your own robot's data: robot_logs.md
@@ -101,10 +106,13 @@ nav:
   - API reference:
       - api/index.md
       - ocgp: api/ocgp.md
+      - ocgp.geometry: api/geometry.md
       - ocgp.gp: api/gp.md
       - ocgp.models: api/models.md
       - ocgp.planning: api/planning.md
+      - ocgp.world: api/world.md
       - ocgp.sim: api/sim.md
       - ocgp.sklearn: api/sklearn.md
       - ocgp.robotlog: api/robotlog.md
+      - Episodes and scenes: api/experiments.md
   - About these docs: site.md

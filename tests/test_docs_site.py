@@ -16,11 +16,23 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 MKDOCS = [sys.executable, "-m", "mkdocs", "build", "--strict"]
-TUTORIALS = ("own_robot_log", "frames", "gym_policy", "long_interaction")
-API = {"ocgp": ["ocgp.geometry.check_pose", "ocgp.geometry.to_object_frame",
-                "ocgp.errors.OcgpError"],
+TUTORIALS = ("own_robot_log", "frames", "own_scene", "gym_policy", "long_interaction",
+             "perception_noise")
+API = {"ocgp": ["ocgp.errors.OcgpError", "ocgp.errors.InvalidInputError",
+                "ocgp.experiments.gym_registration.register_envs"],
+       "geometry": ["ocgp.geometry.check_pose", "ocgp.geometry.to_object_frame",
+                    "ocgp.geometry.rest_pose", "ocgp.geometry.Box", "ocgp.geometry.Outcome"],
+       "world": ["ocgp.world.Observation", "ocgp.world.sim_world.SimWorld",
+                 "ocgp.world.perception.PerceptionConfig",
+                 "ocgp.world.tracking.StaticTracker"],
+       "experiments": ["ocgp.experiments.plan_config.PlanConfig",
+                       "ocgp.experiments.planning.run_episode",
+                       "ocgp.experiments.scene_io.read_scene_file",
+                       "ocgp.experiments.registry.Registry"],
        "gp": ["ocgp.gp.OnlineGP", "ocgp.gp.SparseOnlineGP", "ocgp.gp.make_kernel"],
-       "models": ["ocgp.models.ObjectCentricModel", "ocgp.models.MultiObjectModel"],
+       "models": ["ocgp.models.ObjectCentricModel", "ocgp.models.MultiObjectModel",
+                  "ocgp.models.ObjectCentricModel.predict_outcome",
+                  "ocgp.models.MultiObjectModel.observe_step"],
        "planning": ["ocgp.planning.SafePlanner", "ocgp.planning.SafePlannerConfig"],
        "sim": ["ocgp.sim.TabletopPushEnv", "ocgp.sim.ObjectSpec"],
        "sklearn": ["ocgp.sklearn.OnlineGPRegressor"],
@@ -47,7 +59,7 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_every_page_of_docs_is_in_the_site(site: Path) -> None:
     pages = sorted(p.relative_to(ROOT / "docs") for p in (ROOT / "docs").rglob("*.md")
                    if "_ext" not in p.parts)
-    assert len(pages) >= 11 + 4 + 8
+    assert len(pages) >= 11 + 6 + 11
     for page in pages:  # page.html, not page/index.html: the folder opens without a server
         assert (site / page.with_suffix(".html")).is_file(), page
 
@@ -66,6 +78,35 @@ def test_the_api_reference_documents_the_exports(site: Path, page: str) -> None:
         assert f'id="{identifier}"' in html, identifier
     # the docstrings' Sphinx roles became links or code, not literal ":class:`...`"
     assert not re.search(r":(class|func|meth|mod|attr|data):`", html)
+
+
+def test_every_key_of_a_planning_episode_is_listed(site: Path) -> None:
+    from ocgp.experiments.plan_config import PlanConfig
+    from ocgp.io.config_help import config_help
+
+    html = (site / "api" / "experiments.html").read_text(encoding="utf-8")
+    keys = [key for key, *_ in config_help(PlanConfig)]
+    assert {"scene_file", "perception.pose_noise_m", "gp.input_noise", "safe.beta"} <= set(keys)
+    for key in keys:
+        assert f"<code>{key}</code>" in html, key
+
+
+def test_a_summary_paragraph_becomes_one_line_and_anything_else_stays() -> None:
+    """The summary tables show a docstring's first line: the extension makes its first
+    paragraph one line, where that paragraph is prose (docs/_ext/sphinx_roles.py)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("sphinx_roles",
+                                                  ROOT / "docs" / "_ext" / "sphinx_roles.py")
+    assert spec is not None and spec.loader is not None
+    roles = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(roles)
+    join = roles._join_first_paragraph
+    assert join("Matern 3/2. Once-\ndifferentiable\npaths.\n\nArgs:\n    x: the input") == \
+        "Matern 3/2. Once-differentiable paths.\n\nArgs:\n    x: the input"
+    for kept in ("One line.\n\nMore.", "Kinds:\n* a\n* b", "Summary\nArgs:\n    x: y",
+                 "Example::\n\n    code", "Rows\n| a | b |"):
+        assert join(kept) == kept
 
 
 def test_a_failing_tutorial_or_a_broken_link_fails_the_build(tmp_path: Path) -> None:
