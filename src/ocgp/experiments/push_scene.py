@@ -1,0 +1,126 @@
+"""The table of one push episode: the object to move, its goal, where the end effector starts,
+and (``scene = "bottles"``) tipping bottles around them, all drawn from the seed.
+
+The object stands at the table's centre with a random yaw. The goal is ``push.goal_distance_m``
+away in a random direction (kept 10 cm inside the table), its yaw within
+``+/- push.goal_turn_deg`` of the start's. The end effector starts 15 cm behind the object, on
+the side away from the goal. Bottles (:meth:`ObjectSpec.tipping <ocgp.sim.ObjectSpec.tipping>`,
+each drawn around the preset as the planning scenes' are) stand at least 6 cm beyond the
+pushed object's circle from the segment between start and goal, 10 cm from each other, inside
+the table.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ocgp.errors import SimulationError
+from ocgp.experiments.push_config import PushConfig
+from ocgp.experiments.scene_families import vary_preset
+from ocgp.experiments.single_object import shape_spec
+from ocgp.geometry import Cylinder, Shape, Workspace
+
+__all__ = ["NOMINAL_CONTACT_FRICTION", "PUSH_WORKSPACE", "PushScene", "push_scene"]
+
+PUSH_WORKSPACE = Workspace(-0.35, 0.35, -0.25, 0.25)
+NOMINAL_CONTACT_FRICTION = 0.1
+"""The pusher-object friction the analytic model is given as nominal: the simulator's default
+``SceneConfig.ee_friction`` (a test keeps them equal), as a datasheet would give it."""
+
+
+@dataclass(frozen=True)
+class PushScene:
+    """What :func:`push_scene` draws.
+
+    Attributes:
+        specs: the objects (``ObjectSpec``), the one to move first.
+        shape: the moved object's shape (what the robot knows of it).
+        start: ``(3,)`` its planar start state ``x, y, yaw``.
+        goal: ``(3,)`` the goal state.
+        ee_start: ``(2,)`` where the end effector starts.
+        description: one line for the report.
+    """
+
+    specs: tuple[Any, ...]
+    shape: Shape
+    start: np.ndarray
+    goal: np.ndarray
+    ee_start: np.ndarray
+    description: str
+
+
+def _target(cfg: PushConfig, rng: np.random.Generator, yaw: float) -> tuple[Any, Shape]:
+    if cfg.object == "bottle":
+        spec = (vary_preset("pushing", rng, x=0.0, y=0.0, yaw=yaw, name="bottle")
+                if cfg.vary_object else _pushing(yaw))
+        return spec, Cylinder(spec.radius, spec.height)
+    spec = shape_spec(cfg.object, rng if cfg.vary_object else None, x=0.0, y=0.0, yaw=yaw,
+                      name=cfg.object)
+    return spec, spec.shape
+
+
+def _pushing(yaw: float) -> Any:
+    from ocgp.sim import ObjectSpec
+
+    return ObjectSpec.pushing(x=0.0, y=0.0, yaw=yaw, name="bottle")
+
+
+def push_scene(cfg: PushConfig) -> PushScene:
+    """The scene of ``cfg`` (module docstring), the same for the same seed and config."""
+    rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 24]))
+    yaw = float(rng.uniform(-math.pi, math.pi))
+    lo, hi = cfg.push.goal_distance_m
+    ws = PUSH_WORKSPACE
+    for _ in range(1000):
+        heading = float(rng.uniform(-math.pi, math.pi))
+        dist = float(rng.uniform(lo, hi))
+        gx, gy = dist * math.cos(heading), dist * math.sin(heading)
+        if ws.x_min + 0.1 <= gx <= ws.x_max - 0.1 and ws.y_min + 0.1 <= gy <= ws.y_max - 0.1:
+            break
+    else:  # pragma: no cover - the ranges are bounded by the config
+        raise SimulationError("no goal inside the table for push.goal_distance_m")
+    turn = math.radians(cfg.push.goal_turn_deg)
+    goal_yaw = float(math.remainder(yaw + rng.uniform(-turn, turn), 2.0 * math.pi))
+    spec, shape = _target(cfg, rng, yaw)
+    start = np.array([0.0, 0.0, yaw])
+    goal = np.array([gx, gy, goal_yaw])
+    ee_start = -0.15 * np.array([math.cos(heading), math.sin(heading)])
+    specs = [spec]
+    if cfg.scene == "bottles":
+        specs.extend(_bottles(cfg, rng, start, goal, shape.circumradius))
+    text = (f"{cfg.object} (mass {spec.mass:.3f} kg, friction {spec.friction:.2f}) from "
+            f"(0, 0, {math.degrees(yaw):.0f} deg) to ({gx:.3f}, {gy:.3f}, "
+            f"{math.degrees(goal_yaw):.0f} deg), {dist:.3f} m away"
+            + (f"; {len(specs) - 1} tipping bottles around" if cfg.scene == "bottles" else ""))
+    return PushScene(tuple(specs), shape, start, goal, ee_start, text)
+
+
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    t = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
+    return float(np.hypot(*(p - a - t * ab)))
+
+
+def _bottles(cfg: PushConfig, rng: np.random.Generator, start: np.ndarray, goal: np.ndarray,
+             reach: float) -> list[Any]:
+    ws = PUSH_WORKSPACE
+    out: list[Any] = []
+    placed: list[np.ndarray] = []
+    for _ in range(5000):
+        if len(out) == cfg.push.bottles:
+            return out
+        p = np.array([rng.uniform(ws.x_min + 0.06, ws.x_max - 0.06),
+                      rng.uniform(ws.y_min + 0.06, ws.y_max - 0.06)])
+        if _segment_distance(p, start[:2], goal[:2]) < reach + 0.04 + 0.06:
+            continue
+        if any(float(np.hypot(*(p - q))) < 0.10 for q in placed):
+            continue
+        placed.append(p)
+        out.append(vary_preset("tipping", rng, x=float(p[0]), y=float(p[1]),
+                               yaw=0.0, name=f"bottle{len(out)}"))
+    raise SimulationError(f"could not place push.bottles={cfg.push.bottles} bottles on the "
+                          "table clear of the object's way; use fewer")

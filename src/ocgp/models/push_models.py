@@ -1,0 +1,229 @@
+"""Learnt models of what a push does to the pushed object, for the push-to-pose task.
+
+Each answers the question the push planner asks (:class:`ocgp.planning.push_mpc.PushModel`):
+for pushes ``(m, 3)`` (``angle, offset, depth`` in the object's frame,
+:mod:`ocgp.geometry.pushes`) made on objects at planar states ``(m, 3)`` (``x, y, yaw``,
+world frame), the mean and latent variance of the displacement ``(m, 3)`` (``dx, dy, dyaw``
+in the object's frame before the push, :func:`~ocgp.geometry.outcomes.displacement`).
+Both learn from nothing, one push at a time (:meth:`observe_push`), each with one GP of three
+outputs on one kernel and one shared factor (:mod:`ocgp.gp.outputs`):
+
+* :class:`ObjectCentricPushModel`: the input is the push in the object's frame,
+  ``[cos angle, sin angle, offset / s, depth / s]`` (``s = input_scale``, 3 cm): where and how
+  the robot met the object. What one push taught holds wherever the object stands.
+* :class:`FullStatePushModel`: the paper's baseline, the same GP on world-frame states: the
+  stroke's start in the world, its world direction, its depth and the object's world pose
+  ``[x, y, cos yaw, sin yaw]``. The same push made after the object moved is a new input.
+
+Both add known-zero samples at depth 0 (a stroke that ends where it first touches moves
+nothing; the object-centric model's known-zero boundary samples play the same part for the tip
+angle): over a ring of angles and offsets, for the full-state model at the object's pose
+whenever it has moved ``zero_refresh_m`` since the last set. The analytic baseline is
+:class:`~ocgp.models.pusher_slider.PusherSliderModel`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ocgp.errors import InvalidInputError, describe
+from ocgp.geometry.pushes import PushGeometry, check_pushes, to_world
+from ocgp.gp import OnlineGP, make_kernel
+
+__all__ = ["PushGPSettings", "FullStatePushModel", "ObjectCentricPushModel", "check_states"]
+
+Float = NDArray[np.float64]
+OUTPUTS = ("dx", "dy", "dyaw")
+
+
+def check_states(states: ArrayLike, m: int | None = None, name: str = "states") -> Float:
+    """Planar states ``(m, 3)`` (``x, y, yaw``) as finite float64 (``(3,)`` becomes one row)."""
+    try:
+        arr = np.asarray(states, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name} is not numeric: {describe(states)}") from None
+    if arr.ndim == 1:
+        arr = arr[None]
+    if arr.ndim != 2 or arr.shape[1] != 3 or not np.all(np.isfinite(arr)) or (
+            m is not None and arr.shape[0] != m):
+        want = f"({m}, 3)" if m is not None else "(m, 3)"
+        raise InvalidInputError(f"{name} has shape {arr.shape}; expected finite {want} as "
+                                "[x (m), y (m), yaw (rad)]")
+    return arr
+
+
+@dataclass(frozen=True)
+class PushGPSettings:
+    """The push models' GP hyperparameters (fixed: no fitting inside an episode).
+
+    Attributes:
+        lengthscale: the RBF kernel's lengthscale in the scaled inputs (unitless).
+        displacement_std: prior std (m) of ``dx`` and ``dy``.
+        turn_std: prior std (rad) of ``dyaw``.
+        noise_ratio: the observation noise std over each output's prior std.
+        input_scale: the length (m) offsets, depths and (times 3) positions are divided by.
+        zero_angles: angles of the known-zero ring (0: none).
+    """
+
+    lengthscale: float = 0.6
+    displacement_std: float = 0.03
+    turn_std: float = 0.3
+    noise_ratio: float = 0.05
+    input_scale: float = 0.03
+    zero_angles: int = 16
+
+    def __post_init__(self) -> None:
+        for name in ("lengthscale", "displacement_std", "turn_std", "noise_ratio",
+                     "input_scale"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise InvalidInputError(f"{name} must be a positive number; got "
+                                        f"{describe(value)}")
+        if not isinstance(self.zero_angles, int) or self.zero_angles < 0:
+            raise InvalidInputError(f"zero_angles must be an integer >= 0; got "
+                                    f"{describe(self.zero_angles)}")
+
+    @property
+    def output_std(self) -> Float:
+        """Each output's prior std ``(3,)`` (m, m, rad)."""
+        return np.array([self.displacement_std, self.displacement_std, self.turn_std])
+
+    @property
+    def noise_variance(self) -> Float:
+        """Each output's observation noise variance ``(3,)`` (m^2, m^2, rad^2)."""
+        out: Float = (self.noise_ratio * self.output_std) ** 2
+        return out
+
+    def make_gp(self, input_dim: int) -> OnlineGP:
+        """A fresh zero-mean GP of three outputs: kernel variance 1 and output scales the
+        outputs' prior variances, so that all share the noise-to-signal ratio."""
+        kernel = make_kernel("rbf", lengthscale=self.lengthscale, variance=1.0)
+        return OnlineGP(kernel, noise_variance=self.noise_ratio**2, input_dim=input_dim,
+                        n_outputs=3, output_scale=self.output_std**2)
+
+
+class _PushGP:
+    """What both learnt models share: the GP, the zero ring and the observation count."""
+
+    input_dim = 0
+
+    def __init__(self, geometry: PushGeometry, settings: PushGPSettings | None = None) -> None:
+        if not isinstance(geometry, PushGeometry):
+            raise InvalidInputError(f"geometry must be a PushGeometry; got "
+                                    f"{describe(geometry)}")
+        self.geometry = geometry
+        self.settings = PushGPSettings() if settings is None else settings
+        self.gp = self.settings.make_gp(self.input_dim)
+        self.n_pushes = 0
+        self.predict_calls = 0
+
+    @property
+    def noise_variance(self) -> Float:
+        """Each output's observation noise variance ``(3,)``."""
+        return self.settings.noise_variance
+
+    def zero_pushes(self) -> Float:
+        """``(k, 3)`` the known-zero pushes: depth 0 on a ring of angles, offsets at the
+        middle and at +/- 60 % of the range."""
+        n = self.settings.zero_angles
+        if n == 0:
+            return np.zeros((0, 3))
+        angles = np.linspace(-math.pi, math.pi, n, endpoint=False)
+        lo, hi = self.geometry.offset_range(angles)
+        rows = [np.stack([angles, lo + f * (hi - lo), np.zeros(n)], axis=-1)
+                for f in (0.2, 0.5, 0.8)]
+        return np.concatenate(rows)
+
+    def inputs(self, pushes: Float, states: Float) -> Float:
+        raise NotImplementedError  # pragma: no cover - each model defines it
+
+    def _add_zeros(self, state: Float) -> None:
+        zeros = self.zero_pushes()
+        if zeros.shape[0]:
+            self.gp.add(self.inputs(zeros, np.repeat(state, zeros.shape[0], axis=0)),
+                        np.zeros((zeros.shape[0], 3)))
+
+    def observe_push(self, push: ArrayLike, state: ArrayLike, moved: ArrayLike) -> None:
+        """Learn that ``push (3,)`` on the object at ``state (3,)`` moved it by ``moved (3,)``
+        (``dx, dy, dyaw`` in its frame before the push)."""
+        p = check_pushes(push, "push")
+        s = check_states(state, 1, "state")
+        y = np.asarray(moved, dtype=np.float64).reshape(1, -1)
+        if y.shape != (1, 3) or not np.all(np.isfinite(y)):
+            raise InvalidInputError(f"moved must be 3 finite numbers [dx, dy, dyaw]; got "
+                                    f"{describe(moved)}")
+        self._before_observe(s)
+        self.gp.add(self.inputs(p, s), y)
+        self.n_pushes += 1
+
+    def _before_observe(self, state: Float) -> None:
+        """Hook: the full-state model refreshes its zero ring here."""
+
+    def predict_push(self, pushes: ArrayLike, states: ArrayLike) -> tuple[Float, Float]:
+        """Mean and latent variance ``(m, 3)`` of the displacements of ``pushes (m, 3)`` on
+        objects at ``states (m, 3)``: one GP prediction for all of them."""
+        p = check_pushes(pushes)
+        s = check_states(states, p.shape[0])
+        self.predict_calls += 1
+        mean, var = self.gp.predict(self.inputs(p, s))
+        return np.asarray(mean).reshape(-1, 3), np.asarray(var).reshape(-1, 3)
+
+
+class ObjectCentricPushModel(_PushGP):
+    """The displacement GP on the push in the object's frame (module docstring)."""
+
+    input_dim = 4
+
+    def __init__(self, geometry: PushGeometry, settings: PushGPSettings | None = None) -> None:
+        super().__init__(geometry, settings)
+        self._add_zeros(np.zeros((1, 3)))
+
+    def inputs(self, pushes: Float, states: Float) -> Float:
+        """``(m, 4)``: ``[cos angle, sin angle, offset / s, depth / s]``; the states are not
+        read (the input is the object's own frame)."""
+        s = self.settings.input_scale
+        return np.stack([np.cos(pushes[:, 0]), np.sin(pushes[:, 0]), pushes[:, 1] / s,
+                         pushes[:, 2] / s], axis=-1)
+
+
+class FullStatePushModel(_PushGP):
+    """The displacement GP on world-frame states (module docstring).
+
+    Args:
+        geometry: where pushes meet the object (for the stroke's world start).
+        settings: the GP's hyperparameters.
+        zero_refresh_m: a fresh known-zero ring at the object's pose once it has moved
+            this far (m) from the last ring's.
+    """
+
+    input_dim = 9
+
+    def __init__(self, geometry: PushGeometry, settings: PushGPSettings | None = None,
+                 zero_refresh_m: float = 0.02) -> None:
+        super().__init__(geometry, settings)
+        self.zero_refresh_m = float(zero_refresh_m)
+        self._zero_at: Float | None = None
+
+    def inputs(self, pushes: Float, states: Float) -> Float:
+        """``(m, 9)``: the stroke's world start ``/ 3s``, its world direction (cos, sin), its
+        depth ``/ s`` and the object's ``x, y`` ``/ 3s``, ``cos yaw``, ``sin yaw``."""
+        s = self.settings.input_scale
+        start = to_world(states, self.geometry.stroke(pushes)[0])
+        heading = pushes[:, 0] + states[:, 2]
+        return np.column_stack([start / (3 * s), np.cos(heading), np.sin(heading),
+                                pushes[:, 2] / s, states[:, :2] / (3 * s),
+                                np.cos(states[:, 2]), np.sin(states[:, 2])])
+
+    def initialise(self, state: ArrayLike) -> None:
+        """The first known-zero ring, at the object's first observed ``state (3,)``."""
+        self._before_observe(check_states(state, 1, "state"))
+
+    def _before_observe(self, state: Float) -> None:
+        if self._zero_at is None or float(np.hypot(*(state[0, :2] - self._zero_at[:2]))) \
+                >= self.zero_refresh_m:
+            self._zero_at = state[0].copy()
+            self._add_zeros(state[:1])
