@@ -1,4 +1,5 @@
-"""``ocgp experiment single | multi | plan | plan-sweep``: the paper's experiments."""
+"""``ocgp experiment single | multi | plan | plan-sweep | long | push | push-sweep``: the
+paper's experiments and the push task."""
 
 from __future__ import annotations
 
@@ -147,7 +148,9 @@ def _planning_parsers(kinds: Any) -> None:
     from ocgp.cli.long import register as register_long
     from ocgp.cli.plan import register as register_plan
     from ocgp.cli.plan_sweep import register as register_plan_sweep
+    from ocgp.cli.push import register as register_push
 
     register_plan(kinds)
     register_plan_sweep(kinds)
     register_long(kinds)
+    register_push(kinds)

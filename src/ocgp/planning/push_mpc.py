@@ -23,9 +23,11 @@ The score of a sequence (lower is better), with the goal's tolerances ``tol_m`` 
   ``sum_t sum_k 0.5 log(1 + var_tk / noise_k)`` (nats; ``noise_k`` the model's noise
   variance of output ``k``): where the model is uncertain a push teaches most.
 
-A push is *exploratory* when its sequence's information term is larger than the error it is
-predicted to remove (``e_now - e_end``); ``learning_pushes`` counts them before the first push
-that is not.
+A push is *goal-directed* when the model predicts that it, the first of its sequence, takes
+the object at least :data:`GOAL_DIRECTED_GAIN` tolerance units closer to the goal (or a fifth
+of the error left, near the goal); otherwise it is *exploratory* (it was chosen for what it
+may teach, or the model cannot yet say what any push does: a GP that has seen nothing predicts
+no motion). ``learning_pushes`` counts the pushes before the first goal-directed one.
 
 Hard limits (a sequence that breaks one is never chosen): every point of the end effector's
 path (:func:`~ocgp.geometry.pushes.push_paths`: round the object, in, along the stroke) inside
@@ -59,10 +61,13 @@ from ocgp.geometry.pushes import PushGeometry, push_paths
 from ocgp.io.config import config_class, setting
 from ocgp.planning.blas import one_blas_thread
 
-__all__ = ["PushDecision", "PushMPC", "PushMPCConfig", "PushModel", "TipConstraint",
+__all__ = ["GOAL_DIRECTED_GAIN", "PushDecision", "PushMPC", "PushMPCConfig", "PushModel", "TipConstraint",
            "goal_error"]
 
 Float = NDArray[np.float64]
+
+GOAL_DIRECTED_GAIN = 0.25
+"""The predicted error reduction (tolerance units) that makes a push goal-directed."""
 
 
 @runtime_checkable
@@ -109,7 +114,7 @@ class PushMPCConfig:
                                     help="weight of the mean error over the steps")
     risk_weight: float = setting(default=0.5, ge=0,
                                  help="weight of the end error's predicted std")
-    explore_weight: float = setting(default=0.5, ge=0,
+    explore_weight: float = setting(default=0.1, ge=0,
                                     help="weight of the information gain (per nat)")
     clearance_m: float = setting(default=0.01, ge=0, le=0.2, unit="m",
                                  help="margin between the pushed object's circle and others")
@@ -273,7 +278,7 @@ class PushMPC:
         total = progress + c.risk_weight * risk - c.explore_weight * info
         total = np.where(roll["feasible"], total, np.inf)
         return {"total": total, "progress": progress, "risk": risk, "info": info,
-                "error_now": err[:, 0], "error_end": err[:, -1]}
+                "error_now": err[:, 0], "error_first": err[:, 1], "error_end": err[:, -1]}
 
     # ------------------------------------------------------------------ decide
     def decide(self, ee_xy: ArrayLike, state: ArrayLike) -> PushDecision:
@@ -327,8 +332,8 @@ class PushMPC:
                                 {}, calls, 0, elapsed)
         self._previous = best_z
         plan = self._to_pushes(best_z)
-        gain = best["error_now"] - best["error_end"]
-        exploratory = c.explore_weight * best["info"] > gain
+        gain = best["error_now"] - best["error_first"]
+        exploratory = gain < min(GOAL_DIRECTED_GAIN, 0.2 * best["error_now"])
         return PushDecision("push", plan[0], plan, best_roll[0], best_roll[1], bool(exploratory),
                             best, calls, feasible, elapsed)
 

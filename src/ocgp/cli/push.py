@@ -1,0 +1,110 @@
+"""``ocgp experiment push`` and ``push-sweep``: push an unknown object to a goal pose
+(:mod:`ocgp.experiments.push_episode`), one episode or a cell of seeds and models
+(:mod:`ocgp.experiments.push_sweep`)."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+from typing import Any
+
+from ocgp.cli.common import Formatter, add_run_options, config, default_out, options_epilog
+
+__all__ = ["register"]
+
+
+def _add_choices(parser: Any) -> None:
+    from ocgp.experiments.push_config import PUSH_MODELS, PUSH_OBJECTS
+
+    parser.add_argument("--object", choices=list(PUSH_OBJECTS), default=None,
+                        help="the object to move (default from config: box)")
+    parser.add_argument("--scene", choices=["none", "bottles"], default=None,
+                        help="none, or tipping bottles around it (push.bottles; default from "
+                             "config: none)")
+    if parser.prog.endswith("push"):
+        parser.add_argument("--model", choices=list(PUSH_MODELS), default=None,
+                            help="the dynamics the planner uses, or the scripted pusher "
+                                 "(default from config: oc)")
+
+
+def register(kinds: Any) -> None:
+    """Add ``push`` and ``push-sweep`` to the ``ocgp experiment`` sub-parsers ``kinds``."""
+    from ocgp.experiments.push_config import PushConfig
+
+    push = kinds.add_parser(
+        "push", help="push an unknown object to a goal pose, learning how it moves",
+        description=textwrap.dedent("""\
+            Push one object (a box, an L shape or a sliding bottle) to a goal pose (x, y,
+            yaw) within push.max_pushes, learning its dynamics from the episode's own pushes,
+            without any object's tip angle passing push.threshold_deg. The planner is a
+            cross-entropy MPC over short push sequences (mpc.*) on the object-centric
+            displacement GP (oc), the full-state GP (fs) or an analytic pusher-slider
+            (analytic); scripted pushes through the centre towards the goal. metrics.json:
+            success, pushes, learning_pushes, final_pos_err_m, final_yaw_err_deg,
+            violations, fallen, planner_ms_median, calibration (docs/push.md).
+
+            examples:
+              ocgp experiment push --object box --model oc --seed 0
+              ocgp experiment push --object lshape --model fs --seed 3
+              ocgp experiment push --model analytic --set push.analytic_friction_scale=1.5
+              ocgp experiment push --scene bottles --seed 2"""),
+        epilog=options_epilog(PushConfig), formatter_class=Formatter)
+    _add_choices(push)
+    add_run_options(push, set_example="push.goal_tol_m=0.03")
+
+    def run_one(args: Any) -> int:
+        from ocgp.experiments.push_episode import run_push
+
+        cfg = config(PushConfig, args, {"object": args.object, "model": args.model,
+                                        "scene": args.scene})
+        name = f"push-{cfg.object}-{cfg.model}" + (
+            f"-{cfg.scene}" if cfg.scene != "none" else "") + f"-s{cfg.seed}"
+        out = args.out or default_out(name)
+        metrics = run_push(cfg, out, overwrite=args.overwrite, progress=True)
+        print(f"run directory: {out}")
+        if metrics.get("figures") == "written":
+            print(f"report: {Path(out) / 'report.html'}")
+        return 0
+
+    push.set_defaults(func=run_one)
+
+    sweep = kinds.add_parser(
+        "push-sweep", help="push episodes over seeds and models, with the cell's table",
+        description=textwrap.dedent("""\
+            Run push episodes for every model variant on every seed, one after the other,
+            each in DIR/<variant>-s<seed> (figures off unless --figures), then write
+            DIR/summary.json and DIR/table.md: success with its Wilson 95 % interval,
+            pushes, learning pushes, final errors, the displacement model's prequential
+            NMSE and NLPD, decision time, violations. A variant is oc, fs, analytic,
+            scripted, or analytic@F (pusher friction and pressure radius scaled by F).
+            Finished runs are read back, so a stopped sweep resumes.
+
+            example:
+              ocgp experiment push-sweep --object box --seeds 0-9 \\
+                  --models oc,fs,analytic,analytic@0.5,analytic@1.5,scripted"""),
+        epilog=options_epilog(PushConfig), formatter_class=Formatter)
+    _add_choices(sweep)
+    sweep.add_argument("--seeds", default="0-9", help="seeds, e.g. 0-9 (default: 0-9)")
+    sweep.add_argument("--models", default="oc,fs,analytic,analytic@0.5,analytic@1.5,scripted",
+                       help="comma-separated variants (default: all six)")
+    sweep.add_argument("--figures", action="store_true", help="also draw each run's figures")
+    add_run_options(sweep, set_example="mpc.samples=64")
+
+    def run_sweep(args: Any) -> int:
+        from ocgp.errors import InvalidInputError
+        from ocgp.experiments.push_sweep import push_table, run_push_sweep
+        from ocgp.experiments.sweep_config import parse_seeds
+
+        if args.seed is not None:
+            raise InvalidInputError("push-sweep takes --seeds (e.g. --seeds 0-9), not --seed")
+        cfg = config(PushConfig, args, {"object": args.object, "scene": args.scene,
+                                        "figures": bool(args.figures)})
+        seeds = parse_seeds(args.seeds)
+        out = args.out or default_out(f"push-sweep-{cfg.object}")
+        variants = [v.strip() for v in args.models.split(",") if v.strip()]
+        summary = run_push_sweep(cfg, variants, seeds, Path(out), progress=not args.quiet)
+        print(push_table(summary))
+        print(f"summary: {Path(out) / 'summary.json'}")
+        return 0
+
+    sweep.set_defaults(func=run_sweep)
