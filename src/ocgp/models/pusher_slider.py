@@ -45,14 +45,14 @@ __all__ = ["PusherSliderModel", "mean_radius", "twist_from_push"]
 Float = NDArray[np.float64]
 
 
-def mean_radius(geometry: PushGeometry, n: int = 200) -> float:
+def mean_radius(geometry: PushGeometry, n: int = 300) -> float:
     """``c`` of a uniform pressure: the mean distance (m) of the footprint's points from the
-    object's origin (the centre of friction of a uniform footprint about its centroid), on an
-    ``n x n`` grid over its bounding box."""
+    object's origin (the centre of friction of a uniform footprint about its centroid), over
+    the centres of an ``n x n`` grid of cells on its bounding box."""
     poly = geometry.shape.footprint(128)
     lo, hi = poly.min(axis=0), poly.max(axis=0)
-    xs = np.linspace(lo[0], hi[0], n)
-    ys = np.linspace(lo[1], hi[1], n)
+    xs = lo[0] + (np.arange(n) + 0.5) * (hi[0] - lo[0]) / n
+    ys = lo[1] + (np.arange(n) + 0.5) * (hi[1] - lo[1]) / n
     X, Y = np.meshgrid(xs, ys)
     pts = np.column_stack([X.ravel(), Y.ravel()])
     inside = geometry.shape.distance2d(pts) <= 0.0
@@ -165,10 +165,13 @@ class PusherSliderModel:
             dv = d0[touching] * ds[touching, None]
             v = np.stack([ci * dv[:, 0] + si * dv[:, 1], -si * dv[:, 0] + ci * dv[:, 1]],
                          axis=-1)
-            tw = twist_from_push(r, -grad, v, self.c, self.mu)
-            # a contact that had sunk in pushes the object out by the overlap as well
-            depth = np.maximum(r_ee - dist[touching], 0.0)
-            tw[:, :2] += -grad * depth[:, None]
+            # the pusher pushes as far as it has sunk into the object this step: the whole
+            # step once in contact, part of it on the step it arrives (the twist is linear
+            # in v, sticking or sliding)
+            sunk = r_ee - dist[touching]
+            vn = -np.sum(v * grad, axis=1)
+            scale = np.clip(sunk / np.maximum(vn, 1e-12), 0.0, 2.0)
+            tw = twist_from_push(r, -grad, v * scale[:, None], self.c, self.mu)
             o[touching, 0] += ci * tw[:, 0] - si * tw[:, 1]
             o[touching, 1] += si * tw[:, 0] + ci * tw[:, 1]
             th[touching] += tw[:, 2]

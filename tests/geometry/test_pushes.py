@@ -1,0 +1,122 @@
+"""Push geometry in the object's frame: contacts against the shapes' own distances, strokes,
+offset ranges, the end effector's path round the object."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ocgp.errors import InvalidInputError
+from ocgp.geometry import Box, Compound, Cylinder
+from ocgp.geometry.pushes import (
+    PushGeometry,
+    check_pushes,
+    densify,
+    push_paths,
+    to_object,
+    to_world,
+)
+
+EE = 0.012
+SHAPES = {
+    "box": Box((0.04, 0.03, 0.08)),
+    "cylinder": Cylinder(0.04, 0.2),
+    "lshape": Compound.l_shape(0.10, 0.08, 0.04, 0.16),
+}
+
+
+@pytest.fixture(scope="module")
+def geometries() -> dict[str, PushGeometry]:
+    return {name: PushGeometry(shape, EE) for name, shape in SHAPES.items()}
+
+
+def test_a_push_through_a_box_face_meets_it_at_the_face(geometries) -> None:
+    g = geometries["box"]
+    pushes = np.array([[0.0, 0.0, 0.03], [0.0, 0.01, 0.03], [math.pi / 2, 0.0, 0.02],
+                       [math.pi, 0.02, 0.01]])
+    t = g.contact_distance(pushes)
+    np.testing.assert_allclose(t, [-0.052, -0.052, -0.042, -0.052], atol=1e-6)
+    points, normals = g.contact(pushes)
+    np.testing.assert_allclose(points, [[-0.04, 0.0], [-0.04, 0.01], [0.0, -0.03],
+                                        [0.04, -0.02]], atol=1e-6)
+    np.testing.assert_allclose(normals, [[1, 0], [1, 0], [0, 1], [-1, 0]], atol=1e-6)
+    start, touch, end = g.stroke(pushes)
+    np.testing.assert_allclose(touch - start, 0.02 * np.column_stack(
+        [np.cos(pushes[:, 0]), np.sin(pushes[:, 0])]), atol=1e-9)
+    np.testing.assert_allclose(np.hypot(*(end - touch).T), pushes[:, 2], atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(angle=st.floats(-math.pi, math.pi), u=st.floats(-1.0, 1.0),
+       name=st.sampled_from(sorted(SHAPES)))
+def test_the_disc_touches_the_footprint_at_contact_and_not_before(geometries, angle, u,
+                                                                   name) -> None:
+    g = geometries[name]
+    lo, hi = g.offset_range([angle])
+    push = np.array([[angle, float(lo[0] + 0.5 * (u + 1) * (hi[0] - lo[0])), 0.02]])
+    start, touch, _ = g.stroke(push)
+    shape = SHAPES[name]
+    assert shape.distance2d(touch)[0] == pytest.approx(EE, abs=1.5e-3)
+    d = np.array([math.cos(angle), math.sin(angle)])
+    before = start + np.linspace(0.0, 0.017, 12)[:, None] * d
+    assert np.all(shape.distance2d(before) > EE - 1e-4)
+    point, normal = g.contact(push)
+    assert shape.distance2d(point)[0] == pytest.approx(0.0, abs=1.5e-3)
+    assert float(normal[0] @ d) > 0.0  # the inward normal faces along the push
+
+
+def test_offsets_span_the_footprint_across_the_direction(geometries) -> None:
+    g = geometries["box"]
+    lo, hi = g.offset_range([0.0, math.pi / 2])
+    np.testing.assert_allclose(hi, [0.8 * 0.03, 0.8 * 0.04], atol=1e-9)
+    np.testing.assert_allclose(lo, -hi, atol=1e-9)
+    clipped = g.clip([[7.0, 1.0, 1.0]], (0.005, 0.04))
+    assert -math.pi <= clipped[0, 0] < math.pi
+    assert clipped[0, 2] == 0.04
+    assert clipped[0, 1] == pytest.approx(g.offset_range([clipped[0, 0]])[1][0])
+
+
+def test_world_and_object_frames_are_inverse() -> None:
+    rng = np.random.default_rng(0)
+    states = np.column_stack([rng.uniform(-1, 1, (20, 2)), rng.uniform(-4, 4, 20)])
+    points = rng.normal(size=(20, 2))
+    np.testing.assert_allclose(to_object(states, to_world(states, points)), points, atol=1e-12)
+
+
+def test_the_path_goes_round_the_object_clear_of_it(geometries) -> None:
+    g = geometries["lshape"]
+    rng = np.random.default_rng(1)
+    m = 30
+    states = np.column_stack([rng.uniform(-0.1, 0.1, (m, 2)), rng.uniform(-3, 3, m)])
+    angles = rng.uniform(-math.pi, math.pi, m)
+    lo, hi = g.offset_range(angles)
+    pushes = np.column_stack([angles, 0.5 * (lo + hi), np.full(m, 0.03)])
+    ee = states[:, :2] + 0.2 * np.column_stack([np.cos(angles + 2), np.sin(angles + 2)])
+    paths = push_paths(g, ee, states, pushes)
+    assert paths.shape == (m, 14, 2)
+    for i in range(m):
+        approach = densify(paths[i, :-2], 0.002)
+        local = to_object(np.repeat(states[i:i + 1], len(approach), 0), approach)
+        assert np.all(SHAPES["lshape"].distance2d(local) > EE), i
+    np.testing.assert_allclose(paths[:, 0], ee)
+    start, _, end = g.stroke(pushes)
+    np.testing.assert_allclose(paths[:, -2], to_world(states, start), atol=1e-12)
+    np.testing.assert_allclose(paths[:, -1], to_world(states, end), atol=1e-12)
+
+
+def test_densify_keeps_every_piece_short() -> None:
+    pts = densify([[0, 0], [0.1, 0], [0.1, 0], [0.1, 0.05]], 0.02)
+    assert np.all(np.hypot(*np.diff(pts, axis=0).T) <= 0.02 + 1e-12)
+    np.testing.assert_allclose(pts[-1], [0.1, 0.05])
+    assert len(pts) == 1 + 5 + 3
+
+
+def test_bad_pushes_are_one_line() -> None:
+    with pytest.raises(InvalidInputError, match=r"pushes has shape \(2, 2\); expected"):
+        check_pushes(np.zeros((2, 2)))
+    with pytest.raises(InvalidInputError, match="standoff must be a positive length"):
+        PushGeometry(SHAPES["box"], EE, standoff=-1.0)

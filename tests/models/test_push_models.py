@@ -1,0 +1,82 @@
+"""The push models: the object-centric GP answers a push the same wherever the object stands,
+the full-state GP does not; both equal their GP on their inputs; the known-zero ring."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ocgp.errors import InvalidInputError
+from ocgp.geometry import Box
+from ocgp.geometry.pushes import PushGeometry
+from ocgp.models.push_models import FullStatePushModel, ObjectCentricPushModel, PushGPSettings
+from ocgp.planning.push_mpc import PushModel
+
+G = PushGeometry(Box((0.04, 0.03, 0.08)), 0.012)
+PUSH = np.array([0.0, 0.01, 0.03])
+MOVED = np.array([0.03, -0.001, -0.15])
+
+
+def test_object_centric_predictions_do_not_depend_on_where_the_object_stands() -> None:
+    model = ObjectCentricPushModel(G)
+    model.observe_push(PUSH, [0.0, 0.0, 0.0], MOVED)
+    states = np.array([[0.0, 0.0, 0.0], [0.2, -0.1, 2.0]])
+    mean, var = model.predict_push(np.repeat(PUSH[None], 2, 0), states)
+    np.testing.assert_allclose(mean[0], mean[1], atol=1e-15)
+    np.testing.assert_allclose(mean[0], MOVED, rtol=0.01)
+    assert np.all(var[0] < 0.01 * PushGPSettings().output_std ** 2)
+    assert isinstance(model, PushModel)
+
+
+def test_full_state_predictions_change_when_the_object_moved() -> None:
+    model = FullStatePushModel(G)
+    model.initialise([0.0, 0.0, 0.0])
+    model.observe_push(PUSH, [0.0, 0.0, 0.0], MOVED)
+    mean, var = model.predict_push(np.repeat(PUSH[None], 2, 0),
+                                   [[0.0, 0.0, 0.0], [0.2, -0.1, 2.0]])
+    np.testing.assert_allclose(mean[0], MOVED, rtol=0.01)
+    assert np.all(np.abs(mean[1]) < 0.1 * np.abs(MOVED))  # a new input: back to the prior
+    assert np.all(var[1] > 0.5 * PushGPSettings().output_std ** 2)
+
+
+@pytest.mark.parametrize("cls", [ObjectCentricPushModel, FullStatePushModel])
+def test_a_model_is_its_gp_on_its_inputs(cls) -> None:
+    model = cls(G)
+    if cls is FullStatePushModel:
+        model.initialise([0.05, 0.0, 0.3])
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        push = np.array([rng.uniform(-math.pi, math.pi), 0.0, rng.uniform(0.005, 0.04)])
+        model.observe_push(push, [0.05, 0.0, 0.3], rng.normal(0, 0.01, 3))
+    pushes = np.column_stack([rng.uniform(-3, 3, 7), np.zeros(7), np.full(7, 0.02)])
+    states = np.tile([0.05, 0.0, 0.3], (7, 1))
+    mean, var = model.predict_push(pushes, states)
+    ref_mean, ref_var = model.gp.predict(model.inputs(pushes, states))
+    np.testing.assert_array_equal(mean, ref_mean)
+    np.testing.assert_array_equal(var, ref_var)
+    assert model.n_pushes == 5 and model.predict_calls == 1
+
+
+def test_the_zero_ring_says_a_stroke_that_ends_at_contact_moves_nothing() -> None:
+    model = ObjectCentricPushModel(G)
+    ring = model.zero_pushes()
+    assert ring.shape == (48, 3) and np.all(ring[:, 2] == 0.0)
+    mean, var = model.predict_push(ring, np.zeros((48, 3)))
+    assert np.all(np.abs(mean) < 1e-12)
+    assert np.all(var < 0.01 * PushGPSettings().output_std ** 2)
+    deep = ring.copy()
+    deep[:, 2] = 0.04
+    assert np.all(model.predict_push(deep, np.zeros((48, 3)))[1] > var)
+
+
+def test_bad_observations_are_one_line() -> None:
+    model = ObjectCentricPushModel(G)
+    with pytest.raises(InvalidInputError, match="moved must be 3 finite numbers"):
+        model.observe_push(PUSH, [0, 0, 0], [1.0, 2.0])
+    with pytest.raises(InvalidInputError, match=r"states has shape \(1, 3\); expected finite "
+                                                r"\(2, 3\)"):
+        model.predict_push(np.zeros((2, 3)), np.zeros((1, 3)))
+    with pytest.raises(InvalidInputError, match="lengthscale must be a positive number"):
+        PushGPSettings(lengthscale=0.0)
