@@ -6,7 +6,7 @@ option (as that command with that ``--set``). Each runs in a fresh directory hol
 files it names (a robot log, a fitted model, a run directory, a sweep):
 
 * planning episodes and sweeps run for real at a tiny budget (``safe.max_steps=3``, one seed,
-  one worker, no figures);
+  one worker, no figures); push episodes and sweeps at two pushes of one seed;
 * ``fit``, ``predict`` and ``report`` run as written;
 * the open-loop experiments (``single``, ``multi``; ten seconds each) and ``bench`` (minutes)
   parse and resolve their config; only the run itself is replaced.
@@ -31,6 +31,8 @@ from ocgp.cli import build_parser, main
 
 PLACEHOLDERS = {"KEY=VALUE", "key=value"}
 TINY_EPISODE = ["--set", "safe.max_steps=3", "--set", "figures=false", "--quiet"]
+TINY_PUSH = ["--set", "push.max_pushes=2", "--set", "mpc.samples=16", "--set",
+             "mpc.iterations=1", "--set", "figures=false", "--quiet"]
 TINY_SWEEP = ["--seeds", "0", "--jobs", "1", "--set", "episode.safe.max_steps=3",
               "--set", 'pairs=["straight"]', "--quiet"]
 
@@ -93,7 +95,8 @@ def test_the_help_texts_show_examples_of_every_command() -> None:
     assert commands == {("demo",), ("experiment", "single"), ("experiment", "multi"),
                         ("experiment", "plan"), ("experiment", "plan-sweep"), ("fit",),
                         ("predict",), ("report",), ("bench",), ("export-log",),
-                        ("import-bag",), ("experiment", "long")}
+                        ("import-bag",), ("experiment", "long"), ("experiment", "push"),
+                        ("experiment", "push-sweep")}
     assert len(EXAMPLES) >= 20
     sets = [argv for argv in EXAMPLES if "--set" in argv]
     assert {argv[0] if argv[0] != "experiment" else argv[1] for argv in sets} >= {
@@ -223,6 +226,10 @@ def test_every_help_example_runs(argv: list[str], inputs: Callable[[str], Path],
         run = _with_out([*argv, *TINY_EPISODE])
     elif command == "plan-sweep":
         run = _with_out([*argv, *TINY_SWEEP])
+    elif command == "push":
+        run = _with_out([*argv, *TINY_PUSH])
+    elif command == "push-sweep":
+        run = _with_out([*argv, "--seeds", "0", "--models", "scripted", *TINY_PUSH])
     elif command == "long":
         run = _with_out([*argv, "--set", "steps=5", "--set", "figures=false", "--quiet"])
     elif command in ("fit", "predict", "report", "export-log", "import-bag"):
@@ -234,6 +241,6 @@ def test_every_help_example_runs(argv: list[str], inputs: Callable[[str], Path],
     assert code == 0, (run, err)
     if command in ("single", "multi", "bench"):
         assert len(resolved) == 1  # parsed, config resolved, and the run (or script) reached
-    if command in ("demo", "plan", "plan-sweep"):
+    if command in ("demo", "plan", "plan-sweep", "push"):
         out_dir = Path(run[run.index("--out") + 1])
         assert (out_dir / "metrics.json").is_file(), out

@@ -114,7 +114,8 @@ class PushEpisode:
         obstacles = None
         if n > 1:  # the bottles' tip model: the safe planner's, learnt from every step
             radii = desc.object_radii[1:]
-            self.tips = MultiObjectModel.build(n - 1, radii, interaction_radius=0.10,
+            self.tips = MultiObjectModel.build(n - 1, [float(r) for r in radii],
+                                               interaction_radius=0.10,
                                                beta=cfg.push.beta)
             self.tips.initialise_boundary(self.ee_height)
             self.bound = BottleTipBound(self.tips, self.ee_height, self.threshold,
@@ -227,7 +228,9 @@ class PushEpisode:
     # ------------------------------------------------------------------ results
     def arrays(self) -> dict[str, np.ndarray]:
         out = {f"step_{k}": np.stack(v) for k, v in self.steps.items()}
-        out.update({k: np.stack(v) for k, v in self.pushes.items()})
+        # the decision times stay out of data.npz (in pushes.jsonl and the metrics), so that
+        # a run repeated from its seed and config gives the same bytes
+        out.update({k: np.stack(v) for k, v in self.pushes.items() if k != "decide_ms"})
         out.update(goal=self.scene.goal, start=self.scene.start, ee_start=self.scene.ee_start,
                    outline=self.scene.shape.outline(64))
         return out

@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -50,7 +50,7 @@ def _config(base: PushConfig, variant: str, seed: int) -> PushConfig:
     push = base.push
     if name == "analytic" and "@" in variant:
         push = replace(push, analytic_friction_scale=scale, analytic_pressure_scale=scale)
-    return replace(base, model=name, seed=seed, push=push)
+    return replace(base, model=cast(Any, name), seed=seed, push=push)
 
 
 def _finished(run: Path) -> dict[str, Any] | None:

@@ -61,8 +61,8 @@ from ocgp.geometry.pushes import PushGeometry, push_paths
 from ocgp.io.config import config_class, setting
 from ocgp.planning.blas import one_blas_thread
 
-__all__ = ["GOAL_DIRECTED_GAIN", "PushDecision", "PushMPC", "PushMPCConfig", "PushModel", "TipConstraint",
-           "goal_error"]
+__all__ = ["GOAL_DIRECTED_GAIN", "PushDecision", "PushMPC", "PushMPCConfig", "PushModel",
+           "TipConstraint", "goal_error"]
 
 Float = NDArray[np.float64]
 

@@ -1,0 +1,113 @@
+"""The push episode in real MuJoCo scenes, at a small size: every model end to end, what it
+records against the world's truth, reproducibility from seed and config, bottles kept below
+the threshold, and the sweep's rows."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from ocgp.experiments.push_config import PushConfig
+from ocgp.experiments.push_episode import PushEpisode, run_push
+from ocgp.experiments.push_scene import NOMINAL_CONTACT_FRICTION, push_scene
+from ocgp.experiments.push_sweep import parse_variant, run_push_sweep
+from ocgp.geometry.outcomes import displacement
+from ocgp.io.config import load_config
+
+pytest.importorskip("mujoco")
+
+SMALL = ["push.max_pushes=3", "mpc.samples=24", "mpc.iterations=2", "mpc.horizon=2",
+         "figures=false"]
+KEYS = {"success", "pushes", "learning_pushes", "final_pos_err_m", "final_yaw_err_deg",
+        "violations", "fallen", "planner_ms_median", "calibration"}
+
+
+def _cfg(*sets: str) -> PushConfig:
+    return load_config(PushConfig, None, [*SMALL, *sets])
+
+
+@pytest.mark.parametrize("model", ["oc", "fs", "analytic", "scripted"])
+def test_a_short_episode_of_each_model_runs_and_reports(model, tmp_path) -> None:
+    out = tmp_path / model
+    metrics = run_push(_cfg(f"model={model}", "seed=1"), out, progress=False)
+    assert KEYS <= set(metrics)
+    assert metrics["pushes"] == 3 and metrics["violations"] == 0
+    assert metrics["planner_ms_median"] >= 0
+    on_disk = json.loads((out / "metrics.json").read_text())
+    assert on_disk["pushes"] == 3
+    with np.load(out / "data.npz") as data:
+        assert data["push"].shape == (3, 3) and data["moved"].shape == (3, 3)
+        assert data["step_poses"].shape[1] == 1
+    if model in ("oc", "fs", "analytic"):
+        assert set(metrics["calibration"]) == {"dx", "dy", "dyaw"}
+        assert all(metrics["calibration"][o]["n"] == 3 for o in ("dx", "dy", "dyaw"))
+    else:
+        assert metrics["calibration"] is None and metrics["learning_pushes"] == 0
+
+
+def test_the_recorded_displacement_is_the_worlds_and_pushes_move_the_box() -> None:
+    episode = PushEpisode(_cfg("model=scripted", "seed=2", "push.max_pushes=2"))
+    episode.run()
+    data = episode.arrays()
+    index = data["step_push_index"]
+    true = data["step_poses_true"][:, 0]
+    for k in range(2):
+        steps = np.flatnonzero(index == k)
+        # without perception the observed poses are the truth; the stroke is inside the push
+        np.testing.assert_allclose(data["step_poses"][:, 0], true)
+        moved_whole = displacement(true[steps[0] - 1], true[steps[-1]])
+        assert np.all(np.abs(data["moved"][k] - moved_whole) < [0.01, 0.01, 0.2])
+    assert float(np.hypot(*data["moved"][0, :2])) > 0.01  # the first push moved the box
+
+
+def test_a_run_is_reproducible_from_its_seed_and_config(tmp_path) -> None:
+    cfg = _cfg("model=oc", "seed=3", "push.max_pushes=2")
+    run_push(cfg, tmp_path / "a", progress=False)
+    run_push(load_config(PushConfig, tmp_path / "a" / "config.toml"), tmp_path / "b",
+             progress=False)
+    assert (tmp_path / "a" / "data.npz").read_bytes() == (tmp_path / "b" / "data.npz").read_bytes()
+
+
+def test_the_scene_is_drawn_from_the_seed() -> None:
+    a, b = push_scene(_cfg("seed=4")), push_scene(_cfg("seed=4"))
+    np.testing.assert_array_equal(a.goal, b.goal)
+    assert not np.array_equal(a.goal, push_scene(_cfg("seed=5")).goal)
+    dist = float(np.hypot(*a.goal[:2]))
+    assert 0.10 <= dist <= 0.20
+    assert abs(math.remainder(a.goal[2] - a.start[2], 2 * math.pi)) <= math.radians(45) + 1e-9
+    scene = push_scene(_cfg("seed=4", "scene=bottles", "push.bottles=3", "object=lshape"))
+    assert len(scene.specs) == 4 and scene.specs[0].name == "lshape"
+
+
+def test_bottles_stay_below_the_threshold_and_bound_the_paths(tmp_path) -> None:
+    metrics = run_push(_cfg("model=oc", "seed=0", "scene=bottles", "push.bottles=3"),
+                       tmp_path / "run", progress=False)
+    assert metrics["violations"] == 0 and metrics["fallen"] == 0
+    assert metrics["max_tip_deg"] < 10.0
+    with np.load(tmp_path / "run" / "data.npz") as data:
+        assert data["step_poses"].shape[1] == 4
+
+
+def test_the_analytic_models_nominal_friction_is_the_simulators() -> None:
+    from ocgp.sim import SceneConfig
+
+    assert NOMINAL_CONTACT_FRICTION == SceneConfig().ee_friction
+
+
+def test_the_sweep_writes_its_rows_and_reads_finished_runs_back(tmp_path) -> None:
+    base = _cfg("push.max_pushes=2")
+    summary = run_push_sweep(base, ["scripted", "analytic@0.5"], [0, 1], tmp_path, False)
+    assert [r["variant"] for r in summary["rows"]] == ["scripted"] * 2 + ["analytic@0.5"] * 2
+    cell = summary["variants"]["analytic@0.5"]
+    assert cell["n"] == 2 and 0.0 <= cell["wilson95"][0] <= cell["wilson95"][1] <= 1.0
+    config = (tmp_path / "analytic@0.5-s1" / "config.toml").read_text()
+    assert "analytic_friction_scale = 0.5" in config
+    stamp = (tmp_path / "scripted-s0" / "metrics.json").stat().st_mtime_ns
+    again = run_push_sweep(base, ["scripted"], [0], tmp_path, False)
+    assert (tmp_path / "scripted-s0" / "metrics.json").stat().st_mtime_ns == stamp
+    assert again["rows"][0]["pushes"] == summary["rows"][0]["pushes"]
+    assert (tmp_path / "table.md").read_text().startswith("| model | success |")
+    assert parse_variant("analytic@1.5") == ("analytic", 1.5)

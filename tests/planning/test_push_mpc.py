@@ -1,0 +1,150 @@
+"""The cross-entropy push planner on stub displacement models: one prediction per horizon step
+for all samples (counted), the rollout equals stepping the model by hand, it reaches a goal on
+a model it can trust, and it keeps its hard limits."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ocgp.errors import InvalidInputError
+from ocgp.geometry import Box
+from ocgp.geometry.outcomes import apply_displacement
+from ocgp.geometry.pushes import PushGeometry
+from ocgp.planning.push_mpc import PushMPC, PushMPCConfig, goal_error
+from ocgp.planning.push_scripted import ScriptedPusher
+
+G = PushGeometry(Box((0.04, 0.03, 0.08)), 0.012)
+WS = (-0.35, 0.35, -0.25, 0.25)
+
+
+class LinearStub:
+    """The object moves by the stroke's depth along the push, turns by ``-offset * k``; a
+    fixed variance; counts its calls and the rows of each."""
+
+    noise_variance = np.array([1e-6, 1e-6, 1e-4])
+
+    def __init__(self, var: float = 1e-6, turn: float = 8.0) -> None:
+        self.var, self.turn = var, turn
+        self.calls: list[int] = []
+
+    def predict_push(self, pushes, states):
+        p = np.asarray(pushes)
+        self.calls.append(p.shape[0])
+        mean = np.column_stack([p[:, 2] * np.cos(p[:, 0]), p[:, 2] * np.sin(p[:, 0]),
+                                -self.turn * p[:, 1] * p[:, 2] / 0.03])
+        return mean, np.full_like(mean, self.var)
+
+
+class ZeroStub(LinearStub):
+    """Knows nothing: predicts no motion with a large variance."""
+
+    def predict_push(self, pushes, states):
+        mean, var = super().predict_push(pushes, states)
+        return np.zeros_like(mean), np.full_like(var, 1e-3)
+
+
+def _planner(model, goal=(0.15, 0.05, 0.3), **cfg) -> PushMPC:
+    return PushMPC(model, G, goal, 0.02, 10.0, WS, PushMPCConfig(**cfg),
+                   np.random.default_rng(0))
+
+
+@pytest.mark.parametrize(("horizon", "iterations", "samples"), [(3, 3, 128), (2, 1, 16),
+                                                               (4, 2, 64)])
+def test_one_prediction_per_horizon_step_for_all_samples(horizon, iterations, samples) -> None:
+    model = LinearStub()
+    decision = _planner(model, horizon=horizon, iterations=iterations,
+                        samples=samples).decide([-0.15, 0.0], [0.0, 0.0, 0.0])
+    assert model.calls == [samples] * (horizon * iterations)
+    assert decision.predict_calls == horizon * iterations
+    assert decision.plan.shape == (horizon, 3)
+
+
+def test_the_rollout_equals_stepping_the_model_by_hand() -> None:
+    model = LinearStub(turn=5.0)
+    planner = _planner(model, horizon=3)
+    pushes = planner._to_pushes(planner._uniform(7))
+    state = np.array([0.02, -0.01, 0.4])
+    roll = planner.rollout(state, [-0.15, 0.0], pushes)
+    s = np.repeat(state[None], 7, axis=0)
+    for t in range(3):
+        mean, var = model.predict_push(pushes[:, t], s)
+        np.testing.assert_allclose(roll["mean"][:, t], mean)
+        s = apply_displacement(s[:, 0], s[:, 1], s[:, 2], mean)
+        np.testing.assert_allclose(roll["states"][:, t + 1], s, atol=1e-15)
+    np.testing.assert_allclose(roll["var"].sum(axis=1), 3 * 1e-6)
+
+
+def test_on_a_model_it_can_trust_it_reaches_the_goal() -> None:
+    model = LinearStub()
+    goal = np.array([0.15, 0.05, 0.3])
+    planner = _planner(model, goal=tuple(goal))
+    state, ee = np.array([0.0, 0.0, 0.0]), np.array([-0.15, 0.0])
+    pushes = 0
+    for _ in range(30):
+        if goal_error(state[None], goal, 0.02, math.radians(10.0))[0] <= 1.0:
+            break
+        pushes += 1
+        d = planner.decide(ee, state)
+        assert d.mode == "push" and not d.exploratory
+        mean, _ = model.predict_push(d.push[None], state[None])
+        state = apply_displacement(state[0], state[1], state[2], mean[0])
+    else:
+        pytest.fail("the goal was not reached in 30 pushes")
+    assert pushes <= 12
+
+
+def test_a_model_that_knows_nothing_explores() -> None:
+    decision = _planner(ZeroStub()).decide([-0.15, 0.0], [0.0, 0.0, 0.0])
+    assert decision.mode == "push" and decision.exploratory
+    assert decision.cost["info"] > 0
+
+
+def test_the_pushed_object_keeps_clear_of_obstacles() -> None:
+    model = LinearStub()
+    goal = (0.2, 0.0, 0.0)
+    obstacles = np.array([[0.1, 0.0, 0.04]])  # a bottle on the straight way
+    planner = PushMPC(model, G, goal, 0.02, 10.0, WS, PushMPCConfig(), np.random.default_rng(1),
+                      obstacles=obstacles)
+    state, ee = np.array([0.0, 0.0, 0.0]), np.array([-0.15, 0.0])
+    for _ in range(10):
+        d = planner.decide(ee, state)
+        roll = planner.rollout(state, ee, d.plan[None])
+        assert roll["feasible"][0]
+        gap = np.hypot(*(roll["states"][0, 1:, :2] - obstacles[0, :2]).T)
+        assert np.all(gap > 0.04 + G.shape.circumradius)
+        state = roll["states"][0, 1]
+
+
+class Forbidding:
+    bound = math.radians(10.0)
+
+    def upper(self, points):
+        return np.full(points.shape[0], 1.0)
+
+
+def test_no_sequence_within_the_limits_is_stuck() -> None:
+    planner = PushMPC(LinearStub(), G, (0.1, 0.0, 0.0), 0.02, 10.0, WS, PushMPCConfig(),
+                      constraint=Forbidding())
+    decision = planner.decide([-0.15, 0.0], [0.0, 0.0, 0.0])
+    assert decision.mode == "stuck" and decision.feasible == 0
+
+
+def test_the_scripted_pusher_aims_at_the_goal_and_steers_the_turn() -> None:
+    pusher = ScriptedPusher(G, (0.1, 0.1, 0.0), 0.02)
+    d = pusher.decide([0, 0], [0.0, 0.0, 0.0])
+    assert d.push[0] == pytest.approx(math.pi / 4)
+    assert d.push[1] == pytest.approx(0.0)
+    assert d.push[2] == pytest.approx(0.04)
+    turn_left = ScriptedPusher(G, (0.1, 0.0, 0.5), 0.02).decide([0, 0], [0.0, 0.0, 0.0])
+    assert turn_left.push[1] < 0.0  # an offset to the right turns it anticlockwise
+
+
+def test_bad_settings_are_one_line() -> None:
+    with pytest.raises(InvalidInputError, match="exceeds mpc.depth_max_m"):
+        PushMPC(LinearStub(), G, (0, 0, 0), 0.02, 10.0, WS,
+                PushMPCConfig(depth_min_m=0.05, depth_max_m=0.01))
+    with pytest.raises(InvalidInputError, match="tolerances must be positive"):
+        PushMPC(LinearStub(), G, (0, 0, 0), 0.0, 10.0, WS)
