@@ -80,3 +80,27 @@ def test_bad_observations_are_one_line() -> None:
         model.predict_push(np.zeros((2, 3)), np.zeros((1, 3)))
     with pytest.raises(InvalidInputError, match="lengthscale must be a positive number"):
         PushGPSettings(lengthscale=0.0)
+
+
+def test_with_symmetry_a_box_push_teaches_its_half_turned_image() -> None:
+    model = ObjectCentricPushModel(G, symmetry=True)
+    plain = ObjectCentricPushModel(G)
+    for m in (model, plain):
+        m.observe_push(PUSH, [0.0, 0.0, 0.0], MOVED)
+    image = np.array([[PUSH[0] + math.pi, PUSH[1], PUSH[2]]])
+    mean, var = model.predict_push(image, np.zeros((1, 3)))
+    np.testing.assert_allclose(mean[0], MOVED * [-1, -1, 1], rtol=0.01)  # turned by pi
+    assert np.all(var[0] < plain.predict_push(image, np.zeros((1, 3)))[1][0])
+    same, _ = model.predict_push(PUSH[None], np.zeros((1, 3)))
+    np.testing.assert_allclose(same[0], plain.predict_push(PUSH[None], np.zeros((1, 3)))[0][0],
+                               atol=1e-3 * 0.03)
+
+
+def test_a_bottle_is_the_same_from_every_side() -> None:
+    from ocgp.geometry import Cylinder
+
+    model = ObjectCentricPushModel(PushGeometry(Cylinder(0.04, 0.2), 0.012), symmetry=True)
+    model.observe_push([0.0, 0.0, 0.03], [0, 0, 0], [0.03, 0.0, 0.0])
+    mean, _ = model.predict_push([[1.0, 0.0, 0.03]], np.zeros((1, 3)))
+    np.testing.assert_allclose(mean[0], [0.03 * math.cos(1.0), 0.03 * math.sin(1.0), 0.0],
+                               atol=1e-3)

@@ -76,7 +76,8 @@ def register(kinds: Any) -> None:
             DIR/summary.json and DIR/table.md: success with its Wilson 95 % interval,
             pushes, learning pushes, final errors, the displacement model's prequential
             NMSE and NLPD, decision time, violations. A variant is oc, fs, analytic,
-            scripted, or analytic@F (pusher friction and pressure radius scaled by F).
+            scripted, analytic@F (pusher friction and pressure radius scaled by F) or
+            oc+sym (the object-centric model with push.symmetry = true).
             Finished runs are read back, so a stopped sweep resumes.
 
             example:

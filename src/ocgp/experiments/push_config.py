@@ -46,6 +46,10 @@ class PushTaskConfig:
     bottles: int = setting(default=4, ge=1, le=12, help="scene bottles: how many bottles")
     max_steps: int = setting(default=4000, ge=10, le=100000,
                              help="a cap on world steps (moves of the end effector)")
+    symmetry: bool = setting(
+        default=False,
+        help="oc: reduce pushes by the shape's rotation group (half turns of a box, every "
+             "turn of a bottle)")
     analytic_friction_scale: float = setting(
         default=1.0, gt=0, le=10,
         help="analytic: the factor on the nominal pusher friction (0.5, 1.5: wrong by 50 %)")

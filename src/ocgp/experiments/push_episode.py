@@ -100,7 +100,7 @@ class PushEpisode:
         state0 = planar(self.obs.object_poses[0])
         self.model: Any = None
         if cfg.model == "oc":
-            self.model = ObjectCentricPushModel(self.geometry)
+            self.model = ObjectCentricPushModel(self.geometry, symmetry=cfg.push.symmetry)
         elif cfg.model == "fs":
             self.model = FullStatePushModel(self.geometry)
             self.model.initialise(state0)

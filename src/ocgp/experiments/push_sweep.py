@@ -1,9 +1,10 @@
 """``ocgp experiment push-sweep``: push episodes over seeds and model variants, one after the
 other, each in its own run directory, and the table of the cell.
 
-A variant is a model name (``oc``, ``fs``, ``analytic``, ``scripted``) or ``analytic@F``, the
+A variant is a model name (``oc``, ``fs``, ``analytic``, ``scripted``), ``analytic@F``, the
 analytic model with its pusher friction and its pressure's mean radius both scaled by ``F``
-(``analytic@0.5``, ``analytic@1.5``: wrong by -/+50 %). A finished run (its ``metrics.json``
+(``analytic@0.5``, ``analytic@1.5``: wrong by -/+50 %), or ``oc+sym``, the object-centric model
+with ``push.symmetry`` on. A finished run (its ``metrics.json``
 with figures no longer pending) is read back instead of run again, so a stopped sweep resumes.
 ``summary.json`` holds every row and, per variant, the success rate with its Wilson 95 %
 interval and the medians of the other metrics.
@@ -29,6 +30,8 @@ __all__ = ["parse_variant", "push_table", "run_push_sweep", "summarise"]
 
 def parse_variant(text: str) -> tuple[str, float]:
     """``(model, scale)`` of a variant (module docstring); one line for a bad one."""
+    if text.strip() == "oc+sym":
+        return "oc", 1.0
     name, _, scale = text.strip().partition("@")
     if name not in PUSH_MODELS or (scale and name != "analytic"):
         raise InvalidInputError(f"--models: {text!r} is not one of {', '.join(PUSH_MODELS)} "
@@ -50,6 +53,8 @@ def _config(base: PushConfig, variant: str, seed: int) -> PushConfig:
     push = base.push
     if name == "analytic" and "@" in variant:
         push = replace(push, analytic_friction_scale=scale, analytic_pressure_scale=scale)
+    if variant.strip() == "oc+sym":
+        push = replace(push, symmetry=True)
     return replace(base, model=cast(Any, name), seed=seed, push=push)
 
 

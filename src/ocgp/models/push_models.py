@@ -174,13 +174,79 @@ class _PushGP:
 
 
 class ObjectCentricPushModel(_PushGP):
-    """The displacement GP on the push in the object's frame (module docstring)."""
+    """The displacement GP on the push in the object's frame (module docstring).
+
+    With ``symmetry``, the shape's rotation group (:attr:`Shape.symmetry
+    <ocgp.geometry.Shape.symmetry>`: half turns for a rectangle, quarter turns for a square,
+    every turn for a cylinder) reduces each push to its fundamental domain: a push at angle
+    ``a`` is the push at ``a - theta`` on the object turned by ``theta`` (a group element,
+    the nearest to ``a``; for a cylinder ``theta = a``), its ``(dx, dy)`` turned by
+    ``-theta`` and its ``dyaw`` the same; a prediction is turned back by ``theta`` (variances
+    as independent outputs'). What a push on one face taught then holds on its images.
+    """
 
     input_dim = 4
 
-    def __init__(self, geometry: PushGeometry, settings: PushGPSettings | None = None) -> None:
+    def __init__(self, geometry: PushGeometry, settings: PushGPSettings | None = None,
+                 symmetry: bool = False) -> None:
         super().__init__(geometry, settings)
+        if not isinstance(symmetry, bool):
+            raise InvalidInputError(f"symmetry must be true or false; got {describe(symmetry)}")
+        group = geometry.shape.symmetry
+        self.symmetry = symmetry and group.kind != "none"
+        self._order = group.order if self.symmetry else 1
         self._add_zeros(np.zeros((1, 3)))
+
+    def turns(self, pushes: Float) -> Float:
+        """``(m,)`` the group element ``theta`` (rad) each push is reduced by (zeros without
+        symmetry)."""
+        a = pushes[:, 0]
+        if not self.symmetry:
+            return np.zeros_like(a)
+        if self._order is None:  # axial: every push is the push along x
+            return np.array(a)
+        step = 2.0 * math.pi / self._order
+        out: Float = step * np.round(a / step)
+        return out
+
+    def _add_zeros(self, state: Float) -> None:
+        zeros = self.zero_pushes()
+        if zeros.shape[0]:
+            reduced = self._reduce(zeros)[0]
+            self.gp.add(self.inputs(reduced, np.repeat(state, zeros.shape[0], axis=0)),
+                        np.zeros((zeros.shape[0], 3)))
+
+    def _reduce(self, pushes: Float) -> tuple[Float, Float]:
+        theta = self.turns(pushes)
+        reduced = pushes.copy()
+        reduced[:, 0] = pushes[:, 0] - theta
+        return reduced, theta
+
+    def observe_push(self, push: ArrayLike, state: ArrayLike, moved: ArrayLike) -> None:
+        """As :meth:`_PushGP.observe_push`, the push and its displacement reduced."""
+        p = check_pushes(push, "push")
+        y = np.asarray(moved, dtype=np.float64).reshape(-1)
+        if self.symmetry and y.shape == (3,):
+            p, theta = self._reduce(p)
+            c, s = math.cos(-theta[0]), math.sin(-theta[0])
+            y = np.array([c * y[0] - s * y[1], s * y[0] + c * y[1], y[2]])
+        super().observe_push(p, state, y)
+
+    def predict_push(self, pushes: ArrayLike, states: ArrayLike) -> tuple[Float, Float]:
+        """As :meth:`_PushGP.predict_push`; with symmetry, made on the reduced pushes and
+        turned back."""
+        p = check_pushes(pushes)
+        if not self.symmetry:
+            return super().predict_push(p, states)
+        reduced, theta = self._reduce(p)
+        mean, var = super().predict_push(reduced, states)
+        c, s = np.cos(theta), np.sin(theta)
+        m_out, v_out = mean.copy(), var.copy()
+        m_out[:, 0] = c * mean[:, 0] - s * mean[:, 1]
+        m_out[:, 1] = s * mean[:, 0] + c * mean[:, 1]
+        v_out[:, 0] = c**2 * var[:, 0] + s**2 * var[:, 1]
+        v_out[:, 1] = s**2 * var[:, 0] + c**2 * var[:, 1]
+        return m_out, v_out
 
     def inputs(self, pushes: Float, states: Float) -> Float:
         """``(m, 4)``: ``[cos angle, sin angle, offset / s, depth / s]``; the states are not
