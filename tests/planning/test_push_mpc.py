@@ -148,3 +148,27 @@ def test_bad_settings_are_one_line() -> None:
                 PushMPCConfig(depth_min_m=0.05, depth_max_m=0.01))
     with pytest.raises(InvalidInputError, match="tolerances must be positive"):
         PushMPC(LinearStub(), G, (0, 0, 0), 0.0, 10.0, WS)
+
+
+def test_the_workspace_check_equals_checking_every_path_point() -> None:
+    from ocgp.geometry import Workspace
+    from ocgp.geometry.pushes import push_paths
+
+    planner = _planner(LinearStub(), horizon=1)
+    ws = Workspace.coerce(WS)
+    rng = np.random.default_rng(5)
+    for _ in range(20):  # objects near the edges and corners
+        state = np.array([rng.uniform(-0.33, 0.33), rng.uniform(-0.23, 0.23),
+                          rng.uniform(-3, 3)])
+        ee = state[:2] + rng.uniform(-0.12, 0.12, 2)
+        pushes = planner._to_pushes(planner._uniform(64))
+        roll = planner.rollout(state, ee, pushes)
+        paths = push_paths(G, np.repeat(ee[None], 64, 0), np.repeat(state[None], 64, 0),
+                           pushes[:, 0])
+        inside = ((paths[..., 0] >= ws.x_min) & (paths[..., 0] <= ws.x_max)
+                  & (paths[..., 1] >= ws.y_min) & (paths[..., 1] <= ws.y_max)).all(axis=1)
+        after = roll["states"][:, 1, :2]
+        keep = G.shape.circumradius
+        centre_ok = ((after[:, 0] >= ws.x_min + keep) & (after[:, 0] <= ws.x_max - keep)
+                     & (after[:, 1] >= ws.y_min + keep) & (after[:, 1] <= ws.y_max - keep))
+        np.testing.assert_array_equal(roll["feasible"], inside & centre_ok)

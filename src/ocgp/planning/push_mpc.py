@@ -57,7 +57,7 @@ from numpy.typing import ArrayLike, NDArray
 from ocgp.errors import InvalidInputError
 from ocgp.geometry import Workspace
 from ocgp.geometry.outcomes import apply_displacement, wrap_angle
-from ocgp.geometry.pushes import PushGeometry, push_paths
+from ocgp.geometry.pushes import PushGeometry, push_paths, to_world
 from ocgp.io.config import config_class, setting
 from ocgp.planning.blas import one_blas_thread
 
@@ -241,15 +241,30 @@ class PushMPC:
         ok = np.ones(n, dtype=bool)
         ws = self.workspace
         keep = self.geometry.shape.circumradius
+        reach = self.geometry.reach
         for t in range(h):
             a = pushes[:, t]
             mean, var = self.model.predict_push(a, s)
-            paths = push_paths(self.geometry, ee, s, a)
-            ok &= _inside(paths.reshape(-1, 2), ws, 0.0).reshape(n, -1).all(axis=1)
+            start = to_world(s, self.geometry.stroke(a)[0])
             if self.constraint is not None and t == 0:  # bottles do not move in a rollout
+                paths = push_paths(self.geometry, ee, s, a)
+                ok &= _inside(paths.reshape(-1, 2), ws, 0.0).reshape(n, -1).all(axis=1)
                 up = self.constraint.upper(paths.reshape(-1, 2)).reshape(n, -1)
                 ok &= up.max(axis=1) < self.constraint.bound
-            ee = paths[:, -2]  # back at the stroke's start after the retreat
+            else:  # the path stays in the circle about the object through the farthest of
+                # the end effector, the stroke's start and the reach circle (the stroke's end
+                # is within it): only paths near an edge are drawn
+                radius = np.maximum.reduce([
+                    np.hypot(ee[:, 0] - s[:, 0], ee[:, 1] - s[:, 1]),
+                    np.hypot(start[:, 0] - s[:, 0], start[:, 1] - s[:, 1]),
+                    np.full(n, reach)])
+                near = ~_inside(s[:, :2], ws, 0.0) | ~_inside_by(s[:, :2], ws, radius)
+                if np.any(near):
+                    idx = np.flatnonzero(near)
+                    paths = push_paths(self.geometry, ee[idx], s[idx], a[idx])
+                    ok[idx] &= _inside(paths.reshape(-1, 2), ws, 0.0).reshape(
+                        idx.size, -1).all(axis=1)
+            ee = start  # back at the stroke's start after the retreat
             s = apply_displacement(s[:, 0], s[:, 1], s[:, 2], mean)
             ok &= _inside(s[:, :2], ws, keep)
             if self.obstacles.shape[0]:
@@ -350,6 +365,15 @@ def _refit(elite: Float) -> tuple[Float, Float]:
     floor = np.array([0.05, 0.05, 0.03])
     out_std: Float = np.maximum(std, floor[None])
     return mean, out_std
+
+
+def _inside_by(points: Float, ws: Workspace, margin: Float) -> NDArray[np.bool_]:
+    """Whether discs of radii ``margin (m,)`` about ``points (m, 2)`` lie in the workspace."""
+    out: NDArray[np.bool_] = ((points[:, 0] - margin >= ws.x_min)
+                              & (points[:, 0] + margin <= ws.x_max)
+                              & (points[:, 1] - margin >= ws.y_min)
+                              & (points[:, 1] + margin <= ws.y_max))
+    return out
 
 
 def _inside(points: Float, ws: Workspace, margin: float) -> NDArray[np.bool_]:
