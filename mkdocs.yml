@@ -89,6 +89,7 @@ nav:
       - Your own scene: scenes.md
       - Worlds: world.md
       - Planning: planning.md
+      - Pushing to a pose: push.md
       - Kernels and scikit-learn: kernels.md
       - Fitting hyperparameters: gp_fitting.md
       - The bounded-cost GP: bounded_gp.md
