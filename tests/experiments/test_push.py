@@ -12,7 +12,7 @@ import pytest
 
 from ocgp.experiments.push_config import PushConfig
 from ocgp.experiments.push_episode import PushEpisode, run_push
-from ocgp.experiments.push_scene import NOMINAL_CONTACT_FRICTION, push_scene
+from ocgp.experiments.push_scene import BOTTLE_CLEARANCE, NOMINAL_CONTACT_FRICTION, push_scene
 from ocgp.experiments.push_sweep import parse_variant, run_push_sweep
 from ocgp.geometry.outcomes import displacement
 from ocgp.io.config import load_config
@@ -79,7 +79,13 @@ def test_the_scene_is_drawn_from_the_seed() -> None:
     assert 0.10 <= dist <= 0.20
     assert abs(math.remainder(a.goal[2] - a.start[2], 2 * math.pi)) <= math.radians(45) + 1e-9
     scene = push_scene(_cfg("seed=4", "scene=bottles", "push.bottles=3", "object=lshape"))
-    assert len(scene.specs) == 4 and scene.specs[0].name == "lshape"
+    assert 2 <= len(scene.specs) <= 4 and scene.specs[0].name == "lshape"
+    way = scene.goal[:2] - scene.start[:2]
+    for spec in scene.specs[1:]:  # clear of the object's straight way to the goal
+        p = np.array([spec.x, spec.y])
+        t = np.clip(np.dot(p - scene.start[:2], way) / np.dot(way, way), 0.0, 1.0)
+        gap = np.hypot(*(p - scene.start[:2] - t * way))
+        assert gap >= scene.shape.circumradius + BOTTLE_CLEARANCE
 
 
 def test_bottles_stay_below_the_threshold_and_bound_the_paths(tmp_path) -> None:
@@ -87,8 +93,9 @@ def test_bottles_stay_below_the_threshold_and_bound_the_paths(tmp_path) -> None:
                        tmp_path / "run", progress=False)
     assert metrics["violations"] == 0 and metrics["fallen"] == 0
     assert metrics["max_tip_deg"] < 10.0
+    assert 1 <= metrics["bottles"] <= 3
     with np.load(tmp_path / "run" / "data.npz") as data:
-        assert data["step_poses"].shape[1] == 4
+        assert data["step_poses"].shape[1] == 1 + metrics["bottles"]
 
 
 def test_the_analytic_models_nominal_friction_is_the_simulators() -> None:

@@ -31,6 +31,7 @@ import numpy as np
 from ocgp.experiments.metrics import output_scores
 from ocgp.experiments.push_config import PushConfig
 from ocgp.experiments.push_scene import (
+    BOTTLE_INTERACTION,
     NOMINAL_CONTACT_FRICTION,
     PUSH_WORKSPACE,
     PushScene,
@@ -115,13 +116,17 @@ class PushEpisode:
         if n > 1:  # the bottles' tip model: the safe planner's, learnt from every step
             radii = desc.object_radii[1:]
             self.tips = MultiObjectModel.build(n - 1, [float(r) for r in radii],
-                                               interaction_radius=0.10,
+                                               interaction_radius=BOTTLE_INTERACTION,
                                                beta=cfg.push.beta)
             self.tips.initialise_boundary(self.ee_height)
             self.bound = BottleTipBound(self.tips, self.ee_height, self.threshold,
                                         cfg.push.beta)
             self.bound.poses = np.array(self.obs.object_poses[1:])
-            obstacles = np.column_stack([self.obs.object_poses[1:, :2], radii])
+            # the pushed object keeps its end effector's ring (reach) clear of each bottle's
+            # unknown zone (its interaction radius), so the robot can still get round it
+            keep_out = BOTTLE_INTERACTION + self.geometry.reach - self.scene.shape.circumradius
+            obstacles = np.column_stack([self.obs.object_poses[1:, :2],
+                                         np.full(n - 1, keep_out)])
         rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 25]))
         goal = self.scene.goal
         if cfg.model == "scripted":
@@ -187,7 +192,8 @@ class PushEpisode:
                 self.end_reason = "planner: no push keeps the limits"
                 break
             push = decision.push
-            path = push_paths(self.geometry, self.obs.ee_xy[None], state[None], push[None])[0]
+            path = push_paths(self.geometry, self.obs.ee_xy[None], state[None], push[None],
+                              longer=bool(getattr(decision, "longer", False)))[0]
             self._follow(path[:-2], k)  # round the object to the stroke's start
             before_pose = np.array(self.obs.object_poses[0])
             before = planar(before_pose)
@@ -263,6 +269,7 @@ class PushEpisode:
             "calibration": self.calibration(),
             "end": self.end_reason,
             "object": cfg.object, "model": cfg.model, "scene": cfg.scene, "seed": cfg.seed,
+            "bottles": len(self.scene.specs) - 1,
             "goal": [round(float(v), 5) for v in self.scene.goal],
             "wall_s": round(wall_s, 2),
         }

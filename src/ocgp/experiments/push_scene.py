@@ -5,9 +5,10 @@ The object stands at the table's centre with a random yaw. The goal is ``push.go
 away in a random direction (kept 10 cm inside the table), its yaw within
 ``+/- push.goal_turn_deg`` of the start's. The end effector starts 15 cm behind the object, on
 the side away from the goal. Bottles (:meth:`ObjectSpec.tipping <ocgp.sim.ObjectSpec.tipping>`,
-each drawn around the preset as the planning scenes' are) stand at least 6 cm beyond the
-pushed object's circle from the segment between start and goal, 10 cm from each other, inside
-the table.
+each drawn around the preset as the planning scenes' are) stand :data:`BOTTLE_CLEARANCE` beyond
+the pushed object's circle from the segment between start and goal, beyond their interaction
+radius from the end effector's way to the object, 10 cm from each other, inside the table: as
+many of ``push.bottles`` as there is room for (``metrics.json``: ``bottles``).
 """
 
 from __future__ import annotations
@@ -24,9 +25,17 @@ from ocgp.experiments.scene_families import vary_preset
 from ocgp.experiments.single_object import shape_spec
 from ocgp.geometry import Cylinder, Shape, Workspace
 
-__all__ = ["NOMINAL_CONTACT_FRICTION", "PUSH_WORKSPACE", "PushScene", "push_scene"]
+__all__ = ["BOTTLE_CLEARANCE", "BOTTLE_INTERACTION", "NOMINAL_CONTACT_FRICTION", "PUSH_WORKSPACE",
+           "PushScene", "push_scene"]
 
 PUSH_WORKSPACE = Workspace(-0.35, 0.35, -0.25, 0.25)
+BOTTLE_INTERACTION = 0.10
+"""The bottles' tip model's interaction radius (m): beyond it a bottle is known unaffected;
+within it, until learnt, its upper bound is above the threshold."""
+BOTTLE_CLEARANCE = 0.17
+"""How far (m) beyond the pushed object's circle the bottles stand from its straight way to
+the goal: the end effector's ring round the object (about 3 cm) and a bottle's interaction
+radius (10 cm), and 4 cm to spare."""
 NOMINAL_CONTACT_FRICTION = 0.1
 """The pusher-object friction the analytic model is given as nominal: the simulator's default
 ``SceneConfig.ee_friction`` (a test keeps them equal), as a datasheet would give it."""
@@ -91,7 +100,7 @@ def push_scene(cfg: PushConfig) -> PushScene:
     ee_start = -0.15 * np.array([math.cos(heading), math.sin(heading)])
     specs = [spec]
     if cfg.scene == "bottles":
-        specs.extend(_bottles(cfg, rng, start, goal, shape.circumradius))
+        specs.extend(_bottles(cfg, rng, start, goal, ee_start, shape.circumradius))
     text = (f"{cfg.object} (mass {spec.mass:.3f} kg, friction {spec.friction:.2f}) from "
             f"(0, 0, {math.degrees(yaw):.0f} deg) to ({gx:.3f}, {gy:.3f}, "
             f"{math.degrees(goal_yaw):.0f} deg), {dist:.3f} m away"
@@ -106,7 +115,7 @@ def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
 
 
 def _bottles(cfg: PushConfig, rng: np.random.Generator, start: np.ndarray, goal: np.ndarray,
-             reach: float) -> list[Any]:
+             ee_start: np.ndarray, reach: float) -> list[Any]:
     ws = PUSH_WORKSPACE
     out: list[Any] = []
     placed: list[np.ndarray] = []
@@ -115,12 +124,13 @@ def _bottles(cfg: PushConfig, rng: np.random.Generator, start: np.ndarray, goal:
             return out
         p = np.array([rng.uniform(ws.x_min + 0.06, ws.x_max - 0.06),
                       rng.uniform(ws.y_min + 0.06, ws.y_max - 0.06)])
-        if _segment_distance(p, start[:2], goal[:2]) < reach + 0.04 + 0.06:
+        if _segment_distance(p, start[:2], goal[:2]) < reach + BOTTLE_CLEARANCE:
             continue
+        if _segment_distance(p, ee_start, start[:2]) < BOTTLE_INTERACTION + 0.02:
+            continue  # clear of the end effector's start and its way to the object
         if any(float(np.hypot(*(p - q))) < 0.10 for q in placed):
             continue
         placed.append(p)
         out.append(vary_preset("tipping", rng, x=float(p[0]), y=float(p[1]),
                                yaw=0.0, name=f"bottle{len(out)}"))
-    raise SimulationError(f"could not place push.bottles={cfg.push.bottles} bottles on the "
-                          "table clear of the object's way; use fewer")
+    return out  # as many as there is room for (metrics.json: bottles)

@@ -238,14 +238,15 @@ class PushGeometry:
 
 
 def push_paths(geometry: PushGeometry, ee_xy: ArrayLike, states: ArrayLike,
-               pushes: ArrayLike, n_arc: int = 10) -> Float:
+               pushes: ArrayLike, n_arc: int = 10, longer: ArrayLike = False) -> Float:
     """The end effector's world path ``(m, n_arc + 4, 2)`` for each push: from ``ee_xy
     (m, 2)`` out along the ray from the object's origin to the circle of radius
     :attr:`PushGeometry.reach` (or as far out as it already is), round that circle the
-    shorter way to the ray through the stroke's start, in to the start, and along the stroke
-    to its end. The object is at ``states (m, 3)``; the circle keeps the end effector clear of
-    it (the objects' footprints are star-shaped about their origins, as boxes, L shapes and
-    cylinders are), so only the stroke touches it.
+    shorter way (``longer (m,)`` true: the other way) to the ray through the stroke's start,
+    in to the start, and along the stroke to its end. The object is at ``states (m, 3)``;
+    the circle keeps the end effector clear of it (the objects' footprints are star-shaped
+    about their origins, as boxes, L shapes and cylinders are), so only the stroke touches
+    it.
     """
     s = np.asarray(states, dtype=np.float64).reshape(-1, 3)
     ee = np.asarray(ee_xy, dtype=np.float64).reshape(-1, 2)
@@ -259,6 +260,8 @@ def push_paths(geometry: PushGeometry, ee_xy: ArrayLike, states: ArrayLike,
     rel_s = start_w - centre
     a1 = np.arctan2(rel_s[:, 1], rel_s[:, 0])
     turn = np.mod(a1 - a0 + math.pi, 2.0 * math.pi) - math.pi
+    other = np.broadcast_to(np.asarray(longer, dtype=bool), turn.shape)
+    turn = np.where(other, turn - np.copysign(2.0 * math.pi, turn), turn)
     r_end = np.maximum(np.hypot(rel_s[:, 0], rel_s[:, 1]), geometry.reach)
     f = np.linspace(0.0, 1.0, n_arc)
     arc_a = a0[:, None] + turn[:, None] * f[None]

@@ -29,12 +29,15 @@ of the error left, near the goal); otherwise it is *exploratory* (it was chosen 
 may teach, or the model cannot yet say what any push does: a GP that has seen nothing predicts
 no motion). ``learning_pushes`` counts the pushes before the first goal-directed one.
 
-Hard limits (a sequence that breaks one is never chosen): every point of the end effector's
+Hard limits: every point of the end effector's
 path (:func:`~ocgp.geometry.pushes.push_paths`: round the object, in, along the stroke) inside
 the workspace and, with a ``constraint`` (:class:`TipConstraint`, the safe planner's upper bound
 ``mu + beta sigma`` of every other object's tip angle), below its bound; the pushed object's
 predicted footprint circle inside the workspace and clear of the ``obstacles`` (other objects'
-discs). If no sampled sequence keeps them, the decision is ``stuck``.
+discs). The push made now must keep them (a sequence whose first push breaks one is never
+chosen); each later push that breaks one adds :data:`LATER_PENALTY` to the score (they are
+predictions, remade at the next decision). If no sampled first push keeps them, the decision
+is ``stuck``.
 
 Why the cross-entropy method and not MPPI: the sequences are short (2-3 pushes of 3
 parameters) and the cost is multimodal in the side the robot pushes from (a box may be moved
@@ -61,11 +64,14 @@ from ocgp.geometry.pushes import PushGeometry, push_paths, to_world
 from ocgp.io.config import config_class, setting
 from ocgp.planning.blas import one_blas_thread
 
-__all__ = ["GOAL_DIRECTED_GAIN", "PushDecision", "PushMPC", "PushMPCConfig", "PushModel",
-           "TipConstraint", "goal_error"]
+__all__ = ["GOAL_DIRECTED_GAIN", "LATER_PENALTY", "PushDecision", "PushMPC", "PushMPCConfig",
+           "PushModel", "TipConstraint", "goal_error"]
 
 Float = NDArray[np.float64]
 
+LATER_PENALTY = 10.0
+"""The score (tolerance units) added for each later push of a sequence that breaks a hard
+limit: only the push made now must keep them; the later ones are predictions."""
 GOAL_DIRECTED_GAIN = 0.25
 """The predicted error reduction (tolerance units) that makes a push goal-directed."""
 
@@ -145,6 +151,8 @@ class PushDecision:
         predict_calls: displacement predictions made (``iterations * horizon``).
         feasible: sequences that kept the hard limits in the last iteration.
         elapsed_s: wall time of the decision.
+        longer: whether the end effector goes round the object the longer way to the push
+            (:func:`~ocgp.geometry.pushes.push_paths`).
     """
 
     mode: str
@@ -157,6 +165,7 @@ class PushDecision:
     predict_calls: int = 0
     feasible: int = 0
     elapsed_s: float = 0.0
+    longer: bool = False
 
 
 class PushMPC:
@@ -233,7 +242,9 @@ class PushMPC:
         """Roll ``pushes (n, horizon, 3)`` out from the object's ``state (3,)`` with the end
         effector at ``ee_xy (2,)``: one model call per horizon step for all ``n``. Returns the
         states ``(n, horizon + 1, 3)``, means and variances ``(n, horizon, 3)`` and
-        ``feasible (n,)``."""
+        ``feasible (n,)`` (the first push keeps the hard limits), ``later (n,)`` (how many of
+        the later pushes break one) and ``longer (n,)``, whether the first push's path goes
+        round the object the longer way (with a constraint, when only that way keeps it)."""
         n, h = pushes.shape[:2]
         s = np.repeat(np.asarray(state, dtype=np.float64).reshape(1, 3), n, axis=0)
         ee = np.repeat(np.asarray(ee_xy, dtype=np.float64).reshape(1, 2), n, axis=0)
@@ -241,16 +252,29 @@ class PushMPC:
         ok = np.ones(n, dtype=bool)
         ws = self.workspace
         keep = self.geometry.shape.circumradius
+        longer = np.zeros(n, dtype=bool)
         reach = self.geometry.reach
+        later = np.zeros(n, dtype=np.int64)  # later steps that break a limit
+        gap_now = self._gaps(s)  # (n, 0) without obstacles
         for t in range(h):
+            if t == 1:
+                first, ok = ok, np.ones(n, dtype=bool)
+            elif t > 1:
+                later += ~ok
+                ok = np.ones(n, dtype=bool)
             a = pushes[:, t]
             mean, var = self.model.predict_push(a, s)
             start = to_world(s, self.geometry.stroke(a)[0])
             if self.constraint is not None and t == 0:  # bottles do not move in a rollout
-                paths = push_paths(self.geometry, ee, s, a)
-                ok &= _inside(paths.reshape(-1, 2), ws, 0.0).reshape(n, -1).all(axis=1)
-                up = self.constraint.upper(paths.reshape(-1, 2)).reshape(n, -1)
-                ok &= up.max(axis=1) < self.constraint.bound
+                keeps = []
+                for way in (False, True):  # the shorter way round the object, or the other
+                    paths = push_paths(self.geometry, ee, s, a, longer=way)
+                    inside = _inside(paths.reshape(-1, 2), ws, 0.0).reshape(n, -1).all(axis=1)
+                    # the path's first point is where the end effector already is
+                    up = self.constraint.upper(paths[:, 1:].reshape(-1, 2)).reshape(n, -1)
+                    keeps.append(inside & (up.max(axis=1) < self.constraint.bound))
+                longer = ~keeps[0] & keeps[1]
+                ok &= keeps[0] | keeps[1]
             else:  # the path stays in the circle about the object through the farthest of
                 # the end effector, the stroke's start and the reach circle (the stroke's end
                 # is within it): only paths near an edge are drawn
@@ -268,15 +292,28 @@ class PushMPC:
             s = apply_displacement(s[:, 0], s[:, 1], s[:, 2], mean)
             ok &= _inside(s[:, :2], ws, keep)
             if self.obstacles.shape[0]:
-                gap = np.hypot(s[:, None, 0] - self.obstacles[None, :, 0],
-                               s[:, None, 1] - self.obstacles[None, :, 1]) \
-                    - self.obstacles[None, :, 2] - keep - self.config.clearance_m
-                ok &= gap.min(axis=1) > 0.0
+                gap = self._gaps(s)
+                # clear of every other object; one already too near may only get farther
+                ok &= np.all((gap > 0.0) | (gap >= gap_now), axis=1)
             states.append(s)
             means.append(mean)
             varis.append(np.maximum(var, 0.0))
+        if h == 1:
+            first = ok
+        else:
+            later += ~ok
         return {"states": np.stack(states, axis=1), "mean": np.stack(means, axis=1),
-                "var": np.stack(varis, axis=1), "feasible": ok}
+                "var": np.stack(varis, axis=1), "feasible": first, "later": later,
+                "longer": longer}
+
+    def _gaps(self, s: Float) -> Float:
+        """``(n, k)`` how far the pushed object's circle (at states ``s (n, 3)``) is from each
+        obstacle's disc beyond ``clearance_m`` (m)."""
+        out: Float = (np.hypot(s[:, None, 0] - self.obstacles[None, :, 0],
+                               s[:, None, 1] - self.obstacles[None, :, 1])
+                      - self.obstacles[None, :, 2] - self.geometry.shape.circumradius
+                      - self.config.clearance_m)
+        return out
 
     def score(self, state: ArrayLike, roll: dict[str, Float]) -> dict[str, Float]:
         """The score of each rolled-out sequence and its parts (module docstring)."""
@@ -290,7 +327,8 @@ class PushMPC:
         risk = np.sqrt((acc[:, 0] + acc[:, 1]) / self.tol_m**2 + acc[:, 2] / self.tol_rad**2)
         noise = np.maximum(np.asarray(self.model.noise_variance, dtype=np.float64), 1e-18)
         info = 0.5 * np.log1p(var / noise).sum(axis=(1, 2))
-        total = progress + c.risk_weight * risk - c.explore_weight * info
+        total = (progress + c.risk_weight * risk - c.explore_weight * info
+                 + LATER_PENALTY * roll["later"])
         total = np.where(roll["feasible"], total, np.inf)
         return {"total": total, "progress": progress, "risk": risk, "info": info,
                 "error_now": err[:, 0], "error_first": err[:, 1], "error_end": err[:, -1]}
@@ -306,6 +344,7 @@ class PushMPC:
         best_z: Float | None = None
         best: dict[str, float] = {}
         best_roll: tuple[Float, Float] | None = None
+        best_longer = False
         calls = 0
         mean = std = None
         feasible = 0
@@ -334,6 +373,7 @@ class PushMPC:
                     best_z = z[i].copy()
                     best = {k: float(v[i]) for k, v in sc.items()}
                     best_roll = (roll["mean"][i, 0].copy(), roll["var"][i, 0].copy())
+                    best_longer = bool(roll["longer"][i])
                 elite = z[order[:n_elite]]
                 elite = elite[np.isfinite(sc["total"][order[:n_elite]])]
                 if elite.shape[0] < 2:
@@ -350,7 +390,7 @@ class PushMPC:
         gain = best["error_now"] - best["error_first"]
         exploratory = gain < min(GOAL_DIRECTED_GAIN, 0.2 * best["error_now"])
         return PushDecision("push", plan[0], plan, best_roll[0], best_roll[1], bool(exploratory),
-                            best, calls, feasible, elapsed)
+                            best, calls, feasible, elapsed, best_longer)
 
 
 def _refit(elite: Float) -> tuple[Float, Float]:
