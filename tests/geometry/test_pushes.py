@@ -120,3 +120,18 @@ def test_bad_pushes_are_one_line() -> None:
         check_pushes(np.zeros((2, 2)))
     with pytest.raises(InvalidInputError, match="standoff must be a positive length"):
         PushGeometry(SHAPES["box"], EE, standoff=-1.0)
+
+
+def test_the_longer_way_round_turns_the_other_way(geometries) -> None:
+    g = geometries["box"]
+    state = np.zeros((1, 3))
+    ee = np.array([[0.0, -0.1]])  # below the box; the push starts on its left
+    push = np.array([[0.0, 0.0, 0.02]])
+    short = push_paths(g, ee, state, push)[0]
+    other = push_paths(g, ee, state, push, longer=True)[0]
+    np.testing.assert_allclose(short[[0, -2, -1]], other[[0, -2, -1]])
+    assert np.all(short[1:-3, 1] < 0.0)  # clockwise below the box
+    assert np.any(other[1:-3, 1] > 0.05)  # anticlockwise, over the top
+    for path in (short, other):
+        local = densify(path[:-2], 0.002)
+        assert np.all(SHAPES["box"].distance2d(local) > EE)
