@@ -70,7 +70,8 @@ def test_every_parser_is_a_one_line_parser() -> None:
                      "ocgp experiment multi", "ocgp experiment plan",
                      "ocgp experiment plan-sweep", "ocgp experiment long", "ocgp bench",
                      "ocgp fit", "ocgp predict", "ocgp report", "ocgp export-log",
-                     "ocgp import-bag", "ocgp view"}
+                     "ocgp import-bag", "ocgp view", "ocgp experiment push",
+                     "ocgp experiment push-sweep"}
     assert all(isinstance(p, OneLineParser) for p in parsers), [
         p.prog for p in parsers if not isinstance(p, OneLineParser)]
 
@@ -94,6 +95,8 @@ def test_every_parser_is_a_one_line_parser() -> None:
         (["experiment", "plan", "--planner", "zigzag"], "ocgp experiment plan",
          "argument --planner: invalid choice: 'zigzag'"),
         (["experiment", "plan", "extra"], "ocgp experiment plan", "unrecognized"),
+        (["experiment", "push", "--object", "cube"], "ocgp experiment push",
+         "argument --object: invalid choice: 'cube'"),
         (["experiment", "plan-sweep", "--jobs", "x"], "ocgp experiment plan-sweep",
          "argument --jobs: invalid int value: 'x'"),
         (["bench", "nosuch"], "ocgp bench", "unknown benchmark 'nosuch'"),
