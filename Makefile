@@ -48,6 +48,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/arm_step.py
 	$(BIN)/python benchmarks/planner_decision.py
 	$(BIN)/python benchmarks/planner_scaling.py
+	$(BIN)/python benchmarks/push_decision.py
 	$(BIN)/python benchmarks/fs_episode.py
 	$(BIN)/python benchmarks/fit_speed.py
 	$(BIN)/python benchmarks/camera_fit.py

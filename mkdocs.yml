@@ -95,6 +95,7 @@ nav:
       - Worlds: world.md
       - Meta-World and FetchPush: external.md
       - Planning: planning.md
+      - Pushing to a pose: push.md
       - Kernels and scikit-learn: kernels.md
       - Fitting hyperparameters: gp_fitting.md
       - The bounded-cost GP: bounded_gp.md
