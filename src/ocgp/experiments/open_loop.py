@@ -42,6 +42,7 @@ from ocgp.geometry import Workspace, from_object_frame, pose_from_xy_yaw, rest_p
 from ocgp.geometry.outcomes import get_outcome
 from ocgp.io.rundir import RunDir
 from ocgp.models import initial_robot_poses
+from ocgp.models.actions import commanded_moves, towards_nearest
 from ocgp.world.base import Observation, Truth
 
 __all__ = [
@@ -161,6 +162,7 @@ class OpenLoopRunner:
         self.fs = cfg.model.build_full_state(self.n)
         self.outcome = get_outcome(cfg.model.outcome)
         self.has_tip = "tip" in self.outcome.output_names
+        self.action_inputs = bool(cfg.model.action_inputs)
         self.record = _Recorder()
         self.moments: list[dict[str, Any]] = []
         self.frames: list[tuple[str, np.ndarray]] = []
@@ -183,6 +185,9 @@ class OpenLoopRunner:
         learn."""
         before = self._now()
         pre, pre_cov = before.object_poses, before.pose_cov
+        # With action inputs the models also see the commanded move (target - ee, world m).
+        act: dict[str, Any] = ({"actions": commanded_moves(before.ee_xy, target_xy)}
+                               if self.action_inputs else {})
         noisy = self.cfg.model.input_noise
         if noisy:  # both models' predictions count the poses' uncertainty (NIGP)
             self.oc.set_pose_covariance(pre_cov)
@@ -197,28 +202,30 @@ class OpenLoopRunner:
             post_poses=obs.object_poses, y_obs=y_obs,
             y_true=truth.tip_angles, contacts=truth.extras["contacts"],
             fallen=truth.fallen,
-            **(self._tip_records(robot, pre) if self.has_tip else {}),
+            **(self._tip_records(robot, pre, act) if self.has_tip else {}),
             **self._robot_records(),
             **({"poses_true": truth.object_poses, "seen": obs.seen}
                if self.world.sensor is not None else {}),
-            **(outcome_records(self.oc, self.fs, robot, pre, obs.object_poses, y_obs)
+            **(outcome_records(self.oc, self.fs, robot, pre, obs.object_poses, y_obs, **act)
                if self.outcome.name != "tip" else {}),
+            **({"action": act["actions"]} if act else {}),
         )
         cov = {"pose_cov": pre_cov} if noisy else {}
         if self.outcome.name != "tip":
-            self.oc.observe_step(robot, pre, obs.object_poses, y_obs, **cov)
-            self.fs.observe_step(robot, pre, obs.object_poses, y_obs, **cov)
+            self.oc.observe_step(robot, pre, obs.object_poses, y_obs, **cov, **act)
+            self.fs.observe_step(robot, pre, obs.object_poses, y_obs, **cov, **act)
         elif noisy:
             self.oc.observe(robot, pre, y_obs, pose_cov=pre_cov)
             self.fs.observe(robot, pre, y_obs, pose_cov=pre_cov)
         else:
-            self.oc.observe(robot, pre, y_obs)
-            self.fs.observe(robot, pre, y_obs)
+            self.oc.observe(robot, pre, y_obs, **act)
+            self.fs.observe(robot, pre, y_obs, **act)
 
-    def _tip_records(self, robot: np.ndarray, pre: np.ndarray) -> dict[str, Any]:
+    def _tip_records(self, robot: np.ndarray, pre: np.ndarray,
+                     act: dict[str, Any]) -> dict[str, Any]:
         """Both models' tip predictions of the step (before they learn it) and their noise."""
-        oc = self.oc.predict(robot[None], pre)
-        fs = self.fs.predict(robot[None], pre)
+        oc = self.oc.predict(robot[None], pre, **act)
+        fs = self.fs.predict(robot[None], pre, **act)
         src = int(oc.source[0])
         oc_noise = float(self.oc.models[src].observation_variance(oc.mean, pre[src])[0])
         fs_noise = float(self.fs.observation_variance(fs[0], pre)[0])
@@ -279,8 +286,10 @@ class OpenLoopRunner:
         if self.cfg.model.input_noise:  # the maps for the poses as they are seen now
             self.oc.set_pose_covariance(obs.pose_cov)
             self.fs.set_pose_covariance(obs.pose_cov)
-        oc = self.oc.predict(robots, objects)
-        fs_mean, fs_var = self.fs.predict(robots, objects)
+        act = ({"actions": towards_nearest(robots[:, :2], objects[:, :2])}
+               if self.action_inputs else {})
+        oc = self.oc.predict(robots, objects, **act)
+        fs_mean, fs_var = self.fs.predict(robots, objects, **act)
         shape = X.shape
         ee_rows = self.record.rows.get("ee", [])
         path = np.array([e[:2] for e in ee_rows]) if ee_rows else np.zeros((0, 2))

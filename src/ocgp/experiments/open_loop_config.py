@@ -15,6 +15,7 @@ from ocgp.geometry.shapes import Shape
 from ocgp.gp import MAX_POINTS
 from ocgp.io.config import config_class, setting
 from ocgp.models import DEFAULT_GP, FullStateModel, GPDefaults, MultiObjectModel
+from ocgp.models.actions import ACTION_DIM, DEFAULT_ACTION_SCALE
 from ocgp.models.defaults import GPKind, KernelName
 from ocgp.models.outcome_map import SYMMETRIC_FEATURES, outcome_names
 from ocgp.world.perception import PerceptionConfig
@@ -107,6 +108,23 @@ class ModelConfig:
         default=math.degrees(DEFAULT_GP.turn_std), ge=0.01, le=180.0, unit="deg",
         help="prior std of an object's turn (dyaw) over one step")
 
+    action_inputs: bool = setting(
+        default=False,
+        help="add the commanded push direction to the GP inputs: in each object's frame for "
+             "the object-centric model (turned with its symmetry reduction), in the world "
+             "frame for the full-state one (docs/outcomes.md; open-loop experiments only)")
+    action_scale: float = setting(
+        default=DEFAULT_ACTION_SCALE, ge=0.001, le=1.0, unit="m",
+        help="weight of the push direction in the input: a unit direction times this "
+             "(against the lengthscale, as a position)")
+
+    @model_validator(mode="after")
+    def _actions_without_input_noise(self) -> Self:
+        if self.action_inputs and self.input_noise:
+            raise ValueError("action_inputs = true does not combine with input_noise = true "
+                             "(the input-noise slope has no action part); turn one off")
+        return self
+
     @model_validator(mode="after")
     def _symmetry_needs_planar_features(self) -> Self:
         if self.symmetry and self.features not in SYMMETRIC_FEATURES:
@@ -123,6 +141,8 @@ class ModelConfig:
         if self.outcome != "tip" or self.symmetry or (
                 shapes is not None and any(s is not None for s in shapes)):
             extra = {"outcome": self.outcome, "shapes": shapes, "symmetry": self.symmetry}
+        if self.action_inputs:
+            extra.update(action_inputs=True, action_scale=self.action_scale)
         model = MultiObjectModel.build(
             len(radii), [float(r) for r in radii], self.gp_defaults(), features=self.features,
             frame=self.frame,
@@ -137,10 +157,14 @@ class ModelConfig:
         """The full-state baseline on the robot's and every object's world state."""
         dims = {"xy": 2, "xyz": 3, "pose": 7}[self.full_state_objects]
         names = outcome_names(self.outcome, n_objects)
-        return FullStateModel(n_objects, self.gp_defaults().make_gp(2 + n_objects * dims, names),
+        actions: dict[str, Any] = {}
+        if self.action_inputs:  # like for like: the world-frame push direction
+            actions = {"action_inputs": True, "action_scale": self.action_scale}
+        dim = 2 + n_objects * dims + (ACTION_DIM if self.action_inputs else 0)
+        return FullStateModel(n_objects, self.gp_defaults().make_gp(dim, names),
                               object_state=self.full_state_objects,
                               input_noise=self.input_noise, angle_noise=self.angle_noise,
-                              outcome=self.outcome)
+                              outcome=self.outcome, **actions)
 
     @property
     def angle_noise(self) -> float:

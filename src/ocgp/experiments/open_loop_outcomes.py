@@ -33,13 +33,14 @@ MODELS = (("object_centric", "oc"), ("full_state", "fs"))
 
 
 def outcome_records(oc: Any, fs: Any, robot: np.ndarray, pre: np.ndarray, post: np.ndarray,
-                    y_obs: np.ndarray) -> dict[str, np.ndarray]:
+                    y_obs: np.ndarray, **actions: Any) -> dict[str, np.ndarray]:
     """The step's outcome records (module docstring), predicted before either model learns
-    the step: ``oc`` a :class:`~ocgp.models.MultiObjectModel`, ``fs`` a full-state model."""
+    the step: ``oc`` a :class:`~ocgp.models.MultiObjectModel`, ``fs`` a full-state model;
+    ``actions``: the step's commanded move, for models with action inputs."""
     outcome: Outcome = oc.outcome
     targets = outcome.targets(pre, post, y_obs if "tip" in outcome.output_names else None)
-    oc_mean, oc_var = oc.predict_outcome_each(robot[None], pre)
-    fs_mean, fs_var = fs.predict_outcome(robot[None], pre)
+    oc_mean, oc_var = oc.predict_outcome_each(robot[None], pre, **actions)
+    fs_mean, fs_var = fs.predict_outcome(robot[None], pre, **actions)
     return {"targets": targets, "oc_out_mean": oc_mean[:, 0], "oc_out_var": oc_var[:, 0],
             "fs_out_mean": fs_mean[0], "fs_out_var": fs_var[0]}
 

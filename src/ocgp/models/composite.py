@@ -30,6 +30,7 @@ from ocgp.models.composition import COMPOSITIONS, Composition, check_composition
 from ocgp.models.defaults import DEFAULT_GP, GPDefaults
 from ocgp.models.format import FORMAT_VERSION, model_record, part
 from ocgp.models.grid_cache import DEFAULT_FRAME_TOLERANCE, GridCache
+from ocgp.models.actions import ACTION_DIM, DEFAULT_ACTION_SCALE
 from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
 from ocgp.models.object_centric import Frame, ObjectCentricModel, prepare_frames
 from ocgp.models.pose_noise import check_pose_cov
@@ -125,11 +126,14 @@ class MultiObjectModel:
         outcome: Outcome | str = TIP,
         shapes: Sequence[Shape | None] | None = None,
         symmetry: bool = False,
+        action_inputs: bool = False,
+        action_scale: float = DEFAULT_ACTION_SCALE,
     ) -> MultiObjectModel:
         """``n_objects`` fresh object-centric models sharing ``defaults`` (:data:`DEFAULT_GP`
         when None); the keywords are those of the constructor, and ``input_noise``,
-        ``angle_noise``, ``outcome``, ``symmetry`` and each object's shape (``shapes``, None
-        for bottles) those of :class:`ObjectCentricModel`."""
+        ``angle_noise``, ``outcome``, ``symmetry``, ``action_inputs``, ``action_scale`` and
+        each object's shape (``shapes``, None for bottles) those of
+        :class:`ObjectCentricModel`."""
         defaults = defaults or DEFAULT_GP
         radii = np.broadcast_to(np.asarray(object_radii, dtype=np.float64), (n_objects,))
         each = [None] * n_objects if shapes is None else list(shapes)
@@ -137,11 +141,15 @@ class MultiObjectModel:
             raise InvalidInputError(f"shapes has {len(each)} entries; expected one per object "
                                     f"({n_objects})")
         names = get_outcome(outcome, "outcome").output_names
+        actions: dict[str, Any] = {}
+        if action_inputs:  # the keywords only then: the models as before without them
+            actions = {"action_inputs": True, "action_scale": action_scale}
+        dim = feature_dim(features) + (ACTION_DIM if action_inputs else 0)
         models = [
-            ObjectCentricModel(defaults.make_gp(feature_dim(features), names), features, frame,
+            ObjectCentricModel(defaults.make_gp(dim, names), features, frame,
                                float(radii[i]), interaction_radius=interaction_radius,
                                input_noise=input_noise, angle_noise=angle_noise,
-                               outcome=outcome, shape=each[i], symmetry=symmetry)
+                               outcome=outcome, shape=each[i], symmetry=symmetry, **actions)
             for i in range(n_objects)
         ]
         return cls(models, beta=beta, update_radius=update_radius,
@@ -163,9 +171,16 @@ class MultiObjectModel:
         """What the object models learn (the first's; :meth:`build` gives all the same)."""
         return self.models[0].outcome
 
+    @property
+    def action_inputs(self) -> bool:
+        """Whether some object model takes the commanded push as input (then ``observe``
+        and ``predict`` take ``actions``)."""
+        return any(m.action_inputs for m in self.models)
+
     def observe_step(self, robot_pose: ArrayLike, before: ArrayLike, after: ArrayLike,
                      tip_angles: ArrayLike | None = None,
-                     pose_cov: ArrayLike | None = None) -> NDArray[np.bool_]:
+                     pose_cov: ArrayLike | None = None, *,
+                     actions: ArrayLike | None = None) -> NDArray[np.bool_]:
         """Feed each object's model with its own outcome of one step: the objects' poses
         ``before`` and ``after`` it ``(N, 7)`` and the measured ``tip_angles (N,)``
         (:meth:`ObjectCentricModel.observe_step`); gated as :meth:`observe`."""
@@ -173,20 +188,23 @@ class MultiObjectModel:
         targets = self.outcome.targets(objects, object_batch(after, self.n_objects),
                                        tip_angles)
         return self.observe(robot_pose, objects,
-                            targets[:, 0] if targets.shape[1] == 1 else targets, pose_cov)
+                            targets[:, 0] if targets.shape[1] == 1 else targets, pose_cov,
+                            actions=actions)
 
-    def predict_outcome_each(self, robot_poses: ArrayLike,
-                             object_poses: ArrayLike) -> tuple[Float, Float]:
+    def predict_outcome_each(self, robot_poses: ArrayLike, object_poses: ArrayLike, *,
+                             actions: ArrayLike | None = None) -> tuple[Float, Float]:
         """Each object's outputs for robot poses ``(m, 7)``: mean and latent variance
         ``(N, m, k)`` (:meth:`ObjectCentricModel.predict_outcome`, each in its object's frame
         before the step)."""
         robots = robot_batch(robot_poses)
         objects = object_batch(object_poses, self.n_objects)
-        out = [m.predict_outcome(robots, objects[i]) for i, m in enumerate(self.models)]
+        out = [m.predict_outcome(robots, objects[i], actions=actions)
+               for i, m in enumerate(self.models)]
         return np.stack([o[0] for o in out]), np.stack([o[1] for o in out])
 
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
-                tip_angles: ArrayLike, pose_cov: ArrayLike | None = None) -> NDArray[np.bool_]:
+                tip_angles: ArrayLike, pose_cov: ArrayLike | None = None, *,
+                actions: ArrayLike | None = None) -> NDArray[np.bool_]:
         """Feed each object's model with its own angle, gated by proximity; ``(N,)`` mask added.
         Models of several outputs take ``(N, k)`` targets instead of ``tip_angles`` (one row
         per object; :meth:`observe_step` computes them from the poses before and after a
@@ -195,7 +213,8 @@ class MultiObjectModel:
 
         ``object_poses (N, 7)`` are the (estimated) poses before the move and ``pose_cov``
         their covariances ``(N, 6, 6)`` (world-frame ``[dx, dy, dz, rx, ry, rz]``, m and
-        rad), turned into each point's extra noise by models built with ``input_noise``."""
+        rad), turned into each point's extra noise by models built with ``input_noise``;
+        ``actions (2,)`` the step's commanded move (world x-y, m; with action inputs)."""
         robot = robot_batch(robot_pose)
         if robot.shape[0] != 1:
             raise InvalidInputError(f"robot_pose must be one pose (7,); got {robot.shape}")
@@ -213,10 +232,11 @@ class MultiObjectModel:
         for i, model in enumerate(self.models):
             if not self._gate(i, robot[0], objects[i], gate[i]):
                 continue
+            act = {} if actions is None else {"actions": actions}
             if covs is None:
-                added[i] = model.observe(robot, objects[i], angles[i])
+                added[i] = model.observe(robot, objects[i], angles[i], **act)
             else:
-                added[i] = model.observe(robot, objects[i], angles[i], covs[i])
+                added[i] = model.observe(robot, objects[i], angles[i], covs[i], **act)
         return added
 
     def set_pose_covariance(self, pose_cov: ArrayLike | None) -> None:
@@ -258,9 +278,10 @@ class MultiObjectModel:
         """:meth:`ObjectCentricModel.initialise_boundary` for every object; counts added."""
         return np.array([m.initialise_boundary(ee_height, spacing) for m in self.models])
 
-    def predict_each(self, robot_poses: ArrayLike,
-                     object_poses: ArrayLike) -> tuple[Float, Float]:
-        """Per-object means and variances, each ``(N, m)``.
+    def predict_each(self, robot_poses: ArrayLike, object_poses: ArrayLike, *,
+                     actions: ArrayLike | None = None) -> tuple[Float, Float]:
+        """Per-object means and variances, each ``(N, m)``; ``actions (m, 2)`` the commanded
+        moves (with action inputs).
 
         The answers of the last batch of robot poses are kept per object: asked again about
         the same poses, an object whose pose and :meth:`~ObjectCentricModel.data_key` are as
@@ -269,6 +290,8 @@ class MultiObjectModel:
         robots = robot_batch(robot_poses)
         objects = object_batch(object_poses, self.n_objects)
         batch = robots.tobytes()
+        if actions is not None:
+            batch += np.asarray(actions, dtype=np.float64).tobytes()
         if self._memo_batch != batch:
             self._memo_batch, self._memo = batch, {}
         todo = [i for i, m in enumerate(self.models)
@@ -277,16 +300,19 @@ class MultiObjectModel:
         for i in todo:
             m = self.models[i]
             self._memo[i] = ((objects[i].tobytes(), m.data_key()),
-                             *m.predict_checked(robots, objects[i]))
+                             *(m.predict_checked(robots, objects[i]) if actions is None
+                               else m.predict_checked(robots, objects[i], actions)))
         out = [self._memo[i][1:] for i in range(self.n_objects)]
         return np.stack([o[0] for o in out]), np.stack([o[1] for o in out])
 
-    def predict(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> CompositePrediction:
+    def predict(self, robot_poses: ArrayLike, object_poses: ArrayLike, *,
+                actions: ArrayLike | None = None) -> CompositePrediction:
         """For each query, ``(mu_i, sigma_i^2)`` of the object ``i`` the composition selects
-        (``max_ucb``: ``i = argmax_i mu_i + beta sigma_i``)."""
+        (``max_ucb``: ``i = argmax_i mu_i + beta sigma_i``); ``actions`` as
+        :meth:`predict_each`."""
         robots = robot_batch(robot_poses)
         objects = object_batch(object_poses, self.n_objects)
-        means, variances = self.predict_each(robots, objects)
+        means, variances = self.predict_each(robots, objects, actions=actions)
         return self._compose(robots, objects, means, variances)
 
     def predict_grid(self, robot_poses: ArrayLike,
@@ -297,6 +323,10 @@ class MultiObjectModel:
         as they were (within ``frame_tolerance``, :mod:`ocgp.models.grid_cache`); only the
         objects that learnt a point or moved are predicted again. The last two pose sets are
         kept (a planner's grid, and its plots' grid)."""
+        if self.action_inputs:
+            raise InvalidInputError(
+                "predict_grid has no actions; a model with action inputs (gp.action_inputs = "
+                "true) answers through predict(..., actions=...)")
         robots = robot_batch(robot_poses)
         objects = object_batch(object_poses, self.n_objects)
         cache = self._grid_cache(robots)

@@ -32,6 +32,7 @@ from ocgp.gp import FitResult, HyperPrior, OnlineGP
 from ocgp.gp import online as gp_online
 from ocgp.io.npz import Record, write_npz
 from ocgp.models.defaults import DEFAULT_GP
+from ocgp.models.actions import ACTION_DIM, DEFAULT_ACTION_SCALE, action_directions
 from ocgp.models.format import FORMAT_VERSION, OUTCOME_FORMAT_VERSION, model_record, part
 from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
 from ocgp.models.object_centric import boundary_count
@@ -68,6 +69,10 @@ class FullStateModel:
     planar frame before it (:func:`~ocgp.models.outcome_map.outcome_names`: ``"tip"``,
     ``"dx[0]"``, ``"dy[0]"``, ``"dyaw[0]"``, ``"dx[1]"``, ...); :meth:`observe_step` computes
     the targets from the poses before and after the step, :meth:`predict_outcome` answers them.
+
+    ``action_inputs``: the input ends with the commanded push direction in the world frame
+    times ``action_scale`` (m), like for like with the object-centric model's
+    (:mod:`ocgp.models.actions`); ``observe`` and ``predict`` then take ``actions``.
     """
 
     def __init__(
@@ -80,7 +85,15 @@ class FullStateModel:
         input_noise: bool = False,
         angle_noise: float = 0.0,
         outcome: Outcome | str = TIP,
+        action_inputs: bool = False,
+        action_scale: float = DEFAULT_ACTION_SCALE,
     ) -> None:
+        if not isinstance(action_inputs, bool):
+            raise InvalidInputError(
+                f"action_inputs must be true or false; got {action_inputs!r}")
+        check_at_least(action_scale, "action_scale", 0.0, "m", strict=True)
+        self.action_inputs = action_inputs
+        self.action_scale = float(action_scale)
         if n_objects < 1:
             raise InvalidInputError(f"n_objects must be >= 1; got {n_objects!r}")
         if object_state not in STATE_DIMS:
@@ -108,21 +121,36 @@ class FullStateModel:
     @property
     def input_dim(self) -> int:
         """Size of the GP's input: the robot's state and every object's."""
-        return STATE_DIMS[self.robot_state] + self.n_objects * STATE_DIMS[self.object_state]
+        return (STATE_DIMS[self.robot_state] + self.n_objects * STATE_DIMS[self.object_state]
+                + (ACTION_DIM if self.action_inputs else 0))
 
     @property
     def noise_variance(self) -> float:
         """Observation noise variance of the GP (rad^2)."""
         return self.gp.noise_variance
 
-    def inputs(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> Float:
-        """GP inputs ``(m, input_dim)`` for robot poses ``(m, 7)`` and one scene ``(N, 7)``."""
+    def inputs(self, robot_poses: ArrayLike, object_poses: ArrayLike,
+               actions: ArrayLike | None = None, *, known: bool = False) -> Float:
+        """GP inputs ``(m, input_dim)`` for robot poses ``(m, 7)`` and one scene ``(N, 7)``;
+        with action inputs, ``actions (m, 2)`` the commanded moves (world x-y, m; ``known``
+        samples take the zero direction)."""
         robots = robot_batch(robot_poses)
         objects = object_batch(object_poses, self.n_objects)
         robot_part = features(robots, self.robot_state)
         object_part = features(objects, self.object_state).reshape(-1)
-        return np.hstack([robot_part, np.broadcast_to(object_part,
-                                                      (robots.shape[0], object_part.size))])
+        parts = [robot_part, np.broadcast_to(object_part, (robots.shape[0], object_part.size))]
+        if self.action_inputs:
+            m = robots.shape[0]
+            if known:
+                parts.append(np.zeros((m, ACTION_DIM)))
+            elif actions is None:
+                raise InvalidInputError(
+                    "this full-state model takes action inputs (gp.action_inputs = true): "
+                    f"pass actions, the commanded moves ({m}, 2) of the end effector (world "
+                    "x-y, m)")
+            else:
+                parts.append(self.action_scale * action_directions(actions, m))
+        return np.hstack(parts)
 
     def input_cov(self, object_poses: ArrayLike, pose_cov: ArrayLike) -> Float:
         """The input's covariance ``(input_dim, input_dim)`` for the objects' pose
@@ -195,20 +223,24 @@ class FullStateModel:
         return self.gp.predict(X)
 
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
-                tip_angles: ArrayLike, pose_cov: ArrayLike | None = None) -> bool:
+                tip_angles: ArrayLike, pose_cov: ArrayLike | None = None, *,
+                actions: ArrayLike | None = None) -> bool:
         """Learn the largest tip angle of the scene at this robot pose and object state;
-        ``pose_cov (N, 6, 6)`` the poses' covariances (used with ``input_noise``). A model of
-        several outputs learns with :meth:`observe_step` instead."""
+        ``pose_cov (N, 6, 6)`` the poses' covariances (used with ``input_noise``), ``actions
+        (2,)`` the step's commanded move (with action inputs). A model of several outputs
+        learns with :meth:`observe_step` instead."""
         angles = check_angles(tip_angles, self.n_objects, "tip_angles")
         if self.n_outputs != 1:
             raise InvalidInputError(
                 f"this full-state model learns {self.outcome.name!r} ({self.n_outputs} "
                 "outputs); give it the poses before and after the step with observe_step")
-        return self._observe_value(robot_pose, object_poses, float(np.max(angles)), pose_cov)
+        return self._observe_value(robot_pose, object_poses, float(np.max(angles)), pose_cov,
+                                   actions)
 
     def observe_step(self, robot_pose: ArrayLike, before: ArrayLike, after: ArrayLike,
                      tip_angles: ArrayLike | None = None,
-                     pose_cov: ArrayLike | None = None) -> bool:
+                     pose_cov: ArrayLike | None = None, *,
+                     actions: ArrayLike | None = None) -> bool:
         """Learn one step: the objects' poses ``before`` and ``after`` it ``(N, 7)`` and the
         measured ``tip_angles (N,)``; the input is made with ``before``. For ``"tip"`` it is
         :meth:`observe`."""
@@ -217,32 +249,36 @@ class FullStateModel:
             if tip_angles is None:
                 raise InvalidInputError("tip_angles is None; this full-state model learns the "
                                         "tip angle, so the measured angles (rad) are needed")
-            return self.observe(robot_pose, objects, tip_angles, pose_cov)
+            return self.observe(robot_pose, objects, tip_angles, pose_cov, actions=actions)
         per = self.outcome.targets(objects, object_batch(after, self.n_objects), tip_angles)
         moved = per[:, [j for j, n in enumerate(self.outcome.output_names) if n != "tip"]]
         parts = ([np.max(per[:, self.outcome.output_names.index("tip")], keepdims=True)]
                  if "tip" in self.output_names else [])
         target = np.concatenate([*parts, moved.reshape(-1)])
-        return self._observe_value(robot_pose, objects, target, pose_cov)
+        return self._observe_value(robot_pose, objects, target, pose_cov, actions)
 
     def _observe_value(self, robot_pose: ArrayLike, object_poses: ArrayLike,
-                       target: float | Float, pose_cov: ArrayLike | None) -> bool:
+                       target: float | Float, pose_cov: ArrayLike | None,
+                       actions: ArrayLike | None = None) -> bool:
         """Learn one checked target (the largest angle, or ``(k,)`` outputs)."""
-        self._learn(self.inputs(robot_pose, object_poses), target, object_poses, pose_cov)
+        self._learn(self.inputs(robot_pose, object_poses, actions), target, object_poses,
+                    pose_cov)
         return True
 
     def initialise(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> int:
         """Zero-angle samples at robot poses ``(m, 7)`` known to leave the scene untouched;
         returns ``m``."""
-        X = self.inputs(robot_poses, object_poses)
+        X = self.inputs(robot_poses, object_poses, known=True)
         self.gp.add(X, self._zeros(X.shape[0]))
         return int(X.shape[0])
 
-    def predict(self, robot_poses: ArrayLike, object_poses: ArrayLike) -> tuple[Float, Float]:
+    def predict(self, robot_poses: ArrayLike, object_poses: ArrayLike, *,
+                actions: ArrayLike | None = None) -> tuple[Float, Float]:
         """Mean and latent variance ``(m,)`` of the scene's largest tip angle (with the
         input-noise term of :meth:`set_pose_covariance` when ``input_noise`` is on); the tip
-        output of a model of several (one line if it has none)."""
-        mean, var = self._predict_all(robot_poses, object_poses)
+        output of a model of several (one line if it has none). ``actions (m, 2)``: the
+        commanded moves (with action inputs)."""
+        mean, var = self._predict_all(robot_poses, object_poses, actions)
         if self.n_outputs == 1:
             return mean, var
         if "tip" not in self.output_names:
@@ -250,17 +286,19 @@ class FullStateModel:
                                     "which has no tip output; use predict_outcome")
         return np.ascontiguousarray(mean[:, 0]), np.ascontiguousarray(var[:, 0])
 
-    def predict_outcome(self, robot_poses: ArrayLike,
-                        object_poses: ArrayLike) -> tuple[Float, Float]:
-        """Mean and latent variance ``(m, k)`` of every output (:attr:`output_names`)."""
-        mean, var = self._predict_all(robot_poses, object_poses)
+    def predict_outcome(self, robot_poses: ArrayLike, object_poses: ArrayLike, *,
+                        actions: ArrayLike | None = None) -> tuple[Float, Float]:
+        """Mean and latent variance ``(m, k)`` of every output (:attr:`output_names`);
+        ``actions`` as :meth:`predict`."""
+        mean, var = self._predict_all(robot_poses, object_poses, actions)
         if self.n_outputs == 1:
             return mean[:, None], var[:, None]
         return mean, var
 
-    def _predict_all(self, robot_poses: ArrayLike,
-                     object_poses: ArrayLike) -> tuple[Float, Float]:
-        return self._predict_inputs(self.inputs(robot_poses, object_poses), object_poses)
+    def _predict_all(self, robot_poses: ArrayLike, object_poses: ArrayLike,
+                     actions: ArrayLike | None = None) -> tuple[Float, Float]:
+        return self._predict_inputs(self.inputs(robot_poses, object_poses, actions),
+                                    object_poses)
 
     def fit_hyperparameters(self, n_restarts: int = 0,
                             rng: np.random.Generator | int | None = None,
@@ -283,6 +321,9 @@ class FullStateModel:
         if self.outcome.name != "tip":  # written only then, with the newer version
             arrays.update(format_version=np.array(OUTCOME_FORMAT_VERSION),
                           outcome=np.array(self.outcome.name))
+        if self.action_inputs:
+            arrays.update(format_version=np.array(OUTCOME_FORMAT_VERSION),
+                          action_scale=np.array(self.action_scale))
         return arrays
 
     @classmethod
@@ -295,6 +336,9 @@ class FullStateModel:
         object_state = cast(ObjectState, rec.text("object_state", sorted(STATE_DIMS)))
         robot_state = cast(RobotState, rec.text("robot_state", ("xy", "xyz")))
         noise = _noise_settings(rec)
+        if "action_scale" in rec:
+            noise.update(action_inputs=True,
+                         action_scale=rec.number("action_scale", positive=True))
         gp = OnlineGP.from_arrays(part(data, "gp/"), source=source, prefix=f"{prefix}gp/")
         with rec.checking():
             return cls(n, gp, object_state, robot_state, **noise)
@@ -394,12 +438,14 @@ class GatedFullStateModel(FullStateModel):
         return super().observe(robot_pose, object_poses, tip_angles, pose_cov)
 
     def _observe_value(self, robot_pose: ArrayLike, object_poses: ArrayLike,
-                       target: float | Float, pose_cov: ArrayLike | None) -> bool:
+                       target: float | Float, pose_cov: ArrayLike | None,
+                       actions: ArrayLike | None = None) -> bool:
         """Learn the target unless the robot is beyond every object's radius; then refresh
         the boundary samples (:meth:`observe`)."""
         added = bool(self.inside(robot_pose, object_poses)[0])
         if added:
-            self._learn(self.inputs(robot_pose, object_poses), target, object_poses, pose_cov)
+            self._learn(self.inputs(robot_pose, object_poses, actions), target, object_poses,
+                        pose_cov)
         else:
             self.n_skipped += 1
         if self._boundary is not None and self.boundary_refresh is not None:
@@ -428,7 +474,7 @@ class GatedFullStateModel(FullStateModel):
         robots = robot_batch(robot_poses)
         keep = self.inside(robots, object_poses)
         if np.any(keep):
-            X = self.inputs(robots[keep], object_poses)
+            X = self.inputs(robots[keep], object_poses, known=True)
             self.gp.add(X, self._zeros(X.shape[0]))
         return int(np.sum(keep))
 
@@ -462,13 +508,14 @@ class GatedFullStateModel(FullStateModel):
         robots = np.zeros((points.shape[0], 7))
         robots[:, :2], robots[:, 2], robots[:, 6] = points, float(ee_height), 1.0
         if points.shape[0]:
-            self.gp.add(self.inputs(robots, object_poses), self._zeros(points.shape[0]))
+            self.gp.add(self.inputs(robots, object_poses, known=True),
+                        self._zeros(points.shape[0]))
         self._boundary = (self.centres(object_poses), float(ee_height), float(spacing))
         self.n_boundary += int(points.shape[0])
         return int(points.shape[0])
 
-    def _predict_all(self, robot_poses: ArrayLike,
-                     object_poses: ArrayLike) -> tuple[Float, Float]:
+    def _predict_all(self, robot_poses: ArrayLike, object_poses: ArrayLike,
+                     actions: ArrayLike | None = None) -> tuple[Float, Float]:
         """Mean and latent variance ``(m,)`` (``(m, k)``) of the largest angle (every
         output); 0 and 0 beyond the radius of every object."""
         robots = robot_batch(robot_poses)
@@ -476,8 +523,9 @@ class GatedFullStateModel(FullStateModel):
         mean = self._zeros(robots.shape[0])
         var = self._zeros(robots.shape[0])
         if np.any(keep):
-            mean[keep], var[keep] = self._predict_inputs(self.inputs(robots[keep],
-                                                                     object_poses), object_poses)
+            acts = None if actions is None else action_directions(actions, robots.shape[0])[keep]
+            mean[keep], var[keep] = self._predict_inputs(
+                self.inputs(robots[keep], object_poses, acts), object_poses)
         return mean, var
 
     def to_arrays(self) -> dict[str, NDArray[np.generic]]:

@@ -53,6 +53,13 @@ from ocgp.geometry.shapes import Shape
 from ocgp.gp import FitResult, HyperPrior, OnlineGP
 from ocgp.gp import online as gp_online
 from ocgp.io.npz import write_npz
+from ocgp.models.actions import (
+    ACTION_DIM,
+    DEFAULT_ACTION_SCALE,
+    action_directions,
+    directions_in_frame,
+    radial_directions,
+)
 from ocgp.models.defaults import DEFAULT_GP
 from ocgp.models.format import FORMAT_VERSION, OUTCOME_FORMAT_VERSION, model_record, part
 from ocgp.models.inputs import check_at_least, robot_batch
@@ -123,6 +130,10 @@ class ObjectCentricModel:
             so the robot's position in it is the yaw-dependent one a box responds to.
         symmetry: reduce the input to the fundamental domain of the shape's rotation group
             and turn the displacement outputs with it (:mod:`ocgp.models.outcome_map`).
+        action_inputs: the input also holds the commanded push direction in the object's
+            frame, times ``action_scale`` (m) (:mod:`ocgp.models.actions`); every
+            ``observe`` and ``predict`` then takes ``actions``, the commanded moves ``(m, 2)``
+            (world x-y). Not with ``input_noise``.
     """
 
     def __init__(
@@ -139,8 +150,20 @@ class ObjectCentricModel:
         outcome: Outcome | str = TIP,
         shape: Shape | None = None,
         symmetry: bool = False,
+        action_inputs: bool = False,
+        action_scale: float = DEFAULT_ACTION_SCALE,
     ) -> None:
-        dim = feature_dim(features)
+        if not isinstance(action_inputs, bool):
+            raise InvalidInputError(
+                f"action_inputs must be true or false; got {action_inputs!r}")
+        check_at_least(action_scale, "action_scale", 0.0, "m", strict=True)
+        if action_inputs and input_noise:
+            raise InvalidInputError("action_inputs = true does not combine with input_noise = "
+                                    "true (the input-noise slope has no action part); turn one "
+                                    "off")
+        self.action_inputs = action_inputs
+        self.action_scale = float(action_scale)
+        dim = feature_dim(features) + (ACTION_DIM if action_inputs else 0)
         if frame not in ("rest", "pose"):
             raise InvalidInputError(f"frame must be 'rest' or 'pose'; got {frame!r}")
         check_at_least(object_radius, "object_radius", 0.0, "m", strict=True)
@@ -151,12 +174,13 @@ class ObjectCentricModel:
         if shape is not None and not isinstance(shape, Shape):
             raise InvalidInputError(f"shape must be a Cylinder, Box or Compound or None; got "
                                     f"{type(shape).__name__}")
-        self.outputs = OutcomeMap(outcome, features, shape, symmetry)
+        self.outputs = OutcomeMap(outcome, features, shape, symmetry, action_inputs)
         self.shape = shape
         self.gp = (DEFAULT_GP.make_gp(dim, self.outputs.names) if gp is None else gp)
         if self.gp.input_dim not in (None, dim):
             raise InvalidInputError(
-                f"gp has input_dim={self.gp.input_dim} but features={features!r} gives {dim}"
+                f"gp has input_dim={self.gp.input_dim} but features={features!r}"
+                f"{' with action inputs' if action_inputs else ''} gives {dim}"
             )
         if self.gp.n_outputs != self.outputs.k:
             raise InvalidInputError(
@@ -308,18 +332,20 @@ class ObjectCentricModel:
         return np.hypot(local[:, 0], local[:, 1]) <= self.interaction_radius
 
     def observe(self, robot_pose: ArrayLike, object_pose: ArrayLike, y: ArrayLike,
-                pose_cov: ArrayLike | None = None) -> bool:
+                pose_cov: ArrayLike | None = None, *, actions: ArrayLike | None = None) -> bool:
         """Learn that the robot at ``robot_pose`` made this object tip by ``y`` (rad; for an
         outcome of ``k > 1`` outputs, ``y (k,)`` in their units, in the object's frame);
         ``object_pose`` is the (estimated) pose before the move and ``pose_cov (6, 6)`` its
-        covariance (used with ``input_noise``).
+        covariance (used with ``input_noise``); ``actions (2,)`` the step's commanded move
+        (world x-y, m; needed with ``action_inputs``).
 
         Returns whether the point was added (False beyond the interaction radius).
         """
-        return bool(self.observe_many(robot_pose, object_pose, y, pose_cov)[0])
+        return bool(self.observe_many(robot_pose, object_pose, y, pose_cov, actions=actions)[0])
 
     def observe_step(self, robot_pose: ArrayLike, before: ArrayLike, after: ArrayLike,
-                     tip_angle: float | None = None, pose_cov: ArrayLike | None = None) -> bool:
+                     tip_angle: float | None = None, pose_cov: ArrayLike | None = None,
+                     *, actions: ArrayLike | None = None) -> bool:
         """Learn one step's outcome: the robot at ``robot_pose`` after the step, the object's
         (estimated) poses ``before`` and ``after`` it, the measured ``tip_angle`` (rad; needed
         when the outcome has a tip output). The targets are
@@ -329,16 +355,19 @@ class ObjectCentricModel:
         tips = None if tip_angle is None else [tip_angle]
         targets = self.outcome.targets(before, after, tips).reshape(-1, self.outputs.k)
         y = targets[0, 0] if self.outputs.k == 1 else targets[0]
-        return self.observe(robot_pose, before, y, pose_cov)
+        return self.observe(robot_pose, before, y, pose_cov, actions=actions)
 
     def observe_many(self, robot_poses: ArrayLike, object_poses: ArrayLike,
                      ys: ArrayLike, pose_cov: ArrayLike | None = None,
-                     *, known: bool = False) -> NDArray[np.bool_]:
+                     *, known: bool = False,
+                     actions: ArrayLike | None = None) -> NDArray[np.bool_]:
         """Batch of :meth:`observe`; ``object_poses`` is one pose or one per robot pose, and
         ``pose_cov`` one ``(6, 6)`` or one per robot pose ``(m, 6, 6)``. ``known``: samples
         known to be exact (zero-angle priors), which get no extra noise. Returns which of the
-        ``(m,)`` points were added."""
+        ``(m,)`` points were added. ``actions (m, 2)``: the commanded moves (with
+        ``action_inputs``; known samples take the zero direction, :mod:`ocgp.models.actions`)."""
         local = self.local_poses(robot_poses, object_poses)
+        dirs = self._directions(actions, local.shape[0], known)
         angles = self.outputs.targets(ys, local.shape[0], "y")
         covs = None
         if pose_cov is not None:
@@ -348,7 +377,12 @@ class ObjectCentricModel:
         self.n_observed += int(np.sum(keep))
         if np.any(keep):
             self._version += 1
-            X, theta = self.outputs.reduce(features(local[keep], self.features))
+            X = features(local[keep], self.features)
+            if dirs is not None:
+                frames = self.frame_of(check_pose(object_poses, "object_poses"))
+                frames = frames if frames.ndim == 1 else frames[keep]
+                X = self._with_actions(X, local[keep, :2], frames, dirs[keep])
+            X, theta = self.outputs.reduce(X)
             if theta is not None and self.outputs.k > 1:
                 angles = angles.copy()
                 angles[keep] = self.outputs.to_reduced(angles[keep], theta)
@@ -405,41 +439,49 @@ class ObjectCentricModel:
         local[:, 0], local[:, 1], local[:, 2], local[:, 6] = (r * np.cos(angle),
                                                               r * np.sin(angle), ee_height, 1.0)
         self._version += 1
-        self.gp.add(self.outputs.reduce(features(local, self.features))[0],
-                    self.outputs.zeros(count))
+        X = features(local, self.features)
+        if self.action_inputs:  # known zero for any push: the zero direction
+            X = np.hstack([X, np.zeros((count, ACTION_DIM))])
+        self.gp.add(self.outputs.reduce(X)[0], self.outputs.zeros(count))
         return count
 
-    def predict(self, robot_poses: ArrayLike, object_pose: ArrayLike) -> tuple[Float, Float]:
+    def predict(self, robot_poses: ArrayLike, object_pose: ArrayLike, *,
+                actions: ArrayLike | None = None) -> tuple[Float, Float]:
         """Mean and latent variance ``(m,)`` of the tip angle for robot poses ``(m, 7)`` (the
-        tip output of a model of several; one line if its outcome has none).
+        tip output of a model of several; one line if its outcome has none); ``actions
+        (m, 2)`` the commanded moves that bring the robot there (with ``action_inputs``).
 
         Beyond the interaction radius the answer is angle 0 with variance 0 (unaffected).
         """
         return self.predict_checked(robot_batch(robot_poses),
-                                    check_pose(object_pose, "object_pose"))
+                                    check_pose(object_pose, "object_pose"), actions)
 
-    def predict_outcome(self, robot_poses: ArrayLike,
-                        object_pose: ArrayLike) -> tuple[Float, Float]:
+    def predict_outcome(self, robot_poses: ArrayLike, object_pose: ArrayLike, *,
+                        actions: ArrayLike | None = None) -> tuple[Float, Float]:
         """Mean and latent variance ``(m, k)`` of every output (``outcome.output_names``, in
-        their units) for robot poses ``(m, 7)``; zeros beyond the interaction radius."""
+        their units) for robot poses ``(m, 7)``; zeros beyond the interaction radius.
+        ``actions`` as :meth:`predict`."""
         mean, var = self._predict_all(robot_batch(robot_poses),
-                                      check_pose(object_pose, "object_pose"))
+                                      check_pose(object_pose, "object_pose"), actions)
         if self.outputs.k == 1:
             return mean[:, None], var[:, None]
         return mean, var
 
-    def predict_checked(self, robots: Float, object_pose: Float) -> tuple[Float, Float]:
+    def predict_checked(self, robots: Float, object_pose: Float,
+                        actions: ArrayLike | None = None) -> tuple[Float, Float]:
         """:meth:`predict` for robot poses ``(m, 7)`` and an object pose already validated by
         :func:`~ocgp.geometry.check_pose` (by the composite, which asks every object about
         the same batch)."""
         if self.outputs.k == 1:
-            return self._predict_all(robots, object_pose)
-        return self.outputs.tip(*self._predict_all(robots, object_pose), "this object model")
+            return self._predict_all(robots, object_pose, actions)
+        return self.outputs.tip(*self._predict_all(robots, object_pose, actions),
+                                "this object model")
 
-    def _predict_all(self, robots: Float, object_pose: Float) -> tuple[Float, Float]:
+    def _predict_all(self, robots: Float, object_pose: Float,
+                     actions: ArrayLike | None = None) -> tuple[Float, Float]:
         """Every output's mean and variance, ``(m,)`` or ``(m, k)``, in the object's frame
         (turned back from the fundamental domain)."""
-        inside, inputs, theta = self._query(robots, object_pose)
+        inside, inputs, theta = self._query(robots, object_pose, actions)
         if self.queries_noisy:
             mean, var = self._predict_noisy(robots, object_pose, inside, inputs)
         elif inside is None:
@@ -467,17 +509,19 @@ class ObjectCentricModel:
             mean[at], var[at] = self.gp.predict(inputs, input_cov=cov)
         return mean, var
 
-    def query_inputs(self, robots: Float, object_pose: Float) -> tuple[Int | None, Float]:
+    def query_inputs(self, robots: Float, object_pose: Float,
+                     actions: ArrayLike | None = None) -> tuple[Int | None, Float]:
         """The GP inputs ``(k, d)`` of checked robot poses ``(m, 7)`` for a checked object pose,
         and which of the poses they are (indices ``(k,)``; None: all of them, in order). The
         others lie beyond the interaction radius: angle 0 with variance 0."""
-        inside, inputs, _ = self._query(robots, object_pose)
+        inside, inputs, _ = self._query(robots, object_pose, actions)
         return inside, inputs
 
-    def _query(self, robots: Float,
-               object_pose: Float) -> tuple[Int | None, Float, Float | None]:
+    def _query(self, robots: Float, object_pose: Float, actions: ArrayLike | None = None,
+               ) -> tuple[Int | None, Float, Float | None]:
         """:meth:`query_inputs` and the turn ``(k,)`` of each input's symmetry reduction
         (None: not reduced)."""
+        dirs = self._directions(actions, robots.shape[0])
         frame = self.frame_of(object_pose)
         # Every feature map but "pose" reads only the position: the frame's quaternion
         # product is skipped for them (the same values, bit for bit).
@@ -498,8 +542,34 @@ class ObjectCentricModel:
             local = local[inside]
         inputs = (features(local, self.features, checked=True) if full
                   else position_features(local, self.features))
+        if dirs is not None:
+            frames = frame if frame.ndim == 1 else frame[inside]
+            inputs = self._with_actions(inputs, local[:, :2], frames, dirs[inside])
         inputs, theta = self.outputs.reduce(inputs)
         return (None if inside.size == robots.shape[0] else inside), inputs, theta
+
+    def _directions(self, actions: ArrayLike | None, m: int,
+                    known: bool = False) -> Float | None:
+        """The unit push directions ``(m, 2)`` (world) of ``actions`` with action inputs
+        (zeros for known samples), None without; one line when they are missing."""
+        if not self.action_inputs:
+            return None
+        if known:
+            return np.zeros((m, ACTION_DIM))
+        if actions is None:
+            raise InvalidInputError(
+                "this model takes action inputs (gp.action_inputs = true): pass actions, the "
+                f"commanded moves ({m}, 2) of the end effector (world x-y, m)")
+        return action_directions(actions, m)
+
+    def _with_actions(self, X: Float, planar: Float, frames: Float, dirs: Float) -> Float:
+        """Inputs ``(m, d)`` followed by ``action_scale`` times the push directions
+        ``(m, 2)`` in the object frames ``(7,)``/``(m, 7)`` (the radial frame of the planar
+        positions ``(m, 2)`` for the ``"axisymmetric"`` features)."""
+        local = directions_in_frame(dirs, frames)
+        if self.features == "axisymmetric":
+            local = radial_directions(local, planar)
+        return np.hstack([X, self.action_scale * local])
 
     def fit_hyperparameters(self, n_restarts: int = 0,
                             rng: np.random.Generator | int | None = None,
@@ -535,6 +605,9 @@ class ObjectCentricModel:
                           symmetry=np.array(int(self.outputs.symmetry)))
             if self.shape is not None:
                 arrays["shape"] = np.array(json.dumps(shape_to_dict(self.shape)))
+        if self.action_inputs:
+            arrays.update(format_version=np.array(OUTCOME_FORMAT_VERSION),
+                          action_scale=np.array(self.action_scale))
         return arrays
 
     @classmethod
@@ -555,6 +628,8 @@ class ObjectCentricModel:
         outcome = rec.text("outcome", OUTCOME_NAMES) if "outcome" in rec else "tip"
         symmetry = (bool(rec.number("symmetry", integer=True, low=0)) if "symmetry" in rec
                     else False)
+        action_scale = (rec.number("action_scale", positive=True) if "action_scale" in rec
+                        else None)
         shape = None
         if "shape" in rec:
             text = rec.text("shape")
@@ -567,7 +642,9 @@ class ObjectCentricModel:
             model = cls(gp, feats, frame, object_radius, base_offset,
                         None if math.isnan(radius) else radius, input_noise=input_noise,
                         angle_noise=angle_noise, outcome=outcome, shape=shape,
-                        symmetry=symmetry)
+                        symmetry=symmetry, action_inputs=action_scale is not None,
+                        action_scale=(DEFAULT_ACTION_SCALE if action_scale is None
+                                      else action_scale))
         if counts is not None:
             model.n_observed, model.n_skipped = (int(v) for v in counts)
         return model

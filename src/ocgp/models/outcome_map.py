@@ -15,7 +15,10 @@ planar position is reduced to the fundamental domain, ``p' = R(-theta) p``
 way, ``d' = R(-theta) d``, and a prediction made in the reduced frame is turned back,
 ``d = R(theta) d'``, its variances with it (``var dx = c^2 var dx' + s^2 var dy'``, the outputs
 being independent given the data). ``theta`` is a multiple of 90 degrees for C2 and C4 (exact:
-cosines and sines of 0 and +/-1) and the polar angle of ``p`` for the axial group.
+cosines and sines of 0 and +/-1) and the polar angle of ``p`` for the axial group. With
+action inputs (``actions``, :mod:`ocgp.models.actions`) the input's last two entries are the
+push direction in the object's plane, turned by the same ``-theta`` (the group element acts on
+the whole configuration, robot and push together).
 """
 
 from __future__ import annotations
@@ -70,10 +73,13 @@ class OutcomeMap:
         features: the model's feature map (symmetry needs ``"xy"`` or ``"xyz"``).
         shape: the object's shape; None is the bottle cylinder (axial symmetry).
         symmetry: reduce inputs (and turn the displacement outputs) by the shape's group.
+        actions: the inputs end with a planar push direction (``gp.action_inputs``), which
+            the reduction turns with the position.
     """
 
     def __init__(self, outcome: Outcome | str = TIP, features: str = "xy",
-                 shape: Shape | None = None, symmetry: bool = False) -> None:
+                 shape: Shape | None = None, symmetry: bool = False,
+                 actions: bool = False) -> None:
         self.outcome = get_outcome(outcome, "outcome")
         if not isinstance(symmetry, bool):
             raise InvalidInputError(f"symmetry must be true or false; got {describe(symmetry)}")
@@ -82,6 +88,7 @@ class OutcomeMap:
                 f"symmetry needs features 'xy' or 'xyz' (a planar position to reduce); got "
                 f"features={features!r}")
         self.symmetry = symmetry
+        self.actions = bool(actions)
         self.group = Symmetry("axial") if shape is None else shape.symmetry
         names = self.outcome.output_names
         self._planar = (names.index("dx"), names.index("dy")) if "dx" in names else None
@@ -150,6 +157,10 @@ class OutcomeMap:
                                                                     reduced[:, 0])
         if self.group.kind != "axial":
             theta = _QUARTER * np.rint(theta / _QUARTER)
+        if self.actions:  # the push direction turns with the position: u' = R(-theta) u
+            c, s = self._turn(theta)
+            ux, uy = X[:, -2], X[:, -1]
+            out[:, -2], out[:, -1] = c * ux + s * uy, -s * ux + c * uy
         return out, theta
 
     def _turn(self, theta: Float) -> tuple[Float, Float]:
