@@ -21,6 +21,11 @@ surface. ``vary_bottle = false`` probes the preset itself on every seed.
   reaching 3 cm past the face it meets (:func:`sliding_probe`); each push slides the object
   about 2-3 cm and turns it by a few degrees a step, and the next push brings it back.
 
+  With ``probe = "fan"`` (:func:`fan_probe`) each push comes in along another direction,
+  straight or 40 degrees either side of the face's normal, to the same contact points: the same
+  end-effector position is reached by different pushes, which an input of position alone cannot
+  tell apart (the case for ``gp.action_inputs``).
+
 With ``vary_bottle`` a shape's mass and friction are drawn per seed (+/- 15 %) the same way.
 ``box_half_extents`` sets the box (a square footprint has C4 symmetry, a rectangle C2).
 
@@ -33,9 +38,10 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, Self
 
 import numpy as np
+from pydantic import model_validator
 
 from ocgp.errors import SimulationError
 from ocgp.experiments.open_loop import OpenLoopResult, OpenLoopRunner, Scene
@@ -45,8 +51,8 @@ from ocgp.experiments.scene_families import vary_preset
 from ocgp.geometry import Workspace
 from ocgp.io.config import config_class, setting
 
-__all__ = ["SHAPE_PRESETS", "SingleObjectConfig", "run_single", "shape_spec", "single_scene",
-           "sliding_probe"]
+__all__ = ["SHAPE_PRESETS", "SingleObjectConfig", "fan_probe", "run_single", "shape_spec",
+           "single_scene", "sliding_probe"]
 
 WORKSPACE = (-0.35, 0.35, -0.25, 0.25)
 PRESET_RADIUS = 0.04
@@ -85,6 +91,17 @@ class SingleObjectConfig(OpenLoopConfig):
              "the preset (false: the preset itself)")
     robot: Literal["floating", "panda"] = setting(
         default="floating", help="the robot that probes: floating or panda (a Franka arm)")
+    probe: Literal["sliding", "fan"] = setting(
+        default="sliding",
+        help="probe of a box or L shape: sliding (pushes along x) | fan (pushes along x and "
+             "40 deg either side of it, to the same contact points)")
+
+    @model_validator(mode="after")
+    def _fan_needs_a_shape(self) -> Self:
+        if self.probe != "sliding" and self.object not in SHAPE_PRESETS:
+            raise ValueError(f"probe = {self.probe!r} is a probe of a box or L shape; got "
+                             f"object = {self.object!r} (its probe is the documented one)")
+        return self
 
 
 def tipping_probe(step: float, radius: float = PRESET_RADIUS) -> np.ndarray:
@@ -132,6 +149,39 @@ def sliding_probe(step: float, face_minus_x: float, face_plus_x: float) -> np.nd
             parts.append(stroke((start[0], around), start, step, back=False))
         face = face_minus_x if side < 0 else face_plus_x
         parts.append(stroke(start, (side * (face - reach), y), step))
+    return np.vstack(parts)
+
+
+FAN_ANGLES_DEG = (0.0, 40.0, -40.0, 0.0, -40.0, 40.0, 40.0, -40.0)
+"""Approach angle (deg, from the face's normal) of each push of :func:`fan_probe`."""
+FAN_OFFSETS = (0.0, 0.015, -0.015, -0.015, 0.015, 0.0, -0.015, 0.015)
+"""Lateral offset (m) of each push's contact point from the object's axis."""
+
+
+def fan_probe(step: float, face_minus_x: float, face_plus_x: float) -> np.ndarray:
+    """The fan probe of a sliding shape at the origin (faces as :func:`sliding_probe`),
+    ``(k, 2)``: eight pushes, alternately from -x and +x, each ending 3 cm past the face at a
+    lateral offset of :data:`FAN_OFFSETS` and coming in along the normal turned by
+    :data:`FAN_ANGLES_DEG`, from 12 cm away, then drawn back along the same line; the robot
+    goes round the object at 15 cm between them."""
+    far, reach, run = 0.15, 0.03, 0.12
+    parts: list[np.ndarray] = []
+    for k, (angle, y) in enumerate(zip(FAN_ANGLES_DEG, FAN_OFFSETS, strict=True)):
+        side = -1 if k % 2 == 0 else 1
+        face = face_minus_x if side < 0 else face_plus_x
+        end = np.array([side * (face - reach), y])
+        a = math.radians(angle)
+        direction = np.array([-side * math.cos(a), math.sin(a)])  # the push, towards -side
+        start = end - run * direction
+        if not parts:
+            parts.append(start[None])
+        else:  # round the object at 15 cm, on alternate sides
+            around = far if k % 2 else -far
+            prev = parts[-1][-1]
+            parts.append(stroke(prev, (prev[0], around), step, back=False))
+            parts.append(stroke((prev[0], around), (start[0], around), step, back=False))
+            parts.append(stroke((start[0], around), start, step, back=False))
+        parts.append(stroke(start, end, step))
     return np.vstack(parts)
 
 
@@ -193,8 +243,8 @@ def _shape_scene(cfg: SingleObjectConfig) -> Scene:
            else None)
     spec = shape_spec(cfg.object, rng, cfg.box_half_extents, x=0.0, y=0.0, yaw=0.0,
                       name=cfg.object)
-    probe = sliding_probe(cfg.step, spec.support_distance((-1.0, 0.0)),
-                          spec.support_distance((1.0, 0.0)))
+    probe = (fan_probe if cfg.probe == "fan" else sliding_probe)(
+        cfg.step, spec.support_distance((-1.0, 0.0)), spec.support_distance((1.0, 0.0)))
     return Scene(
         name=cfg.object, specs=[spec], probe=probe, workspace=WORKSPACE,
         relocate=_relocate_anywhere,
