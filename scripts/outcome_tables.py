@@ -118,7 +118,7 @@ def table(arm: str, runs: list[dict[str, Any]]) -> str:
         ratios = [displacement_nmse(m, "object_centric") / displacement_nmse(m, "full_state")
                   for m in runs]
         met = sum(r <= 0.5 for r in ratios)
-        lines += ["", f"Displacement NMSE after relocation, OC / FS per seed: "
+        lines += ["", "Displacement NMSE after relocation, OC / FS per seed: "
                   + ", ".join(f"{r:.2f}" for r in ratios)
                   + f"; at most 0.5 in {met} of {len(runs)} seeds."]
     return "\n".join(lines)

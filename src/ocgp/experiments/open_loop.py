@@ -101,6 +101,8 @@ class _Recorder:
 
 
 PHASES = {"probe": 0, "reprobe": 1}
+LOCAL_MAP_EXTENT = 0.14
+"""Half size (m) of the object-frame slide maps' grid (:meth:`OpenLoopRunner._capture_local`)."""
 
 
 def _calibration(data: dict[str, np.ndarray], y: np.ndarray, fs_noise: np.ndarray,
@@ -165,6 +167,8 @@ class OpenLoopRunner:
         self.action_inputs = bool(cfg.model.action_inputs)
         self.record = _Recorder()
         self.moments: list[dict[str, Any]] = []
+        self.local_moments: list[dict[str, Any]] = []
+        self.map_object = next((i for i, s in enumerate(self.shapes) if s is not None), 0)
         self.frames: list[tuple[str, np.ndarray]] = []
         self.obs: Observation | None = None
         self.truth: Truth | None = None
@@ -274,9 +278,52 @@ class OpenLoopRunner:
         ys = np.arange(ws.y_min, ws.y_max + 1e-9, self.cfg.grid_step)
         return np.meshgrid(xs, ys)
 
+    def _capture_local(self, title: str) -> None:
+        """Both models' predicted slide of one object (:attr:`map_object`, the first with a
+        shape) over end-effector positions in its own frame as it is now: the mean's
+        ``|(dx, dy)|`` and ``sqrt(var dx + var dy)`` (m), with the end effector's positions
+        so far in the object's frame of each step (the object-centric data)."""
+        i = self.map_object
+        objects = self._now().object_poses
+        frame = self._frames(i, objects[i])
+        extent = LOCAL_MAP_EXTENT
+        axis = np.arange(-extent, extent + 1e-9, self.cfg.grid_step)
+        X, Y = np.meshgrid(axis, axis)
+        local = pose_from_xy_yaw(X.ravel(), Y.ravel(), self.ee_height)
+        robots = from_object_frame(local, frame)
+        act = ({"actions": towards_nearest(robots[:, :2], objects[i:i + 1, :2])}
+               if self.action_inputs else {})
+        oc_mean, oc_var = self.oc.models[i].predict_outcome(robots, objects[i], **act)
+        fs_mean, fs_var = self.fs.predict_outcome(robots, objects, **act)
+        names = list(self.outcome.output_names)
+        fs_names = list(self.fs.output_names)
+        oc_cols = [names.index("dx"), names.index("dy")]
+        fs_cols = [fs_names.index(f"dx[{i}]"), fs_names.index(f"dy[{i}]")]
+
+        def slide(mean: np.ndarray, var: np.ndarray,
+                  cols: list[int]) -> tuple[np.ndarray, np.ndarray]:
+            return (np.hypot(mean[:, cols[0]], mean[:, cols[1]]).reshape(X.shape),
+                    np.sqrt(var[:, cols[0]] + var[:, cols[1]]).reshape(X.shape))
+
+        rows = self.record.rows
+        path = np.zeros((0, 2))
+        if rows.get("ee"):
+            ee, pre = np.stack(rows["ee"]), np.stack(rows["pre_poses"])[:, i]
+            path = to_object_frame(ee, self._frames(i, pre))[:, :2]
+        self.local_moments.append({
+            "X": X, "Y": Y, "title": title, "path": path, "ee_xy": None,
+            "objects": {"xy": np.zeros((1, 2)), "radius": self.radii[i:i + 1],
+                        "outlines": [self.shapes[i]], "yaw": np.zeros(1)},
+            "predictions": {"object-centric": slide(oc_mean, oc_var, oc_cols),
+                            "full-state": slide(fs_mean, fs_var, fs_cols)},
+        })
+
     def _capture(self, title: str) -> None:
         """Mean/std maps of both models and a rendered frame, for the objects as they are now
-        (the tip angle's: a model without a tip output draws no maps)."""
+        (the tip angle's: a model without a tip output draws no maps); with a displacement
+        outcome also the object-frame slide maps (:meth:`_capture_local`)."""
+        if "dx" in self.outcome.output_names:
+            self._capture_local(title)
         if not self.has_tip:
             return
         X, Y = self._grid()

@@ -33,6 +33,11 @@ def write_open_loop_figures(runner: OpenLoopRunner, metrics: dict[str, Any],
         sections = _figures(runner) if getattr(runner, "has_tip", True) else []
     except Exception as exc:  # noqa: BLE001 - figures never lose the run
         errors.append(f"maps/frames/errors figures: {type(exc).__name__}: {exc}")
+    if getattr(runner, "local_moments", None):
+        try:
+            sections.append(_outcome_maps(runner))
+        except Exception as exc:  # noqa: BLE001
+            errors.append(f"outcome_maps.png: {type(exc).__name__}: {exc}")
     try:
         runner.rundir.save_figure(_topview(runner), "path.png")
         sections.insert(0, ("The probe path", "path.png",
@@ -97,6 +102,33 @@ def _figures(runner: OpenLoopRunner) -> list[tuple[str, Any, str]]:
                      "The shaded band is the re-probe, where the object-centric model "
                      "keeps its accuracy."))
     return sections
+
+def _outcome_maps(runner: OpenLoopRunner) -> tuple[str, Any, str]:
+    """The object-frame slide maps of the run's displacement outcome."""
+    from ocgp.viz.maps import plot_outcome_maps
+
+    i = runner.map_object
+    name = runner.scene.specs[i].name
+    data = runner.record.arrays()
+    observed = np.hypot(data["targets"][:, i, 0], data["targets"][:, i, 1]) if (
+        "targets" in data) else np.zeros(1)
+    top = max(1.0, 1000.0 * float(observed.max()))  # mm: colours saturate beyond the data
+    fig = plot_outcome_maps(runner.local_moments, models=["object-centric", "full-state"],
+                            mean_range=(0.0, top),
+                            title=f"{name}: predicted slide in its own frame "
+                                  f"({runner.scene.name}, seed {runner.cfg.seed})")
+    runner.rundir.save_figure(fig, "outcome_maps.png")
+    act = (" pushing towards its centre" if getattr(runner, "action_inputs", False) else "")
+    return ("Predicted slide in the object's frame", "outcome_maps.png",
+            f"Object {i} ({name}) seen in its own frame, its true outline at the origin: each "
+            "model's predicted slide over one step, the length of the predicted mean "
+            f"(dx, dy) (mm), and its standard deviation, were the end effector to stand at "
+            f"that object-frame x-y{act} (mean colours saturate at the largest slide "
+            f"observed, {top:.1f} mm). The white line is where the end effector was, in "
+            "the object's frame of each step: the object-centric data. After the relocation "
+            "(last column) the object-centric map is unchanged, in its own frame; the "
+            "full-state map, made for the new world pose, has lost what it learnt.")
+
 
 def _error_figure(runner: OpenLoopRunner) -> str:
     from ocgp.viz.open_loop import plot_prediction_errors

@@ -170,18 +170,19 @@ def fan_probe(step: float, face_minus_x: float, face_plus_x: float) -> np.ndarra
         side = -1 if k % 2 == 0 else 1
         face = face_minus_x if side < 0 else face_plus_x
         end = np.array([side * (face - reach), y])
+        target = (float(end[0]), float(end[1]))
         a = math.radians(angle)
         direction = np.array([-side * math.cos(a), math.sin(a)])  # the push, towards -side
-        start = end - run * direction
+        start = tuple(end - run * direction)
         if not parts:
-            parts.append(start[None])
+            parts.append(np.array([start]))
         else:  # round the object at 15 cm, on alternate sides
             around = far if k % 2 else -far
             prev = parts[-1][-1]
             parts.append(stroke(prev, (prev[0], around), step, back=False))
             parts.append(stroke((prev[0], around), (start[0], around), step, back=False))
             parts.append(stroke((start[0], around), start, step, back=False))
-        parts.append(stroke(start, end, step))
+        parts.append(stroke(start, target, step))
     return np.vstack(parts)
 
 

@@ -26,11 +26,11 @@ from ocgp.geometry.outcomes import TIP, Outcome, get_outcome
 from ocgp.geometry.shapes import Shape
 from ocgp.gp import FitResult, HyperPrior
 from ocgp.io.npz import write_npz
+from ocgp.models.actions import ACTION_DIM, DEFAULT_ACTION_SCALE
 from ocgp.models.composition import COMPOSITIONS, Composition, check_composition, compose
 from ocgp.models.defaults import DEFAULT_GP, GPDefaults
 from ocgp.models.format import FORMAT_VERSION, model_record, part
 from ocgp.models.grid_cache import DEFAULT_FRAME_TOLERANCE, GridCache
-from ocgp.models.actions import ACTION_DIM, DEFAULT_ACTION_SCALE
 from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
 from ocgp.models.object_centric import Frame, ObjectCentricModel, prepare_frames
 from ocgp.models.pose_noise import check_pose_cov

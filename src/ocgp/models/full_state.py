@@ -31,8 +31,8 @@ from ocgp.geometry.outcomes import OUTCOME_NAMES, TIP, Outcome, get_outcome
 from ocgp.gp import FitResult, HyperPrior, OnlineGP
 from ocgp.gp import online as gp_online
 from ocgp.io.npz import Record, write_npz
-from ocgp.models.defaults import DEFAULT_GP
 from ocgp.models.actions import ACTION_DIM, DEFAULT_ACTION_SCALE, action_directions
+from ocgp.models.defaults import DEFAULT_GP
 from ocgp.models.format import FORMAT_VERSION, OUTCOME_FORMAT_VERSION, model_record, part
 from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
 from ocgp.models.object_centric import boundary_count
@@ -431,11 +431,12 @@ class GatedFullStateModel(FullStateModel):
         return np.asarray(np.any(dist <= self.interaction_radius, axis=1))
 
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
-                tip_angles: ArrayLike, pose_cov: ArrayLike | None = None) -> bool:
+                tip_angles: ArrayLike, pose_cov: ArrayLike | None = None, *,
+                actions: ArrayLike | None = None) -> bool:
         """Learn the largest tip angle, unless the robot is beyond every object's radius;
         then refresh the boundary samples if an object moved ``boundary_refresh`` or more.
-        ``pose_cov`` as :meth:`FullStateModel.observe`."""
-        return super().observe(robot_pose, object_poses, tip_angles, pose_cov)
+        ``pose_cov`` and ``actions`` as :meth:`FullStateModel.observe`."""
+        return super().observe(robot_pose, object_poses, tip_angles, pose_cov, actions=actions)
 
     def _observe_value(self, robot_pose: ArrayLike, object_poses: ArrayLike,
                        target: float | Float, pose_cov: ArrayLike | None,

@@ -54,6 +54,7 @@ __all__ = [
     "MapMoment",
     "PathSnapshot",
     "grid_xy",
+    "plot_outcome_maps",
     "plot_tip_maps",
     "plot_worst_case_maps",
 ]
@@ -72,6 +73,8 @@ def plot_tip_maps(
     dpi: int = 120,
     quantity: str = "tip angle",
     unit: str = "deg",
+    scale: float | None = None,
+    xy_label: str = "",
 ) -> Figure:
     """The paper's Fig. 2/3 layout: predicted tip-angle mean and std maps over time.
 
@@ -92,6 +95,11 @@ def plot_tip_maps(
         out: save the figure here too (format from the suffix).
         quantity, unit: label text (default: tip angle in deg), as for
             :func:`plot_worst_case_maps`.
+        scale: factor from the predictions' unit to ``unit`` (default: rad to deg), e.g.
+            1000 for a displacement in m drawn in mm (``threshold_deg`` and the ranges are
+            in ``unit``).
+        xy_label: prefix of the axis labels, e.g. ``"object "`` for maps in an object's
+            frame (:func:`plot_outcome_maps`).
     Returns:
         The figure, ``2 * len(models)`` rows by K columns of maps.
     """
@@ -121,12 +129,13 @@ def plot_tip_maps(
                 )
             mean = check_field(pred[0], X.shape, f"moments[{k}].predictions[{name!r}] mean")
             std = check_field(pred[1], X.shape, f"moments[{k}].predictions[{name!r}] std")
-            means[name, k] = np.degrees(mean)
-            stds[name, k] = np.degrees(std)
+            means[name, k] = np.degrees(mean) if scale is None else scale * mean
+            stds[name, k] = np.degrees(std) if scale is None else scale * std
         objs.append(ObjectCircles.coerce(m.objects, f"moments[{k}].objects"))
         paths.append(_path_and_ee(m.path, m.ee_xy, f"moments[{k}]"))
 
-    tip_values = [np.degrees(o.tip) for o in objs if o.tip is not None]
+    tip_values = [np.degrees(o.tip) if scale is None else scale * o.tip
+                  for o in objs if o.tip is not None]
     mean_lo, mean_hi = _range(
         list(means.values()) + tip_values, mean_range_deg, threshold_deg or 0.0, "mean_range_deg"
     )
@@ -172,8 +181,10 @@ def plot_tip_maps(
                 ax.set_xlim(float(X.min()), float(X.max()))
                 ax.set_ylim(float(Y.min()), float(Y.max()))
                 style_xy_axes(ax, xlabel=(row == R - 1), ylabel=(k == 0))
+                if xy_label and row == R - 1:
+                    ax.set_xlabel(f"{xy_label}x [m]", fontsize=8)
                 if k == 0:
-                    ax.set_ylabel(f"{name}: {label}\ny [m]", fontsize=8)
+                    ax.set_ylabel(f"{name}: {label}\n{xy_label}y [m]", fontsize=8)
                 if row == 0:
                     ax.set_title(ms[k].title, fontsize=9)
             assert image is not None  # K >= 1 columns
@@ -206,6 +217,31 @@ def plot_tip_maps(
     if out is not None:
         save_figure(fig, out, dpi=dpi)
     return fig
+
+
+def plot_outcome_maps(
+    moments: Sequence[MapMoment | Mapping[str, Any]],
+    *,
+    models: Sequence[str] | None = None,
+    quantity: str = "slide",
+    unit: str = "mm",
+    scale: float = 1000.0,
+    mean_range: tuple[float, float] | None = None,
+    title: str | None = None,
+    out: str | Path | None = None,
+    dpi: int = 120,
+) -> Figure:
+    """Maps of a learnt outcome in one object's own frame: :func:`plot_tip_maps`' layout
+    (columns the moments, a mean and a std row per model) over a grid of end-effector
+    positions given in the object's frame (``X``, ``Y`` object x-y, m), the object's true
+    outline at the origin (``objects`` with ``outlines``, yaw 0) and the end effector's
+    positions so far in the object's frame of each step (``path``: where the object-centric
+    data were taken). Predictions are in m (``scale`` 1000: drawn in mm), e.g. the slide
+    ``|(dx, dy)|`` of the predicted mean and ``sqrt(var dx + var dy)``; ``mean_range`` the
+    mean maps' colour range in ``unit`` (values beyond it saturate)."""
+    return plot_tip_maps(moments, models=models, title=title, out=out, dpi=dpi,
+                         mean_range_deg=mean_range,
+                         quantity=quantity, unit=unit, scale=scale, xy_label="object ")
 
 
 def _aspect(X: np.ndarray, Y: np.ndarray) -> float:
