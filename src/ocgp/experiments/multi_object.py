@@ -24,12 +24,15 @@ at least 3 cm between the objects' circumcircles.
 The tidy-up between probe and re-probe is one random rigid motion of the whole arrangement
 (rotation within +/- 25 degrees about the row's centre, shift within +/- 10 cm in x and +/- 6 cm
 in y) that moves every bottle by at least 6 cm, so every bottle keeps its neighbours where they
-were relative to it.
+were relative to it. A row of shapes, which the probe may push together closer than their
+circumcircles (the simulator places objects with their circumcircles apart), is first spread
+apart along the lines between their centres (:func:`spread_apart`).
 """
 
 from __future__ import annotations
 
 import math
+from functools import partial
 from pathlib import Path
 from typing import Literal, Self
 
@@ -45,12 +48,14 @@ from ocgp.experiments.single_object import SHAPE_PRESETS, shape_spec
 from ocgp.geometry import Workspace
 from ocgp.io.config import config_class, setting
 
-__all__ = ["MultiObjectConfig", "multi_scene", "run_multi"]
+__all__ = ["MultiObjectConfig", "multi_scene", "run_multi", "spread_apart"]
 
 SPACING = 0.13
 X_START = -0.15
 MIN_MOVE = 0.06
 SHAPE_GAP = 0.03
+PLACE_GAP = 0.002
+"""Gap (m) between circumcircles that :func:`spread_apart` restores before a tidy-up."""
 """Least gap (m) between neighbouring circumcircles of a row with ``shapes``."""
 
 ObjectKind = Literal["cylinder", "tipping", "pushing", "box", "lshape"]
@@ -105,12 +110,38 @@ def multi_probe(kinds: list[str], step: float,
     return np.vstack(parts)
 
 
-def _rigid_tidy_up(rng: np.random.Generator, poses: np.ndarray,
-                   ws: Workspace) -> list[tuple[float, float, float]]:
-    """One random rigid motion of every object's current (x, y, yaw), kept on the workspace."""
+def spread_apart(xy: np.ndarray, radii: np.ndarray, gap: float = PLACE_GAP) -> np.ndarray:
+    """Centres ``(N, 2)`` moved apart along the lines between them until every two
+    circumcircles (``radii (N,)``, m) are ``gap`` apart: the spots the simulator's placement
+    accepts (it keeps circumcircles apart). Centres already that far apart are returned as
+    they are (a copy)."""
+    out = np.array(xy, dtype=np.float64)
+    for _ in range(200):
+        moved = False
+        for i in range(len(out)):
+            for j in range(i + 1, len(out)):
+                d = out[j] - out[i]
+                dist = float(np.hypot(*d))
+                need = float(radii[i] + radii[j]) + gap
+                if dist < need:
+                    unit = d / dist if dist > 1e-12 else np.array([0.0, 1.0])
+                    push = 0.5 * (need - dist) + 1e-6
+                    out[i] -= push * unit
+                    out[j] += push * unit
+                    moved = True
+        if not moved:
+            break
+    return out
+
+
+def _rigid_tidy_up(rng: np.random.Generator, poses: np.ndarray, ws: Workspace,
+                   radii: np.ndarray | None = None) -> list[tuple[float, float, float]]:
+    """One random rigid motion of every object's current (x, y, yaw), kept on the workspace;
+    with ``radii`` (a row of shapes, which a probe may push together closer than their
+    circumcircles) the centres are first :func:`spread_apart`."""
     from ocgp.geometry import yaw_of
 
-    xy = poses[:, :2]
+    xy = poses[:, :2] if radii is None else spread_apart(poses[:, :2], radii)
     yaw = yaw_of(poses)
     centre = np.array([0.0, 0.0])
     for _ in range(1000):
@@ -171,7 +202,8 @@ def _shapes_scene(cfg: MultiObjectConfig, rng: np.random.Generator,
     half_y = max(0.25, 0.5 * spacing * (cfg.objects - 1) + 0.12)
     return Scene(
         name="multi", specs=specs, probe=multi_probe(kinds, cfg.step, faces, spacing),
-        workspace=(-0.35, 0.35, -half_y, half_y), relocate=_rigid_tidy_up,
+        workspace=(-0.35, 0.35, -half_y, half_y),
+        relocate=partial(_rigid_tidy_up, radii=np.array([s.circumradius for s in specs])),
         description=(f"{cfg.objects} objects ({', '.join(kinds)}): probe, "
                      f"{'rigid tidy-up, ' if cfg.relocate else ''}re-probe (seed {cfg.seed})"),
     )
