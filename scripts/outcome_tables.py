@@ -42,6 +42,7 @@ ARMS: dict[str, list[str]] = {
     "lshape_d": ["single", "--object", "lshape", *D],
     "multi_td": ["multi", *SHAPES, *TD],
     "multi_d": ["multi", *SHAPES, *D],
+    "multi_gap_td": ["multi", *SHAPES, "--set", "shape_gap=0.06", *TD],
     "box_d_sym": ["single", "--object", "box", *D, *SYM],
     "square_d": ["single", "--object", "box", *SQUARE, *D],
     "square_d_sym": ["single", "--object", "box", *SQUARE, *D, *SYM],

@@ -30,3 +30,15 @@ def test_centres_already_apart_are_kept_and_a_pair_moves_along_its_line():
     np.testing.assert_allclose(out[:, 0], 0.0)
     np.testing.assert_allclose(out.mean(axis=0), [0.0, 0.04])  # symmetric about the middle
     assert np.hypot(*(out[1] - out[0])) >= 0.1 + PLACE_GAP
+
+
+def test_shape_gap_widens_the_row():
+    from ocgp.experiments.multi_object import MultiObjectConfig, multi_scene
+
+    def ys(gap: float) -> np.ndarray:
+        cfg = MultiObjectConfig(shapes=("box", "lshape", "box"), shape_gap=gap)
+        return np.array([s.y for s in multi_scene(cfg).specs])
+
+    narrow, wide = ys(0.03), ys(0.06)
+    assert np.ptp(wide) - np.ptp(narrow) > 0.05  # two gaps, each 3 cm wider (within jitter)
+    np.testing.assert_array_equal(ys(0.03), ys(0.03))

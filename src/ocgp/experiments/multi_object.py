@@ -19,7 +19,7 @@ and ``"lshape"`` the sliding shapes of ``experiment single``
 (:data:`~ocgp.experiments.single_object.SHAPE_PRESETS`, mass and friction drawn per seed).
 A shape is probed as a pushing bottle is (through its axis to 4 cm past it, then 1.5 cm to the
 side to 10 cm past it; depths counted from the face the push meets), and the row is spaced to
-at least 3 cm between the objects' circumcircles.
+at least ``shape_gap`` (3 cm) between the objects' circumcircles.
 
 The tidy-up between probe and re-probe is one random rigid motion of the whole arrangement
 (rotation within +/- 25 degrees about the row's centre, shift within +/- 10 cm in x and +/- 6 cm
@@ -74,6 +74,10 @@ class MultiObjectConfig(OpenLoopConfig):
         help='the objects of the row, one per object, e.g. ["box", "lshape", "cylinder"]: '
              "cylinder (the default bottle there: tipping, pushing, ... alternately) | "
              "tipping | pushing | box | lshape (none: every object a cylinder)")
+    shape_gap: float = setting(
+        default=SHAPE_GAP, ge=0.0, le=0.1, unit="m",
+        help="least gap between neighbouring circumcircles of a row with shapes (wider: "
+             "fewer pushes of one object into the next)")
 
     @model_validator(mode="after")
     def _one_shape_per_object(self) -> Self:
@@ -194,7 +198,7 @@ def _shapes_scene(cfg: MultiObjectConfig, rng: np.random.Generator,
                 else vary_preset(kind, rng, name=name))
         jitter = rng.uniform(-0.005, 0.005, 2)
         drawn.append((spec, jitter, float(rng.uniform(-math.pi, math.pi))))
-    spacing = max(SPACING, 2.0 * max(s.radius for s, _, _ in drawn) + SHAPE_GAP)
+    spacing = max(SPACING, 2.0 * max(s.radius for s, _, _ in drawn) + cfg.shape_gap)
     specs = [spec.replace(x=float(jitter[0]), y=float(y + jitter[1]), yaw=yaw)
              for (spec, jitter, yaw), y in zip(drawn, _row_y(cfg.objects, spacing),
                                                strict=True)]
