@@ -87,6 +87,7 @@ nav:
       - Your own robot's data: robot_logs.md
       - The MuJoCo tabletop: sim.md
       - Your own scene: scenes.md
+      - Objects and outcomes: outcomes.md
       - Worlds: world.md
       - Planning: planning.md
       - Kernels and scikit-learn: kernels.md

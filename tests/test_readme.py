@@ -22,8 +22,9 @@ from ocgp.cli import build_parser, main
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 PAGES = (README, *(ROOT / "docs" / f"{name}.md"
-                   for name in ("quickstart", "results", "runs", "benchmarks")))
-"""The README and the pages its sections moved to when it was made short."""
+                   for name in ("quickstart", "results", "runs", "benchmarks", "outcomes")))
+"""The README, the pages its sections moved to when it was made short, and the guide to
+shapes and outcomes (its Python cheap and without side effects)."""
 SCENES = ROOT / "docs" / "scenes.md"
 """The scene-file guide: its Python registers a scene family, so it runs in its own process."""
 
