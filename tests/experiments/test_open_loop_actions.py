@@ -71,3 +71,13 @@ def test_bad_action_settings_are_one_line(tmp_path, capsys, args, fragment):
     assert fragment in stderr
     assert len(stderr.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_the_long_run_refuses_action_inputs_in_one_line(tmp_path, capsys):
+    out = tmp_path / "long"
+    code, _, stderr = run(["experiment", "long", "--set", "gp.action_inputs=true",
+                           "--out", str(out)], capsys)
+    assert code == 2
+    assert "gp.action_inputs = true is for the open-loop experiments" in stderr
+    assert len(stderr.strip().splitlines()) == 1
+    assert not out.exists()

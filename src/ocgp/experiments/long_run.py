@@ -99,6 +99,15 @@ class LongRunConfig:
     perception: PerceptionConfig = setting(default_factory=PerceptionConfig)
 
     @model_validator(mode="after")
+    def _no_action_inputs(self) -> Self:
+        """The long run's batch predictions have no commanded moves to give."""
+        if self.gp.action_inputs:
+            raise ValueError("gp.action_inputs = true is for the open-loop experiments "
+                             "(single, multi); the long run's predictions have no commanded "
+                             "moves")
+        return self
+
+    @model_validator(mode="after")
     def _bounded_cost(self) -> Self:
         """The exact GP's cost explodes with the run's length: at most
         :data:`EXACT_MAX_STEPS` steps with it."""
