@@ -55,6 +55,8 @@ ARMS: dict[str, list[str]] = {
 """Each arm's ``ocgp experiment`` arguments (seed, output and rendering are added)."""
 
 MODELS = ("object_centric", "full_state")
+RMSE_SCALE = {"m": ("mm", 1000.0), "rad": ("deg", 180.0 / np.pi)}
+"""The unit an RMSE is shown in, per SI unit (NMSE has none; NLPD is of the SI density)."""
 SUBSETS = ("prequential", "reprobe")
 DISPLACEMENT = ("dx", "dy", "dyaw")
 
@@ -83,13 +85,21 @@ def run_arm(arm: str, seed_list: list[int], out: Path, ocgp: str) -> list[dict[s
             if done.returncode != 0:
                 print(done.stderr.strip().splitlines()[-1:], file=sys.stderr)
                 continue
-        found.append(json.loads(metrics.read_text()))
+        found.append({**json.loads(metrics.read_text()), "seed": seed})
     return found
 
 
 def score(m: dict[str, Any], model: str, subset: str, output: str, key: str) -> float:
     value = m["per_output"][model][subset].get(output, {}).get(key)
     return float("nan") if value is None else float(value)
+
+
+def seed_range(runs: list[dict[str, Any]]) -> str:
+    """The seeds of ``runs`` as ``"0-9"`` when contiguous, else listed."""
+    got = sorted(int(m["seed"]) for m in runs)
+    if got == list(range(got[0], got[-1] + 1)):
+        return f"{got[0]}-{got[-1]}"
+    return ", ".join(map(str, got))
 
 
 def displacement_nmse(m: dict[str, Any], model: str, subset: str = "reprobe") -> float:
@@ -101,7 +111,7 @@ def table(arm: str, runs: list[dict[str, Any]]) -> str:
     """The markdown table of one arm: mean over seeds per output, subset and model."""
     outputs = [o for o in runs[0]["per_output"]["units"]]
     lines = [f"**{arm}** (`ocgp experiment {' '.join(ARMS[arm])}`, seeds "
-             f"{len(runs)}; mean over seeds)", "",
+             f"{seed_range(runs)}; mean over seeds; RMSE in mm and deg, NLPD of m and rad)", "",
              "| output | subset | OC RMSE | FS RMSE | OC NMSE | FS NMSE | OC NLPD | FS NLPD |",
              "|---|---|---|---|---|---|---|---|"]
     units = runs[0]["per_output"]["units"]
@@ -111,9 +121,9 @@ def table(arm: str, runs: list[dict[str, Any]]) -> str:
             for key in ("rmse", "nmse", "nlpd"):
                 for model in MODELS:
                     v = np.nanmean([score(m, model, subset, output, key) for m in runs])
-                    scale = 1000.0 if key == "rmse" and units[output] == "m" else 1.0
-                    cells.append(f"{v * scale:.4g}")
-            unit = "mm" if units[output] == "m" else units[output]
+                    scale = (RMSE_SCALE[units[output]][1] if key == "rmse" else 1.0)
+                    cells.append(f"{v * scale:.3g}")
+            unit = RMSE_SCALE[units[output]][0]
             lines.append(f"| {output} ({unit}) | {subset} | " + " | ".join(cells) + " |")
     if "dx" in outputs:
         ratios = [displacement_nmse(m, "object_centric") / displacement_nmse(m, "full_state")
@@ -129,7 +139,7 @@ def compare(a: str, b: str, ra: list[dict[str, Any]], rb: list[dict[str, Any]]) 
     """Object-centric ``a`` against ``b`` on the same seeds: per output, mean NMSE and NLPD
     of both after the relocation and during the probe, and in how many seeds ``a`` is better."""
     n = min(len(ra), len(rb))
-    lines = [f"**{a} vs {b}** (object-centric, {n} seeds)", "",
+    lines = [f"**{a} vs {b}** (object-centric, seeds {seed_range(ra[:n])})", "",
              f"| output | subset | NMSE {a} | NMSE {b} | NLPD {a} | NLPD {b} | "
              f"seeds NMSE {a} < {b} |", "|---|---|---|---|---|---|---|"]
     for output in [o for o in ra[0]["per_output"]["units"] if o != "tip"]:
