@@ -126,12 +126,15 @@ def table(arm: str, runs: list[dict[str, Any]]) -> str:
             unit = RMSE_SCALE[units[output]][0]
             lines.append(f"| {output} ({unit}) | {subset} | " + " | ".join(cells) + " |")
     if "dx" in outputs:
-        ratios = [displacement_nmse(m, "object_centric") / displacement_nmse(m, "full_state")
-                  for m in runs]
-        met = sum(r <= 0.5 for r in ratios)
-        lines += ["", "Displacement NMSE after relocation, OC / FS per seed: "
-                  + ", ".join(f"{r:.2f}" for r in ratios)
-                  + f"; at most 0.5 in {met} of {len(runs)} seeds."]
+        for subset, what in (("reprobe", "after relocation"),
+                             ("reprobe_contact", "after relocation, objects the end effector "
+                                                 "touched")):
+            ratios = [displacement_nmse(m, "object_centric", subset)
+                      / displacement_nmse(m, "full_state", subset) for m in runs]
+            met = sum(r <= 0.5 for r in ratios)
+            lines += ["", f"Displacement NMSE {what}, OC / FS per seed: "
+                      + ", ".join(f"{r:.2f}" for r in ratios)
+                      + f"; at most 0.5 in {met} of {len(runs)} seeds."]
     return "\n".join(lines)
 
 
