@@ -48,6 +48,8 @@ ARMS: dict[str, list[str]] = {
     "square_d_sym": ["single", "--object", "box", *SQUARE, *D, *SYM],
     "box_fan_d": ["single", "--object", "box", *FAN, *D],
     "box_fan_d_act": ["single", "--object", "box", *FAN, *D, *ACT],
+    "box_fan_d_act1": ["single", "--object", "box", *FAN, *D, *ACT,
+                       "--set", "gp.action_scale=0.01"],
     "box_d_act": ["single", "--object", "box", *D, *ACT],
     "lshape_fan_d": ["single", "--object", "lshape", *FAN, *D],
     "lshape_fan_d_act": ["single", "--object", "lshape", *FAN, *D, *ACT],
