@@ -51,6 +51,9 @@ ARMS: dict[str, list[str]] = {
     "box_fan_d_act1": ["single", "--object", "box", *FAN, *D, *ACT,
                        "--set", "gp.action_scale=0.01"],
     "box_d_act": ["single", "--object", "box", *D, *ACT],
+    "box_d_act_sym": ["single", "--object", "box", *D, *ACT, *SYM],
+    "square_d_act": ["single", "--object", "box", *SQUARE, *D, *ACT],
+    "square_d_act_sym": ["single", "--object", "box", *SQUARE, *D, *ACT, *SYM],
     "lshape_fan_d": ["single", "--object", "lshape", *FAN, *D],
     "lshape_fan_d_act": ["single", "--object", "lshape", *FAN, *D, *ACT],
 }
