@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -115,7 +116,7 @@ def displacement_nmse(m: dict[str, Any], model: str, subset: str = "reprobe") ->
 def table(arm: str, runs: list[dict[str, Any]]) -> str:
     """The markdown table of one arm: mean over seeds per output, subset and model."""
     outputs = [o for o in runs[0]["per_output"]["units"]]
-    lines = [f"**{arm}** (`ocgp experiment {' '.join(ARMS[arm])}`, seeds "
+    lines = [f"**{arm}** (`ocgp experiment {shlex.join(ARMS[arm])}`, seeds "
              f"{seed_range(runs)}; mean over seeds; RMSE in mm and deg, NLPD of m and rad)", "",
              "| output | subset | OC RMSE | FS RMSE | OC NMSE | FS NMSE | OC NLPD | FS NLPD |",
              "|---|---|---|---|---|---|---|---|"]
@@ -172,7 +173,7 @@ def main() -> int:
     args = parser.parse_args()
     if args.list:
         for arm, argv in ARMS.items():
-            print(f"{arm}: ocgp experiment {' '.join(argv)}")
+            print(f"{arm}: ocgp experiment {shlex.join(argv)}")
         return 0
     ocgp = str(Path(sys.executable).with_name("ocgp"))
     seed_list = seeds(args.seeds)
