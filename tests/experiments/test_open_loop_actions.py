@@ -40,6 +40,7 @@ def test_single_box_with_action_inputs_end_to_end(tmp_path, capsys):
     assert code == 0, stderr
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["figures"] == "written"
+    assert (out / "outcome_maps.png").stat().st_size > 10_000
     for model in ("object_centric", "full_state"):
         assert metrics["per_output"][model]["reprobe"]["dx"]["n"] > 0
     with np.load(out / "data.npz") as data:
