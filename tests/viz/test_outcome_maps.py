@@ -39,7 +39,7 @@ def test_maps_in_mm_with_the_outline_and_object_frame_axes():
     assert np.nanmax(mesh.get_array()) == pytest.approx(1000 * peak)  # m drawn in mm
     polygons = [p for p in maps[0].patches if p.__class__.__name__ == "Polygon"]
     assert polygons  # the box outline, not a circle
-    corners = polygons[0].get_xy()
+    corners = max((p.get_xy() for p in polygons), key=lambda c: float(np.ptp(c[:, 0])))
     assert corners[:, 0].max() == pytest.approx(0.04) and corners[:, 1].max() == pytest.approx(0.03)
 
 
