@@ -92,6 +92,7 @@ nav:
       - Your own robot's data: robot_logs.md
       - The MuJoCo tabletop: sim.md
       - Your own scene: scenes.md
+      - Objects and outcomes: outcomes.md
       - Worlds: world.md
       - Meta-World and FetchPush: external.md
       - Planning: planning.md

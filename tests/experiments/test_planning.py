@@ -85,6 +85,8 @@ def test_config_of_a_run_reproduces_it(tmp_path, capsys):
         (["experiment", "plan", "--set", "fall_angle_deg=\"steep\""], "fall_angle_deg"),
         (["experiment", "plan", "--set", "gp.fit_hyperparameters=true"],
          "gp.fit_hyperparameters"),
+        (["experiment", "plan", "--planner", "straight", "--set", "gp.action_inputs=true"],
+         "gp.action_inputs = true is for the open-loop experiments"),
         (["experiment", "plan-sweep", "--seeds", "3-1"], "3-1"),
         (["experiment", "plan-sweep", "--seed", "3"], "--seeds"),
     ],

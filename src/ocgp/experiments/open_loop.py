@@ -42,6 +42,7 @@ from ocgp.geometry import Workspace, from_object_frame, pose_from_xy_yaw, rest_p
 from ocgp.geometry.outcomes import get_outcome
 from ocgp.io.rundir import RunDir
 from ocgp.models import initial_robot_poses
+from ocgp.models.actions import commanded_moves, towards_nearest
 from ocgp.world.base import Observation, Truth
 
 __all__ = [
@@ -100,6 +101,8 @@ class _Recorder:
 
 
 PHASES = {"probe": 0, "reprobe": 1}
+LOCAL_MAP_EXTENT = 0.14
+"""Half size (m) of the object-frame slide maps' grid (:meth:`OpenLoopRunner._capture_local`)."""
 
 
 def _calibration(data: dict[str, np.ndarray], y: np.ndarray, fs_noise: np.ndarray,
@@ -161,8 +164,11 @@ class OpenLoopRunner:
         self.fs = cfg.model.build_full_state(self.n)
         self.outcome = get_outcome(cfg.model.outcome)
         self.has_tip = "tip" in self.outcome.output_names
+        self.action_inputs = bool(cfg.model.action_inputs)
         self.record = _Recorder()
         self.moments: list[dict[str, Any]] = []
+        self.local_moments: list[dict[str, Any]] = []
+        self.map_object = next((i for i, s in enumerate(self.shapes) if s is not None), 0)
         self.frames: list[tuple[str, np.ndarray]] = []
         self.obs: Observation | None = None
         self.truth: Truth | None = None
@@ -183,6 +189,9 @@ class OpenLoopRunner:
         learn."""
         before = self._now()
         pre, pre_cov = before.object_poses, before.pose_cov
+        # With action inputs the models also see the commanded move (target - ee, world m).
+        act: dict[str, Any] = ({"actions": commanded_moves(before.ee_xy, target_xy)}
+                               if self.action_inputs else {})
         noisy = self.cfg.model.input_noise
         if noisy:  # both models' predictions count the poses' uncertainty (NIGP)
             self.oc.set_pose_covariance(pre_cov)
@@ -197,28 +206,30 @@ class OpenLoopRunner:
             post_poses=obs.object_poses, y_obs=y_obs,
             y_true=truth.tip_angles, contacts=truth.extras["contacts"],
             fallen=truth.fallen,
-            **(self._tip_records(robot, pre) if self.has_tip else {}),
+            **(self._tip_records(robot, pre, act) if self.has_tip else {}),
             **self._robot_records(),
             **({"poses_true": truth.object_poses, "seen": obs.seen}
                if self.world.sensor is not None else {}),
-            **(outcome_records(self.oc, self.fs, robot, pre, obs.object_poses, y_obs)
+            **(outcome_records(self.oc, self.fs, robot, pre, obs.object_poses, y_obs, **act)
                if self.outcome.name != "tip" else {}),
+            **({"action": act["actions"]} if act else {}),
         )
         cov = {"pose_cov": pre_cov} if noisy else {}
         if self.outcome.name != "tip":
-            self.oc.observe_step(robot, pre, obs.object_poses, y_obs, **cov)
-            self.fs.observe_step(robot, pre, obs.object_poses, y_obs, **cov)
+            self.oc.observe_step(robot, pre, obs.object_poses, y_obs, **cov, **act)
+            self.fs.observe_step(robot, pre, obs.object_poses, y_obs, **cov, **act)
         elif noisy:
             self.oc.observe(robot, pre, y_obs, pose_cov=pre_cov)
             self.fs.observe(robot, pre, y_obs, pose_cov=pre_cov)
         else:
-            self.oc.observe(robot, pre, y_obs)
-            self.fs.observe(robot, pre, y_obs)
+            self.oc.observe(robot, pre, y_obs, **act)
+            self.fs.observe(robot, pre, y_obs, **act)
 
-    def _tip_records(self, robot: np.ndarray, pre: np.ndarray) -> dict[str, Any]:
+    def _tip_records(self, robot: np.ndarray, pre: np.ndarray,
+                     act: dict[str, Any]) -> dict[str, Any]:
         """Both models' tip predictions of the step (before they learn it) and their noise."""
-        oc = self.oc.predict(robot[None], pre)
-        fs = self.fs.predict(robot[None], pre)
+        oc = self.oc.predict(robot[None], pre, **act)
+        fs = self.fs.predict(robot[None], pre, **act)
         src = int(oc.source[0])
         oc_noise = float(self.oc.models[src].observation_variance(oc.mean, pre[src])[0])
         fs_noise = float(self.fs.observation_variance(fs[0], pre)[0])
@@ -267,9 +278,52 @@ class OpenLoopRunner:
         ys = np.arange(ws.y_min, ws.y_max + 1e-9, self.cfg.grid_step)
         return np.meshgrid(xs, ys)
 
+    def _capture_local(self, title: str) -> None:
+        """Both models' predicted slide of one object (:attr:`map_object`, the first with a
+        shape) over end-effector positions in its own frame as it is now: the mean's
+        ``|(dx, dy)|`` and ``sqrt(var dx + var dy)`` (m), with the end effector's positions
+        so far in the object's frame of each step (the object-centric data)."""
+        i = self.map_object
+        objects = self._now().object_poses
+        frame = self._frames(i, objects[i])
+        extent = LOCAL_MAP_EXTENT
+        axis = np.arange(-extent, extent + 1e-9, self.cfg.grid_step)
+        X, Y = np.meshgrid(axis, axis)
+        local = pose_from_xy_yaw(X.ravel(), Y.ravel(), self.ee_height)
+        robots = from_object_frame(local, frame)
+        act = ({"actions": towards_nearest(robots[:, :2], objects[i:i + 1, :2])}
+               if self.action_inputs else {})
+        oc_mean, oc_var = self.oc.models[i].predict_outcome(robots, objects[i], **act)
+        fs_mean, fs_var = self.fs.predict_outcome(robots, objects, **act)
+        names = list(self.outcome.output_names)
+        fs_names = list(self.fs.output_names)
+        oc_cols = [names.index("dx"), names.index("dy")]
+        fs_cols = [fs_names.index(f"dx[{i}]"), fs_names.index(f"dy[{i}]")]
+
+        def slide(mean: np.ndarray, var: np.ndarray,
+                  cols: list[int]) -> tuple[np.ndarray, np.ndarray]:
+            return (np.hypot(mean[:, cols[0]], mean[:, cols[1]]).reshape(X.shape),
+                    np.sqrt(var[:, cols[0]] + var[:, cols[1]]).reshape(X.shape))
+
+        rows = self.record.rows
+        path = np.zeros((0, 2))
+        if rows.get("ee"):
+            ee, pre = np.stack(rows["ee"]), np.stack(rows["pre_poses"])[:, i]
+            path = to_object_frame(ee, self._frames(i, pre))[:, :2]
+        self.local_moments.append({
+            "X": X, "Y": Y, "title": title, "path": path, "ee_xy": None,
+            "objects": {"xy": np.zeros((1, 2)), "radius": self.radii[i:i + 1],
+                        "outlines": [self.shapes[i]], "yaw": np.zeros(1)},
+            "predictions": {"object-centric": slide(oc_mean, oc_var, oc_cols),
+                            "full-state": slide(fs_mean, fs_var, fs_cols)},
+        })
+
     def _capture(self, title: str) -> None:
         """Mean/std maps of both models and a rendered frame, for the objects as they are now
-        (the tip angle's: a model without a tip output draws no maps)."""
+        (the tip angle's: a model without a tip output draws no maps); with a displacement
+        outcome also the object-frame slide maps (:meth:`_capture_local`)."""
+        if "dx" in self.outcome.output_names:
+            self._capture_local(title)
         if not self.has_tip:
             return
         X, Y = self._grid()
@@ -279,8 +333,10 @@ class OpenLoopRunner:
         if self.cfg.model.input_noise:  # the maps for the poses as they are seen now
             self.oc.set_pose_covariance(obs.pose_cov)
             self.fs.set_pose_covariance(obs.pose_cov)
-        oc = self.oc.predict(robots, objects)
-        fs_mean, fs_var = self.fs.predict(robots, objects)
+        act = ({"actions": towards_nearest(robots[:, :2], objects[:, :2])}
+               if self.action_inputs else {})
+        oc = self.oc.predict(robots, objects, **act)
+        fs_mean, fs_var = self.fs.predict(robots, objects, **act)
         shape = X.shape
         ee_rows = self.record.rows.get("ee", [])
         path = np.array([e[:2] for e in ee_rows]) if ee_rows else np.zeros((0, 2))

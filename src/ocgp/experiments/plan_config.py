@@ -110,7 +110,7 @@ class PlanConfig:
     def _check_fields_together(self) -> Self:
         """The checks that relate the sections: the threshold below the fall angle, the
         model's own check (:attr:`ModelKind.check`), a scene or a scene file, and the GP's
-        defaults (no refit) in an episode."""
+        defaults (no refit, no action inputs) in an episode."""
         if self.safe.threshold_deg >= self.fall_angle_deg:
             raise ValueError(
                 f"safe.threshold_deg={self.safe.threshold_deg:g} must be below "
@@ -131,6 +131,10 @@ class PlanConfig:
         problem = self._displacement_problem()
         if problem:
             raise ValueError(problem)
+        if self.gp.action_inputs:
+            raise ValueError("gp.action_inputs = true is for the open-loop experiments "
+                             "(single, multi): a planner's candidate moves carry no "
+                             "commanded push to give the models")
         if self.gp.fit_hyperparameters:
             raise ValueError("gp.fit_hyperparameters = true is not supported in planning "
                              "episodes (the defaults are used); fit a logged episode offline "
