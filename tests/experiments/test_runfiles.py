@@ -6,7 +6,7 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from ocgp.experiments.runfiles import write_config, write_report
+from ocgp.experiments.runfiles import figures_done, figures_pending, write_config, write_report
 from ocgp.io.config import config_class, load_config, setting
 from ocgp.io.rundir import RunDir
 
@@ -42,3 +42,16 @@ def test_write_report_helper(tmp_path: Path) -> None:
     text = out.read_text()
     assert "0.75" in text and "seed = 0" in text and "started" in text
     assert "data:image/png;base64," in text
+
+
+def test_the_figures_state_says_pending_off_written_or_failed_with_each_error():
+    metrics: dict = {}
+    figures_pending(metrics, False)
+    assert metrics == {"figures": "off"}
+    figures_pending(metrics, True)
+    assert metrics == {"figures": "pending"}
+    figures_done(metrics, [])
+    assert metrics == {"figures": "written"}
+    figures_done(metrics, ["tips.png: ValueError: x", "maps.png: OSError: y"])
+    assert metrics == {"figures": "failed",
+                       "figures_error": "tips.png: ValueError: x; maps.png: OSError: y"}

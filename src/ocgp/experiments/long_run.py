@@ -46,7 +46,7 @@ from ocgp.experiments.calibration import calibration_summary
 from ocgp.experiments.long_pusher import Pusher
 from ocgp.experiments.metrics import predictive_scores
 from ocgp.experiments.open_loop_config import ModelConfig
-from ocgp.experiments.runfiles import write_config, write_report
+from ocgp.experiments.runfiles import figures_done, figures_pending, write_config, write_report
 from ocgp.extras import require_extras
 from ocgp.gp.online import MAX_POINTS
 from ocgp.io.config import config_class, setting
@@ -340,13 +340,11 @@ def run_long(cfg: LongRunConfig, out: str | Path, overwrite: bool = False,
             if rec.obs["y"] or rec.rss:
                 rundir.save_arrays("data.npz", **rec.arrays())
         metrics = _metrics(cfg, rec, noise, resets, time.perf_counter() - started)
-        metrics["figures"] = "pending" if cfg.figures else "off"
+        figures_pending(metrics, cfg.figures)
         rundir.write_metrics(metrics)
         if cfg.figures:
             errors = _figures(rundir, cfg, rec, noise, metrics, started)
-            metrics["figures"] = "failed" if errors else "written"
-            if errors:
-                metrics["figures_error"] = "; ".join(errors)
+            figures_done(metrics, errors)
         metrics["wall_s"] = round(time.perf_counter() - started, 2)
         rundir.write_metrics(metrics)
         return LongResult(metrics, rundir.path)

@@ -36,7 +36,7 @@ from ocgp.experiments.metrics import predictive_scores
 from ocgp.experiments.open_loop_config import OpenLoopConfig
 from ocgp.experiments.open_loop_figures import write_open_loop_figures
 from ocgp.experiments.open_loop_outcomes import outcome_records, per_output_metrics
-from ocgp.experiments.runfiles import write_config
+from ocgp.experiments.runfiles import figures_done, figures_pending, write_config
 from ocgp.extras import require_extras
 from ocgp.geometry import Workspace, from_object_frame, pose_from_xy_yaw, rest_pose, to_object_frame
 from ocgp.geometry.outcomes import get_outcome
@@ -520,11 +520,9 @@ class OpenLoopRunner:
                                         radii=self.radii)
         metrics = self._metrics()
         metrics["wall_s"] = round(time.perf_counter() - started, 2)
-        metrics["figures"] = "pending"
+        figures_pending(metrics, True)  # the open-loop experiments always draw theirs
         self.rundir.write_metrics(metrics)
         errors = write_open_loop_figures(self, metrics, started)
-        metrics["figures"] = "failed" if errors else "written"
-        if errors:
-            metrics["figures_error"] = "; ".join(errors)
+        figures_done(metrics, errors)
         self.rundir.write_metrics(metrics)
         return OpenLoopResult(metrics, self.rundir.path)

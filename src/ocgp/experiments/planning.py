@@ -48,7 +48,7 @@ from ocgp.experiments.plan_outcome import (
     robot_metrics,
     summary_line,
 )
-from ocgp.experiments.runfiles import write_config, write_report
+from ocgp.experiments.runfiles import figures_done, figures_pending, write_config, write_report
 from ocgp.experiments.scenes import FILE_SCENE, RUN_SCENE_FILE, episode_scene
 from ocgp.extras import require_extras
 from ocgp.geometry import pose_from_xy_yaw
@@ -329,7 +329,7 @@ def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool,
     metrics = episode.metrics(time.perf_counter() - started)
     if rundir is None:
         return EpisodeResult(metrics, None)
-    metrics["figures"] = "pending" if cfg.figures else "off"
+    figures_pending(metrics, cfg.figures)
     rundir.write_metrics(metrics)
     maps = save_maps(episode.final_maps if episode.model is not None else None, rundir) \
         if (cfg.figures or cfg.rerun) else None
@@ -337,9 +337,7 @@ def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool,
         write_rerun(rundir, metrics)
     if snapshots is not None:
         errors = _write_figures(episode, rundir, snapshots, cfg, metrics, started, maps)
-        metrics["figures"] = "failed" if errors else "written"
-        if errors:
-            metrics["figures_error"] = "; ".join(errors)
+        figures_done(metrics, errors)
     metrics["wall_s"] = round(time.perf_counter() - started, 2)
     rundir.write_metrics(metrics)
     return EpisodeResult(metrics, rundir.path)

@@ -37,7 +37,7 @@ from ocgp.experiments.push_scene import (
     PushScene,
     push_scene,
 )
-from ocgp.experiments.runfiles import write_config, write_report
+from ocgp.experiments.runfiles import figures_done, figures_pending, write_config, write_report
 from ocgp.experiments.sweep_stats import wilson_interval
 from ocgp.extras import require_extras
 from ocgp.geometry import pose_from_xy_yaw
@@ -340,13 +340,11 @@ def run_push(cfg: PushConfig, out: str | Path | None, overwrite: bool = False,
         if rundir is None:
             return metrics
         rundir.save_arrays("data.npz", **arrays)
-        metrics["figures"] = "pending" if cfg.figures else "off"
+        figures_pending(metrics, cfg.figures)
         rundir.write_metrics(metrics)
         if cfg.figures:
             errors = _figures(rundir, arrays, metrics, cfg, episode, started)
-            metrics["figures"] = "failed" if errors else "written"
-            if errors:
-                metrics["figures_error"] = "; ".join(errors)
+            figures_done(metrics, errors)
         metrics["wall_s"] = round(time.perf_counter() - started, 2)
         rundir.write_metrics(metrics)
         return metrics

@@ -18,7 +18,8 @@ from ocgp.io.versions import describe_versions, runtime_versions
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
 
-__all__ = ["config_class_of", "config_text", "write_config", "write_report"]
+__all__ = ["config_class_of", "config_text", "figures_done", "figures_pending", "write_config",
+           "write_report"]
 
 
 def config_class_of(run: Path, name: str = "config.toml") -> str | None:
@@ -72,3 +73,17 @@ def write_report(rundir: RunDir, title: str, **kwargs: Any) -> Path:
 
     rundir.claim(kwargs.get("name", "report.html"))
     return _write_html(rundir.path, title, info=info, **kwargs)
+
+
+def figures_pending(metrics: dict[str, Any], enabled: bool) -> None:
+    """Mark ``metrics["figures"]`` before a run's figures are drawn: ``pending``, or ``off``
+    when the run draws none (so that a run killed while drawing says so in its metrics)."""
+    metrics["figures"] = "pending" if enabled else "off"
+
+
+def figures_done(metrics: dict[str, Any], errors: list[str]) -> None:
+    """Mark ``metrics["figures"]`` after drawing: ``written``, or ``failed`` with each
+    figure's error joined into ``figures_error`` (a figure that fails loses no data)."""
+    metrics["figures"] = "failed" if errors else "written"
+    if errors:
+        metrics["figures_error"] = "; ".join(errors)
