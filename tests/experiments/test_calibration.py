@@ -114,6 +114,15 @@ def test_prequential_prediction_scores_near_objects_and_changes_no_model():
     assert y.tolist() == [0.06] and var[0] >= fs.noise_variance
     far = pose_from_xy_yaw(0.25, 0.3, 0.05)
     assert predict_before_learning(oc, far, objects, np.zeros(2), 0.1)[0].size == 0
+    # an unseen object measured nothing: not scored (a full-state model: not that step)
+    hidden = np.array([False, True])
+    assert predict_before_learning(oc, robot, objects, np.array([0.06, 0.0]), 0.1,
+                                   seen=hidden)[0].size == 0
+    assert predict_before_learning(fs, robot, objects, np.array([0.06, 0.0]), 0.1,
+                                   seen=hidden)[0].size == 0
+    y, _, _ = predict_before_learning(oc, robot, objects, np.array([0.06, 0.0]), 0.1,
+                                      seen=np.array([True, False]))
+    assert y.tolist() == [0.06]
 
 
 def test_a_plan_run_without_figures_still_reports_calibration(tmp_path):

@@ -136,3 +136,20 @@ def test_a_batch_asked_again_reuses_only_the_answers_that_still_hold():
     multi.models[0].observe(pose_from_xy_yaw(-0.04, 0.0, EE_Z), objs[0], 0.12)
     multi.predict_each(query, objs)
     assert calls == [multi.models[0]]
+
+
+def test_an_unseen_object_learns_nothing_from_its_reported_angle():
+    # A World reports an unseen object's last estimate, not a measurement: no model learns it.
+    objs = np.stack([pose_from_xy_yaw(0.0, 0.0), pose_from_xy_yaw(0.05, 0.0)])
+    multi = MultiObjectModel.build(2)
+    robot = pose_from_xy_yaw(-0.05, 0.0, EE_Z)
+    before = [m.gp.n for m in multi.models]
+    added = multi.observe(robot, objs, [0.1, 0.2], seen=np.array([True, False]))
+    assert added.tolist() == [True, False]
+    assert [m.gp.n for m in multi.models] == [before[0] + 1, before[1]]
+    after = pose_from_xy_yaw([0.0, 0.05], [0.0, 0.0])
+    step = multi.observe_step(robot, objs, after, [0.1, 0.2], seen=np.array([False, True]))
+    assert step.tolist() == [False, True]
+    assert multi.observe(robot, objs, [0.1, 0.2], seen=None).tolist() == [True, True]
+    with pytest.raises(InvalidInputError, match="seen must be 2 booleans"):
+        multi.observe(robot, objs, [0.1, 0.2], seen=np.array([1, 0]))

@@ -39,3 +39,20 @@ def test_pose_state_is_sign_invariant_and_the_gp_must_fit():
         FullStateModel(2, object_state="quat")  # type: ignore[arg-type]
     with pytest.raises(InvalidInputError, match="n_objects must be >= 1"):
         FullStateModel(0)
+
+
+@pytest.mark.parametrize("gated", [False, True])
+def test_a_step_with_an_unseen_object_is_not_learnt(gated):
+    # The target is the scene's largest angle: with an object unseen it was not measured.
+    from ocgp.models import GatedFullStateModel
+
+    objs = np.stack([pose_from_xy_yaw(0.0, 0.0), pose_from_xy_yaw(0.1, 0.0)])
+    fs = GatedFullStateModel(2, interaction_radius=0.2) if gated else FullStateModel(2)
+    robot = pose_from_xy_yaw(-0.05, 0.0, EE_Z)
+    n = fs.gp.n
+    assert fs.observe(robot, objs, [0.1, 0.3], seen=np.array([True, False])) is False
+    assert fs.gp.n == n and fs.n_unseen == 1
+    assert fs.observe_step(robot, objs, objs, [0.1, 0.3], seen=np.array([False, True])) is False
+    assert fs.n_unseen == 2
+    assert fs.observe(robot, objs, [0.1, 0.3], seen=np.array([True, True])) is True
+    assert fs.gp.n == n + 1

@@ -130,7 +130,7 @@ class PrequentialRecord:
 
 def predict_before_learning(model: Any, robot_pose: NDArray[np.float64],
                             object_poses: NDArray[np.float64], tips: NDArray[np.float64],
-                            near_radius: float
+                            near_radius: float, seen: NDArray[np.bool_] | None = None
                             ) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                        NDArray[np.float64]]:
     """``(y, mean, predictive_var)`` of the observation a model is about to learn, predicted
@@ -144,13 +144,20 @@ def predict_before_learning(model: Any, robot_pose: NDArray[np.float64],
     scored on it once per step with any object near. The predictive variance is the latent
     one (with the input-noise term of the poses' covariance, when the model was given it)
     plus the noise the model gives such an observation (``observation_variance``: its noise
-    and any contact-regime noise). Nothing here changes a model.
+    and any contact-regime noise). Nothing here changes a model. Objects not ``seen (N,)``
+    (None: all seen) measured nothing and are not scored; a full-state model's scene-wide
+    angle is scored only when every object was seen.
     """
     from ocgp.models import MultiObjectModel
 
     near = np.hypot(object_poses[:, 0] - robot_pose[0],
                     object_poses[:, 1] - robot_pose[1]) <= near_radius
     empty = np.zeros(0)
+    unseen = seen is not None and not bool(np.all(seen))
+    if unseen and not isinstance(model, MultiObjectModel):
+        return empty, empty, empty
+    if unseen:
+        near &= np.asarray(seen, dtype=bool)
     if not near.any():
         return empty, empty, empty
     robot = robot_pose[None]

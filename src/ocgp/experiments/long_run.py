@@ -274,6 +274,8 @@ def _loop(cfg: LongRunConfig, rec: _Recorder, log: Any, progress: bool) -> tuple
             ee = obs.robot_pose
             fell = truth.fallen | truth.extras["off_table"]
             for i, m in enumerate(model.models):
+                if not obs.seen[i]:  # unseen: its outcome is no measurement
+                    continue
                 local = m.local_poses(ee[None], before[i])
                 if m.interaction_radius is not None and np.hypot(
                         local[0, 0], local[0, 1]) > m.interaction_radius:

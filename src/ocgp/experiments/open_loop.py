@@ -214,16 +214,16 @@ class OpenLoopRunner:
                if self.outcome.name != "tip" else {}),
             **({"action": act["actions"]} if act else {}),
         )
-        cov = {"pose_cov": pre_cov} if noisy else {}
+        cov: dict[str, Any] = {"pose_cov": pre_cov} if noisy else {}
+        # an unseen object's outcome is no measurement: neither model learns it
+        if not obs.seen.all():
+            cov["seen"] = obs.seen
         if self.outcome.name != "tip":
             self.oc.observe_step(robot, pre, obs.object_poses, y_obs, **cov, **act)
             self.fs.observe_step(robot, pre, obs.object_poses, y_obs, **cov, **act)
-        elif noisy:
-            self.oc.observe(robot, pre, y_obs, pose_cov=pre_cov)
-            self.fs.observe(robot, pre, y_obs, pose_cov=pre_cov)
         else:
-            self.oc.observe(robot, pre, y_obs, **act)
-            self.fs.observe(robot, pre, y_obs, **act)
+            self.oc.observe(robot, pre, y_obs, **cov, **act)
+            self.fs.observe(robot, pre, y_obs, **cov, **act)
 
     def _tip_records(self, robot: np.ndarray, pre: np.ndarray,
                      act: dict[str, Any]) -> dict[str, Any]:

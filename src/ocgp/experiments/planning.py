@@ -220,17 +220,20 @@ class _Episode:
                 if self.model is not None:
                     if self.input_noise and self.robust:
                         self.model.set_pose_covariance(pre_cov)
+                    # an unseen object's outcome is no measurement: not scored, not learnt
+                    seen = None if self.obs.seen.all() else self.obs.seen
                     self.calibration.add(*predict_before_learning(
                         self.model, self.obs.robot_pose, pre, self.obs.tip_angles,
-                        self.near_radius))
+                        self.near_radius, seen=seen))
                     # the poses' covariance: input noise with gp.input_noise (NIGP), and
                     # what tells a model's refresh a move from the tracker's noise
                     if self.learns_steps:
                         self.model.observe_step(self.obs.robot_pose, pre, self.obs.object_poses,
-                                                self.obs.tip_angles, pose_cov=pre_cov)
+                                                self.obs.tip_angles, pose_cov=pre_cov,
+                                                seen=seen)
                     else:
                         self.model.observe(self.obs.robot_pose, pre, self.obs.tip_angles,
-                                           pose_cov=pre_cov)
+                                           pose_cov=pre_cov, seen=seen)
                 self._record(ee=self.obs.robot_pose[:2], poses=self.obs.object_poses,
                              tips_true=self.truth.tip_angles,
                              tips_obs=self.obs.tip_angles, mode=decision.mode,

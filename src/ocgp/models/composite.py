@@ -31,7 +31,7 @@ from ocgp.models.composition import COMPOSITIONS, Composition, check_composition
 from ocgp.models.defaults import DEFAULT_GP, GPDefaults
 from ocgp.models.format import FORMAT_VERSION, model_record, part
 from ocgp.models.grid_cache import DEFAULT_FRAME_TOLERANCE, GridCache
-from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
+from ocgp.models.inputs import check_angles, check_at_least, check_seen, object_batch, robot_batch
 from ocgp.models.object_centric import Frame, ObjectCentricModel, prepare_frames
 from ocgp.models.pose_noise import check_pose_cov
 
@@ -180,16 +180,17 @@ class MultiObjectModel:
     def observe_step(self, robot_pose: ArrayLike, before: ArrayLike, after: ArrayLike,
                      tip_angles: ArrayLike | None = None,
                      pose_cov: ArrayLike | None = None, *,
-                     actions: ArrayLike | None = None) -> NDArray[np.bool_]:
+                     actions: ArrayLike | None = None,
+                     seen: ArrayLike | None = None) -> NDArray[np.bool_]:
         """Feed each object's model with its own outcome of one step: the objects' poses
         ``before`` and ``after`` it ``(N, 7)`` and the measured ``tip_angles (N,)``
-        (:meth:`ObjectCentricModel.observe_step`); gated as :meth:`observe`."""
+        (:meth:`ObjectCentricModel.observe_step`); gated and ``seen`` as :meth:`observe`."""
         objects = object_batch(before, self.n_objects)
         targets = self.outcome.targets(objects, object_batch(after, self.n_objects),
                                        tip_angles)
         return self.observe(robot_pose, objects,
                             targets[:, 0] if targets.shape[1] == 1 else targets, pose_cov,
-                            actions=actions)
+                            actions=actions, seen=seen)
 
     def predict_outcome_each(self, robot_poses: ArrayLike, object_poses: ArrayLike, *,
                              actions: ArrayLike | None = None) -> tuple[Float, Float]:
@@ -204,7 +205,8 @@ class MultiObjectModel:
 
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
                 tip_angles: ArrayLike, pose_cov: ArrayLike | None = None, *,
-                actions: ArrayLike | None = None) -> NDArray[np.bool_]:
+                actions: ArrayLike | None = None,
+                seen: ArrayLike | None = None) -> NDArray[np.bool_]:
         """Feed each object's model with its own angle, gated by proximity; ``(N,)`` mask added.
         Models of several outputs take ``(N, k)`` targets instead of ``tip_angles`` (one row
         per object; :meth:`observe_step` computes them from the poses before and after a
@@ -214,8 +216,11 @@ class MultiObjectModel:
         ``object_poses (N, 7)`` are the (estimated) poses before the move and ``pose_cov``
         their covariances ``(N, 6, 6)`` (world-frame ``[dx, dy, dz, rx, ry, rz]``, m and
         rad), turned into each point's extra noise by models built with ``input_noise``;
-        ``actions (2,)`` the step's commanded move (world x-y, m; with action inputs)."""
+        ``actions (2,)`` the step's commanded move (world x-y, m; with action inputs).
+        ``seen (N,)`` (None: all): an object the robot did not see this step learns nothing,
+        since its outcome was not measured (a World reports its last estimate)."""
         robot = robot_batch(robot_pose)
+        visible = check_seen(seen, self.n_objects)
         if robot.shape[0] != 1:
             raise InvalidInputError(f"robot_pose must be one pose (7,); got {robot.shape}")
         objects = object_batch(object_poses, self.n_objects)
@@ -230,7 +235,8 @@ class MultiObjectModel:
         covs = None if pose_cov is None else check_pose_cov(pose_cov, self.n_objects)
         added = np.zeros(self.n_objects, dtype=bool)
         for i, model in enumerate(self.models):
-            if not self._gate(i, robot[0], objects[i], gate[i]):
+            if (visible is not None and not visible[i]) or not self._gate(
+                    i, robot[0], objects[i], gate[i]):
                 continue
             act = {} if actions is None else {"actions": actions}
             if covs is None:

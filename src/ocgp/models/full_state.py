@@ -34,7 +34,7 @@ from ocgp.io.npz import Record, write_npz
 from ocgp.models.actions import ACTION_DIM, DEFAULT_ACTION_SCALE, action_directions
 from ocgp.models.defaults import DEFAULT_GP
 from ocgp.models.format import FORMAT_VERSION, OUTCOME_FORMAT_VERSION, model_record, part
-from ocgp.models.inputs import check_angles, check_at_least, object_batch, robot_batch
+from ocgp.models.inputs import check_angles, check_at_least, check_seen, object_batch, robot_batch
 from ocgp.models.object_centric import boundary_count
 from ocgp.models.outcome_map import outcome_names
 from ocgp.models.pose_noise import (
@@ -117,6 +117,8 @@ class FullStateModel:
                 f"{self.n_objects} object(s) has {len(self.output_names)}")
         self.input_noise, self.angle_noise = check_noise_settings(input_noise, angle_noise)
         self.pose_cov: Float | None = None
+        self.n_unseen = 0
+        """Steps not learnt because some object went unseen (:meth:`observe`)."""
 
     @property
     def input_dim(self) -> int:
@@ -224,12 +226,16 @@ class FullStateModel:
 
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
                 tip_angles: ArrayLike, pose_cov: ArrayLike | None = None, *,
-                actions: ArrayLike | None = None) -> bool:
+                actions: ArrayLike | None = None, seen: ArrayLike | None = None) -> bool:
         """Learn the largest tip angle of the scene at this robot pose and object state;
         ``pose_cov (N, 6, 6)`` the poses' covariances (used with ``input_noise``), ``actions
         (2,)`` the step's commanded move (with action inputs). A model of several outputs
-        learns with :meth:`observe_step` instead."""
+        learns with :meth:`observe_step` instead. ``seen (N,)`` (None: all): with any object
+        unseen the step is not learnt (its target, the scene's largest angle, was not
+        measured; counted in :attr:`n_unseen`)."""
         angles = check_angles(tip_angles, self.n_objects, "tip_angles")
+        if self._unseen(seen):
+            return False
         if self.n_outputs != 1:
             raise InvalidInputError(
                 f"this full-state model learns {self.outcome.name!r} ({self.n_outputs} "
@@ -240,22 +246,33 @@ class FullStateModel:
     def observe_step(self, robot_pose: ArrayLike, before: ArrayLike, after: ArrayLike,
                      tip_angles: ArrayLike | None = None,
                      pose_cov: ArrayLike | None = None, *,
-                     actions: ArrayLike | None = None) -> bool:
+                     actions: ArrayLike | None = None, seen: ArrayLike | None = None) -> bool:
         """Learn one step: the objects' poses ``before`` and ``after`` it ``(N, 7)`` and the
         measured ``tip_angles (N,)``; the input is made with ``before``. For ``"tip"`` it is
-        :meth:`observe`."""
+        :meth:`observe`; ``seen`` as there."""
         objects = object_batch(before, self.n_objects)
         if self.n_outputs == 1:
             if tip_angles is None:
                 raise InvalidInputError("tip_angles is None; this full-state model learns the "
                                         "tip angle, so the measured angles (rad) are needed")
-            return self.observe(robot_pose, objects, tip_angles, pose_cov, actions=actions)
+            return self.observe(robot_pose, objects, tip_angles, pose_cov, actions=actions,
+                                seen=seen)
+        if self._unseen(seen):
+            return False
         per = self.outcome.targets(objects, object_batch(after, self.n_objects), tip_angles)
         moved = per[:, [j for j, n in enumerate(self.outcome.output_names) if n != "tip"]]
         parts = ([np.max(per[:, self.outcome.output_names.index("tip")], keepdims=True)]
                  if "tip" in self.output_names else [])
         target = np.concatenate([*parts, moved.reshape(-1)])
         return self._observe_value(robot_pose, objects, target, pose_cov, actions)
+
+    def _unseen(self, seen: ArrayLike | None) -> bool:
+        """Whether some object went unseen this step (then counted in :attr:`n_unseen`)."""
+        visible = check_seen(seen, self.n_objects)
+        if visible is None or visible.all():
+            return False
+        self.n_unseen += 1
+        return True
 
     def _observe_value(self, robot_pose: ArrayLike, object_poses: ArrayLike,
                        target: float | Float, pose_cov: ArrayLike | None,
@@ -432,11 +449,12 @@ class GatedFullStateModel(FullStateModel):
 
     def observe(self, robot_pose: ArrayLike, object_poses: ArrayLike,
                 tip_angles: ArrayLike, pose_cov: ArrayLike | None = None, *,
-                actions: ArrayLike | None = None) -> bool:
+                actions: ArrayLike | None = None, seen: ArrayLike | None = None) -> bool:
         """Learn the largest tip angle, unless the robot is beyond every object's radius;
         then refresh the boundary samples if an object moved ``boundary_refresh`` or more.
-        ``pose_cov`` and ``actions`` as :meth:`FullStateModel.observe`."""
-        return super().observe(robot_pose, object_poses, tip_angles, pose_cov, actions=actions)
+        ``pose_cov``, ``actions`` and ``seen`` as :meth:`FullStateModel.observe`."""
+        return super().observe(robot_pose, object_poses, tip_angles, pose_cov, actions=actions,
+                               seen=seen)
 
     def _observe_value(self, robot_pose: ArrayLike, object_poses: ArrayLike,
                        target: float | Float, pose_cov: ArrayLike | None,

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry import check_pose
 
-__all__ = ["check_angles", "check_at_least", "object_batch", "robot_batch"]
+__all__ = ["check_angles", "check_at_least", "check_seen", "object_batch", "robot_batch"]
 
 Float = NDArray[np.float64]
 
@@ -37,6 +37,18 @@ def check_angles(value: ArrayLike, n: int, name: str) -> Float:
         raise InvalidInputError(
             f"{name} must be {n} finite angle(s) in radians; got {describe(arr)}"
         )
+    return arr
+
+
+def check_seen(value: ArrayLike | None, n: int) -> NDArray[np.bool_] | None:
+    """``value`` as ``n`` booleans ``(n,)``: which objects the robot saw this step (their
+    measured outcomes are measurements; an unseen object's are only its last estimate), or
+    None (every object seen)."""
+    if value is None:
+        return None
+    arr = np.asarray(value)
+    if arr.shape != (n,) or arr.dtype != np.bool_:
+        raise InvalidInputError(f"seen must be {n} booleans, one per object; got {describe(arr)}")
     return arr
 
 
