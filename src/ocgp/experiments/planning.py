@@ -279,9 +279,19 @@ class _Episode:
             **({"calibration": self.calibration.summary()} if self.model is not None else {}),
             **self.limits.metrics(data, outcome["reached_goal"]),
             **({"perception": {"estimator": self.world.perception.estimator,
-                               "note": self.world.perception_note}}
+                               "note": self.world.perception_note,
+                               **seen_summary(data["seen"])}}
                if self.perceiving else {}),
         }
+
+
+def seen_summary(seen: np.ndarray) -> dict[str, Any]:
+    """How much of the scene the robot saw, from ``seen (T, N)``: ``seen_share``, the share of
+    object-steps seen, and ``never_seen``, the objects not seen at any step (their models
+    learn nothing: :meth:`~ocgp.models.MultiObjectModel.observe`)."""
+    flags = np.asarray(seen, dtype=bool)
+    return {"seen_share": round(float(flags.mean()), 4) if flags.size else None,
+            "never_seen": int(np.sum(~flags.any(axis=0))) if flags.size else 0}
 
 
 def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False,

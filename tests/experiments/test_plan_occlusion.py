@@ -1,0 +1,30 @@
+"""Occlusion in the planning loop: an object the camera does not see measured nothing, so its
+model learns nothing and the calibration report does not score it; the metrics say how much
+of the scene was seen."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ocgp.experiments.planning import PlanConfig, _Episode
+from ocgp.io.config import load_config
+
+
+def test_hidden_bottles_learn_nothing_and_the_metrics_count_them():
+    # The oblique camera looks along the paper scene's row: the bottles behind the first are
+    # hidden by it (measured: 1 to 2 of 5 seen at the start of seeds 0-2).
+    cfg = load_config(PlanConfig, None, [
+        "scene=paper", "seed=0", "figures=false", "safe.max_steps=40",
+        "perception.pose_noise_m=0.003", "perception.yaw_noise_deg=3",
+        "perception.occlusion=true", "perception.camera=oblique"])
+    episode = _Episode(cfg, progress=False)
+    start = [m.gp.n for m in episode.model.models]
+    episode.run()
+    seen = episode.arrays()["seen"]
+    never = ~seen.any(axis=0)
+    assert never.any() and not never.all()
+    for i in np.flatnonzero(never):
+        assert episode.model.models[i].gp.n == start[i]
+    metrics = episode.metrics(wall_s=0.0)["perception"]
+    assert metrics["never_seen"] == int(never.sum())
+    assert metrics["seen_share"] == round(float(seen.mean()), 4) < 1.0
