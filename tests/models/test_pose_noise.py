@@ -182,6 +182,20 @@ def test_angle_noise_grows_with_the_tilt_and_the_outcome(rng):
 
 
 @pytest.mark.parametrize("gated", [False, True])
+def test_full_state_angle_noise_grows_with_the_scene_and_the_outcome(gated):
+    # The tip model (one output): the regime is the larger of the most tilted object's tilt
+    # and the learnt angle (a regression once crashed here, indexing a (1,) target as (1, k)).
+    kw = dict(interaction_radius=0.3) if gated else {}
+    cls = GatedFullStateModel if gated else FullStateModel
+    model = cls(2, OnlineGP(RBF(0.05, 0.1), 1e-4, input_dim=6), angle_noise=0.01, **kw)
+    objects = np.stack([pose(0.0, 0.0, 0.0, tilt=0.1), pose(0.1, 0.0, 0.0)])
+    n = model.gp.n
+    model.observe(robot(0.04, 0.0), objects, [0.05, 0.0])
+    model.observe(robot(0.05, 0.0), objects, [0.3, 0.0], pose_cov=np.zeros((2, 6, 6)))
+    np.testing.assert_allclose(model.gp.extra_noise[n:], [0.01 * 0.1, 0.01 * 0.3])
+
+
+@pytest.mark.parametrize("gated", [False, True])
 @pytest.mark.parametrize("state", ["xy", "pose"])
 def test_full_state_input_noise_matches_the_slope_in_each_pose_error(rng, gated, state):
     n = 2

@@ -213,7 +213,8 @@ class FullStateModel:
         extra = None
         if self.angle_noise > 0:
             worst = objects[int(np.argmax(tip_angle(objects)))]
-            tip = y[:, 0] if "tip" in self.output_names else np.zeros(1)
+            tip = (y.reshape(1, -1)[:, 0] if "tip" in self.output_names  # tip: the first
+                   else np.zeros(1))
             extra = angle_noise_variance(self.angle_noise, worst, np.abs(tip.reshape(1)))
         cov = None if pose_cov is None or not noisy_input else self.input_cov(objects, pose_cov)
         self.gp.add(X, y, noise_variance=extra, input_cov=cov)
