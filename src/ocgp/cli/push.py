@@ -14,17 +14,39 @@ __all__ = ["register"]
 
 
 def _add_choices(parser: Any) -> None:
-    from ocgp.experiments.push_config import PUSH_MODELS, PUSH_OBJECTS
+    from ocgp.experiments.push_config import PUSH_MODELS, PUSH_OBJECTS, PUSH_WORLDS
 
     parser.add_argument("--object", choices=list(PUSH_OBJECTS), default=None,
                         help="the object to move (default from config: box)")
     parser.add_argument("--scene", choices=["none", "bottles"], default=None,
                         help="none, or tipping bottles around it (push.bottles; default from "
                              "config: none)")
+    parser.add_argument("--world", choices=list(PUSH_WORLDS), default=None,
+                        help="table (ocgp's own), or another package's environment with its "
+                             "own object, goal and success signal: metaworld-push, "
+                             "fetch-push, fetch-tallbox (run from .venv-external; "
+                             "docs/external.md; default from config: table)")
     if parser.prog.endswith("push"):
         parser.add_argument("--model", choices=list(PUSH_MODELS), default=None,
                             help="the dynamics the planner uses, or the scripted pusher "
                                  "(default from config: oc)")
+
+
+def _push_config(args: Any, flags: dict[str, Any]) -> Any:
+    """The run's PushConfig; with ``--world`` other than the table, that world's defaults
+    (``ocgp.experiments.push_external.WORLD_DEFAULTS``) come before ``--set``, and
+    ``--object`` / ``--scene`` are refused (the world brings its own)."""
+    from ocgp.errors import InvalidInputError
+    from ocgp.experiments.push_config import PushConfig
+    from ocgp.experiments.push_external import world_overrides
+
+    if args.world not in (None, "table"):
+        for flag in ("object", "scene"):
+            if getattr(args, flag) is not None:
+                raise InvalidInputError(f"--{flag} {getattr(args, flag)}: --world {args.world} "
+                                        "brings its own object and scene")
+        args.overrides = world_overrides(args.world) + list(args.overrides or [])
+    return config(PushConfig, args, {**flags, "world": args.world})
 
 
 def register(kinds: Any) -> None:
@@ -47,7 +69,8 @@ def register(kinds: Any) -> None:
               ocgp experiment push --object box --model oc --seed 0
               ocgp experiment push --object lshape --model fs --seed 3
               ocgp experiment push --model analytic --set push.analytic_friction_scale=1.5
-              ocgp experiment push --scene bottles --seed 2"""),
+              ocgp experiment push --scene bottles --seed 2
+              .venv-external/bin/ocgp experiment push --world fetch-push --model oc --seed 0"""),
         epilog=options_epilog(PushConfig), formatter_class=Formatter)
     _add_choices(push)
     add_run_options(push, set_example="push.goal_tol_m=0.03")
@@ -55,9 +78,10 @@ def register(kinds: Any) -> None:
     def run_one(args: Any) -> int:
         from ocgp.experiments.push_episode import run_push
 
-        cfg = config(PushConfig, args, {"object": args.object, "model": args.model,
-                                        "scene": args.scene})
-        name = f"push-{cfg.object}-{cfg.model}" + (
+        cfg = _push_config(args, {"object": args.object, "model": args.model,
+                                  "scene": args.scene})
+        what = cfg.object if cfg.world == "table" else cfg.world
+        name = f"push-{what}-{cfg.model}" + (
             f"-{cfg.scene}" if cfg.scene != "none" else "") + f"-s{cfg.seed}"
         out = args.out or default_out(name)
         metrics = run_push(cfg, out, overwrite=args.overwrite, progress=True)
@@ -98,10 +122,11 @@ def register(kinds: Any) -> None:
 
         if args.seed is not None:
             raise InvalidInputError("push-sweep takes --seeds (e.g. --seeds 0-9), not --seed")
-        cfg = config(PushConfig, args, {"object": args.object, "scene": args.scene,
-                                        "figures": bool(args.figures)})
+        cfg = _push_config(args, {"object": args.object, "scene": args.scene,
+                                  "figures": bool(args.figures)})
         seeds = parse_seeds(args.seeds)
-        out = args.out or default_out(f"push-sweep-{cfg.object}")
+        what = cfg.object if cfg.world == "table" else cfg.world
+        out = args.out or default_out(f"push-sweep-{what}")
         variants = [v.strip() for v in args.models.split(",") if v.strip()]
         summary = run_push_sweep(cfg, variants, seeds, Path(out), progress=not args.quiet)
         print(push_table(summary))

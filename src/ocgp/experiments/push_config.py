@@ -10,14 +10,17 @@ from pydantic import model_validator
 
 from ocgp.io.config import config_class, setting
 from ocgp.planning.push_mpc import PushMPCConfig
+from ocgp.world.external.options import ExternalOptions
 
-__all__ = ["PUSH_MODELS", "PUSH_OBJECTS", "PushConfig", "PushTaskConfig"]
+__all__ = ["PUSH_MODELS", "PUSH_OBJECTS", "PUSH_WORLDS", "PushConfig", "PushTaskConfig"]
 
 PushObject = Literal["box", "lshape", "bottle"]
 PushModelName = Literal["oc", "fs", "analytic", "scripted"]
 PushScene = Literal["none", "bottles"]
 PUSH_OBJECTS: tuple[str, ...] = ("box", "lshape", "bottle")
 PUSH_MODELS: tuple[str, ...] = ("oc", "fs", "analytic", "scripted")
+PushWorld = Literal["table", "metaworld-push", "fetch-push", "fetch-tallbox"]
+PUSH_WORLDS: tuple[str, ...] = ("table", "metaworld-push", "fetch-push", "fetch-tallbox")
 
 
 @config_class
@@ -70,6 +73,11 @@ class PushConfig:
              "scripted (through the centre towards the goal)")
     scene: PushScene = setting(default="none",
                                help="none, or bottles (tipping bottles around it, push.bottles)")
+    world: PushWorld = setting(
+        default="table",
+        help="table (ocgp's own) | metaworld-push | fetch-push | fetch-tallbox (another "
+             "package's environment, its object and goal, run from .venv-external; "
+             "docs/external.md)")
     seed: int = setting(default=0, ge=0, le=2**32 - 1,
                         help="seed of the object, goal, scene and sampler")
     vary_object: bool = setting(default=True,
@@ -77,6 +85,7 @@ class PushConfig:
     figures: bool = setting(default=True, help="write the figures and report.html")
     push: PushTaskConfig = setting(default_factory=PushTaskConfig)
     mpc: PushMPCConfig = setting(default_factory=PushMPCConfig)
+    external: ExternalOptions = setting(default_factory=ExternalOptions)
 
     @model_validator(mode="after")
     def _check_fields_together(self) -> Self:
@@ -87,6 +96,10 @@ class PushConfig:
         if lo > hi:
             raise ValueError(f"push.goal_distance_m=({lo:g}, {hi:g}): the first must not "
                              "exceed the second")
+        if self.world != "table" and (self.scene != "none" or self.model == "analytic"):
+            raise ValueError(f"world={self.world!r} brings its own object and goal: scene must "
+                             f"be 'none' (got {self.scene!r}) and model oc, fs or scripted "
+                             f"(got {self.model!r})")
         if self.mpc.depth_min_m > self.mpc.depth_max_m:
             raise ValueError(f"mpc.depth_min_m={self.mpc.depth_min_m:g} exceeds "
                              f"mpc.depth_max_m={self.mpc.depth_max_m:g}")

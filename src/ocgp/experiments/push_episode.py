@@ -79,6 +79,22 @@ class BottleTipBound:
         return out
 
 
+def make_push_model(cfg: PushConfig, geometry: PushGeometry, state0: np.ndarray) -> Any:
+    """The displacement model of ``cfg.model`` (None for ``scripted``), learning from nothing;
+    the full-state model's known zeros start at the object's first planar state ``state0``."""
+    if cfg.model == "oc":
+        return ObjectCentricPushModel(geometry, symmetry=cfg.push.symmetry)
+    if cfg.model == "fs":
+        model = FullStatePushModel(geometry)
+        model.initialise(state0)
+        return model
+    if cfg.model == "analytic":
+        return PusherSliderModel(geometry, NOMINAL_CONTACT_FRICTION,
+                                 cfg.push.analytic_friction_scale,
+                                 cfg.push.analytic_pressure_scale)
+    return None
+
+
 class PushEpisode:
     """The world -> model -> planner loop of one push episode, with its records."""
 
@@ -98,17 +114,7 @@ class PushEpisode:
         self.ee_height, self.max_step = desc.ee_height, desc.max_step
         self.geometry = PushGeometry(self.scene.shape, desc.ee_radius,
                                      standoff=cfg.push.standoff_m)
-        state0 = planar(self.obs.object_poses[0])
-        self.model: Any = None
-        if cfg.model == "oc":
-            self.model = ObjectCentricPushModel(self.geometry, symmetry=cfg.push.symmetry)
-        elif cfg.model == "fs":
-            self.model = FullStatePushModel(self.geometry)
-            self.model.initialise(state0)
-        elif cfg.model == "analytic":
-            self.model = PusherSliderModel(
-                self.geometry, NOMINAL_CONTACT_FRICTION, cfg.push.analytic_friction_scale,
-                cfg.push.analytic_pressure_scale)
+        self.model: Any = make_push_model(cfg, self.geometry, planar(self.obs.object_poses[0]))
         n = self.obs.n_objects
         self.tips: MultiObjectModel | None = None
         self.bound: BottleTipBound | None = None
@@ -168,8 +174,8 @@ class PushEpisode:
         """Move through the polyline in steps of at most ``max_step``; with ``guard``, stop
         when an observed tip angle passes the retreat level. True if it went all the way."""
         level = self.threshold - math.radians(self.cfg.push.retreat_margin_deg)
-        for target in densify(path, self.max_step)[1:]:
-            if len(self.steps["ee"]) > self.cfg.push.max_steps:
+        for target in self.waypoints(path)[1:]:
+            if self.halt_reason():
                 return False
             self._step(target, push_index)
             if guard and float(np.max(self.obs.tip_angles)) > level:
@@ -200,7 +206,7 @@ class PushEpisode:
             start, _, end = (to_world(before[None], p)[0]
                              for p in self.geometry.stroke(push[None]))
             completed = self._follow(np.array([self.obs.ee_xy, start, end]), k, guard=True)
-            self._follow(np.array([self.obs.ee_xy, start]), k)  # retract
+            self._follow(np.array([self.obs.ee_xy, self.retract_point(start, end)]), k)
             after_pose = np.array(self.obs.object_poses[0])
             moved = displacement(before_pose, after_pose)
             mean, var = (np.zeros(3), np.zeros(3))
@@ -213,13 +219,34 @@ class PushEpisode:
                               exploratory=bool(decision.exploratory), decide_ms=1e3 * decide_s,
                               predict_calls=decision.predict_calls, completed=completed,
                               feasible=decision.feasible)
-            if len(self.steps["ee"]) > cfg.push.max_steps:
-                self.end_reason = f"world step cap of {cfg.push.max_steps} reached"
+            halt = self.halt_reason()
+            if halt:
+                self.end_reason = halt
                 break
         else:
             state = planar(self.obs.object_poses[0])
             self.end_reason = ("at the goal (observed)" if self._at_goal(state)
                                else f"push budget of {cfg.push.max_pushes} used up")
+
+    def close(self) -> None:
+        """Release the world (the table's needs nothing)."""
+
+    def waypoints(self, path: np.ndarray) -> np.ndarray:
+        """The world steps' targets along a polyline: every vertex, and points between so
+        that no move exceeds ``max_step``."""
+        return densify(path, self.max_step)
+
+    def retract_point(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """Where the end effector retracts to after a stroke from ``start`` to ``end``
+        (world ``(2,)``): back to the stroke's start."""
+        return start
+
+    def halt_reason(self) -> str:
+        """Why the episode must stop moving now ("" while it may go on): here the cap on
+        world steps."""
+        if len(self.steps["ee"]) > self.cfg.push.max_steps:
+            return f"world step cap of {self.cfg.push.max_steps} reached"
+        return ""
 
     def _at_goal(self, state: np.ndarray) -> bool:
         pos, yaw = self.errors(state)
@@ -303,6 +330,15 @@ class PushEpisode:
 
 def summary_row(metrics: dict[str, Any]) -> str:
     """One line of a finished episode."""
+    if "env_steps" in metrics:  # another package's world (ocgp.experiments.push_external)
+        pushes = ("" if metrics["pushes"] is None else
+                  f", {metrics['pushes']} pushes ({metrics['learning_pushes']} learning)")
+        return (f"{metrics['world']} {metrics['model']} seed {metrics['seed']}: "
+                f"{'success' if metrics['success'] else 'failure'} in "
+                f"{metrics['env_steps']}/{metrics['env_step_limit']} environment steps"
+                f"{pushes}, final distance {100 * metrics['final_distance_m']:.1f} cm, "
+                f"max tip {metrics['max_tip_deg']:.1f} deg, {metrics['violations']} "
+                f"violations ({metrics['end']})")
     return (f"{metrics['object']} {metrics['model']} seed {metrics['seed']}: "
             f"{'success' if metrics['success'] else 'failure'} after {metrics['pushes']} "
             f"pushes ({metrics['learning_pushes']} learning), final error "
@@ -311,20 +347,41 @@ def summary_row(metrics: dict[str, Any]) -> str:
             f"{metrics['planner_ms_median']} ms ({metrics['end']})")
 
 
+def _make_episode(cfg: PushConfig) -> PushEpisode:
+    if cfg.world == "table":
+        return PushEpisode(cfg)
+    from ocgp.experiments.push_external import ExternalPushEpisode
+
+    return ExternalPushEpisode(cfg)
+
+
+def _can_draw(cfg: PushConfig) -> bool:
+    """Whether this run draws figures: on the table when asked (the ``viz`` extra is
+    required); in an external world when asked and matplotlib is there (``.venv-external``
+    has none: the run records ``figures = "off"`` and a ``figures_note``)."""
+    import importlib.util
+
+    if cfg.world == "table" or not cfg.figures:
+        return cfg.figures
+    return importlib.util.find_spec("matplotlib") is not None
+
+
 def run_push(cfg: PushConfig, out: str | Path | None, overwrite: bool = False,
              progress: bool = True) -> dict[str, Any]:
     """Run one push episode; with ``out``, write its run directory (``config.toml``,
     ``pushes.jsonl`` as it runs, ``data.npz``, ``metrics.json``, then figures and
     ``report.html``, whose failures are recorded, never raised). Returns the metrics."""
-    require_extras("sim", what="a push episode")
-    if cfg.figures and out is not None:
-        require_extras("viz", what="a push episode's figures (figures = false: none)")
+    if cfg.world == "table":
+        require_extras("sim", what="a push episode")
+        if cfg.figures and out is not None:
+            require_extras("viz", what="a push episode's figures (figures = false: none)")
+    draw = _can_draw(cfg)
     rundir = RunDir(out, overwrite=overwrite) if out is not None else None
     with rundir if rundir is not None else contextlib.nullcontext():
         started = time.perf_counter()
         if rundir is not None:
             write_config(rundir, cfg)
-        episode = PushEpisode(cfg)
+        episode = _make_episode(cfg)
         log = rundir.stream("pushes.jsonl") if rundir is not None else None
         episode.push_log = log
         try:
@@ -332,6 +389,7 @@ def run_push(cfg: PushConfig, out: str | Path | None, overwrite: bool = False,
         finally:
             if log is not None:
                 log.close()
+            episode.close()
         field = episode.field()
         arrays = {**episode.arrays(), **(field or {})}
         metrics = episode.metrics(time.perf_counter() - started)
@@ -340,9 +398,11 @@ def run_push(cfg: PushConfig, out: str | Path | None, overwrite: bool = False,
         if rundir is None:
             return metrics
         rundir.save_arrays("data.npz", **arrays)
-        figures_pending(metrics, cfg.figures)
+        figures_pending(metrics, draw)
+        if cfg.figures and not draw:
+            metrics["figures_note"] = "matplotlib is not installed here (.venv-external)"
         rundir.write_metrics(metrics)
-        if cfg.figures:
+        if draw:
             errors = _figures(rundir, arrays, metrics, cfg, episode, started)
             figures_done(metrics, errors)
         metrics["wall_s"] = round(time.perf_counter() - started, 2)

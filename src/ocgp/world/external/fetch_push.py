@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ocgp.errors import InvalidInputError, MissingExtraError
-from ocgp.geometry import Workspace
+from ocgp.geometry import Box, Workspace
 from ocgp.world.external.frames import pose_from_position_quat, quat_from_intrinsic_xyz
 
 __all__ = ["TABLE_Z", "FetchPush", "FetchTallBox"]
@@ -124,6 +124,7 @@ class FetchPush:
     env_steps_per_step = 1
     object_radius = 0.025 * float(np.sqrt(2.0))
     object_height = 0.05
+    object_shape = Box((0.025, 0.025, 0.025))
 
     def __init__(self, push_height: float = 0.015) -> None:
         self._env = self._make()
@@ -213,6 +214,7 @@ class FetchTallBox(FetchPush):
         self._box = (tuple(float(s) for s in sizes), float(friction), float(mass))
         self.object_radius = float(np.hypot(sizes[0], sizes[1]))
         self.object_height = float(2 * sizes[2])
+        self.object_shape = Box(sizes)
         super().__init__(push_height)
 
     def _make(self) -> Any:

@@ -46,10 +46,10 @@ def make_backend(name: str, **options: Any) -> Backend:
 
 def make_world(name: str, perception: PerceptionConfig | None = None, seed: int | None = None,
                max_step: float | None = None, env_steps_per_step: int | None = None,
-               approach: bool = True, **options: Any) -> ExternalWorld:
+               approach: bool = True, gain: float = 1.0, **options: Any) -> ExternalWorld:
     """The external world ``name`` (:data:`WORLD_NAMES`); ``options`` go to its backend,
     the rest to :class:`~ocgp.world.external.world.ExternalWorld` (None: the backend's
     defaults)."""
     return ExternalWorld(make_backend(name, **options), perception=perception, seed=seed,
                          max_step=max_step, env_steps_per_step=env_steps_per_step,
-                         approach=approach)
+                         approach=approach, gain=gain)

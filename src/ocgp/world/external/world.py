@@ -38,7 +38,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError
-from ocgp.geometry import Workspace, check_xy, tip_angle
+from ocgp.geometry import Shape, Workspace, check_xy, tip_angle
 from ocgp.world.base import Observation, Truth, WorldDescription, exact_covariance
 from ocgp.world.external.controller import CartesianController
 from ocgp.world.perception import Perception, PerceptionConfig, PoseEstimate
@@ -74,6 +74,9 @@ class Backend(Protocol):
     """The object's base radius (m): a disc's, or a box's half diagonal."""
     object_height: float
     """The object's height (m)."""
+    object_shape: Shape
+    """The object's shape in its own frame (what a robot is told of it: a puck's cylinder, a
+    block's box)."""
     ee_radius: float
     """The pusher's radius (m), roughly."""
     robot: str
@@ -220,12 +223,14 @@ class ExternalWorld:
         approach: at a reset, drive the hand to the backend's start at the pushing height
             (False: leave it where the environment's own reset put it, gripper as it was,
             for a policy written for the package).
+        gain: the controller's gain (:class:`CartesianController`; 1 commands the error,
+            more asks for a hand that lags its command).
     """
 
     def __init__(self, backend: Backend, perception: PerceptionConfig | None = None,
                  seed: int | None = None, max_step: float | None = None,
                  env_steps_per_step: int | None = None, fall_deg: float = 45.0,
-                 approach: bool = True) -> None:
+                 approach: bool = True, gain: float = 1.0) -> None:
         self.backend = backend
         max_step = backend.max_step if max_step is None else max_step
         if env_steps_per_step is None:
@@ -250,7 +255,7 @@ class ExternalWorld:
         self._seed = 0 if seed is None else int(seed)
         self.sensor: Perception | None = (Perception(self.perception, 1, self._seed)
                                           if self.perception.active else None)
-        self.controller = CartesianController(backend.action_scale)
+        self.controller = CartesianController(backend.action_scale, gain=gain)
         self.offset: Float | None = None  # the weld's offset, mocap less hand, at rest
         self.estimate: PoseEstimate | None = None
         self.steps = -1

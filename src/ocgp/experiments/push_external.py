@@ -1,0 +1,239 @@
+"""The push task in another package's environment (``ocgp experiment push --world
+metaworld-push|fetch-push|fetch-tallbox``, docs/external.md).
+
+The same loop as on ocgp's own table (:class:`~ocgp.experiments.push_episode.PushEpisode`:
+the planner picks a push in the object's frame from the observed pose, the end effector goes
+round the object, strokes, retracts, the model learns the observed displacement), through an
+:class:`~ocgp.world.external.world.ExternalWorld` (:func:`~ocgp.world.external.make_world`)
+and nothing else of the package. What changes:
+
+* **the scene is the environment's**: its object (the shape its backend names), its start
+  (after the world's reset) and its goal position (``world.task.goal``); the goal's yaw is
+  free, as neither environment judges it (``push.goal_tol_deg = 180`` and the planner's goal
+  yaw follows the object's own at each decision, :class:`YawFree`);
+* **the judge is the environment's**: ``success`` is its own success signal within its own
+  step limit (on the tall box, :data:`TIPPABLE`, also with no tip violation and nothing
+  fallen); the episode stops at the first
+  environment step where the signal is set (Meta-World's evaluation stops there too), when
+  the step limit is reached, or when the push budget is used up (``env_success``,
+  ``env_steps`` in ``metrics.json``);
+* **the scripted policy is the package's reference**: Meta-World's own expert
+  (``SawyerPushV3Policy``, raw observation and actions) for ``metaworld-push``, ocgp's
+  scripted pusher (:class:`~ocgp.world.external.baselines.ScriptedPusher`, targets only) for
+  the Fetch worlds; neither makes discrete pushes (``pushes`` is null).
+* **the tall box** (``fetch-tallbox``) is tippable: its tip angle is measured from its
+  observed pose, the stroke stops when it passes ``threshold - retreat_margin``, and
+  ``push.tip_depth`` bounds each stroke's depth by what the box's own tip model allows
+  (:class:`~ocgp.experiments.push_tip_depth.StrokeTipBound`).
+
+The world defaults (:data:`WORLD_DEFAULTS`) are the settings a world's run starts from
+before ``--set``: the goal's tolerance for the planner (the environment's radius is 5 cm; the
+planner aims at 3 cm) and the free yaw, and the strokes' depths for the Fetch worlds, whose
+50-step limit leaves room for few pushes.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ocgp.experiments.push_config import PushConfig
+from ocgp.experiments.push_episode import PushEpisode, make_push_model, planar
+from ocgp.experiments.push_scene import PushScene
+from ocgp.geometry.pushes import PushGeometry
+from ocgp.planning.push_mpc import PushDecision, PushMPC
+from ocgp.planning.push_scripted import ScriptedPusher
+
+__all__ = ["WORLD_DEFAULTS", "ExternalPushEpisode", "YawFree", "resample", "world_overrides"]
+
+OBJECT_NAMES = {"metaworld-push": "puck", "fetch-push": "block", "fetch-tallbox": "tallbox"}
+"""The object each world brings (``metrics.json``: ``object``)."""
+
+TIPPABLE = ("fetch-tallbox",)
+"""The worlds whose object may tip: there a tip violation or a fall fails the episode, as on
+ocgp's table; elsewhere (a 4 cm puck, a 5 cm cube) the tilt is recorded, not judged."""
+
+_COMMON = ("push.goal_tol_m=0.03", "push.goal_tol_deg=180.0")
+_FETCH = ("external.max_step_m=0.03", "external.gain=1.6", "mpc.depth_max_m=0.1")
+WORLD_DEFAULTS: dict[str, tuple[str, ...]] = {
+    "metaworld-push": _COMMON,
+    "fetch-push": _COMMON + _FETCH,
+    "fetch-tallbox": _COMMON + _FETCH,
+}
+"""Per world, the ``--set`` overrides its runs start from (module docstring)."""
+
+
+def world_overrides(world: str) -> list[str]:
+    """The ``--set`` overrides a run on ``world`` starts from (none for the table)."""
+    return list(WORLD_DEFAULTS.get(world, ()))
+
+
+def resample(path: np.ndarray, spacing: float) -> np.ndarray:
+    """``path (k, 2)``'s first vertex, then points every ``spacing`` (m) of arc length along
+    it, and its last vertex."""
+    pts = np.asarray(path, dtype=np.float64).reshape(-1, 2)
+    seg = np.hypot(*np.diff(pts, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    total = float(cum[-1])
+    if total < 1e-9:
+        return pts[:1]
+    marks = np.arange(spacing, total, spacing)
+    marks = marks[marks < total - 0.25 * spacing]  # no sliver of a last move
+    at = np.concatenate([[0.0], marks, [total]])
+    return np.column_stack([np.interp(at, cum, pts[:, 0]), np.interp(at, cum, pts[:, 1])])
+
+
+class YawFree:
+    """A planner whose goal yaw is the object's own at every decision: the environment
+    judges the position only, so no push is spent on turning the object."""
+
+    def __init__(self, planner: PushMPC | ScriptedPusher) -> None:
+        self.planner = planner
+
+    def decide(self, ee_xy: np.ndarray, state: np.ndarray) -> PushDecision:
+        """The planner's decision with its goal's yaw set to ``state``'s."""
+        goal = np.array(self.planner.goal, dtype=np.float64)
+        goal[2] = float(state[2])
+        self.planner.goal = goal
+        return self.planner.decide(ee_xy, state)
+
+
+class ExternalPushEpisode(PushEpisode):
+    """:class:`PushEpisode` through an external world (module docstring)."""
+
+    def __init__(self, cfg: PushConfig) -> None:  # noqa: D107 - the class says it
+        from ocgp.world.external import make_world
+
+        self.cfg = cfg
+        self.expert = cfg.model == "scripted" and cfg.world == "metaworld-push"
+        # the expert starts where the environment's reset leaves the hand, as in the package
+        self.world: Any = make_world(cfg.world, seed=cfg.seed, approach=not self.expert,
+                                     **cfg.external.world_options())
+        self.obs = self.world.reset(seed=cfg.seed)
+        self._env_success = False
+        desc = self.world.description
+        shape = self.world.backend.object_shape
+        start = planar(self.obs.object_poses[0])
+        task = self.world.task
+        goal = np.array([task.goal[0], task.goal[1], start[2]])
+        text = (f"{cfg.world}: the {OBJECT_NAMES[cfg.world]} from ({start[0]:.3f}, "
+                f"{start[1]:.3f}) to the environment's goal ({goal[0]:.3f}, {goal[1]:.3f}), "
+                f"{float(np.hypot(*(goal[:2] - start[:2]))):.3f} m away; success within "
+                f"{task.success_radius:g} m in {task.step_limit} environment steps")
+        self.scene = PushScene((), shape, start, goal, np.array(self.obs.ee_xy), text)
+        self.threshold = math.radians(cfg.push.threshold_deg)
+        self.ee_height, self.max_step = desc.ee_height, desc.max_step
+        self.geometry = PushGeometry(shape, desc.ee_radius, standoff=cfg.push.standoff_m)
+        self.model: Any = make_push_model(cfg, self.geometry, start)
+        self.tips = None
+        self.bound = None
+        rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 25]))
+        if cfg.model == "scripted":
+            self.planner: Any = None
+        else:
+            self.planner = YawFree(PushMPC(self.model, self.geometry, goal, cfg.push.goal_tol_m,
+                                           cfg.push.goal_tol_deg, desc.workspace, cfg.mpc,
+                                           rng))
+        self.steps: dict[str, list[Any]] = {}
+        self.pushes: dict[str, list[Any]] = {}
+        self.end_reason = ""
+        self.push_log: Any = None
+        self._record_step(-1)
+
+    def close(self) -> None:
+        """Close the environment."""
+        self.world.close()
+
+    # ------------------------------------------------------------------ the judge
+    def _record_step(self, push_index: int) -> None:
+        super()._record_step(push_index)
+        extras = self.world.evaluation.truth().extras
+        self._env_success = self._env_success or bool(extras["env_success"])
+        self.steps.setdefault("env_steps", []).append(np.asarray(extras["env_steps"]))
+        self.steps.setdefault("env_success", []).append(np.asarray(bool(extras["env_success"])))
+
+    def halt_reason(self) -> str:
+        """The environment's success signal, its step limit, or the cap on world steps."""
+        if self._env_success:
+            return "the environment's success signal"
+        if self.world.truncated:
+            return f"the environment's step limit of {self.world.backend.step_limit}"
+        return super().halt_reason()
+
+    # ------------------------------------------------------------------ moving
+    def waypoints(self, path: np.ndarray) -> np.ndarray:
+        """Targets ``max_step`` apart along the polyline (by arc length, its last vertex
+        kept): the way round the object is an arc of short chords, and a step per chord
+        would spend the environment's step limit on them. A stroke is one straight piece,
+        so it stays straight."""
+        return resample(path, self.max_step)
+
+    def retract_point(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """``push.standoff_m`` back along the stroke from where the end effector is: the way
+        round to the next stroke starts out from the object anyway."""
+        d = end - start
+        d = d / max(float(np.hypot(*d)), 1e-12)
+        out: np.ndarray = self.obs.ee_xy - self.cfg.push.standoff_m * d
+        return out
+
+    # ------------------------------------------------------------------ the loop
+    def run(self) -> None:
+        """The push loop (``oc``, ``fs``), or the scripted policy (``scripted``)."""
+        if self.planner is not None:
+            super().run()
+            if not self.end_reason.startswith("the environment") and self.halt_reason():
+                self.end_reason = self.halt_reason()
+            return
+        if self.expert:
+            from metaworld.policies import SawyerPushV3Policy
+
+            policy = SawyerPushV3Policy()
+            while not self.halt_reason():
+                action = policy.get_action(self.world.controls.raw_observation())
+                self.obs = self.world.controls.raw_step(np.clip(action, -1.0, 1.0))
+                self._record_step(-1)
+        else:
+            from ocgp.world.external.baselines import ScriptedPusher as TargetPusher
+
+            pusher = TargetPusher()
+            goal = self.scene.goal[:2]
+            while not self.halt_reason():
+                target = pusher.target(self.world, self.obs.ee_xy,
+                                       self.obs.object_poses[0, :2], goal)
+                self._step(target, -1)
+        self.end_reason = self.halt_reason()
+
+    # ------------------------------------------------------------------ results
+    def arrays(self) -> dict[str, np.ndarray]:
+        out = super().arrays()
+        out["env_goal"] = np.array(self.world.task.goal)
+        return out
+
+    def metrics(self, wall_s: float) -> dict[str, Any]:
+        """The push task's metrics, judged by the environment (module docstring)."""
+        out = super().metrics(wall_s)
+        truth = self.world.evaluation.truth()
+        goal3 = np.array(self.world.task.goal)
+        pushes = self.planner is not None
+        tip_judged = self.cfg.world in TIPPABLE
+        out.update({
+            "success": bool(self._env_success and (not tip_judged or (
+                out["violations"] == 0 and out["fallen"] == 0))),
+            "tip_judged": tip_judged,
+            "env_success": bool(self._env_success),
+            "env_steps": int(truth.extras["env_steps"]),
+            "env_step_limit": int(truth.extras["env_step_limit"]),
+            "final_distance_m": round(float(np.linalg.norm(truth.object_poses[0, :3]
+                                                           - goal3)), 5),
+            "final_yaw_err_deg": None,  # yaw free: the environment does not judge it
+            "pushes": out["pushes"] if pushes else None,
+            "learning_pushes": out["learning_pushes"] if pushes else None,
+            "exploratory_pushes": out["exploratory_pushes"] if pushes else None,
+            "world": self.cfg.world, "object": OBJECT_NAMES[self.cfg.world],
+            "policy": ("Meta-World's SawyerPushV3Policy" if self.expert
+                       else "ocgp.world.external.baselines.ScriptedPusher"
+                       if not pushes else f"PushMPC on {self.cfg.model}"),
+        })
+        return out

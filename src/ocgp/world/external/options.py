@@ -1,0 +1,40 @@
+"""How an experiment drives an external world (``external.*`` of ``ocgp experiment push
+--world ...``): :class:`ExternalOptions`.
+
+The worlds' own defaults (:mod:`~ocgp.world.external.world`) move the hand at most one
+action's reach per world step with the controller's gain 1. gymnasium-robotics' Fetch gripper
+covers about 64 % of a commanded displacement in one environment step (measured: 3.2 cm of a
+5 cm action, 1.5 cm of 2.5 cm), and the mocap is re-centred on it before the next, so a task
+that must fit in Fetch's 50 steps is better served by a gain that asks for the lag
+(``gain = 1.6``) and a step the gripper covers in one environment step (``max_step_m =
+0.03``). These are the robot's side (ocgp's controller), not the environment's.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ocgp.io.config import config_class, setting
+
+__all__ = ["ExternalOptions"]
+
+
+@config_class
+class ExternalOptions:
+    """The world's step and controller options (module docstring; none: the world's own)."""
+
+    max_step_m: float | None = setting(
+        default=None, gt=0, le=0.2, unit="m",
+        help="the longest hand move per world step (none: the world's, 2 cm Meta-World, "
+             "5 cm Fetch)")
+    env_steps_per_step: int | None = setting(
+        default=None, ge=1, le=100,
+        help="the most environment steps per world step (none: the world's, 8 Meta-World, "
+             "1 Fetch)")
+    gain: float = setting(default=1.0, gt=0, le=5,
+                          help="the Cartesian controller's gain (1: command the error)")
+
+    def world_options(self) -> dict[str, Any]:
+        """The keyword arguments of :func:`~ocgp.world.external.make_world`."""
+        return {"max_step": self.max_step_m, "env_steps_per_step": self.env_steps_per_step,
+                "gain": self.gain}
