@@ -386,13 +386,13 @@ def run_push(cfg: PushConfig, out: str | Path | None, overwrite: bool = False,
         episode.push_log = log
         try:
             episode.run()
+            field = episode.field()
+            arrays = {**episode.arrays(), **(field or {})}
+            metrics = episode.metrics(time.perf_counter() - started)
         finally:
             if log is not None:
                 log.close()
             episode.close()
-        field = episode.field()
-        arrays = {**episode.arrays(), **(field or {})}
-        metrics = episode.metrics(time.perf_counter() - started)
         if progress:
             print(summary_row(metrics))
         if rundir is None:

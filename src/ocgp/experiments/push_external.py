@@ -22,19 +22,25 @@ and nothing else of the package. What changes:
   scripted pusher (:class:`~ocgp.world.external.baselines.ScriptedPusher`, targets only) for
   the Fetch worlds; neither makes discrete pushes (``pushes`` is null).
 * **the tall box** (``fetch-tallbox``) is tippable: its tip angle is measured from its
-  observed pose, the stroke stops when it passes ``threshold - retreat_margin``, and
-  ``push.tip_depth`` bounds each stroke's depth by what the box's own tip model allows
-  (:class:`~ocgp.experiments.push_tip_depth.StrokeTipBound`).
+  observed pose and the stroke stops when it passes ``threshold - retreat_margin``, as on
+  ocgp's table; a tip violation (the true peak above ``push.threshold_deg``) or a fall fails
+  the episode.
 
 The world defaults (:data:`WORLD_DEFAULTS`) are the settings a world's run starts from
-before ``--set``: the goal's tolerance for the planner (the environment's radius is 5 cm; the
-planner aims at 3 cm) and the free yaw, and the strokes' depths for the Fetch worlds, whose
-50-step limit leaves room for few pushes.
+before ``--set`` (chosen on seeds 100-109, docs/external.md): the goal's tolerance for the
+planner (the environment's radius is 5 cm; the planner aims at 3 cm) and the free yaw; for
+Meta-World at most 4 environment steps per world step (the hand need not settle at every
+2 cm waypoint); for FetchPush, whose 50-step limit leaves room for few pushes, 3 cm world
+steps, the controller's gain 1.6 and strokes up to 10 cm; for the tall box, 1 cm world steps
+and strokes up to 3 cm, and the stroke stopped at 5 deg of observed tilt, so that the guard
+sees the tilt grow (about 4 deg per centimetre pushed) before it passes the 10 deg
+threshold.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -56,11 +62,12 @@ TIPPABLE = ("fetch-tallbox",)
 ocgp's table; elsewhere (a 4 cm puck, a 5 cm cube) the tilt is recorded, not judged."""
 
 _COMMON = ("push.goal_tol_m=0.03", "push.goal_tol_deg=180.0")
-_FETCH = ("external.max_step_m=0.03", "external.gain=1.6", "mpc.depth_max_m=0.1")
 WORLD_DEFAULTS: dict[str, tuple[str, ...]] = {
-    "metaworld-push": _COMMON,
-    "fetch-push": _COMMON + _FETCH,
-    "fetch-tallbox": _COMMON + _FETCH,
+    "metaworld-push": _COMMON + ("external.env_steps_per_step=4",),
+    "fetch-push": _COMMON + ("external.max_step_m=0.03", "external.gain=1.6",
+                             "mpc.depth_max_m=0.1"),
+    "fetch-tallbox": _COMMON + ("external.max_step_m=0.01", "external.gain=1.6",
+                                "mpc.depth_max_m=0.03", "push.retreat_margin_deg=5.0"),
 }
 """Per world, the ``--set`` overrides its runs start from (module docstring)."""
 
@@ -107,6 +114,7 @@ class ExternalPushEpisode(PushEpisode):
         from ocgp.world.external import make_world
 
         self.cfg = cfg
+        self._cpu0 = time.process_time()
         self.expert = cfg.model == "scripted" and cfg.world == "metaworld-push"
         # the expert starts where the environment's reset leaves the hand, as in the package
         self.world: Any = make_world(cfg.world, seed=cfg.seed, approach=not self.expert,
@@ -231,6 +239,7 @@ class ExternalPushEpisode(PushEpisode):
             "pushes": out["pushes"] if pushes else None,
             "learning_pushes": out["learning_pushes"] if pushes else None,
             "exploratory_pushes": out["exploratory_pushes"] if pushes else None,
+            "cpu_s": round(time.process_time() - self._cpu0, 2),
             "world": self.cfg.world, "object": OBJECT_NAMES[self.cfg.world],
             "policy": ("Meta-World's SawyerPushV3Policy" if self.expert
                        else "ocgp.world.external.baselines.ScriptedPusher"

@@ -25,7 +25,7 @@ from ocgp.experiments.push_episode import run_push
 from ocgp.experiments.sweep_stats import wilson_interval
 from ocgp.io.atomic import atomic_write_text, to_jsonable
 
-__all__ = ["parse_variant", "push_table", "run_push_sweep", "summarise"]
+__all__ = ["parse_variant", "push_table", "run_push_sweep", "summarise", "world_table"]
 
 
 def parse_variant(text: str) -> tuple[str, float]:
@@ -81,7 +81,7 @@ def run_push_sweep(base: PushConfig, variants: list[str], seeds: list[int], out:
                 metrics = run_push(_config(base, variant, seed), run, overwrite=run.exists(),
                                    progress=progress)
             rows.append({"variant": variant, **metrics})
-    summary = {"object": base.object, "scene": base.scene, "seeds": seeds,
+    summary = {"object": base.object, "scene": base.scene, "world": base.world, "seeds": seeds,
                "variants": summarise(rows, variants), "rows": rows}
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "summary.json", json.dumps(to_jsonable(summary), indent=1))
@@ -125,11 +125,46 @@ def summarise(rows: list[dict[str, Any]], variants: list[str]) -> dict[str, Any]
             **{f"{o}_{key}_median": _calibration(mine, o, key)
                for o in ("dx", "dy", "dyaw") for key in ("nmse", "nlpd")},
         }
+        if all("env_steps" in r for r in mine):  # another package's world
+            out[v].update(
+                env_successes=int(sum(bool(r["env_success"]) for r in mine)),
+                env_steps_median=_median(mine, "env_steps"),
+                env_steps_median_successes=_median(wins, "env_steps"),
+                final_distance_m_median=_median(mine, "final_distance_m"),
+                max_tip_deg_median=_median(mine, "max_tip_deg"),
+                cpu_s_total=round(float(sum(r.get("cpu_s") or 0.0 for r in mine)), 1))
     return out
 
 
+def world_table(summary: dict[str, Any]) -> str:
+    """The table of a sweep in another package's world: success (the environment's signal,
+    with the tip judged on the tall box) with its Wilson interval, the environment's own
+    successes, environment steps, final distance, pushes, violations, CPU time of the cell."""
+    lines = ["| model | success | Wilson 95 % | env success | env steps (median; of successes) "
+             "| final distance (cm) | pushes | learning pushes | max tip (deg) | violations "
+             "| fallen | CPU (min) |", "|" + " --- |" * 12]
+
+    def f(v: float | None, spec: str, scale: float = 1.0) -> str:
+        return "-" if v is None else format(scale * v, spec)
+
+    for name, s in summary["variants"].items():
+        lo, hi = s["wilson95"]
+        lines.append(
+            f"| {name} | {s['successes']}/{s['n']} | {lo:.2f}-{hi:.2f} | "
+            f"{s['env_successes']}/{s['n']} | {f(s['env_steps_median'], '.0f')}; "
+            f"{f(s['env_steps_median_successes'], '.0f')} | "
+            f"{f(s['final_distance_m_median'], '.1f', 100.0)} | "
+            f"{f(s['pushes_median'], '.1f')} | {f(s['learning_pushes_median'], '.1f')} | "
+            f"{f(s['max_tip_deg_median'], '.1f')} | {s['violations']} | {s['fallen']} | "
+            f"{s['cpu_s_total'] / 60.0:.2f} |")
+    return "\n".join(lines)
+
+
 def push_table(summary: dict[str, Any]) -> str:
-    """The sweep's table as Markdown, one row per variant."""
+    """The sweep's table as Markdown, one row per variant (:func:`world_table` for a sweep
+    in another package's world)."""
+    if summary.get("world", "table") != "table":
+        return world_table(summary)
     head = ("| model | success | Wilson 95 % | pushes | learning pushes | pos err (cm) | "
             "yaw err (deg) | NMSE dx/dy/dyaw | NLPD dx/dy/dyaw | decision (ms) | "
             "violations |")
