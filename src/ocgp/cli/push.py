@@ -76,7 +76,7 @@ def register(kinds: Any) -> None:
     add_run_options(push, set_example="push.goal_tol_m=0.03")
 
     def run_one(args: Any) -> int:
-        from ocgp.experiments.push_episode import run_push
+        from ocgp.experiments.push_external import run_world_push
 
         cfg = _push_config(args, {"object": args.object, "model": args.model,
                                   "scene": args.scene})
@@ -84,7 +84,7 @@ def register(kinds: Any) -> None:
         name = f"push-{what}-{cfg.model}" + (
             f"-{cfg.scene}" if cfg.scene != "none" else "") + f"-s{cfg.seed}"
         out = args.out or default_out(name)
-        metrics = run_push(cfg, out, overwrite=args.overwrite, progress=True)
+        metrics = run_world_push(cfg, out, overwrite=args.overwrite, progress=True)
         print(f"run directory: {out}")
         if metrics.get("figures") == "written":
             print(f"report: {Path(out) / 'report.html'}")

@@ -23,11 +23,13 @@ from __future__ import annotations
 import contextlib
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ocgp.errors import InvalidInputError
 from ocgp.experiments.metrics import output_scores
 from ocgp.experiments.push_config import PushConfig
 from ocgp.experiments.push_scene import (
@@ -347,14 +349,6 @@ def summary_row(metrics: dict[str, Any]) -> str:
             f"{metrics['planner_ms_median']} ms ({metrics['end']})")
 
 
-def _make_episode(cfg: PushConfig) -> PushEpisode:
-    if cfg.world == "table":
-        return PushEpisode(cfg)
-    from ocgp.experiments.push_external import ExternalPushEpisode
-
-    return ExternalPushEpisode(cfg)
-
-
 def _can_draw(cfg: PushConfig) -> bool:
     """Whether this run draws figures: on the table when asked (the ``viz`` extra is
     required); in an external world when asked and matplotlib is there (``.venv-external``
@@ -367,21 +361,34 @@ def _can_draw(cfg: PushConfig) -> bool:
 
 
 def run_push(cfg: PushConfig, out: str | Path | None, overwrite: bool = False,
-             progress: bool = True) -> dict[str, Any]:
+             progress: bool = True,
+             episode_class: Callable[[PushConfig], PushEpisode] | None = None
+             ) -> dict[str, Any]:
     """Run one push episode; with ``out``, write its run directory (``config.toml``,
     ``pushes.jsonl`` as it runs, ``data.npz``, ``metrics.json``, then figures and
-    ``report.html``, whose failures are recorded, never raised). Returns the metrics."""
+    ``report.html``, whose failures are recorded, never raised). Returns the metrics.
+
+    ``episode_class`` makes the episode (default :class:`PushEpisode`, ocgp's table); an
+    external world's is :class:`~ocgp.experiments.push_external.ExternalPushEpisode`
+    (:func:`~ocgp.experiments.push_external.run_world_push` passes it)."""
+    if episode_class is None:
+        if cfg.world != "table":
+            raise InvalidInputError(
+                f"world={cfg.world!r}: run it through ocgp.experiments.push_external."
+                "run_world_push (or ocgp experiment push --world)")
+        episode_class = PushEpisode
     if cfg.world == "table":
         require_extras("sim", what="a push episode")
         if cfg.figures and out is not None:
             require_extras("viz", what="a push episode's figures (figures = false: none)")
+
     draw = _can_draw(cfg)
     rundir = RunDir(out, overwrite=overwrite) if out is not None else None
     with rundir if rundir is not None else contextlib.nullcontext():
         started = time.perf_counter()
         if rundir is not None:
             write_config(rundir, cfg)
-        episode = _make_episode(cfg)
+        episode = episode_class(cfg)
         log = rundir.stream("pushes.jsonl") if rundir is not None else None
         episode.push_log = log
         try:

@@ -41,18 +41,20 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ocgp.experiments.push_config import PushConfig
-from ocgp.experiments.push_episode import PushEpisode, make_push_model, planar
+from ocgp.experiments.push_episode import PushEpisode, make_push_model, planar, run_push
 from ocgp.experiments.push_scene import PushScene
 from ocgp.geometry.pushes import PushGeometry
 from ocgp.planning.push_mpc import PushDecision, PushMPC
 from ocgp.planning.push_scripted import ScriptedPusher
 
-__all__ = ["WORLD_DEFAULTS", "ExternalPushEpisode", "YawFree", "resample", "world_overrides"]
+__all__ = ["WORLD_DEFAULTS", "ExternalPushEpisode", "YawFree", "resample", "run_world_push",
+           "world_overrides"]
 
 OBJECT_NAMES = {"metaworld-push": "puck", "fetch-push": "block", "fetch-tallbox": "tallbox"}
 """The object each world brings (``metrics.json``: ``object``)."""
@@ -246,3 +248,17 @@ class ExternalPushEpisode(PushEpisode):
                        if not pushes else f"PushMPC on {self.cfg.model}"),
         })
         return out
+
+
+def run_world_push(cfg: PushConfig, out: str | Path | None, overwrite: bool = False,
+                   progress: bool = True) -> dict[str, Any]:
+    """:func:`~ocgp.experiments.push_episode.run_push` in ``cfg.world``: on ocgp's table as
+    there, in an external world through :class:`ExternalPushEpisode` (its package and MuJoCo
+    checked first, before the run directory is made)."""
+    if cfg.world == "table":
+        return run_push(cfg, out, overwrite=overwrite, progress=progress)
+    from ocgp.world.external.registry import require_world
+
+    require_world(cfg.world)
+    return run_push(cfg, out, overwrite=overwrite, progress=progress,
+                    episode_class=ExternalPushEpisode)

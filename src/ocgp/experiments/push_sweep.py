@@ -21,7 +21,7 @@ import numpy as np
 
 from ocgp.errors import InvalidInputError
 from ocgp.experiments.push_config import PUSH_MODELS, PushConfig
-from ocgp.experiments.push_episode import run_push
+from ocgp.experiments.push_external import run_world_push
 from ocgp.experiments.sweep_stats import wilson_interval
 from ocgp.io.atomic import atomic_write_text, to_jsonable
 
@@ -78,8 +78,8 @@ def run_push_sweep(base: PushConfig, variants: list[str], seeds: list[int], out:
             run = out / f"{variant}-s{seed}"
             metrics = _finished(run)
             if metrics is None:
-                metrics = run_push(_config(base, variant, seed), run, overwrite=run.exists(),
-                                   progress=progress)
+                metrics = run_world_push(_config(base, variant, seed), run,
+                                         overwrite=run.exists(), progress=progress)
             rows.append({"variant": variant, **metrics})
     summary = {"object": base.object, "scene": base.scene, "world": base.world, "seeds": seeds,
                "variants": summarise(rows, variants), "rows": rows}

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ocgp.errors import InvalidInputError, MissingExtraError
-from ocgp.geometry import Box, Workspace
+from ocgp.geometry import Box, Shape, Workspace
 from ocgp.world.external.frames import pose_from_position_quat, quat_from_intrinsic_xyz
 
 __all__ = ["TABLE_Z", "FetchPush", "FetchTallBox"]
@@ -124,7 +124,7 @@ class FetchPush:
     env_steps_per_step = 1
     object_radius = 0.025 * float(np.sqrt(2.0))
     object_height = 0.05
-    object_shape = Box((0.025, 0.025, 0.025))
+    object_shape: Shape = Box((0.025, 0.025, 0.025))
 
     def __init__(self, push_height: float = 0.015) -> None:
         self._env = self._make()

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ocgp.errors import MissingExtraError
-from ocgp.geometry import Cylinder, Workspace
+from ocgp.geometry import Cylinder, Shape, Workspace
 from ocgp.world.external.frames import pose_from_position_quat
 
 __all__ = ["MetaWorldPush"]
@@ -54,7 +54,7 @@ class MetaWorldPush:
     workspace = Workspace(-0.25, 0.25, 0.45, 0.95)
     object_radius = 0.02
     object_height = 0.04
-    object_shape = Cylinder(0.02, 0.04)  # objGeom: a cylinder, half sizes (0.02, 0.02)
+    object_shape: Shape = Cylinder(0.02, 0.04)  # objGeom: a cylinder, half sizes 0.02, 0.02
     ee_radius = 0.015
     robot = "sawyer"
     max_step = 0.02

@@ -1,0 +1,124 @@
+"""The push task's world option without the external packages: the config's checks, the world
+defaults, the path's resampling, the yaw-free planner, the CLI's one-line refusals and the
+sweep's world table (the episodes themselves run in tests/external, ``make test-external``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cli_runner import run as run_cli
+from ocgp.errors import ConfigError, MissingExtraError
+from ocgp.experiments.push_config import PUSH_WORLDS, PushConfig
+from ocgp.experiments.push_external import WORLD_DEFAULTS, YawFree, resample, world_overrides
+from ocgp.experiments.push_sweep import push_table, summarise
+from ocgp.io.config import load_config
+from ocgp.planning.push_mpc import PushDecision
+from ocgp.world.external.registry import WORLD_NAMES, require_world
+
+
+def test_every_external_world_is_a_push_world_with_its_defaults() -> None:
+    assert set(PUSH_WORLDS) == {"table", *WORLD_NAMES}
+    assert world_overrides("table") == []
+    for name in WORLD_NAMES:
+        cfg = load_config(PushConfig, None, [*world_overrides(name), f"world={name}"])
+        assert cfg.push.goal_tol_deg == 180.0  # the yaw is free: no environment judges it
+        assert cfg.push.goal_tol_m < 0.05  # inside the environments' 5 cm
+    fetch = load_config(PushConfig, None, list(WORLD_DEFAULTS["fetch-push"]))
+    assert fetch.external.world_options() == {"max_step": 0.03, "env_steps_per_step": None,
+                                              "gain": 1.6}
+
+
+def test_the_default_world_is_the_table_and_unchanged() -> None:
+    cfg = PushConfig()
+    assert cfg.world == "table"
+    assert cfg.external.world_options() == {"max_step": None, "env_steps_per_step": None,
+                                            "gain": 1.0}
+
+
+@pytest.mark.parametrize("sets", [["scene=bottles"], ["model=analytic"]])
+def test_an_external_world_refuses_a_scene_or_the_analytic_model(sets) -> None:
+    with pytest.raises(ConfigError, match="brings its own object and goal"):
+        load_config(PushConfig, None, ["world=fetch-push", *sets])
+
+
+def test_resample_spaces_targets_by_arc_length_and_keeps_the_ends() -> None:
+    arc = np.column_stack([np.cos(np.linspace(0, math.pi, 11)),
+                           np.sin(np.linspace(0, math.pi, 11))]) * 0.07
+    out = resample(arc, 0.03)
+    assert np.allclose(out[0], arc[0]) and np.allclose(out[-1], arc[-1])
+    steps = np.hypot(*np.diff(out, axis=0).T)
+    assert np.all(steps <= 0.03 + 1e-12)
+    assert len(out) - 1 < len(arc) - 1  # fewer moves than the arc's chords
+    assert len(out) - 1 == math.ceil(0.07 * math.pi * 0.999 / 0.03)  # about pi r / 3 cm
+    assert resample(np.zeros((3, 2)), 0.03).shape == (1, 2)  # no length: stay
+
+
+class _Planner:
+    def __init__(self) -> None:
+        self.goal = np.array([0.1, 0.2, 0.0])
+        self.seen: list[np.ndarray] = []
+
+    def decide(self, ee_xy: np.ndarray, state: np.ndarray) -> PushDecision:
+        self.seen.append(np.array(self.goal))
+        z = np.zeros(3)
+        return PushDecision("push", z, z[None], z, z, False)
+
+
+def test_yaw_free_aims_at_the_objects_own_yaw_and_keeps_the_position() -> None:
+    inner = _Planner()
+    planner = YawFree(inner)  # type: ignore[arg-type]
+    for yaw in (0.5, -2.0):
+        planner.decide(np.zeros(2), np.array([0.0, 0.0, yaw]))
+    assert [g[2] for g in inner.seen] == [0.5, -2.0]
+    assert all(np.allclose(g[:2], [0.1, 0.2]) for g in inner.seen)
+
+
+def test_the_cli_refuses_an_object_or_scene_with_a_world_in_one_line(tmp_path, capsys) -> None:
+    for flag, value in (("--object", "lshape"), ("--scene", "bottles")):
+        code, _, err = run_cli(["experiment", "push", "--world", "fetch-push", flag, value,
+                                "--out", tmp_path / "run"], capsys)
+        assert code != 0 and len(err.strip().splitlines()) == 1
+        assert f"{flag} {value}" in err and "brings its own" in err
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_world_without_its_package_or_mujoco_is_one_line_before_the_run(tmp_path,
+                                                                          capsys) -> None:
+    try:
+        require_world("metaworld-push")
+    except MissingExtraError:
+        code, _, err = run_cli(["experiment", "push", "--world", "metaworld-push", "--out",
+                                tmp_path / "run"], capsys)
+        assert code != 0 and "make external" in err and len(err.strip().splitlines()) == 1
+        assert not (tmp_path / "run").exists()
+    else:
+        pytest.skip("the external worlds run here (.venv-external)")
+
+
+def _row(variant: str, seed: int, success: bool, steps: int, pushes: int | None,
+         cpu: float) -> dict[str, object]:
+    return {"variant": variant, "seed": seed, "success": success, "env_success": success,
+            "env_steps": steps, "final_distance_m": 0.04 if success else 0.2,
+            "final_pos_err_m": 0.04, "final_yaw_err_deg": None, "pushes": pushes,
+            "learning_pushes": None if pushes is None else 1, "planner_ms_median": None,
+            "violations": 0, "fallen": 0, "max_tip_deg": 2.0, "calibration": None,
+            "cpu_s": cpu}
+
+
+def test_the_world_table_counts_env_successes_steps_and_cpu() -> None:
+    rows = [_row("oc", 0, True, 30, 5, 6.0), _row("oc", 1, False, 50, 8, 6.0),
+            _row("scripted", 0, True, 20, None, 1.5), _row("scripted", 1, True, 24, None, 1.5)]
+    variants = summarise(rows, ["oc", "scripted"])
+    assert variants["oc"]["env_successes"] == 1 and variants["oc"]["env_steps_median"] == 40
+    assert variants["oc"]["env_steps_median_successes"] == 30
+    assert variants["oc"]["cpu_s_total"] == 12.0
+    assert variants["scripted"]["pushes_median"] is None
+    table = push_table({"world": "fetch-push", "variants": variants})
+    lines = table.splitlines()
+    assert lines[0].startswith("| model | success | Wilson 95 % | env success")
+    assert lines[2].startswith("| oc | 1/2 | 0.09-0.91 | 1/2 | 40; 30 | 12.0 | 6.5 |")
+    assert lines[2].endswith("| 0 | 0 | 0.20 |")
+    assert lines[3].startswith("| scripted | 2/2 | 0.34-1.00 | 2/2 | 22; 22 | 4.0 | - | - |")
