@@ -215,6 +215,16 @@ class ExternalPushEpisode(PushEpisode):
                 self._step(target, -1)
         self.end_reason = self.halt_reason()
 
+    def final_frame(self) -> tuple[np.ndarray | None, str]:
+        """An RGB frame of the environment now and ``"written"``, or None and why not (no
+        OpenGL context: set ``MUJOCO_GL=egl``); never raises."""
+        try:
+            from ocgp.world.external.render import render_frame
+
+            return render_frame(self.world), "written"
+        except Exception as exc:  # noqa: BLE001 - a frame never loses the episode
+            return None, f"unavailable: {type(exc).__name__}: {exc}"
+
     # ------------------------------------------------------------------ results
     def arrays(self) -> dict[str, np.ndarray]:
         out = super().arrays()
@@ -260,5 +270,37 @@ def run_world_push(cfg: PushConfig, out: str | Path | None, overwrite: bool = Fa
     from ocgp.world.external.registry import require_world
 
     require_world(cfg.world)
-    return run_push(cfg, out, overwrite=overwrite, progress=progress,
-                    episode_class=ExternalPushEpisode)
+    frames: list[tuple[np.ndarray | None, str]] = []
+
+    class _Framed(ExternalPushEpisode):
+        def close(self) -> None:
+            if cfg.figures and out is not None:
+                frames.append(self.final_frame())
+            super().close()
+
+    metrics = run_push(cfg, out, overwrite=overwrite, progress=progress, episode_class=_Framed)
+    if frames and out is not None:
+        _write_frame(Path(out), metrics, *frames[0])
+    return metrics
+
+
+def _write_frame(out: Path, metrics: dict[str, Any], frame: np.ndarray | None,
+                 status: str) -> None:
+    """``out/frame.png`` (the environment at the episode's end) and its status in
+    ``metrics.json`` (``frame``)."""
+    import json
+
+    from ocgp.io.atomic import atomic_write_text
+
+    if frame is not None:
+        try:
+            import imageio.v3 as iio
+
+            iio.imwrite(out / "frame.png", frame)
+        except Exception as exc:  # noqa: BLE001
+            status = f"unavailable: {type(exc).__name__}: {exc}"
+    metrics["frame"] = status
+    path = out / "metrics.json"
+    data = {**json.loads(path.read_text()), "frame": status}  # as RunDir wrote it, and this
+    atomic_write_text(path, json.dumps(data, indent=2, allow_nan=False, ensure_ascii=False)
+                      + "\n")
