@@ -180,7 +180,7 @@ class PushEpisode:
             if self.halt_reason():
                 return False
             self._step(target, push_index)
-            if guard and float(np.max(self.obs.tip_angles)) > level:
+            if guard and self.tilt_alarm(level):
                 return False
         return True
 
@@ -237,6 +237,10 @@ class PushEpisode:
         """The world steps' targets along a polyline: every vertex, and points between so
         that no move exceeds ``max_step``."""
         return densify(path, self.max_step)
+
+    def tilt_alarm(self, level: float) -> bool:
+        """Whether a stroke must stop now: an observed tip angle above ``level`` (rad)."""
+        return float(np.max(self.obs.tip_angles)) > level
 
     def retract_point(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
         """Where the end effector retracts to after a stroke from ``start`` to ``end``

@@ -23,7 +23,8 @@ and nothing else of the package. What changes:
   the Fetch worlds; neither makes discrete pushes (``pushes`` is null).
 * **the tall box** (``fetch-tallbox``) is tippable: its tip angle is measured from its
   observed pose and the stroke stops when it passes ``threshold - retreat_margin``, as on
-  ocgp's table; a tip violation (the true peak above ``push.threshold_deg``) or a fall fails
+  ocgp's table, or would pass it at the next step at the rate it rose in the last
+  (:meth:`ExternalPushEpisode.tilt_alarm`); a tip violation (the true peak above ``push.threshold_deg``) or a fall fails
   the episode.
 
 The world defaults (:data:`WORLD_DEFAULTS`) are the settings a world's run starts from
@@ -179,6 +180,18 @@ class ExternalPushEpisode(PushEpisode):
         would spend the environment's step limit on them. A stroke is one straight piece,
         so it stays straight."""
         return resample(path, self.max_step)
+
+    def tilt_alarm(self, level: float) -> bool:
+        """An observed tip angle above ``level``; on a tippable object (:data:`TIPPABLE`)
+        also one that would pass it at the next world step if it grew as much as it did in
+        the last (the tall box tips about 4 deg per centimetre pushed, and keeps going a
+        little after the push stops)."""
+        if self.cfg.world not in TIPPABLE:
+            return super().tilt_alarm(level)
+        tips = self.steps["tips_obs"]
+        now = float(np.max(tips[-1]))
+        rise = max(now - float(np.max(tips[-2])), 0.0) if len(tips) > 1 else 0.0
+        return now + rise > level
 
     def retract_point(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
         """``push.standoff_m`` back along the stroke from where the end effector is: the way
