@@ -124,6 +124,7 @@ class ExternalPushEpisode(PushEpisode):
                                      **cfg.external.world_options())
         self.obs = self.world.reset(seed=cfg.seed)
         self._env_success = False
+        self._stroking = False
         desc = self.world.description
         shape = self.world.backend.object_shape
         start = planar(self.obs.object_poses[0])
@@ -178,8 +179,16 @@ class ExternalPushEpisode(PushEpisode):
         """Targets ``max_step`` apart along the polyline (by arc length, its last vertex
         kept): the way round the object is an arc of short chords, and a step per chord
         would spend the environment's step limit on them. A stroke is one straight piece,
-        so it stays straight."""
-        return resample(path, self.max_step)
+        so it stays straight; on a tippable object it goes at half the step
+        (:data:`TIPPABLE`), so that the box is met slowly."""
+        return resample(path, self.max_step * (0.5 if self._stroking else 1.0))
+
+    def _follow(self, path: np.ndarray, push_index: int, guard: bool = False) -> bool:
+        self._stroking = guard and self.cfg.world in TIPPABLE
+        try:
+            return super()._follow(path, push_index, guard)
+        finally:
+            self._stroking = False
 
     def tilt_alarm(self, level: float) -> bool:
         """An observed tip angle above ``level``; on a tippable object (:data:`TIPPABLE`)
