@@ -24,11 +24,11 @@ and nothing else of the package. What changes:
 * **the tall box** (``fetch-tallbox``) is tippable: its tip angle is measured from its
   observed pose and the stroke stops when it passes ``threshold - retreat_margin``, as on
   ocgp's table, or would pass it at the next step at the rate it rose in the last
-  (:meth:`ExternalPushEpisode.tilt_alarm`); a tip violation (the true peak above ``push.threshold_deg``) or a fall fails
-  the episode.
+  (:meth:`ExternalPushEpisode.tilt_alarm`), and its strokes go at half the step; a tip
+  violation (the true peak above ``push.threshold_deg``) or a fall fails the episode.
 
 The world defaults (:data:`WORLD_DEFAULTS`) are the settings a world's run starts from
-before ``--set`` (chosen on seeds 100-109, docs/external.md): the goal's tolerance for the
+before ``--set`` (chosen on seeds 100-119, docs/external.md): the goal's tolerance for the
 planner (the environment's radius is 5 cm; the planner aims at 3 cm) and the free yaw; for
 Meta-World at most 4 environment steps per world step (the hand need not settle at every
 2 cm waypoint); for FetchPush, whose 50-step limit leaves room for few pushes, 3 cm world
