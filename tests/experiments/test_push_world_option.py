@@ -12,7 +12,13 @@ import pytest
 from cli_runner import run as run_cli
 from ocgp.errors import ConfigError, MissingExtraError
 from ocgp.experiments.push_config import PUSH_WORLDS, PushConfig
-from ocgp.experiments.push_external import WORLD_DEFAULTS, YawFree, resample, world_overrides
+from ocgp.experiments.push_external import (
+    WORLD_DEFAULTS,
+    ExternalPushEpisode,
+    YawFree,
+    resample,
+    world_overrides,
+)
 from ocgp.experiments.push_sweep import push_table, summarise
 from ocgp.io.config import load_config
 from ocgp.planning.push_mpc import PushDecision
@@ -122,3 +128,42 @@ def test_the_world_table_counts_env_successes_steps_and_cpu() -> None:
     assert lines[2].startswith("| oc | 1/2 | 0.09-0.91 | 1/2 | 40; 30 | 12.0 | 6.5 |")
     assert lines[2].endswith("| 0 | 0 | 0.20 |")
     assert lines[3].startswith("| scripted | 2/2 | 0.34-1.00 | 2/2 | 22; 22 | 4.0 | - | - |")
+
+
+def _bare(world: str, tips_deg: list[float]) -> ExternalPushEpisode:
+    """An ExternalPushEpisode's loop state without its world: the rules that read only the
+    observations recorded so far."""
+    episode = object.__new__(ExternalPushEpisode)
+    episode.cfg = load_config(PushConfig, None, [*world_overrides(world), f"world={world}"])
+    episode.steps = {"tips_obs": [np.radians([t]) for t in tips_deg]}
+    latest = episode.steps["tips_obs"][-1] if tips_deg else np.zeros(1)
+    episode.obs = type("Obs", (), {"tip_angles": latest, "ee_xy": np.array([0.30, 0.10])})()
+    episode.max_step = 0.01
+    episode._stroking = False
+    return episode
+
+
+def test_the_tall_boxs_stroke_stops_before_the_tilt_would_pass_the_level() -> None:
+    level = math.radians(5.0)
+    # 2.4 deg then 4.0: below the level, but at that rate 5.6 at the next step
+    assert _bare("fetch-tallbox", [2.4, 4.0]).tilt_alarm(level)
+    assert not _bare("fetch-tallbox", [3.5, 4.0]).tilt_alarm(level)  # 4.5 next: goes on
+    assert not _bare("fetch-tallbox", [4.9]).tilt_alarm(level)  # no rate yet
+    assert _bare("fetch-tallbox", [5.1]).tilt_alarm(level)
+    # the cube and the puck keep the table's rule: only the tilt now counts
+    assert not _bare("fetch-push", [2.4, 4.0]).tilt_alarm(level)
+    assert _bare("metaworld-push", [0.0, 5.1]).tilt_alarm(level)
+
+
+def test_the_tall_boxs_strokes_go_at_half_the_step() -> None:
+    episode = _bare("fetch-tallbox", [])
+    line = np.array([[0.0, 0.0], [0.04, 0.0]])
+    assert len(episode.waypoints(line)) - 1 == 4  # 1 cm moves round the object
+    episode._stroking = True
+    assert len(episode.waypoints(line)) - 1 == 8  # 0.5 cm along a stroke
+
+
+def test_the_retract_is_the_standoff_back_along_the_stroke() -> None:
+    episode = _bare("fetch-push", [])
+    back = episode.retract_point(np.array([0.0, 0.1]), np.array([0.2, 0.1]))
+    assert np.allclose(back, [0.30 - episode.cfg.push.standoff_m, 0.10])
