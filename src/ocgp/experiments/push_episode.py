@@ -23,11 +23,13 @@ from __future__ import annotations
 import contextlib
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ocgp.errors import InvalidInputError
 from ocgp.experiments.metrics import output_scores
 from ocgp.experiments.push_config import PushConfig
 from ocgp.experiments.push_scene import (
@@ -79,6 +81,22 @@ class BottleTipBound:
         return out
 
 
+def make_push_model(cfg: PushConfig, geometry: PushGeometry, state0: np.ndarray) -> Any:
+    """The displacement model of ``cfg.model`` (None for ``scripted``), learning from nothing;
+    the full-state model's known zeros start at the object's first planar state ``state0``."""
+    if cfg.model == "oc":
+        return ObjectCentricPushModel(geometry, symmetry=cfg.push.symmetry)
+    if cfg.model == "fs":
+        model = FullStatePushModel(geometry)
+        model.initialise(state0)
+        return model
+    if cfg.model == "analytic":
+        return PusherSliderModel(geometry, NOMINAL_CONTACT_FRICTION,
+                                 cfg.push.analytic_friction_scale,
+                                 cfg.push.analytic_pressure_scale)
+    return None
+
+
 class PushEpisode:
     """The world -> model -> planner loop of one push episode, with its records."""
 
@@ -98,17 +116,7 @@ class PushEpisode:
         self.ee_height, self.max_step = desc.ee_height, desc.max_step
         self.geometry = PushGeometry(self.scene.shape, desc.ee_radius,
                                      standoff=cfg.push.standoff_m)
-        state0 = planar(self.obs.object_poses[0])
-        self.model: Any = None
-        if cfg.model == "oc":
-            self.model = ObjectCentricPushModel(self.geometry, symmetry=cfg.push.symmetry)
-        elif cfg.model == "fs":
-            self.model = FullStatePushModel(self.geometry)
-            self.model.initialise(state0)
-        elif cfg.model == "analytic":
-            self.model = PusherSliderModel(
-                self.geometry, NOMINAL_CONTACT_FRICTION, cfg.push.analytic_friction_scale,
-                cfg.push.analytic_pressure_scale)
+        self.model: Any = make_push_model(cfg, self.geometry, planar(self.obs.object_poses[0]))
         n = self.obs.n_objects
         self.tips: MultiObjectModel | None = None
         self.bound: BottleTipBound | None = None
@@ -168,11 +176,11 @@ class PushEpisode:
         """Move through the polyline in steps of at most ``max_step``; with ``guard``, stop
         when an observed tip angle passes the retreat level. True if it went all the way."""
         level = self.threshold - math.radians(self.cfg.push.retreat_margin_deg)
-        for target in densify(path, self.max_step)[1:]:
-            if len(self.steps["ee"]) > self.cfg.push.max_steps:
+        for target in self.waypoints(path)[1:]:
+            if self.halt_reason():
                 return False
             self._step(target, push_index)
-            if guard and float(np.max(self.obs.tip_angles)) > level:
+            if guard and self.tilt_alarm(level):
                 return False
         return True
 
@@ -200,7 +208,7 @@ class PushEpisode:
             start, _, end = (to_world(before[None], p)[0]
                              for p in self.geometry.stroke(push[None]))
             completed = self._follow(np.array([self.obs.ee_xy, start, end]), k, guard=True)
-            self._follow(np.array([self.obs.ee_xy, start]), k)  # retract
+            self._follow(np.array([self.obs.ee_xy, self.retract_point(start, end)]), k)
             after_pose = np.array(self.obs.object_poses[0])
             moved = displacement(before_pose, after_pose)
             mean, var = (np.zeros(3), np.zeros(3))
@@ -213,13 +221,38 @@ class PushEpisode:
                               exploratory=bool(decision.exploratory), decide_ms=1e3 * decide_s,
                               predict_calls=decision.predict_calls, completed=completed,
                               feasible=decision.feasible)
-            if len(self.steps["ee"]) > cfg.push.max_steps:
-                self.end_reason = f"world step cap of {cfg.push.max_steps} reached"
+            halt = self.halt_reason()
+            if halt:
+                self.end_reason = halt
                 break
         else:
             state = planar(self.obs.object_poses[0])
             self.end_reason = ("at the goal (observed)" if self._at_goal(state)
                                else f"push budget of {cfg.push.max_pushes} used up")
+
+    def close(self) -> None:
+        """Release the world (the table's needs nothing)."""
+
+    def waypoints(self, path: np.ndarray) -> np.ndarray:
+        """The world steps' targets along a polyline: every vertex, and points between so
+        that no move exceeds ``max_step``."""
+        return densify(path, self.max_step)
+
+    def tilt_alarm(self, level: float) -> bool:
+        """Whether a stroke must stop now: an observed tip angle above ``level`` (rad)."""
+        return float(np.max(self.obs.tip_angles)) > level
+
+    def retract_point(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """Where the end effector retracts to after a stroke from ``start`` to ``end``
+        (world ``(2,)``): back to the stroke's start."""
+        return start
+
+    def halt_reason(self) -> str:
+        """Why the episode must stop moving now ("" while it may go on): here the cap on
+        world steps."""
+        if len(self.steps["ee"]) > self.cfg.push.max_steps:
+            return f"world step cap of {self.cfg.push.max_steps} reached"
+        return ""
 
     def _at_goal(self, state: np.ndarray) -> bool:
         pos, yaw = self.errors(state)
@@ -303,6 +336,15 @@ class PushEpisode:
 
 def summary_row(metrics: dict[str, Any]) -> str:
     """One line of a finished episode."""
+    if "env_steps" in metrics:  # another package's world (ocgp.experiments.push_external)
+        pushes = ("" if metrics["pushes"] is None else
+                  f", {metrics['pushes']} pushes ({metrics['learning_pushes']} learning)")
+        return (f"{metrics['world']} {metrics['model']} seed {metrics['seed']}: "
+                f"{'success' if metrics['success'] else 'failure'} in "
+                f"{metrics['env_steps']}/{metrics['env_step_limit']} environment steps"
+                f"{pushes}, final distance {100 * metrics['final_distance_m']:.1f} cm, "
+                f"max tip {metrics['max_tip_deg']:.1f} deg, {metrics['violations']} "
+                f"violations ({metrics['end']})")
     return (f"{metrics['object']} {metrics['model']} seed {metrics['seed']}: "
             f"{'success' if metrics['success'] else 'failure'} after {metrics['pushes']} "
             f"pushes ({metrics['learning_pushes']} learning), final error "
@@ -311,38 +353,67 @@ def summary_row(metrics: dict[str, Any]) -> str:
             f"{metrics['planner_ms_median']} ms ({metrics['end']})")
 
 
+def _can_draw(cfg: PushConfig) -> bool:
+    """Whether this run draws figures: on the table when asked (the ``viz`` extra is
+    required); in an external world when asked and matplotlib is there (``.venv-external``
+    has none: the run records ``figures = "off"`` and a ``figures_note``)."""
+    import importlib.util
+
+    if cfg.world == "table" or not cfg.figures:
+        return cfg.figures
+    return importlib.util.find_spec("matplotlib") is not None
+
+
 def run_push(cfg: PushConfig, out: str | Path | None, overwrite: bool = False,
-             progress: bool = True) -> dict[str, Any]:
+             progress: bool = True,
+             episode_class: Callable[[PushConfig], PushEpisode] | None = None
+             ) -> dict[str, Any]:
     """Run one push episode; with ``out``, write its run directory (``config.toml``,
     ``pushes.jsonl`` as it runs, ``data.npz``, ``metrics.json``, then figures and
-    ``report.html``, whose failures are recorded, never raised). Returns the metrics."""
-    require_extras("sim", what="a push episode")
-    if cfg.figures and out is not None:
-        require_extras("viz", what="a push episode's figures (figures = false: none)")
+    ``report.html``, whose failures are recorded, never raised). Returns the metrics.
+
+    ``episode_class`` makes the episode (default :class:`PushEpisode`, ocgp's table); an
+    external world's is :class:`~ocgp.experiments.push_external.ExternalPushEpisode`
+    (:func:`~ocgp.experiments.push_external.run_world_push` passes it)."""
+    if episode_class is None:
+        if cfg.world != "table":
+            raise InvalidInputError(
+                f"world={cfg.world!r}: run it through ocgp.experiments.push_external."
+                "run_world_push (or ocgp experiment push --world)")
+        episode_class = PushEpisode
+    if cfg.world == "table":
+        require_extras("sim", what="a push episode")
+        if cfg.figures and out is not None:
+            require_extras("viz", what="a push episode's figures (figures = false: none)")
+
+    draw = _can_draw(cfg)
     rundir = RunDir(out, overwrite=overwrite) if out is not None else None
     with rundir if rundir is not None else contextlib.nullcontext():
         started = time.perf_counter()
         if rundir is not None:
             write_config(rundir, cfg)
-        episode = PushEpisode(cfg)
+        episode = episode_class(cfg)
         log = rundir.stream("pushes.jsonl") if rundir is not None else None
         episode.push_log = log
         try:
             episode.run()
+            field = episode.field()
+            arrays = {**episode.arrays(), **(field or {})}
+            metrics = episode.metrics(time.perf_counter() - started)
         finally:
             if log is not None:
                 log.close()
-        field = episode.field()
-        arrays = {**episode.arrays(), **(field or {})}
-        metrics = episode.metrics(time.perf_counter() - started)
+            episode.close()
         if progress:
             print(summary_row(metrics))
         if rundir is None:
             return metrics
         rundir.save_arrays("data.npz", **arrays)
-        figures_pending(metrics, cfg.figures)
+        figures_pending(metrics, draw)
+        if cfg.figures and not draw:
+            metrics["figures_note"] = "matplotlib is not installed here (.venv-external)"
         rundir.write_metrics(metrics)
-        if cfg.figures:
+        if draw:
             errors = _figures(rundir, arrays, metrics, cfg, episode, started)
             figures_done(metrics, errors)
         metrics["wall_s"] = round(time.perf_counter() - started, 2)
