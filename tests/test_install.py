@@ -5,7 +5,7 @@ MuJoCo, matplotlib or mink, and the README's install section installs what it sa
 Each venv is made by uv (``requirements/dev.txt`` installs it with ``make install``) with the
 lock as constraints, so every package has the locked version; the wheels come from uv's cache,
 which ``make install`` filled, but uv may ask the index whether its pages are current, and the
-README's ``pip install .`` builds in an isolated environment: PyPI must be reachable.
+README's ``pip install .`` builds in an isolated environment: the package index must be reachable.
 """
 
 from __future__ import annotations
