@@ -72,11 +72,11 @@ def test_the_robust_planner_keeps_further_from_an_uncertain_object():
 
 def test_a_bad_pose_covariance_fails_in_one_line():
     objs = np.array([[-0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]])
-    with pytest.raises(InvalidInputError, match=r"pose_cov must be finite \(1, 6, 6\)"):
+    with pytest.raises(InvalidInputError, match=r"pose_cov must be finite \(6, 6\) or \(1, 6, 6\)"):
         _planner(2.0).decide([-0.18, 0.0], objs, pose_cov=np.zeros((2, 6, 6)))
     bad = _cov(0.003)
     bad[0, 0, 0] = -1.0
-    with pytest.raises(InvalidInputError, match="non-negative variances"):
+    with pytest.raises(InvalidInputError, match="pose_cov has a negative eigenvalue"):
         _planner(2.0).decide([-0.18, 0.0], objs, pose_cov=bad)
 
 

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
+from ocgp.geometry.covariance import check_symmetric
 from ocgp.gp.inputs import prior_values
 from ocgp.gp.kernels import Kernel
 from ocgp.gp.means import ConstantMean, PriorMean, ZeroMean
@@ -36,7 +37,6 @@ Float = NDArray[np.float64]
 
 _CHUNK_ELEMENTS = 4_000_000  # bound on the (chunk, n, d) input-gradient blocks
 _PRIOR_STEP = 1e-6  # relative step of the prior mean's central differences
-_SYMMETRY_RTOL = 1e-8
 
 
 def check_extra_noise(value: ArrayLike | None, b: int, name: str = "noise_variance") -> Float:
@@ -97,17 +97,6 @@ def mean_gradient(kernel: Kernel, prior_mean: PriorMean, X: Float, points: Float
         sl = slice(start, start + chunk)
         grad[sl] += np.einsum(spec, kernel.input_gradient(X[sl], points), weights)
     return grad
-
-
-def check_symmetric(cov: Float, name: str) -> float:
-    """Raise one InvalidInputError naming ``name`` unless the covariance(s) ``(..., d, d)``
-    are symmetric to within :data:`_SYMMETRY_RTOL` of their largest entry; returns that
-    scale (for a caller's eigenvalue check)."""
-    scale = float(np.abs(cov).max(initial=0.0)) + 1e-300
-    if np.abs(cov - np.swapaxes(cov, -1, -2)).max(initial=0.0) > _SYMMETRY_RTOL * scale:
-        raise InvalidInputError(f"{name} must be symmetric (a covariance); got "
-                                f"{describe(cov)}")
-    return scale
 
 
 def nigp_variance(gradients: Float, input_cov: ArrayLike, name: str = "input_cov") -> Float:

@@ -27,10 +27,10 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ocgp.errors import InvalidInputError, describe
+from ocgp.errors import InvalidInputError
 from ocgp.geometry import tip_angle
+from ocgp.geometry.covariance import check_pose_cov
 from ocgp.geometry.pose_error import perturb_poses
-from ocgp.gp.input_noise import check_symmetric
 from ocgp.models.inputs import check_at_least
 
 __all__ = ["angle_noise_variance", "check_pose_cov", "input_covariance", "input_jacobian",
@@ -49,27 +49,6 @@ def check_noise_settings(input_noise: object, angle_noise: float) -> tuple[bool,
         raise InvalidInputError(f"input_noise must be True or False; got {input_noise!r}")
     check_at_least(angle_noise, "angle_noise", 0.0, "rad^2 per rad")
     return bool(input_noise), float(angle_noise)
-
-
-def check_pose_cov(cov: ArrayLike, n: int, name: str = "pose_cov") -> Float:
-    """``cov`` as ``n`` pose-error covariances ``(n, 6, 6)`` (a ``(6, 6)`` one is repeated):
-    finite, symmetric, without a negative eigenvalue beyond rounding; else one
-    InvalidInputError naming ``name``."""
-    try:
-        arr = np.asarray(cov, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name} must be (6, 6) or ({n}, 6, 6) covariances of "
-                                f"[dx, dy, dz, rx, ry, rz]; got {describe(cov)}") from None
-    if arr.shape == (6, 6):
-        arr = np.broadcast_to(arr, (n, 6, 6))
-    if arr.shape != (n, 6, 6) or not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"{name} must be finite (6, 6) or ({n}, 6, 6) covariances of "
-                                f"[dx, dy, dz, rx, ry, rz] (m, rad); got {describe(arr)}")
-    scale = check_symmetric(arr, name)
-    if n and float(np.linalg.eigvalsh(arr).min()) < -1e-9 * scale:
-        raise InvalidInputError(f"{name} has a negative eigenvalue (not a covariance); got "
-                                f"{describe(arr)}")
-    return np.array(arr, dtype=np.float64)
 
 
 def perturb_pose(pose: Float, error: Float) -> Float:

@@ -28,31 +28,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ocgp.errors import InvalidInputError
+from ocgp.geometry.covariance import check_pose_cov
 from ocgp.geometry.pose_error import ellipse_errors, perturb_poses
 from ocgp.planning.base import FloatArray
 
 __all__ = ["check_pose_cov", "robust_pose_sets", "worst_of"]
-
-
-def check_pose_cov(pose_cov: object, n: int) -> FloatArray:
-    """``pose_cov`` as ``(n, 6, 6)`` finite symmetric covariances with no negative variance
-    on the diagonal; else one InvalidInputError naming ``pose_cov``."""
-    try:
-        arr = np.asarray(pose_cov, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidInputError(
-            f"pose_cov must be ({n}, 6, 6) pose-error covariances; got {type(pose_cov).__name__}"
-        ) from None
-    if arr.shape != (n, 6, 6) or not np.all(np.isfinite(arr)):
-        raise InvalidInputError(
-            f"pose_cov must be finite ({n}, 6, 6) covariances of [dx, dy, dz, rx, ry, rz] "
-            f"(m, rad); got shape {arr.shape}"
-        )
-    if n and (float(np.min(np.einsum("nii->ni", arr))) < 0
-              or not np.allclose(arr, np.swapaxes(arr, -1, -2), rtol=1e-9, atol=1e-15)):
-        raise InvalidInputError("pose_cov must be symmetric with non-negative variances")
-    return arr
 
 
 def robust_pose_sets(object_poses: FloatArray, pose_cov: FloatArray, margin: float,
