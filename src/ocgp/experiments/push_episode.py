@@ -45,7 +45,7 @@ from ocgp.geometry.outcomes import displacement, planar_yaw, wrap_angle
 from ocgp.geometry.pushes import PushGeometry, densify, push_paths, to_world
 from ocgp.io.rundir import RunDir
 from ocgp.models import MultiObjectModel
-from ocgp.models.push_models import FullStatePushModel, ObjectCentricPushModel
+from ocgp.models.push_models import FullStatePushModel, ObjectCentricPushModel, PushGPSettings
 from ocgp.models.pusher_slider import PusherSliderModel
 from ocgp.planning.push_mpc import PushMPC
 from ocgp.planning.push_scripted import ScriptedPusher
@@ -100,10 +100,11 @@ class PushEpisode:
                                      standoff=cfg.push.standoff_m)
         state0 = planar(self.obs.object_poses[0])
         self.model: Any = None
+        gp = PushGPSettings(per_depth=cfg.push.per_depth, fit_after=cfg.push.fit_after)
         if cfg.model == "oc":
-            self.model = ObjectCentricPushModel(self.geometry, symmetry=cfg.push.symmetry)
+            self.model = ObjectCentricPushModel(self.geometry, gp, symmetry=cfg.push.symmetry)
         elif cfg.model == "fs":
-            self.model = FullStatePushModel(self.geometry)
+            self.model = FullStatePushModel(self.geometry, gp)
             self.model.initialise(state0)
         elif cfg.model == "analytic":
             self.model = PusherSliderModel(

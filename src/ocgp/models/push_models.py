@@ -25,6 +25,7 @@ whenever it has moved ``zero_refresh_m`` since the last set. The analytic baseli
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry.pushes import PushGeometry, check_pushes, to_world
-from ocgp.gp import OnlineGP, make_kernel
+from ocgp.gp import FitWarning, HyperPrior, LogNormal, OnlineGP, ParamPrior, make_kernel
 
 __all__ = ["PushGPSettings", "FullStatePushModel", "ObjectCentricPushModel", "check_states"]
 
@@ -67,6 +68,17 @@ class PushGPSettings:
         noise_ratio: the observation noise std over each output's prior std.
         input_scale: the length (m) offsets, depths and (times 3) positions are divided by.
         zero_angles: angles of the known-zero ring (0: none).
+        per_depth: learn the displacement per stroke of ``input_scale`` instead of the
+            displacement: the target is ``y * input_scale / depth``, the depth leaves the input
+            and a prediction is scaled back by ``depth / input_scale`` (mean) and its square
+            (variance). Quasi-statically a short push moves the object in proportion to the
+            pusher's travel past contact, so one push teaches every depth at its contact, and
+            a stroke that ends where it touches moves nothing without a known-zero ring (none
+            is added).
+        fit_after: fit the kernel's hyperparameters (MAP, :meth:`prior`) after every push
+            once the model has seen this many (0: never; fixed as above). The kernel is then
+            ARD, one lengthscale per input, starting from ``lengthscale``: how fast a turn
+            changes with the offset need not be how fast it changes with the angle.
     """
 
     lengthscale: float = 0.6
@@ -75,6 +87,8 @@ class PushGPSettings:
     noise_ratio: float = 0.05
     input_scale: float = 0.03
     zero_angles: int = 16
+    per_depth: bool = False
+    fit_after: int = 0
 
     def __post_init__(self) -> None:
         for name in ("lengthscale", "displacement_std", "turn_std", "noise_ratio",
@@ -86,6 +100,12 @@ class PushGPSettings:
         if not isinstance(self.zero_angles, int) or self.zero_angles < 0:
             raise InvalidInputError(f"zero_angles must be an integer >= 0; got "
                                     f"{describe(self.zero_angles)}")
+        if not isinstance(self.fit_after, int) or self.fit_after < 0:
+            raise InvalidInputError(f"fit_after must be an integer >= 0; got "
+                                    f"{describe(self.fit_after)}")
+        if not isinstance(self.per_depth, bool):
+            raise InvalidInputError(f"per_depth must be true or false; got "
+                                    f"{describe(self.per_depth)}")
 
     @property
     def output_std(self) -> Float:
@@ -100,16 +120,33 @@ class PushGPSettings:
 
     def make_gp(self, input_dim: int) -> OnlineGP:
         """A fresh zero-mean GP of three outputs: kernel variance 1 and output scales the
-        outputs' prior variances, so that all share the noise-to-signal ratio."""
-        kernel = make_kernel("rbf", lengthscale=self.lengthscale, variance=1.0)
+        outputs' prior variances, so that all share the noise-to-signal ratio (ARD
+        lengthscales when it is fitted)."""
+        ls: float | Float = (np.full(input_dim, self.lengthscale) if self.fit_after
+                             else self.lengthscale)
+        kernel = make_kernel("rbf", lengthscale=ls, variance=1.0)
         return OnlineGP(kernel, noise_variance=self.noise_ratio**2, input_dim=input_dim,
                         n_outputs=3, output_scale=self.output_std**2)
+
+
+    def prior(self) -> HyperPrior:
+        """The fit's prior, in the GP's reference units (kernel variance 1, noise the
+        ``noise_ratio``): each lengthscale log-normal at ``lengthscale`` (sd 1, within
+        0.1-10), the signal std at 1 (sd 0.5) and the noise std at ``noise_ratio`` (sd 1,
+        from half of it): a few pushes move them only as far as they show."""
+        return HyperPrior(
+            lengthscale=ParamPrior(LogNormal(self.lengthscale, 1.0), (0.1, 10.0)),
+            signal_std=ParamPrior(LogNormal(1.0, 0.5)),
+            noise_std=ParamPrior(LogNormal(self.noise_ratio, 1.0),
+                                 (0.5 * self.noise_ratio, math.inf)),
+            name="push")
 
 
 class _PushGP:
     """What both learnt models share: the GP, the zero ring and the observation count."""
 
-    input_dim = 0
+    feature_dim = 0
+    depth_column = 0  # which column of :meth:`features` is the stroke's depth
 
     def __init__(self, geometry: PushGeometry, settings: PushGPSettings | None = None) -> None:
         if not isinstance(geometry, PushGeometry):
@@ -120,6 +157,13 @@ class _PushGP:
         self.gp = self.settings.make_gp(self.input_dim)
         self.n_pushes = 0
         self.predict_calls = 0
+        self.fits = 0
+        self.fit_warnings = 0
+
+    @property
+    def input_dim(self) -> int:
+        """The GP's input dimension (:meth:`inputs`)."""
+        return self.feature_dim - int(self.settings.per_depth)
 
     @property
     def noise_variance(self) -> Float:
@@ -128,9 +172,10 @@ class _PushGP:
 
     def zero_pushes(self) -> Float:
         """``(k, 3)`` the known-zero pushes: depth 0 on a ring of angles, offsets at the
-        middle and at +/- 60 % of the range."""
+        middle and at +/- 60 % of the range (none with ``per_depth``: there a stroke of depth
+        0 predicts no motion by construction)."""
         n = self.settings.zero_angles
-        if n == 0:
+        if n == 0 or self.settings.per_depth:
             return np.zeros((0, 3))
         angles = np.linspace(-math.pi, math.pi, n, endpoint=False)
         lo, hi = self.geometry.offset_range(angles)
@@ -138,8 +183,23 @@ class _PushGP:
                 for f in (0.2, 0.5, 0.8)]
         return np.concatenate(rows)
 
-    def inputs(self, pushes: Float, states: Float) -> Float:
+    def features(self, pushes: Float, states: Float) -> Float:
         raise NotImplementedError  # pragma: no cover - each model defines it
+
+    def inputs(self, pushes: Float, states: Float) -> Float:
+        """The GP's inputs ``(m, input_dim)``: :meth:`features`, without the depth's column
+        with ``per_depth``."""
+        x = self.features(pushes, states)
+        if self.settings.per_depth:
+            x = np.delete(x, self.depth_column, axis=1)
+        return x
+
+    def _depth_ratio(self, pushes: Float) -> Float:
+        """``(m, 1)`` each push's depth over ``input_scale`` (ones without ``per_depth``)."""
+        if not self.settings.per_depth:
+            return np.ones((pushes.shape[0], 1))
+        out: Float = pushes[:, 2:3] / self.settings.input_scale
+        return out
 
     def _add_zeros(self, state: Float) -> None:
         zeros = self.zero_pushes()
@@ -156,9 +216,26 @@ class _PushGP:
         if y.shape != (1, 3) or not np.all(np.isfinite(y)):
             raise InvalidInputError(f"moved must be 3 finite numbers [dx, dy, dyaw]; got "
                                     f"{describe(moved)}")
+        ratio = self._depth_ratio(p)
+        if not np.all(ratio > 0):
+            raise InvalidInputError(f"push depth must be positive to learn per depth; got "
+                                    f"{describe(float(p[0, 2]))}")
         self._before_observe(s)
-        self.gp.add(self.inputs(p, s), y)
+        self.gp.add(self.inputs(p, s), y / ratio)
         self.n_pushes += 1
+        after = self.settings.fit_after
+        if after and self.n_pushes >= after:
+            self.fit()
+
+    def fit(self) -> None:
+        """Fit the GP's hyperparameters to what it holds (MAP under
+        :meth:`PushGPSettings.prior`, from the current ones); the fit's warnings (a value at
+        its support's edge) are counted in :attr:`fit_warnings`, not raised."""
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", FitWarning)
+            self.gp.fit_hyperparameters(prior=self.settings.prior())
+        self.fits += 1
+        self.fit_warnings += sum(issubclass(w.category, FitWarning) for w in caught)
 
     def _before_observe(self, state: Float) -> None:
         """Hook: the full-state model refreshes its zero ring here."""
@@ -170,7 +247,11 @@ class _PushGP:
         s = check_states(states, p.shape[0])
         self.predict_calls += 1
         mean, var = self.gp.predict(self.inputs(p, s))
-        return np.asarray(mean).reshape(-1, 3), np.asarray(var).reshape(-1, 3)
+        mean, var = np.asarray(mean).reshape(-1, 3), np.asarray(var).reshape(-1, 3)
+        if self.settings.per_depth:
+            ratio = self._depth_ratio(p)
+            mean, var = mean * ratio, var * ratio**2
+        return mean, var
 
 
 class ObjectCentricPushModel(_PushGP):
@@ -185,7 +266,8 @@ class ObjectCentricPushModel(_PushGP):
     as independent outputs'). What a push on one face taught then holds on its images.
     """
 
-    input_dim = 4
+    feature_dim = 4
+    depth_column = 3
 
     def __init__(self, geometry: PushGeometry, settings: PushGPSettings | None = None,
                  symmetry: bool = False) -> None:
@@ -248,7 +330,7 @@ class ObjectCentricPushModel(_PushGP):
         v_out[:, 1] = s**2 * var[:, 0] + c**2 * var[:, 1]
         return m_out, v_out
 
-    def inputs(self, pushes: Float, states: Float) -> Float:
+    def features(self, pushes: Float, states: Float) -> Float:
         """``(m, 4)``: ``[cos angle, sin angle, offset / s, depth / s]``; the states are not
         read (the input is the object's own frame)."""
         s = self.settings.input_scale
@@ -266,7 +348,8 @@ class FullStatePushModel(_PushGP):
             this far (m) from the last ring's.
     """
 
-    input_dim = 9
+    feature_dim = 9
+    depth_column = 4
 
     def __init__(self, geometry: PushGeometry, settings: PushGPSettings | None = None,
                  zero_refresh_m: float = 0.02) -> None:
@@ -274,7 +357,7 @@ class FullStatePushModel(_PushGP):
         self.zero_refresh_m = float(zero_refresh_m)
         self._zero_at: Float | None = None
 
-    def inputs(self, pushes: Float, states: Float) -> Float:
+    def features(self, pushes: Float, states: Float) -> Float:
         """``(m, 9)``: the stroke's world start ``/ 3s``, its world direction (cos, sin), its
         depth ``/ s`` and the object's ``x, y`` ``/ 3s``, ``cos yaw``, ``sin yaw``."""
         s = self.settings.input_scale
