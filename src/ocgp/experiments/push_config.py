@@ -51,11 +51,11 @@ class PushTaskConfig:
         help="oc: reduce pushes by the shape's rotation group (half turns of a box, every "
              "turn of a bottle)")
     per_depth: bool = setting(
-        default=False,
+        default=True,
         help="oc, fs: learn the displacement per unit of stroke depth (quasi-static: a short "
              "push moves the object in proportion to the pusher's travel past contact)")
     fit_after: int = setting(
-        default=0, ge=0, le=1000,
+        default=5, ge=0, le=1000,
         help="oc, fs: fit the push GP's hyperparameters (ARD, MAP) after every push once it "
              "has seen this many (0: fixed)")
     analytic_friction_scale: float = setting(
