@@ -104,3 +104,61 @@ def test_a_bottle_is_the_same_from_every_side() -> None:
     mean, _ = model.predict_push([[1.0, 0.0, 0.03]], np.zeros((1, 3)))
     np.testing.assert_allclose(mean[0], [0.03 * math.cos(1.0), 0.03 * math.sin(1.0), 0.0],
                                atol=1e-3)
+
+
+@pytest.mark.parametrize("cls", [ObjectCentricPushModel, FullStatePushModel])
+def test_per_depth_a_push_teaches_every_depth_in_proportion(cls) -> None:
+    settings = PushGPSettings(per_depth=True)
+    model = cls(G, settings)
+    assert model.zero_pushes().shape == (0, 3)  # depth 0 moves nothing by construction
+    assert model.gp.n == 0 and model.input_dim == cls.feature_dim - 1
+    if cls is FullStatePushModel:
+        model.initialise([0.0, 0.0, 0.0])
+    model.observe_push(PUSH, [0.0, 0.0, 0.0], MOVED)
+    depths = np.array([0.0, 0.01, 0.03, 0.06])
+    pushes = np.column_stack([np.zeros(4), np.full(4, PUSH[1]), depths])
+    mean, var = model.predict_push(pushes, np.zeros((4, 3)))
+    np.testing.assert_allclose(mean[2], MOVED, rtol=0.01)  # the depth it saw
+    np.testing.assert_allclose(mean, np.outer(depths / PUSH[2], mean[2]), atol=1e-15)
+    np.testing.assert_allclose(var, np.outer((depths / PUSH[2]) ** 2, var[2]), atol=1e-20)
+    ref_mean, ref_var = model.gp.predict(model.inputs(pushes, np.zeros((4, 3))))
+    ratio = depths[:, None] / settings.input_scale
+    np.testing.assert_allclose(mean, ratio * np.asarray(ref_mean), atol=1e-15)
+    np.testing.assert_allclose(var, ratio**2 * np.asarray(ref_var), atol=1e-20)
+    plain = cls(G)  # depth in the input: a deeper stroke it has not seen is back at the prior
+    if cls is FullStatePushModel:
+        plain.initialise([0.0, 0.0, 0.0])
+    plain.observe_push(PUSH, [0.0, 0.0, 0.0], MOVED)
+    assert plain.predict_push(pushes[3:], np.zeros((1, 3)))[1][0, 0] > 10 * var[3, 0]
+
+
+def test_per_depth_refuses_to_learn_a_push_of_no_depth() -> None:
+    model = ObjectCentricPushModel(G, PushGPSettings(per_depth=True))
+    with pytest.raises(InvalidInputError, match="push depth must be positive"):
+        model.observe_push([0.0, 0.0, 0.0], [0, 0, 0], [0.0, 0.0, 0.0])
+    assert model.gp.n == 0 and model.n_pushes == 0
+
+
+def test_fit_after_fits_ard_hyperparameters_from_the_nth_push() -> None:
+    settings = PushGPSettings(per_depth=True, fit_after=4)
+    model = ObjectCentricPushModel(G, settings)
+    theta0 = model.gp.theta.copy()
+    assert theta0.size == 1 + 3 + 1  # variance, one lengthscale per input, noise
+    rng = np.random.default_rng(1)
+    for k in range(6):
+        angle = rng.uniform(-math.pi, math.pi)
+        offset = rng.uniform(-0.01, 0.01)
+        depth = rng.uniform(0.01, 0.04)
+        turn = -5.0 * offset * depth / 0.03  # the turn varies with the offset only
+        model.observe_push([angle, offset, depth], [0, 0, 0],
+                           [depth * math.cos(angle), depth * math.sin(angle), turn])
+        assert model.fits == max(0, k + 2 - 4)
+        if k < 3:
+            np.testing.assert_array_equal(model.gp.theta, theta0)
+    assert not np.array_equal(model.gp.theta, theta0)
+    lengthscales = np.exp(model.gp.theta[1:4])
+    assert np.all((lengthscales >= 0.1 - 1e-9) & (lengthscales <= 10.0 + 1e-9))
+    with pytest.raises(InvalidInputError, match="fit_after must be an integer >= 0"):
+        PushGPSettings(fit_after=-1)
+    with pytest.raises(InvalidInputError, match="per_depth must be true or false"):
+        PushGPSettings(per_depth=1)  # type: ignore[arg-type]
