@@ -118,3 +118,27 @@ def test_the_sweep_writes_its_rows_and_reads_finished_runs_back(tmp_path) -> Non
     assert again["rows"][0]["pushes"] == summary["rows"][0]["pushes"]
     assert (tmp_path / "table.md").read_text().startswith("| model | success |")
     assert parse_variant("analytic@1.5") == ("analytic", 1.5)
+
+
+def test_the_bottle_bound_asks_only_near_the_bottles_and_answers_the_same() -> None:
+    from ocgp.experiments.push_episode import BottleTipBound
+    from ocgp.experiments.push_scene import BOTTLE_INTERACTION
+    from ocgp.geometry import pose_from_xy_yaw
+    from ocgp.models import MultiObjectModel
+
+    tips = MultiObjectModel.build(2, [0.03, 0.04], interaction_radius=BOTTLE_INTERACTION,
+                                  beta=2.0)
+    tips.initialise_boundary(0.12)
+    poses = np.stack([pose_from_xy_yaw(0.1, 0.05, 0.0, 0.0),
+                      pose_from_xy_yaw(-0.12, 0.0, 0.0, 0.4)])
+    for x in np.linspace(0.0, 0.06, 7):  # a few steps near the first bottle
+        tips.observe(pose_from_xy_yaw(x, 0.05, 0.12), poses, np.array([0.01 * x, 0.0]))
+    full = BottleTipBound(tips, 0.12, math.radians(10.0), 2.0)
+    near = BottleTipBound(tips, 0.12, math.radians(10.0), 2.0, reach=BOTTLE_INTERACTION + 0.02)
+    full.poses = near.poses = poses
+    points = np.random.default_rng(3).uniform([-0.3, -0.2], [0.3, 0.2], (400, 2))
+    np.testing.assert_allclose(near.upper(points), full.upper(points), rtol=0, atol=1e-12)
+    far = points[np.min(np.hypot(points[:, None, 0] - poses[None, :, 0],
+                                 points[:, None, 1] - poses[None, :, 1]), axis=1) > 0.13]
+    assert far.shape[0] > 100 and np.all(near.upper(far) == 0.0)
+    assert np.any(full.upper(points) > math.radians(10.0))  # unknown zones stay forbidden

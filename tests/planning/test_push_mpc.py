@@ -172,3 +172,46 @@ def test_the_workspace_check_equals_checking_every_path_point() -> None:
         centre_ok = ((after[:, 0] >= ws.x_min + keep) & (after[:, 0] <= ws.x_max - keep)
                      & (after[:, 1] >= ws.y_min + keep) & (after[:, 1] <= ws.y_max - keep))
         np.testing.assert_array_equal(roll["feasible"], inside & centre_ok)
+
+
+class DiscBound:
+    """A tip bound above the threshold inside a disc (an unknown bottle's zone); counts the
+    points it is asked about."""
+
+    bound = math.radians(10.0)
+
+    def __init__(self, centre, radius) -> None:
+        self.centre, self.radius, self.asked = np.asarray(centre), radius, 0
+
+    def upper(self, points):
+        self.asked += points.shape[0]
+        inside = np.hypot(*(points - self.centre).T) < self.radius
+        return np.where(inside, 1.0, 0.0)
+
+
+def test_the_constrained_rollout_goes_the_other_way_only_where_the_shorter_breaks_it() -> None:
+    from ocgp.geometry import Workspace
+    from ocgp.geometry.pushes import push_paths
+
+    bound = DiscBound([0.0, -0.12], 0.06)  # a bottle below the box, the end effector left
+    planner = PushMPC(LinearStub(), G, (0.15, 0.05, 0.3), 0.02, 10.0, WS,
+                      PushMPCConfig(horizon=2), np.random.default_rng(0), constraint=bound)
+    ws = Workspace.coerce(WS)
+    state, ee = np.array([0.0, 0.0, 0.2]), np.array([-0.13, -0.02])
+    pushes = planner._to_pushes(planner._uniform(200))
+    roll = planner.rollout(state, ee, pushes)
+    keeps = []
+    for way in (False, True):  # every sample checked both ways, as a reference
+        paths = push_paths(G, np.repeat(ee[None], 200, 0), np.repeat(state[None], 200, 0),
+                           pushes[:, 0], longer=way)
+        inside = ((paths[..., 0] >= ws.x_min) & (paths[..., 0] <= ws.x_max)
+                  & (paths[..., 1] >= ws.y_min) & (paths[..., 1] <= ws.y_max)).all(axis=1)
+        up = bound.upper(paths[:, 1:].reshape(-1, 2)).reshape(200, -1)
+        keeps.append(inside & (up.max(axis=1) < bound.bound))
+    np.testing.assert_array_equal(roll["longer"], ~keeps[0] & keeps[1])
+    after = roll["states"][:, 1, :2]
+    keep = G.shape.circumradius
+    centre_ok = ((after[:, 0] >= ws.x_min + keep) & (after[:, 0] <= ws.x_max - keep)
+                 & (after[:, 1] >= ws.y_min + keep) & (after[:, 1] <= ws.y_max - keep))
+    np.testing.assert_array_equal(roll["feasible"], (keeps[0] | keeps[1]) & centre_ok)
+    assert 0 < roll["longer"].sum() < 200 and (~keeps[0]).sum() < 200  # both cases occur

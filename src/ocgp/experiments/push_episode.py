@@ -63,19 +63,33 @@ def planar(poses: np.ndarray) -> np.ndarray:
 class BottleTipBound:
     """The safe planner's tip constraint for the bottles: ``mu + beta sigma`` of their
     object-centric tip model (max over bottles, :class:`~ocgp.models.MultiObjectModel`) at
-    end-effector points, for the bottles' latest observed poses."""
+    end-effector points, for the bottles' latest observed poses.
+
+    Beyond its interaction radius a bottle's model answers 0 with variance 0, so only the
+    points within ``reach`` (m; the radius and a margin for the model's frame) of some bottle
+    are asked; the others are 0 (the same answer, without the query)."""
 
     def __init__(self, model: MultiObjectModel, ee_height: float, bound: float,
-                 beta: float) -> None:
+                 beta: float, reach: float | None = None) -> None:
         self.model, self.ee_height, self.bound, self.beta = model, ee_height, bound, beta
+        self.reach = reach
         self.poses: np.ndarray | None = None
 
     def upper(self, points: np.ndarray) -> np.ndarray:
         """``(q,)`` the upper bound (rad) at world points ``(q, 2)``."""
         assert self.poses is not None
-        pred = self.model.predict(pose_from_xy_yaw(points[:, 0], points[:, 1],
+        out: np.ndarray = np.zeros(points.shape[0])
+        if self.reach is None:
+            near = np.arange(points.shape[0])
+        else:
+            d2 = ((points[:, None, 0] - self.poses[None, :, 0]) ** 2
+                  + (points[:, None, 1] - self.poses[None, :, 1]) ** 2)
+            near = np.flatnonzero(np.any(d2 <= self.reach**2, axis=1))
+            if near.size == 0:
+                return out
+        pred = self.model.predict(pose_from_xy_yaw(points[near, 0], points[near, 1],
                                                    self.ee_height), self.poses)
-        out: np.ndarray = pred[0] + self.beta * np.sqrt(np.maximum(pred[1], 0.0))
+        out[near] = pred[0] + self.beta * np.sqrt(np.maximum(pred[1], 0.0))
         return out
 
 
@@ -121,7 +135,7 @@ class PushEpisode:
                                                beta=cfg.push.beta)
             self.tips.initialise_boundary(self.ee_height)
             self.bound = BottleTipBound(self.tips, self.ee_height, self.threshold,
-                                        cfg.push.beta)
+                                        cfg.push.beta, reach=BOTTLE_INTERACTION + 0.02)
             self.bound.poses = np.array(self.obs.object_poses[1:])
             # the pushed object keeps its end effector's ring (reach) clear of each bottle's
             # unknown zone (its interaction radius), so the robot can still get round it

@@ -266,15 +266,12 @@ class PushMPC:
             mean, var = self.model.predict_push(a, s)
             start = to_world(s, self.geometry.stroke(a)[0])
             if self.constraint is not None and t == 0:  # bottles do not move in a rollout
-                keeps = []
-                for way in (False, True):  # the shorter way round the object, or the other
-                    paths = push_paths(self.geometry, ee, s, a, longer=way)
-                    inside = _inside(paths.reshape(-1, 2), ws, 0.0).reshape(n, -1).all(axis=1)
-                    # the path's first point is where the end effector already is
-                    up = self.constraint.upper(paths[:, 1:].reshape(-1, 2)).reshape(n, -1)
-                    keeps.append(inside & (up.max(axis=1) < self.constraint.bound))
-                longer = ~keeps[0] & keeps[1]
-                ok &= keeps[0] | keeps[1]
+                # the shorter way round the object; the other way only where that breaks it
+                shorter = self._path_keeps(ee, s, a, False)
+                other = np.flatnonzero(~shorter)
+                if other.size:
+                    longer[other] = self._path_keeps(ee[other], s[other], a[other], True)
+                ok &= shorter | longer
             else:  # the path stays in the circle about the object through the farthest of
                 # the end effector, the stroke's start and the reach circle (the stroke's end
                 # is within it): only paths near an edge are drawn
@@ -305,6 +302,18 @@ class PushMPC:
         return {"states": np.stack(states, axis=1), "mean": np.stack(means, axis=1),
                 "var": np.stack(varis, axis=1), "feasible": first, "later": later,
                 "longer": longer}
+
+    def _path_keeps(self, ee: Float, s: Float, a: Float, longer: bool) -> NDArray[np.bool_]:
+        """``(m,)`` whether the end effector's path to each push (round the object the
+        shorter way, or with ``longer`` the other) stays in the workspace and below the
+        constraint's bound (its first point is where the end effector already is)."""
+        assert self.constraint is not None
+        m = a.shape[0]
+        paths = push_paths(self.geometry, ee, s, a, longer=longer)
+        inside = _inside(paths.reshape(-1, 2), self.workspace, 0.0).reshape(m, -1).all(axis=1)
+        up = self.constraint.upper(paths[:, 1:].reshape(-1, 2)).reshape(m, -1)
+        out: NDArray[np.bool_] = inside & (up.max(axis=1) < self.constraint.bound)
+        return out
 
     def _gaps(self, s: Float) -> Float:
         """``(n, k)`` how far the pushed object's circle (at states ``s (n, 3)``) is from each
