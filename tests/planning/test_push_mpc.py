@@ -168,9 +168,13 @@ def test_the_workspace_check_equals_checking_every_path_point() -> None:
         inside = ((paths[..., 0] >= ws.x_min) & (paths[..., 0] <= ws.x_max)
                   & (paths[..., 1] >= ws.y_min) & (paths[..., 1] <= ws.y_max)).all(axis=1)
         after = roll["states"][:, 1, :2]
-        keep = G.shape.circumradius
-        centre_ok = ((after[:, 0] >= ws.x_min + keep) & (after[:, 0] <= ws.x_max - keep)
-                     & (after[:, 1] >= ws.y_min + keep) & (after[:, 1] <= ws.y_max - keep))
+        keep = G.reach
+
+        def edge(p):
+            return np.minimum.reduce([p[..., 0] - ws.x_min, ws.x_max - p[..., 0],
+                                      p[..., 1] - ws.y_min, ws.y_max - p[..., 1]]) - keep
+
+        centre_ok = (edge(after) >= 0) | (edge(after) >= edge(state[:2]))
         np.testing.assert_array_equal(roll["feasible"], inside & centre_ok)
 
 
@@ -210,8 +214,23 @@ def test_the_constrained_rollout_goes_the_other_way_only_where_the_shorter_break
         keeps.append(inside & (up.max(axis=1) < bound.bound))
     np.testing.assert_array_equal(roll["longer"], ~keeps[0] & keeps[1])
     after = roll["states"][:, 1, :2]
-    keep = G.shape.circumradius
+    keep = G.reach
     centre_ok = ((after[:, 0] >= ws.x_min + keep) & (after[:, 0] <= ws.x_max - keep)
                  & (after[:, 1] >= ws.y_min + keep) & (after[:, 1] <= ws.y_max - keep))
     np.testing.assert_array_equal(roll["feasible"], (keeps[0] | keeps[1]) & centre_ok)
     assert 0 < roll["longer"].sum() < 200 and (~keeps[0]).sum() < 200  # both cases occur
+
+
+def test_an_object_pushed_too_near_an_edge_may_still_be_pushed_back() -> None:
+    from ocgp.geometry import Workspace
+
+    ws = Workspace.coerce(WS)
+    planner = _planner(LinearStub(), goal=(0.0, -0.1, 0.0), horizon=1)
+    state = np.array([0.0, ws.y_min + 0.6 * G.reach, 0.0])  # nearer the edge than its reach
+    pushes = planner._to_pushes(planner._uniform(400))
+    roll = planner.rollout(state, [0.0, 0.0], pushes)
+    dy = roll["states"][:, 1, 1] - state[1]
+    assert roll["feasible"].any()
+    assert np.all(dy[roll["feasible"]] >= -1e-12)  # only away from the edge (or along it)
+    decision = planner.decide([0.0, 0.0], state)
+    assert decision.mode == "push"

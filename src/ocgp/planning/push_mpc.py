@@ -33,7 +33,10 @@ Hard limits: every point of the end effector's
 path (:func:`~ocgp.geometry.pushes.push_paths`: round the object, in, along the stroke) inside
 the workspace and, with a ``constraint`` (:class:`TipConstraint`, the safe planner's upper bound
 ``mu + beta sigma`` of every other object's tip angle), below its bound; the pushed object's
-predicted footprint circle inside the workspace and clear of the ``obstacles`` (other objects'
+predicted position at least :attr:`~ocgp.geometry.pushes.PushGeometry.reach` inside the
+workspace (so that the end effector can always go round it: an object pushed nearer an edge
+than that could be pushed back from that side no more; one already nearer may only get
+farther from the edge) and its circle clear of the ``obstacles`` (other objects'
 discs). The push made now must keep them (a sequence whose first push breaks one is never
 chosen); each later push that breaks one adds :data:`LATER_PENALTY` to the score (they are
 predictions, remade at the next decision). If no sampled first push keeps them, the decision
@@ -251,11 +254,12 @@ class PushMPC:
         states, means, varis = [s], [], []
         ok = np.ones(n, dtype=bool)
         ws = self.workspace
-        keep = self.geometry.shape.circumradius
+        keep = self.geometry.reach  # room for the end effector to go round the object
         longer = np.zeros(n, dtype=bool)
         reach = self.geometry.reach
         later = np.zeros(n, dtype=np.int64)  # later steps that break a limit
         gap_now = self._gaps(s)  # (n, 0) without obstacles
+        edge_now = _edge_gap(s[:, :2], ws, keep)
         for t in range(h):
             if t == 1:
                 first, ok = ok, np.ones(n, dtype=bool)
@@ -287,7 +291,10 @@ class PushMPC:
                         idx.size, -1).all(axis=1)
             ee = start  # back at the stroke's start after the retreat
             s = apply_displacement(s[:, 0], s[:, 1], s[:, 2], mean)
-            ok &= _inside(s[:, :2], ws, keep)
+            # the object's reach circle in the workspace; one already beyond it may only
+            # get back nearer (a push that overshot does not trap it at the edge)
+            edge = _edge_gap(s[:, :2], ws, keep)
+            ok &= (edge >= 0.0) | (edge >= edge_now)
             if self.obstacles.shape[0]:
                 gap = self._gaps(s)
                 # clear of every other object; one already too near may only get farther
@@ -414,6 +421,14 @@ def _refit(elite: Float) -> tuple[Float, Float]:
     floor = np.array([0.05, 0.05, 0.03])
     out_std: Float = np.maximum(std, floor[None])
     return mean, out_std
+
+
+def _edge_gap(points: Float, ws: Workspace, margin: float) -> Float:
+    """``(m,)`` how far ``points (m, 2)`` lie inside the workspace shrunk by ``margin`` (m;
+    negative: outside it)."""
+    out: Float = np.minimum.reduce([points[:, 0] - ws.x_min, ws.x_max - points[:, 0],
+                                    points[:, 1] - ws.y_min, ws.y_max - points[:, 1]]) - margin
+    return out
 
 
 def _inside_by(points: Float, ws: Workspace, margin: Float) -> NDArray[np.bool_]:
