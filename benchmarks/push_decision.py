@@ -26,10 +26,10 @@ import time
 
 import numpy as np
 
+from ocgp.experiments.push_config import PushConfig, PushTaskConfig
 from ocgp.geometry import Box
 from ocgp.geometry.outcomes import apply_displacement
 from ocgp.geometry.pushes import PushGeometry
-from ocgp.experiments.push_config import PushConfig, PushTaskConfig
 from ocgp.models.push_models import FullStatePushModel, ObjectCentricPushModel, PushGPSettings
 from ocgp.models.pusher_slider import PusherSliderModel
 from ocgp.planning.push_mpc import PushMPC, PushMPCConfig

@@ -168,9 +168,7 @@ def test_the_workspace_check_equals_checking_every_path_point() -> None:
         inside = ((paths[..., 0] >= ws.x_min) & (paths[..., 0] <= ws.x_max)
                   & (paths[..., 1] >= ws.y_min) & (paths[..., 1] <= ws.y_max)).all(axis=1)
         after = roll["states"][:, 1, :2]
-        keep = G.reach
-
-        def edge(p):
+        def edge(p, keep=G.reach):
             return np.minimum.reduce([p[..., 0] - ws.x_min, ws.x_max - p[..., 0],
                                       p[..., 1] - ws.y_min, ws.y_max - p[..., 1]]) - keep
 

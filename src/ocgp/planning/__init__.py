@@ -7,6 +7,10 @@ baselines of the planning experiment. What a safe planner keeps below its bound 
 :class:`Constraint`: the tip angle (:func:`tip_constraint`, the default, from
 ``threshold_deg``) or how far an object moves in a step (:func:`displacement_constraint`).
 ``Workspace`` is :class:`ocgp.geometry.Workspace`, the one rectangle type of the package.
+For the push-to-pose task (``docs/push.md``), :class:`PushMPC` (settings
+:class:`PushMPCConfig`) plans pushes by the cross-entropy method through a displacement model
+(:class:`PushModel`), under a :class:`PushTipConstraint` (the other objects' tip bound), and
+:class:`ScriptedPusher` is its scripted baseline.
 See ``docs/planning.md`` for the algorithm and the layout of this package.
 """
 
@@ -18,6 +22,9 @@ from ocgp.planning.baselines import FullStateSafePlanner, StraightLinePlanner
 from ocgp.planning.config import SafePlannerConfig
 from ocgp.planning.constraint import Constraint, displacement_constraint, tip_constraint
 from ocgp.planning.grid import PlanningGrid
+from ocgp.planning.push_mpc import PushDecision, PushModel, PushMPC, PushMPCConfig
+from ocgp.planning.push_mpc import TipConstraint as PushTipConstraint
+from ocgp.planning.push_scripted import ScriptedPusher
 from ocgp.planning.query import GridMaps
 from ocgp.planning.regions import DiscGoal, GoalRegion, HalfPlaneGoal
 from ocgp.planning.safe import SafePlanner
@@ -33,8 +40,14 @@ __all__ = [
     "HalfPlaneGoal",
     "Planner",
     "PlanningGrid",
+    "PushDecision",
+    "PushMPC",
+    "PushMPCConfig",
+    "PushModel",
+    "PushTipConstraint",
     "SafePlanner",
     "SafePlannerConfig",
+    "ScriptedPusher",
     "StraightLinePlanner",
     "TippingModel",
     "Workspace",
