@@ -13,7 +13,7 @@ from ocgp.errors import InvalidInputError
 from ocgp.geometry import Box
 from ocgp.geometry.outcomes import apply_displacement
 from ocgp.geometry.pushes import PushGeometry
-from ocgp.planning.push_mpc import PushMPC, PushMPCConfig, goal_error
+from ocgp.planning.push_mpc import NEAR_SLACK_M, PushMPC, PushMPCConfig, goal_error
 from ocgp.planning.push_scripted import ScriptedPusher
 
 G = PushGeometry(Box((0.04, 0.03, 0.08)), 0.012)
@@ -172,7 +172,7 @@ def test_the_workspace_check_equals_checking_every_path_point() -> None:
             return np.minimum.reduce([p[..., 0] - ws.x_min, ws.x_max - p[..., 0],
                                       p[..., 1] - ws.y_min, ws.y_max - p[..., 1]]) - keep
 
-        centre_ok = (edge(after) >= 0) | (edge(after) >= edge(state[:2]))
+        centre_ok = (edge(after) >= 0) | (edge(after) >= edge(state[:2]) - NEAR_SLACK_M)
         np.testing.assert_array_equal(roll["feasible"], inside & centre_ok)
 
 
@@ -229,6 +229,25 @@ def test_an_object_pushed_too_near_an_edge_may_still_be_pushed_back() -> None:
     roll = planner.rollout(state, [0.0, 0.0], pushes)
     dy = roll["states"][:, 1, 1] - state[1]
     assert roll["feasible"].any()
-    assert np.all(dy[roll["feasible"]] >= -1e-12)  # only away from the edge (or along it)
+    # only away from the edge, along it, or nearer by at most the slack
+    assert np.all(dy[roll["feasible"]] >= -NEAR_SLACK_M - 1e-12)
+    assert np.any(dy < -NEAR_SLACK_M) and not np.any(roll["feasible"][dy < -NEAR_SLACK_M])
     decision = planner.decide([0.0, 0.0], state)
     assert decision.mode == "push"
+
+
+class DriftStub(LinearStub):
+    """Every push moves the object a little along +x (a GP's mean between its data)."""
+
+    def predict_push(self, pushes, states):
+        mean, var = super().predict_push(pushes, states)
+        return np.tile([0.001, 0.0, 0.0], (mean.shape[0], 1)), var
+
+
+def test_a_model_that_predicts_a_little_drift_everywhere_is_not_stuck_near_an_obstacle() -> None:
+    obstacles = np.array([[0.2, 0.0, 0.15]])  # the object is already too near it (on +x)
+    planner = PushMPC(DriftStub(), G, (-0.1, 0.0, 0.0), 0.02, 10.0, WS, PushMPCConfig(),
+                      np.random.default_rng(0), obstacles=obstacles)
+    state = np.array([0.0, 0.0, 0.0])
+    assert planner._gaps(state[None])[0, 0] < 0
+    assert planner.decide([-0.15, 0.0], state).mode == "push"

@@ -37,7 +37,7 @@ predicted position at least :attr:`~ocgp.geometry.pushes.PushGeometry.reach` ins
 workspace (so that the end effector can always go round it: an object pushed nearer an edge
 than that could be pushed back from that side no more; one already nearer may only get
 farther from the edge) and its circle clear of the ``obstacles`` (other objects'
-discs). The push made now must keep them (a sequence whose first push breaks one is never
+discs; one already too near may only get farther), both but for :data:`NEAR_SLACK_M`. The push made now must keep them (a sequence whose first push breaks one is never
 chosen); each later push that breaks one adds :data:`LATER_PENALTY` to the score (they are
 predictions, remade at the next decision). If no sampled first push keeps them, the decision
 is ``stuck``.
@@ -67,8 +67,8 @@ from ocgp.geometry.pushes import PushGeometry, push_paths, to_world
 from ocgp.io.config import config_class, setting
 from ocgp.planning.blas import one_blas_thread
 
-__all__ = ["GOAL_DIRECTED_GAIN", "LATER_PENALTY", "PushDecision", "PushMPC", "PushMPCConfig",
-           "PushModel", "TipConstraint", "goal_error"]
+__all__ = ["GOAL_DIRECTED_GAIN", "LATER_PENALTY", "NEAR_SLACK_M", "PushDecision", "PushMPC",
+           "PushMPCConfig", "PushModel", "TipConstraint", "goal_error"]
 
 Float = NDArray[np.float64]
 
@@ -76,6 +76,11 @@ LATER_PENALTY = 10.0
 """The score (tolerance units) added for each later push of a sequence that breaks a hard
 limit: only the push made now must keep them; the later ones are predictions."""
 GOAL_DIRECTED_GAIN = 0.25
+NEAR_SLACK_M = 0.002
+"""How much nearer (m) an object already too near an edge or another object may be predicted
+to get in one push: a model that has learnt a few pushes predicts a little of that motion
+for every push (the mean of a GP between its data), and a strict ``no nearer`` would then
+leave no push at all; a push that barely moves the object keeps the limits."""
 """The predicted error reduction (tolerance units) that makes a push goal-directed."""
 
 
@@ -294,11 +299,11 @@ class PushMPC:
             # the object's reach circle in the workspace; one already beyond it may only
             # get back nearer (a push that overshot does not trap it at the edge)
             edge = _edge_gap(s[:, :2], ws, keep)
-            ok &= (edge >= 0.0) | (edge >= edge_now)
+            ok &= (edge >= 0.0) | (edge >= edge_now - NEAR_SLACK_M)
             if self.obstacles.shape[0]:
                 gap = self._gaps(s)
                 # clear of every other object; one already too near may only get farther
-                ok &= np.all((gap > 0.0) | (gap >= gap_now), axis=1)
+                ok &= np.all((gap > 0.0) | (gap >= gap_now - NEAR_SLACK_M), axis=1)
             states.append(s)
             means.append(mean)
             varis.append(np.maximum(var, 0.0))
