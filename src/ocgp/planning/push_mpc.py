@@ -36,10 +36,11 @@ the workspace and, with a ``constraint`` (:class:`TipConstraint`, the safe plann
 predicted position at least :attr:`~ocgp.geometry.pushes.PushGeometry.reach` inside the
 workspace (so that the end effector can always go round it: an object pushed nearer an edge
 than that could be pushed back from that side no more; one already nearer may only get
-farther from the edge) and its circle clear of the ``obstacles`` (other objects'
-discs; one already too near may only get farther), both but for :data:`NEAR_SLACK_M`. The push made now must keep them (a sequence whose first push breaks one is never
-chosen); each later push that breaks one adds :data:`LATER_PENALTY` to the score (they are
-predictions, remade at the next decision). If no sampled first push keeps them, the decision
+farther from the edge) and its circle clear of the ``obstacles`` (other objects' discs; one
+already too near may only get farther), both but for :data:`NEAR_SLACK_M`. The push made now
+must keep them (a sequence whose first push breaks one is never chosen); each later push that
+breaks one adds :data:`LATER_PENALTY` to the score (they are predictions, remade at the next
+decision). If no sampled first push keeps them, the decision
 is ``stuck``.
 
 Why the cross-entropy method and not MPPI: the sequences are short (2-3 pushes of 3
