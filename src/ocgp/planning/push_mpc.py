@@ -184,7 +184,8 @@ class PushMPC:
         model: the displacement model (:class:`PushModel`).
         geometry: where pushes meet the pushed object.
         goal: ``(3,)`` the goal state ``x, y, yaw`` (m, m, rad).
-        tol_m, tol_deg: the goal's tolerances, the units of the error.
+        tol_m: the goal's position tolerance (m), the unit of the position error.
+        tol_deg: its yaw tolerance (deg), the unit of the yaw error.
         workspace: where the end effector may go.
         config: the settings.
         rng: the sampler's generator.
