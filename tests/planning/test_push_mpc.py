@@ -13,7 +13,7 @@ from ocgp.errors import InvalidInputError
 from ocgp.geometry import Box
 from ocgp.geometry.outcomes import apply_displacement
 from ocgp.geometry.pushes import PushGeometry
-from ocgp.planning.push_mpc import PushMPC, PushMPCConfig, goal_error
+from ocgp.planning.push_mpc import NEAR_SLACK_M, PushMPC, PushMPCConfig, goal_error
 from ocgp.planning.push_scripted import ScriptedPusher
 
 G = PushGeometry(Box((0.04, 0.03, 0.08)), 0.012)
@@ -168,7 +168,86 @@ def test_the_workspace_check_equals_checking_every_path_point() -> None:
         inside = ((paths[..., 0] >= ws.x_min) & (paths[..., 0] <= ws.x_max)
                   & (paths[..., 1] >= ws.y_min) & (paths[..., 1] <= ws.y_max)).all(axis=1)
         after = roll["states"][:, 1, :2]
-        keep = G.shape.circumradius
-        centre_ok = ((after[:, 0] >= ws.x_min + keep) & (after[:, 0] <= ws.x_max - keep)
-                     & (after[:, 1] >= ws.y_min + keep) & (after[:, 1] <= ws.y_max - keep))
+        def edge(p, keep=G.reach):
+            return np.minimum.reduce([p[..., 0] - ws.x_min, ws.x_max - p[..., 0],
+                                      p[..., 1] - ws.y_min, ws.y_max - p[..., 1]]) - keep
+
+        centre_ok = (edge(after) >= 0) | (edge(after) >= edge(state[:2]) - NEAR_SLACK_M)
         np.testing.assert_array_equal(roll["feasible"], inside & centre_ok)
+
+
+class DiscBound:
+    """A tip bound above the threshold inside a disc (an unknown bottle's zone); counts the
+    points it is asked about."""
+
+    bound = math.radians(10.0)
+
+    def __init__(self, centre, radius) -> None:
+        self.centre, self.radius, self.asked = np.asarray(centre), radius, 0
+
+    def upper(self, points):
+        self.asked += points.shape[0]
+        inside = np.hypot(*(points - self.centre).T) < self.radius
+        return np.where(inside, 1.0, 0.0)
+
+
+def test_the_constrained_rollout_goes_the_other_way_only_where_the_shorter_breaks_it() -> None:
+    from ocgp.geometry import Workspace
+    from ocgp.geometry.pushes import push_paths
+
+    bound = DiscBound([0.0, -0.12], 0.06)  # a bottle below the box, the end effector left
+    planner = PushMPC(LinearStub(), G, (0.15, 0.05, 0.3), 0.02, 10.0, WS,
+                      PushMPCConfig(horizon=2), np.random.default_rng(0), constraint=bound)
+    ws = Workspace.coerce(WS)
+    state, ee = np.array([0.0, 0.0, 0.2]), np.array([-0.13, -0.02])
+    pushes = planner._to_pushes(planner._uniform(200))
+    roll = planner.rollout(state, ee, pushes)
+    keeps = []
+    for way in (False, True):  # every sample checked both ways, as a reference
+        paths = push_paths(G, np.repeat(ee[None], 200, 0), np.repeat(state[None], 200, 0),
+                           pushes[:, 0], longer=way)
+        inside = ((paths[..., 0] >= ws.x_min) & (paths[..., 0] <= ws.x_max)
+                  & (paths[..., 1] >= ws.y_min) & (paths[..., 1] <= ws.y_max)).all(axis=1)
+        up = bound.upper(paths[:, 1:].reshape(-1, 2)).reshape(200, -1)
+        keeps.append(inside & (up.max(axis=1) < bound.bound))
+    np.testing.assert_array_equal(roll["longer"], ~keeps[0] & keeps[1])
+    after = roll["states"][:, 1, :2]
+    keep = G.reach
+    centre_ok = ((after[:, 0] >= ws.x_min + keep) & (after[:, 0] <= ws.x_max - keep)
+                 & (after[:, 1] >= ws.y_min + keep) & (after[:, 1] <= ws.y_max - keep))
+    np.testing.assert_array_equal(roll["feasible"], (keeps[0] | keeps[1]) & centre_ok)
+    assert 0 < roll["longer"].sum() < 200 and (~keeps[0]).sum() < 200  # both cases occur
+
+
+def test_an_object_pushed_too_near_an_edge_may_still_be_pushed_back() -> None:
+    from ocgp.geometry import Workspace
+
+    ws = Workspace.coerce(WS)
+    planner = _planner(LinearStub(), goal=(0.0, -0.1, 0.0), horizon=1)
+    state = np.array([0.0, ws.y_min + 0.6 * G.reach, 0.0])  # nearer the edge than its reach
+    pushes = planner._to_pushes(planner._uniform(400))
+    roll = planner.rollout(state, [0.0, 0.0], pushes)
+    dy = roll["states"][:, 1, 1] - state[1]
+    assert roll["feasible"].any()
+    # only away from the edge, along it, or nearer by at most the slack
+    assert np.all(dy[roll["feasible"]] >= -NEAR_SLACK_M - 1e-12)
+    assert np.any(dy < -NEAR_SLACK_M) and not np.any(roll["feasible"][dy < -NEAR_SLACK_M])
+    decision = planner.decide([0.0, 0.0], state)
+    assert decision.mode == "push"
+
+
+class DriftStub(LinearStub):
+    """Every push moves the object a little along +x (a GP's mean between its data)."""
+
+    def predict_push(self, pushes, states):
+        mean, var = super().predict_push(pushes, states)
+        return np.tile([0.001, 0.0, 0.0], (mean.shape[0], 1)), var
+
+
+def test_a_model_that_predicts_a_little_drift_everywhere_is_not_stuck_near_an_obstacle() -> None:
+    obstacles = np.array([[0.2, 0.0, 0.15]])  # the object is already too near it (on +x)
+    planner = PushMPC(DriftStub(), G, (-0.1, 0.0, 0.0), 0.02, 10.0, WS, PushMPCConfig(),
+                      np.random.default_rng(0), obstacles=obstacles)
+    state = np.array([0.0, 0.0, 0.0])
+    assert planner._gaps(state[None])[0, 0] < 0
+    assert planner.decide([-0.15, 0.0], state).mode == "push"

@@ -47,7 +47,7 @@ from ocgp.geometry.outcomes import displacement, planar_yaw, wrap_angle
 from ocgp.geometry.pushes import PushGeometry, densify, push_paths, to_world
 from ocgp.io.rundir import RunDir
 from ocgp.models import MultiObjectModel
-from ocgp.models.push_models import FullStatePushModel, ObjectCentricPushModel
+from ocgp.models.push_models import FullStatePushModel, ObjectCentricPushModel, PushGPSettings
 from ocgp.models.pusher_slider import PusherSliderModel
 from ocgp.planning.push_mpc import PushMPC
 from ocgp.planning.push_scripted import ScriptedPusher
@@ -65,29 +65,44 @@ def planar(poses: np.ndarray) -> np.ndarray:
 class BottleTipBound:
     """The safe planner's tip constraint for the bottles: ``mu + beta sigma`` of their
     object-centric tip model (max over bottles, :class:`~ocgp.models.MultiObjectModel`) at
-    end-effector points, for the bottles' latest observed poses."""
+    end-effector points, for the bottles' latest observed poses.
+
+    Beyond its interaction radius a bottle's model answers 0 with variance 0, so only the
+    points within ``reach`` (m; the radius and a margin for the model's frame) of some bottle
+    are asked; the others are 0 (the same answer, without the query)."""
 
     def __init__(self, model: MultiObjectModel, ee_height: float, bound: float,
-                 beta: float) -> None:
+                 beta: float, reach: float | None = None) -> None:
         self.model, self.ee_height, self.bound, self.beta = model, ee_height, bound, beta
+        self.reach = reach
         self.poses: np.ndarray | None = None
 
     def upper(self, points: np.ndarray) -> np.ndarray:
         """``(q,)`` the upper bound (rad) at world points ``(q, 2)``."""
         assert self.poses is not None
-        pred = self.model.predict(pose_from_xy_yaw(points[:, 0], points[:, 1],
+        out: np.ndarray = np.zeros(points.shape[0])
+        if self.reach is None:
+            near = np.arange(points.shape[0])
+        else:
+            d2 = ((points[:, None, 0] - self.poses[None, :, 0]) ** 2
+                  + (points[:, None, 1] - self.poses[None, :, 1]) ** 2)
+            near = np.flatnonzero(np.any(d2 <= self.reach**2, axis=1))
+            if near.size == 0:
+                return out
+        pred = self.model.predict(pose_from_xy_yaw(points[near, 0], points[near, 1],
                                                    self.ee_height), self.poses)
-        out: np.ndarray = pred[0] + self.beta * np.sqrt(np.maximum(pred[1], 0.0))
+        out[near] = pred[0] + self.beta * np.sqrt(np.maximum(pred[1], 0.0))
         return out
 
 
 def make_push_model(cfg: PushConfig, geometry: PushGeometry, state0: np.ndarray) -> Any:
     """The displacement model of ``cfg.model`` (None for ``scripted``), learning from nothing;
     the full-state model's known zeros start at the object's first planar state ``state0``."""
+    gp = PushGPSettings(per_depth=cfg.push.per_depth, fit_after=cfg.push.fit_after)
     if cfg.model == "oc":
-        return ObjectCentricPushModel(geometry, symmetry=cfg.push.symmetry)
+        return ObjectCentricPushModel(geometry, gp, symmetry=cfg.push.symmetry)
     if cfg.model == "fs":
-        model = FullStatePushModel(geometry)
+        model = FullStatePushModel(geometry, gp)
         model.initialise(state0)
         return model
     if cfg.model == "analytic":
@@ -128,7 +143,7 @@ class PushEpisode:
                                                beta=cfg.push.beta)
             self.tips.initialise_boundary(self.ee_height)
             self.bound = BottleTipBound(self.tips, self.ee_height, self.threshold,
-                                        cfg.push.beta)
+                                        cfg.push.beta, reach=BOTTLE_INTERACTION + 0.02)
             self.bound.poses = np.array(self.obs.object_poses[1:])
             # the pushed object keeps its end effector's ring (reach) clear of each bottle's
             # unknown zone (its interaction radius), so the robot can still get round it

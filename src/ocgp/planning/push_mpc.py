@@ -33,10 +33,14 @@ Hard limits: every point of the end effector's
 path (:func:`~ocgp.geometry.pushes.push_paths`: round the object, in, along the stroke) inside
 the workspace and, with a ``constraint`` (:class:`TipConstraint`, the safe planner's upper bound
 ``mu + beta sigma`` of every other object's tip angle), below its bound; the pushed object's
-predicted footprint circle inside the workspace and clear of the ``obstacles`` (other objects'
-discs). The push made now must keep them (a sequence whose first push breaks one is never
-chosen); each later push that breaks one adds :data:`LATER_PENALTY` to the score (they are
-predictions, remade at the next decision). If no sampled first push keeps them, the decision
+predicted position at least :attr:`~ocgp.geometry.pushes.PushGeometry.reach` inside the
+workspace (so that the end effector can always go round it: an object pushed nearer an edge
+than that could be pushed back from that side no more; one already nearer may only get
+farther from the edge) and its circle clear of the ``obstacles`` (other objects' discs; one
+already too near may only get farther), both but for :data:`NEAR_SLACK_M`. The push made now
+must keep them (a sequence whose first push breaks one is never chosen); each later push that
+breaks one adds :data:`LATER_PENALTY` to the score (they are predictions, remade at the next
+decision). If no sampled first push keeps them, the decision
 is ``stuck``.
 
 Why the cross-entropy method and not MPPI: the sequences are short (2-3 pushes of 3
@@ -64,8 +68,8 @@ from ocgp.geometry.pushes import PushGeometry, push_paths, to_world
 from ocgp.io.config import config_class, setting
 from ocgp.planning.blas import one_blas_thread
 
-__all__ = ["GOAL_DIRECTED_GAIN", "LATER_PENALTY", "PushDecision", "PushMPC", "PushMPCConfig",
-           "PushModel", "TipConstraint", "goal_error"]
+__all__ = ["GOAL_DIRECTED_GAIN", "LATER_PENALTY", "NEAR_SLACK_M", "PushDecision", "PushMPC",
+           "PushMPCConfig", "PushModel", "TipConstraint", "goal_error"]
 
 Float = NDArray[np.float64]
 
@@ -73,6 +77,11 @@ LATER_PENALTY = 10.0
 """The score (tolerance units) added for each later push of a sequence that breaks a hard
 limit: only the push made now must keep them; the later ones are predictions."""
 GOAL_DIRECTED_GAIN = 0.25
+NEAR_SLACK_M = 0.002
+"""How much nearer (m) an object already too near an edge or another object may be predicted
+to get in one push: a model that has learnt a few pushes predicts a little of that motion
+for every push (the mean of a GP between its data), and a strict ``no nearer`` would then
+leave no push at all; a push that barely moves the object keeps the limits."""
 """The predicted error reduction (tolerance units) that makes a push goal-directed."""
 
 
@@ -175,7 +184,8 @@ class PushMPC:
         model: the displacement model (:class:`PushModel`).
         geometry: where pushes meet the pushed object.
         goal: ``(3,)`` the goal state ``x, y, yaw`` (m, m, rad).
-        tol_m, tol_deg: the goal's tolerances, the units of the error.
+        tol_m: the goal's position tolerance (m), the unit of the position error.
+        tol_deg: its yaw tolerance (deg), the unit of the yaw error.
         workspace: where the end effector may go.
         config: the settings.
         rng: the sampler's generator.
@@ -251,11 +261,12 @@ class PushMPC:
         states, means, varis = [s], [], []
         ok = np.ones(n, dtype=bool)
         ws = self.workspace
-        keep = self.geometry.shape.circumradius
+        keep = self.geometry.reach  # room for the end effector to go round the object
         longer = np.zeros(n, dtype=bool)
         reach = self.geometry.reach
         later = np.zeros(n, dtype=np.int64)  # later steps that break a limit
         gap_now = self._gaps(s)  # (n, 0) without obstacles
+        edge_now = _edge_gap(s[:, :2], ws, keep)
         for t in range(h):
             if t == 1:
                 first, ok = ok, np.ones(n, dtype=bool)
@@ -266,15 +277,12 @@ class PushMPC:
             mean, var = self.model.predict_push(a, s)
             start = to_world(s, self.geometry.stroke(a)[0])
             if self.constraint is not None and t == 0:  # bottles do not move in a rollout
-                keeps = []
-                for way in (False, True):  # the shorter way round the object, or the other
-                    paths = push_paths(self.geometry, ee, s, a, longer=way)
-                    inside = _inside(paths.reshape(-1, 2), ws, 0.0).reshape(n, -1).all(axis=1)
-                    # the path's first point is where the end effector already is
-                    up = self.constraint.upper(paths[:, 1:].reshape(-1, 2)).reshape(n, -1)
-                    keeps.append(inside & (up.max(axis=1) < self.constraint.bound))
-                longer = ~keeps[0] & keeps[1]
-                ok &= keeps[0] | keeps[1]
+                # the shorter way round the object; the other way only where that breaks it
+                shorter = self._path_keeps(ee, s, a, False)
+                other = np.flatnonzero(~shorter)
+                if other.size:
+                    longer[other] = self._path_keeps(ee[other], s[other], a[other], True)
+                ok &= shorter | longer
             else:  # the path stays in the circle about the object through the farthest of
                 # the end effector, the stroke's start and the reach circle (the stroke's end
                 # is within it): only paths near an edge are drawn
@@ -290,11 +298,14 @@ class PushMPC:
                         idx.size, -1).all(axis=1)
             ee = start  # back at the stroke's start after the retreat
             s = apply_displacement(s[:, 0], s[:, 1], s[:, 2], mean)
-            ok &= _inside(s[:, :2], ws, keep)
+            # the object's reach circle in the workspace; one already beyond it may only
+            # get back nearer (a push that overshot does not trap it at the edge)
+            edge = _edge_gap(s[:, :2], ws, keep)
+            ok &= (edge >= 0.0) | (edge >= edge_now - NEAR_SLACK_M)
             if self.obstacles.shape[0]:
                 gap = self._gaps(s)
                 # clear of every other object; one already too near may only get farther
-                ok &= np.all((gap > 0.0) | (gap >= gap_now), axis=1)
+                ok &= np.all((gap > 0.0) | (gap >= gap_now - NEAR_SLACK_M), axis=1)
             states.append(s)
             means.append(mean)
             varis.append(np.maximum(var, 0.0))
@@ -305,6 +316,18 @@ class PushMPC:
         return {"states": np.stack(states, axis=1), "mean": np.stack(means, axis=1),
                 "var": np.stack(varis, axis=1), "feasible": first, "later": later,
                 "longer": longer}
+
+    def _path_keeps(self, ee: Float, s: Float, a: Float, longer: bool) -> NDArray[np.bool_]:
+        """``(m,)`` whether the end effector's path to each push (round the object the
+        shorter way, or with ``longer`` the other) stays in the workspace and below the
+        constraint's bound (its first point is where the end effector already is)."""
+        assert self.constraint is not None
+        m = a.shape[0]
+        paths = push_paths(self.geometry, ee, s, a, longer=longer)
+        inside = _inside(paths.reshape(-1, 2), self.workspace, 0.0).reshape(m, -1).all(axis=1)
+        up = self.constraint.upper(paths[:, 1:].reshape(-1, 2)).reshape(m, -1)
+        out: NDArray[np.bool_] = inside & (up.max(axis=1) < self.constraint.bound)
+        return out
 
     def _gaps(self, s: Float) -> Float:
         """``(n, k)`` how far the pushed object's circle (at states ``s (n, 3)``) is from each
@@ -405,6 +428,14 @@ def _refit(elite: Float) -> tuple[Float, Float]:
     floor = np.array([0.05, 0.05, 0.03])
     out_std: Float = np.maximum(std, floor[None])
     return mean, out_std
+
+
+def _edge_gap(points: Float, ws: Workspace, margin: float) -> Float:
+    """``(m,)`` how far ``points (m, 2)`` lie inside the workspace shrunk by ``margin`` (m;
+    negative: outside it)."""
+    out: Float = np.minimum.reduce([points[:, 0] - ws.x_min, ws.x_max - points[:, 0],
+                                    points[:, 1] - ws.y_min, ws.y_max - points[:, 1]]) - margin
+    return out
 
 
 def _inside_by(points: Float, ws: Workspace, margin: Float) -> NDArray[np.bool_]:
