@@ -267,6 +267,12 @@ class ObjectCentricModel:
             return (*key, self.pose_cov.tobytes())
         return key
 
+    def touch(self) -> None:
+        """Note that the GP was changed from outside the model (a library prior installed or
+        dropped, :mod:`ocgp.models.library_prior`), so that :meth:`data_key` changes and
+        cached answers are recomputed."""
+        self._version += 1
+
     @property
     def queries_noisy(self) -> bool:
         """Whether predictions add the input-noise term (``input_noise`` on and a pose
