@@ -14,6 +14,7 @@ from ocgp.gp import OnlineGP
 from ocgp.models import DEFAULT_GP
 from ocgp.models.library_prior import (
     LibraryObject,
+    applied_theta,
     install_prior,
     library_key,
     meta_hyperparameters,
@@ -83,11 +84,14 @@ def test_prior_never_below_scratch_far_from_data() -> None:
 
 
 @pytest.mark.filterwarnings("ignore::ocgp.gp.FitWarning")
-def test_meta_hyperparameters_keep_the_variance_floor() -> None:
+def test_meta_hyperparameters_and_the_variance_floor() -> None:
     gp = DEFAULT_GP.make_gp(2)
     fit = meta_hyperparameters(gp, _objects([0.05] * 4), prior=physical_prior())
-    assert math.exp(fit.theta[0]) >= VAR0 * (1 - 1e-12)
-    assert 0.005 < math.exp(fit.theta[1]) < 0.2  # the bumps' 3 cm, roughly
+    assert 0.01 < math.exp(fit.theta[1]) < 0.06  # the bumps' 3 cm, roughly
+    assert math.exp(fit.theta[0]) < VAR0  # the data's small amplitude, free in the fit
+    theta = applied_theta(fit, gp)
+    assert math.exp(theta[0]) == pytest.approx(VAR0)  # the model never surer far away
+    np.testing.assert_array_equal(theta[1:], fit.theta[1:])
     assert fit.n_tasks == 4
 
 
@@ -114,7 +118,9 @@ def test_install_guard_and_drop() -> None:
         X = rng.uniform([-0.09, -0.03], [-0.03, 0.03], (100, 2))
         objs.append(LibraryObject(X, 1e-3 * rng.normal(size=100), np.zeros(100)))
     points = pooled_prior(objs, model.gp.kernel, model.gp.noise_variance)
-    installed = install_prior(model, None, points)
+    theta = model.gp.theta
+    installed = install_prior(model, theta + [0.0, 0.1, 0.0], points)
+    assert installed.hyperparameters
     assert installed.start == known and installed.count == points.size > 0
     obj = pose_from_xy_yaw(0.0, 0.0)
     robot = pose_from_xy_yaw(-0.06, 0.0, 0.12)
@@ -125,6 +131,7 @@ def test_install_guard_and_drop() -> None:
     key = model.data_key()
     installed.drop(model)
     assert model.data_key() != key
+    np.testing.assert_array_equal(model.gp.theta, theta)
     fresh = _model()
     fresh.observe(robot, obj, math.radians(15))
     q = pose_from_xy_yaw(np.linspace(-0.1, 0.1, 9), np.zeros(9), 0.12)

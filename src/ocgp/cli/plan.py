@@ -14,7 +14,7 @@ from typing import Any, get_args, get_type_hints
 
 from ocgp.cli.common import Formatter, add_run_options, config, default_out, options_epilog
 
-__all__ = ["add_rerun_option", "add_robot_option", "add_scene_options", "choices_epilog",
+__all__ = ["add_library_option", "add_rerun_option", "add_robot_option", "add_scene_options", "choices_epilog",
            "register", "scene_file_base"]
 
 
@@ -33,6 +33,17 @@ def add_rerun_option(parser: Any) -> None:
     parser.add_argument("--rerun", action="store_true", default=None,
                         help="also write episode.rrd (open with: rerun episode.rrd) "
                              "(default from config: false)")
+
+
+def add_library_option(parser: Any) -> None:
+    """``--library DIR``: the model library an episode reads (with ``prior.library``) and
+    extends (docs/priors.md)."""
+    parser.add_argument("--library", default=None, metavar="DIR",
+                        help="the model library: each finished episode adds its objects' "
+                             "observations and models there (created when missing); with "
+                             "--set prior.library=true (and prior.hyperparameters, "
+                             "prior.mean) new objects of a kind it knows start from its "
+                             "priors (docs/priors.md)")
 
 
 def add_scene_options(parser: Any) -> None:
@@ -110,6 +121,7 @@ def register(kinds: Any) -> None:
                            "config: oc; fs_gated and oc_plain are the fair baselines)")
     add_robot_option(plan, PlanConfig)
     add_rerun_option(plan)
+    add_library_option(plan)
     add_run_options(plan, set_example="safe.beta=2.5")
 
     def run_plan(args: Any) -> int:
@@ -127,7 +139,7 @@ def register(kinds: Any) -> None:
                 + (f"-{cfg.model}" if PLANNERS[cfg.planner].uses_model else "")
                 + (f"-{cfg.robot}" if cfg.robot != "floating" else "") + f"-s{cfg.seed}")
         result = run_episode(cfg, args.out or default_out(name), overwrite=args.overwrite,
-                             progress=not args.quiet)
+                             progress=not args.quiet, library=args.library)
         print_episode(result)
         return 0
 

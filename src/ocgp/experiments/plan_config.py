@@ -15,14 +15,17 @@ from pydantic import AfterValidator, model_validator
 
 from ocgp.experiments.open_loop_config import ModelConfig
 from ocgp.experiments.plan_models import MODELS, PLANNERS
+from ocgp.experiments.prior_config import PriorConfig
 from ocgp.experiments.scenes import FILE_SCENE, SCENE_FAMILIES, scene_names
 from ocgp.io.config import config_class, setting
 from ocgp.planning import SafePlannerConfig
 from ocgp.world.perception import PerceptionConfig
 
-__all__ = ["CompositionName", "PlanConfig", "RobotName"]
+__all__ = ["LIBRARY_MODELS", "CompositionName", "PlanConfig", "RobotName"]
 
 RobotName = Literal["floating", "panda"]
+LIBRARY_MODELS = ("oc", "oc_plain")
+"""The models whose objects the model library keeps (one GP per object, in its frame)."""
 CompositionName = Literal["max_ucb", "nearest"]
 
 
@@ -98,6 +101,7 @@ class PlanConfig:
     perception: PerceptionConfig = setting(default_factory=PerceptionConfig)
     safe: SafePlannerConfig = setting(default_factory=lambda: SafePlannerConfig(
         threshold_deg=10.0, max_steps=1500))
+    prior: PriorConfig = setting(default_factory=PriorConfig)
     displacement_bound: float | None = setting(
         default=None, gt=0, le=0.5, unit="m",
         help="the safe planner keeps how far each object moves in one step (the planar dx, "
@@ -135,11 +139,30 @@ class PlanConfig:
             raise ValueError("gp.action_inputs = true is for the open-loop experiments "
                              "(single, multi): a planner's candidate moves carry no "
                              "commanded push to give the models")
+        problem = self._prior_problem()
+        if problem:
+            raise ValueError(problem)
         if self.gp.fit_hyperparameters:
             raise ValueError("gp.fit_hyperparameters = true is not supported in planning "
                              "episodes (the defaults are used); fit a logged episode offline "
                              "with: ocgp fit LOG --fit-hyperparameters")
         return self
+
+    def _prior_problem(self) -> str | None:
+        """What keeps ``prior.library`` from running (one line), or None."""
+        if not self.prior.library:
+            return None
+        if self.model not in LIBRARY_MODELS or not PLANNERS[self.planner].uses_model:
+            return (f"prior.library = true needs an object-centric model ({', '.join(LIBRARY_MODELS)}) "
+                    f"and a planner that uses it; got planner = {self.planner!r}, model = "
+                    f"{self.model!r}")
+        if self.gp.kind != "exact":
+            return (f"prior.library = true needs gp.kind = \"exact\" (a bounded GP summarises "
+                    f"its data); got gp.kind = {self.gp.kind!r}")
+        if self.gp.outcome != "tip":
+            return (f"prior.library = true learns the tip angle (gp.outcome = \"tip\"); got "
+                    f"gp.outcome = {self.gp.outcome!r}")
+        return None
 
     def _displacement_problem(self) -> str | None:
         """What keeps ``displacement_bound`` from running (one line), or None."""

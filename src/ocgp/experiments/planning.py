@@ -38,6 +38,7 @@ from ocgp.experiments.calibration import (
 from ocgp.experiments.plan_config import CompositionName, PlanConfig, RobotName
 from ocgp.experiments.plan_files import Maps, save_maps, write_rerun
 from ocgp.experiments.plan_frames import SnapshotTaker
+from ocgp.experiments.plan_library import EpisodeLibrary
 from ocgp.experiments.plan_limits import StepLimits
 from ocgp.experiments.plan_models import PLANNERS, build_model, build_planner, plan_pairs
 from ocgp.experiments.plan_outcome import (
@@ -94,7 +95,8 @@ class EpisodeResult:
 class _Episode:
     """The sim -> model -> planner loop of one episode, with its records."""
 
-    def __init__(self, cfg: PlanConfig, progress: bool, scene_text: str | None = None) -> None:
+    def __init__(self, cfg: PlanConfig, progress: bool, scene_text: str | None = None,
+                 library: str | Path | None = None) -> None:
         from ocgp.sim import TabletopPushEnv
         from ocgp.world.sim_world import SimWorld
 
@@ -130,6 +132,9 @@ class _Episode:
             rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 17]))
             self.model = build_model(cfg, self.radii, self.ee_height, self.scene.start_xy,
                                      self.obs.object_poses, rng)
+        self.library: EpisodeLibrary | None = None
+        if library is not None:  # the library's priors before the planner sees the model
+            self.library = EpisodeLibrary(cfg, library, self.scene.specs, self.model)
         self.planner: Any = build_planner(cfg, self.model, ws, self.goal, self.ee_height)
         self.input_noise = self.model is not None and cfg.gp.input_noise
         # a model of several outputs learns each step's outcome from the poses before and
@@ -223,6 +228,8 @@ class _Episode:
                     self.calibration.add(*predict_before_learning(
                         self.model, self.obs.robot_pose, pre, self.obs.tip_angles,
                         self.near_radius))
+                    if self.library is not None:  # after the record scored the prior
+                        self.library.guard(self.obs.robot_pose, pre, self.obs.tip_angles)
                     # the poses' covariance: input noise with gp.input_noise (NIGP), and
                     # what tells a model's refresh a move from the tracker's noise
                     if self.learns_steps:
@@ -282,7 +289,8 @@ class _Episode:
 
 
 def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False,
-                progress: bool = True, scene_text: str | None = None) -> EpisodeResult:
+                progress: bool = True, scene_text: str | None = None,
+                library: str | Path | None = None) -> EpisodeResult:
     """Run one planning episode; with ``out``, write its run directory there.
 
     A file scene (``scene = "file"``) is read from ``cfg.scene_file``, or from ``scene_text``
@@ -294,7 +302,14 @@ def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False
     runs (a killed episode keeps its steps); then ``data.npz`` and ``metrics.json``; only then
     the figures and the report, whose failures become ``figures_error`` in the metrics and a
     warning line, never an exception.
+
+    ``library``: the model library's directory (``--library DIR``, created when missing):
+    with ``prior.library`` its priors are given to the objects of the kinds it knows, and a
+    finished episode adds its objects to it (:mod:`ocgp.experiments.plan_library`); the
+    metrics then hold ``prior``. ``prior.library`` without a library is refused.
     """
+    if cfg.prior.library and library is None:
+        raise InvalidInputError("prior.library = true needs a library: --library DIR")
     require_extras("sim", *(("arm",) if cfg.robot == "panda" else ()),
                    what=f"a planning episode with robot={cfg.robot!r}")
     if cfg.figures and out is not None:
@@ -303,11 +318,12 @@ def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False
         scene_text = episode_scene(cfg, scene_text)[1]
     rundir = RunDir(out, overwrite=overwrite) if out is not None else None
     with rundir if rundir is not None else contextlib.nullcontext():
-        return _run_episode(cfg, rundir, progress, scene_text)
+        return _run_episode(cfg, rundir, progress, scene_text, library)
 
 
 def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool,
-                 scene_text: str | None = None) -> EpisodeResult:
+                 scene_text: str | None = None,
+                 library: str | Path | None = None) -> EpisodeResult:
     started = time.perf_counter()
     if rundir is not None:
         if scene_text is not None:  # the run reproduces from its own folder
@@ -315,7 +331,7 @@ def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool,
             write_config(rundir, replace(cfg, scene_file=Path(RUN_SCENE_FILE)))
         else:
             write_config(rundir, cfg)
-    episode = _Episode(cfg, progress, scene_text)
+    episode = _Episode(cfg, progress, scene_text, library)
     snapshots = SnapshotTaker(episode) if (rundir is not None and cfg.figures) else None
     steps = rundir.stream("steps.jsonl") if rundir is not None else None
     episode.step_log = steps
@@ -327,6 +343,9 @@ def _run_episode(cfg: PlanConfig, rundir: RunDir | None, progress: bool,
         if rundir is not None and episode.rows:
             rundir.save_arrays("data.npz", **episode.arrays(), radii=episode.radii)
     metrics = episode.metrics(time.perf_counter() - started)
+    if episode.library is not None:  # a finished episode: its objects join the library
+        written = episode.library.extend(episode.scene.name, cfg.seed)
+        metrics["prior"] = episode.library.metrics(written)
     if rundir is None:
         return EpisodeResult(metrics, None)
     figures_pending(metrics, cfg.figures)

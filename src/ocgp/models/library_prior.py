@@ -8,8 +8,16 @@ key with library objects, two parts, each optional:
 * **hyperparameters** (:func:`meta_hyperparameters`): the kernel's and the noise's, learnt by
   maximising the library objects' summed marginal likelihoods plus the physical hyper-prior
   (:func:`ocgp.gp.meta.fit_shared_hyperparameters`, PACOH's objective with a point
-  estimate). The signal variance is bounded below by the from-scratch one, so far from any
-  data the new object's sigma is never below what a fresh model says.
+  estimate), every hyperparameter free. The model then takes the learnt lengthscale(s) and
+  noise with the signal variance raised to the from-scratch one where the fit found less
+  (:func:`applied_theta`). Why afterwards, not as a bound in the fit: a safe explorer's
+  library is censored (it kept the angles below its threshold, so the data's amplitude is
+  a few degrees, not the tens a bottle can reach), and with the variance held at the
+  from-scratch value the likelihood trades it off against a lengthscale many times the
+  true one (measured: 10 cm against 1.9 cm free, on nine crowded-scene bottles), which
+  makes a model sure between its data. The posterior variance grows with the prior's scale
+  for fixed data and noise, so raising the scale after the fit only widens every band, and
+  far from data sigma is the from-scratch one.
 * **a pooled mean in the object's frame** (:func:`pooled_prior`): the library's observations
   are binned in the GP's input space (cells one lengthscale wide); in each cell with at least
   two library objects, the objects' cell means give the pooled mean ``m_c`` and their spread
@@ -32,8 +40,8 @@ key with library objects, two parts, each optional:
 
 * **the guard** (:meth:`InstalledPrior.conflicts`): an observation that lies more than
   ``guard_z`` predictive standard deviations from what the prior-informed model expected
-  drops the pseudo-observations (the object is not like its library), and the model goes on
-  from its own data with the from-scratch mean.
+  drops the pseudo-observations and the learnt hyperparameters (the object is not like its
+  library), and the model goes on from its own data as a fresh model would.
 
 Everything here is numpy/scipy on the models' arrays; no simulator.
 """
@@ -58,8 +66,8 @@ from ocgp.gp.kernels import Kernel, Stationary
 from ocgp.gp.meta import SharedFit, fit_shared_hyperparameters
 from ocgp.models.object_centric import ObjectCentricModel
 
-__all__ = ["InstalledPrior", "LibraryObject", "PseudoPoints", "install_prior", "library_key",
-           "meta_hyperparameters", "pooled_prior"]
+__all__ = ["InstalledPrior", "LibraryObject", "PseudoPoints", "applied_theta", "install_prior",
+           "library_key", "meta_hyperparameters", "pooled_prior"]
 
 Float = NDArray[np.float64]
 
@@ -109,13 +117,23 @@ def meta_hyperparameters(gp: OnlineGP, objects: Sequence[LibraryObject], *,
                          prior: HyperPrior | None, max_points: int = 200,
                          n_restarts: int = 0) -> SharedFit:
     """The hyperparameters ``[kernel.theta..., log noise]`` of ``gp``'s kernel learnt over
-    the library ``objects`` (each thinned to ``max_points``), starting from ``gp``'s own;
-    its signal variance at least ``gp``'s (module docstring). ``gp`` is not changed."""
+    the library ``objects`` (each thinned to ``max_points``), starting from ``gp``'s own
+    (module docstring; :func:`applied_theta` is what a model then uses). ``gp`` is not
+    changed."""
     tasks = [(o.X, o.y, o.extra if np.any(o.extra) else None)
              for o in (obj.thinned(max_points) for obj in objects)]
     return fit_shared_hyperparameters(
         gp.kernel, tasks, gp.noise_variance, gp.noise_variance_bounds, prior=prior,
-        min_variance=gp.kernel.variance, n_restarts=n_restarts, rng=0)
+        n_restarts=n_restarts, rng=0)
+
+
+def applied_theta(fit: SharedFit, gp: OnlineGP) -> Float:
+    """The hyperparameters a new object's model takes from ``fit``: the learnt lengthscales
+    and noise, the signal variance at least ``gp``'s (the from-scratch prior's; a stationary
+    kernel's ``theta[0]``)."""
+    theta = fit.theta.copy()
+    theta[0] = max(float(theta[0]), float(gp.kernel.theta[0]))
+    return theta
 
 
 @dataclass(frozen=True)
@@ -202,8 +220,14 @@ class InstalledPrior:
 
     start: int
     count: int
-    hyperparameters: bool
+    theta_before: Float | None
+    """The model's own hyperparameters, when the library's replaced them (None: kept)."""
     dropped: bool = False
+
+    @property
+    def hyperparameters(self) -> bool:
+        """Whether the hyperparameters came from the library."""
+        return self.theta_before is not None
 
     def conflicts(self, model: ObjectCentricModel, robot_pose: ArrayLike, object_pose: ArrayLike,
                   angle: float, guard_z: float) -> bool:
@@ -220,10 +244,13 @@ class InstalledPrior:
         return abs(float(angle) - float(mean[0])) > guard_z * sd
 
     def drop(self, model: ObjectCentricModel) -> None:
-        """Remove the pseudo-points from the model's GP (its own data stay)."""
+        """Remove the pseudo-points from the model's GP and give it back its own
+        hyperparameters (its own data stay): the from-scratch model on what it observed."""
         if self.count:
             model.gp.remove(np.arange(self.start, self.start + self.count))
-            model.touch()
+        if self.theta_before is not None:
+            model.gp.set_theta(self.theta_before)
+        model.touch()
         self.count, self.dropped = 0, True
 
     def own_points(self, model: ObjectCentricModel) -> LibraryObject:
@@ -246,7 +273,9 @@ def install_prior(model: ObjectCentricModel, theta: Float | None = None,
     if gp.n_outputs != 1:
         raise InvalidInputError("the model library learns the tip angle only (gp.outcome = "
                                 f"\"tip\"); this model has {gp.n_outputs} outputs")
+    before = None
     if theta is not None:
+        before = gp.theta
         gp.set_theta(theta)
         model.touch()
     start = gp.n
@@ -256,4 +285,4 @@ def install_prior(model: ObjectCentricModel, theta: Float | None = None,
                                                              0.0))
         model.touch()
         count = points.size
-    return InstalledPrior(start, count, theta is not None)
+    return InstalledPrior(start, count, before)
