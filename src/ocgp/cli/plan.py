@@ -14,8 +14,8 @@ from typing import Any, get_args, get_type_hints
 
 from ocgp.cli.common import Formatter, add_run_options, config, default_out, options_epilog
 
-__all__ = ["add_library_option", "add_rerun_option", "add_robot_option", "add_scene_options", "choices_epilog",
-           "register", "scene_file_base"]
+__all__ = ["add_library_option", "add_rerun_option", "add_robot_option", "add_scene_options",
+           "choices_epilog", "register", "scene_file_base"]
 
 
 def add_robot_option(parser: Any, cls: type) -> None:

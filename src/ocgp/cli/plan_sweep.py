@@ -50,7 +50,10 @@ def register(kinds: Any) -> None:
               ocgp experiment plan-sweep --seeds 0-9 --grid scene=paper,crowded \\
                   --grid safe.threshold_deg=7,10
               ocgp experiment plan-sweep --scene-file two_rows --seeds 0-9
-              ocgp experiment plan-sweep --resume --out runs/sweep-paper"""),
+              ocgp experiment plan-sweep --resume --out runs/sweep-paper
+              ocgp experiment plan-sweep --lifelong --scene crowded --seeds 0-19 \\
+                  --chains 2 --set safe.threshold_deg=7 --set prior.library=true \\
+                  --set prior.mean=true"""),
         epilog=choices_epilog() + options_epilog(SweepConfig), formatter_class=Formatter)
     add_scene_options(sweep)
     sweep.add_argument("--seeds", default=None, help="seeds, e.g. 0-19 (default: 0-19)")
@@ -72,11 +75,28 @@ def register(kinds: Any) -> None:
                        help="also write every episode's figures (slower)")
     sweep.add_argument("--resume", action="store_true",
                        help="continue the sweep in --out DIR: skip its complete episodes")
+    sweep.add_argument("--lifelong", action="store_true",
+                       help="lifelong sequences: the seeds in --chains contiguous blocks, "
+                            "each run in seed order with a model library of its own, beside "
+                            "fresh models on the same scenes (docs/priors.md)")
+    sweep.add_argument("--chains", type=int, default=None,
+                       help="with --lifelong: independent chains, run in parallel "
+                            "(default from config: 1)")
+    sweep.add_argument("--library", default=None, metavar="DIR",
+                       help="the model library every episode reads (with "
+                            "episode.prior.library) and extends; with --lifelong the folder "
+                            "of the chains' libraries (DIR/chain-<c>; default: "
+                            "OUT/libraries)")
     add_run_options(sweep, set_example="episode.safe.beta=2.5")
 
     def run_plan_sweep(args: Any) -> int:
         from ocgp.experiments.sweep import run_sweep
 
+        if args.lifelong and args.resume:
+            raise InvalidInputError("--lifelong does not resume (a chain's scenes depend on "
+                                    "the ones before); run it again with --overwrite")
+        if args.chains is not None and not args.lifelong:
+            raise InvalidInputError("--chains is for --lifelong sweeps")
         if args.seed is not None:
             raise InvalidInputError("plan-sweep takes --seeds (e.g. --seeds 0-19), not --seed")
         if args.resume:
@@ -106,16 +126,27 @@ def register(kinds: Any) -> None:
                                          "episode.robot": args.robot,
                                          "jobs": args.jobs, "backend": args.backend,
                                          "address": args.address,
-                                         "episode.figures": True if args.figures else None})
+                                         "episode.figures": True if args.figures else None,
+                                         "lifelong": True if args.lifelong else None,
+                                         "chains": args.chains})
         episode = cfg.episode
         if base is not None and episode.scene_file is not None \
                 and not Path(episode.scene_file).is_absolute():
             cfg = replace(cfg, episode=replace(episode, scene_file=base / episode.scene_file))
         scene = (Path(cfg.episode.scene_file).stem if cfg.episode.scene_file is not None
                  else cfg.episode.scene)
+        if cfg.lifelong:
+            from ocgp.experiments.lifelong import run_lifelong
+
+            out = args.out or default_out(f"lifelong-{scene}")
+            _, path = run_lifelong(cfg, out, overwrite=args.overwrite, progress=not args.quiet,
+                                   library=args.library)
+            print((path / "lifelong.md").read_text(encoding="utf-8"), end="")
+            print(f"run directory: {path}")
+            return 0
         out = args.out or default_out("sweep-grid" if cfg.grid else f"sweep-{scene}")
         _, path = run_sweep(cfg, out, overwrite=args.overwrite, progress=not args.quiet,
-                            resume=args.resume)
+                            resume=args.resume, library=args.library)
         print((path / "summary.md").read_text(encoding="utf-8"), end="")
         print(f"run directory: {path}")
         return 0

@@ -153,9 +153,9 @@ class PlanConfig:
         if not self.prior.library:
             return None
         if self.model not in LIBRARY_MODELS or not PLANNERS[self.planner].uses_model:
-            return (f"prior.library = true needs an object-centric model ({', '.join(LIBRARY_MODELS)}) "
-                    f"and a planner that uses it; got planner = {self.planner!r}, model = "
-                    f"{self.model!r}")
+            return (f"prior.library = true needs an object-centric model "
+                    f"({', '.join(LIBRARY_MODELS)}) and a planner that uses it; got "
+                    f"planner = {self.planner!r}, model = {self.model!r}")
         if self.gp.kind != "exact":
             return (f"prior.library = true needs gp.kind = \"exact\" (a bounded GP summarises "
                     f"its data); got gp.kind = {self.gp.kind!r}")

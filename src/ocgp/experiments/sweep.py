@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from ocgp.errors import ConfigError, InvalidInputError
+from ocgp.experiments.plan_config import LIBRARY_MODELS
 from ocgp.experiments.plan_models import MODELS, PLANNERS
 from ocgp.experiments.planning import PlanConfig
 from ocgp.experiments.runfiles import write_config
@@ -105,15 +106,25 @@ def _row_key(row: dict[str, Any]) -> tuple[str, str, int]:
 
 # ---------------------------------------------------------------------------- the sweep
 def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
-              progress: bool = True, resume: bool = False) -> tuple[list[dict[str, Any]], Path]:
+              progress: bool = True, resume: bool = False,
+              library: str | Path | None = None) -> tuple[list[dict[str, Any]], Path]:
     """Every pair on every seed and grid cell, on ``cfg.backend``; writes results.csv,
     summary.md, the figures and report.html.
 
     With ``resume``, ``out`` must be an earlier sweep of the same config (the number of jobs,
     the backend and the address may differ): its complete episodes are kept and only the
     others run. Bad grid values and a backend that cannot run here are refused before
-    anything is written.
+    anything is written. ``library``: one model library every episode reads (with
+    ``episode.prior.library``) and extends, shared by the workers (``--library DIR``; for
+    lifelong chains, each with a library of its own, see :mod:`ocgp.experiments.lifelong`).
     """
+    if cfg.lifelong:
+        raise InvalidInputError("a lifelong sweep runs with ocgp.experiments.lifelong."
+                                "run_lifelong (plan-sweep --lifelong)")
+    if cfg.episode.prior.library and library is None:
+        raise InvalidInputError("episode.prior.library = true needs a library: --library DIR")
+    if library is not None:
+        _check_library_pairs(cfg.pairs, cfg.episode.model)
     seeds = parse_seeds(cfg.seeds)
     cells = expand_grid(cfg.episode, cfg.grid)
     total = check_size(len(cells), len(seeds), len(cfg.pairs))
@@ -140,7 +151,7 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
         wanted = set(seeds)
         done = {_row_key(r) for r in rows if r["pair"] in cfg.pairs and r["seed"] in wanted}
         # Made one at a time as workers take them: a large sweep costs no memory up front.
-        jobs = (_job(rundir, cfg, cell, pair, seed, texts)
+        jobs = (_job(rundir, cfg, cell, pair, seed, texts, library)
                 for cell in cells for seed in seeds for pair in cfg.pairs
                 if (cell.ident, pair, seed) not in done)
         workers = cfg.jobs or os.cpu_count() or 1
@@ -177,8 +188,20 @@ def run_sweep(cfg: SweepConfig, out: str | Path, overwrite: bool = False,
         return rows, rundir.path
 
 
+def _check_library_pairs(pairs: list[str], default_model: str) -> None:
+    """With a library, every pair must plan on an object-centric model (one line naming the
+    first that does not)."""
+    for pair in pairs:
+        planner, _, model = pair.partition("/")
+        if not PLANNERS[planner].uses_model or (model or default_model) not in LIBRARY_MODELS:
+            raise InvalidInputError(
+                f"--library: pair {pair!r} keeps no object-centric models for the library; "
+                f"choose pairs of {', '.join(LIBRARY_MODELS)} (e.g. --set "
+                "'pairs=[\"safe/oc\"]')")
+
+
 def _job(rundir: RunDir, cfg: SweepConfig, cell: GridCell, pair: str, seed: int,
-         texts: dict[Path | None, str]) -> SweepJob:
+         texts: dict[Path | None, str], library: str | Path | None = None) -> SweepJob:
     fields: dict[str, Any] = {"pair": pair}
     if cell.values:
         fields.update(cell=cell.ident, grid=dict(cell.values))
@@ -186,7 +209,8 @@ def _job(rundir: RunDir, cfg: SweepConfig, cell: GridCell, pair: str, seed: int,
     text = texts.get(cell.config.scene_file) if cell.config.scene == FILE_SCENE else None
     plugins = tuple(dict.fromkeys((*SCENE_FAMILIES.modules(), *MODELS.modules(),
                                    *PLANNERS.modules())))
-    return SweepJob(_pair_config(cell.config, pair, seed), fields, out, text, plugins)
+    return SweepJob(_pair_config(cell.config, pair, seed), fields, out, text, plugins,
+                    None if library is None else str(library))
 
 
 def _scene_texts(cfg: SweepConfig, cells: list[GridCell]) -> dict[Path | None, str]:

@@ -64,6 +64,8 @@ class SweepJob:
     """Modules outside ocgp that registered scene families, models or planners in the
     driver (:meth:`~ocgp.experiments.registry.Registry.modules`): the worker imports them
     first, so that it knows the same names."""
+    library: str | None = None
+    """The model library the episode reads and extends (``--library DIR``), or None."""
 
 
 def error_row(job: SweepJob, message: str) -> dict[str, Any]:
@@ -89,38 +91,46 @@ def sweep_job(job: SweepJob) -> dict[str, Any]:
             importlib.import_module(module)
         with threadpool_limits(limits=1):
             result = run_episode(job.cfg, job.out, overwrite=True, progress=False,
-                                 scene_text=job.scene_text)
+                                 scene_text=job.scene_text, library=job.library)
     except Exception as exc:  # noqa: BLE001 - reported in the table, the sweep goes on
         return error_row(job, f"{type(exc).__name__}: {exc}")
     return {**job.fields, "seed": job.cfg.seed, **result.metrics,
             "cpu_s": round(time.process_time() - cpu, 2)}
 
 
-def run_jobs(jobs: Iterable[SweepJob], backend: Backend, workers: int, address: str | None,
-             on_row: OnRow, progress: bool, done: int, total: int) -> None:
+def run_jobs(jobs: Iterable[Any], backend: Backend, workers: int, address: str | None,
+             on_row: Callable[[Any], None], progress: bool, done: int, total: int,
+             run: Callable[[Any], Any] | None = None, unit: str = "episode") -> None:
     """Run ``jobs`` (``total - done`` of them, taken from the iterable only as workers free
     up: a few per worker are queued at a time) on ``backend`` with ``workers`` processes
     (Ray: the CPUs of the local cluster it starts; with ``address`` the cluster's own CPUs
     count), calling ``on_row(row)`` as each ends; one bar shows ``done`` of ``total``
     episodes and counts on. On any exception (Ctrl-C and termination signals included) the
-    running episodes are stopped before it propagates."""
+    running episodes are stopped before it propagates.
+
+    ``run``: what a local worker calls on each job (:func:`sweep_job` when None; the lifelong
+    sweep's chains, :mod:`ocgp.experiments.lifelong`, bring their own), ``on_row`` then gets
+    what it returns; ``unit`` names the jobs on the bar. Ray runs :func:`sweep_job` only."""
     if backend not in BACKENDS:
         raise InvalidInputError(f"backend={backend!r}; expected one of {list(BACKENDS)}")
     if address is not None and backend != "ray":
         raise InvalidInputError(f"address={address!r} is a Ray cluster's; it needs "
                                 "backend = \"ray\" (--backend ray)")
+    if run is not None and backend != "local":
+        raise InvalidInputError(f"these jobs run on the local backend only; got backend = "
+                                f"{backend!r}")
     ray = _import_ray() if backend == "ray" else None  # a missing Ray fails before any work
     if done >= total:
         return
-    with tqdm(total=total, initial=done, desc="plan-sweep", unit="episode",
+    with tqdm(total=total, initial=done, desc="plan-sweep", unit=unit,
               disable=not progress) as bar:
-        def counted(row: dict[str, Any]) -> None:
+        def counted(row: Any) -> None:
             on_row(row)
             bar.update(1)
 
         if ray is None:
             with _one_blas_thread():
-                _run_pool(jobs, workers, counted)
+                _run_pool(jobs, workers, counted, sweep_job if run is None else run)
         else:
             _run_ray(ray, jobs, workers, address, counted)
 
@@ -168,22 +178,22 @@ QUEUED_PER_WORKER = 2
 """Jobs handed to the backend per worker at a time; the rest stay in the job iterable."""
 
 
-def _run_pool(jobs: Iterable[SweepJob], workers: int, on_row: OnRow) -> None:
-    """Run ``jobs`` on ``workers`` spawned processes, calling ``on_row(row)`` as each ends
-    (at most :data:`QUEUED_PER_WORKER` jobs per worker submitted at a time). On any
-    exception the workers are killed before it propagates."""
+def _run_pool(jobs: Iterable[Any], workers: int, on_row: Callable[[Any], None],
+              run: Callable[[Any], Any] = sweep_job) -> None:
+    """Run ``jobs`` on ``workers`` spawned processes, each by ``run(job)``, calling
+    ``on_row(result)`` as each ends (at most :data:`QUEUED_PER_WORKER` jobs per worker
+    submitted at a time). On any exception the workers are killed before it propagates."""
     pool = ProcessPoolExecutor(max_workers=workers,
                                mp_context=multiprocessing.get_context("spawn"),
                                initializer=_worker_init, initargs=(os.getpid(),))
     clean = False
     todo = iter(jobs)
     try:
-        pending: set[Future[dict[str, Any]]] = {
-            pool.submit(sweep_job, j) for j in itertools.islice(todo, QUEUED_PER_WORKER * workers)}
+        pending: set[Future[Any]] = {
+            pool.submit(run, j) for j in itertools.islice(todo, QUEUED_PER_WORKER * workers)}
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            pending |= {pool.submit(sweep_job, j)
-                        for j in itertools.islice(todo, len(finished))}
+            pending |= {pool.submit(run, j) for j in itertools.islice(todo, len(finished))}
             for future in finished:
                 on_row(future.result())
         clean = True

@@ -62,6 +62,17 @@ class SweepConfig:
         help="episode keys swept as extra columns, each 'key=v1,v2' (e.g. "
              "'safe.threshold_deg=7,10'; an 'episode.' prefix is dropped); the sweep runs their "
              "product x pairs x seeds")
+    lifelong: bool = setting(
+        default=False,
+        help="lifelong sequences instead of pairs: the seeds split into chains run in seed "
+             "order, each chain with its own model library (the episode's planner and model; "
+             "docs/priors.md)")
+    chains: int = setting(default=1, ge=1, le=64,
+                          help="lifelong: independent chains the seeds are split into "
+                               "(contiguous blocks), run in parallel")
+    baseline: bool = setting(
+        default=True,
+        help="lifelong: also run every scene with fresh models (no library), the comparison")
     episode: PlanConfig = setting(default_factory=lambda: PlanConfig(figures=False))
 
     @model_validator(mode="after")
