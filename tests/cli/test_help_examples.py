@@ -225,7 +225,8 @@ def test_every_help_example_runs(argv: list[str], inputs: Callable[[str], Path],
     elif command in ("demo", "plan"):
         run = _with_out([*argv, *TINY_EPISODE])
     elif command == "plan-sweep":
-        run = _with_out([*argv, *TINY_SWEEP])
+        run = _with_out([*argv, *TINY_SWEEP, *(["--chains", "1"] if "--lifelong" in argv
+                                               else [])])
     elif command == "push":
         run = _with_out([*argv, *TINY_PUSH])
     elif command == "push-sweep":

@@ -41,9 +41,9 @@ def add_library_option(parser: Any) -> None:
     parser.add_argument("--library", default=None, metavar="DIR",
                         help="the model library: each finished episode adds its objects' "
                              "observations and models there (created when missing); with "
-                             "--set prior.library=true (and prior.hyperparameters, "
-                             "prior.mean) new objects of a kind it knows start from its "
-                             "priors (docs/priors.md)")
+                             "the config's prior.library = true (and prior.hyperparameters "
+                             "and/or prior.mean) new objects of a kind it knows start from "
+                             "its priors (docs/priors.md)")
 
 
 def add_scene_options(parser: Any) -> None:

@@ -48,5 +48,4 @@ def plot_learning_curve(curves: Mapping[str, Mapping[str, Sequence[float]]],
         ax.legend(fontsize=8)
     if title:
         fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
     return fig
