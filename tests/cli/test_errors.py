@@ -444,9 +444,11 @@ def test_every_other_demo_key_takes_effect_or_is_rejected_by_name(demo_runs, cap
             assert code == 2 and key in one_line(stderr) and demo_runs == [], (key, stderr)
             rejected.append(key)
     # PlanConfig.validate: no refit in planning; a displacement bound alone (it needs
-    # gp.outcome = "tip+displacement" too, which the demo does not set)
+    # gp.outcome = "tip+displacement" too, which the demo does not set); each prior switch
+    # alone (the library needs a part, a part needs the library)
     assert sorted(rejected) == ["displacement_bound", "gp.action_inputs",
-                                "gp.fit_hyperparameters"]
+                                "gp.fit_hyperparameters", "prior.hyperparameters",
+                                "prior.library", "prior.mean"]
     assert len(taken) >= 30 and {"seed", "figures", "gp.lengthscale", "safe.beta",
                                  "safe.max_steps", "safe.retreat_distance"} <= set(taken)
 
