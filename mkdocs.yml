@@ -102,6 +102,7 @@ nav:
       - The bounded-cost GP: bounded_gp.md
       - Perception in the loop: perception.md
       - Honest uncertainty: uncertainty.md
+      - Learning across objects: priors.md
       - Run directories and recordings: runs.md
       - Benchmarks: benchmarks.md
       - Design: architecture.md
