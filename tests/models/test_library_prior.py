@@ -27,16 +27,17 @@ VAR0 = DEFAULT_GP.signal_std**2
 NOISE = DEFAULT_GP.noise_std**2
 
 
-def _bump(X: np.ndarray, height: float) -> np.ndarray:
-    return height * np.exp(-np.sum(X**2, axis=1) / (2 * 0.03**2))
+def _bump(X: np.ndarray, height: float, width: float = 0.03) -> np.ndarray:
+    return height * np.exp(-np.sum(X**2, axis=1) / (2 * width**2))
 
 
-def _objects(heights: list[float], seed: int = 0, n: int = 150) -> list[LibraryObject]:
+def _objects(heights: list[float], seed: int = 0, n: int = 150,
+             width: float = 0.03) -> list[LibraryObject]:
     rng = np.random.default_rng(seed)
     out = []
     for h in heights:
         X = rng.uniform(-0.05, 0.05, (n, 2))
-        out.append(LibraryObject(X, _bump(X, h) + math.sqrt(NOISE) * rng.normal(size=n),
+        out.append(LibraryObject(X, _bump(X, h, width) + math.sqrt(NOISE) * rng.normal(size=n),
                                  np.zeros(n)))
     return out
 
@@ -86,13 +87,17 @@ def test_prior_never_below_scratch_far_from_data() -> None:
 @pytest.mark.filterwarnings("ignore::ocgp.gp.FitWarning")
 def test_meta_hyperparameters_and_the_variance_floor() -> None:
     gp = DEFAULT_GP.make_gp(2)
-    fit = meta_hyperparameters(gp, _objects([0.05] * 4), prior=physical_prior())
-    assert 0.01 < math.exp(fit.theta[1]) < 0.06  # the bumps' 3 cm, roughly
+    fit = meta_hyperparameters(gp, _objects([0.05] * 4, width=0.01), prior=physical_prior())
+    assert 0.005 < math.exp(fit.theta[1]) < 0.019  # the bumps' 1 cm, roughly
     assert math.exp(fit.theta[0]) < VAR0  # the data's small amplitude, free in the fit
     theta = applied_theta(fit, gp)
     assert math.exp(theta[0]) == pytest.approx(VAR0)  # the model never surer far away
     np.testing.assert_array_equal(theta[1:], fit.theta[1:])
     assert fit.n_tasks == 4
+    # bumps wider than the fresh lengthscale: the fit stops at it, never beyond
+    wide = meta_hyperparameters(gp, _objects([0.05] * 4, width=0.06), prior=physical_prior())
+    assert math.exp(applied_theta(wide, gp)[1]) == pytest.approx(DEFAULT_GP.lengthscale)
+    assert np.all(applied_theta(wide, gp)[1:-1] <= gp.kernel.theta[1:])
 
 
 def test_library_keys() -> None:

@@ -8,16 +8,18 @@ key with library objects, two parts, each optional:
 * **hyperparameters** (:func:`meta_hyperparameters`): the kernel's and the noise's, learnt by
   maximising the library objects' summed marginal likelihoods plus the physical hyper-prior
   (:func:`ocgp.gp.meta.fit_shared_hyperparameters`, PACOH's objective with a point
-  estimate), every hyperparameter free. The model then takes the learnt lengthscale(s) and
-  noise with the signal variance raised to the from-scratch one where the fit found less
-  (:func:`applied_theta`). Why afterwards, not as a bound in the fit: a safe explorer's
-  library is censored (it kept the angles below its threshold, so the data's amplitude is
-  a few degrees, not the tens a bottle can reach), and with the variance held at the
-  from-scratch value the likelihood trades it off against a lengthscale many times the
-  true one (measured: 10 cm against 1.9 cm free, on nine crowded-scene bottles), which
-  makes a model sure between its data. The posterior variance grows with the prior's scale
-  for fixed data and noise, so raising the scale after the fit only widens every band, and
-  far from data sigma is the from-scratch one.
+  estimate), the lengthscales at most the from-scratch ones, the signal variance free. The
+  model then takes the learnt lengthscale(s) and noise with the signal variance raised to
+  the from-scratch one where the fit found less (:func:`applied_theta`). A learnt prior may
+  so be more cautious than a fresh one, never less: a safe explorer's library is censored
+  (it kept the angles below its threshold, so the data's amplitude is a few degrees, not
+  the tens a bottle can reach), and the likelihood of such data prefers a small amplitude
+  with a lengthscale far beyond the true one (measured: 10 cm with the variance held at the
+  fresh value, and 1 m, the kernel's bound, free on five crowded-scene bottles), which with
+  the fresh amplitude makes a model sure between its data and let a lifelong chain step
+  past the threshold (``docs/priors.md``). The posterior variance grows with the prior's
+  scale for fixed data and noise, so raising the scale after the fit only widens every
+  band, and far from data sigma is the from-scratch one.
 * **a pooled mean in the object's frame** (:func:`pooled_prior`): the library's observations
   are binned in the GP's input space (cells one lengthscale wide); in each cell with at least
   two library objects, the objects' cell means give the pooled mean ``m_c`` and their spread
@@ -48,6 +50,7 @@ Everything here is numpy/scipy on the models' arrays; no simulator.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import math
@@ -122,17 +125,23 @@ def meta_hyperparameters(gp: OnlineGP, objects: Sequence[LibraryObject], *,
     changed."""
     tasks = [(o.X, o.y, o.extra if np.any(o.extra) else None)
              for o in (obj.thinned(max_points) for obj in objects)]
+    kernel = copy.deepcopy(gp.kernel)
+    if isinstance(kernel, Stationary):  # never longer than the fresh model's (docstring)
+        low, high = kernel.lengthscale_bounds
+        kernel.lengthscale_bounds = (low, min(high, float(np.min(kernel.lengthscale))))
     return fit_shared_hyperparameters(
-        gp.kernel, tasks, gp.noise_variance, gp.noise_variance_bounds, prior=prior,
+        kernel, tasks, gp.noise_variance, gp.noise_variance_bounds, prior=prior,
         n_restarts=n_restarts, rng=0)
 
 
 def applied_theta(fit: SharedFit, gp: OnlineGP) -> Float:
-    """The hyperparameters a new object's model takes from ``fit``: the learnt lengthscales
-    and noise, the signal variance at least ``gp``'s (the from-scratch prior's; a stationary
-    kernel's ``theta[0]``)."""
+    """The hyperparameters a new object's model takes from ``fit``: the learnt noise and
+    lengthscales (at most ``gp``'s), the signal variance at least ``gp``'s (the from-scratch
+    prior's; a stationary kernel's ``theta[0]``)."""
     theta = fit.theta.copy()
-    theta[0] = max(float(theta[0]), float(gp.kernel.theta[0]))
+    own = gp.kernel.theta
+    theta[0] = max(float(theta[0]), float(own[0]))
+    theta[1:-1] = np.minimum(theta[1:-1], own[1:])  # the fit's bound, to the bit
     return theta
 
 
