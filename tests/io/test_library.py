@@ -129,3 +129,21 @@ def test_two_writers_at_once(tmp_path: Path) -> None:
         assert proc.communicate(timeout=120)[0].strip() == b"done"
     entries = ModelLibrary(tmp_path).entries()
     assert len(entries) == 40
+
+
+_OPENER = """
+import sys
+from ocgp.io.library import ModelLibrary
+for i in range(100):  # both processes race to create each of 100 new libraries
+    ModelLibrary(f"{sys.argv[1]}/lib{i}")
+print("done", flush=True)
+"""
+
+
+def test_two_runs_create_one_library_at_once(tmp_path: Path) -> None:
+    procs = [subprocess.Popen([sys.executable, "-c", _OPENER, str(tmp_path)],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE) for _ in range(2)]
+    for proc in procs:
+        out, err = proc.communicate(timeout=120)
+        assert out.strip() == b"done", err.decode()
+    assert all((tmp_path / f"lib{i}" / MARKER).is_file() for i in range(100))

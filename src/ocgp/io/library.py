@@ -115,6 +115,9 @@ class ModelLibrary:
             self._check_marker(marker)
             return
         if self.path.is_dir() and any(not p.name.startswith(".") for p in self.path.iterdir()):
+            if marker.exists():  # another run made the library just now
+                self._check_marker(marker)
+                return
             raise LibraryError(f"{self.path} is not an ocgp model library (no {MARKER}); give "
                                "an empty or new directory, or a library")
         if not create:
