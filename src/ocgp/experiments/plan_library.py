@@ -125,10 +125,13 @@ class EpisodeLibrary:
         return out
 
     def guard(self, robot_pose: np.ndarray, object_poses: np.ndarray,
-              tip_angles: np.ndarray) -> None:
-        """Before the models learn a step: drop the pooled mean of every object whose
-        observed angle contradicts it (:meth:`InstalledPrior.conflicts`)."""
+              tip_angles: np.ndarray, seen: np.ndarray | None = None) -> None:
+        """Before the models learn a step: drop the library prior of every object whose
+        observed angle contradicts it (:meth:`InstalledPrior.conflicts`); ``seen (N,)``: the
+        objects seen this step (None: all), an unseen one's angle being no measurement."""
         for i, inst in enumerate(self.installed):
+            if seen is not None and not seen[i]:
+                continue
             if inst.count and inst.conflicts(self.model.models[i], robot_pose, object_poses[i],
                                              float(tip_angles[i]), self.prior.guard_z):
                 inst.drop(self.model.models[i])

@@ -225,19 +225,23 @@ class _Episode:
                 if self.model is not None:
                     if self.input_noise and self.robust:
                         self.model.set_pose_covariance(pre_cov)
+                    # an unseen object's outcome is no measurement: not scored, not learnt
+                    seen = None if self.obs.seen.all() else self.obs.seen
                     self.calibration.add(*predict_before_learning(
                         self.model, self.obs.robot_pose, pre, self.obs.tip_angles,
-                        self.near_radius))
+                        self.near_radius, seen=seen))
                     if self.library is not None:  # after the record scored the prior
-                        self.library.guard(self.obs.robot_pose, pre, self.obs.tip_angles)
+                        self.library.guard(self.obs.robot_pose, pre, self.obs.tip_angles,
+                                           seen=seen)
                     # the poses' covariance: input noise with gp.input_noise (NIGP), and
                     # what tells a model's refresh a move from the tracker's noise
                     if self.learns_steps:
                         self.model.observe_step(self.obs.robot_pose, pre, self.obs.object_poses,
-                                                self.obs.tip_angles, pose_cov=pre_cov)
+                                                self.obs.tip_angles, pose_cov=pre_cov,
+                                                seen=seen)
                     else:
                         self.model.observe(self.obs.robot_pose, pre, self.obs.tip_angles,
-                                           pose_cov=pre_cov)
+                                           pose_cov=pre_cov, seen=seen)
                 self._record(ee=self.obs.robot_pose[:2], poses=self.obs.object_poses,
                              tips_true=self.truth.tip_angles,
                              tips_obs=self.obs.tip_angles, mode=decision.mode,
@@ -283,9 +287,19 @@ class _Episode:
             **({"calibration": self.calibration.summary()} if self.model is not None else {}),
             **self.limits.metrics(data, outcome["reached_goal"]),
             **({"perception": {"estimator": self.world.perception.estimator,
-                               "note": self.world.perception_note}}
+                               "note": self.world.perception_note,
+                               **seen_summary(data["seen"])}}
                if self.perceiving else {}),
         }
+
+
+def seen_summary(seen: np.ndarray) -> dict[str, Any]:
+    """How much of the scene the robot saw, from ``seen (T, N)``: ``seen_share``, the share of
+    object-steps seen, and ``never_seen``, the objects not seen at any step (their models
+    learn nothing: :meth:`~ocgp.models.MultiObjectModel.observe`)."""
+    flags = np.asarray(seen, dtype=bool)
+    return {"seen_share": round(float(flags.mean()), 4) if flags.size else None,
+            "never_seen": int(np.sum(~flags.any(axis=0))) if flags.size else 0}
 
 
 def run_episode(cfg: PlanConfig, out: str | Path | None, overwrite: bool = False,
