@@ -98,3 +98,18 @@ def test_two_scene_lifelong_chain(tmp_path: Path) -> None:
     assert ModelLibrary(out / "libraries" / "chain-0").entries()
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["arms"]["library"]["all"]["episodes"] == 2
+
+
+@pytest.mark.parametrize(("extra", "needle"), [
+    (["--chains", "2"], "--chains is for --lifelong"),
+    (["--lifelong", "--resume", "--out", "x"], "does not resume"),
+    (["--lifelong", "--chains", "3", "--seeds", "0-1"], "chains = 3 needs at least as many"),
+    (["--lifelong", "--grid", "safe.beta=2,3"], "takes no --grid"),
+])
+def test_lifelong_refusals_are_one_line(extra: list[str], needle: str,
+                                        capsys: pytest.CaptureFixture[str],
+                                        tmp_path: Path) -> None:
+    code = main(["experiment", "plan-sweep", "--quiet", *extra,
+                 *([] if "--out" in extra else ["--out", str(tmp_path / "s")])])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and needle in err and len(err.splitlines()) == 1, err
