@@ -59,7 +59,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import chi2
 
 from ocgp.errors import InvalidInputError
 from ocgp.geometry.shape_io import shape_to_dict
@@ -173,6 +172,8 @@ def pooled_prior(objects: Sequence[LibraryObject], kernel: Kernel, noise_varianc
     """The pseudo-observations of the pooled mean (module docstring) for a GP of ``kernel``
     and ``noise_variance``: cells ``cell`` lengthscales wide, spreads at their upper
     ``confidence`` bound, cells of at least ``min_objects`` objects."""
+    from scipy.stats import chi2  # here: scipy.stats takes a while to import
+
     if not 0.5 <= confidence < 1:
         raise InvalidInputError(f"prior.confidence={confidence!r} must be in [0.5, 1)")
     if min_objects < 2:
