@@ -72,6 +72,19 @@ def _blas_limit(n: int) -> AbstractContextManager[Any]:
     return limit
 
 
+def best_of_starts(objective: Callable[[Float], tuple[float, Float]], starts: list[Float],
+                   bounds: Float) -> Any:
+    """The L-BFGS-B result of least ``objective`` (value and gradient) over the ``starts``,
+    each bounded by ``bounds (p, 2)``: the multi-start search of every hyperparameter fit."""
+    best = None
+    for start in starts:
+        res = minimize(objective, start, jac=True, method="L-BFGS-B", bounds=bounds)
+        if best is None or res.fun < best.fun:
+            best = res
+    assert best is not None
+    return best
+
+
 def _check_fit_size(n: int, p: int) -> None:
     """Raise before allocating if fitting to ``n`` points (``p`` kernel parameters) is over
     :data:`MAX_FIT_POINTS`."""
@@ -337,13 +350,8 @@ def fit_hyperparameters(
     starts = [theta0[free]]
     for _ in range(n_restarts):
         starts.append(generator.uniform(bounds[free, 0], bounds[free, 1]))
-    best = None
     with _blas_limit(n):
-        for start in starts:
-            res = minimize(objective, start, jac=True, method="L-BFGS-B", bounds=bounds[free])
-            if best is None or res.fun < best.fun:
-                best = res
-        assert best is not None
+        best = best_of_starts(objective, starts, bounds[free])
         theta = theta0.copy()
         theta[free] = np.clip(best.x, bounds[free, 0], bounds[free, 1])  # inside, to the bit
         log_prior = 0.0 if theta_prior is None else theta_prior.log_density(theta)[0]

@@ -27,10 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import minimize
 
 from ocgp.errors import InvalidInputError, describe
-from ocgp.gp.fit import _blas_limit, log_marginal_likelihood
+from ocgp.gp.fit import _blas_limit, best_of_starts, log_marginal_likelihood
 from ocgp.gp.hyperprior import HyperPrior, ThetaPrior, theta_names
 from ocgp.gp.kernels import Kernel
 
@@ -165,13 +164,8 @@ def fit_shared_hyperparameters(
     generator = np.random.default_rng(rng)
     starts = [theta0[free]] + [generator.uniform(bounds[free, 0], bounds[free, 1])
                                for _ in range(n_restarts)]
-    best = None
     with _blas_limit(max(X.shape[0] for X, _, _ in checked)):
-        for start in starts:
-            res = minimize(objective, start, jac=True, method="L-BFGS-B", bounds=bounds[free])
-            if best is None or res.fun < best.fun:
-                best = res
-    assert best is not None
+        best = best_of_starts(objective, starts, bounds[free])
     theta = theta0.copy()
     theta[free] = np.clip(best.x, bounds[free, 0], bounds[free, 1])
     log_prior = 0.0 if theta_prior is None else theta_prior.log_density(theta)[0]
