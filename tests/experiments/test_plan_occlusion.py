@@ -28,3 +28,17 @@ def test_hidden_bottles_learn_nothing_and_the_metrics_count_them():
     metrics = episode.metrics(wall_s=0.0)["perception"]
     assert metrics["never_seen"] == int(never.sum())
     assert metrics["seen_share"] == round(float(seen.mean()), 4) < 1.0
+
+
+def test_an_unseen_bottle_near_the_end_effector_counts_as_at_the_threshold():
+    # Its reported angle is its last estimate: the planner must back away, not push it blind.
+    from ocgp.experiments.plan_limits import blind_contacts
+
+    poses = np.zeros((3, 7))
+    poses[:, 6] = 1.0
+    poses[:, 0] = [0.05, 0.05, 0.5]
+    tips = np.radians([1.0, 12.0, 0.5])
+    seen = np.array([False, False, False])
+    told = blind_contacts(tips, np.zeros(2), poses, seen, 0.1, np.radians(10.0))
+    np.testing.assert_allclose(np.degrees(told), [10.0, 12.0, 0.5])  # far, or above: kept
+    assert blind_contacts(tips, np.zeros(2), poses, np.ones(3, dtype=bool), 0.1, 0.2) is tips

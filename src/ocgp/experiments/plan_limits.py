@@ -19,7 +19,23 @@ import numpy as np
 
 from ocgp.planning import Constraint
 
-__all__ = ["StepLimits", "displacement_outcome"]
+__all__ = ["StepLimits", "blind_contacts", "displacement_outcome"]
+
+
+def blind_contacts(tips: np.ndarray, ee_xy: np.ndarray, object_poses: np.ndarray,
+                   seen: np.ndarray, near_radius: float, threshold: float) -> np.ndarray:
+    """The tip angles ``(N,)`` the planner is told when some objects went unseen: an unseen
+    object within ``near_radius`` (m) of the end effector counts as at ``threshold`` (rad),
+    so the planner's retreat rule backs away from it. Its reported angle is only its last
+    estimate, and the end effector may be pushing it blind (an occluded bottle was pushed
+    from 3.5 to 10.8 deg in 9 steps while its stale 0.8 deg kept the rule quiet)."""
+    near = np.hypot(object_poses[:, 0] - ee_xy[0], object_poses[:, 1] - ee_xy[1]) <= near_radius
+    blind = near & ~np.asarray(seen, dtype=bool)
+    if not blind.any():
+        return tips
+    out = np.array(tips, dtype=np.float64)
+    out[blind] = np.maximum(out[blind], threshold)
+    return out
 
 
 def displacement_outcome(data: dict[str, np.ndarray], bound: float | None,

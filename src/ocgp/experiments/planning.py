@@ -39,7 +39,7 @@ from ocgp.experiments.plan_config import CompositionName, PlanConfig, RobotName
 from ocgp.experiments.plan_files import Maps, save_maps, write_rerun
 from ocgp.experiments.plan_frames import SnapshotTaker
 from ocgp.experiments.plan_library import EpisodeLibrary
-from ocgp.experiments.plan_limits import StepLimits
+from ocgp.experiments.plan_limits import StepLimits, blind_contacts
 from ocgp.experiments.plan_models import PLANNERS, build_model, build_planner, plan_pairs
 from ocgp.experiments.plan_outcome import (
     episode_outcome,
@@ -208,8 +208,11 @@ class _Episode:
                     self.model.set_pose_covariance(  # estimates' uncertainty
                         None if self.robust else self.obs.pose_cov)
                 robust = {"pose_cov": self.obs.pose_cov} if self.robust else {}
-                decision = self.planner.decide(ee, self.obs.object_poses,
-                                               self.limits.observed(self.obs.tip_angles), **robust)
+                told = self.limits.observed(self.obs.tip_angles)
+                if told.ndim == 1 and not self.obs.seen.all():  # not seen: assume the worst
+                    told = blind_contacts(told, ee, self.obs.object_poses, self.obs.seen,
+                                          self.near_radius, self.threshold)
+                decision = self.planner.decide(ee, self.obs.object_poses, told, **robust)
                 self.decision_s.append(time.perf_counter() - start)
                 if decision.mode == "done":
                     self.end_reason = "planner: in the goal"
