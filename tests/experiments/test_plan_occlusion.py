@@ -30,15 +30,20 @@ def test_hidden_bottles_learn_nothing_and_the_metrics_count_them():
     assert metrics["seen_share"] == round(float(seen.mean()), 4) < 1.0
 
 
-def test_an_unseen_bottle_near_the_end_effector_counts_as_at_the_threshold():
+def test_an_unseen_bottle_the_end_effector_may_touch_counts_as_at_the_threshold():
     # Its reported angle is its last estimate: the planner must back away, not push it blind.
-    from ocgp.experiments.plan_limits import blind_contacts
+    from ocgp.experiments.plan_limits import BLIND_MARGIN_M, blind_contacts
 
-    poses = np.zeros((3, 7))
+    poses = np.zeros((4, 7))
     poses[:, 6] = 1.0
-    poses[:, 0] = [0.05, 0.05, 0.5]
-    tips = np.radians([1.0, 12.0, 0.5])
-    seen = np.array([False, False, False])
-    told = blind_contacts(tips, np.zeros(2), poses, seen, 0.1, np.radians(10.0))
-    np.testing.assert_allclose(np.degrees(told), [10.0, 12.0, 0.5])  # far, or above: kept
-    assert blind_contacts(tips, np.zeros(2), poses, np.ones(3, dtype=bool), 0.1, 0.2) is tips
+    poses[:, 0] = [0.05, 0.05, 0.08, 0.08]
+    cov = np.zeros((4, 6, 6))
+    cov[3, 0, 0] = cov[3, 1, 1] = 0.01 ** 2  # uncertain: 3 sigma = 3 cm more reach
+    radii, ee = np.full(4, 0.03), 0.012
+    assert 0.03 + ee + BLIND_MARGIN_M < 0.08 < 0.03 + ee + BLIND_MARGIN_M + 0.03
+    tips = np.radians([1.0, 12.0, 0.5, 0.5])
+    seen = np.zeros(4, dtype=bool)
+    told = blind_contacts(tips, np.zeros(2), poses, cov, seen, radii, ee, np.radians(10.0))
+    np.testing.assert_allclose(np.degrees(told), [10.0, 12.0, 0.5, 10.0])
+    assert blind_contacts(tips, np.zeros(2), poses, cov, np.ones(4, dtype=bool), radii, ee,
+                          0.2) is tips

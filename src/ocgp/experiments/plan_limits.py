@@ -19,18 +19,30 @@ import numpy as np
 
 from ocgp.planning import Constraint
 
-__all__ = ["StepLimits", "blind_contacts", "displacement_outcome"]
+__all__ = ["BLIND_MARGIN_M", "StepLimits", "blind_contacts", "displacement_outcome"]
+
+
+BLIND_MARGIN_M = 0.01
+"""How far (m) beyond touching, plus three standard deviations of its position, an unseen
+object counts as one the end effector may be pushing (:func:`blind_contacts`)."""
 
 
 def blind_contacts(tips: np.ndarray, ee_xy: np.ndarray, object_poses: np.ndarray,
-                   seen: np.ndarray, near_radius: float, threshold: float) -> np.ndarray:
+                   pose_cov: np.ndarray, seen: np.ndarray, radii: np.ndarray, ee_radius: float,
+                   threshold: float) -> np.ndarray:
     """The tip angles ``(N,)`` the planner is told when some objects went unseen: an unseen
-    object within ``near_radius`` (m) of the end effector counts as at ``threshold`` (rad),
-    so the planner's retreat rule backs away from it. Its reported angle is only its last
-    estimate, and the end effector may be pushing it blind (an occluded bottle was pushed
-    from 3.5 to 10.8 deg in 9 steps while its stale 0.8 deg kept the rule quiet)."""
-    near = np.hypot(object_poses[:, 0] - ee_xy[0], object_poses[:, 1] - ee_xy[1]) <= near_radius
-    blind = near & ~np.asarray(seen, dtype=bool)
+    object the end effector may be touching (its estimate within ``radii + ee_radius`` plus
+    :data:`BLIND_MARGIN_M` plus three standard deviations of its x-y position) counts as at
+    ``threshold`` (rad), so the planner's retreat rule backs away from it. Its reported angle
+    is only its last estimate, and the end effector may be pushing it blind (an occluded
+    bottle was pushed from 3.5 to 10.8 deg in 9 steps while its stale 0.8 deg kept the rule
+    quiet). Objects farther away are left as reported (counting every unseen one within the
+    interaction radius made the robot retreat from its neighbours all the time: 7 of 18
+    clutter scenes at 10 deg against 13)."""
+    sigma = np.sqrt(np.maximum(np.maximum(pose_cov[:, 0, 0], pose_cov[:, 1, 1]), 0.0))
+    reach = np.asarray(radii, dtype=np.float64) + ee_radius + BLIND_MARGIN_M + 3.0 * sigma
+    dist = np.hypot(object_poses[:, 0] - ee_xy[0], object_poses[:, 1] - ee_xy[1])
+    blind = (dist <= reach) & ~np.asarray(seen, dtype=bool)
     if not blind.any():
         return tips
     out = np.array(tips, dtype=np.float64)

@@ -125,6 +125,7 @@ class _Episode:
         ws: Any = self.scene.workspace if cfg.robot == "floating" else described.robot_workspace
         self.robot_note = described.note
         self.ee_height = described.ee_height
+        self.ee_radius = described.ee_radius
         self.goal = HalfPlaneGoal(normal=(1.0, 0.0), offset=self.scene.goal_x)
         self.radii = np.array([s.radius for s in self.scene.specs])
         self.model = None
@@ -210,8 +211,9 @@ class _Episode:
                 robust = {"pose_cov": self.obs.pose_cov} if self.robust else {}
                 told = self.limits.observed(self.obs.tip_angles)
                 if told.ndim == 1 and not self.obs.seen.all():  # not seen: assume the worst
-                    told = blind_contacts(told, ee, self.obs.object_poses, self.obs.seen,
-                                          self.near_radius, self.threshold)
+                    told = blind_contacts(told, ee, self.obs.object_poses, self.obs.pose_cov,
+                                          self.obs.seen, self.radii, self.ee_radius,
+                                          self.threshold)
                 decision = self.planner.decide(ee, self.obs.object_poses, told, **robust)
                 self.decision_s.append(time.perf_counter() - start)
                 if decision.mode == "done":
