@@ -201,3 +201,70 @@ def test_at_the_origin_only_the_heading_is_reduced() -> None:
         [3.0 - math.pi, -0.5, 1.0 - 0.5 * math.pi])
     assert np.array_equal(Symmetry("axial").reduce(origin)[:, 2], np.zeros(3))
     assert np.array_equal(Symmetry("C4").reduce(origin)[:, :2], np.zeros((3, 2)))
+
+
+cuts = st.tuples(st.floats(-1.0, 1.0, allow_nan=False, allow_subnormal=False),
+                 st.floats(-1.0, 1.0, allow_nan=False, allow_subnormal=False)).filter(
+    lambda c: math.hypot(*c) > 1e-3)
+
+
+@settings(max_examples=200, deadline=None)
+@given(cuts, st.one_of(planar_inputs, heading_inputs))
+def test_a_c2_cut_reduces_into_its_half_plane_idempotently_and_invariantly(cut, inputs) -> None:
+    group = Symmetry("C2", cut=cut)
+    out = group.reduce(inputs)
+    once_more = group.reduce(out)
+    assert np.array_equal(once_more, out)
+    turned = group.reduce(quarter_turns(inputs, 2))
+    assert np.array_equal(turned[:, :2], out[:, :2])
+    cx, cy = cut
+    cross = cx * out[:, 1] - cy * out[:, 0]
+    along = cx * out[:, 0] + cy * out[:, 1]
+    nonzero = np.hypot(inputs[:, 0], inputs[:, 1]) > 0
+    assert np.all(((cross < 0) | ((cross == 0) & (along >= 0)))[nonzero])
+    # each point is itself or its half turn
+    same = np.all(out[:, :2] == inputs[:, :2], axis=1)
+    flipped = np.all(out[:, :2] == -inputs[:, :2], axis=1)
+    assert np.all(same | flipped)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.one_of(planar_inputs, heading_inputs))
+def test_the_default_c2_cut_is_the_half_plane_x_positive_bit_for_bit(inputs) -> None:
+    assert np.array_equal(Symmetry("C2").reduce(inputs),
+                          Symmetry("C2", cut=(0.0, 1.0)).reduce(inputs))
+
+
+@pytest.mark.parametrize("half", [(0.04, 0.03), (0.03, 0.05), (0.06, 0.02)])
+def test_a_rectangle_cuts_through_its_corners_and_splits_no_face(half) -> None:
+    """Points along each face (just off it, corners excluded) all stay or all flip: the
+    domain holds two whole adjacent faces, and their half turns the other two."""
+    hx, hy = half
+    box = Box([hx, hy, 0.08])
+    assert box.symmetry == Symmetry("C2", cut=(hx, hy))
+    t = np.linspace(-0.95, 0.95, 41)[:, None]
+    faces = {"+x": np.hstack([np.full_like(t, hx + 0.01), t * hy]),
+             "-x": np.hstack([np.full_like(t, -hx - 0.01), t * hy]),
+             "+y": np.hstack([t * hx, np.full_like(t, hy + 0.01)]),
+             "-y": np.hstack([t * hx, np.full_like(t, -hy - 0.01)])}
+    kept = {}
+    for name, points in faces.items():
+        same = np.all(box.symmetry.reduce(points) == points, axis=1)
+        assert same.all() or not same.any(), name
+        kept[name] = bool(same.all())
+    assert kept == {"+x": True, "-y": True, "-x": False, "+y": False}
+    # the default half plane x > 0 splits both y faces at their middle
+    default = Symmetry("C2").reduce(faces["+y"])
+    assert 0 < np.all(default == faces["+y"], axis=1).sum() < len(t)
+
+
+@pytest.mark.parametrize(("make", "needle"), [
+    (lambda: Symmetry("C4", cut=(1.0, 1.0)), "Symmetry.cut is for C2 only"),
+    (lambda: Symmetry("C2", cut=(0.0, 0.0)), "Symmetry.cut must be a finite, non-zero"),
+    (lambda: Symmetry("C2", cut=(float("inf"), 1.0)), "Symmetry.cut must be a finite"),
+    (lambda: Symmetry("C2", cut="north"), "Symmetry.cut must be a direction (x, y)"),
+])
+def test_a_bad_cut_is_one_line(make, needle) -> None:
+    with pytest.raises(InvalidInputError) as err:
+        make()
+    assert needle in str(err.value) and "\n" not in str(err.value)

@@ -306,8 +306,13 @@ class Box(_Outlined):
 
     @property
     def symmetry(self) -> Symmetry:
+        """C4 for a square footprint (its domain's edges run through the corners), else C2
+        with the domain's edge along the diagonal through the corners ``(hx, hy)`` and
+        ``(-hx, -hy)``, so that no face is split (:mod:`ocgp.geometry.symmetry`)."""
         hx, hy, _ = self.half_extents
-        return Symmetry("C4" if math.isclose(hx, hy, rel_tol=1e-12) else "C2")
+        if math.isclose(hx, hy, rel_tol=1e-12):
+            return Symmetry("C4")
+        return Symmetry("C2", cut=(hx, hy))
 
     def footprint(self, n: int = 64) -> Float:
         hx, hy, _ = self.half_extents

@@ -14,8 +14,18 @@ robot's yaw), which the same rotation turns. Fundamental domains (angles of ``(x
 
 * ``axial``: the ray ``y = 0, x >= 0``; ``x`` is ``hypot(x, y)``, the radial coordinate of the
   ``"axisymmetric"`` feature map (:mod:`ocgp.geometry.poses`), bit for bit;
-* ``C4``: ``(-45, 45]`` degrees; ``C2``: ``(-90, 90]`` degrees (``x > 0``, or ``x = 0, y >= 0``);
+* ``C4``: ``(-45, 45]`` degrees; ``C2``: ``(-90, 90]`` degrees (``x > 0``, or ``x = 0, y >= 0``)
+  by default, or the half plane clockwise of a given ``cut`` direction ``c``: angles
+  ``(angle(c) - 180, angle(c)]``;
 * ``none``: the whole plane, the input unchanged.
+
+Where the domain's edge runs matters to a GP on the reduced input: two points either side of
+the cut are neighbours on the object and far apart in the domain, so the kernel cannot carry
+what one teaches across to the other. A rectangle's default edge (the y axis) crosses the
+middle of both long faces, where most pushes land; :attr:`Box.symmetry
+<ocgp.geometry.shapes.Box.symmetry>` therefore cuts along the diagonal through two opposite
+corners (``cut = (hx, hy)``), which splits no face. A square's ``(-45, 45]`` already runs
+through its corners.
 
 At the origin (on the axis) the position is fixed by the group and only the heading is
 reduced: to ``[-45, 45)`` degrees (C4), ``[-90, 90)`` (C2), or 0 (axial).
@@ -59,14 +69,33 @@ class Symmetry:
     Attributes:
         kind: ``"axial"`` (every rotation: a cylinder), ``"C2"`` (half turns: a rectangle),
             ``"C4"`` (quarter turns: a square) or ``"none"`` (an L).
+        cut: ``C2`` only: a direction ``(x, y)`` in the object's frame along the edge of the
+            fundamental domain, which is the half plane clockwise of it (module docstring);
+            None is ``(0, 1)``, the half plane ``x > 0``.
     """
 
     kind: SymmetryKind
+    cut: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in SYMMETRY_KINDS:
             raise InvalidInputError(
                 f"Symmetry.kind must be one of {list(SYMMETRY_KINDS)}; got {describe(self.kind)}")
+        if self.cut is None:
+            return
+        if self.kind != "C2":
+            raise InvalidInputError(
+                f"Symmetry.cut is for C2 only; got cut={describe(self.cut)} with {self.kind!r}")
+        try:
+            cx, cy = (float(v) for v in self.cut)
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(
+                f"Symmetry.cut must be a direction (x, y); got {describe(self.cut)}") from exc
+        if not (math.isfinite(cx) and math.isfinite(cy)) or (cx == 0.0 and cy == 0.0):
+            raise InvalidInputError(
+                f"Symmetry.cut must be a finite, non-zero direction (x, y); got "
+                f"{describe(self.cut)}")
+        object.__setattr__(self, "cut", (cx, cy))
 
     @property
     def order(self) -> int | None:
@@ -102,7 +131,11 @@ class Symmetry:
                                ((x, y), (y, -x), (-x, -y), (-y, x))])
         turns = np.zeros(x.shape, dtype=np.int64)
         if self.kind == "C2":
-            flip = (x < 0.0) | ((x == 0.0) & (y < 0.0))
+            cx, cy = self.cut if self.cut is not None else (0.0, 1.0)
+            # anticlockwise of the cut (cross > 0), or on its opposite ray: the other half.
+            # With the default (0, 1) these are exactly x < 0 and (x = 0, y < 0).
+            cross, along = cx * y - cy * x, cx * x + cy * y
+            flip = (cross > 0.0) | ((cross == 0.0) & (along < 0.0))
             turns[flip] = 2
         else:
             for k in range(4):
