@@ -96,6 +96,24 @@ def test_with_symmetry_a_box_push_teaches_its_half_turned_image() -> None:
                                atol=1e-3 * 0.03)
 
 
+def test_a_rectangle_s_pushes_on_one_face_are_reduced_together() -> None:
+    """The reduction's edge lies along the box's diagonal: pushes on the -y face (directions
+    about +90 deg, between the corners' angles) are all kept or all turned, never split (the
+    first edge, at +-90 deg, split them: a push at 89 deg stayed, one at 91 deg became -89)."""
+    model = ObjectCentricPushModel(G, symmetry=True)
+    corner = math.atan2(0.03, 0.04)
+    for centre in (0.0, 0.5 * math.pi, math.pi, -0.5 * math.pi):
+        half = corner if centre in (0.0, math.pi) else 0.5 * math.pi - corner
+        a = centre + np.linspace(-0.95, 0.95, 21) * half
+        turns = model.turns(np.column_stack([a, np.zeros_like(a), np.full_like(a, 0.02)]))
+        assert np.all(turns == turns[0]), centre
+        reduced = a - turns
+        assert np.all((reduced > corner - math.pi) & (reduced <= corner))
+    images = np.array([[0.3, 0.01, 0.02], [0.3 + math.pi, 0.01, 0.02]])
+    turns = model.turns(images)
+    assert math.isclose(images[0, 0] - turns[0], images[1, 0] - turns[1], abs_tol=1e-12)
+
+
 def test_a_bottle_is_the_same_from_every_side() -> None:
     from ocgp.geometry import Cylinder
 

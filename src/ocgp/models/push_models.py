@@ -261,9 +261,12 @@ class ObjectCentricPushModel(_PushGP):
     <ocgp.geometry.Shape.symmetry>`: half turns for a rectangle, quarter turns for a square,
     every turn for a cylinder) reduces each push to its fundamental domain: a push at angle
     ``a`` is the push at ``a - theta`` on the object turned by ``theta`` (a group element,
-    the nearest to ``a``; for a cylinder ``theta = a``), its ``(dx, dy)`` turned by
-    ``-theta`` and its ``dyaw`` the same; a prediction is turned back by ``theta`` (variances
-    as independent outputs'). What a push on one face taught then holds on its images.
+    the nearest to ``a``; for a rectangle the one that brings ``a`` into ``(c - pi, c]``,
+    ``c`` the angle of its diagonal, so that the pushes on one face, whose directions lie
+    between two corners' angles, are never split; for a cylinder ``theta = a``), its
+    ``(dx, dy)`` turned by ``-theta`` and its ``dyaw`` the same; a prediction is turned back
+    by ``theta`` (variances as independent outputs'). What a push on one face taught then
+    holds on its images.
     """
 
     feature_dim = 4
@@ -277,6 +280,8 @@ class ObjectCentricPushModel(_PushGP):
         group = geometry.shape.symmetry
         self.symmetry = symmetry and group.kind != "none"
         self._order = group.order if self.symmetry else 1
+        cut = group.cut if group.kind == "C2" else None
+        self._cut_angle = None if cut is None else math.atan2(cut[1], cut[0])
         self._add_zeros(np.zeros((1, 3)))
 
     def turns(self, pushes: Float) -> Float:
@@ -288,6 +293,9 @@ class ObjectCentricPushModel(_PushGP):
         if self._order is None:  # axial: every push is the push along x
             return np.array(a)
         step = 2.0 * math.pi / self._order
+        if self._cut_angle is not None:  # C2 cut along a direction: into (cut - pi, cut]
+            edge: Float = step * np.ceil((a - self._cut_angle) / step)
+            return edge
         out: Float = step * np.round(a / step)
         return out
 
