@@ -120,3 +120,28 @@ def test_a_sweep_refuses_pairs_that_cannot_keep_the_bound_in_one_line(tmp_path, 
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "pairs has 'safe/fs', but episode.displacement_bound needs a model" in err
+
+
+def test_the_planning_models_know_each_object_s_shape(tmp_path) -> None:
+    """A box in a planning scene is a box to its object-centric model (its rest frame tips
+    about its own edge), a bottle is the bottle's own path (shape None); the full-state
+    models are built as before."""
+    from ocgp.experiments.plan_config import PlanConfig
+    from ocgp.experiments.plan_models import build_model
+    from ocgp.experiments.scenes import episode_scene
+    from ocgp.geometry import Box, Compound, pose_from_xy_yaw
+    from ocgp.io.config import load_config
+    from ocgp.models.full_state import GatedFullStateModel
+
+    cfg = load_config(PlanConfig, None, ["scene_file=mixed_row"])
+    scene = episode_scene(cfg)[0]
+    shapes = [spec.shape for spec in scene.specs]
+    assert shapes[0] is None and isinstance(shapes[1], Box) and isinstance(shapes[3], Compound)
+    poses = np.array([pose_from_xy_yaw(spec.x, spec.y, yaw=spec.yaw) for spec in scene.specs])
+    radii = np.array([spec.radius for spec in scene.specs])
+    rng = np.random.default_rng(0)
+    model = build_model(cfg, radii, 0.12, scene.start_xy, poses, rng, shapes=shapes)
+    assert [m.shape for m in model.models] == shapes
+    gated = build_model(load_config(PlanConfig, None, ["scene_file=mixed_row", "model=fs_gated"]),
+                        radii, 0.12, scene.start_xy, poses, rng, shapes=shapes)
+    assert isinstance(gated, GatedFullStateModel)

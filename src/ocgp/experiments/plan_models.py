@@ -47,14 +47,14 @@ added (the prior already says they are zero), for ``oc`` and ``fs_gated`` alike.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from ocgp.experiments.registry import Registry
-from ocgp.geometry import Workspace
+from ocgp.geometry import Shape, Workspace
 from ocgp.geometry.outcomes import get_outcome
 from ocgp.models import FullStateModel, MultiObjectModel, initial_robot_poses
 from ocgp.models.composition import check_composition
@@ -81,7 +81,8 @@ class ModelKind:
     Attributes:
         build: ``build(cfg, mc, radii (N,), ee_height, object_poses (N, 7)) -> model``, before
             the start's samples (:func:`build_model` adds them); ``mc`` is ``cfg.gp`` with the
-            planner's ``beta``.
+            planner's ``beta``. A scene with other shapes than bottles also passes
+            ``shapes=`` (each object's :class:`~ocgp.geometry.Shape`, None for a bottle).
         planner: ``planner(cfg, model, workspace, goal, ee_height) -> planner``: the safe
             planner on this model.
         help: its one line in ``--help``.
@@ -137,13 +138,20 @@ def plan_pairs() -> tuple[str, ...]:
 
 
 def build_model(cfg: Any, radii: np.ndarray, ee_height: float, start_xy: tuple[float, float],
-                object_poses: np.ndarray, rng: np.random.Generator) -> Model:
+                object_poses: np.ndarray, rng: np.random.Generator,
+                shapes: Sequence[Shape | None] | None = None) -> Model:
     """The model ``cfg.model`` of a :class:`~ocgp.experiments.planning.PlanConfig`, with its
-    initial samples for the objects at ``object_poses (N, 7)``."""
+    initial samples for the objects at ``object_poses (N, 7)``; ``shapes``: each object's
+    shape (None for a bottle), which the object-centric models' rest frames use (a box tips
+    about its own edge, not about a cylinder's rim)."""
     # The composition must pick, per query, the object with the largest bound the planner
     # checks, so it uses the planner's beta (gp.beta is the open-loop experiments').
     mc = replace(cfg.gp, beta=cfg.safe.beta)
-    model: Model = MODELS.get(cfg.model).build(cfg, mc, radii, ee_height, object_poses)
+    kind = MODELS.get(cfg.model)
+    shaped = shapes is not None and any(shape is not None for shape in shapes)
+    model: Model = (kind.build(cfg, mc, radii, ee_height, object_poses, shapes=list(shapes))
+                    if shaped and shapes is not None
+                    else kind.build(cfg, mc, radii, ee_height, object_poses))
     poses = initial_robot_poses(rng, start_xy, mc.init_half_extent, mc.init_samples, ee_height)
     model.initialise(poses, object_poses)
     return model
@@ -177,22 +185,24 @@ def build_safe_planner(cfg: Any, model: Model, workspace: Workspace | tuple[floa
 # ------------------------------------------------------------------ the built-in models
 def _object_centric(plain: bool) -> Callable[..., Any]:
     def build(cfg: Any, mc: Any, radii: np.ndarray, ee_height: float,
-              object_poses: np.ndarray) -> MultiObjectModel:
+              object_poses: np.ndarray,
+              shapes: Sequence[Shape | None] | None = None) -> MultiObjectModel:
         oc: MultiObjectModel = (replace(mc, interaction_radius=None) if plain
-                                else mc).build_object_centric(radii, ee_height)
+                                else mc).build_object_centric(radii, ee_height, shapes)
         oc.composition = check_composition(cfg.composition)
         return oc
     return build
 
 
 def _full_state(cfg: Any, mc: Any, radii: np.ndarray, ee_height: float,
-                object_poses: np.ndarray) -> FullStateModel:
+                object_poses: np.ndarray, shapes: Any = None) -> FullStateModel:
+    # world-frame states: the shapes are the scene's, not the model's inputs
     model: FullStateModel = mc.build_full_state(len(radii))
     return model
 
 
 def _gated_full_state(cfg: Any, mc: Any, radii: np.ndarray, ee_height: float,
-                      object_poses: np.ndarray) -> GatedFullStateModel:
+                      object_poses: np.ndarray, shapes: Any = None) -> GatedFullStateModel:
     plain = mc.build_full_state(len(radii))  # the same GP and state as ``fs``
     radius = mc.interaction_radius if mc.interaction_radius is not None else 0.10
     model = GatedFullStateModel(len(radii), plain.gp, object_state=plain.object_state,

@@ -132,7 +132,8 @@ class _Episode:
         if PLANNERS.get(cfg.planner).uses_model:
             rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 17]))
             self.model = build_model(cfg, self.radii, self.ee_height, self.scene.start_xy,
-                                     self.obs.object_poses, rng)
+                                     self.obs.object_poses, rng,
+                                     shapes=[s.shape for s in self.scene.specs])
         self.library: EpisodeLibrary | None = None
         if library is not None:  # the library's priors before the planner sees the model
             self.library = EpisodeLibrary(cfg, library, self.scene.specs, self.model)
