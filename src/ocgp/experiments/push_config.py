@@ -61,6 +61,11 @@ class PushTaskConfig:
         default=5, ge=0, le=1000,
         help="oc, fs: fit the push GP's hyperparameters (ARD, MAP) after every push once it "
              "has seen this many (0: fixed)")
+    mean_gain: float = setting(
+        default=0.0, ge=0, le=2,
+        help="oc, fs: the push GP's prior mean: a push moves the object this fraction of its "
+             "depth along its direction (0: zero mean; the GP still learns from the "
+             "episode's pushes alone)")
     analytic_friction_scale: float = setting(
         default=1.0, gt=0, le=10,
         help="analytic: the factor on the nominal pusher friction (0.5, 1.5: wrong by 50 %)")

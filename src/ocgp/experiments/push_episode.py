@@ -98,7 +98,8 @@ class BottleTipBound:
 def make_push_model(cfg: PushConfig, geometry: PushGeometry, state0: np.ndarray) -> Any:
     """The displacement model of ``cfg.model`` (None for ``scripted``), learning from nothing;
     the full-state model's known zeros start at the object's first planar state ``state0``."""
-    gp = PushGPSettings(per_depth=cfg.push.per_depth, fit_after=cfg.push.fit_after)
+    gp = PushGPSettings(per_depth=cfg.push.per_depth, fit_after=cfg.push.fit_after,
+                        mean_gain=cfg.push.mean_gain)
     if cfg.model == "oc":
         return ObjectCentricPushModel(geometry, gp, symmetry=cfg.push.symmetry)
     if cfg.model == "fs":
@@ -216,7 +217,8 @@ class PushEpisode:
                 break
             push = decision.push
             path = push_paths(self.geometry, self.obs.ee_xy[None], state[None], push[None],
-                              longer=bool(getattr(decision, "longer", False)))[0]
+                              longer=bool(getattr(decision, "longer", False)),
+                              shortcut=cfg.mpc.follow_m)[0]
             self._follow(path[:-2], k)  # round the object to the stroke's start
             before_pose = np.array(self.obs.object_poses[0])
             before = planar(before_pose)
@@ -259,8 +261,15 @@ class PushEpisode:
 
     def retract_point(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
         """Where the end effector retracts to after a stroke from ``start`` to ``end``
-        (world ``(2,)``): back to the stroke's start."""
-        return start
+        (world ``(2,)``): back to the stroke's start, or with ``mpc.follow_m``
+        ``push.standoff_m`` back along the stroke from where it is (the planner's rollout
+        assumes the same)."""
+        if self.cfg.mpc.follow_m is None:
+            return start
+        d = end - start
+        d = d / max(float(np.hypot(*d)), 1e-12)
+        out: np.ndarray = self.obs.ee_xy - self.cfg.push.standoff_m * d
+        return out
 
     def halt_reason(self) -> str:
         """Why the episode must stop moving now ("" while it may go on): here the cap on

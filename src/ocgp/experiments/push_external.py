@@ -215,6 +215,11 @@ class ExternalPushEpisode(PushEpisode):
         """The push loop (``oc``, ``fs``), or the scripted policy (``scripted``)."""
         if self.planner is not None:
             super().run()
+            if self.end_reason == "at the goal (observed)" and not self.halt_reason():
+                # the planner's tolerance is met, the environment has not judged since (a
+                # goal within reach at the reset, before any environment step): hold still
+                # one world step, so that it does
+                self._step(np.array(self.obs.ee_xy), -1)
             if not self.end_reason.startswith("the environment") and self.halt_reason():
                 self.end_reason = self.halt_reason()
             return

@@ -28,8 +28,8 @@ from numpy.typing import ArrayLike, NDArray
 from ocgp.errors import InvalidInputError, describe
 from ocgp.geometry.shapes import Shape
 
-__all__ = ["PUSH_DIM", "PUSH_NAMES", "PushGeometry", "check_pushes", "densify", "push_paths",
-           "to_object", "to_world"]
+__all__ = ["PUSH_DIM", "PUSH_NAMES", "PushGeometry", "check_pushes", "densify", "path_length",
+           "push_paths", "straight_clear", "to_object", "to_world"]
 
 Float = NDArray[np.float64]
 
@@ -238,7 +238,8 @@ class PushGeometry:
 
 
 def push_paths(geometry: PushGeometry, ee_xy: ArrayLike, states: ArrayLike,
-               pushes: ArrayLike, n_arc: int = 10, longer: ArrayLike = False) -> Float:
+               pushes: ArrayLike, n_arc: int = 10, longer: ArrayLike = False,
+               shortcut: float | None = None) -> Float:
     """The end effector's world path ``(m, n_arc + 4, 2)`` for each push: from ``ee_xy
     (m, 2)`` out along the ray from the object's origin to the circle of radius
     :attr:`PushGeometry.reach` (or as far out as it already is), round that circle the
@@ -247,6 +248,12 @@ def push_paths(geometry: PushGeometry, ee_xy: ArrayLike, states: ArrayLike,
     the circle keeps the end effector clear of it (the objects' footprints are star-shaped
     about their origins, as boxes, L shapes and cylinders are), so only the stroke touches
     it.
+
+    With ``shortcut`` (a clearance, m), a path whose straight segment from ``ee_xy`` to the
+    stroke's start keeps the end effector's disc that far clear of the footprint
+    (:func:`straight_clear`) goes along that segment instead (its ``n_arc`` points evenly
+    on it): after a stroke the end effector is behind the object, and the next stroke from
+    about the same side needs no way round it.
     """
     s = np.asarray(states, dtype=np.float64).reshape(-1, 3)
     ee = np.asarray(ee_xy, dtype=np.float64).reshape(-1, 2)
@@ -267,8 +274,39 @@ def push_paths(geometry: PushGeometry, ee_xy: ArrayLike, states: ArrayLike,
     arc_a = a0[:, None] + turn[:, None] * f[None]
     arc_r = radius[:, None] + (r_end - radius)[:, None] * f[None]
     arc = centre[:, None] + arc_r[..., None] * np.stack([np.cos(arc_a), np.sin(arc_a)], -1)
+    if shortcut is not None:
+        straight = straight_clear(geometry, ee, s, start_w, shortcut)
+        if np.any(straight):
+            line = ee[:, None] + (start_w - ee)[:, None] * f[None, :, None]
+            arc = np.where(straight[:, None, None], line, arc)
     out: Float = np.concatenate([ee[:, None], arc, start_w[:, None], start_w[:, None],
                                  end_w[:, None]], axis=1)
+    return out
+
+
+def straight_clear(geometry: PushGeometry, ee_xy: ArrayLike, states: ArrayLike,
+                   targets: ArrayLike, clearance: float, n: int = 16) -> NDArray[np.bool_]:
+    """``(m,)`` whether the end effector's disc, moved straight from ``ee_xy (m, 2)`` to
+    ``targets (m, 2)`` (world), stays ``clearance`` (m) clear of the footprint of the object
+    at ``states (m, 3)`` at ``n`` points along the segment and at both of its ends."""
+    ee = np.asarray(ee_xy, dtype=np.float64).reshape(-1, 2)
+    tg = np.asarray(targets, dtype=np.float64).reshape(-1, 2)
+    s = np.asarray(states, dtype=np.float64).reshape(-1, 3)
+    if not (math.isfinite(clearance) and clearance >= 0):
+        raise InvalidInputError(f"clearance must be a length >= 0 (m); got "
+                                f"{describe(clearance)}")
+    f = np.linspace(0.0, 1.0, max(int(n), 2))
+    pts = ee[:, None] + (tg - ee)[:, None] * f[None, :, None]  # (m, n, 2)
+    local = to_object(np.repeat(s, f.size, axis=0), pts.reshape(-1, 2))
+    gap = geometry.shape.distance2d(local).reshape(ee.shape[0], f.size) - geometry.ee_radius
+    out: NDArray[np.bool_] = np.all(gap >= clearance, axis=1)
+    return out
+
+
+def path_length(paths: ArrayLike) -> Float:
+    """``(m,)`` the length (m) of each polyline of ``paths (m, k, 2)``."""
+    p = np.asarray(paths, dtype=np.float64)
+    out: Float = np.hypot(*np.moveaxis(np.diff(p, axis=-2), -1, 0)).sum(axis=-1)
     return out
 
 

@@ -79,6 +79,12 @@ class PushGPSettings:
             once the model has seen this many (0: never; fixed as above). The kernel is then
             ARD, one lengthscale per input, starting from ``lengthscale``: how fast a turn
             changes with the offset need not be how fast it changes with the angle.
+        mean_gain: the GP's prior mean (0: zero): a push moves the object this fraction of
+            its depth along its own direction, without turning it (:meth:`prior_mean`). A
+            quasi-static push through the middle moves the object about as far as the
+            pusher travels past contact; the GP learns what this object does beyond that
+            from the episode's pushes alone, and before the first one a push towards the
+            goal is predicted to move the object towards it.
     """
 
     lengthscale: float = 0.6
@@ -89,6 +95,7 @@ class PushGPSettings:
     zero_angles: int = 16
     per_depth: bool = False
     fit_after: int = 0
+    mean_gain: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("lengthscale", "displacement_std", "turn_std", "noise_ratio",
@@ -103,9 +110,21 @@ class PushGPSettings:
         if not isinstance(self.fit_after, int) or self.fit_after < 0:
             raise InvalidInputError(f"fit_after must be an integer >= 0; got "
                                     f"{describe(self.fit_after)}")
+        if not (isinstance(self.mean_gain, int | float) and math.isfinite(self.mean_gain)
+                and 0.0 <= self.mean_gain <= 2.0):
+            raise InvalidInputError(f"mean_gain must be a number in [0, 2]; got "
+                                    f"{describe(self.mean_gain)}")
         if not isinstance(self.per_depth, bool):
             raise InvalidInputError(f"per_depth must be true or false; got "
                                     f"{describe(self.per_depth)}")
+
+    def prior_mean(self, pushes: Float) -> Float:
+        """``(m, 3)`` the prior mean of the displacements of ``pushes (m, 3)``:
+        ``mean_gain * depth * (cos angle, sin angle)`` and no turn."""
+        g = self.mean_gain * pushes[:, 2]
+        out: Float = np.column_stack([g * np.cos(pushes[:, 0]), g * np.sin(pushes[:, 0]),
+                                      np.zeros(pushes.shape[0])])
+        return out
 
     @property
     def output_std(self) -> Float:
@@ -221,6 +240,8 @@ class _PushGP:
             raise InvalidInputError(f"push depth must be positive to learn per depth; got "
                                     f"{describe(float(p[0, 2]))}")
         self._before_observe(s)
+        if self.settings.mean_gain:
+            y = y - self.settings.prior_mean(p)
         self.gp.add(self.inputs(p, s), y / ratio)
         self.n_pushes += 1
         after = self.settings.fit_after
@@ -251,6 +272,8 @@ class _PushGP:
         if self.settings.per_depth:
             ratio = self._depth_ratio(p)
             mean, var = mean * ratio, var * ratio**2
+        if self.settings.mean_gain:
+            mean = mean + self.settings.prior_mean(p)
         return mean, var
 
 

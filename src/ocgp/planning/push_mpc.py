@@ -21,7 +21,17 @@ The score of a sequence (lower is better), with the goal's tolerances ``tol_m`` 
 * ``risk``: ``risk_weight`` times the std of that error from the accumulated variances;
 * ``explore``: minus ``explore_weight`` times the information the pushes would gain,
   ``sum_t sum_k 0.5 log(1 + var_tk / noise_k)`` (nats; ``noise_k`` the model's noise
-  variance of output ``k``): where the model is uncertain a push teaches most.
+  variance of output ``k``): where the model is uncertain a push teaches most;
+* ``travel`` (off by default): ``travel_weight`` times the end effector's way to each
+  stroke's start along the sequence (:func:`~ocgp.geometry.pushes.push_paths`; the stroke
+  itself is the push's work) in goal tolerances: where time is counted in the robot's steps (an
+  environment's step limit), a push from the side the end effector is already on is
+  cheaper than one that must go round the object first.
+
+With ``follow_m`` (off by default) the end effector follows the object: after a stroke it
+retracts ``standoff`` only, and goes straight to the next stroke's start wherever that keeps
+its disc ``follow_m`` clear of the object (``push_paths(..., shortcut=follow_m)``); the
+rollout's end effector moves the same way.
 
 A push is *goal-directed* when the model predicts that it, the first of its sequence, takes
 the object at least :data:`GOAL_DIRECTED_GAIN` tolerance units closer to the goal (or a fifth
@@ -64,7 +74,7 @@ from numpy.typing import ArrayLike, NDArray
 from ocgp.errors import InvalidInputError
 from ocgp.geometry import Workspace
 from ocgp.geometry.outcomes import apply_displacement, wrap_angle
-from ocgp.geometry.pushes import PushGeometry, push_paths, to_world
+from ocgp.geometry.pushes import PushGeometry, path_length, push_paths, to_world
 from ocgp.io.config import config_class, setting
 from ocgp.planning.blas import one_blas_thread
 
@@ -133,6 +143,15 @@ class PushMPCConfig:
                                     help="weight of the information gain (per nat)")
     clearance_m: float = setting(default=0.01, ge=0, le=0.2, unit="m",
                                  help="margin between the pushed object's circle and others")
+    travel_weight: float = setting(
+        default=0.0, ge=0, le=10,
+        help="weight of the end effector's way to each stroke's start along the sequence, "
+             "per goal tolerance travelled (0: none)")
+    follow_m: float | None = setting(
+        default=None, ge=0, le=0.1, unit="m",
+        help="follow the object: after a stroke the end effector retracts push.standoff_m "
+             "only, and goes straight to the next stroke's start where that keeps its disc "
+             "this far clear of the object (none: round it, from the stroke's start)")
 
 
 def goal_error(states: Float, goal: Float, tol_m: float, tol_rad: float) -> Float:
@@ -253,8 +272,10 @@ class PushMPC:
         effector at ``ee_xy (2,)``: one model call per horizon step for all ``n``. Returns the
         states ``(n, horizon + 1, 3)``, means and variances ``(n, horizon, 3)`` and
         ``feasible (n,)`` (the first push keeps the hard limits), ``later (n,)`` (how many of
-        the later pushes break one) and ``longer (n,)``, whether the first push's path goes
-        round the object the longer way (with a constraint, when only that way keeps it)."""
+        the later pushes break one), ``longer (n,)``, whether the first push's path goes
+        round the object the longer way (with a constraint, when only that way keeps it), and
+        ``travel (n,)``, the end effector's way along the sequence (m; zeros unless
+        ``travel_weight`` is set)."""
         n, h = pushes.shape[:2]
         s = np.repeat(np.asarray(state, dtype=np.float64).reshape(1, 3), n, axis=0)
         ee = np.repeat(np.asarray(ee_xy, dtype=np.float64).reshape(1, 2), n, axis=0)
@@ -267,6 +288,8 @@ class PushMPC:
         later = np.zeros(n, dtype=np.int64)  # later steps that break a limit
         gap_now = self._gaps(s)  # (n, 0) without obstacles
         edge_now = _edge_gap(s[:, :2], ws, keep)
+        follow = self.config.follow_m
+        travel = np.zeros(n)  # the end effector's way along the sequence (m)
         for t in range(h):
             if t == 1:
                 first, ok = ok, np.ones(n, dtype=bool)
@@ -275,7 +298,12 @@ class PushMPC:
                 ok = np.ones(n, dtype=bool)
             a = pushes[:, t]
             mean, var = self.model.predict_push(a, s)
-            start = to_world(s, self.geometry.stroke(a)[0])
+            stroke = self.geometry.stroke(a)
+            start = to_world(s, stroke[0])
+            if self.config.travel_weight > 0.0:
+                # the way to the stroke's start (the stroke itself is the push's work)
+                travel += path_length(push_paths(self.geometry, ee, s, a,
+                                                 shortcut=follow)[:, :-2])
             if self.constraint is not None and t == 0:  # bottles do not move in a rollout
                 # the shorter way round the object; the other way only where that breaks it
                 shorter = self._path_keeps(ee, s, a, False)
@@ -293,10 +321,17 @@ class PushMPC:
                 near = ~_inside(s[:, :2], ws, 0.0) | ~_inside_by(s[:, :2], ws, radius)
                 if np.any(near):
                     idx = np.flatnonzero(near)
-                    paths = push_paths(self.geometry, ee[idx], s[idx], a[idx])
+                    paths = push_paths(self.geometry, ee[idx], s[idx], a[idx],
+                                       shortcut=follow)
                     ok[idx] &= _inside(paths.reshape(-1, 2), ws, 0.0).reshape(
                         idx.size, -1).all(axis=1)
-            ee = start  # back at the stroke's start after the retreat
+            if follow is None:
+                ee = start  # back at the stroke's start after the retreat
+            else:  # the stroke's end, push.standoff_m back along it
+                end = to_world(s, stroke[2])
+                d = end - start
+                d /= np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
+                ee = end - self.geometry.standoff * d
             s = apply_displacement(s[:, 0], s[:, 1], s[:, 2], mean)
             # the object's reach circle in the workspace; one already beyond it may only
             # get back nearer (a push that overshot does not trap it at the edge)
@@ -315,7 +350,7 @@ class PushMPC:
             later += ~ok
         return {"states": np.stack(states, axis=1), "mean": np.stack(means, axis=1),
                 "var": np.stack(varis, axis=1), "feasible": first, "later": later,
-                "longer": longer}
+                "longer": longer, "travel": travel}
 
     def _path_keeps(self, ee: Float, s: Float, a: Float, longer: bool) -> NDArray[np.bool_]:
         """``(m,)`` whether the end effector's path to each push (round the object the
@@ -323,7 +358,8 @@ class PushMPC:
         constraint's bound (its first point is where the end effector already is)."""
         assert self.constraint is not None
         m = a.shape[0]
-        paths = push_paths(self.geometry, ee, s, a, longer=longer)
+        paths = push_paths(self.geometry, ee, s, a, longer=longer,
+                           shortcut=self.config.follow_m)
         inside = _inside(paths.reshape(-1, 2), self.workspace, 0.0).reshape(m, -1).all(axis=1)
         up = self.constraint.upper(paths[:, 1:].reshape(-1, 2)).reshape(m, -1)
         out: NDArray[np.bool_] = inside & (up.max(axis=1) < self.constraint.bound)
@@ -350,11 +386,12 @@ class PushMPC:
         risk = np.sqrt((acc[:, 0] + acc[:, 1]) / self.tol_m**2 + acc[:, 2] / self.tol_rad**2)
         noise = np.maximum(np.asarray(self.model.noise_variance, dtype=np.float64), 1e-18)
         info = 0.5 * np.log1p(var / noise).sum(axis=(1, 2))
+        travel = c.travel_weight * roll["travel"] / self.tol_m
         total = (progress + c.risk_weight * risk - c.explore_weight * info
-                 + LATER_PENALTY * roll["later"])
+                 + LATER_PENALTY * roll["later"] + travel)
         total = np.where(roll["feasible"], total, np.inf)
         return {"total": total, "progress": progress, "risk": risk, "info": info,
-                "error_now": err[:, 0], "error_first": err[:, 1], "error_end": err[:, -1]}
+                "travel": travel, "error_now": err[:, 0], "error_first": err[:, 1], "error_end": err[:, -1]}
 
     # ------------------------------------------------------------------ decide
     def decide(self, ee_xy: ArrayLike, state: ArrayLike) -> PushDecision:
