@@ -16,7 +16,9 @@ from ocgp.geometry.pushes import (
     PushGeometry,
     check_pushes,
     densify,
+    path_length,
     push_paths,
+    straight_clear,
     to_object,
     to_world,
 )
@@ -135,3 +137,54 @@ def test_the_longer_way_round_turns_the_other_way(geometries) -> None:
     for path in (short, other):
         local = densify(path[:-2], 0.002)
         assert np.all(SHAPES["box"].distance2d(local) > EE)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.sampled_from(sorted(SHAPES)), st.floats(-math.pi, math.pi), st.floats(-1.0, 1.0),
+       st.floats(-math.pi, math.pi), st.floats(0.0, 0.2), st.floats(0.0, 0.02))
+def test_a_shortcut_path_keeps_its_clearance_or_goes_round(geometries, name, angle, u,
+                                                           ee_angle, ee_dist,
+                                                           clearance) -> None:
+    g = geometries[name]
+    state = np.array([[0.02, -0.01, 0.4]])
+    lo, hi = g.offset_range(np.array([angle]))
+    push = np.array([[angle, float(lo[0] + 0.5 * (u + 1) * (hi[0] - lo[0])), 0.03]])
+    r = SHAPES[name].circumradius + EE + 0.005 + ee_dist
+    ee = state[:, :2] + r * np.array([[math.cos(ee_angle), math.sin(ee_angle)]])
+    plain = push_paths(g, ee, state, push)[0]
+    short = push_paths(g, ee, state, push, shortcut=clearance)[0]
+    assert short.shape == plain.shape
+    np.testing.assert_allclose(short[[0, -3, -2, -1]], plain[[0, -3, -2, -1]])
+    start = to_world(state, g.stroke(push)[0])
+    if straight_clear(g, ee, state, start, clearance)[0]:
+        # straight: every arc point on the segment, the disc that far clear of the footprint
+        pts = densify(short[:-2], 0.0005)
+        local = to_object(np.repeat(state, len(pts), 0), pts)
+        assert np.all(SHAPES[name].distance2d(local) - EE >= clearance - 2e-3)
+        assert path_length(short[None, :-2])[0] <= path_length(plain[None, :-2])[0] + 1e-9
+    else:
+        np.testing.assert_allclose(short, plain)
+
+
+def test_behind_the_object_the_shortcut_is_straight_and_short(geometries) -> None:
+    g = geometries["box"]
+    state = np.zeros((1, 3))
+    push = np.array([[0.0, 0.0, 0.03]])  # along +x through the middle
+    start = to_world(state, g.stroke(push)[0])
+    ee = start + np.array([[-0.01, 0.01]])  # just behind the stroke's start, a little aside
+    assert straight_clear(g, ee, state, start, 0.005)[0]
+    path = push_paths(g, ee, state, push, shortcut=0.005)[0]
+    np.testing.assert_allclose(path_length(path[None, :-2])[0], math.hypot(0.01, 0.01))
+    round_ = push_paths(g, ee, state, push)[0]  # out to the reach circle and back in
+    assert path_length(round_[None, :-2])[0] > path_length(path[None, :-2])[0]
+    # across the box is never straight
+    far = np.array([[0.1, 0.0]])
+    assert not straight_clear(g, far, state, start, 0.0)[0]
+    with pytest.raises(InvalidInputError, match="clearance must be a length"):
+        straight_clear(g, far, state, start, -0.01)
+
+
+def test_path_length_of_polylines() -> None:
+    paths = np.array([[[0.0, 0.0], [3.0, 4.0], [3.0, 4.0], [3.0, 5.0]],
+                      [[1.0, 1.0], [1.0, 1.0], [1.0, 1.0], [1.0, 1.0]]])
+    np.testing.assert_allclose(path_length(paths), [6.0, 0.0])
