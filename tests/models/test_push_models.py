@@ -162,3 +162,37 @@ def test_fit_after_fits_ard_hyperparameters_from_the_nth_push() -> None:
         PushGPSettings(fit_after=-1)
     with pytest.raises(InvalidInputError, match="per_depth must be true or false"):
         PushGPSettings(per_depth=1)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("cls", [ObjectCentricPushModel, FullStatePushModel])
+@pytest.mark.parametrize("per_depth", [False, True])
+def test_the_prior_mean_moves_the_object_along_the_push_until_it_learns(cls, per_depth
+                                                                         ) -> None:
+    settings = PushGPSettings(per_depth=per_depth, mean_gain=0.8, zero_angles=0)
+    model = cls(G, settings)
+    if cls is FullStatePushModel:
+        model.initialise([0.0, 0.0, 0.0])
+    pushes = np.array([[0.5, 0.0, 0.02], [-2.0, 0.01, 0.04]])
+    states = np.zeros((2, 3))
+    mean, _ = model.predict_push(pushes, states)
+    expected = 0.8 * pushes[:, 2:3] * np.column_stack([np.cos(pushes[:, 0]),
+                                                       np.sin(pushes[:, 0]), np.zeros(2)])
+    np.testing.assert_allclose(mean, expected, atol=1e-15)
+    # what a push did beyond the prior is learnt: the same push is then predicted as seen
+    model.observe_push(PUSH, [0.0, 0.0, 0.0], MOVED)
+    mean, _ = model.predict_push(PUSH[None], np.zeros((1, 3)))
+    np.testing.assert_allclose(mean[0], MOVED, rtol=0.02, atol=1e-4)
+    plain = cls(G, PushGPSettings(per_depth=per_depth, zero_angles=0))
+    if cls is FullStatePushModel:
+        plain.initialise([0.0, 0.0, 0.0])
+    assert np.allclose(plain.predict_push(pushes, states)[0], 0.0)
+    with pytest.raises(InvalidInputError, match=r"mean_gain must be a number in \[0, 2\]"):
+        PushGPSettings(mean_gain=-1.0)
+
+
+def test_with_symmetry_the_prior_mean_is_the_same() -> None:
+    settings = PushGPSettings(per_depth=True, mean_gain=1.0)
+    pushes = np.array([[0.3, 0.0, 0.03], [0.3 + math.pi, 0.0, 0.03], [2.0, 0.01, 0.02]])
+    a = ObjectCentricPushModel(G, settings, symmetry=True).predict_push(pushes, np.zeros((3, 3)))
+    b = ObjectCentricPushModel(G, settings).predict_push(pushes, np.zeros((3, 3)))
+    np.testing.assert_allclose(a[0], b[0], atol=1e-12)

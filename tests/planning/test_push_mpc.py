@@ -251,3 +251,67 @@ def test_a_model_that_predicts_a_little_drift_everywhere_is_not_stuck_near_an_ob
     state = np.array([0.0, 0.0, 0.0])
     assert planner._gaps(state[None])[0, 0] < 0
     assert planner.decide([-0.15, 0.0], state).mode == "push"
+
+
+def test_the_travel_term_is_the_way_to_each_strokes_start() -> None:
+    from ocgp.geometry.pushes import path_length, push_paths, to_world
+
+    model = LinearStub()
+    planner = _planner(model, horizon=2, travel_weight=0.5)
+    pushes = planner._to_pushes(planner._uniform(9))
+    state, ee = np.array([0.02, -0.01, 0.4]), np.array([-0.15, 0.0])
+    roll = planner.rollout(state, ee, pushes)
+    s = np.repeat(state[None], 9, axis=0)
+    way = path_length(push_paths(G, np.repeat(ee[None], 9, 0), s, pushes[:, 0])[:, :-2])
+    # back at the first stroke's start, then the way to the second's from there
+    start = to_world(s, G.stroke(pushes[:, 0])[0])
+    s1 = roll["states"][:, 1]
+    way += path_length(push_paths(G, start, s1, pushes[:, 1])[:, :-2])
+    np.testing.assert_allclose(roll["travel"], way)
+    sc = planner.score(state, roll)
+    np.testing.assert_allclose(sc["travel"], 0.5 * way / 0.02)
+    off = _planner(model, horizon=2)
+    off_roll = off.rollout(state, ee, pushes)
+    np.testing.assert_allclose(off_roll["travel"], 0.0)
+    np.testing.assert_allclose(sc["total"] - off.score(state, off_roll)["total"],
+                               sc["travel"])
+
+
+class TurnStub(LinearStub):
+    """Every push turns the object in place by ``-turn * offset * depth / 3 cm``, from
+    whichever face: only the way to the stroke tells the faces apart."""
+
+    def predict_push(self, pushes, states):
+        mean, var = super().predict_push(pushes, states)
+        mean[:, :2] = 0.0
+        return mean, var
+
+
+def test_with_the_travel_term_it_turns_the_object_from_the_side_it_is_on() -> None:
+    state, ee = np.array([0.0, 0.0, 0.0]), np.array([0.0, -0.1])  # the end effector below
+    below = []
+    for seed in range(4):
+        planner = PushMPC(TurnStub(), G, (0.0, 0.0, 0.6), 0.02, 10.0, WS,
+                          PushMPCConfig(travel_weight=1.0), np.random.default_rng(seed))
+        d = planner.decide(ee, state)
+        assert d.mode == "push" and not d.exploratory
+        below.append(math.sin(d.push[0]) > 0.7)  # pushed along +y: from the face below
+    assert all(below)
+
+
+def test_following_the_object_the_rollout_stays_behind_it() -> None:
+    from ocgp.geometry.pushes import to_world
+
+    model = LinearStub()
+    planner = _planner(model, horizon=2, follow_m=0.005, travel_weight=1.0)
+    push = np.array([[[0.0, 0.0, 0.03], [0.0, 0.0, 0.03]]])  # twice along +x through the middle
+    state = np.zeros(3)
+    start = to_world(state[None], G.stroke(push[:, 0])[0])[0]
+    roll = planner.rollout(state, start, push)
+    # the first stroke from where the end effector is; the second straight from the first's
+    # end (standoff back) to its start, as far as the object moved less nothing
+    assert roll["travel"][0] == pytest.approx(0.0, abs=1e-9)
+    round_ = _planner(model, horizon=2, travel_weight=1.0).rollout(state, start, push)
+    assert round_["travel"][0] > 0.025  # back to the start, out to the reach circle and in
+    assert _planner(model, horizon=2, follow_m=0.005).rollout(
+        state, start, push)["travel"][0] == 0.0
