@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from ocgp.errors import InvalidInputError, MissingExtraError
+from ocgp.geometry import Workspace
 from ocgp.world.external import make_world
 from ocgp.world.external.controller import CartesianController
 from ocgp.world.external.frames import pose_from_position_quat, quat_from_intrinsic_xyz
@@ -105,3 +106,91 @@ def test_missing_metaworld_says_where_to_run() -> None:
             make_world("metaworld-push")
     else:
         pytest.skip("metaworld is installed here (the external venv)")
+
+
+class _BoxedMocapArm:
+    """A backend whose mocap the environment clips to a box (z >= 5 cm, as Meta-World's) and
+    whose hand hangs at a posture-dependent offset from it: the farther the reach, the more
+    the hand trails in y and sits above the command in z (Meta-World's Sawyer near the far
+    edge: 4.9 cm and -1.3 cm at y = 0.8)."""
+
+    name = "boxed-arm"
+    action_scale = 0.01
+    step_limit = 2000
+    push_z = 0.06
+    lift_z = None
+    workspace = Workspace(-0.3, 0.3, 0.4, 1.0)
+    object_radius = 0.02
+    object_height = 0.04
+    object_shape = None
+    ee_radius = 0.015
+    robot = "arm"
+    dt = 0.01
+    max_step = 0.02
+    env_steps_per_step = 4
+    low, high = np.array([-1.0, -1.0, 0.05]), np.array([1.0, 1.0, 1.0])
+
+    def __init__(self) -> None:
+        self.mocap = np.array([0.0, 0.5, 0.06])
+        self.hand_pos = self.mocap.copy()
+
+    def _rest(self) -> np.ndarray:
+        reach = max(self.mocap[1] - 0.5, 0.0)
+        return self.mocap + np.array([0.0, -0.16 * reach, 0.045 * reach])
+
+    def reset(self, seed) -> None:
+        self.__init__()
+
+    def act(self, action) -> None:
+        self.mocap = np.clip(self.mocap + np.asarray(action[:3]) * self.action_scale,
+                             self.low, self.high)
+        self.hand_pos += 0.5 * (self._rest() - self.hand_pos)
+
+    def hand(self) -> np.ndarray:
+        return self.hand_pos.copy()
+
+    def command(self) -> np.ndarray:
+        return self.mocap.copy()
+
+    def command_bounds(self):
+        return self.low, self.high
+
+    def start_xy(self) -> np.ndarray:
+        return self.hand_pos[:2].copy()
+
+    def gripper(self) -> float:
+        return 1.0
+
+    def object_pose(self) -> np.ndarray:
+        return np.array([0.2, 0.5, 0.02, 0.0, 0.0, 0.0, 1.0])
+
+    body_pose = object_pose
+
+    def goal(self) -> np.ndarray:
+        return np.array([0.2, 0.6, 0.02])
+
+    def success(self) -> bool:
+        return False
+
+    def raw_observation(self):
+        return None
+
+    def env(self):
+        return None
+
+    def close(self) -> None:
+        pass
+
+
+def test_the_hand_comes_back_from_the_far_edge_where_the_mocap_is_clipped() -> None:
+    from ocgp.world.external.world import ExternalWorld
+
+    world = ExternalWorld(_BoxedMocapArm())
+    world.reset(seed=0)
+    for target in ((0.0, 0.85), (0.0, 0.6), (0.1, 0.7)):
+        for _ in range(40):
+            obs = world.step(np.array(target))
+        # the command stays in the environment's box, so the weld's offset is measured
+        # again there and the hand reaches each target
+        assert np.linalg.norm(obs.ee_xy - np.array(target)) < 0.006, (target, obs.ee_xy)
+        assert world.backend.command()[2] >= 0.05

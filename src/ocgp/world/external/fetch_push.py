@@ -155,6 +155,9 @@ class FetchPush:
         # position is what an action displaces
         return self.hand()
 
+    def command_bounds(self) -> None:
+        return None  # the command is the hand itself (re-centred before every action)
+
     def start_xy(self) -> Float:
         return np.array(self._start)
 

@@ -94,6 +94,11 @@ class MetaWorldPush:
     def command(self) -> Float:
         return np.array(self._env.data.mocap_pos[0], dtype=np.float64)
 
+    def command_bounds(self) -> tuple[Float, Float]:
+        env = self._env
+        return (np.array(env.mocap_low, dtype=np.float64),
+                np.array(env.mocap_high, dtype=np.float64))
+
     def start_xy(self) -> Float:
         return np.array(self._start)
 

@@ -104,6 +104,11 @@ class Backend(Protocol):
         """``(3,)`` the mocap's position: where the robot has commanded its hand."""
         ...
 
+    def command_bounds(self) -> tuple[Float, Float] | None:
+        """``(low, high)`` ``(3,)`` each: the box the environment clips the mocap's position
+        to (None: none, or the command is the hand itself)."""
+        ...
+
     def start_xy(self) -> Float:
         """``(2,)`` where the hand starts pushing after a reset."""
         ...
@@ -365,10 +370,16 @@ class ExternalWorld:
         b = self.backend
         gripper = b.gripper()
         budget = min(max_env_steps, b.step_limit - self.env_steps)
+        offset = self.offset if self.offset is not None else b.command() - b.hand()
+        bounds = b.command_bounds()
+        if bounds is not None:
+            # the environment clips the mocap to its box: a command beyond it (the weld's
+            # offset below Meta-World's lowest mocap height near the far edge) would never be
+            # reached, and the offset never measured again there
+            offset = np.clip(target + offset, bounds[0], bounds[1]) - target
         done = self.controller.drive(b.hand, b.command,
                                      lambda a: self._act(np.array([*a, gripper])), target,
-                                     max(budget, 0), min_env_steps, self.offset)
-        offset = self.offset if self.offset is not None else np.zeros(3)
+                                     max(budget, 0), min_env_steps, offset)
         if done.env_steps and float(np.linalg.norm(b.command() - target - offset)) < 1e-9:
             self.offset = b.command() - b.hand()  # at rest again: the weld's offset here
 
