@@ -391,7 +391,8 @@ class PushMPC:
                  + LATER_PENALTY * roll["later"] + travel)
         total = np.where(roll["feasible"], total, np.inf)
         return {"total": total, "progress": progress, "risk": risk, "info": info,
-                "travel": travel, "error_now": err[:, 0], "error_first": err[:, 1], "error_end": err[:, -1]}
+                "travel": travel, "error_now": err[:, 0], "error_first": err[:, 1],
+                "error_end": err[:, -1]}
 
     # ------------------------------------------------------------------ decide
     def decide(self, ee_xy: ArrayLike, state: ArrayLike) -> PushDecision:
