@@ -35,7 +35,11 @@ Meta-World at most 4 environment steps per world step (the hand need not settle 
 steps, the controller's gain 1.6 and strokes up to 10 cm; for the tall box, 1 cm world steps
 and strokes up to 3 cm, and the stroke stopped at 5 deg of observed tilt, so that the guard
 sees the tilt grow (about 4 deg per centimetre pushed) before it passes the 10 deg
-threshold.
+threshold. On Meta-World and FetchPush the push GP's prior mean is a push that moves the
+object along its own line by part of its depth (``push.mean_gain`` 0.5 and 0.8, chosen on
+seeds 100-149): both step limits leave room for few pushes, and a GP of zero mean spends
+its first ones learning which way a push moves the object at all; the GP still learns
+from the episode's own pushes alone (docs/external.md).
 """
 
 from __future__ import annotations
@@ -66,9 +70,9 @@ ocgp's table; elsewhere (a 4 cm puck, a 5 cm cube) the tilt is recorded, not jud
 
 _COMMON = ("push.goal_tol_m=0.03", "push.goal_tol_deg=180.0")
 WORLD_DEFAULTS: dict[str, tuple[str, ...]] = {
-    "metaworld-push": _COMMON + ("external.env_steps_per_step=4",),
+    "metaworld-push": _COMMON + ("external.env_steps_per_step=4", "push.mean_gain=0.5"),
     "fetch-push": _COMMON + ("external.max_step_m=0.03", "external.gain=1.6",
-                             "mpc.depth_max_m=0.1"),
+                             "mpc.depth_max_m=0.1", "push.mean_gain=0.8"),
     "fetch-tallbox": _COMMON + ("external.max_step_m=0.01", "external.gain=1.6",
                                 "mpc.depth_max_m=0.03", "push.retreat_margin_deg=5.0"),
 }
