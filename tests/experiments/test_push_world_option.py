@@ -42,6 +42,20 @@ def test_the_default_world_is_the_table_and_unchanged() -> None:
     assert cfg.world == "table"
     assert cfg.external.world_options() == {"max_step": None, "env_steps_per_step": None,
                                             "gain": 1.0}
+    # the options for step-limited worlds are off on the table
+    assert cfg.push.mean_gain == 0.0
+    assert cfg.mpc.travel_weight == 0.0 and cfg.mpc.follow_m is None
+
+
+def test_the_step_limited_worlds_start_from_a_prior_mean_along_the_push() -> None:
+    gains = {name: load_config(PushConfig, None, [*world_overrides(name), f"world={name}"]
+                               ).push.mean_gain for name in WORLD_NAMES}
+    assert gains == {"metaworld-push": 0.5, "fetch-push": 0.8, "fetch-tallbox": 0.0}
+    cfg = load_config(PushConfig, None, [*world_overrides("fetch-push"), "world=fetch-push",
+                                         "push.mean_gain=0", "mpc.follow_m=0.01"])
+    assert cfg.push.mean_gain == 0.0 and cfg.mpc.follow_m == pytest.approx(0.01)
+    with pytest.raises(ConfigError, match="mean_gain"):
+        load_config(PushConfig, None, ["push.mean_gain=3"])
 
 
 @pytest.mark.parametrize("sets", [["scene=bottles"], ["model=analytic"]])
