@@ -181,3 +181,15 @@ def test_the_retract_is_the_standoff_back_along_the_stroke() -> None:
     episode = _bare("fetch-push", [])
     back = episode.retract_point(np.array([0.0, 0.1]), np.array([0.2, 0.1]))
     assert np.allclose(back, [0.30 - episode.cfg.push.standoff_m, 0.10])
+
+
+def test_the_backend_options_go_to_their_worlds_only() -> None:
+    cfg = load_config(PushConfig, None, ["world=fetch-tallbox", "external.box_friction=0.1",
+                                         "external.push_height_m=0.05"])
+    options = cfg.external.world_options()
+    assert options["friction"] == pytest.approx(0.1)
+    assert options["push_height"] == pytest.approx(0.05)
+    with pytest.raises(ConfigError, match="external.box_friction is for world 'fetch-tallbox'"):
+        load_config(PushConfig, None, ["world=fetch-push", "external.box_friction=0.1"])
+    with pytest.raises(ConfigError, match="external.push_height_m is for the Fetch worlds"):
+        load_config(PushConfig, None, ["world=metaworld-push", "external.push_height_m=0.05"])

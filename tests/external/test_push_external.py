@@ -109,3 +109,28 @@ def test_the_cli_runs_a_world_and_refuses_its_object(tmp_path, capsys) -> None:
     code, _, err = run_cli(["experiment", "push", "--world", "fetch-push", "--object",
                             "lshape", "--out", tmp_path / "bad"], capsys)
     assert code != 0 and "--object lshape" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_tall_boxs_friction_and_the_pushing_height_reach_the_model() -> None:
+    episode = ExternalPushEpisode(_cfg("fetch-tallbox", "model=oc", "seed=0",
+                                       "external.box_friction=0.3",
+                                       "external.push_height_m=0.1"))
+    try:
+        model = episode.world.controls.env.model
+        assert model.geom("object0").friction[0] == pytest.approx(0.3)
+        assert episode.world.backend.push_z == pytest.approx(0.4 + 0.1)
+        assert episode.ee_height == pytest.approx(0.5)
+    finally:
+        episode.close()
+
+
+def test_an_episode_at_its_goal_before_any_step_lets_the_environment_judge() -> None:
+    # seed 126 of FetchPush starts 2.1 cm from its goal: within the planner's 3 cm at once
+    episode = ExternalPushEpisode(_cfg("fetch-push", "model=oc", "seed=126"))
+    try:
+        episode.run()
+        metrics = episode.metrics(0.0)
+    finally:
+        episode.close()
+    assert metrics["pushes"] == 0
+    assert metrics["env_steps"] == 1 and metrics["env_success"] and metrics["success"]

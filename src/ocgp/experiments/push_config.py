@@ -113,6 +113,7 @@ class PushConfig:
             raise ValueError(f"world={self.world!r} brings its own object and goal: scene must "
                              f"be 'none' (got {self.scene!r}) and model oc, fs or scripted "
                              f"(got {self.model!r})")
+        self.external.check_world(self.world)
         if self.mpc.depth_min_m > self.mpc.depth_max_m:
             raise ValueError(f"mpc.depth_min_m={self.mpc.depth_min_m:g} exceeds "
                              f"mpc.depth_max_m={self.mpc.depth_max_m:g}")

@@ -33,8 +33,32 @@ class ExternalOptions:
              "1 Fetch)")
     gain: float = setting(default=1.0, gt=0, le=5,
                           help="the Cartesian controller's gain (1: command the error)")
+    box_friction: float | None = setting(
+        default=None, gt=0, le=5,
+        help="fetch-tallbox: the box's sliding friction (none: 1.0, where it pivots rather "
+             "than slides; about 0.15 and below it slides)")
+    push_height_m: float | None = setting(
+        default=None, gt=0, le=0.3, unit="m",
+        help="fetch-push, fetch-tallbox: the gripper's height above the table while pushing "
+             "(none: 1.5 cm for the block, 13 cm for the tall box)")
 
     def world_options(self) -> dict[str, Any]:
-        """The keyword arguments of :func:`~ocgp.world.external.make_world`."""
-        return {"max_step": self.max_step_m, "env_steps_per_step": self.env_steps_per_step,
-                "gain": self.gain}
+        """The keyword arguments of :func:`~ocgp.world.external.make_world` (the backend's
+        only where set)."""
+        out: dict[str, Any] = {"max_step": self.max_step_m,
+                               "env_steps_per_step": self.env_steps_per_step,
+                               "gain": self.gain}
+        if self.box_friction is not None:
+            out["friction"] = self.box_friction
+        if self.push_height_m is not None:
+            out["push_height"] = self.push_height_m
+        return out
+
+    def check_world(self, world: str) -> None:
+        """Refuse, in one line, a backend option ``world`` does not take."""
+        if self.box_friction is not None and world != "fetch-tallbox":
+            raise ValueError(f"external.box_friction is for world 'fetch-tallbox' (got "
+                             f"world={world!r})")
+        if self.push_height_m is not None and world not in ("fetch-push", "fetch-tallbox"):
+            raise ValueError(f"external.push_height_m is for the Fetch worlds (got "
+                             f"world={world!r})")
