@@ -42,6 +42,20 @@ def test_the_default_world_is_the_table_and_unchanged() -> None:
     assert cfg.world == "table"
     assert cfg.external.world_options() == {"max_step": None, "env_steps_per_step": None,
                                             "gain": 1.0}
+    # the options for step-limited worlds are off on the table
+    assert cfg.push.mean_gain == 0.0
+    assert cfg.mpc.travel_weight == 0.0 and cfg.mpc.follow_m is None
+
+
+def test_the_step_limited_worlds_start_from_a_prior_mean_along_the_push() -> None:
+    gains = {name: load_config(PushConfig, None, [*world_overrides(name), f"world={name}"]
+                               ).push.mean_gain for name in WORLD_NAMES}
+    assert gains == {"metaworld-push": 0.5, "fetch-push": 0.8, "fetch-tallbox": 0.0}
+    cfg = load_config(PushConfig, None, [*world_overrides("fetch-push"), "world=fetch-push",
+                                         "push.mean_gain=0", "mpc.follow_m=0.01"])
+    assert cfg.push.mean_gain == 0.0 and cfg.mpc.follow_m == pytest.approx(0.01)
+    with pytest.raises(ConfigError, match="mean_gain"):
+        load_config(PushConfig, None, ["push.mean_gain=3"])
 
 
 @pytest.mark.parametrize("sets", [["scene=bottles"], ["model=analytic"]])
@@ -167,3 +181,15 @@ def test_the_retract_is_the_standoff_back_along_the_stroke() -> None:
     episode = _bare("fetch-push", [])
     back = episode.retract_point(np.array([0.0, 0.1]), np.array([0.2, 0.1]))
     assert np.allclose(back, [0.30 - episode.cfg.push.standoff_m, 0.10])
+
+
+def test_the_backend_options_go_to_their_worlds_only() -> None:
+    cfg = load_config(PushConfig, None, ["world=fetch-tallbox", "external.box_friction=0.1",
+                                         "external.push_height_m=0.05"])
+    options = cfg.external.world_options()
+    assert options["friction"] == pytest.approx(0.1)
+    assert options["push_height"] == pytest.approx(0.05)
+    with pytest.raises(ConfigError, match="external.box_friction is for world 'fetch-tallbox'"):
+        load_config(PushConfig, None, ["world=fetch-push", "external.box_friction=0.1"])
+    with pytest.raises(ConfigError, match="external.push_height_m is for the Fetch worlds"):
+        load_config(PushConfig, None, ["world=metaworld-push", "external.push_height_m=0.05"])
