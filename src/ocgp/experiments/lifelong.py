@@ -41,7 +41,8 @@ from ocgp.extras import require_extras
 from ocgp.io.atomic import to_jsonable
 from ocgp.io.rundir import RunDir
 
-__all__ = ["COLUMNS", "ChainJob", "chain_job", "run_lifelong", "split_chains"]
+__all__ = ["COLUMNS", "ChainJob", "chain_job", "episode_row", "learning_curves", "run_lifelong",
+           "split_chains", "summary_block"]
 
 COLUMNS = ("arm", "chain", "index", "seed", "success", "reached_goal", "violations", "steps",
            "probing", "max_tip_deg", "coverage_2sigma", "calibration_n",
@@ -73,12 +74,15 @@ def split_chains(seeds: list[int], chains: int) -> list[tuple[int, ...]]:
     return [tuple(int(s) for s in block) for block in np.array_split(np.array(seeds), chains)]
 
 
-def _row(job: ChainJob, index: int, seed: int, metrics: dict[str, Any]) -> dict[str, Any]:
+def episode_row(arm: str, chain: int, index: int, seed: int,
+                metrics: dict[str, Any]) -> dict[str, Any]:
+    """The ``results.csv`` row (:data:`COLUMNS`) of one episode of ``arm`` (``"library"``,
+    ``"fresh"``), scene ``index`` (from 0) of ``chain``, from its ``metrics.json``."""
     calib = metrics.get("calibration") or {}
     contact = calib.get("contact") or {}
     prior = metrics.get("prior") or {}
     return {
-        "arm": job.arm, "chain": job.chain, "index": index, "seed": seed,
+        "arm": arm, "chain": chain, "index": index, "seed": seed,
         "success": bool(metrics.get("success")), "reached_goal": bool(metrics.get("reached_goal")),
         "violations": int(metrics.get("violations", 0)), "steps": int(metrics.get("steps", 0)),
         "probing": int((metrics.get("modes") or {}).get("explore", 0)),
@@ -110,7 +114,7 @@ def chain_job(job: ChainJob) -> list[dict[str, Any]]:
                              "success": False, "end": f"error: {type(exc).__name__}: {exc}",
                              "error": True})
                 continue
-            rows.append(_row(job, index, seed, result.metrics))
+            rows.append(episode_row(job.arm, job.chain, index, seed, result.metrics))
     return rows
 
 
@@ -188,7 +192,7 @@ def _pooled(rows: list[dict[str, Any]], key: str, count: str) -> float | None:
     return sum(float(r[key]) * int(r[count]) for r in rows if r.get(key) is not None) / n
 
 
-def _block(rows: list[dict[str, Any]]) -> dict[str, Any]:
+def summary_block(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Success (with its 95% Wilson interval), steps, probing, violations and pooled 2-sigma
     coverage of some episodes."""
     ok = [r for r in rows if not r.get("error")]
@@ -208,7 +212,11 @@ def _block(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "contact_coverage_2sigma": _pooled(ok, "contact_coverage_2sigma", "contact_n")}
 
 
-def _curves(rows: list[dict[str, Any]], length: int) -> dict[str, dict[str, list[float]]]:
+def learning_curves(rows: list[dict[str, Any]],
+                    length: int) -> dict[str, dict[str, list[float]]]:
+    """Per arm and scene index ``0..length-1``: the share of successes, the mean probing
+    steps and their range over chains (NaN where an arm has no episode of that index); what
+    :func:`ocgp.viz.lifelong.plot_learning_curve` draws."""
     out: dict[str, dict[str, list[float]]] = {}
     for arm in dict.fromkeys(r["arm"] for r in rows):
         c: dict[str, list[float]] = {k: [] for k in ("index", "success", "probing",
@@ -237,10 +245,10 @@ def _write_summary(rundir: RunDir, rows: list[dict[str, Any]], cfg: SweepConfig,
     length = max((r["index"] + 1 for r in rows), default=0)
     half = (length + 1) // 2
     arms = list(dict.fromkeys(r["arm"] for r in rows))
-    blocks = {arm: {"all": _block([r for r in rows if r["arm"] == arm]),
-                    "first_half": _block([r for r in rows if r["arm"] == arm
+    blocks = {arm: {"all": summary_block([r for r in rows if r["arm"] == arm]),
+                    "first_half": summary_block([r for r in rows if r["arm"] == arm
                                           and r["index"] < half]),
-                    "second_half": _block([r for r in rows if r["arm"] == arm
+                    "second_half": summary_block([r for r in rows if r["arm"] == arm
                                            and r["index"] >= half])} for arm in arms}
     p = cfg.episode.prior
     lines = [f"# Lifelong sweep: seeds {cfg.seeds} in {cfg.chains} chain(s) of {length}",
@@ -263,7 +271,7 @@ def _write_summary(rundir: RunDir, rows: list[dict[str, Any]], cfg: SweepConfig,
                          f"{_fmt(b['probing_mean'], 1)} | {b['violations']} "
                          f"({b['episodes_with_violations']}) | {_fmt(b['coverage_2sigma'], 3)} | "
                          f"{_fmt(b['contact_coverage_2sigma'], 3)} |")
-    curves = _curves(rows, length)
+    curves = learning_curves(rows, length)
     lines += ["", "Per scene index (mean over chains):", "",
               "| index | " + " | ".join(f"{a} success | {a} probing" for a in arms) + " |",
               "|---|" + "---|---|" * len(arms)]
