@@ -81,7 +81,8 @@ def _fmt(v: Any, digits: int = 2) -> str:
 def table(rows: list[dict[str, Any]], indices: set[int], label: str) -> str:
     """The comparison of the arms on the scenes of ``indices`` (from 0), as markdown."""
     lines = ["| arm | scenes | episodes | success (95% CI) | steps | probing | violations "
-             "(episodes) | 2-sigma coverage | in contact |", "|---|---|---|---|---|---|---|---|---|"]
+             "(episodes) | 2-sigma coverage | in contact |",
+             "|---|---|---|---|---|---|---|---|---|"]
     chosen = [r for r in rows if r["index"] in indices]
     arms = list(dict.fromkeys(r["arm"] for r in chosen))
     blocks = {}
