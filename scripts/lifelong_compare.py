@@ -15,7 +15,7 @@ succeeded in, and the share of probing steps the library saved. ``--png`` draws 
 learning curve: the library over every scene, fresh models where they ran.
 
 Run: ``.venv/bin/python scripts/lifelong_compare.py --lifelong runs/A [runs/B ...]
---fresh runs/A-fresh [...] --scenes 26-50 [--png lifelong.png]``.
+--fresh runs/A-fresh [...] --scenes 26-50 [--png lifelong.png --dpi 120]``.
 """
 
 from __future__ import annotations
@@ -124,6 +124,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help="scene indices in each chain to compare (from 1), e.g. 26-50")
     parser.add_argument("--png", type=Path, help="write the learning curve here")
     parser.add_argument("--title", default="", help="the figure's title")
+    parser.add_argument("--dpi", type=int, default=120, help="the figure's resolution")
     args = parser.parse_args(argv)
     rows = library_rows(args.lifelong)
     place = {int(r["seed"]): (int(r["chain"]), int(r["index"])) for r in rows
@@ -136,7 +137,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         from ocgp.viz.lifelong import plot_learning_curve
 
         length = max(int(r["index"]) + 1 for r in rows)
-        save_figure(plot_learning_curve(learning_curves(rows, length), args.title), args.png)
+        save_figure(plot_learning_curve(learning_curves(rows, length), args.title), args.png,
+                    dpi=args.dpi)
 
 
 if __name__ == "__main__":
