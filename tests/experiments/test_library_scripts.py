@@ -1,5 +1,6 @@
 """scripts/lifelong_compare.py: the library rows of lifelong sweeps against a plain sweep's
-fresh episodes on the chosen scenes, matched by seed, pooled as the lifelong table is."""
+fresh episodes on the chosen scenes, matched by seed, pooled as the lifelong table is; and
+scripts/episodes_table.py: arms of sweeps and single runs pooled the same way."""
 
 from __future__ import annotations
 
@@ -10,16 +11,20 @@ from typing import Any
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "lifelong_compare.py"
+SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
 
 
-@pytest.fixture(scope="module")
-def script() -> Any:
-    spec = importlib.util.spec_from_file_location("lifelong_compare", SCRIPT)
+def _load(name: str) -> Any:
+    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+@pytest.fixture(scope="module")
+def script() -> Any:
+    return _load("lifelong_compare")
 
 
 def _metrics(success: bool, explore: int, violations: int = 0) -> dict[str, Any]:
@@ -67,3 +72,26 @@ def test_two_sweeps_keep_their_chains_apart(script: Any, tmp_path: Path) -> None
     twice = _write(tmp_path / "twice", [{"pair": "safe/oc", "seed": 0, **_metrics(True, 1)}])
     with pytest.raises(SystemExit, match="seed 0 is in the fresh sweeps twice"):
         script.fresh_rows([twice, twice], {0: (0, 0)})
+
+
+def test_episodes_table_pools_sweeps_and_runs(tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    table = _load("episodes_table")
+    sweep = _write(tmp_path / "sweep", [{"pair": "safe/oc", "seed": s, "max_tip_deg": 1.0 + s,
+                                         **_metrics(True, 30)} for s in range(3)])
+    runs = []
+    for s in range(2):
+        run = tmp_path / f"s{s}"
+        run.mkdir()
+        prior = {"objects": 21, "dropped": [2] if s else []}
+        run.joinpath("metrics.json").write_text(json.dumps(
+            {"seed": s, "max_tip_deg": 0.5, "prior": prior, **_metrics(s == 0, 10)}))
+        runs.append(str(run))
+    table.main(["--arm", "fresh", str(sweep), "--arm", "library", *runs])
+    out = capsys.readouterr().out.splitlines()
+    assert out[2] == ("| fresh | 3 | 1.00 (0.44-1.00) | 40.0 | 30.0 | 0 (0) | 3.00 | 0.950 | "
+                      "0.900 | 0 | 0 |")
+    assert out[3] == ("| library | 2 | 0.50 (0.09-0.91) | 20.0 | 10.0 | 0 (0) | 0.50 | 0.950 | "
+                      "0.900 | 1 | 21 |")
+    with pytest.raises(SystemExit, match="neither a sweep"):
+        table.main(["--arm", "x", str(tmp_path)])
