@@ -3,7 +3,9 @@ library (here: the library's bottles never tipped where this one does) loses its
 first observation that contradicts it by more than ``prior.guard_z`` predictive stds, and its
 model is then the fresh one on its own data. Without the guard the library keeps the model
 surer than a fresh one right where the bottle showed it is unlike its kind (docs/priors.md,
-"An object unlike the library")."""
+"An object unlike the library"). A bottle only a little unlike its kind at every step passes
+the single-observation test and keeps a bound below what it shows; the cumulative test
+(``prior.guard_cusum``) drops it."""
 
 from __future__ import annotations
 
@@ -38,9 +40,10 @@ def _sliders(path: Path, count: int = 30) -> None:
                   {"scene": "sliders", "seed": i, "object": 0, "points": 150})
 
 
-def _episode(path: Path, guard_z: float = 4.0) -> EpisodeLibrary:
+def _episode(path: Path, guard_z: float = 4.0, cusum: float = 0.0) -> EpisodeLibrary:
     cfg: PlanConfig = load_config(PlanConfig, None, [
-        "prior.library=true", "prior.mean=true", f"prior.guard_z={guard_z}"])
+        "prior.library=true", "prior.mean=true", f"prior.guard_z={guard_z}",
+        f"prior.guard_cusum={cusum}"])
     model = ObjectCentricModel(interaction_radius=0.1)
     model.initialise_boundary(0.12, 0.01)
     return EpisodeLibrary(cfg, path, [ObjectSpec.tipping()], MultiObjectModel([model]))
@@ -82,3 +85,31 @@ def test_an_unlike_bottle_loses_its_prior_and_is_a_fresh_model(tmp_path: Path) -
     assert unguarded.dropped == []
     kept.observe(robot, obj, tipped)
     assert _upper_deg(kept, deeper, obj) < 0.5 * _upper_deg(fresh, deeper, obj)
+
+
+def _push(lib: EpisodeLibrary) -> list[tuple[float, float, bool]]:
+    """Push the object 2 mm a step from first contact while it tips 2 deg a step (1, 3, 5,
+    ... deg): per step, the model's 2-sigma bound just before (deg), the angle and whether
+    the prior was dropped by then."""
+    obj = pose_from_xy_yaw(0.0, 0.0)
+    model = lib.model.models[0]
+    out = []
+    for k in range(6):
+        robot = pose_from_xy_yaw(-0.052 + 0.002 * k, 0.0, 0.12)
+        angle = 1.0 + 2.0 * k
+        bound = _upper_deg(model, robot, obj)
+        lib.guard(robot, obj[None], np.array([math.radians(angle)]))
+        model.observe(robot, obj, math.radians(angle))
+        out.append((bound, angle, bool(lib.dropped)))
+    return out
+
+
+def test_a_bottle_a_little_unlike_its_kind_trips_the_cumulative_guard(tmp_path: Path) -> None:
+    _sliders(tmp_path / "lib")
+    single = _push(_episode(tmp_path / "lib"))
+    assert not any(dropped for *_, dropped in single)  # never 4 sigma off at once
+    assert all(bound < angle for bound, angle, _ in single[1:])  # but always surer than true
+    cumulative = _push(_episode(tmp_path / "lib", cusum=3.0))
+    first = next(k for k, (*_, dropped) in enumerate(cumulative) if dropped)
+    assert first <= 2  # by the third step (5 deg)
+    assert all(bound > angle for bound, angle, _ in cumulative[first + 1:])

@@ -133,7 +133,8 @@ class EpisodeLibrary:
             if seen is not None and not seen[i]:
                 continue
             if inst.count and inst.conflicts(self.model.models[i], robot_pose, object_poses[i],
-                                             float(tip_angles[i]), self.prior.guard_z):
+                                             float(tip_angles[i]), self.prior.guard_z,
+                                             self.prior.guard_cusum):
                 inst.drop(self.model.models[i])
                 self.dropped.append(i)
 

@@ -48,6 +48,10 @@ class PriorConfig:
         default=4.0, gt=0, le=100,
         help="an observation this many predictive stds from the prior-informed prediction "
              "drops that object's pooled mean (it is unlike its kind)")
+    guard_cusum: float = setting(
+        default=0.0, ge=0, le=100,
+        help="> 0: also drop it once the CUSUM of its standardised prequential residuals "
+             "(each less 0.5) passes this; 0: off (docs/priors.md)")
 
     @model_validator(mode="after")
     def _parts_need_library(self) -> Self:

@@ -43,7 +43,13 @@ key with library objects, two parts, each optional:
 * **the guard** (:meth:`InstalledPrior.conflicts`): an observation that lies more than
   ``guard_z`` predictive standard deviations from what the prior-informed model expected
   drops the pseudo-observations and the learnt hyperparameters (the object is not like its
-  library), and the model goes on from its own data as a fresh model would.
+  library), and the model goes on from its own data as a fresh model would. Optionally also
+  the object's accumulated evidence (``cusum``): Page's two-sided CUSUM of its standardised
+  prequential residuals ``z`` (each observation predicted before it is learnt; independent
+  standard normals while the object is like its prior), ``S = max(0, S + z - 1/2)`` and its
+  mirror, the prior dropped once either passes ``cusum``. It catches an object that is a
+  little unlike its kind at every step (three 2.5-sigma surprises in a row pass 4), which a
+  single-observation test at 4 sigma never sees.
 
 Everything here is numpy/scipy on the models' arrays; no simulator.
 """
@@ -221,6 +227,11 @@ def pooled_prior(objects: Sequence[LibraryObject], kernel: Kernel, noise_varianc
     return PseudoPoints(X, np.array(ms), np.array(spreads) * n_eff, len(objects))
 
 
+_CUSUM_DRIFT = 0.5
+"""Page's reference value ``k`` of the guard's CUSUM (standard deviations): half the shift of
+one standard deviation it is built to detect, the textbook choice."""
+
+
 @dataclass
 class InstalledPrior:
     """What :func:`install_prior` put into one object model's GP: the index ``start`` of the
@@ -233,6 +244,10 @@ class InstalledPrior:
     theta_before: Float | None
     """The model's own hyperparameters, when the library's replaced them (None: kept)."""
     dropped: bool = False
+    cusum_high: float = 0.0
+    """The CUSUM of the residuals above the prediction (:meth:`conflicts`)."""
+    cusum_low: float = 0.0
+    """The CUSUM of the residuals below it."""
 
     @property
     def hyperparameters(self) -> bool:
@@ -240,18 +255,27 @@ class InstalledPrior:
         return self.theta_before is not None
 
     def conflicts(self, model: ObjectCentricModel, robot_pose: ArrayLike, object_pose: ArrayLike,
-                  angle: float, guard_z: float) -> bool:
+                  angle: float, guard_z: float, cusum: float = 0.0) -> bool:
         """Whether the observed ``angle`` (rad) lies more than ``guard_z`` predictive stds
         from the model's prediction at ``robot_pose`` for ``object_pose`` (only inside the
-        interaction radius, where the model predicts; False without pseudo-points)."""
+        interaction radius, where the model predicts; False without pseudo-points); with
+        ``cusum > 0`` also whether the object's CUSUM of standardised residuals, updated with
+        this one, passes ``cusum`` (module docstring). Call it once per observation, before
+        the model learns it."""
         if self.count == 0:
             return False
         mean, var = model.predict(np.asarray(robot_pose, dtype=np.float64)[None, :],
                                   object_pose)[:2]
         if not var[0] > 0:
             return False  # beyond the radius: the gate answers, not the prior
-        sd = math.sqrt(float(var[0]) + model.noise_variance)
-        return abs(float(angle) - float(mean[0])) > guard_z * sd
+        z = (float(angle) - float(mean[0])) / math.sqrt(float(var[0]) + model.noise_variance)
+        if abs(z) > guard_z:
+            return True
+        if cusum <= 0:
+            return False
+        self.cusum_high = max(0.0, self.cusum_high + z - _CUSUM_DRIFT)
+        self.cusum_low = max(0.0, self.cusum_low - z - _CUSUM_DRIFT)
+        return max(self.cusum_high, self.cusum_low) > cusum
 
     def drop(self, model: ObjectCentricModel) -> None:
         """Remove the pseudo-points from the model's GP and give it back its own
