@@ -268,11 +268,13 @@ class InstalledPrior:
                                   object_pose)[:2]
         if not var[0] > 0:
             return False  # beyond the radius: the gate answers, not the prior
-        z = (float(angle) - float(mean[0])) / math.sqrt(float(var[0]) + model.noise_variance)
-        if abs(z) > guard_z:
+        sd = math.sqrt(float(var[0]) + model.noise_variance)
+        residual = float(angle) - float(mean[0])
+        if abs(residual) > guard_z * sd:
             return True
         if cusum <= 0:
             return False
+        z = residual / sd
         self.cusum_high = max(0.0, self.cusum_high + z - _CUSUM_DRIFT)
         self.cusum_low = max(0.0, self.cusum_low - z - _CUSUM_DRIFT)
         return max(self.cusum_high, self.cusum_low) > cusum
