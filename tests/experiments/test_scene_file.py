@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 import ocgp
 from ocgp.errors import InvalidInputError
 from ocgp.experiments.scene_checks import TABLE_MARGIN
-from ocgp.experiments.scene_file import SceneFile, SceneObject, Variation
+from ocgp.experiments.scene_file import PushTarget, SceneFile, SceneObject, Variation
 from ocgp.experiments.scene_io import (
     file_from_scene,
     read_scene_file,
@@ -139,9 +139,14 @@ def scenes(draw):
             label=draw(st.sampled_from(["", "tipping"])),
             vary=Variation(x=jitter, yaw=draw(st.sampled_from([0.0, 0.5])),
                            mass=draw(st.floats(0.0, 0.05)))))
+    push = None
+    if draw(st.booleans()):  # the push task's table: an object and a goal in the workspace
+        push = PushTarget(draw(st.sampled_from([o.name for o in objects])),
+                          (draw(st.floats(-0.3, 0.3)), draw(st.floats(-0.1, 0.2)),
+                           draw(st.floats(-4.0, 4.0))))
     return SceneFile(draw(st.sampled_from(["s", "my-scene_2.v1"])), tuple(objects),
                      (-0.3, 0.3, -0.1, 0.2 * len(objects)), (-0.25, -0.05),
-                     draw(st.floats(0.0, 0.3)))
+                     draw(st.floats(0.0, 0.3)), push)
 
 
 @settings(max_examples=40, deadline=None)
@@ -190,6 +195,14 @@ BAD = [
     (_bad('name = "two"', 'nam = "two"'), ["nam is not a key", "did you mean 'name'"]),
     (_bad("[goal]\n", "[gaol]\n"), ["gaol is not a key", "did you mean 'goal'"]),
     ("name = 'x'\n[[objects]\n", ["not valid TOML"]),
+    (GOOD + '[push]\nobject = "c"\ngoal = [0.1, 0.0, 0.5]\n',
+     ["push.object = 'c'", "none of the file's objects ('a', 'b')"]),
+    (GOOD + "[push]\ngoal = [0.1, 0.0]\n",
+     ["push.goal = [0.1, 0.0]", "three finite numbers [x, y, yaw]"]),
+    (GOOD + "[push]\ngoal = [0.5, 0.0, 0.0]\n",
+     ["push.goal = [0.5, 0, 0]", "outside the workspace"]),
+    (GOOD + "[push]\ngaol = [0.1, 0.0, 0.0]\n", ["push.gaol is not a key", "'goal'"]),
+    (GOOD + '[push]\nobject = "a"\n', ["push is missing 'goal'"]),
     (GOOD.split("[[objects]]")[0], ["the file is missing 'objects'"]),
 ]
 

@@ -18,9 +18,14 @@ def _add_choices(parser: Any) -> None:
 
     parser.add_argument("--object", choices=list(PUSH_OBJECTS), default=None,
                         help="the object to move (default from config: box)")
-    parser.add_argument("--scene", choices=["none", "bottles"], default=None,
-                        help="none, or tipping bottles around it (push.bottles; default from "
-                             "config: none)")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--scene", choices=["none", "bottles"], default=None,
+                       help="none, or tipping bottles around it (push.bottles; default from "
+                            "config: none)")
+    group.add_argument("--scene-file", default=None, metavar="PATH",
+                       help="a scene file instead (TOML, docs/scenes.md): its [push] table "
+                            "names the object to move and its goal pose, its other objects "
+                            "stand around it; the run records it as scene.toml")
     parser.add_argument("--world", choices=list(PUSH_WORLDS), default=None,
                         help="table (ocgp's own), or another package's environment with its "
                              "own object, goal and success signal: metaworld-push, "
@@ -36,17 +41,36 @@ def _push_config(args: Any, flags: dict[str, Any]) -> Any:
     """The run's PushConfig; with ``--world`` other than the table, that world's defaults
     (``ocgp.experiments.push_external.WORLD_DEFAULTS``) come before ``--set``, and
     ``--object`` / ``--scene`` are refused (the world brings its own)."""
+    from dataclasses import replace
+
+    from ocgp.cli.plan import scene_file_base
     from ocgp.errors import InvalidInputError
     from ocgp.experiments.push_config import PushConfig
     from ocgp.experiments.push_external import world_overrides
 
+    if args.scene_file is not None and args.object is not None:
+        raise InvalidInputError(f"--object {args.object}: --scene-file {args.scene_file} "
+                                "names the object to move (its [push] table)")
     if args.world not in (None, "table"):
         for flag in ("object", "scene"):
             if getattr(args, flag) is not None:
                 raise InvalidInputError(f"--{flag} {getattr(args, flag)}: --world {args.world} "
                                         "brings its own object and scene")
         args.overrides = world_overrides(args.world) + list(args.overrides or [])
-    return config(PushConfig, args, {**flags, "world": args.world})
+    # --scene drops a scene file the config may name (and --scene-file its scene)
+    scene_file = "none" if args.scene is not None else args.scene_file
+    cfg = config(PushConfig, args, {**flags, "world": args.world, "scene_file": scene_file})
+    base = scene_file_base(args)
+    if base is not None and cfg.scene_file is not None and not cfg.scene_file.is_absolute():
+        cfg = replace(cfg, scene_file=base / cfg.scene_file)
+    return cfg
+
+
+def _what(cfg: Any) -> str:
+    """What a run is named by: the object, the scene file's stem or the world."""
+    if cfg.world != "table":
+        return str(cfg.world)
+    return Path(cfg.scene_file).stem if cfg.scene == "file" else str(cfg.object)
 
 
 def register(kinds: Any) -> None:
@@ -70,6 +94,7 @@ def register(kinds: Any) -> None:
               ocgp experiment push --object lshape --model fs --seed 3
               ocgp experiment push --model analytic --set push.analytic_friction_scale=1.5
               ocgp experiment push --scene bottles --seed 2
+              ocgp experiment push --scene-file push_box_bottles --model oc --seed 0
               .venv-external/bin/ocgp experiment push --world fetch-push --model oc --seed 0"""),
         epilog=options_epilog(PushConfig), formatter_class=Formatter)
     _add_choices(push)
@@ -80,7 +105,7 @@ def register(kinds: Any) -> None:
 
         cfg = _push_config(args, {"object": args.object, "model": args.model,
                                   "scene": args.scene})
-        what = cfg.object if cfg.world == "table" else cfg.world
+        what = _what(cfg)
         name = f"push-{what}-{cfg.model}" + (
             f"-{cfg.scene}" if cfg.scene != "none" else "") + f"-s{cfg.seed}"
         out = args.out or default_out(name)
@@ -125,8 +150,7 @@ def register(kinds: Any) -> None:
         cfg = _push_config(args, {"object": args.object, "scene": args.scene,
                                   "figures": bool(args.figures)})
         seeds = parse_seeds(args.seeds)
-        what = cfg.object if cfg.world == "table" else cfg.world
-        out = args.out or default_out(f"push-sweep-{what}")
+        out = args.out or default_out(f"push-sweep-{_what(cfg)}")
         variants = [v.strip() for v in args.models.split(",") if v.strip()]
         summary = run_push_sweep(cfg, variants, seeds, Path(out), progress=not args.quiet)
         print(push_table(summary))

@@ -4,6 +4,7 @@ with its task section ``push.*`` (:class:`PushTaskConfig`) and the planner's ``m
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Literal, Self
 
 from pydantic import model_validator
@@ -16,7 +17,7 @@ __all__ = ["PUSH_MODELS", "PUSH_OBJECTS", "PUSH_WORLDS", "PushConfig", "PushTask
 
 PushObject = Literal["box", "lshape", "bottle"]
 PushModelName = Literal["oc", "fs", "analytic", "scripted"]
-PushScene = Literal["none", "bottles"]
+PushScene = Literal["none", "bottles", "file"]
 PUSH_OBJECTS: tuple[str, ...] = ("box", "lshape", "bottle")
 PUSH_MODELS: tuple[str, ...] = ("oc", "fs", "analytic", "scripted")
 PushWorld = Literal["table", "metaworld-push", "fetch-push", "fetch-tallbox"]
@@ -79,8 +80,15 @@ class PushConfig:
         default="oc",
         help="oc (object-centric GP) | fs (full-state GP) | analytic (pusher-slider) | "
              "scripted (through the centre towards the goal)")
-    scene: PushScene = setting(default="none",
-                               help="none, or bottles (tipping bottles around it, push.bottles)")
+    scene: PushScene = setting(
+        default="none",
+        help="none, bottles (tipping bottles around it, push.bottles) or file (the scene of "
+             "scene_file)")
+    scene_file: Path | None = setting(
+        default=None,
+        help="a scene file (TOML, docs/scenes.md) whose [push] table names the object to move "
+             "and its goal; its other objects stand around it; setting it sets scene = "
+             "\"file\"; a relative path in a config file is taken from its folder")
     world: PushWorld = setting(
         default="table",
         help="table (ocgp's own) | metaworld-push | fetch-push | fetch-tallbox (another "
@@ -104,6 +112,13 @@ class PushConfig:
         if lo > hi:
             raise ValueError(f"push.goal_distance_m=({lo:g}, {hi:g}): the first must not "
                              "exceed the second")
+        if self.scene_file is not None and self.scene == "bottles":
+            raise ValueError(f"scene = 'bottles' and scene_file = {str(self.scene_file)!r}: "
+                             "give one of them (--scene or --scene-file)")
+        if self.scene_file is not None:  # the default scene gives way to the file's
+            self.scene = "file"
+        if self.scene == "file" and self.scene_file is None:
+            raise ValueError('scene = "file" needs scene_file = PATH (--scene-file PATH)')
         if self.world != "table" and (self.scene != "none" or self.model == "analytic"):
             raise ValueError(f"world={self.world!r} brings its own object and goal: scene must "
                              f"be 'none' (got {self.scene!r}) and model oc, fs or scripted "

@@ -24,6 +24,7 @@ import contextlib
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -35,11 +36,12 @@ from ocgp.experiments.push_config import PushConfig
 from ocgp.experiments.push_scene import (
     BOTTLE_INTERACTION,
     NOMINAL_CONTACT_FRICTION,
-    PUSH_WORKSPACE,
     PushScene,
     push_scene,
+    read_push_file,
 )
 from ocgp.experiments.runfiles import figures_done, figures_pending, write_config, write_report
+from ocgp.experiments.scenes import RUN_SCENE_FILE
 from ocgp.experiments.sweep_stats import wilson_interval
 from ocgp.extras import require_extras
 from ocgp.geometry import pose_from_xy_yaw
@@ -115,15 +117,17 @@ def make_push_model(cfg: PushConfig, geometry: PushGeometry, state0: np.ndarray)
 class PushEpisode:
     """The world -> model -> planner loop of one push episode, with its records."""
 
-    def __init__(self, cfg: PushConfig) -> None:
+    def __init__(self, cfg: PushConfig, scene_text: str | None = None) -> None:
+        """``scene_text``: a file scene's text, read already (else read from
+        ``cfg.scene_file``)."""
         from ocgp.sim import TabletopPushEnv
         from ocgp.world.sim_world import SimWorld
 
         self.cfg = cfg
-        self.scene: PushScene = push_scene(cfg)
+        self.scene: PushScene = push_scene(cfg, scene_text)
         self.threshold = math.radians(cfg.push.threshold_deg)
         self.world = SimWorld(TabletopPushEnv(
-            objects=list(self.scene.specs), seed=cfg.seed, workspace=PUSH_WORKSPACE,
+            objects=list(self.scene.specs), seed=cfg.seed, workspace=self.scene.workspace,
             ee_start=tuple(self.scene.ee_start), max_step=0.02,
             tip_threshold=self.threshold), seed=cfg.seed)
         self.obs = self.world.reset(seed=cfg.seed)
@@ -157,7 +161,7 @@ class PushEpisode:
                                                cfg.mpc)
         else:
             self.planner = PushMPC(self.model, self.geometry, goal, cfg.push.goal_tol_m,
-                                   cfg.push.goal_tol_deg, PUSH_WORKSPACE, cfg.mpc, rng,
+                                   cfg.push.goal_tol_deg, self.scene.workspace, cfg.mpc, rng,
                                    constraint=self.bound, obstacles=obstacles)
         self.steps: dict[str, list[Any]] = {}
         self.pushes: dict[str, list[Any]] = {}
@@ -316,7 +320,8 @@ class PushEpisode:
             "world_steps": len(self.steps["ee"]) - 1,
             "calibration": self.calibration(),
             "end": self.end_reason,
-            "object": cfg.object, "model": cfg.model, "scene": cfg.scene, "seed": cfg.seed,
+            "object": self.scene.name or cfg.object, "model": cfg.model, "scene": cfg.scene,
+            "seed": cfg.seed,
             "bottles": len(self.scene.specs) - 1,
             "goal": [round(float(v), 5) for v in self.scene.goal],
             "wall_s": round(wall_s, 2),
@@ -389,7 +394,11 @@ def run_push(cfg: PushConfig, out: str | Path | None, overwrite: bool = False,
 
     ``episode_class`` makes the episode (default :class:`PushEpisode`, ocgp's table); an
     external world's is :class:`~ocgp.experiments.push_external.ExternalPushEpisode`
-    (:func:`~ocgp.experiments.push_external.run_world_push` passes it)."""
+    (:func:`~ocgp.experiments.push_external.run_world_push` passes it).
+
+    A file scene (``scene = "file"``) is read and checked before anything is written; the run
+    directory records its text as ``scene.toml`` and its ``config.toml`` names
+    ``scene_file = "scene.toml"``, so ``--config RUN/config.toml`` runs it again."""
     if episode_class is None:
         if cfg.world != "table":
             raise InvalidInputError(
@@ -402,12 +411,17 @@ def run_push(cfg: PushConfig, out: str | Path | None, overwrite: bool = False,
             require_extras("viz", what="a push episode's figures (figures = false: none)")
 
     draw = _can_draw(cfg)
+    scene_text = read_push_file(cfg)[1] if cfg.scene == "file" else None
     rundir = RunDir(out, overwrite=overwrite) if out is not None else None
     with rundir if rundir is not None else contextlib.nullcontext():
         started = time.perf_counter()
-        if rundir is not None:
+        if rundir is not None and scene_text is not None:  # reproducible from its folder
+            rundir.write_text(RUN_SCENE_FILE, scene_text)
+            write_config(rundir, replace(cfg, scene_file=Path(RUN_SCENE_FILE)))
+        elif rundir is not None:
             write_config(rundir, cfg)
-        episode = episode_class(cfg)
+        episode = (episode_class(cfg) if scene_text is None
+                   else PushEpisode(cfg, scene_text))
         log = rundir.stream("pushes.jsonl") if rundir is not None else None
         episode.push_log = log
         try:
@@ -454,7 +468,7 @@ def _figures(rundir: RunDir, arrays: dict[str, np.ndarray], metrics: dict[str, A
         except Exception as exc:  # noqa: BLE001 - figures never lose the episode
             errors.append(f"{name}: {type(exc).__name__}: {exc}")
     try:
-        write_report(rundir, f"Push episode: {cfg.object}, {cfg.model}",
+        write_report(rundir, f"Push episode: {episode.scene.name or cfg.object}, {cfg.model}",
                      metrics={**metrics, "figures": "failed" if errors else "written"},
                      sections=sections, seed=cfg.seed,
                      run_time_s=time.perf_counter() - started,

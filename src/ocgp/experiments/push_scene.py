@@ -9,6 +9,12 @@ each drawn around the preset as the planning scenes' are) stand :data:`BOTTLE_CL
 the pushed object's circle from the segment between start and goal, beyond their interaction
 radius from the end effector's way to the object, 10 cm from each other, inside the table: as
 many of ``push.bottles`` as there is room for (``metrics.json``: ``bottles``).
+
+A scene file (``scene = "file"``, ``--scene-file PATH``; ``docs/scenes.md``) gives the scene
+instead: its ``[push]`` table names the object to move and its goal pose, every other object of
+the file stands around it, ``start`` is the end effector's start and its workspace bounds the
+end effector (:func:`file_push_scene`). The file's ``vary`` draws the seed's objects
+(``vary_object`` is the built-in scenes'); the goal is the file's for every seed.
 """
 
 from __future__ import annotations
@@ -19,14 +25,14 @@ from typing import Any
 
 import numpy as np
 
-from ocgp.errors import SimulationError
+from ocgp.errors import InvalidInputError, SimulationError
 from ocgp.experiments.push_config import PushConfig
 from ocgp.experiments.scene_families import vary_preset
 from ocgp.experiments.single_object import shape_spec
 from ocgp.geometry import Cylinder, Shape, Workspace
 
 __all__ = ["BOTTLE_CLEARANCE", "BOTTLE_INTERACTION", "NOMINAL_CONTACT_FRICTION", "PUSH_WORKSPACE",
-           "PushScene", "push_scene"]
+           "PushScene", "file_push_scene", "push_scene", "read_push_file"]
 
 PUSH_WORKSPACE = Workspace(-0.35, 0.35, -0.25, 0.25)
 BOTTLE_INTERACTION = 0.10
@@ -52,6 +58,8 @@ class PushScene:
         goal: ``(3,)`` the goal state.
         ee_start: ``(2,)`` where the end effector starts.
         description: one line for the report.
+        workspace: the end effector's bounds (a scene file's; else :data:`PUSH_WORKSPACE`).
+        name: the moved object's name (in the metrics' ``object``).
     """
 
     specs: tuple[Any, ...]
@@ -60,6 +68,8 @@ class PushScene:
     goal: np.ndarray
     ee_start: np.ndarray
     description: str
+    workspace: Workspace = PUSH_WORKSPACE
+    name: str = ""
 
 
 def _target(cfg: PushConfig, rng: np.random.Generator, yaw: float) -> tuple[Any, Shape]:
@@ -78,8 +88,12 @@ def _pushing(yaw: float) -> Any:
     return ObjectSpec.pushing(x=0.0, y=0.0, yaw=yaw, name="bottle")
 
 
-def push_scene(cfg: PushConfig) -> PushScene:
-    """The scene of ``cfg`` (module docstring), the same for the same seed and config."""
+def push_scene(cfg: PushConfig, scene_text: str | None = None) -> PushScene:
+    """The scene of ``cfg`` (module docstring), the same for the same seed and config; a file
+    scene's from ``scene_text`` when given (the file's text, read already), else read from
+    ``cfg.scene_file``."""
+    if cfg.scene == "file":
+        return file_push_scene(cfg, scene_text)
     rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 24]))
     yaw = float(rng.uniform(-math.pi, math.pi))
     lo, hi = cfg.push.goal_distance_m
@@ -105,7 +119,48 @@ def push_scene(cfg: PushConfig) -> PushScene:
             f"(0, 0, {math.degrees(yaw):.0f} deg) to ({gx:.3f}, {gy:.3f}, "
             f"{math.degrees(goal_yaw):.0f} deg), {dist:.3f} m away"
             + (f"; {len(specs) - 1} tipping bottles around" if cfg.scene == "bottles" else ""))
-    return PushScene(tuple(specs), shape, start, goal, ee_start, text)
+    return PushScene(tuple(specs), shape, start, goal, ee_start, text, name=cfg.object)
+
+
+def read_push_file(cfg: PushConfig, scene_text: str | None = None) -> tuple[Any, str]:
+    """The checked scene file of ``cfg`` (a :class:`~ocgp.experiments.scene_file.SceneFile`
+    with a ``[push]`` table) and its text; every problem one line naming the file."""
+    from ocgp.experiments.scene_io import read_scene_file, scene_from_text
+    from ocgp.experiments.scenes import scene_file_path
+
+    if cfg.scene_file is None:
+        raise InvalidInputError('scene = "file" needs scene_file (--scene-file PATH)')
+    if scene_text is None:
+        scene, scene_text = read_scene_file(scene_file_path(cfg.scene_file))
+    else:
+        scene = scene_from_text(scene_text, str(cfg.scene_file))
+    if scene.push is None:
+        raise InvalidInputError(
+            f"scene file {cfg.scene_file}: push is missing: the push task needs a [push] table "
+            "naming the object to move and its goal (object = NAME, goal = [x, y, yaw])")
+    return scene, scene_text
+
+
+def file_push_scene(cfg: PushConfig, scene_text: str | None = None) -> PushScene:
+    """The push scene of a scene file (module docstring) for ``cfg.seed``: the ``[push]``
+    object first, at its drawn pose, the file's other objects after it in file order."""
+    scene, _ = read_push_file(cfg, scene_text)
+    drawn = scene.draw(cfg.seed).specs
+    index = [o.name for o in scene.objects].index(scene.push.object)
+    spec = drawn[index]
+    specs = (spec, *drawn[:index], *drawn[index + 1:])
+    start = np.array([spec.x, spec.y, float(math.remainder(spec.yaw, 2.0 * math.pi))])
+    goal = np.array(scene.push.goal, dtype=np.float64)
+    goal[2] = math.remainder(goal[2], 2.0 * math.pi)
+    x_min, x_max, y_min, y_max = scene.workspace
+    dist = float(np.hypot(*(goal[:2] - start[:2])))
+    text = (f"scene file {scene.name}: {spec.name} (mass {spec.mass:.3f} kg, friction "
+            f"{spec.friction:.2f}) from ({start[0]:.3f}, {start[1]:.3f}, "
+            f"{math.degrees(start[2]):.0f} deg) to ({goal[0]:.3f}, {goal[1]:.3f}, "
+            f"{math.degrees(goal[2]):.0f} deg), {dist:.3f} m away; {len(specs) - 1} other "
+            "objects around")
+    return PushScene(specs, spec.body_shape, start, goal, np.array(scene.start, dtype=float),
+                     text, Workspace(x_min, x_max, y_min, y_max), spec.name)
 
 
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:

@@ -72,6 +72,10 @@ def run_push_sweep(base: PushConfig, variants: list[str], seeds: list[int], out:
     ``summary.json``; returns it."""
     for v in variants:
         parse_variant(v)
+    if base.scene == "file":  # a bad file fails here, before any run directory is made
+        from ocgp.experiments.push_scene import read_push_file
+
+        read_push_file(base)
     rows: list[dict[str, Any]] = []
     for variant in variants:
         for seed in seeds:
@@ -81,7 +85,9 @@ def run_push_sweep(base: PushConfig, variants: list[str], seeds: list[int], out:
                 metrics = run_world_push(_config(base, variant, seed), run,
                                          overwrite=run.exists(), progress=progress)
             rows.append({"variant": variant, **metrics})
-    summary = {"object": base.object, "scene": base.scene, "world": base.world, "seeds": seeds,
+    what = rows[0]["object"] if rows and base.scene == "file" else base.object
+    summary = {"object": what, "scene": base.scene, "world": base.world, "seeds": seeds,
+               **({"scene_file": str(base.scene_file)} if base.scene == "file" else {}),
                "variants": summarise(rows, variants), "rows": rows}
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "summary.json", json.dumps(to_jsonable(summary), indent=1))

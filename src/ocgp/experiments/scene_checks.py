@@ -9,7 +9,8 @@ name) or section, the field and the value:
 * the placement (:func:`check_placement`): a non-empty workspace, the start inside it and off
   every object, the goal beyond the start, every object's base centre on the table (the
   workspace grown by :data:`TABLE_MARGIN`) and no two objects closer than their circumradii
-  (the simulator's own rules, :class:`ocgp.sim.SceneConfig`), both at any position jitter.
+  (the simulator's own rules, :class:`ocgp.sim.SceneConfig`), both at any position jitter;
+* the push task's table (:func:`check_push`): the goal inside the workspace.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from ocgp.experiments.scene_file import SceneFile, SceneObject
 from ocgp.io.config_errors import near_match
 
 __all__ = ["EE_RADIUS", "OBJECT_REQUIRED", "TABLE_MARGIN", "TOP_REQUIRED", "Fields",
-           "check_placement", "check_variation"]
+           "check_placement", "check_push", "check_variation"]
 
 OBJECT_REQUIRED = ("shape", "mass", "friction", "com_height", "x", "y")
 TOP_REQUIRED = ("name", "start", "workspace", "goal", "objects")
@@ -201,3 +202,15 @@ def _check_apart(obj: SceneObject, i: int, other: SceneObject, j: int, source: s
         _fail(source, f"{_name(obj, i)} at x = {obj.x:g}, y = {obj.y:g} overlaps "
                       f"{_name(other, j)} at x = {other.x:g}, y = {other.y:g}: centres "
                       f"{gap:.4g} m apart, below their circumradii {reach:.4g} m{jitter}")
+
+
+def check_push(scene: SceneFile, source: str) -> None:
+    """The ``[push]`` goal's position inside the workspace (where the pushed object's centre
+    must be able to go: the end effector's bounds)."""
+    if scene.push is None:
+        return
+    x_min, x_max, y_min, y_max = scene.workspace
+    gx, gy, gyaw = scene.push.goal
+    if not (x_min <= gx <= x_max and y_min <= gy <= y_max):
+        _fail(source, f"push.goal = [{gx:g}, {gy:g}, {gyaw:g}] is outside the workspace x in "
+                      f"[{x_min:g}, {x_max:g}], y in [{y_min:g}, {y_max:g}] (m)")

@@ -27,6 +27,10 @@ The format (``docs/scenes.md``; SI units and radians, as everywhere in ocgp)::
     yaw = 0.0                   # rad (optional, default 0)
     vary = { x = 0.005, yaw = 3.1416, mass = 0.05 }   # optional per-seed jitter
 
+    [push]                      # optional: the push task's (ocgp experiment push --scene-file)
+    object = "box0"             # the object to move (optional, default: the first)
+    goal = [0.15, 0.05, 0.5]    # its goal pose x, y (m), yaw (rad)
+
 ``shape`` is any form of :mod:`ocgp.geometry.shape_io`: ``cylinder`` (radius, height), ``box``
 (half_extents), ``lshape`` (length_x, length_y, width, height), ``tshape`` (bar_length,
 stem_length, width, height) or the general ``compound`` (parts). ``vary`` holds half-widths
@@ -37,7 +41,14 @@ Reading and writing are :mod:`ocgp.experiments.scene_io`'s; its checks
 (:mod:`ocgp.experiments.scene_checks`) refuse, in one line naming the file, the
 object (index and name), the field and the value: unknown keys, wrong types, values out of
 range, objects whose centre is off the table or that overlap another (at any jitter),
-a start outside the workspace and a goal not beyond it. ``read(write(s)) == s``.
+a start outside the workspace and a goal not beyond it; a ``[push]`` table whose object is
+none of the file's or whose goal is outside the workspace. ``read(write(s)) == s``.
+
+The ``[push]`` table is read by the push task only (the planning episodes, which move no
+object to a pose, ignore it): its object is the one pushed to ``goal``, every other object
+stands around it (bottles that may tip), ``start`` is where the end effector starts and the
+workspace bounds the end effector and the pushed object; ``[goal]`` is the planning
+episodes' goal region (required in every scene file, unused by the push task).
 """
 
 from __future__ import annotations
@@ -50,7 +61,7 @@ import numpy as np
 from ocgp.experiments.planning_scene import PlanningScene
 from ocgp.geometry import Shape
 
-__all__ = ["VARIED", "SceneFile", "SceneObject", "Variation"]
+__all__ = ["VARIED", "PushTarget", "SceneFile", "SceneObject", "Variation"]
 
 VARIED = ("x", "y", "yaw", "mass", "friction", "com_height")
 """An object's fields that ``vary`` may jitter, in the order they are drawn."""
@@ -102,16 +113,28 @@ class SceneObject:
 
 
 @dataclass(frozen=True)
+class PushTarget:
+    """A scene file's ``[push]`` table: the object to move (its ``name``) and its goal pose
+    ``(x, y, yaw)`` (m, m, rad) on the table."""
+
+    object: str
+    goal: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
 class SceneFile:
     """A scene file read and checked: its objects, workspace ``(x_min, x_max, y_min, y_max)``
-    (m), end-effector start (m) and goal (``x >= goal_x``, m). Also a scene family: a
-    :class:`~ocgp.experiments.planning_scene.SceneFamily` entry's ``draw`` (:meth:`draw`)."""
+    (m), end-effector start (m), goal (``x >= goal_x``, m) and, for the push task, the
+    object to move and its goal pose (``push``, None without a ``[push]`` table). Also a scene
+    family: a :class:`~ocgp.experiments.planning_scene.SceneFamily` entry's ``draw``
+    (:meth:`draw`)."""
 
     name: str
     objects: tuple[SceneObject, ...]
     workspace: tuple[float, float, float, float]
     start: tuple[float, float]
     goal_x: float
+    push: PushTarget | None = None
 
     @property
     def help(self) -> str:

@@ -6,6 +6,7 @@ file, the object, the field and the value; ``scene_from_text(scene_to_toml(s)) =
 
 from __future__ import annotations
 
+import math
 import re
 import tomllib
 from dataclasses import fields
@@ -19,9 +20,10 @@ from ocgp.experiments.scene_checks import (
     TOP_REQUIRED,
     Fields,
     check_placement,
+    check_push,
     check_variation,
 )
-from ocgp.experiments.scene_file import VARIED, SceneFile, SceneObject, Variation
+from ocgp.experiments.scene_file import VARIED, PushTarget, SceneFile, SceneObject, Variation
 from ocgp.geometry import shape_from_dict, shape_to_dict
 from ocgp.io.limits import CONFIG_BYTES, check_depth, depth_error, read_text
 
@@ -55,7 +57,7 @@ def scene_from_text(text: str, source: str = "(text)") -> SceneFile:
 def scene_from_data(data: Any, source: str = "(text)") -> SceneFile:
     """The scene of plain data (a parsed TOML table) checked; errors name ``source``."""
     top = Fields(data, source, "", TOP_REQUIRED,
-                 ("name", "start", "workspace", "goal", "objects"))
+                 ("name", "start", "workspace", "goal", "objects", "push"))
     name = top.text("name")
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
         top.fail("name", "is not a name of letters, digits, '_', '.' or '-' (it names the "
@@ -68,9 +70,27 @@ def scene_from_data(data: Any, source: str = "(text)") -> SceneFile:
     start = top.pair("start", "m")
     items = top.array_of_tables("objects", MAX_OBJECTS)
     objects = tuple(_object(item, i, source) for i, item in enumerate(items))
-    scene = SceneFile(name, objects, workspace, start, goal.number("x_min", "m"))
+    push = _push(top.table("push"), objects, source) if "push" in top.data else None
+    scene = SceneFile(name, objects, workspace, start, goal.number("x_min", "m"), push)
     check_placement(scene, source)
+    check_push(scene, source)
     return scene
+
+
+def _push(data: Any, objects: tuple[SceneObject, ...], source: str) -> PushTarget:
+    """The ``[push]`` table: ``object`` (a name of the file's objects; default the first)
+    and ``goal = [x, y, yaw]`` (m, m, rad)."""
+    table = Fields(data, source, "push", ("goal",), ("object", "goal"))
+    name = table.text("object", objects[0].name)
+    names = [o.name for o in objects]
+    if name not in names:
+        table.fail("object", f"is none of the file's objects ({', '.join(map(repr, names))})")
+    goal = table.raw("goal")
+    if (not isinstance(goal, list) or len(goal) != 3
+            or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in goal)
+            or not all(math.isfinite(v) for v in goal)):
+        table.fail("goal", "is not a list of three finite numbers [x, y, yaw] (m, m, rad)")
+    return PushTarget(name, (float(goal[0]), float(goal[1]), float(goal[2])))
 
 
 def _object(data: Any, i: int, source: str) -> SceneObject:
@@ -113,9 +133,13 @@ def scene_to_data(scene: SceneFile) -> dict[str, Any]:
         if jitter:
             item["vary"] = jitter
         objects.append(item)
-    return {"name": scene.name, "start": list(scene.start),
-            "workspace": dict(zip(("x_min", "x_max", "y_min", "y_max"), ws, strict=True)),
-            "goal": {"x_min": scene.goal_x}, "objects": objects}
+    data: dict[str, Any] = {
+        "name": scene.name, "start": list(scene.start),
+        "workspace": dict(zip(("x_min", "x_max", "y_min", "y_max"), ws, strict=True)),
+        "goal": {"x_min": scene.goal_x}, "objects": objects}
+    if scene.push is not None:
+        data["push"] = {"object": scene.push.object, "goal": list(scene.push.goal)}
+    return data
 
 
 def scene_to_toml(scene: SceneFile) -> str:
