@@ -25,7 +25,7 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ocgp.experiments.long_run import rss_mb
+from ocgp.experiments.long.run import rss_mb
 from ocgp.gp import RBF, OnlineGP, SparseOnlineGP
 
 LENGTHSCALE, SIGNAL, NOISE = 0.02, math.radians(17.0) ** 2, math.radians(0.6) ** 2

@@ -20,7 +20,7 @@ import warnings
 
 import numpy as np
 
-from ocgp.experiments.plan_library import entry_object
+from ocgp.experiments.plan.library import entry_object
 from ocgp.gp import FitWarning
 from ocgp.io.library import ModelLibrary
 from ocgp.models import DEFAULT_GP

@@ -1,7 +1,7 @@
 """How a planning decision's cost grows with the data, the objects and a busy machine, on the
 real object-centric model and the real SafePlanner (no GP-cost stub, no simulator).
 
-The scene is the paper's five bottles (``ocgp.experiments.scenes.paper_scene(0)``: their
+The scene is the paper's five bottles (``ocgp.experiments.scene.catalog.paper_scene(0)``: their
 positions, radii and the workspace), the model the planning experiment's
 (``PlanConfig().gp``: 10 cm interaction radius, boundary samples, 30 zero samples at the
 start), each object's GP filled with ``n_obs`` synthetic observations in its interaction disc
@@ -44,8 +44,8 @@ from typing import Any
 
 import numpy as np
 
-from ocgp.experiments.planning import PlanConfig
-from ocgp.experiments.scenes import paper_scene
+from ocgp.experiments.plan.episode import PlanConfig
+from ocgp.experiments.scene.catalog import paper_scene
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.models import MultiObjectModel, initial_robot_poses
 from ocgp.planning import HalfPlaneGoal, SafePlanner

@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from ocgp.experiments.push_config import PushConfig, PushTaskConfig
+from ocgp.experiments.push.config import PushConfig, PushTaskConfig
 from ocgp.geometry import Box
 from ocgp.geometry.outcomes import apply_displacement
 from ocgp.geometry.pushes import PushGeometry
@@ -67,7 +67,7 @@ def _among_bottles(pushes: int = 5) -> tuple[PushMPC, np.ndarray, np.ndarray]:
     position and the box's planar state then."""
     from dataclasses import replace
 
-    from ocgp.experiments.push_episode import PushEpisode, planar
+    from ocgp.experiments.push.episode import PushEpisode, planar
 
     cfg = PushConfig(scene="bottles", seed=0, figures=False)
     episode = PushEpisode(replace(cfg, push=replace(cfg.push, max_pushes=pushes)))

@@ -57,8 +57,8 @@ def _parts(model: Any, robot: np.ndarray, poses: np.ndarray, tips: np.ndarray,
 
 def record(seed: int, sets: list[str]) -> np.ndarray:
     """The parts ``(n, 6)`` of one episode's prequential observations."""
-    import ocgp.experiments.planning as planning
-    from ocgp.experiments.planning import PlanConfig, run_episode
+    import ocgp.experiments.plan.episode as planning
+    from ocgp.experiments.plan.episode import PlanConfig, run_episode
     from ocgp.io.config import load_config
     from ocgp.models import MultiObjectModel
 

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ocgp.experiments.lifelong import episode_row, summary_block
+from ocgp.experiments.sweep.lifelong import episode_row, summary_block
 
 
 def arm_metrics(dirs: Sequence[Path]) -> list[dict[str, Any]]:

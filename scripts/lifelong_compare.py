@@ -27,8 +27,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ocgp.experiments.lifelong import episode_row, learning_curves, summary_block
-from ocgp.experiments.sweep_config import parse_seeds
+from ocgp.experiments.sweep.config import parse_seeds
+from ocgp.experiments.sweep.lifelong import (
+    episode_row,
+    learning_curves,
+    summary_block,
+    summary_row,
+)
 
 FRESH_PAIR = "safe/oc"
 """The plain sweep's pair that is the lifelong sweep's fresh arm (its planner and model)."""
@@ -88,12 +93,7 @@ def table(rows: list[dict[str, Any]], indices: set[int], label: str) -> str:
     blocks = {}
     for arm in arms:
         b = blocks[arm] = summary_block([r for r in chosen if r["arm"] == arm])
-        lo, hi = b["success_ci95"]
-        lines.append(f"| {arm} | {label} | {b['episodes']} | {_fmt(b['success'])} "
-                     f"({_fmt(lo)}-{_fmt(hi)}) | {_fmt(b['steps_mean'], 1)} | "
-                     f"{_fmt(b['probing_mean'], 1)} | {b['violations']} "
-                     f"({b['episodes_with_violations']}) | {_fmt(b['coverage_2sigma'], 3)} | "
-                     f"{_fmt(b['contact_coverage_2sigma'], 3)} |")
+        lines.append(summary_row(arm, label, b))
     if {"library", "fresh"} <= set(arms):
         lib = {r["seed"]: r for r in chosen if r["arm"] == "library"}
         fresh = {r["seed"]: r for r in chosen if r["arm"] == "fresh"}

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from ocgp.experiments.scenes import make_scene, register_scene_family
+from ocgp.experiments.scene.catalog import make_scene, register_scene_family
 
 
 def lone_bottle(seed: int):

@@ -25,9 +25,9 @@ API = {"ocgp": ["ocgp.errors.OcgpError", "ocgp.errors.InvalidInputError",
        "world": ["ocgp.world.Observation", "ocgp.world.sim_world.SimWorld",
                  "ocgp.world.perception.PerceptionConfig",
                  "ocgp.world.tracking.StaticTracker"],
-       "experiments": ["ocgp.experiments.plan_config.PlanConfig",
-                       "ocgp.experiments.planning.run_episode",
-                       "ocgp.experiments.scene_io.read_scene_file",
+       "experiments": ["ocgp.experiments.plan.config.PlanConfig",
+                       "ocgp.experiments.plan.episode.run_episode",
+                       "ocgp.experiments.scene.io.read_scene_file",
                        "ocgp.experiments.registry.Registry"],
        "gp": ["ocgp.gp.OnlineGP", "ocgp.gp.SparseOnlineGP", "ocgp.gp.make_kernel"],
        "models": ["ocgp.models.ObjectCentricModel", "ocgp.models.MultiObjectModel",
@@ -81,7 +81,7 @@ def test_the_api_reference_documents_the_exports(site: Path, page: str) -> None:
 
 
 def test_every_key_of_a_planning_episode_is_listed(site: Path) -> None:
-    from ocgp.experiments.plan_config import PlanConfig
+    from ocgp.experiments.plan.config import PlanConfig
     from ocgp.io.config_help import config_help
 
     html = (site / "api" / "experiments.html").read_text(encoding="utf-8")

@@ -81,8 +81,8 @@ def test_the_cli_says_which_extra_in_one_line(monkeypatch: pytest.MonkeyPatch,
 
 def test_a_panda_sweep_without_the_arm_extra_writes_nothing(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from ocgp.experiments.sweep import run_sweep
-    from ocgp.experiments.sweep_config import SweepConfig
+    from ocgp.experiments.sweep.config import SweepConfig
+    from ocgp.experiments.sweep.run import run_sweep
     from ocgp.io.config import load_config
 
     real = importlib.util.find_spec

@@ -128,7 +128,7 @@ def test_the_scene_guides_python_runs_as_written(tmp_path):
     import sys
 
     code = "\n".join(_blocks("python", (SCENES,))) + (
-        "\nfrom ocgp.experiments.scenes import SCENE_FAMILIES\n"
+        "\nfrom ocgp.experiments.scene.catalog import SCENE_FAMILIES\n"
         "assert 'lone' in SCENE_FAMILIES.names(), SCENE_FAMILIES.names()\n"
         "print(make_scene('lone', 2).name)\n")
     done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,

@@ -8,7 +8,7 @@ from typing import Any
 import pytest
 
 from ocgp.cli import main
-from ocgp.experiments import planning
+from ocgp.experiments.plan import episode as planning
 
 
 @pytest.fixture

@@ -32,11 +32,11 @@ from cli_runner import run
 from ocgp.cli import build_parser
 from ocgp.cli.parser import OneLineParser
 from ocgp.errors import ConfigError
-from ocgp.experiments import planning
-from ocgp.experiments.multi_object import MultiObjectConfig
-from ocgp.experiments.open_loop_config import ModelConfig, OpenLoopConfig
-from ocgp.experiments.planning import PlanConfig
-from ocgp.experiments.single_object import SingleObjectConfig
+from ocgp.experiments.open_loop.config import ModelConfig, OpenLoopConfig
+from ocgp.experiments.open_loop.multi import MultiObjectConfig
+from ocgp.experiments.open_loop.single import SingleObjectConfig
+from ocgp.experiments.plan import episode as planning
+from ocgp.experiments.plan.episode import PlanConfig
 from ocgp.io.config import INT_LIMIT, config_class, load_config
 from ocgp.io.config_schema import config_fields, field_bounds
 from ocgp.planning.safe import SafePlannerConfig

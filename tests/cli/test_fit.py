@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from cli_runner import run
-from ocgp.experiments.planning import PlanConfig
+from ocgp.experiments.plan.episode import PlanConfig
 from ocgp.gp import SparseOnlineGP
 from ocgp.gp import online as gp_online
 from ocgp.models import DEFAULT_GP, FullStateModel, GPDefaults, MultiObjectModel, load_model

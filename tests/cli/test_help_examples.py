@@ -207,7 +207,8 @@ def test_every_help_example_runs(argv: list[str], inputs: Callable[[str], Path],
     resolved: list[Any] = []
     if command in ("single", "multi"):
         import ocgp.cli.experiments as cli_experiments
-        from ocgp.experiments import multi_object, single_object
+        from ocgp.experiments.open_loop import multi as multi_object
+        from ocgp.experiments.open_loop import single as single_object
 
         def fake_run(cfg: Any, out: Any, overwrite: bool = False, progress: bool = True) -> Any:
             resolved.append(cfg)

@@ -12,7 +12,7 @@ import pytest
 
 from cli_runner import run
 from ocgp.cli import main
-from ocgp.experiments.sweep_config import SweepConfig
+from ocgp.experiments.sweep.config import SweepConfig
 from ocgp.io.config import load_config
 
 TINY = ["experiment", "plan-sweep", "--seeds", "0", "--jobs", "1", "--set",

@@ -12,7 +12,7 @@ import tomllib
 import pytest
 
 from cli_runner import run
-from ocgp.experiments.scenes import BUNDLED_SCENES
+from ocgp.experiments.scene.catalog import BUNDLED_SCENES
 
 TINY = ["--set", "safe.max_steps=3", "--set", "figures=false", "--quiet"]
 EXAMPLE = BUNDLED_SCENES / "mixed_row.toml"

@@ -74,8 +74,8 @@ def test_a_directory_that_is_no_planning_run_is_one_line(tmp_path, no_display,
 def test_an_open_loop_run_is_named_without_config_internals(tmp_path, no_display,
                                                             capsys) -> None:
     """Issue 21, item 11: the error named the config engine's unknown keys."""
+    from ocgp.experiments.open_loop.single import SingleObjectConfig
     from ocgp.experiments.runfiles import write_config
-    from ocgp.experiments.single_object import SingleObjectConfig
     from ocgp.io.rundir import RunDir
 
     with RunDir(tmp_path / "single") as run:
@@ -104,7 +104,7 @@ def test_a_linked_recording_is_replaced_not_opened(run_dir, tmp_path, no_display
 def test_linked_episode_data_is_refused_in_one_line(tmp_path, no_display, capsys) -> None:
     import shutil
 
-    from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.plan.episode import PlanConfig
     from ocgp.experiments.runfiles import write_config
     from ocgp.io.rundir import RunDir
 

@@ -15,8 +15,8 @@ import math
 import numpy as np
 import pytest
 
-from ocgp.experiments.planning import PlanConfig, run_episode
-from ocgp.experiments.scenes import make_scene
+from ocgp.experiments.plan.episode import PlanConfig, run_episode
+from ocgp.experiments.scene.catalog import make_scene
 from ocgp.geometry import Workspace
 from ocgp.planning import HalfPlaneGoal
 from ocgp.sim import SceneConfig

@@ -35,7 +35,7 @@ def test_a_calibrated_gaussian_reads_its_nominal_shares(script, capsys):
 
 
 def test_an_episode_gives_finite_parts_and_changes_nothing_it_listens_to(script):
-    import ocgp.experiments.planning as planning
+    import ocgp.experiments.plan.episode as planning
 
     before = planning.predict_before_learning
     parts = script.record(0, ["safe.max_steps=25", *script.PRESETS["3mm"]])

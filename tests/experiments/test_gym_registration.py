@@ -12,7 +12,7 @@ from gymnasium.utils.env_checker import check_env
 
 import ocgp.experiments.gym_registration as reg
 from ocgp.errors import InvalidInputError, RenderUnavailableError
-from ocgp.experiments.scenes import make_scene
+from ocgp.experiments.scene.catalog import make_scene
 
 
 @pytest.fixture

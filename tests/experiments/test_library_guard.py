@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ocgp.experiments.plan_library import EpisodeLibrary
-from ocgp.experiments.planning import PlanConfig
+from ocgp.experiments.plan.episode import PlanConfig
+from ocgp.experiments.plan.library import EpisodeLibrary
 from ocgp.geometry import pose_from_xy_yaw
 from ocgp.io.config import load_config
 from ocgp.io.library import ModelLibrary

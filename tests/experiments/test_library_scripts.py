@@ -42,7 +42,7 @@ def _write(path: Path, rows: list[dict[str, Any]]) -> Path:
 
 def test_scenes_are_matched_by_seed_and_pooled(script: Any, tmp_path: Path,
                                                capsys: pytest.CaptureFixture[str]) -> None:
-    from ocgp.experiments.lifelong import episode_row
+    from ocgp.experiments.sweep.lifelong import episode_row
 
     # two chains of four scenes: seeds 0-3 and 4-7; the library probes 10, fresh 40
     lib = [episode_row("library", c, i, 4 * c + i, _metrics(True, 10))
@@ -64,7 +64,7 @@ def test_scenes_are_matched_by_seed_and_pooled(script: Any, tmp_path: Path,
 
 
 def test_two_sweeps_keep_their_chains_apart(script: Any, tmp_path: Path) -> None:
-    from ocgp.experiments.lifelong import episode_row
+    from ocgp.experiments.sweep.lifelong import episode_row
 
     a = _write(tmp_path / "a", [episode_row("library", 0, 0, 0, _metrics(True, 1))])
     b = _write(tmp_path / "b", [episode_row("library", 0, 0, 1, _metrics(True, 1))])

@@ -8,7 +8,7 @@ import hashlib
 import shutil
 from pathlib import Path
 
-from ocgp.experiments.planning import PlanConfig, run_episode
+from ocgp.experiments.plan.episode import PlanConfig, run_episode
 from ocgp.io.config import load_config
 from ocgp.io.library import ModelLibrary
 

@@ -69,7 +69,7 @@ def test_overlapping_windows_are_said(tmp_path: Path, capsys: pytest.CaptureFixt
 
 
 def test_window_note_names_the_overlap() -> None:
-    from ocgp.experiments.long_run import window_note
+    from ocgp.experiments.long.run import window_note
 
     assert window_note(2000) == "" and window_note(50_000) == ""
     assert window_note(1500) == ("first and last 1000 overlap: 1500 observations, the middle "
@@ -78,7 +78,7 @@ def test_window_note_names_the_overlap() -> None:
 
 
 def test_the_exact_cap_stops_before_a_gp_reaches_its_point_limit() -> None:
-    from ocgp.experiments.long_run import EXACT_MAX_STEPS
+    from ocgp.experiments.long.run import EXACT_MAX_STEPS
     from ocgp.gp.online import MAX_POINTS
 
     assert EXACT_MAX_STEPS // 4 < MAX_POINTS  # the largest GP holds about a quarter
@@ -96,8 +96,8 @@ def test_the_exact_gp_is_refused_for_a_run_whose_cost_explodes(
 
 
 def test_a_large_run_says_its_cost_before_it_starts() -> None:
-    from ocgp.experiments.long_run import LongRunConfig, cost_line
-    from ocgp.experiments.open_loop_config import ModelConfig
+    from ocgp.experiments.long.run import LongRunConfig, cost_line
+    from ocgp.experiments.open_loop.config import ModelConfig
 
     assert cost_line(LongRunConfig(steps=5000)) is None
     exact = cost_line(LongRunConfig(steps=40_000))

@@ -10,10 +10,10 @@ from dataclasses import replace
 import pytest
 
 from ocgp.errors import ConfigError, InvalidInputError
-from ocgp.experiments.long_run import LongRunConfig
-from ocgp.experiments.open_loop_config import ModelConfig
-from ocgp.experiments.plan_models import MODELS
-from ocgp.experiments.planning import PlanConfig, _Episode
+from ocgp.experiments.long.run import LongRunConfig
+from ocgp.experiments.open_loop.config import ModelConfig
+from ocgp.experiments.plan.episode import PlanConfig, _Episode
+from ocgp.experiments.plan.models import MODELS
 from ocgp.io.config import load_config
 from ocgp.models import MultiObjectModel
 

@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ocgp.experiments.multi_object import PLACE_GAP, spread_apart
+from ocgp.experiments.open_loop.multi import PLACE_GAP, spread_apart
 
 centre = st.tuples(st.floats(-0.1, 0.1), st.floats(-0.1, 0.1))
 
@@ -33,7 +33,7 @@ def test_centres_already_apart_are_kept_and_a_pair_moves_along_its_line():
 
 
 def test_shape_gap_widens_the_row():
-    from ocgp.experiments.multi_object import MultiObjectConfig, multi_scene
+    from ocgp.experiments.open_loop.multi import MultiObjectConfig, multi_scene
 
     def ys(gap: float) -> np.ndarray:
         cfg = MultiObjectConfig(shapes=("box", "lshape", "box"), shape_gap=gap)

@@ -129,7 +129,7 @@ def test_predictive_scores_match_hand_computation():
 
 def test_rigid_tidy_up_keeps_every_bottle_where_its_neighbours_were():
     """The multi-object relocation is one rigid motion: relative poses are unchanged."""
-    from ocgp.experiments.multi_object import MultiObjectConfig, _rigid_tidy_up, multi_scene
+    from ocgp.experiments.open_loop.multi import MultiObjectConfig, _rigid_tidy_up, multi_scene
     from ocgp.geometry import pose_from_xy_yaw, to_object_frame
     from ocgp.sim import TabletopPushEnv
 
@@ -152,8 +152,8 @@ def test_rigid_tidy_up_keeps_every_bottle_where_its_neighbours_were():
 def test_the_gp_section_is_also_called_gp_as_in_the_planning_configs():
     """``gp.kind`` and ``gp.budget`` (the names the planning and long experiments use) set
     the open-loop experiments' ``model`` section."""
-    from ocgp.experiments.multi_object import MultiObjectConfig
-    from ocgp.experiments.single_object import SingleObjectConfig
+    from ocgp.experiments.open_loop.multi import MultiObjectConfig
+    from ocgp.experiments.open_loop.single import SingleObjectConfig
     from ocgp.io.config import config_to_toml, load_config
 
     for cls in (SingleObjectConfig, MultiObjectConfig):

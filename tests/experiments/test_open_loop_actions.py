@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ocgp.cli import main
-from ocgp.experiments.single_object import FAN_ANGLES_DEG, fan_probe
+from ocgp.experiments.open_loop.single import FAN_ANGLES_DEG, fan_probe
 
 SMALL = ["--set", "moments=2", "--set", "grid_step=0.04", "--set", "render=false",
          "--set", "step=0.02", "--quiet"]

@@ -13,8 +13,8 @@ from scipy.spatial.transform import Rotation
 
 from ocgp.cli import main
 from ocgp.experiments.metrics import OUTPUT_KEYS, output_scores
-from ocgp.experiments.probe_paths import stroke
-from ocgp.experiments.single_object import SHAPE_PRESETS, shape_spec
+from ocgp.experiments.open_loop.probe_paths import stroke
+from ocgp.experiments.open_loop.single import SHAPE_PRESETS, shape_spec
 from ocgp.geometry import tip_angle
 from ocgp.geometry.outcomes import DISPLACEMENT
 

@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ocgp.experiments.plan_figures import write_episode_figures
+from ocgp.experiments.plan.figures import write_episode_figures
 from ocgp.io.rundir import RunDir
 from ocgp.viz.episode import EpisodeTrace, moments, pick_frames
 
@@ -114,7 +114,7 @@ def test_moments_cover_start_and_end(n, k):
 
 
 def test_a_failing_figure_is_an_entry_not_an_exception(tmp_path, low_dpi, monkeypatch):
-    import ocgp.experiments.plan_figures as pf
+    import ocgp.experiments.plan.figures as pf
 
     def broken(trace):
         raise ValueError("The truth value of an array is ambiguous")

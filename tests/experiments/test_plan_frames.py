@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ocgp.errors import RenderUnavailableError
-from ocgp.experiments.plan_frames import SnapshotTaker
+from ocgp.experiments.plan.frames import SnapshotTaker
 
 
 class _Env:

@@ -14,8 +14,8 @@ import pytest
 
 from ocgp.cli import main
 from ocgp.errors import ConfigError, InvalidInputError
-from ocgp.experiments.planning import PlanConfig, run_episode
-from ocgp.experiments.sweep import SweepConfig, run_sweep
+from ocgp.experiments.plan.episode import PlanConfig, run_episode
+from ocgp.experiments.sweep.run import SweepConfig, run_sweep
 from ocgp.io.config import load_config
 from ocgp.io.library import ModelLibrary
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ocgp.experiments.planning import PlanConfig, _Episode
+from ocgp.experiments.plan.episode import PlanConfig, _Episode
 from ocgp.io.config import load_config
 
 
@@ -32,7 +32,7 @@ def test_hidden_bottles_learn_nothing_and_the_metrics_count_them():
 
 def test_an_unseen_bottle_the_end_effector_may_touch_counts_as_at_the_threshold():
     # Its reported angle is its last estimate: the planner must back away, not push it blind.
-    from ocgp.experiments.plan_limits import BLIND_MARGIN_M, blind_contacts
+    from ocgp.experiments.plan.limits import BLIND_MARGIN_M, blind_contacts
 
     poses = np.zeros((4, 7))
     poses[:, 6] = 1.0

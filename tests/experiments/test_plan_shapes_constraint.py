@@ -24,10 +24,10 @@ def test_a_scene_of_shapes_plans_and_draws_its_outlines(tmp_path, capsys):
     pytest.importorskip("rerun")
     from rerun.chunk import RrdReader
 
-    from ocgp.experiments.plan_config import PlanConfig
-    from ocgp.experiments.plan_figures import _yaws
-    from ocgp.experiments.plan_outcome import episode_trace
-    from ocgp.experiments.scenes import episode_scene
+    from ocgp.experiments.plan.config import PlanConfig
+    from ocgp.experiments.plan.figures import _yaws
+    from ocgp.experiments.plan.outcome import episode_trace
+    from ocgp.experiments.scene.catalog import episode_scene
     from ocgp.io.config import load_config
 
     out, metrics = _run(tmp_path, "shapes", "--rerun")
@@ -126,9 +126,9 @@ def test_the_planning_models_know_each_object_s_shape(tmp_path) -> None:
     """A box in a planning scene is a box to its object-centric model (its rest frame tips
     about its own edge), a bottle is the bottle's own path (shape None); the full-state
     models are built as before."""
-    from ocgp.experiments.plan_config import PlanConfig
-    from ocgp.experiments.plan_models import build_model
-    from ocgp.experiments.scenes import episode_scene
+    from ocgp.experiments.plan.config import PlanConfig
+    from ocgp.experiments.plan.models import build_model
+    from ocgp.experiments.scene.catalog import episode_scene
     from ocgp.geometry import Box, Compound, pose_from_xy_yaw
     from ocgp.io.config import load_config
     from ocgp.models.full_state import GatedFullStateModel

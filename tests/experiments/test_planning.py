@@ -7,7 +7,7 @@ import json
 import pytest
 
 from ocgp.cli import main
-from ocgp.experiments.sweep import parse_seeds
+from ocgp.experiments.sweep.run import parse_seeds
 
 CONTRACT = ("success", "reached_goal", "fallen", "max_tip_deg", "violations", "steps",
             "observations", "planner_ms_median", "wall_s")
@@ -107,7 +107,7 @@ def test_composition_uses_the_planners_beta():
     """The composite must select objects by the same upper bound the planner checks."""
     from dataclasses import replace
 
-    from ocgp.experiments.planning import PlanConfig, _Episode
+    from ocgp.experiments.plan.episode import PlanConfig, _Episode
 
     cfg = PlanConfig(figures=False)
     cfg = replace(cfg, safe=replace(cfg.safe, beta=3.0))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ocgp.experiments.plan_figures import mark_arm_contacts, write_episode_figures
+from ocgp.experiments.plan.figures import mark_arm_contacts, write_episode_figures
 from ocgp.io.rundir import RunDir
 from ocgp.viz.episode import EpisodeTrace, moments, plot_episode_paths
 

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from ocgp.cli import main
-from ocgp.experiments.plan_models import MODELS
-from ocgp.experiments.planning import PAIRS, PlanConfig, _Episode
-from ocgp.experiments.scenes import SCENE_FAMILIES
+from ocgp.experiments.plan.episode import PAIRS, PlanConfig, _Episode
+from ocgp.experiments.plan.models import MODELS
+from ocgp.experiments.scene.catalog import SCENE_FAMILIES
 from ocgp.models import FullStateModel, MultiObjectModel
 from ocgp.models.full_state import GatedFullStateModel
 
@@ -96,7 +96,7 @@ def test_fair_baseline_episodes_run_end_to_end(tmp_path, capsys, model):
 
 
 def test_composition_choice_reaches_the_model_and_matches_the_models_list():
-    from ocgp.experiments.planning import CompositionName
+    from ocgp.experiments.plan.episode import CompositionName
     from ocgp.models.composition import COMPOSITIONS
 
     assert tuple(get_args(CompositionName)) == tuple(COMPOSITIONS)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ocgp.cli import main
-from ocgp.experiments.plan_outcome import episode_outcome, judged_tips, robot_metrics
+from ocgp.experiments.plan.outcome import episode_outcome, judged_tips, robot_metrics
 from ocgp.planning import HalfPlaneGoal
 
 GOAL = HalfPlaneGoal(normal=(1.0, 0.0), offset=0.2)
@@ -60,7 +60,7 @@ def test_a_floating_run_records_the_peak_and_judges_on_it(tmp_path, capsys):
 
 
 def test_rerun_failure_is_a_warning_and_keeps_the_episode(tmp_path, capsys, monkeypatch):
-    export = pytest.importorskip("ocgp.experiments.rerun_export")
+    export = pytest.importorskip("ocgp.experiments.plan.rerun_export")
 
     def broken(run_dir):
         raise OSError("disk full")
@@ -76,7 +76,7 @@ def test_rerun_failure_is_a_warning_and_keeps_the_episode(tmp_path, capsys, monk
 
 
 def test_rerun_writes_the_recording(tmp_path, capsys):
-    pytest.importorskip("ocgp.experiments.rerun_export")
+    pytest.importorskip("ocgp.experiments.plan.rerun_export")
     out = tmp_path / "r"
     assert main(["experiment", "plan", "--planner", "straight", "--set", "figures=false",
                  "--rerun", "--out", str(out), "--quiet"]) == 0
@@ -98,7 +98,7 @@ def test_panda_episode_plans_in_the_arms_reach_and_records_the_arm(tmp_path, cap
     assert data["arm_contacts"].shape == data["tips_true"].shape
     assert data["ik_error_m"].shape == (5,) and data["reachable"].dtype == bool
 
-    from ocgp.experiments.planning import PlanConfig, _Episode
+    from ocgp.experiments.plan.episode import PlanConfig, _Episode
 
     episode = _Episode(PlanConfig(robot="panda", figures=False), progress=False)
     reach = episode.world.description.robot_workspace

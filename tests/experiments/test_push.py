@@ -10,10 +10,10 @@ import math
 import numpy as np
 import pytest
 
-from ocgp.experiments.push_config import PushConfig
-from ocgp.experiments.push_episode import PushEpisode, run_push
-from ocgp.experiments.push_scene import BOTTLE_CLEARANCE, NOMINAL_CONTACT_FRICTION, push_scene
-from ocgp.experiments.push_sweep import parse_variant, run_push_sweep
+from ocgp.experiments.push.config import PushConfig
+from ocgp.experiments.push.episode import PushEpisode, run_push
+from ocgp.experiments.push.scene import BOTTLE_CLEARANCE, NOMINAL_CONTACT_FRICTION, push_scene
+from ocgp.experiments.push.sweep import parse_variant, run_push_sweep
 from ocgp.geometry.outcomes import displacement
 from ocgp.io.config import load_config
 
@@ -121,8 +121,8 @@ def test_the_sweep_writes_its_rows_and_reads_finished_runs_back(tmp_path) -> Non
 
 
 def test_the_bottle_bound_asks_only_near_the_bottles_and_answers_the_same() -> None:
-    from ocgp.experiments.push_episode import BottleTipBound
-    from ocgp.experiments.push_scene import BOTTLE_INTERACTION
+    from ocgp.experiments.push.episode import BottleTipBound
+    from ocgp.experiments.push.scene import BOTTLE_INTERACTION
     from ocgp.geometry import pose_from_xy_yaw
     from ocgp.models import MultiObjectModel
 

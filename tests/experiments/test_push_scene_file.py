@@ -14,11 +14,11 @@ import pytest
 
 from ocgp.cli import main
 from ocgp.errors import InvalidInputError
-from ocgp.experiments.push_config import PushConfig
-from ocgp.experiments.push_episode import run_push
-from ocgp.experiments.push_scene import push_scene
-from ocgp.experiments.scene_io import read_scene_file, scene_from_text, scene_to_toml
-from ocgp.experiments.scenes import scene_file_path
+from ocgp.experiments.push.config import PushConfig
+from ocgp.experiments.push.episode import run_push
+from ocgp.experiments.push.scene import push_scene
+from ocgp.experiments.scene.catalog import scene_file_path
+from ocgp.experiments.scene.io import read_scene_file, scene_from_text, scene_to_toml
 from ocgp.io.config import load_config
 
 pytest.importorskip("mujoco")

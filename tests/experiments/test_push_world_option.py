@@ -11,15 +11,15 @@ import pytest
 
 from cli_runner import run as run_cli
 from ocgp.errors import ConfigError, MissingExtraError
-from ocgp.experiments.push_config import PUSH_WORLDS, PushConfig
-from ocgp.experiments.push_external import (
+from ocgp.experiments.push.config import PUSH_WORLDS, PushConfig
+from ocgp.experiments.push.external import (
     WORLD_DEFAULTS,
     ExternalPushEpisode,
     YawFree,
     resample,
     world_overrides,
 )
-from ocgp.experiments.push_sweep import push_table, summarise
+from ocgp.experiments.push.sweep import push_table, summarise
 from ocgp.io.config import load_config
 from ocgp.planning.push_mpc import PushDecision
 from ocgp.world.external.registry import WORLD_NAMES, require_world

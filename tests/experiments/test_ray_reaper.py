@@ -9,7 +9,7 @@ import subprocess
 import sys
 import time
 
-from ocgp.experiments import ray_reaper
+from ocgp.experiments.sweep import ray_reaper
 
 DRIVER = """
 import subprocess, sys, time

@@ -9,15 +9,15 @@ from dataclasses import replace
 
 import pytest
 
-import ocgp.experiments.planning as planning
+import ocgp.experiments.plan.episode as planning
 from ocgp.cli import main
 from ocgp.cli.app import build_parser
 from ocgp.errors import ConfigError, InvalidInputError
-from ocgp.experiments.plan_models import MODELS, PLANNERS, ModelKind, plan_pairs
-from ocgp.experiments.planning import PAIRS, PlanConfig
+from ocgp.experiments.plan.episode import PAIRS, PlanConfig
+from ocgp.experiments.plan.models import MODELS, PLANNERS, ModelKind, plan_pairs
 from ocgp.experiments.registry import Registry
-from ocgp.experiments.scenes import SCENE_FAMILIES, SceneFamily, make_scene
-from ocgp.experiments.sweep_config import SweepConfig
+from ocgp.experiments.scene.catalog import SCENE_FAMILIES, SceneFamily, make_scene
+from ocgp.experiments.sweep.config import SweepConfig
 from ocgp.io.config import load_config
 
 
@@ -109,7 +109,7 @@ def test_the_registry_refuses_in_one_line():
     reg.unregister("a")
     assert len(reg) == 0
     with pytest.raises(InvalidInputError, match="file"):
-        from ocgp.experiments.scenes import register_scene_family
+        from ocgp.experiments.scene.catalog import register_scene_family
 
         register_scene_family("file", _lone_bottle, "taken")
 
@@ -118,7 +118,7 @@ def test_a_plug_in_family_reaches_the_sweeps_workers(tmp_path, capsys):
     import importlib
     import sys
 
-    from ocgp.experiments.scenes import SCENE_FAMILIES as families
+    from ocgp.experiments.scene.catalog import SCENE_FAMILIES as families
 
     if "scene_plugin_example" in sys.modules:  # imported before: register it again
         importlib.reload(sys.modules["scene_plugin_example"])

@@ -12,10 +12,10 @@ pytest.importorskip("rerun")
 from rerun.chunk import RrdReader  # noqa: E402
 
 from ocgp.errors import InvalidInputError  # noqa: E402
-from ocgp.experiments.planning import PlanConfig  # noqa: E402
-from ocgp.experiments.rerun_export import RECORDING, write_episode_rrd  # noqa: E402
+from ocgp.experiments.plan.episode import PlanConfig  # noqa: E402
+from ocgp.experiments.plan.rerun_export import RECORDING, write_episode_rrd  # noqa: E402
 from ocgp.experiments.runfiles import write_config  # noqa: E402
-from ocgp.experiments.scenes import make_scene  # noqa: E402
+from ocgp.experiments.scene.catalog import make_scene  # noqa: E402
 from ocgp.io.rundir import RunDir  # noqa: E402
 
 STEPS = 8

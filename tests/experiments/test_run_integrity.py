@@ -208,7 +208,7 @@ def test_signals_mark_the_run_interrupted_with_one_line(tmp_path, sig, code):
 
 
 def test_a_figure_failure_keeps_the_episode(tmp_path, capsys, monkeypatch):
-    import ocgp.experiments.plan_figures as pf
+    import ocgp.experiments.plan.figures as pf
 
     def broken(trace):
         raise ValueError("The truth value of an array with more than one element is ambiguous")

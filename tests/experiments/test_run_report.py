@@ -8,8 +8,8 @@ import shlex
 from html import unescape
 
 from ocgp.cli.app import build_parser
-from ocgp.experiments.planning import PlanConfig
-from ocgp.experiments.run_report import report_run
+from ocgp.experiments.plan.episode import PlanConfig
+from ocgp.experiments.plan.report import report_run
 from ocgp.experiments.runfiles import write_config
 from ocgp.io.rundir import RunDir
 

@@ -14,15 +14,15 @@ from hypothesis import strategies as st
 
 import ocgp
 from ocgp.errors import InvalidInputError
-from ocgp.experiments.scene_checks import TABLE_MARGIN
-from ocgp.experiments.scene_file import PushTarget, SceneFile, SceneObject, Variation
-from ocgp.experiments.scene_io import (
+from ocgp.experiments.scene.catalog import SCENE_FAMILIES, make_scene
+from ocgp.experiments.scene.checks import TABLE_MARGIN
+from ocgp.experiments.scene.file import PushTarget, SceneFile, SceneObject, Variation
+from ocgp.experiments.scene.io import (
     file_from_scene,
     read_scene_file,
     scene_from_text,
     scene_to_toml,
 )
-from ocgp.experiments.scenes import SCENE_FAMILIES, make_scene
 from ocgp.geometry import Box, Compound, Cylinder
 
 EXAMPLES = sorted((Path(ocgp.__file__).parent / "scenes").glob("*.toml"))

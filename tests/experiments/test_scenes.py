@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ocgp import InvalidInputError
-from ocgp.experiments.scenes import make_scene
+from ocgp.experiments.scene.catalog import make_scene
 
 EE_RADIUS = 0.012
 

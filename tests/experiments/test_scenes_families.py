@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from ocgp.experiments.scene_families import (
+from ocgp.experiments.scene.catalog import make_scene
+from ocgp.experiments.scene.families import (
     CLUTTER_COUNT,
     CLUTTER_MIN_GAP,
     CLUTTER_REGION,
@@ -18,7 +19,6 @@ from ocgp.experiments.scene_families import (
     PRESET_SPREAD,
     vary_preset,
 )
-from ocgp.experiments.scenes import make_scene
 from ocgp.sim import ObjectSpec
 
 SEEDS = range(12)

@@ -7,14 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ocgp.experiments.multi_object import MultiObjectConfig, multi_probe, multi_scene
-from ocgp.experiments.scene_families import PRESET_SPREAD
-from ocgp.experiments.single_object import (
+from ocgp.experiments.open_loop.multi import MultiObjectConfig, multi_probe, multi_scene
+from ocgp.experiments.open_loop.single import (
     SingleObjectConfig,
     pushing_probe,
     single_scene,
     tipping_probe,
 )
+from ocgp.experiments.scene.families import PRESET_SPREAD
 from ocgp.sim import ObjectSpec
 
 

@@ -168,7 +168,7 @@ def test_a_local_ray_cluster_runs_its_episodes_at_the_drivers_priority() -> None
     """Ray's default worker niceness (15) starved a sweep's episodes on a busy machine; the
     local cluster the sweep starts runs them at nice 0."""
     ray = pytest.importorskip("ray")
-    from ocgp.experiments import sweep_backends
+    from ocgp.experiments.sweep import backends as sweep_backends
 
     saved = os.environ.pop("RAY_worker_niceness", None)
     try:

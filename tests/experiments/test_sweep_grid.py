@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 
 from ocgp.errors import ConfigError
-from ocgp.experiments.planning import PlanConfig
-from ocgp.experiments.sweep_grid import expand_grid, parse_grid, parse_grid_item
+from ocgp.experiments.plan.episode import PlanConfig
+from ocgp.experiments.sweep.grid import expand_grid, parse_grid, parse_grid_item
 from ocgp.io.config import load_config
 
 
@@ -83,7 +83,7 @@ def test_ray_start_up_keeps_ocgps_termination_handlers() -> None:
     import signal
     from types import SimpleNamespace
 
-    from ocgp.experiments.sweep_backends import _ray_init
+    from ocgp.experiments.sweep.backends import _ray_init
 
     def ours(signum, frame):  # pragma: no cover - never delivered here
         raise AssertionError

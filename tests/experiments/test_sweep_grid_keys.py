@@ -7,8 +7,8 @@ from __future__ import annotations
 import pytest
 
 from ocgp.errors import ConfigError
-from ocgp.experiments.sweep_config import SWEEP_KEYS, SweepConfig, grid_items, sweep_override
-from ocgp.experiments.sweep_grid import EPISODE_KEYS, expand_grid, parse_grid_item
+from ocgp.experiments.sweep.config import SWEEP_KEYS, SweepConfig, grid_items, sweep_override
+from ocgp.experiments.sweep.grid import EPISODE_KEYS, expand_grid, parse_grid_item
 from ocgp.io.config import config_to_toml, load_config
 
 

@@ -9,17 +9,17 @@ from typing import Any
 
 import pytest
 
-from ocgp.experiments.planning import PlanConfig
-from ocgp.experiments.sweep_config import SweepConfig
-from ocgp.experiments.sweep_grid import expand_grid
-from ocgp.experiments.sweep_report import (
+from ocgp.experiments.plan.episode import PlanConfig
+from ocgp.experiments.stats import wilson_interval
+from ocgp.experiments.sweep.config import SweepConfig
+from ocgp.experiments.sweep.grid import expand_grid
+from ocgp.experiments.sweep.report import (
     stop_kind,
     summarise,
     summarise_groups,
     summary_markdown,
     write_summary,
 )
-from ocgp.experiments.sweep_stats import wilson_interval
 from ocgp.io.rundir import RunDir
 
 GRID = ["scene=paper,random", "safe.threshold_deg=7,10"]

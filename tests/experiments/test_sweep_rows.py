@@ -11,8 +11,8 @@ from typing import Any
 
 import pytest
 
-from ocgp.experiments import sweep
-from ocgp.experiments.sweep_backends import SweepJob, error_row
+from ocgp.experiments.sweep import run as sweep
+from ocgp.experiments.sweep.backends import SweepJob, error_row
 
 
 def _rows(path: Path) -> list[dict[str, str]]:

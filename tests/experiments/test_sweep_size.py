@@ -10,10 +10,10 @@ from typing import Any
 import pytest
 
 from ocgp.errors import InvalidInputError
-from ocgp.experiments import sweep
-from ocgp.experiments.planning import PlanConfig
-from ocgp.experiments.sweep_backends import QUEUED_PER_WORKER, SweepJob, _run_pool, parse_address
-from ocgp.experiments.sweep_size import LARGE_SWEEP, cost_line
+from ocgp.experiments.plan.episode import PlanConfig
+from ocgp.experiments.sweep import run as sweep
+from ocgp.experiments.sweep.backends import QUEUED_PER_WORKER, SweepJob, _run_pool, parse_address
+from ocgp.experiments.sweep.size import LARGE_SWEEP, cost_line
 
 
 def test_the_jobs_are_made_as_they_are_taken_and_the_cost_is_said(
@@ -84,7 +84,7 @@ def test_ray_addresses_that_do_not(address: str) -> None:
 
 def test_the_refusal_suggests_seed_ranges_that_fit() -> None:
     from ocgp.errors import InvalidInputError
-    from ocgp.experiments.sweep_size import check_size
+    from ocgp.experiments.sweep.size import check_size
 
     with pytest.raises(InvalidInputError, match=r"at most 2,000 \(e\.g\. --seeds 0-1999, then "
                                                 r"2000-3999\)"):

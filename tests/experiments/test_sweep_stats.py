@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ocgp.errors import InvalidInputError
-from ocgp.experiments.sweep_stats import wilson_interval
+from ocgp.experiments.stats import wilson_interval
 
 Z95 = 1.959963984540054
 

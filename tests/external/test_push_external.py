@@ -14,8 +14,8 @@ from external_checks import EXTERNAL_ONLY
 pytest.importorskip("metaworld", reason=EXTERNAL_ONLY)  # the marker of .venv-external
 
 from cli_runner import run as run_cli  # noqa: E402
-from ocgp.experiments.push_config import PushConfig  # noqa: E402
-from ocgp.experiments.push_external import (  # noqa: E402
+from ocgp.experiments.push.config import PushConfig  # noqa: E402
+from ocgp.experiments.push.external import (  # noqa: E402
     ExternalPushEpisode,
     run_world_push,
     world_overrides,

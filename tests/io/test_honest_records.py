@@ -11,8 +11,8 @@ import numpy as np
 
 from cli_runner import run
 from ocgp.errors import printable
-from ocgp.experiments import sweep
-from ocgp.experiments.sweep_report import _stats
+from ocgp.experiments.sweep import run as sweep
+from ocgp.experiments.sweep.report import _stats
 from ocgp.io import rundir as rundir_module
 from ocgp.io.rundir import RunDir
 

@@ -17,10 +17,10 @@ from typing import Any
 import pytest
 
 from ocgp.cli import main
-from ocgp.experiments.multi_object import MultiObjectConfig
-from ocgp.experiments.planning import PlanConfig
-from ocgp.experiments.single_object import SingleObjectConfig
-from ocgp.experiments.sweep import SweepConfig
+from ocgp.experiments.open_loop.multi import MultiObjectConfig
+from ocgp.experiments.open_loop.single import SingleObjectConfig
+from ocgp.experiments.plan.episode import PlanConfig
+from ocgp.experiments.sweep.run import SweepConfig
 from ocgp.io.config import config_help, config_to_dict, config_to_toml, load_config
 
 DATA = Path(__file__).parent / "data" / "old_configs"

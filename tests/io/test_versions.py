@@ -54,7 +54,7 @@ def test_describe_versions_is_one_line() -> None:
 
 
 def test_ocgp_report_shows_the_recorded_versions(tmp_path: Path) -> None:
-    from ocgp.experiments.run_report import report_run
+    from ocgp.experiments.plan.report import report_run
 
     with RunDir(tmp_path / "run"):
         pass

@@ -12,7 +12,7 @@ from ocgp.cli.plan import add_rerun_option, add_robot_option
 from ocgp.errors import ConfigError
 
 if TYPE_CHECKING:  # the experiments are imported when a command runs, not at start-up
-    from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.plan.episode import PlanConfig
 
 __all__ = ["DEMO_FIXED", "register"]
 
@@ -26,7 +26,7 @@ def _demo_config(args: argparse.Namespace) -> PlanConfig:
     """The demo's PlanConfig: ``--config`` and every ``--set`` apply, except that a value of a
     key the demo fixes (:data:`DEMO_FIXED`) other than the demo's own is rejected by name,
     pointing to ``ocgp experiment plan``, which takes it."""
-    from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.plan.episode import PlanConfig
     from ocgp.io.config import parse_override
 
     given = config(PlanConfig, args, {})  # checks every key and value the user gave
@@ -49,7 +49,7 @@ def _demo_config(args: argparse.Namespace) -> PlanConfig:
 
 
 def _run_demo(args: argparse.Namespace) -> int:
-    from ocgp.experiments.planning import print_episode, run_episode
+    from ocgp.experiments.plan.episode import print_episode, run_episode
 
     cfg = _demo_config(args)
     arm = cfg.robot != "floating"
@@ -63,7 +63,7 @@ def _run_demo(args: argparse.Namespace) -> int:
 
 def register(sub: Any) -> None:
     """Add ``demo`` to the ``ocgp`` sub-parsers ``sub``."""
-    from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.plan.episode import PlanConfig
 
     demo = sub.add_parser(
         "demo", help="the paper's planning scene with the object-centric safe planner",

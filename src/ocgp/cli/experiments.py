@@ -50,7 +50,7 @@ def _cell(value: float | None, digits: int = 3) -> str:
 
 
 def _run_single(args: argparse.Namespace) -> int:
-    from ocgp.experiments.single_object import SingleObjectConfig, run_single
+    from ocgp.experiments.open_loop.single import SingleObjectConfig, run_single
 
     cfg = config(SingleObjectConfig, args, {"object": args.object, "relocate": args.relocate,
                                             "robot": args.robot})
@@ -60,7 +60,7 @@ def _run_single(args: argparse.Namespace) -> int:
 
 
 def _run_multi(args: argparse.Namespace) -> int:
-    from ocgp.experiments.multi_object import MultiObjectConfig, run_multi
+    from ocgp.experiments.open_loop.multi import MultiObjectConfig, run_multi
 
     cfg = config(MultiObjectConfig, args, {"objects": args.objects, "relocate": args.relocate,
                                            "robot": args.robot})
@@ -83,8 +83,8 @@ def _add_relocate(parser: argparse.ArgumentParser) -> None:
 
 def register(sub: Any) -> None:
     """Add ``experiment`` and its kinds to the ``ocgp`` sub-parsers ``sub``."""
-    from ocgp.experiments.multi_object import MultiObjectConfig
-    from ocgp.experiments.single_object import SingleObjectConfig
+    from ocgp.experiments.open_loop.multi import MultiObjectConfig
+    from ocgp.experiments.open_loop.single import SingleObjectConfig
 
     exp = sub.add_parser(
         "experiment", help="run one of the paper's experiments",

@@ -200,7 +200,7 @@ def run_threshold_deg(path: Path) -> float | None:
     run = path if path.is_dir() else path.parent
     if not (run / "config.toml").is_file():
         return None
-    from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.plan.episode import PlanConfig
     from ocgp.experiments.runfiles import config_class_of
     from ocgp.io.config import load_config
 

@@ -14,7 +14,7 @@ __all__ = ["register"]
 
 
 def _run_long(args: argparse.Namespace) -> int:
-    from ocgp.experiments.long_run import LongRunConfig, run_long
+    from ocgp.experiments.long.run import LongRunConfig, run_long
 
     cfg = config(LongRunConfig, args, {"objects": args.objects})
     out = args.out or default_out(f"long-{cfg.objects}-{cfg.gp.kind}-s{cfg.seed}")
@@ -38,7 +38,7 @@ def _run_long(args: argparse.Namespace) -> int:
 
 def register(kinds: Any) -> None:
     """Add ``long`` to the ``experiment`` sub-parsers ``kinds``."""
-    from ocgp.experiments.long_run import LongRunConfig
+    from ocgp.experiments.long.run import LongRunConfig
 
     long = kinds.add_parser(
         "long", help="push bottles for a long time, learning online: cost and calibration",

@@ -49,7 +49,7 @@ def add_library_option(parser: Any) -> None:
 def add_scene_options(parser: Any) -> None:
     """``--scene NAME`` (a registered family, config key ``scene``) or ``--scene-file PATH``
     (key ``scene_file``), one of them; the choices are the registry's."""
-    from ocgp.experiments.scenes import SCENE_FAMILIES
+    from ocgp.experiments.scene.catalog import SCENE_FAMILIES
 
     group = parser.add_mutually_exclusive_group()
     group.add_argument("--scene", choices=list(SCENE_FAMILIES), default=None,
@@ -63,8 +63,8 @@ def add_scene_options(parser: Any) -> None:
 
 def choices_epilog() -> str:
     """The registered scene families, planners and models with their one-line help."""
-    from ocgp.experiments.plan_models import MODELS, PLANNERS
-    from ocgp.experiments.scenes import SCENE_FAMILIES, bundled_scene_names
+    from ocgp.experiments.plan.models import MODELS, PLANNERS
+    from ocgp.experiments.scene.catalog import SCENE_FAMILIES, bundled_scene_names
 
     return (f"scene families (--scene):\n{SCENE_FAMILIES.help_lines()}\n"
             f"scene files shipped with ocgp (--scene-file NAME):\n"
@@ -94,8 +94,8 @@ def _from_base(cfg: Any, base: Path | None) -> Any:
 
 def register(kinds: Any) -> None:
     """Add ``plan`` to the ``ocgp experiment`` sub-parsers ``kinds``."""
-    from ocgp.experiments.plan_models import MODELS, PLANNERS
-    from ocgp.experiments.planning import PlanConfig
+    from ocgp.experiments.plan.episode import PlanConfig
+    from ocgp.experiments.plan.models import MODELS, PLANNERS
 
     plan = kinds.add_parser(
         "plan", help="paper Fig. 4: one planning episode through a row of bottles",
@@ -125,8 +125,8 @@ def register(kinds: Any) -> None:
     add_run_options(plan, set_example="safe.beta=2.5")
 
     def run_plan(args: Any) -> int:
-        from ocgp.experiments.planning import print_episode, run_episode
-        from ocgp.experiments.scenes import FILE_SCENE
+        from ocgp.experiments.plan.episode import print_episode, run_episode
+        from ocgp.experiments.scene.catalog import FILE_SCENE
 
         # --scene NAME drops a scene file the config may name (and --scene-file a scene)
         scene_file = "none" if args.scene is not None else args.scene_file

@@ -21,8 +21,8 @@ __all__ = ["register"]
 def register(kinds: Any) -> None:
     """Add ``plan-sweep`` to the ``ocgp experiment`` sub-parsers ``kinds``."""
     from ocgp.cli.plan import add_scene_options, choices_epilog, scene_file_base
-    from ocgp.experiments.sweep import SweepConfig
-    from ocgp.experiments.sweep_config import grid_items, sweep_override
+    from ocgp.experiments.sweep.config import grid_items, sweep_override
+    from ocgp.experiments.sweep.run import SweepConfig
 
     sweep = kinds.add_parser(
         "plan-sweep", help="every planner/model pair on many seeds, in parallel",
@@ -90,7 +90,7 @@ def register(kinds: Any) -> None:
     add_run_options(sweep, set_example="episode.safe.beta=2.5")
 
     def run_plan_sweep(args: Any) -> int:
-        from ocgp.experiments.sweep import run_sweep
+        from ocgp.experiments.sweep.run import run_sweep
 
         if args.lifelong and args.resume:
             raise InvalidInputError("--lifelong does not resume (a chain's scenes depend on "
@@ -136,7 +136,7 @@ def register(kinds: Any) -> None:
         scene = (Path(cfg.episode.scene_file).stem if cfg.episode.scene_file is not None
                  else cfg.episode.scene)
         if cfg.lifelong:
-            from ocgp.experiments.lifelong import run_lifelong
+            from ocgp.experiments.sweep.lifelong import run_lifelong
 
             out = args.out or default_out(f"lifelong-{scene}")
             _, path = run_lifelong(cfg, out, overwrite=args.overwrite, progress=not args.quiet,

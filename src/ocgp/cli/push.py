@@ -1,6 +1,6 @@
 """``ocgp experiment push`` and ``push-sweep``: push an unknown object to a goal pose
-(:mod:`ocgp.experiments.push_episode`), one episode or a cell of seeds and models
-(:mod:`ocgp.experiments.push_sweep`)."""
+(:mod:`ocgp.experiments.push.episode`), one episode or a cell of seeds and models
+(:mod:`ocgp.experiments.push.sweep`)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ __all__ = ["register"]
 
 
 def _add_choices(parser: Any) -> None:
-    from ocgp.experiments.push_config import PUSH_MODELS, PUSH_OBJECTS, PUSH_WORLDS
+    from ocgp.experiments.push.config import PUSH_MODELS, PUSH_OBJECTS, PUSH_WORLDS
 
     parser.add_argument("--object", choices=list(PUSH_OBJECTS), default=None,
                         help="the object to move (default from config: box)")
@@ -39,14 +39,14 @@ def _add_choices(parser: Any) -> None:
 
 def _push_config(args: Any, flags: dict[str, Any]) -> Any:
     """The run's PushConfig; with ``--world`` other than the table, that world's defaults
-    (``ocgp.experiments.push_external.WORLD_DEFAULTS``) come before ``--set``, and
+    (``ocgp.experiments.push.external.WORLD_DEFAULTS``) come before ``--set``, and
     ``--object`` / ``--scene`` are refused (the world brings its own)."""
     from dataclasses import replace
 
     from ocgp.cli.plan import scene_file_base
     from ocgp.errors import InvalidInputError
-    from ocgp.experiments.push_config import PushConfig
-    from ocgp.experiments.push_external import world_overrides
+    from ocgp.experiments.push.config import PushConfig
+    from ocgp.experiments.push.external import world_overrides
 
     if args.scene_file is not None and args.object is not None:
         raise InvalidInputError(f"--object {args.object}: --scene-file {args.scene_file} "
@@ -75,7 +75,7 @@ def _what(cfg: Any) -> str:
 
 def register(kinds: Any) -> None:
     """Add ``push`` and ``push-sweep`` to the ``ocgp experiment`` sub-parsers ``kinds``."""
-    from ocgp.experiments.push_config import PushConfig
+    from ocgp.experiments.push.config import PushConfig
 
     push = kinds.add_parser(
         "push", help="push an unknown object to a goal pose, learning how it moves",
@@ -101,7 +101,7 @@ def register(kinds: Any) -> None:
     add_run_options(push, set_example="push.goal_tol_m=0.03")
 
     def run_one(args: Any) -> int:
-        from ocgp.experiments.push_external import run_world_push
+        from ocgp.experiments.push.external import run_world_push
 
         cfg = _push_config(args, {"object": args.object, "model": args.model,
                                   "scene": args.scene})
@@ -142,8 +142,8 @@ def register(kinds: Any) -> None:
 
     def run_sweep(args: Any) -> int:
         from ocgp.errors import InvalidInputError
-        from ocgp.experiments.push_sweep import push_table, run_push_sweep
-        from ocgp.experiments.sweep_config import parse_seeds
+        from ocgp.experiments.push.sweep import push_table, run_push_sweep
+        from ocgp.experiments.sweep.config import parse_seeds
 
         if args.seed is not None:
             raise InvalidInputError("push-sweep takes --seeds (e.g. --seeds 0-9), not --seed")

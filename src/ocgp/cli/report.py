@@ -1,6 +1,6 @@
 """``ocgp report MODEL | RUN``: a fitted model's worst-case maps and report
 (:func:`ocgp.experiments.model_report.write_model_report`), or a run directory's report
-rewritten from what it recorded (:func:`ocgp.experiments.run_report.report_run`)."""
+rewritten from what it recorded (:func:`ocgp.experiments.plan.report.report_run`)."""
 
 from __future__ import annotations
 
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _report_of_run(args: argparse.Namespace) -> int:
     """``ocgp report RUN``: rewrite a run directory's report and say its state."""
-    from ocgp.experiments.run_report import report_run
+    from ocgp.experiments.plan.report import report_run
 
     given = [flag for flag, value in (("--log", args.log), ("--objects", args.objects),
                                       ("--out", args.out), ("--bounds", args.bounds),

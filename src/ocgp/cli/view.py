@@ -1,6 +1,6 @@
 """``ocgp view RUN``: a planning run's rerun recording, written if missing, then opened.
 
-The recording is ``RUN/episode.rrd`` (:mod:`ocgp.experiments.rerun_export`): the scene in
+The recording is ``RUN/episode.rrd`` (:mod:`ocgp.experiments.plan.rerun_export`): the scene in
 3-D, the tip angles against the threshold and the planner's modes on the episode's ``step``
 timeline. With a display (``DISPLAY`` or ``WAYLAND_DISPLAY`` set) the rerun viewer is
 started on it and left running; without one, the command that opens it elsewhere is
@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     """Write ``RUN/episode.rrd`` unless it is there as the run's own file (a symbolic link is
     replaced, never opened) or with ``--rewrite``, then open it."""
     from ocgp.errors import InvalidInputError
-    from ocgp.experiments.rerun_export import RECORDING, write_episode_rrd
+    from ocgp.experiments.plan.rerun_export import RECORDING, write_episode_rrd
 
     run_dir: Path = args.run
     if not run_dir.is_dir():

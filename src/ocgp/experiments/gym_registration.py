@@ -12,7 +12,7 @@ imported by name, either directly or through gymnasium's ``"module:id"`` form::
     env = gymnasium.make("ocgp.experiments.gym_registration:ocgp/TabletopPush-v0")
 
 The registration lives in the experiments layer, not in ``ocgp.sim``, because the scene
-families (:mod:`ocgp.experiments.scenes`) do: the simulator knows bottles and a workspace,
+families (:mod:`ocgp.experiments.scene.catalog`) do: the simulator knows bottles and a workspace,
 not the paper's scenes.
 """
 
@@ -40,7 +40,7 @@ def make_tabletop_push(scene: Any = "paper", seed: int | None = 0, robot: str = 
     """A :class:`ocgp.sim.TabletopPushEnv` of a planning scene.
 
     Args:
-        scene: a scene family of :func:`ocgp.experiments.scenes.make_scene` (``"paper"``,
+        scene: a scene family of :func:`ocgp.experiments.scene.catalog.make_scene` (``"paper"``,
             ``"random"``, ``"crowded"``, ``"clutter"``), drawn for ``seed``, or an
             :class:`ocgp.sim.SceneConfig` used as it is.
         seed: seeds the scene's draw and the observation noise.
@@ -50,7 +50,7 @@ def make_tabletop_push(scene: Any = "paper", seed: int | None = 0, robot: str = 
         **kwargs: any other keyword of ``TabletopPushEnv`` (``max_step=``,
             ``obs_noise_std=``, ``render_size=``, ...).
     """
-    from ocgp.experiments.scenes import make_scene
+    from ocgp.experiments.scene.catalog import make_scene
     from ocgp.sim import SceneConfig, TabletopPushEnv
 
     kwargs["robot"] = robot  # a SceneConfig field: the simulator checks it by name

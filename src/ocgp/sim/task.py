@@ -6,7 +6,7 @@ An object has *fallen* once its tip angle passes ``fall_angle`` or its centre of
 table; the flag stays set until the next reset (or until that object is placed anew).
 
 :meth:`PushTask.judge` gives the gymnasium reward and termination of a step, the planning
-experiments' success rule (:mod:`ocgp.experiments.planning`) for one step:
+experiments' success rule (:mod:`ocgp.experiments.plan.episode`) for one step:
 
 * *failure* (reward -1, terminated): some object's true tip angle went above ``tip_threshold``
   (default: the fall angle) at any moment of the step (its peak, as the experiments judge), or

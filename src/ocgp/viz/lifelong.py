@@ -1,6 +1,6 @@
 """The learning curve of a lifelong sweep: success and probing steps against the scene's
 index in its chain, one line per arm (with the library, with fresh models), from plain
-per-index summaries (:mod:`ocgp.experiments.lifelong`)."""
+per-index summaries (:mod:`ocgp.experiments.sweep.lifelong`)."""
 
 from __future__ import annotations
 

@@ -23,7 +23,7 @@ def _series_name(group: dict[str, Any], key: str) -> str:
 def plot_success_vs_threshold(groups: Sequence[dict[str, Any]], key: str) -> Figure:
     """Success rate against ``group["grid"][key]`` (the threshold, deg), a line per pair and
     other grid values, a panel per ``group["scene"]``; error bars from ``success_ci95``.
-    ``groups`` are a sweep's summary records (:func:`ocgp.experiments.sweep_report.
+    ``groups`` are a sweep's summary records (:func:`ocgp.experiments.sweep.report.
     summarise_groups`); those without ``key`` in their grid are left out."""
     mine = [g for g in groups if key in g["grid"]]
     scenes = list(dict.fromkeys(g["scene"] for g in mine)) or ["(none)"]

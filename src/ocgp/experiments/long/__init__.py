@@ -1,0 +1,1 @@
+"""The long MuJoCo stream: thousands of steps of a scripted pusher, scored prequentially."""

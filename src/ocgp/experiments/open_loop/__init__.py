@@ -1,0 +1,1 @@
+"""Open-loop experiments: predict-then-observe on one or several objects, and figures."""

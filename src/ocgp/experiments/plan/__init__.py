@@ -1,0 +1,1 @@
+"""One planning episode: config, models, planner, limits, files, figures, report."""

@@ -1,0 +1,1 @@
+"""Sweeps of planning episodes (local pool or Ray), their reports, lifelong chains."""
