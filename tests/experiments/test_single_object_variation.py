@@ -60,8 +60,8 @@ def test_multi_bottles_vary_within_the_ranges_and_probes_follow_radii():
 
 
 @pytest.mark.parametrize(("command", "module", "runner"),
-                         [("single", "single_object", "run_single"),
-                          ("multi", "multi_object", "run_multi")])
+                         [("single", "open_loop.single", "run_single"),
+                          ("multi", "open_loop.multi", "run_multi")])
 def test_robot_flag_reaches_the_open_loop_config(command, module, runner, monkeypatch,
                                                  tmp_path, capsys):
     import importlib
